@@ -1,0 +1,33 @@
+# pamident — the two commands of the README: `make demo` and `make test`.
+# Each creates .venv on first use and installs the pinned requirements and the package.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+PAM    := $(VENV)/bin/pamident
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test report bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): environment.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt -e ".[test]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(PAM) fit data/pam_forces.csv --json reports/fit.json --plot reports/fit.png
+	$(PAM) simulate --excitation EM5 --controller atmega328p --muscle reports/fit.json --duration 60 --seed 1 --json reports/simulate_EM5.json
+	$(PAM) report --out reports
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+report: $(STAMP)
+	$(PAM) report --out reports
+
+bench: $(STAMP)
+	$(PY) benchmarks/run.py
+
+clean:
+	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png

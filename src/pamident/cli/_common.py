@@ -1,0 +1,53 @@
+"""Helpers shared by the sub-command modules (argument types, output guards)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from ..errors import UsageError
+
+
+def existing_file(text: str) -> Path:
+    """argparse type: a path that must exist and be a file."""
+    path = Path(text)
+    if not path.exists():
+        raise argparse.ArgumentTypeError(f"{text}: no such file")
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a folder, expected a file")
+    return path
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return value
+
+
+def add_json_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", metavar="PATH", type=Path,
+                        help="write the machine-readable result to PATH (JSON)")
+
+
+def add_plot_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--plot", metavar="PATH", type=Path,
+                        help="save a figure to PATH (format from the suffix: .png, .pdf, .svg)")
+
+
+def check_outputs(inputs, outputs) -> None:
+    """Refuse to write an output onto an input file (inputs are never touched)."""
+    ins = {Path(p).resolve() for p in inputs if p is not None}
+    for out in outputs:
+        if out is None:
+            continue
+        if Path(out).resolve() in ins:
+            raise UsageError(f"{out}: output would overwrite an input file; choose another path")
+        parent = Path(out).resolve().parent
+        if parent.exists() and not os.access(parent, os.W_OK):
+            raise UsageError(f"{out}: folder {parent} is not writable")

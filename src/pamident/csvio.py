@@ -1,0 +1,144 @@
+"""CSV files with a ``# key: value`` comment header (DESIGN §5.1).
+
+Both the muscle force measurements and the time series use this layout::
+
+    # source: synthetic, pamident synth --seed 1
+    # d_m_mm: 10
+    pressure_bar,displacement_mm,force_N
+    1.0,-18.0,-40.2
+    ...
+
+This module reads and writes such files and checks what every reader needs checked
+(empty or binary file, duplicated columns, text in numeric columns). What a particular
+file must contain is checked by the reader of that file.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Iterable, Mapping
+
+from .errors import DataError
+from . import fileio
+
+#: Bytes of a file inspected to tell text from binary.
+_SNIFF_BYTES = 8192
+
+
+def _read_text(path: Path) -> str:
+    if not path.exists():
+        raise DataError(f"{path}: no such file")
+    if path.is_dir():
+        raise DataError(f"{path}: is a folder, expected a CSV file")
+    raw = path.read_bytes()
+    if not raw.strip():
+        raise DataError(f"{path}: the file is empty")
+    head = raw[:_SNIFF_BYTES]
+    if b"\x00" in head:
+        raise DataError(f"{path}: looks like a binary file, expected a CSV text file")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        try:
+            return raw.decode("latin-1")
+        except UnicodeDecodeError:  # pragma: no cover - latin-1 decodes any bytes
+            raise DataError(f"{path}: not a text file") from None
+
+
+def parse_header(lines: Iterable[str]) -> dict[str, str]:
+    """Parse ``# key: value`` comment lines into a dict (other comments are ignored)."""
+    meta: dict[str, str] = {}
+    for line in lines:
+        body = line.lstrip("#").strip()
+        if ":" in body:
+            key, value = body.split(":", 1)
+            key = key.strip()
+            if key:
+                meta[key] = value.strip()
+    return meta
+
+
+def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
+    """Read a CSV file with an optional ``# key: value`` header.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    numeric : iterable of str
+        Columns that must be numeric; text in any of them raises :class:`DataError`
+        naming the column and the first offending line. NaN/empty cells are kept
+        (as NaN) for the caller to judge.
+
+    Returns
+    -------
+    meta : dict of str
+        The header's key/value pairs.
+    frame : pandas.DataFrame
+        The table, with column names stripped of surrounding white space.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    text = _read_text(path)
+    lines = text.splitlines()
+    n_comment = 0
+    while n_comment < len(lines) and (
+        lines[n_comment].startswith("#") or not lines[n_comment].strip()
+    ):
+        n_comment += 1
+    meta = parse_header(l for l in lines[:n_comment] if l.startswith("#"))
+    body = "\n".join(lines[n_comment:])
+    if not body.strip():
+        raise DataError(f"{path}: has a header but no table")
+    header_cells = [c.strip() for c in lines[n_comment].split(",")]
+    seen: set[str] = set()
+    dups = sorted({c for c in header_cells if c in seen or seen.add(c)})
+    if dups:
+        raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
+    try:
+        frame = pd.read_csv(io.StringIO(body), comment="#", skipinitialspace=True)
+    except pd.errors.ParserError as exc:
+        first = str(exc).splitlines()[0]
+        raise DataError(f"{path}: not a well-formed CSV table ({first})") from None
+    except pd.errors.EmptyDataError:
+        raise DataError(f"{path}: has a header but no table") from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    if frame.empty:
+        raise DataError(f"{path}: the table has a header row but no data rows")
+    for col in numeric:
+        if col not in frame.columns:
+            continue
+        converted = pd.to_numeric(frame[col], errors="coerce")
+        bad = converted.isna() & frame[col].notna() & (frame[col].astype(str).str.strip() != "")
+        if bad.any():
+            i = int(bad.to_numpy().nonzero()[0][0])
+            line_no = n_comment + 2 + i
+            raise DataError(
+                f"{path}: column {col!r} has text {str(frame[col].iloc[i])!r} on line {line_no};"
+                " it must hold numbers only"
+            )
+        frame[col] = converted.astype(float)
+    return meta, frame
+
+
+def format_header(meta: Mapping[str, object]) -> str:
+    """The ``# key: value`` lines for ``meta`` (values made single-line)."""
+    out = []
+    for key, value in meta.items():
+        text = " ".join(str(value).split())
+        out.append(f"# {key}: {text}\n")
+    return "".join(out)
+
+
+def write_commented_csv(path: str | os.PathLike, frame, meta: Mapping[str, object] = (),
+                        float_format: str = "%.6g") -> Path:
+    """Write ``frame`` with a ``# key: value`` header to ``path`` atomically.
+
+    The output is byte-for-byte reproducible for the same inputs (fixed float format,
+    ``\\n`` line endings, no index).
+    """
+    body = frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
+    return fileio.write_text(path, format_header(dict(meta)) + body)

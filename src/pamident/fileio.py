@@ -1,0 +1,109 @@
+"""Atomic output: every file pamident writes appears whole or not at all.
+
+A result is written to a temporary file in the destination folder and moved into place
+with :func:`os.replace`, so an interrupted run never leaves a half-written file and a
+failed run never overwrites an existing good one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success move it onto ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        Final destination. Its parent folder is created if missing.
+    suffix : str, optional
+        Suffix of the temporary file (defaults to that of ``path``, so that writers
+        which pick a format from the suffix, like ``Figure.savefig``, still work).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
+        dir=path.parent,
+    )
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+def write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically and return the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically and return the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def _json_default(obj: Any):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    if hasattr(obj, "to_dict"):
+        return obj.to_dict()
+    raise TypeError(f"cannot serialise {type(obj).__name__} to JSON")
+
+
+def _finite_or_none(obj: Any):
+    """Replace NaN/inf by None recursively: JSON has no NaN, and readers choke on it."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_none(v) for v in obj]
+    return obj
+
+
+def to_json_text(obj: Any, indent: int = 2) -> str:
+    """Serialise ``obj`` to JSON text (numpy arrays/scalars allowed, NaN → null)."""
+    plain = json.loads(json.dumps(obj, default=_json_default))
+    return json.dumps(_finite_or_none(plain), indent=indent, allow_nan=False) + "\n"
+
+
+def write_json(path: str | os.PathLike, obj: Any) -> Path:
+    """Write ``obj`` as JSON to ``path`` atomically (see :func:`to_json_text`)."""
+    return write_text(path, to_json_text(obj))
+
+
+def save_figure(path: str | os.PathLike, fig, **savefig_kw) -> Path:
+    """Save a matplotlib Figure atomically; the format follows the suffix of ``path``."""
+    savefig_kw.setdefault("dpi", 120)
+    savefig_kw.setdefault("bbox_inches", "tight")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, **savefig_kw)
+    return Path(path)
+
+
+def atomic_writer(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds."""
+    with atomic_path(path) as tmp:
+        write(tmp)
+    return Path(path)

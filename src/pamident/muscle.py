@@ -1,0 +1,567 @@
+"""Pneumatic artificial muscle (McKibben muscle) force models.
+
+The force of one muscle at absolute pressure ``p`` [Pa] and length ``l`` [m]. Every model
+shipped here is linear in the gauge pressure,
+
+    F(p, l) = max(p − p0, 0) · g(l),
+
+with a model-specific *pressure gain* ``g(l)`` [N/Pa] that is zero at and below the
+muscle's maximum contraction. That makes the inverse (pressure for a demanded force,
+paper Eq. 4–5) exact: ``p = p0 + F / g(l)``. A model that is not linear in pressure
+only needs to implement :meth:`MuscleModel.force`; the base class inverts it by bisection.
+
+Models (:data:`MODELS`):
+
+``exponential`` (default)
+    The paper's Eq. 4–5 as reconstructed in DESIGN §3.3 [1]_:
+    g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm.
+``weibull``
+    The other reading of the flattened Eq. 4 (DESIGN §3.3):
+    g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, νm dimensionless.
+``tondu_lopez``
+    Tondu & Lopez [2]_: g(l) = (π/4)·dm²·[a·(1 − k·ε)² − b], ε = 1 − l/lm0,
+    a = 3/tan²α0, b = 1/sin²α0; k lumps the end effects.
+``chou_hannaford``
+    Chou & Hannaford [3]_: Tondu–Lopez with k = 1 (ideal cylinder, no end effects).
+
+Orientation (DESIGN §3.3 item 1): muscle 1 pulls the body forward and so is at length
+``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
+which contradicts Eq. 1; this module uses the physically consistent convention.
+
+References
+----------
+.. [1] I. Maciejewski, S. Pecolt, A. Błażejewski, T. Krzyzynski, S. Glowinski,
+   "Controller of Pneumatic Muscles Implemented in Active Seat Suspension",
+   Appl. Sci. 14(14), 6385, 2024. doi:10.3390/app14146385
+.. [2] B. Tondu, P. Lopez, "Modeling and control of McKibben artificial muscle robot
+   actuators", IEEE Control Systems Magazine 20(2), 15–38, 2000.
+.. [3] C.-P. Chou, B. Hannaford, "Measurement and modeling of McKibben pneumatic
+   artificial muscles", IEEE Trans. Robotics and Automation 12(1), 90–102, 1996.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import ClassVar, Mapping, NamedTuple
+
+import numpy as np
+
+from .errors import DataError, UsageError
+
+#: Atmospheric pressure [Pa].
+P_ATM = 101325.0
+#: Pascal per bar.
+BAR = 1e5
+#: Largest argument handed to exp() (avoids overflow warnings; e^700 ≈ 1e304).
+_EXP_CAP = 700.0
+
+
+@dataclass(frozen=True)
+class MuscleGeometry:
+    """Fixed geometry and ratings of one muscle (not fitted).
+
+    Parameters
+    ----------
+    d_m : float
+        Muscle (inner) diameter [m].
+    l_m0 : float
+        Muscle length with the suspension centred, z = 0 [m].
+    p0 : float
+        Atmospheric pressure [Pa].
+    p_max_gauge : float
+        Maximum operating gauge pressure [Pa] (8 bar for the shipped muscle).
+    """
+
+    d_m: float = 0.010
+    l_m0: float = 0.250
+    p0: float = P_ATM
+    p_max_gauge: float = 8.0 * BAR
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise UsageError(f"muscle geometry {f.name} must be a positive number, got {v!r}")
+
+    @property
+    def area(self) -> float:
+        """Nominal cross-section (π/4)·dm² [m²]."""
+        return math.pi / 4.0 * self.d_m**2
+
+    @property
+    def p_max(self) -> float:
+        """Maximum absolute pressure [Pa]."""
+        return self.p0 + self.p_max_gauge
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One fitted parameter of a muscle model.
+
+    Values are SI inside the library (``unit``); ``json_scale`` converts to the unit used in
+    JSON files and on the command line (``json_unit``), e.g. radians → degrees.
+    """
+
+    name: str
+    symbol: str
+    default: float
+    min: float
+    max: float
+    unit: str
+    json_unit: str
+    json_scale: float = 1.0
+    description: str = ""
+
+    def to_json(self, value: float) -> float:
+        return float(value) * self.json_scale
+
+    def from_json(self, value: float) -> float:
+        return float(value) / self.json_scale
+
+
+class InversePressure(NamedTuple):
+    """Result of an inverse-model evaluation (arrays broadcast from the inputs).
+
+    Attributes
+    ----------
+    pressure : ndarray
+        Absolute pressure to command [Pa], clipped to [p0, p_max].
+    saturated : ndarray of bool
+        The demand needs more than ``p_max`` (the pressure was clipped).
+    infeasible : ndarray of bool
+        A positive force was demanded at a length at or below maximum contraction, where
+        the muscle cannot pull at any pressure (``pressure`` is then ``p_max``).
+    """
+
+    pressure: np.ndarray
+    saturated: np.ndarray
+    infeasible: np.ndarray
+
+
+def _deg(x: float) -> float:
+    return math.radians(x)
+
+
+class MuscleModel:
+    """Interface of a muscle force model.
+
+    Subclasses define :attr:`name`, :attr:`specs` and either :meth:`gain` (for models
+    linear in gauge pressure) or :meth:`force`. Parameters are passed as keyword
+    arguments in SI units, named as in :attr:`specs`.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    specs: ClassVar[tuple[ParamSpec, ...]] = ()
+    #: True when force is (p − p0)·g(l); enables the exact inverse and lumped-gain analysis.
+    pressure_linear: ClassVar[bool] = True
+
+    # -- parameters ---------------------------------------------------------------------
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.specs)
+
+    def spec(self, name: str) -> ParamSpec:
+        for s in self.specs:
+            if s.name == name:
+                return s
+        raise UsageError(
+            f"model {self.name!r} has no parameter {name!r}; it has {', '.join(self.param_names)}"
+        )
+
+    def defaults(self) -> dict[str, float]:
+        """Default (prior) parameter values [SI]."""
+        return {s.name: s.default for s in self.specs}
+
+    def check_params(self, params: Mapping[str, float]) -> dict[str, float]:
+        """Complete ``params`` with defaults and check names, finiteness and bounds."""
+        out = self.defaults()
+        for k, v in params.items():
+            spec = self.spec(k)
+            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v)):
+                raise UsageError(f"parameter {k} must be a finite number, got {v!r}")
+            if not (spec.min <= v <= spec.max):
+                raise UsageError(
+                    f"parameter {k} = {spec.to_json(v):g} {spec.json_unit} is outside "
+                    f"[{spec.to_json(spec.min):g}, {spec.to_json(spec.max):g}]"
+                )
+            out[k] = float(v)
+        return out
+
+    # -- physics ------------------------------------------------------------------------
+    def gain(self, length, geometry: MuscleGeometry, **params) -> np.ndarray:
+        """Pressure gain dF/dp at ``length`` [N/Pa]; zero at and below maximum contraction."""
+        raise NotImplementedError(f"model {self.name!r} is not linear in pressure")
+
+    def force(self, pressure, length, geometry: MuscleGeometry, **params) -> np.ndarray:
+        """Tension of one muscle [N] (≥ 0).
+
+        Parameters
+        ----------
+        pressure : array_like
+            Absolute pressure in the muscle [Pa].
+        length : array_like
+            Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
+        gauge = np.maximum(np.asarray(pressure, dtype=float) - geometry.p0, 0.0)
+        return gauge * self.gain(length, geometry, **params)
+
+    def min_length(self, geometry: MuscleGeometry, **params) -> float:
+        """Length of maximum contraction [m]: no force at or below it at any pressure."""
+        raise NotImplementedError
+
+    def inverse_pressure(self, force, length, geometry: MuscleGeometry,
+                         **params) -> InversePressure:
+        """Absolute pressure that makes the muscle pull with ``force`` at ``length``.
+
+        Parameters
+        ----------
+        force : array_like
+            Demanded tension [N]; values ≤ 0 give ``p0`` (a muscle cannot push).
+        length : array_like
+            Muscle length [m].
+
+        Returns
+        -------
+        InversePressure
+            Pressure [Pa, absolute] clipped to [p0, p_max], with saturation and
+            infeasibility flags. Never NaN.
+        """
+        force = np.asarray(force, dtype=float)
+        length = np.asarray(length, dtype=float)
+        force, length = np.broadcast_arrays(force, length)
+        want = force > 0
+        if self.pressure_linear:
+            g = self.gain(length, geometry, **params)
+            infeasible = want & ~(g > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                p = np.where(want & (g > 0), geometry.p0 + np.where(want, force, 0.0) / np.where(g > 0, g, 1.0),
+                             geometry.p0)
+        else:
+            p, infeasible = self._bisect_pressure(force, length, geometry, params)
+        p = np.where(infeasible, geometry.p_max, p)
+        saturated = want & (p > geometry.p_max)
+        p = np.clip(p, geometry.p0, geometry.p_max)
+        return InversePressure(p, saturated | infeasible, infeasible)
+
+    def _bisect_pressure(self, force, length, geometry, params, iters: int = 60):
+        """Inverse by bisection on pressure (force is monotonic in pressure)."""
+        lo = np.full(force.shape, geometry.p0)
+        hi = np.full(force.shape, geometry.p_max)
+        f_hi = self.force(hi, length, geometry, **params)
+        infeasible = (force > 0) & ~(f_hi > 0)
+        beyond = (force > 0) & (f_hi < force) & ~infeasible
+        for _ in range(iters):
+            mid = 0.5 * (lo + hi)
+            above = self.force(mid, length, geometry, **params) >= force
+            hi = np.where(above, mid, hi)
+            lo = np.where(above, lo, mid)
+        p = np.where(force > 0, hi, geometry.p0)
+        # Mark demands beyond p_max as saturated by returning a pressure above it.
+        p = np.where(beyond, geometry.p_max * (1 + 1e-9) + 1.0, p)
+        return p, infeasible
+
+
+class ExponentialModel(MuscleModel):
+    """Paper Eq. 4–5 as reconstructed (DESIGN §3.3); the library default.
+
+    g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm for l > ηm·lm0, else 0.
+    """
+
+    name = "exponential"
+    description = "Maciejewski et al. 2024, Eq. 4-5 (reconstructed): exponential length factor"
+    specs = (
+        ParamSpec("beta_m", "βm", _deg(23.0), _deg(5.0), _deg(54.0), "rad", "deg",
+                  180.0 / math.pi, "braid angle from the muscle axis at rest"),
+        ParamSpec("mu_m", "μm", 3.8, 0.05, 200.0, "1", "1", 1.0,
+                  "force scaling (dimensionless)"),
+        ParamSpec("eta_m", "ηm", 0.75, 0.30, 0.99, "1", "1", 1.0,
+                  "length at maximum contraction / lm0"),
+        ParamSpec("nu_m", "νm", 0.040, 0.001, 1.0, "m", "m", 1.0,
+                  "length constant of the exponential stretch factor"),
+    )
+
+    @staticmethod
+    def braid_term(beta_m: float) -> float:
+        """Ideal McKibben factor 2/tan²βm − 1 (positive for βm < 54.7°)."""
+        return 2.0 / math.tan(beta_m) ** 2 - 1.0
+
+    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):
+        length = np.asarray(length, dtype=float)
+        arg = np.minimum((length - eta_m * geometry.l_m0) / nu_m, _EXP_CAP)
+        stretch = np.where(arg > 0, np.expm1(np.maximum(arg, 0.0)), 0.0)
+        return geometry.area * self.braid_term(beta_m) * stretch / mu_m
+
+    def min_length(self, geometry, *, eta_m, **_):
+        return eta_m * geometry.l_m0
+
+    @staticmethod
+    def lumped_gain(geometry: MuscleGeometry, *, beta_m, mu_m, eta_m, nu_m) -> float:
+        """G of DESIGN §3.3 item 2 [N/Pa]: pair force = −2·G·(p − p0)·sinh(z/νm).
+
+        G = (π/4)·dm²·(2/tan²βm − 1)/μm · exp((1 − ηm)·lm0/νm).
+        """
+        return (geometry.area * ExponentialModel.braid_term(beta_m) / mu_m
+                * math.exp(min((1.0 - eta_m) * geometry.l_m0 / nu_m, _EXP_CAP)))
+
+
+class WeibullModel(MuscleModel):
+    """The Weibull-type reading of the flattened Eq. 4 (DESIGN §3.3).
+
+    g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, with νm
+    dimensionless. It keeps ηm identifiable from pair data but gives it no physical
+    meaning (the muscle never reaches zero force at a finite length).
+    """
+
+    name = "weibull"
+    description = "Weibull-type reading of Eq. 4: 1 - exp(-(l/(eta*l0))^nu) length factor"
+    specs = (
+        ParamSpec("beta_m", "βm", _deg(23.0), _deg(1.0), _deg(35.0), "rad", "deg",
+                  180.0 / math.pi, "braid angle (factor 1 − 2·tan²βm > 0 needs βm < 35.3°)"),
+        ParamSpec("mu_m", "μm", 0.04, 1e-4, 100.0, "1", "1", 1.0,
+                  "force scaling (dimensionless)"),
+        ParamSpec("eta_m", "ηm", 1.0, 0.2, 5.0, "1", "1", 1.0,
+                  "scale length / lm0"),
+        ParamSpec("nu_m", "νm", 4.0, 0.2, 50.0, "1", "1", 1.0,
+                  "Weibull shape exponent (dimensionless)"),
+    )
+
+    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):
+        length = np.maximum(np.asarray(length, dtype=float), 0.0)
+        braid = 1.0 - 2.0 * math.tan(beta_m) ** 2
+        ratio = np.minimum(length / (eta_m * geometry.l_m0), 1e6)
+        return geometry.area * braid * (-np.expm1(-(ratio**nu_m))) / mu_m
+
+    def min_length(self, geometry, **_):
+        return 0.0
+
+
+class TonduLopezModel(MuscleModel):
+    """Tondu & Lopez (2000): F = (π/4)·dm²·(p − p0)·[a·(1 − k·ε)² − b].
+
+    ε = 1 − l/lm0 is the contraction, a = 3/tan²α0, b = 1/sin²α0, and k ≥ 1 lumps the
+    end effects that make a real muscle contract less than the ideal cylinder. Force is
+    zero for contractions beyond ε_max = (1 − sqrt(b/a))/k.
+    """
+
+    name = "tondu_lopez"
+    description = "Tondu & Lopez 2000: ideal McKibben cylinder with end-effect factor k"
+    specs = (
+        ParamSpec("alpha_0", "α0", _deg(23.0), _deg(5.0), _deg(54.0), "rad", "deg",
+                  180.0 / math.pi, "initial braid angle"),
+        ParamSpec("k", "k", 1.4, 0.5, 10.0, "1", "1", 1.0,
+                  "end-effect correction of the contraction"),
+    )
+
+    def _k(self, params) -> float:
+        return params["k"]
+
+    def gain(self, length, geometry, **params):
+        alpha_0 = params["alpha_0"]
+        k = self._k(params)
+        eps = 1.0 - np.asarray(length, dtype=float) / geometry.l_m0
+        a = 3.0 / math.tan(alpha_0) ** 2
+        b = 1.0 / math.sin(alpha_0) ** 2
+        r = 1.0 - k * eps
+        g = geometry.area * (a * r**2 - b)
+        return np.where(r > math.sqrt(b / a), g, 0.0)
+
+    def min_length(self, geometry, **params):
+        alpha_0 = params["alpha_0"]
+        k = self._k(params)
+        eps_max = (1.0 - math.sqrt(1.0 / (3.0 * math.cos(alpha_0) ** 2))) / k
+        return geometry.l_m0 * (1.0 - eps_max)
+
+
+class ChouHannafordModel(TonduLopezModel):
+    """Chou & Hannaford (1996): the ideal McKibben cylinder (Tondu–Lopez with k = 1)."""
+
+    name = "chou_hannaford"
+    description = "Chou & Hannaford 1996: ideal McKibben cylinder"
+    specs = (TonduLopezModel.specs[0],)
+
+    def _k(self, params) -> float:
+        return 1.0
+
+
+#: Registered models by name.
+MODELS: dict[str, MuscleModel] = {
+    m.name: m for m in (ExponentialModel(), WeibullModel(), TonduLopezModel(), ChouHannafordModel())
+}
+DEFAULT_MODEL = "exponential"
+
+
+def get_model(name: str | MuscleModel) -> MuscleModel:
+    """Look up a model by name (or pass a model instance through)."""
+    if isinstance(name, MuscleModel):
+        return name
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise UsageError(
+            f"unknown muscle model {name!r}; choose one of {', '.join(MODELS)}"
+        ) from None
+
+
+@dataclass(frozen=True)
+class MuscleParams:
+    """Parameters of the default (``exponential``) model, paper symbols βm, μm, ηm, νm.
+
+    Parameters
+    ----------
+    beta_m : float
+        Braid angle from the muscle axis at rest [rad].
+    mu_m : float
+        Force scaling [-].
+    eta_m : float
+        Length at maximum contraction as a fraction of lm0 [-].
+    nu_m : float
+        Length constant of the stretch factor [m].
+
+    The defaults are the ground truth of the shipped synthetic muscle (DESIGN §3.3):
+    βm = 23°, μm = 3.8, ηm = 0.75, νm = 40 mm.
+    """
+
+    beta_m: float = _deg(23.0)
+    mu_m: float = 3.8
+    eta_m: float = 0.75
+    nu_m: float = 0.040
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class Muscle:
+    """A muscle model with its parameters and geometry: the thing the simulator uses.
+
+    Parameters
+    ----------
+    model : MuscleModel or str
+        The force model (see :data:`MODELS`).
+    params : mapping of str to float
+        Model parameters [SI]; missing ones take the model's defaults.
+    geometry : MuscleGeometry
+
+    Examples
+    --------
+    >>> m = Muscle()                       # the shipped synthetic muscle
+    >>> round(float(m.force(m.geometry.p0 + 8e5, 0.25)))
+    630
+    """
+
+    model: MuscleModel | str = DEFAULT_MODEL
+    params: Mapping[str, float] = field(default_factory=dict)
+    geometry: MuscleGeometry = field(default_factory=MuscleGeometry)
+
+    def __post_init__(self):
+        model = get_model(self.model)
+        object.__setattr__(self, "model", model)
+        object.__setattr__(self, "params", model.check_params(dict(self.params)))
+
+    # -- one muscle -------------------------------------------------------------------
+    def force(self, pressure, length) -> np.ndarray:
+        """Tension [N] at absolute ``pressure`` [Pa] and ``length`` [m]."""
+        return self.model.force(pressure, length, self.geometry, **self.params)
+
+    def gain(self, length) -> np.ndarray:
+        """Pressure gain dF/dp [N/Pa] at ``length`` [m]."""
+        return self.model.gain(length, self.geometry, **self.params)
+
+    def inverse_pressure(self, force, length) -> InversePressure:
+        """Absolute pressure [Pa] for a demanded tension [N] at ``length`` [m]."""
+        return self.model.inverse_pressure(force, length, self.geometry, **self.params)
+
+    @property
+    def min_length(self) -> float:
+        """Length at maximum contraction [m]."""
+        return self.model.min_length(self.geometry, **self.params)
+
+    # -- the antagonistic pair ----------------------------------------------------------
+    def lengths(self, z):
+        """Lengths (l1, l2) [m] of muscle 1 (pulls forward) and 2 at displacement ``z`` [m]."""
+        z = np.asarray(z, dtype=float)
+        return self.geometry.l_m0 - z, self.geometry.l_m0 + z
+
+    def single_force(self, muscle: int, pressure_gauge, z) -> np.ndarray:
+        """Tension [N] of muscle 1 or 2 at gauge ``pressure_gauge`` [Pa] and displacement z [m]."""
+        if muscle not in (1, 2):
+            raise UsageError(f"muscle must be 1 or 2, got {muscle!r}")
+        length = self.lengths(z)[muscle - 1]
+        return self.force(np.asarray(pressure_gauge, dtype=float) + self.geometry.p0, length)
+
+    def pair_force(self, pressure_gauge, z) -> np.ndarray:
+        """Load-cell force [N] holding the body at ``z`` [m], both muscles at one gauge pressure [Pa].
+
+        DESIGN §5.1 convention: the force the load cell applies, F2(p, lm0 + z) − F1(p, lm0 − z),
+        which rises with z like a spring.
+        """
+        return self.single_force(2, pressure_gauge, z) - self.single_force(1, pressure_gauge, z)
+
+    # -- serialisation (the JSON of `pamident fit`, DESIGN §5.2) -------------------------
+    def params_json(self) -> dict[str, float]:
+        """Parameters in JSON units (βm in degrees, νm in metres)."""
+        return {k: self.model.spec(k).to_json(v) for k, v in self.params.items()}
+
+    def constants_json(self) -> dict[str, float]:
+        g = self.geometry
+        return {"d_m": g.d_m, "l_m0": g.l_m0, "p0": g.p0 / BAR, "p_max_gauge": g.p_max_gauge / BAR}
+
+    def to_dict(self) -> dict:
+        return {
+            "model": self.model.name,
+            "params": {k: {"value": v, "unit": self.model.spec(k).json_unit}
+                       for k, v in self.params_json().items()},
+            "constants": self.constants_json(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> "Muscle":
+        """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see DESIGN §5.2."""
+        try:
+            model = get_model(data.get("model", DEFAULT_MODEL))
+            raw = data["params"]
+            values = {}
+            for name, entry in raw.items():
+                value = entry["value"] if isinstance(entry, Mapping) else entry
+                values[name] = model.spec(name).from_json(float(value))
+            c = data.get("constants", {})
+            geom_kw = {}
+            if "d_m" in c:
+                geom_kw["d_m"] = float(c["d_m"])
+            if "l_m0" in c:
+                geom_kw["l_m0"] = float(c["l_m0"])
+            if "p0" in c:
+                geom_kw["p0"] = float(c["p0"]) * BAR
+            if "p_max_gauge" in c:
+                geom_kw["p_max_gauge"] = float(c["p_max_gauge"]) * BAR
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise DataError(f"not a muscle description (fit JSON): missing or bad {exc}") from None
+        return cls(model, values, MuscleGeometry(**geom_kw))
+
+    @classmethod
+    def from_json(cls, path) -> "Muscle":
+        """Read the JSON written by ``pamident fit --json``."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise DataError(f"{path}: no such file") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise DataError(f"{path}: not a JSON file ({exc.__class__.__name__})") from None
+        if not isinstance(data, Mapping):
+            raise DataError(f"{path}: expected a JSON object with 'model' and 'params'")
+        try:
+            return cls.from_dict(data)
+        except DataError as exc:
+            raise DataError(f"{path}: {exc}") from None
+
+    def with_params(self, **params) -> "Muscle":
+        """A copy with some parameters replaced [SI]."""
+        return replace(self, params={**self.params, **params})
