@@ -1,0 +1,132 @@
+"""Passive sub-system of the seat suspension: springs, end-stop bumpers, friction.
+
+Paper Eq. 1 gives the passive forces only by name (2Fcx1, Fbx2, Fdx2) and Fig. 2 shows
+their measured characteristic; the forms below are the documented defaults of DESIGN §3.1,
+each identified from a slow-cycle force–displacement loop (``pamident fit-passive``).
+
+Force on the body (positive forward), z = q1x − qsx:
+
+    F_p(z, ż) = −kc·z + F_b(z, ż) − F_d(ż)
+    F_b = −sign(z)·[kb·(|z| − zb) + kb3·(|z| − zb)³] − cb·ż   for |z| > zb, else 0
+    F_d = Fd0·tanh(ż/v0) + c·ż
+
+The load cell of a passive test holds the body, so it measures ``−F_p`` (a spring-like
+characteristic with positive slope, like the muscle data of DESIGN §5.1).
+
+:func:`passive_force_scalar` is plain scalar arithmetic on purpose: the simulator compiles
+the very same function with numba, so the law lives in one place.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+
+from .errors import UsageError
+
+
+@dataclass(frozen=True)
+class PassiveParams:
+    """Parameters of the passive sub-system (SI).
+
+    Parameters
+    ----------
+    m1 : float
+        Mass of the isolated body (seat and load) [kg].
+    kc : float
+        Combined stiffness of the preloaded tension springs [N/m].
+    zb : float
+        Free stroke: bumper contact begins at |z| = zb [m].
+    kb : float
+        Linear bumper stiffness [N/m].
+    kb3 : float
+        Cubic bumper stiffness [N/m³].
+    cb : float
+        Bumper damping while in contact [N·s/m].
+    fd0 : float
+        Dry (Coulomb-like) friction level of the mechanism [N].
+    v0 : float
+        Velocity scale of the tanh friction smoothing [m/s].
+    c : float
+        Viscous friction [N·s/m].
+
+    Defaults are the shipped synthetic seat of DESIGN §3.1: m1 = 70 kg, kc = 5 kN/m,
+    zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N, v0 = 10 mm/s, c = 0.
+    """
+
+    m1: float = 70.0
+    kc: float = 5000.0
+    zb: float = 0.018
+    kb: float = 1.0e5
+    kb3: float = 0.0
+    cb: float = 500.0
+    fd0: float = 20.0
+    v0: float = 0.010
+    c: float = 0.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise UsageError(f"passive parameter {f.name} must be a finite number, got {v!r}")
+            if v < 0:
+                raise UsageError(f"passive parameter {f.name} must be ≥ 0, got {v!r}")
+        for name in ("m1", "zb", "v0"):
+            if getattr(self, name) <= 0:
+                raise UsageError(f"passive parameter {name} must be > 0")
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def force_args(self) -> tuple[float, ...]:
+        """Positional arguments of :func:`passive_force_scalar` after (z, zdot)."""
+        return (self.kc, self.zb, self.kb, self.kb3, self.cb, self.fd0, self.v0, self.c)
+
+
+def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
+    """Passive force on the body [N] at displacement z [m] and velocity zdot [m/s].
+
+    Scalar arithmetic only, so that numba can compile it for the simulator.
+    """
+    f = -kc * z - (fd0 * math.tanh(zdot / v0) + c * zdot)
+    az = abs(z)
+    if az > zb:
+        pen = az - zb
+        spring = kb * pen + kb3 * pen * pen * pen
+        f -= math.copysign(spring, z) + cb * zdot
+    return f
+
+
+def spring_force(z, params: PassiveParams) -> np.ndarray:
+    """Spring force on the body −kc·z [N]."""
+    return -params.kc * np.asarray(z, dtype=float)
+
+
+def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
+    """End-stop bumper force on the body [N] (zero inside the free stroke)."""
+    z = np.asarray(z, dtype=float)
+    zdot = np.asarray(zdot, dtype=float)
+    pen = np.maximum(np.abs(z) - params.zb, 0.0)
+    contact = pen > 0
+    return np.where(contact,
+                    -np.sign(z) * (params.kb * pen + params.kb3 * pen**3) - params.cb * zdot,
+                    0.0)
+
+
+def friction_force(zdot, params: PassiveParams) -> np.ndarray:
+    """Friction of the mechanism F_d(ż) [N] (it acts on the body with a minus sign)."""
+    zdot = np.asarray(zdot, dtype=float)
+    return params.fd0 * np.tanh(zdot / params.v0) + params.c * zdot
+
+
+def passive_force(z, zdot, params: PassiveParams) -> np.ndarray:
+    """Total passive force on the body F_p(z, ż) [N]; arrays broadcast."""
+    return (spring_force(z, params) + bumper_force(z, zdot, params)
+            - friction_force(zdot, params))
+
+
+def load_cell_force(z, zdot, params: PassiveParams) -> np.ndarray:
+    """Force a load cell applies to hold the body at (z, ż) in a passive test [N] (= −F_p)."""
+    return -passive_force(z, zdot, params)
