@@ -1,0 +1,44 @@
+"""Atomic output: a failed write leaves the old file intact and no temporary behind."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pamident import fileio
+
+
+def test_write_text_replaces_whole_file(tmp_path):
+    p = tmp_path / "sub" / "out.txt"
+    fileio.write_text(p, "first")
+    fileio.write_text(p, "second")
+    assert p.read_text() == "second"
+    assert sorted(x.name for x in p.parent.iterdir()) == ["out.txt"]
+
+
+def test_failed_write_keeps_old_content(tmp_path):
+    p = tmp_path / "out.json"
+    fileio.write_json(p, {"a": 1})
+    with pytest.raises(TypeError):
+        fileio.write_json(p, {"a": object()})
+    assert json.loads(p.read_text()) == {"a": 1}
+    assert [x.name for x in tmp_path.iterdir()] == ["out.json"]
+
+
+def test_json_numpy_and_nan():
+    text = fileio.to_json_text({"x": np.arange(3), "y": np.float64(math.nan), "z": [np.inf, 1.5]})
+    assert json.loads(text) == {"x": [0, 1, 2], "y": None, "z": [None, 1.5]}
+
+
+def test_save_figure_keeps_format_from_suffix(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1])
+    p = fileio.save_figure(tmp_path / "f.png", fig)
+    plt.close(fig)
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
