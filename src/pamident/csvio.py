@@ -48,7 +48,13 @@ def _read_text(path: Path) -> str:
 
 
 def parse_header(lines: Iterable[str]) -> dict[str, str]:
-    """Parse ``# key: value`` comment lines into a dict (other comments are ignored)."""
+    """Parse ``# key: value`` comment lines into a dict (other comments are ignored).
+
+    Parameters
+    ----------
+    lines : iterable of str
+        Comment lines, with or without the leading ``#``.
+    """
     meta: dict[str, str] = {}
     for line in lines:
         body = line.lstrip("#").strip()
@@ -125,7 +131,13 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
 
 
 def format_header(meta: Mapping[str, object]) -> str:
-    """The ``# key: value`` lines for ``meta`` (values made single-line)."""
+    """The ``# key: value`` lines for ``meta`` (values made single-line).
+
+    Parameters
+    ----------
+    meta : mapping
+        Header entries; values are converted with ``str``.
+    """
     out = []
     for key, value in meta.items():
         text = " ".join(str(value).split())
@@ -136,6 +148,17 @@ def format_header(meta: Mapping[str, object]) -> str:
 def write_commented_csv(path: str | os.PathLike, frame, meta: Mapping[str, object] = (),
                         float_format: str = "%.6g") -> Path:
     """Write ``frame`` with a ``# key: value`` header to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file.
+    frame : pandas.DataFrame
+        The table (written without its index).
+    meta : mapping, optional
+        Header entries (see :func:`format_header`).
+    float_format : str
+        printf-style format of floats.
 
     The output is byte-for-byte reproducible for the same inputs (fixed float format,
     ``\\n`` line endings, no index).

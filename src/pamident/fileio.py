@@ -46,14 +46,30 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically and return the path."""
+    """Write ``text`` (UTF-8) to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file.
+    text : str
+        Content.
+    """
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically and return the path."""
+    """Write ``data`` to ``path`` atomically and return the path.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file.
+    data : bytes
+        Content.
+    """
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
@@ -83,18 +99,45 @@ def _finite_or_none(obj: Any):
 
 
 def to_json_text(obj: Any, indent: int = 2) -> str:
-    """Serialise ``obj`` to JSON text (numpy arrays/scalars allowed, NaN → null)."""
+    """Serialise ``obj`` to JSON text (numpy arrays/scalars allowed, NaN → null).
+
+    Parameters
+    ----------
+    obj : object
+        Dicts, lists, numbers, strings, numpy arrays/scalars, paths, or objects with
+        ``to_dict()``.
+    indent : int
+        Indentation of the output.
+    """
     plain = json.loads(json.dumps(obj, default=_json_default))
     return json.dumps(_finite_or_none(plain), indent=indent, allow_nan=False) + "\n"
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
-    """Write ``obj`` as JSON to ``path`` atomically (see :func:`to_json_text`)."""
+    """Write ``obj`` as JSON to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file.
+    obj : object
+        What to serialise (see :func:`to_json_text`).
+    """
     return write_text(path, to_json_text(obj))
 
 
 def save_figure(path: str | os.PathLike, fig, **savefig_kw) -> Path:
-    """Save a matplotlib Figure atomically; the format follows the suffix of ``path``."""
+    """Save a matplotlib Figure atomically; the format follows the suffix of ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination (``.png``, ``.pdf``, ``.svg``, ...).
+    fig : matplotlib.figure.Figure
+        The figure.
+    **savefig_kw
+        Passed to ``Figure.savefig`` (defaults: ``dpi=120``, ``bbox_inches="tight"``).
+    """
     savefig_kw.setdefault("dpi", 120)
     savefig_kw.setdefault("bbox_inches", "tight")
     with atomic_path(path) as tmp:
@@ -103,7 +146,15 @@ def save_figure(path: str | os.PathLike, fig, **savefig_kw) -> Path:
 
 
 def atomic_writer(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds."""
+    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination file.
+    write : callable
+        ``write(tmp_path)`` writes the content to the temporary path it is given.
+    """
     with atomic_path(path) as tmp:
         write(tmp)
     return Path(path)

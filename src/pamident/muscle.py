@@ -103,6 +103,25 @@ class ParamSpec:
 
     Values are SI inside the library (``unit``); ``json_scale`` converts to the unit used in
     JSON files and on the command line (``json_unit``), e.g. radians → degrees.
+
+    Parameters
+    ----------
+    name : str
+        Identifier used in code, JSON and ``--fix`` (``beta_m``).
+    symbol : str
+        Symbol of the paper (``βm``).
+    default : float
+        Default / prior value [unit].
+    min, max : float
+        Bounds of the fit [unit].
+    unit : str
+        SI unit inside the library.
+    json_unit : str
+        Unit in JSON files and on the command line.
+    json_scale : float
+        Factor from ``unit`` to ``json_unit``.
+    description : str
+        What the parameter means, in words.
     """
 
     name: str
@@ -398,7 +417,13 @@ DEFAULT_MODEL = "exponential"
 
 
 def get_model(name: str | MuscleModel) -> MuscleModel:
-    """Look up a model by name (or pass a model instance through)."""
+    """Look up a model by name (or pass a model instance through).
+
+    Parameters
+    ----------
+    name : str or MuscleModel
+        A key of :data:`MODELS`.
+    """
     if isinstance(name, MuscleModel):
         return name
     try:

@@ -89,6 +89,15 @@ def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
     """Passive force on the body [N] at displacement z [m] and velocity zdot [m/s].
 
     Scalar arithmetic only, so that numba can compile it for the simulator.
+
+    Parameters
+    ----------
+    z : float
+        Suspension displacement [m].
+    zdot : float
+        Suspension velocity [m/s].
+    kc, zb, kb, kb3, cb, fd0, v0, c : float
+        The fields of :class:`PassiveParams` in that order (``PassiveParams.force_args()``).
     """
     f = -kc * z - (fd0 * math.tanh(zdot / v0) + c * zdot)
     az = abs(z)
@@ -100,12 +109,30 @@ def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
 
 
 def spring_force(z, params: PassiveParams) -> np.ndarray:
-    """Spring force on the body −kc·z [N]."""
+    """Spring force on the body −kc·z [N].
+
+    Parameters
+    ----------
+    z : array_like
+        Suspension displacement [m].
+    params : PassiveParams
+        Parameters of the passive sub-system.
+    """
     return -params.kc * np.asarray(z, dtype=float)
 
 
 def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
-    """End-stop bumper force on the body [N] (zero inside the free stroke)."""
+    """End-stop bumper force on the body [N] (zero inside the free stroke).
+
+    Parameters
+    ----------
+    z : array_like
+        Suspension displacement [m].
+    zdot : array_like
+        Suspension velocity [m/s].
+    params : PassiveParams
+        Parameters of the passive sub-system.
+    """
     z = np.asarray(z, dtype=float)
     zdot = np.asarray(zdot, dtype=float)
     pen = np.maximum(np.abs(z) - params.zb, 0.0)
@@ -116,17 +143,45 @@ def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
 
 
 def friction_force(zdot, params: PassiveParams) -> np.ndarray:
-    """Friction of the mechanism F_d(ż) [N] (it acts on the body with a minus sign)."""
+    """Friction of the mechanism F_d(ż) [N] (it acts on the body with a minus sign).
+
+    Parameters
+    ----------
+    zdot : array_like
+        Suspension velocity [m/s].
+    params : PassiveParams
+        Parameters of the passive sub-system.
+    """
     zdot = np.asarray(zdot, dtype=float)
     return params.fd0 * np.tanh(zdot / params.v0) + params.c * zdot
 
 
 def passive_force(z, zdot, params: PassiveParams) -> np.ndarray:
-    """Total passive force on the body F_p(z, ż) [N]; arrays broadcast."""
+    """Total passive force on the body F_p(z, ż) [N]; arrays broadcast.
+
+    Parameters
+    ----------
+    z : array_like
+        Suspension displacement [m].
+    zdot : array_like
+        Suspension velocity [m/s].
+    params : PassiveParams
+        Parameters of the passive sub-system.
+    """
     return (spring_force(z, params) + bumper_force(z, zdot, params)
             - friction_force(zdot, params))
 
 
 def load_cell_force(z, zdot, params: PassiveParams) -> np.ndarray:
-    """Force a load cell applies to hold the body at (z, ż) in a passive test [N] (= −F_p)."""
+    """Force a load cell applies to hold the body at (z, ż) in a passive test [N] (= −F_p).
+
+    Parameters
+    ----------
+    z : array_like
+        Suspension displacement [m].
+    zdot : array_like
+        Suspension velocity [m/s].
+    params : PassiveParams
+        Parameters of the passive sub-system.
+    """
     return -passive_force(z, zdot, params)

@@ -46,6 +46,13 @@ _UNIFORM_RTOL = 1e-3
 def sampling_rate(time_s, source: str = "time series") -> float:
     """Sampling rate [Hz] of a uniformly sampled, increasing time axis [s].
 
+    Parameters
+    ----------
+    time_s : array_like
+        Time stamps [s].
+    source : str
+        Name used in error messages (e.g. the file path).
+
     Raises :class:`DataError` when the axis is too short, not increasing, or not uniform.
     """
     t = np.asarray(time_s, dtype=float)
@@ -103,7 +110,17 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
 
 
 def write_timeseries(path: str | os.PathLike, frame, meta: Mapping[str, object] = ()) -> Path:
-    """Write a §5.1 time series atomically (8 significant digits, header first)."""
+    """Write a §5.1 time series atomically (8 significant digits, header first).
+
+    Parameters
+    ----------
+    path : path-like
+        Destination CSV file.
+    frame : pandas.DataFrame
+        Columns as in :data:`COLUMNS`, ``time_s`` required.
+    meta : mapping, optional
+        Header entries (parameters that produced the series).
+    """
     if "time_s" not in frame.columns:
         raise DataError("a time series needs a time_s column")
     return csvio.write_commented_csv(path, frame, meta, float_format="%.8g")
