@@ -421,7 +421,17 @@ def _geometry_keys(meta: Mapping) -> list[str]:
 def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
     """Muscle geometry from header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
 
-    Missing keys take the :class:`~pamident.muscle.MuscleGeometry` defaults.
+    Parameters
+    ----------
+    meta : mapping
+        Header metadata; missing keys take the :class:`~pamident.muscle.MuscleGeometry`
+        defaults.
+    source : str
+        Named in error messages.
+
+    Returns
+    -------
+    MuscleGeometry
     """
     kw = {}
     for key, (name, scale) in _GEOMETRY_KEYS.items():
@@ -440,7 +450,17 @@ def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
 
 
 def geometry_to_meta(geometry: MuscleGeometry) -> dict[str, float]:
-    """Header keys (engineering units) for ``geometry``; inverse of :func:`geometry_from_meta`."""
+    """Header keys (engineering units) for ``geometry``; inverse of :func:`geometry_from_meta`.
+
+    Parameters
+    ----------
+    geometry : MuscleGeometry
+
+    Returns
+    -------
+    dict
+        ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
+    """
     return {key: float(f"{getattr(geometry, name) / scale:.12g}")
             for key, (name, scale) in _GEOMETRY_KEYS.items()}
 

@@ -60,9 +60,15 @@ def supported_suffixes() -> str:
 
 
 def row_location(frame, i: int) -> str:
-    """Where data row ``i`` (0-based) of a loaded table is, in words: ``"line 17"`` or ``"row 5"``.
+    """Where data row ``i`` of a loaded table is, in words: ``"line 17"`` or ``"data row 5"``.
 
-    Uses ``frame.attrs["first_line"]`` when the loader knew the file line of the first row.
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A table from :func:`load_table`; ``frame.attrs["first_line"]``, when the loader
+        knew the file line of the first row, turns the row into a file line.
+    i : int
+        Row position (0-based).
     """
     first = frame.attrs.get("first_line") if hasattr(frame, "attrs") else None
     if first is not None:
@@ -147,8 +153,19 @@ def _first_csv_data_line(path: Path) -> int:
 def coerce_numeric(frame, numeric: Iterable[str], source) -> None:
     """Make the ``numeric`` columns of ``frame`` float, in place.
 
-    Text in one of them is a :class:`DataError` naming ``source``, the column and the line
-    (see :func:`row_location`); empty cells and ``nan`` become NaN.
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table (columns not present are skipped).
+    numeric : iterable of str
+        Columns that must hold numbers; empty cells and ``nan`` become NaN.
+    source : str or path-like
+        Named in the message.
+
+    Raises
+    ------
+    DataError
+        Text in a numeric column, naming the column and the line (:func:`row_location`).
     """
     import pandas as pd
 
