@@ -1,0 +1,75 @@
+"""``pamident fit-passive FILE``: identify springs, bumpers and friction (paper Fig. 2)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import UsageError
+from ._common import add_json_option, add_plot_option, check_outputs, existing_file, positive_float
+
+
+def _fix(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. zb=0.018")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: {value!r} is not a number") from None
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "fit-passive",
+        help="identify the passive sub-system from a slow force-displacement loop",
+        description=("Fit springs (kc), end-stop bumpers (zb, kb, kb3, cb) and friction "
+                     "(fd0, v0, c) to a quasi-static force-displacement test with columns "
+                     "displacement_mm, force_N and velocity_mps and/or time_s. Parameters the "
+                     "data do not determine (e.g. the bumpers when the loop never reaches "
+                     "them, and always the mass m1) are reported as such and taken from the "
+                     "defaults."),
+    )
+    p.add_argument("file", type=existing_file, metavar="FILE", help="passive test (CSV)")
+    p.add_argument("--fix", type=_fix, action="append", default=[], metavar="NAME=VALUE",
+                   help="hold a parameter at VALUE in SI units (the JSON's: kc N/m, zb m, "
+                        "kb N/m, kb3 N/m^3, cb N*s/m, fd0 N, v0 m/s, c N*s/m); repeatable")
+    p.add_argument("--mass", type=positive_float, metavar="KG",
+                   help="body mass m1 for the result [kg] (not identifiable from this test; "
+                        "default 70)")
+    add_json_option(p)
+    add_plot_option(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..fileio import save_figure, write_json
+    from ..passive_fit import fit_passive, read_passive_forces
+
+    fix = {}
+    for name, value in args.fix:
+        if name in fix:
+            raise UsageError(f"--fix {name} given twice")
+        fix[name] = value
+    check_outputs([args.file], [args.json, args.plot])
+    data = read_passive_forces(args.file)
+    result = fit_passive(data, fix=fix, mass=args.mass)
+    print(result.report())
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = result.plot()
+        try:
+            save_figure(args.plot, fig)
+        except ValueError as exc:  # unknown image format from the suffix
+            raise UsageError(f"{args.plot}: cannot save a figure there ({exc})") from None
+        finally:
+            plt.close(fig)
+        print(f"figure written to {Path(args.plot)}")
+    if args.json is not None:
+        write_json(args.json, result.to_dict())
+        print(f"result written to {Path(args.json)}")
+    return 0

@@ -1,0 +1,935 @@
+"""Identification of the passive sub-system from a slow force–displacement loop (paper Fig. 2).
+
+The passive parts of the seat (springs, end-stop bumpers, friction of the mechanism; DESIGN
+§3.1, :mod:`pamident.passive`) are identified from a quasi-static test: a test machine moves
+the body through a displacement cycle that goes into the bumpers while a load cell measures
+the force needed to hold it,
+
+    F_lc(z, ż) = −F_p(z, ż) = kc·z + sign(z)·[kb·(|z|−zb) + kb3·(|z|−zb)³]·[|z|>zb]
+                 + cb·ż·[|z|>zb] + Fd0·tanh(ż/v0) + c·ż.
+
+For fixed (zb, v0) the load-cell force is *linear* in (kc, kb, kb3, cb, Fd0, c), all ≥ 0.
+:func:`fit_passive` uses that: a first stage scans a grid of (zb, v0) and solves a
+non-negative linear least-squares problem at each node (variable projection [1]_, so no
+starting values are needed); the best nodes start a bounded lmfit refinement of all
+parameters together [2]_, whose covariance gives the standard errors and correlations.
+Whether the bumpers were reached at all is decided from the data by comparing the fit with a
+model without bumpers (Akaike information criterion); when they were not, the bumper
+parameters are reported as not determined and kept at the prior, never "fitted".
+
+The body mass m1 does not enter a quasi-static test (the inertial force m1·z̈ is far below
+the friction), so it cannot be identified here: it is taken from the user (``mass``) or the
+prior and the report says so.
+
+References
+----------
+.. [1] G. Golub, V. Pereyra, "Separable nonlinear least squares: the variable projection
+   method and its applications", Inverse Problems 19(2), R1–R26, 2003.
+.. [2] M. Newville et al., "LMFIT: Non-Linear Least-Square Minimization and Curve-Fitting
+   for Python", doi:10.5281/zenodo.11813.
+.. [3] I. Maciejewski et al., "Controller of Pneumatic Muscles Implemented in Active Seat
+   Suspension", Appl. Sci. 14(14), 6385, 2024 (Fig. 2: force characteristics of the
+   passive sub-system).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from .errors import DataError, RunError, UsageError
+from .passive import PassiveParams, friction_force, load_cell_force
+
+#: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
+LINEAR = ("kc", "kb", "kb3", "cb", "fd0", "c")
+NONLINEAR = ("zb", "v0")
+PARAMS = ("kc", "zb", "kb", "kb3", "cb", "fd0", "v0", "c")
+BUMPER = ("zb", "kb", "kb3", "cb")
+
+#: Internal fitting units → SI. The fit runs in mm, mm/s and N so that all parameters are
+#: of order 1–100 (kb3 would be ~1e8 in SI and ruin the conditioning of the Jacobian).
+_TO_SI = {"kc": 1e3, "zb": 1e-3, "kb": 1e3, "kb3": 1e9, "cb": 1e3, "fd0": 1.0,
+          "v0": 1e-3, "c": 1e3}
+#: SI units of the parameters (also the units of ``--fix`` and of the JSON).
+UNITS = {"m1": "kg", "kc": "N/m", "zb": "m", "kb": "N/m", "kb3": "N/m^3", "cb": "N*s/m",
+         "fd0": "N", "v0": "m/s", "c": "N*s/m"}
+#: Units and scale used in the human report.
+_REPORT_UNITS = {"kc": ("kN/m", 1e-3), "zb": ("mm", 1e3), "kb": ("kN/m", 1e-3),
+                 "kb3": ("N/mm^3", 1e-9), "cb": ("N*s/m", 1.0), "fd0": ("N", 1.0),
+                 "v0": ("mm/s", 1e3), "c": ("N*s/m", 1.0)}
+DESCRIPTIONS = {
+    "m1": "mass of the isolated body",
+    "kc": "spring stiffness",
+    "zb": "free stroke (bumper contact beyond)",
+    "kb": "bumper stiffness (linear)",
+    "kb3": "bumper stiffness (cubic)",
+    "cb": "bumper damping",
+    "fd0": "dry friction level",
+    "v0": "friction velocity scale",
+    "c": "viscous friction",
+}
+
+#: Columns of a passive force file (DESIGN §5.1 naming).
+REQUIRED_COLUMNS = ("displacement_mm", "force_N")
+OPTIONAL_COLUMNS = ("time_s", "velocity_mps", "branch")
+
+#: Minimum number of samples in bumper contact before the bumpers count as reached.
+_MIN_CONTACT = 10
+#: ΔAIC by which the bumper model must beat the no-bumper model to count as detected.
+_AIC_BUMPER = 10.0
+
+
+# --------------------------------------------------------------------------------------
+# synthetic test
+# --------------------------------------------------------------------------------------
+def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 1,
+                            amplitude: float = 0.025,
+                            speeds=(0.002, 0.006, 0.020, 0.060), cycles: int = 1,
+                            fs: float = 50.0, noise: float = 0.01,
+                            displacement_noise: float = 2e-6):
+    """A seeded synthetic slow-cycle force–displacement test of the passive sub-system.
+
+    Protocol (the data behind paper Fig. 2): the body is driven from z = 0 through
+    +A, −A and back to 0 along a triangle wave, i.e. at *constant speed*, once (or
+    ``cycles`` times) at each of a few speeds, slowest first. Why this protocol:
+
+    * constant speed separates the velocity dependence from the displacement dependence: on
+      each branch the friction is one constant, so the spring, the bumper law and the
+      friction level are read off one loop;
+    * the speeds straddle the friction velocity scale v0 (default 2, 6, 20, 60 mm/s for
+      v0 = 10 mm/s: tanh(v/v0) = 0.20, 0.54, 0.96, 1.00), so the friction–velocity curve
+      Fd0·tanh(v/v0) + c·v is sampled below, at and well above v0 — that pins Fd0, v0 and
+      c separately (one speed determines only their sum at that speed);
+    * the amplitude goes beyond the free stroke (default A = 25 mm against zb = 18 mm), so
+      the bumper penetration spans 0–7 mm at every speed: the shape over penetration fixes
+      kb and kb3, and the loop width in contact at several speeds fixes cb;
+    * it stays quasi-static: the speed is constant except at the reversals, so the inertial
+      force m1·z̈ is zero on the branches (the generator leaves it out, as an ideal
+      test machine would compensate it).
+
+    Parameters
+    ----------
+    params : PassiveParams, optional
+        Ground truth (DESIGN §3.1 defaults when omitted).
+    seed : int
+        Seed of the noise generator.
+    amplitude : float
+        Displacement amplitude A [m].
+    speeds : sequence of float
+        Test speeds [m/s], each run as ``cycles`` triangle cycles.
+    cycles : int
+        Cycles per speed.
+    fs : float
+        Sampling rate [Hz].
+    noise : float
+        Standard deviation of the load-cell noise as a fraction of the largest |force| [-]
+        (0.01 = 1 %).
+    displacement_noise : float
+        Standard deviation of the displacement transducer noise [m].
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        Columns ``time_s``, ``displacement_mm``, ``velocity_mps`` (the commanded speed),
+        ``force_N`` (load-cell force, = −F_p) and ``branch`` (``loading`` while |z| grows,
+        ``unloading`` while it shrinks).
+    truth : dict
+        Ground truth (SI, :class:`PassiveParams` fields) and the protocol.
+    """
+    import pandas as pd
+
+    params = PassiveParams() if params is None else params
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if not (np.all(speeds > 0) and np.all(np.isfinite(speeds)) and speeds.size):
+        raise UsageError("speeds must be positive numbers [m/s]")
+    if not (amplitude > 0 and fs > 0 and noise >= 0 and displacement_noise >= 0):
+        raise UsageError("amplitude and fs must be > 0, noise levels ≥ 0")
+    if int(cycles) < 1:
+        raise UsageError("cycles must be ≥ 1")
+    # Breakpoints of the triangle path: per cycle 0 → +A → −A → 0 at the segment's speed.
+    knots_t, knots_z, seg_v = [0.0], [0.0], []
+    for v in speeds:
+        for _ in range(int(cycles)):
+            for target in (amplitude, -amplitude, 0.0):
+                dz = target - knots_z[-1]
+                knots_t.append(knots_t[-1] + abs(dz) / v)
+                knots_z.append(target)
+                seg_v.append(math.copysign(v, dz))
+    knots_t = np.asarray(knots_t)
+    t = np.arange(0.0, knots_t[-1], 1.0 / fs)
+    z = np.interp(t, knots_t, knots_z)
+    seg = np.clip(np.searchsorted(knots_t, t, side="right") - 1, 0, len(seg_v) - 1)
+    v = np.asarray(seg_v)[seg]
+    force = load_cell_force(z, v, params)
+    rng = np.random.default_rng(seed)
+    sigma_f = noise * float(np.max(np.abs(force)))
+    force_meas = force + rng.normal(0.0, sigma_f, t.size) if sigma_f > 0 else force
+    z_meas = z + rng.normal(0.0, displacement_noise, t.size) if displacement_noise > 0 else z
+    branch = np.where(z * v >= 0, "loading", "unloading")
+    frame = pd.DataFrame({
+        "time_s": t,
+        "displacement_mm": z_meas * 1e3,
+        "velocity_mps": v,
+        "force_N": force_meas,
+        "branch": branch,
+    })
+    truth = {
+        "params": params.as_dict(),
+        "units": dict(UNITS),
+        "protocol": {
+            "kind": "triangle displacement cycles at constant speed, slowest first",
+            "amplitude_m": float(amplitude),
+            "speeds_mps": speeds.tolist(),
+            "cycles_per_speed": int(cycles),
+            "fs_Hz": float(fs),
+            "duration_s": float(knots_t[-1]),
+        },
+        "noise": {
+            "force_fraction_of_peak": float(noise),
+            "force_std_N": sigma_f,
+            "displacement_std_m": float(displacement_noise),
+        },
+        "seed": int(seed),
+    }
+    return frame, truth
+
+
+def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *,
+                          seed: int = 1, params: PassiveParams | None = None):
+    """Write the shipped synthetic passive test and its ground truth.
+
+    Parameters
+    ----------
+    path : path-like
+        Destination CSV; the truth goes to ``<stem>.truth.json`` beside it.
+    seed : int
+        Noise seed.
+    params : PassiveParams, optional
+        Ground truth (DESIGN §3.1 defaults when omitted).
+
+    Returns
+    -------
+    (csv_path, truth_path) : tuple of Path
+    """
+    frame, truth = synthesize_passive_loop(params, seed=seed)
+    meta = {
+        "source": "synthetic (pamident.passive_fit.synthesize_passive_loop); not a measurement",
+        "generator": f"pamident.passive_fit.write_passive_dataset(seed={seed})",
+        "test": truth["protocol"]["kind"],
+        "force_N": "load-cell force holding the body at z (= -F_p of DESIGN 3.1)",
+        "truth": "passive_forces.truth.json",
+    }
+    try:
+        from .synth import write_with_truth
+    except ImportError:  # the shared writer may not be built yet; same files either way
+        from . import csvio, fileio
+
+        path = Path(path)
+        truth_path = path.with_name(path.name.removesuffix(".csv") + ".truth.json")
+        csvio.write_commented_csv(path, frame, meta)
+        fileio.write_json(truth_path, truth)
+        return path, truth_path
+    return write_with_truth(path, frame, truth, meta)
+
+
+# --------------------------------------------------------------------------------------
+# reading
+# --------------------------------------------------------------------------------------
+def _load_table(path: Path):
+    try:
+        from .recordings import load_table
+    except ImportError:
+        from .csvio import read_commented_csv
+
+        return read_commented_csv(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"])
+    return load_table(path)
+
+
+def derive_velocity(time_s, displacement_m, *, smooth_s: float = 0.1) -> np.ndarray:
+    """Velocity [m/s] from a displacement record, smoothed.
+
+    A uniformly sampled record is differentiated with a Savitzky–Golay filter (quadratic,
+    window ``smooth_s``, at least 5 samples): at the µm noise of a displacement transducer
+    that gives a velocity noise well below 0.1 mm/s while smearing a reversal over only
+    ``smooth_s``. A non-uniform time axis falls back to second-order finite differences
+    (:func:`numpy.gradient`), without smoothing.
+
+    Parameters
+    ----------
+    time_s : array_like
+        Increasing time axis [s].
+    displacement_m : array_like
+        Displacement [m].
+    smooth_s : float
+        Length of the smoothing window [s].
+
+    Returns
+    -------
+    ndarray
+        Velocity [m/s].
+    """
+    from scipy.signal import savgol_filter
+
+    t = np.asarray(time_s, dtype=float)
+    z = np.asarray(displacement_m, dtype=float)
+    dt = np.diff(t)
+    if t.size < 3 or not np.all(dt > 0):
+        raise DataError("time_s must increase strictly (≥ 3 samples) to derive the velocity")
+    step = float(np.median(dt))
+    if np.max(np.abs(dt - step)) > 1e-3 * step:
+        return np.gradient(z, t)
+    window = max(5, int(round(smooth_s / step)) | 1)
+    if window > t.size:
+        window = t.size if t.size % 2 else t.size - 1
+    if window < 3:
+        return np.gradient(z, t)
+    return savgol_filter(z, window, min(2, window - 1), deriv=1, delta=step, mode="interp")
+
+
+def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float = 0.1):
+    """Check a passive-test table and complete its velocity column.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Columns ``displacement_mm``, ``force_N`` and ``velocity_mps`` or ``time_s``
+        (or both), optional ``branch``.
+    source : str
+        Name used in error messages (the file name).
+    smooth_s : float
+        Smoothing window [s] when the velocity has to be derived (:func:`derive_velocity`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with float columns and ``velocity_mps`` present;
+        ``attrs['velocity_source']`` says whether it was measured or derived.
+
+    Raises
+    ------
+    DataError
+        Missing columns, non-finite values, too few rows, or a unit slip (metres under
+        ``displacement_mm``, mm/s under ``velocity_mps``, kN under ``force_N``).
+    """
+    import pandas as pd
+
+    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+    if missing or not ({"velocity_mps", "time_s"} & set(frame.columns)):
+        need = list(missing) + ([] if {"velocity_mps", "time_s"} & set(frame.columns)
+                                else ["velocity_mps or time_s"])
+        have = ", ".join(map(str, list(frame.columns)[:8])) or "none"
+        raise DataError(f"{source}: missing column(s) {', '.join(need)} (has: {have})")
+    out = frame.copy()
+    for col in (*REQUIRED_COLUMNS, "time_s", "velocity_mps"):
+        if col not in out.columns:
+            continue
+        values = pd.to_numeric(out[col], errors="coerce").to_numpy(dtype=float)
+        bad = ~np.isfinite(values)
+        if bad.any():
+            raise DataError(f"{source}: column {col} has {int(bad.sum())} missing/non-finite "
+                            f"value(s), first at data row {int(np.argmax(bad)) + 1}; "
+                            "fill or drop them first")
+        out[col] = values
+    if len(out) < 20:
+        raise DataError(f"{source}: only {len(out)} rows; a passive loop needs at least 20")
+    z_mm = out["displacement_mm"].to_numpy()
+    span = float(np.ptp(z_mm))
+    if span < 0.5:
+        raise DataError(f"{source}: displacement_mm spans only {span:.3g}; the values look like "
+                        "metres — convert them to mm")
+    f_span = float(np.ptp(out["force_N"].to_numpy()))
+    if f_span < 0.5:
+        raise DataError(f"{source}: force_N spans only {f_span:.3g}; the values look like kN — "
+                        "convert them to N")
+    derived = None
+    if "time_s" in out.columns:
+        derived = derive_velocity(out["time_s"].to_numpy(), z_mm * 1e-3, smooth_s=smooth_s)
+    if "velocity_mps" in out.columns:
+        v = out["velocity_mps"].to_numpy()
+        if derived is not None:
+            scale = np.dot(v, derived) / max(np.dot(derived, derived), 1e-300)
+            if 300 < scale < 3000:
+                raise DataError(f"{source}: velocity_mps is ~1000× the derivative of "
+                                "displacement_mm; the values look like mm/s — convert to m/s")
+        elif np.max(np.abs(v)) > 5.0:
+            raise DataError(f"{source}: velocity_mps reaches {np.max(np.abs(v)):.3g} m/s, "
+                            "implausible for a slow test; are the values in mm/s?")
+        out.attrs["velocity_source"] = "measured (velocity_mps column)"
+    else:
+        out["velocity_mps"] = derived
+        out.attrs["velocity_source"] = (f"derived from time_s and displacement_mm "
+                                        f"(Savitzky-Golay, {smooth_s:g} s window)")
+    return out
+
+
+def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
+    """Read a passive force–displacement test (``passive_forces.csv`` layout).
+
+    Parameters
+    ----------
+    path : path-like
+        CSV with a ``# key: value`` header (or any format :mod:`pamident.recordings`
+        reads) holding ``displacement_mm``, ``force_N`` and ``velocity_mps`` and/or
+        ``time_s``; optional ``branch``.
+    smooth_s : float
+        Smoothing window [s] used when the velocity is derived from the displacement.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The checked table (see :func:`check_passive_frame`); ``attrs['meta']`` holds the
+        header, ``attrs['source']`` the path.
+    """
+    path = Path(path)
+    meta, frame = _load_table(path)
+    out = check_passive_frame(frame, str(path), smooth_s=smooth_s)
+    out.attrs["meta"] = dict(meta)
+    out.attrs["source"] = str(path)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# fitting
+# --------------------------------------------------------------------------------------
+def design_matrix(z_mm, v_mmps, zb_mm: float, v0_mmps: float) -> np.ndarray:
+    """Columns of the load-cell force that multiply (kc, kb, kb3, cb, fd0, c).
+
+    In fitting units (force in N, z in mm, ż in mm/s; parameters in N/mm, N/mm³,
+    N·s/mm, N). ``design_matrix(...) @ theta`` equals
+    :func:`pamident.passive.load_cell_force` for the same parameters.
+
+    Parameters
+    ----------
+    z_mm : array_like
+        Displacement [mm].
+    v_mmps : array_like
+        Velocity [mm/s].
+    zb_mm : float
+        Free stroke [mm].
+    v0_mmps : float
+        Friction velocity scale [mm/s].
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+    """
+    z = np.asarray(z_mm, dtype=float)
+    v = np.asarray(v_mmps, dtype=float)
+    pen = np.maximum(np.abs(z) - zb_mm, 0.0)
+    contact = pen > 0
+    s = np.sign(z)
+    return np.column_stack([z, s * pen, s * pen**3, np.where(contact, v, 0.0),
+                            np.tanh(v / v0_mmps), v])
+
+
+def _si(eng: Mapping[str, float]) -> dict[str, float]:
+    return {k: float(v) * _TO_SI[k] for k, v in eng.items()}
+
+
+def _eng(si: Mapping[str, float]) -> dict[str, float]:
+    return {k: float(v) / _TO_SI[k] for k, v in si.items() if k in _TO_SI}
+
+
+def _model_eng(values: Mapping[str, float], z_mm, v_mmps) -> np.ndarray:
+    """Load-cell force [N] through the library law (one definition of the physics)."""
+    p = PassiveParams(**_si(values))
+    return load_cell_force(np.asarray(z_mm) * 1e-3, np.asarray(v_mmps) * 1e-3, p)
+
+
+def _linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bumpers: bool,
+                  keep: int = 3):
+    """Scan (zb, v0); solve the non-negative linear problem at each node; best ``keep``."""
+    from scipy.optimize import nnls
+
+    free = [k for k in LINEAR if k not in fixed and (use_bumpers or k not in BUMPER)]
+    results = []
+    for zb in zb_grid:
+        for v0 in v0_grid:
+            A = design_matrix(z, v, zb, v0)
+            rhs = y.copy()
+            for i, k in enumerate(LINEAR):
+                if k in fixed:
+                    rhs -= A[:, i] * fixed[k]
+            cols = [LINEAR.index(k) for k in free]
+            M = A[:, cols]
+            scale = np.linalg.norm(M, axis=0)
+            scale[scale == 0] = 1.0
+            coef, rnorm = nnls(M / scale, rhs, maxiter=50 * len(cols))
+            theta = {k: c / s for k, c, s in zip(free, coef, scale)}
+            results.append((rnorm, zb, v0, theta))
+    results.sort(key=lambda r: r[0])
+    return results[:keep]
+
+
+@dataclass
+class _Candidate:
+    values: dict
+    stderr: dict
+    correl: dict
+    residual: np.ndarray
+    nvary: int
+    success: bool
+    message: str
+
+    @property
+    def chisqr(self) -> float:
+        return float(np.sum(self.residual**2))
+
+    def aic(self, n: int) -> float:
+        return n * math.log(max(self.chisqr / n, 1e-300)) + 2 * self.nvary
+
+    def bic(self, n: int) -> float:
+        return n * math.log(max(self.chisqr / n, 1e-300)) + math.log(n) * self.nvary
+
+
+def _refine(z, v, y, start: Mapping[str, float], vary: Mapping[str, bool],
+            bounds: Mapping[str, tuple[float, float]]) -> _Candidate:
+    import lmfit
+
+    pars = lmfit.Parameters()
+    for k in PARAMS:
+        lo, hi = bounds[k]
+        val = float(np.clip(start[k], lo, hi))
+        pars.add(k, value=val, vary=bool(vary[k]), min=lo, max=hi)
+
+    def residual(p):
+        return _model_eng(p.valuesdict(), z, v) - y
+
+    mini = lmfit.Minimizer(residual, pars)
+    res = mini.minimize(method="least_squares")
+    values = {k: float(res.params[k].value) for k in PARAMS}
+    stderr = {k: (float(res.params[k].stderr) if res.params[k].stderr is not None
+                  and np.isfinite(res.params[k].stderr) else None) for k in PARAMS}
+    correl = {}
+    for k in PARAMS:
+        for other, r in (res.params[k].correl or {}).items():
+            key = tuple(sorted((k, other)))
+            correl[key] = float(r)
+    return _Candidate(values, stderr, correl, residual(res.params), int(res.nvarys),
+                      bool(res.success), str(res.message))
+
+
+def _fit_model(z, v, y, fixed: Mapping[str, float], use_bumpers: bool,
+               prior_eng: Mapping[str, float]) -> _Candidate:
+    zmax = float(np.max(np.abs(z)))
+    vabs = np.abs(v[v != 0])
+    vmax = float(np.max(np.abs(v)))
+    if use_bumpers:
+        if "zb" in fixed:
+            zb_grid = [fixed["zb"]]
+        else:
+            zb_hi = float(np.sort(np.abs(z))[-_MIN_CONTACT])
+            zb_grid = np.linspace(0.2 * zmax, zb_hi, 36)
+    else:
+        zb_grid = [fixed.get("zb", max(prior_eng["zb"], 1.001 * zmax))]
+    if "v0" in fixed:
+        v0_grid = [fixed["v0"]]
+    else:
+        v_lo = max(float(np.min(vabs)) if vabs.size else vmax, 1e-4 * vmax) * 0.1
+        v0_grid = np.geomspace(v_lo, vmax, 24)
+    starts = _linear_stage(z, v, y, zb_grid, v0_grid, fixed, use_bumpers)
+    bounds = {
+        "kc": (0.0, np.inf), "kb": (0.0, np.inf), "kb3": (0.0, np.inf), "cb": (0.0, np.inf),
+        "fd0": (0.0, np.inf), "c": (0.0, np.inf),
+        "zb": (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf),
+        "v0": (1e-6 * vmax, 10.0 * vmax),
+    }
+    vary = {k: k not in fixed for k in PARAMS}
+    if not use_bumpers:
+        for k in BUMPER:
+            vary[k] = False
+    best = None
+    for _, zb, v0, theta in starts:
+        start = {**prior_eng, **{k: 0.0 for k in BUMPER if not use_bumpers},
+                 **fixed, **theta, "zb": zb, "v0": v0}
+        if not use_bumpers:
+            start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
+        for k in BUMPER + ("v0",):
+            lo, hi = bounds[k]
+            if not (lo <= start[k] <= hi):
+                bounds[k] = (min(lo, start[k]), max(hi, start[k]))
+        cand = _refine(z, v, y, start, vary, bounds)
+        if best is None or cand.chisqr < best.chisqr:
+            best = cand
+    return best
+
+
+def _parse_fix(fix: Mapping[str, float] | None, prior: PassiveParams):
+    fix = dict(fix or {})
+    mass = None
+    out = {}
+    for k, val in fix.items():
+        if k == "m1":
+            mass = float(val)
+            continue
+        if k not in PARAMS:
+            raise UsageError(f"cannot fix {k!r}; passive parameters are m1, {', '.join(PARAMS)}")
+        val = float(val)
+        if not (math.isfinite(val) and val >= 0):
+            raise UsageError(f"fixed value of {k} must be a finite number ≥ 0, got {val!r}")
+        if k in ("zb", "v0") and val <= 0:
+            raise UsageError(f"fixed value of {k} must be > 0")
+        out[k] = val / _TO_SI[k]
+    return out, mass
+
+
+@dataclass
+class PassiveFit:
+    """Result of :func:`fit_passive`: the identified passive sub-system.
+
+    Parameters
+    ----------
+    values : dict
+        Parameter values [SI] (the prior for parameters the data do not determine).
+    stderr : dict
+        Standard errors [SI] (None where not defined: fixed or not determined).
+    vary : dict
+        Whether each parameter was fitted.
+    status : dict
+        Identifiability verdict per parameter (``determined``, ``consistent with zero``,
+        ``poorly determined``, ``not determined``, ``fixed``, ``prior``).
+    notes : list of str
+        Identifiability and protocol statements in words.
+    correlations : dict
+        Correlation coefficients of fitted parameter pairs (``"a,b" → r``).
+    rms_error : float
+        Root-mean-square residual [N].
+    max_error : float
+        Largest absolute residual [N].
+    aic : float
+        Akaike information criterion of the chosen model.
+    bic : float
+        Bayesian information criterion of the chosen model.
+    bumpers_reached : bool
+        Whether the data show bumper contact (decided from the data, see :func:`fit_passive`).
+    delta_aic_bumpers : float or None
+        AIC of the no-bumper model minus that of the bumper model.
+    data : pandas.DataFrame
+        The data fitted (checked, with velocity).
+    fitted : ndarray
+        Model load-cell force at the data points [N].
+    prior : PassiveParams
+        Prior (values used for what the data do not determine).
+    fixed : dict
+        Parameters fixed by the user [SI].
+    source : str
+        Where the data came from.
+    success : bool
+        Whether the optimiser reported convergence.
+    message : str
+        Optimiser message.
+    """
+
+    values: dict
+    stderr: dict
+    vary: dict
+    status: dict
+    notes: list
+    correlations: dict
+    rms_error: float
+    max_error: float
+    aic: float
+    bic: float
+    bumpers_reached: bool
+    delta_aic_bumpers: float | None
+    data: object = field(repr=False)
+    fitted: np.ndarray = field(repr=False)
+    prior: PassiveParams = field(default_factory=PassiveParams)
+    fixed: dict = field(default_factory=dict)
+    source: str = ""
+    success: bool = True
+    message: str = ""
+
+    @property
+    def passive(self) -> PassiveParams:
+        """The identified sub-system as :class:`PassiveParams`, ready for the simulator."""
+        return PassiveParams(**{k: self.values[k] for k in ("m1", *PARAMS)})
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """Model minus measurement at the data points [N]."""
+        return self.fitted - self.data["force_N"].to_numpy()
+
+    def report(self) -> str:
+        """A human summary: values ± standard errors, verdicts, fit quality, notes."""
+        lines = [f"Passive sub-system fit ({self.source or 'data'}, {len(self.data)} points)"]
+        lines.append(f"  {'param':<5} {'value':>11} {'± stderr':>10}  {'unit':<7} status")
+        for k in ("m1", *PARAMS):
+            unit, scale = _REPORT_UNITS.get(k, ("kg", 1.0))
+            val = self.values[k] * scale
+            se = self.stderr.get(k)
+            se_txt = f"{se * scale:.3g}" if se is not None else "-"
+            lines.append(f"  {k:<5} {val:>11.4g} {se_txt:>10}  {unit:<7} {self.status[k]}")
+        lines.append(f"  rms error {self.rms_error:.3g} N, max error {self.max_error:.3g} N, "
+                     f"AIC {self.aic:.1f}")
+        strong = {k: r for k, r in self.correlations.items() if abs(r) > 0.9}
+        if strong:
+            lines.append("  strong correlations: " + ", ".join(
+                f"{k} {r:+.2f}" for k, r in sorted(strong.items())))
+        lines += [f"  - {n}" for n in self.notes]
+        return "\n".join(lines)
+
+    __str__ = report
+
+    def to_dict(self) -> dict:
+        """JSON-ready result (SI values; see :data:`UNITS`)."""
+        return {
+            "kind": "passive",
+            "source": self.source,
+            "n_points": int(len(self.data)),
+            "params": {k: {"value": self.values[k], "stderr": self.stderr.get(k),
+                           "vary": bool(self.vary.get(k, False)), "unit": UNITS[k],
+                           "status": self.status[k], "description": DESCRIPTIONS[k]}
+                       for k in ("m1", *PARAMS)},
+            "passive": self.passive.as_dict(),
+            "rms_error_N": self.rms_error,
+            "max_error_N": self.max_error,
+            "aic": self.aic,
+            "bic": self.bic,
+            "correlations": dict(self.correlations),
+            "identifiability": {
+                "bumpers_reached": self.bumpers_reached,
+                "delta_aic_bumpers": self.delta_aic_bumpers,
+                "not_determined": [k for k, s in self.status.items()
+                                   if s in ("not determined", "prior")],
+                "notes": list(self.notes),
+            },
+            "fixed": dict(self.fixed),
+            "prior": self.prior.as_dict(),
+            "velocity_source": self.data.attrs.get("velocity_source", ""),
+            "success": self.success,
+            "message": self.message,
+        }
+
+    def plot(self):
+        """Measured loop and fitted model, residuals and the friction curve (paper Fig. 2).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Top: load-cell force against displacement, measured (coloured by speed) and
+            fitted; bottom left: residuals; bottom right: the friction part of the
+            measurement (force minus the fitted spring and bumper stiffness) against
+            velocity, with the fitted friction law.
+        """
+        import matplotlib.pyplot as plt
+
+        fig = plt.figure(figsize=(8.0, 6.5), layout="constrained")
+        grid = fig.add_gridspec(2, 2, height_ratios=[3, 2])
+        ax0 = fig.add_subplot(grid[0, :])
+        ax1 = fig.add_subplot(grid[1, 0], sharex=ax0)
+        ax2 = fig.add_subplot(grid[1, 1])
+        z = self.data["displacement_mm"].to_numpy()
+        y = self.data["force_N"].to_numpy()
+        vel = self.data["velocity_mps"].to_numpy()
+        speed = np.abs(vel) * 1e3
+        sc = ax0.scatter(z, y, c=speed, s=4, cmap="viridis", alpha=0.5, label="measured")
+        # The model in time order traces the loops themselves.
+        ax0.plot(z, self.fitted, color="C3", lw=0.8, label="fitted model")
+        if self.bumpers_reached:
+            zb = self.values["zb"] * 1e3
+            for s in (-zb, zb):
+                ax0.axvline(s, color="0.5", ls=":", lw=0.8)
+        ax0.set_ylabel("load-cell force [N]")
+        ax0.set_title("Passive sub-system: force–displacement loop")
+        ax0.legend(loc="upper left")
+        fig.colorbar(sc, ax=ax0, label="|speed| [mm/s]")
+        ax1.scatter(z, self.residuals, c=speed, s=3, cmap="viridis", alpha=0.5)
+        ax1.axhline(0.0, color="k", lw=0.6)
+        ax1.set_xlabel("displacement z [mm]")
+        ax1.set_ylabel("model − measured [N]")
+        p = self.passive
+        stiff_only = replace(p, fd0=0.0, c=0.0, cb=0.0)
+        elastic = load_cell_force(z * 1e-3, np.zeros_like(z), stiff_only)
+        ax2.scatter(vel * 1e3, y - elastic, c=speed, s=3, cmap="viridis", alpha=0.5)
+        v_grid = np.linspace(-1.05, 1.05, 401) * float(np.max(np.abs(vel)))
+        ax2.plot(v_grid * 1e3, friction_force(v_grid, p), color="C3", lw=1.0,
+                 label="fitted friction (free stroke)")
+        ax2.legend(loc="upper left", fontsize="small")
+        ax2.set_xlabel("velocity ż [mm/s]")
+        ax2.set_ylabel("friction + damping [N]")
+        return fig
+
+
+def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | None = None,
+                prior: PassiveParams | None = None, smooth_s: float = 0.1) -> PassiveFit:
+    """Identify springs, bumpers and friction from a slow force–displacement loop.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame or path-like
+        A passive test (see :func:`read_passive_forces`); a path is read first.
+    fix : mapping of str to float, optional
+        Parameters held at given values [SI, :data:`UNITS`], e.g. ``{"zb": 0.018}``;
+        ``m1`` here sets the mass like ``mass``.
+    mass : float, optional
+        Body mass m1 [kg] for the returned :class:`PassiveParams` (not identifiable from a
+        quasi-static test); the prior's when omitted.
+    prior : PassiveParams, optional
+        Values for what the data do not determine (DESIGN §3.1 defaults when omitted).
+    smooth_s : float
+        Smoothing window [s] if the velocity has to be derived.
+
+    Returns
+    -------
+    PassiveFit
+
+    Notes
+    -----
+    Stage 1 scans 36 × 24 nodes of (zb, v0) with a non-negative least-squares solve of the
+    six linear parameters at each; stage 2 refines the three best nodes with lmfit
+    (``least_squares``, bounds ≥ 0) and keeps the best. The same is done for a model
+    without bumpers; the bumpers count as reached only if at least 10 samples lie beyond
+    the fitted zb and the bumper model lowers the AIC by more than 10. Verdicts per
+    parameter: *determined* when 2·stderr < half the parameter's scale (its value; for kb3
+    the value that would double the bumper force at the deepest penetration, for c the
+    value that would double the friction at the highest speed), *consistent with zero*
+    when the value is within 2·stderr of its bound 0, else *poorly determined*.
+    """
+    prior = PassiveParams() if prior is None else prior
+    if isinstance(data, (str, os.PathLike)):
+        data = read_passive_forces(data, smooth_s=smooth_s)
+        source = data.attrs.get("source", "")
+    else:
+        attrs = dict(getattr(data, "attrs", {}))
+        source = attrs.get("source", "")
+        if "velocity_source" not in attrs:
+            data = check_passive_frame(data, source or "passive data", smooth_s=smooth_s)
+            data.attrs.update({k: v for k, v in attrs.items() if k not in data.attrs})
+    fixed_eng, fix_mass = _parse_fix(fix, prior)
+    m1 = float(mass if mass is not None else fix_mass if fix_mass is not None else prior.m1)
+    if not (math.isfinite(m1) and m1 > 0):
+        raise UsageError(f"mass must be a positive number [kg], got {m1!r}")
+    z = data["displacement_mm"].to_numpy(dtype=float)
+    v = data["velocity_mps"].to_numpy(dtype=float) * 1e3
+    y = data["force_N"].to_numpy(dtype=float)
+    n = y.size
+    if not np.any(v != 0):
+        raise DataError(f"{source or 'passive data'}: the body never moves (velocity is zero "
+                        "everywhere); friction cannot be identified")
+    prior_eng = _eng(prior.as_dict())
+    zmax = float(np.max(np.abs(z)))
+
+    with warnings.catch_warnings():
+        # lmfit warns about uncertainties at bounds; the verdicts below handle that case.
+        warnings.simplefilter("ignore", category=RuntimeWarning)
+        warnings.simplefilter("ignore", category=UserWarning)
+        bumper_fixed = all(k in fixed_eng for k in BUMPER)
+        enough_stroke = np.sum(np.abs(z) > 0.2 * zmax) > 2 * _MIN_CONTACT
+        free_fit = _fit_model(z, v, y, fixed_eng, False, prior_eng)
+        bump_fit = (_fit_model(z, v, y, fixed_eng, True, prior_eng)
+                    if (enough_stroke or bumper_fixed) else None)
+    delta = None
+    reached = False
+    if bump_fit is not None:
+        delta = free_fit.aic(n) - bump_fit.aic(n)
+        n_contact = int(np.sum(np.abs(z) > bump_fit.values["zb"]))
+        stiff = bump_fit.values["kb"] + bump_fit.values["kb3"] + bump_fit.values["cb"] > 0
+        reached = bumper_fixed or (delta > _AIC_BUMPER and n_contact >= _MIN_CONTACT and stiff)
+    best = bump_fit if reached else free_fit
+    if not (best.success and np.all(np.isfinite(best.residual))):
+        raise RunError(f"passive fit did not converge: {best.message}")
+
+    values_eng = dict(best.values)
+    notes: list[str] = []
+    status: dict[str, str] = {}
+    stderr_eng = dict(best.stderr)
+    vary = {k: k not in fixed_eng for k in PARAMS}
+    vmax = float(np.max(np.abs(v)))
+    if not reached:
+        for k in BUMPER:
+            vary[k] = False
+            if k not in fixed_eng:
+                status[k] = "not determined"
+                stderr_eng[k] = None
+                values_eng[k] = prior_eng[k]
+        zb_lower = zmax
+        if "zb" not in fixed_eng and values_eng["zb"] <= zb_lower:
+            values_eng["zb"] = zb_lower
+            zb_text = f"set to the largest |z| reached, {zb_lower:.3g} mm"
+        else:
+            zb_text = f"kept at {values_eng['zb']:.3g} mm"
+        why = (f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}" if delta is not None
+               else "too few samples at large |z|")
+        notes.append(
+            f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
+            f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
+            f"these data and are taken from the prior (zb {zb_text}; the data only say "
+            f"zb ≥ {zmax:.3g} mm). Run the test beyond the free stroke to identify them.")
+    else:
+        pen_max = zmax - values_eng["zb"]
+        n_contact = int(np.sum(np.abs(z) > values_eng["zb"]))
+        notes.append(f"Bumper contact detected: {n_contact} samples beyond zb, up to "
+                     f"{pen_max:.3g} mm penetration (ΔAIC {delta:.1f} against a model "
+                     "without bumpers)." if delta is not None else
+                     "Bumper parameters fixed by the user.")
+    for k in PARAMS:
+        if k in status:
+            continue
+        if k in fixed_eng:
+            status[k] = "fixed"
+            stderr_eng[k] = None
+            continue
+        val, se = values_eng[k], stderr_eng[k]
+        if k == "kb3":
+            pen = max(zmax - values_eng["zb"], 1e-9)
+            ref = values_eng["kb"] / pen**2 if values_eng["kb"] > 0 else abs(val)
+        elif k == "c":
+            ref = values_eng["fd0"] / vmax if values_eng["fd0"] > 0 else abs(val)
+        else:
+            ref = abs(val)
+        if se is None:
+            status[k] = "poorly determined"
+        elif val - 2 * se <= 0 and k in LINEAR:
+            status[k] = "consistent with zero"
+        elif 2 * se < 0.5 * ref:
+            status[k] = "determined"
+        else:
+            status[k] = "poorly determined"
+    # Data-design statements about the friction curve.
+    speeds = np.abs(v[v != 0])
+    v0 = values_eng["v0"]
+    if "v0" not in fixed_eng and np.quantile(speeds, 0.05) > 3 * v0:
+        status["v0"] = "poorly determined"
+        notes.append(f"Friction is saturated at every speed tested (slowest ≈ "
+                     f"{np.quantile(speeds, 0.05):.3g} mm/s ≫ v0): v0 has only an upper bound; "
+                     "add a slower run to resolve it.")
+    if "c" not in fixed_eng and vmax < 3 * v0:
+        notes.append("No speed well above v0 was tested, so viscous friction c cannot be "
+                     "told apart from the dry level Fd0.")
+    values_si = _si(values_eng)
+    # Fixed values exactly as given (not through the mm/N fitting units and back).
+    values_si.update({k: float(v) for k, v in (fix or {}).items() if k in PARAMS})
+    values_si["m1"] = m1
+    stderr_si = {k: (None if stderr_eng.get(k) is None else stderr_eng[k] * _TO_SI[k])
+                 for k in PARAMS}
+    stderr_si["m1"] = None
+    status["m1"] = "prior"
+    vary["m1"] = False
+    src_m = "given by the user" if (mass is not None or fix_mass is not None) else "the prior"
+    notes.append(f"m1 = {m1:g} kg is {src_m}: a quasi-static test does not excite inertia, so "
+                 "the body mass cannot be identified from it.")
+    if "time_s" in data.columns:
+        # For information only: an ideal test machine leaves inertia out of the load-cell
+        # force, a real one does not, and the reversals are where it would show.
+        acc = derive_velocity(data["time_s"].to_numpy(), data["velocity_mps"].to_numpy(),
+                              smooth_s=smooth_s)
+        f_inertia = m1 * float(np.sqrt(np.mean(acc**2)))
+        notes.append(f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms (mostly at "
+                     "the reversals); the quasi-static model leaves it out.")
+    fitted = _model_eng(best.values, z, v)
+    corr = {f"{a},{b}": r for (a, b), r in best.correl.items()}
+    return PassiveFit(
+        values=values_si, stderr=stderr_si, vary=vary, status=status, notes=notes,
+        correlations=corr, rms_error=float(np.sqrt(np.mean((fitted - y) ** 2))),
+        max_error=float(np.max(np.abs(fitted - y))), aic=float(best.aic(n)),
+        bic=float(best.bic(n)), bumpers_reached=bool(reached),
+        delta_aic_bumpers=None if delta is None else float(delta), data=data, fitted=fitted,
+        prior=prior, fixed={k: values_si[k] for k in fixed_eng},
+        source=str(source), success=best.success, message=best.message)
