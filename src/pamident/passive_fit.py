@@ -242,13 +242,9 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
 # reading
 # --------------------------------------------------------------------------------------
 def _load_table(path: Path):
-    try:
-        from .recordings import load_table
-    except ImportError:
-        from .csvio import read_commented_csv
+    from .recordings import load_table
 
-        return read_commented_csv(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"])
-    return load_table(path)
+    return load_table(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"])
 
 
 def derive_velocity(time_s, displacement_m, *, smooth_s: float = 0.1) -> np.ndarray:
@@ -319,6 +315,8 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
     """
     import pandas as pd
 
+    from .recordings import row_location
+
     missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
     if missing or not ({"velocity_mps", "time_s"} & set(frame.columns)):
         need = list(missing) + ([] if {"velocity_mps", "time_s"} & set(frame.columns)
@@ -332,9 +330,9 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
         values = pd.to_numeric(out[col], errors="coerce").to_numpy(dtype=float)
         bad = ~np.isfinite(values)
         if bad.any():
+            where = row_location(frame, int(np.argmax(bad)))
             raise DataError(f"{source}: column {col} has {int(bad.sum())} missing/non-finite "
-                            f"value(s), first at data row {int(np.argmax(bad)) + 1}; "
-                            "fill or drop them first")
+                            f"value(s), first at {where}; fill or drop them first")
         out[col] = values
     if len(out) < 20:
         raise DataError(f"{source}: only {len(out)} rows; a passive loop needs at least 20")
