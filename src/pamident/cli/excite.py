@@ -1,0 +1,112 @@
+"""``pamident excite CLASS``: synthesise an ISO 7096 platform excitation (DESIGN §3.5, §5.2).
+
+Writes the §5.1 time-series CSV (``time_s``, ``platform_acc_mps2``, ``platform_vel_mps``,
+``platform_disp_mm``) with the parameters in its header, prints a summary (rms against the
+target, peak platform displacement, band), and optionally the JSON result and a figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ._common import add_json_option, add_plot_option, check_outputs, positive_float
+from ..errors import UsageError
+
+
+def _seed(text: str) -> int:
+    """argparse type: an integer ≥ 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 0")
+    return value
+
+
+def register(subparsers) -> None:
+    """Add the ``excite`` sub-command."""
+    p = subparsers.add_parser(
+        "excite",
+        help="synthesise an ISO 7096 excitation (EM1–EM9) as a time-series CSV",
+        description="Synthesise a platform acceleration record of an ISO 7096 input "
+                    "spectral class whose PSD matches the target, with velocity and "
+                    "displacement integrated consistently (bounded stroke). EM3, EM5 and "
+                    "EM6 default to the paper's bands 0.5–5, 0.5–12.5 and 0.5–20 Hz.",
+    )
+    p.add_argument("cls", metavar="CLASS", help="input spectral class: EM1 … EM9")
+    p.add_argument("--duration", metavar="S", type=positive_float, default=180.0,
+                   help="record length in seconds (default 180)")
+    p.add_argument("--fs", metavar="HZ", type=positive_float, default=1000.0,
+                   help="sampling rate in Hz (default 1000)")
+    p.add_argument("--band", metavar=("LO", "HI"), nargs=2, type=float, default=None,
+                   help="frequency band in Hz outside which the signal has no content "
+                        "(default: the paper's band, or 0.5 Hz to where G < 1%% of its peak)")
+    p.add_argument("--scale", metavar="K", type=positive_float, default=1.0,
+                   help="amplitude factor on top of the rms target (default 1)")
+    p.add_argument("--seed", metavar="N", type=_seed, default=0,
+                   help="seed of the random generator (default 0)")
+    p.add_argument("--method", choices=("random_phase", "gaussian"), default="random_phase",
+                   help="random_phase: exact PSD per bin (default); gaussian: random "
+                        "amplitudes, matches the target on average")
+    p.add_argument("--level", choices=("rms", "psd"), default="rms",
+                   help="rms: scale to the class's rms target through its measuring band "
+                        "(default); psd: keep G0 as tabulated")
+    p.add_argument("-o", "--output", metavar="FILE", type=Path, required=True,
+                   help="time-series CSV to write")
+    add_json_option(p)
+    add_plot_option(p)
+    p.set_defaults(func=run)
+
+
+def _check_distinct(paths) -> None:
+    seen = {}
+    for what, path in paths:
+        if path is None:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise UsageError(f"{path}: given both as {seen[key]} and as {what}; "
+                             f"choose different paths")
+        seen[key] = what
+
+
+def _check_plot_suffix(path) -> None:
+    if path is None:
+        return
+    from matplotlib.figure import Figure
+
+    formats = Figure().canvas.get_supported_filetypes()
+    suffix = Path(path).suffix.lstrip(".").lower()
+    if suffix not in formats:
+        raise UsageError(f"{path}: unknown figure format {suffix!r}; use one of "
+                         f"{', '.join(sorted(formats))}")
+
+
+def run(args) -> int:
+    """Synthesise, then write the CSV (and JSON, figure); returns the exit code."""
+    from .. import excitation
+    from ..fileio import save_figure, write_json
+
+    cls = excitation.get_class(args.cls)
+    outputs = [("-o", args.output), ("--json", args.json), ("--plot", args.plot)]
+    _check_distinct(outputs)
+    check_outputs([], [p for _, p in outputs])
+    _check_plot_suffix(args.plot)
+
+    exc = excitation.synthesize(cls, args.duration, args.fs, band=args.band,
+                                scale=args.scale, seed=args.seed, method=args.method,
+                                level=args.level)
+    # everything that can fail is done before the first file is written
+    fig = exc.plot() if args.plot is not None else None
+    result = {**exc.to_dict(), "output": str(args.output)}
+
+    exc.to_csv(args.output)
+    if args.json is not None:
+        write_json(args.json, result)
+    if fig is not None:
+        save_figure(args.plot, fig)
+    print(exc)
+    print(f"  wrote {args.output}" + "".join(f", {p}" for _, p in outputs[1:] if p is not None))
+    return 0
