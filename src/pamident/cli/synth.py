@@ -1,0 +1,113 @@
+"""``pamident synth``: regenerate the shipped synthetic data sets with their ground truth.
+
+``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
+(:func:`pamident.synth.generate_pam_forces`); ``pamident synth passive`` writes
+``data/passive_forces.csv`` and its truth (:func:`pamident.passive_fit.write_passive_dataset`).
+With the default arguments the files are reproduced byte for byte.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import RunError
+from ._common import check_outputs
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (0 <= value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number ≥ 0")
+    return value
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "synth",
+        help="write a seeded synthetic data set and its ground truth",
+        description=("Write one of the shipped synthetic data sets and its <stem>.truth.json "
+                     "(all parameters, the seed and the command). The defaults reproduce the "
+                     "shipped files byte for byte."),
+    )
+    sub = p.add_subparsers(dest="dataset", metavar="DATASET", parser_class=type(p))
+    a = sub.add_parser(
+        "pam-forces",
+        help="muscle force tests: pair tests 1-8 bar over +-18 mm and single-muscle isobars",
+        description=("Equal-pressure pair tests at 1 to 8 bar over the +-18 mm free stroke "
+                     "and single-muscle isobars, loading and unloading, with friction-like "
+                     "hysteresis and load-cell noise (DESIGN 5.1)."),
+    )
+    a.add_argument("-o", "--output", type=Path, default=Path("data/pam_forces.csv"),
+                   metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")
+    a.add_argument("--seed", type=int, default=None,
+                   help="noise seed (default: that of the shipped file, 20240722)")
+    a.add_argument("--noise", type=_non_negative, default=None, metavar="REL",
+                   help="load-cell noise sigma as a fraction of each curve's peak |force| "
+                        "(default 0.01)")
+    a.set_defaults(func=run_pam_forces)
+    b = sub.add_parser(
+        "passive",
+        help="passive sub-system: constant-speed force-displacement loops (paper Fig. 2)",
+        description="Slow triangle-wave loops of the passive suspension (springs, bumpers, friction).",
+    )
+    b.add_argument("-o", "--output", type=Path, default=Path("data/passive_forces.csv"),
+                   metavar="FILE", help="CSV to write (default: data/passive_forces.csv)")
+    b.add_argument("--seed", type=int, default=None,
+                   help="noise seed (default: that of the shipped file)")
+    b.set_defaults(func=run_passive)
+    p.set_defaults(func=run, _parser=p)
+
+
+def run(args) -> int:
+    """``pamident synth`` without a data set: show what there is."""
+    args._parser.print_help()
+    return 2
+
+
+def _outputs(path: Path):
+    from ..synth import truth_path_for
+
+    out = [path, truth_path_for(path)]
+    check_outputs([], out)
+    return out
+
+
+def run_pam_forces(args) -> int:
+    from ..synth import DEFAULT_SEED, generate_pam_forces, pam_forces_meta, write_with_truth
+
+    csv_path, truth_path = _outputs(args.output)
+    kw = {}
+    if args.noise is not None:
+        kw["noise_rel"] = args.noise
+    seed = DEFAULT_SEED if args.seed is None else args.seed
+    frame, truth = generate_pam_forces(seed=seed, **kw)
+    # The command is recorded without -o: where the file goes does not change its content.
+    truth["command"] = f"pamident synth pam-forces --seed {seed} --noise {truth['noise']['noise_rel']:g}"
+    meta = pam_forces_meta(truth, truth_path.name)
+    write_with_truth(csv_path, frame, truth, meta)
+    n_pair = int((frame["muscle"] == "pair").sum())
+    print(f"wrote {csv_path}: {len(frame)} rows ({n_pair} pair-test rows at "
+          f"{len(truth['tests']['pair']['pressures_bar'])} pressures, "
+          f"{len(frame) - n_pair} single-muscle rows), seed {seed}")
+    print(f"wrote {truth_path}: ground truth (model {truth['model']}, "
+          + ", ".join(f"{k} = {v['value']:g}" + ("" if v["unit"] == "1" else f" {v['unit']}")
+                      for k, v in truth["params"].items())
+          + ")")
+    return 0
+
+
+def run_passive(args) -> int:
+    _outputs(args.output)
+    try:
+        from ..passive_fit import write_passive_dataset
+    except ImportError:
+        raise RunError("the passive data generator (pamident.passive_fit.write_passive_dataset) "
+                       "is not available in this version") from None
+    kw = {} if args.seed is None else {"seed": args.seed}
+    csv_path, truth_path = write_passive_dataset(args.output, **kw)
+    print(f"wrote {csv_path} and {truth_path}")
+    return 0
