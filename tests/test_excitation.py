@@ -459,7 +459,7 @@ def test_plot_returns_a_figure():
     rec = ex.synthesize("EM5", 30.0, 200.0, seed=1)
     fig = rec.plot(resolution=0.2)
     try:
-        assert len(fig.axes) == 3  # time history (+ displacement twin) and PSD
+        assert len(fig.axes) == 3  # acceleration, displacement, PSD
         legend = next(ax.get_legend() for ax in fig.axes if ax.get_legend() is not None)
         labels = [t.get_text() for t in legend.get_texts()]
         assert any("target" in t for t in labels) and any("Welch" in t for t in labels)

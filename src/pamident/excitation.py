@@ -10,7 +10,9 @@ with analog Butterworth high- and low-pass filters, and by an rms target measure
 a band-pass (the *measuring band*). The table :data:`CLASSES` keeps the values as the
 public HVLab toolbox implements them [2]_ (``hvtestspectrum.m`` for the PSDs,
 ``hvtestsignal.m`` for the rms targets and measuring bands); both files agree with the
-DESIGN table row by row. The standard's own table is not public and could not be checked
+DESIGN table row by row (HVLab's time-domain generator builds the order-1 low-pass of EM5
+as a second-order section with a zero at its pole and Q = 0.5, which reduces to the same
+first-order magnitude). The standard's own table is not public and could not be checked
 directly. The paper [3]_ uses EM3, EM5 and EM6 in the horizontal direction, band-limited
 to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`PAPER_BANDS`).
 
@@ -412,6 +414,16 @@ def _rfft_weights(n: int) -> np.ndarray:
     return w
 
 
+def _record(acc, fs):
+    """An acceleration record as a finite 1-D float array, and its checked sampling rate."""
+    acc = np.asarray(acc, dtype=float)
+    if acc.ndim != 1 or acc.size < 2:
+        raise DataError(f"acceleration must be a 1-D record of ≥ 2 samples, got shape {acc.shape}")
+    if not np.all(np.isfinite(acc)):
+        raise DataError("acceleration has non-finite values; fill or drop them first")
+    return acc, _finite_positive(fs, "sampling rate")
+
+
 def measuring_band_rms(acc, fs: float, band) -> float:
     """Rms [m/s²] of an acceleration record through an 8-pole Butterworth band-pass.
 
@@ -431,10 +443,7 @@ def measuring_band_rms(acc, fs: float, band) -> float:
     transient). That is exact for the periodic records :func:`synthesize` makes; a recorded
     signal is treated as one period, as any DFT-based estimate does.
     """
-    acc = np.asarray(acc, dtype=float)
-    if acc.ndim != 1 or acc.size < 2:
-        raise DataError(f"acceleration must be a 1-D record of ≥ 2 samples, got shape {acc.shape}")
-    fs = _finite_positive(fs, "sampling rate")
+    acc, fs = _record(acc, fs)
     lo, hi = band
     spec = np.fft.rfft(acc)
     f = np.fft.rfftfreq(acc.size, 1.0 / fs)
@@ -485,12 +494,7 @@ def integrate_acceleration(acc, fs: float, f_lo: float) -> tuple[np.ndarray, np.
     :func:`synthesize` are exactly; a recording whose ends do not match should be tapered or
     high-passed first.
     """
-    acc = np.asarray(acc, dtype=float)
-    if acc.ndim != 1 or acc.size < 2:
-        raise DataError(f"acceleration must be a 1-D record of ≥ 2 samples, got shape {acc.shape}")
-    if not np.all(np.isfinite(acc)):
-        raise DataError("acceleration has non-finite values; fill or drop them first")
-    fs = _finite_positive(fs, "sampling rate")
+    acc, fs = _record(acc, fs)
     f_lo = _finite_positive(f_lo, "integration lower limit f_lo")
     n = acc.size
     f = np.fft.rfftfreq(n, 1.0 / fs)
@@ -842,17 +846,19 @@ class Excitation:
         """
         import matplotlib.pyplot as plt
 
-        fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(8, 6.5), layout="constrained")
+        fig = plt.figure(figsize=(8, 8), layout="constrained")
+        ax_t, ax_d, ax_f = fig.subplots(3, 1, height_ratios=(1, 1, 1.6))
+        ax_d.sharex(ax_t)
         ax_t.plot(self.time, self.acceleration, lw=0.4, color="C0")
-        ax_t.set_xlabel("time [s]")
-        ax_t.set_ylabel("platform acceleration [m/s²]", color="C0")
-        ax_d = ax_t.twinx()
-        ax_d.plot(self.time, 1e3 * self.displacement, lw=0.8, color="C3")
-        ax_d.set_ylabel("platform displacement [mm]", color="C3")
+        ax_t.set_ylabel("acceleration [m/s²]")
         ax_t.set_xlim(self.time[0], self.time[-1])
+        ax_t.tick_params(labelbottom=False)
         ax_t.set_title(f"{self.name} ({self.method}, seed {self.seed}): rms {self.rms:.3f} "
                        f"m/s² (target {self.target_rms:.3f}), peak displacement "
                        f"{1e3 * self.peak_displacement:.1f} mm", fontsize=9)
+        ax_d.plot(self.time, 1e3 * self.displacement, lw=0.6, color="C3")
+        ax_d.set_ylabel("displacement [mm]")
+        ax_d.set_xlabel("time [s]")
 
         lo, hi = self.band
         f, p = _welch(self.acceleration, self.fs, resolution, CHECK_OVERLAP)
