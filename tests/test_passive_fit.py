@@ -215,3 +215,13 @@ def test_cli_bad_data_and_output_onto_input(tmp_path, run_cli, loop):
     assert _digest(good) == before
     code, _, err = run_cli("fit-passive", tmp_path / "missing.csv")
     assert code == 2 and "no such file" in err
+
+
+def test_shipped_file_is_regenerated_byte_for_byte(tmp_path):
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parents[1] / "data" / "passive_forces.csv"
+    csv, truth = write_passive_dataset(tmp_path / "passive_forces.csv")
+    assert csv.read_bytes() == shipped.read_bytes()
+    assert truth.read_bytes() == shipped.with_name("passive_forces.truth.json").read_bytes()
+    assert json.loads(truth.read_text())["params"] == PassiveParams().as_dict()

@@ -225,16 +225,8 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
         "force_N": "load-cell force holding the body at z (= -F_p of DESIGN 3.1)",
         "truth": "passive_forces.truth.json",
     }
-    try:
-        from .synth import write_with_truth
-    except ImportError:  # the shared writer may not be built yet; same files either way
-        from . import csvio, fileio
+    from .synth import write_with_truth
 
-        path = Path(path)
-        truth_path = path.with_name(path.name.removesuffix(".csv") + ".truth.json")
-        csvio.write_commented_csv(path, frame, meta)
-        fileio.write_json(truth_path, truth)
-        return path, truth_path
     return write_with_truth(path, frame, truth, meta)
 
 
