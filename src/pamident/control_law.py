@@ -1,0 +1,163 @@
+"""Control law of the active seat: desired force (paper Eq. 2–3) and muscle pressures.
+
+The controller of the paper [1]_ computes a desired active force from the absolute velocity
+of the isolated body and the relative displacement of the suspension (DESIGN §3.2),
+
+    F* = −ka1·q̇1x − ka2·z,            ka1 = 600 N·s/m, ka2 = 900 N/m,
+
+and, because a pneumatic muscle can only pull, splits it between the two antagonistic
+muscles: muscle 1 pulls forward (Fax1 = F* for F* > 0), muscle 2 backward
+(Fax2 = −F* for F* < 0). The inverse muscle model (Eq. 4–5) turns each demand into the
+absolute pressure p_i = p0 + Fax_i/g(l_i), with l1 = lm0 − z and l2 = lm0 + z
+(DESIGN §3.3 item 1). Eq. 6 (:mod:`pamident.valves`) then turns pressures into voltages.
+
+Each step is a function of arrays, so the chain can be tested and plotted step by step:
+:func:`desired_force` → :func:`split_force` → :func:`command_pressures`.
+
+References
+----------
+.. [1] I. Maciejewski, S. Pecolt, A. Błażejewski, T. Krzyzynski, S. Glowinski,
+   "Controller of Pneumatic Muscles Implemented in Active Seat Suspension",
+   Appl. Sci. 14(14), 6385, 2024. doi:10.3390/app14146385
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import UsageError
+
+
+@dataclass(frozen=True)
+class ControlGains:
+    """Gains of the desired-force law F* = −ka1·q̇1x − ka2·z (paper Eq. 2–3).
+
+    Parameters
+    ----------
+    ka1 : float
+        Gain on the absolute velocity of the body ("sky-hook" damping) [N·s/m].
+    ka2 : float
+        Gain on the relative displacement of the suspension (added stiffness) [N/m].
+
+    Defaults are the values of the paper: ka1 = 600 N·s/m, ka2 = 900 N/m.
+    """
+
+    ka1: float = 600.0
+    ka2: float = 900.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
+                raise UsageError(f"control gain {f.name} must be a finite number ≥ 0, got {v!r}")
+
+    def to_dict(self) -> dict[str, float]:
+        """Gains as a plain dict (SI: ka1 [N·s/m], ka2 [N/m])."""
+        return {k: float(v) for k, v in asdict(self).items()}
+
+
+def desired_force(body_velocity, z, gains: ControlGains | None = None) -> np.ndarray:
+    """Desired active force F* = −ka1·q̇1x − ka2·z [N] (paper Eq. 2–3).
+
+    Parameters
+    ----------
+    body_velocity : array_like
+        Absolute velocity of the isolated body q̇1x [m/s].
+    z : array_like
+        Relative displacement of the suspension, body minus platform [m].
+    gains : ControlGains, optional
+        Control gains (default: the paper's ka1 = 600 N·s/m, ka2 = 900 N/m).
+
+    Returns
+    -------
+    ndarray
+        Desired net force on the body [N], positive forward (arrays broadcast).
+    """
+    gains = gains or ControlGains()
+    return -gains.ka1 * np.asarray(body_velocity, dtype=float) - gains.ka2 * np.asarray(z, dtype=float)
+
+
+class ForceSplit(NamedTuple):
+    """Demanded tensions of the two single-acting muscles.
+
+    Attributes
+    ----------
+    fax1 : ndarray
+        Tension demanded of muscle 1, which pulls forward [N] (≥ 0).
+    fax2 : ndarray
+        Tension demanded of muscle 2, which pulls backward [N] (≥ 0).
+    """
+
+    fax1: np.ndarray
+    fax2: np.ndarray
+
+
+def split_force(force) -> ForceSplit:
+    """Split a net force demand between the antagonistic muscles (paper Eq. 2–3).
+
+    Parameters
+    ----------
+    force : array_like
+        Desired net force F* on the body [N], positive forward.
+
+    Returns
+    -------
+    ForceSplit
+        ``fax1 = max(F*, 0)``, ``fax2 = max(−F*, 0)`` [N]; ``fax1 − fax2 == F*``.
+    """
+    f = np.asarray(force, dtype=float)
+    return ForceSplit(np.maximum(f, 0.0), np.maximum(-f, 0.0))
+
+
+class PressureCommand(NamedTuple):
+    """Absolute pressures the controller commands, with the inverse model's flags.
+
+    Attributes
+    ----------
+    p1, p2 : ndarray
+        Absolute pressure for muscle 1 and 2 [Pa], in [p0, p0 + p_max_gauge].
+    saturated : ndarray of bool, shape (..., 2)
+        The demand of that muscle needed more than the maximum pressure.
+    infeasible : ndarray of bool, shape (..., 2)
+        A pull was demanded at or below the muscle's maximum contraction.
+    """
+
+    p1: np.ndarray
+    p2: np.ndarray
+    saturated: np.ndarray
+    infeasible: np.ndarray
+
+
+def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
+    """Inverse muscle model: absolute pressures that produce the demanded tensions.
+
+    Parameters
+    ----------
+    fax1, fax2 : array_like
+        Demanded tensions of muscle 1 and 2 [N] (see :func:`split_force`).
+    z : array_like
+        Suspension displacement the controller measured [m]; muscle 1 is at length
+        lm0 − z and muscle 2 at lm0 + z (DESIGN §3.3 item 1).
+    muscle : pamident.muscle.Muscle, optional
+        The muscle model (default: the shipped synthetic muscle).
+
+    Returns
+    -------
+    PressureCommand
+        p_i = p0 + Fax_i/g(l_i), clipped to the muscle's maximum pressure (8 bar gauge
+        for the shipped muscle); zero demand gives p0, the co-contraction "set level" of
+        DESIGN §3.3 item 3.
+    """
+    from .muscle import Muscle
+
+    muscle = muscle or Muscle()
+    l1, l2 = muscle.lengths(z)
+    inv1 = muscle.inverse_pressure(fax1, l1)
+    inv2 = muscle.inverse_pressure(fax2, l2)
+    return PressureCommand(inv1.pressure, inv2.pressure,
+                           np.stack([inv1.saturated, inv2.saturated], axis=-1),
+                           np.stack([inv1.infeasible, inv2.infeasible], axis=-1))
