@@ -67,7 +67,7 @@ PA_THRESHOLD_BAR = 50.0
 #: Slightly negative gauge pressures (sensor offset on a vented muscle) are accepted [bar].
 NEGATIVE_PRESSURE_TOL_BAR = 0.02
 #: Negative single-muscle tension accepted as load-cell offset, fraction of the largest.
-NEGATIVE_TENSION_TOL = 0.02
+NEGATIVE_TENSION_TOL = 0.05
 #: Largest contraction of any McKibben muscle: the braid locks at 54.7°, where an ideal
 #: muscle has shortened by 1 − 1/√3 ≈ 42 % (Chou & Hannaford 1996); a displacement this
 #: large (in either direction) cannot be a muscle test of a muscle of length lm0.
@@ -690,7 +690,7 @@ def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometr
 
     return ForceData(
         pressure=p_bar * BAR,
-        z=z_mm * 1e-3,
+        z=z_mm / 1e3,
         force=force,
         muscle=muscle,
         branch=branch,

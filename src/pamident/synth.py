@@ -195,7 +195,7 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
         else set_bar.copy()
     p_bar = np.round(p_bar / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
     p_pa = p_bar * BAR
-    z = z_mm * 1e-3
+    z = z_mm / 1e3
 
     clean = np.where(m_code == 0, muscle.pair_force(p_pa, z),
                      np.where(m_code == 1, muscle.single_force(1, p_pa, z),
