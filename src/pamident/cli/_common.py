@@ -51,3 +51,34 @@ def check_outputs(inputs, outputs) -> None:
         parent = Path(out).resolve().parent
         if parent.exists() and not os.access(parent, os.W_OK):
             raise UsageError(f"{out}: folder {parent} is not writable")
+
+
+def int_at_least(minimum: int, what: str = "a whole number"):
+    """argparse type factory: a whole number ≥ ``minimum`` (seeds, grid sizes, workers)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be at least {minimum}")
+        return value
+
+    parse.__name__ = f"int>={minimum}"
+    return parse
+
+
+def name_value(text: str) -> tuple[str, float]:
+    """argparse type: ``NAME=VALUE`` with a finite numeric value (``--fix beta_m=23``)."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. beta_m=23")
+    try:
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: {value.strip()!r} is not a number") from None
+    if number != number or number in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: the value must be finite")
+    return name, number

@@ -10,19 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import add_json_option, add_plot_option, check_outputs, positive_float
+from ._common import add_json_option, add_plot_option, check_outputs, int_at_least, positive_float
 from ..errors import UsageError
-
-
-def _seed(text: str) -> int:
-    """argparse type: an integer ≥ 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be ≥ 0")
-    return value
 
 
 def register(subparsers) -> None:
@@ -45,7 +34,7 @@ def register(subparsers) -> None:
                         "(default: the paper's band, or 0.5 Hz to where G < 1%% of its peak)")
     p.add_argument("--scale", metavar="K", type=positive_float, default=1.0,
                    help="amplitude factor on top of the rms target (default 1)")
-    p.add_argument("--seed", metavar="N", type=_seed, default=0,
+    p.add_argument("--seed", metavar="N", type=int_at_least(0), default=0,
                    help="seed of the random generator (default 0)")
     p.add_argument("--method", choices=("random_phase", "gaussian"), default="random_phase",
                    help="random_phase: exact PSD per bin (default); gaussian: random "
