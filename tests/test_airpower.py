@@ -26,8 +26,11 @@ def test_volume_matches_the_cylinder_at_rest_and_grows_on_contraction():
     assert np.all(np.diff(v) < 0)
     assert muscle_volume(b / math.sqrt(3), GEOM) > muscle_volume(b / math.sqrt(3) * 1.01, GEOM)
     assert muscle_volume(GEOM.l_m0, GEOM, dead_volume=1e-5) == pytest.approx(v0 + 1e-5)
-    with pytest.raises(DataError, match="outside the braid"):
-        muscle_volume(0.3, GEOM)
+    # stretched past the straight-fibre limit: clipped, a small positive volume, no error
+    v_long = muscle_volume(np.array([b, 0.3]), GEOM)
+    assert np.all(v_long > 0) and v_long[0] == v_long[1] < 0.02 * v0
+    with pytest.raises(DataError, match="> 0"):
+        muscle_volume(0.0, GEOM)
 
 
 def test_volume_uses_the_muscle_braid_angle():

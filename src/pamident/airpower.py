@@ -14,7 +14,9 @@ defines it from the simulated (or recorded) pressure and length histories of the
    model's braid angle) and the diameter is dm: b = lm0/cosβm, n = b·sinβm/(π·dm); then
    V(lm0) = π/4·dm²·lm0 exactly. Assumptions: a cylinder (no tapered ends), an
    inextensible braid, a rubber wall of no thickness, and an optional ``dead_volume`` for
-   fittings and tubing (zero by default). The volume grows as the muscle shortens (for
+   fittings and tubing (zero by default). An ideal braid cannot be longer than its fibres
+   (V → 0 as l → b); lengths beyond b·cos 2° are clipped there, so a muscle stretched in
+   hard bumper contact keeps ≈ 1 % of its rest volume instead of failing the model. The volume grows as the muscle shortens (for
    θ < 54.7°), which is why a contracting muscle draws air even at constant pressure.
 2. **Charging mass flow.** With a pressure-regulating valve the muscle pressure p(t)
    follows the command; the mass flow that realises p(t) in V(t) is, from the energy
@@ -61,6 +63,10 @@ from .muscle import BAR, P_ATM, Muscle, MuscleGeometry
 R_AIR = 287.05
 #: Braid angle used when the muscle model has none [rad] (DESIGN §3.3 default βm).
 DEFAULT_BRAID_ANGLE = math.radians(23.0)
+#: Smallest braid angle of the volume model [rad]: an ideal braid stretched until its fibres
+#: are straight would hold no air, a real muscle's tube keeps some; longer lengths are
+#: clipped to b·cos(2°), where V is ≈ 1 % of the rest volume.
+MIN_BRAID_ANGLE = math.radians(2.0)
 #: Default supply pressure [Pa, absolute]: the valves' 8 bar gauge maximum.
 DEFAULT_SUPPLY = P_ATM + 8.0 * BAR
 
@@ -121,7 +127,9 @@ def muscle_volume(length, geometry: MuscleGeometry | Muscle, *, braid_angle: flo
     Parameters
     ----------
     length : array_like
-        Muscle length [m], 0 < l < b (the fibre length).
+        Muscle length [m], > 0; lengths beyond b·cos(2°) (fibres nearly straight, only
+        reached in hard bumper contact: z > 21.5 mm for the shipped muscle) are clipped
+        there (:data:`MIN_BRAID_ANGLE`).
     geometry : MuscleGeometry or Muscle
         Diameter and rest length (a Muscle also gives its braid angle).
     braid_angle : float, optional
@@ -138,12 +146,11 @@ def muscle_volume(length, geometry: MuscleGeometry | Muscle, *, braid_angle: flo
     length = np.asarray(length, dtype=float)
     if not np.all(np.isfinite(length)):
         raise DataError("muscle length has non-finite values")
-    if np.any(length <= 0) or np.any(length >= b):
-        bad = float(length.flat[np.argmax((length <= 0) | (length >= b))])
-        raise DataError(f"muscle length {bad:.4g} m is outside the braid's range "
-                        f"(0, {b:.4g}) m")
+    if np.any(length <= 0):
+        raise DataError(f"muscle length must be > 0, got {float(np.min(length)):.4g} m")
     if not (math.isfinite(dead_volume) and dead_volume >= 0):
         raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
+    length = np.minimum(length, b * math.cos(MIN_BRAID_ANGLE))
     return length * (b * b - length * length) / (4.0 * math.pi * n * n) + dead_volume
 
 
