@@ -172,9 +172,12 @@ def chi2_band(psd, dof, confidence: float = 0.95):
     alpha = 1.0 - confidence
     psd = np.asarray(psd, dtype=float)
     dof = np.broadcast_to(np.asarray(dof, dtype=float), psd.shape)
+    # a Welch estimate has one or two distinct dof values: invert the chi-square per value.
     # chdtri(v, p) is the upper-tail inverse: chi2.ppf(q, v) == chdtri(v, 1 - q)
-    lower = dof * psd / chdtri(dof, alpha / 2)
-    upper = dof * psd / chdtri(dof, 1 - alpha / 2)
+    values, index = np.unique(dof, return_inverse=True)
+    lo_q, hi_q = chdtri(values, alpha / 2), chdtri(values, 1 - alpha / 2)
+    lower = dof * psd / lo_q[index].reshape(psd.shape)
+    upper = dof * psd / hi_q[index].reshape(psd.shape)
     return lower, upper
 
 
@@ -380,7 +383,7 @@ class Spectrum:
                         lw=0, label=f"{self.confidence:.0%} band" if label else None)
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel("PSD [(m/s²)²/Hz]")
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, alpha=0.3)
         return ax.figure
 
 
@@ -565,23 +568,32 @@ class Transmissibility:
         ax_c.set_ylabel("coherence [-]")
         ax_c.set_xlabel("frequency [Hz]")
         for ax in axes:
-            _shade(ax, self.f, self.mask)
+            _shade(ax, self.band)
             ax.grid(True, alpha=0.3)
         _limit_x(axes[0], self.f, self.mask)
         return ax_m.figure
 
 
-def _shade(ax, f, mask) -> None:
-    """Shade the excited band (each run of True bins)."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    edges = np.flatnonzero(np.diff(m.astype(int)))
-    for lo, hi in zip(edges[::2], edges[1::2]):
-        ax.axvspan(f[lo], f[hi - 1], color="tab:green", alpha=0.08, lw=0)
+def _shade(ax, band) -> None:
+    """Shade the excited band."""
+    if all(math.isfinite(v) for v in band):
+        ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, lw=0)
 
 
 def _limit_x(ax, f, mask) -> None:
+    """Show the excited band and some of what lies above it, and fit log y-axes to that."""
     top = f[np.flatnonzero(mask)[-1]] * 1.5 if np.any(mask) else f[-1]
-    ax.set_xlim(0, min(float(top), float(f[-1])))
+    hi = min(float(top), float(f[-1]))
+    ax.set_xlim(0, hi)
+    for a in [ax, *ax.get_shared_x_axes().get_siblings(ax)]:
+        if a.get_yscale() != "log":
+            continue
+        ys = [np.asarray(line.get_ydata(), float)[np.asarray(line.get_xdata(), float) <= hi]
+              for line in a.get_lines()]
+        ys = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
+        if ys.size:
+            lo_y, hi_y = np.percentile(ys, 0.5), ys.max()
+            a.set_ylim(lo_y / 3, hi_y * 3)
 
 
 def _mask(f, pxx, band, fraction):
@@ -745,7 +757,7 @@ class Analysis:
         t.plot(axes=(ax_m, ax_p, ax_c))
         ax_m.set_title("transmissibility")
         ax_p.set_xlabel("frequency [Hz]")
-        _shade(ax_psd, t.f, t.mask)
+        _shade(ax_psd, t.band)
         _limit_x(ax_psd, t.f, t.mask)
         m = self.metrics
         fig.suptitle(f"{m['weighting']}: a_w platform {m['platform']['aw_mps2']:.3g}, body "
