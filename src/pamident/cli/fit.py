@@ -1,0 +1,121 @@
+"""``pamident fit FILE``: identify the muscle model from force tests (DESIGN §5.2).
+
+Reads a pam_forces table (:func:`pamident.measurements.read_pam_forces`), fits the muscle
+model over all pressure curves at once (:func:`pamident.identification.fit_muscle`),
+prints the parameter table and what the data could and could not determine, and on
+request writes the JSON of DESIGN §5.2 (``--json``, loadable by ``simulate --muscle``)
+and a figure (``--plot``). ``--fix`` values are in the JSON's units (βm in degrees, νm in
+metres). The input is never written; outputs appear whole or not at all.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import UsageError
+from ._common import add_json_option, add_plot_option, check_outputs, existing_file
+
+
+def register(subparsers) -> None:
+    """Add the ``fit`` sub-command to ``subparsers``."""
+    p = subparsers.add_parser(
+        "fit",
+        help="identify the muscle model (βm, μm, ηm, νm) from force tests",
+        description=("Fit a pneumatic-muscle model to equal-pressure pair tests and "
+                     "single-muscle isobars (pam_forces.csv: pressure_bar, displacement_mm, "
+                     "force_N[, muscle, branch]), all pressures at once, minimising the "
+                     "relative error per curve. Parameters the data cannot determine are "
+                     "found from the data, set from documented priors and reported as not "
+                     "identified."),
+    )
+    p.add_argument("file", type=existing_file, metavar="FILE", help="force tests (pam_forces CSV)")
+    p.add_argument("--model", default="exponential", metavar="NAME",
+                   help="muscle model: exponential (default), weibull, tondu_lopez, "
+                        "chou_hannaford")
+    p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
+                   help="hold a parameter at VALUE in the JSON's units (beta_m in degrees, "
+                        "nu_m in metres, mu_m and eta_m dimensionless); repeatable, or "
+                        "comma-separated")
+    p.add_argument("--prior", action="append", default=[], metavar="NAME=VALUE",
+                   help="value used if the data cannot determine NAME (JSON units; defaults: "
+                        "beta_m 23, eta_m 0.75); repeatable")
+    p.add_argument("--error", choices=("relative", "absolute"), default="relative",
+                   help="residual relative to each curve's force range (default, as the "
+                        "paper) or in newtons")
+    p.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy", "arctan"),
+                   default="linear", help="robust loss against outliers (default linear)")
+    p.add_argument("--starts", type=int, default=4, metavar="N",
+                   help="local fits of the global first stage (default 4; 0 = from the "
+                        "defaults only)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the global first stage (default 0)")
+    add_json_option(p)
+    add_plot_option(p)
+    p.set_defaults(func=run)
+
+
+def _assignments(items, model, option: str) -> dict[str, float]:
+    """Parse ``NAME=VALUE`` items (JSON units) into SI values checked against ``model``."""
+    out: dict[str, float] = {}
+    for item in items:
+        for text in filter(None, (t.strip() for t in item.split(","))):
+            name, sep, value = text.partition("=")
+            name = name.strip()
+            if not sep or not name:
+                raise UsageError(f"{option} {text!r}: expected NAME=VALUE, e.g. beta_m=23")
+            spec = model.spec(name)  # UsageError naming the valid parameters
+            try:
+                number = float(value)
+            except ValueError:
+                raise UsageError(f"{option} {text!r}: {value.strip()!r} is not a number") from None
+            if name in out:
+                raise UsageError(f"{option} {name} given twice")
+            out[name] = spec.from_json(number)
+            try:
+                model.check_params({name: out[name]})
+            except UsageError as exc:
+                raise UsageError(f"{option} {name}: {exc}") from None
+    return out
+
+
+def run(args) -> int:
+    """Run ``pamident fit`` (see the module docstring); returns the exit code."""
+    from ..fileio import save_figure, write_json
+    from ..identification import fit_muscle
+    from ..measurements import read_pam_forces
+    from ..muscle import get_model
+
+    model = get_model(args.model)
+    fix = _assignments(args.fix, model, "--fix")
+    priors = _assignments(args.prior, model, "--prior")
+    if args.starts < 0:
+        raise UsageError(f"--starts must be 0 or more, got {args.starts}")
+    outputs = [args.json, args.plot]
+    check_outputs([args.file], outputs)
+    if args.json is not None and args.plot is not None and \
+            Path(args.json).resolve() == Path(args.plot).resolve():
+        raise UsageError("--json and --plot name the same file; choose two paths")
+
+    data = read_pam_forces(args.file)
+    fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
+                     loss=args.loss, starts=args.starts, seed=args.seed)
+    print(fit.report())
+    # The figure first: an unusable image path then fails before any output exists.
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = fit.plot()
+        try:
+            save_figure(args.plot, fig)
+        except ValueError as exc:  # unknown image format from the suffix
+            raise UsageError(f"{args.plot}: cannot save a figure there ({exc})") from None
+        finally:
+            plt.close(fig)
+        print(f"figure written to {args.plot}")
+    if args.json is not None:
+        write_json(args.json, fit.to_dict())
+        print(f"result written to {args.json}")
+    return 0
