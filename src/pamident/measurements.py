@@ -44,7 +44,6 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
@@ -240,6 +239,21 @@ class ForceData:
 
         This is what :func:`read_pam_forces` does after loading the file; ``frame``
         may come from anywhere (e.g. :meth:`to_frame`).
+
+        Parameters
+        ----------
+        frame : pandas.DataFrame
+            Columns ``pressure_bar``, ``displacement_mm``, ``force_N``, optional
+            ``muscle`` and ``branch``; ``frame.attrs["first_line"]`` (set by
+            :func:`pamident.recordings.load_table`) lets messages cite file lines.
+        meta : dict, optional
+            Header; geometry keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
+        geometry : MuscleGeometry, optional
+            Overrides the header's geometry.
+        source : str
+            Named in messages and kept as :attr:`source`.
+        max_nan_fraction : float
+            See :func:`read_pam_forces`.
         """
         from .recordings import coerce_numeric, row_location
 
@@ -482,10 +496,11 @@ class _Context:
 
 
 def _as_1d(values, name: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if arr.ndim != 1:
-        arr = arr.reshape(-1) if arr.size else arr.reshape(0)
-    return arr
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise DataError(f"{name} must be an array of numbers") from None
+    return arr.reshape(-1)
 
 
 def _parse_muscle(ctx: _Context, raw, n: int) -> np.ndarray:

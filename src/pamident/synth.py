@@ -35,13 +35,14 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from contextlib import ExitStack
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import DataWarning, UsageError
 from .muscle import BAR, ExponentialModel, Muscle
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
@@ -221,11 +222,15 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
             })
     measured = true_force + rng.normal(0.0, 1.0, m_code.size) * sigma
 
-    data = ForceData.from_arrays(
-        p_pa, z, measured, muscle=m_code,
-        branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
-        source="pamident.synth.generate_pam_forces",
-    )
+    with warnings.catch_warnings():
+        # The reader's checks guard the generator against itself (errors still raise);
+        # its notes, such as "only one pressure level", describe a plan the caller chose.
+        warnings.simplefilter("ignore", DataWarning)
+        data = ForceData.from_arrays(
+            p_pa, z, measured, muscle=m_code,
+            branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
+            source="pamident.synth.generate_pam_forces",
+        )
     frame = data.to_frame()
 
     defaults = {"pressures_bar": PAIR_PRESSURES_BAR, "stroke_mm": 18.0, "step_mm": 1.0,
