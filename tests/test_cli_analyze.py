@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from pamident.timeseries import write_timeseries
-from test_spectral import base_excited_record, tp_1dof
+from test_spectral import assert_analyze_contract, base_excited_record, tp_1dof
 
 
 def _write(path, duration=60.0, fs=200.0, **columns):
@@ -39,13 +39,7 @@ def test_summary_json_and_plot(run_cli, record, tmp_path):
     assert code == 0, err
     assert "SEAT" in out and "a_w" in out and "resolution 0.1 Hz" in out
     doc = json.loads(js.read_text())
-    for key in ("frequency_Hz", "psd_platform", "psd_body", "transmissibility", "h1_mag",
-                "h1_phase_deg", "coherence", "psd_platform_lower", "psd_platform_upper",
-                "resolution_Hz", "band_Hz", "params"):
-        assert key in doc, key
-    for side in ("platform", "body"):
-        assert set(doc["metrics"][side]) >= {"aw_mps2", "vdv", "mtvv", "crest_factor"}
-    assert isinstance(doc["metrics"]["seat"], float)
+    assert_analyze_contract(doc)
     assert doc["resolution_Hz"] == pytest.approx(0.1)
     assert doc["input_meta"]["source"] == "test 1-DOF"
     # the JSON carries the physics: Tp of the 1-DOF seat inside the excited band

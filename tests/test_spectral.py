@@ -224,6 +224,19 @@ def test_tp_is_nan_not_a_warning_where_the_platform_is_silent():
 
 # --- analyze -----------------------------------------------------------------------------
 
+def assert_analyze_contract(doc):
+    """The ``analyze --json`` keys of DESIGN §5.2 and the additions the brief asks for."""
+    for key in ("frequency_Hz", "psd_platform", "psd_body", "transmissibility", "h1_mag",
+                "h1_phase_deg", "coherence", "psd_platform_lower", "psd_platform_upper",
+                "psd_body_lower", "psd_body_upper", "resolution_Hz", "band_Hz", "params"):
+        assert key in doc, key
+        if key.startswith(("psd", "trans", "h1", "coh")):
+            assert len(doc[key]) == len(doc["frequency_Hz"]), key
+    for side in ("platform", "body"):
+        assert set(doc["metrics"][side]) >= {"aw_mps2", "vdv", "mtvv", "crest_factor"}
+    assert isinstance(doc["metrics"]["seat"], float)
+
+
 def test_analyze_frame_and_arrays_agree_and_json_holds_the_contract():
     import pandas as pd
 
@@ -234,12 +247,7 @@ def test_analyze_frame_and_arrays_agree_and_json_holds_the_contract():
     np.testing.assert_array_equal(a.transmissibility.tp, b.transmissibility.tp)
     assert a.metrics["body"] == b.metrics["body"]
     doc = json.loads(to_json_text(a.to_dict()))
-    for key in ("frequency_Hz", "psd_platform", "psd_body", "transmissibility", "h1_mag",
-                "h1_phase_deg", "coherence", "psd_body_lower", "psd_body_upper",
-                "resolution_Hz", "band_Hz", "params"):
-        assert key in doc, key
-    for side in ("platform", "body"):
-        assert set(doc["metrics"][side]) >= {"aw_mps2", "vdv", "mtvv", "crest_factor"}
+    assert_analyze_contract(doc)
     assert doc["metrics"]["seat"] == pytest.approx(
         a.metrics["body"]["aw_mps2"] / a.metrics["platform"]["aw_mps2"])
     assert len(doc["frequency_Hz"]) == len(doc["transmissibility"])
