@@ -2,21 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ..errors import UsageError
-from ._common import add_json_option, add_plot_option, check_outputs, existing_file, positive_float
-
-
-def _fix(text: str) -> tuple[str, float]:
-    name, sep, value = text.partition("=")
-    if not sep or not name.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE, e.g. zb=0.018")
-    try:
-        return name.strip(), float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: {value!r} is not a number") from None
+from ._common import (add_json_option, add_plot_option, check_outputs, existing_file, name_value,
+                      positive_float)
 
 
 def register(subparsers) -> None:
@@ -31,7 +21,7 @@ def register(subparsers) -> None:
                      "defaults."),
     )
     p.add_argument("file", type=existing_file, metavar="FILE", help="passive test (CSV)")
-    p.add_argument("--fix", type=_fix, action="append", default=[], metavar="NAME=VALUE",
+    p.add_argument("--fix", type=name_value, action="append", default=[], metavar="NAME=VALUE",
                    help="hold a parameter at VALUE in SI units (the JSON's: kc N/m, zb m, "
                         "kb N/m, kb3 N/m^3, cb N*s/m, fd0 N, v0 m/s, c N*s/m); repeatable")
     p.add_argument("--mass", type=positive_float, metavar="KG",

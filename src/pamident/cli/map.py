@@ -2,24 +2,17 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ..errors import UsageError
-from ._common import add_json_option, check_outputs, existing_file, positive_float
+from ._common import add_json_option, check_outputs, existing_file, int_at_least, positive_float
 
 #: Keep in step with pamident.pressure_map.SUFFIXES (not imported here: it pulls numpy in).
 _SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
 
 
-def _count(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: a grid needs at least 2 points")
-    return n
+#: Grid sizes: at least two points per axis.
+_GRID = int_at_least(2, "a whole number of grid points")
 
 
 def register(subparsers) -> None:
@@ -39,11 +32,11 @@ def register(subparsers) -> None:
     p.add_argument("--force-max", type=positive_float, metavar="N",
                    help="top of the force axis [N] (default: the muscle's pull at rest length "
                         "and full pressure, rounded down to 50 N)")
-    p.add_argument("--n-force", type=_count, default=51, metavar="N",
+    p.add_argument("--n-force", type=_GRID, default=51, metavar="N",
                    help="force grid points (default 51)")
     p.add_argument("--z-max", type=positive_float, default=18.0, metavar="MM",
                    help="displacement range ±MM [mm] (default 18, the free stroke)")
-    p.add_argument("--n-z", type=_count, default=37, metavar="N",
+    p.add_argument("--n-z", type=_GRID, default=37, metavar="N",
                    help="displacement grid points (default 37)")
     p.add_argument("--controller", default="atmega328p", metavar="NAME",
                    help="controller whose DAC the .h table is for (default atmega328p)")
