@@ -21,6 +21,7 @@ _SUBMODULES = {
     "csvio",
     "muscle",
     "measurements",
+    "recordings",
     "synth",
     "identification",
     "passive",

@@ -71,13 +71,51 @@ def sampling_rate(time_s, source: str = "time series") -> float:
     return 1.0 / step
 
 
+def validate_timeseries(frame, source: str = "time series",
+                        require: Iterable[str] = ("time_s",)) -> float:
+    """Check a loaded time-series table; return its sampling rate [Hz].
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table (known columns already numeric, e.g. from :func:`read_timeseries` or
+        :func:`pamident.recordings.load_table`).
+    source : str
+        Name used in error messages (e.g. the file path).
+    require : iterable of str
+        Columns that must be present (``time_s`` is always required).
+
+    Raises
+    ------
+    DataError
+        A required column is missing, a known column holds NaN/inf, or the time axis is
+        not increasing and uniform.
+    """
+    require = list(dict.fromkeys(["time_s", *require]))
+    missing = [c for c in require if c not in frame.columns]
+    if missing:
+        have = ", ".join(map(str, frame.columns[:8]))
+        raise DataError(f"{source}: missing column(s) {', '.join(missing)} (has: {have})")
+    for col in frame.columns:
+        if col in COLUMNS:
+            values = frame[col].to_numpy(dtype=float)
+            bad = ~np.isfinite(values)
+            if bad.any():
+                raise DataError(
+                    f"{source}: column {col} has {int(bad.sum())} missing/non-finite value(s), "
+                    f"first at data row {int(np.argmax(bad)) + 1}; fill or drop them first"
+                )
+    return sampling_rate(frame["time_s"].to_numpy(), source)
+
+
 def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",)):
-    """Read a §5.1 time-series CSV.
+    """Read a §5.1 time series from CSV, MATLAB .mat, NI .tdms or LabVIEW .lvm.
 
     Parameters
     ----------
     path : path-like
-        The CSV file (``# key: value`` header allowed).
+        The file (for CSV a ``# key: value`` header is allowed; other formats load through
+        :func:`pamident.recordings.load_table` onto the same columns).
     require : iterable of str
         Columns that must be present (``time_s`` is always required).
 
@@ -89,23 +127,11 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
         The table; all known columns are float and finite. ``frame.attrs['fs']`` holds the
         sampling rate [Hz].
     """
+    from .recordings import load_table
+
     path = Path(path)
-    require = list(dict.fromkeys(["time_s", *require]))
-    meta, frame = csvio.read_commented_csv(path, numeric=[c for c in COLUMNS])
-    missing = [c for c in require if c not in frame.columns]
-    if missing:
-        have = ", ".join(frame.columns[:8])
-        raise DataError(f"{path}: missing column(s) {', '.join(missing)} (has: {have})")
-    for col in frame.columns:
-        if col in COLUMNS:
-            values = frame[col].to_numpy(dtype=float)
-            bad = ~np.isfinite(values)
-            if bad.any():
-                raise DataError(
-                    f"{path}: column {col} has {int(bad.sum())} missing/non-finite value(s), "
-                    f"first at data row {int(np.argmax(bad)) + 1}; fill or drop them first"
-                )
-    frame.attrs["fs"] = sampling_rate(frame["time_s"].to_numpy(), str(path))
+    meta, frame = load_table(path, numeric=list(COLUMNS))
+    frame.attrs["fs"] = validate_timeseries(frame, str(path), require)
     return meta, frame
 
 

@@ -78,16 +78,9 @@ def _check_timeseries(path: Path, meta, frame):
     """Validate a time series; return (summary lines, JSON dict)."""
     import numpy as np
 
-    from ..timeseries import COLUMNS, read_timeseries, sampling_rate
+    from ..timeseries import COLUMNS, validate_timeseries
 
-    if frame.attrs.get("format") == "csv":
-        meta, frame = read_timeseries(path)
-        fs = frame.attrs["fs"]
-    else:
-        for col in frame.columns:
-            if col in COLUMNS and not np.isfinite(frame[col].to_numpy(dtype=float)).all():
-                raise DataError(f"column {col} has missing or non-finite values; fill or drop them")
-        fs = sampling_rate(frame["time_s"].to_numpy(dtype=float), str(path))
+    fs = validate_timeseries(frame, str(path))
     t = frame["time_s"].to_numpy(dtype=float)
     known = [c for c in frame.columns if c in COLUMNS]
     other = [c for c in frame.columns if c not in COLUMNS]
