@@ -225,3 +225,35 @@ def test_shipped_file_is_regenerated_byte_for_byte(tmp_path):
     assert csv.read_bytes() == shipped.read_bytes()
     assert truth.read_bytes() == shipped.with_name("passive_forces.truth.json").read_bytes()
     assert json.loads(truth.read_text())["params"] == PassiveParams().as_dict()
+
+
+def test_derive_velocity_uniform_and_non_uniform():
+    from pamident.passive_fit import derive_velocity
+
+    t = np.arange(0, 20, 0.01)
+    z = 0.02 * np.sin(2 * np.pi * 0.2 * t)
+    v_true = 0.02 * 2 * np.pi * 0.2 * np.cos(2 * np.pi * 0.2 * t)
+    v = derive_velocity(t, z)
+    err = np.abs(v - v_true) / np.max(np.abs(v_true))
+    assert err[10:-10].max() < 1e-4 and err.max() < 3e-3     # edges: one-sided fit
+    t_nu = np.sort(np.random.default_rng(0).uniform(0, 20, 2000))
+    z_nu = 0.02 * np.sin(2 * np.pi * 0.2 * t_nu)
+    v_nu = derive_velocity(t_nu, z_nu)
+    v_nu_true = 0.02 * 2 * np.pi * 0.2 * np.cos(2 * np.pi * 0.2 * t_nu)
+    assert np.median(np.abs(v_nu - v_nu_true)) < 1e-3 * np.max(np.abs(v_nu_true))
+
+
+def test_sinusoidal_test_with_derived_velocity_is_fitted_too():
+    # not the shipped protocol: a slow sine into the bumpers, no velocity column
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 60, 0.02)
+    z = 0.026 * np.sin(2 * np.pi * 0.1 * t)
+    p = PassiveParams()
+    force = load_cell_force(z, np.gradient(z, t), p) + rng.normal(0, 5, t.size)
+    frame = pd.DataFrame({"time_s": t, "displacement_mm": z * 1e3, "force_N": force})
+    fit = fit_passive(frame)
+    assert fit.bumpers_reached
+    assert fit.values["kc"] == pytest.approx(p.kc, rel=0.02)
+    assert fit.values["zb"] == pytest.approx(p.zb, rel=0.02)
+    assert fit.values["kb"] == pytest.approx(p.kb, rel=0.03)
+    assert fit.values["fd0"] == pytest.approx(p.fd0, rel=0.2)

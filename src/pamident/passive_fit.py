@@ -911,8 +911,8 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
         acc = derive_velocity(data["time_s"].to_numpy(), data["velocity_mps"].to_numpy(),
                               smooth_s=smooth_s)
         f_inertia = m1 * float(np.sqrt(np.mean(acc**2)))
-        notes.append(f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms (mostly at "
-                     "the reversals); the quasi-static model leaves it out.")
+        notes.append(f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms; the "
+                     "quasi-static model leaves it out (compare it with the rms error).")
     fitted = _model_eng(best.values, z, v)
     corr = {f"{a},{b}": r for (a, b), r in best.correl.items()}
     return PassiveFit(
