@@ -400,8 +400,9 @@ def platform_motion(platform) -> PlatformMotion:
     from .timeseries import sampling_rate
 
     if isinstance(platform, PlatformMotion):
-        return platform
-    if hasattr(platform, "columns"):
+        t, acc, vel = platform.time, platform.acceleration, platform.velocity
+        source = dict(platform.source)
+    elif hasattr(platform, "columns"):
         if "platform_acc_mps2" not in platform.columns or "time_s" not in platform.columns:
             raise DataError("the time series needs time_s and platform_acc_mps2 columns")
         t = platform["time_s"].to_numpy(dtype=float)
@@ -422,17 +423,23 @@ def platform_motion(platform) -> PlatformMotion:
     else:
         raise UsageError("platform must be an Excitation, a PlatformMotion or a time-series "
                          f"DataFrame, got {type(platform).__name__}")
+    t = np.asarray(t, dtype=float)
+    acc = np.asarray(acc, dtype=float)
     if t.ndim != 1 or t.size < 2 or acc.shape != t.shape:
         raise DataError(f"platform time and acceleration must be 1-D of equal length ≥ 2, "
                         f"got {t.shape} and {acc.shape}")
     if not (np.all(np.isfinite(acc)) and np.all(np.isfinite(t))):
         raise DataError("platform acceleration has non-finite values; fill or drop them first")
     fs = sampling_rate(t, "platform motion")
+    declared = getattr(platform, "fs", None) or getattr(platform, "attrs", {}).get("fs")
+    if declared and abs(float(declared) - fs) <= 1e-6 * fs:
+        fs = float(declared)  # the exact rate the record was made at, not a median of steps
     if vel is None:
         from .excitation import integrate_acceleration
 
         vel, _ = integrate_acceleration(acc, fs, VELOCITY_F_LO)
         source["velocity"] = f"integrated in the frequency domain above {VELOCITY_F_LO} Hz"
+    vel = np.asarray(vel, dtype=float)
     if vel.shape != t.shape or not np.all(np.isfinite(vel)):
         raise DataError("platform velocity must be finite and as long as the time axis")
     return PlatformMotion(t, acc, vel, fs, source)

@@ -1,0 +1,149 @@
+"""``pamident simulate``: closed-loop simulation of the seat (DESIGN §3.1–3.4, §5.2).
+
+The platform motion is an ISO 7096 class synthesised on the fly (``--excitation EM5``, the
+default) or a §5.1 time-series file (``--excitation FILE``, needs ``time_s`` and
+``platform_acc_mps2``). Prints the summary (body and platform weighted rms, SEAT, max |z|,
+end-stop contacts, peak air power); ``--json`` writes it with every parameter; the time
+series is written only with ``-o FILE``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+                      int_at_least, positive_float)
+from ..errors import UsageError
+
+_CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
+
+
+def _nonnegative_float(text: str) -> float:
+    import argparse
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number ≥ 0")
+    return value
+
+
+def register(subparsers) -> None:
+    """Add the ``simulate`` sub-command."""
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate the seat in closed loop on an ISO 7096 class or a recorded input",
+        description="Simulate the horizontal seat suspension driven by platform motion: "
+                    "passive springs, bumpers and friction, two pneumatic muscles behind "
+                    "proportional valves, and a controller profile (sensors, ADC, loop "
+                    "rate, latency, DAC). Prints the summary; writes the time series only "
+                    "with -o.",
+    )
+    p.add_argument("--excitation", metavar="CLASS|FILE", default="EM5",
+                   help="ISO 7096 class EM1 … EM9 to synthesise, or a time-series CSV with "
+                        "time_s and platform_acc_mps2 (default EM5)")
+    p.add_argument("--controller", choices=_CONTROLLERS, default="atmega328p",
+                   help="controller hardware profile (default atmega328p)")
+    p.add_argument("--muscle", metavar="FIT.json", type=Path, default=None,
+                   help="muscle model from 'pamident fit --json' (default: the shipped "
+                        "synthetic muscle)")
+    p.add_argument("--duration", metavar="S", type=positive_float, default=None,
+                   help="seconds to simulate (default: 180 s of a class, or the whole file)")
+    p.add_argument("--seed", metavar="N", type=int_at_least(0, "a whole number"), default=0,
+                   help="seed of the synthesised excitation and of the controller's noise "
+                        "and jitter (default 0)")
+    p.add_argument("--scale", metavar="K", type=positive_float, default=1.0,
+                   help="amplitude factor on the platform motion (default 1)")
+    p.add_argument("--ka1", metavar="NS_PER_M", type=_nonnegative_float, default=None,
+                   help="velocity gain ka1 in N·s/m (default 600)")
+    p.add_argument("--ka2", metavar="N_PER_M", type=_nonnegative_float, default=None,
+                   help="displacement gain ka2 in N/m (default 900)")
+    p.add_argument("--tau", metavar="S", type=_nonnegative_float, default=None,
+                   help="valve time constant in s (default 0.030)")
+    p.add_argument("--dead-time", metavar="S", type=_nonnegative_float, default=None,
+                   help="valve dead time in s (default 0)")
+    p.add_argument("--internal-rate", metavar="HZ", type=positive_float, default=10_000.0,
+                   help="internal integration rate in Hz (default 10000)")
+    p.add_argument("--engine", choices=("auto", "numba", "numpy"), default="auto",
+                   help="compiled kernel (numba) or the interpreted fallback (default auto)")
+    p.add_argument("-o", "--output", metavar="FILE", type=Path, default=None,
+                   help="write the simulated time series (§5.1 CSV) to FILE")
+    add_json_option(p)
+    add_plot_option(p)
+    p.set_defaults(func=run)
+
+
+def _is_file(text: str) -> bool:
+    path = Path(text)
+    return path.exists() or path.suffix.lower() in (".csv", ".txt") or len(path.parts) > 1
+
+
+def _platform(args):
+    """The platform motion asked for, and the input file (or None)."""
+    from .. import excitation
+    from ..plant import PlatformMotion, platform_motion
+    from ..timeseries import read_timeseries
+
+    if _is_file(args.excitation):
+        path = Path(args.excitation)
+        meta, frame = read_timeseries(path, require=["platform_acc_mps2"])
+        frame.attrs["path"] = str(path)
+        motion = platform_motion(frame)
+        if args.duration is not None:
+            if args.duration > motion.duration + 0.5 / motion.fs:
+                raise UsageError(f"{path} holds {motion.duration:.3g} s; --duration "
+                                 f"{args.duration:g} is longer")
+            keep = motion.time - motion.time[0] <= args.duration + 1e-9
+            motion = PlatformMotion(motion.time[keep], motion.acceleration[keep],
+                                    motion.velocity[keep], motion.fs, motion.source)
+        if args.scale != 1.0:
+            motion = PlatformMotion(motion.time, motion.acceleration * args.scale,
+                                    motion.velocity * args.scale, motion.fs,
+                                    {**motion.source, "scale": args.scale})
+        return motion, path
+    cls = excitation.get_class(args.excitation)
+    duration = 180.0 if args.duration is None else args.duration
+    return excitation.synthesize(cls, duration, scale=args.scale, seed=args.seed), None
+
+
+def run(args) -> int:
+    """Simulate, print the summary, write the requested outputs; returns the exit code."""
+    from ..control_law import ControlGains
+    from ..fileio import save_figure, write_json
+    from ..muscle import Muscle
+    from ..plant import simulate
+    from ..valves import ValveParams
+
+    outputs = [args.output, args.json, args.plot]
+    inputs = [args.muscle] + ([Path(args.excitation)] if _is_file(args.excitation) else [])
+    check_outputs(inputs, outputs)
+    check_plot_suffix(args.plot)
+
+    muscle = Muscle.from_json(args.muscle) if args.muscle is not None else None
+    gains = ControlGains(**{k: v for k, v in (("ka1", args.ka1), ("ka2", args.ka2)) if v is not None})
+    valve = ValveParams(**{k: v for k, v in (("tau", args.tau), ("dead_time", args.dead_time))
+                           if v is not None})
+    platform, _ = _platform(args)
+    result = simulate(platform, muscle=muscle, controller=args.controller, gains=gains,
+                      valve=valve, internal_rate=args.internal_rate, seed=args.seed,
+                      engine=args.engine)
+    # everything that can fail is done before the first file is written
+    report = result.to_dict()
+    report["summary"]["excitation"] = str(args.excitation)
+    fig = result.plot() if args.plot is not None else None
+    text = str(result)
+
+    if args.output is not None:
+        result.to_csv(args.output)
+    if args.json is not None:
+        write_json(args.json, report)
+    if fig is not None:
+        save_figure(args.plot, fig)
+    print(text)
+    written = [str(p) for p in outputs if p is not None]
+    if written:
+        print(f"  wrote {', '.join(written)}")
+    return 0

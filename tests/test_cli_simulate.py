@@ -1,0 +1,81 @@
+"""`pamident simulate`: summary, JSON, optional time series, and one-line errors."""
+
+import json
+
+import pytest
+
+from pamident.plant import band_limited_noise
+from pamident.timeseries import read_timeseries, write_timeseries
+
+
+@pytest.fixture(scope="module")
+def platform_csv(tmp_path_factory):
+    import pandas as pd
+
+    m = band_limited_noise(4.0, 1000.0, (0.5, 10.0), 1.0, seed=2)
+    path = tmp_path_factory.mktemp("sim") / "platform.csv"
+    write_timeseries(path, pd.DataFrame({"time_s": m.time, "platform_acc_mps2": m.acceleration}),
+                     {"source": "test"})
+    return path
+
+
+def test_default_class_summary_and_json_without_time_series(run_cli, tmp_path):
+    out = tmp_path / "sim.json"
+    code, stdout, err = run_cli("simulate", "--duration", "5", "--seed", "3", "--json", out)
+    assert code == 0, err
+    assert "EM5" in stdout and "SEAT" in stdout and "end-stop contacts" in stdout
+    d = json.loads(out.read_text())
+    s = d["summary"]
+    for key in ("platform_aw_mps2", "body_aw_mps2", "max_abs_z_mm", "endstop_contacts",
+                "peak_air_power_W"):
+        assert key in s
+    assert s["excitation"] == "EM5" and d["parameters"]["controller"]["name"] == "atmega328p"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.json"]
+
+
+def test_file_input_time_series_output_and_options(run_cli, tmp_path, platform_csv):
+    out = tmp_path / "out.csv"
+    code, stdout, err = run_cli("simulate", "--excitation", platform_csv, "--controller",
+                                "crio9074", "--ka1", "400", "--duration", "3", "-o", out)
+    assert code == 0, err
+    meta, frame = read_timeseries(out, require=["body_acc_mps2", "displacement_mm", "u1_V"])
+    assert frame["time_s"].iloc[-1] == pytest.approx(3.0)
+    assert json.loads(meta["gains"])["ka1"] == 400.0
+
+
+def test_passive_uses_no_air(run_cli, tmp_path, platform_csv):
+    out = tmp_path / "p.json"
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "--controller", "passive",
+                           "--json", out)
+    assert code == 0, err
+    assert json.loads(out.read_text())["summary"]["peak_air_power_W"] == 0.0
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--excitation", "EM42"], "unknown excitation class"),
+    (["--excitation", "missing.csv"], "no such file"),
+    (["--controller", "arduino"], "invalid choice"),
+    (["--duration", "-1"], "positive"),
+])
+def test_bad_usage_one_line_exit_2(run_cli, args, needle):
+    code, out, err = run_cli("simulate", *args)
+    assert code == 2
+    assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_bad_files_leave_outputs_alone(run_cli, tmp_path, platform_csv):
+    keep = tmp_path / "keep.csv"
+    keep.write_text("precious\n")
+    bad_json = tmp_path / "fit.json"
+    bad_json.write_text("{not json")
+    code, _, err = run_cli("simulate", "--muscle", bad_json, "-o", keep)
+    assert code == 2 and "not a JSON file" in err
+    text_csv = tmp_path / "text.csv"
+    text_csv.write_text("time_s,platform_acc_mps2\n0,a\n0.001,b\n")
+    code, _, err = run_cli("simulate", "--excitation", text_csv, "-o", keep)
+    assert code == 2 and "text" in err
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "--duration", "60")
+    assert code == 2 and "holds" in err
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "-o", platform_csv)
+    assert code == 2 and "overwrite an input" in err
+    assert keep.read_text() == "precious\n"
