@@ -41,16 +41,48 @@ def add_plot_option(parser: argparse.ArgumentParser) -> None:
 
 
 def check_outputs(inputs, outputs) -> None:
-    """Refuse to write an output onto an input file (inputs are never touched)."""
+    """Refuse outputs that would overwrite an input, each other, or land in a read-only folder.
+
+    Parameters
+    ----------
+    inputs : iterable of path-like or None
+        Files the command reads (never written).
+    outputs : iterable of path-like or None
+        Files the command will write (``None`` entries are skipped).
+    """
     ins = {Path(p).resolve() for p in inputs if p is not None}
+    seen: dict[Path, str] = {}
     for out in outputs:
         if out is None:
             continue
-        if Path(out).resolve() in ins:
+        key = Path(out).resolve()
+        if key in ins:
             raise UsageError(f"{out}: output would overwrite an input file; choose another path")
-        parent = Path(out).resolve().parent
+        if key in seen:
+            raise UsageError(f"{out}: given for two outputs; choose different paths")
+        seen[key] = str(out)
+        parent = key.parent
         if parent.exists() and not os.access(parent, os.W_OK):
             raise UsageError(f"{out}: folder {parent} is not writable")
+
+
+def check_plot_suffix(path) -> None:
+    """Refuse a figure path whose suffix matplotlib cannot write (before any work is done).
+
+    Parameters
+    ----------
+    path : path-like or None
+        The ``--plot`` argument.
+    """
+    if path is None:
+        return
+    from matplotlib.figure import Figure
+
+    formats = Figure().canvas.get_supported_filetypes()
+    suffix = Path(path).suffix.lstrip(".").lower()
+    if suffix not in formats:
+        raise UsageError(f"{path}: unknown figure format {suffix!r}; use one of "
+                         f"{', '.join(sorted(formats))}")
 
 
 def int_at_least(minimum: int, what: str = "a whole number"):

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import add_json_option, add_plot_option, check_outputs, existing_file, positive_float
-from ..errors import UsageError
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+                      existing_file, positive_float)
 
 
 def register(subparsers) -> None:
@@ -49,24 +49,16 @@ def run(args) -> int:
     from ..spectral import analyze
     from ..timeseries import read_timeseries
 
-    if args.json is not None and args.plot is not None and \
-            Path(args.json).resolve() == Path(args.plot).resolve():
-        raise UsageError(f"{args.json}: given both as --json and --plot; choose different paths")
     check_outputs([args.file], [args.json, args.plot])
+    check_plot_suffix(args.plot)
 
     meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"])
     result = analyze(frame, resolution=args.resolution, weighting=args.weighting,
                      band=args.band, overlap=args.overlap, confidence=args.confidence)
     doc = {"input": str(args.file), "input_meta": meta, **result.to_dict()}
 
-    # the figure first: an unknown format fails here, before any file exists
     if args.plot is not None:
-        fig = result.plot()
-        try:
-            save_figure(args.plot, fig)
-        except ValueError as exc:
-            raise UsageError(f"{args.plot}: cannot save the figure ({exc}); use a suffix "
-                             f"such as .png, .pdf or .svg") from None
+        save_figure(args.plot, result.plot())
     if args.json is not None:
         write_json(args.json, doc)
     print(f"{args.file}:")

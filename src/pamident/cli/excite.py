@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import add_json_option, add_plot_option, check_outputs, int_at_least, positive_float
-from ..errors import UsageError
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+                      int_at_least, positive_float)
 
 
 def register(subparsers) -> None:
@@ -49,40 +49,14 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _check_distinct(paths) -> None:
-    seen = {}
-    for what, path in paths:
-        if path is None:
-            continue
-        key = Path(path).resolve()
-        if key in seen:
-            raise UsageError(f"{path}: given both as {seen[key]} and as {what}; "
-                             f"choose different paths")
-        seen[key] = what
-
-
-def _check_plot_suffix(path) -> None:
-    if path is None:
-        return
-    from matplotlib.figure import Figure
-
-    formats = Figure().canvas.get_supported_filetypes()
-    suffix = Path(path).suffix.lstrip(".").lower()
-    if suffix not in formats:
-        raise UsageError(f"{path}: unknown figure format {suffix!r}; use one of "
-                         f"{', '.join(sorted(formats))}")
-
-
 def run(args) -> int:
     """Synthesise, then write the CSV (and JSON, figure); returns the exit code."""
     from .. import excitation
     from ..fileio import save_figure, write_json
 
     cls = excitation.get_class(args.cls)
-    outputs = [("-o", args.output), ("--json", args.json), ("--plot", args.plot)]
-    _check_distinct(outputs)
-    check_outputs([], [p for _, p in outputs])
-    _check_plot_suffix(args.plot)
+    check_outputs([], [args.output, args.json, args.plot])
+    check_plot_suffix(args.plot)
 
     exc = excitation.synthesize(cls, args.duration, args.fs, band=args.band,
                                 scale=args.scale, seed=args.seed, method=args.method,
@@ -97,5 +71,5 @@ def run(args) -> int:
     if fig is not None:
         save_figure(args.plot, fig)
     print(exc)
-    print(f"  wrote {args.output}" + "".join(f", {p}" for _, p in outputs[1:] if p is not None))
+    print(f"  wrote {args.output}" + "".join(f", {p}" for p in (args.json, args.plot) if p is not None))
     return 0
