@@ -235,7 +235,8 @@ def test_derive_velocity_uniform_and_non_uniform():
     v_true = 0.02 * 2 * np.pi * 0.2 * np.cos(2 * np.pi * 0.2 * t)
     v = derive_velocity(t, z)
     err = np.abs(v - v_true) / np.max(np.abs(v_true))
-    assert err[10:-10].max() < 1e-4 and err.max() < 3e-3     # edges: one-sided fit
+    # quadratic Savitzky–Golay bias ~ (ω·window)²/40 inside, one-sided fits at the edges
+    assert err[10:-10].max() < 1e-3 and err.max() < 3e-3
     t_nu = np.sort(np.random.default_rng(0).uniform(0, 20, 2000))
     z_nu = 0.02 * np.sin(2 * np.pi * 0.2 * t_nu)
     v_nu = derive_velocity(t_nu, z_nu)
