@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -75,27 +76,31 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return Path(path)
 
 
-def _json_default(obj: Any):
+def _plain(obj: Any):
+    """JSON-ready copy of ``obj`` in one pass: numpy → Python, NaN/inf → None.
+
+    JSON has no NaN, and readers choke on it; a single recursive pass is several times
+    faster than dumping with a ``default`` hook and re-parsing.
+    """
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, (str, int, bool)) or obj is None:
+        return obj
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
+        if obj.dtype.kind == "f" and np.isfinite(obj).all():
+            return obj.tolist()
+        return _plain(obj.tolist())
     if isinstance(obj, np.generic):
-        return obj.item()
+        return _plain(obj.item())
     if isinstance(obj, Path):
         return str(obj)
     if hasattr(obj, "to_dict"):
-        return obj.to_dict()
+        return _plain(obj.to_dict())
     raise TypeError(f"cannot serialise {type(obj).__name__} to JSON")
-
-
-def _finite_or_none(obj: Any):
-    """Replace NaN/inf by None recursively: JSON has no NaN, and readers choke on it."""
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_or_none(v) for v in obj]
-    return obj
 
 
 def to_json_text(obj: Any, indent: int = 2) -> str:
@@ -109,8 +114,7 @@ def to_json_text(obj: Any, indent: int = 2) -> str:
     indent : int
         Indentation of the output.
     """
-    plain = json.loads(json.dumps(obj, default=_json_default))
-    return json.dumps(_finite_or_none(plain), indent=indent, allow_nan=False) + "\n"
+    return json.dumps(_plain(obj), indent=indent, allow_nan=False) + "\n"
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
