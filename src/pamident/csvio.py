@@ -114,20 +114,64 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
     frame.columns = [str(c).strip() for c in frame.columns]
     if frame.empty:
         raise DataError(f"{path}: the table has a header row but no data rows")
+    frame.attrs["first_line"] = n_comment + 2
+    coerce_numeric(frame, numeric, path)
+    return meta, frame
+
+
+def row_location(frame, i: int) -> str:
+    """Where data row ``i`` of a loaded table is, in words: ``"line 17"`` or ``"data row 5"``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A loaded table; ``frame.attrs["first_line"]``, when the loader knew the file line
+        of the first row, turns the row into a file line.
+    i : int
+        Row position (0-based).
+    """
+    first = frame.attrs.get("first_line") if hasattr(frame, "attrs") else None
+    if first is not None:
+        return f"line {int(first) + int(i)}"
+    return f"data row {int(i) + 1}"
+
+
+def coerce_numeric(frame, numeric: Iterable[str], source) -> None:
+    """Make the ``numeric`` columns of ``frame`` float, in place.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table (columns not present are skipped).
+    numeric : iterable of str
+        Columns that must hold numbers; empty cells and ``nan`` become NaN.
+    source : str or path-like
+        Named in the message.
+
+    Raises
+    ------
+    DataError
+        Text in a numeric column, naming the column and the line (:func:`row_location`).
+    """
+    import pandas as pd
+
     for col in numeric:
         if col not in frame.columns:
             continue
-        converted = pd.to_numeric(frame[col], errors="coerce")
-        bad = converted.isna() & frame[col].notna() & (frame[col].astype(str).str.strip() != "")
+        values = frame[col]
+        if pd.api.types.is_numeric_dtype(values):  # already numbers: nothing to check
+            frame[col] = values.astype(float)
+            continue
+        converted = pd.to_numeric(values, errors="coerce")
+        text = values.astype(str).str.strip()
+        bad = converted.isna() & values.notna() & (text != "") & (text.str.lower() != "nan")
         if bad.any():
             i = int(bad.to_numpy().nonzero()[0][0])
-            line_no = n_comment + 2 + i
             raise DataError(
-                f"{path}: column {col!r} has text {str(frame[col].iloc[i])!r} on line {line_no};"
-                " it must hold numbers only"
+                f"{source}: column {col!r} has text {str(values.iloc[i])!r} on "
+                f"{row_location(frame, i)}; it must hold numbers only"
             )
         frame[col] = converted.astype(float)
-    return meta, frame
 
 
 def format_header(meta: Mapping[str, object]) -> str:

@@ -255,7 +255,7 @@ class ForceData:
         max_nan_fraction : float
             See :func:`read_pam_forces`.
         """
-        from .recordings import coerce_numeric, row_location
+        from .csvio import coerce_numeric, row_location
 
         meta = dict(meta or {})
         missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]

@@ -25,7 +25,7 @@ through the same validation as the shipped CSV files:
 The frame returned carries ``frame.attrs["format"]`` (``"csv"``, ``"mat"``, ``"tdms"``,
 ``"lvm"``) and, for text formats whose data rows are contiguous lines,
 ``frame.attrs["first_line"]``: the file line number of the first data row, so that
-callers can name the offending line of a bad value (see :func:`row_location`).
+callers can name the offending line of a bad value (see :func:`pamident.csvio.row_location`).
 
 References
 ----------
@@ -46,6 +46,7 @@ import numpy as np
 
 from .errors import DataError, RunError
 from . import csvio
+from .csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
@@ -57,23 +58,6 @@ LVM_END_OF_HEADER = "***End_of_Header***"
 def supported_suffixes() -> str:
     """Human list of the suffixes :func:`load_table` reads (for error messages)."""
     return ", ".join(FORMATS)
-
-
-def row_location(frame, i: int) -> str:
-    """Where data row ``i`` of a loaded table is, in words: ``"line 17"`` or ``"data row 5"``.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        A table from :func:`load_table`; ``frame.attrs["first_line"]``, when the loader
-        knew the file line of the first row, turns the row into a file line.
-    i : int
-        Row position (0-based).
-    """
-    first = frame.attrs.get("first_line") if hasattr(frame, "attrs") else None
-    if first is not None:
-        return f"line {int(first) + int(i)}"
-    return f"data row {int(i) + 1}"
 
 
 def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: str | None = None):
@@ -115,7 +99,6 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: s
         )
     if fmt == "csv":
         meta, frame = csvio.read_commented_csv(path, numeric=numeric)
-        frame.attrs["first_line"] = _first_csv_data_line(path)
     else:
         if not path.exists():
             raise DataError(f"{path}: no such file")
@@ -132,59 +115,7 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: s
     return meta, frame
 
 
-# -- CSV ---------------------------------------------------------------------------------
-def _first_csv_data_line(path: Path) -> int:
-    """File line (1-based) of the first data row: after the comment block and the header row.
-
-    Mirrors how :func:`pamident.csvio.read_commented_csv` skips the leading ``#``/blank
-    lines, so that line numbers quoted by callers match what an editor shows.
-    """
-    n = 0
-    with open(path, encoding="utf-8-sig", errors="replace") as fh:
-        for line in fh:
-            if line.startswith("#") or not line.strip():
-                n += 1
-            else:
-                break
-    return n + 2
-
-
 # -- shared helpers ----------------------------------------------------------------------
-def coerce_numeric(frame, numeric: Iterable[str], source) -> None:
-    """Make the ``numeric`` columns of ``frame`` float, in place.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        The table (columns not present are skipped).
-    numeric : iterable of str
-        Columns that must hold numbers; empty cells and ``nan`` become NaN.
-    source : str or path-like
-        Named in the message.
-
-    Raises
-    ------
-    DataError
-        Text in a numeric column, naming the column and the line (:func:`row_location`).
-    """
-    import pandas as pd
-
-    for col in numeric:
-        if col not in frame.columns:
-            continue
-        values = frame[col]
-        converted = pd.to_numeric(values, errors="coerce")
-        text = values.astype(str).str.strip()
-        bad = converted.isna() & values.notna() & (text != "") & (text.str.lower() != "nan")
-        if bad.any():
-            i = int(bad.to_numpy().nonzero()[0][0])
-            raise DataError(
-                f"{source}: column {col!r} has text {str(values.iloc[i])!r} at "
-                f"{row_location(frame, i)}; it must hold numbers only"
-            )
-        frame[col] = converted.astype(float)
-
-
 def _text(value) -> str:
     """A metadata value as one line of text."""
     if isinstance(value, bytes):
