@@ -178,7 +178,7 @@ def test_cli_bad_usage_exit_2(tmp_path, run_cli, case):
 
 def test_publish_without_runner_only_displays(monkeypatch, capsys):
     monkeypatch.delenv(report.PUBLISH_ENV, raising=False)
-    assert report.publish("f_res", 2.5, unit="Hz") == 2.5
+    assert report.publish("f_res", 2.5, unit="Hz") is None
     assert "f_res: 2.5 Hz" in capsys.readouterr().out
 
 

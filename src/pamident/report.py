@@ -178,8 +178,8 @@ def publish(name: str, value: Any, *, label: str | None = None, unit: str | None
 
     Returns
     -------
-    value : object
-        ``value`` unchanged, so a call can sit at the end of a cell or in an expression.
+    None
+        Nothing, so that a call ending a cell does not display the value a second time.
     """
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
         raise UsageError(f"publish: name {name!r} must be an identifier (letters, digits, _)")
@@ -199,7 +199,7 @@ def publish(name: str, value: Any, *, label: str | None = None, unit: str | None
         items.insert(old[0] if old else len(items), item)
         doc["items"] = items
         write_json(path, doc)
-    return value
+    return None
 
 
 def _display(kind, value, payload, label, unit, fmt, note) -> None:
@@ -219,12 +219,18 @@ def _display(kind, value, payload, label, unit, fmt, note) -> None:
             print(text.replace("**", ""))
         return
     if in_kernel:
+        import pandas as pd
+
         display(Markdown(f"**{label}**" + (f" — {note}" if note else "")))
         if kind == "mapping":
-            import pandas as pd
-            display(pd.DataFrame({"value": list(payload.values())}, index=list(payload)))
+            frame = pd.DataFrame({"value": list(payload.values())}, index=list(payload))
+        elif kind == "table":
+            frame = value.to_frame() if isinstance(value, pd.Series) else value
         else:
             display(value)
+            return
+        # the same number formatting as the index, so notebook and index read alike
+        display(frame.style.format(lambda v: format_value(_plain(v), fmt)))
     else:
         print(f"{label}:\n{value}")
 
@@ -334,8 +340,18 @@ def cache_key(func: Callable, args: Sequence = (), kwargs: Mapping | None = None
         Keyword arguments.
     """
     h = hashlib.sha256()
-    h.update(f"{getattr(func, '__module__', '')}.{getattr(func, '__qualname__', repr(func))}".encode())
+    module = getattr(func, "__module__", None) or ""
+    h.update(f"{module}.{getattr(func, '__qualname__', repr(func))}".encode())
     h.update(library_fingerprint().encode())
+    if module.split(".")[0] != "pamident":
+        # a function defined in a notebook: its own source is part of what it computes
+        import inspect
+
+        try:
+            h.update(inspect.getsource(func).encode())
+        except (OSError, TypeError):
+            code = getattr(func, "__code__", None)
+            h.update(code.co_code if code is not None else repr(func).encode())
     _feed(h, list(args))
     _feed(h, dict(kwargs or {}))
     return h.hexdigest()[:32]
@@ -360,7 +376,9 @@ def cached(func: Callable, /, *args, **kwargs):
     Without :data:`CACHE_ENV` in the environment (an interactive session, or
     ``pamident report --no-cache``) this is exactly ``func(*args, **kwargs)``. With it, the
     result is pickled under the cache folder, keyed by :func:`cache_key`; a later call with
-    the same function, arguments, data-file contents and library source loads it instead.
+    the same function, arguments, data-file contents and library source (and, for a
+    function defined outside pamident, e.g. in a notebook, the same function source) loads
+    it instead.
     A result that cannot be pickled is returned uncached, with a warning.
 
     Parameters
@@ -403,6 +421,93 @@ def _prune_cache(folder: Path, since: float) -> None:
             if entry.stat().st_mtime < since - 1.0:
                 entry.unlink()
                 entry.with_suffix(".lock").unlink(missing_ok=True)
+
+
+# ---------------------------------------------------------------------------------------
+# results shared by the notebooks
+# ---------------------------------------------------------------------------------------
+
+#: The paper's excitation classes (Fig. 13-15) and the controllers compared in Fig. 14/15.
+PAPER_CLASSES = ("EM3", "EM5", "EM6")
+PAPER_CONTROLLERS = ("atmega328p", "crio9074", "passive")
+
+
+def _fit_muscle_file(path, model: str, seed: int):
+    from .identification import fit_muscle
+    from .measurements import read_pam_forces
+
+    return fit_muscle(read_pam_forces(path), model=model, seed=seed).muscle
+
+
+def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0):
+    """The muscle identified from a force-data file, fitted once per report build.
+
+    Notebooks 03 and later need the muscle that notebook 02 identifies; under the runner
+    the fit is computed once and shared through :func:`cached` (keyed by the file's
+    contents), interactively it is simply fitted.
+
+    Parameters
+    ----------
+    path : path-like
+        Force data (:func:`pamident.measurements.read_pam_forces`).
+    model : str
+        Muscle model name.
+    seed : int
+        Seed of the fit's multi-start stage.
+
+    Returns
+    -------
+    pamident.muscle.Muscle
+    """
+    return cached(_fit_muscle_file, Path(path), model, int(seed))
+
+
+def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAPER_CLASSES,
+                      controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
+                      fs: float = 1000.0, seed: int = 0, gains=None) -> dict:
+    """The paper's experiment: every excitation class driving the seat under every controller.
+
+    The same excitation record (seed ``seed + k`` for the k-th class) drives every
+    controller, and every controller gets the same noise seed, so differences between
+    controllers come from the controllers alone. Not cached: a 180 s run takes ≈ 0.3 s
+    (numba kernel), while its pickled time series take ≈ 22 MB.
+
+    Parameters
+    ----------
+    muscle : pamident.muscle.Muscle, optional
+        Muscle model (the simulator's default otherwise).
+    passive : pamident.passive.PassiveParams, optional
+        Passive sub-system (the simulator's default otherwise).
+    classes : sequence of str
+        Excitation classes (:data:`pamident.excitation.CLASSES`).
+    controllers : sequence of str
+        Controller profiles (:data:`pamident.controller.PROFILES`).
+    duration : float
+        Record length [s].
+    fs : float
+        Sampling rate of the excitation [Hz].
+    seed : int
+        Base seed of the excitations and of the controllers' noise.
+    gains : pamident.control_law.ControlGains, optional
+        Control gains (the paper's by default).
+
+    Returns
+    -------
+    dict
+        ``{class: {controller: SimulationResult}}`` (``result.source`` records the
+        excitation, its seed and band).
+    """
+    from .excitation import synthesize
+    from .plant import simulate
+
+    out: dict = {}
+    for k, name in enumerate(classes):
+        exc = synthesize(name, duration=duration, fs=fs, seed=seed + k)
+        out[name] = {}
+        for ctrl in controllers:
+            out[name][ctrl] = simulate(exc, muscle=muscle, passive=passive, controller=ctrl,
+                                       gains=gains, seed=seed)
+    return out
 
 
 # ---------------------------------------------------------------------------------------
@@ -773,7 +878,7 @@ def _thumbnail(png: bytes) -> bytes:
         img = img.convert("RGBA")
         img.thumbnail(THUMB_SIZE, Image.Resampling.LANCZOS)
         buf = io.BytesIO()
-        img.save(buf, format="PNG", optimize=True)
+        img.save(buf, format="PNG")
     return buf.getvalue()
 
 

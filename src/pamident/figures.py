@@ -1,0 +1,639 @@
+"""One function per figure of the paper [1]_: data in, matplotlib Figure out.
+
+=========================  ==========================================================
+function                   paper
+=========================  ==========================================================
+:func:`fig2_passive`       Fig. 2 — passive force characteristics (loop + fitted model)
+:func:`fig3_active`        Fig. 3 — active sub-system, 1–8 bar, measured vs fitted
+:func:`fig4_pressure_maps` Fig. 4 — pm1, pm2 over demanded force and displacement
+:func:`fig13_excitations`  Fig. 13 — EM3/EM5/EM6 time histories and PSDs
+:func:`fig14_time_histories` Fig. 14 — body acceleration and z, Atmega328p vs cRIO
+:func:`fig15_spectra`      Fig. 15 — body-acceleration PSD and Tp, both controllers and passive
+:func:`table1_controllers` Table 1 — the two controller profiles the simulator uses
+=========================  ==========================================================
+
+Every figure uses the same look (:data:`STYLE`) and the same colour per controller
+(:data:`CONTROLLERS`: Atmega328p blue and CompactRIO red, as in the paper's Fig. 14;
+passive grey, dashed). Where a result object already draws itself (``PassiveFit.plot``,
+``MuscleFit.plot``, ``Spectrum.plot``, ``PressureMap.plot``) the function calls it and
+adds only what the paper's figure has on top.
+
+Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
+[m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.plant.SimulationResult`).
+A ``results`` argument is a mapping ``{class name: {controller name: result}}``.
+
+References
+----------
+.. [1] I. Maciejewski, S. Pecolt, A. Błażejewski, T. Krzyzynski, S. Glowinski,
+   "Controller of Pneumatic Muscles Implemented in Active Seat Suspension",
+   Appl. Sci. 14(14), 6385, 2024. doi:10.3390/app14146385
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .errors import UsageError
+
+#: Matplotlib settings shared by every figure of the report.
+STYLE = {
+    "figure.dpi": 110,
+    "savefig.dpi": 150,
+    "font.size": 9.0,
+    "axes.titlesize": 9.5,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "legend.framealpha": 0.85,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "lines.linewidth": 1.0,
+}
+
+#: Colour, label and line style per controller profile (paper Fig. 14: blue = custom
+#: microcontroller, red = CompactRIO).
+CONTROLLERS = {
+    "atmega328p": {"color": "#1f5fa8", "label": "Atmega328p (custom board)", "ls": "-"},
+    "crio9074": {"color": "#c62828", "label": "CompactRIO-9074", "ls": "-"},
+    "passive": {"color": "#555555", "label": "passive (muscles at set level)", "ls": "--"},
+    "ideal": {"color": "#2e7d32", "label": "ideal controller", "ls": "-."},
+    "vented": {"color": "#8e24aa", "label": "vented muscles", "ls": ":"},
+}
+
+#: Colour per excitation class.
+CLASS_COLORS = {"EM3": "#6a3d9a", "EM5": "#e08214", "EM6": "#1b7837"}
+
+#: Table 1 of the paper, verbatim in content (its header names the cRIO column "USB-6211",
+#: a slip: the text and caption compare with the CompactRIO-9074).
+PAPER_TABLE1 = {
+    "device type": ("microcontroller", "programmable industrial automation controller"),
+    "processor": ("8-bit AVR", "400 MHz Freescale MPC5200"),
+    "memory": ("2 KB SRAM, 32 KB flash, 1 KB EEPROM", "128 MB RAM, 256 MB flash"),
+    "operating system": ("none (direct programming)", "NI Linux Real-Time"),
+    "I/O": ("23 digital I/O lines, 6 10-bit ADC channels",
+            "I/O modules such as NI 9421, 9481, 9264, 9208, 9205"),
+    "communication": ("UART, I2C, SPI", "Ethernet, RS232, USB"),
+    "applications": ("DIY projects, education, simple embedded systems",
+                     "complex real-time control and monitoring, industry, research"),
+}
+
+
+def controller_style(name: str, index: int = 0) -> dict:
+    """Colour, label and line style of a controller (a cycle colour for unknown names).
+
+    Parameters
+    ----------
+    name : str
+        Controller profile name.
+    index : int
+        Position among the plotted controllers (picks the colour of an unknown name).
+    """
+    if name in CONTROLLERS:
+        return dict(CONTROLLERS[name])
+    return {"color": f"C{index % 10}", "label": str(name), "ls": "-"}
+
+
+@contextlib.contextmanager
+def styled():
+    """Context in which figures are created with :data:`STYLE`.
+
+    Only the keys of :data:`STYLE` are restored afterwards. ``plt.rc_context`` restores
+    every setting, and so would undo what the first figure of a Jupyter session does on the
+    way (the inline backend switches interactive mode on when it loads): every later
+    figure of the notebook would then silently not be shown.
+    """
+    import matplotlib
+
+    saved = {k: matplotlib.rcParams[k] for k in STYLE}
+    matplotlib.rcParams.update(STYLE)
+    try:
+        yield
+    finally:
+        matplotlib.rcParams.update(saved)
+
+
+def _check_results(results) -> list[tuple[str, dict]]:
+    if not isinstance(results, Mapping) or not results:
+        raise UsageError("results must be a non-empty mapping {class: {controller: result}}")
+    out = []
+    for cls, per in results.items():
+        if not isinstance(per, Mapping) or not per:
+            raise UsageError(f"results[{cls!r}] must map controller names to results")
+        out.append((str(cls), dict(per)))
+    return out
+
+
+def _series(result, name: str) -> np.ndarray:
+    try:
+        return np.asarray(getattr(result, name), dtype=float)
+    except AttributeError:
+        raise UsageError(f"{type(result).__name__} has no '{name}' array; give simulation "
+                         "results (time, platform_acc, body_acc, z)") from None
+
+
+def _fs(result) -> float:
+    fs = getattr(result, "fs", None)
+    if fs:
+        return float(fs)
+    t = _series(result, "time")
+    return float((t.size - 1) / (t[-1] - t[0]))
+
+
+# ---------------------------------------------------------------------------------------
+# Fig. 2, 3, 4
+# ---------------------------------------------------------------------------------------
+
+def fig2_passive(fit):
+    """Paper Fig. 2: the passive sub-system's force loop, measured and fitted.
+
+    Parameters
+    ----------
+    fit : pamident.passive_fit.PassiveFit
+        Result of :func:`pamident.passive_fit.fit_passive`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``PassiveFit.plot``: the loop coloured by speed with the fitted model, the
+        residuals, and the friction part against velocity.
+    """
+    if not hasattr(fit, "plot") or not hasattr(fit, "passive"):
+        raise UsageError("fig2_passive needs a PassiveFit (pamident.passive_fit.fit_passive)")
+    with styled():
+        fig = fit.plot()
+        p = fit.passive
+        fig.suptitle(f"Passive sub-system (paper Fig. 2): kc = {p.kc / 1e3:.3g} kN/m, "
+                     f"bumpers beyond ±{p.zb * 1e3:.3g} mm, friction {p.fd0:.3g} N; "
+                     f"rms error {fit.rms_error:.3g} N", fontsize=10)
+    return fig
+
+
+def fig3_active(fit, *, limit: float = 0.10):
+    """Paper Fig. 3: active sub-system force at each pressure, measured vs fitted.
+
+    Parameters
+    ----------
+    fit : pamident.identification.MuscleFit
+        Result of :func:`pamident.identification.fit_muscle`.
+    limit : float
+        The paper's bound on the relative error [-] (drawn as a line; 10 %).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: ``MuscleFit.plot`` (curves per pressure, fitted lines, residuals). Right:
+        the largest relative error per pressure (normalised by each curve's force range,
+        DESIGN §3.3) and the rms error [N], against the paper's bound.
+    """
+    import matplotlib.pyplot as plt
+
+    if not hasattr(fit, "per_pressure") or not hasattr(fit, "plot"):
+        raise UsageError("fig3_active needs a MuscleFit (pamident.identification.fit_muscle)")
+    rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
+    with styled():
+        n_groups = 2 if np.any(np.asarray(fit.data.muscle) != 0) else 1
+        fig = plt.figure(figsize=(5.0 * n_groups + 3.6, 6.2), layout="constrained")
+        left, right = fig.subfigures(1, 2, width_ratios=[5.0 * n_groups, 3.6])
+        fit.plot(fig=left)
+        ax_e, ax_r = right.subplots(2, 1, sharex=True)
+        p = np.array([r["pressure_bar"] for r in rows])
+        rel = 100 * np.array([r["max_relative_error"] for r in rows])
+        rms = np.array([r["rms_error_N"] for r in rows])
+        width = 0.7 * (np.min(np.diff(p)) if p.size > 1 else 1.0)
+        ax_e.bar(p, rel, width=width, color="#1f5fa8")
+        ax_e.axhline(100 * limit, color="#c62828", ls="--", lw=1.0,
+                     label=f"paper: < {100 * limit:g} %")
+        ax_e.set_ylabel("max relative error [%]")
+        ax_e.set_title("error per pressure")
+        ax_e.legend(loc="upper right")
+        if rel.size and rel.max() < 100 * limit / 5:
+            ax_e.set_yscale("log")  # at the noise floor the bars would vanish under the line
+        ax_r.bar(p, rms, width=width, color="#6a8caf")
+        ax_r.set_ylabel("rms error [N]")
+        ax_r.set_xlabel("gauge pressure [bar]")
+        ax_r.set_xticks(p)
+    return fig
+
+
+def model_errors(fits, *, limit: float = 0.10):
+    """Largest relative error per pressure of several fitted muscle models (beyond the paper).
+
+    Parameters
+    ----------
+    fits : mapping of str to pamident.identification.MuscleFit
+        Fits of different models to the same data (e.g. ``compare_models(...).attrs["fits"]``).
+    limit : float
+        The paper's bound on the relative error [-] (drawn as a line).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One line per model: max relative error [%] against gauge pressure, log scale.
+    """
+    import matplotlib.pyplot as plt
+
+    if not isinstance(fits, Mapping) or not fits:
+        raise UsageError("model_errors needs a non-empty mapping {model name: MuscleFit}")
+    with styled():
+        fig, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
+        for k, (name, fit) in enumerate(fits.items()):
+            rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
+            ax.plot([r["pressure_bar"] for r in rows],
+                    [100 * r["max_relative_error"] for r in rows], "o-", ms=4,
+                    color=f"C{k}", label=f"{name} (max {100 * fit.max_relative_error:.2g} %)")
+        ax.axhline(100 * limit, color="#c62828", ls="--", lw=1.0, label=f"paper: < {100 * limit:g} %")
+        ax.set_yscale("log")
+        ax.set_xlabel("gauge pressure [bar]")
+        ax.set_ylabel("max relative error [%]")
+        ax.set_title("Error per pressure of each model form", loc="left")
+        ax.legend(loc="best")
+    return fig
+
+
+def fig4_pressure_maps(pmap, *, gauge: bool = False):
+    """Paper Fig. 4: pressures pm1 and pm2 over demanded force and displacement.
+
+    Parameters
+    ----------
+    pmap : pamident.pressure_map.PressureMap or pamident.muscle.Muscle
+        A pressure map, or a muscle to build the default map of
+        (:func:`pamident.pressure_map.pressure_map`).
+    gauge : bool
+        Show gauge pressure instead of the absolute model pressure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``PressureMap.plot``: filled contours of pm1 (muscle 1, at lm0 − z) and pm2
+        (muscle 2, at lm0 + z), saturated or fully contracted cells hatched, the set level
+        at zero force in the title.
+    """
+    from .muscle import Muscle
+
+    if isinstance(pmap, Muscle):
+        from .pressure_map import pressure_map
+
+        pmap = pressure_map(pmap)
+    if not hasattr(pmap, "p1") or not hasattr(pmap, "plot"):
+        raise UsageError("fig4_pressure_maps needs a PressureMap or a Muscle")
+    with styled():
+        fig = pmap.plot(gauge=gauge)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
+# Fig. 13
+# ---------------------------------------------------------------------------------------
+
+def fig13_excitations(excitations, *, resolution: float = 0.2, overlap: float = 0.75,
+                      window: tuple[float, float] | None = None):
+    """Paper Fig. 13: platform acceleration records and their PSDs against the target.
+
+    Parameters
+    ----------
+    excitations : sequence or mapping of pamident.excitation.Excitation
+        One record per class (EM3, EM5, EM6 in the paper), in display order.
+    resolution : float
+        Resolution of the Welch PSD [Hz] (Hann window).
+    overlap : float
+        Segment overlap of the PSD [-]; 0.75 keeps the estimate of an exact-PSD record
+        inside the tolerance (see ``Excitation.psd_check``).
+    window : tuple of float, optional
+        Time span shown in the time histories [s]; the whole record by default.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per class: (left) acceleration time history, (right) Welch PSD with the
+        target G(f) and the tolerance band G ± 0.1·Gmax (ISO 7096 / DESIGN §3.5).
+    """
+    import matplotlib.pyplot as plt
+
+    from .excitation import PSD_TOLERANCE
+    from .spectral import welch_psd
+
+    items = list(excitations.values()) if isinstance(excitations, Mapping) else list(excitations)
+    if not items:
+        raise UsageError("fig13_excitations needs at least one Excitation")
+    with styled():
+        fig, axes = plt.subplots(len(items), 2, figsize=(10.0, 2.6 * len(items)),
+                                 layout="constrained", squeeze=False,
+                                 gridspec_kw={"width_ratios": [1.6, 1.0]})
+        for row, exc in enumerate(items):
+            ax_t, ax_f = axes[row]
+            color = CLASS_COLORS.get(exc.name, f"C{row}")
+            t, acc = np.asarray(exc.time), np.asarray(exc.acceleration)
+            sel = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
+            ax_t.plot(t[sel], acc[sel], lw=0.35, color=color)
+            ax_t.set_xlim(t[sel][0], t[sel][-1])
+            ax_t.set_ylabel("platform acc. [m/s²]")
+            ax_t.set_title(f"{exc.name}: rms {exc.rms:.2f} m/s² (target {exc.target_rms:.2f}), "
+                           f"peak displacement {1e3 * exc.peak_displacement:.1f} mm", loc="left")
+            lo, hi = exc.band
+            spec = welch_psd(acc, exc.fs, resolution=resolution, overlap=overlap)
+            fg = np.linspace(0.0, min(1.3 * hi, exc.fs / 2), 2001)
+            g = exc.target(fg)
+            tol = PSD_TOLERANCE * float(np.max(g))
+            inband = (fg >= lo) & (fg <= hi)
+            ax_f.fill_between(fg[inband], np.maximum(g[inband] - tol, 0.0), g[inband] + tol,
+                              color="0.86", lw=0, label="target ± 0.1·Gmax")
+            ax_f.plot(fg, g, color="k", lw=1.1, label="target G(f)")
+            keep = spec.f <= fg[-1]
+            ax_f.plot(spec.f[keep], spec.psd[keep], color=color, lw=1.0,
+                      label=f"Welch PSD ({spec.resolution:.2g} Hz)")
+            ax_f.set_xlim(0, fg[-1])
+            ax_f.set_ylim(0, 1.25 * max(float(np.max(g)) + tol, float(np.max(spec.psd[keep]))))
+            ax_f.set_ylabel("PSD [(m/s²)²/Hz]")
+            ax_f.set_title(f"band {lo:g}–{hi:g} Hz", loc="left")
+            if row == 0:
+                ax_f.legend(loc="upper right")
+        axes[-1, 0].set_xlabel("time [s]")
+        axes[-1, 1].set_xlabel("frequency [Hz]")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
+# Fig. 14, 15
+# ---------------------------------------------------------------------------------------
+
+def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074"),
+                         window: tuple[float, float] = (20.0, 30.0)):
+    """Paper Fig. 14: body acceleration and suspension travel, controller vs controller.
+
+    Parameters
+    ----------
+    results : mapping
+        ``{class: {controller: result}}`` simulation results (``time``, ``body_acc``, ``z``).
+    controllers : sequence of str
+        Which controllers to overlay, in drawing order (the paper: Atmega328p and cRIO).
+    window : tuple of float
+        Time span shown [s] (clipped to the records).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per class: (left) body acceleration [m/s²], (right) relative displacement
+        z [mm] with the bumper onset ±zb if the results carry their passive parameters;
+        the titles give the rms of the difference between the first two controllers.
+    """
+    import matplotlib.pyplot as plt
+
+    rows = _check_results(results)
+    with styled():
+        fig, axes = plt.subplots(len(rows), 2, figsize=(10.0, 2.5 * len(rows)),
+                                 layout="constrained", squeeze=False, sharex=True)
+        for r, (cls, per) in enumerate(rows):
+            ax_a, ax_z = axes[r]
+            drawn = [n for n in controllers if n in per]
+            if not drawn:
+                raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
+            for k, name in enumerate(drawn):
+                res, st = per[name], controller_style(name, k)
+                t = _series(res, "time")
+                sel = (t >= window[0]) & (t <= window[1])
+                if not sel.any():
+                    sel = slice(None)
+                # the controllers nearly coincide: the first drawn widest, underneath
+                lw = _overlay_width(k, len(drawn))
+                ax_a.plot(t[sel], _series(res, "body_acc")[sel], color=st["color"], lw=lw,
+                          label=st["label"], zorder=2 + k)
+                ax_z.plot(t[sel], 1e3 * _series(res, "z")[sel], color=st["color"], lw=lw,
+                          label=st["label"], zorder=2 + k)
+            gap_a = gap_z = ""
+            if len(drawn) >= 2:
+                a, b = per[drawn[0]], per[drawn[1]]
+                if _series(a, "time").size == _series(b, "time").size:
+                    d_acc = _rms(_series(a, "body_acc") - _series(b, "body_acc"))
+                    d_z = _rms(_series(a, "z") - _series(b, "z"))
+                    gap_a = f" (rms of the difference {d_acc:.2g} m/s²)"
+                    gap_z = f" (rms of the difference {1e3 * d_z:.2g} mm)"
+            zb = _bumper_limit(per)
+            if zb is not None:
+                for sign in (-1, 1):
+                    ax_z.axhline(sign * zb * 1e3, color="0.4", ls=":", lw=0.8,
+                                 label="bumper onset ±zb" if sign > 0 else None)
+            ax_a.set_ylabel("body acc. [m/s²]")
+            ax_z.set_ylabel("z [mm]")
+            ax_a.set_title(f"{cls}: body acceleration{gap_a}", loc="left")
+            ax_z.set_title(f"{cls}: relative displacement z{gap_z}", loc="left")
+        axes[0, 0].legend(loc="upper right")
+        axes[0, 1].legend(loc="upper right")
+        for ax in axes[-1]:
+            ax.set_xlabel("time [s]")
+        axes[0, 0].set_xlim(*_window_limits(rows, window))
+    return fig
+
+
+def _overlay_width(k: int, n: int) -> float:
+    """Line width of the k-th of n overlaid curves: widest first, so all stay visible."""
+    return 0.7 + 0.8 * (n - 1 - k) / max(n - 1, 1)
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _window_limits(rows, window):
+    t_end = min(float(_series(res, "time")[-1]) for _, per in rows for res in per.values())
+    t_start = max(float(_series(res, "time")[0]) for _, per in rows for res in per.values())
+    lo = max(window[0], t_start)
+    hi = min(window[1], t_end)
+    return (lo, hi) if hi > lo else (t_start, t_end)
+
+
+def _bumper_limit(per) -> float | None:
+    for res in per.values():
+        passive = getattr(res, "passive", None)
+        zb = getattr(passive, "zb", None)
+        if zb:
+            return float(zb)
+    return None
+
+
+def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
+    """Transmissibility (with both PSDs) of every simulation result.
+
+    Parameters
+    ----------
+    results : mapping
+        ``{class: {controller: result}}``; a value that is already a
+        :class:`pamident.spectral.Transmissibility` is kept as it is.
+    resolution : float, optional
+        Welch resolution [Hz] (default :func:`pamident.spectral.default_resolution`).
+    band : tuple of float or mapping, optional
+        Excited band [Hz] for the mask, one for all or ``{class: band}``; by default the
+        band each result's excitation records (``result.source["band"]``), else the
+        bins where the platform PSD is significant.
+
+    Returns
+    -------
+    dict
+        ``{class: {controller: Transmissibility}}``.
+    """
+    from .spectral import transmissibility
+
+    out: dict = {}
+    for cls, per in _check_results(results):
+        out[cls] = {}
+        for name, res in per.items():
+            if hasattr(res, "tp") and hasattr(res, "psd_body"):
+                out[cls][name] = res
+                continue
+            b = band.get(cls) if isinstance(band, Mapping) else band
+            if b is None:  # the band the excitation was synthesised in, if recorded
+                b = getattr(res, "band", None) or (getattr(res, "source", None) or {}).get("band")
+            out[cls][name] = transmissibility(_series(res, "platform_acc"), _series(res, "body_acc"),
+                                              _fs(res), resolution=resolution, band=b)
+    return out
+
+
+def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074", "passive"),
+                  resolution: float | None = None, band=None, confidence: bool = False):
+    """Paper Fig. 15: PSD of the body acceleration and transmissibility Tp per class.
+
+    Parameters
+    ----------
+    results : mapping
+        ``{class: {controller: result or Transmissibility}}`` (see :func:`spectra_of`).
+    controllers : sequence of str
+        Controllers to overlay (the paper: Atmega328p, cRIO, passive).
+    resolution : float, optional
+        Welch resolution [Hz] for results that still need their spectra.
+    band : tuple of float or mapping, optional
+        Excited band(s) [Hz] (see :func:`spectra_of`).
+    confidence : bool
+        Shade the PSDs' confidence bands (``Spectrum.plot``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per class: (left) PSD of the body acceleration [(m/s²)²/Hz] with the
+        platform's for reference, (right) Tp = sqrt(G_body/G_platform) on a log axis,
+        inside the excited band (the shaded span; outside it Tp is undefined, the
+        paper's "tends to infinity").
+    """
+    import matplotlib.pyplot as plt
+
+    spectra = spectra_of(results, resolution=resolution, band=band)
+    with styled():
+        fig, axes = plt.subplots(len(spectra), 2, figsize=(10.0, 2.7 * len(spectra)),
+                                 layout="constrained", squeeze=False)
+        for r, (cls, per) in enumerate(spectra.items()):
+            ax_p, ax_t = axes[r]
+            drawn = [n for n in controllers if n in per]
+            if not drawn:
+                raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
+            ref = per[drawn[0]]
+            f_top = _top_frequency(ref)
+            plat = ref.psd_platform
+            ax_p.semilogy(plat.f, plat.psd, color="0.75", lw=1.6, label="platform (input)")
+            for k, name in enumerate(drawn):
+                tr, st = per[name], controller_style(name, k)
+                lw = _overlay_width(k, len(drawn))
+                if confidence:
+                    tr.psd_body.plot(ax=ax_p, label=st["label"], color=st["color"])
+                    ax_p.lines[-1].set(linestyle=st["ls"], linewidth=lw, zorder=2 + k)
+                else:
+                    ax_p.semilogy(tr.psd_body.f, tr.psd_body.psd, color=st["color"],
+                                  ls=st["ls"], lw=lw, label=st["label"], zorder=2 + k)
+                tp = np.where(tr.mask, tr.tp, np.nan)
+                ax_t.semilogy(tr.f, tp, color=st["color"], ls=st["ls"], lw=lw,
+                              label=st["label"], zorder=2 + k)
+            lo, hi = ref.band
+            for ax in (ax_p, ax_t):
+                ax.set_xlim(0, f_top)
+                if math.isfinite(lo) and math.isfinite(hi):
+                    ax.axvspan(lo, hi, color="tab:green", alpha=0.06, lw=0)
+            _psd_ylim(ax_p, [per[n].psd_body for n in drawn] + [plat], f_top)
+            ax_t.axhline(1.0, color="0.5", lw=0.8)
+            ax_p.set_ylabel("PSD [(m/s²)²/Hz]")
+            ax_t.set_ylabel("Tp [-]")
+            ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration", loc="left")
+            ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
+        axes[0, 0].legend(loc="upper right")
+        axes[0, 1].legend(loc="lower left")
+        for ax in axes[-1]:
+            ax.set_xlabel("frequency [Hz]")
+    return fig
+
+
+def _top_frequency(tr) -> float:
+    hi = tr.band[1] if math.isfinite(tr.band[1]) else float(tr.f[-1])
+    return float(min(1.25 * hi, tr.f[-1]))
+
+
+def _psd_ylim(ax, spectra, f_top) -> None:
+    """Five decades below the largest PSD value shown, so the stop band does not rule."""
+    top = max(float(np.nanmax(s.psd[(s.f > 0) & (s.f <= f_top)])) for s in spectra)
+    if top > 0 and math.isfinite(top):
+        ax.set_ylim(top * 1e-5, top * 3)
+
+
+# ---------------------------------------------------------------------------------------
+# Table 1
+# ---------------------------------------------------------------------------------------
+
+def table1_controllers(atmega=None, crio=None):
+    """Paper Table 1 next to the two controller profiles the simulator actually uses.
+
+    Parameters
+    ----------
+    atmega : pamident.controller.ControllerProfile, optional
+        The custom board's profile (``controller.PROFILES["atmega328p"]`` by default).
+    crio : pamident.controller.ControllerProfile, optional
+        The CompactRIO's profile (``controller.PROFILES["crio9074"]`` by default).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``parameter``; columns ``Atmega328p``, ``CompactRIO-9074`` and ``source``:
+        ``"paper Table 1"`` for the paper's facts, ``"... paper §3.1"`` for the
+        signal-chain facts the paper states (the board's 10-bit ADC behind a 0–10 → 0–5 V
+        divider, 12-bit DAC ×2), ``"simulator (derived)"`` for resolutions and delays
+        computed from the profile, ``"simulator (assumed)"`` for what the paper does not give
+        (loop rate, latency, jitter, noise, the cRIO's module resolution). The values
+        are read from the profiles, so the table shows what the simulation ran with.
+    """
+    import pandas as pd
+
+    from .controller import PROFILES
+
+    a = PROFILES["atmega328p"] if atmega is None else atmega
+    c = PROFILES["crio9074"] if crio is None else crio
+    rows: list[tuple[str, str, str, str]] = []
+    for key, (va, vc) in PAPER_TABLE1.items():
+        rows.append((key, va, vc, "paper Table 1"))
+
+    def chain(p) -> str:
+        div = f"divider 1:{1 / p.divider:g} → " if p.divider != 1 else ""
+        return f"{p.sensor_span[0]:g}–{p.sensor_span[1]:g} V sensors, {div}{p.adc_bits}-bit ADC"
+
+    def out(p) -> str:
+        amp = f", ×{p.amp_gain:g} amplifier" if p.amp_gain != 1 else ""
+        return f"{p.dac_bits}-bit DAC 0–{p.dac_range:g} V{amp}"
+
+    sim = [
+        ("input chain", chain(a), chain(c), "simulator (Atmega: paper §3.1; cRIO: assumed)"),
+        ("output chain", out(a), out(c), "simulator (Atmega: paper §3.1; cRIO: assumed)"),
+        ("displacement step seen", f"{a.z_resolution * 1e3:.3g} mm", f"{c.z_resolution * 1e3:.3g} mm",
+         "simulator (derived)"),
+        ("velocity step seen", f"{a.vel_resolution * 1e3:.3g} mm/s",
+         f"{c.vel_resolution * 1e3:.3g} mm/s", "simulator (derived)"),
+        ("valve voltage step", f"{a.dac_lsb * 1e3:.3g} mV", f"{c.dac_lsb * 1e3:.3g} mV",
+         "simulator (derived)"),
+        ("loop rate", f"{a.rate:g} Hz", f"{c.rate:g} Hz", "simulator (assumed)"),
+        ("latency", f"{a.latency} sample", f"{c.latency} sample", "simulator (assumed)"),
+        ("mean input-to-output delay", f"{a.mean_delay * 1e3:.3g} ms", f"{c.mean_delay * 1e3:.3g} ms",
+         "simulator (derived)"),
+        ("loop jitter", f"{a.jitter * 1e6:g} µs rms", f"{c.jitter * 1e6:g} µs rms", "simulator (assumed)"),
+        ("input noise", f"{a.input_noise * 1e3:g} mV rms", f"{c.input_noise * 1e3:g} mV rms",
+         "simulator (assumed)"),
+    ]
+    rows.extend(sim)
+    frame = pd.DataFrame(rows, columns=["parameter", "Atmega328p", "CompactRIO-9074", "source"])
+    return frame.set_index("parameter")
