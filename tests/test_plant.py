@@ -9,7 +9,7 @@ import scipy.signal as ss
 
 from pamident.control_law import command_pressures, desired_force, split_force
 from pamident.controller import dac_output, get_profile
-from pamident.errors import DataError, UsageError
+from pamident.errors import DataError, DataWarning, UsageError
 from pamident.muscle import P_ATM, Muscle
 from pamident.passive import PassiveParams, passive_force
 from pamident.plant import (PlatformMotion, band_limited_noise, gain_table, numba_available,
@@ -183,6 +183,9 @@ def test_ten_bit_quantisation_visible_in_atmega_readings(em5):
     assert smallest(crio.z_measured) < step / 30
     # the control voltage moves in steps: far fewer distinct values than samples
     assert np.unique(atm.u1).size < 0.3 * np.unique(crio.u1).size
+    # what if the board had a 12-bit ADC? four times finer readings
+    atm12 = simulate(em5, controller=get_profile("atmega328p", adc_bits=12))
+    assert smallest(atm12.z_measured) == pytest.approx(step / 4, rel=1e-6)
 
 
 @pytest.mark.parametrize("controller, level", [("passive", P_ATM), ("vented", 0.0)])
@@ -231,6 +234,16 @@ def test_frame_input_without_velocity_is_integrated(em5):
     b = simulate(em5, controller="ideal")
     assert "integrated" in a.source["velocity"]
     assert _rms(a.body_acc - b.body_acc) < 1e-3 * _rms(b.body_acc)
+
+
+def test_leaving_the_gain_grid_is_reported():
+    soft = PassiveParams(kb=500.0, cb=0.0)  # bumpers too soft to stop a hard push
+    n = 3001
+    t = np.arange(n) / 1000.0
+    push = PlatformMotion(t, np.where(t < 1.0, 30.0, 0.0), np.minimum(t, 1.0) * 30.0, 1000.0)
+    with pytest.warns(DataWarning, match="tabulated stroke"):
+        res = simulate(push, passive=soft, controller="vented")
+    assert np.max(np.abs(res.z)) > soft.zb + 0.05 and res.notes
 
 
 def test_bad_inputs():

@@ -510,8 +510,10 @@ def _schedule(profile: ControllerProfile, n_steps: int, rate_int: float, valve: 
         k = np.arange(int(math.floor(n_steps / rate_int * profile.rate)) + 1)
         t = k * period
         if profile.jitter > 0:
-            t = t + np.clip(rng.normal(0.0, profile.jitter, k.size), -0.45 * period, 0.45 * period)
-        samp = np.rint(np.maximum(t, 0.0) * rate_int).astype(np.int64)
+            jit = rng.standard_normal(k.size)
+            jit *= profile.jitter
+            t += np.clip(jit, -0.45 * period, 0.45 * period, out=jit)
+        samp = np.rint(np.maximum(t, 0.0, out=t) * rate_int).astype(np.int64)
         # strictly increasing instants even if jitter and rounding make two coincide
         idx = np.arange(samp.size, dtype=np.int64)
         samp = np.maximum.accumulate(samp - idx) + idx
@@ -523,8 +525,9 @@ def _schedule(profile: ControllerProfile, n_steps: int, rate_int: float, valve: 
         appl[:samp.size - latency] = samp[latency:]
     applv = np.where(appl < never, appl + n_dead, never)
     if profile.mode == "sampled" and profile.input_noise > 0:
-        noise_z = rng.normal(0.0, profile.input_noise, samp.size)
-        noise_v = rng.normal(0.0, profile.input_noise, samp.size)
+        noise = rng.standard_normal((2, samp.size))
+        noise *= profile.input_noise
+        noise_z, noise_v = noise
     else:
         noise_z = np.zeros(samp.size)
         noise_v = np.zeros(samp.size)
@@ -789,7 +792,7 @@ class SimulationResult:
         l1, l2 = self.muscle.lengths(self.z)
         try:
             power = air_power(self.time, np.column_stack([self.p1, self.p2]),
-                              np.column_stack([l1, l2]), self.muscle.geometry)
+                              np.column_stack([l1, l2]), self.muscle)
         except PamidentError as exc:
             self.notes.append(f"air power not computed: {exc}")
             return np.full(self.time.size, np.nan)
