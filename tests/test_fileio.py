@@ -42,3 +42,14 @@ def test_save_figure_keeps_format_from_suffix(tmp_path):
     p = fileio.save_figure(tmp_path / "f.png", fig)
     plt.close(fig)
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_output_mode_follows_umask(tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        p = fileio.write_text(tmp_path / "m.txt", "x")
+    finally:
+        os.umask(umask)
+    assert p.stat().st_mode & 0o777 == 0o644

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 
@@ -66,6 +67,8 @@ def _format_warning(message, category, filename, lineno, line=None):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``pamident`` console script; returns the exit code."""
+    # A command line never shows windows: render figures off-screen unless told otherwise.
+    os.environ.setdefault("MPLBACKEND", "Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

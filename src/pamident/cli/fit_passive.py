@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import UsageError
-from ._common import (add_json_option, add_plot_option, check_outputs, existing_file, name_value,
-                      positive_float)
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+                      existing_file, name_value, positive_float)
 
 
 def register(subparsers) -> None:
@@ -42,22 +42,12 @@ def run(args) -> int:
             raise UsageError(f"--fix {name} given twice")
         fix[name] = value
     check_outputs([args.file], [args.json, args.plot])
+    check_plot_suffix(args.plot)
     data = read_passive_forces(args.file)
     result = fit_passive(data, fix=fix, mass=args.mass)
     print(result.report())
     if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig = result.plot()
-        try:
-            save_figure(args.plot, fig)
-        except ValueError as exc:  # unknown image format from the suffix
-            raise UsageError(f"{args.plot}: cannot save a figure there ({exc})") from None
-        finally:
-            plt.close(fig)
+        save_figure(args.plot, result.plot())
         print(f"figure written to {Path(args.plot)}")
     if args.json is not None:
         write_json(args.json, result.to_dict())

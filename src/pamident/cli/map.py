@@ -62,10 +62,6 @@ def run(args) -> int:
     z = np.linspace(-args.z_max, args.z_max, args.n_z) * 1e-3
     pmap = pressure_map(muscle, force=force, z=z)
     kw = {"profile": args.controller} if out.suffix.lower() == ".h" else {}
-    if out.suffix.lower() in (".png", ".pdf", ".svg"):
-        import matplotlib
-
-        matplotlib.use("Agg")
     pmap.save(out, **kw)
     print(pmap)
     print(f"map written to {out}")
