@@ -144,6 +144,11 @@ def main(argv=None) -> int:
     x0 = [0.0, 0.0, 101325.0, 101325.0]
     t_ct, _ = _median_time(lambda: control.input_output_response(sysnl, em5.time[:n_s], u, x0), 3)
     t_ct *= duration / short
+    # accuracy cross-check: the same plant with the continuous controller
+    ref = control.input_output_response(sysnl, em5.time[:n_s], u, x0).outputs
+    ours = plant.simulate(plant.PlatformMotion(em5.time[:n_s], em5.acceleration[:n_s],
+                                               em5.velocity[:n_s], em5.fs), controller="ideal").z
+    z_err = float(np.sqrt(np.mean((ours - np.ravel(ref)) ** 2)) / np.sqrt(np.mean(ours**2)))
 
     # interpreted fallback, shorter record
     fb = plant.band_limited_noise(6.0, 1000.0, (0.5, 12.5), 1.0, seed=1)
@@ -168,6 +173,8 @@ def main(argv=None) -> int:
     print(f"\nreal-time factor of simulate(): {duration / t_sim:.0f}x "
           f"(target: <= 0.1 s, i.e. >= 600x; within 10x of sosfilt: {t_sim / t_sos:.1f}x, "
           f"kernel alone {t_kernel / t_sos:.1f}x)")
+    print(f"z of simulate(controller='ideal') vs python-control over {short:g} s: rms difference "
+          f"{z_err:.2%} of rms z")
     print(f"first call in a fresh process, empty numba cache: import {cold_imp:.2f} s + "
           f"first simulate {cold_first:.2f} s (compilation)")
     print(f"first call in a fresh process, warm numba cache:  import {warm_imp:.2f} s + "

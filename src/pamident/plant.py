@@ -31,20 +31,24 @@ Numerics
   ±(zb + :data:`GAIN_TABLE_MARGIN`)) for both muscles and interpolated linearly, for the
   forward force and for the controller's inverse alike; any model works. The largest
   interpolation error, checked at the grid midpoints, is recorded in
-  ``SimulationResult.gain_table`` (≈ 1e-7 of g(lm0) for the shipped muscle). Outside the
+  ``SimulationResult.gain_table`` (3e-7 of g(lm0) for the shipped muscle; 3e-5 for a
+  Tondu–Lopez muscle, in the one cell where its gain drops to zero). Outside the
   grid the end values are held and a warning says so.
 
 Engines
 -------
 One kernel source serves both engines. ``engine="numba"`` compiles it with
 ``numba.njit(cache=True)`` — the passive law is the same
-:func:`pamident.passive.passive_force_scalar`, compiled inside — so compilation (≈ 1–3 s)
-is paid once per installation and loaded from the cache by later processes; a warm 60 s
-run at 10 kHz takes ≈ 20–40 ms on the reference 2-core machine. ``engine="numpy"`` runs
-the very same kernel in the Python interpreter on plain lists: no compiler needed, but
-about 2–3 orders of magnitude slower (≈ 5–10 s for the same run;
-``benchmarks/bench_simulate.py`` measures both). ``engine="auto"`` uses numba when it
-can be imported.
+:func:`pamident.passive.passive_force_scalar`, compiled inside — so compilation (≈ 2–3 s in
+a fresh process, numba's own start-up included) is paid once per installation; later
+processes load it from the cache (≈ 1 s, mostly importing numba). A warm 60 s run at
+10 kHz takes ≈ 35 ms on the reference 2-core machine (≈ 30 ms in the kernel, about 8× a
+single ``scipy.signal.sosfilt`` section over the same 600 000 samples: the loop is bound
+by the latency of the tanh friction term, which every step must wait for).
+``engine="numpy"`` runs the very same kernel in the Python interpreter on plain lists:
+no compiler needed, but some 30–100× slower (≈ 1–4 s for the same run).
+``engine="auto"`` uses numba when it can be imported. ``benchmarks/bench_simulate.py``
+measures all of this.
 
 Outputs are sampled at the input instants (every r-th internal step), the time series of
 DESIGN §5.1.
