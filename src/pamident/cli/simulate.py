@@ -12,23 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      int_at_least, positive_float)
+                      int_at_least, non_negative_float, positive_float)
 from ..errors import UsageError
 
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
-
-
-def _nonnegative_float(text: str) -> float:
-    import argparse
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number ≥ 0")
-    return value
 
 
 def register(subparsers) -> None:
@@ -57,13 +44,13 @@ def register(subparsers) -> None:
                         "and jitter (default 0)")
     p.add_argument("--scale", metavar="K", type=positive_float, default=1.0,
                    help="amplitude factor on the platform motion (default 1)")
-    p.add_argument("--ka1", metavar="NS_PER_M", type=_nonnegative_float, default=None,
+    p.add_argument("--ka1", metavar="NS_PER_M", type=non_negative_float, default=None,
                    help="velocity gain ka1 in N·s/m (default 600)")
-    p.add_argument("--ka2", metavar="N_PER_M", type=_nonnegative_float, default=None,
+    p.add_argument("--ka2", metavar="N_PER_M", type=non_negative_float, default=None,
                    help="displacement gain ka2 in N/m (default 900)")
-    p.add_argument("--tau", metavar="S", type=_nonnegative_float, default=None,
+    p.add_argument("--tau", metavar="S", type=non_negative_float, default=None,
                    help="valve time constant in s (default 0.030)")
-    p.add_argument("--dead-time", metavar="S", type=_nonnegative_float, default=None,
+    p.add_argument("--dead-time", metavar="S", type=non_negative_float, default=None,
                    help="valve dead time in s (default 0)")
     p.add_argument("--internal-rate", metavar="HZ", type=positive_float, default=10_000.0,
                    help="internal integration rate in Hz (default 10000)")

@@ -12,17 +12,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import RunError
-from ._common import check_outputs
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (0 <= value < float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a number ≥ 0")
-    return value
+from ._common import check_outputs, non_negative_float
 
 
 def register(subparsers) -> None:
@@ -45,7 +35,7 @@ def register(subparsers) -> None:
                    metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")
     a.add_argument("--seed", type=int, default=None,
                    help="noise seed (default: that of the shipped file, 20240722)")
-    a.add_argument("--noise", type=_non_negative, default=None, metavar="REL",
+    a.add_argument("--noise", type=non_negative_float, default=None, metavar="REL",
                    help="load-cell noise sigma as a fraction of each curve's peak |force| "
                         "(default 0.01)")
     a.set_defaults(func=run_pam_forces)
