@@ -400,6 +400,7 @@ class _Analysis:
     null: np.ndarray            # orthonormal basis of the undetermined directions (columns)
     structural_weight: np.ndarray  # per parameter: weight in the flat (rcond) directions
     ln_stderr: np.ndarray       # per parameter: marginal stderr of ln θ over the other ones
+    practical_weight: np.ndarray  # per parameter: largest weight in a weak direction
 
     @property
     def deficiency(self) -> int:
@@ -419,7 +420,7 @@ def _analyse(jac: np.ndarray, sigma: float, rcond: float, max_rel_stderr: float)
     n = jac.shape[1] if jac.ndim == 2 else 0
     if jac.size == 0:
         z = np.zeros(n)
-        return _Analysis(jac, np.zeros(0), np.zeros((n, 0)), z, z)
+        return _Analysis(jac, np.zeros(0), np.zeros((n, 0)), z, z, z)
     _, s, vt = np.linalg.svd(jac, full_matrices=False)
     smax = s[0] if s[0] > 0 else 1.0
     rel = s / smax
@@ -430,11 +431,15 @@ def _analyse(jac: np.ndarray, sigma: float, rcond: float, max_rel_stderr: float)
     v = vt.T
     weight = np.linalg.norm(v[:, flat], axis=1) if flat.any() else np.zeros(n)
     ln_se = np.sqrt(np.sum(v[:, ~flat] ** 2 * dir_stderr[~flat] ** 2, axis=1))
-    return _Analysis(jac, rel, v[:, null], weight, ln_se)
+    weak = null & ~flat
+    practical = np.max(np.abs(v[:, weak]), axis=1) if weak.any() else np.zeros(n)
+    return _Analysis(jac, rel, v[:, null], weight, ln_se, practical)
 
 
 def _not_identified(a: _Analysis, max_rel_stderr: float) -> np.ndarray:
-    return (a.structural_weight > _WEIGHT) | (a.ln_stderr > max_rel_stderr)
+    """Parameters in a flat direction, too uncertain, or dominating a weak direction."""
+    return ((a.structural_weight > _WEIGHT) | (a.ln_stderr > max_rel_stderr)
+            | (a.practical_weight > 0.5))
 
 
 # --------------------------------------------------------------------------------------
@@ -908,7 +913,7 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
                starts: int = 4, seed: int = 0,
                geometry: MuscleGeometry | None = None,
                prior_order: Sequence[str] | None = None,
-               rcond: float = 1e-6, max_rel_stderr: float = 1.0) -> MuscleFit:
+               rcond: float = 1e-6, max_rel_stderr: float = 2.0) -> MuscleFit:
     """Fit a muscle model to force data, all curves at once, and say what is determined.
 
     Parameters
@@ -997,15 +1002,28 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     best_cost = runs[0][0]
     dof = max(problem.n - len(free), 1)
     sigma = float(np.sqrt(2.0 * best_cost / dof))
+    if loss != "linear":
+        # the scatter the robust fit will see: outliers must not make a parameter look
+        # undetermined
+        r = problem.residual(_values(runs[0][1].params))
+        mad = 1.4826 * float(np.median(np.abs(r - np.median(r))))
+        if f_scale is None:
+            f_scale = 2.5 * mad if mad > 0 else 1.0
+        if mad > 0:
+            sigma = min(sigma, mad)
 
     # -- stage 2: what the data determine -----------------------------------------------
-    # Analysed at every start that ended statistically as good as the best (Δχ² < 1);
-    # the most degenerate one counts: equally good fits elsewhere show a flat valley
-    # that the local sensitivity at the best point can miss (e.g. where the fit exploits
-    # a kink of the model at maximum contraction).
+    # Analysed at every start that ended statistically as good as the best (inside its
+    # joint 95 % confidence region, Δχ² < χ²₀.₉₅(n)); the most degenerate one counts:
+    # equally good fits elsewhere show a flat valley that the local sensitivity at the
+    # best point can miss (e.g. where the fit exploits the kink of the model at maximum
+    # contraction, which noise can favour by a few χ² units).
+    from scipy.stats import chi2
+
+    equal_fit = float(chi2.ppf(0.95, max(len(free), 1)))
     analysis = None
     for cost, res, _, _ in runs:
-        if 2.0 * (cost - best_cost) / sigma**2 >= 1.0 and analysis is not None:
+        if 2.0 * (cost - best_cost) / sigma**2 >= equal_fit and analysis is not None:
             continue
         v = _values(res.params)
 
@@ -1022,10 +1040,6 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     rel_sv, null = an.rel_sv, an.null
     params1 = params_a
     if loss != "linear":
-        if f_scale is None:
-            r = problem.residual(values_a)
-            mad = float(np.median(np.abs(r - np.median(r)))) * 1.4826
-            f_scale = 2.5 * mad if mad > 0 else 1.0
         params1 = _local_fit(problem, params_a, loss, float(f_scale))[1].params
     f_scale = 1.0 if loss == "linear" else float(f_scale)
     values1 = _values(params1)
@@ -1074,7 +1088,8 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         reduced = [k for k in free if k not in to_fix]
         again = _multistart(problem, params2, reduced, starts, seed + 1, loss, f_scale)
         if again and again[0][0] < _cost(problem.residual(_values(result.params)), loss, f_scale):
-            minimizer, result = again[0][2], again[0][1]
+            minimizer, result = _local_fit(problem, again[0][1].params, loss, f_scale)
+    _curve_covariance(result, problem, robust=loss != "linear")
     final_values = _values(result.params)
     cost2 = _cost(problem.residual(final_values), loss, f_scale)
     cost_increase = float(max(cost2 - cost1, 0.0) / cost1) if cost1 > 0 else 0.0
@@ -1100,10 +1115,16 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     # -- uncertainty ---------------------------------------------------------------------
     vary = {k: bool(result.params[k].vary and not result.params[k].expr) for k in model.param_names}
     stderr: dict[str, float | None] = {}
+    # A parameter fixed because it is only weakly determined (not flat) still carries
+    # uncertainty into the others: their standard errors conditional on its prior would
+    # be too small, so the marginal one from the analysis is used when it is larger.
+    weak = [k for k in to_fix if an.structural_weight[free.index(k)] <= _WEIGHT]
     for k in model.param_names:
         se = result.params[k].stderr
         ok = vary[k] and k not in confounded and se is not None and np.isfinite(se) and se > 0
         stderr[k] = float(se) if ok else None
+        if ok and weak:
+            stderr[k] = max(stderr[k], float(an.ln_stderr[free.index(k)]) * abs(final_values[k]))
     ident_names = [k for k in model.param_names if stderr[k] is not None]
     correlations = {k: {j: float(c) for j, c in (result.params[k].correl or {}).items()
                         if j in ident_names}
@@ -1146,6 +1167,47 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         starts=[{"start": st, "cost": c, "end": {k: float(res.params[k].value) for k in free}}
                 for c, res, _, st in runs],
         result=result, minimizer=minimizer, notes=notes)
+
+
+def _curve_covariance(result, problem: _Problem, robust: bool) -> None:
+    """Covariance that allows each curve its own scatter (sandwich estimator).
+
+    The relative-error criterion weights every curve by its force range, not by its
+    noise, so the residual scatter differs between curves (an isobar's noise is larger
+    relative to its range than a pair curve's); lmfit's inv(JᵀJ)·χ²ᵣ assumes one scatter
+    for all and mis-states the standard errors. Here
+    cov = B⁻¹·(J̃ᵀ·Ω·J̃)·B⁻¹, B = J̃ᵀJ̃, Ω = diag(s_c²) with s_c the scatter of the
+    residuals of curve c (rms, or 1.4826 × MAD for a robust loss, so that outliers the
+    loss ignores do not count), with the n/(n − p) degrees-of-freedom correction. J̃ is the
+    Jacobian least_squares reports (weighted by the loss for a robust one). Updates
+    ``result`` (covar, stderr, correl) in place; leaves it alone if J̃ is rank deficient.
+    """
+    jac = getattr(result, "jac", None)
+    names = list(result.var_names or [])
+    if jac is None or not names:
+        return
+    r = np.asarray(result.residual, dtype=float)
+    n, p = r.size, len(names)
+    omega = np.empty(n)
+    for _, _, idx, _ in problem.curves:
+        rc = r[idx]
+        s_c = (1.4826 * np.median(np.abs(rc - np.median(rc))) if robust
+               else np.sqrt(np.mean(rc**2))) if idx.size else 0.0
+        omega[idx] = s_c**2 * n / max(n - p, 1)
+    try:
+        b_inv = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return
+    covar = b_inv @ (jac.T @ (omega[:, None] * jac)) @ b_inv
+    diag = np.diag(covar)
+    if not np.all(np.isfinite(diag)) or np.any(diag <= 0):
+        return
+    result.covar = covar
+    se = np.sqrt(diag)
+    for i, k in enumerate(names):
+        par = result.params[k]
+        par.stderr = float(se[i])
+        par.correl = {j: float(covar[i, m] / (se[i] * se[m])) for m, j in enumerate(names) if m != i}
 
 
 def _log_ratio(a: float, b: float) -> float:
