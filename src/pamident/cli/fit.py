@@ -10,8 +10,6 @@ metres). The input is never written; outputs appear whole or not at all.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ..errors import UsageError
 from ._common import add_json_option, add_plot_option, check_outputs, existing_file
 
@@ -90,11 +88,7 @@ def run(args) -> int:
     priors = _assignments(args.prior, model, "--prior")
     if args.starts < 0:
         raise UsageError(f"--starts must be 0 or more, got {args.starts}")
-    outputs = [args.json, args.plot]
-    check_outputs([args.file], outputs)
-    if args.json is not None and args.plot is not None and \
-            Path(args.json).resolve() == Path(args.plot).resolve():
-        raise UsageError("--json and --plot name the same file; choose two paths")
+    check_outputs([args.file], [args.json, args.plot])
 
     data = read_pam_forces(args.file)
     fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,

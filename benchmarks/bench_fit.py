@@ -1,0 +1,95 @@
+"""Wall time of ``pamident fit data/pam_forces.csv`` against baselines measured in the same run.
+
+Medians of repeated runs (the machine is shared, so single timings are noise):
+
+* ``cli``      — the whole command in a fresh interpreter (start-up included), the 2 s target;
+* ``imports``  — ``python -c "import numpy, scipy.optimize, pandas, lmfit"`` in a fresh
+  interpreter: what any lmfit-based command must pay before doing anything;
+* ``fit``      — :func:`pamident.identification.fit_muscle` in-process (global stage,
+  identifiability analysis, final fit);
+* ``lsq``      — one :func:`scipy.optimize.least_squares` on the same residual from the
+  default start: the bare cost of one local fit.
+
+The ratios say where the time goes: cli/imports near 1 means start-up dominates; fit/lsq
+is the price of the multi-start and the identifiability analysis.
+
+Run: ``.venv/bin/python benchmarks/bench_fit.py [--repeat N] [FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_FILE = HERE.parent / "data" / "pam_forces.csv"
+
+
+def _median_time(func, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _run(cmd: list[str]) -> None:
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def main(argv=None) -> int:
+    """Measure and print medians and ratios; returns 0."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("file", nargs="?", type=Path, default=DEFAULT_FILE)
+    parser.add_argument("--repeat", type=int, default=7, help="runs per measurement (median)")
+    args = parser.parse_args(argv)
+
+    import numpy as np
+    from scipy.optimize import least_squares
+
+    from pamident.identification import _Problem, fit_muscle
+    from pamident.measurements import read_pam_forces
+    from pamident.muscle import get_model
+
+    exe = Path(sys.executable)
+    cli = exe.with_name("pamident")
+    cli_cmd = [str(cli), "fit", str(args.file)] if cli.exists() else \
+        [str(exe), "-m", "pamident.cli", "fit", str(args.file)]
+    imports_cmd = [str(exe), "-c", "import numpy, scipy.optimize, pandas, lmfit"]
+
+    data = read_pam_forces(args.file)
+    model = get_model("exponential")
+    problem = _Problem(data, model, data.geometry, "relative")
+    names = list(model.param_names)
+    x0 = np.array([s.default for s in model.specs])
+    lo = np.array([s.min for s in model.specs])
+    hi = np.array([s.max for s in model.specs])
+
+    def lsq():
+        least_squares(lambda x: problem.residual(dict(zip(names, x))), x0, bounds=(lo, hi),
+                      x_scale="jac")
+
+    fit_muscle(data)  # warm the lazy imports
+    results = {
+        "cli": _median_time(lambda: _run(cli_cmd), args.repeat),
+        "imports": _median_time(lambda: _run(imports_cmd), args.repeat),
+        "fit": _median_time(lambda: fit_muscle(data), args.repeat),
+        "lsq": _median_time(lsq, args.repeat),
+    }
+    print(f"pamident fit {args.file.name}: median of {args.repeat} runs on this machine")
+    for k, v in results.items():
+        print(f"  {k:<8} {v * 1e3:8.0f} ms")
+    print(f"  cli / imports = {results['cli'] / results['imports']:.2f}   "
+          f"(target: cli ≤ 2000 ms, now {results['cli'] * 1e3:.0f} ms)")
+    print(f"  fit / lsq     = {results['fit'] / results['lsq']:.1f}   "
+          "(multi-start + identifiability vs one local least-squares fit)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
