@@ -201,3 +201,32 @@ def test_fig15_tp_equals_the_body_to_platform_gain():
     spectra = figures.spectra_of(results, resolution=1.0)
     again = figures.fig15_spectra(spectra)                      # precomputed Transmissibility
     assert len(again.axes) == 4
+
+
+def test_gain_map_marks_the_minimum_and_needs_a_full_grid():
+    import pandas as pd
+
+    ka1, ka2 = [0.0, 600.0, 1200.0], [0.0, 900.0]
+    rows = [{"ka1": a, "ka2": b, "seat": (a - 600.0) ** 2 + b, "max_abs_z_mm": a / 100}
+            for a in ka1 for b in ka2]
+    fig = figures.gain_map(pd.DataFrame(rows))
+    mains = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert len(mains) == 2
+    ring = [ln for ln in mains[0].lines if ln.get_marker() == "o"][0]
+    assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (600.0, 0.0)   # the minimum of seat
+    with pytest.raises(UsageError):
+        figures.gain_map(pd.DataFrame(rows[:-1]))                     # a hole in the grid
+    with pytest.raises(UsageError):
+        figures.gain_map(pd.DataFrame(rows).drop(columns="seat"))
+
+
+def test_what_if_one_panel_per_change():
+    import pandas as pd
+
+    table = pd.DataFrame({"change": ["ADC bits"] * 3 + ["latency"] * 2,
+                          "value": [8, 10, 12, 1, 2], "seat": [1.1, 1.0, 1.0, 1.0, 1.2]})
+    fig = figures.what_if(table, baseline=1.0)
+    assert len(fig.axes) == 2
+    assert list(fig.axes[0].lines[0].get_ydata()) == [1.1, 1.0, 1.0]
+    with pytest.raises(UsageError):
+        figures.what_if(table.drop(columns="value"))

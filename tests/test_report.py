@@ -37,7 +37,7 @@ def _write_set(folder: Path) -> None:
         V4.new_code_cell("fig, ax = plt.subplots(); ax.bar([1, 2], [3, 4]); plt.show()\n"
                          "from pamident.report import publish\nimport pandas as pd\n"
                          "publish('kernel_python', sys.executable, label='Kernel interpreter')\n"
-                         "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz')\n"
+                         "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz', headline=True, note='paper: 2 Hz')\n"
                          "publish('table', pd.DataFrame({'rms [m/s²]': [0.5, 0.25]}, index=['EM3', 'EM5']),"
                          " label='Per class')"),
     ])
@@ -125,6 +125,8 @@ def test_index_links_every_figure_and_shows_published_values(built):
     _check_index_links_every_figure(out)
     text = (out / "index.html").read_text(encoding="utf-8")
     assert "Resonance" in text and "2.041 Hz" in text          # 4 significant digits
+    glance = text[text.index("At a glance"):text.index("<h2>Notebooks")]
+    assert "2.041 Hz" in glance and "paper: 2 Hz" in glance and "Kernel interpreter" not in glance
     assert "rms [m/s²]" in text and "EM5" in text and "0.25" in text
     assert "02_fails.ipynb cell 4: ValueError" in text         # failure banner
     pages = {p.name for p in out.glob("*.html")}
@@ -280,3 +282,26 @@ def test_built_report_index_links_every_figure():
     _check_index_links_every_figure(out)
     for n in summary["notebooks"]:
         assert n["figures"], f"{n['name']} displayed no figure"
+
+
+def test_fitted_muscle_is_shared_through_the_cache(tmp_path, monkeypatch):
+    from pamident.identification import fit_muscle
+    from pamident.measurements import read_pam_forces
+
+    data = REPO / "data" / "pam_forces.csv"
+    monkeypatch.setenv(report.CACHE_ENV, str(tmp_path / "cache"))
+    first = report.fitted_muscle(data)
+    assert len(list((tmp_path / "cache").glob("*.pkl"))) == 1
+    second = report.fitted_muscle(str(data))
+    assert second.params == first.params
+    direct = fit_muscle(read_pam_forces(data)).muscle
+    assert direct.params == pytest.approx(first.params)
+
+
+def test_paper_simulations_share_the_excitation_between_controllers():
+    res = report.paper_simulations(classes=("EM6",), controllers=("crio9074", "passive"),
+                                   duration=5.0, fs=200.0, seed=3)
+    a, p = res["EM6"]["crio9074"], res["EM6"]["passive"]
+    assert (a.platform_acc == p.platform_acc).all()
+    assert a.source["seed"] == 3 and tuple(a.source["band"]) == (0.5, 20.0)
+    assert a.profile.name == "crio9074" and p.profile.name == "passive"

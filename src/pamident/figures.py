@@ -575,6 +575,112 @@ def _psd_ylim(ax, spectra, f_top) -> None:
 
 
 # ---------------------------------------------------------------------------------------
+# beyond the paper
+# ---------------------------------------------------------------------------------------
+
+def gain_map(table, *, x: str = "ka1", y: str = "ka2",
+             metrics: Sequence[tuple[str, str]] = (("seat", "SEAT [-]"),
+                                                     ("max_abs_z_mm", "max |z| [mm]")),
+             mark: tuple[float, float] | None = (600.0, 900.0)):
+    """Filled-contour maps of simulation metrics over a grid of two control gains.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per simulated grid point with columns ``x``, ``y`` and each metric.
+    x, y : str
+        Columns of the two gains (default ka1 [N·s/m] and ka2 [N/m], paper Eq. 2).
+    metrics : sequence of (str, str)
+        (column, colour-bar label) of each map.
+    mark : tuple of float, optional
+        A point to mark (the paper's gains by default).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per metric; the grid points are dotted, the best point of the first
+        metric (its minimum) is ringed.
+    """
+    import matplotlib.pyplot as plt
+
+    missing = [c for c in (x, y, *(m for m, _ in metrics)) if c not in getattr(table, "columns", ())]
+    if missing:
+        raise UsageError(f"gain_map: table lacks column(s) {missing}")
+    xs = np.unique(table[x].to_numpy(float))
+    ys = np.unique(table[y].to_numpy(float))
+    if xs.size < 2 or ys.size < 2 or len(table) != xs.size * ys.size:
+        raise UsageError("gain_map needs a full grid: every combination of at least 2 × 2 gains")
+    grid = table.set_index([y, x]).sort_index()
+    with styled():
+        fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 3.8),
+                                 layout="constrained", squeeze=False)
+        for ax, (col, label) in zip(axes[0], metrics):
+            values = grid[col].to_numpy(float).reshape(ys.size, xs.size)
+            cs = ax.contourf(xs, ys, values, levels=14, cmap="viridis")
+            fig.colorbar(cs, ax=ax, label=label)
+            gx, gy = np.meshgrid(xs, ys)
+            ax.plot(gx.ravel(), gy.ravel(), ".", color="w", ms=3, alpha=0.7)
+            if mark is not None:
+                ax.plot(*mark, "*", color="#c62828", ms=12, mec="w", label="paper's gains")
+            ax.set_xlabel(f"{x} [N·s/m]" if x == "ka1" else x)
+            ax.set_ylabel(f"{y} [N/m]" if y == "ka2" else y)
+            ax.set_title(label, loc="left")
+            ax.grid(False)
+        first = grid[metrics[0][0]].to_numpy(float).reshape(ys.size, xs.size)
+        iy, ix = np.unravel_index(int(np.nanargmin(first)), first.shape)
+        for ax in axes[0]:
+            ax.plot(xs[ix], ys[iy], "o", mfc="none", mec="#ff9800", ms=13, mew=2,
+                    label=f"lowest {metrics[0][1]}")
+        axes[0, 0].legend(loc="upper right", fontsize=7)
+    return fig
+
+
+def what_if(table, *, metric: str = "seat", label: str = "SEAT [-]", baseline: float | None = None):
+    """One panel per hardware change: a simulation metric against the changed value.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``change`` (what was varied, e.g. ``"ADC bits"``), ``value`` (its value)
+        and ``metric``; rows of one change in the order to draw them.
+    metric : str
+        Column to plot.
+    label : str
+        Axis label of the metric.
+    baseline : float, optional
+        The metric of the unchanged profile (a dashed line in every panel).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    for col in ("change", "value", metric):
+        if col not in getattr(table, "columns", ()):
+            raise UsageError(f"what_if: table lacks column {col!r}")
+    changes = list(dict.fromkeys(table["change"]))
+    with styled():
+        fig, axes = plt.subplots(1, len(changes), figsize=(3.2 * len(changes), 3.0),
+                                 layout="constrained", sharey=True, squeeze=False)
+        for ax, change in zip(axes[0], changes):
+            rows = table[table["change"] == change]
+            xs = rows["value"].to_numpy(float)
+            ax.plot(xs, rows[metric].to_numpy(float), "o-", color="#1f5fa8")
+            if baseline is not None:
+                ax.axhline(baseline, color="0.4", ls="--", lw=0.8, label="as shipped")
+            if np.all(xs > 0) and xs.max() / xs.min() >= 8:
+                ax.set_xscale("log", base=2)
+                ax.set_xticks(xs, [f"{v:g}" for v in xs])
+            ax.set_xlabel(change)
+            ax.set_title(change, loc="left")
+        axes[0, 0].set_ylabel(label)
+        if baseline is not None:
+            axes[0, 0].legend(loc="best")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
 # Table 1
 # ---------------------------------------------------------------------------------------
 

@@ -154,7 +154,8 @@ def format_value(value: Any, fmt: str | None = None) -> str:
 
 
 def publish(name: str, value: Any, *, label: str | None = None, unit: str | None = None,
-            fmt: str | None = None, note: str | None = None, display: bool = True):
+            fmt: str | None = None, note: str | None = None, headline: bool = False,
+            display: bool = True):
     """Show a key result in the notebook and hand it to the report index.
 
     Parameters
@@ -173,6 +174,8 @@ def publish(name: str, value: Any, *, label: str | None = None, unit: str | None
         Format specification for numbers (e.g. ``".3f"``); default four significant digits.
     note : str, optional
         One sentence shown under the value in the index (e.g. what it is compared with).
+    headline : bool
+        Also list the value in the index's "At a glance" table at the top of the page.
     display : bool
         Also display the value in the running notebook (default True).
 
@@ -192,7 +195,7 @@ def publish(name: str, value: Any, *, label: str | None = None, unit: str | None
         path = Path(target)
         doc = read_published(path) if path.exists() else {"items": []}
         item = {"name": name, "label": label, "kind": kind, "value": payload,
-                "unit": unit, "fmt": fmt, "note": note}
+                "unit": unit, "fmt": fmt, "note": note, "headline": bool(headline)}
         items = [it for it in doc.get("items", []) if it.get("name") != name]
         # keep publication order, but a re-published value stays where it first appeared
         old = [i for i, it in enumerate(doc.get("items", [])) if it.get("name") == name]
@@ -1040,7 +1043,9 @@ td.txt { text-align: left; }
 dl.values { display: grid; grid-template-columns: max-content auto; gap: 2px 18px; margin: 6px 0 12px; }
 dl.values dt { color: #555; } dl.values dd { margin: 0; font-variant-numeric: tabular-nums; }
 .note { color: #666; font-size: 13px; }
-.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(250px, 1fr)); gap: 14px; }
+.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(300px, 1fr)); gap: 14px;
+           margin: 8px 0 12px; }
+h4 { font-size: 14px; margin: 14px 0 4px; }
 figure { margin: 0; border: 1px solid #e5e5e5; border-radius: 6px; padding: 8px; background: #fff; }
 figure img { width: 100%; height: auto; display: block; }
 figcaption { font-size: 13px; color: #444; margin-top: 6px; }
@@ -1102,6 +1107,18 @@ def render_index(result: ReportResult) -> str:
     if not result.ok:
         lines = "<br>".join(html.escape(s) for s in result.failure_lines())
         parts.append(f"<div class='banner'><b>Build failed.</b><br>{lines}</div>")
+    glance = [(r, it) for r in result.runs for it in r.published
+              if it.get("headline") and it.get("kind") in ("scalar", "list")]
+    if glance:
+        parts.append("<h2>At a glance</h2><table><tr><th>quantity</th><th>value</th>"
+                     "<th>compare with</th><th>from</th></tr>")
+        for r, it in glance:
+            href = r.page.relative_to(out).as_posix() if r.page else "#"
+            value = format_value(it["value"], it.get("fmt")) + (f" {it['unit']}" if it.get("unit") else "")
+            parts.append(f"<tr><td>{html.escape(str(it.get('label') or it['name']))}</td>"
+                         f"<td>{html.escape(value)}</td><td class='txt'>{html.escape(it.get('note') or '')}</td>"
+                         f"<td class='txt'><a href='{html.escape(href)}'>{html.escape(r.name[:2])}</a></td></tr>")
+        parts.append("</table>")
     parts.append("<h2>Notebooks</h2><table><tr><th>notebook</th><th>status</th><th>time [s]</th>"
                  "<th>figures</th></tr>")
     for r in result.runs:
@@ -1112,29 +1129,25 @@ def render_index(result: ReportResult) -> str:
         parts.append(f"<tr><td>{link}<div class='note'>{html.escape(r.source.name)}</div></td>"
                      f"<td class='txt'>{status}</td><td>{r.elapsed:.1f}</td><td>{len(r.figures)}</td></tr>")
     parts.append("</table>")
-    if any(r.published for r in result.runs):
-        parts.append("<h2>Key numbers</h2>")
-        for r in result.runs:
-            if not r.published:
-                continue
-            href = r.page.relative_to(out).as_posix() if r.page else "#"
-            parts.append(f"<h3><a href='{html.escape(href)}'>{html.escape(r.title)}</a></h3>")
-            scalars = [it for it in r.published if it.get("kind") in ("scalar", "list")]
-            if scalars:
-                parts.append("<dl class='values'>" + "".join(_item_html(it) for it in scalars) + "</dl>")
-            parts.extend(_item_html(it) for it in r.published if it.get("kind") in ("table", "mapping"))
-    parts.append("<h2>Figures</h2>")
+    parts.append("<h2>Figures and key numbers</h2>")
     for r in result.runs:
-        if not r.figures:
+        if not (r.figures or r.published):
             continue
-        parts.append(f"<h3>{html.escape(r.title)}</h3><div class='gallery'>")
-        for f in r.figures:
-            href = f"{f.page.relative_to(out).as_posix()}#{f.anchor}"
-            parts.append(
-                f"<figure><a href='{html.escape(href)}'><img loading='lazy' alt='{html.escape(f.caption)}' "
-                f"src='{html.escape(f.thumb.relative_to(out).as_posix())}'></a>"
-                f"<figcaption>{f.number}. {html.escape(f.caption)} · "
-                f"<a href='{html.escape(f.png.relative_to(out).as_posix())}'>PNG</a></figcaption></figure>")
-        parts.append("</div>")
+        href = r.page.relative_to(out).as_posix() if r.page else "#"
+        parts.append(f"<h3><a href='{html.escape(href)}'>{html.escape(r.title)}</a></h3>")
+        if r.figures:
+            parts.append("<div class='gallery'>")
+            for f in r.figures:
+                target = f"{f.page.relative_to(out).as_posix()}#{f.anchor}"
+                parts.append(
+                    f"<figure><a href='{html.escape(target)}'><img loading='lazy' "
+                    f"alt='{html.escape(f.caption)}' src='{html.escape(f.thumb.relative_to(out).as_posix())}'>"
+                    f"</a><figcaption>{f.number}. {html.escape(f.caption)} · "
+                    f"<a href='{html.escape(f.png.relative_to(out).as_posix())}'>PNG</a></figcaption></figure>")
+            parts.append("</div>")
+        scalars = [it for it in r.published if it.get("kind") in ("scalar", "list")]
+        if scalars:
+            parts.append("<dl class='values'>" + "".join(_item_html(it) for it in scalars) + "</dl>")
+        parts.extend(_item_html(it) for it in r.published if it.get("kind") in ("table", "mapping"))
     parts.append("</main></body></html>\n")
     return "\n".join(parts)
