@@ -14,22 +14,30 @@ shared parameters, as the paper does for its Fig. 3 [1]_. The steps:
    bounds spanning more than a decade) is screened, and the best few distinct points plus
    the given initial values are polished by bounded least squares; the best one wins. A
    bad initial guess therefore does not matter.
-3. **Identifiability from the data.** At that solution the sensitivity of the residuals to
-   the logarithm of each parameter (the scaled Jacobian) is decomposed by SVD. Directions
-   with a negligible singular value (relative to the largest, ``rcond``), or along which the
-   noise gives a relative standard error above ``max_rel_stderr``, are not determined by
-   the data. Parameters with weight in those directions are confounded; as many of them as
-   there are null directions are fixed at documented priors (``priors``, in the order of
-   :data:`PRIOR_ORDER`), and the rest are fitted given them. Because the null directions
-   leave the model output unchanged, the fitted force curves are the same. Confounded
-   parameters are reported with ``stderr = None`` and the determined combination (for
-   the exponential model on pair data: νm and the lumped gain
-   G = :meth:`~pamident.muscle.ExponentialModel.lumped_gain`) is named with its value and
+3. **Identifiability from the data.** The sensitivity of the residuals to the logarithm of
+   each parameter (the scaled Jacobian) is decomposed by SVD at every start that ended
+   inside the best fit's joint 95 % confidence region (Δχ² < χ²₀.₉₅(n)); the most
+   degenerate of these equally good solutions counts, because near a kink of the model
+   (a muscle going slack at maximum contraction) the local sensitivity at the best point
+   can miss a flat valley that the other solutions reveal. A direction is not determined
+   when its singular value is below ``rcond`` × the largest (flat), or when the noise
+   gives it a standard error above ``max_rel_stderr`` in ln-parameter units (weak,
+   "practical" non-identifiability [2]_). Parameters in a flat direction, dominating a
+   weak one, or with a marginal ln-standard error above ``max_rel_stderr`` are not
+   identified. Confounded parameters are fixed at documented priors (``priors``), in the
+   order of :data:`PRIOR_ORDER`, while that removes undetermined directions, and the rest
+   are fitted given them; for flat directions the fitted force curves are unchanged.
+   Not-identified parameters are reported with ``stderr = None``, and the determined
+   combination (for the exponential model on pair data: νm and the lumped gain
+   G = :meth:`~pamident.muscle.ExponentialModel.lumped_gain`) is named, with its value and
    standard error (delta method).
 4. **Final fit** of the reduced problem with the requested loss (``soft_l1``/``huber``
-   through :func:`scipy.optimize.least_squares`) in one lmfit Minimizer; standard errors and
-   correlations come from its covariance (``conf_interval`` is fragile with bounds, lmfit
-   issues #64, #308, #936, and is only offered, guarded, by :meth:`MuscleFit.conf_interval`).
+   through :func:`scipy.optimize.least_squares`) in one lmfit Minimizer. Its covariance is
+   replaced by a sandwich estimate that gives each curve its own scatter (the relative
+   criterion weights curves by force range, not noise, so lmfit's single χ²ᵣ scaling
+   mis-states the errors), with robust (MAD) scatters for a robust loss. ``conf_interval``
+   is fragile with bounds (lmfit issues #64, #308, #936) and is only offered, guarded, by
+   :meth:`MuscleFit.conf_interval`.
 
 Departure from the issue text: in the exponential model βm and μm enter *every* force only
 through (2/tan²βm − 1)/μm, so even with single-muscle isobars only three of the four
