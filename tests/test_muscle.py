@@ -129,14 +129,7 @@ def test_no_nan_or_warning_at_and_below_maximum_contraction(name, data):
         assert inv.saturated[n]
 
 
-@pytest.mark.parametrize("name", [
-    "exponential",
-    pytest.param("tondu_lopez", marks=pytest.mark.xfail(
-        strict=True, reason="gain() and min_length() round differently at the boundary "
-                            "(reported to the lead with a fix)")),
-    pytest.param("chou_hannaford", marks=pytest.mark.xfail(
-        strict=True, reason="inherits tondu_lopez.gain (reported to the lead with a fix)")),
-])
+@pytest.mark.parametrize("name", ["exponential", "tondu_lopez", "chou_hannaford"])
 def test_force_is_exactly_zero_at_maximum_contraction(name):
     for angle in np.linspace(math.radians(6), math.radians(50), 89):
         m = Muscle(name, {MODELS[name].specs[0].name: float(angle)})
@@ -157,8 +150,6 @@ def test_demand_beyond_rating_saturates_and_is_flagged(name, data, extra, z):
     assert not under.saturated and under.pressure < GEOM.p_max
 
 
-@pytest.mark.xfail(strict=True, reason="inverse_pressure flags a demand needing exactly the "
-                   "rated pressure as saturated by one rounding error (reported to the lead)")
 def test_the_rated_pressure_itself_is_not_saturation():
     m = Muscle(params={"beta_m": 0.6065306597126334, "mu_m": 1.4238740391551596,
                        "eta_m": 0.5, "nu_m": 0.22313016014842982})

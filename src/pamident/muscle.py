@@ -55,8 +55,8 @@ from .errors import DataError, UsageError
 P_ATM = 101325.0
 #: Pascal per bar.
 BAR = 1e5
-#: Largest argument handed to exp() (avoids overflow warnings; e^700 ≈ 1e304).
-_EXP_CAP = 700.0
+#: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
+_EXP_CAP = 500.0
 
 
 @dataclass(frozen=True)
@@ -265,7 +265,8 @@ class MuscleModel:
         else:
             p, infeasible = self._bisect_pressure(force, length, geometry, params)
         p = np.where(infeasible, geometry.p_max, p)
-        saturated = want & (p > geometry.p_max)
+        # a demand needing exactly the rated pressure is not saturated (one rounding error)
+        saturated = want & (p > geometry.p_max * (1 + 1e-12))
         p = np.clip(p, geometry.p0, geometry.p_max)
         return InversePressure(p, saturated | infeasible, infeasible)
 
@@ -389,7 +390,8 @@ class TonduLopezModel(MuscleModel):
         b = 1.0 / math.sin(alpha_0) ** 2
         r = 1.0 - k * eps
         g = geometry.area * (a * r**2 - b)
-        return np.where(r > math.sqrt(b / a), g, 0.0)
+        # cut at min_length itself so gain and the infeasibility flag agree to the last bit
+        return np.where(np.asarray(length, dtype=float) > self.min_length(geometry, **params), g, 0.0)
 
     def min_length(self, geometry, **params):
         alpha_0 = params["alpha_0"]
