@@ -5,7 +5,9 @@ with nbclient [1]_ in a fresh ``python3`` kernel running the *same interpreter* 
 caller (so the kernel sees the same installed ``pamident``), at most ``jobs`` notebooks at
 a time, and writes into the output folder (default ``reports/``)::
 
-    index.html              key numbers of every notebook + a thumbnail of every figure
+    index.html              "at a glance" headline values, the notebooks with status and
+                            time, then per notebook its figure thumbnails (each linking to
+                            the figure on its page) and every value it published
     NN_name.html            one self-contained page per notebook (figures embedded,
                             code folded under "code", the parameters cell left open)
     figures/NN_name-K.png   every figure the notebook displayed, K = 1, 2, ...
@@ -33,8 +35,9 @@ In an interactive session :func:`publish` only displays the value (Markdown for 
 the table for a DataFrame). When the runner executes the notebook it sets the environment
 variable :data:`PUBLISH_ENV` to a JSON side file, and :func:`publish` also records the value
 there (replacing an earlier value of the same name). The index shows every published value
-under the notebook that published it, in publication order, so a number on the index page is
-always one the notebook computed in that run.
+under the notebook that published it, in publication order, and values published with
+``headline=True`` again in its "At a glance" table; so a number on the index page is always
+one the notebook computed in that run. Side files are deleted before each notebook runs.
 
 Sharing expensive results
 -------------------------
@@ -43,8 +46,11 @@ Sharing expensive results
 qualified name, its arguments (the *contents* of any argument that names an existing file)
 and the source of the installed ``pamident`` package, so editing the library or the data
 invalidates the entry. Notebooks running in parallel that ask for the same result wait for
-each other (a file lock) instead of computing it twice. Entries not used by a build are
-removed at its end.
+each other (a file lock) instead of computing it twice. Entries not used by a successful
+build are removed at its end. What is cached: the muscle fit (:func:`fitted_muscle`, used
+by notebooks 03, 05, 06, 07). What is not: the simulations (:func:`paper_simulations`) —
+a 180 s run takes ≈ 0.3 s with the numba kernel while its pickled time series take
+≈ 22 MB, so recomputing is cheaper than storing.
 
 References
 ----------
