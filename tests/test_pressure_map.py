@@ -186,7 +186,7 @@ def test_cli_map_with_a_fit_json(tmp_path, run_cli):
     (("-o", "map.txt"), ".csv, .png, .pdf, .svg, .h"),
     (("-o", "map"), "unknown output format"),
     (("-o", "m.h", "--controller", "ideal"), "no DAC"),
-    (("-o", "m.csv", "--n-z", "1"), "at least 2"),
+    (("-o", "m.csv", "--n-z", "1"), "2 or more"),
     (("-o", "m.csv", "--muscle", "missing.json"), "no such file"),
 ])
 def test_cli_map_errors(tmp_path, run_cli, monkeypatch, args, message):

@@ -105,7 +105,7 @@ def int_at_least(minimum: int, what: str = "a whole number"):
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
         if value < minimum:
-            raise argparse.ArgumentTypeError(f"{text!r} must be at least {minimum}")
+            raise argparse.ArgumentTypeError(f"{text!r} must be {minimum} or more")
         return value
 
     parse.__name__ = f"int>={minimum}"
@@ -125,3 +125,31 @@ def name_value(text: str) -> tuple[str, float]:
     if number != number or number in (float("inf"), float("-inf")):
         raise argparse.ArgumentTypeError(f"{text!r}: the value must be finite")
     return name, number
+
+
+def parse_assignments(items, option: str) -> dict[str, float]:
+    """``NAME=VALUE`` items (repeatable, or comma-separated) → ``{name: value}``.
+
+    Parameters
+    ----------
+    items : iterable of str
+        The raw option values, e.g. ``["beta_m=23", "eta_m=0.7,nu_m=0.04"]``.
+    option : str
+        The option's name for messages (``"--fix"``).
+
+    Raises
+    ------
+    UsageError
+        A malformed item, a non-numeric or non-finite value, or a name given twice.
+    """
+    out: dict[str, float] = {}
+    for item in items:
+        for text in filter(None, (t.strip() for t in str(item).split(","))):
+            try:
+                name, value = name_value(text)
+            except argparse.ArgumentTypeError as exc:
+                raise UsageError(f"{option} {exc}") from None
+            if name in out:
+                raise UsageError(f"{option} {name} given twice")
+            out[name] = value
+    return out

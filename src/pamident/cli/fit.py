@@ -11,7 +11,8 @@ metres). The input is never written; outputs appear whole or not at all.
 from __future__ import annotations
 
 from ..errors import UsageError
-from ._common import add_json_option, add_plot_option, check_outputs, existing_file
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+                      existing_file, int_at_least, parse_assignments)
 
 
 def register(subparsers) -> None:
@@ -42,10 +43,10 @@ def register(subparsers) -> None:
                         "paper) or in newtons")
     p.add_argument("--loss", choices=("linear", "soft_l1", "huber", "cauchy", "arctan"),
                    default="linear", help="robust loss against outliers (default linear)")
-    p.add_argument("--starts", type=int, default=4, metavar="N",
+    p.add_argument("--starts", type=int_at_least(0), default=4, metavar="N",
                    help="local fits of the global first stage (default 4; 0 = from the "
                         "defaults only)")
-    p.add_argument("--seed", type=int, default=0, metavar="N",
+    p.add_argument("--seed", type=int_at_least(0), default=0, metavar="N",
                    help="seed of the global first stage (default 0)")
     add_json_option(p)
     add_plot_option(p)
@@ -55,24 +56,12 @@ def register(subparsers) -> None:
 def _assignments(items, model, option: str) -> dict[str, float]:
     """Parse ``NAME=VALUE`` items (JSON units) into SI values checked against ``model``."""
     out: dict[str, float] = {}
-    for item in items:
-        for text in filter(None, (t.strip() for t in item.split(","))):
-            name, sep, value = text.partition("=")
-            name = name.strip()
-            if not sep or not name:
-                raise UsageError(f"{option} {text!r}: expected NAME=VALUE, e.g. beta_m=23")
-            spec = model.spec(name)  # UsageError naming the valid parameters
-            try:
-                number = float(value)
-            except ValueError:
-                raise UsageError(f"{option} {text!r}: {value.strip()!r} is not a number") from None
-            if name in out:
-                raise UsageError(f"{option} {name} given twice")
-            out[name] = spec.from_json(number)
-            try:
-                model.check_params({name: out[name]})
-            except UsageError as exc:
-                raise UsageError(f"{option} {name}: {exc}") from None
+    for name, number in parse_assignments(items, option).items():
+        out[name] = model.spec(name).from_json(number)  # UsageError naming the valid ones
+        try:
+            model.check_params({name: out[name]})
+        except UsageError as exc:
+            raise UsageError(f"{option} {name}: {exc}") from None
     return out
 
 
@@ -86,28 +75,15 @@ def run(args) -> int:
     model = get_model(args.model)
     fix = _assignments(args.fix, model, "--fix")
     priors = _assignments(args.prior, model, "--prior")
-    if args.starts < 0:
-        raise UsageError(f"--starts must be 0 or more, got {args.starts}")
     check_outputs([args.file], [args.json, args.plot])
+    check_plot_suffix(args.plot)
 
     data = read_pam_forces(args.file)
     fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
                      loss=args.loss, starts=args.starts, seed=args.seed)
     print(fit.report())
-    # The figure first: an unusable image path then fails before any output exists.
     if args.plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig = fit.plot()
-        try:
-            save_figure(args.plot, fig)
-        except ValueError as exc:  # unknown image format from the suffix
-            raise UsageError(f"{args.plot}: cannot save a figure there ({exc})") from None
-        finally:
-            plt.close(fig)
+        save_figure(args.plot, fit.plot())
         print(f"figure written to {args.plot}")
     if args.json is not None:
         write_json(args.json, fit.to_dict())

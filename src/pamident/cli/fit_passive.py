@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      existing_file, name_value, positive_float)
+                      existing_file, parse_assignments, positive_float)
 
 
 def register(subparsers) -> None:
@@ -21,7 +21,7 @@ def register(subparsers) -> None:
                      "defaults."),
     )
     p.add_argument("file", type=existing_file, metavar="FILE", help="passive test (CSV)")
-    p.add_argument("--fix", type=name_value, action="append", default=[], metavar="NAME=VALUE",
+    p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="hold a parameter at VALUE in SI units (the JSON's: kc N/m, zb m, "
                         "kb N/m, kb3 N/m^3, cb N*s/m, fd0 N, v0 m/s, c N*s/m); repeatable")
     p.add_argument("--mass", type=positive_float, metavar="KG",
@@ -36,11 +36,7 @@ def run(args) -> int:
     from ..fileio import save_figure, write_json
     from ..passive_fit import fit_passive, read_passive_forces
 
-    fix = {}
-    for name, value in args.fix:
-        if name in fix:
-            raise UsageError(f"--fix {name} given twice")
-        fix[name] = value
+    fix = parse_assignments(args.fix, "--fix")
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
     data = read_passive_forces(args.file)
