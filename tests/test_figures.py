@@ -213,7 +213,8 @@ def test_gain_map_marks_the_minimum_and_needs_a_full_grid():
     mains = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     assert len(mains) == 2
     ring = [ln for ln in mains[0].lines if ln.get_marker() == "o"][0]
-    assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (600.0, 0.0)   # the minimum of seat
+    assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (1, 0)   # grid index of the minimum
+    assert [t.get_text() for t in mains[0].get_xticklabels()] == ["0", "600", "1200"]
     with pytest.raises(UsageError):
         figures.gain_map(pd.DataFrame(rows[:-1]))                     # a hole in the grid
     with pytest.raises(UsageError):

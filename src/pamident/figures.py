@@ -598,8 +598,9 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per metric; the grid points are dotted, the best point of the first
-        metric (its minimum) is ringed.
+        One panel per metric over the grid (axes evenly spaced by grid index and labelled
+        with the gains, so a geometric grid reads well); the grid points are dotted, the
+        best point of the first metric (its minimum) is ringed.
     """
     import matplotlib.pyplot as plt
 
@@ -614,14 +615,19 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
     with styled():
         fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 3.8),
                                  layout="constrained", squeeze=False)
+        # grid index coordinates, labelled with the gains: a geometric grid stays readable
+        ix_axis, iy_axis = np.arange(xs.size), np.arange(ys.size)
         for ax, (col, label) in zip(axes[0], metrics):
             values = grid[col].to_numpy(float).reshape(ys.size, xs.size)
-            cs = ax.contourf(xs, ys, values, levels=14, cmap="viridis")
+            cs = ax.contourf(ix_axis, iy_axis, values, levels=14, cmap="viridis")
             fig.colorbar(cs, ax=ax, label=label)
-            gx, gy = np.meshgrid(xs, ys)
+            gx, gy = np.meshgrid(ix_axis, iy_axis)
             ax.plot(gx.ravel(), gy.ravel(), ".", color="w", ms=3, alpha=0.7)
             if mark is not None:
-                ax.plot(*mark, "*", color="#c62828", ms=12, mec="w", label="paper's gains")
+                ax.plot(np.interp(mark[0], xs, ix_axis), np.interp(mark[1], ys, iy_axis), "*",
+                        color="#c62828", ms=12, mec="w", label="paper's gains")
+            ax.set_xticks(ix_axis, [f"{v:g}" for v in xs], rotation=45 if xs.size > 6 else 0)
+            ax.set_yticks(iy_axis, [f"{v:g}" for v in ys])
             ax.set_xlabel(f"{x} [N·s/m]" if x == "ka1" else x)
             ax.set_ylabel(f"{y} [N/m]" if y == "ka2" else y)
             ax.set_title(label, loc="left")
@@ -629,7 +635,7 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
         first = grid[metrics[0][0]].to_numpy(float).reshape(ys.size, xs.size)
         iy, ix = np.unravel_index(int(np.nanargmin(first)), first.shape)
         for ax in axes[0]:
-            ax.plot(xs[ix], ys[iy], "o", mfc="none", mec="#ff9800", ms=13, mew=2,
+            ax.plot(ix, iy, "o", mfc="none", mec="#ff9800", ms=13, mew=2, clip_on=False,
                     label=f"lowest {metrics[0][1]}")
         axes[0, 0].legend(loc="upper right", fontsize=7)
     return fig
