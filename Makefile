@@ -30,4 +30,4 @@ bench: $(STAMP)
 	$(PY) benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png
+	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache

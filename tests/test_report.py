@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import sys
 from html.parser import HTMLParser
@@ -274,6 +275,8 @@ def test_built_report_index_links_every_figure():
     """Checks ``reports/`` after ``make report`` (CI builds it before the tests)."""
     out = REPO / "reports"
     if not (out / "report.json").is_file():
+        if os.environ.get("PAMIDENT_REQUIRE_REPORT"):  # set by .ci/run, which builds it first
+            pytest.fail("reports/report.json missing: the report build did not run or failed")
         pytest.skip("reports/ not built in this checkout (run `make report` first)")
     summary = json.loads((out / "report.json").read_text())
     assert summary["ok"], "the last report build failed"
