@@ -784,15 +784,12 @@ class SimulationResult:
         """Air power drawn by both muscles [W], computed on first use (:mod:`pamident.airpower`).
 
         Zero for profiles without control (``passive``, ``vented``: the muscles are held,
-        DESIGN §3.4); NaN, with a note, when :mod:`pamident.airpower` is unavailable.
+        DESIGN §3.4); NaN, with a note, when the air-power model rejects the histories.
         """
         if not self.profile.uses_air:
             return np.zeros(self.time.size)
-        try:
-            from .airpower import air_power
-        except ImportError:
-            self.notes.append("air power not computed: pamident.airpower is not available")
-            return np.full(self.time.size, np.nan)
+        from .airpower import air_power
+
         l1, l2 = self.muscle.lengths(self.z)
         try:
             power = air_power(self.time, np.column_stack([self.p1, self.p2]),

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from ._common import positive_float
+from ._common import int_at_least, positive_float
 
 
 def _default_notebooks() -> Path:
@@ -15,16 +14,6 @@ def _default_notebooks() -> Path:
         return here
     checkout = Path(__file__).resolve().parents[3] / "notebooks"
     return checkout if checkout.is_dir() else here
-
-
-def _jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return value
 
 
 def register(subparsers) -> None:
@@ -39,7 +28,7 @@ def register(subparsers) -> None:
                    help="output folder (default: reports)")
     p.add_argument("--notebooks", metavar="DIR", type=Path, default=None,
                    help="folder of the notebooks (default: ./notebooks)")
-    p.add_argument("--jobs", metavar="N", type=_jobs, default=None,
+    p.add_argument("--jobs", metavar="N", type=int_at_least(1), default=None,
                    help="notebooks executed at the same time (default: min(2, CPUs))")
     p.add_argument("--timeout", metavar="S", type=positive_float, default=600.0,
                    help="time limit per cell in seconds (default: 600)")
