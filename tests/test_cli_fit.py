@@ -167,3 +167,18 @@ def test_fit_is_reproducible(run_cli, forces, tmp_path):
     for k in da["params"]:
         assert da["params"][k]["value"] == db["params"][k]["value"]
     assert np.isclose(da["max_relative_error"], db["max_relative_error"])
+
+
+def test_every_parameter_fixed_evaluates_the_given_muscle(run_cli, forces, tmp_path):
+    # Nothing left to fit: the command reports the given muscle's errors (it used to
+    # crash with an IndexError while writing the identifiability sentence).
+    out_json = tmp_path / "fit.json"
+    code, out, err = run_cli("fit", forces, "--fix", "beta_m=23,mu_m=3.8,eta_m=0.75,nu_m=0.04",
+                             "--json", out_json)
+    assert code == 0, err
+    assert "no parameter was fitted" in out
+    doc = json.loads(out_json.read_text())
+    assert all(p["status"] == "fixed" and p["stderr"] is None and not p["vary"]
+               for p in doc["params"].values())
+    assert doc["max_relative_error"] < 0.1  # the true muscle on its own data
+    assert Muscle.from_json(out_json).params["nu_m"] == pytest.approx(0.04)

@@ -165,6 +165,12 @@ def _many_nan():
     return f.to_csv(index=False, lineterminator="\n")
 
 
+def _scaled(column, factor=None, value=None):
+    f = pair_table()
+    f[column] = f[column] * factor if value is None else value
+    return f.to_csv(index=False, lineterminator="\n")
+
+
 # (id, file text or bytes, pattern the one-line message must match)
 ERROR_CASES = [
     ("empty", b"", "empty"),
@@ -192,6 +198,12 @@ ERROR_CASES = [
     ("pair-sign-flipped", _csv(_flipped()), r"pair force_N falls as displacement_mm grows.*negate"),
     ("bad-geometry", "# d_m_mm: ten\n" + GOOD, r"header d_m_mm: 'ten' is not a number"),
     ("zero-geometry", "# l_m0_mm: 0\n" + GOOD, r"bad muscle geometry"),
+    ("vented-only", _csv(_scaled("pressure_bar", value=0.0)),
+     r"every gauge pressure in pressure_bar is within 50 mbar of 0.*nothing to fit"),
+    ("absurd-force", _csv(_scaled("force_N", 1e300)),
+     r"\|force_N\| = \S+ N at line \d+ is beyond any pneumatic muscle.*units"),
+    ("no-force-recorded", _csv(_scaled("force_N", value=0.0)),
+     r"force_N is 0 N in every row.*nothing to fit"),
 ]
 
 

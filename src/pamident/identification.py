@@ -1364,6 +1364,9 @@ def _sentence(model: MuscleModel, problem: _Problem, ident: Identifiability, rel
         text += ", with " + ", ".join(val(k, v) for k, v in ident.fixed_by_user.items()) + \
             " fixed by the user"
     text += ") "
+    if not ident.analysed:
+        return text + ("no parameter was fitted (all are fixed by the user): the errors are "
+                       "those of the given muscle on these data.")
     if not ident.confounded:
         smin = min(rel_sv) if len(rel_sv) else float("nan")
         return text + (f"all {len(ident.analysed)} fitted parameters ({sym(ident.analysed)}) "

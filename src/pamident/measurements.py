@@ -65,6 +65,10 @@ MIN_ROWS_PER_CURVE = 5
 PA_THRESHOLD_BAR = 50.0
 #: Slightly negative gauge pressures (sensor offset on a vented muscle) are accepted [bar].
 NEGATIVE_PRESSURE_TOL_BAR = 0.02
+#: Largest |force| a muscle test can hold [N]: the biggest commercial fluidic muscles pull
+#: about 6 kN, so anything beyond 1 MN is a unit or data error (and would overflow the
+#: squared residuals of the fit).
+MAX_FORCE_N = 1e6
 #: Negative single-muscle tension accepted as load-cell offset, fraction of the largest.
 NEGATIVE_TENSION_TOL = 0.05
 #: Largest contraction of any McKibben muscle: the braid locks at 54.7°, where an ideal
@@ -616,6 +620,11 @@ def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometr
         raise DataError(f"{ctx.source}: negative gauge pressure {p_min:g} bar in {pname} at "
                         f"{at(i)}; pressures are gauge (0 = atmospheric) — a vacuum cannot "
                         "drive a muscle, check the sign or the zero of the sensor")
+    if p_max <= LEVEL_TOLERANCE_BAR:
+        raise DataError(f"{ctx.source}: every gauge pressure in {pname} is within "
+                        f"{LEVEL_TOLERANCE_BAR * 1e3:g} mbar of 0 (largest {p_max:g} bar); a "
+                        "muscle at atmospheric pressure pulls no force, so there is nothing to "
+                        "fit — check that the column holds gauge pressure in bar")
     rated = geometry.p_max_gauge / BAR
     if p_max > rated + LEVEL_TOLERANCE_BAR:
         note(f"pressures up to {p_max:g} bar exceed the muscle's rated {rated:g} bar gauge")
@@ -634,6 +643,17 @@ def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometr
             f"{MAX_STROKE_FRACTION:.0%} of its length, {z_limit:.0f} mm); check the units or "
             "the l_m0_mm header"
         )
+
+    # Force: newtons, of a size a muscle test can have, and actually measured.
+    f_abs = np.abs(force)
+    if f_abs.max() > MAX_FORCE_N:
+        i = int(np.argmax(f_abs))
+        raise DataError(f"{ctx.source}: |{fname}| = {f_abs[i]:g} N at {at(i)} is beyond any "
+                        f"pneumatic muscle (over {MAX_FORCE_N:g} N); check the units of "
+                        f"{fname} (newtons)")
+    if np.ptp(force) == 0:
+        raise DataError(f"{ctx.source}: {fname} is {force[0]:g} N in every row; the load cell "
+                        "recorded no force change, so there is nothing to fit")
 
     # Single-muscle rows carry a tension: a muscle can only pull.
     single = muscle != 0
