@@ -258,3 +258,18 @@ def test_sinusoidal_test_with_derived_velocity_is_fitted_too():
     assert fit.values["zb"] == pytest.approx(p.zb, rel=0.02)
     assert fit.values["kb"] == pytest.approx(p.kb, rel=0.03)
     assert fit.values["fd0"] == pytest.approx(p.fd0, rel=0.2)
+
+
+@pytest.mark.parametrize("fs", [50.0, 100.0])
+def test_loop_inside_the_free_stroke_without_velocity_finds_no_bumpers(fs):
+    # Another seat, never reaching its bumpers, recorded without velocity: the derived
+    # velocity is smoothed across each reversal, and a damping-only "bumper" at the turning
+    # points must not be taken for an end stop (no stiffening was seen).
+    seat = PassiveParams(kc=8000.0, zb=0.030, fd0=30.0, v0=0.005)
+    frame, _ = synthesize_passive_loop(seat, seed=3, amplitude=0.02, fs=fs)
+    fit = fit_passive(frame.drop(columns=["velocity_mps"]))
+    assert not fit.bumpers_reached
+    assert all(fit.status[k] == "not determined" for k in ("zb", "kb", "kb3", "cb"))
+    assert fit.passive.zb >= 0.0199
+    assert fit.values["kc"] == pytest.approx(seat.kc, rel=0.02)
+    assert fit.values["fd0"] == pytest.approx(seat.fd0, rel=0.1)

@@ -776,7 +776,9 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     six linear parameters at each; stage 2 refines the three best nodes with lmfit
     (``least_squares``, bounds ≥ 0) and keeps the best. The same is done for a model
     without bumpers; the bumpers count as reached only if at least 10 samples lie beyond
-    the fitted zb and the bumper model lowers the AIC by more than 10. Verdicts per
+    the fitted zb, the bumper model lowers the AIC by more than 10 and its elastic force
+    at the deepest penetration exceeds 3× the rms residual (a bumper must stiffen; a
+    damping-only one is what a fit makes of reversals smeared by a derived velocity). Verdicts per
     parameter: *determined* when 2·stderr < half the parameter's scale (its value; for kb3
     the value that would double the bumper force at the deepest penetration, for c the
     value that would double the friction at the highest speed), *consistent with zero*
@@ -820,7 +822,12 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     if bump_fit is not None:
         delta = free_fit.aic(n) - bump_fit.aic(n)
         n_contact = int(np.sum(np.abs(z) > bump_fit.values["zb"]))
-        stiff = bump_fit.values["kb"] + bump_fit.values["kb3"] + bump_fit.values["cb"] > 0
+        # An end stop must stiffen: its elastic force at the deepest penetration has to
+        # stand out of the noise. A damping-only "bumper" is no end stop; it is what a fit
+        # makes of the reversals when a derived velocity is smoothed across them.
+        pen = max(zmax - bump_fit.values["zb"], 0.0)
+        elastic = bump_fit.values["kb"] * pen + bump_fit.values["kb3"] * pen**3
+        stiff = elastic > 3.0 * math.sqrt(bump_fit.chisqr / n)
         reached = bumper_fixed or (delta > _AIC_BUMPER and n_contact >= _MIN_CONTACT and stiff)
     best = bump_fit if reached else free_fit
     if not (best.success and np.all(np.isfinite(best.residual))):
@@ -845,8 +852,13 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
             zb_text = f"set to the largest |z| reached, {zb_lower:.3g} mm"
         else:
             zb_text = f"kept at {values_eng['zb']:.3g} mm"
-        why = (f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}" if delta is not None
-               else "too few samples at large |z|")
+        if delta is None:
+            why = "too few samples at large |z|"
+        elif delta <= _AIC_BUMPER:
+            why = f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}"
+        else:
+            why = (f"ΔAIC = {delta:.1f}, but no end stop with {_MIN_CONTACT} or more samples "
+                   "beyond it whose elastic force stands out of the noise")
         notes.append(
             f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
             f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
