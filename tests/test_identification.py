@@ -378,3 +378,24 @@ def test_conf_interval_is_guarded(shipped_like_fit):
         lo = min(v for _, v in rows)
         hi = max(v for _, v in rows)
         assert lo < shipped_like_fit.values[k] < hi
+
+
+def test_conf_interval_layout_is_the_same_both_ways(shipped_like_fit, monkeypatch):
+    # The profile (lmfit) and the covariance fallback give one layout: (probability,
+    # bound) from the lowest bound up, the fitted value as probability 0 in the middle
+    # (the fallback used to give the lower bounds negative probabilities).
+    fit = shipped_like_fit
+    profile = fit.conf_interval(sigmas=(1, 2))
+    monkeypatch.setattr(lmfit, "conf_interval", lambda *a, **k: 1 / 0)
+    fallback = fit.conf_interval(sigmas=(1, 2))
+    assert profile["method"] == "profile"
+    assert fallback["method"] == "covariance" and "ZeroDivisionError" in fallback["reason"]
+    for ci in (profile, fallback):
+        assert set(ci["intervals"]) == {"eta_m", "nu_m"}
+        for k, rows in ci["intervals"].items():
+            probs = [p for p, _ in rows]
+            bounds = [v for _, v in rows]
+            assert probs == pytest.approx([0.9545, 0.6827, 0.0, 0.6827, 0.9545], abs=1e-4)
+            assert bounds == sorted(bounds) and bounds[2] == pytest.approx(fit.values[k])
+    for k, rows in profile["intervals"].items():  # the 1σ profile agrees with ±stderr
+        assert 0.5 < (rows[3][1] - rows[1][1]) / (2 * fit.stderr[k]) < 2.0

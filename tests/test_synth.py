@@ -128,6 +128,9 @@ def test_other_muscle_models_and_plans():
     ({"single_stroke_mm": (-70.0, 18.0)}, "maximum contraction"),
     ({"stroke_mm": 70.0}, "maximum contraction"),
     ({"noise_rel": -0.1}, "noise_rel must be"),
+    ({"seed": -1}, "seed must be a whole number"),
+    ({"seed": 1.5}, "seed must be a whole number"),
+    ({"noise_rel": 0.5}, r"reader refuses .*negative.*lower noise_rel \(0\.5\)"),
 ])
 def test_bad_plans_are_refused(kwargs, pattern):
     with pytest.raises(UsageError, match=pattern):
@@ -157,6 +160,10 @@ def test_cli_noise_option_and_usage_errors(tmp_path, run_cli):
     assert code == 2 and "not a number" in err
     code, _, _ = run_cli("synth")
     assert code == 2
+    for dataset in ("pam-forces", "passive"):  # a negative seed used to end in a traceback
+        code, _, err = run_cli("synth", dataset, "-o", tmp_path / "neg.csv", "--seed", "-1")
+        assert code == 2 and "0 or more" in err and "Traceback" not in err
+    assert not (tmp_path / "neg.csv").exists()
 
 
 def test_cli_passive_reproduces_the_shipped_passive_data(tmp_path, run_cli):

@@ -781,7 +781,9 @@ class MuscleFit:
         -------
         dict
             ``{"method": "profile" | "covariance", "reason": str, "intervals":
-            {name: [(probability, lower, upper), ...]}}`` [SI].
+            {name: [(probability, bound), ...]}}`` [SI], each list in lmfit's layout:
+            bounds from the lowest up, the fitted value in the middle as probability 0,
+            e.g. ``[(0.954, lo2), (0.683, lo1), (0.0, best), (0.683, hi1), (0.954, hi2)]``.
         """
         import lmfit
         from scipy.special import erf
@@ -799,12 +801,12 @@ class MuscleFit:
             reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
         out = {}
         for k in names:
-            rows = []
+            rows = [(0.0, self.values[k])]
             for s in sigmas:
                 prob = float(erf(s / math.sqrt(2)))
-                rows += [(-prob, self.values[k] - s * self.stderr[k]),
+                rows += [(prob, self.values[k] - s * self.stderr[k]),
                          (prob, self.values[k] + s * self.stderr[k])]
-            out[k] = sorted(rows)
+            out[k] = sorted(rows, key=lambda row: row[1])
         return {"method": "covariance", "reason": reason, "intervals": out}
 
 

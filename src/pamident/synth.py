@@ -42,7 +42,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .errors import DataWarning, UsageError
+from .errors import DataError, DataWarning, UsageError
 from .muscle import BAR, ExponentialModel, Muscle
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
@@ -146,6 +146,8 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
                         ("pressure_wander_bar", pressure_wander_bar)):
         if not (math.isfinite(value) and value >= 0):
             raise UsageError(f"{name} must be a number ≥ 0, got {value!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise UsageError(f"seed must be a whole number ≥ 0, got {seed!r}")
     g = muscle.geometry
     rated = g.p_max_gauge / BAR
     l0_mm = g.l_m0 * 1e3
@@ -226,11 +228,16 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
         # The reader's checks guard the generator against itself (errors still raise);
         # its notes, such as "only one pressure level", describe a plan the caller chose.
         warnings.simplefilter("ignore", DataWarning)
-        data = ForceData.from_arrays(
-            p_pa, z, measured, muscle=m_code,
-            branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
-            source="pamident.synth.generate_pam_forces",
-        )
+        try:
+            data = ForceData.from_arrays(
+                p_pa, z, measured, muscle=m_code,
+                branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
+                source="pamident.synth.generate_pam_forces",
+            )
+        except DataError as exc:
+            # e.g. noise so large that tensions near maximum contraction go negative
+            raise UsageError(f"this plan gives a table the reader refuses ({exc}); lower "
+                             f"noise_rel ({noise_rel:g}) or change the plan") from None
     frame = data.to_frame()
 
     defaults = {"pressures_bar": PAIR_PRESSURES_BAR, "stroke_mm": 18.0, "step_mm": 1.0,

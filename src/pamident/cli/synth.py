@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import RunError
-from ._common import check_outputs, non_negative_float
+from ._common import check_outputs, int_at_least, non_negative_float
 
 
 def register(subparsers) -> None:
@@ -33,7 +33,7 @@ def register(subparsers) -> None:
     )
     a.add_argument("-o", "--output", type=Path, default=Path("data/pam_forces.csv"),
                    metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")
-    a.add_argument("--seed", type=int, default=None,
+    a.add_argument("--seed", type=int_at_least(0), default=None,
                    help="noise seed (default: that of the shipped file, 20240722)")
     a.add_argument("--noise", type=non_negative_float, default=None, metavar="REL",
                    help="load-cell noise sigma as a fraction of each curve's peak |force| "
@@ -46,7 +46,7 @@ def register(subparsers) -> None:
     )
     b.add_argument("-o", "--output", type=Path, default=Path("data/passive_forces.csv"),
                    metavar="FILE", help="CSV to write (default: data/passive_forces.csv)")
-    b.add_argument("--seed", type=int, default=None,
+    b.add_argument("--seed", type=int_at_least(0), default=None,
                    help="noise seed (default: that of the shipped file)")
     b.set_defaults(func=run_passive)
     p.set_defaults(func=run, _parser=p)
