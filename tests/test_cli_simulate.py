@@ -79,3 +79,20 @@ def test_bad_files_leave_outputs_alone(run_cli, tmp_path, platform_csv):
     code, _, err = run_cli("simulate", "--excitation", platform_csv, "-o", platform_csv)
     assert code == 2 and "overwrite an input" in err
     assert keep.read_text() == "precious\n"
+
+
+def test_record_shorter_than_the_air_power_window_is_simulated(run_cli, tmp_path):
+    # the 1 s moving-average peak is undefined for a short record: say so, don't refuse
+    out = tmp_path / "short.json"
+    code, stdout, err = run_cli("simulate", "--duration", "0.5", "--json", out)
+    assert code == 0, err
+    d = json.loads(out.read_text())
+    assert d["summary"]["peak_air_power_W"] is None
+    assert d["summary"]["duration_s"] == pytest.approx(0.5, abs=2e-3)
+    assert any("shorter than" in n for n in d["notes"]) and "n/a" in stdout
+
+
+def test_muscle_option_must_be_a_file(run_cli, tmp_path):
+    code, _, err = run_cli("simulate", "--muscle", tmp_path, "--duration", "2")
+    assert code == 2 and "folder" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -80,6 +80,8 @@ GAIN_TABLE_STEP = 2.5e-5
 GAIN_TABLE_MARGIN = 0.05
 #: Lower frequency limit used to integrate a platform velocity from acceleration [Hz].
 VELOCITY_F_LO = 0.2
+#: Window of the moving average whose peak is the reported air power [s] (DESIGN §3.6).
+AIR_POWER_WINDOW = 1.0
 ENGINES = ("auto", "numba", "numpy")
 
 # Indices of the parameter vector handed to the kernel (module constants: numba folds them).
@@ -673,6 +675,9 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
         out = np.asarray(out_list)
     out = out.reshape(n_in, _NOUT)
     notes = []
+    if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
+        notes.append(f"the record ({motion.duration:.3g} s) is shorter than the "
+                     f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power")
     if outside:
         msg = (f"the suspension left the tabulated stroke |z| ≤ {table_info['z_max_m'] * 1e3:.0f} mm "
                f"in {int(outside)} internal steps; muscle gains were held at the grid ends")
@@ -854,13 +859,14 @@ class SimulationResult:
         }
 
     def _peak_air_power(self) -> float:
-        if not np.all(np.isfinite(self.air_power)):
+        if (self.duration < AIR_POWER_WINDOW * (1 - 1e-9)
+                or not np.all(np.isfinite(self.air_power))):
             return float("nan")
         try:
             from .airpower import peak_moving_average
         except ImportError:
             return float("nan")
-        return float(peak_moving_average(self.time, self.air_power, window=1.0))
+        return float(peak_moving_average(self.time, self.air_power, window=AIR_POWER_WINDOW))
 
     def parameters(self) -> dict[str, Any]:
         """Everything that produced the result, JSON-ready (SI; muscle in fit-JSON units)."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      int_at_least, non_negative_float, positive_float)
+                      existing_file, int_at_least, non_negative_float, positive_float)
 from ..errors import UsageError
 
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
@@ -34,7 +34,7 @@ def register(subparsers) -> None:
                         "time_s and platform_acc_mps2 (default EM5)")
     p.add_argument("--controller", choices=_CONTROLLERS, default="atmega328p",
                    help="controller hardware profile (default atmega328p)")
-    p.add_argument("--muscle", metavar="FIT.json", type=Path, default=None,
+    p.add_argument("--muscle", metavar="FIT.json", type=existing_file, default=None,
                    help="muscle model from 'pamident fit --json' (default: the shipped "
                         "synthetic muscle)")
     p.add_argument("--duration", metavar="S", type=positive_float, default=None,
