@@ -399,3 +399,33 @@ def test_conf_interval_layout_is_the_same_both_ways(shipped_like_fit, monkeypatc
             assert bounds == sorted(bounds) and bounds[2] == pytest.approx(fit.values[k])
     for k, rows in profile["intervals"].items():  # the 1σ profile agrees with ±stderr
         assert 0.5 < (rows[3][1] - rows[1][1]) / (2 * fit.stderr[k]) < 2.0
+
+
+def test_plot_of_isobars_alone_has_no_empty_pair_panel():
+    import warnings
+
+    import matplotlib.pyplot as plt
+
+    data = make_data(Muscle(), 0.01, seed=7, pressures_bar=(2, 6))
+    iso = fit_muscle(data.subset(data.muscle != 0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # e.g. matplotlib's "no artists with labels"
+        fig = iso.plot()
+    try:
+        assert len(fig.axes) == 2 and all(ax.lines for ax in fig.axes)
+        assert "isobar" in fig.axes[0].get_title()
+        # each model line spans its own curve's stroke, not the whole data's
+        z_lines = [ln.get_xdata() for ln in fig.axes[0].lines if ln.get_linestyle() == "-"]
+        assert len(z_lines) == 4
+        assert {(round(x.min()), round(x.max())) for x in z_lines} == {(-18, 45), (-45, 18)}
+    finally:
+        plt.close(fig)
+    # a wandering recorded pressure is labelled like the report's table (3 digits)
+    p = data.pressure * (1 + 1e-4 * np.random.default_rng(0).standard_normal(len(data)))
+    wander = ForceData.from_arrays(p, data.z, data.force, data.muscle, geometry=data.geometry)
+    fig = fit_muscle(wander, starts=0).plot()
+    try:
+        labels = fig.axes[0].get_legend_handles_labels()[1]
+        assert labels == ["2 bar", "6 bar"]
+    finally:
+        plt.close(fig)

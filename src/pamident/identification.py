@@ -720,9 +720,12 @@ class MuscleFit:
         muscle = np.asarray(data.muscle)
         z_mm = np.asarray(data.z) * 1e3
         force = np.asarray(data.force)
-        groups = [("equal-pressure pair (load cell)", [0])]
+        # one column per kind of curve present (isobars-only data get no empty pair panel)
+        groups = []
+        if np.any(muscle == 0):
+            groups.append(("equal-pressure pair (load cell)", [0]))
         if np.any(muscle != 0):
-            groups.append(("single-muscle isobars", [1, 2]))
+            groups.append(("single-muscle isobars (▽ muscle 1, △ muscle 2)", [1, 2]))
         if fig is None:
             fig = plt.figure(figsize=(5.5 * len(groups), 6.5), layout="constrained")
         axes = fig.subplots(2, len(groups), sharex="col", squeeze=False,
@@ -731,7 +734,6 @@ class MuscleFit:
         cmap = plt.get_cmap("viridis")
         colour = {p: cmap(i / max(len(pressures) - 1, 1)) for i, p in enumerate(pressures)}
         markers = {0: "o", 1: "v", 2: "^"}
-        problem_z = np.linspace(z_mm.min(), z_mm.max(), 200) * 1e-3
         for col, (title, which) in enumerate(groups):
             ax, axr = axes[0, col], axes[1, col]
             for c, (m, p, idx, _) in zip(self.per_curve, self._curve_index()):
@@ -739,17 +741,19 @@ class MuscleFit:
                     continue
                 ax.plot(z_mm[idx], force[idx], markers[m], ms=2.5, color=colour[c.pressure_bar],
                         alpha=0.6, label=None)
+                # the model over the curve's own stroke: no extrapolation past the data
+                problem_z = np.linspace(z_mm[idx].min(), z_mm[idx].max(), 200) * 1e-3
                 p_gauge = np.full_like(problem_z, p)
                 if m == 0:
                     fitted = self.muscle.pair_force(p_gauge, problem_z)
                 else:
                     fitted = self.muscle.single_force(m, p_gauge, problem_z)
-                label = f"{c.pressure_bar:g} bar" if m in (0, 1) else None
+                label = f"{c.pressure_bar:.3g} bar" if m in (0, 1) else None
                 ax.plot(problem_z * 1e3, fitted, "-", lw=1.0, color=colour[c.pressure_bar],
                         label=label)
                 axr.plot(z_mm[idx], force[idx] - self.fitted_force[idx], markers[m], ms=2,
                          color=colour[c.pressure_bar], alpha=0.6)
-            ax.set_title(title + (" (▽ muscle 1, △ muscle 2)" if col else ""))
+            ax.set_title(title)
             ax.set_ylabel("force [N]")
             ax.grid(True, alpha=0.3)
             axr.axhline(0.0, color="k", lw=0.6)
