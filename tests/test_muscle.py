@@ -7,6 +7,7 @@ slope), no force at atmospheric pressure, no NaN or warning at or below maximum
 contraction, saturation above the rated pressure.
 """
 
+import json
 import math
 import warnings
 
@@ -15,6 +16,7 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
+from pamident.errors import DataError
 from pamident.muscle import BAR, MODELS, ExponentialModel, Muscle, MuscleGeometry
 
 GEOM = MuscleGeometry()
@@ -178,3 +180,18 @@ def test_json_round_trip_keeps_the_forces(name):
     back = Muscle.from_dict(m.to_dict())
     z = np.linspace(-STROKE, STROKE, 7)
     np.testing.assert_allclose(back.pair_force(4 * BAR, z), m.pair_force(4 * BAR, z), rtol=1e-12)
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda d: d["params"]["beta_m"].update(value=80.0), "beta_m = 80 deg is outside"),
+    (lambda d: d["constants"].update(d_m=-1.0), "d_m must be a positive number"),
+    (lambda d: d["params"].update(nu_m={"value": None}), "not a muscle description"),
+])
+def test_a_bad_fit_json_is_a_data_error_naming_the_file(tmp_path, edit, words):
+    doc = json.loads(json.dumps(Muscle().to_dict()))
+    edit(doc)
+    path = tmp_path / "fit.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(DataError, match=words) as info:
+        Muscle.from_json(path)
+    assert str(info.value).startswith(f"{path}: ")

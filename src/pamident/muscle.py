@@ -586,7 +586,8 @@ class Muscle:
             raise DataError(f"{path}: expected a JSON object with 'model' and 'params'")
         try:
             return cls.from_dict(data)
-        except DataError as exc:
+        except (DataError, UsageError) as exc:
+            # out-of-bounds values and bad geometry too: name the file they came from
             raise DataError(f"{path}: {exc}") from None
 
     def with_params(self, **params) -> "Muscle":
