@@ -125,3 +125,29 @@ def test_outputs_never_touch_input_or_existing_files_on_error(run_cli, record, t
                     "f.xyz")
     assert js.read_text() == "old" and not (tmp_path / "f.xyz").exists()
     _one_line_error(*run_cli("analyze", record, "--json", js, "--plot", js), "choose different")
+
+
+def test_record_shorter_than_the_mtvv_window_is_analysed_without_mtvv(run_cli, tmp_path):
+    path = _write(tmp_path / "half.csv", duration=0.5, fs=1000.0)
+    js = tmp_path / "h.json"
+    from pamident.errors import DataWarning
+
+    with pytest.warns(DataWarning, match="MTVV not computed"):
+        code, out, err = run_cli("analyze", path, "--json", js)
+    assert code == 0, err
+    assert "Traceback" not in err and "MTVV" in out
+    doc = json.loads(js.read_text())
+    assert doc["metrics"]["body"]["mtvv"] is None and doc["metrics"]["body"]["aw_mps2"] > 0
+
+
+@pytest.mark.parametrize("bad", ["folder", "afile/x.json"])
+def test_bad_json_path_is_one_line_and_leaves_no_plot(run_cli, record, tmp_path, bad):
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "afile").write_text("")
+    png = tmp_path / "a.png"
+    _one_line_error(*run_cli("analyze", record, "--plot", png, "--json", tmp_path / bad))
+    assert not png.exists() and list((tmp_path / "folder").iterdir()) == []
+
+
+def test_band_above_nyquist(run_cli, record):
+    _one_line_error(*run_cli("analyze", record, "--band", "150", "180"), "no frequency")

@@ -81,6 +81,9 @@ def test_defaults_are_180_s_at_1_khz(run_cli, tmp_path):
     (("EM3", "--seed", "1.5"), "--seed"),
     (("EM3", "--method", "pink"), "--method"),
     (("EM3", "--plot", "fig.xyz"), "unknown figure format"),
+    (("EM6", "--scale", "1e300"), "overflow"),
+    (("EM3", "--band", "40", "90"), "measuring band"),
+    (("EM3", "--fs", "1e9"), "samples"),
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(run_cli, tmp_path, args, fragment):
     out = tmp_path / "keep.csv"
@@ -104,3 +107,16 @@ def test_the_same_path_twice_is_refused(run_cli, tmp_path):
     out = tmp_path / "x.csv"
     code, _, err = run_cli("excite", "EM3", *FAST, "-o", out, "--json", out)
     assert code == 2 and "choose different paths" in err and not out.exists()
+
+
+@pytest.mark.parametrize("bad", ["folder", "afile/x.json"])
+def test_a_bad_second_output_leaves_no_first_output(run_cli, tmp_path, bad):
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "afile").write_text("")
+    out, png = tmp_path / "x.csv", tmp_path / "x.png"
+    code, _, err = run_cli("excite", "EM3", *FAST, "-o", out, "--plot", png,
+                           "--json", tmp_path / bad)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists() and not png.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "folder"]
+    assert list((tmp_path / "folder").iterdir()) == []

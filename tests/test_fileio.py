@@ -53,3 +53,38 @@ def test_output_mode_follows_umask(tmp_path):
     finally:
         os.umask(umask)
     assert p.stat().st_mode & 0o777 == 0o644
+
+
+def test_bad_destination_is_one_line_usage_error(tmp_path):
+    from pamident.errors import UsageError
+
+    blocker = tmp_path / "afile"
+    blocker.write_text("keep")
+    with pytest.raises(UsageError, match="afile is a file, not a folder"):
+        fileio.write_text(blocker / "sub" / "out.txt", "x")
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    with pytest.raises(UsageError, match="is a folder"):
+        fileio.write_json(folder, {"a": 1})
+    assert blocker.read_text() == "keep" and list(folder.iterdir()) == []
+
+
+def test_atomic_paths_all_or_nothing(tmp_path):
+    from pamident.errors import UsageError
+
+    good, bad = tmp_path / "good.txt", tmp_path / "afile" / "bad.txt"
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(UsageError):
+        with fileio.atomic_paths(good, None, bad) as tmps:
+            pass  # pragma: no cover - the bad path fails before the block runs
+    assert not good.exists()
+    with pytest.raises(RuntimeError):
+        with fileio.atomic_paths(good, None) as (tmp, nothing):
+            assert nothing is None
+            tmp.write_text("half")
+            raise RuntimeError("failed while writing")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+    with fileio.atomic_paths(good, tmp_path / "b.txt") as (t1, t2):
+        t1.write_text("1")
+        t2.write_text("2")
+    assert good.read_text() == "1" and (tmp_path / "b.txt").read_text() == "2"

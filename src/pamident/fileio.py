@@ -17,6 +17,8 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from .errors import RunError, UsageError
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[Path]:
@@ -29,13 +31,30 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     suffix : str, optional
         Suffix of the temporary file (defaults to that of ``path``, so that writers
         which pick a format from the suffix, like ``Figure.savefig``, still work).
+
+    Raises
+    ------
+    UsageError
+        ``path`` is a folder, or its folder cannot be created or written (a parent is a
+        file, permissions): one line naming the path, nothing written.
+    RunError
+        The finished file could not be moved onto ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
-        dir=path.parent,
-    )
+    if path.is_dir():
+        raise UsageError(f"{path}: is a folder; give a file name")
+    blocker = next((p for p in path.parents if p.exists()), None)
+    if blocker is not None and not blocker.is_dir():
+        raise UsageError(f"{path}: {blocker} is a file, not a folder")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
+            dir=path.parent,
+        )
+    except OSError as exc:
+        # e.g. a parent that is a file, a read-only or full disk: the user picks another path
+        raise UsageError(f"{path}: cannot write there ({exc.strerror or exc})") from None
     os.close(fd)
     # mkstemp creates the file 0600; give the result the mode an ordinary open() would.
     umask = os.umask(0)
@@ -44,10 +63,31 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     tmp_path = Path(tmp)
     try:
         yield tmp_path
-        os.replace(tmp_path, path)
+        try:
+            os.replace(tmp_path, path)
+        except OSError as exc:
+            raise RunError(f"{path}: could not move the result into place "
+                           f"({exc.strerror or exc})") from None
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def atomic_paths(*paths: str | os.PathLike | None) -> Iterator[list[Path | None]]:
+    """:func:`atomic_path` for several outputs at once: all of them appear, or none.
+
+    Every destination is checked and given its temporary before the caller writes anything,
+    so a bad second path does not leave the first output written; the files are moved into
+    place only when the whole block succeeds.
+
+    Parameters
+    ----------
+    *paths : path-like or None
+        Destinations; ``None`` entries (an output not asked for) yield ``None``.
+    """
+    with contextlib.ExitStack() as stack:
+        yield [None if p is None else stack.enter_context(atomic_path(p)) for p in paths]
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

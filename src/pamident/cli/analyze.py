@@ -45,7 +45,7 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Analyse, then write the figure and JSON; returns the exit code."""
-    from ..fileio import save_figure, write_json
+    from ..fileio import atomic_paths, save_figure, write_json
     from ..spectral import analyze
     from ..timeseries import read_timeseries
 
@@ -57,10 +57,13 @@ def run(args) -> int:
                      band=args.band, overlap=args.overlap, confidence=args.confidence)
     doc = {"input": str(args.file), "input_meta": meta, **result.to_dict()}
 
-    if args.plot is not None:
-        save_figure(args.plot, result.plot())
-    if args.json is not None:
-        write_json(args.json, doc)
+    fig = result.plot() if args.plot is not None else None
+    # both outputs or neither: a bad --json path must not leave the figure written
+    with atomic_paths(args.json, args.plot) as (tmp_json, tmp_plot):
+        if tmp_plot is not None:
+            save_figure(tmp_plot, fig)
+        if tmp_json is not None:
+            write_json(tmp_json, doc)
     print(f"{args.file}:")
     print(result)
     written = [str(p) for p in (args.json, args.plot) if p is not None]

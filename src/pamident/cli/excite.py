@@ -52,7 +52,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Synthesise, then write the CSV (and JSON, figure); returns the exit code."""
     from .. import excitation
-    from ..fileio import save_figure, write_json
+    from ..fileio import atomic_paths, save_figure, write_json
 
     cls = excitation.get_class(args.cls)
     check_outputs([], [args.output, args.json, args.plot])
@@ -65,11 +65,13 @@ def run(args) -> int:
     fig = exc.plot() if args.plot is not None else None
     result = {**exc.to_dict(), "output": str(args.output)}
 
-    exc.to_csv(args.output)
-    if args.json is not None:
-        write_json(args.json, result)
-    if fig is not None:
-        save_figure(args.plot, fig)
+    # all outputs or none: a bad --json or --plot path must not leave the CSV written
+    with atomic_paths(args.output, args.json, args.plot) as (tmp_csv, tmp_json, tmp_plot):
+        exc.to_csv(tmp_csv)
+        if tmp_json is not None:
+            write_json(tmp_json, result)
+        if tmp_plot is not None:
+            save_figure(tmp_plot, fig)
     print(exc)
     print(f"  wrote {args.output}" + "".join(f", {p}" for p in (args.json, args.plot) if p is not None))
     return 0
