@@ -384,6 +384,10 @@ def test_measuring_band_rms_of_a_tone(f0):
     (dict(level="peak"), "level"),
     (dict(seed=-1), "seed"),
     (dict(seed=1.5), "seed"),
+    (dict(scale=1e300), "overflow"),  # was an OverflowError traceback from scale ** 2
+    (dict(band=(100.0, 200.0)), "measuring band"),  # rms scaling would multiply G by 1e16
+    (dict(name="EM3", band=(12.0, 20.0)), "measuring band"),  # above 0.89–11.22 Hz
+    (dict(fs=1e9), "samples"),  # 1e10 samples: refused instead of exhausting memory
 ])
 def test_bad_requests_raise_one_clear_usage_error(kwargs, match):
     args = dict(name="EM6", duration=10.0, fs=1000.0)
@@ -465,3 +469,12 @@ def test_plot_returns_a_figure():
         assert any("target" in t for t in labels) and any("Welch" in t for t in labels)
     finally:
         plt.close(fig)
+
+
+def test_band_far_from_the_measuring_band_keeps_g0_with_level_psd():
+    # level="psd" needs no rms scaling, so a band outside the measuring band is fine there
+    rec = ex.synthesize("EM6", 20.0, 1000.0, band=(100.0, 200.0), level="psd", seed=1)
+    assert rec.params["psd_gain"] == 1.0 and np.all(np.isfinite(rec.acceleration))
+    # a band that keeps a fair share of the measured mean square is still scaled to the target
+    part = ex.synthesize("EM6", 20.0, 1000.0, band=(10.0, 20.0), seed=1)
+    assert part.rms == pytest.approx(ex.CLASSES["EM6"].rms_target, rel=1e-9)

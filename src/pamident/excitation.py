@@ -77,6 +77,11 @@ DEFAULT_BAND_FRACTION = 0.01
 #: Tolerance of the input PSD: G ± this fraction of max(G) [1, 2].
 PSD_TOLERANCE = 0.1
 
+#: Largest record :func:`synthesize` makes [samples]: its spectra and the three signals take
+#: about 100 bytes a sample, so this bound keeps a mistyped fs or duration from exhausting
+#: memory (2**26 samples is 18 h at 1 kHz).
+MAX_SAMPLES = 2 ** 26
+
 #: Resolution [Hz] and overlap of the Welch estimate used by :meth:`Excitation.psd_check`.
 CHECK_RESOLUTION = 0.2
 CHECK_OVERLAP = 0.75
@@ -530,8 +535,8 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     level : {"rms", "psd"}
         ``"rms"`` (default): scale G so that the rms through the class's measuring band
         equals the tabulated rms target (times ``scale``), as the standard's test procedure
-        and HVLab's generator do. ``"psd"``: keep G0 as tabulated; the rms is then whatever
-        the band-limited G gives.
+        and HVLab's generator do; a band outside the measuring band is refused there.
+        ``"psd"``: keep G0 as tabulated; the rms is then whatever the band-limited G gives.
 
     Returns
     -------
@@ -563,6 +568,10 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     if seed < 0:
         raise UsageError(f"seed must be ≥ 0, got {seed}")
     lo, hi = resolve_band(cls, band, fs)
+    if duration * fs > MAX_SAMPLES:
+        raise UsageError(f"{duration:g} s at {fs:g} Hz would be {duration * fs:.3g} samples, "
+                         f"more than the {MAX_SAMPLES:.3g} pamident synthesises; shorten the "
+                         f"record or lower the sampling rate")
     n = int(round(duration * fs))
     df = fs / n if n else math.inf
     f = np.fft.rfftfreq(n, 1.0 / fs) if n >= 2 else np.zeros(0)
@@ -573,10 +582,22 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
 
     g = cls.psd(f[inband])
     base_ms = float(np.sum(g * cls.measuring_gain2(f[inband])) * df)
+    m_lo, m_hi = cls.measuring_band()
+    if level == "rms" and (hi < m_lo or lo > m_hi):
+        # the rms target is measured through that band: scaling a signal that lies outside
+        # it would multiply G by the inverse of the filter's stop-band attenuation
+        raise UsageError(
+            f"band {lo:g}–{hi:g} Hz lies outside {cls.name}'s measuring band {m_lo:g}–{m_hi:g} "
+            f"Hz: scaling it to the rms target would multiply the PSD by "
+            f"{cls.rms_target ** 2 / base_ms if base_ms > 0 else math.inf:.3g}; choose a band "
+            f"that overlaps it or use level 'psd'")
     gain2 = _level_gain2(cls, level, math.sqrt(base_ms))
     # stated exactly rather than through the gain, so that it is the tabulated number
     target_rms = scale * (cls.rms_target if level == "rms" else math.sqrt(base_ms))
     amp = np.sqrt(g * (gain2 * scale * scale * n * fs / 2.0))
+    if not (math.isfinite(target_rms) and np.all(np.isfinite(amp))
+            and float(np.max(amp)) * math.sqrt(amp.size) < 1e300):
+        raise UsageError(f"scale {scale:g} makes the amplitudes overflow; use a smaller one")
 
     rng = np.random.default_rng(seed)
     spec = np.zeros(f.size, dtype=complex)
