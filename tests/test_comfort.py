@@ -241,3 +241,38 @@ def test_metrics_are_homogeneous_and_seat_scale_free(scale, seed, name):
     assert m2["crest_factor"] == pytest.approx(m1["crest_factor"], rel=1e-9)
     assert comfort.seat(scale * x, scale * y, 300.0, name) == pytest.approx(
         comfort.seat(x, y, 300.0, name), rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["Wd", "Wk"])
+@pytest.mark.parametrize("fs, f0", [(200.0, 10.0), (200.0, 20.0), (100.0, 20.0),
+                                    (100.0, 40.0), (50.0, 20.0), (20.0, 8.0)])
+def test_weighted_rms_of_tone_at_low_sampling_rates(name, fs, f0):
+    # A recording at 200 Hz or less: the filter at the record's own rate read 3 % (200 Hz)
+    # to 58 % (20 Hz) low near Nyquist (bilinear warping); weight() upsamples first.
+    _, x = sine(f0, 60.0, fs, 1.7)
+    skip = int(10 * fs)  # past the start transient
+    got = float(np.sqrt(np.mean(comfort.weight(x, fs, name)[skip:] ** 2)))
+    expected = abs(comfort.weighting_response(f0, name)) * 1.7 / math.sqrt(2)
+    assert got == pytest.approx(expected, rel=6e-3)
+
+
+def test_weighting_at_low_rate_agrees_with_the_frequency_domain_route():
+    fs = 100.0
+    sos = ss.butter(4, [0.5, 40], btype="bandpass", fs=fs, output="sos")
+    x = ss.sosfilt(sos, np.random.default_rng(3).standard_normal(int(120 * fs)))
+    a_time = comfort.weight(x, fs, "Wd")
+    a_freq = fft_weight(x, fs, "Wd")
+    mid = slice(int(15 * fs), int(105 * fs))
+    assert a_time.shape == x.shape
+    assert float(np.std(a_time[mid] - a_freq[mid])) < 0.01 * float(np.std(a_freq[mid]))
+
+
+def test_comfort_metrics_of_a_record_shorter_than_the_mtvv_window():
+    from pamident.errors import DataWarning
+
+    _, x = sine(4.0, 0.5, 1000.0)
+    with pytest.warns(DataWarning, match="MTVV not computed"):
+        m = comfort.comfort_metrics(x, 1000.0)
+    assert math.isnan(m["mtvv"])
+    assert m["aw_mps2"] == pytest.approx(comfort.weighted_rms(x, 1000.0))
+    assert m["vdv"] > 0 and m["crest_factor"] > 1

@@ -315,3 +315,18 @@ def test_psd_scales_quadratically_and_tp_is_a_ratio(scale, gain, seed):
     np.testing.assert_allclose(scaled.tp[sel], gain * base.tp[sel], rtol=1e-9)
     np.testing.assert_allclose(scaled.coherence[sel], base.coherence[sel], rtol=1e-7, atol=1e-12)
     np.testing.assert_array_equal(scaled.mask, base.mask)
+
+
+def test_band_without_a_frequency_bin_is_a_usage_error():
+    t, platform, body = base_excited_record(duration=60.0, fs=200.0)
+    with pytest.raises(UsageError, match="holds no frequency"):
+        spectral.analyze(t, platform, body, band=(150.0, 180.0))  # above Nyquist (100 Hz)
+
+
+@pytest.mark.parametrize("n", [3, 31])
+def test_record_too_short_for_any_default_spectrum_says_so(n):
+    x = np.random.default_rng(0).standard_normal(n)
+    with pytest.raises(DataError, match=f"record of {n} samples is too short") as info:
+        spectral.welch_psd(x, 1000.0)
+    assert "3000" not in str(info.value) and "\n" not in str(info.value)
+    assert spectral.welch_psd(np.resize(x, 32), 1000.0).nperseg == 4  # 32 samples is enough

@@ -17,7 +17,8 @@ f3 = f4 = 12.5 Hz, Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91 (
 The reference magnitudes |Wd| = 1.011, 0.890, 0.512, 0.253 at 1, 2, 4, 8 Hz follow.
 
 Time histories are weighted by a causal digital filter (:func:`weighting_sos`) built section
-by section with the bilinear transform, each section pre-warped at its own natural frequency;
+by section with the bilinear transform, each section pre-warped at its own natural frequency,
+and run at 1 kHz or faster (slower records are upsampled first, :func:`weight`);
 the metrics follow ISO 2631-1 §6 [1]: weighted rms a_w, the vibration dose value
 VDV = (∫a_w⁴ dt)^¼, the maximum transient vibration value MTVV (maximum of the running rms
 with a linear 1 s integration window) and the crest factor max|a_w|/a_w. SEAT, the seat
@@ -37,18 +38,24 @@ References
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from .errors import DataError, UsageError
+from .errors import DataError, DataWarning, UsageError
 
 _BUTTERWORTH_Q = 1.0 / math.sqrt(2.0)
 
 #: A section whose natural frequency is above this fraction of fs is not pre-warped
 #: (tan() diverges at Nyquist); plain bilinear is used and accuracy drops above ≈ fs/5.
 _PREWARP_LIMIT = 0.4
+
+#: Slowest rate [Hz] :func:`weight` runs the filter at: slower records are upsampled by an
+#: integer factor first, because the bilinear compression of the frequency axis makes the
+#: filter at the record's own rate read 3 % low at 20 Hz for fs = 200 Hz (13 % at 100 Hz).
+_MIN_FILTER_RATE = 1000.0
 
 
 @dataclass(frozen=True)
@@ -226,8 +233,8 @@ def weighting_sos(fs: float, weighting="Wd") -> np.ndarray:
     0.6° up to 20 Hz (1.4 % and 1° at 80 Hz); at fs = 2 kHz within 0.03 % up to 20 Hz
     (0.36 % at 80 Hz); at fs = 500 Hz within 0.5 % up to 20 Hz (5.8 % at 80 Hz). Below
     fs = 250 Hz the 100 Hz band limit cannot be pre-warped and the response is poor above
-    ≈ fs/5. Seat vibration lies below 20 Hz, so fs ≥ 500 Hz is enough there; resample
-    faster for content near 80 Hz.
+    ≈ fs/5. Seat vibration lies below 20 Hz, so fs ≥ 500 Hz is enough there; :func:`weight`
+    therefore upsamples records slower than 1 kHz before filtering.
 
     Parameters
     ----------
@@ -278,6 +285,13 @@ def weight(acc, fs: float, weighting="Wd") -> np.ndarray:
     that is not the true past of the signal has its own transient). Fade records in, or
     discard the first seconds, where it matters.
 
+    A record sampled below 1 kHz is first upsampled by the smallest integer factor that
+    reaches 1 kHz (polyphase FIR interpolation, :func:`scipy.signal.resample_poly`), filtered
+    there and read back at its own samples: the filter's bilinear frequency warping would
+    otherwise make a_w of a 20 Hz tone 3 % low at fs = 200 Hz and 13 % low at 100 Hz; with
+    it, tones up to 20 Hz come out within 0.2 % of |W(f)| at any rate from 10 Hz up (what is
+    left above 20 Hz is the 1 kHz filter's own warping, e.g. 2 % low at 90 Hz).
+
     Parameters
     ----------
     acc : array_like
@@ -292,10 +306,28 @@ def weight(acc, fs: float, weighting="Wd") -> np.ndarray:
     numpy.ndarray
         Weighted acceleration [m/s²], same length as ``acc``.
     """
-    from scipy.signal import sosfilt
+    from scipy.signal import resample_poly, sosfilt
 
     x = _check_signal(acc)
-    return sosfilt(_sos(_check_fs(fs), get_weighting(weighting)), x)
+    fs, w = _check_fs(fs), get_weighting(weighting)
+    up = max(1, math.ceil(_MIN_FILTER_RATE / fs - 1e-9))
+    if up == 1:
+        return sosfilt(_sos(fs, w), x)
+    # a_w has no content above the record's Nyquist frequency, so every up-th sample of the
+    # filtered, upsampled signal is a_w at the record's own instants
+    return sosfilt(_sos(fs * up, w), resample_poly(x, up, 1, window=_interpolator(up)))[::up]
+
+
+@lru_cache(maxsize=16)
+def _interpolator(up: int) -> np.ndarray:
+    """FIR of the ×``up`` interpolation in :func:`weight` (flat within 0.05 % to 0.45·fs).
+
+    Twice the length and a steeper Kaiser window than :func:`scipy.signal.resample_poly`'s
+    default, whose pass band droops by 8 % at 0.45·fs.
+    """
+    from scipy.signal import firwin
+
+    return firwin(2 * 20 * up + 1, 1.0 / up, window=("kaiser", 6.0))
 
 
 def _rms(x: np.ndarray) -> float:
@@ -415,16 +447,24 @@ def comfort_metrics(acc, fs: float, weighting="Wd", *, k: float = 1.0,
     Returns
     -------
     dict
-        ``aw_mps2`` [m/s²], ``vdv`` [m/s^1.75], ``mtvv`` [m/s²], ``crest_factor`` [-],
-        ``k``, ``weighting``.
+        ``aw_mps2`` [m/s²], ``vdv`` [m/s^1.75], ``mtvv`` [m/s²] (NaN, with a
+        :class:`~pamident.errors.DataWarning`, for a record shorter than ``mtvv_window``),
+        ``crest_factor`` [-], ``k``, ``weighting``.
     """
     fs = _check_fs(fs)
     w = get_weighting(weighting)
     aw = weight(acc, fs, w)
+    if mtvv_window > 0 and int(round(mtvv_window * fs)) > aw.size:
+        # one metric undefined is no reason to refuse the others
+        warnings.warn(f"record of {aw.size / fs:.3g} s is shorter than the {mtvv_window:g} s "
+                      f"MTVV window: MTVV not computed", DataWarning)
+        mtvv_value = math.nan
+    else:
+        mtvv_value = k * _mtvv(aw, fs, mtvv_window)
     return {
         "aw_mps2": k * _rms(aw),
         "vdv": k * _vdv(aw, fs),
-        "mtvv": k * _mtvv(aw, fs, mtvv_window),
+        "mtvv": mtvv_value,
         "crest_factor": _crest(aw),
         "k": float(k),
         "weighting": w.name,

@@ -212,8 +212,16 @@ class _Setup:
 
 def _setup(n_samples, fs, resolution, window, overlap, detrend, confidence) -> _Setup:
     fs = comfort._check_fs(fs)
+    if n_samples < 4:
+        raise DataError(f"record of {n_samples} samples is too short for a spectrum (needs at "
+                        f"least 4, and 32 for the default resolution)")
     if resolution is None:
         resolution = default_resolution(n_samples / fs)
+        if round(fs / resolution) < 4:  # the default's 17 segments of ≥ 4 samples: n ≥ 32
+            raise DataError(
+                f"record of {n_samples} samples is too short for a spectrum at the default "
+                f"resolution (17 averaged segments need at least 32 samples); record longer, "
+                f"or give a resolution between {fs / n_samples:.3g} and {fs / 4:g} Hz")
     nperseg = segment_length(fs, resolution)
     if nperseg > n_samples:
         raise DataError(
@@ -599,7 +607,11 @@ def _limit_x(ax, f, mask) -> None:
 def _mask(f, pxx, band, fraction):
     if band is not None:
         lo, hi = _check_band(band)
-        return (f >= lo) & (f <= hi), (lo, hi), None
+        mask = (f >= lo) & (f <= hi)
+        if not mask.any():
+            raise UsageError(f"band {lo:g}–{hi:g} Hz holds no frequency of the spectrum "
+                             f"(0–{f[-1]:g} Hz in steps of {f[1] - f[0]:.3g} Hz)")
+        return mask, (lo, hi), None
     fraction = float(fraction)
     if not 0 < fraction < 1:
         raise UsageError(f"mask fraction must lie between 0 and 1, got {fraction}")
