@@ -450,7 +450,17 @@ def _linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bum
             M = A[:, cols]
             scale = np.linalg.norm(M, axis=0)
             scale[scale == 0] = 1.0
-            coef, rnorm = nnls(M / scale, rhs, maxiter=50 * len(cols))
+            # The same least-squares problem on a square root of the normal matrix (six
+            # columns at most): nnls on the tall matrix costs O(rows) per iteration, which
+            # made a 500 Hz loop take a minute. This stage only ranks starting points for
+            # the refinement, so the squared conditioning of the normal matrix is harmless.
+            Ms = M / scale
+            lam, vec = np.linalg.eigh(Ms.T @ Ms)
+            pos = lam > 1e-12 * max(float(lam[-1]), 1e-300)
+            root = np.sqrt(lam[pos])
+            coef, _ = nnls(root[:, None] * vec[:, pos].T, (vec[:, pos].T @ (Ms.T @ rhs)) / root,
+                           maxiter=50 * len(cols))
+            rnorm = float(np.linalg.norm(Ms @ coef - rhs))
             theta = {k: c / s for k, c, s in zip(free, coef, scale)}
             results.append((rnorm, zb, v0, theta))
     results.sort(key=lambda r: r[0])

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       existing_file, parse_assignments, positive_float)
 
