@@ -96,3 +96,12 @@ def test_muscle_option_must_be_a_file(run_cli, tmp_path):
     code, _, err = run_cli("simulate", "--muscle", tmp_path, "--duration", "2")
     assert code == 2 and "folder" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_bad_json_path_writes_no_time_series(run_cli, tmp_path, platform_csv):
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "-o", tmp_path / "out.csv",
+                           "--json", folder)
+    assert code == 2 and "folder" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]

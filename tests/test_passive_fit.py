@@ -273,3 +273,12 @@ def test_loop_inside_the_free_stroke_without_velocity_finds_no_bumpers(fs):
     assert fit.passive.zb >= 0.0199
     assert fit.values["kc"] == pytest.approx(seat.kc, rel=0.02)
     assert fit.values["fd0"] == pytest.approx(seat.fd0, rel=0.1)
+
+
+def test_cli_bad_json_path_writes_no_figure(tmp_path, run_cli, loop):
+    good = _write(tmp_path, loop, "good.csv")
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    code, _, err = run_cli("fit-passive", good, "--plot", tmp_path / "fig.png", "--json", folder)
+    assert code == 2 and "folder" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good.csv", "taken"]

@@ -204,3 +204,11 @@ def test_cli_map_bad_fit_json(tmp_path, run_cli):
     assert code == 2 and "not a JSON file" in err
     code, _, err = run_cli("map", "--muscle", bad, "-o", bad.with_suffix(".csv"), "--json", bad)
     assert code == 2 and "overwrite an input" in err
+
+
+def test_cli_map_bad_json_path_writes_no_map(tmp_path, run_cli):
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    code, _, err = run_cli("map", "-o", tmp_path / "m.h", "--json", folder)
+    assert code == 2 and "folder" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]

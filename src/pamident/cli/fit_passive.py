@@ -32,7 +32,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..fileio import save_figure, write_json
+    from ..fileio import atomic_paths, save_figure, write_json
     from ..passive_fit import fit_passive, read_passive_forces
 
     fix = parse_assignments(args.fix, "--fix")
@@ -40,11 +40,16 @@ def run(args) -> int:
     check_plot_suffix(args.plot)
     data = read_passive_forces(args.file)
     result = fit_passive(data, fix=fix, mass=args.mass)
+    fig = result.plot() if args.plot is not None else None
+    # both outputs or none: a bad --json path must not leave the figure written
+    with atomic_paths(args.plot, args.json) as (tmp_plot, tmp_json):
+        if tmp_plot is not None:
+            save_figure(tmp_plot, fig)
+        if tmp_json is not None:
+            write_json(tmp_json, result.to_dict())
     print(result.report())
     if args.plot is not None:
-        save_figure(args.plot, result.plot())
         print(f"figure written to {Path(args.plot)}")
     if args.json is not None:
-        write_json(args.json, result.to_dict())
         print(f"result written to {Path(args.json)}")
     return 0

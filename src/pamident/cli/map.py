@@ -47,7 +47,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..fileio import write_json
+    from ..fileio import atomic_paths, write_json
     from ..muscle import Muscle
     from ..pressure_map import SUFFIXES, default_force_max, pressure_map
 
@@ -62,11 +62,14 @@ def run(args) -> int:
     z = np.linspace(-args.z_max, args.z_max, args.n_z) * 1e-3
     pmap = pressure_map(muscle, force=force, z=z)
     kw = {"profile": args.controller} if out.suffix.lower() == ".h" else {}
-    pmap.save(out, **kw)
+    # both outputs or none: a bad --json path must not leave the map written
+    with atomic_paths(out, args.json) as (tmp_out, tmp_json):
+        pmap.save(tmp_out, **kw)
+        if tmp_json is not None:
+            write_json(tmp_json, {**pmap.summary(), "output": str(out),
+                                  "muscle_source": str(args.muscle) if args.muscle else "default"})
     print(pmap)
     print(f"map written to {out}")
     if args.json is not None:
-        write_json(args.json, {**pmap.summary(), "output": str(out),
-                               "muscle_source": str(args.muscle) if args.muscle else "default"})
         print(f"summary written to {Path(args.json)}")
     return 0

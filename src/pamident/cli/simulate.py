@@ -99,7 +99,7 @@ def _platform(args):
 def run(args) -> int:
     """Simulate, print the summary, write the requested outputs; returns the exit code."""
     from ..control_law import ControlGains
-    from ..fileio import save_figure, write_json
+    from ..fileio import atomic_paths, save_figure, write_json
     from ..muscle import Muscle
     from ..plant import simulate
     from ..valves import ValveParams
@@ -123,12 +123,14 @@ def run(args) -> int:
     fig = result.plot() if args.plot is not None else None
     text = str(result)
 
-    if args.output is not None:
-        result.to_csv(args.output)
-    if args.json is not None:
-        write_json(args.json, report)
-    if fig is not None:
-        save_figure(args.plot, fig)
+    # all outputs or none: a bad --json or --plot path must not leave the CSV written
+    with atomic_paths(*outputs) as (tmp_csv, tmp_json, tmp_plot):
+        if tmp_csv is not None:
+            result.to_csv(tmp_csv)
+        if tmp_json is not None:
+            write_json(tmp_json, report)
+        if tmp_plot is not None:
+            save_figure(tmp_plot, fig)
     print(text)
     written = [str(p) for p in outputs if p is not None]
     if written:
