@@ -261,3 +261,18 @@ def test_bad_inputs():
         simulate(bad)
     with pytest.raises(DataError):
         simulate(pd.DataFrame({"time_s": [0.0, 0.001], "acc": [0.0, 1.0]}))
+
+
+def test_a_run_too_long_for_memory_is_refused_before_allocating():
+    import numpy as np
+
+    from pamident.errors import UsageError
+    from pamident.plant import MAX_STEPS, PlatformMotion, simulate
+
+    fs = 100.0
+    n = 2000
+    t = np.arange(n) / fs
+    platform = PlatformMotion(t, np.zeros(n), np.zeros(n), fs)
+    rate = 1.05 * MAX_STEPS / (t[-1])  # just over the limit
+    with pytest.raises(UsageError, match="internal steps"):
+        simulate(platform, controller="ideal", internal_rate=rate)

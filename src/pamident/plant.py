@@ -498,6 +498,11 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
     return z, g1, g2, info
 
 
+#: Most internal steps one simulation may take (≈ 1.4 h of seat motion at 10 kHz); a few
+#: arrays of this length are allocated for the controller schedule.
+MAX_STEPS = 50_000_000
+
+
 def _schedule(profile: ControllerProfile, n_steps: int, rate_int: float, valve: ValveParams,
               rng: np.random.Generator):
     """Controller sample instants, output application instants and sensor noise."""
@@ -620,6 +625,12 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
     dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
+    if n_steps > MAX_STEPS:
+        # the controller schedule holds a few int64/float arrays per step (continuous mode:
+        # one entry per internal step), so refuse before memory runs out, not after
+        raise UsageError(
+            f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
+            f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
 
     geom = muscle.geometry
     zgrid, g1, g2, table_info = gain_table(muscle, passive.zb)
