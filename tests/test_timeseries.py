@@ -47,3 +47,12 @@ def test_nan_refused_with_row(tmp_path):
 def test_bad_time_axis(t, message):
     with pytest.raises(DataError, match=message):
         sampling_rate(t)
+
+
+def test_time_axis_in_milliseconds_is_named(tmp_path):
+    f = _frame(n=200, fs=500.0)
+    f["time_s"] = f["time_s"] * 1000.0  # a recorder that writes ms under time_s
+    p = tmp_path / "ms.csv"
+    write_timeseries(p, f)
+    with pytest.raises(DataError, match="divide it by 1000"):
+        read_timeseries(p)

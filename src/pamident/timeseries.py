@@ -39,6 +39,10 @@ COLUMNS = {
     "air_power_W": "air power drawn by the muscles [W]",
 }
 
+#: Lowest sampling rate accepted [Hz]: seat vibration of interest reaches 20 Hz (ISO 7096) and
+#: the ISO 2631 weightings 80 Hz; a lower rate is almost always a time axis in milliseconds.
+MIN_RATE = 10.0
+
 #: Relative tolerance on the spread of sampling intervals.
 _UNIFORM_RTOL = 1e-3
 
@@ -105,7 +109,12 @@ def validate_timeseries(frame, source: str = "time series",
                     f"{source}: column {col} has {int(bad.sum())} missing/non-finite value(s), "
                     f"first at data row {int(np.argmax(bad)) + 1}; fill or drop them first"
                 )
-    return sampling_rate(frame["time_s"].to_numpy(), source)
+    fs = sampling_rate(frame["time_s"].to_numpy(), source)
+    if fs < MIN_RATE:
+        raise DataError(
+            f"{source}: sampling rate {fs:.3g} Hz is too low for seat vibration (at least "
+            f"{MIN_RATE:g} Hz); if time_s holds milliseconds, divide it by 1000")
+    return fs
 
 
 def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",)):
