@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 from pamident.cli import COMMANDS, build_parser
 
@@ -35,3 +36,13 @@ def test_import_is_lean():
             "'nbclient') if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_output_into_a_closed_pipe_is_no_traceback():
+    # `pamident check FILE | head -0`: the reader has gone; no BrokenPipeError traceback
+    code = ("import os, sys; r, w = os.pipe(); os.close(r); os.dup2(w, 1); "
+            "from pamident.cli import main; sys.exit(main(['check', 'data/pam_forces.csv']))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
+    assert proc.returncode == 1

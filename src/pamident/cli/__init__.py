@@ -76,10 +76,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     warnings.formatwarning = _format_warning
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # inside the guard: a closed pipe must not raise at exit
+        return code
     except PamidentError as exc:
         print(f"pamident {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:
+        # output piped into e.g. `head`, which closed early: stop quietly, as cat does
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
     except KeyboardInterrupt:
         print(f"pamident {args.command}: interrupted", file=sys.stderr)
         return 130
