@@ -276,3 +276,18 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating():
     rate = 1.05 * MAX_STEPS / (t[-1])  # just over the limit
     with pytest.raises(UsageError, match="internal steps"):
         simulate(platform, controller="ideal", internal_rate=rate)
+
+
+def test_a_muscle_rated_below_8_bar_is_kept_within_its_rating():
+    from dataclasses import replace
+
+    from pamident.excitation import synthesize
+    from pamident.muscle import BAR, Muscle, MuscleGeometry
+    from pamident.plant import simulate
+
+    weak = Muscle(geometry=MuscleGeometry(p_max_gauge=4.0 * BAR))
+    em3 = synthesize("EM3", duration=20.0, fs=500.0, seed=2)
+    res = simulate(em3, muscle=weak, controller="crio9074", seed=2)
+    assert max(res.p1.max(), res.p2.max()) <= 4.0 * BAR * (1 + 1e-9)
+    # and the demand did reach the rating: the limit, not a weak input, bounds it
+    assert max(res.p1.max(), res.p2.max()) > 3.9 * BAR

@@ -588,7 +588,10 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
     gains : ControlGains, optional
         Gains of the desired-force law (default ka1 = 600 N·s/m, ka2 = 900 N/m).
     valve : ValveParams, optional
-        Valve map and dynamics (default km = 1 bar/V, τ = 30 ms, no dead time).
+        Valve map and dynamics (default km = 1 bar/V, τ = 30 ms, no dead time, delivering
+        at most the muscle's rated pressure: because Eq. 6 maps the absolute pressure of
+        the inverse model to a gauge command, the valve's own clip is what keeps a muscle
+        rated below 8 bar within its rating).
     internal_rate : float
         Internal integration rate [Hz]; rounded up to a multiple of the input rate.
     seed : int
@@ -605,7 +608,8 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
     muscle = muscle or Muscle()
     passive = passive or PassiveParams()
     gains = gains or ControlGains()
-    valve = valve or ValveParams()
+    valve = valve or ValveParams(p_max_gauge=min(ValveParams.p_max_gauge,
+                                                muscle.geometry.p_max_gauge))
     profile = get_profile(controller)
     if engine not in ENGINES:
         raise UsageError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
