@@ -279,8 +279,6 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating():
 
 
 def test_a_muscle_rated_below_8_bar_is_kept_within_its_rating():
-    from dataclasses import replace
-
     from pamident.excitation import synthesize
     from pamident.muscle import BAR, Muscle, MuscleGeometry
     from pamident.plant import simulate
