@@ -23,13 +23,12 @@ References
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, check_numbers
 
 
 @dataclass(frozen=True)
@@ -50,10 +49,7 @@ class ControlGains:
     ka2: float = 900.0
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
-                raise UsageError(f"control gain {f.name} must be a finite number ≥ 0, got {v!r}")
+        check_numbers(self, "control gain")
 
     def to_dict(self) -> dict[str, float]:
         """Gains as a plain dict (SI: ka1 [N·s/m], ka2 [N/m])."""

@@ -53,7 +53,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, check_numbers
 from .muscle import P_ATM
 
 #: Operating modes of a profile.
@@ -128,14 +128,11 @@ class ControllerProfile:
     def __post_init__(self):
         if self.mode not in MODES:
             raise UsageError(f"controller mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        for name in ("rate", "jitter", "divider", "adc_ref", "dac_range", "amp_gain",
-                     "input_noise", "hold_pressure"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
-                raise UsageError(f"controller {name} must be a finite number ≥ 0, got {v!r}")
-        for name in ("rate", "divider", "adc_ref", "dac_range", "amp_gain"):
-            if self.mode == "sampled" and getattr(self, name) <= 0:
-                raise UsageError(f"controller {name} must be > 0")
+        check_numbers(self, "controller",
+                      ("rate", "jitter", "divider", "adc_ref", "dac_range", "amp_gain",
+                       "input_noise", "hold_pressure"),
+                      positive=(("rate", "divider", "adc_ref", "dac_range", "amp_gain")
+                                if self.mode == "sampled" else ()))
         for name in ("latency", "adc_bits", "dac_bits"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 <= v <= 32:

@@ -49,7 +49,7 @@ from typing import ClassVar, Mapping, NamedTuple
 
 import numpy as np
 
-from .errors import DataError, UsageError
+from .errors import DataError, UsageError, check_numbers
 
 #: Atmospheric pressure [Pa].
 P_ATM = 101325.0
@@ -81,10 +81,7 @@ class MuscleGeometry:
     p_max_gauge: float = 8.0 * BAR
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise UsageError(f"muscle geometry {f.name} must be a positive number, got {v!r}")
+        check_numbers(self, "muscle geometry", positive=True)
 
     @property
     def area(self) -> float:

@@ -20,11 +20,11 @@ the very same function with numba, so the law lives in one place.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, check_numbers
 
 
 @dataclass(frozen=True)
@@ -67,15 +67,7 @@ class PassiveParams:
     c: float = 0.0
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise UsageError(f"passive parameter {f.name} must be a finite number, got {v!r}")
-            if v < 0:
-                raise UsageError(f"passive parameter {f.name} must be ≥ 0, got {v!r}")
-        for name in ("m1", "zb", "v0"):
-            if getattr(self, name) <= 0:
-                raise UsageError(f"passive parameter {name} must be > 0")
+        check_numbers(self, "passive parameter", positive=("m1", "zb", "v0"))
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -23,11 +23,11 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, check_numbers
 
 
 @dataclass(frozen=True)
@@ -57,13 +57,7 @@ class ValveParams:
     dead_time: float = 0.0
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v >= 0):
-                raise UsageError(f"valve parameter {f.name} must be a finite number ≥ 0, got {v!r}")
-        for name in ("km", "u_max", "p_max_gauge"):
-            if getattr(self, name) <= 0:
-                raise UsageError(f"valve parameter {name} must be > 0")
+        check_numbers(self, "valve parameter", positive=("km", "u_max", "p_max_gauge"))
 
     def lag_factor(self, step: float) -> float:
         """exp(−step/τ): the exact one-step decay of the pressure lag (0 when τ = 0).
