@@ -19,21 +19,16 @@ from __future__ import annotations
 
 import contextlib
 import io
-import statistics
 import sys
 import tempfile
-import timeit
 from pathlib import Path
 
 import numpy as np
 
+from _timing import median_time  # benchmarks/_timing.py
+
 DURATION, FS = 60.0, 1000.0
 TARGET_S = 0.2
-
-
-def _median(func, repeat: int) -> float:
-    func()  # warm caches (imports, filter design) outside the timing
-    return statistics.median(timeit.repeat(func, number=1, repeat=repeat))
 
 
 def _record(seed: int = 0):
@@ -70,9 +65,9 @@ def main() -> int:
             ss.welch(y, FS, nperseg=nperseg)
             ss.csd(x, y, FS, nperseg=nperseg)
 
-        t_base = _median(baseline, 15)
-        t_tr = _median(lambda: spectral.transmissibility(x, y, FS, resolution=resolution), 15)
-        t_an = _median(lambda: spectral.analyze(t, x, y, resolution=resolution), 15)
+        t_base = median_time(baseline, 15, warmup=True)
+        t_tr = median_time(lambda: spectral.transmissibility(x, y, FS, resolution=resolution), 15, warmup=True)
+        t_an = median_time(lambda: spectral.analyze(t, x, y, resolution=resolution), 15, warmup=True)
         label = "default" if resolution is None else "given"
         print(f"  resolution {res:.3g} Hz ({label}; nperseg {nperseg})")
         print(f"    baseline welch x2 + csd        {t_base * 1e3:8.1f} ms")
@@ -92,7 +87,7 @@ def main() -> int:
             with contextlib.redirect_stdout(io.StringIO()):
                 assert cli_main(["analyze", str(csv), "--json", str(js)]) == 0
 
-        t_cli = _median(command, 5)
+        t_cli = median_time(command, 5, warmup=True)
     print(f"  command in process (CSV + JSON)  {t_cli * 1e3:8.1f} ms")
     return 0 if ok else 1
 

@@ -16,28 +16,17 @@ Run: ``.venv/bin/python benchmarks/bench_excite.py`` (or ``make bench``).
 
 from __future__ import annotations
 
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
+from _timing import median_time  # benchmarks/_timing.py
+
 DURATION, FS, CLASS = 180.0, 1000.0, "EM5"
 TARGET_S = 0.2
-
-
-def median_time(func, repeat: int) -> float:
-    """Median wall time [s] of ``func()`` over ``repeat`` calls (after one warm-up)."""
-    func()
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> int:
@@ -48,12 +37,12 @@ def main() -> int:
     rng = np.random.default_rng(0)
     spec = rng.standard_normal(n // 2 + 1) + 1j * rng.standard_normal(n // 2 + 1)
 
-    t_fft = median_time(lambda: np.fft.irfft(spec, n), 21)
-    t_syn = median_time(lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1), 11)
+    t_fft = median_time(lambda: np.fft.irfft(spec, n), 21, warmup=True)
+    t_syn = median_time(lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1), 11, warmup=True)
     t_gau = median_time(lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1,
-                                                      method="gaussian"), 11)
+                                                      method="gaussian"), 11, warmup=True)
     rec = excitation.synthesize(CLASS, DURATION, FS, seed=1)
-    t_sum = median_time(rec.summary, 7)
+    t_sum = median_time(rec.summary, 7, warmup=True)
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "em.csv"
@@ -66,14 +55,14 @@ def main() -> int:
             with contextlib.redirect_stdout(io.StringIO()):
                 assert cli_main(args) == 0
 
-        t_cli = median_time(in_process, 3)
+        t_cli = median_time(in_process, 3, warmup=True)
         script = Path(sys.executable).with_name("pamident")
         exe = ([str(script)] if script.exists() else
                [sys.executable, "-c", "import sys; from pamident.cli import main; "
                                       "sys.exit(main(sys.argv[1:]))"]) + args
-        t_proc = median_time(lambda: subprocess.run(exe, check=True, capture_output=True), 3)
+        t_proc = median_time(lambda: subprocess.run(exe, check=True, capture_output=True), 3, warmup=True)
         t_bare = median_time(lambda: subprocess.run([sys.executable, "-c", "import numpy"],
-                                                    check=True, capture_output=True), 3)
+                                                    check=True, capture_output=True), 3, warmup=True)
 
     print(f"excite {CLASS}, {DURATION:g} s at {FS:g} Hz ({n} samples)")
     print(f"  baseline one irfft                 {t_fft * 1e3:8.2f} ms")

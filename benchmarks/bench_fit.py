@@ -19,23 +19,14 @@ Run: ``.venv/bin/python benchmarks/bench_fit.py [--repeat N] [FILE]``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
+
+from _timing import median_time  # benchmarks/_timing.py
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_FILE = HERE.parent / "data" / "pam_forces.csv"
-
-
-def _median_time(func, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def _run(cmd: list[str]) -> None:
@@ -76,10 +67,10 @@ def main(argv=None) -> int:
 
     fit_muscle(data)  # warm the lazy imports
     results = {
-        "cli": _median_time(lambda: _run(cli_cmd), args.repeat),
-        "imports": _median_time(lambda: _run(imports_cmd), args.repeat),
-        "fit": _median_time(lambda: fit_muscle(data), args.repeat),
-        "lsq": _median_time(lsq, args.repeat),
+        "cli": median_time(lambda: _run(cli_cmd), args.repeat),
+        "imports": median_time(lambda: _run(imports_cmd), args.repeat),
+        "fit": median_time(lambda: fit_muscle(data), args.repeat),
+        "lsq": median_time(lsq, args.repeat),
     }
     print(f"pamident fit {args.file.name}: median of {args.repeat} runs on this machine")
     for k, v in results.items():

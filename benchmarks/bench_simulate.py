@@ -29,14 +29,7 @@ import time
 
 import numpy as np
 
-
-def _median_time(fn, runs: int) -> tuple[float, list[float]]:
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times)), times
+from _timing import median_time  # benchmarks/_timing.py
 
 
 def _nonlinear_iosys():
@@ -126,9 +119,9 @@ def main(argv=None) -> int:
     plant._NUMBA_KERNEL = timed_kernel
     try:
         for _ in range(runs):  # interleaved, so that machine load hits all alike
-            sim_t.append(_median_time(lambda: plant.simulate(em5), 1)[0])
-            sos_t.append(_median_time(lambda: ss.sosfilt(sos, x), 1)[0])
-            lsim_t.append(_median_time(lambda: ss.lsim(lin, acc_int, t_int), 1)[0])
+            sim_t.append(median_time(lambda: plant.simulate(em5), 1))
+            sos_t.append(median_time(lambda: ss.sosfilt(sos, x), 1))
+            lsim_t.append(median_time(lambda: ss.lsim(lin, acc_int, t_int), 1))
     finally:
         plant._NUMBA_KERNEL = kernel
     t_sim, t_kernel = float(np.median(sim_t)), float(np.median(kernel_times))
@@ -142,7 +135,7 @@ def main(argv=None) -> int:
     n_s = int(short * 1000) + 1
     u = np.vstack([em5.acceleration[:n_s], em5.velocity[:n_s]])
     x0 = [0.0, 0.0, 101325.0, 101325.0]
-    t_ct, _ = _median_time(lambda: control.input_output_response(sysnl, em5.time[:n_s], u, x0), 3)
+    t_ct = median_time(lambda: control.input_output_response(sysnl, em5.time[:n_s], u, x0), 3)
     t_ct *= duration / short
     # accuracy cross-check: the same plant with the continuous controller
     ref = control.input_output_response(sysnl, em5.time[:n_s], u, x0).outputs
@@ -152,7 +145,7 @@ def main(argv=None) -> int:
 
     # interpreted fallback, shorter record
     fb = plant.band_limited_noise(6.0, 1000.0, (0.5, 12.5), 1.0, seed=1)
-    t_np, _ = _median_time(lambda: plant.simulate(fb, engine="numpy"), 3)
+    t_np = median_time(lambda: plant.simulate(fb, engine="numpy"), 3)
     t_np *= duration / fb.duration
 
     with tempfile.TemporaryDirectory() as cache:
