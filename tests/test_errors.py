@@ -35,3 +35,24 @@ def test_accepted(a, b):
 
 def test_only_the_named_attributes_are_checked():
     check_numbers(_P(1.0, math.inf), "thing", names=["a"])
+
+
+@pytest.mark.parametrize("value, message", [
+    ("abc", "rate must be a number, got 'abc'"),
+    (None, "rate must be a number, got None"),
+    (0.0, "rate must be a finite number > 0, got 0.0"),
+    (-3, "rate must be a finite number > 0, got -3"),
+    (math.inf, "rate must be a finite number > 0, got inf"),
+    (math.nan, "rate must be a finite number > 0, got nan"),
+])
+def test_positive_number_refuses(value, message):
+    from pamident.errors import positive_number
+
+    with pytest.raises(UsageError, match=message):
+        positive_number(value, "rate")
+
+
+def test_positive_number_converts():
+    from pamident.errors import positive_number
+
+    assert positive_number("2.5", "x") == 2.5 and positive_number(np.int64(3), "x") == 3.0

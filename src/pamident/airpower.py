@@ -56,7 +56,7 @@ import math
 
 import numpy as np
 
-from .errors import DataError, UsageError
+from .errors import DataError, UsageError, positive_number
 from .muscle import BAR, P_ATM, Muscle, MuscleGeometry
 
 #: Specific gas constant of dry air [J/(kg·K)].
@@ -202,8 +202,7 @@ def mass_flow(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
     ndarray, shape like ``p_gauge``
         ṁ [kg/s].
     """
-    if not (temperature > 0 and math.isfinite(temperature)):
-        raise UsageError(f"temperature must be > 0 K, got {temperature!r}")
+    temperature = positive_number(temperature, "temperature [K]")
     if not (1.0 <= polytropic_index <= 1.67):
         raise UsageError(f"polytropic_index must be in [1, 1.67], got {polytropic_index!r}")
     t, p, l = _histories(time, p_gauge, length)
@@ -305,8 +304,7 @@ def moving_average(time, power, window: float = 1.0):
         piecewise-linear power when t_end − window falls on a sample).
     """
     t = np.asarray(time, dtype=float)
-    if not (window > 0 and math.isfinite(window)):
-        raise UsageError(f"window must be a positive number of seconds, got {window!r}")
+    window = positive_number(window, "window [s]")
     if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
         raise DataError("time must be a strictly increasing 1-D array")
     if not np.all(np.isfinite(np.asarray(power, dtype=float))):

@@ -44,7 +44,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import DataError, DataWarning, UsageError
+from .errors import DataError, DataWarning, UsageError, positive_number
 
 _BUTTERWORTH_Q = 1.0 / math.sqrt(2.0)
 
@@ -248,18 +248,8 @@ def weighting_sos(fs: float, weighting="Wd") -> np.ndarray:
     numpy.ndarray
         Array of shape (n_sections, 6) for :func:`scipy.signal.sosfilt`.
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     return _sos(fs, get_weighting(weighting)).copy()
-
-
-def _check_fs(fs) -> float:
-    try:
-        fs = float(fs)
-    except (TypeError, ValueError):
-        raise UsageError(f"sampling rate {fs!r} is not a number") from None
-    if not (fs > 0 and math.isfinite(fs)):
-        raise UsageError(f"sampling rate must be a positive number, got {fs}")
-    return fs
 
 
 def _check_signal(acc, name="acceleration") -> np.ndarray:
@@ -309,7 +299,7 @@ def weight(acc, fs: float, weighting="Wd") -> np.ndarray:
     from scipy.signal import resample_poly, sosfilt
 
     x = _check_signal(acc)
-    fs, w = _check_fs(fs), get_weighting(weighting)
+    fs, w = positive_number(fs, "sampling rate"), get_weighting(weighting)
     up = max(1, math.ceil(_MIN_FILTER_RATE / fs - 1e-9))
     if up == 1:
         return sosfilt(_sos(fs, w), x)
@@ -365,7 +355,7 @@ def vdv(acc, fs: float, weighting="Wd") -> float:
     weighting : str or WeightingParams
         ``"Wd"`` or ``"Wk"``.
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     return _vdv(weight(acc, fs, weighting), fs)
 
 
@@ -399,7 +389,7 @@ def mtvv(acc, fs: float, weighting="Wd", window: float = 1.0) -> float:
     window : float
         Integration time τ [s].
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     return _mtvv(weight(acc, fs, weighting), fs, window)
 
 
@@ -451,7 +441,7 @@ def comfort_metrics(acc, fs: float, weighting="Wd", *, k: float = 1.0,
         :class:`~pamident.errors.DataWarning`, for a record shorter than ``mtvv_window``),
         ``crest_factor`` [-], ``k``, ``weighting``.
     """
-    fs = _check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     w = get_weighting(weighting)
     aw = weight(acc, fs, w)
     if mtvv_window > 0 and int(round(mtvv_window * fs)) > aw.size:

@@ -80,3 +80,31 @@ def check_numbers(obj, what: str, names=None, positive=()) -> None:
                 raise UsageError(f"{what} {name} must be a positive number, got {v!r}")
         elif not (number and v >= 0):
             raise UsageError(f"{what} {name} must be a finite number ≥ 0, got {v!r}")
+
+
+def positive_number(value, what: str) -> float:
+    """``value`` as a float, refusing anything that is not a finite number > 0.
+
+    The one check behind sampling rates, resolutions, durations, windows and the like.
+
+    Parameters
+    ----------
+    value : object
+        What the caller was given.
+    what : str
+        Its name in messages, with the unit where it helps (``"sampling rate [Hz]"``).
+
+    Raises
+    ------
+    UsageError
+        ``value`` is not a number, not finite, or not > 0.
+    """
+    import math
+
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise UsageError(f"{what} must be a number, got {value!r}") from None
+    if not (math.isfinite(number) and number > 0):
+        raise UsageError(f"{what} must be a finite number > 0, got {value!r}")
+    return number

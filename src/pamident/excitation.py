@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DataError, UsageError
+from .errors import DataError, UsageError, positive_number
 
 __all__ = [
     "ExcitationClass", "Excitation", "CLASSES", "PAPER_BANDS", "METHODS", "LEVELS",
@@ -323,16 +323,6 @@ def get_class(name) -> ExcitationClass:
     return CLASSES[key]
 
 
-def _finite_positive(value, what: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise UsageError(f"{what} must be a number, got {value!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise UsageError(f"{what} must be a finite number > 0, got {value!r}")
-    return value
-
-
 def resolve_band(name, band=None, fs: float | None = None) -> tuple[float, float]:
     """Check a band or pick the class's default one.
 
@@ -426,7 +416,7 @@ def _record(acc, fs):
         raise DataError(f"acceleration must be a 1-D record of ≥ 2 samples, got shape {acc.shape}")
     if not np.all(np.isfinite(acc)):
         raise DataError("acceleration has non-finite values; fill or drop them first")
-    return acc, _finite_positive(fs, "sampling rate")
+    return acc, positive_number(fs, "sampling rate")
 
 
 def measuring_band_rms(acc, fs: float, band) -> float:
@@ -500,7 +490,7 @@ def integrate_acceleration(acc, fs: float, f_lo: float) -> tuple[np.ndarray, np.
     high-passed first.
     """
     acc, fs = _record(acc, fs)
-    f_lo = _finite_positive(f_lo, "integration lower limit f_lo")
+    f_lo = positive_number(f_lo, "integration lower limit f_lo")
     n = acc.size
     f = np.fft.rfftfreq(n, 1.0 / fs)
     vel, disp = _integrate_spectrum(np.fft.rfft(acc), f, f_lo, n)
@@ -554,9 +544,9 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     same seed, duration and fs share their phases on the bins common to two bands.
     """
     cls = get_class(name)
-    duration = _finite_positive(duration, "duration")
-    fs = _finite_positive(fs, "sampling rate")
-    scale = _finite_positive(scale, "scale")
+    duration = positive_number(duration, "duration")
+    fs = positive_number(fs, "sampling rate")
+    scale = positive_number(scale, "scale")
     if method not in METHODS:
         raise UsageError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if level not in LEVELS:

@@ -43,7 +43,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .errors import DataError, RunError, UsageError
+from .errors import DataError, RunError, UsageError, positive_number
 from .passive import PassiveParams, friction_force, load_cell_force
 
 #: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
@@ -805,9 +805,8 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
             data = check_passive_frame(data, source or "passive data", smooth_s=smooth_s)
             data.attrs.update({k: v for k, v in attrs.items() if k not in data.attrs})
     fixed_eng, fix_mass = _parse_fix(fix, prior)
-    m1 = float(mass if mass is not None else fix_mass if fix_mass is not None else prior.m1)
-    if not (math.isfinite(m1) and m1 > 0):
-        raise UsageError(f"mass must be a positive number [kg], got {m1!r}")
+    m1 = positive_number(mass if mass is not None else fix_mass if fix_mass is not None
+                         else prior.m1, "mass [kg]")
     z = data["displacement_mm"].to_numpy(dtype=float)
     v = data["velocity_mps"].to_numpy(dtype=float) * 1e3
     y = data["force_N"].to_numpy(dtype=float)

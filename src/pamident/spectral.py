@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import DataError, UsageError
+from .errors import DataError, UsageError, positive_number
 from . import comfort
 
 #: Records at least this long [s] get the finest default resolution (DESIGN §3.6).
@@ -79,13 +79,8 @@ def segment_length(fs: float, resolution: float) -> int:
     resolution : float
         Wanted frequency resolution [Hz].
     """
-    fs = comfort._check_fs(fs)
-    try:
-        resolution = float(resolution)
-    except (TypeError, ValueError):
-        raise UsageError(f"resolution {resolution!r} is not a number") from None
-    if not (resolution > 0 and math.isfinite(resolution)):
-        raise UsageError(f"resolution must be a positive number of Hz, got {resolution}")
+    fs = positive_number(fs, "sampling rate")
+    resolution = positive_number(resolution, "resolution [Hz]")
     nperseg = int(round(fs / resolution))
     if nperseg < 4:
         raise UsageError(f"resolution {resolution:g} Hz is too coarse for fs = {fs:g} Hz "
@@ -211,7 +206,7 @@ class _Setup:
 
 
 def _setup(n_samples, fs, resolution, window, overlap, detrend, confidence) -> _Setup:
-    fs = comfort._check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     if n_samples < 4:
         raise DataError(f"record of {n_samples} samples is too short for a spectrum (needs at "
                         f"least 4, and 32 for the default resolution)")
@@ -838,7 +833,7 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
             if time_or_frame is None:
                 raise UsageError("analyze needs the time axis or fs")
             fs = sampling_rate(time_or_frame)
-    fs = comfort._check_fs(fs)
+    fs = positive_number(fs, "sampling rate")
     x, y = _pair(platform, body, ("platform acceleration", "body acceleration"))
     w = comfort.get_weighting(weighting)
     tr = transmissibility(x, y, fs, resolution=resolution, band=band, window=window,

@@ -42,7 +42,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .errors import DataError, DataWarning, UsageError
+from .errors import DataError, DataWarning, UsageError, positive_number
 from .muscle import BAR, ExponentialModel, Muscle
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
@@ -66,8 +66,7 @@ PRESSURE_RESOLUTION_BAR = 1e-4
 
 def _grid(lo: float, hi: float, step: float, what: str) -> np.ndarray:
     """lo, lo + step, ..., hi; the span must be a whole number of steps."""
-    if not (step > 0 and math.isfinite(step)):
-        raise UsageError(f"{what}: the step must be a positive number of mm, got {step!r}")
+    step = positive_number(step, f"{what}: the step [mm]")
     if not (hi > lo):
         raise UsageError(f"{what}: empty range {lo:g} to {hi:g} mm")
     n = (hi - lo) / step

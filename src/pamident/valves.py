@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import UsageError, check_numbers
+from .errors import UsageError, check_numbers, positive_number
 
 
 @dataclass(frozen=True)
@@ -136,8 +136,7 @@ def valve_response(voltage, fs: float, valve: ValveParams | None = None,
     from scipy.signal import lfilter
 
     valve = valve or ValveParams()
-    if not (fs > 0 and math.isfinite(fs)):
-        raise UsageError(f"sampling rate must be a positive number, got {fs!r}")
+    fs = positive_number(fs, "sampling rate")
     target = valve_target(voltage, valve)
     if target.ndim != 1 or target.size == 0:
         raise UsageError("voltage must be a non-empty 1-D array")
