@@ -182,3 +182,12 @@ def test_every_parameter_fixed_evaluates_the_given_muscle(run_cli, forces, tmp_p
                for p in doc["params"].values())
     assert doc["max_relative_error"] < 0.1  # the true muscle on its own data
     assert Muscle.from_json(out_json).params["nu_m"] == pytest.approx(0.04)
+
+
+def test_bad_json_path_writes_no_figure(tmp_path, run_cli):
+    # all outputs or none: a --json that cannot be written must not leave the --plot behind
+    folder = tmp_path / "taken"
+    folder.mkdir()
+    code, _, err = run_cli("fit", SHIPPED, "--plot", tmp_path / "fig.png", "--json", folder)
+    assert code == 2 and "folder" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]

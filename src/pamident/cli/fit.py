@@ -67,7 +67,7 @@ def _assignments(items, model, option: str) -> dict[str, float]:
 
 def run(args) -> int:
     """Run ``pamident fit`` (see the module docstring); returns the exit code."""
-    from ..fileio import save_figure, write_json
+    from ..fileio import atomic_paths, save_figure, write_json
     from ..identification import fit_muscle
     from ..measurements import read_pam_forces
     from ..muscle import get_model
@@ -82,10 +82,15 @@ def run(args) -> int:
     fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
                      loss=args.loss, starts=args.starts, seed=args.seed)
     print(fit.report())
+    fig = fit.plot() if args.plot is not None else None
+    # all outputs or none: a bad --json must not leave the figure behind
+    with atomic_paths(args.plot, args.json) as (tmp_plot, tmp_json):
+        if tmp_plot is not None:
+            save_figure(tmp_plot, fig)
+        if tmp_json is not None:
+            write_json(tmp_json, fit.to_dict())
     if args.plot is not None:
-        save_figure(args.plot, fit.plot())
         print(f"figure written to {args.plot}")
     if args.json is not None:
-        write_json(args.json, fit.to_dict())
         print(f"result written to {args.json}")
     return 0
