@@ -13,7 +13,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -190,19 +190,4 @@ def save_figure(path: str | os.PathLike, fig, **savefig_kw) -> Path:
     savefig_kw.setdefault("bbox_inches", "tight")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, **savefig_kw)
-    return Path(path)
-
-
-def atomic_writer(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only if it succeeds.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination file.
-    write : callable
-        ``write(tmp_path)`` writes the content to the temporary path it is given.
-    """
-    with atomic_path(path) as tmp:
-        write(tmp)
     return Path(path)
