@@ -5,9 +5,9 @@ that the numbers mean something on a loaded 2-core machine:
 
 * baseline: plain SciPy, ``welch(platform)``, ``welch(body)`` and ``csd(platform, body)``
   with the same segment length — what Tp and H1 need without bands, coherence or metrics;
-* :func:`pamident.spectral.transmissibility` (one FFT pass for all three spectra, chi-square
+* :func:`pamident.signals.spectral.transmissibility` (one FFT pass for all three spectra, chi-square
   bands, H1, H2, coherence, mask);
-* :func:`pamident.spectral.analyze` (the above plus the ISO 2631-1 metrics of both signals
+* :func:`pamident.signals.spectral.analyze` (the above plus the ISO 2631-1 metrics of both signals
   and SEAT both ways) — the number the target is about;
 * the command in process, ``pamident.cli.main(["analyze", CSV, "--json", ...])`` (CSV read,
   analysis, JSON write).
@@ -49,9 +49,9 @@ def main() -> int:
     import pandas as pd
     import scipy.signal as ss
 
-    from pamident import spectral
+    from pamident.signals import spectral
     from pamident.cli import main as cli_main
-    from pamident.timeseries import write_timeseries
+    from pamident.io.timeseries import write_timeseries
 
     t, x, y = _record()
     ok = True

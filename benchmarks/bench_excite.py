@@ -3,7 +3,7 @@
 Prints medians, and ratios to a baseline measured in the same run so that the numbers
 mean something on a loaded 2-core machine:
 
-* compute: :func:`pamident.excitation.synthesize` (acceleration, velocity, displacement)
+* compute: :func:`pamident.signals.excitation.synthesize` (acceleration, velocity, displacement)
   against one ``numpy.fft.irfft`` of the same length — the floor of any FFT synthesis;
 * summary: rms, strokes and the Welch tolerance check the command prints;
 * command line, in process: ``pamident.cli.main(["excite", ...])`` (synthesis, summary,
@@ -30,7 +30,7 @@ TARGET_S = 0.2
 
 
 def main() -> int:
-    from pamident import excitation
+    from pamident.signals import excitation
     from pamident.cli import main as cli_main
 
     n = int(DURATION * FS)

@@ -5,7 +5,7 @@ Medians of repeated runs (the machine is shared, so single timings are noise):
 * ``cli``      — the whole command in a fresh interpreter (start-up included), the 2 s target;
 * ``imports``  — ``python -c "import numpy, scipy.optimize, pandas, lmfit"`` in a fresh
   interpreter: what any lmfit-based command must pay before doing anything;
-* ``fit``      — :func:`pamident.identification.fit_muscle` in-process (global stage,
+* ``fit``      — :func:`pamident.identification.muscle.fit_muscle` in-process (global stage,
   identifiability analysis, final fit);
 * ``lsq``      — one :func:`scipy.optimize.least_squares` on the same residual from the
   default start: the bare cost of one local fit.
@@ -43,9 +43,9 @@ def main(argv=None) -> int:
     import numpy as np
     from scipy.optimize import least_squares
 
-    from pamident.identification import _Problem, fit_muscle
-    from pamident.measurements import read_pam_forces
-    from pamident.muscle import get_model
+    from pamident.identification.muscle import _Problem, fit_muscle
+    from pamident.muscle.forcedata import read_pam_forces
+    from pamident.muscle.models import get_model
 
     exe = Path(sys.executable)
     cli = exe.with_name("pamident")

@@ -2,7 +2,7 @@
 
 One run measures, on the same machine and interleaved (medians of ≥ 5 runs):
 
-* ``pamident.plant.simulate`` — 60 s of EM5 at the 10 kHz internal rate, atmega328p profile,
+* ``pamident.seat.plant.simulate`` — 60 s of EM5 at the 10 kHz internal rate, atmega328p profile,
   warm numba kernel; the whole call (input checks, schedule, kernel, result) and the
   kernel alone;
 * (a) ``scipy.signal.sosfilt`` of ONE second-order section over the same number of samples
@@ -36,10 +36,10 @@ def _nonlinear_iosys():
     """The simulator's plant as a python-control NonlinearIOSystem (continuous controller)."""
     import control
 
-    from pamident.control_law import ControlGains, command_pressures, desired_force, split_force
-    from pamident.muscle import Muscle
-    from pamident.passive import PassiveParams, passive_force_scalar
-    from pamident.valves import ValveParams, pressure_to_voltage, valve_target
+    from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
+    from pamident.muscle.models import Muscle
+    from pamident.seat.passive import PassiveParams, passive_force_scalar
+    from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
     muscle, passive, gains, valve = Muscle(), PassiveParams(), ControlGains(), ValveParams()
     args = passive.force_args()
@@ -66,7 +66,7 @@ def _nonlinear_iosys():
 _FRESH = textwrap.dedent("""
     import time
     t0 = time.perf_counter()
-    from pamident import plant
+    from pamident.seat import plant
     m = plant.band_limited_noise(1.0, 1000.0, (0.5, 20.0), 1.0, seed=0)
     t1 = time.perf_counter()
     plant.simulate(m, engine="numba")
@@ -86,9 +86,9 @@ def _fresh_process(cache_dir: str) -> tuple[float, float]:
 def main(argv=None) -> int:
     import scipy.signal as ss
 
-    from pamident import plant
-    from pamident.excitation import synthesize
-    from pamident.passive import PassiveParams
+    from pamident.seat import plant
+    from pamident.signals.excitation import synthesize
+    from pamident.seat.passive import PassiveParams
 
     runs = 7
     duration = 60.0

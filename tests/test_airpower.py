@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from pamident.airpower import (R_AIR, air_energy, air_power, braid_constants, mass_flow,
+from pamident.seat.airpower import (R_AIR, air_energy, air_power, braid_constants, mass_flow,
                                muscle_volume, peak_moving_average)
 from pamident.errors import DataError, UsageError
-from pamident.muscle import BAR, P_ATM, Muscle, MuscleGeometry
+from pamident.units import BAR, P_ATM
+from pamident.muscle.models import Muscle, MuscleGeometry
 
 GEOM = MuscleGeometry()
 T = 293.15

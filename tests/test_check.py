@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 import scipy.io
 
-from pamident.timeseries import write_timeseries
+from pamident.io.timeseries import write_timeseries
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -32,7 +32,7 @@ def test_shipped_muscle_data_are_usable(tmp_path, run_cli):
 
 
 def test_shipped_passive_loop_is_usable(run_cli):
-    pytest.importorskip("pamident.passive_fit")
+    pytest.importorskip("pamident.identification.passive")
     code, stdout, err = run_cli("check", DATA / "passive_forces.csv")
     assert code == 0, err
     assert "usable: yes (passive loop)" in stdout

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pamident.timeseries import write_timeseries
+from pamident.io.timeseries import write_timeseries
 from test_spectral import assert_analyze_contract, base_excited_record, tp_1dof
 
 

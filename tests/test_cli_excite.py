@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from pamident.timeseries import read_timeseries
+from pamident.io.timeseries import read_timeseries
 
 # short, coarse records keep the command-line tests fast; the physics is in test_excitation
 FAST = ("--duration", "20", "--fs", "200")

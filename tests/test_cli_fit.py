@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pamident.csvio import write_commented_csv
-from pamident.measurements import read_pam_forces
-from pamident.muscle import Muscle
+from pamident.io.csvio import write_commented_csv
+from pamident.muscle.forcedata import read_pam_forces
+from pamident.muscle.models import Muscle
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "pam_forces.csv"
 

@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from pamident.plant import band_limited_noise
-from pamident.timeseries import read_timeseries, write_timeseries
+from pamident.seat.plant import band_limited_noise
+from pamident.io.timeseries import read_timeseries, write_timeseries
 
 
 @pytest.fixture(scope="module")

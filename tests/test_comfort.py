@@ -13,7 +13,7 @@ import pytest
 import scipy.signal as ss
 from hypothesis import given, strategies as st
 
-from pamident import comfort
+from pamident.signals import comfort
 from pamident.errors import DataError, UsageError
 
 # ISO 2631-1:1997 Table 3, Wk (factor × 1000 / 1000) at the nominal one-third-octave
@@ -186,7 +186,7 @@ def test_comfort_metrics_bundle_and_k_factor():
 
 
 def test_seat_time_domain_and_from_psd_agree_on_long_random_record():
-    from pamident.spectral import welch_psd
+    from pamident.signals.spectral import welch_psd
 
     fs = 500.0
     rng = np.random.default_rng(9)

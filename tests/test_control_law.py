@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from pamident.control_law import ControlGains, command_pressures, desired_force, split_force
+from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
 from pamident.errors import UsageError
-from pamident.muscle import BAR, Muscle
+from pamident.units import BAR
+from pamident.muscle.models import Muscle
 
 M = Muscle()
 force_st = st.floats(-2000.0, 2000.0, allow_nan=False)

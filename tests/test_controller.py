@@ -5,10 +5,10 @@ import pytest
 import scipy.signal as ss
 from hypothesis import given, strategies as st
 
-from pamident.controller import (PROFILES, adc_read, dac_output, get_profile, measure,
+from pamident.seat.controller import (PROFILES, adc_read, dac_output, get_profile, measure,
                                  reading_to_value, sensor_voltage)
 from pamident.errors import UsageError
-from pamident.plant import band_limited_noise, simulate
+from pamident.seat.plant import band_limited_noise, simulate
 
 ATM = PROFILES["atmega328p"]
 CRIO = PROFILES["crio9074"]

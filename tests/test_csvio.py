@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from hypothesis import given, strategies as st
 
-from pamident.csvio import read_commented_csv, write_commented_csv
+from pamident.io.csvio import read_commented_csv, write_commented_csv
 from pamident.errors import DataError
 
 

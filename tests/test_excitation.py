@@ -1,4 +1,4 @@
-"""ISO 7096 excitation classes and their synthesis (pamident.excitation, DESIGN §3.5)."""
+"""ISO 7096 excitation classes and their synthesis (pamident.signals.excitation, DESIGN §3.5)."""
 
 import math
 
@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy import signal
 
-from pamident import excitation as ex
+from pamident.signals import excitation as ex
 from pamident.errors import DataError, UsageError
-from pamident.fileio import to_json_text
-from pamident.timeseries import read_timeseries
+from pamident.io.outputs import to_json_text
+from pamident.io.timeseries import read_timeseries
 
 # Rms [m/s²] that each row's G0 gives through its measuring band (full band), as the code
 # computes it. All rows agree with their tabulated target within 0.4 % except EM7, whose

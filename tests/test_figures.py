@@ -9,11 +9,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from pamident import figures
-from pamident.controller import PROFILES, get_profile
+from pamident.plotting import figures
+from pamident.seat.controller import PROFILES, get_profile
 from pamident.errors import UsageError
-from pamident.muscle import BAR, Muscle
-from pamident.passive import PassiveParams
+from pamident.units import BAR
+from pamident.muscle.models import Muscle
+from pamident.seat.passive import PassiveParams
 
 
 @pytest.fixture(autouse=True)
@@ -61,7 +62,7 @@ def test_table1_reads_the_profiles_the_simulator_uses():
 
 
 def test_fig2_passive_reuses_the_fit_plot():
-    from pamident.passive_fit import fit_passive, synthesize_passive_loop
+    from pamident.identification.passive import fit_passive, synthesize_passive_loop
 
     loop, _ = synthesize_passive_loop(seed=3, speeds=(0.005, 0.05), fs=25.0)
     fit = fit_passive(loop)
@@ -74,7 +75,7 @@ def test_fig2_passive_reuses_the_fit_plot():
 
 
 def _force_data(pressures_bar=(2.0, 5.0, 8.0), isobars=True):
-    from pamident.measurements import ForceData
+    from pamident.muscle.forcedata import ForceData
 
     m = Muscle()
     z = np.linspace(-0.015, 0.015, 13)
@@ -94,7 +95,7 @@ def _force_data(pressures_bar=(2.0, 5.0, 8.0), isobars=True):
 
 @pytest.mark.parametrize("isobars", [True, False])
 def test_fig3_active_bars_per_pressure(isobars):
-    from pamident.identification import fit_muscle
+    from pamident.identification.muscle import fit_muscle
 
     fit = fit_muscle(_force_data(isobars=isobars), starts=1)
     fig = figures.fig3_active(fit)
@@ -108,7 +109,7 @@ def test_fig3_active_bars_per_pressure(isobars):
 
 
 def test_model_errors_one_line_per_model():
-    from pamident.identification import compare_models
+    from pamident.identification.muscle import compare_models
 
     table = compare_models(_force_data(), models=["exponential", "tondu_lopez"], starts=1)
     fig = figures.model_errors(table.attrs["fits"])
@@ -119,7 +120,7 @@ def test_model_errors_one_line_per_model():
 
 
 def test_fig4_pressure_maps_from_muscle_or_map():
-    from pamident.pressure_map import pressure_map
+    from pamident.seat.pressure_map import pressure_map
 
     small = pressure_map(Muscle(), force=np.linspace(0, 400, 9), z=np.linspace(-0.018, 0.018, 7))
     fig = figures.fig4_pressure_maps(small)
@@ -132,7 +133,7 @@ def test_fig4_pressure_maps_from_muscle_or_map():
 
 
 def test_fig13_rows_per_class_with_target_and_tolerance():
-    from pamident.excitation import synthesize
+    from pamident.signals.excitation import synthesize
 
     recs = [synthesize(n, duration=30.0, fs=100.0, seed=1) for n in ("EM3", "EM6")]
     fig = figures.fig13_excitations(recs, resolution=0.5)

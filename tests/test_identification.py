@@ -1,4 +1,4 @@
-"""Identification of the muscle model (pamident.identification).
+"""Identification of the muscle model (pamident.identification.muscle).
 
 Ground truth recovery on synthetic data made here from known muscles (three truth sets,
 noise 0.3 %, 1 % and 3 % of each curve's peak force), identifiability worked out from the
@@ -17,10 +17,11 @@ import numpy as np
 import pytest
 
 from pamident.errors import DataWarning, UsageError
-from pamident.fileio import to_json_text
-from pamident.identification import compare_models, fit_muscle
-from pamident.measurements import ForceData
-from pamident.muscle import BAR, MODELS, ExponentialModel, Muscle
+from pamident.io.outputs import to_json_text
+from pamident.identification.muscle import compare_models, fit_muscle
+from pamident.muscle.forcedata import ForceData
+from pamident.units import BAR
+from pamident.muscle.models import MODELS, ExponentialModel, Muscle
 
 TRUTHS = {
     "shipped": Muscle(),

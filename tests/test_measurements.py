@@ -8,12 +8,13 @@ import pandas as pd
 import pytest
 from hypothesis import given, strategies as st
 
-from pamident import csvio
+from pamident.io import csvio
 from pamident.errors import DataError, DataWarning
-from pamident.measurements import (
+from pamident.muscle.forcedata import (
     LEVEL_TOLERANCE_BAR, ForceData, pressure_levels, read_pam_forces,
 )
-from pamident.muscle import BAR, Muscle, MuscleGeometry
+from pamident.units import BAR
+from pamident.muscle.models import Muscle, MuscleGeometry
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "pam_forces.csv"
 HEADER = "# source: test\n# d_m_mm: 10\n# l_m0_mm: 250\n"

@@ -1,4 +1,4 @@
-"""Properties of every muscle model in MODELS (pamident.muscle).
+"""Properties of every muscle model in MODELS (pamident.muscle.models).
 
 Each property is checked with hypothesis over parameters drawn inside the model's bounds,
 pressures up to the rating and lengths across and beyond the free stroke: inverse(forward)
@@ -17,7 +17,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from pamident.errors import DataError
-from pamident.muscle import BAR, MODELS, ExponentialModel, Muscle, MuscleGeometry
+from pamident.units import BAR
+from pamident.muscle.models import MODELS, ExponentialModel, Muscle, MuscleGeometry
 
 GEOM = MuscleGeometry()
 STROKE = 0.018  # free stroke of the seat [m]

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from pamident.errors import UsageError
-from pamident.passive import (PassiveParams, bumper_force, load_cell_force, passive_force,
+from pamident.seat.passive import (PassiveParams, bumper_force, load_cell_force, passive_force,
                               passive_force_scalar)
 
 P = PassiveParams()

@@ -7,15 +7,16 @@ import pandas as pd
 import pytest
 import scipy.signal as ss
 
-from pamident.control_law import command_pressures, desired_force, split_force
-from pamident.controller import dac_output, get_profile
+from pamident.seat.control_law import command_pressures, desired_force, split_force
+from pamident.seat.controller import dac_output, get_profile
 from pamident.errors import DataError, DataWarning, UsageError
-from pamident.muscle import P_ATM, Muscle
-from pamident.passive import PassiveParams, passive_force
-from pamident.plant import (PlatformMotion, band_limited_noise, gain_table, numba_available,
+from pamident.units import P_ATM
+from pamident.muscle.models import Muscle
+from pamident.seat.passive import PassiveParams, passive_force
+from pamident.seat.plant import (PlatformMotion, band_limited_noise, gain_table, numba_available,
                             simulate)
-from pamident.timeseries import read_timeseries
-from pamident.valves import ValveParams, pressure_to_voltage, valve_response
+from pamident.io.timeseries import read_timeseries
+from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_response
 
 MUSCLE = Muscle()
 PASSIVE = PassiveParams()
@@ -45,7 +46,7 @@ def broadband():
 
 @pytest.fixture(scope="module")
 def em5():
-    from pamident.excitation import synthesize
+    from pamident.signals.excitation import synthesize
 
     return synthesize("EM5", 30.0, seed=4)
 
@@ -153,7 +154,7 @@ def test_active_control_beats_passive_in_1_to_10_hz(broadband):
 
 
 def test_strong_low_frequency_input_hits_the_bumpers():
-    from pamident.excitation import synthesize
+    from pamident.signals.excitation import synthesize
 
     em3 = synthesize("EM3", 60.0, seed=1)
     res = simulate(em3, controller="atmega328p")
@@ -267,7 +268,7 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating():
     import numpy as np
 
     from pamident.errors import UsageError
-    from pamident.plant import MAX_STEPS, PlatformMotion, simulate
+    from pamident.seat.plant import MAX_STEPS, PlatformMotion, simulate
 
     fs = 100.0
     n = 2000
@@ -279,9 +280,10 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating():
 
 
 def test_a_muscle_rated_below_8_bar_is_kept_within_its_rating():
-    from pamident.excitation import synthesize
-    from pamident.muscle import BAR, Muscle, MuscleGeometry
-    from pamident.plant import simulate
+    from pamident.signals.excitation import synthesize
+    from pamident.units import BAR
+    from pamident.muscle.models import Muscle, MuscleGeometry
+    from pamident.seat.plant import simulate
 
     weak = Muscle(geometry=MuscleGeometry(p_max_gauge=4.0 * BAR))
     em3 = synthesize("EM3", duration=20.0, fs=500.0, seed=2)

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from pamident.errors import UsageError
-from pamident.muscle import BAR, P_ATM, Muscle
-from pamident.pressure_map import pressure_map
+from pamident.units import BAR, P_ATM
+from pamident.muscle.models import Muscle
+from pamident.seat.pressure_map import pressure_map
 
 MUSCLE = Muscle()
 
@@ -77,7 +78,7 @@ def test_frame_and_csv(tmp_path, pmap):
     assert row["force_N"] == pmap.force[5] and row["displacement_mm"] == pytest.approx(pmap.z[7] * 1e3)
     assert row["p1_abs_bar"] == pytest.approx(pmap.p1[5, 7] / BAR)
     path = pmap.to_csv(tmp_path / "m.csv")
-    from pamident.csvio import read_commented_csv
+    from pamident.io.csvio import read_commented_csv
 
     meta, back = read_commented_csv(path, numeric=["p2_abs_bar"])
     assert "lm0 - z" in meta["orientation"]
@@ -175,7 +176,7 @@ def test_cli_map_with_a_fit_json(tmp_path, run_cli):
     out = tmp_path / "m.csv"
     code, _, err = run_cli("map", "--muscle", fit, "-o", out, "--force-max", "300")
     assert code == 0, err
-    from pamident.csvio import read_commented_csv
+    from pamident.io.csvio import read_commented_csv
 
     meta, frame = read_commented_csv(out, numeric=["p1_abs_bar"])
     assert "nu_m=0.05" in meta["params"] and frame["force_N"].max() == 300

@@ -12,7 +12,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from pamident import report
+from pamident.report import runner as report
 from pamident.errors import UsageError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -36,7 +36,7 @@ def _write_set(folder: Path) -> None:
                          "fig, ax = plt.subplots(); ax.plot(range(n_points)); plt.show()"),
         V4.new_markdown_cell("## The second figure"),
         V4.new_code_cell("fig, ax = plt.subplots(); ax.bar([1, 2], [3, 4]); plt.show()\n"
-                         "from pamident.report import publish\nimport pandas as pd\n"
+                         "from pamident.report.runner import publish\nimport pandas as pd\n"
                          "publish('kernel_python', sys.executable, label='Kernel interpreter')\n"
                          "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz', headline=True, note='paper: 2 Hz')\n"
                          "publish('table', pd.DataFrame({'rms [m/s²]': [0.5, 0.25]}, index=['EM3', 'EM5']),"
@@ -288,8 +288,8 @@ def test_built_report_index_links_every_figure():
 
 
 def test_fitted_muscle_is_shared_through_the_cache(tmp_path, monkeypatch):
-    from pamident.identification import fit_muscle
-    from pamident.measurements import read_pam_forces
+    from pamident.identification.muscle import fit_muscle
+    from pamident.muscle.forcedata import read_pam_forces
 
     data = REPO / "data" / "pam_forces.csv"
     monkeypatch.setenv(report.CACHE_ENV, str(tmp_path / "cache"))

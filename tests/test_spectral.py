@@ -7,9 +7,9 @@ import pytest
 import scipy.signal as ss
 from hypothesis import given, strategies as st
 
-from pamident import spectral
+from pamident.signals import spectral
 from pamident.errors import DataError, UsageError
-from pamident.fileio import to_json_text
+from pamident.io.outputs import to_json_text
 
 # Base-excited linear 1-DOF seat: m·ẍ = −k(x − u) − c(ẋ − u̇)
 M, K, C = 70.0, 10e3, 300.0

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from pamident.errors import UsageError
-from pamident.measurements import ForceData, read_pam_forces
-from pamident.muscle import BAR, Muscle
-from pamident.synth import generate_pam_forces, write_with_truth
+from pamident.muscle.forcedata import ForceData, read_pam_forces
+from pamident.units import BAR
+from pamident.muscle.models import Muscle
+from pamident.muscle.synthetic import generate_pam_forces, write_with_truth
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -167,7 +168,7 @@ def test_cli_noise_option_and_usage_errors(tmp_path, run_cli):
 
 
 def test_cli_passive_reproduces_the_shipped_passive_data(tmp_path, run_cli):
-    pytest.importorskip("pamident.passive_fit")
+    pytest.importorskip("pamident.identification.passive")
     out = tmp_path / "passive_forces.csv"
     code, _, err = run_cli("synth", "passive", "-o", out)
     assert code == 0, err

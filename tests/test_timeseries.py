@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from pamident.errors import DataError
-from pamident.timeseries import read_timeseries, sampling_rate, write_timeseries
+from pamident.io.timeseries import read_timeseries, sampling_rate, write_timeseries
 
 
 def _frame(n=200, fs=500.0):

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, strategies as st
 
 from pamident.errors import UsageError
-from pamident.muscle import BAR, P_ATM
-from pamident.valves import ValveParams, pressure_to_voltage, valve_response, valve_target
+from pamident.units import BAR, P_ATM
+from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_response, valve_target
 
 
 def test_eq6_set_level_and_limits():

@@ -5,50 +5,54 @@ Starts from I. Maciejewski, S. Pecolt, A. Błażejewski, T. Krzyzynski, S. Glowi
 "Controller of Pneumatic Muscles Implemented in Active Seat Suspension",
 Appl. Sci. 2024, 14(14), 6385, doi:10.3390/app14146385.
 
-Sub-modules are imported lazily (``import pamident`` stays cheap so the command line
-starts fast); ``pamident.muscle`` and friends load on first attribute access.
+The top level holds the entry points a user reaches for first; everything else lives in
+the subpackages named after the concepts (:mod:`pamident.muscle`,
+:mod:`pamident.seat`, :mod:`pamident.signals`, :mod:`pamident.identification`,
+:mod:`pamident.io`, :mod:`pamident.plotting`, :mod:`pamident.report`). Attributes load
+lazily (``import pamident`` stays cheap so the command line starts fast).
 """
 
 from __future__ import annotations
 
-import importlib
+from pamident._lazy import attach
 
 __version__ = "0.1.0"
 
-_SUBMODULES = {
-    "errors",
-    "fileio",
-    "csvio",
-    "muscle",
-    "measurements",
-    "recordings",
-    "synth",
-    "identification",
-    "passive",
-    "passive_fit",
-    "control_law",
-    "valves",
-    "controller",
-    "plant",
-    "airpower",
-    "excitation",
-    "spectral",
-    "comfort",
-    "timeseries",
-    "pressure_map",
-    "figures",
-    "report",
-    "cli",
+#: The curated API: name → module that defines it.
+_EXPORTS = {
+    # errors
+    "PamidentError": "errors",
+    "DataError": "errors",
+    "UsageError": "errors",
+    "InfeasibleError": "errors",
+    "RunError": "errors",
+    "DataWarning": "errors",
+    # muscles
+    "Muscle": "muscle.models",
+    "MuscleGeometry": "muscle.models",
+    "get_model": "muscle.models",
+    "read_pam_forces": "muscle.forcedata",
+    # identification
+    "fit_muscle": "identification.muscle",
+    "compare_models": "identification.muscle",
+    "fit_passive": "identification.passive",
+    "read_passive_forces": "identification.passive",
+    # the seat
+    "PassiveParams": "seat.passive",
+    "ControlGains": "seat.control_law",
+    "ValveParams": "seat.valves",
+    "get_profile": "seat.controller",
+    "simulate": "seat.plant",
+    "pressure_map": "seat.pressure_map",
+    # signals
+    "synthesize": "signals.excitation",
+    "welch_psd": "signals.spectral",
+    "transmissibility": "signals.spectral",
+    "analyze": "signals.spectral",
+    "comfort_metrics": "signals.comfort",
+    # files
+    "load_table": "io.recordings",
+    "read_timeseries": "io.timeseries",
 }
 
-
-def __getattr__(name: str):
-    if name in _SUBMODULES:
-        module = importlib.import_module(f"{__name__}.{name}")
-        globals()[name] = module
-        return module
-    raise AttributeError(f"module 'pamident' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | _SUBMODULES)
+__getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -18,7 +18,7 @@ import os
 import sys
 import warnings
 
-from ..errors import PamidentError
+from pamident.errors import PamidentError
 
 #: Sub-command name → module under pamident.cli (module names cannot contain "-").
 COMMANDS = {
@@ -42,7 +42,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from pamident import __version__
 
     parser = _Parser(
         prog="pamident",

@@ -6,7 +6,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..errors import UsageError
+from pamident.errors import UsageError
 
 
 def existing_file(text: str) -> Path:

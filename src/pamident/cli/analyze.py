@@ -45,9 +45,9 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Analyse, then write the figure and JSON; returns the exit code."""
-    from ..fileio import atomic_paths, save_figure, write_json
-    from ..spectral import analyze
-    from ..timeseries import read_timeseries
+    from pamident.io.outputs import atomic_paths, save_figure, write_json
+    from pamident.signals.spectral import analyze
+    from pamident.io.timeseries import read_timeseries
 
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)

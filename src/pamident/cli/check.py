@@ -13,7 +13,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from ..errors import DataError
+from pamident.errors import DataError
 from ._common import add_json_option, check_outputs, existing_file
 
 
@@ -39,7 +39,7 @@ def _kind(columns) -> str:
     series. A force without pressure or time is taken as a pam_forces table, so that the
     reader names the missing ``pressure_bar``.
     """
-    from ..measurements import REQUIRED_COLUMNS
+    from pamident.muscle.forcedata import REQUIRED_COLUMNS
 
     cols = set(map(str, columns))
     if "pressure_bar" in cols:
@@ -58,7 +58,7 @@ def _kind(columns) -> str:
 
 def _check_passive(path: Path):
     """Validate a passive force-displacement loop; return (summary lines, JSON dict)."""
-    from ..passive_fit import read_passive_forces
+    from pamident.identification.passive import read_passive_forces
 
     frame = read_passive_forces(path)
     z = frame["displacement_mm"].to_numpy(dtype=float)
@@ -78,7 +78,7 @@ def _check_timeseries(path: Path, meta, frame):
     """Validate a time series; return (summary lines, JSON dict)."""
     import numpy as np
 
-    from ..timeseries import COLUMNS, validate_timeseries
+    from pamident.io.timeseries import COLUMNS, validate_timeseries
 
     fs = validate_timeseries(frame, str(path))
     t = frame["time_s"].to_numpy(dtype=float)
@@ -104,11 +104,11 @@ def _check_timeseries(path: Path, meta, frame):
 
 
 def run(args) -> int:
-    from ..fileio import write_json
-    from ..errors import DataWarning
-    from ..measurements import REQUIRED_COLUMNS, read_pam_forces
-    from ..recordings import load_table
-    from ..timeseries import COLUMNS
+    from pamident.io.outputs import write_json
+    from pamident.errors import DataWarning
+    from pamident.muscle.forcedata import REQUIRED_COLUMNS, read_pam_forces
+    from pamident.io.recordings import load_table
+    from pamident.io.timeseries import COLUMNS
 
     path = Path(args.file)
     check_outputs([path], [args.json])

@@ -51,8 +51,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Synthesise, then write the CSV (and JSON, figure); returns the exit code."""
-    from .. import excitation
-    from ..fileio import atomic_paths, save_figure, write_json
+    from pamident.signals import excitation
+    from pamident.io.outputs import atomic_paths, save_figure, write_json
 
     cls = excitation.get_class(args.cls)
     check_outputs([], [args.output, args.json, args.plot])

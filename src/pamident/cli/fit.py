@@ -1,7 +1,7 @@
 """``pamident fit FILE``: identify the muscle model from force tests (DESIGN §5.2).
 
-Reads a pam_forces table (:func:`pamident.measurements.read_pam_forces`), fits the muscle
-model over all pressure curves at once (:func:`pamident.identification.fit_muscle`),
+Reads a pam_forces table (:func:`pamident.muscle.forcedata.read_pam_forces`), fits the muscle
+model over all pressure curves at once (:func:`pamident.identification.muscle.fit_muscle`),
 prints the parameter table and what the data could and could not determine, and on
 request writes the JSON of DESIGN §5.2 (``--json``, loadable by ``simulate --muscle``)
 and a figure (``--plot``). ``--fix`` values are in the JSON's units (βm in degrees, νm in
@@ -10,7 +10,7 @@ metres). The input is never written; outputs appear whole or not at all.
 
 from __future__ import annotations
 
-from ..errors import UsageError
+from pamident.errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       existing_file, int_at_least, parse_assignments)
 
@@ -67,10 +67,10 @@ def _assignments(items, model, option: str) -> dict[str, float]:
 
 def run(args) -> int:
     """Run ``pamident fit`` (see the module docstring); returns the exit code."""
-    from ..fileio import atomic_paths, save_figure, write_json
-    from ..identification import fit_muscle
-    from ..measurements import read_pam_forces
-    from ..muscle import get_model
+    from pamident.io.outputs import atomic_paths, save_figure, write_json
+    from pamident.identification.muscle import fit_muscle
+    from pamident.muscle.forcedata import read_pam_forces
+    from pamident.muscle.models import get_model
 
     model = get_model(args.model)
     fix = _assignments(args.fix, model, "--fix")

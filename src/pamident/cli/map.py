@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UsageError
+from pamident.errors import UsageError
 from ._common import add_json_option, check_outputs, existing_file, int_at_least, positive_float
 
-#: Keep in step with pamident.pressure_map.SUFFIXES (not imported here: it pulls numpy in).
+#: Keep in step with pamident.seat.pressure_map.SUFFIXES (not imported here: it pulls numpy in).
 _SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
 
 
@@ -47,9 +47,9 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..fileio import atomic_paths, write_json
-    from ..muscle import Muscle
-    from ..pressure_map import SUFFIXES, default_force_max, pressure_map
+    from pamident.io.outputs import atomic_paths, write_json
+    from pamident.muscle.models import Muscle
+    from pamident.seat.pressure_map import SUFFIXES, default_force_max, pressure_map
 
     out = Path(args.output)
     if out.suffix.lower() not in SUFFIXES:

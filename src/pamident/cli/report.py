@@ -40,8 +40,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..errors import RunError, UsageError
-    from ..report import ConsoleProgress, build_report
+    from pamident.errors import RunError, UsageError
+    from pamident.report.runner import ConsoleProgress, build_report
 
     folder = args.notebooks if args.notebooks is not None else _default_notebooks()
     if args.out.exists() and not args.out.is_dir():

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       existing_file, int_at_least, non_negative_float, positive_float)
-from ..errors import UsageError
+from pamident.errors import UsageError
 
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
 
@@ -70,9 +70,9 @@ def _is_file(text: str) -> bool:
 
 def _platform(args):
     """The platform motion asked for, and the input file (or None)."""
-    from .. import excitation
-    from ..plant import PlatformMotion, platform_motion
-    from ..timeseries import read_timeseries
+    from pamident.signals import excitation
+    from pamident.seat.plant import PlatformMotion, platform_motion
+    from pamident.io.timeseries import read_timeseries
 
     if _is_file(args.excitation):
         path = Path(args.excitation)
@@ -98,11 +98,11 @@ def _platform(args):
 
 def run(args) -> int:
     """Simulate, print the summary, write the requested outputs; returns the exit code."""
-    from ..control_law import ControlGains
-    from ..fileio import atomic_paths, save_figure, write_json
-    from ..muscle import Muscle
-    from ..plant import simulate
-    from ..valves import ValveParams
+    from pamident.seat.control_law import ControlGains
+    from pamident.io.outputs import atomic_paths, save_figure, write_json
+    from pamident.muscle.models import Muscle
+    from pamident.seat.plant import simulate
+    from pamident.seat.valves import ValveParams
 
     outputs = [args.output, args.json, args.plot]
     inputs = [args.muscle] + ([Path(args.excitation)] if _is_file(args.excitation) else [])

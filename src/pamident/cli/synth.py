@@ -1,8 +1,8 @@
 """``pamident synth``: regenerate the shipped synthetic data sets with their ground truth.
 
 ``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
-(:func:`pamident.synth.generate_pam_forces`); ``pamident synth passive`` writes
-``data/passive_forces.csv`` and its truth (:func:`pamident.passive_fit.write_passive_dataset`).
+(:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth passive`` writes
+``data/passive_forces.csv`` and its truth (:func:`pamident.identification.passive.write_passive_dataset`).
 With the default arguments the files are reproduced byte for byte.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import RunError
+from pamident.errors import RunError
 from ._common import check_outputs, int_at_least, non_negative_float
 
 
@@ -59,7 +59,7 @@ def run(args) -> int:
 
 
 def _outputs(path: Path):
-    from ..synth import truth_path_for
+    from pamident.muscle.synthetic import truth_path_for
 
     out = [path, truth_path_for(path)]
     check_outputs([], out)
@@ -67,7 +67,7 @@ def _outputs(path: Path):
 
 
 def run_pam_forces(args) -> int:
-    from ..synth import DEFAULT_SEED, generate_pam_forces, pam_forces_meta, write_with_truth
+    from pamident.muscle.synthetic import DEFAULT_SEED, generate_pam_forces, pam_forces_meta, write_with_truth
 
     csv_path, truth_path = _outputs(args.output)
     kw = {}
@@ -93,9 +93,9 @@ def run_pam_forces(args) -> int:
 def run_passive(args) -> int:
     _outputs(args.output)
     try:
-        from ..passive_fit import write_passive_dataset
+        from pamident.identification.passive import write_passive_dataset
     except ImportError:
-        raise RunError("the passive data generator (pamident.passive_fit.write_passive_dataset) "
+        raise RunError("the passive data generator (pamident.identification.passive.write_passive_dataset) "
                        "is not available in this version") from None
     kw = {} if args.seed is None else {"seed": args.seed}
     csv_path, truth_path = write_passive_dataset(args.output, **kw)

@@ -18,8 +18,8 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from .errors import DataError
-from . import csvio
+from pamident.errors import DataError
+from pamident.io import csvio
 
 #: Known columns and their meaning (unit in the name).
 COLUMNS = {
@@ -83,7 +83,7 @@ def validate_timeseries(frame, source: str = "time series",
     ----------
     frame : pandas.DataFrame
         The table (known columns already numeric, e.g. from :func:`read_timeseries` or
-        :func:`pamident.recordings.load_table`).
+        :func:`pamident.io.recordings.load_table`).
     source : str
         Name used in error messages (e.g. the file path).
     require : iterable of str
@@ -124,7 +124,7 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
     ----------
     path : path-like
         The file (for CSV a ``# key: value`` header is allowed; other formats load through
-        :func:`pamident.recordings.load_table` onto the same columns).
+        :func:`pamident.io.recordings.load_table` onto the same columns).
     require : iterable of str
         Columns that must be present (``time_s`` is always required).
 
@@ -136,7 +136,7 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
         The table; all known columns are float and finite. ``frame.attrs['fs']`` holds the
         sampling rate [Hz].
     """
-    from .recordings import load_table
+    from pamident.io.recordings import load_table
 
     path = Path(path)
     meta, frame = load_table(path, numeric=list(COLUMNS))

@@ -6,28 +6,28 @@ import math
 import numpy as np
 import pytest
 
-from pamident import fileio
+from pamident.io import outputs
 
 
 def test_write_text_replaces_whole_file(tmp_path):
     p = tmp_path / "sub" / "out.txt"
-    fileio.write_text(p, "first")
-    fileio.write_text(p, "second")
+    outputs.write_text(p, "first")
+    outputs.write_text(p, "second")
     assert p.read_text() == "second"
     assert sorted(x.name for x in p.parent.iterdir()) == ["out.txt"]
 
 
 def test_failed_write_keeps_old_content(tmp_path):
     p = tmp_path / "out.json"
-    fileio.write_json(p, {"a": 1})
+    outputs.write_json(p, {"a": 1})
     with pytest.raises(TypeError):
-        fileio.write_json(p, {"a": object()})
+        outputs.write_json(p, {"a": object()})
     assert json.loads(p.read_text()) == {"a": 1}
     assert [x.name for x in tmp_path.iterdir()] == ["out.json"]
 
 
 def test_json_numpy_and_nan():
-    text = fileio.to_json_text({"x": np.arange(3), "y": np.float64(math.nan), "z": [np.inf, 1.5]})
+    text = outputs.to_json_text({"x": np.arange(3), "y": np.float64(math.nan), "z": [np.inf, 1.5]})
     assert json.loads(text) == {"x": [0, 1, 2], "y": None, "z": [None, 1.5]}
 
 
@@ -39,7 +39,7 @@ def test_save_figure_keeps_format_from_suffix(tmp_path):
 
     fig, ax = plt.subplots()
     ax.plot([0, 1])
-    p = fileio.save_figure(tmp_path / "f.png", fig)
+    p = outputs.save_figure(tmp_path / "f.png", fig)
     plt.close(fig)
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -49,7 +49,7 @@ def test_output_mode_follows_umask(tmp_path):
 
     umask = os.umask(0o022)
     try:
-        p = fileio.write_text(tmp_path / "m.txt", "x")
+        p = outputs.write_text(tmp_path / "m.txt", "x")
     finally:
         os.umask(umask)
     assert p.stat().st_mode & 0o777 == 0o644
@@ -61,11 +61,11 @@ def test_bad_destination_is_one_line_usage_error(tmp_path):
     blocker = tmp_path / "afile"
     blocker.write_text("keep")
     with pytest.raises(UsageError, match="afile is a file, not a folder"):
-        fileio.write_text(blocker / "sub" / "out.txt", "x")
+        outputs.write_text(blocker / "sub" / "out.txt", "x")
     folder = tmp_path / "folder"
     folder.mkdir()
     with pytest.raises(UsageError, match="is a folder"):
-        fileio.write_json(folder, {"a": 1})
+        outputs.write_json(folder, {"a": 1})
     assert blocker.read_text() == "keep" and list(folder.iterdir()) == []
 
 
@@ -75,16 +75,16 @@ def test_atomic_paths_all_or_nothing(tmp_path):
     good, bad = tmp_path / "good.txt", tmp_path / "afile" / "bad.txt"
     (tmp_path / "afile").write_text("")
     with pytest.raises(UsageError):
-        with fileio.atomic_paths(good, None, bad) as tmps:
+        with outputs.atomic_paths(good, None, bad) as tmps:
             pass  # pragma: no cover - the bad path fails before the block runs
     assert not good.exists()
     with pytest.raises(RuntimeError):
-        with fileio.atomic_paths(good, None) as (tmp, nothing):
+        with outputs.atomic_paths(good, None) as (tmp, nothing):
             assert nothing is None
             tmp.write_text("half")
             raise RuntimeError("failed while writing")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
-    with fileio.atomic_paths(good, tmp_path / "b.txt") as (t1, t2):
+    with outputs.atomic_paths(good, tmp_path / "b.txt") as (t1, t2):
         t1.write_text("1")
         t2.write_text("2")
     assert good.read_text() == "1" and (tmp_path / "b.txt").read_text() == "2"

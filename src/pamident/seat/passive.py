@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import UsageError, check_numbers
+from pamident.errors import UsageError, check_numbers
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,8 @@ The controller turns each muscle's demanded tension Fax_i ≥ 0 (paper Eq. 3) in
 absolute pressure through the inverse model (Eq. 4–5), then into a valve voltage through
 Eq. 6 (u = p/km). Over a grid of demanded force F and displacement z this gives the two
 surfaces pm1(F, z) and pm2(F, z) of paper Fig. 4 [1]_. Here they are computed with the
-library's own pieces — :func:`pamident.control_law.command_pressures` (inverse model and
-its flags) and :mod:`pamident.valves` (Eq. 6 and the valve's clipping) — so the map is
+library's own pieces — :func:`pamident.seat.control_law.command_pressures` (inverse model and
+its flags) and :mod:`pamident.seat.valves` (Eq. 6 and the valve's clipping) — so the map is
 exactly what the simulated controller commands.
 
 Conventions the paper does not state (DESIGN §3.3):
@@ -42,12 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .control_law import command_pressures
-from .controller import ControllerProfile, dac_output, get_profile
-from .errors import UsageError
-from .muscle import BAR, Muscle
-from .passive import PassiveParams
-from .valves import ValveParams, pressure_to_voltage, valve_target
+from pamident.seat.control_law import command_pressures
+from pamident.seat.controller import ControllerProfile, dac_output, get_profile
+from pamident.errors import UsageError
+from pamident.units import BAR
+from pamident.muscle.models import Muscle
+from pamident.seat.passive import PassiveParams
+from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
 #: Output formats of :meth:`PressureMap.save` (and ``pamident map -o``).
 SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
@@ -232,7 +233,7 @@ class PressureMap:
         path : path-like
             Destination CSV.
         """
-        from .csvio import write_commented_csv
+        from pamident.io.csvio import write_commented_csv
 
         frame = self.to_frame()
         for c in ("saturated1", "saturated2", "infeasible1", "infeasible2"):
@@ -281,8 +282,8 @@ class PressureMap:
         prefix : str
             Prefix of the C identifiers (a valid C identifier).
         """
-        from . import __version__
-        from .fileio import write_text
+        from pamident import __version__
+        from pamident.io.outputs import write_text
 
         if not prefix.isidentifier() or not prefix.isascii():
             raise UsageError(f"prefix {prefix!r} is not a valid C identifier")
@@ -440,7 +441,7 @@ static inline uint16_t {prefix}_lookup(const uint16_t table[{P}_N_FORCE][{P}_N_Z
         if suffix in (".png", ".pdf", ".svg"):
             import matplotlib.pyplot as plt
 
-            from .fileio import save_figure
+            from pamident.io.outputs import save_figure
 
             fig = self.plot()
             try:

@@ -9,7 +9,7 @@ controller's signal chain explicitly (DESIGN §3.4):
 2. electrical noise on the sensor lines (the paper blames the electromagnetic exciter);
 3. a resistive divider (Atmega: 0–10 V → 0–5 V) and an ADC of ``adc_bits`` bits over
    0–``adc_ref`` volts (code = ⌊v/LSB⌋, read back as code·LSB);
-4. the control law (:mod:`pamident.control_law`) and Eq. 6 (:mod:`pamident.valves`),
+4. the control law (:mod:`pamident.seat.control_law`) and Eq. 6 (:mod:`pamident.seat.valves`),
    computed once per loop period, applied ``latency`` periods later, held in between;
 5. a DAC of ``dac_bits`` bits over 0–``dac_range`` volts (code rounded to nearest),
    followed by an amplifier of gain ``amp_gain`` (Atmega: 12-bit 0–5 V I2C DAC, ×2).
@@ -53,8 +53,8 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from .errors import UsageError, check_numbers
-from .muscle import P_ATM
+from pamident.errors import UsageError, check_numbers
+from pamident.units import P_ATM
 
 #: Operating modes of a profile.
 MODES = ("sampled", "continuous", "hold")

@@ -17,7 +17,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from .errors import RunError, UsageError
+from pamident.errors import RunError, UsageError
 
 
 @contextlib.contextmanager

@@ -56,8 +56,9 @@ import math
 
 import numpy as np
 
-from .errors import DataError, UsageError, positive_number
-from .muscle import BAR, P_ATM, Muscle, MuscleGeometry
+from pamident.errors import DataError, UsageError, positive_number
+from pamident.units import BAR, P_ATM
+from pamident.muscle.models import Muscle, MuscleGeometry
 
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05

@@ -20,7 +20,7 @@ A pam_forces table holds quasi-static force tests of the active sub-system:
 
 A ``# key: value`` header may carry the geometry (``d_m_mm``, ``l_m0_mm``, ``p0_bar``,
 ``p_max_bar`` for the rated gauge pressure) and provenance (``source``). MATLAB, TDMS and
-LabVIEW files with the same columns load too (:func:`pamident.recordings.load_table`).
+LabVIEW files with the same columns load too (:func:`pamident.io.recordings.load_table`).
 
 Pressure levels
 ---------------
@@ -48,8 +48,9 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from .errors import DataError, DataWarning, UsageError
-from .muscle import BAR, MuscleGeometry
+from pamident.errors import DataError, DataWarning, UsageError
+from pamident.units import BAR
+from pamident.muscle.models import MuscleGeometry
 
 #: Columns a pam_forces table must have.
 REQUIRED_COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
@@ -249,7 +250,7 @@ class ForceData:
         frame : pandas.DataFrame
             Columns ``pressure_bar``, ``displacement_mm``, ``force_N``, optional
             ``muscle`` and ``branch``; ``frame.attrs["first_line"]`` (set by
-            :func:`pamident.recordings.load_table`) lets messages cite file lines.
+            :func:`pamident.io.recordings.load_table`) lets messages cite file lines.
         meta : dict, optional
             Header; geometry keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
         geometry : MuscleGeometry, optional
@@ -259,7 +260,7 @@ class ForceData:
         max_nan_fraction : float
             See :func:`read_pam_forces`.
         """
-        from .csvio import coerce_numeric, row_location
+        from pamident.io.csvio import coerce_numeric, row_location
 
         meta = dict(meta or {})
         missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
@@ -413,7 +414,7 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     DataError
         With one line saying what is wrong (see the module docstring).
     """
-    from .recordings import load_table
+    from pamident.io.recordings import load_table
 
     if not (0.0 <= max_nan_fraction <= 1.0):
         raise UsageError(f"max_nan_fraction must be within [0, 1], got {max_nan_fraction!r}")
@@ -442,7 +443,7 @@ def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
     Parameters
     ----------
     meta : mapping
-        Header metadata; missing keys take the :class:`~pamident.muscle.MuscleGeometry`
+        Header metadata; missing keys take the :class:`~pamident.muscle.models.MuscleGeometry`
         defaults.
     source : str
         Named in error messages.

@@ -19,7 +19,7 @@ passive grey, dashed). Where a result object already draws itself (``PassiveFit.
 adds only what the paper's figure has on top.
 
 Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
-[m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.plant.SimulationResult`).
+[m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.seat.plant.SimulationResult`).
 A ``results`` argument is a mapping ``{class name: {controller name: result}}``.
 
 References
@@ -37,7 +37,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .errors import UsageError
+from pamident.errors import UsageError
 
 #: Matplotlib settings shared by every figure of the report.
 STYLE = {
@@ -153,8 +153,8 @@ def fig2_passive(fit):
 
     Parameters
     ----------
-    fit : pamident.passive_fit.PassiveFit
-        Result of :func:`pamident.passive_fit.fit_passive`.
+    fit : pamident.identification.passive.PassiveFit
+        Result of :func:`pamident.identification.passive.fit_passive`.
 
     Returns
     -------
@@ -163,7 +163,7 @@ def fig2_passive(fit):
         residuals, and the friction part against velocity.
     """
     if not hasattr(fit, "plot") or not hasattr(fit, "passive"):
-        raise UsageError("fig2_passive needs a PassiveFit (pamident.passive_fit.fit_passive)")
+        raise UsageError("fig2_passive needs a PassiveFit (pamident.identification.passive.fit_passive)")
     with styled():
         fig = fit.plot()
         p = fit.passive
@@ -178,8 +178,8 @@ def fig3_active(fit, *, limit: float = 0.10):
 
     Parameters
     ----------
-    fit : pamident.identification.MuscleFit
-        Result of :func:`pamident.identification.fit_muscle`.
+    fit : pamident.identification.muscle.MuscleFit
+        Result of :func:`pamident.identification.muscle.fit_muscle`.
     limit : float
         The paper's bound on the relative error [-] (drawn as a line; 10 %).
 
@@ -193,7 +193,7 @@ def fig3_active(fit, *, limit: float = 0.10):
     import matplotlib.pyplot as plt
 
     if not hasattr(fit, "per_pressure") or not hasattr(fit, "plot"):
-        raise UsageError("fig3_active needs a MuscleFit (pamident.identification.fit_muscle)")
+        raise UsageError("fig3_active needs a MuscleFit (pamident.identification.muscle.fit_muscle)")
     rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
     with styled():
         n_groups = 2 if np.any(np.asarray(fit.data.muscle) != 0) else 1
@@ -225,7 +225,7 @@ def model_errors(fits, *, limit: float = 0.10):
 
     Parameters
     ----------
-    fits : mapping of str to pamident.identification.MuscleFit
+    fits : mapping of str to pamident.identification.muscle.MuscleFit
         Fits of different models to the same data (e.g. ``compare_models(...).attrs["fits"]``).
     limit : float
         The paper's bound on the relative error [-] (drawn as a line).
@@ -260,9 +260,9 @@ def fig4_pressure_maps(pmap, *, gauge: bool = False):
 
     Parameters
     ----------
-    pmap : pamident.pressure_map.PressureMap or pamident.muscle.Muscle
+    pmap : pamident.seat.pressure_map.PressureMap or pamident.muscle.models.Muscle
         A pressure map, or a muscle to build the default map of
-        (:func:`pamident.pressure_map.pressure_map`).
+        (:func:`pamident.seat.pressure_map.pressure_map`).
     gauge : bool
         Show gauge pressure instead of the absolute model pressure.
 
@@ -273,10 +273,10 @@ def fig4_pressure_maps(pmap, *, gauge: bool = False):
         (muscle 2, at lm0 + z), saturated or fully contracted cells hatched, the set level
         at zero force in the title.
     """
-    from .muscle import Muscle
+    from pamident.muscle.models import Muscle
 
     if isinstance(pmap, Muscle):
-        from .pressure_map import pressure_map
+        from pamident.seat.pressure_map import pressure_map
 
         pmap = pressure_map(pmap)
     if not hasattr(pmap, "p1") or not hasattr(pmap, "plot"):
@@ -296,7 +296,7 @@ def fig13_excitations(excitations, *, resolution: float = 0.2, overlap: float = 
 
     Parameters
     ----------
-    excitations : sequence or mapping of pamident.excitation.Excitation
+    excitations : sequence or mapping of pamident.signals.excitation.Excitation
         One record per class (EM3, EM5, EM6 in the paper), in display order.
     resolution : float
         Resolution of the Welch PSD [Hz] (Hann window).
@@ -314,8 +314,8 @@ def fig13_excitations(excitations, *, resolution: float = 0.2, overlap: float = 
     """
     import matplotlib.pyplot as plt
 
-    from .excitation import PSD_TOLERANCE
-    from .spectral import welch_psd
+    from pamident.signals.excitation import PSD_TOLERANCE
+    from pamident.signals.spectral import welch_psd
 
     items = list(excitations.values()) if isinstance(excitations, Mapping) else list(excitations)
     if not items:
@@ -462,9 +462,9 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
     ----------
     results : mapping
         ``{class: {controller: result}}``; a value that is already a
-        :class:`pamident.spectral.Transmissibility` is kept as it is.
+        :class:`pamident.signals.spectral.Transmissibility` is kept as it is.
     resolution : float, optional
-        Welch resolution [Hz] (default :func:`pamident.spectral.default_resolution`).
+        Welch resolution [Hz] (default :func:`pamident.signals.spectral.default_resolution`).
     band : tuple of float or mapping, optional
         Excited band [Hz] for the mask, one for all or ``{class: band}``; by default the
         band each result's excitation records (``result.source["band"]``), else the
@@ -475,7 +475,7 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
     dict
         ``{class: {controller: Transmissibility}}``.
     """
-    from .spectral import transmissibility
+    from pamident.signals.spectral import transmissibility
 
     out: dict = {}
     for cls, per in _check_results(results):
@@ -695,9 +695,9 @@ def table1_controllers(atmega=None, crio=None):
 
     Parameters
     ----------
-    atmega : pamident.controller.ControllerProfile, optional
+    atmega : pamident.seat.controller.ControllerProfile, optional
         The custom board's profile (``controller.PROFILES["atmega328p"]`` by default).
-    crio : pamident.controller.ControllerProfile, optional
+    crio : pamident.seat.controller.ControllerProfile, optional
         The CompactRIO's profile (``controller.PROFILES["crio9074"]`` by default).
 
     Returns
@@ -713,7 +713,7 @@ def table1_controllers(atmega=None, crio=None):
     """
     import pandas as pd
 
-    from .controller import PROFILES
+    from pamident.seat.controller import PROFILES
 
     a = PROFILES["atmega328p"] if atmega is None else atmega
     c = PROFILES["crio9074"] if crio is None else crio

@@ -1,7 +1,7 @@
 """Identification of the passive sub-system from a slow force–displacement loop (paper Fig. 2).
 
 The passive parts of the seat (springs, end-stop bumpers, friction of the mechanism; DESIGN
-§3.1, :mod:`pamident.passive`) are identified from a quasi-static test: a test machine moves
+§3.1, :mod:`pamident.seat.passive`) are identified from a quasi-static test: a test machine moves
 the body through a displacement cycle that goes into the bumpers while a load cell measures
 the force needed to hold it,
 
@@ -43,8 +43,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .errors import DataError, RunError, UsageError, positive_number
-from .passive import PassiveParams, friction_force, load_cell_force
+from pamident.errors import DataError, RunError, UsageError, positive_number
+from pamident.seat.passive import PassiveParams, friction_force, load_cell_force
 
 #: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
 LINEAR = ("kc", "kb", "kb3", "cb", "fd0", "c")
@@ -219,13 +219,13 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
     """
     frame, truth = synthesize_passive_loop(params, seed=seed)
     meta = {
-        "source": "synthetic (pamident.passive_fit.synthesize_passive_loop); not a measurement",
-        "generator": f"pamident.passive_fit.write_passive_dataset(seed={seed})",
+        "source": "synthetic (pamident.identification.passive.synthesize_passive_loop); not a measurement",
+        "generator": f"pamident.identification.passive.write_passive_dataset(seed={seed})",
         "test": truth["protocol"]["kind"],
         "force_N": "load-cell force holding the body at z (= -F_p of DESIGN 3.1)",
         "truth": "passive_forces.truth.json",
     }
-    from .synth import write_with_truth
+    from pamident.muscle.synthetic import write_with_truth
 
     return write_with_truth(path, frame, truth, meta)
 
@@ -234,7 +234,7 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
 # reading
 # --------------------------------------------------------------------------------------
 def _load_table(path: Path):
-    from .recordings import load_table
+    from pamident.io.recordings import load_table
 
     return load_table(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"])
 
@@ -307,7 +307,7 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
     """
     import pandas as pd
 
-    from .recordings import row_location
+    from pamident.io.recordings import row_location
 
     missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
     if missing or not ({"velocity_mps", "time_s"} & set(frame.columns)):
@@ -364,7 +364,7 @@ def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
     Parameters
     ----------
     path : path-like
-        CSV with a ``# key: value`` header (or any format :mod:`pamident.recordings`
+        CSV with a ``# key: value`` header (or any format :mod:`pamident.io.recordings`
         reads) holding ``displacement_mm``, ``force_N`` and ``velocity_mps`` and/or
         ``time_s``; optional ``branch``.
     smooth_s : float
@@ -392,7 +392,7 @@ def design_matrix(z_mm, v_mmps, zb_mm: float, v0_mmps: float) -> np.ndarray:
 
     In fitting units (force in N, z in mm, ż in mm/s; parameters in N/mm, N/mm³,
     N·s/mm, N). ``design_matrix(...) @ theta`` equals
-    :func:`pamident.passive.load_cell_force` for the same parameters.
+    :func:`pamident.seat.passive.load_cell_force` for the same parameters.
 
     Parameters
     ----------

@@ -16,7 +16,7 @@ a time, and writes into the output folder (default ``reports/``)::
     report.json             machine-readable summary (status, timings, published values)
     .cache/                 results shared between notebooks (see :func:`cached`)
 
-Every file is written atomically (:mod:`pamident.fileio`). A failing cell does not stop
+Every file is written atomically (:mod:`pamident.io.outputs`). A failing cell does not stop
 the other notebooks: the page of the failing notebook is still written (with the
 traceback where the cell failed), and the build ends with one line per failure naming
 the notebook, the cell number (1-based, counting every cell as JupyterLab shows them) and
@@ -27,7 +27,7 @@ Publishing key numbers
 ----------------------
 A notebook hands a value to the index with :func:`publish`::
 
-    from pamident.report import publish
+    from pamident.report.runner import publish
     publish("resonance_Hz", f_res, label="Resonance frequency", unit="Hz")
     publish("fit_parameters", table, label="Fitted muscle parameters")   # a DataFrame
 
@@ -75,8 +75,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
-from .errors import UsageError
-from .fileio import write_bytes, write_json, write_text
+from pamident.errors import UsageError
+from pamident.io.outputs import write_bytes, write_json, write_text
 
 #: Environment variable naming the JSON side file :func:`publish` writes to.
 PUBLISH_ENV = "PAMIDENT_PUBLISH"
@@ -442,8 +442,8 @@ PAPER_CONTROLLERS = ("atmega328p", "crio9074", "passive")
 
 
 def _fit_muscle_file(path, model: str, seed: int):
-    from .identification import fit_muscle
-    from .measurements import read_pam_forces
+    from pamident.identification.muscle import fit_muscle
+    from pamident.muscle.forcedata import read_pam_forces
 
     return fit_muscle(read_pam_forces(path), model=model, seed=seed).muscle
 
@@ -458,7 +458,7 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
     Parameters
     ----------
     path : path-like
-        Force data (:func:`pamident.measurements.read_pam_forces`).
+        Force data (:func:`pamident.muscle.forcedata.read_pam_forces`).
     model : str
         Muscle model name.
     seed : int
@@ -466,7 +466,7 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
 
     Returns
     -------
-    pamident.muscle.Muscle
+    pamident.muscle.models.Muscle
     """
     return cached(_fit_muscle_file, Path(path), model, int(seed))
 
@@ -483,21 +483,21 @@ def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAP
 
     Parameters
     ----------
-    muscle : pamident.muscle.Muscle, optional
+    muscle : pamident.muscle.models.Muscle, optional
         Muscle model (the simulator's default otherwise).
-    passive : pamident.passive.PassiveParams, optional
+    passive : pamident.seat.passive.PassiveParams, optional
         Passive sub-system (the simulator's default otherwise).
     classes : sequence of str
-        Excitation classes (:data:`pamident.excitation.CLASSES`).
+        Excitation classes (:data:`pamident.signals.excitation.CLASSES`).
     controllers : sequence of str
-        Controller profiles (:data:`pamident.controller.PROFILES`).
+        Controller profiles (:data:`pamident.seat.controller.PROFILES`).
     duration : float
         Record length [s].
     fs : float
         Sampling rate of the excitation [Hz].
     seed : int
         Base seed of the excitations and of the controllers' noise.
-    gains : pamident.control_law.ControlGains, optional
+    gains : pamident.seat.control_law.ControlGains, optional
         Control gains (the paper's by default).
 
     Returns
@@ -506,8 +506,8 @@ def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAP
         ``{class: {controller: SimulationResult}}`` (``result.source`` records the
         excitation, its seed and band).
     """
-    from .excitation import synthesize
-    from .plant import simulate
+    from pamident.signals.excitation import synthesize
+    from pamident.seat.plant import simulate
 
     out: dict = {}
     for k, name in enumerate(classes):
@@ -1097,7 +1097,7 @@ def render_index(result: ReportResult) -> str:
     result : ReportResult
         The build.
     """
-    from . import __version__
+    from pamident import __version__
 
     out = result.out_dir
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"

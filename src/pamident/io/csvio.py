@@ -20,8 +20,8 @@ import os
 from pathlib import Path
 from typing import Iterable, Mapping
 
-from .errors import DataError
-from . import fileio
+from pamident.errors import DataError
+from pamident.io import outputs
 
 #: Bytes of a file inspected to tell text from binary.
 _SNIFF_BYTES = 8192
@@ -208,4 +208,4 @@ def write_commented_csv(path: str | os.PathLike, frame, meta: Mapping[str, objec
     ``\\n`` line endings, no index).
     """
     body = frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
-    return fileio.write_text(path, format_header(dict(meta)) + body)
+    return outputs.write_text(path, format_header(dict(meta)) + body)

@@ -44,7 +44,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .errors import DataError, DataWarning, UsageError, positive_number
+from pamident.errors import DataError, DataWarning, UsageError, positive_number
 
 _BUTTERWORTH_Q = 1.0 / math.sqrt(2.0)
 

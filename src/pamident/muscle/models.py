@@ -49,12 +49,9 @@ from typing import ClassVar, Mapping, NamedTuple
 
 import numpy as np
 
-from .errors import DataError, UsageError, check_numbers
+from pamident.errors import DataError, UsageError, check_numbers
+from pamident.units import BAR, P_ATM
 
-#: Atmospheric pressure [Pa].
-P_ATM = 101325.0
-#: Pascal per bar.
-BAR = 1e5
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
 _EXP_CAP = 500.0
 

@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DataError, UsageError, positive_number
+from pamident.errors import DataError, UsageError, positive_number
 
 __all__ = [
     "ExcitationClass", "Excitation", "CLASSES", "PAPER_BANDS", "METHODS", "LEVELS",
@@ -837,7 +837,7 @@ class Excitation:
         path : path-like
             Destination CSV file.
         """
-        from .timeseries import write_timeseries
+        from pamident.io.timeseries import write_timeseries
 
         return write_timeseries(path, self.to_frame(), self.header())
 

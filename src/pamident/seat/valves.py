@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import UsageError, check_numbers, positive_number
+from pamident.errors import UsageError, check_numbers, positive_number
 
 
 @dataclass(frozen=True)

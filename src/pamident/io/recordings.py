@@ -7,7 +7,7 @@ through the same validation as the shipped CSV files:
 
 ``.csv``, ``.txt``
     Comma-separated text with a ``# key: value`` comment header
-    (:func:`pamident.csvio.read_commented_csv`).
+    (:func:`pamident.io.csvio.read_commented_csv`).
 ``.mat``
     MATLAB v5/v7 files (:func:`scipy.io.loadmat`) [1]_. Variables that are 1-D vectors
     of one common length become columns; scalars and strings go into the metadata.
@@ -25,7 +25,7 @@ through the same validation as the shipped CSV files:
 The frame returned carries ``frame.attrs["format"]`` (``"csv"``, ``"mat"``, ``"tdms"``,
 ``"lvm"``) and, for text formats whose data rows are contiguous lines,
 ``frame.attrs["first_line"]``: the file line number of the first data row, so that
-callers can name the offending line of a bad value (see :func:`pamident.csvio.row_location`).
+callers can name the offending line of a bad value (see :func:`pamident.io.csvio.row_location`).
 
 References
 ----------
@@ -44,9 +44,9 @@ from typing import Iterable
 
 import numpy as np
 
-from .errors import DataError, RunError
-from . import csvio
-from .csvio import coerce_numeric, row_location  # re-exported: callers name file lines
+from pamident.errors import DataError, RunError
+from pamident.io import csvio
+from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}

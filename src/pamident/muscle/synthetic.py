@@ -42,8 +42,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .errors import DataError, DataWarning, UsageError, positive_number
-from .muscle import BAR, ExponentialModel, Muscle
+from pamident.errors import DataError, DataWarning, UsageError, positive_number
+from pamident.units import BAR
+from pamident.muscle.models import ExponentialModel, Muscle
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
 GENERATOR_VERSION = "1"
@@ -130,17 +131,17 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
     -------
     frame : pandas.DataFrame
         Columns ``pressure_bar``, ``displacement_mm``, ``force_N``, ``muscle``, ``branch``
-        (DESIGN §5.1), validated by :meth:`pamident.measurements.ForceData.from_arrays`.
+        (DESIGN §5.1), validated by :meth:`pamident.muscle.forcedata.ForceData.from_arrays`.
     truth : dict
         Everything that produced the table, JSON-ready: model, params (JSON units),
         constants, the test plan, hysteresis, noise and pressure wander (with the
         per-curve values in N), seed, generator version and the equivalent call.
     """
-    from .measurements import ForceData, geometry_to_meta
+    from pamident.muscle.forcedata import ForceData, geometry_to_meta
 
     muscle = Muscle() if muscle is None else muscle
     if not isinstance(muscle, Muscle):
-        raise UsageError("muscle must be a pamident.muscle.Muscle")
+        raise UsageError("muscle must be a pamident.muscle.models.Muscle")
     for name, value in (("hysteresis", hysteresis), ("noise_rel", noise_rel),
                         ("pressure_wander_bar", pressure_wander_bar)):
         if not (math.isfinite(value) and value >= 0):
@@ -231,7 +232,7 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
             data = ForceData.from_arrays(
                 p_pa, z, measured, muscle=m_code,
                 branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
-                source="pamident.synth.generate_pam_forces",
+                source="pamident.muscle.synthetic.generate_pam_forces",
             )
         except DataError as exc:
             # e.g. noise so large that tensions near maximum contraction go negative
@@ -252,7 +253,7 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
     changed = [f"{k}={v!r}" for k, v in given.items() if v != defaults[k]]
     if muscle != Muscle():
         changed.insert(0, "muscle=Muscle.from_dict(truth)")
-    call = "pamident.synth.generate_pam_forces(" + ", ".join([*changed, f"seed={int(seed)}"]) + ")"
+    call = "pamident.muscle.synthetic.generate_pam_forces(" + ", ".join([*changed, f"seed={int(seed)}"]) + ")"
 
     description = muscle.to_dict()
     truth = {
@@ -260,7 +261,7 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
                         "pair tests and single-muscle isobars of a known muscle, with "
                         "friction-like hysteresis, pressure wander and load-cell noise. "
                         "Not a measurement."),
-        "generator": "pamident.synth.generate_pam_forces",
+        "generator": "pamident.muscle.synthetic.generate_pam_forces",
         "generator_version": GENERATOR_VERSION,
         "seed": int(seed),
         "call": call,
@@ -340,7 +341,7 @@ def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -
         ``p0_bar``, ``p_max_bar``, and the noise/hysteresis in words.
     """
     meta = {
-        "source": "synthetic: pamident.synth.generate_pam_forces "
+        "source": "synthetic: pamident.muscle.synthetic.generate_pam_forces "
                   f"v{truth['generator_version']}, seed {truth['seed']}; not a measurement",
     }
     if truth.get("command"):
@@ -389,7 +390,8 @@ def write_with_truth(path: str | os.PathLike, frame, truth: Mapping, meta: Mappi
     -------
     (csv_path, truth_path) : tuple of Path
     """
-    from . import csvio, fileio
+    from pamident.io import csvio
+    from pamident.io import outputs
 
     path = Path(path)
     truth_path = truth_path_for(path)
@@ -397,8 +399,8 @@ def write_with_truth(path: str | os.PathLike, frame, truth: Mapping, meta: Mappi
         raise UsageError(f"{path}: the data file cannot be named like its truth file")
     # Both files are written to temporaries and moved into place only when both succeeded.
     with ExitStack() as stack:
-        tmp_csv = stack.enter_context(fileio.atomic_path(path))
-        tmp_json = stack.enter_context(fileio.atomic_path(truth_path))
+        tmp_csv = stack.enter_context(outputs.atomic_path(path))
+        tmp_json = stack.enter_context(outputs.atomic_path(truth_path))
         csvio.write_commented_csv(tmp_csv, frame, meta, float_format=float_format)
-        fileio.write_json(tmp_json, truth)
+        outputs.write_json(tmp_json, truth)
     return path, truth_path

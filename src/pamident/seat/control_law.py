@@ -9,7 +9,7 @@ and, because a pneumatic muscle can only pull, splits it between the two antagon
 muscles: muscle 1 pulls forward (Fax1 = F* for F* > 0), muscle 2 backward
 (Fax2 = −F* for F* < 0). The inverse muscle model (Eq. 4–5) turns each demand into the
 absolute pressure p_i = p0 + Fax_i/g(l_i), with l1 = lm0 − z and l2 = lm0 + z
-(DESIGN §3.3 item 1). Eq. 6 (:mod:`pamident.valves`) then turns pressures into voltages.
+(DESIGN §3.3 item 1). Eq. 6 (:mod:`pamident.seat.valves`) then turns pressures into voltages.
 
 Each step is a function of arrays, so the chain can be tested and plotted step by step:
 :func:`desired_force` → :func:`split_force` → :func:`command_pressures`.
@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import UsageError, check_numbers
+from pamident.errors import UsageError, check_numbers
 
 
 @dataclass(frozen=True)
@@ -138,7 +138,7 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
     z : array_like
         Suspension displacement the controller measured [m]; muscle 1 is at length
         lm0 − z and muscle 2 at lm0 + z (DESIGN §3.3 item 1).
-    muscle : pamident.muscle.Muscle, optional
+    muscle : pamident.muscle.models.Muscle, optional
         The muscle model (default: the shipped synthetic muscle).
 
     Returns
@@ -148,7 +148,7 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
         for the shipped muscle); zero demand gives p0, the co-contraction "set level" of
         DESIGN §3.3 item 3.
     """
-    from .muscle import Muscle
+    from pamident.muscle.models import Muscle
 
     muscle = muscle or Muscle()
     l1, l2 = muscle.lengths(z)

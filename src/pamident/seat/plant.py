@@ -5,11 +5,11 @@ relative coordinate z = q1x − qsx (paper Eq. 1, DESIGN §3.1)
 
     m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
 
-with the passive force F_p of :mod:`pamident.passive`, muscle 1 at l1 = lm0 − z pulling
+with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lm0 − z pulling
 forward and muscle 2 at l2 = lm0 + z pulling backward, and the gauge pressures p_i
-delivered by the valves (:mod:`pamident.valves`). The controller
-(:mod:`pamident.controller`) samples z and the absolute body velocity at its own rate,
-computes the desired force (:mod:`pamident.control_law`), inverts the muscle model, maps
+delivered by the valves (:mod:`pamident.seat.valves`). The controller
+(:mod:`pamident.seat.controller`) samples z and the absolute body velocity at its own rate,
+computes the desired force (:mod:`pamident.seat.control_law`), inverts the muscle model, maps
 pressures to voltages (Eq. 6), and holds its outputs in between (zero-order hold).
 
 Numerics
@@ -39,7 +39,7 @@ Engines
 -------
 One kernel source serves both engines. ``engine="numba"`` compiles it with
 ``numba.njit(cache=True)`` — the passive law is the same
-:func:`pamident.passive.passive_force_scalar`, compiled inside — so compilation (≈ 2–3 s in
+:func:`pamident.seat.passive.passive_force_scalar`, compiled inside — so compilation (≈ 2–3 s in
 a fresh process, numba's own start-up included) is paid once per installation; later
 processes load it from the cache (≈ 1 s, mostly importing numba). A warm 60 s run at
 10 kHz takes ≈ 35 ms on the reference 2-core machine (≈ 30 ms in the kernel, about 8× a
@@ -67,12 +67,13 @@ from typing import Any
 
 import numpy as np
 
-from .control_law import ControlGains
-from .controller import ControllerProfile, dac_output, get_profile
-from .errors import DataError, DataWarning, PamidentError, UsageError
-from .muscle import BAR, Muscle
-from .passive import PassiveParams, passive_force_scalar
-from .valves import ValveParams, pressure_to_voltage, valve_target
+from pamident.seat.control_law import ControlGains
+from pamident.seat.controller import ControllerProfile, dac_output, get_profile
+from pamident.errors import DataError, DataWarning, PamidentError, UsageError
+from pamident.units import BAR
+from pamident.muscle.models import Muscle
+from pamident.seat.passive import PassiveParams, passive_force_scalar
+from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
 #: Grid step of the tabulated muscle gains [m].
 GAIN_TABLE_STEP = 2.5e-5
@@ -366,7 +367,7 @@ def band_limited_noise(duration: float = 60.0, fs: float = 1000.0, band=(0.5, 20
     PlatformMotion
         Acceleration and its exact velocity (the same spectrum divided by jω), so the
         motion is periodic and bounded. The ISO classes come from
-        :func:`pamident.excitation.synthesize`.
+        :func:`pamident.signals.excitation.synthesize`.
     """
     n = int(round(duration * fs)) + 1
     lo, hi = (float(b) for b in band)
@@ -395,7 +396,7 @@ def platform_motion(platform) -> PlatformMotion:
     ----------
     platform : PlatformMotion, Excitation-like or pandas.DataFrame
         An object with ``time``, ``acceleration`` and ``velocity`` arrays (an
-        :class:`pamident.excitation.Excitation`), or a §5.1 time-series frame with
+        :class:`pamident.signals.excitation.Excitation`), or a §5.1 time-series frame with
         ``time_s`` and ``platform_acc_mps2`` (``platform_vel_mps`` optional: without it
         the velocity is integrated in the frequency domain above :data:`VELOCITY_F_LO`).
 
@@ -403,7 +404,7 @@ def platform_motion(platform) -> PlatformMotion:
     -------
     PlatformMotion
     """
-    from .timeseries import sampling_rate
+    from pamident.io.timeseries import sampling_rate
 
     if isinstance(platform, PlatformMotion):
         t, acc, vel = platform.time, platform.acceleration, platform.velocity
@@ -441,7 +442,7 @@ def platform_motion(platform) -> PlatformMotion:
     if declared and abs(float(declared) - fs) <= 1e-6 * fs:
         fs = float(declared)  # the exact rate the record was made at, not a median of steps
     if vel is None:
-        from .excitation import integrate_acceleration
+        from pamident.signals.excitation import integrate_acceleration
 
         vel, _ = integrate_acceleration(acc, fs, VELOCITY_F_LO)
         source["velocity"] = f"integrated in the frequency domain above {VELOCITY_F_LO} Hz"
@@ -583,8 +584,8 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
     passive : PassiveParams, optional
         Passive sub-system (default: the shipped synthetic seat, m1 = 70 kg).
     controller : str or ControllerProfile
-        Controller hardware profile (:data:`pamident.controller.PROFILES` name or a
-        profile, e.g. from :func:`pamident.controller.get_profile`).
+        Controller hardware profile (:data:`pamident.seat.controller.PROFILES` name or a
+        profile, e.g. from :func:`pamident.seat.controller.get_profile`).
     gains : ControlGains, optional
         Gains of the desired-force law (default ka1 = 600 N·s/m, ka2 = 900 N/m).
     valve : ValveParams, optional
@@ -699,7 +700,7 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
         warnings.warn(msg, DataWarning, stacklevel=2)
         notes.append(msg)
     if not np.all(np.isfinite(out)):
-        from .errors import RunError
+        from pamident.errors import RunError
 
         raise RunError("the simulation diverged (non-finite state); check the parameters")
 
@@ -801,14 +802,14 @@ class SimulationResult:
 
     @functools.cached_property
     def air_power(self) -> np.ndarray:
-        """Air power drawn by both muscles [W], computed on first use (:mod:`pamident.airpower`).
+        """Air power drawn by both muscles [W], computed on first use (:mod:`pamident.seat.airpower`).
 
         Zero for profiles without control (``passive``, ``vented``: the muscles are held,
         DESIGN §3.4); NaN, with a note, when the air-power model rejects the histories.
         """
         if not self.profile.uses_air:
             return np.zeros(self.time.size)
-        from .airpower import air_power
+        from pamident.seat.airpower import air_power
 
         l1, l2 = self.muscle.lengths(self.z)
         try:
@@ -836,20 +837,20 @@ class SimulationResult:
         -------
         dict
             ``platform_aw_mps2``, ``body_aw_mps2`` (ISO 2631-1 Wd-weighted rms; plain rms
-            with ``weighting`` "none" if :mod:`pamident.comfort` is unavailable),
+            with ``weighting`` "none" if :mod:`pamident.signals.comfort` is unavailable),
             ``platform_rms_mps2``, ``body_rms_mps2`` (unweighted), ``seat``,
             ``max_abs_z_mm``, ``endstop_contacts`` (entries into |z| > zb),
             ``time_in_contact_s``, ``peak_air_power_W`` (peak of the 1 s moving average),
             ``mean_air_power_W``, ``max_pressure_bar``, plus controller, duration and rates.
         """
         try:
-            from .comfort import weighted_rms
+            from pamident.signals.comfort import weighted_rms
 
             weighting = "Wd"
             aw_p = weighted_rms(self.platform_acc, self.fs, "Wd")
             aw_b = weighted_rms(self.body_acc, self.fs, "Wd")
         except ImportError:
-            weighting = "none (plain rms: pamident.comfort unavailable)"
+            weighting = "none (plain rms: pamident.signals.comfort unavailable)"
             aw_p = _rms(self.platform_acc)
             aw_b = _rms(self.body_acc)
         contact = self.contact
@@ -878,7 +879,7 @@ class SimulationResult:
                 or not np.all(np.isfinite(self.air_power))):
             return float("nan")
         try:
-            from .airpower import peak_moving_average
+            from pamident.seat.airpower import peak_moving_average
         except ImportError:
             return float("nan")
         return float(peak_moving_average(self.time, self.air_power, window=AIR_POWER_WINDOW))
@@ -955,7 +956,7 @@ class SimulationResult:
 
     def header(self) -> dict[str, str]:
         """Metadata lines of the CSV header: source and all parameters (compact JSON)."""
-        from . import __version__
+        from pamident import __version__
 
         meta = {"source": f"pamident {__version__} simulate (synthetic)",
                 "platform": json.dumps(_plain(self.source), separators=(",", ":"))}
@@ -972,7 +973,7 @@ class SimulationResult:
         path : path-like
             Destination CSV.
         """
-        from .timeseries import write_timeseries
+        from pamident.io.timeseries import write_timeseries
 
         return write_timeseries(path, self.to_frame(), self.header())
 
@@ -1035,6 +1036,6 @@ def _describe_source(source: dict) -> str:
 
 def _plain(obj):
     """JSON-ready copy (tuples → lists, numpy scalars → floats)."""
-    from .fileio import to_json_text
+    from pamident.io.outputs import to_json_text
 
     return json.loads(to_json_text(obj))

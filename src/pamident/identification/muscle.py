@@ -1,7 +1,7 @@
 """Identification of the muscle parameters from force–displacement–pressure data.
 
-:func:`fit_muscle` fits the parameters of one muscle model (:data:`pamident.muscle.MODELS`)
-to every curve of a :class:`pamident.measurements.ForceData` at once — the paper's
+:func:`fit_muscle` fits the parameters of one muscle model (:data:`pamident.muscle.models.MODELS`)
+to every curve of a :class:`pamident.muscle.forcedata.ForceData` at once — the paper's
 equal-pressure pair tests and, when present, single-muscle isobars — with one set of
 shared parameters, as the paper does for its Fig. 3 [1]_. The steps:
 
@@ -29,7 +29,7 @@ shared parameters, as the paper does for its Fig. 3 [1]_. The steps:
    are fitted given them; for flat directions the fitted force curves are unchanged.
    Not-identified parameters are reported with ``stderr = None``, and the determined
    combination (for the exponential model on pair data: νm and the lumped gain
-   G = :meth:`~pamident.muscle.ExponentialModel.lumped_gain`) is named, with its value and
+   G = :meth:`~pamident.muscle.models.ExponentialModel.lumped_gain`) is named, with its value and
    standard error (delta method).
 4. **Final fit** of the reduced problem with the requested loss (``soft_l1``/``huber``
    through :func:`scipy.optimize.least_squares`) in one lmfit Minimizer. Its covariance is
@@ -65,8 +65,9 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import DataError, RunError, UsageError
-from .muscle import BAR, ExponentialModel, Muscle, MuscleGeometry, MuscleModel, get_model
+from pamident.errors import DataError, RunError, UsageError
+from pamident.units import BAR
+from pamident.muscle.models import ExponentialModel, Muscle, MuscleGeometry, MuscleModel, get_model
 
 #: Order in which confounded parameters are resolved by their priors, per model: the
 #: parameters with a physical prior first (braid angle, maximum contraction), so that
@@ -611,7 +612,7 @@ class MuscleFit:
     # -- output -------------------------------------------------------------------------
     def to_dict(self) -> dict:
         """The JSON of ``pamident fit --json`` (DESIGN §5.2); loads with ``Muscle.from_dict``."""
-        from . import __version__
+        from pamident import __version__
 
         model = self.model
         params = {}
@@ -933,11 +934,11 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     Parameters
     ----------
     data : ForceData
-        Measurements (:func:`pamident.measurements.read_pam_forces`): SI arrays
+        Measurements (:func:`pamident.muscle.forcedata.read_pam_forces`): SI arrays
         ``pressure`` (gauge) [Pa], ``z`` [m], ``force`` [N], ``muscle`` (0 pair, 1, 2)
         and ``curves()``.
     model : str or MuscleModel
-        A key of :data:`pamident.muscle.MODELS`.
+        A key of :data:`pamident.muscle.models.MODELS`.
     fix : mapping, optional
         Parameters held at the given values [SI: βm in rad, νm in m].
     priors : mapping, optional
@@ -1423,7 +1424,7 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
     data : ForceData
         Measurements (see :func:`fit_muscle`).
     models : sequence of str, optional
-        Model names; all of :data:`pamident.muscle.MODELS` by default.
+        Model names; all of :data:`pamident.muscle.models.MODELS` by default.
     **kwargs
         Passed to :func:`fit_muscle` (``error``, ``loss``, ``seed``, ...).
 
@@ -1437,7 +1438,7 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
     """
     import pandas as pd
 
-    from .muscle import MODELS
+    from pamident.muscle.models import MODELS
 
     names = list(models) if models is not None else list(MODELS)
     rows, fits = [], {}

@@ -10,7 +10,7 @@
   coherence [3]. Cross spectra follow SciPy's convention P_xy = E[conj(X)·Y], so H1 with
   x = platform, y = body has the phase of body relative to platform.
 * :func:`analyze` — everything ``pamident analyze`` reports: both PSDs with bands, Tp, H1, H2,
-  coherence, the excited band, and the ISO 2631-1 metrics of :mod:`pamident.comfort`.
+  coherence, the excited band, and the ISO 2631-1 metrics of :mod:`pamident.signals.comfort`.
 
 One set of segment FFTs serves the auto and cross spectra, so a transmissibility costs one
 pass over the data instead of the three of ``welch(x)``, ``welch(y)``, ``csd(x, y)``. The
@@ -35,8 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import DataError, UsageError, positive_number
-from . import comfort
+from pamident.errors import DataError, UsageError, positive_number
+from pamident.signals import comfort
 
 #: Records at least this long [s] get the finest default resolution (DESIGN §3.6).
 LONG_RECORD_S = 180.0
@@ -682,7 +682,7 @@ class Analysis:
     transmissibility : Transmissibility
         Tp, H1, H2, coherence, both PSDs with bands, excited band.
     metrics : dict
-        ``platform`` and ``body``: ISO 2631-1 metrics (:func:`pamident.comfort.comfort_metrics`),
+        ``platform`` and ``body``: ISO 2631-1 metrics (:func:`pamident.signals.comfort.comfort_metrics`),
         ``seat`` (time domain), ``seat_psd`` and ``weighting``.
     seat_time : float
         SEAT from the weighted time histories [-].
@@ -809,13 +809,13 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
         Fraction of the platform PSD maximum that delimits the excited band.
     k : float
         ISO 2631-1 multiplying factor for a_w, VDV, MTVV (1 for comfort; see
-        :func:`pamident.comfort.k_factor` for health).
+        :func:`pamident.signals.comfort.k_factor` for health).
 
     Returns
     -------
     Analysis
     """
-    from .timeseries import sampling_rate
+    from pamident.io.timeseries import sampling_rate
 
     if hasattr(time_or_frame, "columns"):
         frame = time_or_frame

@@ -1,0 +1,31 @@
+"""Reading and writing: commented CSV tables, recordings (MAT, TDMS, LVM), time series, atomic outputs."""
+
+from pamident._lazy import attach
+
+_EXPORTS = {
+    "parse_header": "csvio",
+    "read_commented_csv": "csvio",
+    "row_location": "csvio",
+    "coerce_numeric": "csvio",
+    "format_header": "csvio",
+    "write_commented_csv": "csvio",
+    "atomic_path": "outputs",
+    "atomic_paths": "outputs",
+    "write_text": "outputs",
+    "write_bytes": "outputs",
+    "to_json_text": "outputs",
+    "write_json": "outputs",
+    "save_figure": "outputs",
+    "FORMATS": "recordings",
+    "LVM_END_OF_HEADER": "recordings",
+    "supported_suffixes": "recordings",
+    "load_table": "recordings",
+    "COLUMNS": "timeseries",
+    "MIN_RATE": "timeseries",
+    "sampling_rate": "timeseries",
+    "validate_timeseries": "timeseries",
+    "read_timeseries": "timeseries",
+    "write_timeseries": "timeseries",
+}
+
+__getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

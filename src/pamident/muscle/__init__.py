@@ -1,0 +1,48 @@
+"""Pneumatic artificial muscles: force models, force-test data, synthetic test data."""
+
+from pamident._lazy import attach
+
+_EXPORTS = {
+    "REQUIRED_COLUMNS": "forcedata",
+    "OPTIONAL_COLUMNS": "forcedata",
+    "LEVEL_TOLERANCE_BAR": "forcedata",
+    "LEVEL_SPREAD_WARN_BAR": "forcedata",
+    "MIN_ROWS_PER_CURVE": "forcedata",
+    "PA_THRESHOLD_BAR": "forcedata",
+    "NEGATIVE_PRESSURE_TOL_BAR": "forcedata",
+    "MAX_FORCE_N": "forcedata",
+    "NEGATIVE_TENSION_TOL": "forcedata",
+    "MAX_STROKE_FRACTION": "forcedata",
+    "MUSCLE_NAMES": "forcedata",
+    "BRANCHES": "forcedata",
+    "pressure_levels": "forcedata",
+    "ForceData": "forcedata",
+    "read_pam_forces": "forcedata",
+    "geometry_from_meta": "forcedata",
+    "geometry_to_meta": "forcedata",
+    "MuscleGeometry": "models",
+    "ParamSpec": "models",
+    "InversePressure": "models",
+    "MuscleModel": "models",
+    "ExponentialModel": "models",
+    "WeibullModel": "models",
+    "TonduLopezModel": "models",
+    "ChouHannafordModel": "models",
+    "MODELS": "models",
+    "DEFAULT_MODEL": "models",
+    "get_model": "models",
+    "MuscleParams": "models",
+    "Muscle": "models",
+    "GENERATOR_VERSION": "synthetic",
+    "DEFAULT_SEED": "synthetic",
+    "PAIR_PRESSURES_BAR": "synthetic",
+    "SINGLE_PRESSURES_BAR": "synthetic",
+    "SINGLE_STROKE_MM": "synthetic",
+    "PRESSURE_RESOLUTION_BAR": "synthetic",
+    "generate_pam_forces": "synthetic",
+    "pam_forces_meta": "synthetic",
+    "truth_path_for": "synthetic",
+    "write_with_truth": "synthetic",
+}
+
+__getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)
