@@ -31,42 +31,13 @@ References
 
 from __future__ import annotations
 
-import contextlib
 import math
 from typing import Mapping, Sequence
 
 import numpy as np
 
 from pamident.errors import UsageError
-
-#: Matplotlib settings shared by every figure of the report.
-STYLE = {
-    "figure.dpi": 110,
-    "savefig.dpi": 150,
-    "font.size": 9.0,
-    "axes.titlesize": 9.5,
-    "axes.labelsize": 9.0,
-    "legend.fontsize": 8.0,
-    "legend.framealpha": 0.85,
-    "axes.grid": True,
-    "grid.alpha": 0.3,
-    "axes.spines.top": False,
-    "axes.spines.right": False,
-    "lines.linewidth": 1.0,
-}
-
-#: Colour, label and line style per controller profile (paper Fig. 14: blue = custom
-#: microcontroller, red = CompactRIO).
-CONTROLLERS = {
-    "atmega328p": {"color": "#1f5fa8", "label": "Atmega328p (custom board)", "ls": "-"},
-    "crio9074": {"color": "#c62828", "label": "CompactRIO-9074", "ls": "-"},
-    "passive": {"color": "#555555", "label": "passive (muscles at set level)", "ls": "--"},
-    "ideal": {"color": "#2e7d32", "label": "ideal controller", "ls": "-."},
-    "vented": {"color": "#8e24aa", "label": "vented muscles", "ls": ":"},
-}
-
-#: Colour per excitation class.
-CLASS_COLORS = {"EM3": "#6a3d9a", "EM5": "#e08214", "EM6": "#1b7837"}
+from pamident.plotting.style import CLASS_COLORS, CONTROLLERS, STYLE, controller_style, styled  # noqa: F401
 
 #: Table 1 of the paper, verbatim in content (its header names the cRIO column "USB-6211",
 #: a slip: the text and caption compare with the CompactRIO-9074).
@@ -81,40 +52,6 @@ PAPER_TABLE1 = {
     "applications": ("DIY projects, education, simple embedded systems",
                      "complex real-time control and monitoring, industry, research"),
 }
-
-
-def controller_style(name: str, index: int = 0) -> dict:
-    """Colour, label and line style of a controller (a cycle colour for unknown names).
-
-    Parameters
-    ----------
-    name : str
-        Controller profile name.
-    index : int
-        Position among the plotted controllers (picks the colour of an unknown name).
-    """
-    if name in CONTROLLERS:
-        return dict(CONTROLLERS[name])
-    return {"color": f"C{index % 10}", "label": str(name), "ls": "-"}
-
-
-@contextlib.contextmanager
-def styled():
-    """Context in which figures are created with :data:`STYLE`.
-
-    Only the keys of :data:`STYLE` are restored afterwards. ``plt.rc_context`` restores
-    every setting, and so would undo what the first figure of a Jupyter session does on the
-    way (the inline backend switches interactive mode on when it loads): every later
-    figure of the notebook would then silently not be shown.
-    """
-    import matplotlib
-
-    saved = {k: matplotlib.rcParams[k] for k in STYLE}
-    matplotlib.rcParams.update(STYLE)
-    try:
-        yield
-    finally:
-        matplotlib.rcParams.update(saved)
 
 
 def _check_results(results) -> list[tuple[str, dict]]:
