@@ -1,4 +1,4 @@
-"""check_numbers: the one validator behind the parameter dataclasses."""
+"""The validators behind the parameter sets (ParamSpec.validate) and positive_number."""
 
 import math
 from dataclasses import dataclass
@@ -6,13 +6,21 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from pamident.errors import UsageError, check_numbers
+from pamident.errors import UsageError
+from pamident.params import ParamSet, param
 
 
-@dataclass
-class _P:
-    a: object = 1.0
-    b: object = 0.0
+def _thing(positive):
+    """A two-parameter set with ``a``/``b`` > 0 where ``positive`` names them (True: both)."""
+    strict = {"a", "b"} if positive is True else set(positive)
+
+    @dataclass(frozen=True)
+    class Thing(ParamSet):
+        what = "thing"
+        a: object = param(1.0, min=0.0, strict="a" in strict)
+        b: object = param(0.0 if "b" not in strict else 1.0, min=0.0, strict="b" in strict)
+
+    return Thing
 
 
 @pytest.mark.parametrize("a, b, positive, message", [
@@ -25,16 +33,23 @@ class _P:
 ])
 def test_refused(a, b, positive, message):
     with pytest.raises(UsageError, match=message.replace("(", r"\(")):
-        check_numbers(_P(a, b), "thing", positive=positive)
+        _thing(positive)(a, b)
 
 
 @pytest.mark.parametrize("a, b", [(1.0, 0.0), (np.float32(2.5), 3), (np.int64(1), np.float64(0.0))])
 def test_accepted(a, b):
-    check_numbers(_P(a, b), "thing", positive=("a",))
+    thing = _thing(("a",))(a, b)
+    assert (thing.a, thing.b) == (float(a), float(b))
+    assert type(thing.a) is float and type(thing.b) is float   # coerced to plain floats
 
 
-def test_only_the_named_attributes_are_checked():
-    check_numbers(_P(1.0, math.inf), "thing", names=["a"])
+def test_only_the_declared_parameters_are_checked():
+    @dataclass(frozen=True)
+    class Thing(ParamSet):
+        a: float = param(1.0, min=0.0)
+        b: float = math.inf            # a plain field, no spec: not validated
+
+    assert Thing().b == math.inf
 
 
 @pytest.mark.parametrize("value, message", [

@@ -2,7 +2,7 @@
 
 The command line turns any :class:`PamidentError` into one line on stderr and exits with
 :attr:`PamidentError.exit_code` — 2 for bad usage or bad data, 1 for a failure while
-running (DESIGN §5.2). Library callers get ordinary exceptions they can catch.
+running (``docs/cli.md``). Library callers get ordinary exceptions they can catch.
 """
 
 from __future__ import annotations
@@ -40,46 +40,6 @@ class RunError(PamidentError, RuntimeError):
 
 class DataWarning(UserWarning):
     """Something in the input was repaired or is suspicious but usable (e.g. few NaNs dropped)."""
-
-
-def check_numbers(obj, what: str, names=None, positive=()) -> None:
-    """Refuse parameter values that are not finite numbers ≥ 0 (or > 0 where required).
-
-    The one check behind the parameter dataclasses (``PassiveParams``, ``ValveParams``,
-    ``ControlGains``, ``MuscleGeometry``, ``ControllerProfile``).
-
-    Parameters
-    ----------
-    obj : object
-        The parameter set (typically a dataclass instance).
-    what : str
-        Its name in messages (``"valve parameter"``).
-    names : iterable of str, optional
-        Attributes to check (default: every dataclass field).
-    positive : iterable of str or True
-        Attributes that must be strictly positive (``True``: all of them).
-
-    Raises
-    ------
-    UsageError
-        Naming the first offending attribute and its value.
-    """
-    import math
-    from dataclasses import fields
-    from numbers import Real
-
-    if names is None:
-        names = [f.name for f in fields(obj)]
-    names = list(names)
-    strict = set(names) if positive is True else set(positive)
-    for name in names:
-        v = getattr(obj, name)
-        number = not isinstance(v, bool) and isinstance(v, Real) and math.isfinite(v)
-        if name in strict:
-            if not (number and v > 0):
-                raise UsageError(f"{what} {name} must be a positive number, got {v!r}")
-        elif not (number and v >= 0):
-            raise UsageError(f"{what} {name} must be a finite number ≥ 0, got {v!r}")
 
 
 def positive_number(value, what: str) -> float:

@@ -49,7 +49,8 @@ from typing import ClassVar, Mapping, NamedTuple
 
 import numpy as np
 
-from pamident.errors import DataError, UsageError, check_numbers
+from pamident.errors import DataError, UsageError
+from pamident.params import ParamSet, ParamSpec, param
 from pamident.units import BAR, P_ATM
 
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
@@ -57,7 +58,7 @@ _EXP_CAP = 500.0
 
 
 @dataclass(frozen=True)
-class MuscleGeometry:
+class MuscleGeometry(ParamSet):
     """Fixed geometry and ratings of one muscle (not fitted).
 
     Parameters
@@ -72,13 +73,18 @@ class MuscleGeometry:
         Maximum operating gauge pressure [Pa] (8 bar for the shipped muscle).
     """
 
-    d_m: float = 0.010
-    l_m0: float = 0.250
-    p0: float = P_ATM
-    p_max_gauge: float = 8.0 * BAR
+    family = "geometry"
+    what = "muscle geometry"
 
-    def __post_init__(self):
-        check_numbers(self, "muscle geometry", positive=True)
+    d_m: float = param(0.010, "m", symbol="dm", min=0.0, strict=True,
+                       description="muscle (inner) diameter")
+    l_m0: float = param(0.250, "m", symbol="lm0", min=0.0, strict=True,
+                        description="muscle length with the suspension centred")
+    p0: float = param(P_ATM, "Pa", symbol="p0", min=0.0, strict=True, json_unit="bar",
+                      json_scale=1.0 / BAR, description="atmospheric pressure")
+    p_max_gauge: float = param(8.0 * BAR, "Pa", symbol="pmax", min=0.0, strict=True,
+                               json_unit="bar", json_scale=1.0 / BAR,
+                               description="maximum operating gauge pressure")
 
     @property
     def area(self) -> float:
@@ -89,50 +95,6 @@ class MuscleGeometry:
     def p_max(self) -> float:
         """Maximum absolute pressure [Pa]."""
         return self.p0 + self.p_max_gauge
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One fitted parameter of a muscle model.
-
-    Values are SI inside the library (``unit``); ``json_scale`` converts to the unit used in
-    JSON files and on the command line (``json_unit``), e.g. radians → degrees.
-
-    Parameters
-    ----------
-    name : str
-        Identifier used in code, JSON and ``--fix`` (``beta_m``).
-    symbol : str
-        Symbol of the paper (``βm``).
-    default : float
-        Default / prior value [unit].
-    min, max : float
-        Bounds of the fit [unit].
-    unit : str
-        SI unit inside the library.
-    json_unit : str
-        Unit in JSON files and on the command line.
-    json_scale : float
-        Factor from ``unit`` to ``json_unit``.
-    description : str
-        What the parameter means, in words.
-    """
-
-    name: str
-    symbol: str
-    default: float
-    min: float
-    max: float
-    unit: str
-    json_unit: str
-    json_scale: float = 1.0
-    description: str = ""
-
-    def to_json(self, value: float) -> float:
-        return float(value) * self.json_scale
-
-    def from_json(self, value: float) -> float:
-        return float(value) / self.json_scale
 
 
 class InversePressure(NamedTuple):
@@ -531,8 +493,8 @@ class Muscle:
         return {k: self.model.spec(k).to_json(v) for k, v in self.params.items()}
 
     def constants_json(self) -> dict[str, float]:
-        g = self.geometry
-        return {"d_m": g.d_m, "l_m0": g.l_m0, "p0": g.p0 / BAR, "p_max_gauge": g.p_max_gauge / BAR}
+        """Geometry in JSON units (lengths in metres, pressures in bar)."""
+        return self.geometry.to_dict()
 
     def to_dict(self) -> dict:
         return {
@@ -552,19 +514,13 @@ class Muscle:
             for name, entry in raw.items():
                 value = entry["value"] if isinstance(entry, Mapping) else entry
                 values[name] = model.spec(name).from_json(float(value))
-            c = data.get("constants", {})
-            geom_kw = {}
-            if "d_m" in c:
-                geom_kw["d_m"] = float(c["d_m"])
-            if "l_m0" in c:
-                geom_kw["l_m0"] = float(c["l_m0"])
-            if "p0" in c:
-                geom_kw["p0"] = float(c["p0"]) * BAR
-            if "p_max_gauge" in c:
-                geom_kw["p_max_gauge"] = float(c["p_max_gauge"]) * BAR
+            constants = data.get("constants", {})
+            known = set(MuscleGeometry.names())
+            geometry = MuscleGeometry.from_dict({k: float(v) for k, v in constants.items()
+                                                 if k in known})
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise DataError(f"not a muscle description (fit JSON): missing or bad {exc}") from None
-        return cls(model, values, MuscleGeometry(**geom_kw))
+        return cls(model, values, geometry)
 
     @classmethod
     def from_json(cls, path) -> "Muscle":

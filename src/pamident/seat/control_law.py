@@ -23,16 +23,17 @@ References
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from pamident.errors import UsageError, check_numbers
+from pamident.errors import UsageError
+from pamident.params import ParamSet, param
 
 
 @dataclass(frozen=True)
-class ControlGains:
+class ControlGains(ParamSet):
     """Gains of the desired-force law F* = −ka1·q̇1x − ka2·z (paper Eq. 2–3).
 
     Parameters
@@ -45,15 +46,13 @@ class ControlGains:
     Defaults are the values of the paper: ka1 = 600 N·s/m, ka2 = 900 N/m.
     """
 
-    ka1: float = 600.0
-    ka2: float = 900.0
+    family = "gains"
+    what = "control gain"
 
-    def __post_init__(self):
-        check_numbers(self, "control gain")
-
-    def to_dict(self) -> dict[str, float]:
-        """Gains as a plain dict (SI: ka1 [N·s/m], ka2 [N/m])."""
-        return {k: float(v) for k, v in asdict(self).items()}
+    ka1: float = param(600.0, "N*s/m", symbol="ka1", min=0.0,
+                       description="gain on the absolute body velocity (sky-hook damping)")
+    ka2: float = param(900.0, "N/m", symbol="ka2", min=0.0,
+                       description="gain on the suspension displacement (added stiffness)")
 
 
 def desired_force(body_velocity, z, gains: ControlGains | None = None) -> np.ndarray:

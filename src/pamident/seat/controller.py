@@ -49,11 +49,12 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pamident.errors import UsageError, check_numbers
+from pamident.errors import UsageError
+from pamident.params import ParamSet, param
 from pamident.units import P_ATM
 
 #: Operating modes of a profile.
@@ -61,7 +62,7 @@ MODES = ("sampled", "continuous", "hold")
 
 
 @dataclass(frozen=True)
-class ControllerProfile:
+class ControllerProfile(ParamSet):
     """The signal chain of one controller (DESIGN §3.4); every number is an assumption.
 
     Parameters
@@ -107,44 +108,44 @@ class ControllerProfile:
         One line shown in reports.
     """
 
-    name: str = "custom"
-    mode: str = "sampled"
-    rate: float = 1000.0
-    latency: int = 1
-    jitter: float = 0.0
-    z_range: tuple[float, float] = (-0.05, 0.05)
-    vel_range: tuple[float, float] = (-1.0, 1.0)
-    sensor_span: tuple[float, float] = (0.0, 10.0)
-    divider: float = 1.0
-    adc_bits: int = 16
-    adc_ref: float = 10.0
-    dac_bits: int = 16
-    dac_range: float = 10.0
-    amp_gain: float = 1.0
-    input_noise: float = 0.0
-    hold_pressure: float = P_ATM
-    description: str = ""
+    family = "controller"
+    what = "controller"
+    derived_keys = ("mean_delay_s", "z_resolution_m", "vel_resolution_mps", "dac_lsb_V")
+
+    name: str = param("custom", description="profile name")
+    mode: str = param("sampled", choices=MODES,
+                      description="sampled (digital chain), continuous (true state) or hold")
+    rate: float = param(1000.0, "Hz", symbol="fc", min=0.0, description="control loop rate")
+    latency: int = param(1, "samples", min=0, max=32,
+                         description="computation latency in loop samples")
+    jitter: float = param(0.0, "s", min=0.0, description="timing jitter of the loop instants (rms)")
+    z_range: tuple[float, float] = param((-0.05, 0.05), "m",
+                                         description="displacement mapped onto the sensor span")
+    vel_range: tuple[float, float] = param((-1.0, 1.0), "m/s",
+                                           description="body velocity mapped onto the sensor span")
+    sensor_span: tuple[float, float] = param((0.0, 10.0), "V", description="sensor output span")
+    divider: float = param(1.0, "1", min=0.0, description="ratio of the divider before the ADC")
+    adc_bits: int = param(16, "bit", min=0, max=32, description="ADC resolution (0: none)")
+    adc_ref: float = param(10.0, "V", min=0.0, description="ADC full-scale input")
+    dac_bits: int = param(16, "bit", min=0, max=32, description="DAC resolution (0: none)")
+    dac_range: float = param(10.0, "V", min=0.0, description="DAC full-scale output")
+    amp_gain: float = param(1.0, "1", min=0.0, description="gain of the amplifier after the DAC")
+    input_noise: float = param(0.0, "V", min=0.0,
+                               description="electrical noise on each sensor line (rms)")
+    hold_pressure: float = param(P_ATM, "Pa", min=0.0,
+                                 description="absolute pressure commanded in hold mode")
+    description: str = param("", description="one line shown in reports")
 
     def __post_init__(self):
-        if self.mode not in MODES:
-            raise UsageError(f"controller mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        check_numbers(self, "controller",
-                      ("rate", "jitter", "divider", "adc_ref", "dac_range", "amp_gain",
-                       "input_noise", "hold_pressure"),
-                      positive=(("rate", "divider", "adc_ref", "dac_range", "amp_gain")
-                                if self.mode == "sampled" else ()))
-        for name in ("latency", "adc_bits", "dac_bits"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 0 <= v <= 32:
-                raise UsageError(f"controller {name} must be an integer in 0..32, got {v!r}")
-        for name in ("z_range", "vel_range", "sensor_span"):
-            lo, hi = (float(x) for x in getattr(self, name))
-            if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-                raise UsageError(f"controller {name} must be (min, max) with max > min, got "
-                                 f"{getattr(self, name)!r}")
-            object.__setattr__(self, name, (lo, hi))
-        if self.mode == "sampled" and self.jitter >= 0.5 / self.rate:
-            raise UsageError(f"controller jitter {self.jitter:g} s must be below half a loop period")
+        super().__post_init__()
+        if self.mode == "sampled":
+            for name in ("rate", "divider", "adc_ref", "dac_range", "amp_gain"):
+                if not getattr(self, name) > 0:
+                    raise UsageError(f"controller {name} must be a positive number, got "
+                                     f"{getattr(self, name)!r}")
+            if self.jitter >= 0.5 / self.rate:
+                raise UsageError(f"controller jitter {self.jitter:g} s must be below half a "
+                                 "loop period")
 
     # -- derived quantities ------------------------------------------------------------
     @property
@@ -184,7 +185,7 @@ class ControllerProfile:
 
     def to_dict(self) -> dict:
         """All fields as a plain dict (JSON-ready), plus the derived resolutions."""
-        d = asdict(self)
+        d = super().to_dict()
         d.update(mean_delay_s=self.mean_delay, z_resolution_m=self.z_resolution,
                  vel_resolution_mps=self.vel_resolution, dac_lsb_V=self.dac_lsb)
         return d
@@ -252,7 +253,7 @@ def get_profile(profile: str | ControllerProfile = "atmega328p", **overrides) ->
         except KeyError:
             raise UsageError(f"unknown controller {profile!r}; choose one of "
                              f"{', '.join(PROFILES)}") from None
-    known = {f.name for f in fields(ControllerProfile)}
+    known = set(ControllerProfile.names())
     bad = sorted(set(overrides) - known)
     if bad:
         raise UsageError(f"controller profiles have no field(s) {', '.join(bad)}; "

@@ -20,15 +20,16 @@ the very same function with numba, so the law lives in one place.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from pamident.errors import UsageError, check_numbers
+from pamident.errors import UsageError
+from pamident.params import ParamSet, param
 
 
 @dataclass(frozen=True)
-class PassiveParams:
+class PassiveParams(ParamSet):
     """Parameters of the passive sub-system (SI).
 
     Parameters
@@ -52,25 +53,29 @@ class PassiveParams:
     c : float
         Viscous friction [N·s/m].
 
-    Defaults are the shipped synthetic seat of DESIGN §3.1: m1 = 70 kg, kc = 5 kN/m,
-    zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N, v0 = 10 mm/s, c = 0.
+    Defaults are the shipped synthetic seat (``docs/model/passive.md``): m1 = 70 kg,
+    kc = 5 kN/m, zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N,
+    v0 = 10 mm/s, c = 0.
     """
 
-    m1: float = 70.0
-    kc: float = 5000.0
-    zb: float = 0.018
-    kb: float = 1.0e5
-    kb3: float = 0.0
-    cb: float = 500.0
-    fd0: float = 20.0
-    v0: float = 0.010
-    c: float = 0.0
+    family = "passive"
+    what = "passive parameter"
 
-    def __post_init__(self):
-        check_numbers(self, "passive parameter", positive=("m1", "zb", "v0"))
-
-    def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+    m1: float = param(70.0, "kg", symbol="m1", min=0.0, strict=True,
+                      description="mass of the isolated body (seat and load)")
+    kc: float = param(5000.0, "N/m", symbol="kc", min=0.0,
+                      description="combined stiffness of the preloaded tension springs")
+    zb: float = param(0.018, "m", symbol="zb", min=0.0, strict=True,
+                      description="free stroke: bumper contact begins at |z| = zb")
+    kb: float = param(1.0e5, "N/m", symbol="kb", min=0.0, description="linear bumper stiffness")
+    kb3: float = param(0.0, "N/m^3", symbol="kb3", min=0.0, description="cubic bumper stiffness")
+    cb: float = param(500.0, "N*s/m", symbol="cb", min=0.0,
+                      description="bumper damping while in contact")
+    fd0: float = param(20.0, "N", symbol="Fd0", min=0.0,
+                       description="dry friction level of the mechanism")
+    v0: float = param(0.010, "m/s", symbol="v0", min=0.0, strict=True,
+                      description="velocity scale of the tanh friction smoothing")
+    c: float = param(0.0, "N*s/m", symbol="c", min=0.0, description="viscous friction")
 
     def force_args(self) -> tuple[float, ...]:
         """Positional arguments of :func:`passive_force_scalar` after (z, zdot)."""

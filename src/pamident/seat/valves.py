@@ -23,15 +23,16 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
-from pamident.errors import UsageError, check_numbers, positive_number
+from pamident.errors import UsageError, positive_number
+from pamident.params import ParamSet, param
 
 
 @dataclass(frozen=True)
-class ValveParams:
+class ValveParams(ParamSet):
     """A proportional pressure valve feeding one muscle.
 
     Parameters
@@ -50,14 +51,19 @@ class ValveParams:
         resolves it to its internal step.
     """
 
-    km: float = 1.0e5
-    u_max: float = 10.0
-    p_max_gauge: float = 8.0e5
-    tau: float = 0.030
-    dead_time: float = 0.0
+    family = "valve"
+    what = "valve parameter"
 
-    def __post_init__(self):
-        check_numbers(self, "valve parameter", positive=("km", "u_max", "p_max_gauge"))
+    km: float = param(1.0e5, "Pa/V", symbol="km", min=0.0, strict=True,
+                      description="static gain of the valve (Eq. 6)")
+    u_max: float = param(10.0, "V", symbol="umax", min=0.0, strict=True,
+                         description="largest control voltage the valve accepts")
+    p_max_gauge: float = param(8.0e5, "Pa", symbol="pmax", min=0.0, strict=True,
+                               description="largest gauge pressure delivered")
+    tau: float = param(0.030, "s", symbol="τv", min=0.0,
+                       description="time constant of the first-order pressure lag")
+    dead_time: float = param(0.0, "s", symbol="Td", min=0.0,
+                             description="transport delay between command and pressure")
 
     def lag_factor(self, step: float) -> float:
         """exp(−step/τ): the exact one-step decay of the pressure lag (0 when τ = 0).
@@ -69,9 +75,6 @@ class ValveParams:
         """
         return math.exp(-step / self.tau) if self.tau > 0 else 0.0
 
-    def to_dict(self) -> dict[str, float]:
-        """Parameters as a plain dict (SI)."""
-        return {k: float(v) for k, v in asdict(self).items()}
 
 
 def pressure_to_voltage(pressure, valve: ValveParams | None = None) -> np.ndarray:
