@@ -66,6 +66,7 @@ def _nonlinear_iosys():
 _FRESH = textwrap.dedent("""
     import time
     t0 = time.perf_counter()
+    from pamident.seat import kernel as kernel_module
     from pamident.seat import plant
     m = plant.band_limited_noise(1.0, 1000.0, (0.5, 20.0), 1.0, seed=0)
     t1 = time.perf_counter()
@@ -98,7 +99,7 @@ def main(argv=None) -> int:
           f"medians of {runs} runs\n")
 
     plant.simulate(em5)  # compile or load the kernel
-    kernel = plant._numba_kernel()
+    kernel = kernel_module._numba_kernel()
     kernel_times = []
 
     def timed_kernel(*a):
@@ -116,14 +117,14 @@ def main(argv=None) -> int:
     acc_int = np.interp(t_int, em5.time, em5.acceleration)
 
     sim_t, sos_t, lsim_t = [], [], []
-    plant._NUMBA_KERNEL = timed_kernel
+    kernel_module._NUMBA_KERNEL = timed_kernel
     try:
         for _ in range(runs):  # interleaved, so that machine load hits all alike
             sim_t.append(median_time(lambda: plant.simulate(em5), 1))
             sos_t.append(median_time(lambda: ss.sosfilt(sos, x), 1))
             lsim_t.append(median_time(lambda: ss.lsim(lin, acc_int, t_int), 1))
     finally:
-        plant._NUMBA_KERNEL = kernel
+        kernel_module._NUMBA_KERNEL = kernel
     t_sim, t_kernel = float(np.median(sim_t)), float(np.median(kernel_times))
     t_sos, t_lsim = float(np.median(sos_t)), float(np.median(lsim_t))
 

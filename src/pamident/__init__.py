@@ -27,6 +27,11 @@ _EXPORTS = {
     "InfeasibleError": "errors",
     "RunError": "errors",
     "DataWarning": "errors",
+    # parameters and results
+    "ParamSpec": "params",
+    "ParamSet": "params",
+    "Result": "results",
+    "load": "results",
     # muscles
     "Muscle": "muscle.models",
     "MuscleGeometry": "muscle.models",
@@ -38,6 +43,7 @@ _EXPORTS = {
     "fit_passive": "identification.passive",
     "read_passive_forces": "identification.passive",
     # the seat
+    "Seat": "seat.seat",
     "PassiveParams": "seat.passive",
     "ControlGains": "seat.control_law",
     "ValveParams": "seat.valves",

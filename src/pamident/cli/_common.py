@@ -127,6 +127,44 @@ def name_value(text: str) -> tuple[str, float]:
     return name, number
 
 
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """``--set NAME=VALUE`` (repeatable): any Seat parameter, in JSON units."""
+    parser.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
+                        dest="set_params",
+                        help="set a seat parameter, dotted (passive.kb=3e5, gains.ka1=800, "
+                             "controller.adc_bits=12) or by its short name where unique "
+                             "(kc=6000, tau=0.02); values in the units of the JSON files "
+                             "(SI; beta_m in degrees); repeatable")
+
+
+def text_assignments(items, option: str = "--set") -> dict[str, str]:
+    """``NAME=VALUE`` items (repeatable, or comma-separated) → ``{name: text}``.
+
+    Parameters
+    ----------
+    items : iterable of str
+        The raw option values.
+    option : str
+        The option's name for messages.
+
+    Raises
+    ------
+    UsageError
+        A malformed item, or a name given twice.
+    """
+    out: dict[str, str] = {}
+    for item in items:
+        for text in filter(None, (t.strip() for t in str(item).split(","))):
+            name, sep, value = text.partition("=")
+            name = name.strip()
+            if not sep or not name or not value.strip():
+                raise UsageError(f"{option} {text!r}: expected NAME=VALUE, e.g. passive.kc=6000")
+            if name in out:
+                raise UsageError(f"{option} {name} given twice")
+            out[name] = value.strip()
+    return out
+
+
 def parse_assignments(items, option: str) -> dict[str, float]:
     """``NAME=VALUE`` items (repeatable, or comma-separated) → ``{name: value}``.
 

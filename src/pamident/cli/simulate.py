@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      existing_file, int_at_least, non_negative_float, positive_float)
+from ._common import (add_json_option, add_plot_option, add_set_option, check_outputs,
+                      check_plot_suffix, existing_file, int_at_least, non_negative_float,
+                      positive_float, text_assignments)
 from pamident.errors import UsageError
 
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
@@ -52,6 +53,7 @@ def register(subparsers) -> None:
                    help="valve time constant in s (default 0.030)")
     p.add_argument("--dead-time", metavar="S", type=non_negative_float, default=None,
                    help="valve dead time in s (default 0)")
+    add_set_option(p)
     p.add_argument("--internal-rate", metavar="HZ", type=positive_float, default=10_000.0,
                    help="internal integration rate in Hz (default 10000)")
     p.add_argument("--engine", choices=("auto", "numba", "numpy"), default="auto",
@@ -98,24 +100,24 @@ def _platform(args):
 
 def run(args) -> int:
     """Simulate, print the summary, write the requested outputs; returns the exit code."""
-    from pamident.seat.control_law import ControlGains
     from pamident.io.outputs import atomic_paths, save_figure, write_json
     from pamident.muscle.models import Muscle
     from pamident.seat.plant import simulate
-    from pamident.seat.valves import ValveParams
+    from pamident.seat.seat import Seat
 
     outputs = [args.output, args.json, args.plot]
     inputs = [args.muscle] + ([Path(args.excitation)] if _is_file(args.excitation) else [])
     check_outputs(inputs, outputs)
     check_plot_suffix(args.plot)
 
-    muscle = Muscle.from_json(args.muscle) if args.muscle is not None else None
-    gains = ControlGains(**{k: v for k, v in (("ka1", args.ka1), ("ka2", args.ka2)) if v is not None})
-    valve = ValveParams(**{k: v for k, v in (("tau", args.tau), ("dead_time", args.dead_time))
-                           if v is not None})
+    seat = Seat(muscle=Muscle.from_json(args.muscle)) if args.muscle is not None else Seat()
+    flags = {"gains__ka1": args.ka1, "gains__ka2": args.ka2, "valve__tau": args.tau,
+             "valve__dead_time": args.dead_time}
+    seat = seat.with_(controller=args.controller,
+                      **{k: v for k, v in flags.items() if v is not None})
+    seat = seat.with_text(text_assignments(args.set_params))
     platform, _ = _platform(args)
-    result = simulate(platform, muscle=muscle, controller=args.controller, gains=gains,
-                      valve=valve, internal_rate=args.internal_rate, seed=args.seed,
+    result = simulate(platform, seat, internal_rate=args.internal_rate, seed=args.seed,
                       engine=args.engine)
     # everything that can fail is done before the first file is written
     report = result.to_dict()

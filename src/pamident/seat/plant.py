@@ -59,7 +59,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-import types
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,390 +66,31 @@ from typing import Any
 
 import numpy as np
 
-from pamident.seat.control_law import ControlGains
-from pamident.seat.controller import ControllerProfile, dac_output, get_profile
-from pamident.errors import DataError, DataWarning, PamidentError, UsageError
-from pamident.units import BAR
+from pamident.errors import DataError, DataWarning, PamidentError, RunError, UsageError
 from pamident.muscle.models import Muscle
-from pamident.seat.passive import PassiveParams, passive_force_scalar
+from pamident.seat.control_law import ControlGains
+from pamident.seat.controller import ControllerProfile, dac_output
+from pamident.seat.kernel import OUTPUTS, kernel_params, numba_available, run_kernel
+from pamident.seat.motion import (VELOCITY_F_LO, PlatformMotion,  # noqa: F401 (re-exported)
+                                  band_limited_noise, platform_motion)
+from pamident.seat.passive import PassiveParams
+from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
+from pamident.results import InputFile, Provenance, Result
+from pamident.units import BAR
+
+__all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX_STEPS",
+           "GAIN_TABLE_STEP", "GAIN_TABLE_MARGIN", "AIR_POWER_WINDOW", "ENGINES",
+           "numba_available", "PlatformMotion", "band_limited_noise", "platform_motion"]
 
 #: Grid step of the tabulated muscle gains [m].
 GAIN_TABLE_STEP = 2.5e-5
 #: The gain grid covers |z| ≤ zb + this margin [m] (bumper penetration included).
 GAIN_TABLE_MARGIN = 0.05
-#: Lower frequency limit used to integrate a platform velocity from acceleration [Hz].
-VELOCITY_F_LO = 0.2
-#: Window of the moving average whose peak is the reported air power [s] (DESIGN §3.6).
+#: Window of the moving average whose peak is the reported air power [s]
+#: (``docs/model/analysis.md``).
 AIR_POWER_WINDOW = 1.0
 ENGINES = ("auto", "numba", "numpy")
-
-# Indices of the parameter vector handed to the kernel (module constants: numba folds them).
-_M1, _KC, _ZB, _KB, _KB3, _CB, _FD0, _V0, _C = range(9)
-(_DT, _ALAG, _PVMAX, _KM, _UMAX, _P0, _PMAXABS, _KA1, _KA2, _MODE,
- _ZLO, _ZSPAN, _VLO, _VSPAN, _S0, _SSPAN, _S1, _DIV, _ALSB, _AMAX, _DLSB, _DMAX, _AMP,
- _P1I, _P2I, _U1I, _U2I, _TLO, _TINVH) = range(9, 38)
-_NPAR = 38
-# Output columns of the kernel (flat array, row-major).
-(_O_Z, _O_ZD, _O_ACC, _O_P1, _O_P2, _O_U1, _O_U2, _O_FD, _O_FA, _O_ZM, _O_VM) = range(11)
-_NOUT = 11
-_MODE_CODES = {"sampled": 0, "continuous": 1, "hold": 2}
-
-
-def _gains_table(z, g1, g2, zlo, inv_h):
-    """Interpolated gains (g(lm0 − z), g(lm0 + z)) [N/Pa] and a beyond-the-grid flag."""
-    x = (z - zlo) * inv_h
-    last = len(g1) - 1
-    if x <= 0.0:
-        return g1[0], g2[0], 1
-    if x >= last:
-        return g1[last], g2[last], 1
-    i = int(x)
-    f = x - i
-    a = g1[i]
-    b = g2[i]
-    return a + f * (g1[i + 1] - a), b + f * (g2[i + 1] - b), 0
-
-
-# The kernel calls these through module globals; the numba engine rebinds them to compiled
-# versions before compiling the kernel, the Python engine binds the plain functions.
-_PF = passive_force_scalar
-_GAINS = _gains_table
-
-
-def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
-            pend_u1, pend_u2, pend_f, out):
-    """Fixed-step closed-loop simulation; see the module docstring. Returns #beyond-grid."""
-    inv_m1 = 1.0 / ph[_M1]
-    kc = ph[_KC]
-    zb = ph[_ZB]
-    kb = ph[_KB]
-    kb3 = ph[_KB3]
-    cb = ph[_CB]
-    fd0 = ph[_FD0]
-    v0 = ph[_V0]
-    cv = ph[_C]
-    dt = ph[_DT]
-    alag = ph[_ALAG]
-    pvmax = ph[_PVMAX]
-    km = ph[_KM]
-    umax = ph[_UMAX]
-    p0 = ph[_P0]
-    pmaxabs = ph[_PMAXABS]
-    ka1 = ph[_KA1]
-    ka2 = ph[_KA2]
-    mode = int(ph[_MODE])
-    zlo = ph[_ZLO]
-    zspan = ph[_ZSPAN]
-    vlo = ph[_VLO]
-    vspan = ph[_VSPAN]
-    s0 = ph[_S0]
-    sspan = ph[_SSPAN]
-    s1 = ph[_S1]
-    div = ph[_DIV]
-    alsb = ph[_ALSB]
-    amax = ph[_AMAX]
-    dlsb = ph[_DLSB]
-    dmax = ph[_DMAX]
-    amp = ph[_AMP]
-    tlo = ph[_TLO]
-    tinvh = ph[_TINVH]
-
-    n_in = len(acc)
-    n_samp = len(samp)
-    n_steps = (n_in - 1) * r
-    inv_r = 1.0 / r
-    half = 0.5 * dt
-
-    z = 0.0
-    zd = 0.0
-    p1 = ph[_P1I]
-    p2 = ph[_P2I]
-    u1 = ph[_U1I]
-    u2 = ph[_U2I]
-    fdem = 0.0
-    t1 = min(max(km * u1, 0.0), pvmax)
-    t2 = min(max(km * u2, 0.0), pvmax)
-    zm = 0.0
-    vm = vel[0]
-    outside = 0
-
-    ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-    acc_rel = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - acc[0]
-
-    i = 0  # input interval
-    j = 0  # sub-step within it
-    ks = 0  # next controller sample
-    ka = 0  # next output to apply to the valve inputs
-    kv = 0  # next output to reach the valves (after the dead time)
-    never = n_steps + 1
-    next_s = samp[0] if n_samp > 0 else never
-    next_a = appl[0] if n_samp > 0 else never
-    next_v = applv[0] if n_samp > 0 else never
-    next_ev = min(next_s, min(next_a, next_v))
-    for n in range(n_steps + 1):
-        if n == next_ev:
-            # -- controller sample at the start of step n (state at t_n) ----------------
-            if n == next_s:
-                if j == 0:
-                    vp = vel[i]
-                else:
-                    vp = vel[i] + (vel[i + 1] - vel[i]) * (j * inv_r)
-                vbody = zd + vp
-                if mode == 0:
-                    sz = s0 + (z - zlo) * sspan / zspan + noise_z[ks]
-                    sv = s0 + (vbody - vlo) * sspan / vspan + noise_v[ks]
-                    sz = min(max(sz, s0), s1)
-                    sv = min(max(sv, s0), s1)
-                    if alsb > 0.0:
-                        cz = min(max(math.floor(sz * div / alsb), 0.0), amax)
-                        cvv = min(max(math.floor(sv * div / alsb), 0.0), amax)
-                        sz = cz * alsb / div
-                        sv = cvv * alsb / div
-                    zm = zlo + (sz - s0) * zspan / sspan
-                    vm = vlo + (sv - s0) * vspan / sspan
-                else:
-                    zm = z
-                    vm = vbody
-                fstar = -ka1 * vm - ka2 * zm
-                fa1 = max(fstar, 0.0)
-                fa2 = max(-fstar, 0.0)
-                ca, cb2, flag = _GAINS(zm, g1, g2, tlo, tinvh)
-                q1 = p0
-                q2 = p0
-                if fa1 > 0.0:
-                    q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
-                if fa2 > 0.0:
-                    q2 = p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs
-                q1 = min(max(q1, p0), pmaxabs)
-                q2 = min(max(q2, p0), pmaxabs)
-                w1 = min(max(q1 / km, 0.0), umax)
-                w2 = min(max(q2 / km, 0.0), umax)
-                if mode == 0 and dlsb > 0.0:
-                    w1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                    w2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                pend_u1[ks] = w1
-                pend_u2[ks] = w2
-                pend_f[ks] = fstar
-                ks += 1
-                next_s = samp[ks] if ks < n_samp else never
-            # -- outputs computed earlier reach the valve inputs, then the valves ------
-            while n == next_a:
-                u1 = pend_u1[ka]
-                u2 = pend_u2[ka]
-                fdem = pend_f[ka]
-                ka += 1
-                next_a = appl[ka] if ka < n_samp else never
-            while n == next_v:
-                t1 = min(max(km * pend_u1[kv], 0.0), pvmax)
-                t2 = min(max(km * pend_u2[kv], 0.0), pvmax)
-                kv += 1
-                next_v = applv[kv] if kv < n_samp else never
-            next_ev = min(next_s, min(next_a, next_v))
-        # -- record at the input instants -------------------------------------------------
-        if j == 0:
-            ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-            fm = p1 * ga - p2 * gb
-            o = i * _NOUT
-            out[o + _O_Z] = z
-            out[o + _O_ZD] = zd
-            out[o + _O_ACC] = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + fm) * inv_m1
-            out[o + _O_P1] = p1
-            out[o + _O_P2] = p2
-            out[o + _O_U1] = u1
-            out[o + _O_U2] = u2
-            out[o + _O_FD] = fdem
-            out[o + _O_FA] = fm
-            out[o + _O_ZM] = zm
-            out[o + _O_VM] = vm
-        if n == n_steps:
-            break
-        # -- one step t_n → t_n+1 ---------------------------------------------------------
-        p1 = t1 + (p1 - t1) * alag
-        p2 = t2 + (p2 - t2) * alag
-        j += 1
-        if j == r:
-            j = 0
-            i += 1
-            ap = acc[i]
-        else:
-            ap = acc[i] + (acc[i + 1] - acc[i]) * (j * inv_r)
-        vh = zd + half * acc_rel
-        z += dt * vh
-        vpred = vh + half * acc_rel
-        ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-        outside += flag
-        acc_rel = (_PF(z, vpred, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - ap
-        zd = vh + half * acc_rel
-    return outside
-
-
-_NUMBA_KERNEL = None
-
-
-def numba_available() -> bool:
-    """Whether the compiled engine can be used (numba importable)."""
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def _numba_kernel():
-    global _NUMBA_KERNEL, _PF, _GAINS
-    if _NUMBA_KERNEL is None:
-        import numba
-
-        _PF = numba.njit(cache=True, error_model="numpy")(passive_force_scalar)
-        _GAINS = numba.njit(cache=True, error_model="numpy")(_gains_table)
-        _NUMBA_KERNEL = numba.njit(cache=True, error_model="numpy")(_kernel)
-    return _NUMBA_KERNEL
-
-
-def _python_kernel():
-    scope = dict(globals(), _PF=passive_force_scalar, _GAINS=_gains_table)
-    return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
-
-
-# -- platform motion -------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class PlatformMotion:
-    """Uniformly sampled platform (floor) motion, the input of :func:`simulate`.
-
-    Parameters
-    ----------
-    time : numpy.ndarray
-        Time [s].
-    acceleration : numpy.ndarray
-        Platform acceleration [m/s²].
-    velocity : numpy.ndarray
-        Platform velocity [m/s].
-    fs : float
-        Sampling rate [Hz].
-    source : dict
-        Where the motion came from (class, file, seed, integration limit ...).
-    """
-
-    time: np.ndarray
-    acceleration: np.ndarray
-    velocity: np.ndarray
-    fs: float
-    source: dict = field(default_factory=dict)
-
-    @property
-    def duration(self) -> float:
-        """Record length [s]."""
-        return float(self.time[-1] - self.time[0])
-
-
-def band_limited_noise(duration: float = 60.0, fs: float = 1000.0, band=(0.5, 20.0),
-                       rms: float = 1.0, seed: int = 0) -> PlatformMotion:
-    """A seeded, flat-spectrum, band-limited random platform motion (for tests and demos).
-
-    Parameters
-    ----------
-    duration : float
-        Record length [s].
-    fs : float
-        Sampling rate [Hz].
-    band : tuple of float
-        (lo, hi) [Hz]: the acceleration has equal power on every FFT bin inside, none outside.
-    rms : float
-        Acceleration rms [m/s²].
-    seed : int
-        Seed of the random phases.
-
-    Returns
-    -------
-    PlatformMotion
-        Acceleration and its exact velocity (the same spectrum divided by jω), so the
-        motion is periodic and bounded. The ISO classes come from
-        :func:`pamident.signals.excitation.synthesize`.
-    """
-    n = int(round(duration * fs)) + 1
-    lo, hi = (float(b) for b in band)
-    if not (n >= 4 and 0 < lo < hi <= fs / 2 and rms >= 0):
-        raise UsageError(f"band_limited_noise needs duration·fs ≥ 3, 0 < lo < hi ≤ fs/2 and "
-                         f"rms ≥ 0; got duration={duration}, fs={fs}, band={band}, rms={rms}")
-    f = np.fft.rfftfreq(n, 1.0 / fs)
-    inside = (f >= lo) & (f <= hi)
-    rng = np.random.default_rng(seed)
-    spec = np.zeros(f.size, complex)
-    spec[inside] = np.exp(2j * np.pi * rng.random(int(inside.sum())))
-    acc = np.fft.irfft(spec, n)
-    acc *= rms / max(float(np.sqrt(np.mean(acc**2))), 1e-300)
-    a_spec = np.fft.rfft(acc)
-    v_spec = np.zeros_like(a_spec)
-    v_spec[inside] = a_spec[inside] / (2j * np.pi * f[inside])
-    return PlatformMotion(np.arange(n) / fs, acc, np.fft.irfft(v_spec, n), float(fs),
-                          {"kind": "band_limited_noise", "band_Hz": [lo, hi], "rms_mps2": rms,
-                           "seed": seed})
-
-
-def platform_motion(platform) -> PlatformMotion:
-    """Normalise the input of :func:`simulate` to a :class:`PlatformMotion`.
-
-    Parameters
-    ----------
-    platform : PlatformMotion, Excitation-like or pandas.DataFrame
-        An object with ``time``, ``acceleration`` and ``velocity`` arrays (an
-        :class:`pamident.signals.excitation.Excitation`), or a §5.1 time-series frame with
-        ``time_s`` and ``platform_acc_mps2`` (``platform_vel_mps`` optional: without it
-        the velocity is integrated in the frequency domain above :data:`VELOCITY_F_LO`).
-
-    Returns
-    -------
-    PlatformMotion
-    """
-    from pamident.io.timeseries import sampling_rate
-
-    if isinstance(platform, PlatformMotion):
-        t, acc, vel = platform.time, platform.acceleration, platform.velocity
-        source = dict(platform.source)
-    elif hasattr(platform, "columns"):
-        if "platform_acc_mps2" not in platform.columns or "time_s" not in platform.columns:
-            raise DataError("the time series needs time_s and platform_acc_mps2 columns")
-        t = platform["time_s"].to_numpy(dtype=float)
-        acc = platform["platform_acc_mps2"].to_numpy(dtype=float)
-        vel = (platform["platform_vel_mps"].to_numpy(dtype=float)
-               if "platform_vel_mps" in platform.columns else None)
-        source = {"kind": "time series", **{k: str(v) for k, v in platform.attrs.items()
-                                            if k in ("path", "source")}}
-    elif all(hasattr(platform, a) for a in ("time", "acceleration")):
-        t = np.asarray(platform.time, dtype=float)
-        acc = np.asarray(platform.acceleration, dtype=float)
-        vel = getattr(platform, "velocity", None)
-        vel = None if vel is None else np.asarray(vel, dtype=float)
-        source = {"kind": type(platform).__name__}
-        for key in ("name", "seed", "scale", "band", "target_rms"):
-            if hasattr(platform, key):
-                source[key] = getattr(platform, key)
-    else:
-        raise UsageError("platform must be an Excitation, a PlatformMotion or a time-series "
-                         f"DataFrame, got {type(platform).__name__}")
-    t = np.asarray(t, dtype=float)
-    acc = np.asarray(acc, dtype=float)
-    if t.ndim != 1 or t.size < 2 or acc.shape != t.shape:
-        raise DataError(f"platform time and acceleration must be 1-D of equal length ≥ 2, "
-                        f"got {t.shape} and {acc.shape}")
-    if not (np.all(np.isfinite(acc)) and np.all(np.isfinite(t))):
-        raise DataError("platform acceleration has non-finite values; fill or drop them first")
-    fs = sampling_rate(t, "platform motion")
-    declared = getattr(platform, "fs", None) or getattr(platform, "attrs", {}).get("fs")
-    if declared and abs(float(declared) - fs) <= 1e-6 * fs:
-        fs = float(declared)  # the exact rate the record was made at, not a median of steps
-    if vel is None:
-        from pamident.signals.excitation import integrate_acceleration
-
-        vel, _ = integrate_acceleration(acc, fs, VELOCITY_F_LO)
-        source["velocity"] = f"integrated in the frequency domain above {VELOCITY_F_LO} Hz"
-    vel = np.asarray(vel, dtype=float)
-    if vel.shape != t.shape or not np.all(np.isfinite(vel)):
-        raise DataError("platform velocity must be finite and as long as the time axis")
-    return PlatformMotion(t, acc, vel, fs, source)
-
 
 # -- the simulator -----------------------------------------------------------------------
 
@@ -569,49 +209,61 @@ def initial_command(profile: ControllerProfile, valve: ValveParams, p0: float) -
     return float(dac_output(pressure_to_voltage(p0, valve), profile, valve.u_max))
 
 
-def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams | None = None,
-             controller: str | ControllerProfile = "atmega328p", gains: ControlGains | None = None,
-             valve: ValveParams | None = None, internal_rate: float = 10_000.0, seed: int = 0,
-             engine: str = "auto") -> "SimulationResult":
+def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_000.0,
+             seed: int = 0, engine: str = "auto", muscle: Muscle | None = None,
+             passive: PassiveParams | None = None,
+             controller: str | ControllerProfile | None = None,
+             gains: ControlGains | None = None, valve: ValveParams | None = None
+             ) -> "SimulationResult":
     """Simulate the seat suspension driven by a platform motion, in closed loop.
 
     Parameters
     ----------
     platform : Excitation, PlatformMotion or pandas.DataFrame
-        Platform motion (see :func:`platform_motion`).
-    muscle : Muscle, optional
-        Muscle model of both muscles (default: the shipped synthetic muscle).
-    passive : PassiveParams, optional
-        Passive sub-system (default: the shipped synthetic seat, m1 = 70 kg).
-    controller : str or ControllerProfile
-        Controller hardware profile (:data:`pamident.seat.controller.PROFILES` name or a
-        profile, e.g. from :func:`pamident.seat.controller.get_profile`).
-    gains : ControlGains, optional
-        Gains of the desired-force law (default ka1 = 600 N·s/m, ka2 = 900 N/m).
-    valve : ValveParams, optional
-        Valve map and dynamics (default km = 1 bar/V, τ = 30 ms, no dead time, delivering
-        at most the muscle's rated pressure: because Eq. 6 maps the absolute pressure of
-        the inverse model to a gauge command, the valve's own clip is what keeps a muscle
-        rated below 8 bar within its rating).
+        Platform motion (see :func:`pamident.seat.motion.platform_motion`).
+    seat : Seat, optional
+        The seat (default: the shipped synthetic seat with the ``atmega328p`` controller).
     internal_rate : float
         Internal integration rate [Hz]; rounded up to a multiple of the input rate.
     seed : int
         Seed of the controller's timing jitter and sensor noise.
     engine : {"auto", "numba", "numpy"}
         Compiled kernel, or the same kernel interpreted (no numba needed, much slower).
+    muscle : Muscle, optional
+        Replaces the seat's muscle (the valve follows its rating unless given).
+    passive : PassiveParams, optional
+        Replaces the seat's passive parts.
+    controller : str or ControllerProfile, optional
+        Replaces the seat's controller (a :data:`pamident.seat.controller.PROFILES` name or
+        a profile from :func:`pamident.seat.controller.get_profile`).
+    gains : ControlGains, optional
+        Replaces the seat's gains (default ka1 = 600 N·s/m, ka2 = 900 N/m).
+    valve : ValveParams, optional
+        Replaces the seat's valves (default km = 1 bar/V, τ = 30 ms, no dead time,
+        delivering at most the muscle's rated pressure).
 
     Returns
     -------
     SimulationResult
-        The §5.1 time series at the input instants, with every parameter that produced it.
+        The time series at the input instants (``docs/formats.md``), with the seat and
+        every setting that produced it.
+
+    Examples
+    --------
+    >>> from pamident.seat.motion import band_limited_noise
+    >>> run = simulate(band_limited_noise(duration=5.0, rms=0.5, seed=1), controller="ideal")
+    >>> run.summary()["seat"] < 1.0
+    True
     """
     motion = platform_motion(platform)
-    muscle = muscle or Muscle()
-    passive = passive or PassiveParams()
-    gains = gains or ControlGains()
-    valve = valve or ValveParams(p_max_gauge=min(ValveParams.p_max_gauge,
-                                                muscle.geometry.p_max_gauge))
-    profile = get_profile(controller)
+    seat = seat if seat is not None else Seat()
+    if not isinstance(seat, Seat):
+        raise UsageError(f"seat must be a Seat, got {type(seat).__name__}")
+    overrides = {k: v for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains),
+                                   ("valve", valve), ("controller", controller))
+                 if v is not None}
+    if overrides:
+        seat = seat.with_(**overrides)
     if engine not in ENGINES:
         raise UsageError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
     if engine == "auto":
@@ -627,7 +279,6 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
     fs = motion.fs
     r = max(1, int(math.ceil(internal_rate / fs - 1e-9)))
     rate_int = r * fs
-    dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
     if n_steps > MAX_STEPS:
@@ -637,90 +288,45 @@ def simulate(platform, *, muscle: Muscle | None = None, passive: PassiveParams |
             f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
             f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
 
-    geom = muscle.geometry
-    zgrid, g1, g2, table_info = gain_table(muscle, passive.zb)
+    profile, valve = seat.controller, seat.valve
+    zgrid, g1, g2, table_info = gain_table(seat.muscle, seat.passive.zb)
     rng = np.random.default_rng(seed)
     samp, appl, applv, noise_z, noise_v = _schedule(profile, n_steps, rate_int, valve, rng)
-    u_init = initial_command(profile, valve, geom.p0)
-    p_init = float(valve_target(u_init, valve))
-
-    ph = np.zeros(_NPAR)
-    ph[[_M1, _KC, _ZB, _KB, _KB3, _CB, _FD0, _V0, _C]] = (passive.m1, *passive.force_args())
-    ph[_DT] = dt
-    ph[_ALAG] = valve.lag_factor(dt)
-    ph[_PVMAX] = valve.p_max_gauge
-    ph[_KM] = valve.km
-    ph[_UMAX] = valve.u_max
-    ph[_P0] = geom.p0
-    ph[_PMAXABS] = geom.p_max
-    ph[_KA1] = gains.ka1
-    ph[_KA2] = gains.ka2
-    ph[_MODE] = _MODE_CODES[profile.mode]
-    ph[_ZLO] = profile.z_range[0]
-    ph[_ZSPAN] = profile.z_range[1] - profile.z_range[0]
-    ph[_VLO] = profile.vel_range[0]
-    ph[_VSPAN] = profile.vel_range[1] - profile.vel_range[0]
-    ph[_S0] = profile.sensor_span[0]
-    ph[_SSPAN] = profile.sensor_span[1] - profile.sensor_span[0]
-    ph[_S1] = profile.sensor_span[1]
-    ph[_DIV] = profile.divider
-    ph[_ALSB] = profile.adc_ref / 2**profile.adc_bits if profile.adc_bits else 0.0
-    ph[_AMAX] = 2**profile.adc_bits - 1
-    ph[_DLSB] = profile.dac_range / 2**profile.dac_bits if profile.dac_bits else 0.0
-    ph[_DMAX] = 2**profile.dac_bits - 1
-    ph[_AMP] = profile.amp_gain
-    ph[[_P1I, _P2I, _U1I, _U2I]] = (p_init, p_init, u_init, u_init)
-    ph[_TLO] = zgrid[0]
-    ph[_TINVH] = (zgrid.size - 1) / (zgrid[-1] - zgrid[0])
-
+    u_init = initial_command(profile, valve, seat.muscle.geometry.p0)
+    ph = kernel_params(seat, 1.0 / rate_int, zgrid[0], (zgrid.size - 1) / (zgrid[-1] - zgrid[0]),
+                       float(valve_target(u_init, valve)), u_init)
     acc = np.ascontiguousarray(motion.acceleration, dtype=float)
     vel = np.ascontiguousarray(motion.velocity, dtype=float)
-    pend = [np.zeros(samp.size) for _ in range(3)]
-    if engine == "numba":
-        out = np.zeros(n_in * _NOUT)
-        outside = _numba_kernel()(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
-                                  pend[0], pend[1], pend[2], out)
-    else:
-        # plain lists and Python floats: the interpreter is several times faster on them
-        # than on numpy scalars
-        out_list = [0.0] * (n_in * _NOUT)
-        outside = _python_kernel()(acc.tolist(), vel.tolist(), r, g1.tolist(), g2.tolist(),
-                                   ph.tolist(), samp.tolist(), appl.tolist(), applv.tolist(),
-                                   noise_z.tolist(), noise_v.tolist(), [0.0] * samp.size,
-                                   [0.0] * samp.size, [0.0] * samp.size, out_list)
-        out = np.asarray(out_list)
-    out = out.reshape(n_in, _NOUT)
+    out, outside = run_kernel(engine, acc, vel, r, g1, g2, ph, samp, appl, applv,
+                              noise_z, noise_v)
     notes = []
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
         notes.append(f"the record ({motion.duration:.3g} s) is shorter than the "
                      f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power")
     if outside:
         msg = (f"the suspension left the tabulated stroke |z| ≤ {table_info['z_max_m'] * 1e3:.0f} mm "
-               f"in {int(outside)} internal steps; muscle gains were held at the grid ends")
+               f"in {outside} internal steps; muscle gains were held at the grid ends")
         warnings.warn(msg, DataWarning, stacklevel=2)
         notes.append(msg)
     if not np.all(np.isfinite(out)):
-        from pamident.errors import RunError
-
         raise RunError("the simulation diverged (non-finite state); check the parameters")
 
+    col = {name: out[:, i] for i, name in enumerate(OUTPUTS)}
     return SimulationResult(
         time=motion.time - motion.time[0], platform_acc=motion.acceleration,
-        platform_vel=motion.velocity, body_acc=out[:, _O_ACC],
-        body_vel=out[:, _O_ZD] + motion.velocity, z=out[:, _O_Z],
-        p1=out[:, _O_P1], p2=out[:, _O_P2], u1=out[:, _O_U1], u2=out[:, _O_U2],
-        force_demand=out[:, _O_FD], force_achieved=out[:, _O_FA],
-        z_measured=out[:, _O_ZM], vel_measured=out[:, _O_VM], fs=fs, muscle=muscle,
-        passive=passive, gains=gains, valve=valve, profile=profile,
-        internal_rate=rate_int, requested_internal_rate=float(internal_rate), seed=int(seed),
-        engine=engine, source=dict(motion.source), gain_table=table_info, notes=notes)
+        platform_vel=motion.velocity, body_acc=col["acc"], body_vel=col["zd"] + motion.velocity,
+        z=col["z"], p1=col["p1"], p2=col["p2"], u1=col["u1"], u2=col["u2"],
+        force_demand=col["fd"], force_achieved=col["fa"], z_measured=col["zm"],
+        vel_measured=col["vm"], fs=fs, seat=seat, internal_rate=rate_int,
+        requested_internal_rate=float(internal_rate), seed=int(seed), engine=engine,
+        source=dict(motion.source), gain_table=table_info, notes=notes)
 
 
 # -- the result --------------------------------------------------------------------------
 
 @dataclass
-class SimulationResult:
-    """Time series of a simulation (DESIGN §5.1) and every parameter that produced it.
+class SimulationResult(Result):
+    """Time series of a simulation (``docs/formats.md``) and every parameter that produced it.
 
     Parameters
     ----------
@@ -746,16 +352,9 @@ class SimulationResult:
         saturation and ADC quantisation).
     fs : float
         Sampling rate of the series [Hz] (the input rate).
-    muscle : Muscle
-        Muscle model.
-    passive : PassiveParams
-        Passive sub-system.
-    gains : ControlGains
-        Control gains.
-    valve : ValveParams
-        Valve parameters.
-    profile : ControllerProfile
-        Controller hardware profile.
+    seat : Seat
+        The seat simulated (muscle, passive parts, gains, valves, controller profile;
+        also reachable as ``muscle``, ``passive``, ``gains``, ``valve``, ``profile``).
     internal_rate : float
         Internal integration rate used [Hz].
     requested_internal_rate : float
@@ -787,11 +386,7 @@ class SimulationResult:
     z_measured: np.ndarray
     vel_measured: np.ndarray
     fs: float
-    muscle: Muscle
-    passive: PassiveParams
-    gains: ControlGains
-    valve: ValveParams
-    profile: ControllerProfile
+    seat: Seat
     internal_rate: float
     requested_internal_rate: float
     seed: int
@@ -799,6 +394,34 @@ class SimulationResult:
     source: dict
     gain_table: dict
     notes: list = field(default_factory=list)
+
+    kind = "simulation"
+
+    # -- the seat's parts, by the names used before the Seat existed --------------------
+    @property
+    def muscle(self) -> Muscle:
+        """The seat's muscle model."""
+        return self.seat.muscle
+
+    @property
+    def passive(self) -> PassiveParams:
+        """The seat's passive parts."""
+        return self.seat.passive
+
+    @property
+    def gains(self) -> ControlGains:
+        """The seat's control gains."""
+        return self.seat.gains
+
+    @property
+    def valve(self) -> ValveParams:
+        """The seat's valves."""
+        return self.seat.valve
+
+    @property
+    def profile(self) -> ControllerProfile:
+        """The seat's controller profile."""
+        return self.seat.controller
 
     @functools.cached_property
     def air_power(self) -> np.ndarray:
@@ -833,6 +456,8 @@ class SimulationResult:
     def summary(self) -> dict[str, Any]:
         """Key figures: weighted rms of platform and body, SEAT, stroke, bumper contacts, air.
 
+        Computed once and kept (a result read back from its JSON keeps the stored one).
+
         Returns
         -------
         dict
@@ -843,6 +468,11 @@ class SimulationResult:
             ``time_in_contact_s``, ``peak_air_power_W`` (peak of the 1 s moving average),
             ``mean_air_power_W``, ``max_pressure_bar``, plus controller, duration and rates.
         """
+        if getattr(self, "_summary", None) is None:
+            self._summary = self._compute_summary()
+        return dict(self._summary)
+
+    def _compute_summary(self) -> dict[str, Any]:
         try:
             from pamident.signals.comfort import weighted_rms
 
@@ -887,11 +517,7 @@ class SimulationResult:
     def parameters(self) -> dict[str, Any]:
         """Everything that produced the result, JSON-ready (SI; muscle in fit-JSON units)."""
         return {
-            "muscle": self.muscle.to_dict(),
-            "passive": self.passive.as_dict(),
-            "gains": self.gains.to_dict(),
-            "valve": self.valve.to_dict(),
-            "controller": self.profile.to_dict(),
+            **self.seat.to_dict(),
             "internal_rate_Hz": self.internal_rate,
             "requested_internal_rate_Hz": self.requested_internal_rate,
             "fs_Hz": self.fs,
@@ -901,26 +527,57 @@ class SimulationResult:
             "gain_table": self.gain_table,
         }
 
-    def to_dict(self) -> dict[str, Any]:
-        """Summary, parameters and notes (no time series), for ``--json``."""
-        return {"summary": self.summary(), "parameters": self.parameters(), "notes": list(self.notes)}
+    @property
+    def provenance(self) -> Provenance:
+        """The seat, the settings and the platform motion that produced the run."""
+        inputs = self.source.get("path")
+        files = ()
+        if inputs and self.source.get("sha256"):
+            files = (InputFile(str(inputs), str(self.source["sha256"])),)
+        return Provenance(files, self.parameters(), self.seed)
 
-    def __str__(self) -> str:
-        s = self.summary()
-        unit = "aw" if s["weighting"] == "Wd" else "rms"
-        lines = [
-            f"simulation: {self.profile}",
-            f"  platform: {_describe_source(self.source)}, {s['duration_s']:.1f} s at {self.fs:g} Hz "
-            f"(internal {self.internal_rate:g} Hz, {self.engine})",
-            f"  platform {unit} {s['platform_aw_mps2']:.3f} m/s², body {unit} "
-            f"{s['body_aw_mps2']:.3f} m/s², SEAT {s['seat']:.3f}",
-            f"  max |z| {s['max_abs_z_mm']:.1f} mm, end-stop contacts {s['endstop_contacts']} "
-            f"({s['time_in_contact_s']:.2f} s)",
-            f"  peak air power (1 s mean) {_fmt(s['peak_air_power_W'], 'W')}, "
-            f"max pressure {s['max_pressure_bar']:.2f} bar",
-        ]
-        lines += [f"  note: {n}" for n in self.notes]
-        return "\n".join(lines)
+    def _payload(self) -> dict[str, Any]:
+        return {"summary": self.summary(), "parameters": self.parameters(),
+                "notes": list(self.notes)}
+
+    @classmethod
+    def _from_payload(cls, payload, provenance):
+        """A summary-only result: the seat, the settings and the figures, no samples.
+
+        The JSON of a simulation holds its summary and parameters, not its time series;
+        read back it answers ``summary()``, ``report()``, ``seat`` and ``parameters()``,
+        while ``plot()`` and ``to_frame()`` say that the samples are not there.
+        """
+        params = dict(payload["parameters"])
+        empty = np.zeros(0)
+        result = cls(
+            time=empty, platform_acc=empty, platform_vel=empty, body_acc=empty,
+            body_vel=empty, z=empty, p1=empty, p2=empty, u1=empty, u2=empty,
+            force_demand=empty, force_achieved=empty, z_measured=empty, vel_measured=empty,
+            fs=float(params["fs_Hz"]), seat=Seat.from_dict(params),
+            internal_rate=float(params["internal_rate_Hz"]),
+            requested_internal_rate=float(params["requested_internal_rate_Hz"]),
+            seed=int(params["seed"]), engine=str(params["engine"]),
+            source=dict(params.get("platform", {})), gain_table=dict(params["gain_table"]),
+            notes=list(payload.get("notes", [])))
+        result._summary = dict(payload["summary"])
+        return result
+
+    @property
+    def has_series(self) -> bool:
+        """Whether the time series are here (False for a result read from its JSON)."""
+        return self.time.size > 0
+
+    def _require_series(self, what: str) -> None:
+        if not self.has_series:
+            raise DataError(f"this simulation was read from its JSON summary and holds no "
+                            f"time series, so it has no {what}; simulate again with "
+                            "pamident.simulate(platform, result.seat, seed=result.seed)")
+
+    def report(self) -> str:
+        """The run in a few lines: controller, platform, comfort, travel, air."""
+        return _report_lines(self.summary(), self.profile, self.source, self.fs,
+                             self.internal_rate, self.engine, self.notes)
 
     def to_frame(self, measured: bool = False):
         """The §5.1 time series as a DataFrame (engineering units in the column names).
@@ -932,6 +589,7 @@ class SimulationResult:
         """
         import pandas as pd
 
+        self._require_series("time-series frame")
         cols = {
             "time_s": self.time,
             "platform_acc_mps2": self.platform_acc,
@@ -1017,6 +675,24 @@ class SimulationResult:
                         f"{s['platform_aw_mps2']:.3f} m/s² ({s['weighting'].split()[0]}), "
                         f"max |z| {s['max_abs_z_mm']:.1f} mm")
         return fig
+
+
+def _report_lines(s: dict, profile: ControllerProfile, source: dict, fs: float,
+                  internal_rate: float, engine: str, notes) -> str:
+    unit = "aw" if s["weighting"] == "Wd" else "rms"
+    lines = [
+        f"simulation: {profile}",
+        f"  platform: {_describe_source(source)}, {s['duration_s']:.1f} s at {fs:g} Hz "
+        f"(internal {internal_rate:g} Hz, {engine})",
+        f"  platform {unit} {s['platform_aw_mps2']:.3f} m/s², body {unit} "
+        f"{s['body_aw_mps2']:.3f} m/s², SEAT {s['seat']:.3f}",
+        f"  max |z| {s['max_abs_z_mm']:.1f} mm, end-stop contacts {s['endstop_contacts']} "
+        f"({s['time_in_contact_s']:.2f} s)",
+        f"  peak air power (1 s mean) {_fmt(s['peak_air_power_W'], 'W')}, "
+        f"max pressure {s['max_pressure_bar']:.2f} bar",
+    ]
+    lines += [f"  note: {n}" for n in notes]
+    return "\n".join(lines)
 
 
 def _rms(x) -> float:
