@@ -17,9 +17,10 @@ controller's signal chain explicitly (DESIGN §3.4):
 Assumptions (the paper gives no loop rates, latencies, jitter or noise levels; these are
 the documented defaults of DESIGN §3.4 and may be edited with :func:`get_profile`):
 
-* ``atmega328p`` runs at ≈ 1 kHz with one sample of latency (16 MHz AVR: ≈ 0.1 ms per ADC
-  conversion, 0.1–0.2 ms per float exp(), ≈ 0.1 ms per I2C DAC write) and 20 µs rms loop
-  jitter; ``crio9074`` runs its real-time loop at 2 kHz, one sample of latency, 1 µs jitter.
+* ``atmega328p``: loop rate and latency are not assumed but measured on the firmware
+  (``firmware/``) run cycle by cycle in simavr and read from ``data/atmega328p_timing.json``
+  (docs/firmware.md): 1 kHz, one sample; 20 µs rms loop jitter (assumed);
+  ``crio9074`` runs its real-time loop at 2 kHz, one sample of latency, 1 µs jitter.
 * Input noise [V rms at the 0–10 V sensor lines, white per loop sample]: 2 mV on the
   Atmega board (its inputs sit behind the on-board analog filtering, paper Figs. 6 and 9),
   10 mV on the cRIO (laboratory wiring near the exciter, unfiltered modules).
@@ -54,7 +55,11 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from .errors import UsageError, check_numbers
+from .firmware.timing import atmega328p_rate_latency
 from .muscle import P_ATM
+
+# Measured, not assumed: the firmware's loop rate and latency (docs/firmware.md).
+_ATMEGA_RATE_HZ, _ATMEGA_LATENCY = atmega328p_rate_latency()
 
 #: Operating modes of a profile.
 MODES = ("sampled", "continuous", "hold")
@@ -208,7 +213,7 @@ def _span(span) -> float:
 #: The shipped profiles (see the module docstring for the assumptions behind them).
 PROFILES: dict[str, ControllerProfile] = {
     "atmega328p": ControllerProfile(
-        name="atmega328p", mode="sampled", rate=1000.0, latency=1, jitter=20e-6,
+        name="atmega328p", mode="sampled", rate=_ATMEGA_RATE_HZ, latency=_ATMEGA_LATENCY, jitter=20e-6,
         divider=0.5, adc_bits=10, adc_ref=5.0, dac_bits=12, dac_range=5.0, amp_gain=2.0,
         input_noise=0.002,
         description="custom Atmega328p board: 10-bit ADC behind a 1:2 divider, 12-bit I2C DACs ×2, ~1 kHz"),

@@ -31,6 +31,7 @@ COMMANDS = {
     "map": "map",
     "report": "report",
     "check": "check",
+    "firmware": "firmware",
 }
 
 

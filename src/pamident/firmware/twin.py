@@ -134,7 +134,7 @@ class LookupTable:
                    _F32(macro("FORCE_MIN_N")), _F32(macro("FORCE_STEP_N")),
                    _F32(macro("Z_MIN_MM")), _F32(macro("Z_STEP_MM")), int(macro("CODE_SET_LEVEL")))
 
-    def lookup(self, which: int, force_n, z_mm) -> np.ndarray:
+    def lookup(self, which: int, force_n, z_mm, rounded: bool = True) -> np.ndarray:
         """``pam_map_lookup`` of the header, in float32 (bilinear, clamped), vectorised.
 
         Parameters
@@ -145,6 +145,9 @@ class LookupTable:
             Demanded tension [N].
         z_mm : array_like of float32
             Displacement [mm].
+        rounded : bool
+            Return the uint16 code (as the C function); False: the float32 value it is
+            truncated from.
         """
         tab = self.muscle1 if which == 1 else self.muscle2
         nf, nz = tab.shape
@@ -162,7 +165,7 @@ class LookupTable:
         c10, c11 = tab[i + 1, j].astype(_F32), tab[i + 1, j + 1].astype(_F32)
         one = _F32(1)
         r = (one - a) * ((one - b) * c00 + b * c01) + a * ((one - b) * c10 + b * c11) + _F32(0.5)
-        return np.trunc(r).astype(np.uint16)
+        return np.trunc(r).astype(np.uint16) if rounded else r
 
 
 def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Path:
@@ -291,6 +294,38 @@ class Twin:
         if neg.any():
             d2[neg] = self._muscle(2, -f[neg], z[neg])
         return d1, d2
+
+    def unrounded(self, adc_z, adc_v):
+        """The float32 value each DAC code is truncated from (code + 0.5 before truncation).
+
+        A chip that differs from the twin by one code at a step should show a value within
+        a few float32 ulp of an integer there: the rounding boundary the chip's ``expf``
+        fell on the other side of.
+
+        Parameters
+        ----------
+        adc_z, adc_v : array_like of int
+            ADC codes 0..1023.
+
+        Returns
+        -------
+        c1, c2 : ndarray of float32
+            NaN where the muscle is at the set level (no computation).
+        """
+        z, _, f = self.readings(adc_z, adc_v)
+        z, f = np.atleast_1d(z), np.atleast_1d(f)
+        out = []
+        for which, sel in ((1, f > _F32(0)), (2, f < _F32(0))):
+            c = np.full(f.shape, np.nan, _F32)
+            fs = f[sel] if which == 1 else -f[sel]
+            if self.variant == "expf":
+                length = (self.c["PAM_L_M0_M"] - z[sel] if which == 1
+                          else self.c["PAM_L_M0_M"] + z[sel])
+                c[sel] = self._pressure_for(fs, length) * self.c["PAM_CODE_PER_PA"] + _F32(0.5)
+            else:
+                c[sel] = self.table.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
+            out.append(c)
+        return out[0], out[1]
 
     def __call__(self, adc_z: int, adc_v: int) -> tuple[int, int]:
         """One step on scalars: ``(dac1, dac2)`` as ints (the co-simulation's interface)."""
