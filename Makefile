@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 PAM    := $(VENV)/bin/pamident
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test report bench venv clean
+.PHONY: demo test report bench venv clean firmware firmware-timing
 
 venv: $(STAMP)
 
@@ -28,6 +28,14 @@ report: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+
+# the Atmega328p firmware (needs gcc-avr avr-libc simavr libsimavr-dev; docs/firmware.md)
+firmware: $(STAMP)
+	$(MAKE) -C firmware BUILD=$(CURDIR)/firmware/build PYTHON=$(CURDIR)/$(PY)
+
+# re-measure the firmware in simavr and rewrite the timing the atmega328p profile reads
+firmware-timing: $(STAMP)
+	$(PAM) firmware --steps 20000 --timing data/atmega328p_timing.json
 
 clean:
 	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache

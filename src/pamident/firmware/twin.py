@@ -231,6 +231,7 @@ class Twin:
             if table is None:
                 table = table_header(TableSpec(), self.muscle)
             self.table = table if isinstance(table, LookupTable) else LookupTable.from_header(table)
+        self._all = None
         self.set_level = int(self._code_from_pressure(np.array([self.c["PAM_P0_PA"]]))[0])
 
     # -- the pieces of pam_control.c --------------------------------------------------------
@@ -328,9 +329,18 @@ class Twin:
         return out[0], out[1]
 
     def __call__(self, adc_z: int, adc_v: int) -> tuple[int, int]:
-        """One step on scalars: ``(dac1, dac2)`` as ints (the co-simulation's interface)."""
-        d1, d2 = self.step(adc_z, adc_v)
-        return int(d1[0]), int(d2[0])
+        """One step on scalars: ``(dac1, dac2)`` as ints (the co-simulation's interface).
+
+        The step is a pure function of the two 10-bit codes, so it is evaluated once for
+        all 1024 × 1024 of them (vectorised, ≈ 0.2 s) and then looked up.
+        """
+        if self._all is None:
+            z, v = (a.ravel() for a in np.meshgrid(np.arange(ADC_MAX + 1), np.arange(ADC_MAX + 1),
+                                                   indexing="ij"))
+            d1, d2 = self.step(z, v)
+            self._all = (d1.tolist(), d2.tolist())
+        k = int(adc_z) * (ADC_MAX + 1) + int(adc_v)
+        return self._all[0][k], self._all[1][k]
 
     def describe(self) -> str:
         """One line: which arithmetic this is."""
