@@ -5,10 +5,11 @@
  *
  * stdin : one line per control step, "ADC_Z ADC_V" (10-bit codes of the two sensors).
  * stdout: one line per step,
- *         "DAC1 DAC2 T_STEP_START T_COMPUTE_START T_COMPUTE_END T_STEP_END"
- *         with the DAC codes the firmware wrote over I2C during that step and the CPU cycle
- *         (simavr's cycle counter) of each edge of the firmware's phase pins (PB0 high for
- *         the whole step, PB1 high around pam_step()).
+ *         "DAC1 DAC2 T_TICK T_STEP_START T_COMPUTE_START T_COMPUTE_END T_STEP_END"
+ *         with the DAC codes the firmware wrote over I2C during that step and CPU cycles
+ *         (simavr's cycle counter): the Timer1 compare match that started the step, and
+ *         each edge of the firmware's phase pins (PB0 high for the whole step, PB1 high
+ *         around pam_step()).
  * An error prints one line "error: ..." on stderr and exits with status 1.
  *
  * What the harness plays:
@@ -31,6 +32,7 @@
 #include "avr_adc.h"
 #include "avr_ioport.h"
 #include "avr_twi.h"
+#include "sim_interrupts.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
 
@@ -51,6 +53,7 @@ static struct {
 static uint16_t dac_code[2];
 static int dac_writes[2];
 static avr_cycle_count_t t_step_start, t_comp_start, t_comp_end, t_step_end;
+static avr_cycle_count_t t_tick;
 static int step_done, in_step;
 static const char *fail;
 
@@ -126,6 +129,15 @@ static void pin_hook(struct avr_irq_t *irq, uint32_t value, void *param)
     }
 }
 
+/* TIMER1_COMPA raised: the hardware tick that starts a step (vector 11 on the 328p) */
+static void tick_hook(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)param;
+    if (value)
+        t_tick = avr->cycle;
+}
+
 static uint32_t code_to_mv(unsigned code)
 {
     /* smallest mV that simavr's (mV * 1023) / Vref maps onto `code` */
@@ -173,6 +185,7 @@ int main(int argc, char **argv)
                             (void *)(intptr_t)0);
     avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 1), pin_hook,
                             (void *)(intptr_t)1);
+    avr_irq_register_notify(avr_get_interrupt_irq(avr, 11), tick_hook, NULL);
     adc0 = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0);
     adc1 = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC1);
     /* no step may take more than 100 ms of simulated time (a hung firmware) */
@@ -198,7 +211,8 @@ int main(int argc, char **argv)
         }
         if (dac_writes[0] != 1 || dac_writes[1] != 1)
             die("a step did not write each DAC exactly once");
-        printf("%u %u %llu %llu %llu %llu\n", dac_code[0], dac_code[1],
+        printf("%u %u %llu %llu %llu %llu %llu\n", dac_code[0], dac_code[1],
+               (unsigned long long)t_tick,
                (unsigned long long)t_step_start, (unsigned long long)t_comp_start,
                (unsigned long long)t_comp_end, (unsigned long long)t_step_end);
         fflush(stdout);
