@@ -155,6 +155,8 @@ class FirmwareReport:
         The lookup table's grid.
     closed_loop : dict, optional
         :func:`closed_loop`, when asked for.
+    notes : list of str
+        Remarks on the measurement (e.g. why a variant mismatches the twin).
     """
 
     variants: dict

@@ -104,7 +104,13 @@ def firmware_constants(profile: ControllerProfile | str = "atmega328p",
 
 
 def as_float32(constants: dict[str, float]) -> dict[str, np.float32]:
-    """The constants as the chip holds them (round to nearest binary32)."""
+    """The constants as the chip holds them (round to nearest binary32).
+
+    Parameters
+    ----------
+    constants : dict
+        ``PAM_*`` name → value [SI], from :func:`firmware_constants`.
+    """
     return {k: np.float32(v) for k, v in constants.items()}
 
 
@@ -142,7 +148,13 @@ def params_header_text(constants: dict[str, float], source: str = "") -> str:
 
 
 def main(argv=None) -> int:
-    """``python -m pamident.firmware.params -o PATH [--muscle FIT.json]``; returns the exit code."""
+    """``python -m pamident.firmware.params -o PATH [--muscle FIT.json]``; returns the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (default: the command line).
+    """
     from pamident.fileio import write_text
 
     parser = argparse.ArgumentParser(prog="python -m pamident.firmware.params",

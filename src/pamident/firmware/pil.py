@@ -282,8 +282,16 @@ class KernelController:
 
     Parameters
     ----------
-    profile, muscle, gains, valve, passive
-        As for :func:`cosimulate`.
+    profile : ControllerProfile
+        A sampled profile with ADC and DAC.
+    muscle : Muscle
+        The muscle model.
+    gains : ControlGains
+        Control gains.
+    valve : ValveParams
+        The valve (Eq. 6 and its range).
+    passive : PassiveParams
+        The passive sub-system (its free stroke sets the gain table's span).
     """
 
     def __init__(self, profile, muscle, gains, valve, passive):
@@ -358,8 +366,14 @@ def cosimulate(platform, controller, *, muscle=None, passive=None, profile="atme
     controller : callable
         ``(adc_z, adc_v) -> (dac1, dac2)``: a :class:`~pamident.firmware.twin.Twin`,
         :class:`SimavrController` or :class:`KernelController`.
-    muscle, passive, gains, valve
-        As for :func:`pamident.plant.simulate` (same defaults).
+    muscle : Muscle, optional
+        Muscle model (default: the shipped muscle).
+    passive : PassiveParams, optional
+        Passive sub-system (default: the shipped seat).
+    gains : ControlGains, optional
+        Control gains (default: the paper's).
+    valve : ValveParams, optional
+        Valve map and dynamics (default: as :func:`pamident.plant.simulate`).
     profile : ControllerProfile or str
         A sampled profile with ADC and DAC (default ``atmega328p``). Timing jitter is not
         resolved here: a profile with jitter raises (use ``get_profile(..., jitter=0)``).

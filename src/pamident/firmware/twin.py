@@ -370,8 +370,14 @@ def model_codes(adc_z, adc_v, muscle: Muscle | None = None,
     ----------
     adc_z, adc_v : array_like of int
         ADC codes 0..1023.
-    muscle, profile, gains, valve
-        As for :class:`Twin`.
+    muscle : Muscle, optional
+        The muscle (default: the shipped one).
+    profile : ControllerProfile or str
+        The controller (default ``atmega328p``).
+    gains : ControlGains, optional
+        Control gains (default: the paper's).
+    valve : ValveParams, optional
+        The valve (default: as the simulator's).
 
     Returns
     -------
