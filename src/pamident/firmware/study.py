@@ -11,7 +11,7 @@ import numpy as np
 
 from pamident.muscle import BAR
 
-from .twin import ADC_MAX, TableSpec, Twin, model_codes, table_header
+from .twin import ADC_MAX, Twin, lookup_table, model_codes
 
 #: The cRIO-9074's arithmetic for comparison: LabVIEW FPGA/RT double precision, 2 kHz loop
 #: (the profile), 16-bit output module; no flash budget to speak of.
@@ -130,7 +130,7 @@ def resolution_study(grids, platform, *, profile, reference=None, muscle=None, s
     ref_aw = reference.summary()["body_aw_mps2"]
     rows = []
     for spec in grids:
-        twin = Twin("table", muscle, table=table_header(spec, muscle))
+        twin = Twin("table", muscle, table=lookup_table(spec, muscle))
         acc = accuracy(twin)
         run = cosimulate(platform, twin, muscle=muscle, profile=profile, seed=seed)
         s = run.summary()

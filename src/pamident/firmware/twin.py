@@ -178,7 +178,7 @@ def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Pa
     muscle : Muscle, optional
         The muscle (default: the shipped one).
     path : path-like, optional
-        Destination (default: a file in a new temporary folder).
+        Destination (default: a file in a new temporary folder, left for the caller).
     """
     from pamident.pressure_map import pressure_map
 
@@ -189,6 +189,20 @@ def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Pa
     z = np.linspace(-spec.z_max_mm, spec.z_max_mm, spec.n_z) * 1e-3
     pressure_map(muscle, force=force, z=z).to_c_header(path, "atmega328p")
     return Path(path)
+
+
+def lookup_table(spec: TableSpec, muscle: Muscle | None = None) -> LookupTable:
+    """The table the firmware would be built with for ``spec``, read back as it sees it.
+
+    Parameters
+    ----------
+    spec : TableSpec
+        The grid.
+    muscle : Muscle, optional
+        The muscle (default: the shipped one).
+    """
+    with tempfile.TemporaryDirectory(prefix="pamident-table-") as folder:
+        return LookupTable.from_header(table_header(spec, muscle, Path(folder) / "pam_table.h"))
 
 
 class Twin:
@@ -229,7 +243,7 @@ class Twin:
         self.table = None
         if variant == "table":
             if table is None:
-                table = table_header(TableSpec(), self.muscle)
+                table = lookup_table(TableSpec(), self.muscle)
             self.table = table if isinstance(table, LookupTable) else LookupTable.from_header(table)
         self._all = None
         self.set_level = int(self._code_from_pressure(np.array([self.c["PAM_P0_PA"]]))[0])
