@@ -70,6 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``pamident`` console script; returns the exit code."""
     # A command line never shows windows: render figures off-screen unless told otherwise.
     os.environ.setdefault("MPLBACKEND", "Agg")
+    from .console import configure_streams
+
+    configure_streams()  # no UnicodeEncodeError on a console that cannot show "m/s²"
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

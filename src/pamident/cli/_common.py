@@ -1,21 +1,31 @@
-"""Helpers shared by the sub-command modules (argument types, output guards)."""
+"""Helpers shared by the sub-command modules: argument types, output guards, and
+:func:`emit`, the one way every command prints its summary and writes ``--json``,
+``--plot`` and its other outputs."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
+from typing import Any, Callable, Sequence
 
 from pamident.errors import UsageError
 
 
 def existing_file(text: str) -> Path:
-    """argparse type: a path that must exist and be a file."""
+    """argparse type: a path that must exist, be a file and be readable."""
     path = Path(text)
     if not path.exists():
         raise argparse.ArgumentTypeError(f"{text}: no such file")
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text}: is a folder, expected a file")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{text}: cannot be read ({exc.strerror or exc})") \
+            from None
     return path
 
 
@@ -42,13 +52,91 @@ def non_negative_float(text: str) -> float:
 
 
 def add_json_option(parser: argparse.ArgumentParser) -> None:
+    """``--json PATH``: the machine-readable result (``-``: standard output)."""
     parser.add_argument("--json", metavar="PATH", type=Path,
-                        help="write the machine-readable result to PATH (JSON)")
+                        help="write the machine-readable result to PATH (JSON); '-' writes it "
+                             "to standard output, and the summary goes to standard error")
 
 
 def add_plot_option(parser: argparse.ArgumentParser) -> None:
+    """``--plot PATH``: a figure, its format from the suffix."""
     parser.add_argument("--plot", metavar="PATH", type=Path,
                         help="save a figure to PATH (format from the suffix: .png, .pdf, .svg)")
+
+
+def say(text: str = "", *, to_stderr: bool = False) -> None:
+    """Print a line of the human summary (on stderr when stdout carries a result).
+
+    Parameters
+    ----------
+    text : str
+        What to print.
+    to_stderr : bool
+        Print on standard error.
+    """
+    print(text, file=sys.stderr if to_stderr else sys.stdout)
+
+
+def emit(args, text: str, *, document: Any = None, figure: Callable[[], Any] | None = None,
+         files: Sequence[tuple[Any, Callable[[Path], Any]]] = ()) -> int:
+    """Write every output of a command, all or none, then print its summary.
+
+    The one output path of the command line: ``--json`` (``args.json``), ``--plot``
+    (``args.plot``) and the command's own files are written to temporaries first and
+    moved into place only when all succeeded (:func:`pamident.io.outputs.atomic_paths`:
+    ``-`` is standard output, pipes and devices are written in place, links are kept).
+    When a result goes to standard output, the summary goes to standard error, so that
+    standard output holds only that result.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``json`` and ``plot`` are read if present).
+    text : str
+        The human summary.
+    document : dict, Result or callable, optional
+        What ``--json`` writes (a result is written with ``to_dict()``; a callable is
+        called first).
+    figure : callable, optional
+        Makes the figure for ``--plot`` (called only when asked, before anything is
+        written); may return a Figure or a :class:`pamident.plotting.PamPlot`.
+    files : sequence of (path, writer)
+        The command's other outputs: ``writer(tmp_path)`` writes the content to the
+        temporary path it is given (``None`` paths are skipped).
+
+    Returns
+    -------
+    int
+        0, the exit code.
+    """
+    from pamident.io.outputs import atomic_paths, is_stdout, save_figure, to_json_text
+
+    outputs = [(path, writer) for path, writer in files if path is not None]
+    json_path, plot_path = getattr(args, "json", None), getattr(args, "plot", None)
+    if json_path is not None:
+        doc = document() if callable(document) else document
+        doc = doc.to_dict() if hasattr(doc, "to_dict") else doc
+        text_json = to_json_text(doc)
+        outputs.append((json_path, lambda tmp: tmp.write_text(text_json, encoding="utf-8")))
+    if plot_path is not None:
+        if is_stdout(plot_path):
+            raise UsageError("--plot needs a file name: the figure's format follows its suffix")
+        fig = figure() if figure is not None else None
+        if fig is None:
+            raise UsageError("this command has no figure for --plot")
+        fig = getattr(fig, "figure", fig)
+        outputs.append((plot_path, lambda tmp: save_figure(tmp, fig)))
+    to_stdout = [p for p, _ in outputs if is_stdout(p)]
+    if len(to_stdout) > 1:
+        raise UsageError("only one output can go to standard output ('-')")
+    with atomic_paths(*(p for p, _ in outputs)) as tmps:
+        for (_, writer), tmp in zip(outputs, tmps):
+            writer(tmp)
+    say(text, to_stderr=bool(to_stdout))
+    written = [str(p) for p, _ in outputs if not is_stdout(p)]
+    if written:
+        say(f"  wrote {', '.join(written)}", to_stderr=bool(to_stdout))
+    return 0
 
 
 def check_outputs(inputs, outputs) -> None:
@@ -61,10 +149,12 @@ def check_outputs(inputs, outputs) -> None:
     outputs : iterable of path-like or None
         Files the command will write (``None`` entries are skipped).
     """
+    from pamident.io.outputs import is_stdout
+
     ins = {Path(p).resolve() for p in inputs if p is not None}
     seen: dict[Path, str] = {}
     for out in outputs:
-        if out is None:
+        if out is None or is_stdout(out):
             continue
         key = Path(out).resolve()
         if key in ins:
@@ -73,7 +163,8 @@ def check_outputs(inputs, outputs) -> None:
             raise UsageError(f"{out}: given for two outputs; choose different paths")
         seen[key] = str(out)
         parent = key.parent
-        if parent.exists() and not os.access(parent, os.W_OK):
+        special = key.exists() and not key.is_file() and not key.is_dir()  # FIFO, device
+        if not special and parent.exists() and not os.access(parent, os.W_OK):
             raise UsageError(f"{out}: folder {parent} is not writable")
 
 
@@ -87,6 +178,10 @@ def check_plot_suffix(path) -> None:
     """
     if path is None:
         return
+    from pamident.io.outputs import is_stdout
+
+    if is_stdout(path):
+        raise UsageError("--plot needs a file name: the figure's format follows its suffix")
     from matplotlib.figure import Figure
 
     formats = Figure().canvas.get_supported_filetypes()
@@ -94,6 +189,36 @@ def check_plot_suffix(path) -> None:
     if suffix not in formats:
         raise UsageError(f"{path}: unknown figure format {suffix!r}; use one of "
                          f"{', '.join(sorted(formats))}")
+
+
+#: Suffixes a time series can be written with (``-``: standard output, as CSV).
+SERIES_SUFFIXES = (".csv", ".txt")
+
+
+def check_suffix(path, allowed: Sequence[str], what: str) -> None:
+    """Refuse an output whose suffix names a format this output is not written in.
+
+    Parameters
+    ----------
+    path : path-like or None
+        The output (``None`` and ``-`` pass).
+    allowed : sequence of str
+        Accepted suffixes, lower case with the dot.
+    what : str
+        What is written, for the message (``"the time series"``).
+    """
+    from pamident.io.outputs import is_stdout
+
+    if path is None or is_stdout(path):
+        return
+    target = Path(path)
+    if target.exists() and not target.is_file() and not target.is_dir():
+        return  # a pipe or a device: the bytes go there as they are
+    suffix = target.suffix.lower()
+    if suffix not in allowed:
+        raise UsageError(f"{path}: {what} is written as {', '.join(allowed)}, not "
+                         f"{suffix or '(no suffix)'}; give a file name ending in "
+                         f"{' or '.join(allowed)}")
 
 
 def int_at_least(minimum: int, what: str = "a whole number"):

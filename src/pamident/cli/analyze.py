@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      existing_file, positive_float)
+                      emit, existing_file, positive_float)
 
 
 def register(subparsers) -> None:
@@ -45,7 +45,6 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Analyse, then write the figure and JSON; returns the exit code."""
-    from pamident.io.outputs import atomic_paths, save_figure, write_json
     from pamident.signals.spectral import analyze
     from pamident.io.timeseries import read_timeseries
 
@@ -55,18 +54,7 @@ def run(args) -> int:
     meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"])
     result = analyze(frame, resolution=args.resolution, weighting=args.weighting,
                      band=args.band, overlap=args.overlap, confidence=args.confidence)
-    doc = {"input": str(args.file), "input_meta": meta, **result.to_dict()}
-
-    fig = result.plot() if args.plot is not None else None
-    # both outputs or neither: a bad --json path must not leave the figure written
-    with atomic_paths(args.json, args.plot) as (tmp_json, tmp_plot):
-        if tmp_plot is not None:
-            save_figure(tmp_plot, fig)
-        if tmp_json is not None:
-            write_json(tmp_json, doc)
-    print(f"{args.file}:")
-    print(result)
-    written = [str(p) for p in (args.json, args.plot) if p is not None]
-    if written:
-        print(f"  wrote {', '.join(written)}")
-    return 0
+    return emit(args, f"{args.file}:\n{result}",
+                document=lambda: {"input": str(args.file), "input_meta": meta,
+                                  **result.to_dict()},
+                figure=result.plot)

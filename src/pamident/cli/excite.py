@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      int_at_least, positive_float)
+from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, check_outputs,
+                      check_plot_suffix, check_suffix, emit, int_at_least, positive_float)
 
 
 def register(subparsers) -> None:
@@ -43,7 +43,7 @@ def register(subparsers) -> None:
                    help="rms: scale to the class's rms target through its measuring band "
                         "(default); psd: keep G0 as tabulated")
     p.add_argument("-o", "--output", metavar="FILE", type=Path, required=True,
-                   help="time-series CSV to write")
+                   help="time-series CSV to write ('-': standard output)")
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -52,26 +52,14 @@ def register(subparsers) -> None:
 def run(args) -> int:
     """Synthesise, then write the CSV (and JSON, figure); returns the exit code."""
     from pamident.signals import excitation
-    from pamident.io.outputs import atomic_paths, save_figure, write_json
 
     cls = excitation.get_class(args.cls)
     check_outputs([], [args.output, args.json, args.plot])
+    check_suffix(args.output, SERIES_SUFFIXES, "the time series")
     check_plot_suffix(args.plot)
 
     exc = excitation.synthesize(cls, args.duration, args.fs, band=args.band,
                                 scale=args.scale, seed=args.seed, method=args.method,
                                 level=args.level)
-    # everything that can fail is done before the first file is written
-    fig = exc.plot() if args.plot is not None else None
-    result = {**exc.to_dict(), "output": str(args.output)}
-
-    # all outputs or none: a bad --json or --plot path must not leave the CSV written
-    with atomic_paths(args.output, args.json, args.plot) as (tmp_csv, tmp_json, tmp_plot):
-        exc.to_csv(tmp_csv)
-        if tmp_json is not None:
-            write_json(tmp_json, result)
-        if tmp_plot is not None:
-            save_figure(tmp_plot, fig)
-    print(exc)
-    print(f"  wrote {args.output}" + "".join(f", {p}" for p in (args.json, args.plot) if p is not None))
-    return 0
+    return emit(args, str(exc), document=lambda: {**exc.to_dict(), "output": str(args.output)},
+                figure=exc.plot, files=[(args.output, exc.to_csv)])

@@ -6,7 +6,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from ._common import (add_json_option, check_outputs, existing_file, int_at_least,
+from ._common import (add_json_option, check_outputs, emit, existing_file, int_at_least,
                       non_negative_float, positive_float)
 
 
@@ -40,28 +40,14 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pamident.io.outputs import atomic_paths, to_json_text
-    from ..firmware.measure import measure, timing_record
+    from pamident.firmware.measure import measure, timing_record
+    from pamident.io.outputs import to_json_text
 
-    to_stdout = args.json is not None and str(args.json) == "-"
-    json_path = None if to_stdout else args.json
-    check_outputs([args.muscle], [json_path, args.timing])
+    check_outputs([args.muscle], [args.json, args.timing])
     report = measure(args.steps, args.seed, muscle_json=args.muscle, rate_hz=args.rate,
                      closed_loop_s=args.closed_loop, build_dir=args.build_dir)
     argv = ["pamident", "firmware", *sys.argv[2:]] if sys.argv[1:2] == ["firmware"] else \
         ["pamident", "firmware", f"--steps={args.steps}", f"--seed={args.seed}"]
-    with atomic_paths(json_path, args.timing) as (tmp_json, tmp_timing):
-        if tmp_json is not None:
-            tmp_json.write_text(to_json_text(report.to_dict()), encoding="utf-8")
-        if tmp_timing is not None:
-            tmp_timing.write_text(to_json_text(timing_record(report, shlex.join(argv))),
-                                  encoding="utf-8")
-    out = sys.stderr if to_stdout else sys.stdout
-    print(report, file=out)
-    if to_stdout:
-        sys.stdout.write(to_json_text(report.to_dict()))
-    if json_path is not None:
-        print(f"summary written to {json_path}", file=out)
-    if args.timing is not None:
-        print(f"timing written to {args.timing}", file=out)
-    return 0
+    timing = to_json_text(timing_record(report, shlex.join(argv)))
+    return emit(args, str(report), document=report,
+                files=[(args.timing, lambda tmp: tmp.write_text(timing, encoding="utf-8"))])

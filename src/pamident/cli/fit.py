@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pamident.errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      existing_file, int_at_least, parse_assignments)
+                      emit, existing_file, int_at_least, parse_assignments)
 
 
 def register(subparsers) -> None:
@@ -67,7 +67,6 @@ def _assignments(items, model, option: str) -> dict[str, float]:
 
 def run(args) -> int:
     """Run ``pamident fit`` (see the module docstring); returns the exit code."""
-    from pamident.io.outputs import atomic_paths, save_figure, write_json
     from pamident.identification.muscle import fit_muscle
     from pamident.muscle.forcedata import read_pam_forces
     from pamident.muscle.models import get_model
@@ -81,16 +80,4 @@ def run(args) -> int:
     data = read_pam_forces(args.file)
     fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
                      loss=args.loss, starts=args.starts, seed=args.seed)
-    print(fit.report())
-    fig = fit.plot() if args.plot is not None else None
-    # all outputs or none: a bad --json must not leave the figure behind
-    with atomic_paths(args.plot, args.json) as (tmp_plot, tmp_json):
-        if tmp_plot is not None:
-            save_figure(tmp_plot, fig)
-        if tmp_json is not None:
-            write_json(tmp_json, fit.to_dict())
-    if args.plot is not None:
-        print(f"figure written to {args.plot}")
-    if args.json is not None:
-        print(f"result written to {args.json}")
-    return 0
+    return emit(args, fit.report(), document=fit, figure=fit.plot)

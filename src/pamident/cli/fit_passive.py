@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
+from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
                       existing_file, parse_assignments, positive_float)
 
 
@@ -32,7 +32,6 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pamident.io.outputs import atomic_paths, save_figure, write_json
     from pamident.identification.passive import fit_passive, read_passive_forces
 
     fix = parse_assignments(args.fix, "--fix")
@@ -40,16 +39,4 @@ def run(args) -> int:
     check_plot_suffix(args.plot)
     data = read_passive_forces(args.file)
     result = fit_passive(data, fix=fix, mass=args.mass)
-    fig = result.plot() if args.plot is not None else None
-    # both outputs or none: a bad --json path must not leave the figure written
-    with atomic_paths(args.plot, args.json) as (tmp_plot, tmp_json):
-        if tmp_plot is not None:
-            save_figure(tmp_plot, fig)
-        if tmp_json is not None:
-            write_json(tmp_json, result.to_dict())
-    print(result.report())
-    if args.plot is not None:
-        print(f"figure written to {Path(args.plot)}")
-    if args.json is not None:
-        print(f"result written to {Path(args.json)}")
-    return 0
+    return emit(args, result.report(), document=result, figure=result.plot)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pamident.errors import UsageError
-from ._common import add_json_option, check_outputs, existing_file, int_at_least, positive_float
+from ._common import add_json_option, check_outputs, emit, existing_file, int_at_least, positive_float
 
 #: Keep in step with pamident.seat.pressure_map.SUFFIXES (not imported here: it pulls numpy in).
 _SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
@@ -47,7 +47,6 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from pamident.io.outputs import atomic_paths, write_json
     from pamident.muscle.models import Muscle
     from pamident.seat.pressure_map import SUFFIXES, default_force_max, pressure_map
 
@@ -62,14 +61,7 @@ def run(args) -> int:
     z = np.linspace(-args.z_max, args.z_max, args.n_z) * 1e-3
     pmap = pressure_map(muscle, force=force, z=z)
     kw = {"profile": args.controller} if out.suffix.lower() == ".h" else {}
-    # both outputs or none: a bad --json path must not leave the map written
-    with atomic_paths(out, args.json) as (tmp_out, tmp_json):
-        pmap.save(tmp_out, **kw)
-        if tmp_json is not None:
-            write_json(tmp_json, {**pmap.summary(), "output": str(out),
-                                  "muscle_source": str(args.muscle) if args.muscle else "default"})
-    print(pmap)
-    print(f"map written to {out}")
-    if args.json is not None:
-        print(f"summary written to {Path(args.json)}")
-    return 0
+    return emit(args, f"{pmap}\n  map: {out}",
+                document=lambda: {**pmap.summary(), "output": str(out),
+                                  "muscle_source": str(args.muscle) if args.muscle else "default"},
+                files=[(out, lambda tmp: pmap.save(tmp, **kw))])

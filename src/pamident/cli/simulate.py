@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, add_set_option, check_outputs,
-                      check_plot_suffix, existing_file, int_at_least, non_negative_float,
-                      positive_float, text_assignments)
+from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, add_set_option,
+                      check_outputs, check_plot_suffix, check_suffix, emit, existing_file,
+                      int_at_least, non_negative_float, positive_float, text_assignments)
 from pamident.errors import UsageError
 
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
@@ -82,9 +82,10 @@ def _platform(args):
         frame.attrs["path"] = str(path)
         motion = platform_motion(frame)
         if args.duration is not None:
-            if args.duration > motion.duration + 0.5 / motion.fs:
-                raise UsageError(f"{path} holds {motion.duration:.3g} s; --duration "
-                                 f"{args.duration:g} is longer")
+            held = motion.time.size / motion.fs  # N samples at fs hold N/fs seconds
+            if args.duration > held * (1 + 1e-9):
+                raise UsageError(f"{path} holds {held:.6g} s ({motion.time.size} samples at "
+                                 f"{motion.fs:g} Hz); --duration {args.duration:g} is longer")
             keep = motion.time - motion.time[0] <= args.duration + 1e-9
             motion = PlatformMotion(motion.time[keep], motion.acceleration[keep],
                                     motion.velocity[keep], motion.fs, motion.source)
@@ -100,7 +101,6 @@ def _platform(args):
 
 def run(args) -> int:
     """Simulate, print the summary, write the requested outputs; returns the exit code."""
-    from pamident.io.outputs import atomic_paths, save_figure, write_json
     from pamident.muscle.models import Muscle
     from pamident.seat.plant import simulate
     from pamident.seat.seat import Seat
@@ -108,6 +108,7 @@ def run(args) -> int:
     outputs = [args.output, args.json, args.plot]
     inputs = [args.muscle] + ([Path(args.excitation)] if _is_file(args.excitation) else [])
     check_outputs(inputs, outputs)
+    check_suffix(args.output, SERIES_SUFFIXES, "the time series")
     check_plot_suffix(args.plot)
 
     seat = Seat(muscle=Muscle.from_json(args.muscle)) if args.muscle is not None else Seat()
@@ -119,22 +120,10 @@ def run(args) -> int:
     platform, _ = _platform(args)
     result = simulate(platform, seat, internal_rate=args.internal_rate, seed=args.seed,
                       engine=args.engine)
-    # everything that can fail is done before the first file is written
-    report = result.to_dict()
-    report["summary"]["excitation"] = str(args.excitation)
-    fig = result.plot() if args.plot is not None else None
-    text = str(result)
+    def document():
+        doc = result.to_dict()
+        doc["summary"]["excitation"] = str(args.excitation)
+        return doc
 
-    # all outputs or none: a bad --json or --plot path must not leave the CSV written
-    with atomic_paths(*outputs) as (tmp_csv, tmp_json, tmp_plot):
-        if tmp_csv is not None:
-            result.to_csv(tmp_csv)
-        if tmp_json is not None:
-            write_json(tmp_json, report)
-        if tmp_plot is not None:
-            save_figure(tmp_plot, fig)
-    print(text)
-    written = [str(p) for p in outputs if p is not None]
-    if written:
-        print(f"  wrote {', '.join(written)}")
-    return 0
+    return emit(args, result.report(), document=document, figure=result.plot,
+                files=[(args.output, result.to_csv)])

@@ -2,7 +2,11 @@
 
 A result is written to a temporary file in the destination folder and moved into place
 with :func:`os.replace`, so an interrupted run never leaves a half-written file and a
-failed run never overwrites an existing good one.
+failed run never overwrites an existing good one. Destinations that are not regular
+files are written in place once the result is complete: ``"-"`` (:data:`STDOUT`) is the
+standard output, a pipe (FIFO) or device such as ``/dev/stdout`` is opened and written,
+and a symbolic link is kept — its target is replaced atomically (``docs/cli.md``,
+"Outputs").
 """
 
 from __future__ import annotations
@@ -18,6 +22,58 @@ from typing import Any, Iterator
 import numpy as np
 
 from pamident.errors import RunError, UsageError
+
+__all__ = ["STDOUT", "is_stdout", "atomic_path", "atomic_paths", "write_text", "write_bytes",
+           "to_json_text", "write_json", "save_figure"]
+
+#: The path that means "standard output".
+STDOUT = "-"
+
+
+def is_stdout(path) -> bool:
+    """Whether ``path`` names the standard output (``"-"``).
+
+    Parameters
+    ----------
+    path : path-like or None
+        A destination.
+    """
+    return path is not None and os.fspath(path) == STDOUT
+
+
+def _is_special(path: Path) -> bool:
+    """An existing destination that is neither a regular file nor a folder (FIFO, device)."""
+    try:
+        return path.exists() and not path.is_file() and not path.is_dir()
+    except OSError:
+        return False
+
+
+@contextlib.contextmanager
+def _in_place(path: str | os.PathLike, suffix: str) -> Iterator[Path]:
+    """Write to a private temporary file, then copy it to stdout or into a special file."""
+    fd, tmp = tempfile.mkstemp(prefix=".pamident.", suffix=suffix)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        data = tmp_path.read_bytes()
+        try:
+            if is_stdout(path):
+                import sys
+
+                sys.stdout.flush()
+                sys.stdout.buffer.write(data)
+                sys.stdout.buffer.flush()
+            else:
+                with open(path, "wb") as fh:
+                    fh.write(data)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            raise UsageError(f"{path}: cannot write there ({exc.strerror or exc})") from None
+    finally:
+        tmp_path.unlink(missing_ok=True)
 
 
 @contextlib.contextmanager
@@ -40,7 +96,18 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     RunError
         The finished file could not be moved onto ``path``.
     """
+    if is_stdout(path) or _is_special(Path(path)):
+        with _in_place(path, suffix if suffix is not None else Path(path).suffix) as tmp:
+            yield tmp
+        return
     path = Path(path)
+    if path.is_symlink():
+        # keep the link: replace what it points to (whole or not at all, as any file)
+        path = Path(os.path.realpath(path))
+        if _is_special(path):
+            with _in_place(path, suffix if suffix is not None else path.suffix) as tmp:
+                yield tmp
+            return
     if path.is_dir():
         raise UsageError(f"{path}: is a folder; give a file name")
     blocker = next((p for p in path.parents if p.exists()), None)
