@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from pamident.paper import PAPER_TABLE1
 from pamident.plotting import figures
 from pamident.seat.controller import PROFILES, get_profile
 from pamident.errors import UsageError
@@ -47,7 +48,7 @@ def test_controller_colours_fixed_and_distinct():
 def test_table1_reads_the_profiles_the_simulator_uses():
     table = figures.table1_controllers()
     assert list(table.columns) == ["Atmega328p", "CompactRIO-9074", "source"]
-    assert set(figures.PAPER_TABLE1) <= set(table.index)
+    assert set(PAPER_TABLE1) <= set(table.index)
     a, c = PROFILES["atmega328p"], PROFILES["crio9074"]
     assert table.loc["loop rate", "Atmega328p"] == f"{a.rate:g} Hz"
     assert table.loc["loop rate", "CompactRIO-9074"] == f"{c.rate:g} Hz"

@@ -12,7 +12,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from pamident.report import runner as report
+from pamident import paper, report
 from pamident.errors import UsageError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -36,7 +36,7 @@ def _write_set(folder: Path) -> None:
                          "fig, ax = plt.subplots(); ax.plot(range(n_points)); plt.show()"),
         V4.new_markdown_cell("## The second figure"),
         V4.new_code_cell("fig, ax = plt.subplots(); ax.bar([1, 2], [3, 4]); plt.show()\n"
-                         "from pamident.report.runner import publish\nimport pandas as pd\n"
+                         "from pamident.report import publish\nimport pandas as pd\n"
                          "publish('kernel_python', sys.executable, label='Kernel interpreter')\n"
                          "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz', headline=True, note='paper: 2 Hz')\n"
                          "publish('table', pd.DataFrame({'rms [m/s²]': [0.5, 0.25]}, index=['EM3', 'EM5']),"
@@ -265,7 +265,7 @@ def test_cache_prune_removes_unused_entries(tmp_path):
     for p in (old, new):
         p.write_bytes(b"x")
     os.utime(old, (time.time() - 3600, time.time() - 3600))
-    report._prune_cache(tmp_path, time.time() - 60)
+    report.prune_cache(tmp_path, time.time() - 60)
     assert not old.exists() and new.exists()
 
 
@@ -293,18 +293,38 @@ def test_fitted_muscle_is_shared_through_the_cache(tmp_path, monkeypatch):
 
     data = REPO / "data" / "pam_forces.csv"
     monkeypatch.setenv(report.CACHE_ENV, str(tmp_path / "cache"))
-    first = report.fitted_muscle(data)
+    first = paper.fitted_muscle(data)
     assert len(list((tmp_path / "cache").glob("*.pkl"))) == 1
-    second = report.fitted_muscle(str(data))
+    second = paper.fitted_muscle(str(data))
     assert second.params == first.params
     direct = fit_muscle(read_pam_forces(data)).muscle
     assert direct.params == pytest.approx(first.params)
 
 
 def test_paper_simulations_share_the_excitation_between_controllers():
-    res = report.paper_simulations(classes=("EM6",), controllers=("crio9074", "passive"),
-                                   duration=5.0, fs=200.0, seed=3)
+    res = paper.paper_simulations(classes=("EM6",), controllers=("crio9074", "passive"),
+                                  duration=5.0, fs=200.0, seed=3)
     a, p = res["EM6"]["crio9074"], res["EM6"]["passive"]
     assert (a.platform_acc == p.platform_acc).all()
     assert a.source["seed"] == 3 and tuple(a.source["band"]) == (0.5, 20.0)
     assert a.profile.name == "crio9074" and p.profile.name == "passive"
+
+
+def test_package_exports_are_not_shadowed_by_submodules():
+    """``from pamident.report import publish`` is the function even after the runner ran.
+
+    Importing a submodule binds its name on the package; a submodule named like one of
+    the package's exports would replace the export there.
+    """
+    import importlib
+    import pkgutil
+    import types
+
+    import pamident.report as package
+
+    for info in pkgutil.iter_modules(package.__path__):
+        importlib.import_module(f"pamident.report.{info.name}")
+    for name in package.__all__:
+        assert not isinstance(getattr(package, name), types.ModuleType), name
+    from pamident.report import publish
+    assert callable(publish)

@@ -49,7 +49,7 @@ def run(args) -> int:
     result = build_report(folder, args.out, jobs=args.jobs, timeout=args.timeout,
                           cache=not args.no_cache,
                           progress=None if args.quiet else ConsoleProgress())
-    print(result.summary())
+    print(result.report())
     if not result.ok:
         raise RunError("; ".join(result.failure_lines()))
     return 0

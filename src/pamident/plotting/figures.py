@@ -37,21 +37,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from pamident.errors import UsageError
+from pamident.paper import PAPER_TABLE1
 from pamident.plotting.style import CLASS_COLORS, CONTROLLERS, STYLE, controller_style, styled  # noqa: F401
-
-#: Table 1 of the paper, verbatim in content (its header names the cRIO column "USB-6211",
-#: a slip: the text and caption compare with the CompactRIO-9074).
-PAPER_TABLE1 = {
-    "device type": ("microcontroller", "programmable industrial automation controller"),
-    "processor": ("8-bit AVR", "400 MHz Freescale MPC5200"),
-    "memory": ("2 KB SRAM, 32 KB flash, 1 KB EEPROM", "128 MB RAM, 256 MB flash"),
-    "operating system": ("none (direct programming)", "NI Linux Real-Time"),
-    "I/O": ("23 digital I/O lines, 6 10-bit ADC channels",
-            "I/O modules such as NI 9421, 9481, 9264, 9208, 9205"),
-    "communication": ("UART, I2C, SPI", "Ethernet, RS232, USB"),
-    "applications": ("DIY projects, education, simple embedded systems",
-                     "complex real-time control and monitoring, industry, research"),
-}
 
 
 def _check_results(results) -> list[tuple[str, dict]]:

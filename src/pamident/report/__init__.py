@@ -1,23 +1,37 @@
-"""The report: notebooks executed, published values, HTML pages and the index."""
+"""The report: notebooks executed, published values, HTML pages and the index.
+
+:mod:`~pamident.report.published`
+    :func:`publish` — a notebook hands a key number or table to the index.
+:mod:`~pamident.report.cache`
+    :func:`cached` — expensive results shared between notebooks of one build.
+:mod:`~pamident.report.runner`
+    :func:`build_report` — execute the notebooks (nbclient); the build as a
+    :class:`ReportResult`.
+:mod:`~pamident.report.html`
+    the notebook pages, thumbnails and the index page.
+
+Everything is importable from here (``from pamident.report import publish``); the
+submodules load on first use. No submodule shares a name with a function it exports
+(importing a submodule binds its name on the package, which would shadow the function).
+"""
 
 from pamident._lazy import attach
 
 _EXPORTS = {
-    "PUBLISH_ENV": "runner",
-    "CACHE_ENV": "runner",
+    # published values
+    "PUBLISH_ENV": "published",
+    "publish": "published",
+    "read_published": "published",
+    "published_frame": "published",
+    "format_value": "published",
+    # cache
+    "CACHE_ENV": "cache",
+    "cached": "cache",
+    "cache_key": "cache",
+    "library_fingerprint": "cache",
+    "prune_cache": "cache",
+    # runner
     "DEFAULT_TIMEOUT": "runner",
-    "THUMB_SIZE": "runner",
-    "format_value": "runner",
-    "publish": "runner",
-    "read_published": "runner",
-    "published_frame": "runner",
-    "library_fingerprint": "runner",
-    "cache_key": "runner",
-    "cached": "runner",
-    "PAPER_CLASSES": "runner",
-    "PAPER_CONTROLLERS": "runner",
-    "fitted_muscle": "runner",
-    "paper_simulations": "runner",
     "CellFailure": "runner",
     "FigureRef": "runner",
     "NotebookRun": "runner",
@@ -25,7 +39,11 @@ _EXPORTS = {
     "ConsoleProgress": "runner",
     "find_notebooks": "runner",
     "build_report": "runner",
-    "render_index": "runner",
+    # html
+    "THUMB_SIZE": "html",
+    "render_page": "html",
+    "thumbnail": "html",
+    "render_index": "html",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -1,0 +1,126 @@
+"""The paper's own experiment and facts, for the notebooks and figures that reproduce it.
+
+Maciejewski et al. [1]_ compare two controller boards on one seat under three ISO 7096
+input classes. This module holds what is specific to that paper rather than to seat
+suspensions in general: the classes and controllers it compares (:data:`PAPER_CLASSES`,
+:data:`PAPER_CONTROLLERS`), its Table 1 (:data:`PAPER_TABLE1`), the muscle the
+reproduction identifies once and shares between notebooks (:func:`fitted_muscle`), and
+the whole experiment — every class driving the seat under every controller
+(:func:`paper_simulations`). The general tools these use live in the subpackages
+(:mod:`pamident.identification`, :mod:`pamident.seat`, :mod:`pamident.signals`); the
+paper's quoted statements are to be recorded here as well, beside the code that checks
+them.
+
+References
+----------
+.. [1] I. Maciejewski, S. Pecolt, A. Błażejewski, T. Krzyzynski, S. Glowinski,
+   "Controller of Pneumatic Muscles Implemented in Active Seat Suspension",
+   Appl. Sci. 14(14), 6385, 2024, doi:10.3390/app14146385.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Sequence
+
+from pamident.report.cache import cached
+
+__all__ = ["PAPER_CLASSES", "PAPER_CONTROLLERS", "PAPER_TABLE1", "fitted_muscle",
+           "paper_simulations"]
+
+#: The paper's excitation classes (Fig. 13-15) and the controllers compared in Fig. 14/15.
+PAPER_CLASSES = ("EM3", "EM5", "EM6")
+PAPER_CONTROLLERS = ("atmega328p", "crio9074", "passive")
+
+#: Table 1 of the paper, verbatim in content (its header names the cRIO column "USB-6211",
+#: a slip: the text and caption compare with the CompactRIO-9074).
+PAPER_TABLE1 = {
+    "device type": ("microcontroller", "programmable industrial automation controller"),
+    "processor": ("8-bit AVR", "400 MHz Freescale MPC5200"),
+    "memory": ("2 KB SRAM, 32 KB flash, 1 KB EEPROM", "128 MB RAM, 256 MB flash"),
+    "operating system": ("none (direct programming)", "NI Linux Real-Time"),
+    "I/O": ("23 digital I/O lines, 6 10-bit ADC channels",
+            "I/O modules such as NI 9421, 9481, 9264, 9208, 9205"),
+    "communication": ("UART, I2C, SPI", "Ethernet, RS232, USB"),
+    "applications": ("DIY projects, education, simple embedded systems",
+                     "complex real-time control and monitoring, industry, research"),
+}
+
+
+def _fit_muscle_file(path, model: str, seed: int):
+    from pamident.identification.muscle import fit_muscle
+    from pamident.muscle.forcedata import read_pam_forces
+
+    return fit_muscle(read_pam_forces(path), model=model, seed=seed).muscle
+
+
+def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0):
+    """The muscle identified from a force-data file, fitted once per report build.
+
+    Notebooks 03 and later need the muscle that notebook 02 identifies; under the runner
+    the fit is computed once and shared through :func:`pamident.report.cache.cached` (keyed by the file's
+    contents), interactively it is simply fitted.
+
+    Parameters
+    ----------
+    path : path-like
+        Force data (:func:`pamident.muscle.forcedata.read_pam_forces`).
+    model : str
+        Muscle model name.
+    seed : int
+        Seed of the fit's multi-start stage.
+
+    Returns
+    -------
+    pamident.muscle.models.Muscle
+    """
+    return cached(_fit_muscle_file, Path(path), model, int(seed))
+
+
+def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAPER_CLASSES,
+                      controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
+                      fs: float = 1000.0, seed: int = 0, gains=None) -> dict:
+    """The paper's experiment: every excitation class driving the seat under every controller.
+
+    The same excitation record (seed ``seed + k`` for the k-th class) drives every
+    controller, and every controller gets the same noise seed, so differences between
+    controllers come from the controllers alone. Not cached: a 180 s run takes ≈ 0.3 s
+    (numba kernel), while its pickled time series take ≈ 22 MB.
+
+    Parameters
+    ----------
+    muscle : pamident.muscle.models.Muscle, optional
+        Muscle model (the simulator's default otherwise).
+    passive : pamident.seat.passive.PassiveParams, optional
+        Passive sub-system (the simulator's default otherwise).
+    classes : sequence of str
+        Excitation classes (:data:`pamident.signals.excitation.CLASSES`).
+    controllers : sequence of str
+        Controller profiles (:data:`pamident.seat.controller.PROFILES`).
+    duration : float
+        Record length [s].
+    fs : float
+        Sampling rate of the excitation [Hz].
+    seed : int
+        Base seed of the excitations and of the controllers' noise.
+    gains : pamident.seat.control_law.ControlGains, optional
+        Control gains (the paper's by default).
+
+    Returns
+    -------
+    dict
+        ``{class: {controller: SimulationResult}}`` (``result.source`` records the
+        excitation, its seed and band).
+    """
+    from pamident.signals.excitation import synthesize
+    from pamident.seat.plant import simulate
+
+    out: dict = {}
+    for k, name in enumerate(classes):
+        exc = synthesize(name, duration=duration, fs=fs, seed=seed + k)
+        out[name] = {}
+        for ctrl in controllers:
+            out[name][ctrl] = simulate(exc, muscle=muscle, passive=passive, controller=ctrl,
+                                       gains=gains, seed=seed)
+    return out
