@@ -78,7 +78,8 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
     return cached(_fit_muscle_file, Path(path), model, int(seed))
 
 
-def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAPER_CLASSES,
+def paper_simulations(muscle=None, passive=None, *, seat=None,
+                      classes: Sequence[str] = PAPER_CLASSES,
                       controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
                       fs: float = 1000.0, seed: int = 0, gains=None) -> dict:
     """The paper's experiment: every excitation class driving the seat under every controller.
@@ -91,9 +92,12 @@ def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAP
     Parameters
     ----------
     muscle : pamident.muscle.models.Muscle, optional
-        Muscle model (the simulator's default otherwise).
+        Muscle model (replaces the seat's).
     passive : pamident.seat.passive.PassiveParams, optional
-        Passive sub-system (the simulator's default otherwise).
+        Passive sub-system (replaces the seat's).
+    seat : pamident.seat.Seat, optional
+        The seat (default: the shipped one); its controller is replaced by each of
+        ``controllers`` in turn.
     classes : sequence of str
         Excitation classes (:data:`pamident.signals.excitation.CLASSES`).
     controllers : sequence of str
@@ -105,7 +109,7 @@ def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAP
     seed : int
         Base seed of the excitations and of the controllers' noise.
     gains : pamident.seat.control_law.ControlGains, optional
-        Control gains (the paper's by default).
+        Control gains (replace the seat's; the paper's by default).
 
     Returns
     -------
@@ -113,14 +117,18 @@ def paper_simulations(muscle=None, passive=None, *, classes: Sequence[str] = PAP
         ``{class: {controller: SimulationResult}}`` (``result.source`` records the
         excitation, its seed and band).
     """
-    from pamident.signals.excitation import synthesize
     from pamident.seat.plant import simulate
+    from pamident.seat.seat import Seat
+    from pamident.signals.excitation import synthesize
 
+    seat = seat if seat is not None else Seat()
+    parts = {k: v for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains))
+             if v is not None}
+    if parts:
+        seat = seat.with_(**parts)
     out: dict = {}
     for k, name in enumerate(classes):
         exc = synthesize(name, duration=duration, fs=fs, seed=seed + k)
-        out[name] = {}
-        for ctrl in controllers:
-            out[name][ctrl] = simulate(exc, muscle=muscle, passive=passive, controller=ctrl,
-                                       gains=gains, seed=seed)
+        out[name] = {ctrl: simulate(exc, seat.with_(controller=ctrl), seed=seed)
+                     for ctrl in controllers}
     return out
