@@ -2,8 +2,11 @@
 
 * :func:`welch_psd` — Welch's averaged periodogram [1] with the resolution given in Hz, and
   chi-square confidence bands whose degrees of freedom are corrected for the overlap of the
-  windowed segments (:func:`welch_dof`, the equivalent degrees of freedom of [1] in the form of
-  Percival & Walden [2], eq. 292b). SciPy has no such bands (scipy issue #6363).
+  windowed segments (:func:`~pamident.signals.welch.welch_dof`, the equivalent degrees of
+  freedom of [1] in the form of Percival & Walden [2], eq. 292b). SciPy has no such bands
+  (scipy issue #6363). The machinery (resolution, segments, FFT pass, dof, bands) is in
+  :mod:`pamident.signals.welch`; ``default_resolution``, ``segment_length``, ``welch_dof``
+  and ``chi2_band`` stay importable from here.
 * :func:`transmissibility` — the paper's Tp = sqrt(G_body/G_platform), which loses phase and
   tends to infinity outside the excited band, together with the H1 = P_xy/P_xx (unbiased by
   output noise) and H2 = P_yy/P_yx (unbiased by input noise) estimators and the ordinary
@@ -16,6 +19,10 @@ One set of segment FFTs serves the auto and cross spectra, so a transmissibility
 pass over the data instead of the three of ``welch(x)``, ``welch(y)``, ``csd(x, y)``. The
 estimates equal SciPy's ``welch``/``csd`` (same periodic window, per-segment detrending,
 density scaling, one-sided doubling, trailing samples that do not fill a segment dropped).
+
+The three results — :class:`Spectrum`, :class:`Transmissibility`, :class:`Analysis` —
+follow the result protocol of :mod:`pamident.results`; their figures are drawn by
+:mod:`pamident.plotting.specplot`.
 
 References
 ----------
@@ -36,264 +43,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pamident.errors import DataError, UsageError, positive_number
+from pamident._payload import as_array, as_complex, as_float, nan_for_none, reading, with_provenance
+from pamident.results import Provenance, Result
 from pamident.signals import comfort
 
-#: Records at least this long [s] get the finest default resolution (DESIGN §3.6).
-LONG_RECORD_S = 180.0
-#: Finest default resolution [Hz]: at 0.25 Hz the 2 Hz Tp peak comes out ~8 % low.
-FINE_RESOLUTION_HZ = 0.05
+# the Welch machinery lives in pamident.signals.welch; its public names stay importable here
+from pamident.signals.welch import (FINE_RESOLUTION_HZ, LONG_RECORD_S, _averaged,  # noqa: F401
+                                    _bin_dof, _setup, _Setup, _signal, chi2_band,
+                                    default_resolution, segment_length, welch_dof)
+
+__all__ = ["MASK_FRACTION", "Spectrum", "Transmissibility", "Analysis", "welch_psd",
+           "cross_spectrum", "transmissibility", "analyze"]
+
 #: Default excited band: where G_platform exceeds this fraction of its maximum (−20 dB).
 MASK_FRACTION = 0.01
 
-#: Segments processed per FFT batch (bounds memory on long records).
-_BATCH = 64
-
-
-def default_resolution(duration: float) -> float:
-    """Default frequency resolution [Hz] for a record of ``duration`` seconds.
-
-    0.05 Hz for records of 180 s or more (DESIGN §3.6); shorter records get the resolution
-    that keeps the same number of averages as 180 s at 0.05 Hz (17 half-overlapping
-    segments, ≈ 32 degrees of freedom with a Hann window): ``max(0.05, 9/duration)``.
-
-    Parameters
-    ----------
-    duration : float
-        Record length [s].
-    """
-    duration = float(duration)
-    if not duration > 0:
-        raise DataError(f"record duration must be positive, got {duration} s")
-    return max(FINE_RESOLUTION_HZ, FINE_RESOLUTION_HZ * LONG_RECORD_S / duration)
-
-
-def segment_length(fs: float, resolution: float) -> int:
-    """Welch segment length ``nperseg`` = round(fs/resolution) for a resolution in Hz.
-
-    The actual resolution is then ``fs/nperseg``.
-
-    Parameters
-    ----------
-    fs : float
-        Sampling rate [Hz].
-    resolution : float
-        Wanted frequency resolution [Hz].
-    """
-    fs = positive_number(fs, "sampling rate")
-    resolution = positive_number(resolution, "resolution [Hz]")
-    nperseg = int(round(fs / resolution))
-    if nperseg < 4:
-        raise UsageError(f"resolution {resolution:g} Hz is too coarse for fs = {fs:g} Hz "
-                         f"(segments of {nperseg} samples); use at most {fs / 4:g} Hz")
-    return nperseg
-
-
-def _window(window, nperseg: int) -> np.ndarray:
-    from scipy.signal import get_window
-
-    if isinstance(window, np.ndarray) or isinstance(window, (list, tuple)) and \
-            all(isinstance(v, (int, float)) for v in window):
-        w = np.asarray(window, dtype=float)
-        if w.shape != (nperseg,):
-            raise UsageError(f"window array has {w.size} values, the segment {nperseg}")
-        return w
-    try:
-        return get_window(window, nperseg)
-    except (ValueError, TypeError) as exc:
-        raise UsageError(f"unknown window {window!r}: {exc}") from None
-
-
-def welch_dof(n_segments: int, nperseg: int, noverlap: int, window="hann") -> float:
-    """Equivalent degrees of freedom of a Welch PSD estimate (interior frequency bins).
-
-    ν = 2K / (1 + 2·Σ_{m=1}^{K−1} (1 − m/K)·ρ(m)²), with ρ(m) = Σ w[n]·w[n + mD] / Σ w[n]²
-    the overlap correlation of the window at a shift of m segment steps D = nperseg − noverlap
-    (Welch [1]; Percival & Walden [2], eq. 292b). Without overlap ν = 2K; for a Hann window
-    at 50 % overlap ρ(1) = 1/6 and ν → 36K/19 ≈ 1.89K. The bins at 0 Hz and at the Nyquist
-    frequency have half as many.
-
-    Parameters
-    ----------
-    n_segments : int
-        Number K of averaged segments.
-    nperseg : int
-        Segment length [samples].
-    noverlap : int
-        Overlap between consecutive segments [samples].
-    window : str, tuple or array_like
-        Window (as for :func:`scipy.signal.get_window`) or its values.
-    """
-    n_segments, nperseg, noverlap = int(n_segments), int(nperseg), int(noverlap)
-    if n_segments < 1:
-        raise DataError("no complete segment: the record is shorter than one segment")
-    w = _window(window, nperseg)
-    w = w / math.sqrt(float(np.sum(w * w)))
-    step = nperseg - noverlap
-    total = 0.0
-    for m in range(1, n_segments):
-        lag = m * step
-        if lag >= nperseg:
-            break
-        rho = float(np.dot(w[:nperseg - lag], w[lag:]))
-        total += (1.0 - m / n_segments) * rho * rho
-    return 2.0 * n_segments / (1.0 + 2.0 * total)
-
-
-def chi2_band(psd, dof, confidence: float = 0.95):
-    """Two-sided chi-square confidence band of a PSD estimate with ``dof`` degrees of freedom.
-
-    ν·Ĝ/G is taken as χ²_ν, so G lies in [ν·Ĝ/χ²_ν(1 − α/2), ν·Ĝ/χ²_ν(α/2)] with
-    probability 1 − α = ``confidence``.
-
-    Parameters
-    ----------
-    psd : array_like
-        PSD estimate Ĝ [(unit)²/Hz].
-    dof : float or array_like
-        Degrees of freedom ν (per bin or one value).
-    confidence : float
-        Confidence level, 0 < confidence < 1.
-
-    Returns
-    -------
-    lower, upper : numpy.ndarray
-        Band limits, in the units of ``psd``.
-    """
-    from scipy.special import chdtri
-
-    confidence = float(confidence)
-    if not 0 < confidence < 1:
-        raise UsageError(f"confidence level must lie between 0 and 1, got {confidence}")
-    alpha = 1.0 - confidence
-    psd = np.asarray(psd, dtype=float)
-    dof = np.broadcast_to(np.asarray(dof, dtype=float), psd.shape)
-    # a Welch estimate has one or two distinct dof values: invert the chi-square per value.
-    # chdtri(v, p) is the upper-tail inverse: chi2.ppf(q, v) == chdtri(v, 1 - q)
-    values, index = np.unique(dof, return_inverse=True)
-    lo_q, hi_q = chdtri(values, alpha / 2), chdtri(values, 1 - alpha / 2)
-    lower = dof * psd / lo_q[index].reshape(psd.shape)
-    upper = dof * psd / hi_q[index].reshape(psd.shape)
-    return lower, upper
-
-
-@dataclass(frozen=True)
-class _Setup:
-    fs: float
-    nperseg: int
-    noverlap: int
-    window: object
-    win: np.ndarray
-    overlap: float
-    detrend: object
-    confidence: float
-    n_samples: int
-
-    @property
-    def step(self) -> int:
-        return self.nperseg - self.noverlap
-
-    @property
-    def n_segments(self) -> int:
-        return (self.n_samples - self.nperseg) // self.step + 1
-
-    @property
-    def freqs(self) -> np.ndarray:
-        return np.fft.rfftfreq(self.nperseg, 1.0 / self.fs)
-
-    @property
-    def resolution(self) -> float:
-        return self.fs / self.nperseg
-
-
-def _setup(n_samples, fs, resolution, window, overlap, detrend, confidence) -> _Setup:
-    fs = positive_number(fs, "sampling rate")
-    if n_samples < 4:
-        raise DataError(f"record of {n_samples} samples is too short for a spectrum (needs at "
-                        f"least 4, and 32 for the default resolution)")
-    if resolution is None:
-        resolution = default_resolution(n_samples / fs)
-        if round(fs / resolution) < 4:  # the default's 17 segments of ≥ 4 samples: n ≥ 32
-            raise DataError(
-                f"record of {n_samples} samples is too short for a spectrum at the default "
-                f"resolution (17 averaged segments need at least 32 samples); record longer, "
-                f"or give a resolution between {fs / n_samples:.3g} and {fs / 4:g} Hz")
-    nperseg = segment_length(fs, resolution)
-    if nperseg > n_samples:
-        raise DataError(
-            f"record of {n_samples / fs:.4g} s is too short for a resolution of "
-            f"{float(resolution):g} Hz (needs at least {nperseg / fs:.4g} s); "
-            f"use a resolution of at least {fs / n_samples:.3g} Hz")
-    try:
-        overlap = float(overlap)
-    except (TypeError, ValueError):
-        raise UsageError(f"overlap {overlap!r} is not a number") from None
-    if not 0 <= overlap < 1:
-        raise UsageError(f"overlap must be a fraction in [0, 1), got {overlap}")
-    noverlap = min(int(round(overlap * nperseg)), nperseg - 1)
-    if detrend not in ("constant", "linear", False, None, "none") and not callable(detrend):
-        raise UsageError(f"detrend must be 'constant', 'linear' or none, got {detrend!r}")
-    confidence = float(confidence)
-    if not 0 < confidence < 1:
-        raise UsageError(f"confidence level must lie between 0 and 1, got {confidence}")
-    win = _window(window, nperseg)
-    return _Setup(fs, nperseg, noverlap, window if isinstance(window, (str, tuple)) else "custom",
-                  win, overlap, detrend, confidence, int(n_samples))
-
-
-def _signal(x, name: str) -> np.ndarray:
-    return comfort._check_signal(x, name)
-
-
-def _segment_ffts(setup: _Setup, x: np.ndarray, start: int, stop: int) -> np.ndarray:
-    """FFTs of segments ``start:stop`` of ``x``, detrended and windowed."""
-    from numpy.lib.stride_tricks import sliding_window_view
-
-    seg = sliding_window_view(x, setup.nperseg)[start * setup.step:(stop - 1) * setup.step + 1:
-                                                 setup.step]
-    if setup.detrend == "constant":
-        seg = seg - seg.mean(axis=1, keepdims=True)
-    elif setup.detrend == "linear":
-        from scipy.signal import detrend as _detrend
-
-        seg = _detrend(seg, type="linear", axis=1)
-    elif callable(setup.detrend):
-        seg = np.asarray(setup.detrend(np.array(seg)), dtype=float)
-    return np.fft.rfft(seg * setup.win, axis=1)
-
-
-def _averaged(setup: _Setup, x: np.ndarray, y: np.ndarray | None = None):
-    """Welch-averaged (Pxx, Pyy, Pxy), density-scaled and one-sided; Pyy, Pxy None without y."""
-    k = setup.n_segments
-    nf = setup.nperseg // 2 + 1
-    sxx = np.zeros(nf)
-    syy = np.zeros(nf) if y is not None else None
-    sxy = np.zeros(nf, dtype=complex) if y is not None else None
-    for start in range(0, k, _BATCH):
-        stop = min(start + _BATCH, k)
-        fx = _segment_ffts(setup, x, start, stop)
-        sxx += np.sum(fx.real ** 2 + fx.imag ** 2, axis=0)
-        if y is not None:
-            fy = _segment_ffts(setup, y, start, stop)
-            syy += np.sum(fy.real ** 2 + fy.imag ** 2, axis=0)
-            sxy += np.sum(np.conj(fx) * fy, axis=0)
-    scale = np.full(nf, 2.0 / (setup.fs * float(np.sum(setup.win ** 2)) * k))
-    scale[0] /= 2
-    if setup.nperseg % 2 == 0:
-        scale[-1] /= 2
-    return (sxx * scale, None if y is None else syy * scale, None if y is None else sxy * scale)
-
-
-def _bin_dof(setup: _Setup) -> tuple[float, np.ndarray]:
-    dof = welch_dof(setup.n_segments, setup.nperseg, setup.noverlap, setup.win)
-    per_bin = np.full(setup.nperseg // 2 + 1, dof)
-    per_bin[0] /= 2  # real-valued DC (and Nyquist) bins: one chi-square dof per segment
-    if setup.nperseg % 2 == 0:
-        per_bin[-1] /= 2
-    return dof, per_bin
-
 
 @dataclass(frozen=True, eq=False)
-class Spectrum:
+class Spectrum(Result):
     """A one-sided Welch PSD estimate with its chi-square confidence band.
 
     Parameters
@@ -327,7 +94,15 @@ class Spectrum:
         Per-segment detrending.
     noverlap : int
         Overlap [samples].
+
+    Notes
+    -----
+    A result (:mod:`pamident.results`, kind ``"spectrum"``): :meth:`summary`,
+    :meth:`report`, ``to_dict``/``from_dict`` (keys ``frequency_Hz``, ``psd``, ``lower``,
+    ``upper`` and the settings of :meth:`params`), :meth:`plot`.
     """
+
+    kind = "spectrum"
 
     f: np.ndarray
     psd: np.ndarray
@@ -355,18 +130,42 @@ class Spectrum:
                 "window": str(self.window), "overlap": self.overlap,
                 "detrend": str(self.detrend), "confidence": self.confidence, "dof": self.dof}
 
-    def to_dict(self) -> dict:
-        """JSON-ready dict: ``frequency_Hz``, ``psd``, ``lower``, ``upper`` and the settings."""
-        return {"frequency_Hz": self.f, "psd": self.psd, "lower": self.lower,
-                "upper": self.upper, **self.params()}
+    def summary(self) -> dict:
+        """Settings, variance and rms [(unit)², unit] and the frequency of the largest PSD."""
+        above_dc = self.psd[1:] if self.psd.size > 1 else self.psd
+        i = int(np.argmax(above_dc)) + (1 if self.psd.size > 1 else 0)
+        variance = self.variance()
+        return {**self.params(), "variance": variance, "rms": math.sqrt(max(variance, 0.0)),
+                "peak_frequency_Hz": float(self.f[i])}
 
-    def __str__(self) -> str:
+    def report(self) -> str:
+        """One line: resolution, window, overlap, segments, dof, band level, variance."""
         return (f"Welch PSD: resolution {self.resolution:.4g} Hz (nperseg {self.nperseg}), "
                 f"{self.window} window, {self.overlap:.0%} overlap, {self.n_segments} segments, "
                 f"{self.dof:.1f} dof, {self.confidence:.0%} band; variance {self.variance():.4g}")
 
-    def plot(self, ax=None, label: str | None = None, color=None):
-        """Plot the PSD with its confidence band on a log axis; returns the Figure.
+    def _payload(self) -> dict:
+        return {"frequency_Hz": self.f, "psd": self.psd, "lower": self.lower,
+                "upper": self.upper, **self.params()}
+
+    @classmethod
+    def _from_settings(cls, f, psd, lower, upper, settings) -> "Spectrum":
+        """Rebuild from the curves and the :meth:`params` dict."""
+        return cls(as_array(f), as_array(psd), as_array(lower), as_array(upper),
+                   as_float(settings["dof"]), as_float(settings["resolution_Hz"]),
+                   int(settings["nperseg"]), settings["window"], as_float(settings["overlap"]),
+                   as_float(settings["confidence"]), int(settings["n_segments"]),
+                   as_float(settings["fs_Hz"]), settings["detrend"], int(settings["noverlap"]))
+
+    @classmethod
+    def _from_payload(cls, payload, provenance) -> "Spectrum":
+        with reading(cls.kind):
+            spec = cls._from_settings(payload["frequency_Hz"], payload["psd"], payload["lower"],
+                                      payload["upper"], payload)
+        return with_provenance(spec, provenance)
+
+    def plot(self, ax=None, label: str | None = None, color=None, **style):
+        """The PSD with its confidence band on a log axis (:func:`pamident.plotting.specplot.spectrum_plot`).
 
         Parameters
         ----------
@@ -376,18 +175,23 @@ class Spectrum:
             Legend label.
         color : optional
             Line colour.
-        """
-        import matplotlib.pyplot as plt
+        **style
+            Passed to the plot function (``confidence=False``, ``ls``, ``lw`` ...).
 
-        if ax is None:
-            fig, ax = plt.subplots(figsize=(6, 3.5))
-        line, = ax.semilogy(self.f, self.psd, label=label, color=color, lw=1.2)
-        ax.fill_between(self.f, self.lower, self.upper, color=line.get_color(), alpha=0.2,
-                        lw=0, label=f"{self.confidence:.0%} band" if label else None)
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel("PSD [(m/s²)²/Hz]")
-        ax.grid(True, alpha=0.3)
-        return ax.figure
+        Returns
+        -------
+        pamident.plotting.PamPlot
+        """
+        from pamident.plotting.specplot import spectrum_plot
+
+        return spectrum_plot(self, ax=ax, label=label, color=color, **style)
+
+
+def _settings(fs, resolution, window, overlap, detrend, confidence, **more) -> dict:
+    """The requested settings of an estimate, for its provenance."""
+    return {"fs_Hz": fs, "resolution_requested_Hz": resolution,
+            "window": window if isinstance(window, (str, tuple)) else "custom",
+            "overlap": overlap, "detrend": str(detrend), "confidence": confidence, **more}
 
 
 def _spectrum(setup: _Setup, psd: np.ndarray) -> Spectrum:
@@ -428,7 +232,8 @@ def welch_psd(x, fs: float, *, resolution: float | None = None, window="hann",
     x = _signal(x, "signal")
     setup = _setup(x.size, fs, resolution, window, overlap, detrend, confidence)
     pxx, _, _ = _averaged(setup, x)
-    return _spectrum(setup, pxx)
+    settings = _settings(setup.fs, resolution, window, overlap, detrend, confidence)
+    return with_provenance(_spectrum(setup, pxx), Provenance(parameters=settings))
 
 
 def cross_spectrum(x, y, fs: float, *, resolution: float | None = None, window="hann",
@@ -480,7 +285,7 @@ def _ratio(num, den):
 
 
 @dataclass(frozen=True, eq=False)
-class Transmissibility:
+class Transmissibility(Result):
     """Transmissibility of the suspension, platform (input) to body (output).
 
     Parameters
@@ -506,7 +311,18 @@ class Transmissibility:
         ``mask_fraction`` of its maximum.
     mask_fraction : float or None
         Fraction used for ``mask`` (None when a band was given).
+
+    Notes
+    -----
+    A result (:mod:`pamident.results`, kind ``"transmissibility"``). Its ``to_dict`` has
+    the curves under the keys of the ``analyze --json`` document (``frequency_Hz``,
+    ``transmissibility``, ``h1_mag``, ``h1_phase_deg``, ``h2_mag``, ``coherence``,
+    ``excited``, ``band_Hz``, ``psd_platform``/``psd_body`` with ``_lower``/``_upper``),
+    the real and imaginary parts of H1 and H2 (so that reading it back is exact) and the
+    Welch settings shared by both spectra under ``spectrum``.
     """
+
+    kind = "transmissibility"
 
     f: np.ndarray
     tp: np.ndarray
@@ -537,66 +353,91 @@ class Transmissibility:
         i = int(np.argmax(tp))
         return float(self.f[i]), float(self.tp[i])
 
-    def to_dict(self) -> dict:
-        """JSON-ready dict of the curves and the excited band."""
-        return {"frequency_Hz": self.f, "transmissibility": self.tp, "h1_mag": self.h1_mag,
-                "h1_phase_deg": self.h1_phase_deg, "h2_mag": np.abs(self.h2),
-                "coherence": self.coherence, "excited": self.mask,
-                "band_Hz": list(self.band), "mask_fraction": self.mask_fraction}
+    def mean_coherence(self) -> float:
+        """Mean coherence over the excited band [-] (NaN without one)."""
+        inside = self.coherence[self.mask]
+        return float(np.nanmean(inside)) if np.isfinite(inside).any() else math.nan
 
-    def plot(self, axes=None):
-        """Tp and |H1| (log), H1 phase and coherence against frequency; returns the Figure.
+    def summary(self) -> dict:
+        """Excited band [Hz], Tp peak and its frequency, mean coherence, Welch settings."""
+        f_pk, tp_pk = self.peak()
+        sp = self.psd_platform
+        return {"band_lo_Hz": float(self.band[0]), "band_hi_Hz": float(self.band[1]),
+                "mask_fraction": self.mask_fraction, "tp_peak": tp_pk,
+                "tp_peak_frequency_Hz": f_pk, "mean_coherence": self.mean_coherence(),
+                "fs_Hz": sp.fs, "resolution_Hz": sp.resolution, "n_segments": sp.n_segments,
+                "dof": sp.dof, "confidence": sp.confidence}
+
+    def _report_lines(self) -> list[str]:
+        sp = self.psd_platform
+        f_pk, tp_pk = self.peak()
+        band = ("given" if self.mask_fraction is None
+                else f"platform PSD ≥ {self.mask_fraction:.0%} of its maximum")
+        return [
+            f"Welch: {sp.window} window, {sp.overlap:.0%} overlap, resolution "
+            f"{sp.resolution:.4g} Hz (nperseg {sp.nperseg}, {sp.n_segments} segments, "
+            f"{sp.dof:.1f} dof, {sp.confidence:.0%} chi-square bands)",
+            f"excited band: {self.band[0]:.3g}–{self.band[1]:.3g} Hz ({band})",
+            f"Tp peak {tp_pk:.3g} at {f_pk:.3g} Hz; mean coherence in band "
+            f"{self.mean_coherence():.3f}",
+        ]
+
+    def report(self) -> str:
+        """Welch settings, excited band, Tp peak and coherence, one line each."""
+        return "\n".join(["transmissibility", *("  " + line for line in self._report_lines())])
+
+    def _payload(self) -> dict:
+        pp, pb = self.psd_platform, self.psd_body
+        return {
+            "frequency_Hz": self.f,
+            "psd_platform": pp.psd, "psd_platform_lower": pp.lower, "psd_platform_upper": pp.upper,
+            "psd_body": pb.psd, "psd_body_lower": pb.lower, "psd_body_upper": pb.upper,
+            "transmissibility": self.tp, "h1_mag": self.h1_mag, "h1_phase_deg": self.h1_phase_deg,
+            "h2_mag": np.abs(self.h2), "coherence": self.coherence, "excited": self.mask,
+            "band_Hz": list(self.band), "mask_fraction": self.mask_fraction,
+            "resolution_Hz": pp.resolution, "confidence": pp.confidence, "dof": pp.dof,
+            "h1_real": self.h1.real, "h1_imag": self.h1.imag,
+            "h2_real": self.h2.real, "h2_imag": self.h2.imag,
+            "spectrum": pp.params(),
+        }
+
+    @classmethod
+    def _from_payload(cls, payload, provenance) -> "Transmissibility":
+        with reading(cls.kind):
+            f, settings = payload["frequency_Hz"], payload["spectrum"]
+            spectra = [Spectrum._from_settings(f, payload[k], payload[f"{k}_lower"],
+                                               payload[f"{k}_upper"], settings)
+                       for k in ("psd_platform", "psd_body")]
+            fraction = payload["mask_fraction"]
+            tr = cls(f=as_array(f), tp=as_array(payload["transmissibility"]),
+                     h1=as_complex(payload["h1_real"], payload["h1_imag"]),
+                     h2=as_complex(payload["h2_real"], payload["h2_imag"]),
+                     coherence=as_array(payload["coherence"]), psd_platform=spectra[0],
+                     psd_body=spectra[1], band=tuple(as_float(v) for v in payload["band_Hz"]),
+                     mask=as_array(payload["excited"], bool),
+                     mask_fraction=None if fraction is None else float(fraction))
+        return with_provenance(tr, provenance)
+
+    def plot(self, ax=None, *, axes=None, **style):
+        """Tp and |H1| (log), H1 phase and coherence against frequency
+        (:func:`pamident.plotting.specplot.transmissibility_plot`).
 
         Parameters
         ----------
-        axes : sequence of 3 matplotlib.axes.Axes, optional
+        ax : sequence of 3 matplotlib.axes.Axes, optional
             Axes for magnitude, phase and coherence (a new figure otherwise).
+        axes : sequence of 3 matplotlib.axes.Axes, optional
+            Former spelling of ``ax``, still accepted.
+        **style
+            Passed to the plot function (``color`` ...).
+
+        Returns
+        -------
+        pamident.plotting.PamPlot
         """
-        import matplotlib.pyplot as plt
+        from pamident.plotting.specplot import transmissibility_plot
 
-        if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(6, 7), sharex=True,
-                                     gridspec_kw={"height_ratios": [2, 1, 1]})
-        ax_m, ax_p, ax_c = axes
-        ax_m.semilogy(self.f, self.tp, label="Tp = √(G_body/G_platform)", lw=1.4)
-        ax_m.semilogy(self.f, self.h1_mag, "--", label="|H1|", lw=1.0)
-        ax_m.axhline(1.0, color="0.5", lw=0.8)
-        ax_m.set_ylabel("transmissibility [-]")
-        ax_m.legend(fontsize=8)
-        ax_p.plot(self.f, self.h1_phase_deg, lw=1.0)
-        ax_p.set_ylabel("H1 phase [°]")
-        ax_p.set_yticks([-180, -90, 0, 90, 180])
-        ax_c.plot(self.f, self.coherence, lw=1.0)
-        ax_c.set_ylim(0, 1.05)
-        ax_c.set_ylabel("coherence [-]")
-        ax_c.set_xlabel("frequency [Hz]")
-        for ax in axes:
-            _shade(ax, self.band)
-            ax.grid(True, alpha=0.3)
-        _limit_x(axes[0], self.f, self.mask)
-        return ax_m.figure
-
-
-def _shade(ax, band) -> None:
-    """Shade the excited band."""
-    if all(math.isfinite(v) for v in band):
-        ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, lw=0)
-
-
-def _limit_x(ax, f, mask) -> None:
-    """Show the excited band and some of what lies above it, and fit log y-axes to that."""
-    top = f[np.flatnonzero(mask)[-1]] * 1.5 if np.any(mask) else f[-1]
-    hi = min(float(top), float(f[-1]))
-    ax.set_xlim(0, hi)
-    for a in [ax, *ax.get_shared_x_axes().get_siblings(ax)]:
-        if a.get_yscale() != "log":
-            continue
-        ys = [np.asarray(line.get_ydata(), float)[np.asarray(line.get_xdata(), float) <= hi]
-              for line in a.get_lines()]
-        ys = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
-        if ys.size:
-            lo_y, hi_y = np.percentile(ys, 0.5), ys.max()
-            a.set_ylim(lo_y / 3, hi_y * 3)
+        return transmissibility_plot(self, ax=ax if ax is not None else axes, **style)
 
 
 def _mask(f, pxx, band, fraction):
@@ -667,14 +508,20 @@ def transmissibility(platform, body, fs: float, *, resolution: float | None = No
     pxx, pyy, pxy = _averaged(setup, x, y)
     f = setup.freqs
     mask, band_used, fraction = _mask(f, pxx, band, mask_fraction)
-    return Transmissibility(
+    settings = _settings(setup.fs, resolution, window, overlap, detrend, confidence)
+    spectra = [with_provenance(_spectrum(setup, p), Provenance(parameters=settings))
+               for p in (pxx, pyy)]
+    tr = Transmissibility(
         f=f, tp=np.sqrt(_ratio(pyy, pxx)), h1=_ratio(pxy, pxx), h2=_ratio(pyy, np.conj(pxy)),
-        coherence=_ratio(np.abs(pxy) ** 2, pxx * pyy), psd_platform=_spectrum(setup, pxx),
-        psd_body=_spectrum(setup, pyy), band=band_used, mask=mask, mask_fraction=fraction)
+        coherence=_ratio(np.abs(pxy) ** 2, pxx * pyy), psd_platform=spectra[0],
+        psd_body=spectra[1], band=band_used, mask=mask, mask_fraction=fraction)
+    band_requested = None if band is None else list(_check_band(band))
+    return with_provenance(tr, Provenance(parameters={
+        **settings, "band_requested_Hz": band_requested, "mask_fraction": float(mask_fraction)}))
 
 
 @dataclass
-class Analysis:
+class Analysis(Result):
     """Everything ``pamident analyze`` reports on one record (DESIGN §5.2).
 
     Parameters
@@ -694,7 +541,15 @@ class Analysis:
         The analysed platform acceleration [m/s²].
     body_acc : numpy.ndarray, optional
         The analysed body acceleration [m/s²].
+
+    Notes
+    -----
+    A result (:mod:`pamident.results`, kind ``"analysis"``); ``to_dict`` is the
+    ``analyze --json`` document. The two records are not part of it: a result read back
+    has ``platform_acc`` and ``body_acc`` None.
     """
+
+    kind = "analysis"
 
     transmissibility: Transmissibility
     metrics: dict
@@ -704,42 +559,32 @@ class Analysis:
     platform_acc: np.ndarray | None = field(default=None, repr=False)
     body_acc: np.ndarray | None = field(default=None, repr=False)
 
-    def to_dict(self) -> dict:
-        """The ``analyze --json`` document (DESIGN §5.2, plus phase, bands and settings)."""
-        t = self.transmissibility
-        pp, pb = t.psd_platform, t.psd_body
-        return {
-            "frequency_Hz": t.f,
-            "psd_platform": pp.psd, "psd_platform_lower": pp.lower,
-            "psd_platform_upper": pp.upper,
-            "psd_body": pb.psd, "psd_body_lower": pb.lower, "psd_body_upper": pb.upper,
-            "transmissibility": t.tp, "h1_mag": t.h1_mag, "h1_phase_deg": t.h1_phase_deg,
-            "h2_mag": np.abs(t.h2), "coherence": t.coherence, "excited": t.mask,
-            "band_Hz": list(t.band), "resolution_Hz": pp.resolution,
-            "confidence": pp.confidence, "dof": pp.dof,
-            "metrics": self.metrics,
-            "params": self.params,
-            "units": {"frequency_Hz": "Hz", "psd": "(m/s^2)^2/Hz", "transmissibility": "-",
-                      "h1_phase_deg": "deg", "aw_mps2": "m/s^2", "vdv": "m/s^1.75",
-                      "mtvv": "m/s^2", "crest_factor": "-", "seat": "-"},
-        }
+    #: Units of the quantities of the JSON document.
+    UNITS = {"frequency_Hz": "Hz", "psd": "(m/s^2)^2/Hz", "transmissibility": "-",
+             "h1_phase_deg": "deg", "aw_mps2": "m/s^2", "vdv": "m/s^1.75",
+             "mtvv": "m/s^2", "crest_factor": "-", "seat": "-"}
 
-    def __str__(self) -> str:
-        p, t = self.params, self.transmissibility
-        m = self.metrics
-        f_pk, tp_pk = t.peak()
-        coh = float(np.nanmean(t.coherence[t.mask])) if t.mask.any() else math.nan
-        band = ("given" if t.mask_fraction is None
-                else f"platform PSD ≥ {t.mask_fraction:.0%} of its maximum")
+    def summary(self) -> dict:
+        """Record, Welch settings, band, Tp peak, and the ISO 2631-1 metrics of both sides."""
+        p, m = self.params, self.metrics
+        out = {"fs_Hz": p["fs_Hz"], "n_samples": p["n_samples"], "duration_s": p["duration_s"],
+               "weighting": m["weighting"], "k": m["platform"]["k"],
+               **self.transmissibility.summary()}
+        for side in ("platform", "body"):
+            s = m[side]
+            out.update({f"{side}_aw_mps2": s["aw_mps2"], f"{side}_vdv_mps1_75": s["vdv"],
+                        f"{side}_mtvv_mps2": s["mtvv"], f"{side}_crest_factor": s["crest_factor"]})
+        out.update({"seat": self.seat_time, "seat_psd": self.seat_psd})
+        return out
+
+    def report(self) -> str:
+        """Record, Welch settings, excited band, Tp peak, ISO 2631-1 table and SEAT."""
+        p, m = self.params, self.metrics
         rows = [("a_w [m/s²]", "aw_mps2", "{:.4g}"), ("VDV [m/s^1.75]", "vdv", "{:.4g}"),
                 ("MTVV [m/s²]", "mtvv", "{:.4g}"), ("crest factor [-]", "crest_factor", "{:.3g}")]
         lines = [
             f"record: {p['n_samples']} samples, {p['duration_s']:.4g} s at {p['fs_Hz']:.6g} Hz",
-            f"Welch: {p['window']} window, {p['overlap']:.0%} overlap, resolution "
-            f"{p['resolution_Hz']:.4g} Hz (nperseg {p['nperseg']}, {p['n_segments']} segments, "
-            f"{p['dof']:.1f} dof, {p['confidence']:.0%} chi-square bands)",
-            f"excited band: {t.band[0]:.3g}–{t.band[1]:.3g} Hz ({band})",
-            f"Tp peak {tp_pk:.3g} at {f_pk:.3g} Hz; mean coherence in band {coh:.3f}",
+            *self.transmissibility._report_lines(),
             f"ISO 2631-1 {m['weighting']} weighting (k = {m['platform']['k']:g}):",
             f"  {'':18s}{'platform':>12s}{'body':>12s}",
         ]
@@ -749,34 +594,44 @@ class Analysis:
         lines.append(f"SEAT: {self.seat_time:.4g} (time domain), {self.seat_psd:.4g} (from PSDs)")
         return "\n".join(lines)
 
-    def plot(self):
-        """PSDs with confidence bands, Tp and |H1|, H1 phase, coherence; returns the Figure."""
-        import matplotlib.pyplot as plt
+    def _payload(self) -> dict:
+        """The ``analyze --json`` document (DESIGN §5.2, plus phase, bands and settings)."""
+        return {**self.transmissibility._payload(), "metrics": self.metrics,
+                "params": self.params, "units": dict(self.UNITS)}
 
-        t = self.transmissibility
-        fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-        ax_psd, ax_m, ax_p, ax_c = axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]
-        t.psd_platform.plot(ax_psd, label="platform")
-        t.psd_body.plot(ax_psd, label="body")
-        ax_psd.legend(fontsize=8)
-        ax_psd.set_title("acceleration PSD")
-        ax_psd.set_xlabel("")
-        t.plot(axes=(ax_m, ax_p, ax_c))
-        ax_m.set_title("transmissibility")
-        ax_p.set_xlabel("frequency [Hz]")
-        _shade(ax_psd, t.band)
-        _limit_x(ax_psd, t.f, t.mask)
-        m = self.metrics
-        fig.suptitle(f"{m['weighting']}: a_w platform {m['platform']['aw_mps2']:.3g}, body "
-                     f"{m['body']['aw_mps2']:.3g} m/s²; SEAT {self.seat_time:.3g}", fontsize=10)
-        fig.tight_layout()
-        return fig
+    @classmethod
+    def _from_payload(cls, payload, provenance) -> "Analysis":
+        tr = Transmissibility._from_payload(payload, Provenance())
+        with reading(cls.kind):
+            metrics = nan_for_none(payload["metrics"])
+            result = cls(tr, metrics, metrics["seat"], metrics["seat_psd"],
+                         dict(payload["params"]))
+        return with_provenance(result, provenance)
+
+    def plot(self, ax=None, **style):
+        """PSDs with confidence bands, Tp and |H1|, H1 phase, coherence
+        (:func:`pamident.plotting.specplot.analysis_plot`).
+
+        Parameters
+        ----------
+        ax : sequence of 4 matplotlib.axes.Axes, optional
+            Axes for the PSDs, magnitude, phase and coherence (a new figure otherwise).
+        **style
+            Passed to the plot function.
+
+        Returns
+        -------
+        pamident.plotting.PamPlot
+        """
+        from pamident.plotting.specplot import analysis_plot
+
+        return analysis_plot(self, ax=ax, **style)
 
 
 def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
             resolution: float | None = None, weighting="Wd", band=None, window="hann",
             overlap: float = 0.5, detrend="constant", confidence: float = 0.95,
-            mask_fraction: float = MASK_FRACTION, k: float = 1.0) -> Analysis:
+            mask_fraction: float = MASK_FRACTION, k: float = 1.0, inputs=()) -> Analysis:
     """Spectral and comfort analysis of a platform/body acceleration record.
 
     Parameters
@@ -810,6 +665,9 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
     k : float
         ISO 2631-1 multiplying factor for a_w, VDV, MTVV (1 for comfort; see
         :func:`pamident.signals.comfort.k_factor` for health).
+    inputs : sequence of path-like
+        Files the record was read from, recorded (with their sha256) in the result's
+        provenance.
 
     Returns
     -------
@@ -855,4 +713,6 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
     }
     metrics = {"weighting": w.name, "platform": m_platform, "body": m_body,
                "seat": seat_time, "seat_psd": seat_psd}
-    return Analysis(tr, metrics, seat_time, seat_psd, params, x, y)
+    provenance = Provenance.of(inputs, {**tr.provenance.parameters, "weighting": w.name,
+                                        "k": float(k)})
+    return with_provenance(Analysis(tr, metrics, seat_time, seat_psd, params, x, y), provenance)
