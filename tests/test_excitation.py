@@ -448,8 +448,10 @@ def test_summary_string_and_json(records):
     s = rec.summary()
     assert s["rms_mps2"] == pytest.approx(1.94) and s["target_rms_mps2"] == 1.94
     assert s["peak_displacement_mm"] == pytest.approx(1e3 * rec.peak_displacement)
-    assert s["band_Hz"] == [0.5, 12.5] and s["psd_inside_tolerance"] is True
+    # summary() is flat (the result protocol): the band as two scalars; to_dict keeps the list
+    assert (s["band_lo_Hz"], s["band_hi_Hz"]) == (0.5, 12.5) and s["psd_inside_tolerance"] is True
     d = rec.to_dict()
+    assert d["band_Hz"] == [0.5, 12.5] and d["kind"] == "excitation"
     assert d["params"]["class"]["name"] == "EM5" and d["params"]["seed"] == 7
     assert '"psd_gain"' in to_json_text(d)
     text = str(rec)
@@ -468,7 +470,7 @@ def test_plot_returns_a_figure():
         labels = [t.get_text() for t in legend.get_texts()]
         assert any("target" in t for t in labels) and any("Welch" in t for t in labels)
     finally:
-        plt.close(fig)
+        plt.close(fig.figure)
 
 
 def test_band_far_from_the_measuring_band_keeps_g0_with_level_psd():

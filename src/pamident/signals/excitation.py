@@ -7,8 +7,9 @@ ISO 7096 [1]_ defines each input spectral class EM1–EM9 by a target accelerati
     G(f) = G0 · |H_HP(f)|² · |H_LP(f)|²
 
 with analog Butterworth high- and low-pass filters, and by an rms target measured through
-a band-pass (the *measuring band*). The table :data:`CLASSES` keeps the values as the
-public HVLab toolbox implements them [2]_ (``hvtestspectrum.m`` for the PSDs,
+a band-pass (the *measuring band*). The table :data:`CLASSES` (defined, with the filters
+and bands, in :mod:`pamident.signals.iso7096` and importable from here) keeps the values
+as the public HVLab toolbox implements them [2]_ (``hvtestspectrum.m`` for the PSDs,
 ``hvtestsignal.m`` for the rms targets and measuring bands); both files agree with the
 DESIGN table row by row (HVLab's time-domain generator builds the order-1 low-pass of EM5
 as a second-order section with a zero at its pole and Q = 0.5, which reduces to the same
@@ -24,6 +25,9 @@ which is a sample of a stationary Gaussian process with the target PSD: it match
 target only on average. Velocity and displacement are the same bins divided by jω and −ω²,
 so the three signals are consistent and the stroke is bounded (no bin below the band's
 lower edge carries energy).
+
+A record is an :class:`Excitation`, a result of :mod:`pamident.results` (kind
+``"excitation"``) whose figure :mod:`pamident.plotting.timeplot` draws.
 
 References
 ----------
@@ -43,39 +47,25 @@ from __future__ import annotations
 import math
 import operator
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from pamident._payload import reading, with_provenance
 from pamident.errors import DataError, UsageError, positive_number
+from pamident.results import Provenance, Result
 
-__all__ = [
-    "ExcitationClass", "Excitation", "CLASSES", "PAPER_BANDS", "METHODS", "LEVELS",
-    "butterworth_q", "butterworth_gain2", "get_class", "resolve_band", "target_psd",
-    "measuring_band_rms", "synthesize", "integrate_acceleration",
-]
+# the class table lives in pamident.signals.iso7096; its names stay importable here
+from pamident.signals.iso7096 import (  # noqa: F401
+    _BUTTERWORTH_Q, _MEASURING_ORDER, CLASSES, DEFAULT_BAND_FRACTION, DEFAULT_BAND_LO,
+    PAPER_BANDS, PSD_TOLERANCE, ExcitationClass, butterworth_gain2, butterworth_q, get_class,
+    resolve_band)
 
-#: Q of the second-order sections of the analog Butterworth filters, as DESIGN §3.5 and
-#: HVLab list them (rounded to 3–4 digits; other orders are computed exactly).
-_BUTTERWORTH_Q = {2: (0.7071,), 4: (0.541, 1.306), 8: (0.510, 0.601, 0.900, 2.563)}
+__all__ = ["Excitation", "METHODS", "LEVELS", "MAX_SAMPLES", "CHECK_RESOLUTION",
+           "CHECK_OVERLAP", "target_psd", "measuring_band_rms", "synthesize",
+           "integrate_acceleration"]
 
-#: Order of the measuring band-pass: an 8-pole high-pass and an 8-pole low-pass [2].
-_MEASURING_ORDER = 8
-
-#: Lower edge of the measuring band [Hz], and its upper edge for classes whose low-pass is
-#: of order 4 or more / of order 1–2 [2].
-_MEASURING_LO = 0.89
-_MEASURING_HI_STEEP = 11.22
-_MEASURING_HI_GENTLE = 17.78
-
-#: Default band of the classes the paper does not use: from 0.5 Hz (the paper's lower
-#: edge for all three of its signals) to where G falls below this fraction of its maximum.
-DEFAULT_BAND_LO = 0.5
-DEFAULT_BAND_FRACTION = 0.01
-
-#: Tolerance of the input PSD: G ± this fraction of max(G) [1, 2].
-PSD_TOLERANCE = 0.1
 
 #: Largest record :func:`synthesize` makes [samples]: its spectra and the three signals take
 #: about 100 bytes a sample, so this bound keeps a mistyped fs or duration from exhausting
@@ -88,278 +78,6 @@ CHECK_OVERLAP = 0.75
 
 METHODS = ("random_phase", "gaussian")
 LEVELS = ("rms", "psd")
-
-
-def butterworth_q(order: int) -> tuple[float, ...]:
-    """Quality factors of the second-order sections of an analog Butterworth filter.
-
-    Parameters
-    ----------
-    order : int
-        Filter order (≥ 1). An odd order adds one first-order section, which has no Q.
-
-    Returns
-    -------
-    tuple of float
-        One Q [-] per second-order section. Orders 2, 4 and 8 return the rounded values of
-        DESIGN §3.5 (those HVLab uses); other orders the exact
-        Q_k = 1 / (2·sin((2k − 1)·π / (2n))).
-    """
-    order = operator.index(order)
-    if order < 1:
-        raise UsageError(f"Butterworth order must be at least 1, got {order}")
-    if order in _BUTTERWORTH_Q:
-        return _BUTTERWORTH_Q[order]
-    return tuple(1.0 / (2.0 * math.sin((2 * k - 1) * math.pi / (2 * order)))
-                 for k in range(1, order // 2 + 1))
-
-
-def butterworth_gain2(f, order: int, fc: float, kind: str) -> np.ndarray:
-    """Squared magnitude of an analog Butterworth filter built from its sections.
-
-    Parameters
-    ----------
-    f : array_like
-        Frequency [Hz].
-    order : int
-        Filter order; second-order sections with the Q of :func:`butterworth_q`, plus one
-        first-order section when the order is odd (the EM5 low-pass is of order 1).
-    fc : float
-        Cut-off frequency [Hz].
-    kind : {"low", "high"}
-        Low-pass or high-pass.
-
-    Returns
-    -------
-    numpy.ndarray
-        |H(j·2πf)|² [-], same shape as ``f``.
-    """
-    if kind not in ("low", "high"):
-        raise UsageError(f"filter kind must be 'low' or 'high', got {kind!r}")
-    x2 = (np.asarray(f, dtype=float) / float(fc)) ** 2
-    # the section gains in real arithmetic: |s²+ω s/Q+ω²|² = ω⁴·((1−x²)² + x²/Q²)
-    gain = np.ones_like(x2)
-    for q in butterworth_q(order):
-        den = (1.0 - x2) ** 2 + x2 / (q * q)
-        gain = gain * ((x2 * x2) / den if kind == "high" else 1.0 / den)
-    if order % 2:
-        gain = gain * (x2 / (1.0 + x2) if kind == "high" else 1.0 / (1.0 + x2))
-    return gain
-
-
-@dataclass(frozen=True)
-class ExcitationClass:
-    """One ISO 7096 input spectral class (one row of the DESIGN §3.5 table), kept as data.
-
-    Parameters
-    ----------
-    name : str
-        Class name (``"EM1"`` … ``"EM9"``).
-    machines : str
-        The machines the class stands for.
-    hp_order : int
-        Order of the Butterworth high-pass.
-    hp_fc : float
-        Cut-off of the high-pass [Hz].
-    lp_order : int
-        Order of the Butterworth low-pass.
-    lp_fc : float
-        Cut-off of the low-pass [Hz].
-    g0 : float
-        PSD level G0 [(m/s²)²/Hz].
-    rms_target : float
-        Target rms acceleration through the measuring band [m/s²].
-    confirmed : bool
-        True when the paper confirms the machine name (EM3, EM5, EM6); the others come
-        from the HVLab toolbox and the list of machines in the standard's scope only.
-
-    Notes
-    -----
-    The rms target and G0 are independent columns of the table. For eight classes the
-    rms that G0 implies through the measuring band agrees with the target within 0.4 %;
-    EM7 does not: its G0 = 9.25 gives 2.255 m/s², not 2.36 (:meth:`computed_rms`). In the
-    HVLab toolbox the EM7 PSD is identical, filter for filter and in G0, to that of the
-    agricultural class ``ag1`` (ISO 5007), whose rms target is 2.26 m/s²; the EM7 G0 is
-    probably a copy of it, and G0 ≈ 10.1 would be consistent with 2.36 m/s². The table is
-    kept as published; synthesis scales to the rms target by default (``level="rms"``).
-    """
-
-    name: str
-    machines: str
-    hp_order: int
-    hp_fc: float
-    lp_order: int
-    lp_fc: float
-    g0: float
-    rms_target: float
-    confirmed: bool
-
-    def psd(self, f) -> np.ndarray:
-        """Target PSD G(f) of the class, full band [(m/s²)²/Hz].
-
-        Parameters
-        ----------
-        f : array_like
-            Frequency [Hz] (≥ 0).
-        """
-        f = np.asarray(f, dtype=float)
-        return (self.g0 * butterworth_gain2(f, self.hp_order, self.hp_fc, "high")
-                * butterworth_gain2(f, self.lp_order, self.lp_fc, "low"))
-
-    def measuring_band(self) -> tuple[float, float]:
-        """Band [Hz] of the 8-pole band-pass through which the rms target is measured.
-
-        0.89–11.22 Hz for classes with a low-pass of order 4 or more, 0.89–17.78 Hz for
-        the others (the rule of HVLab's ``hvtestsignal.m`` [2]).
-        """
-        hi = _MEASURING_HI_STEEP if self.lp_order >= 4 else _MEASURING_HI_GENTLE
-        return (_MEASURING_LO, hi)
-
-    def measuring_gain2(self, f) -> np.ndarray:
-        """Squared magnitude of the measuring band-pass at ``f`` [Hz] [-]."""
-        lo, hi = self.measuring_band()
-        return (butterworth_gain2(f, _MEASURING_ORDER, lo, "high")
-                * butterworth_gain2(f, _MEASURING_ORDER, hi, "low"))
-
-    def peak(self) -> tuple[float, float]:
-        """Frequency [Hz] and value [(m/s²)²/Hz] of the maximum of G."""
-        from scipy.optimize import minimize_scalar
-
-        # the filters are unimodal in log f between the cut-offs, so a bounded search on a
-        # bracket found by a coarse grid is enough
-        grid = np.geomspace(0.1, 200.0, 2001)
-        i = int(np.argmax(self.psd(grid)))
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        res = minimize_scalar(lambda lf: -float(self.psd(math.exp(lf))),
-                              bounds=(math.log(lo), math.log(hi)), method="bounded",
-                              options={"xatol": 1e-10})
-        f_peak = math.exp(res.x)
-        return f_peak, float(self.psd(f_peak))
-
-    def default_band(self) -> tuple[float, float]:
-        """Band [Hz] used when none is given.
-
-        The paper's band for EM3, EM5 and EM6 (:data:`PAPER_BANDS`); for the other classes
-        from 0.5 Hz to where G falls below 1 % of its maximum above the peak, rounded up to
-        0.5 Hz and capped at the measuring band's upper edge. The paper defines no band for
-        them; this rule keeps ≥ 99.9 % of the rms while bounding the stroke.
-        """
-        if self.name in PAPER_BANDS:
-            return PAPER_BANDS[self.name]
-        from scipy.optimize import brentq
-
-        f_peak, g_max = self.peak()
-        level = DEFAULT_BAND_FRACTION * g_max
-        f_top = f_peak
-        while self.psd(f_top) > level:
-            f_top *= 2.0
-        f_cross = brentq(lambda f: float(self.psd(f)) - level, f_peak, f_top, xtol=1e-9)
-        hi = min(math.ceil(f_cross * 2.0) / 2.0, self.measuring_band()[1])
-        return (DEFAULT_BAND_LO, hi)
-
-    def computed_rms(self, band=None) -> float:
-        """Rms acceleration [m/s²] that G0 implies through the measuring band.
-
-        Parameters
-        ----------
-        band : tuple of float, optional
-            Restrict G to ``(lo, hi)`` [Hz] first (a band-limited signal); default the
-            full band, which is what the table's rms target refers to.
-        """
-        from scipy.integrate import quad
-
-        lo, hi = (0.0, 20.0 * self.measuring_band()[1]) if band is None else band
-        breaks = sorted(p for p in (self.hp_fc, self.lp_fc, *self.measuring_band())
-                        if lo < p < hi)
-        edges = [lo, *breaks, hi]
-        total = 0.0
-        for a, b in zip(edges[:-1], edges[1:]):
-            value, _ = quad(lambda f: float(self.psd(f) * self.measuring_gain2(f)), a, b,
-                            limit=200, epsabs=0.0, epsrel=1e-10)
-            total += value
-        return math.sqrt(total)
-
-    def to_dict(self) -> dict:
-        """The row as a JSON-ready dict (units: Hz, (m/s²)²/Hz, m/s²)."""
-        return asdict(self)
-
-
-def _row(name, machines, hp, lp, g0, rms, confirmed):
-    return ExcitationClass(name, machines, hp[0], hp[1], lp[0], lp[1], g0, rms, confirmed)
-
-
-#: The nine ISO 7096 input spectral classes (DESIGN §3.5; values as in HVLab [2]).
-CLASSES: dict[str, ExcitationClass] = {c.name: c for c in (
-    _row("EM1", "articulated dumpers", (4, 1.5), (4, 2.5), 2.82, 1.71, False),
-    _row("EM2", "scrapers", (4, 1.5), (4, 3.0), 2.72, 2.05, False),
-    _row("EM3", "wheel loaders > 4500 kg", (4, 1.5), (4, 3.0), 1.93, 1.73, True),
-    _row("EM4", "graders", (4, 1.5), (4, 3.0), 0.60, 0.96, False),
-    _row("EM5", "wheel dozers", (4, 1.5), (1, 3.5), 1.11, 1.94, True),
-    _row("EM6", "crawler dozers / loaders", (2, 6.5), (2, 9.0), 0.79, 1.65, True),
-    _row("EM7", "compact loaders", (8, 3.0), (8, 3.5), 9.25, 2.36, False),
-    _row("EM8", "compact dumpers", (4, 3.0), (2, 3.0), 1.45, 1.05, False),
-    _row("EM9", "skid-steer loaders", (4, 3.5), (2, 4.0), 2.10, 1.63, False),
-)}
-
-#: Bands [Hz] to which the paper limits its three signals (§4, Fig. 13 and 15).
-PAPER_BANDS = {"EM3": (0.5, 5.0), "EM5": (0.5, 12.5), "EM6": (0.5, 20.0)}
-
-
-def get_class(name) -> ExcitationClass:
-    """The :class:`ExcitationClass` called ``name`` (case-insensitive).
-
-    Parameters
-    ----------
-    name : str or ExcitationClass
-        A class name such as ``"EM5"``, or a class (returned as is, so that custom classes
-        built by the caller go through the same code).
-    """
-    if isinstance(name, ExcitationClass):
-        return name
-    key = str(name).strip().upper()
-    if key not in CLASSES:
-        raise UsageError(f"unknown excitation class {name!r}; choose one of "
-                         f"{', '.join(CLASSES)}")
-    return CLASSES[key]
-
-
-def resolve_band(name, band=None, fs: float | None = None) -> tuple[float, float]:
-    """Check a band or pick the class's default one.
-
-    Parameters
-    ----------
-    name : str or ExcitationClass
-        The class (its :meth:`~ExcitationClass.default_band` is used when ``band`` is None).
-    band : tuple of float, optional
-        ``(lo, hi)`` [Hz] with 0 < lo < hi.
-    fs : float, optional
-        Sampling rate [Hz]; when given, hi must lie below fs/2.
-
-    Returns
-    -------
-    tuple of float
-        ``(lo, hi)`` [Hz].
-    """
-    cls = get_class(name)
-    if band is None:
-        lo, hi = cls.default_band()
-    else:
-        try:
-            lo, hi = (float(v) for v in band)
-        except (TypeError, ValueError):
-            raise UsageError(f"band must be two numbers LO HI in Hz, got {band!r}") from None
-        if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise UsageError(f"band edges must be finite, got {lo:g}–{hi:g} Hz")
-        if lo <= 0:
-            raise UsageError(f"band lower edge must be > 0 Hz (the stroke is unbounded "
-                             f"otherwise), got {lo:g} Hz")
-        if lo >= hi:
-            raise UsageError(f"band lower edge {lo:g} Hz must be below its upper edge "
-                             f"{hi:g} Hz")
-    if fs is not None and hi >= fs / 2:
-        raise UsageError(f"band upper edge {hi:g} Hz must be below fs/2 = {fs / 2:g} Hz; "
-                         f"raise the sampling rate or lower the band")
-    return (lo, hi)
 
 
 def target_psd(name, f, *, band=None, level: str = "rms") -> np.ndarray:
@@ -543,25 +261,8 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     rounding. Phases (or normal numbers) are drawn for every FFT bin, so records with the
     same seed, duration and fs share their phases on the bins common to two bands.
     """
-    cls = get_class(name)
-    duration = positive_number(duration, "duration")
-    fs = positive_number(fs, "sampling rate")
-    scale = positive_number(scale, "scale")
-    if method not in METHODS:
-        raise UsageError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if level not in LEVELS:
-        raise UsageError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")
-    try:
-        seed = operator.index(seed)
-    except TypeError:
-        raise UsageError(f"seed must be an integer, got {seed!r}") from None
-    if seed < 0:
-        raise UsageError(f"seed must be ≥ 0, got {seed}")
-    lo, hi = resolve_band(cls, band, fs)
-    if duration * fs > MAX_SAMPLES:
-        raise UsageError(f"{duration:g} s at {fs:g} Hz would be {duration * fs:.3g} samples, "
-                         f"more than the {MAX_SAMPLES:.3g} pamident synthesises; shorten the "
-                         f"record or lower the sampling rate")
+    cls, duration, fs, scale, seed, (lo, hi) = _checked(name, duration, fs, band, scale, seed,
+                                                        method, level)
     n = int(round(duration * fs))
     df = fs / n if n else math.inf
     f = np.fft.rfftfreq(n, 1.0 / fs) if n >= 2 else np.zeros(0)
@@ -615,12 +316,40 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
         "resolution_Hz": df,
         "generator": "numpy.random.default_rng",
     }
-    return Excitation(
+    record = Excitation(
         name=cls.name, time=np.arange(n) / fs, acceleration=np.fft.irfft(spec, n),
         velocity=np.fft.irfft(vel_spec, n), displacement=np.fft.irfft(disp_spec, n),
         fs=fs, band=(lo, hi), scale=scale, seed=seed, method=method,
         target_rms=target_rms, params=params,
     )
+    settings = {"class": cls.name, "duration_s": duration, "fs_Hz": fs,
+                "band_Hz": None if band is None else [lo, hi], "scale": scale,
+                "method": method, "level": level}
+    return with_provenance(record, Provenance(parameters=settings, seed=seed))
+
+
+def _checked(name, duration, fs, band, scale, seed, method, level):
+    """The arguments of :func:`synthesize`, checked: class, duration, fs, scale, seed, band."""
+    cls = get_class(name)
+    duration = positive_number(duration, "duration")
+    fs = positive_number(fs, "sampling rate")
+    scale = positive_number(scale, "scale")
+    if method not in METHODS:
+        raise UsageError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if level not in LEVELS:
+        raise UsageError(f"level must be one of {', '.join(LEVELS)}, got {level!r}")
+    try:
+        seed = operator.index(seed)
+    except TypeError:
+        raise UsageError(f"seed must be an integer, got {seed!r}") from None
+    if seed < 0:
+        raise UsageError(f"seed must be ≥ 0, got {seed}")
+    band = resolve_band(cls, band, fs)
+    if duration * fs > MAX_SAMPLES:
+        raise UsageError(f"{duration:g} s at {fs:g} Hz would be {duration * fs:.3g} samples, "
+                         f"more than the {MAX_SAMPLES:.3g} pamident synthesises; shorten the "
+                         f"record or lower the sampling rate")
+    return cls, duration, fs, scale, seed, band
 
 
 def _welch(x, fs: float, resolution: float, overlap: float):
@@ -633,7 +362,7 @@ def _welch(x, fs: float, resolution: float, overlap: float):
 
 
 @dataclass(frozen=True, eq=False)
-class Excitation:
+class Excitation(Result):
     """A synthesised platform excitation and everything that produced it.
 
     Parameters
@@ -662,7 +391,15 @@ class Excitation:
         Scaled rms target through the measuring band [m/s²].
     params : dict
         Everything that produced the record (class row, band, level, psd gain, ...).
+
+    Notes
+    -----
+    A result (:mod:`pamident.results`, kind ``"excitation"``). ``to_dict`` (the
+    ``excite --json`` document) holds the scalar results and the recipe, ``params``;
+    ``from_dict`` synthesises the record again from it. :meth:`to_csv` writes the samples.
     """
+
+    kind = "excitation"
 
     name: str
     time: np.ndarray
@@ -741,8 +478,8 @@ class Excitation:
                 "max_deviation": dev, "inside": bool(dev <= PSD_TOLERANCE),
                 "resolution_Hz": float(f[1] - f[0]), "overlap": overlap}
 
-    def summary(self) -> dict:
-        """Scalar results with units in the keys (JSON-ready)."""
+    def _figures(self) -> dict:
+        """The scalar results in the layout of the JSON (bands as ``[lo, hi]`` lists)."""
         cls = self.excitation_class
         check = self.psd_check()
         return {
@@ -770,27 +507,61 @@ class Excitation:
             "psd_check_resolution_Hz": check["resolution_Hz"],
         }
 
-    def to_dict(self) -> dict:
-        """:meth:`summary` plus the parameters that produced the record (JSON-ready)."""
-        return {**self.summary(), "params": self.params}
+    def summary(self) -> dict:
+        """Scalar results with units in the keys; bands as ``band_lo_Hz``/``band_hi_Hz``
+        and ``measuring_band_lo_Hz``/``measuring_band_hi_Hz`` (``to_dict`` keeps them as
+        ``band_Hz``/``measuring_band_Hz`` lists)."""
+        out = {}
+        for key, value in self._figures().items():
+            if isinstance(value, list):
+                stem = key[:-len("_Hz")]
+                out[f"{stem}_lo_Hz"], out[f"{stem}_hi_Hz"] = value
+            else:
+                out[key] = value
+        return out
 
-    def __str__(self) -> str:
+    def report(self) -> str:
+        """Class, synthesis, rms against the target, stroke and the PSD check, in words."""
         s = self.summary()
-        lo, hi = s["band_Hz"]
-        mlo, mhi = s["measuring_band_Hz"]
         verdict = "inside" if s["psd_inside_tolerance"] else "OUTSIDE"
         return "\n".join([
             f"excitation {s['class']} ({s['machines']}), {s['method']}, seed {s['seed']}",
-            f"  {s['duration_s']:g} s at {s['fs_Hz']:g} Hz, band {lo:g}–{hi:g} Hz, "
-            f"scale {s['scale']:g}, level {s['level']} (PSD gain {s['psd_gain']:.4f})",
-            f"  rms through {mlo:g}–{mhi:g} Hz: {s['rms_mps2']:.4f} m/s² "
-            f"(target {s['target_rms_mps2']:.4f} m/s²), peak {s['peak_acc_mps2']:.3f} m/s²",
+            f"  {s['duration_s']:g} s at {s['fs_Hz']:g} Hz, band {s['band_lo_Hz']:g}–"
+            f"{s['band_hi_Hz']:g} Hz, scale {s['scale']:g}, level {s['level']} "
+            f"(PSD gain {s['psd_gain']:.4f})",
+            f"  rms through {s['measuring_band_lo_Hz']:g}–{s['measuring_band_hi_Hz']:g} Hz: "
+            f"{s['rms_mps2']:.4f} m/s² (target {s['target_rms_mps2']:.4f} m/s²), peak "
+            f"{s['peak_acc_mps2']:.3f} m/s²",
             f"  platform displacement: {s['rms_displacement_mm']:.2f} mm rms, "
             f"peak {s['peak_displacement_mm']:.2f} mm; velocity peak "
             f"{s['peak_velocity_mps']:.3f} m/s",
             f"  Welch PSD at {s['psd_check_resolution_Hz']:g} Hz: max |G − target| = "
             f"{s['psd_max_deviation']:.3f}·Gmax, {verdict} the ±{PSD_TOLERANCE:g}·Gmax band",
         ])
+
+    def _payload(self) -> dict:
+        """The scalar results and ``params``: the recipe, not the samples (see
+        :meth:`_from_payload`), so that ``excite --json`` stays small."""
+        return {**self._figures(), "params": self.params}
+
+    @classmethod
+    def _from_payload(cls, payload, provenance) -> "Excitation":
+        """Synthesise the record again from its ``params``: the synthesis is deterministic
+        in its seed, so this gives the same samples (checked against the stored rms)."""
+        with reading(cls.kind):
+            p = payload["params"]
+            row = ExcitationClass(**p["class"])
+            try:
+                record = synthesize(row, p["duration_s"], p["fs_Hz"], band=p["band_Hz"],
+                                    scale=p["scale"], seed=p["seed"], method=p["method"],
+                                    level=p["level"])
+            except UsageError as exc:
+                raise DataError(f"excitation result with bad parameters: {exc}") from None
+            stored = float(payload["rms_mps2"])
+        if not math.isclose(record.rms, stored, rel_tol=1e-9):
+            raise DataError(f"excitation result: its parameters give an rms of "
+                            f"{record.rms:.6g} m/s², the file says {stored:.6g} m/s²")
+        return with_provenance(record, provenance)
 
     def to_frame(self):
         """The §5.1 platform columns as a DataFrame.
@@ -820,8 +591,8 @@ class Excitation:
             "seed": s["seed"],
             "duration_s": s["duration_s"],
             "fs_Hz": s["fs_Hz"],
-            "band_Hz": " ".join(f"{v:g}" for v in s["band_Hz"]),
-            "measuring_band_Hz": " ".join(f"{v:g}" for v in s["measuring_band_Hz"]),
+            "band_Hz": f"{s['band_lo_Hz']:g} {s['band_hi_Hz']:g}",
+            "measuring_band_Hz": f"{s['measuring_band_lo_Hz']:g} {s['measuring_band_hi_Hz']:g}",
             "scale": s["scale"],
             "psd_gain": f"{s['psd_gain']:.6g}",
             "target_rms_mps2": f"{s['target_rms_mps2']:.6g}",
@@ -841,57 +612,25 @@ class Excitation:
 
         return write_timeseries(path, self.to_frame(), self.header())
 
-    def plot(self, resolution: float = 0.05):
-        """Time history and PSD against the target and its ±0.1·Gmax tolerance band.
+    def plot(self, ax=None, *, resolution: float = 0.05, **style):
+        """Time history, displacement and PSD against the target and its ±0.1·Gmax
+        tolerance (:func:`pamident.plotting.timeplot.excitation_plot`).
 
         Parameters
         ----------
+        ax : sequence of 3 matplotlib.axes.Axes, optional
+            Axes for acceleration, displacement and PSD (a new figure otherwise).
         resolution : float
             Resolution of the Welch PSD shown [Hz] (Hann, 75 % overlap). At 0.05 Hz the
             estimate of even an exact random-phase record scatters beyond the tolerance
-            band (see :meth:`psd_check`, which the title reports at 0.2 Hz).
+            band (see :meth:`psd_check`, which the PSD panel's title reports at 0.2 Hz).
+        **style
+            Passed to the plot function.
 
         Returns
         -------
-        matplotlib.figure.Figure
+        pamident.plotting.PamPlot
         """
-        import matplotlib.pyplot as plt
+        from pamident.plotting.timeplot import excitation_plot
 
-        fig = plt.figure(figsize=(8, 8), layout="constrained")
-        ax_t, ax_d, ax_f = fig.subplots(3, 1, height_ratios=(1, 1, 1.6))
-        ax_d.sharex(ax_t)
-        ax_t.plot(self.time, self.acceleration, lw=0.4, color="C0")
-        ax_t.set_ylabel("acceleration [m/s²]")
-        ax_t.set_xlim(self.time[0], self.time[-1])
-        ax_t.tick_params(labelbottom=False)
-        ax_t.set_title(f"{self.name} ({self.method}, seed {self.seed}): rms {self.rms:.3f} "
-                       f"m/s² (target {self.target_rms:.3f}), peak displacement "
-                       f"{1e3 * self.peak_displacement:.1f} mm", fontsize=9)
-        ax_d.plot(self.time, 1e3 * self.displacement, lw=0.6, color="C3")
-        ax_d.set_ylabel("displacement [mm]")
-        ax_d.set_xlabel("time [s]")
-
-        lo, hi = self.band
-        f, p = _welch(self.acceleration, self.fs, resolution, CHECK_OVERLAP)
-        fg = np.linspace(0.0, min(1.5 * hi, self.fs / 2), 3001)
-        g = self.target(fg)
-        tol = PSD_TOLERANCE * float(np.max(g))
-        inband = (fg >= lo) & (fg <= hi)
-        ax_f.fill_between(fg[inband], np.maximum(g[inband] - tol, 0.0), g[inband] + tol,
-                          color="0.85", label="target ± 0.1·Gmax")
-        ax_f.plot(fg, g, color="k", lw=1.2, label="target G(f)")
-        if abs(self.params["psd_gain"] * self.scale ** 2 - 1.0) > 1e-3:
-            # show how far the rms scaling moved the level from the tabulated G0
-            ax_f.plot(fg, self.excitation_class.psd(fg), color="k", lw=0.8, ls="--",
-                      label="G with G0 as tabulated")
-        ax_f.plot(f, p, color="C0", lw=0.9, label=f"Welch PSD ({f[1] - f[0]:.3g} Hz)")
-        for edge in (lo, hi):
-            ax_f.axvline(edge, color="0.5", ls=":", lw=0.8)
-        check = self.psd_check()
-        ax_f.set_title(f"band {lo:g}–{hi:g} Hz; at {check['resolution_Hz']:g} Hz the PSD "
-                       f"deviates by ≤ {check['max_deviation']:.3f}·Gmax", fontsize=9)
-        ax_f.set_xlim(fg[0], fg[-1])
-        ax_f.set_xlabel("frequency [Hz]")
-        ax_f.set_ylabel("acceleration PSD [(m/s²)²/Hz]")
-        ax_f.legend(fontsize=8)
-        return fig
+        return excitation_plot(self, ax=ax, resolution=resolution, **style)
