@@ -152,7 +152,7 @@ def test_plot(pmap):
 
     fig = pmap.plot()
     assert len(fig.axes) == 3
-    plt.close(fig)
+    plt.close(fig.figure)
 
 
 # ---------------------------------------------------------------------------- CLI

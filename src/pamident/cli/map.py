@@ -60,13 +60,13 @@ def run(args) -> int:
     fmax = args.force_max if args.force_max else default_force_max(muscle)
     force = np.linspace(0.0, fmax, args.n_force)
     z = np.linspace(-args.z_max, args.z_max, args.n_z) * 1e-3
-    pmap = pressure_map(muscle, force=force, z=z)
+    pmap = pressure_map(muscle, force=force, z=z, inputs=[args.muscle])
     kw = {"profile": args.controller} if out.suffix.lower() == ".h" else {}
     # both outputs or none: a bad --json path must not leave the map written
     with atomic_paths(out, args.json) as (tmp_out, tmp_json):
         pmap.save(tmp_out, **kw)
         if tmp_json is not None:
-            write_json(tmp_json, {**pmap.summary(), "output": str(out),
+            write_json(tmp_json, {**pmap.to_dict(), "output": str(out),
                                   "muscle_source": str(args.muscle) if args.muscle else "default"})
     print(pmap)
     print(f"map written to {out}")

@@ -42,11 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
+from pamident._payload import reading, with_provenance
 from pamident.seat.control_law import command_pressures
 from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.errors import UsageError
+from pamident.results import Provenance, Result
 from pamident.units import BAR
-from pamident.muscle.models import Muscle
+from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.seat.passive import PassiveParams
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
@@ -85,7 +87,7 @@ def default_force_max(muscle: Muscle) -> float:
 
 
 @dataclass
-class PressureMap:
+class PressureMap(Result):
     """Pressures and valve commands over a (force, displacement) grid (paper Fig. 4).
 
     Arrays are shaped (len(force), len(z)); index ``[i, j]`` is force[i], z[j].
@@ -111,7 +113,15 @@ class PressureMap:
         Demand beyond what the valve (or muscle) can deliver.
     infeasible1, infeasible2 : ndarray of bool
         Pull demanded at or below maximum contraction.
+
+    Notes
+    -----
+    A result (:mod:`pamident.results`, kind ``"pressure_map"``); ``to_dict`` is the
+    ``map --json`` document plus the grids and the muscle in SI, from which ``from_dict``
+    computes the map again. The figure is :func:`pamident.plotting.mapplot.pressure_map_plot`.
     """
+
+    kind = "pressure_map"
 
     force: np.ndarray
     z: np.ndarray
@@ -152,8 +162,10 @@ class PressureMap:
         return {"pressure_abs_bar": p / BAR, "command_V": u,
                 "delivered_gauge_bar": float(valve_target(u, self.valve)) / BAR}
 
-    def summary(self) -> dict:
-        """Grid, set level and the share of saturated/infeasible cells (JSON-ready)."""
+    def _figures(self) -> dict:
+        """Grid, model, valve, set level and the saturated/infeasible shares, in the layout
+        of the ``map --json`` document (``[muscle 1, muscle 2]`` pairs, grids as
+        ``[first, last, n]``)."""
         n = self.p1.size
         return {
             "force_N": [float(self.force[0]), float(self.force[-1]), int(self.force.size)],
@@ -170,8 +182,28 @@ class PressureMap:
             "max_pressure_abs_bar": [float(self.p1.max()) / BAR, float(self.p2.max()) / BAR],
         }
 
-    def __str__(self) -> str:
-        s = self.summary()
+    def summary(self) -> dict:
+        """Grid, set level, valve limit and the share of saturated/infeasible cells per muscle
+        (flat: ``_1``/``_2`` suffixes name the muscle)."""
+        s = self._figures()
+        sl = s["set_level"]
+        out = {"model": s["model"], "force_min_N": s["force_N"][0],
+               "force_max_N": s["force_N"][1], "n_force": s["force_N"][2],
+               "z_min_mm": s["z_mm"][0], "z_max_mm": s["z_mm"][1], "n_z": s["z_mm"][2],
+               "valve_km_bar_per_V": self.valve.km / BAR,
+               "valve_max_gauge_bar": self.valve.p_max_gauge / BAR,
+               "set_level_pressure_abs_bar": sl["pressure_abs_bar"],
+               "set_level_command_V": sl["command_V"],
+               "set_level_delivered_gauge_bar": sl["delivered_gauge_bar"]}
+        for key in ("saturated_fraction", "infeasible_fraction", "max_pressure_abs_bar"):
+            stem, unit = (key[:-4], "_bar") if key.endswith("_bar") else (key, "")
+            for k, value in enumerate(s[key], start=1):
+                out[f"{stem}_{k}{unit}"] = value
+        return out
+
+    def report(self) -> str:
+        """Grid, set level and saturated/infeasible shares, in words."""
+        s = self._figures()
         sl = s["set_level"]
         return "\n".join([
             f"Pressure map ({s['model']} muscle model): F {s['force_N'][0]:g}–"
@@ -183,6 +215,27 @@ class PressureMap:
             f"muscle 2 {100 * s['saturated_fraction'][1]:.1f} %; infeasible: "
             f"{100 * s['infeasible_fraction'][0]:.1f} % / {100 * s['infeasible_fraction'][1]:.1f} %",
         ])
+
+    def _payload(self) -> dict:
+        """:meth:`_figures`, the grids and the muscle in SI: the recipe of the map (it is
+        computed again on reading, see :meth:`_from_payload`)."""
+        g = self.muscle.geometry
+        return {**self._figures(), "force_grid_N": self.force, "z_grid_m": self.z,
+                "muscle_si": {"model": self.muscle.model.name, "params": dict(self.muscle.params),
+                              "geometry": {"d_m": g.d_m, "l_m0": g.l_m0, "p0": g.p0,
+                                           "p_max_gauge": g.p_max_gauge}}}
+
+    @classmethod
+    def _from_payload(cls, payload, provenance) -> "PressureMap":
+        """Compute the map again from its grids, muscle and valve (SI, hence exact)."""
+        with reading(cls.kind):
+            m = payload["muscle_si"]
+            muscle = Muscle(m["model"], {k: float(v) for k, v in m["params"].items()},
+                            MuscleGeometry(**{k: float(v) for k, v in m["geometry"].items()}))
+            valve = ValveParams(**{k: float(v) for k, v in payload["valve"].items()})
+            pmap = pressure_map(muscle, force=payload["force_grid_N"], z=payload["z_grid_m"],
+                                valve=valve)
+        return with_provenance(pmap, provenance)
 
     # -- output -------------------------------------------------------------------------
     def to_frame(self):
@@ -214,7 +267,7 @@ class PressureMap:
         })
 
     def _meta(self) -> dict:
-        s = self.summary()
+        s = self._figures()
         return {
             "source": "pamident pressure map (inverse muscle model, paper Eq. 4-6, Fig. 4)",
             "model": s["model"],
@@ -380,47 +433,27 @@ static inline uint16_t {prefix}_lookup(const uint16_t table[{P}_N_FORCE][{P}_N_Z
 """
         return write_text(path, text)
 
-    def plot(self, *, gauge: bool = False):
-        """Filled contours of pm1 and pm2 over (z, F), saturated cells hatched (paper Fig. 4).
+    def plot(self, ax=None, *, gauge: bool = False, **style):
+        """Filled contours of pm1 and pm2 over (z, F), saturated cells hatched (paper Fig. 4;
+        :func:`pamident.plotting.mapplot.pressure_map_plot`).
 
         Parameters
         ----------
+        ax : sequence of 2 matplotlib.axes.Axes, optional
+            Axes for muscle 1 and muscle 2 (a new figure otherwise).
         gauge : bool
             Show gauge pressure p − p0 instead of the absolute model pressure (which is
             numerically the Eq. 6 command in V and the delivered gauge pressure in bar).
+        **style
+            Passed to the plot function (``cmap``, ``levels`` ...).
 
         Returns
         -------
-        matplotlib.figure.Figure
+        pamident.plotting.PamPlot
         """
-        import matplotlib.pyplot as plt
+        from pamident.plotting.mapplot import pressure_map_plot
 
-        fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.2), sharey=True, layout="constrained")
-        zmm = self.z * 1e3
-        ps = [self.pressure(i, gauge=gauge) / BAR for i in (1, 2)]
-        top = max(float(p.max()) for p in ps)
-        bottom = min(float(p.min()) for p in ps)
-        from matplotlib.ticker import MaxNLocator
-
-        levels = MaxNLocator(16).tick_values(bottom, top if top > bottom else bottom + 1e-3)
-        for k, (ax, p) in enumerate(zip(axes, ps), start=1):
-            cs = ax.contourf(zmm, self.force, p, levels=levels, cmap="viridis")
-            sat = getattr(self, f"saturated{k}") | getattr(self, f"infeasible{k}")
-            if sat.any():
-                ax.contourf(zmm, self.force, sat.astype(float), levels=[0.5, 1.5],
-                            colors="none", hatches=["///"])
-                ax.contour(zmm, self.force, sat.astype(float), levels=[0.5], colors="w",
-                           linewidths=0.8)
-            ax.set_title(f"p_m{k}: muscle {k} at l_m0 {'−' if k == 1 else '+'} z")
-            ax.set_xlabel("displacement z [mm]")
-        axes[0].set_ylabel("active force F_ax [N]")
-        what = "gauge" if gauge else "absolute (= Eq. 6 command in V)"
-        fig.colorbar(cs, ax=axes, label=f"pressure [bar, {what}]")
-        sl = self.set_level
-        fig.suptitle(f"Inverse muscle model; hatched: saturated (> "
-                     f"{self.valve.p_max_gauge / BAR:g} bar) or fully contracted; set level "
-                     f"{sl['delivered_gauge_bar']:.3f} bar gauge at F = 0", fontsize="medium")
-        return fig
+        return pressure_map_plot(self, ax=ax, gauge=gauge, **style)
 
     def save(self, path, **kw) -> Path:
         """Write the map in the format given by the suffix of ``path`` (:data:`SUFFIXES`).
@@ -439,21 +472,19 @@ static inline uint16_t {prefix}_lookup(const uint16_t table[{P}_N_FORCE][{P}_N_Z
         if suffix == ".h":
             return self.to_c_header(path, **kw)
         if suffix in (".png", ".pdf", ".svg"):
-            import matplotlib.pyplot as plt
-
             from pamident.io.outputs import save_figure
 
-            fig = self.plot()
+            handle = self.plot()
             try:
-                return save_figure(path, fig)
+                return save_figure(path, handle.figure)
             finally:
-                plt.close(fig)
+                handle.close()
         raise UsageError(f"{path}: unknown output format {suffix or '(no suffix)'!r}; "
                          f"use one of {', '.join(SUFFIXES)}")
 
 
 def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
-                 valve: ValveParams | None = None) -> PressureMap:
+                 valve: ValveParams | None = None, inputs=()) -> PressureMap:
     """Pressures pm1(F, z), pm2(F, z) of the inverse muscle model over a grid (paper Fig. 4).
 
     Parameters
@@ -467,6 +498,9 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
         Displacements [m], increasing (default 37 values over the free stroke ±zb = ±18 mm).
     valve : ValveParams, optional
         Valve of Eq. 6 (default km = 1 bar/V, 0–10 V, 8 bar).
+    inputs : sequence of path-like
+        Files the muscle was read from (a fit JSON), recorded with their sha256 in the
+        map's provenance.
 
     Returns
     -------
@@ -495,6 +529,10 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
     # The valve saturates where the command asks for more than it delivers.
     sat1 = cmd1.saturated[..., 0] | (valve.km * u1 > valve.p_max_gauge) | (p1 / valve.km > valve.u_max)
     sat2 = cmd2.saturated[..., 1] | (valve.km * u2 > valve.p_max_gauge) | (p2 / valve.km > valve.u_max)
-    return PressureMap(force=force, z=z, muscle=muscle, valve=valve, p1=p1, p2=p2, u1=u1,
+    pmap = PressureMap(force=force, z=z, muscle=muscle, valve=valve, p1=p1, p2=p2, u1=u1,
                        u2=u2, delivered1=d1, delivered2=d2, saturated1=sat1, saturated2=sat2,
                        infeasible1=cmd1.infeasible[..., 0], infeasible2=cmd2.infeasible[..., 1])
+    settings = {"model": muscle.model.name, "muscle_params": muscle.params_json(),
+                "force_N": [float(force[0]), float(force[-1]), int(force.size)],
+                "z_m": [float(z[0]), float(z[-1]), int(z.size)], "valve": valve.to_dict()}
+    return with_provenance(pmap, Provenance.of(inputs, settings))
