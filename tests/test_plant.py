@@ -226,7 +226,7 @@ def test_result_round_trip_and_summary(tmp_path, em5):
     assert len(fig.axes) == 4
     import matplotlib.pyplot as plt
 
-    plt.close(fig)
+    plt.close(fig.figure)
 
 
 def test_frame_input_without_velocity_is_integrated(em5):

@@ -54,7 +54,8 @@ def run(args) -> int:
 
     meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"])
     result = analyze(frame, resolution=args.resolution, weighting=args.weighting,
-                     band=args.band, overlap=args.overlap, confidence=args.confidence)
+                     band=args.band, overlap=args.overlap, confidence=args.confidence,
+                     inputs=[args.file])
     doc = {"input": str(args.file), "input_meta": meta, **result.to_dict()}
 
     fig = result.plot() if args.plot is not None else None

@@ -977,46 +977,26 @@ class SimulationResult:
 
         return write_timeseries(path, self.to_frame(), self.header())
 
-    def plot(self, t_range=None):
-        """Figure: accelerations, displacement, pressures and voltages against time.
+    def plot(self, ax=None, *, t_range=None, **style):
+        """Figure: accelerations, displacement, pressures and voltages against time
+        (:func:`pamident.plotting.timeplot.simulation_plot`).
 
         Parameters
         ----------
+        ax : sequence of 4 matplotlib.axes.Axes, optional
+            Axes for the four panels (a new figure otherwise).
         t_range : tuple of float, optional
             (start, end) [s] to show (default: all).
+        **style
+            Passed to the plot function (``lw`` ...).
 
         Returns
         -------
-        matplotlib.figure.Figure
+        pamident.plotting.PamPlot
         """
-        import matplotlib.pyplot as plt
+        from pamident.plotting.timeplot import simulation_plot
 
-        sel = slice(None)
-        if t_range is not None:
-            sel = (self.time >= t_range[0]) & (self.time <= t_range[1])
-        t = self.time[sel]
-        fig, ax = plt.subplots(4, 1, sharex=True, figsize=(9, 9), constrained_layout=True)
-        ax[0].plot(t, self.platform_acc[sel], lw=0.7, label="platform")
-        ax[0].plot(t, self.body_acc[sel], lw=0.7, label="body")
-        ax[0].set_ylabel("acceleration [m/s²]")
-        ax[1].plot(t, self.z[sel] * 1e3, lw=0.7, color="C2")
-        for sign in (-1, 1):
-            ax[1].axhline(sign * self.passive.zb * 1e3, color="k", ls=":", lw=0.8)
-        ax[1].set_ylabel("z [mm]")
-        ax[2].plot(t, self.p1[sel] / BAR, lw=0.7, label="p1")
-        ax[2].plot(t, self.p2[sel] / BAR, lw=0.7, label="p2")
-        ax[2].set_ylabel("gauge pressure [bar]")
-        ax[3].plot(t, self.u1[sel], lw=0.7, label="u1")
-        ax[3].plot(t, self.u2[sel], lw=0.7, label="u2")
-        ax[3].set_ylabel("valve voltage [V]")
-        ax[3].set_xlabel("time [s]")
-        for a in ax[[0, 2, 3]]:
-            a.legend(loc="upper right", fontsize=8)
-        s = self.summary()
-        ax[0].set_title(f"{self.profile.name}: body {s['body_aw_mps2']:.3f} vs platform "
-                        f"{s['platform_aw_mps2']:.3f} m/s² ({s['weighting'].split()[0]}), "
-                        f"max |z| {s['max_abs_z_mm']:.1f} mm")
-        return fig
+        return simulation_plot(self, ax=ax, t_range=t_range, **style)
 
 
 def _rms(x) -> float:
