@@ -12,11 +12,20 @@ function                   paper
 :func:`table1_controllers` Table 1 — the two controller profiles the simulator uses
 =========================  ==========================================================
 
+and, beyond the paper, :func:`model_errors`, :func:`gain_map` and :func:`what_if`.
+
+**Convention.** A figure function composes a whole figure and returns the
+:class:`matplotlib.figure.Figure` (ready for ``savefig`` or a notebook), not a
+:class:`~pamident.plotting.style.PamPlot`: its panels are built by the plot functions of
+:mod:`pamident.plotting.specplot`, :mod:`~pamident.plotting.timeplot` and
+:mod:`~pamident.plotting.mapplot` — the very functions the results' ``plot`` methods call —
+so a paper figure and a result's own figure cannot drift apart; this module only lays the
+panels out in the paper's rows and adds what the paper's figure has on top (titles per
+class, the overlay of controllers). Table 1 is a :class:`pandas.DataFrame`.
+
 Every figure uses the same look (:data:`STYLE`) and the same colour per controller
 (:data:`CONTROLLERS`: Atmega328p blue and CompactRIO red, as in the paper's Fig. 14;
-passive grey, dashed). Where a result object already draws itself (``PassiveFit.plot``,
-``MuscleFit.plot``, ``Spectrum.plot``, ``PressureMap.plot``) the function calls it and
-adds only what the paper's figure has on top.
+passive grey, dashed) and per excitation class (:data:`CLASS_COLORS`).
 
 Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
 [m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.seat.plant.SimulationResult`).
@@ -37,7 +46,16 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from pamident.errors import UsageError
-from pamident.plotting.style import CLASS_COLORS, CONTROLLERS, STYLE, controller_style, styled  # noqa: F401
+from pamident.plotting.mapplot import pressure_map_plot
+from pamident.plotting.specplot import shade_band, spectrum_plot, tp_plot
+from pamident.plotting.style import (CLASS_COLORS, CONTROLLERS, STYLE, PamPlot,  # noqa: F401
+                                     controller_style, new_figure, styled)
+from pamident.plotting.timeplot import (_overlay_width, _series, excitation_history_plot,
+                                        excitation_psd_plot, histories_plot)
+
+__all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
+           "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",
+           "gain_map", "what_if", "table1_controllers"]
 
 #: Table 1 of the paper, verbatim in content (its header names the cRIO column "USB-6211",
 #: a slip: the text and caption compare with the CompactRIO-9074).
@@ -65,12 +83,9 @@ def _check_results(results) -> list[tuple[str, dict]]:
     return out
 
 
-def _series(result, name: str) -> np.ndarray:
-    try:
-        return np.asarray(getattr(result, name), dtype=float)
-    except AttributeError:
-        raise UsageError(f"{type(result).__name__} has no '{name}' array; give simulation "
-                         "results (time, platform_acc, body_acc, z)") from None
+def _figure_of(handle):
+    """The matplotlib Figure of a plot's return value (a PamPlot or a Figure)."""
+    return handle.figure if isinstance(handle, PamPlot) else handle
 
 
 def _fs(result) -> float:
@@ -102,7 +117,7 @@ def fig2_passive(fit):
     if not hasattr(fit, "plot") or not hasattr(fit, "passive"):
         raise UsageError("fig2_passive needs a PassiveFit (pamident.identification.passive.fit_passive)")
     with styled():
-        fig = fit.plot()
+        fig = _figure_of(fit.plot())
         p = fit.passive
         fig.suptitle(f"Passive sub-system (paper Fig. 2): kc = {p.kc / 1e3:.3g} kN/m, "
                      f"bumpers beyond ±{p.zb * 1e3:.3g} mm, friction {p.fd0:.3g} N; "
@@ -172,12 +187,10 @@ def model_errors(fits, *, limit: float = 0.10):
     matplotlib.figure.Figure
         One line per model: max relative error [%] against gauge pressure, log scale.
     """
-    import matplotlib.pyplot as plt
-
     if not isinstance(fits, Mapping) or not fits:
         raise UsageError("model_errors needs a non-empty mapping {model name: MuscleFit}")
     with styled():
-        fig, ax = plt.subplots(figsize=(7.0, 3.2), layout="constrained")
+        fig, (ax,) = new_figure(figsize=(7.0, 3.2))
         for k, (name, fit) in enumerate(fits.items()):
             rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
             ax.plot([r["pressure_bar"] for r in rows],
@@ -206,7 +219,8 @@ def fig4_pressure_maps(pmap, *, gauge: bool = False):
     Returns
     -------
     matplotlib.figure.Figure
-        ``PressureMap.plot``: filled contours of pm1 (muscle 1, at lm0 − z) and pm2
+        :func:`~pamident.plotting.mapplot.pressure_map_plot` (as ``PressureMap.plot``):
+        filled contours of pm1 (muscle 1, at lm0 − z) and pm2
         (muscle 2, at lm0 + z), saturated or fully contracted cells hatched, the set level
         at zero force in the title.
     """
@@ -218,9 +232,7 @@ def fig4_pressure_maps(pmap, *, gauge: bool = False):
         pmap = pressure_map(pmap)
     if not hasattr(pmap, "p1") or not hasattr(pmap, "plot"):
         raise UsageError("fig4_pressure_maps needs a PressureMap or a Muscle")
-    with styled():
-        fig = pmap.plot(gauge=gauge)
-    return fig
+    return pressure_map_plot(pmap, gauge=gauge).figure
 
 
 # ---------------------------------------------------------------------------------------
@@ -246,51 +258,28 @@ def fig13_excitations(excitations, *, resolution: float = 0.2, overlap: float = 
     Returns
     -------
     matplotlib.figure.Figure
-        One row per class: (left) acceleration time history, (right) Welch PSD with the
-        target G(f) and the tolerance band G ± 0.1·Gmax (ISO 7096 / DESIGN §3.5).
+        One row per class: (left) acceleration time history
+        (:func:`~pamident.plotting.timeplot.excitation_history_plot`), (right) Welch PSD
+        with the target G(f) and the tolerance band G ± 0.1·Gmax (ISO 7096;
+        :func:`~pamident.plotting.timeplot.excitation_psd_plot`).
     """
-    import matplotlib.pyplot as plt
-
-    from pamident.signals.excitation import PSD_TOLERANCE
-    from pamident.signals.spectral import welch_psd
-
     items = list(excitations.values()) if isinstance(excitations, Mapping) else list(excitations)
     if not items:
         raise UsageError("fig13_excitations needs at least one Excitation")
     with styled():
-        fig, axes = plt.subplots(len(items), 2, figsize=(10.0, 2.6 * len(items)),
-                                 layout="constrained", squeeze=False,
-                                 gridspec_kw={"width_ratios": [1.6, 1.0]})
+        fig, axes = new_figure(len(items), 2, figsize=(10.0, 2.6 * len(items)),
+                               gridspec_kw={"width_ratios": [1.6, 1.0]})
         for row, exc in enumerate(items):
-            ax_t, ax_f = axes[row]
+            ax_t, ax_f = axes[2 * row], axes[2 * row + 1]
             color = CLASS_COLORS.get(exc.name, f"C{row}")
-            t, acc = np.asarray(exc.time), np.asarray(exc.acceleration)
-            sel = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
-            ax_t.plot(t[sel], acc[sel], lw=0.35, color=color)
-            ax_t.set_xlim(t[sel][0], t[sel][-1])
-            ax_t.set_ylabel("platform acc. [m/s²]")
-            ax_t.set_title(f"{exc.name}: rms {exc.rms:.2f} m/s² (target {exc.target_rms:.2f}), "
-                           f"peak displacement {1e3 * exc.peak_displacement:.1f} mm", loc="left")
-            lo, hi = exc.band
-            spec = welch_psd(acc, exc.fs, resolution=resolution, overlap=overlap)
-            fg = np.linspace(0.0, min(1.3 * hi, exc.fs / 2), 2001)
-            g = exc.target(fg)
-            tol = PSD_TOLERANCE * float(np.max(g))
-            inband = (fg >= lo) & (fg <= hi)
-            ax_f.fill_between(fg[inband], np.maximum(g[inband] - tol, 0.0), g[inband] + tol,
-                              color="0.86", lw=0, label="target ± 0.1·Gmax")
-            ax_f.plot(fg, g, color="k", lw=1.1, label="target G(f)")
-            keep = spec.f <= fg[-1]
-            ax_f.plot(spec.f[keep], spec.psd[keep], color=color, lw=1.0,
-                      label=f"Welch PSD ({spec.resolution:.2g} Hz)")
-            ax_f.set_xlim(0, fg[-1])
-            ax_f.set_ylim(0, 1.25 * max(float(np.max(g)) + tol, float(np.max(spec.psd[keep]))))
-            ax_f.set_ylabel("PSD [(m/s²)²/Hz]")
-            ax_f.set_title(f"band {lo:g}–{hi:g} Hz", loc="left")
-            if row == 0:
-                ax_f.legend(loc="upper right")
-        axes[-1, 0].set_xlabel("time [s]")
-        axes[-1, 1].set_xlabel("frequency [Hz]")
+            excitation_history_plot(exc, ax=ax_t, window=window, color=color)
+            psd = excitation_psd_plot(exc, ax=ax_f, resolution=resolution, overlap=overlap,
+                                      f_max=1.3 * exc.band[1], color=color)
+            if row:
+                psd.legend.remove()
+            if row < len(items) - 1:
+                ax_t.set_xlabel("")
+                ax_f.set_xlabel("")
     return fig
 
 
@@ -314,65 +303,27 @@ def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p",
     Returns
     -------
     matplotlib.figure.Figure
-        One row per class: (left) body acceleration [m/s²], (right) relative displacement
-        z [mm] with the bumper onset ±zb if the results carry their passive parameters;
-        the titles give the rms of the difference between the first two controllers.
+        One row per class (:func:`~pamident.plotting.timeplot.histories_plot`): (left)
+        body acceleration [m/s²], (right) relative displacement z [mm] with the bumper
+        onset ±zb if the results carry their passive parameters; the titles give the rms
+        of the difference between the first two controllers.
     """
-    import matplotlib.pyplot as plt
-
     rows = _check_results(results)
     with styled():
-        fig, axes = plt.subplots(len(rows), 2, figsize=(10.0, 2.5 * len(rows)),
-                                 layout="constrained", squeeze=False, sharex=True)
+        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.5 * len(rows)), sharex=True)
         for r, (cls, per) in enumerate(rows):
-            ax_a, ax_z = axes[r]
-            drawn = [n for n in controllers if n in per]
-            if not drawn:
-                raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
-            for k, name in enumerate(drawn):
-                res, st = per[name], controller_style(name, k)
-                t = _series(res, "time")
-                sel = (t >= window[0]) & (t <= window[1])
-                if not sel.any():
-                    sel = slice(None)
-                # the controllers nearly coincide: the first drawn widest, underneath
-                lw = _overlay_width(k, len(drawn))
-                ax_a.plot(t[sel], _series(res, "body_acc")[sel], color=st["color"], lw=lw,
-                          label=st["label"], zorder=2 + k)
-                ax_z.plot(t[sel], 1e3 * _series(res, "z")[sel], color=st["color"], lw=lw,
-                          label=st["label"], zorder=2 + k)
-            gap_a = gap_z = ""
-            if len(drawn) >= 2:
-                a, b = per[drawn[0]], per[drawn[1]]
-                if _series(a, "time").size == _series(b, "time").size:
-                    d_acc = _rms(_series(a, "body_acc") - _series(b, "body_acc"))
-                    d_z = _rms(_series(a, "z") - _series(b, "z"))
-                    gap_a = f" (rms of the difference {d_acc:.2g} m/s²)"
-                    gap_z = f" (rms of the difference {1e3 * d_z:.2g} mm)"
-            zb = _bumper_limit(per)
-            if zb is not None:
-                for sign in (-1, 1):
-                    ax_z.axhline(sign * zb * 1e3, color="0.4", ls=":", lw=0.8,
-                                 label="bumper onset ±zb" if sign > 0 else None)
-            ax_a.set_ylabel("body acc. [m/s²]")
-            ax_z.set_ylabel("z [mm]")
-            ax_a.set_title(f"{cls}: body acceleration{gap_a}", loc="left")
-            ax_z.set_title(f"{cls}: relative displacement z{gap_z}", loc="left")
-        axes[0, 0].legend(loc="upper right")
-        axes[0, 1].legend(loc="upper right")
-        for ax in axes[-1]:
-            ax.set_xlabel("time [s]")
-        axes[0, 0].set_xlim(*_window_limits(rows, window))
+            pair = axes[2 * r:2 * r + 2]
+            try:
+                histories_plot(per, ax=pair, controllers=controllers, window=window, title=cls)
+            except UsageError as exc:
+                raise UsageError(f"results[{cls!r}]: {exc}") from None
+            for ax in pair:
+                if r:
+                    ax.get_legend().remove()
+                if r < len(rows) - 1:
+                    ax.set_xlabel("")
+        axes[0].set_xlim(*_window_limits(rows, window))
     return fig
-
-
-def _overlay_width(k: int, n: int) -> float:
-    """Line width of the k-th of n overlaid curves: widest first, so all stay visible."""
-    return 0.7 + 0.8 * (n - 1 - k) / max(n - 1, 1)
-
-
-def _rms(x) -> float:
-    return float(np.sqrt(np.mean(np.square(x))))
 
 
 def _window_limits(rows, window):
@@ -381,15 +332,6 @@ def _window_limits(rows, window):
     lo = max(window[0], t_start)
     hi = min(window[1], t_end)
     return (lo, hi) if hi > lo else (t_start, t_end)
-
-
-def _bumper_limit(per) -> float | None:
-    for res in per.values():
-        passive = getattr(res, "passive", None)
-        zb = getattr(passive, "zb", None)
-        if zb:
-            return float(zb)
-    return None
 
 
 def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
@@ -454,48 +396,35 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
         inside the excited band (the shaded span; outside it Tp is undefined, the
         paper's "tends to infinity").
     """
-    import matplotlib.pyplot as plt
-
     spectra = spectra_of(results, resolution=resolution, band=band)
     with styled():
-        fig, axes = plt.subplots(len(spectra), 2, figsize=(10.0, 2.7 * len(spectra)),
-                                 layout="constrained", squeeze=False)
+        fig, axes = new_figure(len(spectra), 2, figsize=(10.0, 2.7 * len(spectra)))
         for r, (cls, per) in enumerate(spectra.items()):
-            ax_p, ax_t = axes[r]
+            ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
             drawn = [n for n in controllers if n in per]
             if not drawn:
                 raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
             ref = per[drawn[0]]
             f_top = _top_frequency(ref)
-            plat = ref.psd_platform
-            ax_p.semilogy(plat.f, plat.psd, color="0.75", lw=1.6, label="platform (input)")
+            spectrum_plot(ref.psd_platform, ax=ax_p, label="platform (input)", color="0.75",
+                          confidence=False, lw=1.6)
             for k, name in enumerate(drawn):
                 tr, st = per[name], controller_style(name, k)
-                lw = _overlay_width(k, len(drawn))
-                if confidence:
-                    tr.psd_body.plot(ax=ax_p, label=st["label"], color=st["color"])
-                    ax_p.lines[-1].set(linestyle=st["ls"], linewidth=lw, zorder=2 + k)
-                else:
-                    ax_p.semilogy(tr.psd_body.f, tr.psd_body.psd, color=st["color"],
-                                  ls=st["ls"], lw=lw, label=st["label"], zorder=2 + k)
-                tp = np.where(tr.mask, tr.tp, np.nan)
-                ax_t.semilogy(tr.f, tp, color=st["color"], ls=st["ls"], lw=lw,
-                              label=st["label"], zorder=2 + k)
-            lo, hi = ref.band
+                # the controllers nearly coincide: the first drawn widest, underneath
+                line = dict(color=st["color"], ls=st["ls"], lw=_overlay_width(k, len(drawn)),
+                            label=st["label"], zorder=2 + k)
+                spectrum_plot(tr.psd_body, ax=ax_p, confidence=confidence, **line)
+                tp_plot(tr, ax=ax_t, excited_only=True, **line)
             for ax in (ax_p, ax_t):
                 ax.set_xlim(0, f_top)
-                if math.isfinite(lo) and math.isfinite(hi):
-                    ax.axvspan(lo, hi, color="tab:green", alpha=0.06, lw=0)
-            _psd_ylim(ax_p, [per[n].psd_body for n in drawn] + [plat], f_top)
+                shade_band(ax, ref.band, alpha=0.06)
+                ax.set_xlabel("frequency [Hz]" if r == len(spectra) - 1 else "")
+            _psd_ylim(ax_p, [per[n].psd_body for n in drawn] + [ref.psd_platform], f_top)
             ax_t.axhline(1.0, color="0.5", lw=0.8)
-            ax_p.set_ylabel("PSD [(m/s²)²/Hz]")
-            ax_t.set_ylabel("Tp [-]")
             ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration", loc="left")
             ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
-        axes[0, 0].legend(loc="upper right")
-        axes[0, 1].legend(loc="lower left")
-        for ax in axes[-1]:
-            ax.set_xlabel("frequency [Hz]")
+        axes[0].legend(loc="upper right")
+        axes[1].legend(loc="lower left")
     return fig
 
 
@@ -539,8 +468,6 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
         with the gains, so a geometric grid reads well); the grid points are dotted, the
         best point of the first metric (its minimum) is ringed.
     """
-    import matplotlib.pyplot as plt
-
     missing = [c for c in (x, y, *(m for m, _ in metrics)) if c not in getattr(table, "columns", ())]
     if missing:
         raise UsageError(f"gain_map: table lacks column(s) {missing}")
@@ -550,11 +477,10 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
         raise UsageError("gain_map needs a full grid: every combination of at least 2 × 2 gains")
     grid = table.set_index([y, x]).sort_index()
     with styled():
-        fig, axes = plt.subplots(1, len(metrics), figsize=(5.0 * len(metrics), 3.8),
-                                 layout="constrained", squeeze=False)
+        fig, axes = new_figure(1, len(metrics), figsize=(5.0 * len(metrics), 3.8))
         # grid index coordinates, labelled with the gains: a geometric grid stays readable
         ix_axis, iy_axis = np.arange(xs.size), np.arange(ys.size)
-        for ax, (col, label) in zip(axes[0], metrics):
+        for ax, (col, label) in zip(axes, metrics):
             values = grid[col].to_numpy(float).reshape(ys.size, xs.size)
             cs = ax.contourf(ix_axis, iy_axis, values, levels=14, cmap="viridis")
             fig.colorbar(cs, ax=ax, label=label)
@@ -571,10 +497,10 @@ def gain_map(table, *, x: str = "ka1", y: str = "ka2",
             ax.grid(False)
         first = grid[metrics[0][0]].to_numpy(float).reshape(ys.size, xs.size)
         iy, ix = np.unravel_index(int(np.nanargmin(first)), first.shape)
-        for ax in axes[0]:
+        for ax in axes:
             ax.plot(ix, iy, "o", mfc="none", mec="#ff9800", ms=13, mew=2, clip_on=False,
                     label=f"lowest {metrics[0][1]}")
-        axes[0, 0].legend(loc="upper right", fontsize=7)
+        axes[0].legend(loc="upper right", fontsize=7)
     return fig
 
 
@@ -597,16 +523,13 @@ def what_if(table, *, metric: str = "seat", label: str = "SEAT [-]", baseline: f
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib.pyplot as plt
-
     for col in ("change", "value", metric):
         if col not in getattr(table, "columns", ()):
             raise UsageError(f"what_if: table lacks column {col!r}")
     changes = list(dict.fromkeys(table["change"]))
     with styled():
-        fig, axes = plt.subplots(1, len(changes), figsize=(3.2 * len(changes), 3.0),
-                                 layout="constrained", sharey=True, squeeze=False)
-        for ax, change in zip(axes[0], changes):
+        fig, axes = new_figure(1, len(changes), figsize=(3.2 * len(changes), 3.0), sharey=True)
+        for ax, change in zip(axes, changes):
             rows = table[table["change"] == change]
             xs = rows["value"].to_numpy(float)
             ax.plot(xs, rows[metric].to_numpy(float), "o-", color="#1f5fa8")
@@ -617,9 +540,9 @@ def what_if(table, *, metric: str = "seat", label: str = "SEAT [-]", baseline: f
                 ax.set_xticks(xs, [f"{v:g}" for v in xs])
             ax.set_xlabel(change)
             ax.set_title(change, loc="left")
-        axes[0, 0].set_ylabel(label)
+        axes[0].set_ylabel(label)
         if baseline is not None:
-            axes[0, 0].legend(loc="best")
+            axes[0].legend(loc="best")
     return fig
 
 
