@@ -31,9 +31,11 @@ from pamident.plotting.style import PamPlot, new_figure, styled
 __all__ = ["spectrum_plot", "tp_plot", "transmissibility_plot", "analysis_plot", "shade_band",
            "limit_to_band"]
 
-#: Colour of the excited-band shading, and of the platform (input) PSD.
+#: Colour of the excited-band shading, of the platform (input) PSD, and of |H1|
+#: (dashed, over Tp).
 BAND_COLOR = "tab:green"
 PLATFORM_COLOR = "0.55"
+H1_COLOR = "#e08214"
 
 _PSD_LABEL = "PSD [(m/s²)²/Hz]"
 
@@ -165,8 +167,8 @@ def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> 
     ax : sequence of 3 matplotlib.axes.Axes, optional
         Axes for magnitude, phase and coherence (a new figure otherwise).
     color : optional
-        Colour of Tp, the phase and the coherence (|H1| is drawn dashed in the next
-        cycle colour).
+        Colour of Tp, the phase and the coherence (|H1| is drawn dashed in
+        :data:`H1_COLOR`).
     **style
         Passed to the Tp line.
 
@@ -182,7 +184,7 @@ def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> 
                                gridspec_kw={"height_ratios": [2, 1, 1]})
         ax_m, ax_p, ax_c = axes
         tp = tp_plot(tr, ax=ax_m, color=color, **style).lines["tp"]
-        h1 = ax_m.semilogy(tr.f, tr.h1_mag, "--", label="|H1|", lw=1.0)
+        h1 = ax_m.semilogy(tr.f, tr.h1_mag, "--", color=H1_COLOR, label="|H1|", lw=1.0)
         ax_m.axhline(1.0, color="0.5", lw=0.8)
         ax_m.set_ylabel("transmissibility [-]")
         ax_m.set_xlabel("")

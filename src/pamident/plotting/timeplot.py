@@ -173,7 +173,7 @@ def excitation_psd_plot(excitation, *, ax=None, resolution: float = 0.2, overlap
     keep = spec.f <= top
     with styled():
         fig, (ax,) = new_figure(ax=ax, figsize=(6.0, 3.5))
-        target = ax.plot(fg, g, color="k", lw=1.1, label="target G(f)", zorder=3)
+        target = ax.plot(fg, g, color="k", lw=1.1, label="target G(f)", zorder=2.5)
         band = [ax.fill_between(fg[inband], np.maximum(g[inband] - tol, 0.0), g[inband] + tol,
                                 color="0.86", lw=0, label="target ± 0.1·Gmax")]
         extra = []
@@ -183,7 +183,7 @@ def excitation_psd_plot(excitation, *, ax=None, resolution: float = 0.2, overlap
             extra = ax.plot(fg, excitation.excitation_class.psd(fg), color="k", lw=0.8,
                             ls="--", label="G with G0 as tabulated")
         psd = ax.plot(spec.f[keep], spec.psd[keep], **{
-            "lw": 1.0, "zorder": 2, "color": color or _class_color(excitation.name),
+            "lw": 1.0, "zorder": 3, "color": color or _class_color(excitation.name),
             "label": f"Welch PSD ({spec.resolution:.2g} Hz)", **style})
         edges = [ax.axvline(edge, color="0.5", ls=":", lw=0.8) for edge in (lo, hi)]
         ax.set_xlim(0, top)
@@ -281,8 +281,7 @@ def simulation_plot(result, *, ax=None, t_range=None, **style) -> PamPlot:
         body = axes[0].plot(t, _series(result, "body_acc")[sel],
                             **{"color": body_color, "label": "body", **kw})
         axes[0].set_ylabel("acceleration [m/s²]")
-        z = axes[1].plot(t, 1e3 * _series(result, "z")[sel],
-                         **{"color": body_color, "label": "z", **kw})
+        z = axes[1].plot(t, 1e3 * _series(result, "z")[sel], **{"color": body_color, **kw})
         bumpers = _bumper_lines(axes[1], getattr(getattr(result, "passive", None), "zb", None))
         axes[1].set_ylabel("z [mm]")
         pressure, voltage = [], []
@@ -295,7 +294,7 @@ def simulation_plot(result, *, ax=None, t_range=None, **style) -> PamPlot:
         axes[3].set_ylabel("valve voltage [V]")
         axes[3].set_xlabel("time [s]")
         legend = axes[0].legend(loc="upper right")
-        for a in axes[1:]:
+        for a in axes[1:] if bumpers else axes[2:]:
             a.legend(loc="upper right")
         axes[0].set_title(_simulation_title(result, name), loc="left")
     return PamPlot(fig, tuple(axes), legend=legend,
