@@ -1,0 +1,220 @@
+"""The plotting layer: matplotlib only in ``pamident.plotting``, one form for every plot.
+
+* No module outside ``pamident/plotting`` imports matplotlib, at module level or inside a
+  function (an AST scan of ``src/pamident``). ``pamident/cli`` may import
+  ``matplotlib.figure`` only: it asks matplotlib which figure formats it can write and
+  saves the figures it is handed, it draws nothing.
+* Every public ``*_plot`` function of the plotting modules has the form
+  ``f(data, *, ax=None, **style)``, draws into the axes it is given, and returns a
+  :class:`pamident.plotting.PamPlot`; the other public functions decorate an axes they
+  take first. (``figures`` composes whole paper figures and returns Figures; ``style``
+  holds the look itself.)
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import inspect
+import pkgutil
+from pathlib import Path
+from types import SimpleNamespace
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+import pamident
+import pamident.plotting
+from pamident.errors import UsageError
+from pamident.plotting import PamPlot
+
+SRC = Path(pamident.__file__).resolve().parent
+
+#: Modules still drawing their own figures, with the reason; remove an entry when the
+#: module's figure has moved to pamident.plotting (the scan fails on stale entries).
+ALLOWED = {
+    "identification/muscle.py": "MuscleFit.plot: being moved to plotting/fitplot.py",
+    "identification/passive.py": "PassiveFit.plot: being moved to plotting/fitplot.py",
+    "muscle/forcedata.py": "ForceData.plot: being moved to plotting/fitplot.py",
+}
+
+#: Plotting modules whose plot functions have no example below yet, with the reason.
+PENDING = {
+    "pamident.plotting.fitplot": "arrives with the identification fits; add its examples",
+}
+
+#: Plotting modules that are not plot-function modules.
+NOT_PLOT_MODULES = {"pamident.plotting.style", "pamident.plotting.figures"}
+
+
+def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
+    """(line, module) of every import of matplotlib in a file, wherever it stands."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        else:
+            continue
+        found += [(node.lineno, n) for n in names if n == "matplotlib" or n.startswith("matplotlib.")]
+    return found
+
+
+def _library_files():
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC).as_posix()
+        if not rel.startswith("plotting/"):
+            yield rel, path
+
+
+def test_scan_finds_imports_in_functions_too(tmp_path):
+    probe = tmp_path / "probe.py"
+    probe.write_text("import os\n\ndef f():\n    from matplotlib import pyplot as plt\n"
+                     "    import matplotlib.ticker, numpy\n")
+    assert _matplotlib_imports(probe) == [(4, "matplotlib"), (5, "matplotlib.ticker")]
+
+
+def test_no_computation_module_imports_matplotlib():
+    offenders = []
+    for rel, path in _library_files():
+        if rel.startswith("cli/") or rel in ALLOWED:
+            continue
+        offenders += [f"{rel}:{line}: import {name}" for line, name in _matplotlib_imports(path)]
+    assert not offenders, "matplotlib outside pamident.plotting:\n" + "\n".join(offenders)
+
+
+def test_allow_list_is_not_stale():
+    stale = [rel for rel in ALLOWED if not _matplotlib_imports(SRC / rel)]
+    assert not stale, f"{stale} no longer import matplotlib: remove them from ALLOWED"
+
+
+def test_cli_only_asks_matplotlib_for_its_file_formats():
+    drawing = [f"{rel}:{line}: {name}" for rel, path in _library_files() if rel.startswith("cli/")
+               for line, name in _matplotlib_imports(path) if name != "matplotlib.figure"]
+    assert not drawing, drawing
+
+
+# -- the plot functions ------------------------------------------------------------------
+
+def _plot_modules():
+    for info in pkgutil.iter_modules(pamident.plotting.__path__, "pamident.plotting."):
+        if info.name not in NOT_PLOT_MODULES and not info.name.rsplit(".", 1)[1].startswith("_"):
+            yield importlib.import_module(info.name)
+
+
+def _public_functions():
+    for mod in _plot_modules():
+        for name in getattr(mod, "__all__", ()):
+            obj = getattr(mod, name)
+            if inspect.isfunction(obj):
+                yield mod.__name__, name, obj
+
+
+FUNCTIONS = list(_public_functions())
+PLOTS = [(m, n, f) for m, n, f in FUNCTIONS if n.endswith("_plot")]
+
+
+def test_there_are_plot_functions():
+    assert {n for _, n, _ in PLOTS} >= {"spectrum_plot", "analysis_plot", "excitation_plot",
+                                        "simulation_plot", "pressure_map_plot"}
+
+
+@pytest.mark.parametrize("module, name, func", PLOTS, ids=[n for _, n, _ in PLOTS])
+def test_plot_signature(module, name, func):
+    params = list(inspect.signature(func).parameters.values())
+    assert params[0].kind == params[0].POSITIONAL_OR_KEYWORD, f"{name}: data comes first"
+    ax = inspect.signature(func).parameters.get("ax")
+    assert ax is not None and ax.kind == ax.KEYWORD_ONLY and ax.default is None, \
+        f"{name} must take ax=None as a keyword"
+    assert params[-1].kind == params[-1].VAR_KEYWORD, f"{name} must take **style"
+
+
+@pytest.mark.parametrize("module, name, func",
+                         [f for f in FUNCTIONS if not f[1].endswith("_plot")],
+                         ids=[n for _, n, _ in FUNCTIONS if not n.endswith("_plot")])
+def test_other_public_functions_decorate_a_given_axes(module, name, func):
+    first = next(iter(inspect.signature(func).parameters))
+    assert first == "ax", f"{module}.{name}: not a *_plot function, so it must take ax first"
+
+
+# small data for each plot function, and how many axes it draws on
+
+def _spectral():
+    from pamident.signals.spectral import analyze
+
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(2048)
+    return analyze(None, x, np.convolve(x, [0.5, 0.3, 0.2], mode="same"), fs=64.0,
+                   resolution=1.0)
+
+
+def _excitation():
+    from pamident.signals.excitation import synthesize
+
+    return synthesize("EM5", 10.0, 100.0, seed=1)
+
+
+def _simulation(gain=0.5, name="atmega328p"):
+    from pamident.seat.controller import get_profile
+    from pamident.seat.passive import PassiveParams
+
+    t = np.arange(500) / 100.0
+    a = np.sin(2 * np.pi * t)
+    return SimpleNamespace(time=t, platform_acc=a, body_acc=gain * a, z=0.01 * a,
+                           p1=2e5 + 1e5 * a, p2=2e5 - 1e5 * a, u1=2 + a, u2=2 - a, fs=100.0,
+                           passive=PassiveParams(), profile=get_profile(name))
+
+
+def _pressure_map():
+    from pamident.seat.pressure_map import pressure_map
+
+    return pressure_map(force=np.linspace(0, 600, 7), z=np.linspace(-0.018, 0.018, 5))
+
+
+EXAMPLES = {
+    "spectrum_plot": (lambda: _spectral().transmissibility.psd_body, 1),
+    "tp_plot": (lambda: _spectral().transmissibility, 1),
+    "transmissibility_plot": (lambda: _spectral().transmissibility, 3),
+    "analysis_plot": (_spectral, 4),
+    "excitation_history_plot": (_excitation, 1),
+    "excitation_psd_plot": (_excitation, 1),
+    "excitation_plot": (_excitation, 3),
+    "simulation_plot": (_simulation, 4),
+    "histories_plot": (lambda: {"atmega328p": _simulation(), "crio9074": _simulation(0.4)}, 2),
+    "pressure_map_plot": (_pressure_map, 2),
+}
+
+
+def test_every_plot_function_has_an_example():
+    missing = [f"{m}.{n}" for m, n, _ in PLOTS if n not in EXAMPLES and m not in PENDING]
+    assert not missing, f"add examples for {missing}"
+
+
+@pytest.mark.parametrize("module, name, func", PLOTS, ids=[n for _, n, _ in PLOTS])
+def test_plot_draws_into_the_given_axes_and_returns_a_pamplot(module, name, func):
+    if name not in EXAMPLES:
+        pytest.skip(PENDING.get(module, "no example"))
+    make, n_axes = EXAMPLES[name]
+    data = make()
+    fig, grid = plt.subplots(1, n_axes + 1, squeeze=False)   # one axes more than needed
+    try:
+        axes = list(grid[0, :n_axes])
+        handle = func(data, ax=axes if n_axes > 1 else axes[0])
+        assert isinstance(handle, PamPlot)
+        assert handle.figure is fig
+        assert all(ax in handle.axes for ax in axes)
+        assert not grid[0, -1].has_data(), f"{name} drew outside the axes it was given"
+        assert any(ax.has_data() for ax in axes)
+        assert all(isinstance(v, list) for v in handle.lines.values())
+        with pytest.raises(UsageError, match=f"needs {n_axes} axes"):
+            func(data, ax=list(grid[0]))
+    finally:
+        plt.close(fig)
+    alone = func(data)                                         # and on a figure of its own
+    try:
+        assert isinstance(alone, PamPlot) and alone.figure is not fig
+        assert len([a for a in alone.axes if a.has_data()]) >= min(n_axes, 1)
+    finally:
+        alone.close()
