@@ -8,6 +8,7 @@ commands write are read back by ``results.load``, and that a damaged file is ref
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -54,6 +55,11 @@ def test_transmissibility(tmp_path, analysis):
     np.testing.assert_array_equal(again.h2, tr.h2)
     np.testing.assert_array_equal(again.mask, tr.mask)
     assert again.summary() == tr.summary()
+    # without the cross spectrum (a Transmissibility built by hand) H1 and H2 are stored
+    bare = dataclasses.replace(tr, csd=None)
+    assert "h1_real" in bare.to_dict() and "csd_real" not in bare.to_dict()
+    assert_result_protocol(bare, plot=False)
+    np.testing.assert_array_equal(spectral.Transmissibility.from_dict(bare.to_dict()).h2, tr.h2)
 
 
 def test_transmissibility_without_input_power_round_trips_its_nans(tmp_path):

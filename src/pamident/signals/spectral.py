@@ -311,6 +311,9 @@ class Transmissibility(Result):
         ``mask_fraction`` of its maximum.
     mask_fraction : float or None
         Fraction used for ``mask`` (None when a band was given).
+    csd : numpy.ndarray of complex, optional
+        Cross spectral density P_xy [(m/s²)²/Hz] from which ``tp``, ``h1``, ``h2`` and
+        ``coherence`` were computed (with the two PSDs); :func:`transmissibility` keeps it.
 
     Notes
     -----
@@ -318,8 +321,10 @@ class Transmissibility(Result):
     the curves under the keys of the ``analyze --json`` document (``frequency_Hz``,
     ``transmissibility``, ``h1_mag``, ``h1_phase_deg``, ``h2_mag``, ``coherence``,
     ``excited``, ``band_Hz``, ``psd_platform``/``psd_body`` with ``_lower``/``_upper``),
-    the real and imaginary parts of H1 and H2 (so that reading it back is exact) and the
-    Welch settings shared by both spectra under ``spectrum``.
+    the Welch settings shared by both spectra under ``spectrum``, and the real and
+    imaginary parts of P_xy (``csd_real``, ``csd_imag``; of H1 and H2 when ``csd`` is
+    None): reading back recomputes Tp, H1, H2 and the coherence from the spectra by the
+    estimator's own formulas, so the result is exact.
     """
 
     kind = "transmissibility"
@@ -334,6 +339,7 @@ class Transmissibility(Result):
     band: tuple
     mask: np.ndarray
     mask_fraction: float | None = MASK_FRACTION
+    csd: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def h1_mag(self) -> np.ndarray:
@@ -396,8 +402,9 @@ class Transmissibility(Result):
             "h2_mag": np.abs(self.h2), "coherence": self.coherence, "excited": self.mask,
             "band_Hz": list(self.band), "mask_fraction": self.mask_fraction,
             "resolution_Hz": pp.resolution, "confidence": pp.confidence, "dof": pp.dof,
-            "h1_real": self.h1.real, "h1_imag": self.h1.imag,
-            "h2_real": self.h2.real, "h2_imag": self.h2.imag,
+            **({"csd_real": self.csd.real, "csd_imag": self.csd.imag} if self.csd is not None
+               else {"h1_real": self.h1.real, "h1_imag": self.h1.imag,
+                     "h2_real": self.h2.real, "h2_imag": self.h2.imag}),
             "spectrum": pp.params(),
         }
 
@@ -409,11 +416,16 @@ class Transmissibility(Result):
                                                payload[f"{k}_upper"], settings)
                        for k in ("psd_platform", "psd_body")]
             fraction = payload["mask_fraction"]
-            tr = cls(f=as_array(f), tp=as_array(payload["transmissibility"]),
-                     h1=as_complex(payload["h1_real"], payload["h1_imag"]),
-                     h2=as_complex(payload["h2_real"], payload["h2_imag"]),
-                     coherence=as_array(payload["coherence"]), psd_platform=spectra[0],
-                     psd_body=spectra[1], band=tuple(as_float(v) for v in payload["band_Hz"]),
+            if "csd_real" in payload:
+                curves = _estimates(spectra[0].psd, spectra[1].psd,
+                                    as_complex(payload["csd_real"], payload["csd_imag"]))
+            else:
+                curves = {"tp": as_array(payload["transmissibility"]),
+                          "h1": as_complex(payload["h1_real"], payload["h1_imag"]),
+                          "h2": as_complex(payload["h2_real"], payload["h2_imag"]),
+                          "coherence": as_array(payload["coherence"])}
+            tr = cls(f=as_array(f), **curves, psd_platform=spectra[0], psd_body=spectra[1],
+                     band=tuple(as_float(v) for v in payload["band_Hz"]),
                      mask=as_array(payload["excited"], bool),
                      mask_fraction=None if fraction is None else float(fraction))
         return with_provenance(tr, provenance)
@@ -438,6 +450,13 @@ class Transmissibility(Result):
         from pamident.plotting.specplot import transmissibility_plot
 
         return transmissibility_plot(self, ax=ax if ax is not None else axes, **style)
+
+
+def _estimates(pxx, pyy, pxy) -> dict:
+    """Tp, H1, H2 and coherence from the averaged auto and cross spectra (and P_xy itself)."""
+    return {"tp": np.sqrt(_ratio(pyy, pxx)), "h1": _ratio(pxy, pxx),
+            "h2": _ratio(pyy, np.conj(pxy)), "coherence": _ratio(np.abs(pxy) ** 2, pxx * pyy),
+            "csd": pxy}
 
 
 def _mask(f, pxx, band, fraction):
@@ -511,10 +530,9 @@ def transmissibility(platform, body, fs: float, *, resolution: float | None = No
     settings = _settings(setup.fs, resolution, window, overlap, detrend, confidence)
     spectra = [with_provenance(_spectrum(setup, p), Provenance(parameters=settings))
                for p in (pxx, pyy)]
-    tr = Transmissibility(
-        f=f, tp=np.sqrt(_ratio(pyy, pxx)), h1=_ratio(pxy, pxx), h2=_ratio(pyy, np.conj(pxy)),
-        coherence=_ratio(np.abs(pxy) ** 2, pxx * pyy), psd_platform=spectra[0],
-        psd_body=spectra[1], band=band_used, mask=mask, mask_fraction=fraction)
+    tr = Transmissibility(f=f, **_estimates(pxx, pyy, pxy), psd_platform=spectra[0],
+                          psd_body=spectra[1], band=band_used, mask=mask,
+                          mask_fraction=fraction)
     band_requested = None if band is None else list(_check_band(band))
     return with_provenance(tr, Provenance(parameters={
         **settings, "band_requested_Hz": band_requested, "mask_fraction": float(mask_fraction)}))
