@@ -58,7 +58,8 @@ def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
             names = [node.module]
         else:
             continue
-        found += [(node.lineno, n) for n in names if n == "matplotlib" or n.startswith("matplotlib.")]
+        found += [(node.lineno, n) for n in names
+                  if n == "matplotlib" or n.startswith("matplotlib.")]
     return found
 
 

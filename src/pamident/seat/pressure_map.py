@@ -213,7 +213,8 @@ class PressureMap(Result):
             f"u = {sl['command_V']:.4g} V → {sl['delivered_gauge_bar']:.4g} bar gauge",
             f"  saturated cells: muscle 1 {100 * s['saturated_fraction'][0]:.1f} %, "
             f"muscle 2 {100 * s['saturated_fraction'][1]:.1f} %; infeasible: "
-            f"{100 * s['infeasible_fraction'][0]:.1f} % / {100 * s['infeasible_fraction'][1]:.1f} %",
+            f"{100 * s['infeasible_fraction'][0]:.1f} % / "
+            f"{100 * s['infeasible_fraction'][1]:.1f} %",
         ])
 
     def _payload(self) -> dict:

@@ -8,9 +8,9 @@ with analog Butterworth high- and low-pass filters (:func:`butterworth_gain2`), 
 rms target measured through a band-pass (the *measuring band*). The table
 :data:`CLASSES` keeps the values as the public HVLab toolbox implements them [2]_
 (``hvtestspectrum.m`` for the PSDs, ``hvtestsignal.m`` for the rms targets and measuring
-bands); both files agree with the DESIGN table row by row (HVLab's time-domain generator
-builds the order-1 low-pass of EM5 as a second-order section with a zero at its pole and
-Q = 0.5, which reduces to the same first-order magnitude). The standard's own table is not
+bands); an independent transcription of ``hvtestspectrum.m`` agrees row by row (HVLab's
+time-domain generator builds the order-1 low-pass of EM5 as a second-order section with a
+zero at its pole and Q = 0.5, which reduces to the same first-order magnitude). The standard's own table is not
 public and could not be checked directly. The paper [3]_ uses EM3, EM5 and EM6 in the
 horizontal direction, band-limited to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`PAPER_BANDS`).
 
@@ -42,8 +42,8 @@ __all__ = ["ExcitationClass", "CLASSES", "PAPER_BANDS", "DEFAULT_BAND_LO",
            "DEFAULT_BAND_FRACTION", "PSD_TOLERANCE", "butterworth_q", "butterworth_gain2",
            "get_class", "resolve_band"]
 
-#: Q of the second-order sections of the analog Butterworth filters, as DESIGN §3.5 and
-#: HVLab list them (rounded to 3–4 digits; other orders are computed exactly).
+#: Q of the second-order sections of the analog Butterworth filters, as HVLab [2] lists
+#: them (rounded to 3–4 digits; other orders are computed exactly).
 _BUTTERWORTH_Q = {2: (0.7071,), 4: (0.541, 1.306), 8: (0.510, 0.601, 0.900, 2.563)}
 
 #: Order of the measuring band-pass: an 8-pole high-pass and an 8-pole low-pass [2].
@@ -76,7 +76,7 @@ def butterworth_q(order: int) -> tuple[float, ...]:
     -------
     tuple of float
         One Q [-] per second-order section. Orders 2, 4 and 8 return the rounded values of
-        DESIGN §3.5 (those HVLab uses); other orders the exact
+        HVLab uses [2]; other orders the exact
         Q_k = 1 / (2·sin((2k − 1)·π / (2n))).
     """
     order = operator.index(order)
@@ -123,7 +123,7 @@ def butterworth_gain2(f, order: int, fc: float, kind: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ExcitationClass:
-    """One ISO 7096 input spectral class (one row of the DESIGN §3.5 table), kept as data.
+    """One ISO 7096 input spectral class (one row of the table of [1], [2]), kept as data.
 
     Parameters
     ----------
@@ -262,7 +262,7 @@ def _row(name, machines, hp, lp, g0, rms, confirmed):
     return ExcitationClass(name, machines, hp[0], hp[1], lp[0], lp[1], g0, rms, confirmed)
 
 
-#: The nine ISO 7096 input spectral classes (DESIGN §3.5; values as in HVLab [2]).
+#: The nine ISO 7096 input spectral classes (values as in HVLab [2]).
 CLASSES: dict[str, ExcitationClass] = {c.name: c for c in (
     _row("EM1", "articulated dumpers", (4, 1.5), (4, 2.5), 2.82, 1.71, False),
     _row("EM2", "scrapers", (4, 1.5), (4, 3.0), 2.72, 2.05, False),

@@ -165,7 +165,8 @@ class Spectrum(Result):
         return with_provenance(spec, provenance)
 
     def plot(self, ax=None, label: str | None = None, color=None, **style):
-        """The PSD with its confidence band on a log axis (:func:`pamident.plotting.specplot.spectrum_plot`).
+        """The PSD with its confidence band on a log axis
+        (:func:`pamident.plotting.specplot.spectrum_plot`).
 
         Parameters
         ----------
@@ -613,7 +614,7 @@ class Analysis(Result):
         return "\n".join(lines)
 
     def _payload(self) -> dict:
-        """The ``analyze --json`` document (DESIGN §5.2, plus phase, bands and settings)."""
+        """The ``analyze --json`` document: curves, bands, metrics, settings and units."""
         return {**self.transmissibility._payload(), "metrics": self.metrics,
                 "params": self.params, "units": dict(self.UNITS)}
 

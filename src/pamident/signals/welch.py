@@ -32,7 +32,7 @@ from pamident.signals import comfort
 __all__ = ["LONG_RECORD_S", "FINE_RESOLUTION_HZ", "default_resolution", "segment_length",
            "welch_dof", "chi2_band"]
 
-#: Records at least this long [s] get the finest default resolution (DESIGN §3.6).
+#: Records at least this long [s] get the finest default resolution.
 LONG_RECORD_S = 180.0
 #: Finest default resolution [Hz]: at 0.25 Hz the 2 Hz Tp peak comes out ~8 % low.
 FINE_RESOLUTION_HZ = 0.05
@@ -44,9 +44,10 @@ _BATCH = 64
 def default_resolution(duration: float) -> float:
     """Default frequency resolution [Hz] for a record of ``duration`` seconds.
 
-    0.05 Hz for records of 180 s or more (DESIGN §3.6); shorter records get the resolution
-    that keeps the same number of averages as 180 s at 0.05 Hz (17 half-overlapping
-    segments, ≈ 32 degrees of freedom with a Hann window): ``max(0.05, 9/duration)``.
+    0.05 Hz for records of 180 s or more (at 0.25 Hz the 2 Hz Tp peak comes out ~8 %
+    low); shorter records get the resolution that keeps the same number of averages as
+    180 s at 0.05 Hz (17 half-overlapping segments, ≈ 32 degrees of freedom with a Hann
+    window): ``max(0.05, 9/duration)``.
 
     Parameters
     ----------
