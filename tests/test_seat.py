@@ -104,7 +104,7 @@ def test_simulation_json_round_trips_without_series(tmp_path):
     from result_protocol import assert_result_protocol
 
     run = simulate(band_limited_noise(duration=3.0, rms=0.5, seed=1), Seat(), seed=1)
-    assert_result_protocol(run, tmp_path=tmp_path, plot=False)  # plot: after the plotting merge
+    assert_result_protocol(run, tmp_path=tmp_path)
     back = type(run).from_dict(run.to_dict())
     assert back.summary() == run.summary() and back.seat == run.seat
     assert not back.has_series and run.has_series

@@ -59,9 +59,9 @@ def run(args) -> int:
     fmax = args.force_max if args.force_max else default_force_max(muscle)
     force = np.linspace(0.0, fmax, args.n_force)
     z = np.linspace(-args.z_max, args.z_max, args.n_z) * 1e-3
-    pmap = pressure_map(muscle, force=force, z=z)
+    pmap = pressure_map(muscle, force=force, z=z, inputs=[args.muscle])
     kw = {"profile": args.controller} if out.suffix.lower() == ".h" else {}
     return emit(args, f"{pmap}\n  map: {out}",
-                document=lambda: {**pmap.summary(), "output": str(out),
+                document=lambda: {**pmap.to_dict(), "output": str(out),
                                   "muscle_source": str(args.muscle) if args.muscle else "default"},
                 files=[(out, lambda tmp: pmap.save(tmp, **kw))])
