@@ -15,7 +15,6 @@ file must contain is checked by the reader of that file.
 
 from __future__ import annotations
 
-import io
 import os
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -27,24 +26,35 @@ from pamident.io import outputs
 _SNIFF_BYTES = 8192
 
 
-def _read_text(path: Path) -> str:
+def _check_file(path: Path) -> None:
+    """Refuse a missing path, a folder, an empty or binary file (reading 8 KiB at most)."""
     if not path.exists():
         raise DataError(f"{path}: no such file")
     if path.is_dir():
         raise DataError(f"{path}: is a folder, expected a CSV file")
-    raw = path.read_bytes()
-    if not raw.strip():
-        raise DataError(f"{path}: the file is empty")
-    head = raw[:_SNIFF_BYTES]
+    with open(path, "rb") as fh:
+        head = fh.read(_SNIFF_BYTES)
+        if not head.strip():
+            rest = head + fh.read()
+            if not rest.strip():
+                raise DataError(f"{path}: the file is empty")
+            head = rest[:_SNIFF_BYTES]
     if b"\x00" in head:
         raise DataError(f"{path}: looks like a binary file, expected a CSV text file")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        try:
-            return raw.decode("latin-1")
-        except UnicodeDecodeError:  # pragma: no cover - latin-1 decodes any bytes
-            raise DataError(f"{path}: not a text file") from None
+
+
+def _head(path: Path, encoding: str):
+    """(comment lines, number of leading comment/blank lines, the column-heading line)."""
+    comments, n = [], 0
+    with open(path, encoding=encoding, newline="") as fh:
+        for line in fh:
+            if line.startswith("#") or not line.strip():
+                if line.startswith("#"):
+                    comments.append(line.rstrip("\r\n"))
+                n += 1
+                continue
+            return comments, n, line.rstrip("\r\n")
+    return comments, n, None
 
 
 def parse_header(lines: Iterable[str]) -> dict[str, str]:
@@ -66,7 +76,8 @@ def parse_header(lines: Iterable[str]) -> dict[str, str]:
     return meta
 
 
-def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
+def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = (), *,
+                       usecols: Iterable[str] | None = None):
     """Read a CSV file with an optional ``# key: value`` header.
 
     Parameters
@@ -77,6 +88,9 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
         Columns that must be numeric; text in any of them raises :class:`DataError`
         naming the column and the first offending line. NaN/empty cells are kept
         (as NaN) for the caller to judge.
+    usecols : iterable of str, optional
+        Read only these columns (those present; default all). Parsing fewer columns is
+        what makes a long record quick to load.
 
     Returns
     -------
@@ -88,29 +102,43 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
     import pandas as pd
 
     path = Path(path)
-    text = _read_text(path)
-    lines = text.splitlines()
-    n_comment = 0
-    while n_comment < len(lines) and (
-        lines[n_comment].startswith("#") or not lines[n_comment].strip()
-    ):
-        n_comment += 1
-    meta = parse_header(l for l in lines[:n_comment] if l.startswith("#"))
-    body = "\n".join(lines[n_comment:])
-    if not body.strip():
+    _check_file(path)
+    encoding = "utf-8-sig"
+    for attempt in ("utf-8-sig", "latin-1"):
+        try:
+            encoding = attempt
+            comments, n_comment, heading = _head(path, encoding)
+            break
+        except UnicodeDecodeError:
+            continue
+    meta = parse_header(comments)
+    if heading is None:
         raise DataError(f"{path}: has a header but no table")
-    header_cells = [c.strip() for c in lines[n_comment].split(",")]
+    header_cells = [c.strip() for c in heading.split(",")]
     seen: set[str] = set()
     dups = sorted({c for c in header_cells if c in seen or seen.add(c)})
     if dups:
         raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
-    try:
-        frame = pd.read_csv(io.StringIO(body), comment="#", skipinitialspace=True)
-    except pd.errors.ParserError as exc:
-        first = str(exc).splitlines()[0]
-        raise DataError(f"{path}: not a well-formed CSV table ({first})") from None
-    except pd.errors.EmptyDataError:
-        raise DataError(f"{path}: has a header but no table") from None
+    keep = None
+    if usecols is not None:
+        wanted = set(usecols)
+        keep = [raw for raw, name in zip(heading.split(","), header_cells) if name in wanted]
+        if not keep:
+            keep = None  # nothing asked for is here: read all, the caller names what is missing
+    options = dict(skiprows=n_comment, comment="#", usecols=keep, encoding=encoding,
+                   skipinitialspace=", " in heading, low_memory=False)
+    for attempt in (encoding, "latin-1"):
+        try:
+            frame = pd.read_csv(path, **{**options, "encoding": attempt})
+            break
+        except UnicodeDecodeError:
+            if attempt == "latin-1":  # pragma: no cover - latin-1 decodes any bytes
+                raise DataError(f"{path}: not a text file") from None
+        except pd.errors.ParserError as exc:
+            first = str(exc).splitlines()[0]
+            raise DataError(f"{path}: not a well-formed CSV table ({first})") from None
+        except pd.errors.EmptyDataError:
+            raise DataError(f"{path}: has a header but no table") from None
     frame.columns = [str(c).strip() for c in frame.columns]
     if frame.empty:
         raise DataError(f"{path}: the table has a header row but no data rows")

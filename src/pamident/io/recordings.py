@@ -1,58 +1,54 @@
 """Read a table of measurements from CSV, MATLAB, NI TDMS or LabVIEW LVM files.
 
-Every reader of pamident (the muscle force tests of DESIGN §5.1, the passive loop, time
-series) asks for a table — named columns of equal length plus a metadata dict — and
-:func:`load_table` delivers one whatever the file format, so that real recordings load
-through the same validation as the shipped CSV files:
+Every reader of pamident (the muscle force tests, the passive loop, time series) asks for
+a table — named columns of equal length plus a metadata dict — and :func:`load_table`
+delivers one whatever the file format, so that real recordings load through the same
+validation as the shipped CSV files. The formats and what real files of each look like
+are described in ``docs/formats-recordings.md``:
 
 ``.csv``, ``.txt``
     Comma-separated text with a ``# key: value`` comment header
     (:func:`pamident.io.csvio.read_commented_csv`).
 ``.mat``
-    MATLAB v5/v7 files (:func:`scipy.io.loadmat`) [1]_. Variables that are 1-D vectors
-    of one common length become columns; scalars and strings go into the metadata.
-    v7.3 files are HDF5 containers that SciPy cannot read: they are refused with a
-    message to re-save them with ``save(..., '-v7')``.
+    MATLAB v4–v7 (SciPy) and v7.3 (HDF5, h5py) files: vectors, 2-D arrays, structs,
+    a rate scalar (:func:`pamident.io.mat.read_mat`).
 ``.tdms``
-    NI TDMS files (npTDMS, ``TdmsFile.read``) [2]_. The channels of one group become
-    columns; file, group and channel properties go into the metadata
-    (channel properties as ``"<channel>.<property>"``).
+    NI TDMS files: one group, waveform timing or a time channel
+    (:func:`pamident.io.tdms.read_tdms`).
 ``.lvm``
-    LabVIEW Measurement files [3]_: a file header and segment headers, each closed by
-    an ``***End_of_Header***`` line, then a row of channel names and the data. The
-    ``X_Value`` column (the x axis LabVIEW writes first) becomes ``time_s``.
+    LabVIEW Measurement files: every ``X_Columns`` layout, decimal comma, appended
+    segments (:func:`pamident.io.lvm.read_lvm`).
+
+A file's own channel names become pamident's columns through ``map={COLUMN: CHANNEL}``,
+and values are converted to the column's unit from the unit the file gives
+(``unit_string``, ``Y_Unit_Label``, a ``_kN`` name suffix) or the user declares with
+``units={NAME: unit}`` (:mod:`pamident.io.channels`). :func:`describe` lists a file's
+channels with units and rates and proposes a mapping.
 
 The frame returned carries ``frame.attrs["format"]`` (``"csv"``, ``"mat"``, ``"tdms"``,
 ``"lvm"``) and, for text formats whose data rows are contiguous lines,
 ``frame.attrs["first_line"]``: the file line number of the first data row, so that
 callers can name the offending line of a bad value (see :func:`pamident.io.csvio.row_location`).
-
-References
-----------
-.. [1] SciPy, ``scipy.io.loadmat``, https://docs.scipy.org/doc/scipy/reference/generated/scipy.io.loadmat.html
-.. [2] npTDMS documentation, https://nptdms.readthedocs.io
-.. [3] National Instruments, "Specification for the LabVIEW Measurement File (.lvm)",
-   NI tutorial 4139.
 """
 
 from __future__ import annotations
 
 import os
-from collections import Counter
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Mapping
 
-import numpy as np
-
-from pamident.errors import DataError, RunError
+from pamident.errors import DataError, PamidentError
 from pamident.io import csvio
+from pamident.io.channels import (ChannelInfo, ChannelMap, apply_channel_map, column_stem,
+                                  propose_mapping, split_unit_suffix)
 from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
+from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
+
+__all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table", "describe",
+           "coerce_numeric", "row_location"]
 
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
-
-#: The line that closes every header block of a LabVIEW Measurement file.
-LVM_END_OF_HEADER = "***End_of_Header***"
 
 
 def supported_suffixes() -> str:
@@ -60,7 +56,83 @@ def supported_suffixes() -> str:
     return ", ".join(FORMATS)
 
 
-def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: str | None = None):
+def _format(path: Path) -> str:
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise DataError(f"{path}: unknown file type {path.suffix or '(no suffix)'!r}; "
+                        f"pamident reads {supported_suffixes()}")
+    if fmt != "csv":
+        if not path.exists():
+            raise DataError(f"{path}: no such file")
+        if path.is_dir():
+            raise DataError(f"{path}: is a folder, expected a {fmt.upper()} file")
+        if path.stat().st_size == 0:
+            raise DataError(f"{path}: the file is empty")
+    return fmt
+
+
+def _channel_map(map, units) -> ChannelMap:
+    if isinstance(map, ChannelMap):
+        if units:
+            return ChannelMap(map.columns, {**map.units, **dict(units)})
+        return map
+    return ChannelMap(dict(map or {}), dict(units or {}))
+
+
+def _read(path: Path, fmt: str, wanted: list[str], usecols, *, group, variable, columns,
+          resample):
+    """(meta, frame) in the file's own channel names, from the format's reader."""
+    if fmt == "csv":
+        return csvio.read_commented_csv(path, usecols=usecols)
+    try:
+        if fmt == "mat":
+            from pamident.io.mat import read_mat
+
+            return read_mat(path, variable=variable, columns=columns, wanted=wanted)
+        if fmt == "tdms":
+            from pamident.io.tdms import read_tdms
+
+            return read_tdms(path, group=group, wanted=wanted, resample=resample)
+        from pamident.io.lvm import read_lvm
+
+        return read_lvm(path, group=group, wanted=wanted)
+    except PamidentError:
+        raise
+    except (MemoryError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # a reader met bytes it did not expect: say so in one line
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DataError(f"{path}: not a readable {fmt.upper()} file ({first})") from None
+
+
+def _csv_usecols(path: Path, usecols, cmap: ChannelMap):
+    """File columns to parse for the pamident columns ``usecols`` (None: all)."""
+    if usecols is None:
+        return None
+    wanted = set(usecols)
+    names = set(wanted)
+    names.update(ch for col, ch in cmap.columns.items() if col in wanted)
+    stems = {column_stem(c) for c in wanted}
+    # "<stem>_<unit>" variants (time_ms for time_s) become the column when read
+    with open(path, "rb") as fh:
+        for raw in fh:
+            line = raw.decode("latin-1")
+            if line.startswith("#") or not line.strip():
+                continue
+            for cell in line.rstrip("\r\n").split(","):
+                stem, unit = split_unit_suffix(cell.strip())
+                if unit is not None and stem in stems:
+                    names.add(cell.strip())
+            break
+    return names
+
+
+def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
+               group: str | int | None = None, variable: str | None = None,
+               columns: Iterable[str] | None = None,
+               map: Mapping[str, str] | ChannelMap | None = None,
+               units: Mapping[str, str] | None = None,
+               usecols: Iterable[str] | None = None, resample: bool = False):
     """Load a table from a CSV, MATLAB, TDMS or LVM file (chosen by the suffix).
 
     Parameters
@@ -71,9 +143,23 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: s
         Columns that must hold numbers; text in one of them raises :class:`DataError`
         naming the column and the line (or row). Missing values stay NaN for the caller
         to judge. Columns not present are ignored here (the caller checks presence).
-    group : str, optional
-        TDMS only: the group whose channels become columns (default: the first group
-        that has channels).
+    group : str or int, optional
+        TDMS: the group whose channels become columns (default: the first holding the
+        channels needed, else the first with data). LVM: the segment (1-based).
+    variable : str, optional
+        MATLAB: the variable (struct, 2-D array) to read where a file holds several.
+    columns : iterable of str, optional
+        MATLAB: names of the columns of a 2-D array, in order.
+    map : mapping or ChannelMap, optional
+        ``{COLUMN: CHANNEL}``: the file channel each pamident column is read from.
+    units : mapping, optional
+        ``{NAME: unit}``: units of the values (NAME a column, its stem such as
+        ``force``, or a file channel), overriding what the file says.
+    usecols : iterable of str, optional
+        CSV: read only these pamident columns (faster on long records).
+    resample : bool
+        TDMS: bring channels of slower rates onto the fastest clock instead of leaving
+        them out.
 
     Returns
     -------
@@ -81,290 +167,97 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: s
         Header metadata (CSV ``# key: value`` lines, MAT scalars/strings, TDMS
         properties, LVM header tags), values as text.
     frame : pandas.DataFrame
-        The columns, ``numeric`` ones as float.
+        The columns, ``numeric`` ones as float, mapped channels under pamident's names in
+        the column's unit. ``attrs``: ``format``, ``first_line``, ``fs_Hz`` (when the file
+        gives a rate), ``channels`` (:class:`~pamident.io.channels.ChannelInfo`),
+        ``units``, ``conversions``, ``declared``, ``sources``.
 
     Raises
     ------
     DataError
         Unknown suffix, unreadable or empty file, duplicated columns, text in a numeric
-        column, MATLAB v7.3 file.
+        column, a mapped channel missing, a unit of the wrong quantity.
+    UsageError
+        A malformed map or unit declaration.
     """
     path = Path(path)
     numeric = list(numeric)
-    fmt = FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise DataError(
-            f"{path}: unknown file type {path.suffix or '(no suffix)'!r}; "
-            f"pamident reads {supported_suffixes()}"
-        )
-    if fmt == "csv":
-        meta, frame = csvio.read_commented_csv(path, numeric=numeric)
-    else:
-        if not path.exists():
-            raise DataError(f"{path}: no such file")
-        if path.is_dir():
-            raise DataError(f"{path}: is a folder, expected a {fmt.upper()} file")
-        if path.stat().st_size == 0:
-            raise DataError(f"{path}: the file is empty")
-        reader = {"mat": _load_mat, "tdms": _load_tdms, "lvm": _load_lvm}[fmt]
-        meta, frame = reader(path, numeric=numeric, group=group)
-        if frame.empty or len(frame.columns) == 0:
-            raise DataError(f"{path}: holds no table (no columns of equal length found)")
-        coerce_numeric(frame, numeric, path)
+    cmap = _channel_map(map, units)
+    fmt = _format(path)
+    wanted = list(dict.fromkeys([*cmap.wanted_channels(), *numeric]))
+    meta, frame = _read(path, fmt, wanted, _csv_usecols(path, usecols, cmap) if fmt == "csv"
+                        else None, group=group, variable=variable,
+                        columns=list(columns) if columns is not None else None,
+                        resample=resample)
+    if frame.empty or len(frame.columns) == 0:
+        raise DataError(f"{path}: holds no table (no columns of equal length found)")
+    if not frame.attrs.get("channels"):
+        frame.attrs["channels"] = [ChannelInfo(str(c), frame.attrs.get("units", {}).get(str(c)),
+                                               None, int(len(frame))) for c in frame.columns]
+    frame = apply_channel_map(frame, cmap, str(path))
+    coerce_numeric(frame, numeric, path)
     frame.attrs["format"] = fmt
     return meta, frame
 
 
-# -- shared helpers ----------------------------------------------------------------------
-def _text(value) -> str:
-    """A metadata value as one line of text."""
-    if isinstance(value, bytes):
-        value = value.decode("utf-8", errors="replace")
-    if isinstance(value, np.ndarray):
-        if value.ndim == 0:
-            value = value.item()
-        elif value.dtype.kind in "US":
-            value = " ".join(str(v).strip() for v in value.ravel())
-        else:
-            value = " ".join(str(v) for v in value.ravel().tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    return " ".join(str(value).split())
+def describe(path: str | os.PathLike, *, group: str | int | None = None,
+             variable: str | None = None, columns: Iterable[str] | None = None,
+             map: Mapping[str, str] | ChannelMap | None = None,
+             units: Mapping[str, str] | None = None) -> dict:
+    """What a recording holds, and how its channels could become pamident's columns.
 
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    group, variable, columns : optional
+        As for :func:`load_table`.
+    map, units : optional
+        As for :func:`load_table`; the proposal keeps what they name.
 
-def _columns_of_one_length(path: Path, vectors: dict[str, np.ndarray], numeric, what: str):
-    """Pick the vectors sharing one length as columns; describe the others for the metadata.
-
-    The length is that of the requested ``numeric`` columns when any are present,
-    otherwise the length most vectors share (ties: the longer), so that a long data
-    record wins over short auxiliary vectors.
+    Returns
+    -------
+    dict
+        ``format``; ``fs_Hz`` (the file's rate, or the time column's, None when neither);
+        ``samples``; ``channels``: the file's own channels, each with ``name``, ``unit``,
+        ``fs_Hz``, ``samples``, ``group``; ``proposal``: ``map`` (``{COLUMN: CHANNEL}``),
+        ``units``, ``unassigned`` channels and ``notes``; ``groups`` (TDMS groups, when
+        there are several); ``meta`` (the header, as text).
     """
-    import pandas as pd
+    from pamident.io.clock import clock
 
-    lengths = {name: len(v) for name, v in vectors.items()}
-    wanted = [lengths[c] for c in numeric if c in lengths]
-    pool = wanted if wanted else list(lengths.values())
-    if not pool:
-        return pd.DataFrame(), {}
-    counts = Counter(pool)
-    n = max(counts, key=lambda k: (counts[k], k))
-    columns = {name: v for name, v in vectors.items() if len(v) == n}
-    others = {name: f"{what} of {len(v)} values (not a column: the table has {n} rows)"
-              for name, v in vectors.items() if len(v) != n}
-    frame = pd.DataFrame({name: _plain_column(v) for name, v in columns.items()})
-    return frame, others
+    path = Path(path)
+    cmap = _channel_map(map, units)
+    fmt = _format(path)
+    meta, frame = _read(path, fmt, cmap.wanted_channels(), None, group=group,
+                        variable=variable, columns=list(columns) if columns is not None
+                        else None, resample=False)
+    infos = list(frame.attrs.get("channels") or [])
+    file_units = frame.attrs.get("units", {})
+    if not infos:
+        infos = [ChannelInfo(str(c), file_units.get(str(c)), None, int(len(frame)))
+                 for c in frame.columns]
+    fs = frame.attrs.get("fs_Hz")
+    time_col = "time_s" if "time_s" in frame.columns else None
+    if fs is None and time_col is not None:
+        try:
+            import numpy as np
 
-
-def _plain_column(v: np.ndarray) -> np.ndarray:
-    """Strings stripped (MATLAB pads char matrices), numbers left as they are."""
-    if v.dtype.kind in "USO":
-        return np.array([x.strip() if isinstance(x, str) else x for x in v.tolist()], dtype=object)
-    return v
-
-
-# -- MATLAB ------------------------------------------------------------------------------
-def _load_mat(path: Path, numeric, group=None):
-    import scipy.io
-
-    try:
-        data = scipy.io.loadmat(path, squeeze_me=True, chars_as_strings=True)
-    except NotImplementedError:
-        raise DataError(
-            f"{path}: is a MATLAB v7.3 (HDF5) file, which SciPy cannot read; "
-            "re-save it in MATLAB with save(FILE, VARS..., '-v7')"
-        ) from None
-    except Exception as exc:  # scipy raises ValueError/TypeError/OSError on foreign bytes
-        first = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
-        raise DataError(f"{path}: not a readable MATLAB .mat file ({first})") from None
-    meta: dict[str, str] = {}
-    vectors: dict[str, np.ndarray] = {}
-    skipped: dict[str, str] = {}
-    for name, value in data.items():
-        if name.startswith("__"):
-            continue
-        if isinstance(value, np.ndarray) and value.dtype.names is None and value.ndim == 1:
-            vectors[name] = value
-        elif isinstance(value, np.ndarray) and value.ndim >= 2:
-            skipped[name] = f"{'x'.join(map(str, value.shape))} array (not a column)"
-        elif isinstance(value, np.ndarray) and value.dtype.names is not None:
-            skipped[name] = "struct (not a column; store its fields as separate variables)"
-        else:
-            meta[name] = _text(value)
-    frame, others = _columns_of_one_length(path, vectors, numeric, "vector")
-    meta.update(others)
-    meta.update(skipped)
-    return meta, frame
-
-
-# -- NI TDMS -----------------------------------------------------------------------------
-def _load_tdms(path: Path, numeric, group=None):
-    try:
-        from nptdms import TdmsFile
-    except ImportError:  # pragma: no cover - npTDMS is in the pinned environment
-        raise RunError(
-            f"{path}: reading .tdms files needs the npTDMS package (pip install npTDMS)"
-        ) from None
-    try:
-        tdms = TdmsFile.read(path)
-    except Exception as exc:  # npTDMS raises ValueError/KeyError/struct.error on bad bytes
-        first = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
-        raise DataError(f"{path}: not a readable TDMS file ({first})") from None
-    groups = tdms.groups()
-    if group is not None:
-        chosen = [g for g in groups if g.name == group]
-        if not chosen:
-            names = ", ".join(repr(g.name) for g in groups) or "none"
-            raise DataError(f"{path}: has no TDMS group {group!r} (groups: {names})")
-        grp = chosen[0]
-    else:
-        with_channels = [g for g in groups if g.channels()]
-        if not with_channels:
-            raise DataError(f"{path}: the TDMS file has no channels")
-        grp = with_channels[0]
-    meta = {str(k): _text(v) for k, v in tdms.properties.items()}
-    meta.update({str(k): _text(v) for k, v in grp.properties.items()})
-    meta["tdms_group"] = grp.name
-    vectors: dict[str, np.ndarray] = {}
-    for ch in grp.channels():
-        vectors[ch.name] = np.asarray(ch[:])
-        for k, v in ch.properties.items():
-            meta[f"{ch.name}.{k}"] = _text(v)
-    frame, others = _columns_of_one_length(path, vectors, numeric, "channel")
-    meta.update(others)
-    # A waveform record carries its sampling step as a property rather than a time
-    # channel; give it the time axis the time-series readers expect.
-    if "time_s" not in frame.columns and len(frame.columns):
-        increments = {ch.properties.get("wf_increment") for ch in grp.channels()
-                      if ch.name in frame.columns}
-        if len(increments) == 1 and None not in increments:
-            first = next(ch for ch in grp.channels() if ch.name in frame.columns)
-            frame.insert(0, "time_s", np.asarray(first.time_track(), dtype=float))
-    return meta, frame
-
-
-# -- LabVIEW LVM -------------------------------------------------------------------------
-def _load_lvm(path: Path, numeric, group=None):
-    import pandas as pd
-
-    raw = path.read_bytes()
-    if b"\x00" in raw[:8192]:
-        raise DataError(f"{path}: looks like a binary file, expected a LabVIEW .lvm text file")
-    text = raw.decode("utf-8-sig", errors="replace") if raw.strip() else ""
-    if not text.strip():
-        raise DataError(f"{path}: the file is empty")
-    lines = text.splitlines()
-    ends = [i for i, line in enumerate(lines) if line.strip().startswith(LVM_END_OF_HEADER)]
-    if not ends:
-        raise DataError(
-            f"{path}: no {LVM_END_OF_HEADER} line; not a LabVIEW Measurement (.lvm) file"
-        )
-    # The Separator tag is written with the separator itself: "Separator<TAB>Tab".
-    tag = next((line for line in lines[: ends[0]] if line.startswith("Separator")), "Separator\t")
-    sep = "," if tag[len("Separator"):len("Separator") + 1] == "," else "\t"
-    header = _lvm_tags([[c.strip() for c in line.split(sep)] for line in lines[: ends[0]]])
-    decimal = header.get("Decimal_Separator", ".").strip() or "."
-    if sep == "," and decimal == ",":
-        raise DataError(f"{path}: comma used both as separator and decimal mark; cannot parse")
-    meta = {k: v for k, v in header.items()}
-
-    # Segments: after every End_of_Header comes either a segment header (tags, closed by
-    # the next End_of_Header) or a row of channel names followed by data lines (which
-    # may run into the next segment's header).
-    tables = []
-    first_line = None
-    bounds = ends + [len(lines)]
-    for k, start in enumerate(ends):
-        block = [[c.strip() for c in row.split(sep)] for row in lines[start + 1: bounds[k + 1]]]
-        head = next((j for j in range(len(block) - 1)
-                     if any(block[j]) and not _lvm_is_data(block[j], decimal)
-                     and _lvm_is_data(block[j + 1], decimal)), None)
-        if head is None:
-            for key, value in _lvm_tags(block).items():
-                meta.setdefault(f"segment.{key}", value)
-            continue
-        rows = []
-        for cells in block[head + 1:]:
-            if not any(cells):
-                continue
-            if not _lvm_is_data(cells, decimal):
-                break
-            rows.append(cells)
-        if first_line is None:
-            first_line = start + 1 + head + 2
-        tables.append((block[head], rows))
-    if not tables:
-        raise DataError(f"{path}: the LabVIEW file has a header but no data")
-    names = tables[0][0]
-    if any(t[0] != names for t in tables[1:]):
-        raise DataError(f"{path}: the LabVIEW segments have different channels; export one segment")
-    rows = [r for t in tables for r in t[1]]
-    if not rows:
-        raise DataError(f"{path}: the LabVIEW file has a header but no data rows")
-    while names and names[-1] == "":
-        names = names[:-1]  # LabVIEW ends lines with a separator
-    width = len(names)
-    for i, r in enumerate(rows):
-        if any(r[width:]):
-            raise DataError(
-                f"{path}: data row {i + 1} has more values than the {width} channel names"
-            )
-    cells = [(r + [""] * width)[:width] for r in rows]
-    frame = pd.DataFrame(cells, columns=[f"_{i}" for i in range(width)])
-    if decimal != ".":
-        frame = frame.apply(lambda s: s.str.replace(decimal, ".", regex=False))
-    frame = frame.replace("", np.nan)
-    for col in frame.columns:
-        # LabVIEW channels are numbers: convert every column that parses completely.
-        converted = pd.to_numeric(frame[col], errors="coerce")
-        if (converted.notna() == frame[col].notna()).all():
-            frame[col] = converted.astype(float)
-    frame, names = _lvm_x_columns(path, frame, names)
-    if "Comment" in names and frame[frame.columns[names.index("Comment")]].isna().all():
-        frame = frame.drop(columns=frame.columns[names.index("Comment")])
-        names.remove("Comment")
-    seen: set[str] = set()
-    dups = sorted({c for c in names if c in seen or seen.add(c)})
-    if dups:
-        raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
-    frame.columns = names
-    frame.attrs["first_line"] = first_line if len(tables) == 1 else None
-    return meta, frame
-
-
-def _lvm_tags(rows) -> dict[str, str]:
-    """Header rows split into cells, ``[tag, value, value, ...]`` → {tag: "value value ..."}."""
-    tags: dict[str, str] = {}
-    for cells in rows:
-        if cells and cells[0] and cells[0] != LVM_END_OF_HEADER:
-            tags[cells[0]] = " ".join(c for c in cells[1:] if c)
-    return tags
-
-
-def _lvm_is_data(cells, decimal: str) -> bool:
-    """A data line: its first cell is a number (LabVIEW writes the x value or channel 0 first)."""
-    if not cells or not cells[0]:
-        return False
-    try:
-        float(cells[0].replace(decimal, "."))
-    except ValueError:
-        return False
-    return True
-
-
-def _lvm_x_columns(path: Path, frame, names):
-    """``X_Value`` → ``time_s``; repeated x columns (X_Columns = Multi) must agree and go."""
-    names = list(names)
-    xs = [i for i, n in enumerate(names) if n == "X_Value"]
-    if not xs:
-        return frame, names
-    first = frame.iloc[:, xs[0]]
-    for i in xs[1:]:
-        if not frame.iloc[:, i].equals(first):
-            raise DataError(
-                f"{path}: the LabVIEW channels have different X_Value axes; export them with one x column"
-            )
-    keep = [i for i in range(len(names)) if i not in xs[1:]]
-    frame = frame.iloc[:, keep]
-    names = [names[i] for i in keep]
-    names[names.index("X_Value")] = "time_s"
-    return frame, names
+            fs = clock(np.asarray(frame[time_col], dtype=float), str(path)).fs_Hz
+        except (DataError, ValueError, TypeError):
+            fs = None
+    listed = [i for i in infos if i.name != "time_s" or fmt == "csv"]
+    proposal = propose_mapping(listed, have_time=time_col is not None and fmt != "csv")
+    for col, ch in cmap.columns.items():
+        proposal["map"][col] = ch
+        if ch in proposal["unassigned"]:
+            proposal["unassigned"].remove(ch)
+    proposal["units"].update({k: v for k, v in cmap.units.items()})
+    if time_col is not None and fmt != "csv":
+        proposal["map"].setdefault("time_s", "time_s")
+    out = {"format": fmt, "fs_Hz": float(fs) if fs else None, "samples": int(len(frame)),
+           "channels": [i.to_dict() for i in infos], "proposal": proposal,
+           "meta": {str(k): str(v) for k, v in meta.items()}}
+    if frame.attrs.get("groups") and len(frame.attrs["groups"]) > 1:
+        out["groups"] = list(frame.attrs["groups"])
+    return out

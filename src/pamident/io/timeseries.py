@@ -43,12 +43,12 @@ COLUMNS = {
 #: the ISO 2631 weightings 80 Hz; a lower rate is almost always a time axis in milliseconds.
 MIN_RATE = 10.0
 
-#: Relative tolerance on the spread of sampling intervals.
-_UNIFORM_RTOL = 1e-3
-
-
 def sampling_rate(time_s, source: str = "time series") -> float:
     """Sampling rate [Hz] of a uniformly sampled, increasing time axis [s].
+
+    Uniformity is judged against the resolution the stamps were written with (see
+    :func:`pamident.io.clock.clock`): a 400 Hz log printed to 1 ms, a float32 time vector
+    or a ``%.8g`` column is uniform, a gap or a drifting clock is not.
 
     Parameters
     ----------
@@ -59,20 +59,22 @@ def sampling_rate(time_s, source: str = "time series") -> float:
 
     Raises :class:`DataError` when the axis is too short, not increasing, or not uniform.
     """
-    t = np.asarray(time_s, dtype=float)
-    if t.size < 2:
-        raise DataError(f"{source}: needs at least 2 samples, got {t.size}")
-    dt = np.diff(t)
-    if not np.all(dt > 0):
-        i = int(np.argmax(~(dt > 0)))
-        raise DataError(f"{source}: time_s must increase; it does not at sample {i + 1}")
-    step = float(np.median(dt))
-    if np.max(np.abs(dt - step)) > _UNIFORM_RTOL * step + 1e-12:
-        raise DataError(
-            f"{source}: time_s is not uniformly sampled (steps from {dt.min():.3g} to "
-            f"{dt.max():.3g} s); resample it to a constant rate first"
-        )
-    return 1.0 / step
+    from pamident.io.clock import clock
+
+    return clock(time_s, source).fs_Hz
+
+
+def _restart_message(frame, source: str):
+    """A segmented LVM table whose time starts again: say which segment to read."""
+    starts = frame.attrs.get("segments") if hasattr(frame, "attrs") else None
+    if not starts:
+        return None
+    t = frame["time_s"].to_numpy(dtype=float)
+    for k, row in enumerate(starts[1:], start=2):
+        if 0 < row < t.size and t[row] <= t[row - 1]:
+            return (f"{source}: the file holds {len(starts)} segments and time_s starts again "
+                    f"in segment {k} (data row {row + 1}); read one segment (group={k})")
+    return None
 
 
 def validate_timeseries(frame, source: str = "time series",
@@ -83,7 +85,9 @@ def validate_timeseries(frame, source: str = "time series",
     ----------
     frame : pandas.DataFrame
         The table (known columns already numeric, e.g. from :func:`read_timeseries` or
-        :func:`pamident.io.recordings.load_table`).
+        :func:`pamident.io.recordings.load_table`). ``frame.attrs["clock"]`` receives the
+        fitted clock (rate, jitter rms and max, resolution; see
+        :class:`pamident.io.clock.Clock`).
     source : str
         Name used in error messages (e.g. the file path).
     require : iterable of str
@@ -92,9 +96,13 @@ def validate_timeseries(frame, source: str = "time series",
     Raises
     ------
     DataError
-        A required column is missing, a known column holds NaN/inf, or the time axis is
-        not increasing and uniform.
+        A required column is missing, a known column holds NaN/inf, the time axis is not
+        increasing and uniform, or values are implausible for their unit (a time axis in
+        ms, accelerations in mm/s², pressures in kPa: see :mod:`pamident.io.plausibility`).
     """
+    from pamident.io import plausibility
+    from pamident.io.clock import clock
+
     require = list(dict.fromkeys(["time_s", *require]))
     missing = [c for c in require if c not in frame.columns]
     if missing:
@@ -109,15 +117,23 @@ def validate_timeseries(frame, source: str = "time series",
                     f"{source}: column {col} has {int(bad.sum())} missing/non-finite value(s), "
                     f"first at data row {int(np.argmax(bad)) + 1}; fill or drop them first"
                 )
-    fs = sampling_rate(frame["time_s"].to_numpy(), source)
-    if fs < MIN_RATE:
-        raise DataError(
-            f"{source}: sampling rate {fs:.3g} Hz is too low for seat vibration (at least "
-            f"{MIN_RATE:g} Hz); if time_s holds milliseconds, divide it by 1000")
-    return fs
+    restart = _restart_message(frame, source)
+    if restart:
+        raise DataError(restart)
+    t = frame["time_s"].to_numpy(dtype=float)
+    clk = clock(t, source)
+    frame.attrs["clock"] = clk.to_dict()
+    declared = "time_s" in plausibility._known_units(frame)
+    plausibility.check_rate(clk.fs_Hz, float(t[-1] - t[0]), source, min_rate=MIN_RATE,
+                            declared=declared)
+    plausibility.check_table(frame, source)
+    return clk.fs_Hz
 
 
-def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",)):
+def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",), *,
+                    usecols: Iterable[str] | None = None, map=None,
+                    units: Mapping[str, str] | None = None, group=None, variable=None,
+                    columns=None, resample: bool = False):
     """Read a §5.1 time series from CSV, MATLAB .mat, NI .tdms or LabVIEW .lvm.
 
     Parameters
@@ -127,6 +143,17 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
         :func:`pamident.io.recordings.load_table` onto the same columns).
     require : iterable of str
         Columns that must be present (``time_s`` is always required).
+    usecols : iterable of str, optional
+        Read only these columns besides ``time_s`` and ``require`` (CSV: the other columns
+        are not parsed, which is most of the time of a long record); default all.
+    map : mapping or ChannelMap, optional
+        ``{COLUMN: CHANNEL}`` naming the file's channels (see
+        :func:`pamident.io.recordings.load_table`).
+    units : mapping, optional
+        ``{NAME: unit}`` units of the values (``{"platform_acc": "g"}``).
+    group, variable, columns, resample : optional
+        Passed to :func:`pamident.io.recordings.load_table` (TDMS group or LVM segment,
+        MAT variable, names of a 2-D array's columns, resampling of slower TDMS channels).
 
     Returns
     -------
@@ -134,12 +161,16 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
         Header metadata.
     frame : pandas.DataFrame
         The table; all known columns are float and finite. ``frame.attrs['fs']`` holds the
-        sampling rate [Hz].
+        sampling rate [Hz], ``frame.attrs['clock']`` the fitted clock (jitter rms/max).
     """
     from pamident.io.recordings import load_table
 
     path = Path(path)
-    meta, frame = load_table(path, numeric=list(COLUMNS))
+    require = list(require)
+    keep = None if usecols is None else list(dict.fromkeys(["time_s", *require, *usecols]))
+    meta, frame = load_table(path, numeric=list(COLUMNS), map=map, units=units, group=group,
+                             variable=variable, columns=columns, usecols=keep,
+                             resample=resample)
     frame.attrs["fs"] = validate_timeseries(frame, str(path), require)
     return meta, frame
 
