@@ -232,7 +232,9 @@ def _common_clock(path, series, wanted, time_channel, resample):
         fs, start = clock
         t_ref = start + np.arange(n_rows) / fs
     for name, (values, timing) in series.items():
-        if key[name] == ref:
+        # a channel without timing of the table's length (a digital line of the same
+        # task) shares the clock as far as the file tells
+        if key[name] == ref or (timing is None and values.size == n_rows):
             cols[name] = values
         elif resample and timing is not None and t_ref is not None and values.dtype.kind == "f":
             t = timing[1] + np.arange(values.size) * timing[0]
