@@ -378,6 +378,10 @@ def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
     """
     path = Path(path)
     meta, frame = _load_table(path)
+    # Unit slips (time in ms, velocity in mm/s, forces beyond any rig): one isolated call
+    # into pamident.io.plausibility, kept at the read entry point.
+    from pamident.io.plausibility import check_passive_table
+    check_passive_table(frame, str(path))
     out = check_passive_frame(frame, str(path), smooth_s=smooth_s)
     out.attrs["meta"] = dict(meta)
     out.attrs["source"] = str(path)

@@ -47,7 +47,8 @@ from pamident.errors import DataError
 from pamident.units import unit_factor
 
 __all__ = ["Range", "RANGES", "OVERFLOW", "check_column", "check_table", "check_rate",
-           "check_force_test", "MAX_FORCE_RATIO", "MIN_FORCE_RATIO", "MAX_TEST_DURATION_S"]
+           "check_force_test", "check_passive_table", "known_units", "MAX_FORCE_RATIO",
+           "MIN_FORCE_RATIO", "MAX_TEST_DURATION_S", "MIN_PASSIVE_RATE"]
 
 #: Magnitude beyond which values overflow squared residuals and spectra.
 OVERFLOW = 1e150
@@ -57,6 +58,9 @@ MAX_FORCE_RATIO = 60.0
 MIN_FORCE_RATIO = 0.05
 #: Longest test a time axis in seconds is taken for, before ms is suspected [s].
 MAX_TEST_DURATION_S = 4 * 3600.0
+#: Lowest sampling rate of a passive force–displacement test [Hz] (quasi-static rigs log
+#: at a few Hz; a time axis in ms puts a 100 Hz log at 0.1 Hz).
+MIN_PASSIVE_RATE = 1.0
 
 
 @dataclass(frozen=True)
@@ -132,10 +136,14 @@ def _inside(rng: Range, rms: float, peak: float, factor: float) -> bool:
             (rng.peak_min is None or p >= rng.peak_min))
 
 
+#: How a unit is named in a sentence.
+_SAY = {"m": "metres", "um": "µm", "mm/s2": "mm/s²", "cm/s2": "cm/s²", "m/s2": "m/s²"}
+
+
 def _slip_message(source, column, rng, stat, value, fits) -> str:
     unit = fits[0]
-    names = " or ".join(fits)
-    return (f"{source}: {rng.what} in {column} look like {names}, not {rng.unit}: {stat} "
+    names = " or ".join(_SAY.get(u, u) for u in fits)
+    return (f"{source}: {rng.what} in {column} look like {names}, not {_SAY.get(rng.unit, rng.unit)}: {stat} "
             f"{value:.3g}; pass --unit {_stem(column)}={unit} or convert the column")
 
 
@@ -197,7 +205,7 @@ def check_table(frame, source: str = "table") -> None:
     source : str
         Named in messages.
     """
-    known = _known_units(frame)
+    known = known_units(frame)
     for col in frame.columns:
         col = str(col)
         if col == "time_s" or frame[col].dtype.kind not in "fiub":
@@ -205,8 +213,14 @@ def check_table(frame, source: str = "table") -> None:
         check_column(frame[col].to_numpy(dtype=float), col, source, declared=col in known)
 
 
-def _known_units(frame) -> set:
-    """Columns whose unit the user declared or the file stated (converted or not)."""
+def known_units(frame) -> set:
+    """Columns of a loaded table whose unit the user declared or the file stated.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A table from :func:`pamident.io.recordings.load_table`.
+    """
     attrs = getattr(frame, "attrs", {})
     known = set(attrs.get("declared", ()))
     known.update(c.split(":", 1)[0] for c in attrs.get("conversions", ()))
@@ -307,3 +321,35 @@ def check_force_test(pressure_bar, force_N, d_m: float, source: str = "force tab
                         f"{p_max:.3g} bar can pull (about {MAX_FORCE_RATIO * piston:.3g} N at "
                         "most); check the diameter (header d_m_mm) and the units of force_N "
                         "and pressure_bar")
+
+
+def check_passive_table(frame, source: str = "passive data") -> None:
+    """Unit slips of a passive force–displacement test: time in ms, velocity in mm/s, ...
+
+    The time axis need not be uniform here (its rate is the median step). Forces,
+    displacements and velocities are refused here only when they overflow: the passive
+    reader (:func:`pamident.identification.passive.check_passive_frame`) names their
+    slips (metres, kN, mm/s) itself.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The loaded table (``time_s``, ``displacement_mm``, ``force_N``, ``velocity_mps``,
+        those present).
+    source : str
+        Named in messages.
+    """
+    known = known_units(frame)
+    cols = {str(c) for c in frame.columns}
+    for col in ("force_N", "displacement_mm", "velocity_mps"):
+        if col in cols and frame[col].dtype.kind in "fiub":
+            check_column(frame[col].to_numpy(dtype=float), col, source, declared=True)
+    if "time_s" in cols and frame["time_s"].dtype.kind in "fiub":
+        t = frame["time_s"].to_numpy(dtype=float)
+        t = t[np.isfinite(t)]
+        dt = np.diff(t)
+        dt = dt[dt > 0]
+        if dt.size:
+            check_rate(1.0 / float(np.median(dt)), float(t.max() - t.min()), source,
+                       min_rate=MIN_PASSIVE_RATE, declared="time_s" in known,
+                       what="a passive test")

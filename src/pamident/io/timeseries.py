@@ -123,7 +123,7 @@ def validate_timeseries(frame, source: str = "time series",
     t = frame["time_s"].to_numpy(dtype=float)
     clk = clock(t, source)
     frame.attrs["clock"] = clk.to_dict()
-    declared = "time_s" in plausibility._known_units(frame)
+    declared = "time_s" in plausibility.known_units(frame)
     plausibility.check_rate(clk.fs_Hz, float(t[-1] - t[0]), source, min_rate=MIN_RATE,
                             declared=declared)
     plausibility.check_table(frame, source)

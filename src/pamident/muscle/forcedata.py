@@ -392,7 +392,8 @@ class ForceData:
 
 
 def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,
-                    max_nan_fraction: float = 0.05) -> ForceData:
+                    max_nan_fraction: float = 0.05, map=None, units=None, group=None,
+                    variable=None, columns=None) -> ForceData:
     """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; DESIGN §5.1).
 
     Parameters
@@ -404,6 +405,13 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     max_nan_fraction : float
         Rows with missing values are dropped with a :class:`DataWarning` when they are at
         most this fraction of the rows; more is a :class:`DataError`.
+    map : mapping, optional
+        ``{COLUMN: CHANNEL}``: the file's channels holding ``pressure_bar``,
+        ``displacement_mm``, ``force_N`` (see :func:`pamident.io.recordings.load_table`).
+    units : mapping, optional
+        ``{NAME: unit}``, e.g. ``{"force": "kN"}``: the values are converted.
+    group, variable, columns : optional
+        TDMS group or LVM segment, MAT variable, names of a MAT 2-D array's columns.
 
     Returns
     -------
@@ -412,15 +420,33 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     Raises
     ------
     DataError
-        With one line saying what is wrong (see the module docstring).
+        With one line saying what is wrong (see the module docstring), including unit
+        slips the forces give away against pressure and diameter (forces in kN, pressures
+        in MPa; :func:`pamident.io.plausibility.check_force_test`).
     """
     from pamident.io.recordings import load_table
 
     if not (0.0 <= max_nan_fraction <= 1.0):
         raise UsageError(f"max_nan_fraction must be within [0, 1], got {max_nan_fraction!r}")
-    meta, frame = load_table(path, numeric=REQUIRED_COLUMNS)
-    return ForceData.from_frame(frame, meta, geometry=geometry, source=str(path),
+    meta, frame = load_table(path, numeric=REQUIRED_COLUMNS, map=map, units=units, group=group,
+                             variable=variable, columns=columns)
+    data = ForceData.from_frame(frame, meta, geometry=geometry, source=str(path),
                                 max_nan_fraction=max_nan_fraction)
+    _check_units(data, frame, meta, geometry)
+    return data
+
+
+def _check_units(data: ForceData, frame, meta, geometry) -> None:
+    """Forces that do not fit pressure and diameter name their unit slip (io.plausibility).
+
+    Run after the table's own checks, which name the more specific faults first.
+    """
+    from pamident.io import plausibility
+
+    plausibility.check_force_test(
+        data.pressure / BAR, data.force, data.geometry.d_m, data.source,
+        declared=plausibility.known_units(frame),
+        default_diameter=geometry is None and "d_m_mm" not in meta)
 
 
 # -- geometry in the header ----------------------------------------------------------------
