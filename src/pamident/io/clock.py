@@ -28,10 +28,12 @@ import numpy as np
 
 from pamident.errors import DataError
 
-__all__ = ["Clock", "clock", "printed_resolution", "rate_from_step"]
+__all__ = ["Clock", "clock", "printed_resolution", "rate_from_step", "MAX_TIME_S"]
 
 #: Stamps inspected to tell how many digits a time column was printed with.
 _DIGIT_SAMPLE = 2000
+#: Largest time stamp taken as seconds of a record [s] (about 30 000 years).
+MAX_TIME_S = 1e12
 
 
 @dataclass(frozen=True)
@@ -203,6 +205,10 @@ def clock(time_s, source: str = "time series", resolution=None) -> Clock:
     if not np.all(dt > 0):
         i = int(np.argmax(~(dt > 0)))
         raise DataError(f"{source}: time_s must increase; it does not at sample {i + 1}")
+    span = max(abs(t[0]), abs(t[-1]))
+    if span > MAX_TIME_S:
+        raise DataError(f"{source}: time_s reaches {span:.3g}, not seconds of a record "
+                        "(clock ticks or an epoch time?); give time in seconds from the start")
     k = np.arange(n, dtype=float)
     step = (t[-1] - t[0]) / (n - 1)
     ulp = 8.0 * float(np.spacing(max(abs(t[0]), abs(t[-1]))))
@@ -240,6 +246,8 @@ def _wls_slope(t, k, tol) -> float:
     """Least-squares slope of t on k, each stamp weighted by 1/tol²."""
     w = np.broadcast_to(1.0 / np.square(tol), t.shape)
     sw = float(np.sum(w))
+    if not (np.isfinite(sw) and sw > 0):
+        w, sw = np.ones_like(t), float(t.size)
     kc = float(np.dot(w, k)) / sw
     tc = float(np.dot(w, t)) / sw
     dk = k - kc

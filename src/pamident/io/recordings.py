@@ -98,8 +98,9 @@ def _read(path: Path, fmt: str, wanted: list[str], usecols, *, group, variable, 
         return read_lvm(path, group=group, wanted=wanted)
     except PamidentError:
         raise
-    except (MemoryError, KeyboardInterrupt):
-        raise
+    except MemoryError:
+        raise DataError(f"{path}: the {fmt.upper()} file claims more data than fits in "
+                        "memory; it is damaged or truncated") from None
     except Exception as exc:  # a reader met bytes it did not expect: say so in one line
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataError(f"{path}: not a readable {fmt.upper()} file ({first})") from None

@@ -27,6 +27,7 @@ References
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -59,10 +60,18 @@ def _open(path: Path):
     except ImportError:  # pragma: no cover - npTDMS is in the pinned environment
         raise RunError(f"{path}: reading .tdms files needs the npTDMS package "
                        "(pip install npTDMS)") from None
+    log = logging.getLogger("nptdms")
+    level = log.level
+    log.setLevel(logging.ERROR)  # its warnings on damaged files would print around our one line
     try:
         return TdmsFile.read(path)
+    except MemoryError:
+        raise DataError(f"{path}: the TDMS file claims more data than fits in memory; "
+                        "it is damaged or truncated") from None
     except Exception as exc:  # npTDMS raises ValueError/KeyError/struct.error/EOFError on bad bytes
         raise DataError(f"{path}: not a readable TDMS file ({_first_line(exc)})") from None
+    finally:
+        log.setLevel(level)
 
 
 def _timing(ch):
