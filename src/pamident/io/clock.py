@@ -213,8 +213,8 @@ def clock(time_s, source: str = "time series", resolution=None) -> Clock:
     step = (t[-1] - t[0]) / (n - 1)
     ulp = 8.0 * float(np.spacing(max(abs(t[0]), abs(t[-1]))))
     resid = t - (t[0] + step * k)
-    if float(np.max(np.abs(resid))) <= ulp:  # computed or exactly printed stamps
-        return _fitted(t, k, step, t[0], ulp, n, ulp)
+    if max(float(np.max(resid)), -float(np.min(resid))) <= ulp:
+        return _on_the_line(t[0], step, resid, n, ulp)
     q = printed_resolution(t) if resolution is None else np.asarray(resolution, dtype=float)
     tol = 0.5 * q + ulp  # half a unit of the last digit written
     q_step = (np.maximum(q[1:], q[:-1]) if np.ndim(q) else q) * (1.0 - 1e-9)
@@ -289,6 +289,22 @@ def _line_fits(t, k, tol) -> bool:
     res = linprog(np.zeros(2), A_ub=a_ub, b_ub=b_ub, bounds=[(None, None)] * 2,
                   method="highs")
     return bool(res.status == 0)
+
+
+def _on_the_line(start, step, resid, n, ulp) -> Clock:
+    """The clock of stamps that lie on a line to rounding: its shortest decimal rate.
+
+    A candidate rate is taken when its line stays within a float64 rounding of the fitted
+    one over the whole record, which needs no further pass over the stamps.
+    """
+    fs, exact = 1.0 / step, False
+    for sig in range(1, 16):
+        cand = float(f"{1.0 / step:.{sig}g}")
+        if cand > 0 and abs(1.0 / cand - step) * (n - 1) <= ulp:
+            fs, exact = cand, True
+            break
+    return Clock(fs, float(start), n, float(np.sqrt(np.dot(resid, resid) / n)),
+                 max(float(np.max(resid)), -float(np.min(resid))), ulp, exact)
 
 
 def _fitted(t, k, step, start, q, n, tol, exact=None) -> Clock:

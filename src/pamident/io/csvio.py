@@ -43,6 +43,14 @@ def _check_file(path: Path) -> None:
         raise DataError(f"{path}: looks like a binary file, expected a CSV text file")
 
 
+def _pandas_encoding(path: Path, encoding: str) -> str:
+    """The codec to hand pandas: plain UTF-8 unless the file starts with a byte-order mark."""
+    if encoding != "utf-8-sig":
+        return encoding
+    with open(path, "rb") as fh:
+        return "utf-8-sig" if fh.read(3) == b"\xef\xbb\xbf" else "utf-8"
+
+
 def _head(path: Path, encoding: str):
     """(comment lines, number of leading comment/blank lines, the column-heading line)."""
     comments, n = [], 0
@@ -122,14 +130,15 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = (), *,
     keep = None
     if usecols is not None:
         wanted = set(usecols)
-        keep = [raw for raw, name in zip(heading.split(","), header_cells) if name in wanted]
-        if not keep:
-            keep = None  # nothing asked for is here: read all, the caller names what is missing
-    options = dict(skiprows=n_comment, comment="#", usecols=keep, encoding=encoding,
-                   skipinitialspace=", " in heading, low_memory=False)
+        if wanted & set(header_cells):
+            keep = lambda name: str(name).strip() in wanted  # noqa: E731 - pandas takes a callable
+        # nothing asked for is here: read all, the caller names what is missing
+    # Comment lines are skipped by the parser itself ("#"), blank lines too: no skiprows,
+    # which would take pandas off its fast path.
+    options = dict(comment="#", usecols=keep, skipinitialspace=", " in heading)
     for attempt in (encoding, "latin-1"):
         try:
-            frame = pd.read_csv(path, **{**options, "encoding": attempt})
+            frame = pd.read_csv(path, **options, encoding=_pandas_encoding(path, attempt))
             break
         except UnicodeDecodeError:
             if attempt == "latin-1":  # pragma: no cover - latin-1 decodes any bytes
@@ -188,7 +197,8 @@ def coerce_numeric(frame, numeric: Iterable[str], source) -> None:
             continue
         values = frame[col]
         if pd.api.types.is_numeric_dtype(values):  # already numbers: nothing to check
-            frame[col] = values.astype(float)
+            if values.dtype != float:
+                frame[col] = values.astype(float)
             continue
         converted = pd.to_numeric(values, errors="coerce")
         text = values.astype(str).str.strip()

@@ -169,14 +169,19 @@ def check_column(values, column: str, source: str = "table", *, declared: bool =
         Naming the statistic, its value and the likely unit.
     """
     v = np.asarray(values, dtype=float).reshape(-1)
-    _overflow(v, column, source)
-    rng = RANGES.get(column)
-    finite = v[np.isfinite(v)]
-    if declared or rng is None or finite.size == 0:
+    finite = v if bool(np.isfinite(v).all()) else v[np.isfinite(v)]
+    if finite.size == 0:
         return
-    peak = float(np.max(np.abs(finite)))
-    rms = float(np.sqrt(np.mean((finite - np.mean(finite)) ** 2)))
-    if rng.peak_min is not None and (peak == 0.0 or np.ptp(finite) == 0.0):
+    peak = max(float(np.max(finite)), -float(np.min(finite)))
+    if peak > OVERFLOW:
+        raise DataError(f"{source}: {column} has values up to {peak:.3g}, which overflow the "
+                        "computation; check the units or the scale")
+    rng = RANGES.get(column)
+    if declared or rng is None:
+        return
+    # the rms is never above the peak: computed only when the peak could exceed its bound
+    rms = (float(np.std(finite)) if rng.rms_max is not None and peak > rng.rms_max else 0.0)
+    if rng.peak_min is not None and (peak == 0.0 or float(np.ptp(finite)) == 0.0):
         return  # a constant column says nothing about its unit
     if _inside(rng, rms, peak, 1.0):
         return
