@@ -52,6 +52,7 @@ _EXPORTS = {
     "comfort_metrics": "signals.comfort",
     # files
     "load_table": "io.recordings",
+    "ChannelMap": "io.channels",
     "read_timeseries": "io.timeseries",
 }
 

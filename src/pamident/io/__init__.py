@@ -1,4 +1,5 @@
-"""Reading and writing: commented CSV tables, recordings (MAT, TDMS, LVM), time series, atomic outputs."""
+"""Reading and writing: commented CSV tables, recordings (MAT, TDMS, LVM), channel maps and
+units, sampling clocks, plausibility of units, time series, atomic outputs."""
 
 from pamident._lazy import attach
 
@@ -20,6 +21,20 @@ _EXPORTS = {
     "LVM_END_OF_HEADER": "recordings",
     "supported_suffixes": "recordings",
     "load_table": "recordings",
+    "describe": "recordings",
+    "read_lvm": "lvm",
+    "read_tdms": "tdms",
+    "read_mat": "mat",
+    "ChannelMap": "channels",
+    "ChannelInfo": "channels",
+    "apply_channel_map": "channels",
+    "propose_mapping": "channels",
+    "COLUMN_UNITS": "channels",
+    "Clock": "sampling",
+    "clock": "sampling",
+    "rate_from_step": "sampling",
+    "check_column": "plausibility",
+    "check_force_test": "plausibility",
     "COLUMNS": "timeseries",
     "MIN_RATE": "timeseries",
     "sampling_rate": "timeseries",

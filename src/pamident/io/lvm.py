@@ -20,7 +20,7 @@ column headings and the data rows. What real files do, and this reader handles:
   ``Comment`` column (kept as text when it holds any, dropped when empty).
 
 The rate is taken from ``Delta_X`` as printed (``0.000977`` is read as 1024 Hz, see
-:func:`pamident.io.clock.rate_from_step`); units from ``Y_Unit_Label``.
+:func:`pamident.io.sampling.rate_from_step`); units from ``Y_Unit_Label``.
 
 References
 ----------
@@ -37,7 +37,7 @@ import numpy as np
 
 from pamident.errors import DataError
 from pamident.io.channels import ChannelInfo
-from pamident.io.clock import rate_from_step
+from pamident.io.sampling import rate_from_step
 
 __all__ = ["END_OF_HEADER", "read_lvm", "decode_text"]
 

@@ -225,7 +225,7 @@ def describe(path: str | os.PathLike, *, group: str | int | None = None,
         ``units``, ``unassigned`` channels and ``notes``; ``groups`` (TDMS groups, when
         there are several); ``meta`` (the header, as text).
     """
-    from pamident.io.clock import clock
+    from pamident.io.sampling import clock
 
     path = Path(path)
     cmap = _channel_map(map, units)

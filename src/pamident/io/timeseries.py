@@ -47,7 +47,7 @@ def sampling_rate(time_s, source: str = "time series") -> float:
     """Sampling rate [Hz] of a uniformly sampled, increasing time axis [s].
 
     Uniformity is judged against the resolution the stamps were written with (see
-    :func:`pamident.io.clock.clock`): a 400 Hz log printed to 1 ms, a float32 time vector
+    :func:`pamident.io.sampling.clock`): a 400 Hz log printed to 1 ms, a float32 time vector
     or a ``%.8g`` column is uniform, a gap or a drifting clock is not.
 
     Parameters
@@ -59,7 +59,7 @@ def sampling_rate(time_s, source: str = "time series") -> float:
 
     Raises :class:`DataError` when the axis is too short, not increasing, or not uniform.
     """
-    from pamident.io.clock import clock
+    from pamident.io.sampling import clock
 
     return clock(time_s, source).fs_Hz
 
@@ -87,7 +87,7 @@ def validate_timeseries(frame, source: str = "time series",
         The table (known columns already numeric, e.g. from :func:`read_timeseries` or
         :func:`pamident.io.recordings.load_table`). ``frame.attrs["clock"]`` receives the
         fitted clock (rate, jitter rms and max, resolution; see
-        :class:`pamident.io.clock.Clock`).
+        :class:`pamident.io.sampling.Clock`).
     source : str
         Name used in error messages (e.g. the file path).
     require : iterable of str
@@ -101,7 +101,7 @@ def validate_timeseries(frame, source: str = "time series",
         ms, accelerations in mm/s², pressures in kPa: see :mod:`pamident.io.plausibility`).
     """
     from pamident.io import plausibility
-    from pamident.io.clock import clock
+    from pamident.io.sampling import clock
 
     require = list(dict.fromkeys(["time_s", *require]))
     missing = [c for c in require if c not in frame.columns]

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from pamident.errors import DataError
-from pamident.io.clock import clock, printed_resolution, rate_from_step
+from pamident.io.sampling import clock, printed_resolution, rate_from_step
 from pamident.io.timeseries import read_timeseries, sampling_rate, write_timeseries
 
 
