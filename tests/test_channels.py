@@ -126,15 +126,15 @@ def test_describe_csv(tmp_path):
 
 
 # -- unit slips ---------------------------------------------------------------------
-@pytest.fixture
-def pam_forces_csv():
-    return DATA / "pam_forces.csv"
+def _shipped_scaled(tmp_path, name, column, factor):
+    """A shipped data file with one column multiplied by ``factor`` (a unit slip)."""
+    meta, frame = csvio.read_commented_csv(DATA / name)
+    frame[column] = frame[column] * factor
+    return _csv(tmp_path, frame, meta), frame
 
 
-def test_forces_in_kn_are_refused_naming_the_slip(tmp_path, pam_forces_csv):
-    meta, frame = csvio.read_commented_csv(pam_forces_csv)
-    frame["force_N"] = frame["force_N"] / 1000.0
-    path = _csv(tmp_path, frame, meta)
+def test_forces_in_kn_are_refused_naming_the_slip(tmp_path):
+    path, frame = _shipped_scaled(tmp_path, "pam_forces.csv", "force_N", 1e-3)
     with pytest.raises(DataError, match=r"forces look like kN: max 1\.1.*--unit force=kN"):
         read_pam_forces(path)
     with warnings.catch_warnings():
@@ -143,10 +143,8 @@ def test_forces_in_kn_are_refused_naming_the_slip(tmp_path, pam_forces_csv):
     assert np.max(np.abs(data.force)) == pytest.approx(np.max(np.abs(frame["force_N"])) * 1000)
 
 
-def test_pressures_in_mpa_are_refused(tmp_path, pam_forces_csv):
-    meta, frame = csvio.read_commented_csv(pam_forces_csv)
-    frame["pressure_bar"] = frame["pressure_bar"] / 10.0
-    path = _csv(tmp_path, frame, meta)
+def test_pressures_in_mpa_are_refused(tmp_path):
+    path, _ = _shipped_scaled(tmp_path, "pam_forces.csv", "pressure_bar", 0.1)
     with pytest.raises(DataError, match=r"pressures look like MPa.*--unit pressure=MPa"):
         read_pam_forces(path)
 
@@ -154,9 +152,7 @@ def test_pressures_in_mpa_are_refused(tmp_path, pam_forces_csv):
 def test_passive_test_timed_in_ms_is_refused(tmp_path):
     from pamident.identification.passive import read_passive_forces
 
-    meta, frame = csvio.read_commented_csv(DATA / "passive_forces.csv")
-    frame["time_s"] = frame["time_s"] * 1000.0
-    path = _csv(tmp_path, frame, meta)
+    path, _ = _shipped_scaled(tmp_path, "passive_forces.csv", "time_s", 1000.0)
     with pytest.raises(DataError, match=r"time_s looks like ms.*--unit time=ms"):
         read_passive_forces(path)
 

@@ -6,18 +6,7 @@ import pytest
 from pamident.errors import DataError
 from pamident.io.recordings import describe, load_table
 from pamident.io.timeseries import read_timeseries
-
-
-def _write(path, groups, file_props=None):
-    from nptdms import ChannelObject, GroupObject, RootObject, TdmsWriter
-
-    objects = [RootObject(properties=file_props or {})]
-    for gname, (gprops, channels) in groups.items():
-        objects.append(GroupObject(gname, properties=gprops))
-        for cname, (data, cprops) in channels.items():
-            objects.append(ChannelObject(gname, cname, np.asarray(data), properties=cprops))
-    with TdmsWriter(path) as writer:
-        writer.write_segment(objects)
+from test_recordings import _write_tdms as _write  # one TDMS writer for the tests
 
 
 def _wave(fs, unit, start=0.0):
