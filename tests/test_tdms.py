@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pamident.errors import DataError
+from pamident.errors import DataError, DataWarning
 from pamident.io.recordings import describe, load_table
 from pamident.io.timeseries import read_timeseries
 from test_recordings import _write_tdms as _write  # one TDMS writer for the tests
@@ -45,7 +45,9 @@ def test_digital_line_without_waveform_properties_is_no_traceback(daq_file):
 def test_mapping_and_units_from_unit_string(daq_file):
     path, t, acc_p, acc_b = daq_file
     cmap = {"platform_acc_mps2": "Dev1/ai0", "body_acc_mps2": "Dev1/ai1"}
-    meta, frame = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"], map=cmap)
+    with pytest.warns(DataWarning, match=r"converted body_acc_mps2: g → m/s2 .*unit from the file"):
+        meta, frame = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"],
+                                      map=cmap)
     np.testing.assert_allclose(frame["body_acc_mps2"], acc_b, rtol=1e-12)  # g → m/s²
     np.testing.assert_allclose(frame["platform_acc_mps2"], acc_p)
     assert frame.attrs["fs"] == 1000.0

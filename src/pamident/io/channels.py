@@ -419,7 +419,9 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
 
 
 def warn_conversions(frame, source: str) -> None:
-    """Emit one :class:`DataWarning` per unit conversion a table went through.
+    """Emit one :class:`DataWarning` per conversion made on the file's word for the unit.
+
+    Conversions the user declared (``units=``) are not announced: they were asked for.
 
     Parameters
     ----------
@@ -429,4 +431,5 @@ def warn_conversions(frame, source: str) -> None:
         Named in the message.
     """
     for text in frame.attrs.get("conversions", ()):
-        warnings.warn(f"{source}: converted {text}", DataWarning, stacklevel=3)
+        if text.endswith("(unit from the file)"):
+            warnings.warn(f"{source}: converted {text}", DataWarning, stacklevel=3)

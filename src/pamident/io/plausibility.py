@@ -312,9 +312,9 @@ def check_force_test(pressure_bar, force_N, d_m: float, source: str = "force tab
                                         if default_diameter else "")
     if ratio < MIN_FORCE_RATIO and "force_N" not in declared and \
             MIN_FORCE_RATIO <= ratio * 1e3 <= MAX_FORCE_RATIO:
-        raise DataError(f"{source}: forces look like kN: max {f_max:.3g} where a {dia} at "
-                        f"{p_max:.3g} bar pulls about {piston:.3g} N or more; pass "
-                        "--unit force=kN or convert")
+        raise DataError(f"{source}: forces look like kN: max {f_max:.3g}, far below what a "
+                        f"{dia} at {p_max:.3g} bar pulls (piston force p·πd²/4 = "
+                        f"{piston:.3g} N); pass --unit force=kN or convert")
     if ratio > MAX_FORCE_RATIO:
         if "pressure_bar" not in declared and MIN_FORCE_RATIO <= ratio / 10 <= MAX_FORCE_RATIO \
                 and p_max <= 1.2:

@@ -40,7 +40,7 @@ from typing import Iterable, Mapping
 from pamident.errors import DataError, PamidentError
 from pamident.io import csvio
 from pamident.io.channels import (ChannelInfo, ChannelMap, apply_channel_map, column_stem,
-                                  propose_mapping, split_unit_suffix)
+                                  propose_mapping, split_unit_suffix, warn_conversions)
 from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
 
@@ -171,7 +171,8 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
         The columns, ``numeric`` ones as float, mapped channels under pamident's names in
         the column's unit. ``attrs``: ``format``, ``first_line``, ``fs_Hz`` (when the file
         gives a rate), ``channels`` (:class:`~pamident.io.channels.ChannelInfo`),
-        ``units``, ``conversions``, ``declared``, ``sources``.
+        ``units``, ``conversions``, ``declared``, ``sources``. Each conversion is also
+        announced as a :class:`~pamident.errors.DataWarning`.
 
     Raises
     ------
@@ -196,6 +197,7 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
         frame.attrs["channels"] = [ChannelInfo(str(c), frame.attrs.get("units", {}).get(str(c)),
                                                None, int(len(frame))) for c in frame.columns]
     frame = apply_channel_map(frame, cmap, str(path))
+    warn_conversions(frame, str(path))
     coerce_numeric(frame, numeric, path)
     frame.attrs["format"] = fmt
     return meta, frame
