@@ -7,6 +7,9 @@ running (DESIGN §5.2). Library callers get ordinary exceptions they can catch.
 
 from __future__ import annotations
 
+__all__ = ["PamidentError", "DataError", "UsageError", "InfeasibleError", "RunError",
+           "DataWarning", "check_numbers", "positive_number"]
+
 
 class PamidentError(Exception):
     """Base class: a problem the user can act on, described in one line."""

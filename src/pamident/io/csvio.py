@@ -23,6 +23,9 @@ from typing import Iterable, Mapping
 from pamident.errors import DataError
 from pamident.io import outputs
 
+__all__ = ["parse_header", "read_commented_csv", "row_location", "coerce_numeric",
+           "format_header", "write_commented_csv"]
+
 #: Bytes of a file inspected to tell text from binary.
 _SNIFF_BYTES = 8192
 

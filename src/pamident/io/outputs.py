@@ -19,6 +19,9 @@ import numpy as np
 
 from pamident.errors import RunError, UsageError
 
+__all__ = ["atomic_path", "atomic_paths", "write_text", "write_bytes", "to_json_text",
+           "write_json", "save_figure"]
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[Path]:

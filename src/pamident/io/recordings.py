@@ -48,6 +48,8 @@ from pamident.errors import DataError, RunError
 from pamident.io import csvio
 from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 
+__all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table"]
+
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
 

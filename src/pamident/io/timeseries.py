@@ -21,6 +21,9 @@ import numpy as np
 from pamident.errors import DataError
 from pamident.io import csvio
 
+__all__ = ["COLUMNS", "MIN_RATE", "sampling_rate", "validate_timeseries", "read_timeseries",
+           "write_timeseries"]
+
 #: Known columns and their meaning (unit in the name).
 COLUMNS = {
     "time_s": "time [s]",

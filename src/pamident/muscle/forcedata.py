@@ -52,6 +52,12 @@ from pamident.errors import DataError, DataWarning, UsageError
 from pamident.units import BAR
 from pamident.muscle.models import MuscleGeometry
 
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
+           "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
+           "NEGATIVE_PRESSURE_TOL_BAR", "MAX_FORCE_N", "NEGATIVE_TENSION_TOL",
+           "MAX_STROKE_FRACTION", "MUSCLE_NAMES", "BRANCHES", "pressure_levels",
+           "ForceData", "read_pam_forces", "geometry_from_meta", "geometry_to_meta"]
+
 #: Columns a pam_forces table must have.
 REQUIRED_COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
 #: Optional columns.

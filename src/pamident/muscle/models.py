@@ -52,6 +52,10 @@ import numpy as np
 from pamident.errors import DataError, UsageError, check_numbers
 from pamident.units import BAR, P_ATM
 
+__all__ = ["MuscleGeometry", "ParamSpec", "InversePressure", "MuscleModel",
+           "ExponentialModel", "WeibullModel", "TonduLopezModel", "ChouHannafordModel",
+           "MODELS", "DEFAULT_MODEL", "get_model", "MuscleParams", "Muscle"]
+
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
 _EXP_CAP = 500.0
 

@@ -46,6 +46,10 @@ from pamident.errors import DataError, DataWarning, UsageError, positive_number
 from pamident.units import BAR
 from pamident.muscle.models import ExponentialModel, Muscle
 
+__all__ = ["GENERATOR_VERSION", "DEFAULT_SEED", "PAIR_PRESSURES_BAR",
+           "SINGLE_PRESSURES_BAR", "SINGLE_STROKE_MM", "PRESSURE_RESOLUTION_BAR",
+           "generate_pam_forces", "pam_forces_meta", "truth_path_for", "write_with_truth"]
+
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
 GENERATOR_VERSION = "1"
 #: Seed of the shipped data set.
