@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 PAM    := $(VENV)/bin/pamident
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test report bench venv clean
+.PHONY: demo test report bench docs venv clean
 
 venv: $(STAMP)
 
@@ -29,5 +29,9 @@ report: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
 
+# docs/_build/html/index.html; every warning is an error
+docs: $(STAMP)
+	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs docs/_build/html
+
 clean:
-	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache
+	rm -rf $(VENV) docs/_build docs/api/generated reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache

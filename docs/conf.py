@@ -132,8 +132,15 @@ def _install_pending_filter(app, config):
             handler.filters.insert(0, app._pamident_pending)  # before warnings are counted
 
 
+def _note_read_docs(app, env, docnames):
+    # an incremental build re-reads only changed pages; then a warning raised while reading
+    # an unchanged page cannot show up, and its entry is not stale
+    app._pamident_full_read = set(docnames) >= set(env.found_docs)
+
+
 def _report_stale_entries(app, exception):
-    if exception is None and app.builder.name == "html":
+    if exception is None and app.builder.name == "html" and getattr(
+            app, "_pamident_full_read", False):
         from sphinx.util import logging as sphinx_logging
 
         for entry in app._pamident_pending.entries:
@@ -145,4 +152,5 @@ def _report_stale_entries(app, exception):
 
 def setup(app):
     app.connect("config-inited", _install_pending_filter)
+    app.connect("env-before-read-docs", _note_read_docs)
     app.connect("build-finished", _report_stale_entries)

@@ -1,4 +1,4 @@
-"""`pamident analyze FILE`: summary, JSON contract (DESIGN §5.2), figure, one-line errors."""
+"""`pamident analyze FILE`: summary, JSON contract (docs/cli.md#pamident-analyze), figure, one-line errors."""
 
 import json
 

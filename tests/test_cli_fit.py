@@ -1,4 +1,4 @@
-"""``pamident fit`` (DESIGN §5.2): exit codes, the JSON, --fix, inputs never touched."""
+"""``pamident fit`` (docs/cli.md): exit codes, the JSON, --fix, inputs never touched."""
 
 import hashlib
 import json

@@ -162,7 +162,7 @@ def test_the_rated_pressure_itself_is_not_saturation():
 
 
 def test_pair_force_matches_the_lumped_gain_form():
-    # DESIGN §3.3 item 2: F2 − F1 = 2·G·(p − p0)·sinh(z/νm) for the exponential model
+    # docs/model/muscle.md#identifiability: F2 − F1 = 2·G·(p − p0)·sinh(z/νm) for the exponential model
     m = Muscle()
     z = np.linspace(-STROKE, STROKE, 13)
     p = 5 * BAR

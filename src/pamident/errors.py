@@ -2,7 +2,7 @@
 
 The command line turns any :class:`PamidentError` into one line on stderr and exits with
 :attr:`PamidentError.exit_code` — 2 for bad usage or bad data, 1 for a failure while
-running (DESIGN §5.2). Library callers get ordinary exceptions they can catch.
+running (docs/cli.md#behaviour-common-to-every-command). Library callers get ordinary exceptions they can catch.
 """
 
 from __future__ import annotations

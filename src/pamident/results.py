@@ -3,7 +3,7 @@
 A *result* is what a computation hands back: a muscle or passive fit, a simulation, an
 analysis, an excitation, a pressure map, a report run. Whatever it holds, it answers the
 same questions the same way (the pattern of lmfit's ``ModelResult`` and python-control's
-``TimeResponseData``; see ``docs/api/conventions``):
+``TimeResponseData``; see ``docs/architecture.md#result-protocol``):
 
 ``summary()``
     The key figures as a flat ``dict`` of plain JSON scalars, units in the keys

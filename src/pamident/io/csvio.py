@@ -1,4 +1,4 @@
-"""CSV files with a ``# key: value`` comment header (DESIGN §5.1).
+"""CSV files with a ``# key: value`` comment header (docs/formats.md#commented-csv).
 
 Both the muscle force measurements and the time series use this layout::
 

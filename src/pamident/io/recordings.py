@@ -1,7 +1,7 @@
 """Read a table of measurements from CSV, MATLAB, NI TDMS or LabVIEW LVM files.
 
-Every reader of pamident (the muscle force tests of DESIGN §5.1, the passive loop, time
-series) asks for a table — named columns of equal length plus a metadata dict — and
+Every reader of pamident (the muscle force tests of docs/formats.md#pam-forces-csv, the
+passive loop, time series) asks for a table — named columns of equal length plus a metadata dict — and
 :func:`load_table` delivers one whatever the file format, so that real recordings load
 through the same validation as the shipped CSV files:
 

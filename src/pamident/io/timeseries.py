@@ -1,4 +1,4 @@
-"""Recorded or simulated time series (DESIGN §5.1).
+"""Recorded or simulated time series (docs/formats.md#time-series).
 
 Columns (engineering units in the name): ``time_s``, ``platform_acc_mps2``,
 ``body_acc_mps2``, ``displacement_mm`` (z = body − platform) and, when present,

@@ -1,4 +1,4 @@
-"""Muscle force measurements: the ``pam_forces.csv`` reader (DESIGN §5.1).
+"""Muscle force measurements: the ``pam_forces.csv`` reader (docs/formats.md#pam-forces-csv).
 
 A pam_forces table holds quasi-static force tests of the active sub-system:
 
@@ -130,7 +130,7 @@ class ForceData:
     z : ndarray
         Suspension displacement [m].
     force : ndarray
-        Force [N]: pair rows in the load-cell convention of DESIGN §5.1, single rows
+        Force [N]: pair rows in the load-cell convention of docs/formats.md#pam-forces-csv, single rows
         the tension of that muscle.
     muscle : ndarray of int
         0 = pair, 1 or 2 = single-muscle isobar of that muscle.
@@ -399,7 +399,7 @@ class ForceData:
 
 def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,
                     max_nan_fraction: float = 0.05) -> ForceData:
-    """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; DESIGN §5.1).
+    """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; docs/formats.md#pam-forces-csv).
 
     Parameters
     ----------
@@ -722,9 +722,9 @@ def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometr
         falling = [lv for lv, s in slopes if s < 0]
         if slopes and len(falling) == len(slopes):
             raise DataError(
-                f"{ctx.source}: pair {fname} falls as {zname} grows at every pressure; DESIGN "
-                "§5.1 wants the force the load cell applies, which rises with z like a "
-                "spring — negate the pair forces"
+                f"{ctx.source}: pair {fname} falls as {zname} grows at every pressure; pair rows "
+                "hold the force the load cell applies, which rises with z like a spring "
+                "(docs/formats.md#pam-forces-csv) — negate the pair forces"
             )
         if falling:
             note("pair force falls with z at " + ", ".join(f"{lv:.3g}" for lv in falling)

@@ -13,10 +13,10 @@ only needs to implement :meth:`MuscleModel.force`; the base class inverts it by 
 Models (:data:`MODELS`):
 
 ``exponential`` (default)
-    The paper's Eq. 4–5 as reconstructed in DESIGN §3.3 [1]_:
+    The paper's Eq. 4–5 as reconstructed in docs/model/muscle.md#reconstruction [1]_:
     g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm.
 ``weibull``
-    The other reading of the flattened Eq. 4 (DESIGN §3.3):
+    The other reading of the flattened Eq. 4 (docs/model/muscle.md#weibull-reading):
     g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, νm dimensionless.
 ``tondu_lopez``
     Tondu & Lopez [2]_: g(l) = (π/4)·dm²·[a·(1 − k·ε)² − b], ε = 1 − l/lm0,
@@ -24,8 +24,8 @@ Models (:data:`MODELS`):
 ``chou_hannaford``
     Chou & Hannaford [3]_: Tondu–Lopez with k = 1 (ideal cylinder, no end effects).
 
-Orientation (DESIGN §3.3 item 1): muscle 1 pulls the body forward and so is at length
-``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
+Orientation (docs/model/muscle.md#orientation): muscle 1 pulls the body forward and so is at
+length ``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
 which contradicts Eq. 1; this module uses the physically consistent convention.
 
 References
@@ -287,7 +287,7 @@ class MuscleModel:
 
 
 class ExponentialModel(MuscleModel):
-    """Paper Eq. 4–5 as reconstructed (DESIGN §3.3); the library default.
+    """Paper Eq. 4–5 as reconstructed (docs/model/muscle.md#reconstruction); the default.
 
     g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm for l > ηm·lm0, else 0.
     """
@@ -321,7 +321,9 @@ class ExponentialModel(MuscleModel):
 
     @staticmethod
     def lumped_gain(geometry: MuscleGeometry, *, beta_m, mu_m, eta_m, nu_m) -> float:
-        """G of DESIGN §3.3 item 2 [N/Pa]: pair force = −2·G·(p − p0)·sinh(z/νm).
+        """Lumped gain G [N/Pa]: pair force F1 − F2 = −2·G·(p − p0)·sinh(z/νm).
+
+        See docs/model/muscle.md#identifiability.
 
         G = (π/4)·dm²·(2/tan²βm − 1)/μm · exp((1 − ηm)·lm0/νm).
         """
@@ -330,7 +332,7 @@ class ExponentialModel(MuscleModel):
 
 
 class WeibullModel(MuscleModel):
-    """The Weibull-type reading of the flattened Eq. 4 (DESIGN §3.3).
+    """The Weibull-type reading of the flattened Eq. 4 (docs/model/muscle.md#weibull-reading).
 
     g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, with νm
     dimensionless. It keeps ηm identifiable from pair data but gives it no physical
@@ -449,7 +451,8 @@ class MuscleParams:
     nu_m : float
         Length constant of the stretch factor [m].
 
-    The defaults are the ground truth of the shipped synthetic muscle (DESIGN §3.3):
+    The defaults are the ground truth of the shipped synthetic muscle
+    (docs/model/muscle.md#defaults):
     βm = 23°, μm = 3.8, ηm = 0.75, νm = 40 mm.
     """
 
@@ -524,12 +527,12 @@ class Muscle:
     def pair_force(self, pressure_gauge, z) -> np.ndarray:
         """Load-cell force [N] holding the body at ``z`` [m], both muscles at one gauge pressure [Pa].
 
-        DESIGN §5.1 convention: the force the load cell applies, F2(p, lm0 + z) − F1(p, lm0 − z),
-        which rises with z like a spring.
+        The convention of docs/formats.md#pam-forces-csv: the force the load cell applies,
+        F2(p, lm0 + z) − F1(p, lm0 − z), which rises with z like a spring.
         """
         return self.single_force(2, pressure_gauge, z) - self.single_force(1, pressure_gauge, z)
 
-    # -- serialisation (the JSON of `pamident fit`, DESIGN §5.2) -------------------------
+    # -- serialisation (the JSON of `pamident fit`, docs/cli.md#pamident-fit) ---------
     def params_json(self) -> dict[str, float]:
         """Parameters in JSON units (βm in degrees, νm in metres)."""
         return {k: self.model.spec(k).to_json(v) for k, v in self.params.items()}
@@ -548,7 +551,7 @@ class Muscle:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "Muscle":
-        """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see DESIGN §5.2."""
+        """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see docs/cli.md#pamident-fit."""
         try:
             model = get_model(data.get("model", DEFAULT_MODEL))
             raw = data["params"]

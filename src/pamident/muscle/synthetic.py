@@ -1,16 +1,18 @@
 """Seeded synthetic muscle force tests with documented ground truth (``data/pam_forces.csv``).
 
 The paper's recordings are not public, so the project ships data produced here from a
-known muscle (DESIGN §1, §3.3). :func:`generate_pam_forces` simulates the tests of a
-force-test rig in the layout of DESIGN §5.1:
+known muscle (docs/departures.md#synthetic-data, docs/model/muscle.md).
+:func:`generate_pam_forces` simulates the tests of a force-test rig in the layout of
+docs/formats.md#pam-forces-csv:
 
 * **pair tests** (paper Fig. 3): both muscles at one constant gauge pressure, 1 to 8 bar,
   the body moved quasi-statically over the free stroke ±18 mm and back; the load cell
   reads F2(p, lm0 + z) − F1(p, lm0 − z);
-* **single-muscle isobars** (DESIGN §3.3 item 2): one muscle at a time at constant
-  pressure, stretched from well below its rest length to the end of the stroke and
+* **single-muscle isobars** (docs/model/muscle.md#identifiability): one muscle at a time at
+  constant pressure, stretched from well below its rest length to the end of the stroke and
   released; the load cell reads its tension. These keep the model's "−1" that cancels
-  in pair data, so that βm, μm and ηm become separable.
+  in pair data, so that ηm becomes separable from the gain (βm and μm still enter every
+  force only through (2/tan²βm − 1)/μm).
 
 Measurement imperfections, each seeded and recorded in the truth:
 
@@ -105,8 +107,8 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
     Parameters
     ----------
     muscle : Muscle, optional
-        Ground truth; default the shipped synthetic muscle of DESIGN §3.3 (exponential
-        model, βm = 23°, μm = 3.8, ηm = 0.75, νm = 40 mm, dm = 10 mm, lm0 = 250 mm).
+        Ground truth; default the shipped synthetic muscle of docs/model/muscle.md#defaults
+        (exponential model, βm = 23°, μm = 3.8, ηm = 0.75, νm = 40 mm, dm = 10 mm, lm0 = 250 mm).
     pressures_bar : sequence of float
         Set gauge pressures of the pair tests [bar].
     stroke_mm : float
@@ -135,7 +137,8 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
     -------
     frame : pandas.DataFrame
         Columns ``pressure_bar``, ``displacement_mm``, ``force_N``, ``muscle``, ``branch``
-        (DESIGN §5.1), validated by :meth:`pamident.muscle.forcedata.ForceData.from_arrays`.
+        (docs/formats.md#pam-forces-csv), validated by
+        :meth:`pamident.muscle.forcedata.ForceData.from_arrays`.
     truth : dict
         Everything that produced the table, JSON-ready: model, params (JSON units),
         constants, the test plan, hysteresis, noise and pressure wander (with the
@@ -261,8 +264,8 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
 
     description = muscle.to_dict()
     truth = {
-        "description": ("Synthetic pneumatic-muscle force tests (DESIGN §5.1): equal-pressure "
-                        "pair tests and single-muscle isobars of a known muscle, with "
+        "description": ("Synthetic pneumatic-muscle force tests "
+                        "(docs/formats.md#pam-forces-csv): equal-pressure pair tests and single-muscle isobars of a known muscle, with "
                         "friction-like hysteresis, pressure wander and load-cell noise. "
                         "Not a measurement."),
         "generator": "pamident.muscle.synthetic.generate_pam_forces",
@@ -319,7 +322,7 @@ def _round(value: float) -> float:
 
 
 def _derived(muscle: Muscle) -> dict:
-    """Combinations the pair data determine (DESIGN §3.3 item 2), for checking fits."""
+    """Combinations the pair data determine, for checking fits (docs/model/muscle.md#identifiability)."""
     out = {"min_length_mm": _round(muscle.min_length * 1e3)}
     if isinstance(muscle.model, ExponentialModel):
         G = ExponentialModel.lumped_gain(muscle.geometry, **muscle.params)
