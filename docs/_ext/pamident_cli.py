@@ -94,12 +94,12 @@ def _option_list(parser: argparse.ArgumentParser) -> nodes.definition_list:
         extra = []
         if action.option_strings and action.required:
             extra.append("required")
-        if action.choices is not None and not isinstance(action.choices, dict):
+        # choices are shown by the invocation itself unless a metavar hides them
+        if action.choices is not None and action.metavar is not None \
+                and not isinstance(action.choices, dict):
             extra.append("choices: " + ", ".join(map(str, action.choices)))
-        if isinstance(action, argparse._AppendAction):
+        if isinstance(action, argparse._AppendAction) and "repeatable" not in text:
             extra.append("repeatable")
-        if not action.option_strings:
-            extra.append("positional")
         sentence = text
         if extra:
             sentence = f"{text} [{'; '.join(extra)}]" if text else f"[{'; '.join(extra)}]"

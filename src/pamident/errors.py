@@ -101,6 +101,15 @@ def positive_number(value, what: str) -> float:
     ------
     UsageError
         ``value`` is not a number, not finite, or not > 0.
+
+    Examples
+    --------
+    >>> positive_number("2.5", "duration [s]")
+    2.5
+    >>> positive_number(0, "sampling rate [Hz]")
+    Traceback (most recent call last):
+    ...
+    pamident.errors.UsageError: sampling rate [Hz] must be a finite number > 0, got 0
     """
     import math
 

@@ -57,6 +57,16 @@ def parse_header(lines: Iterable[str]) -> dict[str, str]:
     ----------
     lines : iterable of str
         Comment lines, with or without the leading ``#``.
+
+    Returns
+    -------
+    dict of str
+        Key → value, both stripped; a later line overrides an earlier one.
+
+    Examples
+    --------
+    >>> parse_header(["# d_m_mm: 10", "# source: rig 2, 2026-03-04", "# a plain comment"])
+    {'d_m_mm': '10', 'source': 'rig 2, 2026-03-04'}
     """
     meta: dict[str, str] = {}
     for line in lines:

@@ -60,7 +60,20 @@ def sampling_rate(time_s, source: str = "time series") -> float:
     source : str
         Name used in error messages (e.g. the file path).
 
-    Raises :class:`DataError` when the axis is too short, not increasing, or not uniform.
+    Returns
+    -------
+    float
+        1 / (median sampling interval) [Hz].
+
+    Raises
+    ------
+    DataError
+        The axis is too short, not increasing, or not uniform.
+
+    Examples
+    --------
+    >>> sampling_rate([0.0, 0.002, 0.004, 0.006])
+    500.0
     """
     t = np.asarray(time_s, dtype=float)
     if t.size < 2:

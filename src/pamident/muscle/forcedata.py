@@ -85,6 +85,7 @@ MAX_STROKE_FRACTION = 1.0 - 1.0 / math.sqrt(3.0)
 
 #: Integer code ↔ text of the ``muscle`` column.
 MUSCLE_NAMES = {0: "pair", 1: "1", 2: "2"}
+#: Values of the ``branch`` column (besides empty).
 BRANCHES = ("loading", "unloading")
 
 
@@ -104,6 +105,14 @@ def pressure_levels(pressure, tol: float) -> tuple[np.ndarray, np.ndarray]:
         Median pressure of each level, ascending.
     index : ndarray of int
         Level of each input value.
+
+    Examples
+    --------
+    A regulator holds its set levels within a few mbar:
+
+    >>> levels, index = pressure_levels([1.003, 0.998, 2.001, 1.0, 1.999], tol=0.05)
+    >>> levels.tolist(), index.tolist()
+    ([1.0, 2.0], [0, 0, 1, 0, 1])
     """
     p = np.asarray(pressure, dtype=float)
     if p.size == 0:

@@ -249,6 +249,15 @@ class MuscleModel:
         InversePressure
             Pressure [Pa, absolute] clipped to [p0, p_max], with saturation and
             infeasibility flags. Never NaN.
+
+        Examples
+        --------
+        The pressure for a demanded force gives that force back:
+
+        >>> m = Muscle()
+        >>> inv = m.model.inverse_pressure(300.0, 0.24, m.geometry, **m.params)
+        >>> round(float(m.force(inv.pressure, 0.24)), 6), bool(inv.saturated)
+        (300.0, False)
         """
         force = np.asarray(force, dtype=float)
         length = np.asarray(length, dtype=float)
@@ -415,6 +424,7 @@ class ChouHannafordModel(TonduLopezModel):
 MODELS: dict[str, MuscleModel] = {
     m.name: m for m in (ExponentialModel(), WeibullModel(), TonduLopezModel(), ChouHannafordModel())
 }
+#: Name of the model used when none is given (the paper's, as reconstructed).
 DEFAULT_MODEL = "exponential"
 
 
@@ -425,6 +435,17 @@ def get_model(name: str | MuscleModel) -> MuscleModel:
     ----------
     name : str or MuscleModel
         A key of :data:`MODELS`.
+
+    Returns
+    -------
+    MuscleModel
+
+    Examples
+    --------
+    >>> sorted(MODELS)
+    ['chou_hannaford', 'exponential', 'tondu_lopez', 'weibull']
+    >>> [s.name for s in get_model("exponential").specs]
+    ['beta_m', 'mu_m', 'eta_m', 'nu_m']
     """
     if isinstance(name, MuscleModel):
         return name
