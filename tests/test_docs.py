@@ -15,6 +15,7 @@ examples of the pages run as doctests (``--doctest-glob=*.md`` in pyproject.toml
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -89,7 +90,7 @@ def test_citation_map_leaves_no_outside_citation():
         if not OUTSIDE.search(text):
             continue
         out = subprocess.run(["sed", "-E", "-f", str(script), str(f)], capture_output=True,
-                             text=True, check=True, env={"LC_ALL": "C.UTF-8"}).stdout
+                             text=True, check=True, env={**os.environ, "LC_ALL": "C.UTF-8"}).stdout
         rel = str(f.relative_to(ROOT))
         left += [f"{rel}:{i}: {line.strip()}" for i, line in enumerate(out.splitlines(), 1)
                  if OUTSIDE.search(line)]
