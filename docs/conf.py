@@ -150,7 +150,42 @@ def _report_stale_entries(app, exception):
                     f"{entry['origin']} ({entry['message'].pattern!r}); delete it")
 
 
+def _reuse_numpydoc_template(app):
+    """numpydoc compiles its Jinja template anew for every docstring (about a third of
+    the build); compile it once per builder and hand the same one to every call."""
+    import numpydoc.numpydoc as numpydoc_ext
+    from jinja2.sandbox import SandboxedEnvironment
+    from numpydoc import docscrape, docscrape_sphinx
+    from sphinx.jinja2glue import BuiltinTemplateLoader
+
+    cache = {}
+
+    def get_doc_object(obj, what=None, doc=None, config=None, builder=None):
+        config = {} if config is None else config
+        key = id(builder)
+        if key not in cache:
+            dirs = [str(Path(docscrape_sphinx.__file__).parent / "templates")]
+            if builder is not None:
+                loader = BuiltinTemplateLoader()
+                loader.init(builder, dirs=dirs)
+            else:
+                from jinja2 import FileSystemLoader
+
+                loader = FileSystemLoader(dirs)
+            cache[key] = SandboxedEnvironment(loader=loader).get_template(
+                "numpydoc_docstring.rst")
+        config["template"] = cache[key]
+        return docscrape.get_doc_object(
+            obj, what=what, doc=doc, config=config,
+            class_doc=docscrape_sphinx.SphinxClassDoc,
+            func_doc=docscrape_sphinx.SphinxFunctionDoc,
+            obj_doc=docscrape_sphinx.SphinxObjDoc)
+
+    numpydoc_ext.get_doc_object = get_doc_object
+
+
 def setup(app):
+    app.connect("builder-inited", _reuse_numpydoc_template)
     app.connect("config-inited", _install_pending_filter)
     app.connect("env-before-read-docs", _note_read_docs)
     app.connect("build-finished", _report_stale_entries)
