@@ -79,6 +79,12 @@ html_show_sourcelink = False
 suppress_warnings: list[str] = []
 nitpick_ignore: list[tuple[str, str]] = []
 
+# Every cross-reference must resolve (-n), except to other projects' documentation: the
+# pages are built offline, without intersphinx inventories.
+nitpicky = True
+nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|pandas|lmfit|matplotlib|numba|nbclient|"
+                                    r"nbconvert|nptdms|control|os|pathlib)(\..*)?")]
+
 
 def _pending_entries() -> list[dict]:
     import re

@@ -51,7 +51,7 @@ def _directive(module, name: str) -> str:
     obj = getattr(module, name)
     if inspect.isclass(obj):
         if issubclass(obj, BaseException):
-            return f".. autoexception:: {name}\n   :show-inheritance:\n"
+            return f".. autoexception:: {name}\n   :members:\n   :show-inheritance:\n"
         return f".. autoclass:: {name}\n   :members:\n   :show-inheritance:\n"
     if inspect.isfunction(obj) or inspect.isbuiltin(obj):
         return f".. autofunction:: {name}\n"

@@ -14,6 +14,7 @@ __all__ = ["PamidentError", "DataError", "UsageError", "InfeasibleError", "RunEr
 class PamidentError(Exception):
     """Base class: a problem the user can act on, described in one line."""
 
+    #: Exit status of the command line for this kind of error.
     exit_code = 1
 
 

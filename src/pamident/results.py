@@ -19,7 +19,7 @@ same questions the same way (the pattern of lmfit's ``ModelResult`` and python-c
     :func:`load` reads any result file by its tag.
 ``plot(ax=None, **style)``
     A figure, drawn by :mod:`pamident.plotting` (computation modules never import
-    matplotlib); returns a :class:`pamident.plotting.PamPlot`.
+    matplotlib); returns a :class:`pamident.plotting.style.PamPlot`.
 
 Subclasses set :attr:`Result.kind` and implement ``summary``, ``report``, ``_payload``
 (the JSON body without the tag) and ``_from_payload``.

@@ -87,7 +87,7 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = ()):
     path : path-like
         The file.
     numeric : iterable of str
-        Columns that must be numeric; text in any of them raises :class:`DataError`
+        Columns that must be numeric; text in any of them raises :class:`~pamident.errors.DataError`
         naming the column and the first offending line. NaN/empty cells are kept
         (as NaN) for the caller to judge.
 

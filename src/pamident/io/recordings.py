@@ -70,7 +70,7 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *, group: s
     path : path-like
         The file.
     numeric : iterable of str
-        Columns that must hold numbers; text in one of them raises :class:`DataError`
+        Columns that must hold numbers; text in one of them raises :class:`~pamident.errors.DataError`
         naming the column and the line (or row). Missing values stay NaN for the caller
         to judge. Columns not present are ignored here (the caller checks presence).
     group : str, optional

@@ -35,7 +35,7 @@ Validation
 Problems that make the data unusable raise :class:`~pamident.errors.DataError` with one
 line that names the file, the column and the line. Problems the reader can live with are
 repaired or accepted with a :class:`~pamident.errors.DataWarning` and an entry in
-:attr:`ForceData.notes`.
+the ``notes`` of the :class:`ForceData`.
 """
 
 from __future__ import annotations
@@ -232,7 +232,7 @@ class ForceData:
         source : str
         max_nan_fraction : float
             Rows with NaN are dropped (with a warning) when they are at most this
-            fraction of all rows; more is a :class:`DataError`.
+            fraction of all rows; more is a :class:`~pamident.errors.DataError`.
         """
         p = _as_1d(pressure, "pressure")
         zz = _as_1d(z, "z")
@@ -271,7 +271,7 @@ class ForceData:
         geometry : MuscleGeometry, optional
             Overrides the header's geometry.
         source : str
-            Named in messages and kept as :attr:`source`.
+            Named in messages and kept as ``source``.
         max_nan_fraction : float
             See :func:`read_pam_forces`.
         """
@@ -317,7 +317,7 @@ class ForceData:
         return pd.DataFrame(data)
 
     def geometry_meta(self) -> dict[str, float]:
-        """Header keys that carry :attr:`geometry` in a pam_forces file."""
+        """Header keys that carry the ``geometry`` in a pam_forces file."""
         return geometry_to_meta(self.geometry)
 
     # -- reporting ---------------------------------------------------------------------
@@ -417,8 +417,8 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     geometry : MuscleGeometry, optional
         Muscle geometry; overrides the header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``.
     max_nan_fraction : float
-        Rows with missing values are dropped with a :class:`DataWarning` when they are at
-        most this fraction of the rows; more is a :class:`DataError`.
+        Rows with missing values are dropped with a :class:`~pamident.errors.DataWarning` when they are at
+        most this fraction of the rows; more is a :class:`~pamident.errors.DataError`.
 
     Returns
     -------

@@ -133,9 +133,11 @@ class ParamSpec:
     description: str = ""
 
     def to_json(self, value: float) -> float:
+        """``value`` [unit] in the JSON unit."""
         return float(value) * self.json_scale
 
     def from_json(self, value: float) -> float:
+        """A value in the JSON unit, in [unit]."""
         return float(value) / self.json_scale
 
 
@@ -170,8 +172,11 @@ class MuscleModel:
     arguments in SI units, named as in :attr:`specs`.
     """
 
+    #: Name in :data:`MODELS`, JSON files and ``--model``.
     name: ClassVar[str] = ""
+    #: One line: where the model comes from and what its length factor is.
     description: ClassVar[str] = ""
+    #: The fitted parameters, in the order of the paper.
     specs: ClassVar[tuple[ParamSpec, ...]] = ()
     #: True when force is (p − p0)·g(l); enables the exact inverse and lumped-gain analysis.
     pressure_linear: ClassVar[bool] = True
@@ -179,9 +184,12 @@ class MuscleModel:
     # -- parameters ---------------------------------------------------------------------
     @property
     def param_names(self) -> tuple[str, ...]:
+        """Names of the parameters, in the order of :attr:`specs`."""
         return tuple(s.name for s in self.specs)
 
     def spec(self, name: str) -> ParamSpec:
+        """The :class:`ParamSpec` called ``name`` (a :class:`~pamident.errors.UsageError`
+        naming the model's parameters otherwise)."""
         for s in self.specs:
             if s.name == name:
                 return s
@@ -483,6 +491,7 @@ class MuscleParams:
     nu_m: float = 0.040
 
     def as_dict(self) -> dict[str, float]:
+        """The parameters as keyword arguments of the model [SI]."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
@@ -559,10 +568,12 @@ class Muscle:
         return {k: self.model.spec(k).to_json(v) for k, v in self.params.items()}
 
     def constants_json(self) -> dict[str, float]:
+        """Geometry in JSON units: ``d_m``, ``l_m0`` [m], ``p0``, ``p_max_gauge`` [bar]."""
         g = self.geometry
         return {"d_m": g.d_m, "l_m0": g.l_m0, "p0": g.p0 / BAR, "p_max_gauge": g.p_max_gauge / BAR}
 
     def to_dict(self) -> dict:
+        """``model``, ``params`` (``value`` and ``unit``, JSON units) and ``constants``."""
         return {
             "model": self.model.name,
             "params": {k: {"value": v, "unit": self.model.spec(k).json_unit}
