@@ -4,7 +4,8 @@
   exists and a section of it;
 * docs/_citations.sed, the map from the old ``DESIGN §…``/``FIELD-NOTES`` citations to
   docs pages, leaves no such citation behind when applied;
-* the tables the code relies on (ISO 7096 classes, ISO 2631-1 weightings) say on their
+* the tables the code relies on (ISO 7096 classes, ISO 2631-1 weightings, the default
+  seat, valve and muscle, the controller profiles) say on their
   pages what the code holds;
 * docs/cli.md names every JSON key that the commands write.
 
@@ -143,6 +144,58 @@ def test_weighting_table_is_the_code_table():
                 assert math.isinf(value) or value == 1.0  # no upward step
             else:
                 assert float(cell) == value
+
+
+def _number(text: str) -> float:
+    return float(text.replace(" ", "").replace("°", ""))
+
+
+def test_default_tables_are_the_code_defaults():
+    from pamident.muscle.models import ExponentialModel, MuscleGeometry
+    from pamident.seat.passive import PassiveParams
+    from pamident.seat.valves import ValveParams
+
+    def numbers(page):
+        table = {}
+        for row in _table(page, "parameter"):
+            cell = row[2].split("(")[0].strip()          # "0.018 (18 mm)" -> "0.018"
+            table[row[0].strip("`")] = cell
+        return table
+
+    seat = numbers("model/equation-of-motion.md")
+    for name, value in PassiveParams().as_dict().items():
+        assert _number(seat[name]) == pytest.approx(value), name
+    valve = numbers("model/valves.md")
+    for name, value in ValveParams().to_dict().items():
+        assert _number(valve[name]) == pytest.approx(value), name
+    muscle = numbers("model/muscle.md")
+    for spec in ExponentialModel.specs:
+        assert _number(muscle[spec.name]) == pytest.approx(spec.to_json(spec.default)), spec.name
+    geometry = MuscleGeometry()
+    assert _number(muscle["d_m"]) == geometry.d_m and _number(muscle["l_m0"]) == geometry.l_m0
+    assert _number(muscle["p0"].replace("bar", "")) * 1e5 == pytest.approx(geometry.p0)
+    assert _number(muscle["p_max_gauge"].replace("bar", "")) * 1e5 == geometry.p_max_gauge
+
+
+def test_controller_table_is_the_shipped_profiles():
+    from pamident.seat.controller import PROFILES
+
+    def leading(cell, unit_scale):
+        number, unit = re.match(r"([\d.]+)\s*(\S+)", cell).groups()
+        return float(number) * unit_scale[unit]
+
+    rows = _table("model/controllers.md", "profile")
+    assert [r[0].strip("`") for r in rows] == list(PROFILES)
+    for name, mode, rate, latency, jitter, adc, dac, noise in rows:
+        profile = PROFILES[name.strip("`")]
+        assert mode == profile.mode
+        if mode != "sampled":
+            continue
+        assert leading(rate, {"kHz": 1e3, "Hz": 1.0}) == profile.rate
+        assert int(latency.split()[0]) == profile.latency
+        assert leading(jitter, {"µs": 1e-6, "ms": 1e-3}) == pytest.approx(profile.jitter)
+        assert int(adc.split()[0]) == profile.adc_bits and int(dac.split()[0]) == profile.dac_bits
+        assert leading(noise, {"mV": 1e-3, "V": 1.0}) == pytest.approx(profile.input_noise)
 
 
 #: Mappings whose keys are data (header keys, parameter pairs, column names, copies of
