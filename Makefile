@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 PAM    := $(VENV)/bin/pamident
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test report bench venv clean firmware firmware-timing
+.PHONY: demo test report bench docs venv clean firmware firmware-timing
 
 venv: $(STAMP)
 
@@ -36,6 +36,9 @@ firmware: $(STAMP)
 # re-measure the firmware in simavr and rewrite the timing the atmega328p profile reads
 firmware-timing: $(STAMP)
 	$(PAM) firmware --steps 20000 --timing src/pamident/firmware/atmega328p_timing.json
+# docs/_build/html/index.html; every warning is an error
+docs: $(STAMP)
+	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 
 clean:
-	rm -rf $(VENV) reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache
+	rm -rf $(VENV) docs/_build docs/api/generated reports/*.html reports/*.json reports/*.png reports/figures reports/published reports/.cache

@@ -2,15 +2,19 @@
 
 The command line turns any :class:`PamidentError` into one line on stderr and exits with
 :attr:`PamidentError.exit_code` — 2 for bad usage or bad data, 1 for a failure while
-running (``docs/cli.md``). Library callers get ordinary exceptions they can catch.
+running (docs/cli.md#behaviour-common-to-every-command). Library callers get ordinary exceptions they can catch.
 """
 
 from __future__ import annotations
+
+__all__ = ["PamidentError", "DataError", "UsageError", "InfeasibleError", "RunError",
+           "DataWarning", "positive_number"]
 
 
 class PamidentError(Exception):
     """Base class: a problem the user can act on, described in one line."""
 
+    #: Exit status of the command line for this kind of error.
     exit_code = 1
 
 
@@ -58,6 +62,15 @@ def positive_number(value, what: str) -> float:
     ------
     UsageError
         ``value`` is not a number, not finite, or not > 0.
+
+    Examples
+    --------
+    >>> positive_number("2.5", "duration [s]")
+    2.5
+    >>> positive_number(0, "sampling rate [Hz]")
+    Traceback (most recent call last):
+    ...
+    pamident.errors.UsageError: sampling rate [Hz] must be a finite number > 0, got 0
     """
     import math
 

@@ -9,7 +9,7 @@ command line, and a line of description (the pattern of lmfit's ``Parameter``). 
 (:meth:`ParamSet.to_dict` / :meth:`ParamSet.from_dict`, in JSON units) and copies with
 :meth:`ParamSet.replace`. The :class:`pamident.seat.Seat` composes the families and
 addresses every parameter by a dotted name (``passive.kc``) or, where unique, its short
-name (``kc``). See ``docs/api/conventions.md``.
+name (``kc``). See ``docs/conventions.md#parameters``.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""CSV files with a ``# key: value`` comment header (DESIGN §5.1).
+"""CSV files with a ``# key: value`` comment header (docs/formats.md#commented-csv).
 
 Both the muscle force measurements and the time series use this layout::
 
@@ -21,6 +21,9 @@ from typing import Iterable, Mapping
 
 from pamident.errors import DataError
 from pamident.io import outputs
+
+__all__ = ["parse_header", "read_commented_csv", "row_location", "coerce_numeric",
+           "format_header", "write_commented_csv"]
 
 #: Bytes of a file inspected to tell text from binary.
 _SNIFF_BYTES = 8192
@@ -72,6 +75,16 @@ def parse_header(lines: Iterable[str]) -> dict[str, str]:
     ----------
     lines : iterable of str
         Comment lines, with or without the leading ``#``.
+
+    Returns
+    -------
+    dict of str
+        Key → value, both stripped; a later line overrides an earlier one.
+
+    Examples
+    --------
+    >>> parse_header(["# d_m_mm: 10", "# source: rig 2, 2026-03-04", "# a plain comment"])
+    {'d_m_mm': '10', 'source': 'rig 2, 2026-03-04'}
     """
     meta: dict[str, str] = {}
     for line in lines:
@@ -93,7 +106,7 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = (), *,
     path : path-like
         The file.
     numeric : iterable of str
-        Columns that must be numeric; text in any of them raises :class:`DataError`
+        Columns that must be numeric; text in any of them raises :class:`~pamident.errors.DataError`
         naming the column and the first offending line. NaN/empty cells are kept
         (as NaN) for the caller to judge.
     usecols : iterable of str, optional

@@ -1,10 +1,10 @@
 """Read a table of measurements from CSV, MATLAB, NI TDMS or LabVIEW LVM files.
 
-Every reader of pamident (the muscle force tests, the passive loop, time series) asks for
-a table — named columns of equal length plus a metadata dict — and :func:`load_table`
-delivers one whatever the file format, so that real recordings load through the same
-validation as the shipped CSV files. The formats and what real files of each look like
-are described in ``docs/formats-recordings.md``:
+Every reader of pamident (the muscle force tests of docs/formats.md#pam-forces-csv, the
+passive loop, time series) asks for a table — named columns of equal length plus a
+metadata dict — and :func:`load_table` delivers one whatever the file format, so that real
+recordings load through the same validation as the shipped CSV files. The formats and
+what real files of each look like are described in ``docs/formats-recordings.md``:
 
 ``.csv``, ``.txt``
     Comma-separated text with a ``# key: value`` comment header
@@ -46,6 +46,8 @@ from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
 
 __all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table", "describe",
            "coerce_numeric", "row_location"]
+
+__all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table"]
 
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
@@ -141,7 +143,7 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
     path : path-like
         The file.
     numeric : iterable of str
-        Columns that must hold numbers; text in one of them raises :class:`DataError`
+        Columns that must hold numbers; text in one of them raises :class:`~pamident.errors.DataError`
         naming the column and the line (or row). Missing values stay NaN for the caller
         to judge. Columns not present are ignored here (the caller checks presence).
     group : str or int, optional

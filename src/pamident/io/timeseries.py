@@ -1,4 +1,4 @@
-"""Recorded or simulated time series (DESIGN §5.1).
+"""Recorded or simulated time series (docs/formats.md#time-series).
 
 Columns (engineering units in the name): ``time_s``, ``platform_acc_mps2``,
 ``body_acc_mps2``, ``displacement_mm`` (z = body − platform) and, when present,
@@ -20,6 +20,9 @@ import numpy as np
 
 from pamident.errors import DataError
 from pamident.io import csvio
+
+__all__ = ["COLUMNS", "MIN_RATE", "sampling_rate", "validate_timeseries", "read_timeseries",
+           "write_timeseries"]
 
 #: Known columns and their meaning (unit in the name).
 COLUMNS = {
@@ -57,7 +60,20 @@ def sampling_rate(time_s, source: str = "time series") -> float:
     source : str
         Name used in error messages (e.g. the file path).
 
-    Raises :class:`DataError` when the axis is too short, not increasing, or not uniform.
+    Returns
+    -------
+    float
+        1 / (median sampling interval) [Hz].
+
+    Raises
+    ------
+    DataError
+        The axis is too short, not increasing, or not uniform.
+
+    Examples
+    --------
+    >>> sampling_rate([0.0, 0.002, 0.004, 0.006])
+    500.0
     """
     from pamident.io.sampling import clock
 

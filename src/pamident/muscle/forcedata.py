@@ -1,4 +1,4 @@
-"""Muscle force measurements: the ``pam_forces.csv`` reader (DESIGN §5.1).
+"""Muscle force measurements: the ``pam_forces.csv`` reader (docs/formats.md#pam-forces-csv).
 
 A pam_forces table holds quasi-static force tests of the active sub-system:
 
@@ -35,7 +35,7 @@ Validation
 Problems that make the data unusable raise :class:`~pamident.errors.DataError` with one
 line that names the file, the column and the line. Problems the reader can live with are
 repaired or accepted with a :class:`~pamident.errors.DataWarning` and an entry in
-:attr:`ForceData.notes`.
+the ``notes`` of the :class:`ForceData`.
 """
 
 from __future__ import annotations
@@ -51,6 +51,12 @@ import numpy as np
 from pamident.errors import DataError, DataWarning, UsageError
 from pamident.units import BAR
 from pamident.muscle.models import MuscleGeometry
+
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
+           "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
+           "NEGATIVE_PRESSURE_TOL_BAR", "MAX_FORCE_N", "NEGATIVE_TENSION_TOL",
+           "MAX_STROKE_FRACTION", "MUSCLE_NAMES", "BRANCHES", "pressure_levels",
+           "ForceData", "read_pam_forces", "geometry_from_meta", "geometry_to_meta"]
 
 #: Columns a pam_forces table must have.
 REQUIRED_COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
@@ -79,6 +85,7 @@ MAX_STROKE_FRACTION = 1.0 - 1.0 / math.sqrt(3.0)
 
 #: Integer code ↔ text of the ``muscle`` column.
 MUSCLE_NAMES = {0: "pair", 1: "1", 2: "2"}
+#: Values of the ``branch`` column (besides empty).
 BRANCHES = ("loading", "unloading")
 
 
@@ -98,6 +105,14 @@ def pressure_levels(pressure, tol: float) -> tuple[np.ndarray, np.ndarray]:
         Median pressure of each level, ascending.
     index : ndarray of int
         Level of each input value.
+
+    Examples
+    --------
+    A regulator holds its set levels within a few mbar:
+
+    >>> levels, index = pressure_levels([1.003, 0.998, 2.001, 1.0, 1.999], tol=0.05)
+    >>> levels.tolist(), index.tolist()
+    ([1.0, 2.0], [0, 0, 1, 0, 1])
     """
     p = np.asarray(pressure, dtype=float)
     if p.size == 0:
@@ -124,7 +139,7 @@ class ForceData:
     z : ndarray
         Suspension displacement [m].
     force : ndarray
-        Force [N]: pair rows in the load-cell convention of DESIGN §5.1, single rows
+        Force [N]: pair rows in the load-cell convention of docs/formats.md#pam-forces-csv, single rows
         the tension of that muscle.
     muscle : ndarray of int
         0 = pair, 1 or 2 = single-muscle isobar of that muscle.
@@ -217,7 +232,7 @@ class ForceData:
         source : str
         max_nan_fraction : float
             Rows with NaN are dropped (with a warning) when they are at most this
-            fraction of all rows; more is a :class:`DataError`.
+            fraction of all rows; more is a :class:`~pamident.errors.DataError`.
         """
         p = _as_1d(pressure, "pressure")
         zz = _as_1d(z, "z")
@@ -256,7 +271,7 @@ class ForceData:
         geometry : MuscleGeometry, optional
             Overrides the header's geometry.
         source : str
-            Named in messages and kept as :attr:`source`.
+            Named in messages and kept as ``source``.
         max_nan_fraction : float
             See :func:`read_pam_forces`.
         """
@@ -302,7 +317,7 @@ class ForceData:
         return pd.DataFrame(data)
 
     def geometry_meta(self) -> dict[str, float]:
-        """Header keys that carry :attr:`geometry` in a pam_forces file."""
+        """Header keys that carry the ``geometry`` in a pam_forces file."""
         return geometry_to_meta(self.geometry)
 
     # -- reporting ---------------------------------------------------------------------
@@ -394,7 +409,7 @@ class ForceData:
 def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,
                     max_nan_fraction: float = 0.05, map=None, units=None, group=None,
                     variable=None, columns=None) -> ForceData:
-    """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; DESIGN §5.1).
+    """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; docs/formats.md#pam-forces-csv).
 
     Parameters
     ----------
@@ -403,8 +418,9 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     geometry : MuscleGeometry, optional
         Muscle geometry; overrides the header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``.
     max_nan_fraction : float
-        Rows with missing values are dropped with a :class:`DataWarning` when they are at
-        most this fraction of the rows; more is a :class:`DataError`.
+        Rows with missing values are dropped with a :class:`~pamident.errors.DataWarning`
+        when they are at most this fraction of the rows; more is a
+        :class:`~pamident.errors.DataError`.
     map : mapping, optional
         ``{COLUMN: CHANNEL}``: the file's channels holding ``pressure_bar``,
         ``displacement_mm``, ``force_N`` (see :func:`pamident.io.recordings.load_table`).
@@ -742,9 +758,9 @@ def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometr
         falling = [lv for lv, s in slopes if s < 0]
         if slopes and len(falling) == len(slopes):
             raise DataError(
-                f"{ctx.source}: pair {fname} falls as {zname} grows at every pressure; DESIGN "
-                "§5.1 wants the force the load cell applies, which rises with z like a "
-                "spring — negate the pair forces"
+                f"{ctx.source}: pair {fname} falls as {zname} grows at every pressure; pair rows "
+                "hold the force the load cell applies, which rises with z like a spring "
+                "(docs/formats.md#pam-forces-csv) — negate the pair forces"
             )
         if falling:
             note("pair force falls with z at " + ", ".join(f"{lv:.3g}" for lv in falling)

@@ -13,10 +13,10 @@ only needs to implement :meth:`MuscleModel.force`; the base class inverts it by 
 Models (:data:`MODELS`):
 
 ``exponential`` (default)
-    The paper's Eq. 4–5 as reconstructed in DESIGN §3.3 [1]_:
+    The paper's Eq. 4–5 as reconstructed in docs/model/muscle.md#reconstruction [1]_:
     g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm.
 ``weibull``
-    The other reading of the flattened Eq. 4 (DESIGN §3.3):
+    The other reading of the flattened Eq. 4 (docs/model/muscle.md#weibull-reading):
     g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, νm dimensionless.
 ``tondu_lopez``
     Tondu & Lopez [2]_: g(l) = (π/4)·dm²·[a·(1 − k·ε)² − b], ε = 1 − l/lm0,
@@ -24,8 +24,8 @@ Models (:data:`MODELS`):
 ``chou_hannaford``
     Chou & Hannaford [3]_: Tondu–Lopez with k = 1 (ideal cylinder, no end effects).
 
-Orientation (DESIGN §3.3 item 1): muscle 1 pulls the body forward and so is at length
-``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
+Orientation (docs/model/muscle.md#orientation): muscle 1 pulls the body forward and so is at
+length ``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
 which contradicts Eq. 1; this module uses the physically consistent convention.
 
 References
@@ -52,6 +52,10 @@ import numpy as np
 from pamident.errors import DataError, UsageError
 from pamident.params import ParamSet, ParamSpec, param
 from pamident.units import BAR, P_ATM
+
+__all__ = ["MuscleGeometry", "ParamSpec", "InversePressure", "MuscleModel",
+           "ExponentialModel", "WeibullModel", "TonduLopezModel", "ChouHannafordModel",
+           "MODELS", "DEFAULT_MODEL", "get_model", "MuscleParams", "Muscle"]
 
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
 _EXP_CAP = 500.0
@@ -128,8 +132,11 @@ class MuscleModel:
     arguments in SI units, named as in :attr:`specs`.
     """
 
+    #: Name in :data:`MODELS`, JSON files and ``--model``.
     name: ClassVar[str] = ""
+    #: One line: where the model comes from and what its length factor is.
     description: ClassVar[str] = ""
+    #: The fitted parameters, in the order of the paper.
     specs: ClassVar[tuple[ParamSpec, ...]] = ()
     #: True when force is (p − p0)·g(l); enables the exact inverse and lumped-gain analysis.
     pressure_linear: ClassVar[bool] = True
@@ -137,9 +144,12 @@ class MuscleModel:
     # -- parameters ---------------------------------------------------------------------
     @property
     def param_names(self) -> tuple[str, ...]:
+        """Names of the parameters, in the order of :attr:`specs`."""
         return tuple(s.name for s in self.specs)
 
     def spec(self, name: str) -> ParamSpec:
+        """The :class:`ParamSpec` called ``name`` (a :class:`~pamident.errors.UsageError`
+        naming the model's parameters otherwise)."""
         for s in self.specs:
             if s.name == name:
                 return s
@@ -207,6 +217,15 @@ class MuscleModel:
         InversePressure
             Pressure [Pa, absolute] clipped to [p0, p_max], with saturation and
             infeasibility flags. Never NaN.
+
+        Examples
+        --------
+        The pressure for a demanded force gives that force back:
+
+        >>> m = Muscle()
+        >>> inv = m.model.inverse_pressure(300.0, 0.24, m.geometry, **m.params)
+        >>> round(float(m.force(inv.pressure, 0.24)), 6), bool(inv.saturated)
+        (300.0, False)
         """
         force = np.asarray(force, dtype=float)
         length = np.asarray(length, dtype=float)
@@ -245,7 +264,7 @@ class MuscleModel:
 
 
 class ExponentialModel(MuscleModel):
-    """Paper Eq. 4–5 as reconstructed (DESIGN §3.3); the library default.
+    """Paper Eq. 4–5 as reconstructed (docs/model/muscle.md#reconstruction); the default.
 
     g(l) = (π/4)·dm²·(2/tan²βm − 1)·[exp((l − ηm·lm0)/νm) − 1] / μm for l > ηm·lm0, else 0.
     """
@@ -279,7 +298,9 @@ class ExponentialModel(MuscleModel):
 
     @staticmethod
     def lumped_gain(geometry: MuscleGeometry, *, beta_m, mu_m, eta_m, nu_m) -> float:
-        """G of DESIGN §3.3 item 2 [N/Pa]: pair force = −2·G·(p − p0)·sinh(z/νm).
+        """Lumped gain G [N/Pa]: pair force F1 − F2 = −2·G·(p − p0)·sinh(z/νm).
+
+        See docs/model/muscle.md#identifiability.
 
         G = (π/4)·dm²·(2/tan²βm − 1)/μm · exp((1 − ηm)·lm0/νm).
         """
@@ -288,7 +309,7 @@ class ExponentialModel(MuscleModel):
 
 
 class WeibullModel(MuscleModel):
-    """The Weibull-type reading of the flattened Eq. 4 (DESIGN §3.3).
+    """The Weibull-type reading of the flattened Eq. 4 (docs/model/muscle.md#weibull-reading).
 
     g(l) = (π/4)·dm²·(1 − 2·tan²βm)·[1 − exp(−(l/(ηm·lm0))^νm)] / μm, with νm
     dimensionless. It keeps ηm identifiable from pair data but gives it no physical
@@ -371,6 +392,7 @@ class ChouHannafordModel(TonduLopezModel):
 MODELS: dict[str, MuscleModel] = {
     m.name: m for m in (ExponentialModel(), WeibullModel(), TonduLopezModel(), ChouHannafordModel())
 }
+#: Name of the model used when none is given (the paper's, as reconstructed).
 DEFAULT_MODEL = "exponential"
 
 
@@ -381,6 +403,17 @@ def get_model(name: str | MuscleModel) -> MuscleModel:
     ----------
     name : str or MuscleModel
         A key of :data:`MODELS`.
+
+    Returns
+    -------
+    MuscleModel
+
+    Examples
+    --------
+    >>> sorted(MODELS)
+    ['chou_hannaford', 'exponential', 'tondu_lopez', 'weibull']
+    >>> [s.name for s in get_model("exponential").specs]
+    ['beta_m', 'mu_m', 'eta_m', 'nu_m']
     """
     if isinstance(name, MuscleModel):
         return name
@@ -407,7 +440,8 @@ class MuscleParams:
     nu_m : float
         Length constant of the stretch factor [m].
 
-    The defaults are the ground truth of the shipped synthetic muscle (DESIGN §3.3):
+    The defaults are the ground truth of the shipped synthetic muscle
+    (docs/model/muscle.md#defaults):
     βm = 23°, μm = 3.8, ηm = 0.75, νm = 40 mm.
     """
 
@@ -417,6 +451,7 @@ class MuscleParams:
     nu_m: float = 0.040
 
     def as_dict(self) -> dict[str, float]:
+        """The parameters as keyword arguments of the model [SI]."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
@@ -482,21 +517,22 @@ class Muscle:
     def pair_force(self, pressure_gauge, z) -> np.ndarray:
         """Load-cell force [N] holding the body at ``z`` [m], both muscles at one gauge pressure [Pa].
 
-        DESIGN §5.1 convention: the force the load cell applies, F2(p, lm0 + z) − F1(p, lm0 − z),
-        which rises with z like a spring.
+        The convention of docs/formats.md#pam-forces-csv: the force the load cell applies,
+        F2(p, lm0 + z) − F1(p, lm0 − z), which rises with z like a spring.
         """
         return self.single_force(2, pressure_gauge, z) - self.single_force(1, pressure_gauge, z)
 
-    # -- serialisation (the JSON of `pamident fit`, DESIGN §5.2) -------------------------
+    # -- serialisation (the JSON of `pamident fit`, docs/cli.md#pamident-fit) ---------
     def params_json(self) -> dict[str, float]:
         """Parameters in JSON units (βm in degrees, νm in metres)."""
         return {k: self.model.spec(k).to_json(v) for k, v in self.params.items()}
 
     def constants_json(self) -> dict[str, float]:
-        """Geometry in JSON units (lengths in metres, pressures in bar)."""
+        """Geometry in JSON units: ``d_m``, ``l_m0`` [m], ``p0``, ``p_max_gauge`` [bar]."""
         return self.geometry.to_dict()
 
     def to_dict(self) -> dict:
+        """``model``, ``params`` (``value`` and ``unit``, JSON units) and ``constants``."""
         return {
             "model": self.model.name,
             "params": {k: {"value": v, "unit": self.model.spec(k).json_unit}
@@ -506,7 +542,7 @@ class Muscle:
 
     @classmethod
     def from_dict(cls, data: Mapping) -> "Muscle":
-        """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see DESIGN §5.2."""
+        """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see docs/cli.md#pamident-fit."""
         try:
             model = get_model(data.get("model", DEFAULT_MODEL))
             raw = data["params"]

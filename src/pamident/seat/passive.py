@@ -53,7 +53,7 @@ class PassiveParams(ParamSet):
     c : float
         Viscous friction [N·s/m].
 
-    Defaults are the shipped synthetic seat (``docs/model/passive.md``): m1 = 70 kg,
+    Defaults are the shipped synthetic seat (``docs/model/equation-of-motion.md#default-seat``): m1 = 70 kg,
     kc = 5 kN/m, zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N,
     v0 = 10 mm/s, c = 0.
     """

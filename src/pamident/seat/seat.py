@@ -8,7 +8,7 @@ line take, and it serialises one way. Every parameter has a dotted name
 ``muscle.d_m``) and, where it is unique across the families, a short name (``kc``,
 ``ka1``, ``tau``, ``nu_m``); values given by name through :meth:`Seat.with_text` are in
 the JSON units of the parameter's spec (the units of the fit and simulate JSON files),
-values given through :meth:`Seat.with_` are SI (see ``docs/api/conventions.md``).
+values given through :meth:`Seat.with_` are SI (see ``docs/conventions.md#parameters``).
 
 Examples
 --------
