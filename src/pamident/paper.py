@@ -99,7 +99,7 @@ def paper_simulations(muscle=None, passive=None, *, seat=None,
         The seat (default: the shipped one); its controller is replaced by each of
         ``controllers`` in turn.
     classes : sequence of str
-        Excitation classes (:data:`pamident.signals.excitation.CLASSES`).
+        Excitation classes (:data:`pamident.signals.iso7096.CLASSES`).
     controllers : sequence of str
         Controller profiles (:data:`pamident.seat.controller.PROFILES`).
     duration : float

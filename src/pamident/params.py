@@ -7,7 +7,7 @@ command line, and a line of description (the pattern of lmfit's ``Parameter``). 
 :class:`ParamSet` is a frozen dataclass whose fields carry their spec (declared with
 :func:`param`); it validates itself from the specs, serialises one way
 (:meth:`ParamSet.to_dict` / :meth:`ParamSet.from_dict`, in JSON units) and copies with
-:meth:`ParamSet.replace`. The :class:`pamident.seat.Seat` composes the families and
+:meth:`ParamSet.replace`. The :class:`pamident.seat.seat.Seat` composes the families and
 addresses every parameter by a dotted name (``passive.kc``) or, where unique, its short
 name (``kc``). See ``docs/conventions.md#parameters``.
 """
@@ -248,13 +248,13 @@ def param(default, unit: str = "1", *, symbol: str = "", min: float = -math.inf,
 class ParamSet:
     """Base of the frozen parameter dataclasses (fields declared with :func:`param`).
 
-    Subclasses set :attr:`family` (the name used in dotted paths, ``"passive"``) and
-    :attr:`what` (the name used in messages, ``"passive parameter"``).
+    Subclasses set ``family`` (the name used in dotted paths, ``"passive"``) and
+    ``what`` (the name used in messages, ``"passive parameter"``).
     """
 
     family: ClassVar[str] = ""
     what: ClassVar[str] = "parameter"
-    #: Keys :meth:`to_dict` adds that :meth:`from_dict` ignores (derived quantities).
+    #: Keys ``to_dict`` adds that ``from_dict`` ignores (derived quantities).
     derived_keys: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self):

@@ -3,7 +3,8 @@
 Besides the constants, this module knows the units recordings come in — the unit strings
 NI DAQ, LabVIEW and lab scripts write (``"kN"``, ``"Newtons"``, ``"m/s^2"``, ``"g"``,
 ``"kPa"``, ``"ms"``, ...) — and converts between units of one quantity
-(:func:`unit_factor`, :func:`convert`). Readers use it to bring a file's channels onto
+(:func:`unit_factor`, :func:`convert`), with the SI's definitions (standard gravity, the
+bar) [1]_. Readers use it to bring a file's channels onto
 pamident's columns (``force_N``, ``platform_acc_mps2``, ...; see
 :mod:`pamident.io.channels`).
 

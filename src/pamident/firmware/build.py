@@ -1,6 +1,6 @@
 """Build the firmware with avr-gcc (``firmware/Makefile``) and read its size with avr-size.
 
-:func:`build` runs ``make`` in the firmware folder with a build folder of its own, so that
+``build()`` runs ``make`` in the firmware folder with a build folder of its own, so that
 several builds (tests, notebooks, the CLI) never share files. It produces, for both variants
 of the inverse muscle model, the AVR ELF and the host build of the same control step, and
 the simavr harness. Missing tools give one line naming the Debian packages.

@@ -1,6 +1,6 @@
 """``pamident firmware``: build, run in simavr, compare with the twin, time, close the loop.
 
-:func:`measure` is the whole processor-in-the-loop check of the issue: it builds both
+``measure()`` is the whole processor-in-the-loop check of the issue: it builds both
 variants, runs each on the same test vector in simavr, compares every DAC code with the
 Python twin (and with the float64 model), and turns the cycle counts into the loop rate the
 board can sustain. :func:`closed_loop` runs a few seconds of the seat with the firmware
@@ -53,7 +53,7 @@ def variant_report(fw: FirmwareBuild, variant: str, adc_z, adc_v, muscle=None) -
         ``steps``, ``mismatches`` (steps where a DAC code differs from the twin's),
         ``max_dac_code_error`` (against the twin), ``mismatch_detail`` (up to 10: codes and
         the twin's unrounded value), ``model_max_code_error`` and ``model_rms_code_error``
-        (against the float64 model), the timing of :meth:`PILRun.timing`, ``flash_bytes``,
+        (against the float64 model), the timing of ``PILRun.timing()``, ``flash_bytes``,
         ``ram_bytes``.
     """
     run = run_vector(fw, variant, adc_z, adc_v)
@@ -135,7 +135,7 @@ def closed_loop(fw: FirmwareBuild, seconds: float = 3.0, *, variant: str = PROFI
 
 @dataclass
 class FirmwareReport:
-    """Everything ``pamident firmware`` measured (see :meth:`to_dict` for the JSON).
+    """Everything ``pamident firmware`` measured (see ``to_dict()`` for the JSON).
 
     Parameters
     ----------

@@ -185,7 +185,7 @@ def run_vector(fw: FirmwareBuild, variant: str, adc_z, adc_v, timeout: float = 6
     Parameters
     ----------
     fw : FirmwareBuild
-        A build with the harness (:func:`pamident.firmware.build.build`).
+        A build with the harness (``pamident.firmware.build.build()``).
     variant : {"expf", "table"}
         Which firmware.
     adc_z, adc_v : array_like of int
@@ -276,7 +276,7 @@ class SimavrController:
 class KernelController:
     """The simulator's own controller (float64, tabulated gains), as a code-to-code callable.
 
-    It repeats the sampled branch of :func:`pamident.seat.plant._kernel` operation for
+    It repeats the sampled branch of the kernel of :mod:`pamident.seat.kernel` operation for
     operation, so that :func:`cosimulate` with it reproduces :func:`pamident.seat.plant.simulate`
     to the last bits: the check that the co-simulation's loop is the simulator's.
 
@@ -362,7 +362,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     Parameters
     ----------
     platform : Excitation, PlatformMotion or pandas.DataFrame
-        Platform motion (:func:`pamident.seat.plant.platform_motion`).
+        Platform motion (:func:`pamident.seat.motion.platform_motion`).
     controller : callable
         ``(adc_z, adc_v) -> (dac1, dac2)``: a :class:`~pamident.firmware.twin.Twin`,
         :class:`SimavrController` or :class:`KernelController`.

@@ -6,8 +6,8 @@ A file written by LabVIEW, NI DAQ or a MATLAB script names its channels as the l
 pamident's readers need their own columns (``time_s``, ``platform_acc_mps2``,
 ``force_N``, ...), whose names carry the unit. This module
 
-* knows those columns and their units (:data:`COLUMN_UNITS`, :func:`column_unit`),
-* reads a unit from a name suffix (:func:`split_unit_suffix`: ``force_kN`` → ``force``, kN),
+* knows those columns and their units (:data:`COLUMN_UNITS`, ``column_unit``),
+* reads a unit from a name suffix (``split_unit_suffix``: ``force_kN`` → ``force``, kN),
 * applies a user's mapping and unit declarations to a loaded table (:class:`ChannelMap`,
   :func:`apply_channel_map`), converting values onto the column's unit, and
 * proposes a mapping for a file it has not seen (:func:`propose_mapping`), for ``check``.

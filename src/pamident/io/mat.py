@@ -20,7 +20,8 @@ What a MATLAB user's file holds, and how it becomes a table:
 
 When a file holds several tables (two structs, a struct and a matrix), the one holding
 the columns asked for is read, or the one ``variable=`` names; otherwise the reader says
-which there are. Scalars and text go into the metadata.
+which there are. Scalars and text go into the metadata. The layouts follow the MAT-file
+format [1]_ and, for v7.3 files, HDF5 [2]_.
 
 References
 ----------

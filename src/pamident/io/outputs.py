@@ -3,7 +3,7 @@
 A result is written to a temporary file in the destination folder and moved into place
 with :func:`os.replace`, so an interrupted run never leaves a half-written file and a
 failed run never overwrites an existing good one. Destinations that are not regular
-files are written in place once the result is complete: ``"-"`` (:data:`STDOUT`) is the
+files are written in place once the result is complete: ``"-"`` (``STDOUT``) is the
 standard output, a pipe (FIFO) or device such as ``/dev/stdout`` is opened and written,
 and a symbolic link is kept — its target is replaced atomically (``docs/cli.md``,
 "Outputs").

@@ -155,7 +155,7 @@ def check_column(values, column: str, source: str = "table", *, declared: bool =
     values : array_like
         The column (NaN ignored).
     column : str
-        Its pamident name (``platform_acc_mps2``); columns without a :data:`RANGES` entry
+        Its pamident name (``platform_acc_mps2``); columns without a ``RANGES`` entry
         are only checked for overflow.
     source : str
         Named in the message.

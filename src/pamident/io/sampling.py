@@ -5,7 +5,7 @@ printed with limited digits (a 400 Hz logger stamping to 1 ms steps 2 and 3 ms; 
 ``%.8g`` column of a 2048 Hz record resolves 10 µs past 100 s) or stored as float32.
 Judging uniformity from the spread of the steps refuses such files although nothing is
 wrong with them. :func:`clock` instead fits the line t = t0 + k·Δt through all stamps
-(least squares on the sample index k) and accepts the clock when every stamp lies within
+(least squares on the sample index k, as a digitiser's time base is estimated [1]_) and accepts the clock when every stamp lies within
 the resolution the column was written with — half a unit of its last printed digit, or
 one float32 spacing — of that line. It reports the residuals as jitter (rms, max) and
 gives the rate as the shortest decimal number the stamps are consistent with
@@ -181,7 +181,7 @@ def clock(time_s, source: str = "time series", resolution=None) -> Clock:
     source : str
         Named in error messages (the file, the column).
     resolution : float or array_like, optional
-        Resolution of the stamps [s] when known (default: :func:`printed_resolution`).
+        Resolution of the stamps [s] when known (default: ``printed_resolution``).
 
     Returns
     -------

@@ -1,6 +1,6 @@
 """Plotting: the house style and every figure (matplotlib is imported here only).
 
-``style`` (the look, :class:`PamPlot`), one module per kind of data — ``specplot``
+``style`` (the look, :class:`~pamident.plotting.style.PamPlot`), one module per kind of data — ``specplot``
 (spectra, transmissibility, analyses), ``timeplot`` (excitation records, simulations),
 ``mapplot`` (pressure maps) — and ``figures``, the paper's figures laid out from those.
 """

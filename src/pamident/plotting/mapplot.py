@@ -1,7 +1,7 @@
 """Figure of a pressure map of the inverse muscle model (paper Fig. 4).
 
 :func:`pressure_map_plot` draws what :meth:`pamident.seat.pressure_map.PressureMap.plot`
-and :func:`pamident.plotting.figures.fig4_pressure_maps` show: filled contours of the
+and ``pamident.plotting.figures.fig4_pressure_maps`` show: filled contours of the
 pressures pm1 and pm2 over displacement and demanded force, one shared colour scale, and
 the saturated or fully contracted cells hatched behind a white outline.
 """

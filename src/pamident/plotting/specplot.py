@@ -4,7 +4,7 @@ Each function has the form ``f(data, *, ax=None, **style) -> PamPlot`` (see
 :mod:`pamident.plotting.style`); the results' ``plot`` methods
 (:meth:`pamident.signals.spectral.Spectrum.plot`, ``Transmissibility.plot``,
 ``Analysis.plot``) call them, and so does the paper's Fig. 15
-(:func:`pamident.plotting.figures.fig15_spectra`).
+(``pamident.plotting.figures.fig15_spectra``).
 
 =============================  =========================================================
 function                       draws
@@ -168,7 +168,7 @@ def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> 
         Axes for magnitude, phase and coherence (a new figure otherwise).
     color : optional
         Colour of Tp, the phase and the coherence (|H1| is drawn dashed in
-        :data:`H1_COLOR`).
+        ``H1_COLOR``).
     **style
         Passed to the Tp line.
 

@@ -3,7 +3,7 @@
 Each function has the form ``f(data, *, ax=None, **style) -> PamPlot`` (see
 :mod:`pamident.plotting.style`). :meth:`pamident.signals.excitation.Excitation.plot`
 and :meth:`pamident.seat.plant.SimulationResult.plot` call them, and the paper figures
-of :mod:`pamident.plotting.figures` are rows of the same panels.
+of ``pamident.plotting.figures`` are rows of the same panels.
 
 ==============================  ========================================================
 function                        draws

@@ -1,12 +1,12 @@
 """The report: notebooks executed, published values, HTML pages and the index.
 
 :mod:`~pamident.report.published`
-    :func:`publish` — a notebook hands a key number or table to the index.
+    :func:`~pamident.report.published.publish` — a notebook hands a key number or table to the index.
 :mod:`~pamident.report.cache`
-    :func:`cached` — expensive results shared between notebooks of one build.
+    :func:`~pamident.report.cache.cached` — expensive results shared between notebooks of one build.
 :mod:`~pamident.report.runner`
-    :func:`build_report` — execute the notebooks (nbclient); the build as a
-    :class:`ReportResult`.
+    :func:`~pamident.report.runner.build_report` — execute the notebooks (nbclient); the build as a
+    :class:`~pamident.report.runner.ReportResult`.
 :mod:`~pamident.report.html`
     the notebook pages, thumbnails and the index page.
 

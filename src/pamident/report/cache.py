@@ -186,7 +186,7 @@ def prune_cache(folder: str | os.PathLike, since: float) -> None:
     folder : path-like
         The cache folder (missing: nothing to do).
     since : float
-        A :func:`time.time` value [s]; entries last used more than a second before it go.
+        A ``time.time()`` value [s]; entries last used more than a second before it go.
     """
     folder = Path(folder)
     if not folder.is_dir():

@@ -175,12 +175,12 @@ class NotebookRun:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], out_dir: str | os.PathLike) -> "NotebookRun":
-        """Inverse of :meth:`to_dict`.
+        """Inverse of ``to_dict()``.
 
         Parameters
         ----------
         data : mapping
-            What :meth:`to_dict` wrote.
+            What ``to_dict()`` wrote.
         out_dir : path-like
             The report folder the pages and figures are relative to.
         """
@@ -204,9 +204,9 @@ class ReportResult(Result):
 
     It follows :mod:`pamident.results`: :meth:`summary` counts notebooks, failures,
     figures and seconds; :meth:`report` is the table ``pamident report`` prints;
-    :meth:`to_dict` is what ``report.json`` holds; :attr:`provenance` names every notebook
+    ``to_dict()`` is what ``report.json`` holds; ``provenance`` names every notebook
     with its sha256 (as it was before it ran) and the settings of the build; :meth:`plot`
-    shows the time each notebook took (:func:`pamident.plotting.reportplot.timing_plot`).
+    shows the time each notebook took (``pamident.plotting.reportplot.timing_plot``).
 
     Parameters
     ----------
@@ -279,7 +279,7 @@ class ReportResult(Result):
         ax : matplotlib.axes.Axes, optional
             Draw there instead of a new figure.
         **style
-            Passed to :func:`pamident.plotting.reportplot.timing_plot`.
+            Passed to ``pamident.plotting.reportplot.timing_plot``.
         """
         from pamident.plotting.reportplot import timing_plot
 

@@ -1,13 +1,13 @@
 """The compiled kernel of the seat simulation: one fixed step after another.
 
 :func:`pamident.seat.plant.simulate` prepares everything (platform motion, tabulated
-muscle gains, controller schedule, sensor noise) and hands it to :func:`_kernel`, which
+muscle gains, controller schedule, sensor noise) and hands it to ``_kernel``, which
 integrates the closed loop (``docs/model/simulation.md``). The kernel's parameters are
 one :data:`KernelParams` named tuple whose layout is generated from the parameter specs
 of the seat's families — the passive parts and the control gains field by field, in
 their declaration order — followed by the quantities the kernel derives from the valves,
 the controller profile and the muscle (:data:`DERIVED_FIELDS`); :func:`kernel_params`
-fills it from a :class:`pamident.seat.Seat`. No index is kept by hand.
+fills it from a :class:`pamident.seat.seat.Seat`. No index is kept by hand.
 
 One kernel source serves both engines: ``numba`` compiles it with
 ``numba.njit(cache=True)`` (the passive law is the same

@@ -23,7 +23,7 @@ VELOCITY_F_LO = 0.2
 
 @dataclass(frozen=True)
 class PlatformMotion:
-    """Uniformly sampled platform (floor) motion, the input of :func:`simulate`.
+    """Uniformly sampled platform (floor) motion, the input of :func:`pamident.seat.plant.simulate`.
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def band_limited_noise(duration: float = 60.0, fs: float = 1000.0, band=(0.5, 20
 
 
 def platform_motion(platform) -> PlatformMotion:
-    """Normalise the input of :func:`simulate` to a :class:`PlatformMotion`.
+    """Normalise the input of :func:`pamident.seat.plant.simulate` to a :class:`PlatformMotion`.
 
     Parameters
     ----------

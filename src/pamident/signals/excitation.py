@@ -7,7 +7,7 @@ ISO 7096 [1]_ defines each input spectral class EM1–EM9 by a target accelerati
     G(f) = G0 · |H_HP(f)|² · |H_LP(f)|²
 
 with analog Butterworth high- and low-pass filters, and by an rms target measured through
-a band-pass (the *measuring band*). The table :data:`CLASSES` (defined, with the filters
+a band-pass (the *measuring band*). The table :data:`~pamident.signals.iso7096.CLASSES` (defined, with the filters
 and bands, in :mod:`pamident.signals.iso7096` and importable from here) keeps the values
 as the public HVLab toolbox implements them [2]_ (``hvtestspectrum.m`` for the PSDs,
 ``hvtestsignal.m`` for the rms targets and measuring bands); both files agree with the
@@ -15,7 +15,7 @@ DESIGN table row by row (HVLab's time-domain generator builds the order-1 low-pa
 as a second-order section with a zero at its pole and Q = 0.5, which reduces to the same
 first-order magnitude). The standard's own table is not public and could not be checked
 directly. The paper [3]_ uses EM3, EM5 and EM6 in the horizontal direction, band-limited
-to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`PAPER_BANDS`).
+to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`~pamident.signals.iso7096.PAPER_BANDS`).
 
 Synthesis is by random-phase inverse FFT: every FFT bin gets the amplitude that gives
 exactly the target PSD on that bin, ``A_k = sqrt(G(f_k)·N·fs/2)·exp(jφ_k)``, so there is
@@ -90,7 +90,7 @@ def target_psd(name, f, *, band=None, level: str = "rms") -> np.ndarray:
     f : array_like
         Frequency [Hz].
     band : tuple of float, optional
-        ``(lo, hi)`` [Hz]; default :meth:`ExcitationClass.default_band`. G is zero outside.
+        ``(lo, hi)`` [Hz]; default :meth:`~pamident.signals.iso7096.ExcitationClass.default_band`. G is zero outside.
     level : {"rms", "psd"}
         ``"rms"``: G scaled so that the band-limited signal has the class's rms target
         through the measuring band; ``"psd"``: G0 as tabulated (see :func:`synthesize`).
@@ -102,7 +102,7 @@ def target_psd(name, f, *, band=None, level: str = "rms") -> np.ndarray:
 
     Notes
     -----
-    The scaling uses the integral of G over the band (:meth:`ExcitationClass.computed_rms`);
+    The scaling uses the integral of G over the band (:meth:`~pamident.signals.iso7096.ExcitationClass.computed_rms`);
     :func:`synthesize` uses the sum over its FFT bins, which differs by O(1/duration).
     """
     cls = get_class(name)
@@ -148,7 +148,7 @@ def measuring_band_rms(acc, fs: float, band) -> float:
         Sampling rate [Hz].
     band : tuple of float
         ``(lo, hi)`` [Hz]: the 8th-order high-pass and 8th-order low-pass cut-offs (the
-        measuring band of ISO 7096 / HVLab [2], e.g. :meth:`ExcitationClass.measuring_band`).
+        measuring band of ISO 7096 / HVLab [2], e.g. :meth:`~pamident.signals.iso7096.ExcitationClass.measuring_band`).
 
     Notes
     -----
@@ -230,7 +230,7 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
         Sampling rate [Hz].
     band : tuple of float, optional
         ``(lo, hi)`` [Hz] outside which the signal has no content; default the paper's band
-        for EM3/EM5/EM6 and :meth:`ExcitationClass.default_band` for the others.
+        for EM3/EM5/EM6 and :meth:`~pamident.signals.iso7096.ExcitationClass.default_band` for the others.
     scale : float
         User factor on the amplitude (the rms and the square root of the PSD) [-].
     seed : int
@@ -256,7 +256,7 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     The paper's band-limited signals are not the full-band standard signals: cutting EM5
     at 12.5 Hz removes 4.1 % of the rms its G0 gives, so with ``level="rms"`` its PSD lies
     9.4 % above the tabulated G0 (``params["psd_gain"]`` = 1.094); for EM3 and EM6 the gain
-    is under 2 %, for the full-band EM7 it is 1.098 (see :class:`ExcitationClass`). The rms
+    is under 2 %, for the full-band EM7 it is 1.098 (see :class:`~pamident.signals.iso7096.ExcitationClass`). The rms
     scaling uses the sum over the synthesised bins, so the random-phase rms is exact to
     rounding. Phases (or normal numbers) are drawn for every FFT bin, so records with the
     same seed, duration and fs share their phases on the bins common to two bands.

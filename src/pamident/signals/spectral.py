@@ -75,7 +75,7 @@ class Spectrum(Result):
         Upper limit of the confidence band [(unit)²/Hz].
     dof : float
         Equivalent degrees of freedom of the interior bins (overlap-corrected,
-        :func:`welch_dof`); the 0 Hz and Nyquist bins have half.
+        :func:`~pamident.signals.welch.welch_dof`); the 0 Hz and Nyquist bins have half.
     resolution : float
         Actual frequency resolution fs/nperseg [Hz].
     nperseg : int
@@ -215,7 +215,7 @@ def welch_psd(x, fs: float, *, resolution: float | None = None, window="hann",
         Sampling rate [Hz].
     resolution : float, optional
         Wanted resolution [Hz]; ``nperseg = round(fs/resolution)`` and the actual
-        resolution is reported. Default :func:`default_resolution` of the record length.
+        resolution is reported. Default :func:`~pamident.signals.welch.default_resolution` of the record length.
     window : str, tuple or array_like
         Segment window (periodic, as :func:`scipy.signal.get_window`), default Hann.
     overlap : float
@@ -248,7 +248,7 @@ def cross_spectrum(x, y, fs: float, *, resolution: float | None = None, window="
     fs : float
         Sampling rate [Hz].
     resolution : float, optional
-        Wanted resolution [Hz] (default :func:`default_resolution`).
+        Wanted resolution [Hz] (default :func:`~pamident.signals.welch.default_resolution`).
     window : str, tuple or array_like
         Segment window (default Hann).
     overlap : float
@@ -505,7 +505,7 @@ def transmissibility(platform, body, fs: float, *, resolution: float | None = No
     fs : float
         Sampling rate [Hz].
     resolution : float, optional
-        Wanted resolution [Hz] (default :func:`default_resolution`).
+        Wanted resolution [Hz] (default :func:`~pamident.signals.welch.default_resolution`).
     band : tuple of float, optional
         Excited band (lo, hi) [Hz]; default: where G_platform ≥ ``mask_fraction``·max.
     window : str, tuple or array_like
@@ -666,7 +666,7 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
     fs : float, optional
         Sampling rate [Hz]; taken from the time axis when omitted.
     resolution : float, optional
-        Wanted PSD resolution [Hz] (default :func:`default_resolution`).
+        Wanted PSD resolution [Hz] (default :func:`~pamident.signals.welch.default_resolution`).
     weighting : str or WeightingParams
         ISO 2631-1 weighting for the metrics: ``"Wd"`` (horizontal, default) or ``"Wk"``.
     band : tuple of float, optional
