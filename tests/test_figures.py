@@ -62,7 +62,8 @@ def test_table1_reads_the_profiles_the_simulator_uses():
 
 
 def test_fig2_passive_reuses_the_fit_plot():
-    from pamident.identification.passive import fit_passive, synthesize_passive_loop
+    from pamident.identification.passive import fit_passive
+    from pamident.seat.synthetic import synthesize_passive_loop
 
     loop, _ = synthesize_passive_loop(seed=3, speeds=(0.005, 0.05), fs=25.0)
     fit = fit_passive(loop)

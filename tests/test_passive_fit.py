@@ -9,8 +9,9 @@ import pytest
 
 from pamident.errors import DataError, UsageError
 from pamident.seat.passive import PassiveParams, load_cell_force
-from pamident.identification.passive import (PARAMS, design_matrix, fit_passive, read_passive_forces,
-                                  synthesize_passive_loop, write_passive_dataset)
+from pamident.identification.passive import PARAMS, design_matrix, fit_passive
+from pamident.seat.passive_data import read_passive_forces
+from pamident.seat.synthetic import synthesize_passive_loop, write_passive_dataset
 
 OTHER = PassiveParams(m1=50.0, kc=8000.0, zb=0.015, kb=6.0e4, kb3=2.0e8, cb=300.0,
                       fd0=35.0, v0=0.005, c=100.0)
@@ -228,7 +229,7 @@ def test_shipped_file_is_regenerated_byte_for_byte(tmp_path):
 
 
 def test_derive_velocity_uniform_and_non_uniform():
-    from pamident.identification.passive import derive_velocity
+    from pamident.seat.passive_data import derive_velocity
 
     t = np.arange(0, 20, 0.01)
     z = 0.02 * np.sin(2 * np.pi * 0.2 * t)

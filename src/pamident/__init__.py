@@ -36,9 +36,9 @@ _EXPORTS = {
     "fit_muscle": "identification.muscle",
     "compare_models": "identification.muscle",
     "fit_passive": "identification.passive",
-    "read_passive_forces": "identification.passive",
     # the seat
     "PassiveParams": "seat.passive",
+    "read_passive_forces": "seat.passive_data",
     "ControlGains": "seat.control_law",
     "ValveParams": "seat.valves",
     "get_profile": "seat.controller",

@@ -58,7 +58,7 @@ def _kind(columns) -> str:
 
 def _check_passive(path: Path):
     """Validate a passive force-displacement loop; return (summary lines, JSON dict)."""
-    from pamident.identification.passive import read_passive_forces
+    from pamident.seat.passive_data import read_passive_forces
 
     frame = read_passive_forces(path)
     z = frame["displacement_mm"].to_numpy(dtype=float)

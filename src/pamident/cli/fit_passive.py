@@ -33,7 +33,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from pamident.io.outputs import atomic_paths, save_figure, write_json
-    from pamident.identification.passive import fit_passive, read_passive_forces
+    from pamident.identification.passive import fit_passive
+    from pamident.seat.passive_data import read_passive_forces
 
     fix = parse_assignments(args.fix, "--fix")
     check_outputs([args.file], [args.json, args.plot])

@@ -2,7 +2,7 @@
 
 ``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
 (:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth passive`` writes
-``data/passive_forces.csv`` and its truth (:func:`pamident.identification.passive.write_passive_dataset`).
+``data/passive_forces.csv`` and its truth (:func:`pamident.seat.synthetic.write_passive_dataset`).
 With the default arguments the files are reproduced byte for byte.
 """
 
@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pamident.errors import RunError
 from ._common import check_outputs, int_at_least, non_negative_float
 
 
@@ -59,7 +58,7 @@ def run(args) -> int:
 
 
 def _outputs(path: Path):
-    from pamident.muscle.synthetic import truth_path_for
+    from pamident.io.truth import truth_path_for
 
     out = [path, truth_path_for(path)]
     check_outputs([], out)
@@ -67,7 +66,8 @@ def _outputs(path: Path):
 
 
 def run_pam_forces(args) -> int:
-    from pamident.muscle.synthetic import DEFAULT_SEED, generate_pam_forces, pam_forces_meta, write_with_truth
+    from pamident.io.truth import write_with_truth
+    from pamident.muscle.synthetic import DEFAULT_SEED, generate_pam_forces, pam_forces_meta
 
     csv_path, truth_path = _outputs(args.output)
     kw = {}
@@ -92,11 +92,8 @@ def run_pam_forces(args) -> int:
 
 def run_passive(args) -> int:
     _outputs(args.output)
-    try:
-        from pamident.identification.passive import write_passive_dataset
-    except ImportError:
-        raise RunError("the passive data generator (pamident.identification.passive.write_passive_dataset) "
-                       "is not available in this version") from None
+    from pamident.seat.synthetic import write_passive_dataset
+
     kw = {} if args.seed is None else {"seed": args.seed}
     csv_path, truth_path = write_passive_dataset(args.output, **kw)
     print(f"wrote {csv_path} and {truth_path}")

@@ -1,4 +1,5 @@
-"""Reading and writing: commented CSV tables, recordings (MAT, TDMS, LVM), time series, atomic outputs."""
+"""Reading and writing: commented CSV tables, recordings (MAT, TDMS, LVM), time series,
+atomic outputs, synthetic data files with their ground truth."""
 
 from pamident._lazy import attach
 
@@ -26,6 +27,8 @@ _EXPORTS = {
     "validate_timeseries": "timeseries",
     "read_timeseries": "timeseries",
     "write_timeseries": "timeseries",
+    "truth_path_for": "truth",
+    "write_with_truth": "truth",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -27,17 +27,15 @@ Measurement imperfections, each seeded and recorded in the truth:
   curve (one muscle kind at one pressure level, both branches), as from a load cell whose
   range is matched to each test.
 
-:func:`write_with_truth` writes a table and its ``<stem>.truth.json`` atomically and byte
-for byte reproducibly; ``pamident synth`` is the command-line face of both.
+:func:`~pamident.io.truth.write_with_truth` writes a table and its ``<stem>.truth.json``
+atomically and byte for byte reproducibly; ``pamident synth`` is the command-line face of
+both.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import warnings
-from contextlib import ExitStack
-from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -45,6 +43,8 @@ import numpy as np
 from pamident.errors import DataError, DataWarning, UsageError, positive_number
 from pamident.units import BAR
 from pamident.muscle.models import ExponentialModel, Muscle
+# shared by every synthetic data set; re-exported here, where they were defined first
+from pamident.io.truth import truth_path_for, write_with_truth
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
 GENERATOR_VERSION = "1"
@@ -355,52 +355,3 @@ def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -
     meta["columns"] = ("pressure_bar gauge [bar]; displacement_mm z [mm]; force_N load-cell "
                        "force (pair) or tension (muscle 1, 2) [N]; muscle pair/1/2; branch")
     return meta
-
-
-def truth_path_for(path: str | os.PathLike) -> Path:
-    """``<stem>.truth.json`` beside ``path``.
-
-    Parameters
-    ----------
-    path : path-like
-        The data file.
-    """
-    path = Path(path)
-    return path.with_name(path.stem + ".truth.json")
-
-
-def write_with_truth(path: str | os.PathLike, frame, truth: Mapping, meta: Mapping,
-                     float_format: str = "%.6g") -> tuple[Path, Path]:
-    """Write a synthetic table and its ground truth, both or neither, byte-for-byte reproducible.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination CSV; the truth goes to ``<stem>.truth.json`` beside it.
-    frame : pandas.DataFrame
-        The table.
-    truth : mapping
-        Ground truth (JSON-serialisable; numpy values allowed).
-    meta : mapping
-        ``# key: value`` header of the CSV.
-    float_format : str
-        printf format of the numbers (fixed, so the bytes depend only on the data).
-
-    Returns
-    -------
-    (csv_path, truth_path) : tuple of Path
-    """
-    from pamident.io import csvio
-    from pamident.io import outputs
-
-    path = Path(path)
-    truth_path = truth_path_for(path)
-    if truth_path == path:
-        raise UsageError(f"{path}: the data file cannot be named like its truth file")
-    # Both files are written to temporaries and moved into place only when both succeeded.
-    with ExitStack() as stack:
-        tmp_csv = stack.enter_context(outputs.atomic_path(path))
-        tmp_json = stack.enter_context(outputs.atomic_path(truth_path))
-        csvio.write_commented_csv(tmp_csv, frame, meta, float_format=float_format)
-        outputs.write_json(tmp_json, truth)
-    return path, truth_path

@@ -1,4 +1,5 @@
-"""The seat suspension: passive parts, control law, valves, controller hardware, pressure maps, the simulator and air power."""
+"""The seat suspension: passive parts and their test data, control law, valves, controller
+hardware, pressure maps, the simulator and air power."""
 
 from pamident._lazy import attach
 
@@ -37,6 +38,11 @@ _EXPORTS = {
     "friction_force": "passive",
     "passive_force": "passive",
     "load_cell_force": "passive",
+    "derive_velocity": "passive_data",
+    "check_passive_frame": "passive_data",
+    "read_passive_forces": "passive_data",
+    "synthesize_passive_loop": "synthetic",
+    "write_passive_dataset": "synthetic",
     "GAIN_TABLE_STEP": "plant",
     "GAIN_TABLE_MARGIN": "plant",
     "VELOCITY_F_LO": "plant",
