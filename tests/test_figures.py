@@ -68,7 +68,8 @@ def test_fig2_passive_reuses_the_fit_plot():
     loop, _ = synthesize_passive_loop(seed=3, speeds=(0.005, 0.05), fs=25.0)
     fit = fit_passive(loop)
     fig = figures.fig2_passive(fit)
-    assert isinstance(fig, matplotlib.figure.Figure)
+    # fit.plot() returns a PamPlot; the figure it holds (Figure.figure is the figure itself)
+    assert isinstance(fig.figure, matplotlib.figure.Figure)
     assert len([ax for ax in fig.axes if ax.get_label() != "<colorbar>"]) == 3
     assert "kN/m" in fig._suptitle.get_text()
     with pytest.raises(UsageError):

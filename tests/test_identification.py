@@ -363,13 +363,13 @@ def test_plot_shows_pairs_isobars_and_residuals(shipped_like_fit):
         assert any("isobar" in ax.get_title() for ax in fig.axes)
         assert all(ax.lines for ax in fig.axes)
     finally:
-        plt.close(fig)
+        plt.close(fig.figure)
     pair = fit_muscle(make_data(Muscle(), 0.01, seed=3, isobars=False, pressures_bar=(2, 6)))
     fig = pair.plot()
     try:
         assert len(fig.axes) == 2
     finally:
-        plt.close(fig)
+        plt.close(fig.figure)
 
 
 def test_conf_interval_is_guarded(shipped_like_fit):
@@ -420,7 +420,7 @@ def test_plot_of_isobars_alone_has_no_empty_pair_panel():
         assert len(z_lines) == 4
         assert {(round(x.min()), round(x.max())) for x in z_lines} == {(-18, 45), (-45, 18)}
     finally:
-        plt.close(fig)
+        plt.close(fig.figure)
     # a wandering recorded pressure is labelled like the report's table (3 digits)
     p = data.pressure * (1 + 1e-4 * np.random.default_rng(0).standard_normal(len(data)))
     wander = ForceData.from_arrays(p, data.z, data.force, data.muscle, geometry=data.geometry)
@@ -429,4 +429,4 @@ def test_plot_of_isobars_alone_has_no_empty_pair_panel():
         labels = fig.axes[0].get_legend_handles_labels()[1]
         assert labels == ["2 bar", "6 bar"]
     finally:
-        plt.close(fig)
+        plt.close(fig.figure)

@@ -331,4 +331,4 @@ def test_plot_returns_a_figure():
 
     fig = read_pam_forces(SHIPPED).plot()
     assert len(fig.axes) == 3
-    plt.close(fig)
+    plt.close(fig.figure)

@@ -125,7 +125,7 @@ def test_result_object_report_dict_plot():
 
     fig = fit.plot()
     assert len(fig.axes) >= 3
-    plt.close(fig)
+    plt.close(fig.figure)
 
 
 # ---------------------------------------------------------------------------- reader

@@ -1,25 +1,33 @@
 """Identification of the passive sub-system from a slow force–displacement loop (paper Fig. 2).
 
-The passive parts of the seat (springs, end-stop bumpers, friction of the mechanism; DESIGN
-§3.1, :mod:`pamident.seat.passive`) are identified from a quasi-static test: a test machine moves
-the body through a displacement cycle that goes into the bumpers while a load cell measures
-the force needed to hold it,
+The passive parts of the seat (springs, end-stop bumpers, friction of the mechanism,
+:mod:`pamident.seat.passive`, ``docs/model/passive.md``) are identified from a quasi-static
+test: a test machine moves the body through a displacement cycle that goes into the bumpers
+while a load cell measures the force needed to hold it,
 
     F_lc(z, ż) = −F_p(z, ż) = kc·z + sign(z)·[kb·(|z|−zb) + kb3·(|z|−zb)³]·[|z|>zb]
                  + cb·ż·[|z|>zb] + Fd0·tanh(ż/v0) + c·ż.
 
 For fixed (zb, v0) the load-cell force is *linear* in (kc, kb, kb3, cb, Fd0, c), all ≥ 0.
-:func:`fit_passive` uses that: a first stage scans a grid of (zb, v0) and solves a
-non-negative linear least-squares problem at each node (variable projection [1]_, so no
-starting values are needed); the best nodes start a bounded lmfit refinement of all
-parameters together [2]_, whose covariance gives the standard errors and correlations.
-Whether the bumpers were reached at all is decided from the data by comparing the fit with a
-model without bumpers (Akaike information criterion); when they were not, the bumper
-parameters are reported as not determined and kept at the prior, never "fitted".
+:func:`fit_passive` uses that, as a pipeline of the stages of :mod:`pamident.identification`:
+
+1. **Global first stage**: a grid of (zb, v0) with a non-negative linear least-squares
+   solve at each node (variable projection [1]_, so no starting values are needed); the
+   best nodes start bounded local fits of all parameters together
+   (:func:`~pamident.identification.multistart.local_fits`, the muscle fit's too) [2]_.
+2. **Model choice**: the same for a model without bumpers; whether the bumpers were reached
+   at all is decided from the data (Akaike information criterion, contact samples, a
+   stiffening above the noise). When they were not, the bumper parameters are reported as
+   not identified and kept at the prior, never "fitted".
+3. **Verdict** per parameter from its precision (:func:`fit_passive`, Notes), reported in
+   the shared record :class:`~pamident.identification.identifiability.Identifiability` and
+   the status words of every fit; the covariance is
+   :func:`~pamident.identification.uncertainty.curve_covariance` (one curve).
 
 The body mass m1 does not enter a quasi-static test (the inertial force m1·z̈ is far below
 the friction), so it cannot be identified here: it is taken from the user (``mass``) or the
-prior and the report says so.
+prior and the report says so. The test data are read by :mod:`pamident.seat.passive_data`
+and the shipped synthetic loop comes from :mod:`pamident.seat.synthetic`.
 
 References
 ----------
@@ -37,99 +45,284 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from dataclasses import dataclass, field, replace
-from pathlib import Path
-from typing import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import numpy as np
 
 from pamident.errors import DataError, RunError, UsageError, positive_number
-from pamident.seat.passive import PassiveParams, friction_force, load_cell_force
+from pamident.identification.identifiability import Identifiability, verdict_sentence
+from pamident.identification.multistart import local_fits
+from pamident.identification.problem import PassiveProblem, cost, design_matrix
+from pamident.identification.result import FitResult
+from pamident.identification.uncertainty import (correlations, curve_covariance,
+                                                  parameter_stderr)
+from pamident.seat.passive import PassiveParams
 from pamident.seat.passive_data import check_passive_frame, derive_velocity, read_passive_forces
+
+__all__ = ["LINEAR", "NONLINEAR", "PARAMS", "BUMPER", "PassiveFit",
+           "fit_passive"]
 
 #: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
 LINEAR = ("kc", "kb", "kb3", "cb", "fd0", "c")
 NONLINEAR = ("zb", "v0")
-PARAMS = ("kc", "zb", "kb", "kb3", "cb", "fd0", "v0", "c")
+#: The load-cell law's parameters (every passive parameter but the mass).
+PARAMS = tuple(name for name in PassiveParams.names() if name != "m1")
 BUMPER = ("zb", "kb", "kb3", "cb")
-
-#: Internal fitting units → SI. The fit runs in mm, mm/s and N so that all parameters are
-#: of order 1–100 (kb3 would be ~1e8 in SI and ruin the conditioning of the Jacobian).
-_TO_SI = {"kc": 1e3, "zb": 1e-3, "kb": 1e3, "kb3": 1e9, "cb": 1e3, "fd0": 1.0,
-          "v0": 1e-3, "c": 1e3}
-#: SI units of the parameters (also the units of ``--fix`` and of the JSON).
-UNITS = {"m1": "kg", "kc": "N/m", "zb": "m", "kb": "N/m", "kb3": "N/m^3", "cb": "N*s/m",
-         "fd0": "N", "v0": "m/s", "c": "N*s/m"}
-#: Units and scale used in the human report.
-_REPORT_UNITS = {"kc": ("kN/m", 1e-3), "zb": ("mm", 1e3), "kb": ("kN/m", 1e-3),
-                 "kb3": ("N/mm^3", 1e-9), "cb": ("N*s/m", 1.0), "fd0": ("N", 1.0),
-                 "v0": ("mm/s", 1e3), "c": ("N*s/m", 1.0)}
-DESCRIPTIONS = {
-    "m1": "mass of the isolated body",
-    "kc": "spring stiffness",
-    "zb": "free stroke (bumper contact beyond)",
-    "kb": "bumper stiffness (linear)",
-    "kb3": "bumper stiffness (cubic)",
-    "cb": "bumper damping",
-    "fd0": "dry friction level",
-    "v0": "friction velocity scale",
-    "c": "viscous friction",
-}
 
 #: Minimum number of samples in bumper contact before the bumpers count as reached.
 _MIN_CONTACT = 10
 #: ΔAIC by which the bumper model must beat the no-bumper model to count as detected.
 _AIC_BUMPER = 10.0
+#: Per-parameter verdict words of the passive fit → the status words of every fit.
+_STATUS_OF_VERDICT = {"determined": "fitted", "consistent with zero": "consistent with zero",
+                      "poorly determined": "not identified", "not determined": "prior",
+                      "fixed": "fixed", "prior": "prior"}
 
 
-# --------------------------------------------------------------------------------------
-# fitting
-# --------------------------------------------------------------------------------------
-def design_matrix(z_mm, v_mmps, zb_mm: float, v0_mmps: float) -> np.ndarray:
-    """Columns of the load-cell force that multiply (kc, kb, kb3, cb, fd0, c).
+@dataclass
+class _Candidate:
+    """The best local fit of one model (with or without bumpers), in fitting units."""
 
-    In fitting units (force in N, z in mm, ż in mm/s; parameters in N/mm, N/mm³,
-    N·s/mm, N). ``design_matrix(...) @ theta`` equals
-    :func:`pamident.seat.passive.load_cell_force` for the same parameters.
+    values: dict
+    stderr: dict
+    correl: dict
+    residual: np.ndarray
+    nvary: int
+    success: bool
+    message: str
+    result: object = None
+    minimizer: object = None
+
+    @property
+    def chisqr(self) -> float:
+        return float(np.sum(self.residual**2))
+
+    def aic(self, n: int) -> float:
+        return n * math.log(max(self.chisqr / n, 1e-300)) + 2 * self.nvary
+
+    def bic(self, n: int) -> float:
+        return n * math.log(max(self.chisqr / n, 1e-300)) + math.log(n) * self.nvary
+
+    def statistics(self, n: int) -> dict:
+        """Statistics in the layout of every fit."""
+        return {"chisqr": self.chisqr, "redchi": self.chisqr / max(n - self.nvary, 1),
+                "aic": float(self.aic(n)), "bic": float(self.bic(n)), "ndata": int(n),
+                "nvarys": int(self.nvary), "nfev": int(getattr(self.result, "nfev", 0)),
+                "success": bool(self.success), "message": str(self.message)}
+
+
+@dataclass
+class PassiveFit(FitResult):
+    """Result of :func:`fit_passive`: the identified passive sub-system.
 
     Parameters
     ----------
-    z_mm : array_like
-        Displacement [mm].
-    v_mmps : array_like
-        Velocity [mm/s].
-    zb_mm : float
-        Free stroke [mm].
-    v0_mmps : float
-        Friction velocity scale [mm/s].
-
-    Returns
-    -------
-    ndarray, shape (n, 6)
+    values : dict
+        Parameter values [SI] (the prior for parameters the data do not determine).
+    stderr : dict
+        Standard errors [SI] (None where not defined: fixed or not determined).
+    vary : dict
+        Whether each parameter was fitted.
+    status : dict
+        The passive fit's verdict per parameter (``determined``, ``consistent with
+        zero``, ``poorly determined``, ``not determined``, ``fixed``, ``prior``); the
+        status words shared with every fit are ``params[name].status``.
+    notes : list of str
+        Identifiability and protocol statements in words.
+    correlations : dict
+        Correlation coefficients of fitted parameters (``{a: {b: r}}``; the JSON keeps
+        its ``"a,b"`` layout).
+    rms_error_N : float
+        Root-mean-square residual [N].
+    max_error_N : float
+        Largest absolute residual [N].
+    max_relative_error : float
+        Largest absolute residual over the range of the measured force [-].
+    statistics : dict
+        ``chisqr``, ``redchi``, ``aic``, ``bic``, ``ndata``, ``nvarys``, ``nfev``,
+        ``success``, ``message`` of the chosen model.
+    identifiability : Identifiability
+        What the data determine, in the record of every fit (with ``bumpers_reached``,
+        ``delta_aic_bumpers``, ``not_determined`` and ``notes`` added).
+    bumpers_reached : bool
+        Whether the data show bumper contact (decided from the data, see :func:`fit_passive`).
+    delta_aic_bumpers : float or None
+        AIC of the no-bumper model minus that of the bumper model.
+    data : pandas.DataFrame or None
+        The data fitted (checked, with velocity); ``None`` for a fit read from JSON (see
+        :meth:`require_data`).
+    fitted_force : ndarray or None
+        Model load-cell force at the data points [N].
+    model_values : dict
+        Load-cell parameters of the chosen model [SI] (no bumpers: kb = kb3 = cb = 0),
+        which gave ``fitted_force``.
+    prior : PassiveParams
+        Prior (values used for what the data do not determine).
+    fixed : dict
+        Load-cell parameters fixed by the user [SI].
+    settings : dict
+        ``fix`` [SI], ``mass`` [kg] and ``smooth_s`` [s] as given.
+    source : str
+        Where the data came from.
+    velocity_source : str
+        Whether the velocity was measured or derived (and how).
+    result : lmfit.minimizer.MinimizerResult
+        The final lmfit fit (in fitting units: mm, mm/s, N).
+    minimizer : lmfit.Minimizer
+        Its minimizer (for :meth:`conf_interval`).
     """
-    z = np.asarray(z_mm, dtype=float)
-    v = np.asarray(v_mmps, dtype=float)
-    pen = np.maximum(np.abs(z) - zb_mm, 0.0)
-    contact = pen > 0
-    s = np.sign(z)
-    return np.column_stack([z, s * pen, s * pen**3, np.where(contact, v, 0.0),
-                            np.tanh(v / v0_mmps), v])
+
+    kind = "passive_fit"
+
+    values: dict
+    stderr: dict
+    vary: dict
+    status: dict
+    notes: list
+    correlations: dict
+    rms_error_N: float
+    max_error_N: float
+    max_relative_error: float
+    statistics: dict
+    identifiability: Identifiability
+    bumpers_reached: bool
+    delta_aic_bumpers: float | None
+    data: object = field(repr=False)
+    fitted_force: np.ndarray | None = field(repr=False)
+    model_values: dict = field(default_factory=dict)
+    prior: PassiveParams = field(default_factory=PassiveParams)
+    fixed: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+    source: str = ""
+    velocity_source: str = ""
+    result: object = field(default=None, repr=False)
+    minimizer: object = field(default=None, repr=False)
+
+    @property
+    def passive(self) -> PassiveParams:
+        """The identified sub-system as :class:`PassiveParams`, ready for the simulator
+        (the passive part of a Seat)."""
+        return PassiveParams(**{k: self.values[k] for k in PassiveParams.names()})
+
+    @property
+    def rms_error(self) -> float:
+        """Alias of :attr:`rms_error_N` (the name of earlier versions)."""
+        return self.rms_error_N
+
+    @property
+    def fitted(self) -> np.ndarray:
+        """Alias of :attr:`fitted_force` (the name of earlier versions)."""
+        self.require_data()
+        return self.fitted_force
+
+    def specs(self):
+        """Specs of the passive parameters (:meth:`PassiveParams.specs`)."""
+        return PassiveParams.specs()
+
+    def plot(self, ax=None, **style):
+        """Measured loop and fitted model, residuals and the friction curve (paper Fig. 2).
+
+        Parameters
+        ----------
+        ax : sequence of 3 matplotlib.axes.Axes, optional
+            Axes for the loop, the residuals and the friction curve.
+        **style
+            Passed to :func:`pamident.plotting.fitplot.passive_fit_plot`.
+
+        Returns
+        -------
+        PamPlot
+        """
+        from pamident.plotting.fitplot import passive_fit_plot
+
+        return passive_fit_plot(self, ax=ax, **style)
+
+    # -- the protocol ---------------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        """Key figures (see :meth:`FitResult.summary`) and the bumper decision."""
+        return {**super().summary(), "bumpers_reached": bool(self.bumpers_reached),
+                "delta_aic_bumpers": self.delta_aic_bumpers}
+
+    def _payload(self) -> dict:
+        """The JSON of ``pamident fit-passive --json`` (SI values)."""
+        out = self._shared_payload()
+        for k, entry in out["params"].items():
+            entry["verdict"] = self.status[k]
+        flat: dict[str, float] = {}
+        for k in PARAMS:  # the "a,b" layout of earlier versions
+            for other, r in self.correlations.get(k, {}).items():
+                flat[",".join(sorted((k, other)))] = r
+        return {**out, "passive": self.passive.as_dict(), "aic": self.aic, "bic": self.bic,
+                "correlations": flat, "fixed": dict(self.fixed), "prior": self.prior.as_dict(),
+                "velocity_source": self.velocity_source, "success": self.success,
+                "message": self.message, "settings": dict(self.settings),
+                "fitted_model": dict(self.model_values)}
+
+    @classmethod
+    def _from_payload(cls, payload, provenance):
+        nested: dict[str, dict[str, float]] = {}
+        for key, r in payload.get("correlations", {}).items():
+            a, b = key.split(",")
+            nested.setdefault(a, {})[b] = r
+            nested.setdefault(b, {})[a] = r
+        ident = payload["identifiability"]
+        fit = cls(**cls._shared_fields(payload, PassiveParams.specs()),
+                  status={k: e["verdict"] for k, e in payload["params"].items()},
+                  correlations=nested, identifiability=Identifiability.from_dict(ident),
+                  bumpers_reached=bool(ident["bumpers_reached"]),
+                  delta_aic_bumpers=ident["delta_aic_bumpers"], data=None, fitted_force=None,
+                  model_values=dict(payload["fitted_model"]),
+                  prior=PassiveParams(**payload["prior"]), fixed=dict(payload["fixed"]),
+                  settings=dict(payload["settings"]), source=payload.get("source") or "",
+                  velocity_source=payload.get("velocity_source", ""))
+        fit._provenance = provenance
+        return fit
+
+    def _measured_force(self):
+        return self.require_data()["force_N"].to_numpy(dtype=float)
+
+    def _read_data(self, path):
+        return read_passive_forces(path, smooth_s=self.settings.get("smooth_s", 0.1))
+
+    def _predict(self, data):
+        problem = PassiveProblem(data["displacement_mm"].to_numpy(dtype=float),
+                                 data["velocity_mps"].to_numpy(dtype=float) * 1e3,
+                                 data["force_N"].to_numpy(dtype=float))
+        return problem.predict(PassiveProblem.eng(self.model_values))
+
+    def _fit_units(self):
+        return dict(PassiveProblem.to_si)
+
+    def _title(self):
+        return "pamident fit-passive: passive sub-system (springs, end-stop bumpers, friction)"
+
+    def _data_text(self):
+        return (f"{self.source or 'in memory'}: one force–displacement loop, "
+                f"{self.statistics['ndata']} points; velocity {self.velocity_source or 'measured'}")
+
+    def _settings_text(self):
+        fix = ", ".join(f"{k} = {v:g}" for k, v in self.fixed.items())
+        given = self.settings.get("mass") is not None or "m1" in (self.settings.get("fix") or {})
+        return (f"load-cell law fitted by least squares; fixed: {fix or 'none'}; "
+                f"m1 = {self.values['m1']:g} kg ({'given' if given else 'prior'})")
+
+    def _error_lines(self):
+        lines = [f"rms error {self.rms_error_N:.3g} N, max error {self.max_error_N:.3g} N "
+                 f"({100 * self.max_relative_error:.2f} % of the loop's force range)"]
+        strong = []
+        for a in PARAMS:
+            for b, r in self.correlations.get(a, {}).items():
+                if PARAMS.index(b) > PARAMS.index(a) and abs(r) > 0.9:
+                    strong.append(f"{a},{b} {r:+.2f}")
+        if strong:
+            lines.append("strong correlations: " + ", ".join(sorted(strong)))
+        return lines
 
 
-def _si(eng: Mapping[str, float]) -> dict[str, float]:
-    return {k: float(v) * _TO_SI[k] for k, v in eng.items()}
-
-
-def _eng(si: Mapping[str, float]) -> dict[str, float]:
-    return {k: float(v) / _TO_SI[k] for k, v in si.items() if k in _TO_SI}
-
-
-def _model_eng(values: Mapping[str, float], z_mm, v_mmps) -> np.ndarray:
-    """Load-cell force [N] through the library law (one definition of the physics)."""
-    p = PassiveParams(**_si(values))
-    return load_cell_force(np.asarray(z_mm) * 1e-3, np.asarray(v_mmps) * 1e-3, p)
-
-
+# --------------------------------------------------------------------------------------
+# Stages of the fit
+# --------------------------------------------------------------------------------------
 def _linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bumpers: bool,
                   keep: int = 3):
     """Scan (zb, v0); solve the non-negative linear problem at each node; best ``keep``."""
@@ -165,56 +358,21 @@ def _linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bum
     return results[:keep]
 
 
-@dataclass
-class _Candidate:
-    values: dict
-    stderr: dict
-    correl: dict
-    residual: np.ndarray
-    nvary: int
-    success: bool
-    message: str
-
-    @property
-    def chisqr(self) -> float:
-        return float(np.sum(self.residual**2))
-
-    def aic(self, n: int) -> float:
-        return n * math.log(max(self.chisqr / n, 1e-300)) + 2 * self.nvary
-
-    def bic(self, n: int) -> float:
-        return n * math.log(max(self.chisqr / n, 1e-300)) + math.log(n) * self.nvary
-
-
-def _refine(z, v, y, start: Mapping[str, float], vary: Mapping[str, bool],
-            bounds: Mapping[str, tuple[float, float]]) -> _Candidate:
+def _parameters(start: Mapping[str, float], vary: Mapping[str, bool],
+                bounds: Mapping[str, tuple[float, float]]):
+    """lmfit Parameters of the load-cell law (fitting units), starts clipped into bounds."""
     import lmfit
 
     pars = lmfit.Parameters()
     for k in PARAMS:
         lo, hi = bounds[k]
-        val = float(np.clip(start[k], lo, hi))
-        pars.add(k, value=val, vary=bool(vary[k]), min=lo, max=hi)
-
-    def residual(p):
-        return _model_eng(p.valuesdict(), z, v) - y
-
-    mini = lmfit.Minimizer(residual, pars)
-    res = mini.minimize(method="least_squares")
-    values = {k: float(res.params[k].value) for k in PARAMS}
-    stderr = {k: (float(res.params[k].stderr) if res.params[k].stderr is not None
-                  and np.isfinite(res.params[k].stderr) else None) for k in PARAMS}
-    correl = {}
-    for k in PARAMS:
-        for other, r in (res.params[k].correl or {}).items():
-            key = tuple(sorted((k, other)))
-            correl[key] = float(r)
-    return _Candidate(values, stderr, correl, residual(res.params), int(res.nvarys),
-                      bool(res.success), str(res.message))
+        pars.add(k, value=float(np.clip(start[k], lo, hi)), vary=bool(vary[k]), min=lo, max=hi)
+    return pars
 
 
-def _fit_model(z, v, y, fixed: Mapping[str, float], use_bumpers: bool,
-               prior_eng: Mapping[str, float]) -> _Candidate:
+def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
+    """The (zb, v0) nodes of the linear stage [mm, mm/s]."""
+    z, v = problem.z, problem.v
     zmax = float(np.max(np.abs(z)))
     vabs = np.abs(v[v != 0])
     vmax = float(np.max(np.abs(v)))
@@ -231,34 +389,46 @@ def _fit_model(z, v, y, fixed: Mapping[str, float], use_bumpers: bool,
     else:
         v_lo = max(float(np.min(vabs)) if vabs.size else vmax, 1e-4 * vmax) * 0.1
         v0_grid = np.geomspace(v_lo, vmax, 24)
-    starts = _linear_stage(z, v, y, zb_grid, v0_grid, fixed, use_bumpers)
-    bounds = {
-        "kc": (0.0, np.inf), "kb": (0.0, np.inf), "kb3": (0.0, np.inf), "cb": (0.0, np.inf),
-        "fd0": (0.0, np.inf), "c": (0.0, np.inf),
-        "zb": (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf),
-        "v0": (1e-6 * vmax, 10.0 * vmax),
-    }
-    vary = {k: k not in fixed for k in PARAMS}
-    if not use_bumpers:
-        for k in BUMPER:
-            vary[k] = False
-    best = None
-    for _, zb, v0, theta in starts:
+    return zb_grid, v0_grid
+
+
+def _fit_model(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bool,
+               prior_eng: Mapping[str, float]) -> _Candidate:
+    """Best fit of one model: the linear stage's nodes polished by :func:`local_fits`."""
+    zmax = float(np.max(np.abs(problem.z)))
+    vmax = float(np.max(np.abs(problem.v)))
+    nodes = _linear_stage(problem.z, problem.v, problem.force,
+                          *_grids(problem, fixed, use_bumpers, prior_eng), fixed, use_bumpers)
+    bounds = {k: (0.0, np.inf) for k in LINEAR}
+    bounds["zb"] = (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf)
+    bounds["v0"] = (1e-6 * vmax, 10.0 * vmax)
+    vary = {k: k not in fixed and (use_bumpers or k not in BUMPER) for k in PARAMS}
+    starts = []
+    for _, zb, v0, theta in nodes:
         start = {**prior_eng, **{k: 0.0 for k in BUMPER if not use_bumpers},
                  **fixed, **theta, "zb": zb, "v0": v0}
         if not use_bumpers:
             start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
-        for k in BUMPER + ("v0",):
+        for k in BUMPER + ("v0",):  # a start outside the bounds widens them (for later ones too)
             lo, hi = bounds[k]
             if not (lo <= start[k] <= hi):
                 bounds[k] = (min(lo, start[k]), max(hi, start[k]))
-        cand = _refine(z, v, y, start, vary, bounds)
-        if best is None or cand.chisqr < best.chisqr:
-            best = cand
-    return best
+        starts.append(_parameters(start, vary, bounds))
+    runs = local_fits(problem.residual, starts, cost)
+    if not runs:
+        raise RunError("passive fit: no start produced a finite fit; check the data units")
+    res = runs[0].result
+    curve_covariance(res, problem.groups, robust=False)
+    varied = [k for k in PARAMS if res.params[k].vary]
+    values = {k: float(res.params[k].value) for k in PARAMS}
+    return _Candidate(values, parameter_stderr(res.params, PARAMS),
+                      correlations(res.params, varied), problem.residual(values),
+                      int(res.nvarys), bool(res.success), str(res.message), res,
+                      runs[0].minimizer)
 
 
 def _parse_fix(fix: Mapping[str, float] | None, prior: PassiveParams):
+    """Fixed load-cell parameters in fitting units, and a mass given as ``m1``."""
     fix = dict(fix or {})
     mass = None
     out = {}
@@ -273,259 +443,41 @@ def _parse_fix(fix: Mapping[str, float] | None, prior: PassiveParams):
             raise UsageError(f"fixed value of {k} must be a finite number ≥ 0, got {val!r}")
         if k in ("zb", "v0") and val <= 0:
             raise UsageError(f"fixed value of {k} must be > 0")
-        out[k] = val / _TO_SI[k]
+        out[k] = val / PassiveProblem.to_si[k]
     return out, mass
 
 
-@dataclass
-class PassiveFit:
-    """Result of :func:`fit_passive`: the identified passive sub-system.
-
-    Parameters
-    ----------
-    values : dict
-        Parameter values [SI] (the prior for parameters the data do not determine).
-    stderr : dict
-        Standard errors [SI] (None where not defined: fixed or not determined).
-    vary : dict
-        Whether each parameter was fitted.
-    status : dict
-        Identifiability verdict per parameter (``determined``, ``consistent with zero``,
-        ``poorly determined``, ``not determined``, ``fixed``, ``prior``).
-    notes : list of str
-        Identifiability and protocol statements in words.
-    correlations : dict
-        Correlation coefficients of fitted parameter pairs (``"a,b" → r``).
-    rms_error : float
-        Root-mean-square residual [N].
-    max_error : float
-        Largest absolute residual [N].
-    aic : float
-        Akaike information criterion of the chosen model.
-    bic : float
-        Bayesian information criterion of the chosen model.
-    bumpers_reached : bool
-        Whether the data show bumper contact (decided from the data, see :func:`fit_passive`).
-    delta_aic_bumpers : float or None
-        AIC of the no-bumper model minus that of the bumper model.
-    data : pandas.DataFrame
-        The data fitted (checked, with velocity).
-    fitted : ndarray
-        Model load-cell force at the data points [N].
-    prior : PassiveParams
-        Prior (values used for what the data do not determine).
-    fixed : dict
-        Parameters fixed by the user [SI].
-    source : str
-        Where the data came from.
-    success : bool
-        Whether the optimiser reported convergence.
-    message : str
-        Optimiser message.
-    """
-
-    values: dict
-    stderr: dict
-    vary: dict
-    status: dict
-    notes: list
-    correlations: dict
-    rms_error: float
-    max_error: float
-    aic: float
-    bic: float
-    bumpers_reached: bool
-    delta_aic_bumpers: float | None
-    data: object = field(repr=False)
-    fitted: np.ndarray = field(repr=False)
-    prior: PassiveParams = field(default_factory=PassiveParams)
-    fixed: dict = field(default_factory=dict)
-    source: str = ""
-    success: bool = True
-    message: str = ""
-
-    @property
-    def passive(self) -> PassiveParams:
-        """The identified sub-system as :class:`PassiveParams`, ready for the simulator."""
-        return PassiveParams(**{k: self.values[k] for k in ("m1", *PARAMS)})
-
-    @property
-    def residuals(self) -> np.ndarray:
-        """Model minus measurement at the data points [N]."""
-        return self.fitted - self.data["force_N"].to_numpy()
-
-    def report(self) -> str:
-        """A human summary: values ± standard errors, verdicts, fit quality, notes."""
-        lines = [f"Passive sub-system fit ({self.source or 'data'}, {len(self.data)} points)"]
-        lines.append(f"  {'param':<5} {'value':>11} {'± stderr':>10}  {'unit':<7} status")
-        for k in ("m1", *PARAMS):
-            unit, scale = _REPORT_UNITS.get(k, ("kg", 1.0))
-            val = self.values[k] * scale
-            se = self.stderr.get(k)
-            se_txt = f"{se * scale:.3g}" if se is not None else "-"
-            lines.append(f"  {k:<5} {val:>11.4g} {se_txt:>10}  {unit:<7} {self.status[k]}")
-        lines.append(f"  rms error {self.rms_error:.3g} N, max error {self.max_error:.3g} N, "
-                     f"AIC {self.aic:.1f}")
-        strong = {k: r for k, r in self.correlations.items() if abs(r) > 0.9}
-        if strong:
-            lines.append("  strong correlations: " + ", ".join(
-                f"{k} {r:+.2f}" for k, r in sorted(strong.items())))
-        lines += [f"  - {n}" for n in self.notes]
-        return "\n".join(lines)
-
-    __str__ = report
-
-    def to_dict(self) -> dict:
-        """JSON-ready result (SI values; see :data:`UNITS`)."""
-        return {
-            "kind": "passive",
-            "source": self.source,
-            "n_points": int(len(self.data)),
-            "params": {k: {"value": self.values[k], "stderr": self.stderr.get(k),
-                           "vary": bool(self.vary.get(k, False)), "unit": UNITS[k],
-                           "status": self.status[k], "description": DESCRIPTIONS[k]}
-                       for k in ("m1", *PARAMS)},
-            "passive": self.passive.as_dict(),
-            "rms_error_N": self.rms_error,
-            "max_error_N": self.max_error,
-            "aic": self.aic,
-            "bic": self.bic,
-            "correlations": dict(self.correlations),
-            "identifiability": {
-                "bumpers_reached": self.bumpers_reached,
-                "delta_aic_bumpers": self.delta_aic_bumpers,
-                "not_determined": [k for k, s in self.status.items()
-                                   if s in ("not determined", "prior")],
-                "notes": list(self.notes),
-            },
-            "fixed": dict(self.fixed),
-            "prior": self.prior.as_dict(),
-            "velocity_source": self.data.attrs.get("velocity_source", ""),
-            "success": self.success,
-            "message": self.message,
-        }
-
-    def plot(self):
-        """Measured loop and fitted model, residuals and the friction curve (paper Fig. 2).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            Top: load-cell force against displacement, measured (coloured by speed) and
-            fitted; bottom left: residuals; bottom right: the friction part of the
-            measurement (force minus the fitted spring and bumper stiffness) against
-            velocity, with the fitted friction law.
-        """
-        import matplotlib.pyplot as plt
-
-        fig = plt.figure(figsize=(8.0, 6.5), layout="constrained")
-        grid = fig.add_gridspec(2, 2, height_ratios=[3, 2])
-        ax0 = fig.add_subplot(grid[0, :])
-        ax1 = fig.add_subplot(grid[1, 0], sharex=ax0)
-        ax2 = fig.add_subplot(grid[1, 1])
-        z = self.data["displacement_mm"].to_numpy()
-        y = self.data["force_N"].to_numpy()
-        vel = self.data["velocity_mps"].to_numpy()
-        speed = np.abs(vel) * 1e3
-        sc = ax0.scatter(z, y, c=speed, s=4, cmap="viridis", alpha=0.5, label="measured")
-        # The model in time order traces the loops themselves.
-        ax0.plot(z, self.fitted, color="C3", lw=0.8, label="fitted model")
-        if self.bumpers_reached:
-            zb = self.values["zb"] * 1e3
-            for s in (-zb, zb):
-                ax0.axvline(s, color="0.5", ls=":", lw=0.8)
-        ax0.set_ylabel("load-cell force [N]")
-        ax0.set_title("Passive sub-system: force–displacement loop")
-        ax0.legend(loc="upper left")
-        fig.colorbar(sc, ax=ax0, label="|speed| [mm/s]")
-        ax1.scatter(z, self.residuals, c=speed, s=3, cmap="viridis", alpha=0.5)
-        ax1.axhline(0.0, color="k", lw=0.6)
-        ax1.set_xlabel("displacement z [mm]")
-        ax1.set_ylabel("model − measured [N]")
-        p = self.passive
-        stiff_only = replace(p, fd0=0.0, c=0.0, cb=0.0)
-        elastic = load_cell_force(z * 1e-3, np.zeros_like(z), stiff_only)
-        ax2.scatter(vel * 1e3, y - elastic, c=speed, s=3, cmap="viridis", alpha=0.5)
-        v_grid = np.linspace(-1.05, 1.05, 401) * float(np.max(np.abs(vel)))
-        ax2.plot(v_grid * 1e3, friction_force(v_grid, p), color="C3", lw=1.0,
-                 label="fitted friction (free stroke)")
-        ax2.legend(loc="upper left", fontsize="small")
-        ax2.set_xlabel("velocity ż [mm/s]")
-        ax2.set_ylabel("friction + damping [N]")
-        return fig
-
-
-def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | None = None,
-                prior: PassiveParams | None = None, smooth_s: float = 0.1) -> PassiveFit:
-    """Identify springs, bumpers and friction from a slow force–displacement loop.
-
-    Parameters
-    ----------
-    data : pandas.DataFrame or path-like
-        A passive test (see :func:`read_passive_forces`); a path is read first.
-    fix : mapping of str to float, optional
-        Parameters held at given values [SI, :data:`UNITS`], e.g. ``{"zb": 0.018}``;
-        ``m1`` here sets the mass like ``mass``.
-    mass : float, optional
-        Body mass m1 [kg] for the returned :class:`PassiveParams` (not identifiable from a
-        quasi-static test); the prior's when omitted.
-    prior : PassiveParams, optional
-        Values for what the data do not determine (DESIGN §3.1 defaults when omitted).
-    smooth_s : float
-        Smoothing window [s] if the velocity has to be derived.
-
-    Returns
-    -------
-    PassiveFit
-
-    Notes
-    -----
-    Stage 1 scans 36 × 24 nodes of (zb, v0) with a non-negative least-squares solve of the
-    six linear parameters at each; stage 2 refines the three best nodes with lmfit
-    (``least_squares``, bounds ≥ 0) and keeps the best. The same is done for a model
-    without bumpers; the bumpers count as reached only if at least 10 samples lie beyond
-    the fitted zb, the bumper model lowers the AIC by more than 10 and its elastic force
-    at the deepest penetration exceeds 3× the rms residual (a bumper must stiffen; a
-    damping-only one is what a fit makes of reversals smeared by a derived velocity). Verdicts per
-    parameter: *determined* when 2·stderr < half the parameter's scale (its value; for kb3
-    the value that would double the bumper force at the deepest penetration, for c the
-    value that would double the friction at the highest speed), *consistent with zero*
-    when the value is within 2·stderr of its bound 0, else *poorly determined*.
-    """
-    prior = PassiveParams() if prior is None else prior
+def _as_frame(data, smooth_s: float):
+    """A checked passive table with velocity, and where it came from."""
     if isinstance(data, (str, os.PathLike)):
         data = read_passive_forces(data, smooth_s=smooth_s)
-        source = data.attrs.get("source", "")
-    else:
-        attrs = dict(getattr(data, "attrs", {}))
-        source = attrs.get("source", "")
-        if "velocity_source" not in attrs:
-            data = check_passive_frame(data, source or "passive data", smooth_s=smooth_s)
-            data.attrs.update({k: v for k, v in attrs.items() if k not in data.attrs})
-    fixed_eng, fix_mass = _parse_fix(fix, prior)
-    m1 = positive_number(mass if mass is not None else fix_mass if fix_mass is not None
-                         else prior.m1, "mass [kg]")
-    z = data["displacement_mm"].to_numpy(dtype=float)
-    v = data["velocity_mps"].to_numpy(dtype=float) * 1e3
-    y = data["force_N"].to_numpy(dtype=float)
-    n = y.size
-    if not np.any(v != 0):
-        raise DataError(f"{source or 'passive data'}: the body never moves (velocity is zero "
-                        "everywhere); friction cannot be identified")
-    prior_eng = _eng(prior.as_dict())
-    zmax = float(np.max(np.abs(z)))
+        return data, data.attrs.get("source", "")
+    attrs = dict(getattr(data, "attrs", {}))
+    source = attrs.get("source", "")
+    if "velocity_source" not in attrs:
+        data = check_passive_frame(data, source or "passive data", smooth_s=smooth_s)
+        data.attrs.update({k: v for k, v in attrs.items() if k not in data.attrs})
+    return data, source
 
+
+def _choose_model(problem: PassiveProblem, fixed_eng, prior_eng):
+    """Fit with and without bumpers; the bumpers count only if the data show them.
+
+    Returns the chosen candidate, whether the bumpers were reached, and ΔAIC (None when
+    the loop has too few samples at large |z| to try the bumper model).
+    """
+    z, n = problem.z, problem.n
+    zmax = float(np.max(np.abs(z)))
     with warnings.catch_warnings():
-        # lmfit warns about uncertainties at bounds; the verdicts below handle that case.
+        # lmfit warns about uncertainties at bounds; the verdicts handle that case.
         warnings.simplefilter("ignore", category=RuntimeWarning)
         warnings.simplefilter("ignore", category=UserWarning)
         bumper_fixed = all(k in fixed_eng for k in BUMPER)
         enough_stroke = np.sum(np.abs(z) > 0.2 * zmax) > 2 * _MIN_CONTACT
-        free_fit = _fit_model(z, v, y, fixed_eng, False, prior_eng)
-        bump_fit = (_fit_model(z, v, y, fixed_eng, True, prior_eng)
+        free_fit = _fit_model(problem, fixed_eng, False, prior_eng)
+        bump_fit = (_fit_model(problem, fixed_eng, True, prior_eng)
                     if (enough_stroke or bumper_fixed) else None)
-    delta = None
-    reached = False
+    delta, reached = None, False
     if bump_fit is not None:
         delta = free_fit.aic(n) - bump_fit.aic(n)
         n_contact = int(np.sum(np.abs(z) > bump_fit.values["zb"]))
@@ -539,45 +491,48 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     best = bump_fit if reached else free_fit
     if not (best.success and np.all(np.isfinite(best.residual))):
         raise RunError(f"passive fit did not converge: {best.message}")
+    return best, bool(reached), delta
 
-    values_eng = dict(best.values)
-    notes: list[str] = []
-    status: dict[str, str] = {}
-    stderr_eng = dict(best.stderr)
-    vary = {k: k not in fixed_eng for k in PARAMS}
-    vmax = float(np.max(np.abs(v)))
-    if not reached:
-        for k in BUMPER:
-            vary[k] = False
-            if k not in fixed_eng:
-                status[k] = "not determined"
-                stderr_eng[k] = None
-                values_eng[k] = prior_eng[k]
-        zb_lower = zmax
-        if "zb" not in fixed_eng and values_eng["zb"] <= zb_lower:
-            values_eng["zb"] = zb_lower
-            zb_text = f"set to the largest |z| reached, {zb_lower:.3g} mm"
-        else:
-            zb_text = f"kept at {values_eng['zb']:.3g} mm"
-        if delta is None:
-            why = "too few samples at large |z|"
-        elif delta <= _AIC_BUMPER:
-            why = f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}"
-        else:
-            why = (f"ΔAIC = {delta:.1f}, but no end stop with {_MIN_CONTACT} or more samples "
-                   "beyond it whose elastic force stands out of the noise")
-        notes.append(
-            f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
+
+def _bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_eng,
+                    stderr_eng, vary, status) -> str:
+    """Bumpers not reached: their parameters come from the prior. Returns the note."""
+    zmax = float(np.max(np.abs(problem.z)))
+    if reached:
+        n_contact = int(np.sum(np.abs(problem.z) > values_eng["zb"]))
+        return (f"Bumper contact detected: {n_contact} samples beyond zb, up to "
+                f"{zmax - values_eng['zb']:.3g} mm penetration (ΔAIC {delta:.1f} against a "
+                "model without bumpers)." if delta is not None else
+                "Bumper parameters fixed by the user.")
+    for k in BUMPER:
+        vary[k] = False
+        if k not in fixed_eng:
+            status[k] = "not determined"
+            stderr_eng[k] = None
+            values_eng[k] = prior_eng[k]
+    if "zb" not in fixed_eng and values_eng["zb"] <= zmax:
+        values_eng["zb"] = zmax
+        zb_text = f"set to the largest |z| reached, {zmax:.3g} mm"
+    else:
+        zb_text = f"kept at {values_eng['zb']:.3g} mm"
+    if delta is None:
+        why = "too few samples at large |z|"
+    elif delta <= _AIC_BUMPER:
+        why = f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}"
+    else:
+        why = (f"ΔAIC = {delta:.1f}, but no end stop with {_MIN_CONTACT} or more samples "
+               "beyond it whose elastic force stands out of the noise")
+    return (f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
             f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
             f"these data and are taken from the prior (zb {zb_text}; the data only say "
             f"zb ≥ {zmax:.3g} mm). Run the test beyond the free stroke to identify them.")
-    else:
-        pen_max = zmax - values_eng["zb"]
-        n_contact = int(np.sum(np.abs(z) > values_eng["zb"]))
-        notes.append(f"Bumper contact detected: {n_contact} samples beyond zb, up to "
-                     f"{pen_max:.3g} mm penetration (ΔAIC {delta:.1f} against a model "
-                     "without bumpers)." if delta is not None else
-                     "Bumper parameters fixed by the user.")
+
+
+def _precision_verdict(problem, fixed_eng, values_eng, stderr_eng, status, notes) -> None:
+    """Verdict of every other parameter from its standard error; friction-design notes."""
+    zmax = float(np.max(np.abs(problem.z)))
+    v = problem.v
+    vmax = float(np.max(np.abs(v)))
     for k in PARAMS:
         if k in status:
             continue
@@ -601,7 +556,6 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
             status[k] = "determined"
         else:
             status[k] = "poorly determined"
-    # Data-design statements about the friction curve.
     speeds = np.abs(v[v != 0])
     v0 = values_eng["v0"]
     if "v0" not in fixed_eng and np.quantile(speeds, 0.05) > 3 * v0:
@@ -612,18 +566,13 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     if "c" not in fixed_eng and vmax < 3 * v0:
         notes.append("No speed well above v0 was tested, so viscous friction c cannot be "
                      "told apart from the dry level Fd0.")
-    values_si = _si(values_eng)
-    # Fixed values exactly as given (not through the mm/N fitting units and back).
-    values_si.update({k: float(v) for k, v in (fix or {}).items() if k in PARAMS})
-    values_si["m1"] = m1
-    stderr_si = {k: (None if stderr_eng.get(k) is None else stderr_eng[k] * _TO_SI[k])
-                 for k in PARAMS}
-    stderr_si["m1"] = None
-    status["m1"] = "prior"
-    vary["m1"] = False
-    src_m = "given by the user" if (mass is not None or fix_mass is not None) else "the prior"
-    notes.append(f"m1 = {m1:g} kg is {src_m}: a quasi-static test does not excite inertia, so "
-                 "the body mass cannot be identified from it.")
+
+
+def _mass_note(data, m1: float, given: bool, smooth_s: float) -> list[str]:
+    """m1 cannot be identified; the inertial force the quasi-static model leaves out."""
+    notes = [f"m1 = {m1:g} kg is {'given by the user' if given else 'the prior'}: a "
+             "quasi-static test does not excite inertia, so the body mass cannot be "
+             "identified from it."]
     if "time_s" in data.columns:
         # For information only: an ideal test machine leaves inertia out of the load-cell
         # force, a real one does not, and the reversals are where it would show.
@@ -632,13 +581,132 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
         f_inertia = m1 * float(np.sqrt(np.mean(acc**2)))
         notes.append(f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms; the "
                      "quasi-static model leaves it out (compare it with the rms error).")
-    fitted = _model_eng(best.values, z, v)
-    corr = {f"{a},{b}": r for (a, b), r in best.correl.items()}
-    return PassiveFit(
-        values=values_si, stderr=stderr_si, vary=vary, status=status, notes=notes,
-        correlations=corr, rms_error=float(np.sqrt(np.mean((fitted - y) ** 2))),
-        max_error=float(np.max(np.abs(fitted - y))), aic=float(best.aic(n)),
-        bic=float(best.bic(n)), bumpers_reached=bool(reached),
-        delta_aic_bumpers=None if delta is None else float(delta), data=data, fitted=fitted,
-        prior=prior, fixed={k: values_si[k] for k in fixed_eng},
-        source=str(source), success=best.success, message=best.message)
+    return notes
+
+
+def _identifiability(problem, status, values_si, stderr_si, fixed_eng, m1_given, reached,
+                     delta, notes) -> Identifiability:
+    """The passive verdicts in the record (and the sentence) of every fit."""
+    analysed = tuple(k for k in PARAMS if k not in fixed_eng)
+    confounded = [k for k in analysed if status[k] in ("not determined", "poorly determined")]
+    fixed_by_user = {k: values_si[k] for k in PARAMS if k in fixed_eng}
+    prior = {k: values_si[k] for k in PARAMS if status[k] == "not determined"}
+    if m1_given:
+        fixed_by_user["m1"] = values_si["m1"]
+    else:
+        prior["m1"] = values_si["m1"]
+    ident = Identifiability(
+        analysed=analysed, singular_values=[], null_directions=[],
+        determined=[k for k in analysed if k not in confounded], confounded=confounded,
+        resolved_by_prior=prior, carriers=[], fixed_by_user=fixed_by_user, combinations=[],
+        structural=[], cost_increase=None,
+        consistent_with_zero=[k for k in analysed if status[k] == "consistent with zero"],
+        extra={"bumpers_reached": reached, "delta_aic_bumpers": delta,
+               "not_determined": [k for k, s in status.items() if s in ("not determined", "prior")],
+               "notes": list(notes)})
+    reasons = {k: "bumpers not reached" for k in BUMPER}
+    reasons["m1"] = "a quasi-static test does not excite inertia"
+    spec = PassiveParams.spec
+    zmax = float(np.max(np.abs(problem.z)))
+    vmax = float(np.max(np.abs(problem.v)))
+    ident.sentence = verdict_sentence(
+        f"From these data (one force–displacement loop, {problem.n} points, |z| up to "
+        f"{zmax:.3g} mm, |ż| up to {vmax:.3g} mm/s", ident, spec, subject="passive sub-system",
+        reasons=reasons, undefined=[k for k in confounded if stderr_si[k] is None],
+        advice="" if reached else "A test beyond the free stroke would identify the bumpers.")
+    return ident
+
+
+def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | None = None,
+                prior: PassiveParams | None = None, smooth_s: float = 0.1) -> PassiveFit:
+    """Identify springs, bumpers and friction from a slow force–displacement loop.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame or path-like
+        A passive test (see :func:`pamident.seat.passive_data.read_passive_forces`); a path
+        is read first.
+    fix : mapping of str to float, optional
+        Parameters held at given values [SI, the units of :class:`PassiveParams`], e.g.
+        ``{"zb": 0.018}``; ``m1`` here sets the mass like ``mass``.
+    mass : float, optional
+        Body mass m1 [kg] for the returned :class:`PassiveParams` (not identifiable from a
+        quasi-static test); the prior's when omitted.
+    prior : PassiveParams, optional
+        Values for what the data do not determine (the :class:`PassiveParams` defaults
+        when omitted).
+    smooth_s : float
+        Smoothing window [s] if the velocity has to be derived.
+
+    Returns
+    -------
+    PassiveFit
+
+    Notes
+    -----
+    Stage 1 scans 36 × 24 nodes of (zb, v0) with a non-negative least-squares solve of the
+    six linear parameters at each; stage 2 refines the three best nodes with lmfit
+    (``least_squares``, bounds ≥ 0) and keeps the best. The same is done for a model
+    without bumpers; the bumpers count as reached only if at least 10 samples lie beyond
+    the fitted zb, the bumper model lowers the AIC by more than 10 and its elastic force
+    at the deepest penetration exceeds 3× the rms residual (a bumper must stiffen; a
+    damping-only one is what a fit makes of reversals smeared by a derived velocity).
+    Verdicts per parameter (:attr:`PassiveFit.status`): *determined* (status ``fitted``)
+    when 2·stderr < half the parameter's scale (its value; for kb3 the value that would
+    double the bumper force at the deepest penetration, for c the value that would double
+    the friction at the highest speed), *consistent with zero* when the value is within
+    2·stderr of its bound 0, else *poorly determined* (status ``not identified``).
+    """
+    prior = PassiveParams() if prior is None else prior
+    data, source = _as_frame(data, smooth_s)
+    fixed_eng, fix_mass = _parse_fix(fix, prior)
+    m1_given = mass is not None or fix_mass is not None
+    m1 = positive_number(mass if mass is not None else fix_mass if fix_mass is not None
+                         else prior.m1, "mass [kg]")
+    problem = PassiveProblem(data["displacement_mm"].to_numpy(dtype=float),
+                             data["velocity_mps"].to_numpy(dtype=float) * 1e3,
+                             data["force_N"].to_numpy(dtype=float))
+    if not np.any(problem.v != 0):
+        raise DataError(f"{source or 'passive data'}: the body never moves (velocity is zero "
+                        "everywhere); friction cannot be identified")
+    prior_eng = PassiveProblem.eng(prior.as_dict())
+    best, reached, delta = _choose_model(problem, fixed_eng, prior_eng)       # stages 1, 2
+
+    values_eng, stderr_eng = dict(best.values), dict(best.stderr)            # stage 3
+    vary = {k: k not in fixed_eng for k in PARAMS}
+    status: dict[str, str] = {}
+    notes = [_bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_eng,
+                             stderr_eng, vary, status)]
+    _precision_verdict(problem, fixed_eng, values_eng, stderr_eng, status, notes)
+    values_si = PassiveProblem.si(values_eng)
+    # Fixed values exactly as given (not through the mm/N fitting units and back).
+    values_si.update({k: float(v) for k, v in (fix or {}).items() if k in PARAMS})
+    values_si["m1"] = m1
+    stderr_si = {k: (None if stderr_eng.get(k) is None else stderr_eng[k] * PassiveProblem.to_si[k])
+                 for k in PARAMS}
+    stderr_si["m1"], status["m1"], vary["m1"] = None, "prior", False
+    notes += _mass_note(data, m1, m1_given, smooth_s)
+    ident = _identifiability(problem, status, values_si, stderr_si, fixed_eng, m1_given,
+                             reached, delta, notes)
+    fitted = problem.predict(best.values)
+    y = problem.force
+    settings = {"fix": {k: float(v) for k, v in (fix or {}).items()}, "mass": mass,
+                "smooth_s": float(smooth_s)}
+    n = problem.n
+    fit = PassiveFit(
+        values={k: values_si[k] for k in PassiveParams.names()},
+        stderr={k: stderr_si[k] for k in PassiveParams.names()},
+        vary={k: vary[k] for k in PassiveParams.names()},
+        status={k: status[k] for k in PassiveParams.names()}, notes=notes,
+        correlations=best.correl, rms_error_N=float(np.sqrt(np.mean((fitted - y) ** 2))),
+        max_error_N=float(np.max(np.abs(fitted - y))),
+        max_relative_error=float(np.max(np.abs(fitted - y)) / max(np.ptp(y), 1e-300)),
+        statistics=best.statistics(n), identifiability=ident, bumpers_reached=reached,
+        delta_aic_bumpers=None if delta is None else float(delta), data=data,
+        fitted_force=fitted, model_values=PassiveProblem.si(best.values), prior=prior,
+        fixed={k: values_si[k] for k in fixed_eng}, settings=settings, source=str(source),
+        velocity_source=data.attrs.get("velocity_source", ""), result=best.result,
+        minimizer=best.minimizer)
+    fit._provenance = FitResult._provenance_of(source, {**settings, "prior": prior.to_dict()},
+                                               None)
+    return fit

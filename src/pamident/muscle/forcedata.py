@@ -354,41 +354,23 @@ class ForceData:
     def __str__(self) -> str:
         return self.report()
 
-    def plot(self, ax=None):
+    def plot(self, ax=None, **style):
         """Force against displacement, one colour per pressure, one panel per row kind.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes or sequence of Axes, optional
+            One axes for everything, or one per kind of row (a new figure otherwise).
+        **style
+            Passed to :func:`pamident.plotting.fitplot.force_data_plot`.
 
         Returns
         -------
-        matplotlib.figure.Figure
+        PamPlot
         """
-        import matplotlib.pyplot as plt
+        from pamident.plotting.fitplot import force_data_plot
 
-        kinds = sorted(set(self.muscle.tolist()))
-        if ax is None:
-            fig, axes = plt.subplots(1, len(kinds), figsize=(5.0 * len(kinds), 4.0), squeeze=False)
-            axes = list(axes[0])
-        else:
-            axes = [ax] * len(kinds)
-            fig = ax.figure
-        levels = self.pressure_levels_bar
-        cmap = plt.get_cmap("viridis")
-        for a, m in zip(axes, kinds):
-            for mm, level, mask in self.curves():
-                if mm != m:
-                    continue
-                colour = cmap(float(np.searchsorted(levels, level / BAR - 1e-9)) / max(len(levels) - 1, 1))
-                for br, style in (("loading", "^"), ("unloading", "v"), ("", "o")):
-                    sel = mask & (self.branch == br)
-                    if sel.any():
-                        a.plot(self.z[sel] * 1e3, self.force[sel], style, ms=3, color=colour,
-                               label=f"{level / BAR:.3g} bar" if br in ("loading", "") else None)
-            a.set_xlabel("displacement z [mm]")
-            a.set_ylabel("load-cell force [N]" if m == 0 else f"muscle {m} tension [N]")
-            a.set_title("pair, equal pressure" if m == 0 else f"muscle {m} isobars")
-            a.grid(True, alpha=0.3)
-            a.legend(fontsize="small", ncol=2)
-        fig.tight_layout()
-        return fig
+        return force_data_plot(self, ax=ax, **style)
 
 
 def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,

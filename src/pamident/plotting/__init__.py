@@ -10,6 +10,9 @@ _EXPORTS = {
     "controller_style": "style",
     "styled": "style",
     "new_figure": "style",
+    "force_data_plot": "fitplot",
+    "muscle_fit_plot": "fitplot",
+    "passive_fit_plot": "fitplot",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)
