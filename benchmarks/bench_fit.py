@@ -43,7 +43,8 @@ def main(argv=None) -> int:
     import numpy as np
     from scipy.optimize import least_squares
 
-    from pamident.identification.muscle import _Problem, fit_muscle
+    from pamident.identification.muscle import fit_muscle
+    from pamident.identification.problem import MuscleProblem
     from pamident.muscle.forcedata import read_pam_forces
     from pamident.muscle.models import get_model
 
@@ -55,7 +56,7 @@ def main(argv=None) -> int:
 
     data = read_pam_forces(args.file)
     model = get_model("exponential")
-    problem = _Problem(data, model, data.geometry, "relative")
+    problem = MuscleProblem(data, model, data.geometry, "relative")
     names = list(model.param_names)
     x0 = np.array([s.default for s in model.specs])
     lo = np.array([s.min for s in model.specs])

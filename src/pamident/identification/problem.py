@@ -151,7 +151,7 @@ class MuscleProblem:
         self.n = self.force.size
         self.p_abs = pressure + geometry.p0
         # Muscle 1 pulls forward and is at lm0 − z, muscle 2 at lm0 + z
-        # (docs/model/muscle.md: the orientation of the printed Eq. 4 is corrected).
+        # (docs/identification.md: the orientation of the printed Eq. 4 is corrected).
         self.i1 = np.flatnonzero((muscle == 0) | (muscle == 1))
         self.i2 = np.flatnonzero((muscle == 0) | (muscle == 2))
         self.sign1 = np.where(muscle[self.i1] == 0, -1.0, 1.0)
