@@ -48,9 +48,10 @@ from pamident.muscle.models import ExponentialModel, MuscleGeometry
 from pamident.units import BAR
 
 __all__ = ["STATUSES", "PRIOR_ORDER", "PRIOR_REASONS", "Combination", "COMBINATIONS",
-           "log_jacobian", "Analysis", "analyse", "not_identified", "most_degenerate",
-           "priors_to_fix", "structural", "combinations", "Identifiability",
-           "parameter_status", "display_unit", "words", "value_text", "verdict_sentence"]
+           "log_jacobian", "Analysis", "analyse", "not_identified", "weakly_determined",
+           "most_degenerate", "priors_to_fix", "structural", "combinations",
+           "Identifiability", "parameter_status", "display_unit", "words", "value_text",
+           "verdict_sentence"]
 
 #: Status of a parameter in a fit result, the same words for every fit.
 STATUSES = ("fitted", "fixed", "prior", "fitted given priors", "not identified",
@@ -265,6 +266,21 @@ def not_identified(a: Analysis, max_rel_stderr: float) -> np.ndarray:
     """
     return ((a.structural_weight > _WEIGHT) | (a.ln_stderr > max_rel_stderr)
             | (a.practical_weight > 0.5))
+
+
+def weakly_determined(a: Analysis, free: Sequence[str], names: Sequence[str]) -> list[str]:
+    """Of ``names``, those without weight in a flat direction (only weakly determined).
+
+    Parameters
+    ----------
+    a : Analysis
+        The analysis of the parameters ``free``.
+    free : sequence of str
+        The analysed parameters (the columns of ``a.jac``).
+    names : sequence of str
+        Parameters to check.
+    """
+    return [k for k in names if a.structural_weight[free.index(k)] <= _WEIGHT]
 
 
 def _log_ratio(a: float, b: float) -> float:

@@ -52,10 +52,11 @@ import numpy as np
 
 from pamident.errors import DataError, RunError, UsageError
 from pamident.identification.identifiability import (COMBINATIONS, PRIOR_ORDER, PRIOR_REASONS,
-                                                     Identifiability, _WEIGHT, combinations,
+                                                     Identifiability, combinations,
                                                      most_degenerate, not_identified,
                                                      priors_to_fix, structural,
-                                                     verdict_sentence, words)
+                                                     verdict_sentence, weakly_determined,
+                                                     words)
 from pamident.identification.multistart import local_fit, multistart, values_of
 from pamident.identification.problem import (ERRORS, LOSSES, CurveError, MuscleProblem,
                                              cost)
@@ -461,7 +462,7 @@ def _uncertainty(result, model: MuscleModel, an, free, confounded, to_fix, value
     too small, so the marginal one from the analysis is used when it is larger.
     """
     stderr = parameter_stderr(result.params, model.param_names, undefined=confounded)
-    weak = [k for k in to_fix if an.structural_weight[free.index(k)] <= _WEIGHT]
+    weak = weakly_determined(an, free, to_fix)
     if weak:
         for k, se in stderr.items():
             if se is not None:
