@@ -739,12 +739,20 @@ def verdict_sentence(intro: str, ident: Identifiability, spec_of: Callable, *,
                  + "; " if what else "")
         missing = [k for k in ident.confounded if k in undefined]
         text += (f"{sym(ident.confounded)} {'is' if len(ident.confounded) == 1 else 'are'} not "
-                 "identified by these data" + (f" ({sym(missing)}: standard error undefined, "
-                                               "null)" if missing else "") + ". ")
+                 "identified by these data")
+        if missing:
+            text += (": their standard errors are undefined (null)" if missing == ident.confounded
+                     else f" (standard error undefined, null, for {sym(missing)})")
+        text += ". "
     if ident.resolved_by_prior:
         reasons = reasons or {}
-        pri = ", ".join(f"{value_text(spec_of(k), v)} ({reasons.get(k, 'model default')})"
-                        for k, v in ident.resolved_by_prior.items())
+        groups: list[tuple[str, list[str]]] = []  # consecutive priors with one reason
+        for k, v in ident.resolved_by_prior.items():
+            why = reasons.get(k, "model default")
+            if not groups or groups[-1][0] != why:
+                groups.append((why, []))
+            groups[-1][1].append(value_text(spec_of(k), v))
+        pri = ", ".join(f"{words(vals)} ({why})" for why, vals in groups)
         text += f"Resolved by priors: {pri}"
         if ident.carriers:
             text += f"; {sym(ident.carriers)} fitted given them"
