@@ -33,16 +33,10 @@ SRC = Path(pamident.__file__).resolve().parent
 
 #: Modules still drawing their own figures, with the reason; remove an entry when the
 #: module's figure has moved to pamident.plotting (the scan fails on stale entries).
-ALLOWED = {
-    "identification/muscle.py": "MuscleFit.plot: being moved to plotting/fitplot.py",
-    "identification/passive.py": "PassiveFit.plot: being moved to plotting/fitplot.py",
-    "muscle/forcedata.py": "ForceData.plot: being moved to plotting/fitplot.py",
-}
+ALLOWED: dict[str, str] = {}
 
 #: Plotting modules whose plot functions have no example below yet, with the reason.
-PENDING = {
-    "pamident.plotting.fitplot": "arrives with the identification fits; add its examples",
-}
+PENDING: dict[str, str] = {}
 
 #: Plotting modules that are not plot-function modules.
 NOT_PLOT_MODULES = {"pamident.plotting.style", "pamident.plotting.figures"}
@@ -181,7 +175,30 @@ def _report_build():
     return SimpleNamespace(runs=[ok, bad], elapsed=3.5, jobs=2, cache=True)
 
 
+def _force_data():
+    from pamident.muscle.forcedata import read_pam_forces
+
+    return read_pam_forces(Path(__file__).resolve().parents[1] / "data" / "pam_forces.csv")
+
+
+def _muscle_fit():
+    from pamident.identification.muscle import fit_muscle
+
+    return fit_muscle(_force_data(), starts=0)
+
+
+def _passive_fit():
+    from pamident.identification.passive import fit_passive
+    from pamident.seat.synthetic import synthesize_passive_loop
+
+    loop, _ = synthesize_passive_loop(seed=3, speeds=(0.005, 0.05), fs=25.0)
+    return fit_passive(loop)
+
+
 EXAMPLES = {
+    "force_data_plot": (_force_data, 3),
+    "muscle_fit_plot": (_muscle_fit, 4),
+    "passive_fit_plot": (_passive_fit, 3),
     "timing_plot": (_report_build, 1),
     "spectrum_plot": (lambda: _spectral().transmissibility.psd_body, 1),
     "tp_plot": (lambda: _spectral().transmissibility, 1),

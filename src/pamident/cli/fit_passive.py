@@ -32,7 +32,8 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pamident.identification.passive import fit_passive, read_passive_forces
+    from pamident.identification.passive import fit_passive
+    from pamident.seat.passive_data import read_passive_forces
 
     fix = parse_assignments(args.fix, "--fix")
     check_outputs([args.file], [args.json, args.plot])

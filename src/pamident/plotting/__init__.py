@@ -1,30 +1,51 @@
 """Plotting: the house style and every figure (matplotlib is imported here only).
 
-``style`` (the look, :class:`~pamident.plotting.style.PamPlot`), one module per kind of data — ``specplot``
-(spectra, transmissibility, analyses), ``timeplot`` (excitation records, simulations),
-``mapplot`` (pressure maps) — and ``figures``, the paper's figures laid out from those.
-"""
+``style`` (the look, :class:`~pamident.plotting.style.PamPlot`), one module per kind of
+data — ``fitplot`` (force tests and fits), ``specplot`` (spectra, transmissibility,
+analyses), ``timeplot`` (excitation records, simulations), ``mapplot`` (pressure maps),
+``firmwareplot`` (the controller's arithmetic), ``reportplot`` (report builds) — and
+``figures``, the paper's figures laid out from those."""
 
 from pamident._lazy import attach
 
 _EXPORTS = {
-    "PamPlot": "style",
+    "PAPER_TABLE1": "figures",
+    "fig2_passive": "figures",
+    "fig3_active": "figures",
+    "model_errors": "figures",
+    "fig4_pressure_maps": "figures",
+    "fig13_excitations": "figures",
+    "fig14_time_histories": "figures",
+    "spectra_of": "figures",
+    "fig15_spectra": "figures",
+    "gain_map": "figures",
+    "what_if": "figures",
+    "table1_controllers": "figures",
+    "arithmetic_figure": "firmwareplot",
+    "resolution_figure": "firmwareplot",
+    "force_data_plot": "fitplot",
+    "muscle_fit_plot": "fitplot",
+    "passive_fit_plot": "fitplot",
+    "pressure_map_plot": "mapplot",
+    "timing_plot": "reportplot",
+    "spectrum_plot": "specplot",
+    "tp_plot": "specplot",
+    "transmissibility_plot": "specplot",
+    "analysis_plot": "specplot",
+    "shade_band": "specplot",
+    "limit_to_band": "specplot",
     "STYLE": "style",
     "CONTROLLERS": "style",
     "CLASS_COLORS": "style",
     "controller_style": "style",
     "styled": "style",
+    "PamPlot": "style",
     "new_figure": "style",
-    "spectrum_plot": "specplot",
-    "tp_plot": "specplot",
-    "transmissibility_plot": "specplot",
-    "analysis_plot": "specplot",
     "excitation_history_plot": "timeplot",
     "excitation_psd_plot": "timeplot",
     "excitation_plot": "timeplot",
     "simulation_plot": "timeplot",
     "histories_plot": "timeplot",
-    "pressure_map_plot": "mapplot",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

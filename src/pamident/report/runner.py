@@ -163,7 +163,7 @@ class NotebookRun:
         """JSON-ready summary (paths as strings, pages and figures relative to the report)."""
         return {
             "source": str(self.source), "name": self.name, "title": self.title,
-            "n_cells": self.n_cells, "elapsed_s": round(self.elapsed, 3), "ok": self.ok,
+            "n_cells": self.n_cells, "elapsed_s": float(self.elapsed), "ok": self.ok,
             "failure": None if self.failure is None else {
                 "cell": self.failure.cell, "ename": self.failure.ename,
                 "evalue": self.failure.evalue},
@@ -255,7 +255,7 @@ class ReportResult(Result):
                 "notebooks_failed": len(self.runs) - n_ok,
                 "figures": sum(len(r.figures) for r in self.runs),
                 "published_values": sum(len(r.published) for r in self.runs),
-                "elapsed_s": round(self.elapsed, 3), "jobs": self.jobs, "cache": self.cache}
+                "elapsed_s": float(self.elapsed), "jobs": self.jobs, "cache": self.cache}
 
     def report(self) -> str:
         """Table of the build: one line per notebook (status, time, figures, values)."""
@@ -287,7 +287,7 @@ class ReportResult(Result):
 
     def _payload(self) -> dict[str, Any]:
         # the keys report.json has always had first; out_dir lets the runs be read back
-        return {"ok": self.ok, "elapsed_s": round(self.elapsed, 3), "jobs": self.jobs,
+        return {"ok": self.ok, "elapsed_s": float(self.elapsed), "jobs": self.jobs,
                 "cache": self.cache, "notebooks": [r.to_dict() for r in self.runs],
                 "out_dir": str(self.out_dir)}
 

@@ -1,4 +1,5 @@
-"""The seat suspension: passive parts, control law, valves, controller hardware, pressure maps, the simulator and air power."""
+"""The seat suspension: passive parts and their test data, control law, valves, controller
+hardware, pressure maps, the simulator and air power."""
 
 from pamident._lazy import attach
 
@@ -48,6 +49,11 @@ _EXPORTS = {
     "friction_force": "passive",
     "passive_force": "passive",
     "load_cell_force": "passive",
+    "REQUIRED_COLUMNS": "passive_data",
+    "OPTIONAL_COLUMNS": "passive_data",
+    "derive_velocity": "passive_data",
+    "check_passive_frame": "passive_data",
+    "read_passive_forces": "passive_data",
     "simulate": "plant",
     "SimulationResult": "plant",
     "gain_table": "plant",
@@ -64,6 +70,8 @@ _EXPORTS = {
     "Seat": "seat",
     "default_valve": "seat",
     "FAMILIES": "seat",
+    "synthesize_passive_loop": "synthetic",
+    "write_passive_dataset": "synthetic",
     "ValveParams": "valves",
     "pressure_to_voltage": "valves",
     "valve_target": "valves",
