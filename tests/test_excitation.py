@@ -1,4 +1,4 @@
-"""ISO 7096 excitation classes and their synthesis (pamident.signals.excitation, DESIGN §3.5)."""
+"""ISO 7096 excitation classes and their synthesis (pamident.signals.excitation, docs/model/excitation.md)."""
 
 import math
 
@@ -65,7 +65,7 @@ def _scipy_butter2(f, order, fc, kind):
 
 @pytest.mark.parametrize("name", list(ex.CLASSES))
 def test_psd_is_g0_times_butterworth_magnitudes(name):
-    # scipy's exact Butterworth poles against the sections with DESIGN's Q values, which are
+    # scipy's exact Butterworth poles against the sections with the Q values of docs/model/excitation.md#iso-7096-classes, which are
     # rounded to 3 digits (0.541 for 0.5412, 2.563 for 2.5629): up to 0.5 % near the cut-offs
     cls = ex.CLASSES[name]
     f = np.geomspace(0.1, 100.0, 400)
@@ -273,7 +273,7 @@ def test_velocity_and_displacement_are_consistent(records, name):
 
 
 def test_stroke_is_bounded_and_does_not_drift(records):
-    # strokes of the paper's three signals (FIELD-NOTES: EM3 11.7 mm rms, EM5 8.3 mm with G0
+    # strokes of the paper's three signals (docs/model/excitation.md#platform-stroke: EM3 11.7 mm rms, EM5 8.3 mm with G0
     # as tabulated, EM6 1.3 mm); rms scaling lifts EM5 by sqrt(1.094)
     expect_rms_mm = {"EM3": 11.7, "EM5": 8.3 * math.sqrt(1.094), "EM6": 1.3}
     for name, want in expect_rms_mm.items():

@@ -3,7 +3,7 @@
 Ground truth recovery on synthetic data made here from known muscles (three truth sets,
 noise 0.3 %, 1 % and 3 % of each curve's peak force), identifiability worked out from the
 data (pair tests alone determine only νm and the lumped gain G), priors, robust loss,
-a bad start, every model of MODELS, and the JSON contract of DESIGN §5.2.
+a bad start, every model of MODELS, and the JSON contract of docs/cli.md#pamident-fit.
 
 Tolerances are in standard errors where the information in the data sets the accuracy
 (4 σ: a correct fit fails one in ~15 000 times), and in per cent where the brief asks it.

@@ -225,7 +225,7 @@ def test_tp_is_nan_not_a_warning_where_the_platform_is_silent():
 # --- analyze -----------------------------------------------------------------------------
 
 def assert_analyze_contract(doc):
-    """The ``analyze --json`` keys of DESIGN §5.2 and the additions the brief asks for."""
+    """The ``analyze --json`` keys of docs/cli.md#pamident-analyze and the additions the brief asks for."""
     for key in ("frequency_Hz", "psd_platform", "psd_body", "transmissibility", "h1_mag",
                 "h1_phase_deg", "coherence", "psd_platform_lower", "psd_platform_upper",
                 "psd_body_lower", "psd_body_upper", "resolution_Hz", "band_Hz", "params"):

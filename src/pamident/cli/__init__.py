@@ -1,4 +1,4 @@
-"""The ``pamident`` command line (DESIGN §5.2).
+"""The ``pamident`` command line (docs/cli.md).
 
 Each sub-command lives in its own module ``pamident.cli.<name>`` exposing
 ``register(subparsers)``, which adds its parser and sets ``func`` to a callable

@@ -1,4 +1,4 @@
-"""``pamident analyze FILE``: PSDs, transmissibility and ISO 2631-1 metrics (DESIGN §3.6, §5.2).
+"""``pamident analyze FILE``: PSDs, transmissibility and ISO 2631-1 metrics (docs/model/analysis.md, docs/cli.md#pamident-analyze).
 
 Reads a §5.1 time series (recorded or simulated) with ``platform_acc_mps2`` and
 ``body_acc_mps2``, prints a summary (resolution and degrees of freedom, excited band, Tp peak,

@@ -1,6 +1,6 @@
 """``pamident check FILE``: is this file usable, and what is in it?
 
-Reads a muscle force table (DESIGN §5.1 pam_forces: ``pressure_bar``, ``displacement_mm``,
+Reads a muscle force table (docs/formats.md#pam-forces-csv: ``pressure_bar``, ``displacement_mm``,
 ``force_N``), a passive force–displacement loop (``passive_forces.csv``) or a time series
 (``time_s`` and the §5.1 signal columns) — the kind is told by the columns — from CSV,
 MAT, TDMS or LVM, runs the same validation as the commands

@@ -1,4 +1,4 @@
-"""``pamident excite CLASS``: synthesise an ISO 7096 platform excitation (DESIGN §3.5, §5.2).
+"""``pamident excite CLASS``: synthesise an ISO 7096 platform excitation (docs/model/excitation.md, docs/cli.md#pamident-excite).
 
 Writes the §5.1 time-series CSV (``time_s``, ``platform_acc_mps2``, ``platform_vel_mps``,
 ``platform_disp_mm``) with the parameters in its header, prints a summary (rms against the

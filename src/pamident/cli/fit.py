@@ -1,9 +1,9 @@
-"""``pamident fit FILE``: identify the muscle model from force tests (DESIGN §5.2).
+"""``pamident fit FILE``: identify the muscle model from force tests (docs/cli.md#pamident-fit).
 
 Reads a pam_forces table (:func:`pamident.muscle.forcedata.read_pam_forces`), fits the muscle
 model over all pressure curves at once (:func:`pamident.identification.muscle.fit_muscle`),
 prints the parameter table and what the data could and could not determine, and on
-request writes the JSON of DESIGN §5.2 (``--json``, loadable by ``simulate --muscle``)
+request writes the JSON of docs/cli.md#pamident-fit (``--json``, loadable by ``simulate --muscle``)
 and a figure (``--plot``). ``--fix`` values are in the JSON's units (βm in degrees, νm in
 metres). The input is never written; outputs appear whole or not at all.
 """

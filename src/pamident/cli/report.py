@@ -1,4 +1,4 @@
-"""``pamident report``: execute the notebooks and write the HTML report (DESIGN §5.2)."""
+"""``pamident report``: execute the notebooks and write the HTML report (docs/cli.md#pamident-report)."""
 
 from __future__ import annotations
 

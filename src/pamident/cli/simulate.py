@@ -1,4 +1,4 @@
-"""``pamident simulate``: closed-loop simulation of the seat (DESIGN §3.1–3.4, §5.2).
+"""``pamident simulate``: closed-loop simulation of the seat (docs/model/equation-of-motion.md, docs/cli.md#pamident-simulate).
 
 The platform motion is an ISO 7096 class synthesised on the fly (``--excitation EM5``, the
 default) or a §5.1 time-series file (``--excitation FILE``, needs ``time_s`` and

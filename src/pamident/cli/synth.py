@@ -28,7 +28,7 @@ def register(subparsers) -> None:
         help="muscle force tests: pair tests 1-8 bar over +-18 mm and single-muscle isobars",
         description=("Equal-pressure pair tests at 1 to 8 bar over the +-18 mm free stroke "
                      "and single-muscle isobars, loading and unloading, with friction-like "
-                     "hysteresis and load-cell noise (DESIGN 5.1)."),
+                     "hysteresis and load-cell noise (docs/formats.md#pam-forces-csv)."),
     )
     a.add_argument("-o", "--output", type=Path, default=Path("data/pam_forces.csv"),
                    metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")

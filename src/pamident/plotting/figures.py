@@ -127,7 +127,7 @@ def fig3_active(fit, *, limit: float = 0.10):
     matplotlib.figure.Figure
         Left: ``MuscleFit.plot`` (curves per pressure, fitted lines, residuals). Right:
         the largest relative error per pressure (normalised by each curve's force range,
-        DESIGN §3.3) and the rms error [N], against the paper's bound.
+        docs/model/muscle.md#fit-error) and the rms error [N], against the paper's bound.
     """
     import matplotlib.pyplot as plt
 

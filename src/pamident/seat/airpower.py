@@ -1,4 +1,4 @@
-"""Air power drawn by the pneumatic muscles (DESIGN §3.6; paper §4, "maximum power").
+"""Air power drawn by the pneumatic muscles (docs/model/analysis.md#air-power; paper §4, "maximum power").
 
 The paper reports the peak power of the air supply while the active seat runs (98.1 W for
 EM3, 63.5 W for EM5, 31.9 W for EM6) without saying how it was computed. This module
@@ -62,7 +62,7 @@ from pamident.muscle.models import Muscle, MuscleGeometry
 
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05
-#: Braid angle used when the muscle model has none [rad] (DESIGN §3.3 default βm).
+#: Braid angle used when the muscle model has none [rad] (docs/model/muscle.md#defaults).
 DEFAULT_BRAID_ANGLE = math.radians(23.0)
 #: Smallest braid angle of the volume model [rad]: an ideal braid stretched until its fibres
 #: are straight would hold no air, a real muscle's tube keeps some; longer lengths are
@@ -322,7 +322,7 @@ def moving_average(time, power, window: float = 1.0):
 def peak_moving_average(time, power, window: float = 1.0) -> float:
     """Peak of the trailing ``window``-second moving average of ``power`` [W].
 
-    The paper's figure of merit for the air supply (DESIGN §3.6).
+    The paper's figure of merit for the air supply (docs/model/analysis.md#air-power).
 
     Parameters
     ----------

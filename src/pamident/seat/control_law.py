@@ -1,7 +1,7 @@
 """Control law of the active seat: desired force (paper Eq. 2–3) and muscle pressures.
 
 The controller of the paper [1]_ computes a desired active force from the absolute velocity
-of the isolated body and the relative displacement of the suspension (DESIGN §3.2),
+of the isolated body and the relative displacement of the suspension (docs/model/control-law.md),
 
     F* = −ka1·q̇1x − ka2·z,            ka1 = 600 N·s/m, ka2 = 900 N/m,
 
@@ -9,7 +9,7 @@ and, because a pneumatic muscle can only pull, splits it between the two antagon
 muscles: muscle 1 pulls forward (Fax1 = F* for F* > 0), muscle 2 backward
 (Fax2 = −F* for F* < 0). The inverse muscle model (Eq. 4–5) turns each demand into the
 absolute pressure p_i = p0 + Fax_i/g(l_i), with l1 = lm0 − z and l2 = lm0 + z
-(DESIGN §3.3 item 1). Eq. 6 (:mod:`pamident.seat.valves`) then turns pressures into voltages.
+(docs/model/muscle.md#orientation). Eq. 6 (:mod:`pamident.seat.valves`) then turns pressures into voltages.
 
 Each step is a function of arrays, so the chain can be tested and plotted step by step:
 :func:`desired_force` → :func:`split_force` → :func:`command_pressures`.
@@ -136,7 +136,7 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
         Demanded tensions of muscle 1 and 2 [N] (see :func:`split_force`).
     z : array_like
         Suspension displacement the controller measured [m]; muscle 1 is at length
-        lm0 − z and muscle 2 at lm0 + z (DESIGN §3.3 item 1).
+        lm0 − z and muscle 2 at lm0 + z (docs/model/muscle.md#orientation).
     muscle : pamident.muscle.models.Muscle, optional
         The muscle model (default: the shipped synthetic muscle).
 
@@ -145,7 +145,7 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
     PressureCommand
         p_i = p0 + Fax_i/g(l_i), clipped to the muscle's maximum pressure (8 bar gauge
         for the shipped muscle); zero demand gives p0, the co-contraction "set level" of
-        DESIGN §3.3 item 3.
+        docs/model/valves.md#set-level.
     """
     from pamident.muscle.models import Muscle
 

@@ -2,7 +2,7 @@
 
 The paper [1]_ drives the same seat with a custom Atmega328p board and an NI
 CompactRIO-9074 (its §3, Table 1, Fig. 14). A :class:`ControllerProfile` describes one
-controller's signal chain explicitly (DESIGN §3.4):
+controller's signal chain explicitly (docs/model/controllers.md):
 
 1. sensors: displacement z and absolute body velocity mapped linearly onto 0–10 V
    (ranges configurable), saturating outside;
@@ -15,7 +15,7 @@ controller's signal chain explicitly (DESIGN §3.4):
    followed by an amplifier of gain ``amp_gain`` (Atmega: 12-bit 0–5 V I2C DAC, ×2).
 
 Assumptions (the paper gives no loop rates, latencies, jitter or noise levels; these are
-the documented defaults of DESIGN §3.4 and may be edited with :func:`get_profile`):
+the documented defaults of docs/model/controllers.md#assumptions and may be edited with :func:`get_profile`):
 
 * ``atmega328p``: loop rate and latency are not assumed but measured on the firmware
   (``firmware/``) run cycle by cycle in simavr and read from ``src/pamident/firmware/atmega328p_timing.json``
@@ -68,7 +68,7 @@ MODES = ("sampled", "continuous", "hold")
 
 @dataclass(frozen=True)
 class ControllerProfile(ParamSet):
-    """The signal chain of one controller (DESIGN §3.4); every number is an assumption.
+    """The signal chain of one controller (docs/model/controllers.md); every number is an assumption.
 
     Parameters
     ----------

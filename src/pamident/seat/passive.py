@@ -1,7 +1,7 @@
 """Passive sub-system of the seat suspension: springs, end-stop bumpers, friction.
 
 Paper Eq. 1 gives the passive forces only by name (2Fcx1, Fbx2, Fdx2) and Fig. 2 shows
-their measured characteristic; the forms below are the documented defaults of DESIGN §3.1,
+their measured characteristic; the forms below are the documented defaults of docs/model/equation-of-motion.md#passive-forces,
 each identified from a slow-cycle force–displacement loop (``pamident fit-passive``).
 
 Force on the body (positive forward), z = q1x − qsx:
@@ -11,7 +11,7 @@ Force on the body (positive forward), z = q1x − qsx:
     F_d = Fd0·tanh(ż/v0) + c·ż
 
 The load cell of a passive test holds the body, so it measures ``−F_p`` (a spring-like
-characteristic with positive slope, like the muscle data of DESIGN §5.1).
+characteristic with positive slope, like the muscle data of docs/formats.md#pam-forces-csv).
 
 :func:`passive_force_scalar` is plain scalar arithmetic on purpose: the simulator compiles
 the very same function with numba, so the law lives in one place.

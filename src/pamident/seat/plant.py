@@ -1,7 +1,7 @@
-"""Closed-loop simulation of the horizontal seat suspension (DESIGN §3.1–3.4).
+"""Closed-loop simulation of the horizontal seat suspension (docs/model/equation-of-motion.md).
 
 The isolated body (mass m1) rides on a platform moving with a given acceleration. In the
-relative coordinate z = q1x − qsx (paper Eq. 1, DESIGN §3.1)
+relative coordinate z = q1x − qsx (paper Eq. 1, docs/model/equation-of-motion.md)
 
     m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
 
@@ -51,7 +51,7 @@ no compiler needed, but some 30–100× slower (≈ 1–4 s for the same run).
 measures all of this.
 
 Outputs are sampled at the input instants (every r-th internal step), the time series of
-DESIGN §5.1.
+docs/formats.md#time-series.
 """
 
 from __future__ import annotations
@@ -428,7 +428,7 @@ class SimulationResult(Result):
         """Air power drawn by both muscles [W], computed on first use (:mod:`pamident.seat.airpower`).
 
         Zero for profiles without control (``passive``, ``vented``: the muscles are held,
-        DESIGN §3.4); NaN, with a note, when the air-power model rejects the histories.
+        docs/model/controllers.md); NaN, with a note, when the air-power model rejects the histories.
         """
         if not self.profile.uses_air:
             return np.zeros(self.time.size)

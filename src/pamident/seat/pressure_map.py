@@ -8,7 +8,7 @@ library's own pieces — :func:`pamident.seat.control_law.command_pressures` (in
 its flags) and :mod:`pamident.seat.valves` (Eq. 6 and the valve's clipping) — so the map is
 exactly what the simulated controller commands.
 
-Conventions the paper does not state (DESIGN §3.3):
+Conventions the paper does not state (docs/model/muscle.md):
 
 * **Orientation.** Muscle 1 (pulls the body forward) is at length lm0 − z and muscle 2 at
   lm0 + z. The printed Eq. 4 has lm0 + z for muscle 1, which contradicts Eq. 1; with the
@@ -275,7 +275,7 @@ class PressureMap(Result):
             "params": ", ".join(f"{k}={v:.6g}" for k, v in s["params"].items()),
             "constants": ", ".join(f"{k}={v:.6g}" for k, v in s["constants"].items()),
             "valve_km_bar_per_V": self.valve.km / BAR,
-            "orientation": "muscle 1 at lm0 - z, muscle 2 at lm0 + z (DESIGN 3.3 item 1)",
+            "orientation": "muscle 1 at lm0 - z, muscle 2 at lm0 + z (docs/model/muscle.md#orientation)",
             "set_level": f"{s['set_level']['delivered_gauge_bar']:.5g} bar gauge at F = 0",
         }
 

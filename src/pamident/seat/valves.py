@@ -2,7 +2,7 @@
 
 Eq. 6 of the paper [1]_ is u_i = p_i/km with km = 1 bar/V, 0–10 V ↔ 0–10 bar. The
 pressure p_i of the inverse muscle model is absolute, so a zero force demand still
-commands u ≈ 1.013 V; the valve delivers *gauge* pressure km·u (DESIGN §3.3 item 3),
+commands u ≈ 1.013 V; the valve delivers *gauge* pressure km·u (docs/model/valves.md#set-level),
 which is how both muscles sit at the ≈1 bar co-contraction "set level" that keeps the
 seat centred. The valve output is clipped to the muscles' 0–8 bar gauge rating.
 

@@ -13,7 +13,7 @@ same parameters are tabulated in ISO 8041-1 [2]) in the Laplace variable s = j·
   slip, would give |Wk(4 Hz)| = 1.93 instead of 0.967).
 
 Wd (horizontal, x/y): f3 = f4 = 2 Hz, Q4 = 0.63, no upward step. Wk (vertical, z):
-f3 = f4 = 12.5 Hz, Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91 (DESIGN §3.6).
+f3 = f4 = 12.5 Hz, Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91 (docs/model/analysis.md#comfort-metrics).
 The reference magnitudes |Wd| = 1.011, 0.890, 0.512, 0.253 at 1, 2, 4, 8 Hz follow.
 
 Time histories are weighted by a causal digital filter (:func:`weighting_sos`) built section
@@ -110,7 +110,7 @@ class WeightingParams:
     axis: str = ""
 
 
-#: The principal ISO 2631-1 weightings used here (DESIGN §3.6).
+#: The principal ISO 2631-1 weightings used here (docs/model/analysis.md#comfort-metrics).
 WEIGHTINGS = {
     "Wd": WeightingParams("Wd", f3=2.0, f4=2.0, q4=0.63, axis="x, y (horizontal)"),
     "Wk": WeightingParams("Wk", f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91,

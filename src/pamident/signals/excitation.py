@@ -1,6 +1,6 @@
 """ISO 7096 excitation signals: target PSDs of the nine input spectral classes and
 synthesis of platform acceleration, velocity and displacement that match them
-(DESIGN §3.5, paper Fig. 13).
+(docs/model/excitation.md, paper Fig. 13).
 
 ISO 7096 [1]_ defines each input spectral class EM1–EM9 by a target acceleration PSD
 
@@ -10,8 +10,8 @@ with analog Butterworth high- and low-pass filters, and by an rms target measure
 a band-pass (the *measuring band*). The table :data:`~pamident.signals.iso7096.CLASSES` (defined, with the filters
 and bands, in :mod:`pamident.signals.iso7096` and importable from here) keeps the values
 as the public HVLab toolbox implements them [2]_ (``hvtestspectrum.m`` for the PSDs,
-``hvtestsignal.m`` for the rms targets and measuring bands); both files agree with the
-DESIGN table row by row (HVLab's time-domain generator builds the order-1 low-pass of EM5
+``hvtestsignal.m`` for the rms targets and measuring bands); both files agree with the table of
+docs/model/excitation.md#iso-7096-classes row by row (HVLab's time-domain generator builds the order-1 low-pass of EM5
 as a second-order section with a zero at its pole and Q = 0.5, which reduces to the same
 first-order magnitude). The standard's own table is not public and could not be checked
 directly. The paper [3]_ uses EM3, EM5 and EM6 in the horizontal direction, band-limited
@@ -19,7 +19,7 @@ to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`~pamident.signals.iso7096.PAPER_B
 
 Synthesis is by random-phase inverse FFT: every FFT bin gets the amplitude that gives
 exactly the target PSD on that bin, ``A_k = sqrt(G(f_k)·N·fs/2)·exp(jφ_k)``, so there is
-no filter start transient and no need for a taper (FIELD-NOTES "Spectra"). The Gaussian
+no filter start transient and no need for a taper (docs/model/excitation.md#synthesis). The Gaussian
 option draws a complex normal number per bin instead (random amplitude as well as phase),
 which is a sample of a stationary Gaussian process with the target PSD: it matches the
 target only on average. Velocity and displacement are the same bins divided by jω and −ω²,

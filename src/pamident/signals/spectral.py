@@ -1,4 +1,4 @@
-"""Spectral analysis of seat vibration records (DESIGN §3.6, paper Fig. 15).
+"""Spectral analysis of seat vibration records (docs/model/analysis.md, paper Fig. 15).
 
 * :func:`welch_psd` — Welch's averaged periodogram [1] with the resolution given in Hz, and
   chi-square confidence bands whose degrees of freedom are corrected for the overlap of the
@@ -541,7 +541,7 @@ def transmissibility(platform, body, fs: float, *, resolution: float | None = No
 
 @dataclass
 class Analysis(Result):
-    """Everything ``pamident analyze`` reports on one record (DESIGN §5.2).
+    """Everything ``pamident analyze`` reports on one record (docs/cli.md#pamident-analyze).
 
     Parameters
     ----------
