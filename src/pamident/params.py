@@ -60,6 +60,14 @@ class ParamSpec:
         ``(low, high)`` pair with high > low.
     choices : tuple of str
         The accepted words of a ``str`` parameter.
+
+    Examples
+    --------
+    >>> spec = ParamSpec("kc", "kc", 5000.0, 0.0, 1e6, "N/m", description="spring rate")
+    >>> spec.validate(6000)
+    6000.0
+    >>> spec.parse("7e3")
+    7000.0
     """
 
     name: str
@@ -250,6 +258,18 @@ class ParamSet:
 
     Subclasses set ``family`` (the name used in dotted paths, ``"passive"``) and
     ``what`` (the name used in messages, ``"passive parameter"``).
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True)
+    ... class Spring(ParamSet):
+    ...     family = "spring"
+    ...     k: float = param(1000.0, "N/m", min=0.0, description="stiffness")
+    >>> Spring(k=2000.0).to_dict()
+    {'k': 2000.0}
+    >>> Spring.spec("k").unit
+    'N/m'
     """
 
     family: ClassVar[str] = ""

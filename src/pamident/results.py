@@ -160,7 +160,18 @@ class Provenance:
 
 
 class Result:
-    """Base class of every result (see the module docstring for the protocol)."""
+    """Base class of every result (see the module docstring for the protocol).
+
+    Examples
+    --------
+    >>> import pamident
+    >>> from pamident.seat.motion import band_limited_noise
+    >>> run = pamident.simulate(band_limited_noise(duration=3.0, seed=1), controller="ideal")
+    >>> run.kind, sorted(run.to_dict())
+    ('simulation', ['kind', 'notes', 'parameters', 'provenance', 'summary', 'version'])
+    >>> type(run).from_dict(run.to_dict()).summary() == run.summary()
+    True
+    """
 
     #: Tag written into the JSON (``"muscle_fit"``, ``"simulation"`` ...).
     kind: ClassVar[str] = ""
@@ -291,6 +302,15 @@ def load(path: str | os.PathLike) -> Result:
     ----------
     path : path-like
         A JSON file written by ``to_json`` or a command's ``--json``.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import pamident
+    >>> path = os.path.join(tempfile.mkdtemp(), "map.json")
+    >>> _ = pamident.pressure_map().to_json(path)
+    >>> type(pamident.load(path)).__name__
+    'PressureMap'
     """
     data = _read_json(path)
     kind = data.get("kind") if isinstance(data, Mapping) else None

@@ -13,6 +13,8 @@ from pathlib import Path
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       emit, existing_file, positive_float)
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     """Add the ``analyze`` sub-command."""

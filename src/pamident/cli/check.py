@@ -16,6 +16,8 @@ from pathlib import Path
 from pamident.errors import DataError
 from ._common import add_json_option, check_outputs, existing_file
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

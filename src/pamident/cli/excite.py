@@ -13,6 +13,8 @@ from pathlib import Path
 from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, check_outputs,
                       check_plot_suffix, check_suffix, emit, int_at_least, positive_float)
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     """Add the ``excite`` sub-command."""

@@ -9,6 +9,8 @@ from pathlib import Path
 from ._common import (add_json_option, check_outputs, emit, existing_file, int_at_least,
                       non_negative_float, positive_float)
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -14,6 +14,8 @@ from pamident.errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       emit, existing_file, int_at_least, parse_assignments)
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     """Add the ``fit`` sub-command to ``subparsers``."""

@@ -7,6 +7,8 @@ from pathlib import Path
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
                       existing_file, parse_assignments, positive_float)
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -7,6 +7,8 @@ from pathlib import Path
 from pamident.errors import UsageError
 from ._common import add_json_option, check_outputs, emit, existing_file, int_at_least, positive_float
 
+__all__ = ["register", "run"]
+
 #: Keep in step with pamident.seat.pressure_map.SUFFIXES (not imported here: it pulls numpy in).
 _SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
 

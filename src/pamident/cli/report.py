@@ -6,6 +6,8 @@ from pathlib import Path
 
 from ._common import int_at_least, positive_float
 
+__all__ = ["register", "run"]
+
 
 def _default_notebooks() -> Path:
     """``./notebooks`` if present, else the notebooks beside the source checkout."""

@@ -16,6 +16,8 @@ from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, add_set
                       int_at_least, non_negative_float, positive_float, text_assignments)
 from pamident.errors import UsageError
 
+__all__ = ["register", "run"]
+
 _CONTROLLERS = ("atmega328p", "crio9074", "ideal", "passive", "vented")
 
 

@@ -13,6 +13,8 @@ from pathlib import Path
 
 from ._common import check_outputs, int_at_least, non_negative_float
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(

@@ -21,6 +21,10 @@ from pamident.errors import RunError, UsageError
 
 from .twin import VARIANTS, TableSpec
 
+__all__ = ["DEBIAN_PACKAGES", "F_CPU_HZ", "DEFAULT_RATE_HZ", "SOURCE_ENV", "source_dir",
+           "missing_tools", "check_toolchain", "FirmwareBuild", "avr_size", "tool_versions",
+           "run_host", "build"]
+
 #: Debian packages of the toolchain (README "Firmware").
 DEBIAN_PACKAGES = "gcc-avr avr-libc binutils-avr simavr libsimavr-dev"
 #: CPU clock of the board [Hz].

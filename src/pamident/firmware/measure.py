@@ -22,6 +22,9 @@ from .build import DEFAULT_RATE_HZ, F_CPU_HZ, FirmwareBuild, build
 from .pil import SimavrController, cosimulate, run_vector, test_vector
 from .twin import VARIANTS, TableSpec, Twin, model_codes
 
+__all__ = ["PROFILE_VARIANT", "variant_report", "closed_loop", "FirmwareReport",
+           "timing_record", "measure"]
+
 #: The variant the ``atmega328p`` profile stands for: the paper's board computes the
 #: inverse model with float exp() in the loop.
 PROFILE_VARIANT = "expf"

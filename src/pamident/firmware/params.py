@@ -25,6 +25,8 @@ from pamident.muscle.models import Muscle
 from pamident.seat.seat import default_valve
 from pamident.seat.valves import ValveParams
 
+__all__ = ["FLOAT_NAMES", "firmware_constants", "as_float32", "params_header_text"]
+
 #: Names of the float constants in ``pam_params.h``, in the order they are written.
 FLOAT_NAMES = ("PAM_Z_LO_M", "PAM_Z_PER_CODE_M", "PAM_V_LO_MPS", "PAM_V_PER_CODE_MPS",
                "PAM_MINUS_KA1", "PAM_KA2", "PAM_L_M0_M", "PAM_L_MIN_M", "PAM_INV_NU_PER_M",

@@ -28,6 +28,10 @@ from pamident.errors import RunError, UsageError
 
 from .build import F_CPU_HZ, FirmwareBuild
 
+__all__ = ["TWI_HZ", "TWI_PERIODS_PER_DAC_WRITE", "DAC_WRITES_PER_STEP", "i2c_bus_cycles",
+           "test_vector", "PILRun", "run_vector", "SimavrController", "KernelController",
+           "cosimulate", "quiet_profile"]
+
 #: TWI bit rate the firmware sets [Hz] (firmware/src/main.c).
 TWI_HZ = 400_000
 #: SCL periods of one DAC write: start, 3 bytes of 9 bits (8 data + acknowledge), stop.

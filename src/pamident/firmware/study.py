@@ -13,6 +13,9 @@ from pamident.units import BAR
 
 from .twin import ADC_MAX, Twin, lookup_table, model_codes
 
+__all__ = ["CRIO_NOTE", "all_readings", "code_errors", "accuracy", "comparison",
+           "resolution_study"]
+
 #: The cRIO-9074's arithmetic for comparison: LabVIEW FPGA/RT double precision, 2 kHz loop
 #: (the profile), 16-bit output module; no flash budget to speak of.
 CRIO_NOTE = "cRIO-9074: float64 arithmetic, 16-bit 0-10 V outputs, 2 kHz loop (profile, assumed)"

@@ -16,6 +16,9 @@ from pathlib import Path
 
 from pamident.errors import DataError
 
+__all__ = ["TIMING_FILE", "TIMING_ENV", "timing_path", "load_timing",
+           "atmega328p_rate_latency"]
+
 #: The committed measurement, shipped inside the package (so an installed pamident finds it).
 TIMING_FILE = Path(__file__).with_name("atmega328p_timing.json")
 #: Environment variable naming another timing file (tests, other boards).

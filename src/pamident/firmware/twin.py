@@ -34,6 +34,9 @@ from pamident.seat.seat import default_valve
 
 from .params import as_float32, firmware_constants
 
+__all__ = ["VARIANTS", "DAC_MAX", "ADC_MAX", "TableSpec", "LookupTable", "table_header",
+           "lookup_table", "Twin", "model_codes"]
+
 #: Variants of the inverse muscle model the firmware can be built with.
 VARIANTS = ("expf", "table")
 #: Largest DAC code (12 bits).

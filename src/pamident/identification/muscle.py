@@ -599,6 +599,15 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         Fewer data points than varied parameters.
     RunError
         No start produced a finite fit.
+
+    Examples
+    --------
+    >>> from pamident.muscle.forcedata import read_pam_forces
+    >>> fit = fit_muscle(read_pam_forces("data/pam_forces.csv"), starts=0)
+    >>> fit.max_relative_error < 0.10                     # the paper's bound
+    True
+    >>> round(fit.muscle.params["nu_m"] * 1e3)            # νm [mm]; the truth is 40 mm
+    40
     """
     model = get_model(model)
     s = _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
@@ -678,6 +687,14 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
         ``identified``, ``aic``, ``bic``, ``chisqr``, ``max_relative_error`` [-],
         ``rms_error_N`` [N]; sorted by AIC. ``table.attrs["fits"]`` holds the
         :class:`MuscleFit` of each model.
+
+    Examples
+    --------
+    >>> from pamident.muscle.forcedata import read_pam_forces
+    >>> data = read_pam_forces("data/pam_forces.csv")
+    >>> table = compare_models(data, models=["exponential", "weibull"], starts=0)
+    >>> list(table.index), "bic" in table.columns
+    (['exponential', 'weibull'], True)
     """
     import pandas as pd
 

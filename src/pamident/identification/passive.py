@@ -656,6 +656,14 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     double the bumper force at the deepest penetration, for c the value that would double
     the friction at the highest speed), *consistent with zero* when the value is within
     2·stderr of its bound 0, else *poorly determined* (status ``not identified``).
+
+    Examples
+    --------
+    >>> from pamident.seat.synthetic import synthesize_passive_loop
+    >>> loop, truth = synthesize_passive_loop(seed=3, speeds=(0.005, 0.05), fs=25.0)
+    >>> fit = fit_passive(loop)
+    >>> abs(fit.passive.kc / truth["params"]["kc"] - 1) < 0.02    # spring rate within 2 %
+    True
     """
     prior = PassiveParams() if prior is None else prior
     data, source = _as_frame(data, smooth_s)

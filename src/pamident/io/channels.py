@@ -144,6 +144,12 @@ class ChannelMap:
     units : mapping of str to str
         ``{NAME: unit}``: the unit the values of NAME are in, NAME a pamident column
         (``force_N``), its stem (``force``) or a file channel (``Dev1/ai0``).
+
+    Examples
+    --------
+    >>> cmap = ChannelMap({"platform_acc_mps2": "Dev1/ai0"}, {"Dev1/ai0": "g"})
+    >>> cmap.columns["platform_acc_mps2"], cmap.units["Dev1/ai0"]
+    ('Dev1/ai0', 'g')
     """
 
     columns: Mapping[str, str] = field(default_factory=dict)

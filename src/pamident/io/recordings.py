@@ -183,6 +183,16 @@ def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
         column, a mapped channel missing, a unit of the wrong quantity.
     UsageError
         A malformed map or unit declaration.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "rec.csv")
+    >>> with open(path, "w") as fh:
+    ...     _ = fh.write("# source: bench test\\ntime_s,acc_g\\n0,0.1\\n0.01,0.2\\n0.02,0.1\\n")
+    >>> meta, frame = load_table(path)
+    >>> meta["source"], frame.columns.tolist()
+    ('bench test', ['time_s', 'acc_g'])
     """
     path = Path(path)
     numeric = list(numeric)

@@ -178,6 +178,17 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
     frame : pandas.DataFrame
         The table; all known columns are float and finite. ``frame.attrs['fs']`` holds the
         sampling rate [Hz], ``frame.attrs['clock']`` the fitted clock (jitter rms/max).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> path = os.path.join(tempfile.mkdtemp(), "run.csv")
+    >>> rows = "".join(f"{k / 400:.4f},{0.1 * k % 1:.3f}\\n" for k in range(800))
+    >>> with open(path, "w") as fh:
+    ...     _ = fh.write("time_s,platform_acc_mps2\\n" + rows)
+    >>> meta, frame = read_timeseries(path, require=["platform_acc_mps2"])
+    >>> len(frame), frame.attrs["fs"]
+    (800, 400.0)
     """
     from pamident.io.recordings import load_table
 

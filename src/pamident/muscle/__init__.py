@@ -41,6 +41,8 @@ _EXPORTS = {
     "PRESSURE_RESOLUTION_BAR": "synthetic",
     "generate_pam_forces": "synthetic",
     "pam_forces_meta": "synthetic",
+    "truth_path_for": "synthetic",
+    "write_with_truth": "synthetic",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -421,6 +421,12 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
         With one line saying what is wrong (see the module docstring), including unit
         slips the forces give away against pressure and diameter (forces in kN, pressures
         in MPa; :func:`pamident.io.plausibility.check_force_test`).
+
+    Examples
+    --------
+    >>> data = read_pam_forces("data/pam_forces.csv")     # the shipped synthetic tests
+    >>> len(data.force), data.has_single_muscle
+    (1616, True)
     """
     from pamident.io.recordings import load_table
 

@@ -75,6 +75,14 @@ class MuscleGeometry(ParamSet):
         Atmospheric pressure [Pa].
     p_max_gauge : float
         Maximum operating gauge pressure [Pa] (8 bar for the shipped muscle).
+
+    Examples
+    --------
+    >>> g = MuscleGeometry(d_m=0.020, l_m0=0.400)
+    >>> round(g.area * 1e6, 1)        # cross-section [mm²]
+    314.2
+    >>> g.to_dict()["p_max_gauge"]    # in JSON units: bar
+    8.0
     """
 
     family = "geometry"

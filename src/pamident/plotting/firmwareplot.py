@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["arithmetic_figure", "resolution_figure"]
+
 
 def arithmetic_figure(table, profile_rate_hz: float, flash_limit: int = 32 * 1024):
     """Four bar panels: pressure error, flash, cycles per step and max loop rate.

@@ -12,25 +12,25 @@
 
 Everything is importable from here (``from pamident.report import publish``); the
 submodules load on first use. No submodule shares a name with a function it exports
-(importing a submodule binds its name on the package, which would shadow the function).
-"""
+(importing a submodule binds its name on the package, which would shadow the function)."""
 
 from pamident._lazy import attach
 
 _EXPORTS = {
-    # published values
-    "PUBLISH_ENV": "published",
-    "publish": "published",
-    "read_published": "published",
-    "published_frame": "published",
-    "format_value": "published",
-    # cache
     "CACHE_ENV": "cache",
     "cached": "cache",
     "cache_key": "cache",
     "library_fingerprint": "cache",
     "prune_cache": "cache",
-    # runner
+    "THUMB_SIZE": "html",
+    "render_page": "html",
+    "thumbnail": "html",
+    "render_index": "html",
+    "PUBLISH_ENV": "published",
+    "publish": "published",
+    "read_published": "published",
+    "published_frame": "published",
+    "format_value": "published",
     "DEFAULT_TIMEOUT": "runner",
     "CellFailure": "runner",
     "FigureRef": "runner",
@@ -39,11 +39,6 @@ _EXPORTS = {
     "ConsoleProgress": "runner",
     "find_notebooks": "runner",
     "build_report": "runner",
-    # html
-    "THUMB_SIZE": "html",
-    "render_page": "html",
-    "thumbnail": "html",
-    "render_index": "html",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -66,7 +66,6 @@ _EXPORTS = {
     "SUFFIXES": "pressure_map",
     "default_force_max": "pressure_map",
     "PressureMap": "pressure_map",
-    "pressure_map": "pressure_map",
     "Seat": "seat",
     "default_valve": "seat",
     "FAMILIES": "seat",

@@ -60,6 +60,10 @@ from pamident.errors import DataError, UsageError, positive_number
 from pamident.units import BAR, P_ATM
 from pamident.muscle.models import Muscle, MuscleGeometry
 
+__all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "DEFAULT_SUPPLY",
+           "braid_angle_of", "braid_constants", "muscle_volume", "mass_flow", "air_power",
+           "air_energy", "moving_average", "peak_moving_average"]
+
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05
 #: Braid angle used when the muscle model has none [rad] (docs/model/muscle.md#defaults).

@@ -31,6 +31,9 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.params import ParamSet, param
 
+__all__ = ["ControlGains", "desired_force", "ForceSplit", "split_force", "PressureCommand",
+           "command_pressures"]
+
 
 @dataclass(frozen=True)
 class ControlGains(ParamSet):
@@ -44,6 +47,11 @@ class ControlGains(ParamSet):
         Gain on the relative displacement of the suspension (added stiffness) [N/m].
 
     Defaults are the values of the paper: ka1 = 600 N·s/m, ka2 = 900 N/m.
+
+    Examples
+    --------
+    >>> ControlGains(ka1=800.0).to_dict()
+    {'ka1': 800.0, 'ka2': 900.0}
     """
 
     family = "gains"

@@ -59,6 +59,9 @@ from pamident.firmware.timing import atmega328p_rate_latency
 from pamident.params import ParamSet, param
 from pamident.units import P_ATM
 
+__all__ = ["MODES", "ControllerProfile", "PROFILES", "get_profile", "sensor_voltage",
+           "adc_read", "reading_to_value", "measure", "dac_output"]
+
 # Measured, not assumed: the firmware's loop rate and latency (docs/firmware.md).
 _ATMEGA_RATE_HZ, _ATMEGA_LATENCY = atmega328p_rate_latency()
 
@@ -249,6 +252,12 @@ def get_profile(profile: str | ControllerProfile = "atmega328p", **overrides) ->
     Returns
     -------
     ControllerProfile
+
+    Examples
+    --------
+    >>> board = get_profile("atmega328p", adc_bits=12, rate=2000.0)   # what if ...?
+    >>> board.name, board.adc_bits, board.rate
+    ('atmega328p*', 12, 2000.0)
     """
     if isinstance(profile, ControllerProfile):
         base = profile

@@ -27,6 +27,9 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.params import ParamSet, param
 
+__all__ = ["PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
+           "friction_force", "passive_force", "load_cell_force"]
+
 
 @dataclass(frozen=True)
 class PassiveParams(ParamSet):
@@ -56,6 +59,14 @@ class PassiveParams(ParamSet):
     Defaults are the shipped synthetic seat (``docs/model/equation-of-motion.md#default-seat``): m1 = 70 kg,
     kc = 5 kN/m, zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N,
     v0 = 10 mm/s, c = 0.
+
+    Examples
+    --------
+    >>> p = PassiveParams()
+    >>> p.kc, PassiveParams.spec("kc").unit
+    (5000.0, 'N/m')
+    >>> p.replace(kb3=1e9).kb3
+    1000000000.0
     """
 
     family = "passive"

@@ -188,6 +188,12 @@ def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
     pandas.DataFrame
         The checked table (see :func:`check_passive_frame`); ``attrs['meta']`` holds the
         header, ``attrs['source']`` the path.
+
+    Examples
+    --------
+    >>> loop = read_passive_forces("data/passive_forces.csv")   # the shipped synthetic loop
+    >>> loop.columns.tolist()
+    ['time_s', 'displacement_mm', 'velocity_mps', 'force_N', 'branch']
     """
     path = Path(path)
     meta, frame = _load_table(path)

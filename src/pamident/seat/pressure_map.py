@@ -52,6 +52,8 @@ from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.seat.passive import PassiveParams
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
+__all__ = ["SUFFIXES", "default_force_max", "PressureMap", "pressure_map"]
+
 #: Output formats of :meth:`PressureMap.save` (and ``pamident map -o``).
 SUFFIXES = (".csv", ".png", ".pdf", ".svg", ".h")
 
@@ -506,6 +508,13 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
     Returns
     -------
     PressureMap
+
+    Examples
+    --------
+    >>> pmap = pressure_map()
+    >>> s = pmap.summary()
+    >>> s["n_force"], s["n_z"], s["force_max_N"]
+    (51, 37, 600.0)
     """
     muscle = Muscle() if muscle is None else muscle
     valve = ValveParams() if valve is None else valve

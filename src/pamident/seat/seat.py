@@ -75,6 +75,14 @@ class Seat:
         when the muscle changes through :meth:`with_`).
     controller : ControllerProfile or str
         Controller hardware profile or its name (:data:`pamident.seat.controller.PROFILES`).
+
+    Examples
+    --------
+    >>> seat = Seat(controller="crio9074").with_(kc=6000.0)
+    >>> seat.get("passive.kc"), seat.controller.name
+    (6000.0, 'crio9074')
+    >>> Seat.from_dict(seat.to_dict()) == seat
+    True
     """
 
     muscle: Muscle = field(default_factory=Muscle)

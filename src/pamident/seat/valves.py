@@ -30,6 +30,8 @@ import numpy as np
 from pamident.errors import UsageError, positive_number
 from pamident.params import ParamSet, param
 
+__all__ = ["ValveParams", "pressure_to_voltage", "valve_target", "valve_response"]
+
 
 @dataclass(frozen=True)
 class ValveParams(ParamSet):
@@ -49,6 +51,12 @@ class ValveParams(ParamSet):
     dead_time : float
         Pure transport delay between command and pressure response [s]; the simulator
         resolves it to its internal step.
+
+    Examples
+    --------
+    >>> valve = ValveParams(tau=0.030)
+    >>> round(valve.lag_factor(1e-3), 4)          # exp(-1 ms / 30 ms)
+    0.9672
     """
 
     family = "valve"

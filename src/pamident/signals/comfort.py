@@ -46,6 +46,11 @@ import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError, positive_number
 
+__all__ = ["WeightingParams", "WEIGHTINGS", "K_FACTORS", "get_weighting", "k_factor",
+           "weighting_response", "weighting_sos", "weight", "weighted_rms", "vdv", "mtvv",
+           "crest_factor", "comfort_metrics", "seat", "seat_from_weighted_rms",
+           "seat_from_psd"]
+
 _BUTTERWORTH_Q = 1.0 / math.sqrt(2.0)
 
 #: A section whose natural frequency is above this fraction of fs is not pre-warped
@@ -440,6 +445,14 @@ def comfort_metrics(acc, fs: float, weighting="Wd", *, k: float = 1.0,
         ``aw_mps2`` [m/s²], ``vdv`` [m/s^1.75], ``mtvv`` [m/s²] (NaN, with a
         :class:`~pamident.errors.DataWarning`, for a record shorter than ``mtvv_window``),
         ``crest_factor`` [-], ``k``, ``weighting``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0, 60, 1 / 200)
+    >>> m = comfort_metrics(np.sin(2 * np.pi * t), 200.0)   # 1 Hz, 1 m/s² amplitude
+    >>> round(m["aw_mps2"], 2)                              # |Wd(1 Hz)| / √2
+    0.71
     """
     fs = positive_number(fs, "sampling rate")
     w = get_weighting(weighting)

@@ -260,6 +260,12 @@ def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
     scaling uses the sum over the synthesised bins, so the random-phase rms is exact to
     rounding. Phases (or normal numbers) are drawn for every FFT bin, so records with the
     same seed, duration and fs share their phases on the bins common to two bands.
+
+    Examples
+    --------
+    >>> em5 = synthesize("EM5", 60.0, seed=1)
+    >>> round(em5.summary()["rms_mps2"], 2)       # the ISO 7096 rms target
+    1.94
     """
     cls, duration, fs, scale, seed, (lo, hi) = _checked(name, duration, fs, band, scale, seed,
                                                         method, level)

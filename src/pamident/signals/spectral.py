@@ -229,6 +229,14 @@ def welch_psd(x, fs: float, *, resolution: float | None = None, window="hann",
     -------
     Spectrum
         One-sided PSD [(unit)²/Hz] with band, degrees of freedom and settings.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal(60_000)   # unit variance at 100 Hz
+    >>> spectrum = welch_psd(x, 100.0, resolution=0.5)
+    >>> round(float(np.mean(spectrum.psd[1:-1])), 3)           # one-sided 2σ²/fs
+    0.02
     """
     x = _signal(x, "signal")
     setup = _setup(x.size, fs, resolution, window, overlap, detrend, confidence)
@@ -522,6 +530,14 @@ def transmissibility(platform, body, fs: float, *, resolution: float | None = No
     Returns
     -------
     Transmissibility
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal(60_000)
+    >>> tr = transmissibility(x, 0.5 * x, 100.0, resolution=0.5)
+    >>> round(float(np.median(tr.tp)), 3)
+    0.5
     """
     x, y = _pair(platform, body, ("platform acceleration", "body acceleration"))
     setup = _setup(x.size, fs, resolution, window, overlap, detrend, confidence)
@@ -691,6 +707,14 @@ def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
     Returns
     -------
     Analysis
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.random.default_rng(0).standard_normal(60_000)
+    >>> result = analyze(None, x, 0.5 * x, fs=100.0, resolution=0.5)
+    >>> round(result.summary()["seat"], 3)
+    0.5
     """
     from pamident.io.timeseries import sampling_rate
 
