@@ -44,72 +44,25 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
 
-from pamident.errors import DataError, RunError, UsageError, positive_number
+from pamident.errors import DataError, UsageError, positive_number
+from pamident.identification.equation_error import (  # noqa: F401 (LINEAR, NONLINEAR re-exported)
+    AIC_BUMPER, BUMPER, LINEAR, MIN_CONTACT, NONLINEAR, PARAMS, choose_bumper_model)
 from pamident.identification.identifiability import Identifiability, verdict_sentence
-from pamident.identification.multistart import local_fits
-from pamident.identification.problem import PassiveProblem, cost, design_matrix
+from pamident.identification.problem import PassiveProblem, design_matrix  # noqa: F401
 from pamident.identification.result import FitResult
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
 from pamident.seat.passive import PassiveParams
 from pamident.seat.passive_data import check_passive_frame, derive_velocity, read_passive_forces
 
-__all__ = ["LINEAR", "NONLINEAR", "PARAMS", "BUMPER", "PassiveFit",
-           "fit_passive"]
+__all__ = ["PassiveFit", "fit_passive"]
 
-#: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
-LINEAR = ("kc", "kb", "kb3", "cb", "fd0", "c")
-NONLINEAR = ("zb", "v0")
-#: The load-cell law's parameters (every passive parameter but the mass).
-PARAMS = tuple(name for name in PassiveParams.names() if name != "m1")
-BUMPER = ("zb", "kb", "kb3", "cb")
-
-#: Minimum number of samples in bumper contact before the bumpers count as reached.
-_MIN_CONTACT = 10
-#: ΔAIC by which the bumper model must beat the no-bumper model to count as detected.
-_AIC_BUMPER = 10.0
-#: Per-parameter verdict words of the passive fit → the status words of every fit.
 _STATUS_OF_VERDICT = {"determined": "fitted", "consistent with zero": "consistent with zero",
                       "poorly determined": "not identified", "not determined": "prior",
                       "fixed": "fixed", "prior": "prior"}
-
-
-@dataclass
-class _Candidate:
-    """The best local fit of one model (with or without bumpers), in fitting units."""
-
-    values: dict
-    stderr: dict
-    correl: dict
-    residual: np.ndarray
-    nvary: int
-    success: bool
-    message: str
-    result: object = None
-    minimizer: object = None
-
-    @property
-    def chisqr(self) -> float:
-        return float(np.sum(self.residual**2))
-
-    def aic(self, n: int) -> float:
-        return n * math.log(max(self.chisqr / n, 1e-300)) + 2 * self.nvary
-
-    def bic(self, n: int) -> float:
-        return n * math.log(max(self.chisqr / n, 1e-300)) + math.log(n) * self.nvary
-
-    def statistics(self, n: int) -> dict:
-        """Statistics in the layout of every fit."""
-        return {"chisqr": self.chisqr, "redchi": self.chisqr / max(n - self.nvary, 1),
-                "aic": float(self.aic(n)), "bic": float(self.bic(n)), "ndata": int(n),
-                "nvarys": int(self.nvary), "nfev": int(getattr(self.result, "nfev", 0)),
-                "success": bool(self.success), "message": str(self.message)}
 
 
 @dataclass
@@ -323,110 +276,6 @@ class PassiveFit(FitResult):
 # --------------------------------------------------------------------------------------
 # Stages of the fit
 # --------------------------------------------------------------------------------------
-def _linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bumpers: bool,
-                  keep: int = 3):
-    """Scan (zb, v0); solve the non-negative linear problem at each node; best ``keep``."""
-    from scipy.optimize import nnls
-
-    free = [k for k in LINEAR if k not in fixed and (use_bumpers or k not in BUMPER)]
-    results = []
-    for zb in zb_grid:
-        for v0 in v0_grid:
-            A = design_matrix(z, v, zb, v0)
-            rhs = y.copy()
-            for i, k in enumerate(LINEAR):
-                if k in fixed:
-                    rhs -= A[:, i] * fixed[k]
-            cols = [LINEAR.index(k) for k in free]
-            M = A[:, cols]
-            scale = np.linalg.norm(M, axis=0)
-            scale[scale == 0] = 1.0
-            # The same least-squares problem on a square root of the normal matrix (six
-            # columns at most): nnls on the tall matrix costs O(rows) per iteration, which
-            # made a 500 Hz loop take a minute. This stage only ranks starting points for
-            # the refinement, so the squared conditioning of the normal matrix is harmless.
-            Ms = M / scale
-            lam, vec = np.linalg.eigh(Ms.T @ Ms)
-            pos = lam > 1e-12 * max(float(lam[-1]), 1e-300)
-            root = np.sqrt(lam[pos])
-            coef, _ = nnls(root[:, None] * vec[:, pos].T, (vec[:, pos].T @ (Ms.T @ rhs)) / root,
-                           maxiter=50 * len(cols))
-            rnorm = float(np.linalg.norm(Ms @ coef - rhs))
-            theta = {k: c / s for k, c, s in zip(free, coef, scale)}
-            results.append((rnorm, zb, v0, theta))
-    results.sort(key=lambda r: r[0])
-    return results[:keep]
-
-
-def _parameters(start: Mapping[str, float], vary: Mapping[str, bool],
-                bounds: Mapping[str, tuple[float, float]]):
-    """lmfit Parameters of the load-cell law (fitting units), starts clipped into bounds."""
-    import lmfit
-
-    pars = lmfit.Parameters()
-    for k in PARAMS:
-        lo, hi = bounds[k]
-        pars.add(k, value=float(np.clip(start[k], lo, hi)), vary=bool(vary[k]), min=lo, max=hi)
-    return pars
-
-
-def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
-    """The (zb, v0) nodes of the linear stage [mm, mm/s]."""
-    z, v = problem.z, problem.v
-    zmax = float(np.max(np.abs(z)))
-    vabs = np.abs(v[v != 0])
-    vmax = float(np.max(np.abs(v)))
-    if use_bumpers:
-        if "zb" in fixed:
-            zb_grid = [fixed["zb"]]
-        else:
-            zb_hi = float(np.sort(np.abs(z))[-_MIN_CONTACT])
-            zb_grid = np.linspace(0.2 * zmax, zb_hi, 36)
-    else:
-        zb_grid = [fixed.get("zb", max(prior_eng["zb"], 1.001 * zmax))]
-    if "v0" in fixed:
-        v0_grid = [fixed["v0"]]
-    else:
-        v_lo = max(float(np.min(vabs)) if vabs.size else vmax, 1e-4 * vmax) * 0.1
-        v0_grid = np.geomspace(v_lo, vmax, 24)
-    return zb_grid, v0_grid
-
-
-def _fit_model(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bool,
-               prior_eng: Mapping[str, float]) -> _Candidate:
-    """Best fit of one model: the linear stage's nodes polished by :func:`local_fits`."""
-    zmax = float(np.max(np.abs(problem.z)))
-    vmax = float(np.max(np.abs(problem.v)))
-    nodes = _linear_stage(problem.z, problem.v, problem.force,
-                          *_grids(problem, fixed, use_bumpers, prior_eng), fixed, use_bumpers)
-    bounds = {k: (0.0, np.inf) for k in LINEAR}
-    bounds["zb"] = (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf)
-    bounds["v0"] = (1e-6 * vmax, 10.0 * vmax)
-    vary = {k: k not in fixed and (use_bumpers or k not in BUMPER) for k in PARAMS}
-    starts = []
-    for _, zb, v0, theta in nodes:
-        start = {**prior_eng, **{k: 0.0 for k in BUMPER if not use_bumpers},
-                 **fixed, **theta, "zb": zb, "v0": v0}
-        if not use_bumpers:
-            start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
-        for k in BUMPER + ("v0",):  # a start outside the bounds widens them (for later ones too)
-            lo, hi = bounds[k]
-            if not (lo <= start[k] <= hi):
-                bounds[k] = (min(lo, start[k]), max(hi, start[k]))
-        starts.append(_parameters(start, vary, bounds))
-    runs = local_fits(problem.residual, starts, cost)
-    if not runs:
-        raise RunError("passive fit: no start produced a finite fit; check the data units")
-    res = runs[0].result
-    curve_covariance(res, problem.groups, robust=False)
-    varied = [k for k in PARAMS if res.params[k].vary]
-    values = {k: float(res.params[k].value) for k in PARAMS}
-    return _Candidate(values, parameter_stderr(res.params, PARAMS),
-                      correlations(res.params, varied), problem.residual(values),
-                      int(res.nvarys), bool(res.success), str(res.message), res,
-                      runs[0].minimizer)
-
-
 def _parse_fix(fix: Mapping[str, float] | None, prior: PassiveParams):
     """Fixed load-cell parameters in fitting units, and a mass given as ``m1``."""
     fix = dict(fix or {})
@@ -460,40 +309,6 @@ def _as_frame(data, smooth_s: float):
     return data, source
 
 
-def _choose_model(problem: PassiveProblem, fixed_eng, prior_eng):
-    """Fit with and without bumpers; the bumpers count only if the data show them.
-
-    Returns the chosen candidate, whether the bumpers were reached, and ΔAIC (None when
-    the loop has too few samples at large |z| to try the bumper model).
-    """
-    z, n = problem.z, problem.n
-    zmax = float(np.max(np.abs(z)))
-    with warnings.catch_warnings():
-        # lmfit warns about uncertainties at bounds; the verdicts handle that case.
-        warnings.simplefilter("ignore", category=RuntimeWarning)
-        warnings.simplefilter("ignore", category=UserWarning)
-        bumper_fixed = all(k in fixed_eng for k in BUMPER)
-        enough_stroke = np.sum(np.abs(z) > 0.2 * zmax) > 2 * _MIN_CONTACT
-        free_fit = _fit_model(problem, fixed_eng, False, prior_eng)
-        bump_fit = (_fit_model(problem, fixed_eng, True, prior_eng)
-                    if (enough_stroke or bumper_fixed) else None)
-    delta, reached = None, False
-    if bump_fit is not None:
-        delta = free_fit.aic(n) - bump_fit.aic(n)
-        n_contact = int(np.sum(np.abs(z) > bump_fit.values["zb"]))
-        # An end stop must stiffen: its elastic force at the deepest penetration has to
-        # stand out of the noise. A damping-only "bumper" is no end stop; it is what a fit
-        # makes of the reversals when a derived velocity is smoothed across them.
-        pen = max(zmax - bump_fit.values["zb"], 0.0)
-        elastic = bump_fit.values["kb"] * pen + bump_fit.values["kb3"] * pen**3
-        stiff = elastic > 3.0 * math.sqrt(bump_fit.chisqr / n)
-        reached = bumper_fixed or (delta > _AIC_BUMPER and n_contact >= _MIN_CONTACT and stiff)
-    best = bump_fit if reached else free_fit
-    if not (best.success and np.all(np.isfinite(best.residual))):
-        raise RunError(f"passive fit did not converge: {best.message}")
-    return best, bool(reached), delta
-
-
 def _bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_eng,
                     stderr_eng, vary, status) -> str:
     """Bumpers not reached: their parameters come from the prior. Returns the note."""
@@ -517,10 +332,10 @@ def _bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_
         zb_text = f"kept at {values_eng['zb']:.3g} mm"
     if delta is None:
         why = "too few samples at large |z|"
-    elif delta <= _AIC_BUMPER:
-        why = f"ΔAIC = {delta:.1f} ≤ {_AIC_BUMPER:g}"
+    elif delta <= AIC_BUMPER:
+        why = f"ΔAIC = {delta:.1f} ≤ {AIC_BUMPER:g}"
     else:
-        why = (f"ΔAIC = {delta:.1f}, but no end stop with {_MIN_CONTACT} or more samples "
+        why = (f"ΔAIC = {delta:.1f}, but no end stop with {MIN_CONTACT} or more samples "
                "beyond it whose elastic force stands out of the noise")
     return (f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
             f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
@@ -678,7 +493,7 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
         raise DataError(f"{source or 'passive data'}: the body never moves (velocity is zero "
                         "everywhere); friction cannot be identified")
     prior_eng = PassiveProblem.eng(prior.as_dict())
-    best, reached, delta = _choose_model(problem, fixed_eng, prior_eng)       # stages 1, 2
+    best, reached, delta = choose_bumper_model(problem, fixed_eng, prior_eng)       # stages 1, 2
 
     values_eng, stderr_eng = dict(best.values), dict(best.stderr)            # stage 3
     vary = {k: k not in fixed_eng for k in PARAMS}
