@@ -24,6 +24,7 @@ from pamident.errors import PamidentError
 COMMANDS = {
     "fit": "fit",
     "fit-passive": "fit_passive",
+    "identify": "identify",
     "synth": "synth",
     "excite": "excite",
     "simulate": "simulate",

@@ -2,8 +2,10 @@
 
 ``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
 (:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth passive`` writes
-``data/passive_forces.csv`` and its truth (:func:`pamident.seat.synthetic.write_passive_dataset`).
-With the default arguments the files are reproduced byte for byte.
+``data/passive_forces.csv`` and its truth (:func:`pamident.seat.synthetic.write_passive_dataset`);
+``pamident synth shaker`` writes a shaker test and its truth
+(:func:`pamident.seat.shaker.write_shaker_dataset`). With the default arguments (for a shaker
+test: the arguments its truth records) the files are reproduced byte for byte.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ._common import check_outputs, int_at_least, non_negative_float
+from ._common import check_outputs, int_at_least, non_negative_float, positive_float
 
 __all__ = ["register", "run"]
 
@@ -50,6 +52,33 @@ def register(subparsers) -> None:
     b.add_argument("--seed", type=int_at_least(0), default=None,
                    help="noise seed (default: that of the shipped file)")
     b.set_defaults(func=run_passive)
+    c = sub.add_parser(
+        "shaker",
+        help="shaker test: platform and body accelerations, displacement (vented or active seat)",
+        description=("A vibration test of the seat simulated at a high internal rate from an "
+                     "ISO 7096 excitation, with 1 %% sensor noise and anti-alias decimation "
+                     "(docs/formats.md#shaker-tests); the seat is given explicitly "
+                     "(pamident.seat.shaker.truth_seat), not taken from the defaults."),
+    )
+    c.add_argument("-o", "--output", type=Path, default=Path("data/shaker_em5_vented.csv"),
+                   metavar="FILE", help="CSV to write (default: data/shaker_em5_vented.csv)")
+    c.add_argument("--excitation", default="EM5", metavar="CLASS",
+                   help="ISO 7096 class of the platform acceleration (default EM5)")
+    c.add_argument("--controller", default="vented", metavar="NAME",
+                   help="controller profile of the seat (default vented; atmega328p, crio9074, "
+                        "ideal, passive)")
+    c.add_argument("--scale", type=positive_float, default=0.45,
+                   help="factor on the class's rms level (default 0.45)")
+    c.add_argument("--seed", type=int_at_least(0), default=51,
+                   help="seed of the excitation and the noise (default 51)")
+    c.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="record length [s] (default 60)")
+    c.add_argument("--fs", type=positive_float, default=None, metavar="HZ",
+                   help="recording rate [Hz] (default 200)")
+    c.add_argument("--noise", type=non_negative_float, default=None, metavar="REL",
+                   help="sensor noise as a fraction of each channel's standard deviation "
+                        "(default 0.01)")
+    c.set_defaults(func=run_shaker)
     p.set_defaults(func=run, _parser=p)
 
 
@@ -98,5 +127,17 @@ def run_passive(args) -> int:
 
     kw = {} if args.seed is None else {"seed": args.seed}
     csv_path, truth_path = write_passive_dataset(args.output, **kw)
+    print(f"wrote {csv_path} and {truth_path}")
+    return 0
+
+
+def run_shaker(args) -> int:
+    _outputs(args.output)
+    from pamident.seat.shaker import write_shaker_dataset
+
+    kw = {k: getattr(args, k) for k in ("duration", "fs", "noise") if getattr(args, k) is not None}
+    csv_path, truth_path = write_shaker_dataset(args.output, excitation=args.excitation,
+                                                controller=args.controller, scale=args.scale,
+                                                seed=args.seed, **kw)
     print(f"wrote {csv_path} and {truth_path}")
     return 0

@@ -158,29 +158,49 @@ def linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bump
     from scipy.optimize import nnls
 
     free = [k for k in LINEAR if k not in fixed and (use_bumpers or k not in BUMPER)]
+    cols = [LINEAR.index(k) for k in free]
+    held = [LINEAR.index(k) for k in LINEAR if k in fixed]
+    theta_held = np.array([fixed[LINEAR[i]] for i in held])
+    z, v, y = (np.asarray(a, dtype=float) for a in (z, v, y))
+    # Every node's normal equations from dot products computed once: the columns of the
+    # design matrix (docs: design_matrix) are z, three bumper columns that depend on zb
+    # only, tanh(ż/v0) that depends on v0 only, and ż. Building the tall matrix per node
+    # made a 500 Hz loop or a minute of vibration take seconds per scan.
+    X = np.column_stack([z, v, y])                       # design columns 0, 5 and the data
+    T = np.tanh(v[:, None] / np.asarray(v0_grid, dtype=float)[None, :])
+    XX, XT, TT = X.T @ X, X.T @ T, np.einsum("ij,ij->j", T, T)
+    xi, bi, ti, yi = [0, 5, 6], [1, 2, 3], 4, 6
     results = []
     for zb in zb_grid:
-        for v0 in v0_grid:
-            A = design_matrix(z, v, zb, v0)
-            rhs = y.copy()
-            for i, k in enumerate(LINEAR):
-                if k in fixed:
-                    rhs -= A[:, i] * fixed[k]
-            cols = [LINEAR.index(k) for k in free]
-            M = A[:, cols]
-            scale = np.linalg.norm(M, axis=0)
+        B = design_matrix(z, v, zb, 1.0)[:, 1:4]
+        XB, BB, BT = X.T @ B, B.T @ B, B.T @ T
+        for j, v0 in enumerate(v0_grid):
+            W = np.empty((7, 7))                          # Gram of [design | y]
+            W[np.ix_(xi, xi)] = XX
+            W[np.ix_(xi, bi)] = XB
+            W[np.ix_(bi, xi)] = XB.T
+            W[np.ix_(bi, bi)] = BB
+            W[xi, ti] = W[ti, xi] = XT[:, j]
+            W[bi, ti] = W[ti, bi] = BT[:, j]
+            W[ti, ti] = TT[j]
+            G = W[np.ix_(cols, cols)]
+            Mty = W[cols, yi] - W[np.ix_(cols, held)] @ theta_held
+            yty = (W[yi, yi] - 2.0 * theta_held @ W[held, yi]
+                   + theta_held @ W[np.ix_(held, held)] @ theta_held)
+            scale = np.sqrt(np.maximum(np.diag(G), 0.0))
             scale[scale == 0] = 1.0
-            # The same least-squares problem on a square root of the normal matrix (six
-            # columns at most): nnls on the tall matrix costs O(rows) per iteration, which
-            # made a 500 Hz loop take a minute. This stage only ranks starting points for
-            # the refinement, so the squared conditioning of the normal matrix is harmless.
-            Ms = M / scale
-            lam, vec = np.linalg.eigh(Ms.T @ Ms)
+            # The least-squares problem on a square root of the normal matrix (six columns
+            # at most): nnls on the tall matrix costs O(rows) per iteration. This stage
+            # only ranks starting points for the refinement, so the squared conditioning of
+            # the normal matrix is harmless.
+            Gs = G / np.outer(scale, scale)
+            bs = Mty / scale
+            lam, vec = np.linalg.eigh(Gs)
             pos = lam > 1e-12 * max(float(lam[-1]), 1e-300)
             root = np.sqrt(lam[pos])
-            coef, _ = nnls(root[:, None] * vec[:, pos].T, (vec[:, pos].T @ (Ms.T @ rhs)) / root,
+            coef, _ = nnls(root[:, None] * vec[:, pos].T, (vec[:, pos].T @ bs) / root,
                            maxiter=50 * len(cols))
-            rnorm = float(np.linalg.norm(Ms @ coef - rhs))
+            rnorm = float(math.sqrt(max(coef @ Gs @ coef - 2.0 * coef @ bs + yty, 0.0)))
             theta = {k: c / s for k, c, s in zip(free, coef, scale)}
             results.append((rnorm, zb, v0, theta))
     results.sort(key=lambda r: r[0])
@@ -244,7 +264,8 @@ def scan_grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
 
 
 def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bool,
-               prior_eng: Mapping[str, float]) -> Candidate:
+            prior_eng: Mapping[str, float], starts: int = 3, what: str = "passive fit"
+            ) -> Candidate:
     """Best fit of one model: the linear stage's nodes polished by :func:`local_fits`.
 
     Parameters
@@ -257,6 +278,10 @@ def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bo
         With bumpers, or without (kb = kb3 = cb = 0).
     prior_eng : mapping
         Prior values [fitting units].
+    starts : int
+        Best nodes of the linear stage polished.
+    what : str
+        The fit's name in messages.
 
     Returns
     -------
@@ -265,12 +290,13 @@ def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bo
     zmax = float(np.max(np.abs(problem.z)))
     vmax = float(np.max(np.abs(problem.v)))
     nodes = linear_stage(problem.z, problem.v, problem.force,
-                          *scan_grids(problem, fixed, use_bumpers, prior_eng), fixed, use_bumpers)
+                         *scan_grids(problem, fixed, use_bumpers, prior_eng), fixed, use_bumpers,
+                         keep=starts)
     bounds = {k: (0.0, np.inf) for k in LINEAR}
     bounds["zb"] = (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf)
     bounds["v0"] = (1e-6 * vmax, 10.0 * vmax)
     vary = {k: k not in fixed and (use_bumpers or k not in BUMPER) for k in PARAMS}
-    starts = []
+    start_params = []
     for _, zb, v0, theta in nodes:
         start = {**prior_eng, **{k: 0.0 for k in BUMPER if not use_bumpers},
                  **fixed, **theta, "zb": zb, "v0": v0}
@@ -280,21 +306,22 @@ def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bo
             lo, hi = bounds[k]
             if not (lo <= start[k] <= hi):
                 bounds[k] = (min(lo, start[k]), max(hi, start[k]))
-        starts.append(law_parameters(start, vary, bounds))
-    runs = local_fits(problem.residual, starts, cost)
+        start_params.append(law_parameters(start, vary, bounds))
+    runs = local_fits(problem.residual, start_params, cost)
     if not runs:
-        raise RunError("passive fit: no start produced a finite fit; check the data units")
+        raise RunError(f"{what}: no start produced a finite fit; check the data units")
     res = runs[0].result
     curve_covariance(res, problem.groups, robust=False)
     varied = [k for k in PARAMS if res.params[k].vary]
     values = {k: float(res.params[k].value) for k in PARAMS}
     return Candidate(values, parameter_stderr(res.params, PARAMS),
-                      correlations(res.params, varied), problem.residual(values),
-                      int(res.nvarys), bool(res.success), str(res.message), res,
-                      runs[0].minimizer)
+                     correlations(res.params, varied), problem.residual(values),
+                     int(res.nvarys), bool(res.success), str(res.message), res,
+                     runs[0].minimizer)
 
 
-def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng):
+def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng, starts: int = 3,
+                        what: str = "passive fit"):
     """Fit with and without bumpers; the bumpers count only if the data show them.
 
     Parameters
@@ -305,6 +332,10 @@ def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng):
         Parameters held [fitting units].
     prior_eng : mapping
         Prior values [fitting units].
+    starts : int
+        Best nodes of each model's linear stage polished (:func:`fit_law`).
+    what : str
+        The fit's name in messages.
 
     Returns
     -------
@@ -324,8 +355,8 @@ def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng):
         warnings.simplefilter("ignore", category=UserWarning)
         bumper_fixed = all(k in fixed_eng for k in BUMPER)
         enough_stroke = np.sum(np.abs(z) > 0.2 * zmax) > 2 * MIN_CONTACT
-        free_fit = fit_law(problem, fixed_eng, False, prior_eng)
-        bump_fit = (fit_law(problem, fixed_eng, True, prior_eng)
+        free_fit = fit_law(problem, fixed_eng, False, prior_eng, starts, what)
+        bump_fit = (fit_law(problem, fixed_eng, True, prior_eng, starts, what)
                     if (enough_stroke or bumper_fixed) else None)
     delta, reached = None, False
     if bump_fit is not None:
@@ -340,7 +371,7 @@ def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng):
         reached = bumper_fixed or (delta > AIC_BUMPER and n_contact >= MIN_CONTACT and stiff)
     best = bump_fit if reached else free_fit
     if not (best.success and np.all(np.isfinite(best.residual))):
-        raise RunError(f"passive fit did not converge: {best.message}")
+        raise RunError(f"{what} did not converge: {best.message}")
     return best, bool(reached), delta
 
 

@@ -4,6 +4,11 @@
     The covariance of the final fit, with each curve's own scatter (sandwich estimator):
     both fits use it; for one curve and a least-squares loss it is lmfit's own
     inv(JᵀJ)·χ²ᵣ [1]_.
+:func:`hac_covariance`
+    The covariance of a fit to time series whose residuals are correlated in time (the
+    simulation error of a shaker test): a sandwich whose middle sums the score products
+    over lags within each block of the record (Newey–West [3]_), with the weights of a
+    robust loss.
 :func:`parameter_stderr`, :func:`correlations`
     Standard errors and correlations of the parameters the data determine (``None`` where
     they are not defined).
@@ -21,6 +26,8 @@ References
    for Python", Zenodo, doi:10.5281/zenodo.11813.
 .. [2] H. White, "A heteroskedasticity-consistent covariance matrix estimator and a direct
    test for heteroskedasticity", Econometrica 48(4), 817–838, 1980 (the sandwich).
+.. [3] W. K. Newey, K. D. West, "A simple, positive semi-definite, heteroskedasticity and
+   autocorrelation consistent covariance matrix", Econometrica 55(3), 703–708, 1987.
 """
 
 from __future__ import annotations
@@ -31,8 +38,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["curve_covariance", "parameter_stderr", "correlations", "delta_stderr",
-           "conf_interval"]
+__all__ = ["curve_covariance", "hac_covariance", "parameter_stderr", "correlations",
+           "delta_stderr", "conf_interval"]
 
 
 def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None:
@@ -87,6 +94,82 @@ def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None
         par = result.params[k]
         par.stderr = float(se[i])
         par.correl = {j: float(covar[i, m] / (se[i] * se[m])) for m, j in enumerate(names) if m != i}
+
+
+def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.ndarray],
+                   weights: np.ndarray | None = None, lags: int | str | None = None):
+    """Autocorrelation-consistent covariance of a least-squares (or M-) estimate.
+
+    cov = B⁻¹·S·B⁻¹·n/(n − p) with B = Σ w·JᵀJ and S = Σ over blocks and lags |l| ≤ L of
+    (1 − |l|/(L + 1))·Σ_t g_t·g_{t−l}ᵀ, the scores g_t = Σ_channels w·r·J at time t. With
+    ``lags=0`` and one channel this is the heteroskedasticity-consistent sandwich; residuals
+    that are correlated over L samples (neighbouring samples of a simulation error are)
+    would otherwise make the standard errors too small by about √(correlation length).
+
+    Parameters
+    ----------
+    jac : ndarray, shape (n, p)
+        Jacobian of the residuals at the solution.
+    residual : ndarray, shape (n,)
+        Residuals at the solution.
+    blocks : sequence of ndarray
+        Residual indices per block, shape (channels, T) each, columns in time order (a
+        segment of the record, one row per compared channel); lags do not cross blocks.
+    weights : ndarray, optional
+        ρ'(r²) of a robust loss per residual (default 1: least squares).
+    lags : int or "block", optional
+        Bandwidth L (default: from the residuals' autocorrelation, see Notes); ``"block"``
+        counts every lag within a block with weight one (the cluster-robust sandwich:
+        blocks taken as independent, anything within a block as correlated).
+
+    Returns
+    -------
+    cov : ndarray, shape (p, p) or None
+        None when B is singular.
+    lags : int
+        The bandwidth used.
+
+    Notes
+    -----
+    The default bandwidth is twice the lag at which the autocorrelation of the scores
+    (summed over parameters, normalised per parameter) first falls below 0.1, at least 1
+    and at most a quarter of the shortest block.
+    """
+    J = np.asarray(jac, dtype=float)
+    r = np.asarray(residual, dtype=float)
+    n, p = J.shape
+    w = np.ones(n) if weights is None else np.asarray(weights, dtype=float)
+    B = (J * w[:, None]).T @ J
+    try:
+        b_inv = np.linalg.inv(B)
+    except np.linalg.LinAlgError:
+        return None, 0
+    score = J * (w * r)[:, None]
+    series = [score[idx].sum(axis=0) for idx in blocks]            # (T, p) per block
+    if lags == "block":
+        S = sum(np.outer(g.sum(axis=0), g.sum(axis=0)) for g in series)
+        cov = b_inv @ S @ b_inv * len(series) / max(len(series) - 1, 1)
+        return cov, max(g.shape[0] for g in series)
+    if lags is None:
+        norm = np.sqrt(np.maximum(np.sum(score**2, axis=0), 1e-300))
+        s = np.concatenate([x / norm for x in series]).sum(axis=1)
+        s = s - s.mean()
+        var = float(s @ s)
+        shortest = min(x.shape[0] for x in series)
+        lag = 0
+        for k in range(1, max(shortest // 4, 1)):
+            if var <= 0 or float(s[k:] @ s[:-k]) / var < 0.1:
+                break
+            lag = k
+        lags = int(min(max(2 * lag, 1), max(shortest // 4, 1)))
+    S = np.zeros((p, p))
+    for g in series:
+        S += g.T @ g
+        for k in range(1, lags + 1):
+            c = g[k:].T @ g[:-k]
+            S += (1.0 - k / (lags + 1.0)) * (c + c.T)
+    cov = b_inv @ S @ b_inv * n / max(n - p, 1)
+    return cov, int(lags)
 
 
 def parameter_stderr(params, names: Sequence[str], undefined: Sequence[str] = ()
