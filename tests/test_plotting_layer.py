@@ -195,7 +195,16 @@ def _passive_fit():
     return fit_passive(loop)
 
 
+def _identification():
+    t = np.arange(800) / 100.0
+    a = np.sin(2 * np.pi * 1.5 * t) + 0.3 * np.sin(2 * np.pi * 4.0 * t)
+    series = {"time": t, "platform_acc": a, "body_acc": 0.8 * a, "body_acc_sim": 0.78 * a,
+              "z": 0.01 * a, "z_sim": 0.0102 * a}
+    return SimpleNamespace(series=series, validation_series=series, values={"zb": 0.012})
+
+
 EXAMPLES = {
+    "identification_plot": (_identification, 4),
     "force_data_plot": (_force_data, 3),
     "muscle_fit_plot": (_muscle_fit, 4),
     "passive_fit_plot": (_passive_fit, 3),

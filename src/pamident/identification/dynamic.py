@@ -20,10 +20,11 @@ It is a pipeline of stages (``docs/identification.md#dynamic-identification``):
 3. **Output error** (:func:`output_error`, :mod:`pamident.identification.output_error`):
    the seat simulated by the compiled kernel on segments of the record, each after a
    washout, fitted with a robust loss, first at a coarse internal rate, then at the full one.
-4. **Uncertainty** (:func:`uncertainty`): standard errors and correlations from the final
-   Jacobian with an autocorrelation-consistent covariance
-   (:func:`~pamident.identification.uncertainty.hac_covariance`); on request a bootstrap
-   over segments.
+4. **Uncertainty** (:func:`~pamident.identification.seat_uncertainty.estimate_uncertainty`):
+   standard errors and correlations from the final Jacobian with an
+   autocorrelation-consistent covariance
+   (:func:`~pamident.identification.uncertainty.hac_covariance`), widened by the shifts the
+   simulator's resolution and the input's noise cause; on request a bootstrap over segments.
 5. **Verdict** (:func:`verdict`): per parameter the status words of every fit — not
    reached bumpers are ``prior``, flat or too uncertain directions ``not identified``,
    values within two standard errors of zero ``consistent with zero`` — in the record and
@@ -55,13 +56,15 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from pamident.errors import DataError, RunError, UsageError
+from pamident.errors import DataError, UsageError
 from pamident.identification import equation_error as ee
 from pamident.identification import output_error as oe
+from pamident.identification import seat_uncertainty
 from pamident.units import BAR
 
-__all__ = ["HOLD_FREE", "ACTIVE_FREE", "MAX_REL_STDERR", "TESTED", "Prepared", "prepare",
-           "equation_error", "output_error", "score_test", "uncertainty", "verdict", "validation",
+__all__ = ["HOLD_FREE", "ACTIVE_FREE", "MIN_DURATION", "MAX_REL_STDERR", "TESTED", "Prepared",
+           "prepare",
+           "equation_error", "output_error", "verdict", "validation",
            "identify_seat"]
 
 #: Quantities fitted by default with the muscles held (``vented``, ``passive``).
@@ -69,6 +72,8 @@ HOLD_FREE = ("kc", "zb", "kb", "kb3", "cb", "fd0", "v0", "c")
 #: Quantities fitted by default with the controller active (the delays come from the
 #: equation-error stage when voltages and pressures are recorded).
 ACTIVE_FREE = HOLD_FREE + ("valve_tau_s", "muscle_mu_m")
+#: Shortest record identified [s].
+MIN_DURATION = 10.0
 #: Largest relative standard error of an identified parameter (larger: not identified).
 MAX_REL_STDERR = 0.5
 #: Quantities held at zero until the data call for them (a score test at the fit without
@@ -209,6 +214,10 @@ def prepare(data, *, mass: float | None = None, controller: str | None = None, s
 
     test = _as_test(data)
     rec = _record(test)
+    if rec.duration < MIN_DURATION:
+        raise DataError(f"{test.source}: the record is {rec.duration:.3g} s long; identifying the "
+                        f"seat needs at least {MIN_DURATION:g} s of vibration (a minute or two "
+                        "is typical)")
     notes = []
     given_seat = seat is not None
     seat = Seat() if seat is None else seat
@@ -423,7 +432,7 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
               initial_state=state)
     values = {k: float(v) for k, v in start.items()}
     stages = []
-    plan = ([(coarse_rate, 1, 2e-2, 1e-2)] if coarse_rate else []) + [(internal_rate, 2, float(os.environ.get("PAM_REL", 1e-2)), tol)]
+    plan = ([(coarse_rate, 1, 2e-2, 1e-2)] if coarse_rate else []) + [(internal_rate, 2, 1e-2, tol)]
     sim = None
     for rate, upsample, rel, tol in plan:
         sim = oe.SegmentSimulator(rec, seat, scales=base, internal_rate=rate, upsample=upsample,
@@ -446,75 +455,6 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
                        "trace": [(int(n), float(c)) for n, c in fit.trace]})
     return {"fit": fit, "sim": sim, "scales": dict(sim.scales), "prefilter_Hz": pre * rec.fs,
             "stages": stages}
-
-
-# --------------------------------------------------------------------------------------
-# Stage 4: uncertainty
-# --------------------------------------------------------------------------------------
-def uncertainty(prep: Prepared, stage: dict, *, loss: str, f_scale: float,
-                bootstrap: int = 0, seed: int = 0, hac_lags="block") -> dict:
-    """Stage 4: covariance from the final Jacobian (autocorrelation-consistent); bootstrap.
-
-    Parameters
-    ----------
-    prep : Prepared
-        Stage 1.
-    stage : dict
-        Stage 3.
-    loss, f_scale : str, float
-        The loss of the fit (its weights enter the covariance).
-    bootstrap : int
-        Replicates of a bootstrap over segments (0: none); each refits from the estimate.
-    seed : int
-        Seed of the resampling.
-    hac_lags : int, "block" or None
-        Bandwidth of :func:`~pamident.identification.uncertainty.hac_covariance`
-        (``"block"``: segments independent, everything within one correlated).
-
-    Returns
-    -------
-    dict
-        ``stderr`` and ``correlations`` of the free quantities, ``cov``, ``lags``,
-        ``bootstrap`` (None, or ``replicates``, ``stderr``, ``values``).
-    """
-    from pamident.identification.uncertainty import hac_covariance
-
-    fit, sim = stage["fit"], stage["sim"]
-    free = fit.free
-    out: dict[str, Any] = {"stderr": {}, "correlations": {}, "cov": None, "lags": 0,
-                           "bootstrap": None}
-    if not free:
-        return out
-    w = oe.loss_weights(fit.residual, loss, f_scale)
-    cov, lags = hac_covariance(fit.jac, fit.residual, sim.blocks(), w, lags=hac_lags)
-    out["lags"] = lags
-    if cov is not None and np.all(np.isfinite(np.diag(cov))) and np.all(np.diag(cov) > 0):
-        se = np.sqrt(np.diag(cov))
-        out["cov"] = cov
-        out["stderr"] = {k: float(s) for k, s in zip(free, se)}
-        corr = cov / np.outer(se, se)
-        out["correlations"] = {a: {b: float(corr[i, j]) for j, b in enumerate(free) if j != i}
-                               for i, a in enumerate(free)}
-    if bootstrap:
-        rng = np.random.default_rng(seed)
-        segs = sim.segments
-        reps = []
-        for _ in range(int(bootstrap)):
-            pick = [segs[i] for i in rng.integers(0, len(segs), len(segs))]
-            try:
-                rep = oe.refine(sim, prep.seat, prep.params, fit.values, free, loss=loss,
-                                f_scale=f_scale, tol=1e-4, max_nfev=8 * (len(free) + 1),
-                                segments=pick)
-            except RunError:
-                continue
-            reps.append([rep.values[k] for k in free])
-        if len(reps) >= 2:
-            arr = np.array(reps)
-            out["bootstrap"] = {"replicates": len(reps), "requested": int(bootstrap),
-                                "seed": int(seed),
-                                "stderr": {k: float(s) for k, s in zip(free, arr.std(axis=0, ddof=1))},
-                                "values": {k: arr[:, i].tolist() for i, k in enumerate(free)}}
-    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -706,7 +646,7 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
                                 washout_s=washout_s, internal_rate=internal_rate,
                                 coarse_rate=coarse_rate, prefilter_hz=prefilter_hz,
                                 loss=loss, f_scale=f_scale, tol=tol)
-        tests = score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
+        tests = seat_uncertainty.score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
         needed = [k for k, t in tests.items() if t["needed"]]
         if needed:                                                                # 3b
             again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
@@ -717,7 +657,7 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
                                     prefilter_hz=prefilter_hz, loss=loss, f_scale=f_scale,
                                     tol=tol)
             oe_stage["stages"] = first + oe_stage["stages"]
-        unc = uncertainty(prep, oe_stage, loss=loss, f_scale=f_scale,            # 4
+        unc = seat_uncertainty.estimate_uncertainty(prep, oe_stage, loss=loss, f_scale=f_scale,            # 4
                           bootstrap=bootstrap, seed=seed)
         unc["tested"] = tests
     statuses, ident = verdict(prep, ee_stage, oe_stage, unc, max_rel_stderr=max_rel_stderr)  # 5
@@ -756,47 +696,3 @@ def _free_given_data(prep: Prepared, ee_stage: dict) -> tuple[list[str], list[st
     free = [k for k in free if k not in found]
     tested = [k for k in TESTED if k in free]
     return [k for k in free if k not in tested], tested
-
-
-def score_test(prep: Prepared, stage: dict, keys: Sequence[str], *, loss: str,
-               f_scale: float) -> dict:
-    """Whether quantities held at zero are needed: a one-step estimate and its
-    autocorrelation-consistent standard error at the restricted fit.
-
-    Parameters
-    ----------
-    prep : Prepared
-        Stage 1.
-    stage : dict
-        Stage 3 (the fit with ``keys`` held).
-    keys : sequence of str
-        The quantities tested.
-    loss, f_scale : str, float
-        The loss of the fit.
-
-    Returns
-    -------
-    dict
-        Per key ``estimate`` [SI], ``stderr`` [SI] and ``needed`` (estimate above twice
-        its standard error: the data call for it).
-    """
-    from pamident.identification.uncertainty import hac_covariance
-
-    fit, sim = stage["fit"], stage["sim"]
-    out = {}
-    if not keys:
-        return out
-    cols = oe.jacobian(sim, prep.seat, prep.params, fit.values, list(keys), fit.residual)
-    J = np.hstack([fit.jac, cols])
-    w = oe.loss_weights(fit.residual, loss, f_scale)
-    cov, _ = hac_covariance(J, fit.residual, sim.blocks(), w, lags="block")
-    try:
-        step = -np.linalg.solve((J * w[:, None]).T @ J, J.T @ (w * fit.residual))
-    except np.linalg.LinAlgError:
-        return out
-    p = fit.jac.shape[1]
-    for i, k in enumerate(keys):
-        est = float(fit.values[k] + step[p + i])
-        se = float(math.sqrt(cov[p + i, p + i])) if cov is not None and cov[p + i, p + i] > 0 else None
-        out[k] = {"estimate": est, "stderr": se, "needed": bool(se is not None and est > 2.0 * se)}
-    return out

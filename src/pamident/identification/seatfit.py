@@ -57,7 +57,7 @@ def nrmse_table(sim, seat, free: Mapping[str, np.ndarray], noise: Mapping[str, f
     seat : Seat
         The seat simulated.
     free : mapping
-        :meth:`~pamident.identification.output_error.SegmentSimulator.free_run` of the seat.
+        :meth:`~pamident.identification.shooting.SegmentSimulator.free_run` of the seat.
     noise : mapping
         Sensor noise per channel [SI] (``platform_acc`` included).
 
@@ -320,6 +320,11 @@ class SeatIdentification(FitResult):
         ``lag_fits``, ``elapsed_s``.
     bootstrap : dict or None
         ``replicates``, ``requested``, ``seed``, ``stderr``, ``values``.
+    uncertainty_budget : dict
+        Per fitted quantity the parts of its standard error [SI]: ``statistical`` (the
+        autocorrelation-consistent covariance), ``numerical`` (the simulator's resolution),
+        ``input_noise`` (the platform sensor's noise); the standard error is their
+        root-sum-square (:func:`pamident.identification.seat_uncertainty.estimate_uncertainty`).
     settings : dict
         Everything that produced the result.
     stages : list of dict
@@ -365,6 +370,7 @@ class SeatIdentification(FitResult):
     validation: dict | None = None
     equation_error: dict = field(default_factory=dict)
     bootstrap: dict | None = None
+    uncertainty_budget: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     stages: list = field(default_factory=list)
     noise: dict = field(default_factory=dict)
@@ -381,6 +387,22 @@ class SeatIdentification(FitResult):
     def specs(self):
         """Specs of the identified quantities (SI, by JSON key)."""
         return tuple(self.specs_)
+
+    def spec(self, name: str) -> ParamSpec:
+        """The spec of one quantity, or of the load mass ``m1`` (SI in the JSON).
+
+        Parameters
+        ----------
+        name : str
+            JSON key (``kc``, ``valve_tau_s`` ...) or ``m1``.
+        """
+        if name == "m1":
+            from pamident.seat.passive import PassiveParams
+
+            m1 = PassiveParams.spec("m1")
+            return ParamSpec("m1", m1.symbol, m1.default, m1.min, m1.max, m1.unit,
+                             description=m1.description)
+        return super().spec(name)
 
     @property
     def passive(self):
@@ -423,7 +445,7 @@ class SeatIdentification(FitResult):
 
     def _read_data(self, path):
         from pamident.identification.dynamic import prepare, validation
-        from pamident.identification.output_error import SegmentSimulator
+        from pamident.identification.shooting import SegmentSimulator
 
         s = self.settings
         prep = prepare(path, mass=s["mass_kg"], controller=s["controller"], seat=self.seat,
@@ -502,6 +524,7 @@ class SeatIdentification(FitResult):
                 "derived": self.derived, "correlations": self.correlations,
                 "seat": self.seat.to_dict(), "validation": self.validation,
                 "equation_error": self.equation_error, "bootstrap": self.bootstrap,
+                "uncertainty_budget": self.uncertainty_budget,
                 "settings": dict(self.settings), "stages": list(self.stages),
                 "noise": dict(self.noise), "elapsed_s": self.elapsed_s,
                 "specs": {s.name: {"symbol": s.symbol, "unit": s.unit, "min": s.min,
@@ -522,7 +545,9 @@ class SeatIdentification(FitResult):
                   derived=dict(payload["derived"]), correlations=dict(payload["correlations"]),
                   seat=Seat.from_dict(payload["seat"]), validation=payload.get("validation"),
                   equation_error=dict(payload.get("equation_error") or {}),
-                  bootstrap=payload.get("bootstrap"), settings=dict(payload["settings"]),
+                  bootstrap=payload.get("bootstrap"),
+                  uncertainty_budget=dict(payload.get("uncertainty_budget") or {}),
+                  settings=dict(payload["settings"]),
                   stages=list(payload.get("stages", [])), noise=dict(payload.get("noise", {})),
                   source=payload.get("source") or "", elapsed_s=float(payload.get("elapsed_s", 0.0)),
                   specs_=specs)
@@ -607,7 +632,7 @@ def build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat, checks, s
         derived=_derived(fit.values, fit.free, unc["cov"]),
         correlations={a: {b: r for b, r in row.items()} for a, row in unc["correlations"].items()},
         seat=seat, validation=validation, equation_error=ee_out, bootstrap=unc["bootstrap"],
-        settings=settings,
+        uncertainty_budget=dict(unc.get("budget", {})), settings=settings,
         stages=[{k: v for k, v in st.items()} for st in oe_stage["stages"]],
         noise=dict(prep.noise), notes=list(ident.extra.get("notes", [])),
         source=prep.source, elapsed_s=float(elapsed),

@@ -3,7 +3,8 @@
 ``style`` (the look, :class:`~pamident.plotting.style.PamPlot`), one module per kind of
 data — ``fitplot`` (force tests and fits), ``specplot`` (spectra, transmissibility,
 analyses), ``timeplot`` (excitation records, simulations), ``mapplot`` (pressure maps),
-``firmwareplot`` (the controller's arithmetic), ``reportplot`` (report builds) — and
+``firmwareplot`` (the controller's arithmetic), ``identplot`` (the dynamic
+identification), ``reportplot`` (report builds) — and
 ``figures``, the paper's figures laid out from those."""
 
 from pamident._lazy import attach
@@ -26,6 +27,7 @@ _EXPORTS = {
     "force_data_plot": "fitplot",
     "muscle_fit_plot": "fitplot",
     "passive_fit_plot": "fitplot",
+    "identification_plot": "identplot",
     "pressure_map_plot": "mapplot",
     "timing_plot": "reportplot",
     "spectrum_plot": "specplot",

@@ -1,0 +1,210 @@
+"""Stage 4 of the dynamic identification: how sure the identified seat is.
+
+:func:`estimate_uncertainty` gives the covariance of the output-error estimate from its final
+Jacobian — autocorrelation-consistent (:func:`pamident.identification.uncertainty.hac_covariance`:
+neighbouring samples of a simulation error are correlated, so the plain inv(JᵀJ)·σ² would
+be too small) — plus two systematic shifts it cannot see (:func:`systematic_shifts`): how
+far the estimate moves when the simulator's internal rate is halved (the discretisation of
+the contact instants) and when the measured platform acceleration, the input of every
+simulation, carries another realisation of its own sensor noise (errors in the input, which
+output error does not model [1]_). Each is a one-step (Gauss–Newton) shift at the estimate,
+added to the covariance as a rank-one term, so the standard errors reported are the
+statistical ones widened by what the simulation and the input noise leave uncertain
+(``docs/identification.md#dynamic-identification``). On request a bootstrap over segments.
+:func:`score_test` decides whether a quantity held at zero (the cubic bumper term) is needed.
+
+References
+----------
+.. [1] L. Ljung, *System Identification: Theory for the User*, 2nd ed., Prentice Hall, 1999
+   (ch. 9: asymptotic distribution of the estimate; errors in the input).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from pamident.errors import RunError
+from pamident.identification import output_error as oe
+
+__all__ = ["estimate_uncertainty", "systematic_shifts", "score_test"]
+
+
+def systematic_shifts(prep, stage: dict, *, loss: str, f_scale: float, draws: int = 2,
+                      seed: int = 0) -> dict[str, np.ndarray]:
+    """One-step shifts of the estimate under the simulation's and the input's own errors.
+
+    With H = Jᵀ·W·J at the estimate, a change δr of the residual moves the minimum by
+    Δθ = −H⁻¹·Jᵀ·W·δr. ``numerical``: δr from simulating at half the internal rate (for a
+    first-order error in the step, the shift from h to 2h is the error at h);
+    ``input_noise``: the rms over ``draws`` of δr from the platform acceleration with
+    another realisation of its estimated sensor noise added.
+
+    Parameters
+    ----------
+    prep : Prepared
+        Stage 1 (the record and its noise).
+    stage : dict
+        Stage 3 (``fit`` and ``sim``).
+    loss, f_scale : str, float
+        The loss of the fit.
+    draws : int
+        Noise realisations of the input check.
+    seed : int
+        Seed of those realisations.
+
+    Returns
+    -------
+    dict
+        ``numerical`` and ``input_noise``: shift per free quantity [SI], in the order of
+        ``stage["fit"].free``.
+    """
+    fit, sim = stage["fit"], stage["sim"]
+    seat = oe.seat_with(prep.seat, prep.params, fit.values)
+    J, r0 = fit.jac, fit.residual
+    w = oe.loss_weights(r0, loss, f_scale)
+    H = (J * w[:, None]).T @ J
+
+    def shift(other) -> np.ndarray:
+        try:
+            r = other.residual(seat)
+            return -np.linalg.solve(H, J.T @ (w * (r - r0)))
+        except (np.linalg.LinAlgError, RunError):
+            return np.zeros(J.shape[1])
+
+    out = {"numerical": shift(sim.variant(internal_rate=0.5 * sim.rate_int))}
+    sigma = prep.noise.get("platform_acc", 0.0)
+    rec = sim.record
+    if sigma > 0 and draws > 0:
+        rng = np.random.default_rng([seed, 11])
+        steps = [shift(sim.variant(record=dataclasses.replace(
+            rec, platform_acc=rec.platform_acc + rng.normal(0.0, sigma, rec.n))))
+            for _ in range(int(draws))]
+        out["input_noise"] = np.sqrt(np.mean(np.square(steps), axis=0))
+    return out
+
+
+def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
+                bootstrap: int = 0, seed: int = 0, hac_lags="block", checks: bool = True) -> dict:
+    """Stage 4: covariance from the final Jacobian (autocorrelation-consistent); bootstrap.
+
+    Parameters
+    ----------
+    prep : Prepared
+        Stage 1.
+    stage : dict
+        Stage 3.
+    loss, f_scale : str, float
+        The loss of the fit (its weights enter the covariance).
+    bootstrap : int
+        Replicates of a bootstrap over segments (0: none); each refits from the estimate.
+    seed : int
+        Seed of the resampling.
+    hac_lags : int, "block" or None
+        Bandwidth of :func:`~pamident.identification.uncertainty.hac_covariance`
+        (``"block"``: segments independent, everything within one correlated).
+    checks : bool
+        Add the systematic shifts of :func:`systematic_shifts` to the covariance.
+
+    Returns
+    -------
+    dict
+        ``stderr`` and ``correlations`` of the free quantities (total), ``cov``, ``lags``,
+        ``budget`` (per quantity ``statistical``, ``numerical``, ``input_noise`` [SI]),
+        ``bootstrap`` (None, or ``replicates``, ``stderr``, ``values``).
+    """
+    from pamident.identification.uncertainty import hac_covariance
+
+    fit, sim = stage["fit"], stage["sim"]
+    free = fit.free
+    out: dict[str, Any] = {"stderr": {}, "correlations": {}, "cov": None, "lags": 0,
+                           "budget": {}, "bootstrap": None}
+    if not free:
+        return out
+    w = oe.loss_weights(fit.residual, loss, f_scale)
+    cov, lags = hac_covariance(fit.jac, fit.residual, sim.blocks(), w, lags=hac_lags)
+    out["lags"] = lags
+    if cov is not None and checks:
+        shifts = systematic_shifts(prep, stage, loss=loss, f_scale=f_scale, seed=seed)
+        stat = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        out["budget"] = {k: {"statistical": float(stat[i]),
+                             **{name: float(abs(d[i])) for name, d in shifts.items()}}
+                         for i, k in enumerate(free)}
+        for d in shifts.values():
+            cov = cov + np.outer(d, d)
+    if cov is not None and np.all(np.isfinite(np.diag(cov))) and np.all(np.diag(cov) > 0):
+        se = np.sqrt(np.diag(cov))
+        out["cov"] = cov
+        out["stderr"] = {k: float(s) for k, s in zip(free, se)}
+        corr = cov / np.outer(se, se)
+        out["correlations"] = {a: {b: float(corr[i, j]) for j, b in enumerate(free) if j != i}
+                               for i, a in enumerate(free)}
+    if bootstrap:
+        rng = np.random.default_rng(seed)
+        segs = sim.segments
+        reps = []
+        for _ in range(int(bootstrap)):
+            pick = [segs[i] for i in rng.integers(0, len(segs), len(segs))]
+            try:
+                rep = oe.refine(sim, prep.seat, prep.params, fit.values, free, loss=loss,
+                                f_scale=f_scale, tol=1e-4, max_nfev=8 * (len(free) + 1),
+                                segments=pick)
+            except RunError:
+                continue
+            reps.append([rep.values[k] for k in free])
+        if len(reps) >= 2:
+            arr = np.array(reps)
+            out["bootstrap"] = {"replicates": len(reps), "requested": int(bootstrap),
+                                "seed": int(seed),
+                                "stderr": {k: float(s) for k, s in zip(free, arr.std(axis=0, ddof=1))},
+                                "values": {k: arr[:, i].tolist() for i, k in enumerate(free)}}
+    return out
+
+
+
+
+def score_test(prep, stage: dict, keys: Sequence[str], *, loss: str,
+               f_scale: float) -> dict:
+    """Whether quantities held at zero are needed: a one-step estimate and its
+    autocorrelation-consistent standard error at the restricted fit.
+
+    Parameters
+    ----------
+    prep : Prepared
+        Stage 1.
+    stage : dict
+        Stage 3 (the fit with ``keys`` held).
+    keys : sequence of str
+        The quantities tested.
+    loss, f_scale : str, float
+        The loss of the fit.
+
+    Returns
+    -------
+    dict
+        Per key ``estimate`` [SI], ``stderr`` [SI] and ``needed`` (estimate above twice
+        its standard error: the data call for it).
+    """
+    from pamident.identification.uncertainty import hac_covariance
+
+    fit, sim = stage["fit"], stage["sim"]
+    out = {}
+    if not keys:
+        return out
+    cols = oe.jacobian(sim, prep.seat, prep.params, fit.values, list(keys), fit.residual)
+    J = np.hstack([fit.jac, cols])
+    w = oe.loss_weights(fit.residual, loss, f_scale)
+    cov, _ = hac_covariance(J, fit.residual, sim.blocks(), w, lags="block")
+    try:
+        step = -np.linalg.solve((J * w[:, None]).T @ J, J.T @ (w * fit.residual))
+    except np.linalg.LinAlgError:
+        return out
+    p = fit.jac.shape[1]
+    for i, k in enumerate(keys):
+        est = float(fit.values[k] + step[p + i])
+        se = float(math.sqrt(cov[p + i, p + i])) if cov is not None and cov[p + i, p + i] > 0 else None
+        out[k] = {"estimate": est, "stderr": se, "needed": bool(se is not None and est > 2.0 * se)}
+    return out
