@@ -237,7 +237,12 @@ def json_outputs(tmp_path_factory):
         "check": ["check", str(data / "pam_forces.csv")],
         "check passive": ["check", str(data / "passive_forces.csv")],
         "check timeseries": ["check", str(tmp / "sim.csv")],
+        "identify": ["identify", str(tmp / "shaker.csv"), "--internal-rate", "2000",
+                     "--validate", str(tmp / "shaker.csv")],
     }
+    from pamident.seat.shaker import write_shaker_dataset
+
+    write_shaker_dataset(tmp / "shaker.csv", duration=12.0, seed=3)
     out = {}
     for name, argv in runs.items():
         path = tmp / f"{name.replace(' ', '_')}.json"

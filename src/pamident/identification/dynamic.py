@@ -636,6 +636,9 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
         ee_stage = equation_error(prep)                                           # 2
         start = {k: prep.fixed.get(k, ee_stage["values"].get(k, _prior(prep, k)))
                  for k in prep.params}
+        if not ee_stage["bumpers_reached"]:
+            # the law without bumpers says nothing about them: they keep the prior's values
+            start.update({k: prep.fixed.get(k, _prior(prep, k)) for k in ee.BUMPER})
         free_now, tested = _free_given_data(prep, ee_stage)
         start.update({k: 0.0 for k in tested})
         mode = shooting if shooting != "auto" else ("washout" if prep.active else "state")

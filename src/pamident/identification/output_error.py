@@ -159,7 +159,9 @@ def quiet_controller(seat):
         return seat
     from pamident.seat.controller import get_profile
 
-    return seat.with_(controller=get_profile(seat.controller, input_noise=0.0, jitter=0.0))
+    # the name stays the profile's: the timing is the same, and results name it
+    return seat.with_(controller=get_profile(seat.controller, input_noise=0.0, jitter=0.0,
+                                             name=seat.controller.name))
 
 
 def _spec_like(spec: ParamSpec, key: str, lo: float, hi: float) -> ParamSpec:

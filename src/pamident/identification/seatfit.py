@@ -124,8 +124,9 @@ def adequacy(table: Mapping, what: str) -> dict:
                     "controller or mass?); treat its parameters as an effective fit.")
     else:
         sentence = (f"The identified seat does not describe {what} (NRMSE {listing}): check the "
-                    "load mass, the controller, the channel units and that z is body minus "
-                    "platform; its parameters should not be used.")
+                    "load mass, the controller, the channel units, that the channels are aligned "
+                    "in time and that z is body minus platform; its parameters should not be "
+                    "used.")
     return {"lack_of_fit": bool(ratios[worst] > _WITHIN_NOISE), "worst": worst,
             "ratio": float(ratios[worst]), "sentence": sentence}
 

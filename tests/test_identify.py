@@ -1,0 +1,231 @@
+"""Identification of the seat from shaker tests: the truth of the shipped synthetic tests is
+recovered to the targets of docs/identification.md#dynamic-identification, what a record
+cannot determine is reported as such, bad input is one line, and the pieces (HAC
+covariance, shipped data) hold their own properties."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pamident.identification.dynamic import identify_seat
+from pamident.identification.uncertainty import hac_covariance
+from pamident.seat.seat import Seat
+from pamident.seat.shaker import (SHIPPED, identified_values, synthesize_shaker_test, truth_seat,
+                                  write_shaker_dataset)
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+#: The targets of the issue: relative (or absolute, for zb) errors against the truth.
+TARGETS = {"kc": 0.02, "kb": 0.15, "cb": 0.30}
+
+
+def _truth(stem):
+    return json.loads((DATA / f"{stem}.truth.json").read_text(encoding="utf-8"))
+
+
+def _check_targets(values, stderr, truth):
+    p = truth["params"]
+    for k, tol in TARGETS.items():
+        assert abs(values[k] / p[k] - 1) < tol, (k, values[k], p[k])
+    assert abs(values["zb"] - p["zb"]) < 0.5e-3
+    fd = values["fd0"] * math.tanh(0.1 / values["v0"]) + values["c"] * 0.1
+    assert abs(fd / truth["derived"]["dissipated_force_0p1mps_N"] - 1) < 0.10
+    for k in ("kc", "zb", "kb", "cb", "fd0", "c"):
+        assert stderr[k] is not None and 0 < stderr[k] < 0.2 * abs(values[k]), k
+
+
+@pytest.fixture(scope="module")
+def vented(tmp_path_factory):
+    """``pamident identify`` on the shipped EM5 test, validated on the EM3 one."""
+    from pamident.cli import main
+
+    out = tmp_path_factory.mktemp("identify") / "em5.json"
+    code = main(["identify", str(DATA / "shaker_em5_vented.csv"), "--validate",
+                 str(DATA / "shaker_em3_vented.csv"), "--json", str(out)])
+    assert code == 0
+    return json.loads(out.read_text(encoding="utf-8"))
+
+
+def test_vented_test_recovers_the_truth_in_si(vented):
+    truth = _truth("shaker_em5_vented")
+    params = vented["params"]
+    values = {k: e["value"] for k, e in params.items()}
+    _check_targets(values, {k: e["stderr"] for k, e in params.items()}, truth)
+    assert params["kc"]["unit"] == "N/m" and params["zb"]["unit"] == "m"
+    for k in ("kc", "zb", "kb", "cb", "fd0", "c"):
+        assert params[k]["status"] == "fitted", k
+    assert vented["identifiability"]["bumpers_reached"] is True
+    assert vented["settings"]["mass_source"] == "header"
+    d = vented["derived"]["dissipated_force_0p1mps_N"]
+    assert abs(d["value"] / truth["derived"]["dissipated_force_0p1mps_N"] - 1) < 0.10
+    assert d["stderr"] > 0
+    for k, parts in vented["uncertainty_budget"].items():
+        total = math.sqrt(sum(x * x for x in parts.values()))
+        assert total == pytest.approx(params[k]["stderr"], rel=1e-6), k
+
+
+def test_the_identified_seat_predicts_the_other_record(vented):
+    assert vented["nrmse"]["body_acc"] < 0.15 and vented["nrmse"]["displacement"] < 0.10
+    v = vented["validation"]
+    assert v["source"].endswith("shaker_em3_vented.csv")
+    assert v["nrmse"]["body_acc"] < 0.15 and v["nrmse"]["displacement"] < 0.10
+    assert "does not describe" not in v["adequacy"]["sentence"]
+
+
+def test_active_test_recovers_the_truth_and_the_valve():
+    truth = _truth("shaker_em5_active")
+    fit = identify_seat(DATA / "shaker_em5_active.csv")
+    assert fit.settings["controller"] == "atmega328p"
+    _check_targets(fit.values, fit.stderr, truth)
+    tau = truth["params"]["valve_tau_s"]
+    assert abs(fit.values["valve_tau_s"] / tau - 1) < 0.15
+    assert abs(fit.values["muscle_mu_m"] / truth["params"]["muscle_mu_m"] - 1) < 0.05
+    assert set(fit.nrmse) == {"body_acc", "displacement", "p1", "p2"}
+
+
+@pytest.fixture(scope="module")
+def gentle():
+    """A short test that never reaches the bumpers."""
+    frame, truth = synthesize_shaker_test(truth_seat("vented"), scale=0.12, duration=20.0,
+                                          seed=5)
+    assert truth["derived"]["max_abs_z_mm"] < 1e3 * truth["params"]["zb"]
+    return identify_seat(frame, mass=70.0, internal_rate=4000.0), truth
+
+
+def test_bumpers_not_reached_are_reported_as_priors(gentle):
+    fit, truth = gentle
+    prior = identified_values(Seat())
+    for k in ("zb", "kb", "cb"):
+        assert fit.params[k].status == "prior", k
+        assert fit.stderr[k] is None
+        assert fit.values[k] == prior[k], k
+    assert fit.identifiability.extra["bumpers_reached"] is False
+    assert "never reaches the bumpers" in fit.identifiability.sentence
+    assert abs(fit.values["kc"] / truth["params"]["kc"] - 1) < 0.05
+    assert fit.params["kc"].status == "fitted"
+
+
+def test_result_protocol(gentle, tmp_path):
+    from result_protocol import assert_result_protocol
+
+    assert_result_protocol(gentle[0], tmp_path=tmp_path, plot=False)
+
+
+def test_a_model_that_does_not_describe_the_data_is_said_in_words():
+    # body acceleration 50 ms late against the displacement: no seat reproduces both
+    frame, _ = synthesize_shaker_test(truth_seat("vented"), scale=0.3, duration=20.0, seed=6)
+    frame["body_acc_mps2"] = np.roll(frame["body_acc_mps2"].to_numpy(), 10)
+    fit = identify_seat(frame, mass=70.0, internal_rate=4000.0)
+    assert fit.adequacy["lack_of_fit"] is True
+    assert fit.adequacy["ratio"] > 2.0
+    assert "does not describe" in fit.adequacy["sentence"]
+    assert "should not be used" in fit.adequacy["sentence"]
+
+
+# -- bad input: one line, exit 2 ---------------------------------------------------------
+
+def _variant(tmp_path, name, edit):
+    lines = (DATA / "shaker_em5_vented.csv").read_text(encoding="utf-8").splitlines()
+    path = tmp_path / f"{name}.csv"
+    path.write_text("\n".join(edit(lines)) + "\n", encoding="utf-8")
+    return path
+
+
+def _scale_column(lines, col, factor):
+    out = []
+    for line in lines:
+        if line.startswith("#") or line.startswith("time_s"):
+            out.append(line)
+            continue
+        cells = line.split(",")
+        cells[col] = f"{float(cells[col]) * factor:.6g}"
+        out.append(",".join(cells))
+    return out
+
+
+BAD = {
+    "no_mass": (lambda ls: [x for x in ls if not x.startswith("# m1_kg")], "load mass"),
+    "no_column": (lambda ls: [x.replace("displacement_mm", "disp") for x in ls],
+                  "displacement_mm"),
+    "nan": (lambda ls: ls[:40] + [ls[40].rsplit(",", 1)[0] + ",nan"] + ls[41:], "non-finite"),
+    "short": (lambda ls: ls[:900], "at least"),
+    "metres": (lambda ls: _scale_column(ls, 3, 1e-3), "metres"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD))
+def test_bad_input_is_one_line_and_exit_2(name, tmp_path, run_cli):
+    edit, words = BAD[name]
+    path = _variant(tmp_path, name, edit)
+    out = tmp_path / "out.json"
+    code, stdout, err = run_cli("identify", path, "--json", out)
+    assert code == 2, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert words in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--fix", "nonsense=3"], "cannot identify"),
+    (["--fix", "kc=-5"], "outside"),
+    (["--free", ","], "at least one name"),
+    (["--controller", "nope"], "invalid choice"),
+])
+def test_bad_options_are_one_line(args, words, run_cli):
+    code, _, err = run_cli("identify", DATA / "shaker_em5_vented.csv", *args)
+    assert code == 2 and words in err and "Traceback" not in err
+
+
+# -- the pieces ------------------------------------------------------------------------
+
+def test_hac_covariance_is_the_ols_covariance_for_white_residuals():
+    rng = np.random.default_rng(1)
+    n, sigma = 4000, 0.3
+    J = rng.normal(size=(n, 2))
+    r = rng.normal(0.0, sigma, n)
+    blocks = [np.arange(i, i + 400)[None, :] for i in range(0, n, 400)]
+    cov, _ = hac_covariance(J, r, blocks, lags=0)
+    ols = np.linalg.inv(J.T @ J) * sigma**2
+    assert np.allclose(np.sqrt(np.diag(cov)), np.sqrt(np.diag(ols)), rtol=0.1)
+    # residuals correlated over ~20 samples: the plain covariance is too small by ~√20
+    smooth = np.convolve(rng.normal(0.0, sigma, n + 19), np.ones(20) / 20, mode="valid")
+    Js = np.column_stack([np.ones(n), np.convolve(rng.normal(size=n + 19), np.ones(20),
+                                                  mode="valid")])
+    wide, lags = hac_covariance(Js, smooth, blocks, lags=None)
+    plain = np.linalg.inv(Js.T @ Js) * np.var(smooth)
+    assert lags >= 10
+    assert np.sqrt(wide[0, 0] / plain[0, 0]) > 3.0
+
+
+def test_regenerating_a_shipped_test_reproduces_it_byte_for_byte(tmp_path, run_cli):
+    stem = "shaker_em3_vented"
+    args = SHIPPED[stem]
+    out = tmp_path / f"{stem}.csv"
+    code, _, err = run_cli("synth", "shaker", "-o", out, "--excitation", args["excitation"],
+                           "--controller", args["controller"], "--scale", args["scale"],
+                           "--seed", args["seed"])
+    assert code == 0, err
+    assert out.read_bytes() == (DATA / f"{stem}.csv").read_bytes()
+    truth = _truth(stem)
+    assert truth["command"].startswith("pamident synth shaker")
+    assert 0.01 < truth["derived"]["time_in_contact_fraction"] < 0.1
+
+
+def test_shipped_tests_are_small_and_record_their_truth():
+    for stem in SHIPPED:
+        assert (DATA / f"{stem}.csv").stat().st_size < 2e6
+        truth = _truth(stem)
+        assert truth["noise"]["fraction_of_std"] == 0.01
+        seat = Seat.from_dict(truth["seat"])
+        assert truth["params"] == pytest.approx(identified_values(seat))
+        assert truth["m1_kg"] == seat.passive.m1
+
+
+def test_write_shaker_dataset_refuses_a_bad_rate(tmp_path):
+    from pamident.errors import UsageError
+
+    with pytest.raises(UsageError, match="integer multiple"):
+        write_shaker_dataset(tmp_path / "x.csv", fs=300.0, sim_fs=1000.0)
