@@ -11,13 +11,13 @@ It is a pipeline of stages (``docs/identification.md#dynamic-identification``):
 1. **Data** (:func:`prepare`): the channels in SI, the prior seat (mass and controller
    from the arguments or the file's header), the sensor noise of each channel from its
    spectral floor, the excited band of the platform.
-2. **Equation error** (:func:`equation_error`, :mod:`pamident.identification.equation_error`):
+2. **Equation error** (:func:`~pamident.identification.dynamic.equation_error`, :mod:`pamident.identification.equation_error`):
    the body's force balance m1·a1 = F_p(z, ż) + F_m with ż from a smoother of the
    kinematics, fitted by variable projection as a load-cell law — a fast, robust start that
    needs no starting values and decides from the data whether the bumpers were reached;
    with an active seat, the valve lag and dead time from the recorded voltages and
    pressures and the loop latency from the recorded voltages.
-3. **Output error** (:func:`output_error`, :mod:`pamident.identification.output_error`):
+3. **Output error** (:func:`~pamident.identification.dynamic.output_error`, :mod:`pamident.identification.output_error`):
    the seat simulated by the compiled kernel on segments of the record, each after a
    washout, fitted with a robust loss, first at a coarse internal rate, then at the full one.
 4. **Uncertainty** (:func:`~pamident.identification.seat_uncertainty.estimate_uncertainty`):

@@ -276,7 +276,7 @@ def jacobian(sim: SegmentSimulator, seat0, params: Mapping[str, DynamicParam],
         The residual at ``values`` if already computed.
     rel : float
         Scale of the relative steps of continuous quantities (1e-2: each quantity's own
-        :attr:`DynamicParam.step`).
+        ``DynamicParam.step``).
     segments : sequence of Segment, optional
         Default: all segments.
     """
@@ -320,7 +320,7 @@ def refine(sim: SegmentSimulator, seat0, params: Mapping[str, DynamicParam],
         Segments counted (a bootstrap resample; default all).
     rel : float
         Scale of the finite-difference steps (1e-2: each quantity's own
-        :attr:`DynamicParam.step`).
+        ``DynamicParam.step``).
 
     Returns
     -------

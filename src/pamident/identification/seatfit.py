@@ -503,7 +503,7 @@ class SeatIdentification(FitResult):
 
     # -- the protocol ------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """Key figures (:meth:`FitResult.summary`), the NRMSE per channel and the verdict."""
+        """Key figures (:meth:`pamident.identification.result.FitResult.summary`), the NRMSE per channel and the verdict."""
         out = super().summary()
         for c, v in self.nrmse.items():
             out[f"nrmse_{c}"] = v

@@ -5,7 +5,7 @@
     ``series``): measured and simulated body acceleration and displacement over a window,
     the transmissibility Tp = √(G_body/G_platform) of both (and of the validation record
     when there is one), and the simulation error of the body acceleration over the whole
-    record (:meth:`SeatIdentification.plot`).
+    record (:meth:`pamident.identification.seatfit.SeatIdentification.plot`).
 
 It has the form ``f(data, *, ax=None, **style) -> PamPlot`` and draws in the house style
 (:func:`pamident.plotting.style.styled`).

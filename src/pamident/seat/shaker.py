@@ -200,7 +200,7 @@ def synthesize_shaker_test(seat: Seat | None = None, *, excitation: str = "EM5",
         ``time_s``, ``platform_acc_mps2``, ``body_acc_mps2``, ``displacement_mm`` (and the
         active channels), ``attrs["meta"]`` the header of the file.
     truth : dict
-        The seat (``seat``, as :meth:`Seat.to_dict`), the identified quantities by the
+        The seat (``seat``, as :meth:`pamident.seat.seat.Seat.to_dict`), the identified quantities by the
         keys of ``pamident identify --json`` (``params``, SI), ``derived`` figures (time on
         the bumpers, dissipated force at 0.1 m/s), the excitation, the noise, the sampling
         chain and the seed.
