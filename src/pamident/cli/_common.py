@@ -262,6 +262,50 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
                              "(SI; beta_m in degrees); repeatable")
 
 
+def add_recording_options(parser: argparse.ArgumentParser) -> None:
+    """``--map``, ``--unit``, ``--group``, ``--variable``, ``--columns``: a recording's own
+    channel names and units (``docs/formats-recordings.md``)."""
+    g = parser.add_argument_group("recordings (a file's own channel names and units)")
+    g.add_argument("--map", metavar="COLUMN=CHANNEL", action="append", default=[],
+                   help="read the file's channel CHANNEL as pamident's COLUMN, e.g. "
+                        "platform_acc_mps2=Dev1/ai0 (repeatable, or comma-separated; "
+                        "'pamident check FILE' proposes a mapping)")
+    g.add_argument("--unit", metavar="NAME=UNIT", action="append", default=[],
+                   help="the unit NAME's values are in, NAME a column, its stem or a file "
+                        "channel: force=kN, body_acc_mps2=g, time=ms, pressure=kPa "
+                        "(repeatable); units the file states are used otherwise")
+    g.add_argument("--group", metavar="NAME", default=None,
+                   help="TDMS group or LVM segment to read (default: the one holding the "
+                        "needed channels)")
+    g.add_argument("--variable", metavar="NAME", default=None,
+                   help="MAT variable to read, where a file holds several")
+    g.add_argument("--columns", metavar="A,B,...", default=None,
+                   help="names of the columns of a MAT 2-D array (samples x channels)")
+
+
+def recording_options(args) -> dict[str, Any]:
+    """Keyword arguments of the readers from :func:`add_recording_options` flags.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed command line.
+    """
+    out: dict[str, Any] = {}
+    mapping = text_assignments(getattr(args, "map", []) or [], "--map")
+    units = text_assignments(getattr(args, "unit", []) or [], "--unit")
+    if mapping:
+        out["map"] = mapping
+    if units:
+        out["units"] = units
+    for name in ("group", "variable"):
+        if getattr(args, name, None) is not None:
+            out[name] = getattr(args, name)
+    if getattr(args, "columns", None):
+        out["columns"] = [c.strip() for c in args.columns.split(",") if c.strip()]
+    return out
+
+
 def text_assignments(items, option: str = "--set") -> dict[str, str]:
     """``NAME=VALUE`` items (repeatable, or comma-separated) → ``{name: text}``.
 

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      emit, existing_file, positive_float)
+from ._common import (add_json_option, add_plot_option, add_recording_options,
+                      check_outputs, check_plot_suffix, emit, existing_file, positive_float,
+                      recording_options)
 
 __all__ = ["register", "run"]
 
@@ -40,6 +41,7 @@ def register(subparsers) -> None:
                    help="Welch segment overlap, 0 ≤ FRACTION < 1 (default 0.5)")
     p.add_argument("--confidence", metavar="LEVEL", type=float, default=0.95,
                    help="level of the PSD confidence bands (default 0.95)")
+    add_recording_options(p)
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -53,7 +55,9 @@ def run(args) -> int:
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
 
-    meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"])
+    # only the two accelerations are needed: reading no other column keeps a long record fast
+    meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"],
+                                  usecols=[], **recording_options(args))
     result = analyze(frame, resolution=args.resolution, weighting=args.weighting,
                      band=args.band, overlap=args.overlap, confidence=args.confidence,
                      inputs=[args.file])

@@ -14,7 +14,8 @@ import warnings
 from pathlib import Path
 
 from pamident.errors import DataError
-from ._common import add_json_option, check_outputs, existing_file
+from ._common import (add_json_option, add_recording_options, check_outputs, emit,
+                      existing_file, recording_options)
 
 __all__ = ["register", "run"]
 
@@ -29,6 +30,7 @@ def register(subparsers) -> None:
                      ".mat, NI .tdms or LabVIEW .lvm format. Exit 0 if usable, 2 otherwise."),
     )
     p.add_argument("file", type=existing_file, metavar="FILE", help="the file to check")
+    add_recording_options(p)
     add_json_option(p)
     p.set_defaults(func=run)
 
@@ -58,11 +60,11 @@ def _kind(columns) -> str:
     )
 
 
-def _check_passive(path: Path):
+def _check_passive(path: Path, rec: dict):
     """Validate a passive force-displacement loop; return (summary lines, JSON dict)."""
     from pamident.seat.passive_data import read_passive_forces
 
-    frame = read_passive_forces(path)
+    frame = read_passive_forces(path, **rec)
     z = frame["displacement_mm"].to_numpy(dtype=float)
     f = frame["force_N"].to_numpy(dtype=float)
     v = frame["velocity_mps"].to_numpy(dtype=float)
@@ -105,41 +107,98 @@ def _check_timeseries(path: Path, meta, frame):
     return lines, info
 
 
+#: Which commands can take a time series, and the columns each needs.
+#: Least demanding first: when none can use the file, the first one's refusal is the reason.
+_SERIES_USES = {
+    "simulate --excitation": ("platform_acc_mps2",),
+    "analyze": ("platform_acc_mps2", "body_acc_mps2"),
+}
+
+
+def _channel_lines(described: dict) -> list[str]:
+    """The file's own channels (name, unit, rate, samples) and the proposed mapping."""
+    lines = [f"{described['format']} file: {described['samples']} rows"
+             + (f" at {described['fs_Hz']:.6g} Hz" if described.get("fs_Hz") else "")]
+    if described.get("groups"):
+        lines.append(f"  groups: {', '.join(map(str, described['groups']))}")
+    lines.append("  channels:")
+    for ch in described["channels"]:
+        rate = f"{ch['fs_Hz']:.6g} Hz" if ch.get("fs_Hz") else ""
+        lines.append(f"    {ch['name']!s:<28} {ch.get('unit') or '':<10} {rate:<12} "
+                     f"{ch.get('samples', '')}")
+    proposal = described.get("proposal", {})
+    mapped = {c: ch for c, ch in proposal.get("map", {}).items() if c != ch}
+    if mapped:
+        flags = " ".join(f"--map {c}={ch}" for c, ch in mapped.items())
+        units = " ".join(f"--unit {k}={u}" for k, u in proposal.get("units", {}).items())
+        lines.append(f"  proposed: {flags}" + (f" {units}" if units else ""))
+    for note in proposal.get("notes", []):
+        lines.append(f"  note: {note}")
+    return lines
+
+
+def _validate(path: Path, kind: str, meta, frame, rec: dict):
+    """The validation of the commands that use a file of this kind; (lines, info)."""
+    from pamident.io.timeseries import read_timeseries
+    from pamident.muscle.forcedata import read_pam_forces
+
+    if kind == "pam_forces":
+        data = read_pam_forces(path, **rec)
+        return data.report().splitlines(), data.to_dict()
+    if kind == "passive":
+        return _check_passive(path, rec)
+    uses, refused = [], {}
+    for command, needs in _SERIES_USES.items():
+        try:
+            read_timeseries(path, require=list(needs), **rec)
+            uses.append(command)
+        except DataError as exc:
+            refused[command] = str(exc)
+    if not uses:
+        raise DataError(next(iter(refused.values())))
+    lines, info = _check_timeseries(path, meta, frame)
+    lines.append(f"  usable by: {', '.join(uses)}")
+    lines += [f"  not by {c}: {why}" for c, why in refused.items()]
+    info.update(usable_by=uses, refused_by=refused)
+    return lines, info
+
+
 def run(args) -> int:
-    from pamident.io.outputs import write_json
     from pamident.errors import DataWarning
-    from pamident.muscle.forcedata import REQUIRED_COLUMNS, read_pam_forces
-    from pamident.io.recordings import load_table
+    from pamident.io.recordings import describe, load_table
     from pamident.io.timeseries import COLUMNS
+    from pamident.muscle.forcedata import REQUIRED_COLUMNS
 
     path = Path(args.file)
     check_outputs([path], [args.json])
-    meta, frame = load_table(path, numeric=[*REQUIRED_COLUMNS, *COLUMNS])
-    try:
-        kind = _kind(frame.columns)
-    except DataError as exc:
-        raise DataError(f"{path}: {exc}") from None
+    rec = recording_options(args)
+    described = describe(path, **rec)        # not readable at all: one line, no JSON
+    lines = _channel_lines(described)
+    info = {"source": str(path), **{k: described[k] for k in
+                                    ("format", "fs_Hz", "samples", "channels", "proposal")}}
+    kind, reason = None, None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
-        if kind == "pam_forces":
-            data = read_pam_forces(path)
-            lines, info = data.report().splitlines(), data.to_dict()
-        elif kind == "passive":
-            lines, info = _check_passive(path)
-        else:
-            lines, info = _check_timeseries(path, meta, frame)
+        try:
+            meta, frame = load_table(path, numeric=[*REQUIRED_COLUMNS, *COLUMNS], **rec)
+            kind = _kind(frame.columns)
+            more, found = _validate(path, kind, meta, frame, rec)
+            lines += more
+            info.update(found)
+        except DataError as exc:
+            reason = str(exc) if str(exc).startswith(str(path)) else f"{path}: {exc}"
     for w in caught:
-        # Data warnings are in the notes of the summary; anything else is passed on.
+        # data warnings join the summary; anything else is passed on
         if not issubclass(w.category, DataWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         elif kind != "pam_forces":
             lines.append(f"  note: {w.message}")
-    print("\n".join(lines))
     what = {"pam_forces": "muscle force table", "passive": "passive loop",
-            "timeseries": "time series"}[kind]
-    print(f"usable: yes ({what})")
-    if args.json is not None:
-        info["usable"] = True
-        write_json(args.json, info)
-        print(f"result written to {args.json}")
+            "timeseries": "time series", None: "no command"}[kind]
+    info.update(kind=kind, usable=reason is None, reason=reason)
+    lines.append(f"usable: yes ({what})" if reason is None else f"usable: no — {reason}")
+    emit(args, "\n".join(lines), document=info)
+    if reason is not None:
+        # the one line on stderr, after the listing of what the file holds
+        raise DataError(reason)
     return 0

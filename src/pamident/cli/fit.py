@@ -11,8 +11,9 @@ metres). The input is never written; outputs appear whole or not at all.
 from __future__ import annotations
 
 from pamident.errors import UsageError
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      emit, existing_file, int_at_least, parse_assignments)
+from ._common import (add_json_option, add_plot_option, add_recording_options,
+                      check_outputs, check_plot_suffix, emit, existing_file, int_at_least,
+                      parse_assignments, recording_options)
 
 __all__ = ["register", "run"]
 
@@ -50,6 +51,7 @@ def register(subparsers) -> None:
                         "defaults only)")
     p.add_argument("--seed", type=int_at_least(0), default=0, metavar="N",
                    help="seed of the global first stage (default 0)")
+    add_recording_options(p)
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -79,7 +81,7 @@ def run(args) -> int:
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
 
-    data = read_pam_forces(args.file)
+    data = read_pam_forces(args.file, **recording_options(args))
     fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
                      loss=args.loss, starts=args.starts, seed=args.seed)
     return emit(args, fit.report(), document=fit, figure=fit.plot)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
-                      existing_file, parse_assignments, positive_float)
+                      existing_file, parse_assignments, positive_float, add_recording_options, recording_options)
 
 __all__ = ["register", "run"]
 
@@ -28,6 +28,7 @@ def register(subparsers) -> None:
     p.add_argument("--mass", type=positive_float, metavar="KG",
                    help="body mass m1 for the result [kg] (not identifiable from this test; "
                         "default 70)")
+    add_recording_options(p)
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -40,6 +41,6 @@ def run(args) -> int:
     fix = parse_assignments(args.fix, "--fix")
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
-    data = read_passive_forces(args.file)
+    data = read_passive_forces(args.file, **recording_options(args))
     result = fit_passive(data, fix=fix, mass=args.mass)
     return emit(args, result.report(), document=result, figure=result.plot)

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, add_set_option,
-                      check_outputs, check_plot_suffix, check_suffix, emit, existing_file,
+from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option,
+                      add_recording_options, add_set_option, check_outputs, recording_options, check_plot_suffix, check_suffix, emit, existing_file,
                       int_at_least, non_negative_float, positive_float, text_assignments)
 from pamident.errors import UsageError
 
@@ -56,6 +56,7 @@ def register(subparsers) -> None:
     p.add_argument("--dead-time", metavar="S", type=non_negative_float, default=None,
                    help="valve dead time in s (default 0)")
     add_set_option(p)
+    add_recording_options(p)
     p.add_argument("--internal-rate", metavar="HZ", type=positive_float, default=10_000.0,
                    help="internal integration rate in Hz (default 10000)")
     p.add_argument("--engine", choices=("auto", "numba", "numpy"), default="auto",
@@ -80,7 +81,8 @@ def _platform(args):
 
     if _is_file(args.excitation):
         path = Path(args.excitation)
-        meta, frame = read_timeseries(path, require=["platform_acc_mps2"])
+        meta, frame = read_timeseries(path, require=["platform_acc_mps2"],
+                                      usecols=["platform_vel_mps"], **recording_options(args))
         frame.attrs["path"] = str(path)
         motion = platform_motion(frame)
         if args.duration is not None:

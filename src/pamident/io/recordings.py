@@ -63,13 +63,17 @@ def _format(path: Path) -> str:
     if fmt is None:
         raise DataError(f"{path}: unknown file type {path.suffix or '(no suffix)'!r}; "
                         f"pamident reads {supported_suffixes()}")
-    if fmt != "csv":
-        if not path.exists():
-            raise DataError(f"{path}: no such file")
-        if path.is_dir():
-            raise DataError(f"{path}: is a folder, expected a {fmt.upper()} file")
-        if path.stat().st_size == 0:
-            raise DataError(f"{path}: the file is empty")
+    try:
+        with open(path, "rb"):
+            pass
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise DataError(f"{path}: is a folder, expected a {fmt.upper()} file") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    if fmt != "csv" and path.stat().st_size == 0:
+        raise DataError(f"{path}: the file is empty")
     return fmt
 
 

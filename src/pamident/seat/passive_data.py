@@ -46,10 +46,10 @@ REQUIRED_COLUMNS = ("displacement_mm", "force_N")
 OPTIONAL_COLUMNS = ("time_s", "velocity_mps", "branch")
 
 
-def _load_table(path: Path):
+def _load_table(path: Path, **options):
     from pamident.io.recordings import load_table
 
-    return load_table(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"])
+    return load_table(path, numeric=[*REQUIRED_COLUMNS, "time_s", "velocity_mps"], **options)
 
 
 def derive_velocity(time_s, displacement_m, *, smooth_s: float = 0.1) -> np.ndarray:
@@ -171,7 +171,7 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
     return out
 
 
-def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
+def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1, **options):
     """Read a passive force–displacement test (``passive_forces.csv`` layout).
 
     Parameters
@@ -182,6 +182,9 @@ def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
         ``time_s``; optional ``branch``.
     smooth_s : float
         Smoothing window [s] used when the velocity is derived from the displacement.
+    **options
+        A recording's channel names and units (``map``, ``units``, ``group``,
+        ``variable``, ``columns``), as :func:`pamident.io.recordings.load_table` takes them.
 
     Returns
     -------
@@ -196,7 +199,7 @@ def read_passive_forces(path: str | os.PathLike, *, smooth_s: float = 0.1):
     ['time_s', 'displacement_mm', 'velocity_mps', 'force_N', 'branch']
     """
     path = Path(path)
-    meta, frame = _load_table(path)
+    meta, frame = _load_table(path, **options)
     # unit slips (time in ms, velocity in mm/s, forces beyond any rig) named before the fit
     check_passive_table(frame, str(path))
     out = check_passive_frame(frame, str(path), smooth_s=smooth_s)
