@@ -153,3 +153,28 @@ def test_duration_equal_to_the_file_is_accepted(tmp_path, run_cli):
     assert code == 0, err
     code, _, err = run_cli("simulate", "--excitation", rec, "--duration", "5.1")
     assert code == 2 and "holds 5" in err
+
+
+def test_report_into_a_folder_that_cannot_be_made_is_one_line(tmp_path, run_cli):
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    code, _, err = run_cli("report", "--out", blocker / "rep", "--quiet")
+    assert code == 2 and "cannot write there" in err and "Traceback" not in err
+
+
+def test_a_cell_timeout_is_one_line_without_the_kernels_traceback(tmp_path):
+    import nbformat
+
+    folder = tmp_path / "nb"
+    folder.mkdir()
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("import time\ntime.sleep(60)")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    nbformat.write(nb, folder / "01_slow.ipynb")
+    proc = _pamident("report", "--notebooks", folder, "--out", tmp_path / "out", "--timeout",
+                     "2", "--quiet")
+    err = proc.stderr.decode()
+    assert proc.returncode == 1
+    assert "Traceback" not in err and "ZMQError" not in err, err
+    assert "01_slow.ipynb cell 1" in err and "--timeout" in err

@@ -42,12 +42,10 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from pamident.errors import RunError, UsageError
+    from pamident.errors import RunError
     from pamident.report.runner import ConsoleProgress, build_report
 
     folder = args.notebooks if args.notebooks is not None else _default_notebooks()
-    if args.out.exists() and not args.out.is_dir():
-        raise UsageError(f"{args.out}: exists and is not a folder")
     result = build_report(folder, args.out, jobs=args.jobs, timeout=args.timeout,
                           cache=not args.no_cache,
                           progress=None if args.quiet else ConsoleProgress())

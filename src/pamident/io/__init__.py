@@ -31,6 +31,7 @@ _EXPORTS = {
     "is_stdout": "outputs",
     "atomic_path": "outputs",
     "atomic_paths": "outputs",
+    "ensure_folder": "outputs",
     "write_text": "outputs",
     "write_bytes": "outputs",
     "to_json_text": "outputs",

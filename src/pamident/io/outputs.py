@@ -23,8 +23,8 @@ import numpy as np
 
 from pamident.errors import RunError, UsageError
 
-__all__ = ["STDOUT", "is_stdout", "atomic_path", "atomic_paths", "write_text", "write_bytes",
-           "to_json_text", "write_json", "save_figure"]
+__all__ = ["STDOUT", "is_stdout", "atomic_path", "atomic_paths", "ensure_folder", "write_text",
+           "write_bytes", "to_json_text", "write_json", "save_figure"]
 
 #: The path that means "standard output".
 STDOUT = "-"
@@ -155,6 +155,34 @@ def atomic_paths(*paths: str | os.PathLike | None) -> Iterator[list[Path | None]
     """
     with contextlib.ExitStack() as stack:
         yield [None if p is None else stack.enter_context(atomic_path(p)) for p in paths]
+
+
+def ensure_folder(path: str | os.PathLike) -> Path:
+    """Create the output folder ``path`` if needed and check that files can be written in it.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+
+    Raises
+    ------
+    UsageError
+        It is a file, lies under a file, cannot be created or is not writable (one line
+        naming the path and the reason).
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".pamident-probe.", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot write there ({exc.strerror or exc}); give another "
+                         "folder") from None
+    return path
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:

@@ -36,6 +36,7 @@ from __future__ import annotations
 import asyncio
 import os
 import re
+import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -43,7 +44,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from pamident.errors import UsageError
-from pamident.io.outputs import write_bytes, write_json, write_text
+from pamident.io.outputs import ensure_folder, write_bytes, write_json, write_text
 from pamident.report import html
 from pamident.report.cache import CACHE_ENV, prune_cache
 from pamident.report.published import PUBLISH_ENV, read_published
@@ -381,6 +382,13 @@ def _kernel_manager_class():
         def _default_ksm(self):
             return _ThisPythonSpecs(parent=self)
 
+        async def start_kernel(self, **kw):
+            # The kernel's own log (e.g. the ZMQ traceback of a cell interrupted at its
+            # timeout) is not the user's business: what a cell prints is captured in the
+            # notebook, and a failure is reported in one line by the runner.
+            kw.setdefault("stderr", subprocess.DEVNULL)
+            return await super().start_kernel(**kw)
+
     return _ThisPythonKernelManager
 
 
@@ -561,7 +569,7 @@ def build_report(notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "n
     if jobs < 1:
         raise UsageError(f"jobs must be at least 1, got {jobs}")
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    ensure_folder(out_dir)  # a read-only or blocked --out is one line, before any work
     # the notebooks as they were when the build started (nbclient never writes them back)
     provenance = Provenance.of(paths, {"out_dir": str(out_dir), "jobs": jobs,
                                        "timeout_s": float(timeout), "cache": bool(cache)})
