@@ -195,7 +195,27 @@ def _passive_fit():
     return fit_passive(loop)
 
 
+def _arithmetic_table():
+    import pandas as pd
+
+    return pd.DataFrame({"max_error_mbar": [0.2, 40.0, 0.01], "rms_error_mbar": [0.1, 5.0, 0.005],
+                         "flash_bytes": [2828.0, 8126.0, np.nan],
+                         "cycles_per_step": [6142.0, 5162.0, np.nan],
+                         "max_loop_rate_Hz": [1327.0, 1444.0, 2000.0]},
+                        index=["firmware, expf", "firmware, table", "cRIO-9074"])
+
+
+def _resolution_study():
+    import pandas as pd
+
+    return pd.DataFrame({"table_bytes": [1400.0, 5500.0], "max_code_error": [900.0, 274.0],
+                         "rms_code_error": [30.0, 8.0], "body_aw_change_pct": [-0.14, -0.03]},
+                        index=["11 x 21", "27 x 51"])
+
+
 EXAMPLES = {
+    "arithmetic_plot": (_arithmetic_table, 4),
+    "resolution_plot": (_resolution_study, 2),
     "force_data_plot": (_force_data, 3),
     "muscle_fit_plot": (_muscle_fit, 4),
     "passive_fit_plot": (_passive_fit, 3),

@@ -1,94 +1,119 @@
-"""Figures of the controller's arithmetic (notebook 09); data in, matplotlib Figure out."""
+"""Figures of the controller's arithmetic (notebook 09): the firmware variants against the
+float64 model and the cRIO, and what the lookup table's resolution costs."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["arithmetic_figure", "resolution_figure"]
+from pamident.plotting.style import PamPlot, new_figure, styled
+
+__all__ = ["arithmetic_plot", "resolution_plot"]
+
+#: Bar colour per compared controller arithmetic, in table order.
+_COLORS = ("#1f5fa8", "#6a9fd8", "#c62828")
 
 
-def arithmetic_figure(table, profile_rate_hz: float, flash_limit: int = 32 * 1024):
-    """Four bar panels: pressure error, flash, cycles per step and max loop rate.
+def arithmetic_plot(table, *, ax=None, profile_rate_hz: float = 1000.0,
+                    flash_limit: int = 32 * 1024, **style) -> PamPlot:
+    """Four bar panels: pressure error, flash, cycles per step and maximum loop rate.
 
     Parameters
     ----------
     table : pandas.DataFrame
-        :func:`pamident.firmware.study.comparison`.
+        :func:`pamident.firmware.study.comparison`: one row per arithmetic (``expf``,
+        ``table`` firmware, the cRIO) with ``max_error_mbar``, ``rms_error_mbar``,
+        ``flash_bytes``, ``cycles_per_step``, ``max_loop_rate_Hz``.
+    ax : sequence of 4 matplotlib.axes.Axes, optional
+        Draw there instead of a new figure.
     profile_rate_hz : float
         The atmega328p profile's loop rate [Hz], drawn as a line on the rate panel.
     flash_limit : int
         The chip's flash [bytes] (32 KB on the Atmega328p), drawn on the flash panel.
+    **style
+        Passed to ``Axes.bar``.
 
     Returns
     -------
-    matplotlib.figure.Figure
+    PamPlot
+        ``lines`` holds the bars of each panel (``error``, ``flash``, ``cycles``, ``rate``).
     """
-    import matplotlib.pyplot as plt
-
     names = list(table.index)
     x = np.arange(len(names))
-    colors = ["C0", "C1", "C2"][: len(names)]
-    fig, ax = plt.subplots(1, 4, figsize=(13, 3.8), layout="constrained")
+    colors = [_COLORS[i % len(_COLORS)] for i in range(len(names))]
     w = 0.38
-    ax[0].bar(x - w / 2, table["max_error_mbar"], w, color=colors, label="max")
-    ax[0].bar(x + w / 2, table["rms_error_mbar"], w, color=colors, alpha=0.45, label="rms")
-    ax[0].set_ylabel("pressure error vs float64 model [mbar]")
-    ax[0].set_yscale("symlog", linthresh=1.0)
-    ax[0].legend(fontsize=8)
-    ax[1].bar(x, table["flash_bytes"].fillna(0), color=colors)
-    ax[1].axhline(flash_limit, color="k", ls=":", lw=0.8)
-    ax[1].axhline(16 * 1024, color="C3", ls="--", lw=0.8)
-    ax[1].text(0.02, 16 * 1024, " 16 KB target", color="C3", fontsize=7, va="bottom",
-               transform=ax[1].get_yaxis_transform())
-    ax[1].set_ylabel("flash [bytes]")
-    ax[2].bar(x, table["cycles_per_step"].fillna(0), color=colors)
-    ax[2].set_ylabel("CPU cycles of the control step (max)")
-    ax[3].bar(x, table["max_loop_rate_Hz"], color=colors)
-    ax[3].axhline(profile_rate_hz, color="k", ls="--", lw=0.8)
-    ax[3].text(0.02, profile_rate_hz, " atmega328p profile", fontsize=7, va="bottom",
-               transform=ax[3].get_yaxis_transform())
-    ax[3].set_ylabel("max loop rate [Hz]")
-    for a in ax:
-        a.set_xticks(x, [n.replace(", ", "\n") for n in names], fontsize=8)
-    for a, col in ((ax[1], "flash_bytes"), (ax[2], "cycles_per_step")):
-        for xi, val in zip(x, table[col]):
-            if not np.isfinite(val):
-                a.text(xi, 0, "n/a", ha="center", va="bottom", fontsize=8)
-    fig.suptitle("The controller's arithmetic: Atmega328p firmware in simavr (expf, table) "
-                 "and the cRIO-9074", fontsize="medium")
-    return fig
+    with styled():
+        fig, axes = new_figure(1, 4, ax=ax, figsize=(13, 3.8))
+        a_err, a_flash, a_cyc, a_rate = axes
+        bars = {"error": [a_err.bar(x - w / 2, table["max_error_mbar"], w, color=colors,
+                                    label="max", **style),
+                          a_err.bar(x + w / 2, table["rms_error_mbar"], w, color=colors,
+                                    alpha=0.45, label="rms", **style)]}
+        a_err.set_ylabel("pressure error vs float64 model [mbar]")
+        a_err.set_yscale("symlog", linthresh=1.0)
+        a_err.legend()
+        bars["flash"] = [a_flash.bar(x, table["flash_bytes"].fillna(0), color=colors, **style)]
+        a_flash.axhline(flash_limit, color="k", ls=":", lw=0.8,
+                        label=f"chip flash ({flash_limit // 1024} KB)")
+        a_flash.axhline(16 * 1024, color="#c62828", ls="--", lw=0.8, label="16 KB target")
+        a_flash.legend(loc="center right")
+        a_flash.set_ylabel("flash [bytes]")
+        bars["cycles"] = [a_cyc.bar(x, table["cycles_per_step"].fillna(0), color=colors,
+                                    **style)]
+        a_cyc.set_ylabel("CPU cycles of the control step (max)")
+        bars["rate"] = [a_rate.bar(x, table["max_loop_rate_Hz"], color=colors, **style)]
+        a_rate.axhline(profile_rate_hz, color="k", ls="--", lw=0.8,
+                       label=f"atmega328p profile ({profile_rate_hz:g} Hz)")
+        a_rate.legend(loc="upper left")
+        a_rate.set_ylabel("max loop rate [Hz]")
+        for a in axes:
+            a.set_xticks(x, [n.replace(", ", "\n") for n in names], fontsize=8)
+            a.grid(axis="x", visible=False)
+        for a, col in ((a_flash, "flash_bytes"), (a_cyc, "cycles_per_step")):
+            for xi, val in zip(x, table[col]):
+                if not np.isfinite(val):
+                    a.text(xi, 0, "n/a", ha="center", va="bottom", fontsize=8)
+        if ax is None:
+            fig.suptitle("The controller's arithmetic: Atmega328p firmware in simavr (expf, "
+                         "table) and the cRIO-9074")
+    return PamPlot(fig, tuple(axes), bars, a_err.get_legend())
 
 
-def resolution_figure(study):
+def resolution_plot(study, *, ax=None, **style) -> PamPlot:
     """Table resolution against accuracy and against what it changes in the seat.
 
     Parameters
     ----------
     study : pandas.DataFrame
-        :func:`pamident.firmware.study.resolution_study`.
+        :func:`pamident.firmware.study.resolution_study`: one row per table grid with
+        ``table_bytes``, ``max_code_error``, ``rms_code_error``, ``body_aw_change_pct``.
+    ax : sequence of 2 matplotlib.axes.Axes, optional
+        Draw there instead of a new figure.
+    **style
+        Passed to ``Axes.plot``.
 
     Returns
     -------
-    matplotlib.figure.Figure
+    PamPlot
+        ``lines["error"]`` (max, rms) and ``lines["seat"]``.
     """
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
     kb = study["table_bytes"] / 1024
-    ax[0].plot(kb, study["max_code_error"], "o-", label="max")
-    ax[0].plot(kb, study["rms_code_error"], "s-", label="rms")
-    ax[0].set_yscale("log")
-    ax[0].set_xlabel("table size [KB] (both muscles)")
-    ax[0].set_ylabel("DAC code error vs float64 model")
-    ax[0].legend(fontsize=8)
-    ax[1].plot(kb, study["body_aw_change_pct"], "o-", color="C2")
-    ax[1].axhline(0, color="k", lw=0.6)
-    ax[1].set_xlabel("table size [KB] (both muscles)")
-    ax[1].set_ylabel("body a_w change vs expf firmware [%]")
-    for k, name in zip(kb, study.index):
-        ax[0].annotate(name, (k, study.loc[name, "max_code_error"]), fontsize=7,
-                       textcoords="offset points", xytext=(3, 3))
-        ax[1].annotate(name, (k, study.loc[name, "body_aw_change_pct"]), fontsize=7,
-                       textcoords="offset points", xytext=(3, 3))
-    fig.suptitle("What the lookup table's resolution costs", fontsize="medium")
-    return fig
+    with styled():
+        fig, (a_err, a_seat) = new_figure(1, 2, ax=ax, figsize=(10, 3.8))
+        err = (a_err.plot(kb, study["max_code_error"], "o-", label="max", **style)
+               + a_err.plot(kb, study["rms_code_error"], "s-", label="rms", **style))
+        a_err.set_yscale("log")
+        a_err.set_xlabel("table size [KB] (both muscles)")
+        a_err.set_ylabel("DAC code error vs float64 model")
+        a_err.legend()
+        seat = a_seat.plot(kb, study["body_aw_change_pct"], "o-", color="#1b7837", **style)
+        a_seat.axhline(0, color="k", lw=0.6)
+        a_seat.set_xlabel("table size [KB] (both muscles)")
+        a_seat.set_ylabel("body a_w change vs expf firmware [%]")
+        for k, name in zip(kb, study.index):
+            a_err.annotate(name, (k, study.loc[name, "max_code_error"]), fontsize=7,
+                           textcoords="offset points", xytext=(3, 3))
+            a_seat.annotate(name, (k, study.loc[name, "body_aw_change_pct"]), fontsize=7,
+                            textcoords="offset points", xytext=(3, 3))
+        if ax is None:
+            fig.suptitle("What the lookup table's resolution costs")
+    return PamPlot(fig, (a_err, a_seat), {"error": err, "seat": seat}, a_err.get_legend())
