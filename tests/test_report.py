@@ -245,7 +245,7 @@ def test_cached_reuses_and_invalidates(tmp_path, monkeypatch):
     data.write_text("1 2 4")
     assert report.cached(_expensive, data) == {"sum": 7.0}     # file contents are the key
     assert len(CALLS) == 3
-    entries = list((tmp_path / "cache").glob("*.pkl"))
+    entries = list((tmp_path / "cache").glob("*.json"))
     assert len(entries) == 3
     entries[0].write_bytes(b"garbage")                       # a damaged entry is recomputed
     for e in entries[1:]:
@@ -260,8 +260,8 @@ def test_cache_prune_removes_unused_entries(tmp_path):
     import os
     import time
 
-    old = tmp_path / "old-1.pkl"
-    new = tmp_path / "new-2.pkl"
+    old = tmp_path / "old-1.json"
+    new = tmp_path / "new-2.json"
     for p in (old, new):
         p.write_bytes(b"x")
     os.utime(old, (time.time() - 3600, time.time() - 3600))
@@ -294,7 +294,7 @@ def test_fitted_muscle_is_shared_through_the_cache(tmp_path, monkeypatch):
     data = REPO / "data" / "pam_forces.csv"
     monkeypatch.setenv(report.CACHE_ENV, str(tmp_path / "cache"))
     first = paper.fitted_muscle(data)
-    assert len(list((tmp_path / "cache").glob("*.pkl"))) == 1
+    assert len(list((tmp_path / "cache").glob("*.json"))) == 1
     second = paper.fitted_muscle(str(data))
     assert second.params == first.params
     direct = fit_muscle(read_pam_forces(data)).muscle

@@ -38,7 +38,7 @@ from typing import Any, ClassVar, Mapping
 
 from pamident.errors import DataError
 
-__all__ = ["Result", "Provenance", "InputFile", "load", "result_class", "sha256_of",
+__all__ = ["Result", "Provenance", "InputFile", "load", "load_dict", "result_class", "sha256_of",
            "format_summary", "summary_html"]
 
 #: kind → class, filled by :class:`Result` subclasses as they are defined.
@@ -295,6 +295,20 @@ def result_class(kind: str) -> type[Result]:
             from None
 
 
+def load_dict(data: Mapping[str, Any]) -> Result:
+    """A result from its tagged dictionary, whatever its kind.
+
+    Parameters
+    ----------
+    data : mapping
+        What ``to_dict()`` of a result wrote.
+    """
+    kind = data.get("kind") if isinstance(data, Mapping) else None
+    if kind not in _REGISTRY:
+        _import_result_modules()
+    return Result.from_dict(data)
+
+
 def load(path: str | os.PathLike) -> Result:
     """Read any result file, whatever its kind (the tag says which class).
 
@@ -313,11 +327,8 @@ def load(path: str | os.PathLike) -> Result:
     'PressureMap'
     """
     data = _read_json(path)
-    kind = data.get("kind") if isinstance(data, Mapping) else None
-    if kind not in _REGISTRY:
-        _import_result_modules()
     try:
-        return Result.from_dict(data)
+        return load_dict(data)
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None
 

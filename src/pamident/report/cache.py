@@ -9,18 +9,28 @@ invalidates the entry. Notebooks running in parallel that ask for the same resul
 each other (a file lock) instead of computing it twice. Entries not used by a successful
 build are removed at its end (:func:`prune_cache`).
 
+Entries run no code when they are read: a report folder may come from elsewhere (a CI
+artifact, a colleague's copy), and unpickling a crafted file executes it. An entry is a
+JSON document (``NAME-KEY.json``) — plain values, results of the result protocol in their
+tagged JSON form (:mod:`pamident.results`) — plus, when it holds arrays, an ``.npz`` file
+read with ``allow_pickle=False``. The JSON records its key and the sha256 of the arrays, and
+both are checked on reading: a corrupt, truncated or foreign entry is recomputed, with a
+warning saying so. Values that are neither plain data, arrays nor results are returned
+uncached, with a warning.
+
 What is cached in the shipped report: the muscle fit (:func:`pamident.paper.fitted_muscle`,
 used by notebooks 03, 05, 06, 07). What is not: the simulations
 (:func:`pamident.paper.paper_simulations`) — a 180 s run takes ≈ 0.3 s with the numba
-kernel while its pickled time series take ≈ 22 MB, so recomputing is cheaper than storing.
+kernel while its time series take ≈ 20 MB, so recomputing is cheaper than storing.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
+import json
 import os
-import pickle
 import re
 import warnings
 from pathlib import Path
@@ -87,7 +97,14 @@ def _feed(h, obj: Any) -> None:
             return
     except ImportError:  # pragma: no cover
         pass
-    h.update(b"obj:" + pickle.dumps(obj, protocol=4))
+    if isinstance(obj, (bool, int, float)) or obj is None:
+        h.update(f"{type(obj).__name__}:{obj!r}".encode())
+        return
+    if hasattr(obj, "to_dict"):  # parameter sets, seats, results: their JSON form
+        h.update(f"{type(obj).__module__}.{type(obj).__qualname__}:".encode())
+        _feed(h, obj.to_dict())
+        return
+    h.update(f"repr:{type(obj).__qualname__}:{obj!r}".encode())
 
 
 def cache_key(func: Callable, args: Sequence = (), kwargs: Mapping | None = None) -> str:
@@ -133,45 +150,178 @@ def _locked(path: Path):
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
+#: Version of the entry layout; entries of another version are recomputed.
+_ENTRY_VERSION = 1
+
+
+class _Uncacheable(TypeError):
+    """A value the cache cannot store as JSON and arrays."""
+
+
+def _value_type(spec):
+    """The parameter type ``spec`` (a class or its dotted name) if the cache may store it.
+
+    Only pamident's own parameter types are stored by value — muscles, seats and parameter
+    sets, which rebuild themselves from their JSON (``from_dict``) — so reading an entry
+    can import nothing but pamident modules and call nothing but their validating readers.
+    """
+    import importlib
+
+    from pamident.muscle.models import Muscle
+    from pamident.params import ParamSet
+    from pamident.seat.seat import Seat
+
+    if isinstance(spec, str):
+        module, _, name = spec.rpartition(".")
+        if not module.startswith("pamident.") or "." in name:
+            return None
+        try:
+            spec = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError):
+            return None
+    if isinstance(spec, type) and issubclass(spec, (Muscle, Seat, ParamSet)):
+        return spec
+    return None
+
+
+def _encode(value: Any, arrays: dict) -> Any:
+    """JSON form of ``value``, arrays moved into ``arrays`` (name → ndarray)."""
+    import numpy as np
+
+    from pamident.results import Result
+
+    if isinstance(value, Result):
+        return {"__result__": _encode(value.to_dict(), arrays)}
+    if _value_type(type(value)) is not None:
+        cls = type(value)
+        return {"__value__": f"{cls.__module__}.{cls.__qualname__}",
+                "data": _encode(value.to_dict(), arrays)}
+    if isinstance(value, np.ndarray):
+        if value.dtype == object:
+            raise _Uncacheable("an array of Python objects")
+        name = f"a{len(arrays)}"
+        arrays[name] = value
+        return {"__ndarray__": name}
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (str, bool, int, float)) or value is None:
+        return value
+    if isinstance(value, Path):
+        return {"__path__": str(value)}
+    if isinstance(value, tuple):
+        return {"__tuple__": [_encode(v, arrays) for v in value]}
+    if isinstance(value, list):
+        return [_encode(v, arrays) for v in value]
+    if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
+        if any(k.startswith("__") and k.endswith("__") for k in value):
+            raise _Uncacheable("a mapping with a reserved key")
+        return {k: _encode(v, arrays) for k, v in value.items()}
+    raise _Uncacheable(f"a {type(value).__name__}")
+
+
+def _decode(doc: Any, arrays) -> Any:
+    if isinstance(doc, list):
+        return [_decode(v, arrays) for v in doc]
+    if not isinstance(doc, dict):
+        return doc
+    if "__ndarray__" in doc:
+        return arrays[doc["__ndarray__"]]
+    if "__result__" in doc:
+        from pamident.results import load_dict
+
+        return load_dict(_decode(doc["__result__"], arrays))
+    if "__value__" in doc:
+        cls = _value_type(str(doc["__value__"]))
+        if cls is None:
+            raise ValueError(f"{doc['__value__']!r} is not a type this cache stores")
+        return cls.from_dict(_decode(doc["data"], arrays))
+    if "__tuple__" in doc:
+        return tuple(_decode(v, arrays) for v in doc["__tuple__"])
+    if "__path__" in doc:
+        return Path(doc["__path__"])
+    return {k: _decode(v, arrays) for k, v in doc.items()}
+
+
+def _write_entry(path: Path, key: str, value: Any) -> None:
+    """Write ``value`` as ``path`` (JSON) and, when it has arrays, ``path.npz``."""
+    import numpy as np
+
+    arrays: dict = {}
+    doc = _encode(value, arrays)
+    npz = None
+    if arrays:
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        npz = buf.getvalue()
+    header = {"pamident_cache": _ENTRY_VERSION, "key": key,
+              "arrays_sha256": hashlib.sha256(npz).hexdigest() if npz is not None else None,
+              "value": doc}
+    text = json.dumps(header, allow_nan=True)
+    if npz is not None:
+        write_bytes(path.with_suffix(".npz"), npz)
+    write_bytes(path, text.encode("utf-8"))
+
+
+def _read_entry(path: Path, key: str) -> Any:
+    """The value stored at ``path``, verified; raises ValueError when it is not ours."""
+    import numpy as np
+
+    header = json.loads(path.read_text(encoding="utf-8"))
+    if not (isinstance(header, dict) and header.get("pamident_cache") == _ENTRY_VERSION
+            and header.get("key") == key):
+        raise ValueError("not an entry of this cache (version or key differs)")
+    arrays: Any = {}
+    digest = header.get("arrays_sha256")
+    if digest is not None:
+        data = path.with_suffix(".npz").read_bytes()
+        if hashlib.sha256(data).hexdigest() != digest:
+            raise ValueError("its arrays do not match the checksum the entry recorded")
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            arrays = {name: npz[name] for name in npz.files}
+    return _decode(header["value"], arrays)
+
+
 def cached(func: Callable, /, *args, **kwargs):
     """``func(*args, **kwargs)``, memoised on disk while the report runner enables it.
 
     Without :data:`CACHE_ENV` in the environment (an interactive session, or
     ``pamident report --no-cache``) this is exactly ``func(*args, **kwargs)``. With it, the
-    result is pickled under the cache folder, keyed by :func:`cache_key`; a later call with
-    the same function, arguments, data-file contents and library source (and, for a
-    function defined outside pamident, e.g. in a notebook, the same function source) loads
-    it instead.
-    A result that cannot be pickled is returned uncached, with a warning.
+    result is stored under the cache folder as JSON (and arrays in ``.npz``), keyed by
+    :func:`cache_key`; a later call with the same function, arguments, data-file contents
+    and library source (and, for a function defined outside pamident, e.g. in a notebook,
+    the same function source) reads it instead. Reading runs no code; an entry that fails
+    its checks is recomputed, with a warning. A result that is neither plain data, arrays
+    nor a pamident result is returned uncached, with a warning.
 
     Parameters
     ----------
     func : callable
         A deterministic function (every random input must come in through a seed argument).
+    *args, **kwargs
+        Its arguments.
     """
     folder = os.environ.get(CACHE_ENV)
     if not folder:
         return func(*args, **kwargs)
     key = cache_key(func, args, kwargs)
     name = re.sub(r"[^A-Za-z0-9_.]", "_", getattr(func, "__qualname__", "call"))[:40]
-    path = Path(folder) / f"{name}-{key}.pkl"
+    path = Path(folder) / f"{name}-{key}.json"
     with _locked(path.with_suffix(".lock")):
         if path.exists():
             try:
-                with open(path, "rb") as fh:
-                    result = pickle.load(fh)
+                result = _read_entry(path, key)
                 os.utime(path)  # mark as used by this build (see prune_cache)
                 return result
-            except Exception:  # a damaged entry is recomputed, never trusted
+            except Exception as exc:  # corrupt or foreign: recomputed, never trusted
+                warnings.warn(f"cache entry {path.name} is damaged or not pamident's "
+                              f"({type(exc).__name__}: {exc}); recomputing it", stacklevel=2)
                 path.unlink(missing_ok=True)
+                path.with_suffix(".npz").unlink(missing_ok=True)
         result = func(*args, **kwargs)
         try:
-            data = pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
-        except Exception as exc:
-            warnings.warn(f"cached: result of {name} not cached ({type(exc).__name__}: {exc})",
-                          stacklevel=2)
-            return result
-        write_bytes(path, data)
+            _write_entry(path, key, result)
+        except _Uncacheable as exc:
+            warnings.warn(f"cached: result of {name} not cached (it holds {exc})", stacklevel=2)
     return result
 
 
@@ -191,8 +341,13 @@ def prune_cache(folder: str | os.PathLike, since: float) -> None:
     folder = Path(folder)
     if not folder.is_dir():
         return
-    for entry in folder.glob("*.pkl"):
+    for entry in folder.glob("*.json"):
         with contextlib.suppress(OSError):
             if entry.stat().st_mtime < since - 1.0:
                 entry.unlink()
+                entry.with_suffix(".npz").unlink(missing_ok=True)
                 entry.with_suffix(".lock").unlink(missing_ok=True)
+    for stale in folder.glob("*.pkl"):  # entries of the pickle cache of earlier versions
+        with contextlib.suppress(OSError):
+            stale.unlink()
+            stale.with_suffix(".lock").unlink(missing_ok=True)
