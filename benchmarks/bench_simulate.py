@@ -67,6 +67,7 @@ _FRESH = textwrap.dedent("""
     import time
     t0 = time.perf_counter()
     from pamident.seat import kernel as kernel_module
+    from pamident.seat import kernel as kernel_module
     from pamident.seat import plant
     m = plant.band_limited_noise(1.0, 1000.0, (0.5, 20.0), 1.0, seed=0)
     t1 = time.perf_counter()
@@ -87,6 +88,7 @@ def _fresh_process(cache_dir: str) -> tuple[float, float]:
 def main(argv=None) -> int:
     import scipy.signal as ss
 
+    from pamident.seat import kernel as kernel_module
     from pamident.seat import plant
     from pamident.signals.excitation import synthesize
     from pamident.seat.passive import PassiveParams
