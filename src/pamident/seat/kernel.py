@@ -1,16 +1,28 @@
-"""The compiled kernel of the seat simulation: one fixed step after another.
+"""The compiled kernel of the seat simulation: K parameter sets stepped together.
 
-:func:`pamident.seat.plant.simulate` prepares everything (platform motion, tabulated
-muscle gains, controller schedule, sensor noise) and hands it to :func:`_kernel`, which
-integrates the closed loop (``docs/model/simulation.md``). The kernel's parameters are
-one :data:`KernelParams` named tuple whose layout is generated from the parameter specs
-of the seat's families — the passive parts and the control gains field by field, in
-their declaration order — followed by the quantities the kernel derives from the valves,
-the controller profile and the muscle (:data:`DERIVED_FIELDS`); :func:`kernel_params`
-fills it from a :class:`pamident.seat.Seat`. No index is kept by hand.
+:func:`pamident.seat.plant.simulate` and :func:`pamident.seat.batch.simulate_batch`
+prepare everything (platform motion, tabulated muscle gains, controller schedule, sensor
+noise) and hand it to :func:`_kernel`, which integrates the closed loop
+(``docs/model/simulation.md``) for K seats at once: one loop over the fixed steps, and
+inside it one loop over the K parameter sets, so that the K dependency chains of a step
+overlap in the processor instead of each waiting for its own (``docs/design.md``). A
+single run is the case K = 1 — there is one source of the physics.
+
+The K seats of one call share the platform motion, the internal step and the controller
+schedule (sample instants, latency, valve dead time, jitter and sensor noise: see
+:func:`pamident.seat.batch.schedule_key`); everything else — passive parts, gains, valve lag and map, sensor
+and converter resolutions, the muscle — may differ. The kernel's parameters are
+:data:`KernelParams` named tuples whose layout is generated from the parameter specs of
+the seat's families — the passive parts and the control gains field by field, in their
+declaration order — followed by the quantities the kernel derives from the valves, the
+controller profile and the muscle (:data:`DERIVED_FIELDS`); :func:`kernel_params` fills
+one from a :class:`pamident.seat.Seat`, :func:`pack_params` lays K of them out seat after
+seat in the one flat array the kernel reads, at offsets generated from the same layout
+(one array rather than one per field: fewer registers for the loop over the seats). No
+index is kept by hand.
 
 One kernel source serves both engines: ``numba`` compiles it with
-``numba.njit(cache=True)`` (the passive law is the same
+``numba.njit(cache=True, nogil=True)`` (the passive law is the same
 :func:`pamident.seat.passive.passive_force_scalar`, compiled inside), ``numpy`` runs the
 very same code in the interpreter on plain lists.
 """
@@ -22,21 +34,22 @@ import types
 from collections import namedtuple
 
 from pamident.seat.control_law import ControlGains
-from pamident.seat.passive import PassiveParams, passive_force_scalar
+from pamident.seat.passive import PassiveParams, passive_force_scalar, register_numba
 
-__all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "numba_available",
-           "run_kernel", "OUTPUTS", "MODE_CODES"]
+__all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params",
+           "numba_available", "run_kernel", "run_kernel_batch", "pending_slots", "OUTPUTS",
+           "MODE_CODES"]
 
 #: Quantities the kernel needs beyond the passive and gain specs, derived by
 #: :func:`kernel_params` from the valve, the controller, the muscle and the step.
 DERIVED_FIELDS = (
-    "dt", "alag", "pvmax", "km", "umax", "p0", "pmaxabs", "mode",
+    "dt", "inv_m1", "alag", "pvmax", "km", "umax", "p0", "pmaxabs", "mode",
     "zlo", "zspan", "vlo", "vspan", "s0", "sspan", "s1", "div", "alsb", "amax",
     "dlsb", "dmax", "amp", "p1i", "p2i", "u1i", "u2i", "tlo", "tinvh",
 )
 
 #: The kernel's parameter record: every passive and gain parameter by its spec name,
-#: then :data:`DERIVED_FIELDS`.
+#: then :data:`DERIVED_FIELDS` (floats for one seat; arrays of K for a batch).
 KernelParams = namedtuple("KernelParams",
                           (*PassiveParams.names(), *ControlGains.names(), *DERIVED_FIELDS))
 
@@ -47,92 +60,90 @@ _MODE_CODES = MODE_CODES
 #: Output columns of the kernel, in order.
 OUTPUTS = ("z", "zd", "acc", "p1", "p2", "u1", "u2", "fd", "fa", "zm", "vm")
 
-
-# Output columns of the kernel (flat array, row-major); module constants numba folds.
+# Output columns of the kernel; module constants numba folds.
 (_O_Z, _O_ZD, _O_ACC, _O_P1, _O_P2, _O_U1, _O_U2, _O_FD, _O_FA, _O_ZM, _O_VM) = range(11)
 _NOUT = len(OUTPUTS)
 
+# The kernel reads the parameters of seat k from P[k·_NP + _F.<field>]: one flat array,
+# seat after seat, the field offsets generated from KernelParams (no index kept by hand).
+_F = KernelParams(*range(len(KernelParams._fields)))
+_NP = len(KernelParams._fields)
+# Its state, seat after seat, S[k·_NS + _S_*].
+(_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM) = range(12)
+_NS = 12
 
-def _gains_table(z, g1, g2, zlo, inv_h):
-    """Interpolated gains (g(lm0 − z), g(lm0 + z)) [N/Pa] and a beyond-the-grid flag."""
+
+def _gains_table(z, g1, g2, off, last, zlo, inv_h):
+    """Interpolated gains (g(lm0 − z), g(lm0 + z)) [N/Pa] and a beyond-the-grid flag.
+
+    The table of a seat is ``g1[off:off + last + 1]`` (the tables of a batch are
+    concatenated). Beyond the grid the end values are held. No branch: the index is
+    clipped and the end value selected, so that compiled, the steps of several runs
+    overlap.
+    """
     x = (z - zlo) * inv_h
-    last = len(g1) - 1
-    if x <= 0.0:
-        return g1[0], g2[0], 1
-    if x >= last:
-        return g1[last], g2[last], 1
-    i = int(x)
-    f = x - i
-    a = g1[i]
-    b = g2[i]
-    return a + f * (g1[i + 1] - a), b + f * (g2[i + 1] - b), 0
+    xc = min(max(x, 0.0), float(last))
+    i = min(int(xc), last - 1)
+    f = xc - i
+    a = g1[off + i]
+    b = g2[off + i]
+    ga = a + f * (g1[off + i + 1] - a)
+    gb = b + f * (g2[off + i + 1] - b)
+    high = x >= last
+    flag = 1 if (x <= 0.0) | high else 0
+    return (g1[off + last] if high else ga), (g2[off + last] if high else gb), flag
+
+
+def _passive_at(z, zdot, P, b):
+    """Passive force [N] of the seat whose parameters start at ``P[b]``."""
+    return _PF(z, zdot, P[b + _F.kc], P[b + _F.zb], P[b + _F.kb], P[b + _F.kb3],
+               P[b + _F.cb], P[b + _F.fd0], P[b + _F.v0], P[b + _F.c])
 
 
 # The kernel calls these through module globals; the numba engine rebinds them to compiled
 # versions before compiling the kernel, the Python engine binds the plain functions.
 _PF = passive_force_scalar
 _GAINS = _gains_table
+_PASSIVE = _passive_at
 
 
-def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
-            pend_u1, pend_u2, pend_f, out):
-    """Fixed-step closed-loop simulation; see the module docstring. Returns #beyond-grid."""
-    inv_m1 = 1.0 / ph.m1
-    kc = ph.kc
-    zb = ph.zb
-    kb = ph.kb
-    kb3 = ph.kb3
-    cb = ph.cb
-    fd0 = ph.fd0
-    v0 = ph.v0
-    cv = ph.c
-    dt = ph.dt
-    alag = ph.alag
-    pvmax = ph.pvmax
-    km = ph.km
-    umax = ph.umax
-    p0 = ph.p0
-    pmaxabs = ph.pmaxabs
-    ka1 = ph.ka1
-    ka2 = ph.ka2
-    mode = int(ph.mode)
-    zlo = ph.zlo
-    zspan = ph.zspan
-    vlo = ph.vlo
-    vspan = ph.vspan
-    s0 = ph.s0
-    sspan = ph.sspan
-    s1 = ph.s1
-    div = ph.div
-    alsb = ph.alsb
-    amax = ph.amax
-    dlsb = ph.dlsb
-    dmax = ph.dmax
-    amp = ph.amp
-    tlo = ph.tlo
-    tinvh = ph.tinvh
+def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noise_v,
+            pend_u1, pend_u2, pend_f, slots, S, out, outside):
+    """Fixed-step closed-loop simulation of K seats; see the module docstring.
 
+    ``P`` holds the parameters and ``S`` the state, seat after seat (``_F``, ``_S_*``),
+    ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
+    to the valves (``slots`` a power of two), ``out`` (flat, K × n_in × 11) the outputs
+    and ``outside`` (K) the steps spent beyond the gain grid.
+    """
+    n_sets = len(goff)
     n_in = len(acc)
     n_samp = len(samp)
     n_steps = (n_in - 1) * r
     inv_r = 1.0 / r
+    dt = P[_F.dt]
     half = 0.5 * dt
+    mode = int(P[_F.mode])
+    mask = slots - 1
 
-    z = 0.0
-    zd = 0.0
-    p1 = ph.p1i
-    p2 = ph.p2i
-    u1 = ph.u1i
-    u2 = ph.u2i
-    fdem = 0.0
-    t1 = min(max(km * u1, 0.0), pvmax)
-    t2 = min(max(km * u2, 0.0), pvmax)
-    zm = 0.0
-    vm = vel[0]
-    outside = 0
-
-    ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-    acc_rel = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - acc[0]
+    for k in range(n_sets):
+        b = k * _NP
+        q = k * _NS
+        S[q + _S_Z] = 0.0
+        S[q + _S_ZD] = 0.0
+        S[q + _S_P1] = P[b + _F.p1i]
+        S[q + _S_P2] = P[b + _F.p2i]
+        S[q + _S_U1] = P[b + _F.u1i]
+        S[q + _S_U2] = P[b + _F.u2i]
+        S[q + _S_FD] = 0.0
+        S[q + _S_T1] = min(max(P[b + _F.km] * S[q + _S_U1], 0.0), P[b + _F.pvmax])
+        S[q + _S_T2] = min(max(P[b + _F.km] * S[q + _S_U2], 0.0), P[b + _F.pvmax])
+        S[q + _S_ZM] = 0.0
+        S[q + _S_VM] = vel[0]
+        outside[k] = 0
+        ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
+        S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
+                        * P[b + _F.inv_m1] - acc[0])
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -152,78 +163,118 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
                     vp = vel[i]
                 else:
                     vp = vel[i] + (vel[i + 1] - vel[i]) * (j * inv_r)
-                vbody = zd + vp
-                if mode == 0:
-                    sz = s0 + (z - zlo) * sspan / zspan + noise_z[ks]
-                    sv = s0 + (vbody - vlo) * sspan / vspan + noise_v[ks]
-                    sz = min(max(sz, s0), s1)
-                    sv = min(max(sv, s0), s1)
-                    if alsb > 0.0:
-                        cz = min(max(math.floor(sz * div / alsb), 0.0), amax)
-                        cvv = min(max(math.floor(sv * div / alsb), 0.0), amax)
-                        sz = cz * alsb / div
-                        sv = cvv * alsb / div
-                    zm = zlo + (sz - s0) * zspan / sspan
-                    vm = vlo + (sv - s0) * vspan / sspan
-                else:
-                    zm = z
-                    vm = vbody
-                fstar = -ka1 * vm - ka2 * zm
-                fa1 = max(fstar, 0.0)
-                fa2 = max(-fstar, 0.0)
-                ca, cb2, flag = _GAINS(zm, g1, g2, tlo, tinvh)
-                q1 = p0
-                q2 = p0
-                if fa1 > 0.0:
-                    q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
-                if fa2 > 0.0:
-                    q2 = p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs
-                q1 = min(max(q1, p0), pmaxabs)
-                q2 = min(max(q2, p0), pmaxabs)
-                w1 = min(max(q1 / km, 0.0), umax)
-                w2 = min(max(q2 / km, 0.0), umax)
-                if mode == 0 and dlsb > 0.0:
-                    w1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                    w2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                pend_u1[ks] = w1
-                pend_u2[ks] = w2
-                pend_f[ks] = fstar
+                slot = ks & mask
+                for k in range(n_sets):
+                    b = k * _NP
+                    q = k * _NS
+                    z = S[q + _S_Z]
+                    vbody = S[q + _S_ZD] + vp
+                    if mode == 0:
+                        s0 = P[b + _F.s0]
+                        s1 = P[b + _F.s1]
+                        zlo = P[b + _F.zlo]
+                        vlo = P[b + _F.vlo]
+                        zspan = P[b + _F.zspan]
+                        vspan = P[b + _F.vspan]
+                        sspan = P[b + _F.sspan]
+                        sz = s0 + (z - zlo) * sspan / zspan + noise_z[ks]
+                        sv = s0 + (vbody - vlo) * sspan / vspan + noise_v[ks]
+                        sz = min(max(sz, s0), s1)
+                        sv = min(max(sv, s0), s1)
+                        alsb = P[b + _F.alsb]
+                        if alsb > 0.0:
+                            div = P[b + _F.div]
+                            amax = P[b + _F.amax]
+                            cz = min(max(math.floor(sz * div / alsb), 0.0), amax)
+                            cvv = min(max(math.floor(sv * div / alsb), 0.0), amax)
+                            sz = cz * alsb / div
+                            sv = cvv * alsb / div
+                        zm = zlo + (sz - s0) * zspan / sspan
+                        vm = vlo + (sv - s0) * vspan / sspan
+                    else:
+                        zm = z
+                        vm = vbody
+                    S[q + _S_ZM] = zm
+                    S[q + _S_VM] = vm
+                    fstar = -P[b + _F.ka1] * vm - P[b + _F.ka2] * zm
+                    fa1 = max(fstar, 0.0)
+                    fa2 = max(-fstar, 0.0)
+                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], P[b + _F.tlo],
+                                           P[b + _F.tinvh])
+                    p0 = P[b + _F.p0]
+                    pmaxabs = P[b + _F.pmaxabs]
+                    km = P[b + _F.km]
+                    umax = P[b + _F.umax]
+                    q1 = p0
+                    q2 = p0
+                    if fa1 > 0.0:
+                        q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
+                    if fa2 > 0.0:
+                        q2 = p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs
+                    q1 = min(max(q1, p0), pmaxabs)
+                    q2 = min(max(q2, p0), pmaxabs)
+                    w1 = min(max(q1 / km, 0.0), umax)
+                    w2 = min(max(q2 / km, 0.0), umax)
+                    dlsb = P[b + _F.dlsb]
+                    if mode == 0 and dlsb > 0.0:
+                        amp = P[b + _F.amp]
+                        dmax = P[b + _F.dmax]
+                        w1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
+                        w2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
+                    pend_u1[k * slots + slot] = w1
+                    pend_u2[k * slots + slot] = w2
+                    pend_f[k * slots + slot] = fstar
                 ks += 1
                 next_s = samp[ks] if ks < n_samp else never
             # -- outputs computed earlier reach the valve inputs, then the valves ------
             while n == next_a:
-                u1 = pend_u1[ka]
-                u2 = pend_u2[ka]
-                fdem = pend_f[ka]
+                slot = ka & mask
+                for k in range(n_sets):
+                    q = k * _NS
+                    S[q + _S_U1] = pend_u1[k * slots + slot]
+                    S[q + _S_U2] = pend_u2[k * slots + slot]
+                    S[q + _S_FD] = pend_f[k * slots + slot]
                 ka += 1
                 next_a = appl[ka] if ka < n_samp else never
             while n == next_v:
-                t1 = min(max(km * pend_u1[kv], 0.0), pvmax)
-                t2 = min(max(km * pend_u2[kv], 0.0), pvmax)
+                slot = kv & mask
+                for k in range(n_sets):
+                    b = k * _NP
+                    q = k * _NS
+                    km = P[b + _F.km]
+                    pvmax = P[b + _F.pvmax]
+                    S[q + _S_T1] = min(max(km * pend_u1[k * slots + slot], 0.0), pvmax)
+                    S[q + _S_T2] = min(max(km * pend_u2[k * slots + slot], 0.0), pvmax)
                 kv += 1
                 next_v = applv[kv] if kv < n_samp else never
             next_ev = min(next_s, min(next_a, next_v))
         # -- record at the input instants -------------------------------------------------
         if j == 0:
-            ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-            fm = p1 * ga - p2 * gb
-            o = i * _NOUT
-            out[o + _O_Z] = z
-            out[o + _O_ZD] = zd
-            out[o + _O_ACC] = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + fm) * inv_m1
-            out[o + _O_P1] = p1
-            out[o + _O_P2] = p2
-            out[o + _O_U1] = u1
-            out[o + _O_U2] = u2
-            out[o + _O_FD] = fdem
-            out[o + _O_FA] = fm
-            out[o + _O_ZM] = zm
-            out[o + _O_VM] = vm
+            for k in range(n_sets):
+                b = k * _NP
+                q = k * _NS
+                z = S[q + _S_Z]
+                zd = S[q + _S_ZD]
+                p1 = S[q + _S_P1]
+                p2 = S[q + _S_P2]
+                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo],
+                                      P[b + _F.tinvh])
+                fm = p1 * ga - p2 * gb
+                o = (k * n_in + i) * _NOUT
+                out[o + _O_Z] = z
+                out[o + _O_ZD] = zd
+                out[o + _O_ACC] = (_PASSIVE(z, zd, P, b) + fm) * P[b + _F.inv_m1]
+                out[o + _O_P1] = p1
+                out[o + _O_P2] = p2
+                out[o + _O_U1] = S[q + _S_U1]
+                out[o + _O_U2] = S[q + _S_U2]
+                out[o + _O_FD] = S[q + _S_FD]
+                out[o + _O_FA] = fm
+                out[o + _O_ZM] = S[q + _S_ZM]
+                out[o + _O_VM] = S[q + _S_VM]
         if n == n_steps:
             break
         # -- one step t_n → t_n+1 ---------------------------------------------------------
-        p1 = t1 + (p1 - t1) * alag
-        p2 = t2 + (p2 - t2) * alag
         j += 1
         if j == r:
             j = 0
@@ -231,14 +282,26 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
             ap = acc[i]
         else:
             ap = acc[i] + (acc[i + 1] - acc[i]) * (j * inv_r)
-        vh = zd + half * acc_rel
-        z += dt * vh
-        vpred = vh + half * acc_rel
-        ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-        outside += flag
-        acc_rel = (_PF(z, vpred, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - ap
-        zd = vh + half * acc_rel
-    return outside
+        for k in range(n_sets):
+            b = k * _NP
+            q = k * _NS
+            t1 = S[q + _S_T1]
+            t2 = S[q + _S_T2]
+            p1 = t1 + (S[q + _S_P1] - t1) * P[b + _F.alag]
+            p2 = t2 + (S[q + _S_P2] - t2) * P[b + _F.alag]
+            acc_rel = S[q + _S_AR]
+            vh = S[q + _S_ZD] + half * acc_rel
+            z = S[q + _S_Z] + dt * vh
+            vpred = vh + half * acc_rel
+            ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
+            outside[k] += flag
+            acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
+            S[q + _S_Z] = z
+            S[q + _S_ZD] = vh + half * acc_rel
+            S[q + _S_AR] = acc_rel
+            S[q + _S_P1] = p1
+            S[q + _S_P2] = p2
+    return 0
 
 
 _NUMBA_KERNEL = None
@@ -254,18 +317,23 @@ def numba_available() -> bool:
 
 
 def _numba_kernel():
-    global _NUMBA_KERNEL, _PF, _GAINS
+    global _NUMBA_KERNEL, _PF, _GAINS, _PASSIVE
     if _NUMBA_KERNEL is None:
         import numba
 
-        _PF = numba.njit(cache=True, error_model="numpy")(passive_force_scalar)
-        _GAINS = numba.njit(cache=True, error_model="numpy")(_gains_table)
-        _NUMBA_KERNEL = numba.njit(cache=True, error_model="numpy")(_kernel)
+        register_numba()
+        opts = dict(cache=True, nogil=True, error_model="numpy")
+        _PF = numba.njit(**opts)(passive_force_scalar)
+        _GAINS = numba.njit(**opts)(_gains_table)
+        _PASSIVE = numba.njit(**opts)(_passive_at)
+        _NUMBA_KERNEL = numba.njit(**opts)(_kernel)
     return _NUMBA_KERNEL
 
 
 def _python_kernel():
-    scope = dict(globals(), _PF=passive_force_scalar, _GAINS=_gains_table)
+    python = dict(_PF=passive_force_scalar, _GAINS=_gains_table)
+    passive_at = types.FunctionType(_passive_at.__code__, dict(globals(), **python))
+    scope = dict(globals(), **python, _PASSIVE=passive_at)
     return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
 
 
@@ -290,7 +358,8 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
     """
     profile, valve, geom = seat.controller, seat.valve, seat.muscle.geometry
     derived = dict(
-        dt=dt, alag=valve.lag_factor(dt), pvmax=valve.p_max_gauge, km=valve.km,
+        dt=dt, inv_m1=1.0 / seat.passive.m1, alag=valve.lag_factor(dt),
+        pvmax=valve.p_max_gauge, km=valve.km,
         umax=valve.u_max, p0=geom.p0, pmaxabs=geom.p_max, mode=float(MODE_CODES[profile.mode]),
         zlo=profile.z_range[0], zspan=profile.z_range[1] - profile.z_range[0],
         vlo=profile.vel_range[0], vspan=profile.vel_range[1] - profile.vel_range[0],
@@ -305,9 +374,119 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
     return KernelParams(**{k: float(values[k]) for k in KernelParams._fields})
 
 
+def pack_params(records):
+    """K parameter records as the flat array the kernel reads (seat after seat).
+
+    Parameters
+    ----------
+    records : sequence of KernelParams
+        One record per seat (:func:`kernel_params`), all of one internal step and mode.
+
+    Returns
+    -------
+    ndarray, shape (K · len(KernelParams._fields),)
+    """
+    import numpy as np
+
+    table = np.array([tuple(r) for r in records], dtype=float).reshape(-1, _NP)
+    if not len(table):
+        raise ValueError("pack_params needs at least one parameter record")
+    for name in ("dt", "mode"):
+        if np.any(table[:, getattr(_F, name)] != table[0, getattr(_F, name)]):
+            raise ValueError("the seats of one kernel call must share the internal step "
+                             "and the controller mode")
+    return np.ascontiguousarray(table.ravel())
+
+
+def pending_slots(samp, applv) -> int:
+    """Size of the ring buffer of controller outputs on their way to the valves.
+
+    An output computed at sample i is read last when it reaches the valves (``applv[i]``);
+    its slot may be reused only by a sample taken after that. The size is the largest
+    number of samples taken up to and including ``applv[i]`` since sample i, rounded up to
+    a power of two (the kernel indexes with a mask).
+
+    Parameters
+    ----------
+    samp, applv : ndarray of int64
+        Controller sample instants and the instants their outputs reach the valves
+        [internal steps].
+    """
+    import numpy as np
+
+    if len(samp) == 0:
+        return 1
+    ahead = np.searchsorted(samp, applv, side="right") - np.arange(len(samp))
+    need = int(max(int(np.max(ahead)), 1)) + 1
+    return 1 << (need - 1).bit_length()
+
+
+def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params, samp,
+                     appl, applv, noise_z, noise_v):
+    """Run the kernel for K seats that share one platform motion and one schedule.
+
+    Parameters
+    ----------
+    engine : {"numba", "numpy"}
+        Compiled, or interpreted on plain lists.
+    acc, vel : ndarray
+        Platform acceleration [m/s²] and velocity [m/s] at the input instants.
+    r : int
+        Internal steps per input interval.
+    g1, g2 : ndarray
+        Tabulated gains of muscle 1 and 2 of every seat, concatenated [N/Pa].
+    goff, glast : ndarray of int64
+        Per seat: index of its first table entry, and its table length minus one.
+    params : sequence of KernelParams
+        One record per seat (:func:`kernel_params`).
+    samp, appl, applv : ndarray of int64
+        Controller sample instants, output application instants, valve instants
+        [internal steps].
+    noise_z, noise_v : ndarray
+        Sensor-line noise per controller sample [V].
+
+    Returns
+    -------
+    out : ndarray, shape (K, n_in, len(OUTPUTS))
+        The outputs of every seat at the input instants.
+    outside : ndarray of int64, shape (K,)
+        Internal steps each seat spent beyond its tabulated stroke.
+    """
+    import numpy as np
+
+    flat = pack_params(params)
+    n_sets, n_in = len(params), len(acc)
+    slots = pending_slots(samp, applv)
+    goff = np.ascontiguousarray(goff, dtype=np.int64)
+    glast = np.ascontiguousarray(glast, dtype=np.int64)
+    if engine == "numba":
+        out = np.zeros(n_sets * n_in * _NOUT)
+        outside = np.zeros(n_sets, np.int64)
+        pend = np.zeros((3, n_sets * slots))
+        state = np.zeros(n_sets * _NS)
+        _numba_kernel()(acc, vel, r, g1, g2, goff, glast, flat, samp, appl, applv, noise_z,
+                        noise_v, pend[0], pend[1], pend[2], slots, state, out, outside)
+        return out.reshape(n_sets, n_in, _NOUT), outside
+    # plain lists and Python floats: the interpreter is several times faster on them
+    # than on numpy scalars
+    lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, goff, glast, samp, appl,
+                                               applv, noise_z, noise_v)]
+    acc_l, vel_l, g1_l, g2_l, goff_l, glast_l, samp_l, appl_l, applv_l, nz_l, nv_l = lists
+    flat_l = flat.tolist()
+    out_l = [0.0] * (n_sets * n_in * _NOUT)
+    pend = [[0.0] * (n_sets * slots) for _ in range(3)]
+    state = [0.0] * (n_sets * _NS)
+    outside_l = [0] * n_sets
+    _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
+                     applv_l, nz_l, nv_l, pend[0], pend[1], pend[2], slots, state, out_l,
+                     outside_l)
+    return (np.asarray(out_l, dtype=float).reshape(n_sets, n_in, _NOUT),
+            np.asarray(outside_l, dtype=np.int64))
+
+
 def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, appl, applv,
                noise_z, noise_v):
-    """Run the kernel on one engine; returns the outputs (n_in × len(OUTPUTS)) and the
+    """Run the kernel for one seat; returns the outputs (n_in × len(OUTPUTS)) and the
     number of internal steps spent beyond the tabulated stroke.
 
     Parameters
@@ -328,23 +507,6 @@ def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, ap
     noise_z, noise_v : ndarray
         Sensor-line noise per controller sample [V].
     """
-    import numpy as np
-
-    n_in = len(acc)
-    if engine == "numba":
-        out = np.zeros(n_in * _NOUT)
-        pend = [np.zeros(len(samp)) for _ in range(3)]
-        outside = _numba_kernel()(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z,
-                                  noise_v, pend[0], pend[1], pend[2], out)
-    else:
-        # plain lists and Python floats: the interpreter is several times faster on them
-        # than on numpy scalars
-        out_list = [0.0] * (n_in * _NOUT)
-        n = len(samp)
-        lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, samp, appl, applv,
-                                                   noise_z, noise_v)]
-        acc_l, vel_l, g1_l, g2_l, samp_l, appl_l, applv_l, nz_l, nv_l = lists
-        outside = _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, ph, samp_l, appl_l, applv_l,
-                                   nz_l, nv_l, [0.0] * n, [0.0] * n, [0.0] * n, out_list)
-        out = np.asarray(out_list)
-    return out.reshape(n_in, _NOUT), int(outside)
+    out, outside = run_kernel_batch(engine, acc, vel, r, g1, g2, [0], [len(g1) - 1], [ph],
+                                    samp, appl, applv, noise_z, noise_v)
+    return out[0], int(outside[0])

@@ -10,6 +10,12 @@ Force on the body (positive forward), z = q1x − qsx:
     F_b = −sign(z)·[kb·(|z| − zb) + kb3·(|z| − zb)³] − cb·ż   for |z| > zb, else 0
     F_d = Fd0·tanh(ż/v0) + c·ż
 
+The tanh of the friction is evaluated by :func:`tanh_rational`, a bounded rational
+approximation (odd, monotone, |tanh_rational| < 1, within :data:`TANH_MAX_ERROR` = 5e-10 of
+tanh everywhere): it needs no call into the maths library and has no branch, so the
+simulator's step waits less for it and batched runs can be computed side by side
+(``docs/design.md``).
+
 The load cell of a passive test holds the body, so it measures ``−F_p`` (a spring-like
 characteristic with positive slope, like the muscle data of DESIGN §5.1).
 
@@ -26,6 +32,85 @@ import numpy as np
 
 from pamident.errors import UsageError
 from pamident.params import ParamSet, param
+
+__all__ = ["PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
+           "friction_force", "passive_force", "load_cell_force", "tanh_rational",
+           "TANH_CLIP", "TANH_MAX_ERROR"]
+
+#: |x| beyond which :func:`tanh_rational` is held at its value at ±TANH_CLIP (1 − 4.5e-10).
+TANH_CLIP = 11.0
+#: Bound on |tanh_rational(x) − tanh(x)| for all x (4.5e-10 beyond the clip, 1.1e-10 inside).
+TANH_MAX_ERROR = 5e-10
+# x·P(x²)/Q(x²), a [11/12] minimax fit of tanh on [0, TANH_CLIP] for the absolute error
+# (linear programme on 4000 Chebyshev points, reweighted by 1/Q; verified on a dense grid
+# against numpy's tanh in tests/test_passive.py).
+_TP1, _TP2, _TP3, _TP4, _TP5 = (0.14305282944644152, 0.004709042513195221,
+                                5.041116862873057e-05, 1.7375563124555485e-07,
+                                1.3336690717656292e-10)
+_TQ1, _TQ2, _TQ3, _TQ4, _TQ5, _TQ6 = (0.47638616277982365, 0.030171096772758556,
+                                      0.0005575423573624051, 3.4491917598612887e-06,
+                                      6.0981313135923955e-09, 1.3686640115007123e-12)
+
+
+def _tanh_rational_core(x):
+    """x·P(x²)/Q(x²) for |x| ≤ TANH_CLIP: arithmetic only (floats, arrays, compiled code).
+
+    Estrin's scheme (powers s, s², s⁴ of s = x²) rather than Horner's: the same
+    operations in fewer dependent steps, which is what a simulation step waits for.
+    """
+    s = x * x
+    s2 = s * s
+    s4 = s2 * s2
+    p = (1.0 + _TP1 * s) + s2 * (_TP2 + _TP3 * s) + s4 * (_TP4 + _TP5 * s)
+    q = (1.0 + _TQ1 * s) + s2 * (_TQ2 + _TQ3 * s) + s4 * ((_TQ4 + _TQ5 * s) + s2 * _TQ6)
+    return x * p / q
+
+
+def _tanh_rational_scalar(x):
+    """:func:`tanh_rational` of one float (builtin min/max: fast interpreted and compiled)."""
+    return _tanh_rational_core(min(max(x, -TANH_CLIP), TANH_CLIP))
+
+
+def tanh_rational(x):
+    """Bounded rational approximation of tanh(x), within :data:`TANH_MAX_ERROR` of it.
+
+    tanh(x) ≈ x·P(x²)/Q(x²) with P of degree 5 and Q of degree 6 in x², x clipped to
+    ±:data:`TANH_CLIP`. Exactly odd, monotone, |value| < 1, tanh_rational(0) = 0 with
+    slope 1; no call into the maths library and no branch, so compiled code evaluates it
+    quickly and side by side for many runs.
+
+    Parameters
+    ----------
+    x : array_like
+        Argument [-].
+
+    Returns
+    -------
+    ndarray or float
+        Approximation of tanh(x) [-].
+    """
+    return _tanh_rational_core(np.clip(np.asarray(x, dtype=float), -TANH_CLIP, TANH_CLIP))
+
+
+def register_numba() -> None:
+    """Make the scalar helpers of this module callable from numba-compiled code.
+
+    numba calls it through the ``numba_extensions`` entry point before it compiles
+    anything (so ``numba.njit(passive_force_scalar)`` works anywhere), and the simulator
+    calls it before compiling its kernel; without numba it does nothing. The functions
+    stay plain Python when called from Python.
+    """
+    try:
+        from numba.extending import register_jitable
+    except ImportError:
+        return
+    for func in (_tanh_rational_core, _tanh_rational_scalar):
+        if func not in _REGISTERED:
+            register_jitable(inline="always")(func)
+            _REGISTERED.append(func)
+
+
+_REGISTERED: list = []
 
 
 @dataclass(frozen=True)
@@ -85,7 +170,7 @@ class PassiveParams(ParamSet):
 def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
     """Passive force on the body [N] at displacement z [m] and velocity zdot [m/s].
 
-    Scalar arithmetic only, so that numba can compile it for the simulator.
+    Scalar arithmetic only and no branch, so that numba can compile it for the simulator.
 
     Parameters
     ----------
@@ -96,13 +181,13 @@ def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
     kc, zb, kb, kb3, cb, fd0, v0, c : float
         The fields of :class:`PassiveParams` in that order (``PassiveParams.force_args()``).
     """
-    f = -kc * z - (fd0 * math.tanh(zdot / v0) + c * zdot)
-    az = abs(z)
-    if az > zb:
-        pen = az - zb
-        spring = kb * pen + kb3 * pen * pen * pen
-        f -= math.copysign(spring, z) + cb * zdot
-    return f
+    # 1/v0 and the contact force are computed whatever the state, the force then
+    # selected: no division waits for zdot and no branch, so that compiled, the steps of
+    # many runs overlap (pamident.seat.kernel)
+    f = -kc * z - (fd0 * _tanh_rational_scalar(zdot * (1.0 / v0)) + c * zdot)
+    pen = abs(z) - zb
+    contact = f - (math.copysign(kb * pen + kb3 * pen * pen * pen, z) + cb * zdot)
+    return contact if pen > 0.0 else f
 
 
 def spring_force(z, params: PassiveParams) -> np.ndarray:
@@ -142,6 +227,8 @@ def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
 def friction_force(zdot, params: PassiveParams) -> np.ndarray:
     """Friction of the mechanism F_d(ż) [N] (it acts on the body with a minus sign).
 
+    The tanh is :func:`tanh_rational`, as in the simulator.
+
     Parameters
     ----------
     zdot : array_like
@@ -150,7 +237,7 @@ def friction_force(zdot, params: PassiveParams) -> np.ndarray:
         Parameters of the passive sub-system.
     """
     zdot = np.asarray(zdot, dtype=float)
-    return params.fd0 * np.tanh(zdot / params.v0) + params.c * zdot
+    return params.fd0 * tanh_rational(zdot / params.v0) + params.c * zdot
 
 
 def passive_force(z, zdot, params: PassiveParams) -> np.ndarray:

@@ -66,16 +66,17 @@ from typing import Any
 
 import numpy as np
 
-from pamident.errors import DataError, DataWarning, PamidentError, RunError, UsageError
+from pamident.errors import DataError, DataWarning, PamidentError, UsageError
 from pamident.muscle.models import Muscle
 from pamident.seat.control_law import ControlGains
 from pamident.seat.controller import ControllerProfile, dac_output
-from pamident.seat.kernel import OUTPUTS, kernel_params, numba_available, run_kernel
+from pamident.seat.kernel import OUTPUTS, numba_available
+from pamident.seat.metrics import AIR_POWER_WINDOW, air_power_rows, run_summaries
 from pamident.seat.motion import (VELOCITY_F_LO, PlatformMotion,  # noqa: F401 (re-exported)
                                   band_limited_noise, platform_motion)
 from pamident.seat.passive import PassiveParams
 from pamident.seat.seat import Seat
-from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
+from pamident.seat.valves import ValveParams, pressure_to_voltage
 from pamident.results import InputFile, Provenance, Result
 from pamident.units import BAR
 
@@ -87,9 +88,6 @@ __all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX
 GAIN_TABLE_STEP = 2.5e-5
 #: The gain grid covers |z| ≤ zb + this margin [m] (bumper penetration included).
 GAIN_TABLE_MARGIN = 0.05
-#: Window of the moving average whose peak is the reported air power [s]
-#: (``docs/model/analysis.md``).
-AIR_POWER_WINDOW = 1.0
 ENGINES = ("auto", "numba", "numpy")
 
 # -- the simulator -----------------------------------------------------------------------
@@ -255,7 +253,6 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
     >>> run.summary()["seat"] < 1.0
     True
     """
-    motion = platform_motion(platform)
     seat = seat if seat is not None else Seat()
     if not isinstance(seat, Seat):
         raise UsageError(f"seat must be a Seat, got {type(seat).__name__}")
@@ -264,62 +261,43 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
                  if v is not None}
     if overrides:
         seat = seat.with_(**overrides)
-    if engine not in ENGINES:
-        raise UsageError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
-    if engine == "auto":
-        engine = "numba" if numba_available() else "numpy"
-    if engine == "numba" and not numba_available():
-        raise UsageError("engine 'numba' requested but numba is not installed; use engine='numpy'")
-    if not (isinstance(internal_rate, (int, float)) and math.isfinite(internal_rate)
-            and internal_rate > 0):
-        raise UsageError(f"internal_rate must be a positive number, got {internal_rate!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise UsageError(f"seed must be an integer ≥ 0, got {seed!r}")
+    from pamident.seat.batch import prepare_run, run_group, run_notes
 
-    fs = motion.fs
-    r = max(1, int(math.ceil(internal_rate / fs - 1e-9)))
-    rate_int = r * fs
-    n_in = motion.time.size
-    n_steps = (n_in - 1) * r
-    if n_steps > MAX_STEPS:
-        # the controller schedule holds a few int64/float arrays per step (continuous mode:
-        # one entry per internal step), so refuse before memory runs out, not after
-        raise UsageError(
-            f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
-            f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
+    run = prepare_run(platform, internal_rate, seed, engine)
+    (out,), (outside,), (table_info,) = run_group(run, [seat])
+    notes = run_notes(run, outside, table_info)
+    for note in notes[len(run.notes):]:
+        warnings.warn(note, DataWarning, stacklevel=2)
+    return result_of(run, seat, out, table_info, notes)
 
-    profile, valve = seat.controller, seat.valve
-    zgrid, g1, g2, table_info = gain_table(seat.muscle, seat.passive.zb)
-    rng = np.random.default_rng(seed)
-    samp, appl, applv, noise_z, noise_v = _schedule(profile, n_steps, rate_int, valve, rng)
-    u_init = initial_command(profile, valve, seat.muscle.geometry.p0)
-    ph = kernel_params(seat, 1.0 / rate_int, zgrid[0], (zgrid.size - 1) / (zgrid[-1] - zgrid[0]),
-                       float(valve_target(u_init, valve)), u_init)
-    acc = np.ascontiguousarray(motion.acceleration, dtype=float)
-    vel = np.ascontiguousarray(motion.velocity, dtype=float)
-    out, outside = run_kernel(engine, acc, vel, r, g1, g2, ph, samp, appl, applv,
-                              noise_z, noise_v)
-    notes = []
-    if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
-        notes.append(f"the record ({motion.duration:.3g} s) is shorter than the "
-                     f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power")
-    if outside:
-        msg = (f"the suspension left the tabulated stroke |z| ≤ {table_info['z_max_m'] * 1e3:.0f} mm "
-               f"in {outside} internal steps; muscle gains were held at the grid ends")
-        warnings.warn(msg, DataWarning, stacklevel=2)
-        notes.append(msg)
-    if not np.all(np.isfinite(out)):
-        raise RunError("the simulation diverged (non-finite state); check the parameters")
 
-    col = {name: out[:, i] for i, name in enumerate(OUTPUTS)}
+def result_of(run, seat: Seat, out: np.ndarray, table_info: dict,
+              notes: list) -> "SimulationResult":
+    """The :class:`SimulationResult` of one seat's kernel outputs.
+
+    Parameters
+    ----------
+    run : pamident.seat.batch.PreparedRun
+        The prepared run.
+    seat : Seat
+        The seat simulated.
+    out : ndarray, shape (n_in, len(OUTPUTS))
+        Its kernel outputs.
+    table_info : dict
+        Its gain table's description.
+    notes : list of str
+        Its notes.
+    """
+    motion = run.motion
+    col = {name: np.ascontiguousarray(out[:, i]) for i, name in enumerate(OUTPUTS)}
     return SimulationResult(
         time=motion.time - motion.time[0], platform_acc=motion.acceleration,
         platform_vel=motion.velocity, body_acc=col["acc"], body_vel=col["zd"] + motion.velocity,
         z=col["z"], p1=col["p1"], p2=col["p2"], u1=col["u1"], u2=col["u2"],
         force_demand=col["fd"], force_achieved=col["fa"], z_measured=col["zm"],
-        vel_measured=col["vm"], fs=fs, seat=seat, internal_rate=rate_int,
-        requested_internal_rate=float(internal_rate), seed=int(seed), engine=engine,
-        source=dict(motion.source), gain_table=table_info, notes=notes)
+        vel_measured=col["vm"], fs=motion.fs, seat=seat, internal_rate=run.rate_int,
+        requested_internal_rate=run.requested_internal_rate, seed=run.seed,
+        engine=run.engine, source=dict(motion.source), gain_table=table_info, notes=notes)
 
 
 # -- the result --------------------------------------------------------------------------
@@ -432,16 +410,12 @@ class SimulationResult(Result):
         """
         if not self.profile.uses_air:
             return np.zeros(self.time.size)
-        from pamident.seat.airpower import air_power
-
-        l1, l2 = self.muscle.lengths(self.z)
         try:
-            power = air_power(self.time, np.column_stack([self.p1, self.p2]),
-                              np.column_stack([l1, l2]), self.muscle)
+            (power,) = air_power_rows(self.time, self.p1, self.p2, self.z, self.muscle)
         except PamidentError as exc:
             self.notes.append(f"air power not computed: {exc}")
             return np.full(self.time.size, np.nan)
-        return np.asarray(power, dtype=float)
+        return np.ascontiguousarray(power)
 
     @property
     def duration(self) -> float:
@@ -473,46 +447,18 @@ class SimulationResult(Result):
         return dict(self._summary)
 
     def _compute_summary(self) -> dict[str, Any]:
-        try:
-            from pamident.signals.comfort import weighted_rms
-
-            weighting = "Wd"
-            aw_p = weighted_rms(self.platform_acc, self.fs, "Wd")
-            aw_b = weighted_rms(self.body_acc, self.fs, "Wd")
-        except ImportError:
-            weighting = "none (plain rms: pamident.signals.comfort unavailable)"
-            aw_p = _rms(self.platform_acc)
-            aw_b = _rms(self.body_acc)
-        contact = self.contact
-        entries = int(np.count_nonzero(contact[1:] & ~contact[:-1]) + bool(contact[0]))
-        return {
-            "controller": self.profile.name,
-            "duration_s": self.duration,
-            "fs_Hz": self.fs,
-            "internal_rate_Hz": self.internal_rate,
-            "weighting": weighting,
-            "platform_aw_mps2": aw_p,
-            "body_aw_mps2": aw_b,
-            "seat": aw_b / aw_p if aw_p > 0 else float("nan"),
-            "platform_rms_mps2": _rms(self.platform_acc),
-            "body_rms_mps2": _rms(self.body_acc),
-            "max_abs_z_mm": float(np.max(np.abs(self.z))) * 1e3,
-            "endstop_contacts": entries,
-            "time_in_contact_s": float(np.count_nonzero(contact)) / self.fs,
-            "peak_air_power_W": self._peak_air_power(),
-            "mean_air_power_W": float(np.mean(self.air_power)),
-            "max_pressure_bar": float(max(self.p1.max(), self.p2.max())) / BAR,
-        }
-
-    def _peak_air_power(self) -> float:
-        if (self.duration < AIR_POWER_WINDOW * (1 - 1e-9)
-                or not np.all(np.isfinite(self.air_power))):
-            return float("nan")
-        try:
-            from pamident.seat.airpower import peak_moving_average
-        except ImportError:
-            return float("nan")
-        return float(peak_moving_average(self.time, self.air_power, window=AIR_POWER_WINDOW))
+        # the figures of a batch of runs (pamident.seat.metrics) for this one run; the air
+        # power computed on the way is kept for to_frame()
+        if "air_power" in self.__dict__:
+            given = self.__dict__["air_power"].reshape(1, -1)
+        else:
+            given = None
+        (summary,), (air,), (notes,) = run_summaries(
+            self.time, self.fs, self.platform_acc, self.body_acc, self.z, self.p1, self.p2,
+            [self.seat], self.internal_rate, air_power=given)
+        self.__dict__.setdefault("air_power", air)
+        self.notes.extend(n for n in notes if n not in self.notes)
+        return summary
 
     def parameters(self) -> dict[str, Any]:
         """Everything that produced the result, JSON-ready (SI; muscle in fit-JSON units)."""
@@ -693,11 +639,6 @@ def _report_lines(s: dict, profile: ControllerProfile, source: dict, fs: float,
     ]
     lines += [f"  note: {n}" for n in notes]
     return "\n".join(lines)
-
-
-def _rms(x) -> float:
-    x = np.asarray(x, dtype=float)
-    return float(np.sqrt(np.mean(x * x)))
 
 
 def _fmt(value: float, unit: str) -> str:

@@ -12,6 +12,7 @@ _EXPORTS = {
     "weighting_sos": "comfort",
     "weight": "comfort",
     "weighted_rms": "comfort",
+    "weighted_rms_rows": "comfort",
     "vdv": "comfort",
     "mtvv": "comfort",
     "crest_factor": "comfort",

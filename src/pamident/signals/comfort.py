@@ -252,16 +252,18 @@ def weighting_sos(fs: float, weighting="Wd") -> np.ndarray:
     return _sos(fs, get_weighting(weighting)).copy()
 
 
-def _check_signal(acc, name="acceleration") -> np.ndarray:
+def _check_signal(acc, name="acceleration", rows: bool = False) -> np.ndarray:
     x = np.asarray(acc, dtype=float)
-    if x.ndim != 1:
-        raise DataError(f"{name} must be a 1-D array, got shape {x.shape}")
-    if x.size < 2:
-        raise DataError(f"{name} needs at least 2 samples, got {x.size}")
+    if x.ndim != (2 if rows else 1) and not (rows and x.ndim == 1):
+        shape = "2-D array (one record per row) or a 1-D" if rows else "1-D"
+        raise DataError(f"{name} must be a {shape} array, got shape {x.shape}")
+    if x.shape[-1] < 2:
+        raise DataError(f"{name} needs at least 2 samples, got {x.shape[-1]}")
     bad = ~np.isfinite(x)
     if bad.any():
+        first = np.unravel_index(int(np.argmax(bad)), x.shape)[-1]
         raise DataError(f"{name} has {int(bad.sum())} non-finite value(s), first at sample "
-                        f"{int(np.argmax(bad))}; fill or drop them first")
+                        f"{int(first)}; fill or drop them first")
     return x
 
 
@@ -285,7 +287,8 @@ def weight(acc, fs: float, weighting="Wd") -> np.ndarray:
     Parameters
     ----------
     acc : array_like
-        Acceleration [m/s²], uniformly sampled.
+        Acceleration [m/s²], uniformly sampled (1-D; :func:`weighted_rms_rows` takes many
+        records at once).
     fs : float
         Sampling rate [Hz].
     weighting : str or WeightingParams
@@ -296,16 +299,21 @@ def weight(acc, fs: float, weighting="Wd") -> np.ndarray:
     numpy.ndarray
         Weighted acceleration [m/s²], same length as ``acc``.
     """
+    return _weight_last_axis(_check_signal(acc), fs, weighting)
+
+
+def _weight_last_axis(x: np.ndarray, fs: float, weighting) -> np.ndarray:
+    """:func:`weight` along the last axis of a checked array (each row as on its own)."""
     from scipy.signal import resample_poly, sosfilt
 
-    x = _check_signal(acc)
     fs, w = positive_number(fs, "sampling rate"), get_weighting(weighting)
     up = max(1, math.ceil(_MIN_FILTER_RATE / fs - 1e-9))
     if up == 1:
-        return sosfilt(_sos(fs, w), x)
+        return sosfilt(_sos(fs, w), x, axis=-1)
     # a_w has no content above the record's Nyquist frequency, so every up-th sample of the
     # filtered, upsampled signal is a_w at the record's own instants
-    return sosfilt(_sos(fs * up, w), resample_poly(x, up, 1, window=_interpolator(up)))[::up]
+    fine = resample_poly(x, up, 1, axis=-1, window=_interpolator(up))
+    return sosfilt(_sos(fs * up, w), fine, axis=-1)[..., ::up]
 
 
 @lru_cache(maxsize=16)
@@ -339,8 +347,35 @@ def weighted_rms(acc, fs: float, weighting="Wd") -> float:
     return _rms(weight(acc, fs, weighting))
 
 
+def weighted_rms_rows(acc, fs: float, weighting="Wd") -> np.ndarray:
+    """a_w [m/s²] of many records of one length, the rows of a 2-D array.
+
+    One filter call for all rows; each row's a_w is, to the last digit, the
+    :func:`weighted_rms` it has on its own (the batched simulations rely on it).
+
+    Parameters
+    ----------
+    acc : array_like, shape (K, n)
+        Accelerations [m/s²], one record per row.
+    fs : float
+        Sampling rate [Hz].
+    weighting : str or WeightingParams
+        ``"Wd"`` or ``"Wk"``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,)
+    """
+    x = _check_signal(acc, rows=True)
+    aw = _weight_last_axis(x.reshape(-1, x.shape[-1]), fs, weighting)
+    return np.array([_rms(np.ascontiguousarray(row)) for row in aw])
+
+
 def _vdv(aw: np.ndarray, fs: float) -> float:
-    return float((np.sum(aw ** 4) / fs) ** 0.25)
+    # ∑a⁴ as the dot product of the squares: one pass that squares, no power function
+    # on every sample (numpy's ** 4 calls pow per element; benchmarks/bench_sweep.py)
+    squared = np.square(aw)
+    return float((np.dot(squared, squared) / fs) ** 0.25)
 
 
 def vdv(acc, fs: float, weighting="Wd") -> float:
