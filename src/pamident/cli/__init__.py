@@ -32,6 +32,8 @@ COMMANDS = {
     "report": "report",
     "check": "check",
     "firmware": "firmware",
+    "sweep": "sweep",
+    "tune": "tune",
 }
 
 
