@@ -28,6 +28,17 @@ _EXPORTS = {
     "pareto_front": "sweep",
     "SETTINGS_KEY": "sweep",
     "CHECKPOINT_S": "sweep",
+    "TuneLimits": "tune",
+    "TuneResult": "tune",
+    "tune_gains": "tune",
+    "PAPER_GAINS": "tune",
+    "violation": "tune",
+    "DEFAULT_AIR_POWER_W": "tune",
+    "TRAVEL_MARGIN": "tune",
+    "ParameterUncertainty": "robustness",
+    "RobustnessResult": "robustness",
+    "monte_carlo": "robustness",
+    "BAND": "robustness",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

@@ -232,11 +232,13 @@ class SweepResult(Result):
         return pareto_plot(self.to_frame(), ax=ax, **style)
 
     def _payload(self) -> dict[str, Any]:
-        return {"summary": self.summary(), "settings": self.settings, "rows": self.rows}
+        return {"summary": self.summary(), "settings": self.settings, "rows": self.rows,
+                "elapsed_s": self.elapsed, "skipped": self.skipped}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
         return cls(dict(payload["settings"]), [dict(r) for r in payload["rows"]],
+                   float(payload.get("elapsed_s", 0.0)), int(payload.get("skipped", 0)),
                    _provenance=provenance)
 
 

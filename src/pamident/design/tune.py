@@ -211,13 +211,13 @@ class TuneResult(Result):
     def _payload(self) -> dict[str, Any]:
         return {"summary": self.summary(), "settings": self.settings,
                 "recommended": self.recommended, "paper": self.paper,
-                "evaluations": self.evaluations}
+                "evaluations": self.evaluations, "elapsed_s": self.elapsed}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
         return cls(dict(payload["settings"]), dict(payload["recommended"]),
                    dict(payload["paper"]), [dict(r) for r in payload["evaluations"]],
-                   _provenance=provenance)
+                   float(payload.get("elapsed_s", 0.0)), _provenance=provenance)
 
 
 def _check_range(rng, what: str) -> tuple[float, float]:
