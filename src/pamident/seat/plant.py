@@ -37,18 +37,17 @@ Numerics
 
 Engines
 -------
-One kernel source serves both engines. ``engine="numba"`` compiles it with
-``numba.njit(cache=True)`` — the passive law is the same
-:func:`pamident.seat.passive.passive_force_scalar`, compiled inside — so compilation (≈ 2–3 s in
-a fresh process, numba's own start-up included) is paid once per installation; later
-processes load it from the cache (≈ 1 s, mostly importing numba). A warm 60 s run at
-10 kHz takes ≈ 35 ms on the reference 2-core machine (≈ 30 ms in the kernel, about 8× a
-single ``scipy.signal.sosfilt`` section over the same 600 000 samples: the loop is bound
-by the latency of the tanh friction term, which every step must wait for).
-``engine="numpy"`` runs the very same kernel in the Python interpreter on plain lists:
-no compiler needed, but some 30–100× slower (≈ 1–4 s for the same run).
-``engine="auto"`` uses numba when it can be imported. ``benchmarks/bench_simulate.py``
-measures all of this.
+One kernel source serves both engines, and one kernel serves one seat and many
+(:mod:`pamident.seat.kernel`: K seats sharing a schedule are stepped together, a single
+run is K = 1; :func:`pamident.seat.batch.simulate_batch`). ``engine="numba"`` compiles it
+with ``numba.njit(cache=True)`` — the passive law is the same
+:func:`pamident.seat.passive.passive_force_scalar`, compiled inside, its friction tanh a
+bounded rational approximation (``docs/design.md``) — so compilation (a few seconds in a
+fresh process) is paid once per installation; later processes load it from the cache.
+``engine="numpy"`` runs the very same kernel in the Python interpreter on plain lists: no
+compiler needed, but some 30–100× slower. ``engine="auto"`` uses numba when it can be
+imported. ``benchmarks/bench_simulate.py`` and ``benchmarks/bench_sweep.py`` measure it
+against ``scipy.signal.sosfilt`` on the same samples.
 
 Outputs are sampled at the input instants (every r-th internal step), the time series of
 DESIGN §5.1.
