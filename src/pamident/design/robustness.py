@@ -190,12 +190,14 @@ class RobustnessResult(Result):
         ``draw``, ``gains`` (label), ``ka1``, ``ka2``, ``excitation`` and the run's figures.
     elapsed : float
         Wall time [s].
+    _provenance : pamident.results.Provenance, optional
+        Set when the result is read back from its JSON.
     """
 
     settings: dict
     rows: list
     elapsed: float = 0.0
-    _provenance: Provenance | None = field(default=None, repr=False)
+    _provenance: Provenance | None = field(default=None, repr=False, compare=False)
 
     kind = "robustness"
 

@@ -137,13 +137,15 @@ class SweepResult(Result):
         Wall time of the run that completed it [s] (0 when read back).
     skipped : int
         Rows found in the file and not computed again.
+    _provenance : pamident.results.Provenance, optional
+        Set when the result is read back from its JSON.
     """
 
     settings: dict
     rows: list
     elapsed: float = 0.0
     skipped: int = 0
-    _provenance: Provenance | None = field(default=None, repr=False)
+    _provenance: Provenance | None = field(default=None, repr=False, compare=False)
 
     kind = "sweep"
 

@@ -123,6 +123,8 @@ class TuneResult(Result):
         Every row evaluated (coarse grid and refinement).
     elapsed : float
         Wall time [s].
+    _provenance : pamident.results.Provenance, optional
+        Set when the result is read back from its JSON.
     """
 
     settings: dict
@@ -130,7 +132,7 @@ class TuneResult(Result):
     paper: dict
     evaluations: list
     elapsed: float = 0.0
-    _provenance: Provenance | None = field(default=None, repr=False)
+    _provenance: Provenance | None = field(default=None, repr=False, compare=False)
 
     kind = "tune"
 
