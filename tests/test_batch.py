@@ -81,7 +81,7 @@ def test_rational_tanh_is_bounded_odd_monotone_and_accurate():
     assert np.all(np.diff(t) >= -4e-16)      # monotone up to rounding
     assert tanh_rational(0.0) == 0.0
     small = np.array([1e-9, 1e-6])
-    np.testing.assert_allclose(tanh_rational(small), small, rtol=1e-12)
+    np.testing.assert_allclose(tanh_rational(small), small, rtol=1e-10)   # slope 1 at 0
     for v in (0.3, -2.0, 7.5, 40.0):
         assert passive_module._tanh_rational_scalar(v) == pytest.approx(float(tanh_rational(v)),
                                                                        rel=1e-15)

@@ -163,7 +163,9 @@ def sensitivity_plot(table, x: str, *, ax=None, xlabel: str | None = None, **sty
                                               ("seat", "SEAT at the tuned gains [-]"))):
             axis.set_xlabel(xlabel or x)
             axis.set_ylabel(ylabel)
-        axes[0].axhline(600.0, color="k", ls=":", lw=0.8)
-        axes[1].axhline(900.0, color="k", ls=":", lw=0.8)
+        for axis, paper in ((axes[0], 600.0), (axes[1], 900.0)):
+            axis.axhline(paper, color="k", ls=":", lw=0.8)
+            axis.annotate(f"paper {paper:g}", (0.01, paper), xycoords=("axes fraction", "data"),
+                          va="bottom", fontsize=7)
         legend = axes[2].legend(loc="best")
     return PamPlot(fig, tuple(axes), groups, legend)

@@ -326,8 +326,39 @@ def _numba_kernel():
         _PF = numba.njit(**opts)(passive_force_scalar)
         _GAINS = numba.njit(**opts)(_gains_table)
         _PASSIVE = numba.njit(**opts)(_passive_at)
-        _NUMBA_KERNEL = numba.njit(**opts)(_kernel)
+        kernel = numba.njit(**opts)(_kernel)
+        _drop_stale_cache(kernel, _PASSIVE, _GAINS)
+        _NUMBA_KERNEL = kernel
     return _NUMBA_KERNEL
+
+
+def _drop_stale_cache(kernel, *helpers) -> None:
+    """Forget the cached compiled kernel when the passive law it inlines has changed.
+
+    numba invalidates a cached function when its own source file changes, not when a
+    function it compiled in from another module (the passive law, its tanh) does; a
+    stamp of those sources beside the cache catches that.
+    """
+    import hashlib
+    from pathlib import Path
+
+    from pamident.seat import passive
+
+    try:
+        caches = [d._cache for d in (kernel, *helpers)]
+        stamp = Path(caches[0]._cache_path) / "pamident_kernel.stamp"
+    except AttributeError:  # a numba without this cache layout: nothing to guard
+        return
+    digest = hashlib.sha256(Path(passive.__file__).read_bytes()
+                            + Path(__file__).read_bytes()).hexdigest()
+    try:
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        for cache in caches:
+            cache.flush()
+        stamp.write_text(digest)
+    except OSError:  # a read-only cache folder: numba will not write there either
+        pass
 
 
 def _python_kernel():

@@ -10,11 +10,13 @@ Force on the body (positive forward), z = q1x − qsx:
     F_b = −sign(z)·[kb·(|z| − zb) + kb3·(|z| − zb)³] − cb·ż   for |z| > zb, else 0
     F_d = Fd0·tanh(ż/v0) + c·ż
 
-The tanh of the friction is evaluated by :func:`tanh_rational`, a bounded rational
-approximation (odd, monotone, |tanh_rational| < 1, within :data:`TANH_MAX_ERROR` = 5e-10 of
-tanh everywhere): it needs no call into the maths library and has no branch, so the
-simulator's step waits less for it and batched runs can be computed side by side
-(``docs/design.md``).
+In the simulator's scalar law (:func:`passive_force_scalar`) the tanh of the friction
+is evaluated by :func:`tanh_rational`, a bounded rational approximation (odd, monotone,
+|tanh_rational| < 1, within :data:`TANH_MAX_ERROR` = 2.5e-11 of tanh everywhere): it
+needs no call into the maths library and has no branch, so the simulator's step waits
+less for it and batched runs can be computed side by side (``docs/design.md``). The
+array functions below, used to identify the passive parts and to make the synthetic
+data, keep the exact tanh; the two differ by less than 1e-9 N for Fd0 = 20 N.
 
 The load cell of a passive test holds the body, so it measures ``−F_p`` (a spring-like
 characteristic with positive slope, like the muscle data of DESIGN §5.1).
@@ -37,19 +39,20 @@ __all__ = ["PassiveParams", "passive_force_scalar", "spring_force", "bumper_forc
            "friction_force", "passive_force", "load_cell_force", "tanh_rational",
            "TANH_CLIP", "TANH_MAX_ERROR"]
 
-#: |x| beyond which :func:`tanh_rational` is held at its value at ±TANH_CLIP (1 − 4.5e-10).
-TANH_CLIP = 11.0
-#: Bound on |tanh_rational(x) − tanh(x)| for all x (4.5e-10 beyond the clip, 1.1e-10 inside).
-TANH_MAX_ERROR = 5e-10
-# x·P(x²)/Q(x²), a [11/12] minimax fit of tanh on [0, TANH_CLIP] for the absolute error
-# (linear programme on 4000 Chebyshev points, reweighted by 1/Q; verified on a dense grid
-# against numpy's tanh in tests/test_passive.py).
-_TP1, _TP2, _TP3, _TP4, _TP5 = (0.14305282944644152, 0.004709042513195221,
-                                5.041116862873057e-05, 1.7375563124555485e-07,
-                                1.3336690717656292e-10)
-_TQ1, _TQ2, _TQ3, _TQ4, _TQ5, _TQ6 = (0.47638616277982365, 0.030171096772758556,
-                                      0.0005575423573624051, 3.4491917598612887e-06,
-                                      6.0981313135923955e-09, 1.3686640115007123e-12)
+#: |x| beyond which :func:`tanh_rational` is held at its value at ±TANH_CLIP (1 − 2.4e-11).
+TANH_CLIP = 12.5
+#: Bound on |tanh_rational(x) − tanh(x)| for all x (2.4e-11 beyond the clip, 6e-12 inside):
+#: times Fd0 = 20 N, under 1e-9 N.
+TANH_MAX_ERROR = 2.5e-11
+# x·P(x²)/Q(x²), a [13/12] near-minimax fit of tanh on [0, TANH_CLIP] for the absolute
+# error (Lawson's iteratively reweighted least squares in a Chebyshev basis of x², then
+# converted to powers of x²; checked on a dense grid against tanh in tests/test_batch.py).
+_TP0, _TP1, _TP2, _TP3, _TP4, _TP5, _TP6 = (
+    0.9999999999784018, 0.1446786536093185, 0.0049369390193040605, 5.7429863895844416e-05,
+    2.3796963866413687e-07, 2.890013409066007e-10, 4.50061487158196e-14)
+_TQ1, _TQ2, _TQ3, _TQ4, _TQ5, _TQ6 = (
+    0.4780119868455812, 0.03094093476974151, 0.0006043970793657322, 4.229511805506428e-06,
+    9.917178507902789e-09, 5.260443503446412e-12)
 
 
 def _tanh_rational_core(x):
@@ -61,7 +64,7 @@ def _tanh_rational_core(x):
     s = x * x
     s2 = s * s
     s4 = s2 * s2
-    p = (1.0 + _TP1 * s) + s2 * (_TP2 + _TP3 * s) + s4 * (_TP4 + _TP5 * s)
+    p = (_TP0 + _TP1 * s) + s2 * (_TP2 + _TP3 * s) + s4 * ((_TP4 + _TP5 * s) + s2 * _TP6)
     q = (1.0 + _TQ1 * s) + s2 * (_TQ2 + _TQ3 * s) + s4 * ((_TQ4 + _TQ5 * s) + s2 * _TQ6)
     return x * p / q
 
@@ -74,7 +77,7 @@ def _tanh_rational_scalar(x):
 def tanh_rational(x):
     """Bounded rational approximation of tanh(x), within :data:`TANH_MAX_ERROR` of it.
 
-    tanh(x) ≈ x·P(x²)/Q(x²) with P of degree 5 and Q of degree 6 in x², x clipped to
+    tanh(x) ≈ x·P(x²)/Q(x²) with P and Q of degree 6 in x², x clipped to
     ±:data:`TANH_CLIP`. Exactly odd, monotone, |value| < 1, tanh_rational(0) = 0 with
     slope 1; no call into the maths library and no branch, so compiled code evaluates it
     quickly and side by side for many runs.
@@ -227,7 +230,9 @@ def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
 def friction_force(zdot, params: PassiveParams) -> np.ndarray:
     """Friction of the mechanism F_d(ż) [N] (it acts on the body with a minus sign).
 
-    The tanh is :func:`tanh_rational`, as in the simulator.
+    The exact tanh (the identification and the synthetic data use this form); the
+    simulator's :func:`passive_force_scalar` takes :func:`tanh_rational`, within
+    :data:`TANH_MAX_ERROR` of it (under 1e-9 N for Fd0 = 20 N).
 
     Parameters
     ----------
@@ -237,7 +242,7 @@ def friction_force(zdot, params: PassiveParams) -> np.ndarray:
         Parameters of the passive sub-system.
     """
     zdot = np.asarray(zdot, dtype=float)
-    return params.fd0 * tanh_rational(zdot / params.v0) + params.c * zdot
+    return params.fd0 * np.tanh(zdot / params.v0) + params.c * zdot
 
 
 def passive_force(z, zdot, params: PassiveParams) -> np.ndarray:
