@@ -85,8 +85,13 @@ def main(argv=None) -> int:
           f"{end60 * 1e3:.1f} ms, marginal {2 * (end60 - end30) / sos_wall:.1f} x sosfilt "
           f"(sosfilt {sos_wall * 1e3:.1f} ms, wall medians)")
     res = plant.simulate(em5)
+
+    def fresh_summary():
+        res.__dict__.pop("air_power", None)      # computed again, as for a new run
+        res._compute_summary()
+
     t_air = median_time(lambda: plant.SimulationResult.air_power.func(res), 5)
-    t_sum = median_time(lambda: res._compute_summary(), 5)
+    t_sum = median_time(fresh_summary, 5)
     print(f"summary of one 60 s run: {t_sum * 1e3:.1f} ms, of which air power "
           f"{t_air * 1e3:.1f} ms")
     aw = np.random.default_rng(1).standard_normal(600_001)
