@@ -87,6 +87,7 @@ def _fresh_process(cache_dir: str) -> tuple[float, float]:
 def main(argv=None) -> int:
     import scipy.signal as ss
 
+    from pamident.seat import kernel as kernel_module
     from pamident.seat import plant
     from pamident.signals.excitation import synthesize
     from pamident.seat.passive import PassiveParams

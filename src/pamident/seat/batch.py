@@ -157,7 +157,7 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
 
     Returns
     -------
-    out : ndarray, shape (K, n_in, len(OUTPUTS))
+    out : ndarray, shape (K, len(OUTPUTS), n_in)
         Kernel outputs of every seat.
     outside : ndarray of int, shape (K,)
         Internal steps each seat spent beyond its tabulated stroke.
@@ -298,8 +298,8 @@ def _run_chunk(run: PreparedRun, seats: list, series: bool) -> list[SimulationRe
     motion = run.motion
     time = motion.time - motion.time[0]
     summaries, air, air_notes = run_summaries(
-        time, motion.fs, motion.acceleration, out[:, :, col["acc"]], out[:, :, col["z"]],
-        out[:, :, col["p1"]], out[:, :, col["p2"]], seats, run.rate_int)
+        time, motion.fs, motion.acceleration, out[:, col["acc"]], out[:, col["z"]],
+        out[:, col["p1"]], out[:, col["p2"]], seats, run.rate_int)
     results = []
     for k, seat in enumerate(seats):
         notes = run_notes(run, int(outside[k]), tables[k]) + air_notes[k]
@@ -307,7 +307,9 @@ def _run_chunk(run: PreparedRun, seats: list, series: bool) -> list[SimulationRe
             if note.startswith("the suspension left"):
                 warnings.warn(note, DataWarning, stacklevel=3)
         if series:
-            result = result_of(run, seat, out[k], tables[k], notes)
+            # a copy, so that a kept result does not hold the whole batch's outputs
+            result = result_of(run, seat, out[k].copy() if len(seats) > 1 else out[k],
+                               tables[k], notes)
             result.__dict__["air_power"] = air[k]
         else:
             result = _summary_only(run, seat, tables[k], notes)

@@ -113,7 +113,7 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
 
     ``P`` holds the parameters and ``S`` the state, seat after seat (``_F``, ``_S_*``),
     ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
-    to the valves (``slots`` a power of two), ``out`` (flat, K × n_in × 11) the outputs
+    to the valves (``slots`` a power of two), ``out`` (flat, K × 11 × n_in) the outputs
     and ``outside`` (K) the steps spent beyond the gain grid.
     """
     n_sets = len(goff)
@@ -260,18 +260,18 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo],
                                       P[b + _F.tinvh])
                 fm = p1 * ga - p2 * gb
-                o = (k * n_in + i) * _NOUT
-                out[o + _O_Z] = z
-                out[o + _O_ZD] = zd
-                out[o + _O_ACC] = (_PASSIVE(z, zd, P, b) + fm) * P[b + _F.inv_m1]
-                out[o + _O_P1] = p1
-                out[o + _O_P2] = p2
-                out[o + _O_U1] = S[q + _S_U1]
-                out[o + _O_U2] = S[q + _S_U2]
-                out[o + _O_FD] = S[q + _S_FD]
-                out[o + _O_FA] = fm
-                out[o + _O_ZM] = S[q + _S_ZM]
-                out[o + _O_VM] = S[q + _S_VM]
+                o = k * _NOUT * n_in + i   # seat k's column c at o + c·n_in
+                out[o + _O_Z * n_in] = z
+                out[o + _O_ZD * n_in] = zd
+                out[o + _O_ACC * n_in] = (_PASSIVE(z, zd, P, b) + fm) * P[b + _F.inv_m1]
+                out[o + _O_P1 * n_in] = p1
+                out[o + _O_P2 * n_in] = p2
+                out[o + _O_U1 * n_in] = S[q + _S_U1]
+                out[o + _O_U2 * n_in] = S[q + _S_U2]
+                out[o + _O_FD * n_in] = S[q + _S_FD]
+                out[o + _O_FA * n_in] = fm
+                out[o + _O_ZM * n_in] = S[q + _S_ZM]
+                out[o + _O_VM * n_in] = S[q + _S_VM]
         if n == n_steps:
             break
         # -- one step t_n → t_n+1 ---------------------------------------------------------
@@ -478,8 +478,8 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
 
     Returns
     -------
-    out : ndarray, shape (K, n_in, len(OUTPUTS))
-        The outputs of every seat at the input instants.
+    out : ndarray, shape (K, len(OUTPUTS), n_in)
+        The outputs of every seat at the input instants (each series contiguous).
     outside : ndarray of int64, shape (K,)
         Internal steps each seat spent beyond its tabulated stroke.
     """
@@ -497,7 +497,7 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
         state = np.zeros(n_sets * _NS)
         _numba_kernel()(acc, vel, r, g1, g2, goff, glast, flat, samp, appl, applv, noise_z,
                         noise_v, pend[0], pend[1], pend[2], slots, state, out, outside)
-        return out.reshape(n_sets, n_in, _NOUT), outside
+        return out.reshape(n_sets, _NOUT, n_in), outside
     # plain lists and Python floats: the interpreter is several times faster on them
     # than on numpy scalars
     lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, goff, glast, samp, appl,
@@ -511,7 +511,7 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
                      applv_l, nz_l, nv_l, pend[0], pend[1], pend[2], slots, state, out_l,
                      outside_l)
-    return (np.asarray(out_l, dtype=float).reshape(n_sets, n_in, _NOUT),
+    return (np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
             np.asarray(outside_l, dtype=np.int64))
 
 
@@ -540,4 +540,4 @@ def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, ap
     """
     out, outside = run_kernel_batch(engine, acc, vel, r, g1, g2, [0], [len(g1) - 1], [ph],
                                     samp, appl, applv, noise_z, noise_v)
-    return out[0], int(outside[0])
+    return out[0].T, int(outside[0])

@@ -280,15 +280,15 @@ def result_of(run, seat: Seat, out: np.ndarray, table_info: dict,
         The prepared run.
     seat : Seat
         The seat simulated.
-    out : ndarray, shape (n_in, len(OUTPUTS))
-        Its kernel outputs.
+    out : ndarray, shape (len(OUTPUTS), n_in)
+        Its kernel outputs (each series contiguous: the result's arrays are views).
     table_info : dict
         Its gain table's description.
     notes : list of str
         Its notes.
     """
     motion = run.motion
-    col = {name: np.ascontiguousarray(out[:, i]) for i, name in enumerate(OUTPUTS)}
+    col = dict(zip(OUTPUTS, out))
     return SimulationResult(
         time=motion.time - motion.time[0], platform_acc=motion.acceleration,
         platform_vel=motion.velocity, body_acc=col["acc"], body_vel=col["zd"] + motion.velocity,
