@@ -213,7 +213,43 @@ def _resolution_study():
                         index=["11 x 21", "27 x 51"])
 
 
+def _sweep_rows():
+    import pandas as pd
+
+    rng = np.random.default_rng(4)
+    n = 12
+    return pd.DataFrame({"excitation": ["EM3"] * n + ["EM5"] * n,
+                         "ka1": np.tile(np.linspace(0, 2000, n), 2),
+                         "seat": rng.uniform(0.4, 1.2, 2 * n),
+                         "max_abs_z_mm": rng.uniform(10, 22, 2 * n),
+                         "peak_air_power_W": rng.uniform(20, 150, 2 * n)})
+
+
+def _mc_bands():
+    import pandas as pd
+
+    index = pd.MultiIndex.from_tuples([("EM3", "600/900"), ("EM3", "1200/900"),
+                                       ("EM5", "600/900"), ("EM5", "1200/900")],
+                                      names=["excitation", "gains"])
+    cols = {}
+    for q, shift in (("q05", -0.05), ("q50", 0.0), ("q95", 0.05)):
+        cols[f"seat_{q}"] = np.array([1.0, 0.8, 0.7, 0.6]) + shift
+        cols[f"max_abs_z_mm_{q}"] = np.array([20.0, 18.0, 15.0, 14.0]) + 10 * shift
+    return pd.DataFrame(cols, index=index)
+
+
+def _sensitivity():
+    import pandas as pd
+
+    m = np.array([55.0, 70.0, 90.0, 110.0])
+    return pd.DataFrame({"excitation": ["EM5"] * 4, "m1": m, "ka1": 10 * m, "ka2": 12 * m,
+                         "seat": 0.5 + m / 1000})
+
+
 EXAMPLES = {
+    "pareto_plot": (_sweep_rows, 2),
+    "band_plot": (_mc_bands, 2),
+    "sensitivity_plot": (lambda: _sensitivity(), 3),
     "arithmetic_plot": (_arithmetic_table, 4),
     "resolution_plot": (_resolution_study, 2),
     "force_data_plot": (_force_data, 3),

@@ -1,4 +1,4 @@
-"""Identification of the passive sub-system from a slow force–displacement loop (paper Fig. 2).
+"""Identification of the passive sub-system from a slow force–displacement loop (paper Fig. 2 [3]_).
 
 The passive parts of the seat (springs, end-stop bumpers, friction of the mechanism,
 :mod:`pamident.seat.passive`, ``docs/model/equation-of-motion.md#passive-forces``) are identified from a quasi-static
@@ -151,13 +151,13 @@ class PassiveFit(FitResult):
         AIC of the no-bumper model minus that of the bumper model.
     data : pandas.DataFrame or None
         The data fitted (checked, with velocity); ``None`` for a fit read from JSON (see
-        :meth:`require_data`).
+        ``require_data``).
     fitted_force : ndarray or None
         Model load-cell force at the data points [N].
     model_values : dict
         Load-cell parameters of the chosen model [SI] (no bumpers: kb = kb3 = cb = 0),
         which gave ``fitted_force``.
-    prior : PassiveParams
+    prior : pamident.seat.passive.PassiveParams
         Prior (values used for what the data do not determine).
     fixed : dict
         Load-cell parameters fixed by the user [SI].
@@ -170,7 +170,7 @@ class PassiveFit(FitResult):
     result : lmfit.minimizer.MinimizerResult
         The final lmfit fit (in fitting units: mm, mm/s, N).
     minimizer : lmfit.Minimizer
-        Its minimizer (for :meth:`conf_interval`).
+        Its minimizer (for :meth:`~pamident.identification.uncertainty.conf_interval`).
     """
 
     kind = "passive_fit"
@@ -201,23 +201,23 @@ class PassiveFit(FitResult):
 
     @property
     def passive(self) -> PassiveParams:
-        """The identified sub-system as :class:`PassiveParams`, ready for the simulator
+        """The identified sub-system as :class:`~pamident.seat.passive.PassiveParams`, ready for the simulator
         (the passive part of a Seat)."""
         return PassiveParams(**{k: self.values[k] for k in PassiveParams.names()})
 
     @property
     def rms_error(self) -> float:
-        """Alias of :attr:`rms_error_N` (the name of earlier versions)."""
+        """Alias of ``rms_error_N`` (the name of earlier versions)."""
         return self.rms_error_N
 
     @property
     def fitted(self) -> np.ndarray:
-        """Alias of :attr:`fitted_force` (the name of earlier versions)."""
+        """Alias of ``fitted_force`` (the name of earlier versions)."""
         self.require_data()
         return self.fitted_force
 
     def specs(self):
-        """Specs of the passive parameters (:meth:`PassiveParams.specs`)."""
+        """Specs of the passive parameters (:meth:`~pamident.params.ParamSet.specs`)."""
         return PassiveParams.specs()
 
     def plot(self, ax=None, **style):
@@ -240,7 +240,7 @@ class PassiveFit(FitResult):
 
     # -- the protocol ---------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """Key figures (see :meth:`FitResult.summary`) and the bumper decision."""
+        """Key figures (see :meth:`~pamident.identification.result.FitResult.summary`) and the bumper decision."""
         return {**super().summary(), "bumpers_reached": bool(self.bumpers_reached),
                 "delta_aic_bumpers": self.delta_aic_bumpers}
 
@@ -627,13 +627,13 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
         A passive test (see :func:`pamident.seat.passive_data.read_passive_forces`); a path
         is read first.
     fix : mapping of str to float, optional
-        Parameters held at given values [SI, the units of :class:`PassiveParams`], e.g.
+        Parameters held at given values [SI, the units of :class:`~pamident.seat.passive.PassiveParams`], e.g.
         ``{"zb": 0.018}``; ``m1`` here sets the mass like ``mass``.
     mass : float, optional
-        Body mass m1 [kg] for the returned :class:`PassiveParams` (not identifiable from a
+        Body mass m1 [kg] for the returned :class:`~pamident.seat.passive.PassiveParams` (not identifiable from a
         quasi-static test); the prior's when omitted.
-    prior : PassiveParams, optional
-        Values for what the data do not determine (the :class:`PassiveParams` defaults
+    prior : pamident.seat.passive.PassiveParams, optional
+        Values for what the data do not determine (the :class:`~pamident.seat.passive.PassiveParams` defaults
         when omitted).
     smooth_s : float
         Smoothing window [s] if the velocity has to be derived.
@@ -651,7 +651,7 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     the fitted zb, the bumper model lowers the AIC by more than 10 and its elastic force
     at the deepest penetration exceeds 3× the rms residual (a bumper must stiffen; a
     damping-only one is what a fit makes of reversals smeared by a derived velocity).
-    Verdicts per parameter (:attr:`PassiveFit.status`): *determined* (status ``fitted``)
+    Verdicts per parameter (``PassiveFit.status``): *determined* (status ``fitted``)
     when 2·stderr < half the parameter's scale (its value; for kb3 the value that would
     double the bumper force at the deepest penetration, for c the value that would double
     the friction at the highest speed), *consistent with zero* when the value is within

@@ -9,6 +9,9 @@ analyses), ``timeplot`` (excitation records, simulations), ``mapplot`` (pressure
 from pamident._lazy import attach
 
 _EXPORTS = {
+    "pareto_plot": "designplot",
+    "band_plot": "designplot",
+    "sensitivity_plot": "designplot",
     "PAPER_TABLE1": "figures",
     "fig2_passive": "figures",
     "fig3_active": "figures",
