@@ -33,6 +33,8 @@ COMMANDS = {
     "report": "report",
     "check": "check",
     "firmware": "firmware",
+    "sweep": "sweep",
+    "tune": "tune",
 }
 
 

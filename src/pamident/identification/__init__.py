@@ -4,8 +4,8 @@ One subpackage by concept, shared by both fits (``docs/identification.md``):
 ``problem`` (the residuals), ``multistart`` (screened starts and local fits),
 ``identifiability`` (what the data determine, the verdict in words), ``uncertainty``
 (covariance, delta method, guarded confidence intervals), ``result`` (one
-:class:`FitResult` with one vocabulary), and the two front ends ``muscle``
-(:func:`fit_muscle`, :func:`compare_models`) and ``passive`` (:func:`fit_passive`)."""
+:class:`~pamident.identification.result.FitResult` with one vocabulary), and the two front ends ``muscle``
+(:func:`~pamident.identification.muscle.fit_muscle`, :func:`~pamident.identification.muscle.compare_models`) and ``passive`` (:func:`~pamident.identification.passive.fit_passive`)."""
 
 from pamident._lazy import attach
 

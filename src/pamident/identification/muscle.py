@@ -15,9 +15,10 @@ shared parameters, as the paper does for its Fig. 3 [1]_. It is a pipeline of th
 3. **Identifiability from the data**
    (:mod:`~pamident.identification.identifiability`): SVD of the scaled sensitivity at the
    most degenerate of the equally good solutions; confounded parameters are fixed at
-   documented priors (``priors``, in the order of :data:`PRIOR_ORDER`) while that removes
+   documented priors (``priors``, in the order of :data:`~pamident.identification.identifiability.PRIOR_ORDER`) while that removes
    undetermined directions, and the rest are fitted given them; for flat directions the
-   fitted force curves are unchanged. The determined combination (for the exponential model
+   fitted force curves are unchanged (structural against practical non-identifiability
+   [2]_). The determined combination (for the exponential model
    on pair data: νm and the lumped gain G =
    :meth:`~pamident.muscle.models.ExponentialModel.lumped_gain`) is named, with its value
    and standard error.
@@ -26,7 +27,7 @@ shared parameters, as the paper does for its Fig. 3 [1]_. It is a pipeline of th
    its own scatter (:func:`~pamident.identification.uncertainty.curve_covariance`).
    Not-identified parameters are reported with ``stderr = None``. ``conf_interval`` is
    fragile with bounds (lmfit issues #64, #308, #936) and is only offered, guarded, by
-   :meth:`MuscleFit.conf_interval`.
+   :meth:`~pamident.identification.result.FitResult.conf_interval`.
 
 Departure from the issue text: in the exponential model βm and μm enter *every* force only
 through (2/tan²βm − 1)/μm, so even with single-muscle isobars only three of the four
@@ -179,7 +180,7 @@ class MuscleFit(FitResult):
         What the data determine and how the rest was resolved.
     data : ForceData or None
         The input measurements (``None`` for a fit read from JSON; see
-        :meth:`require_data`).
+        ``require_data``).
     settings : FitSettings
         The settings used.
     fitted_force : ndarray or None
@@ -191,7 +192,7 @@ class MuscleFit(FitResult):
     result : lmfit.minimizer.MinimizerResult
         The final lmfit result (parameters, covariance, ...).
     minimizer : lmfit.Minimizer
-        The final minimizer (for :meth:`conf_interval`).
+        The final minimizer (for :meth:`~pamident.identification.uncertainty.conf_interval`).
     notes : list of str
         Things the user should know (convergence, bounds reached, data remarks).
     """
@@ -267,7 +268,7 @@ class MuscleFit(FitResult):
 
     # -- the protocol ---------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
-        """Key figures (see :meth:`FitResult.summary`) and the model name."""
+        """Key figures (see :meth:`~pamident.identification.result.FitResult.summary`) and the model name."""
         return {"model": self.model.name, **super().summary()}
 
     def _payload(self) -> dict:
@@ -580,12 +581,12 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         Muscle geometry; defaults to ``data.geometry`` (or the shipped muscle).
     prior_order : sequence of str, optional
         Order in which confounded parameters are fixed at priors (see
-        :data:`PRIOR_ORDER`).
+        :data:`~pamident.identification.identifiability.PRIOR_ORDER`).
     rcond : float
         Relative singular value below which a direction is structurally not determined.
     max_rel_stderr : float
         Relative standard error (in ln-parameter units) above which a direction counts
-        as not determined by these data (practical non-identifiability [2]_).
+        as not determined by these data (practical non-identifiability, Raue et al. 2009).
 
     Returns
     -------

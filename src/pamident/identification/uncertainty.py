@@ -1,7 +1,7 @@
 """Uncertainty of fitted parameters: covariance, standard errors, delta method, intervals.
 
 :func:`curve_covariance`
-    The covariance of the final fit, with each curve's own scatter (sandwich estimator):
+    The covariance of the final fit, with each curve's own scatter (sandwich estimator [2]_):
     both fits use it; for one curve and a least-squares loss it is lmfit's own
     inv(JᵀJ)·χ²ᵣ [1]_.
 :func:`hac_covariance`
@@ -51,7 +51,7 @@ def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None
     scatter for all and mis-states the standard errors. Here
     cov = B⁻¹·(J̃ᵀ·Ω·J̃)·B⁻¹, B = J̃ᵀJ̃, Ω = diag(s_c²) with s_c the scatter of the
     residuals of group c (rms, or 1.4826 × MAD for a robust loss, so that outliers the
-    loss ignores do not count), with the n/(n − p) degrees-of-freedom correction [2]_. J̃ is
+    loss ignores do not count), with the n/(n − p) degrees-of-freedom correction (White 1980). J̃ is
     the Jacobian least_squares reports (weighted by the loss for a robust one).
 
     With a single group and a least-squares loss, Ω = χ²ᵣ·I and the sandwich is lmfit's own
@@ -64,7 +64,7 @@ def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None
         The final fit; its ``covar``, and the ``stderr`` and ``correl`` of its parameters,
         are updated in place. Left alone if J̃ is rank deficient.
     groups : sequence of ndarray
-        Residual indices of each group (:attr:`MuscleProblem.groups`).
+        Residual indices of each group (:attr:`~pamident.identification.problem.MuscleProblem.groups`).
     robust : bool
         Robust (MAD) scatters, for a robust loss.
     """

@@ -339,7 +339,7 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
     Parameters
     ----------
     channels : iterable of ChannelInfo
-        The file's channels with their units (from :func:`pamident.io.recordings.describe`).
+        The file's channels with their units (from :func:`~pamident.io.recordings.describe`).
     have_time : bool
         True when the file gives a time axis another way (waveform increment, ``Delta_X``,
         a rate scalar): no time channel is then proposed.
@@ -425,7 +425,7 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
 
 
 def warn_conversions(frame, source: str) -> None:
-    """Emit one :class:`DataWarning` per conversion made on the file's word for the unit.
+    """Emit one :class:`~pamident.errors.DataWarning` per conversion made on the file's word for the unit.
 
     Conversions the user declared (``units=``) are not announced: they were asked for.
 

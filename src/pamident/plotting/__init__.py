@@ -10,6 +10,9 @@ identification), ``reportplot`` (report builds) — and
 from pamident._lazy import attach
 
 _EXPORTS = {
+    "pareto_plot": "designplot",
+    "band_plot": "designplot",
+    "sensitivity_plot": "designplot",
     "PAPER_TABLE1": "figures",
     "fig2_passive": "figures",
     "fig3_active": "figures",
@@ -22,8 +25,8 @@ _EXPORTS = {
     "gain_map": "figures",
     "what_if": "figures",
     "table1_controllers": "figures",
-    "arithmetic_figure": "firmwareplot",
-    "resolution_figure": "firmwareplot",
+    "arithmetic_plot": "firmwareplot",
+    "resolution_plot": "firmwareplot",
     "force_data_plot": "fitplot",
     "muscle_fit_plot": "fitplot",
     "passive_fit_plot": "fitplot",

@@ -23,9 +23,9 @@ so a paper figure and a result's own figure cannot drift apart; this module only
 panels out in the paper's rows and adds what the paper's figure has on top (titles per
 class, the overlay of controllers). Table 1 is a :class:`pandas.DataFrame`.
 
-Every figure uses the same look (:data:`STYLE`) and the same colour per controller
-(:data:`CONTROLLERS`: Atmega328p blue and CompactRIO red, as in the paper's Fig. 14;
-passive grey, dashed) and per excitation class (:data:`CLASS_COLORS`).
+Every figure uses the same look (:data:`~pamident.plotting.style.STYLE`) and the same colour per controller
+(:data:`~pamident.plotting.style.CONTROLLERS`: Atmega328p blue and CompactRIO red, as in the paper's Fig. 14;
+passive grey, dashed) and per excitation class (:data:`~pamident.plotting.style.CLASS_COLORS`).
 
 Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
 [m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.seat.plant.SimulationResult`).
@@ -330,7 +330,7 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
         ``{class: {controller: result}}``; a value that is already a
         :class:`pamident.signals.spectral.Transmissibility` is kept as it is.
     resolution : float, optional
-        Welch resolution [Hz] (default :func:`pamident.signals.spectral.default_resolution`).
+        Welch resolution [Hz] (default :func:`~pamident.signals.welch.default_resolution`).
     band : tuple of float or mapping, optional
         Excited band [Hz] for the mask, one for all or ``{class: band}``; by default the
         band each result's excitation records (``result.source["band"]``), else the

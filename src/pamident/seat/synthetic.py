@@ -52,7 +52,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
     Parameters
     ----------
     params : PassiveParams, optional
-        Ground truth (the :class:`PassiveParams` defaults when omitted).
+        Ground truth (the :class:`~pamident.seat.passive.PassiveParams` defaults when omitted).
     seed : int
         Seed of the noise generator.
     amplitude : float
@@ -76,7 +76,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
         ``force_N`` (load-cell force, = −F_p) and ``branch`` (``loading`` while |z| grows,
         ``unloading`` while it shrinks).
     truth : dict
-        Ground truth (SI, :class:`PassiveParams` fields) and the protocol.
+        Ground truth (SI, :class:`~pamident.seat.passive.PassiveParams` fields) and the protocol.
     """
     import pandas as pd
 
@@ -147,7 +147,7 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
     seed : int
         Noise seed.
     params : PassiveParams, optional
-        Ground truth (the :class:`PassiveParams` defaults when omitted).
+        Ground truth (the :class:`~pamident.seat.passive.PassiveParams` defaults when omitted).
 
     Returns
     -------

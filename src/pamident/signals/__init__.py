@@ -19,6 +19,7 @@ _EXPORTS = {
     "seat": "comfort",
     "seat_from_weighted_rms": "comfort",
     "seat_from_psd": "comfort",
+    "weighted_rms_rows": "comfort",
     "Excitation": "excitation",
     "METHODS": "excitation",
     "LEVELS": "excitation",

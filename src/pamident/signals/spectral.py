@@ -1,16 +1,16 @@
 """Spectral analysis of seat vibration records (docs/model/analysis.md, paper Fig. 15).
 
-* :func:`welch_psd` — Welch's averaged periodogram [1] with the resolution given in Hz, and
+* :func:`welch_psd` — Welch's averaged periodogram [1]_ with the resolution given in Hz, and
   chi-square confidence bands whose degrees of freedom are corrected for the overlap of the
   windowed segments (:func:`~pamident.signals.welch.welch_dof`, the equivalent degrees of
-  freedom of [1] in the form of Percival & Walden [2], eq. 292b). SciPy has no such bands
+  freedom of [1]_ in the form of Percival & Walden [2]_, eq. 292b). SciPy has no such bands
   (scipy issue #6363). The machinery (resolution, segments, FFT pass, dof, bands) is in
   :mod:`pamident.signals.welch`; ``default_resolution``, ``segment_length``, ``welch_dof``
   and ``chi2_band`` stay importable from here.
 * :func:`transmissibility` — the paper's Tp = sqrt(G_body/G_platform), which loses phase and
   tends to infinity outside the excited band, together with the H1 = P_xy/P_xx (unbiased by
   output noise) and H2 = P_yy/P_yx (unbiased by input noise) estimators and the ordinary
-  coherence [3]. Cross spectra follow SciPy's convention P_xy = E[conj(X)·Y], so H1 with
+  coherence [3]_. Cross spectra follow SciPy's convention P_xy = E[conj(X)·Y], so H1 with
   x = platform, y = body has the phase of body relative to platform.
 * :func:`analyze` — everything ``pamident analyze`` reports: both PSDs with bands, Tp, H1, H2,
   coherence, the excited band, and the ISO 2631-1 metrics of :mod:`pamident.signals.comfort`.
