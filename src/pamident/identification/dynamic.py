@@ -1,9 +1,9 @@
 """Identification of the seat from a vibration (shaker) test: grey-box, output error.
 
 :func:`identify_seat` answers the question of MATLAB's ``idnlgrey``/``nlgreyest`` for the
-seat: which parameters make the model reproduce this recording, how sure are we, and does
-it predict a test it was not fitted on? With the load mass known (ISO 10326-1 tests use an
-inert mass), it identifies the passive parts — springs, bumper onset, stiffness and
+seat [1]_: which parameters make the model reproduce this recording, how sure are we, and does
+it predict a test it was not fitted on (the shaker tests of the paper's Section 4 [3]_)? With the load mass known (ISO 10326-1 tests use an
+inert mass [2]_), it identifies the passive parts — springs, bumper onset, stiffness and
 damping, friction level and velocity scale, viscous damping — and, with the controller
 active, the valve time constant and dead time, the loop latency and the muscle's scale.
 It is a pipeline of stages (``docs/identification.md#dynamic-identification``):
@@ -399,10 +399,10 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
         Quantities varied.
     state : tuple of ndarray, optional
         Estimated displacement and velocity at every sample (stage 2): segments start at
-        that state (:class:`~pamident.identification.output_error.SegmentSimulator`);
+        that state (:class:`~pamident.identification.shooting.SegmentSimulator`);
         without it, after a washout from rest.
     segment_s, washout_s : float
-        Segment length and washout [s] (:class:`~pamident.identification.output_error.SegmentSimulator`).
+        Segment length and washout [s] (:class:`~pamident.identification.shooting.SegmentSimulator`).
     internal_rate : float
         Internal rate of the final simulations [Hz].
     coarse_rate : float

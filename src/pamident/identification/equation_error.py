@@ -15,12 +15,12 @@ Two fits use that (``docs/identification.md``):
       F_lc(z, ż) = −F_p(z, ż) = F_m − m1·a1                                  (equation error)
 
   is a load-cell force that was never measured, and the same machinery fits it. Its
-  regressors carry noise (ż is estimated), so the estimate is biased a little; it is the
+  regressors carry noise (ż is estimated), so the estimate is biased a little [3]_; it is the
   fast, robust start of the output-error refinement (:mod:`pamident.identification.output_error`).
 
 The stages: :func:`linear_stage` scans a (zb, v0) grid with a non-negative linear solve at
 each node (variable projection [1]_, no starting values needed); :func:`fit_law` polishes
-the best nodes with :func:`~pamident.identification.multistart.local_fits`;
+the best nodes with ``pamident.identification.multistart.local_fits``;
 :func:`choose_bumper_model` decides from the data whether the bumpers were reached (AIC,
 contact samples, a stiffening above the noise). For the vibration test,
 :func:`relative_state` estimates z and ż (a Rauch–Tung–Striebel smoother of the kinematics
@@ -266,7 +266,7 @@ def scan_grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
 def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bool,
             prior_eng: Mapping[str, float], starts: int = 3, what: str = "passive fit"
             ) -> Candidate:
-    """Best fit of one model: the linear stage's nodes polished by :func:`local_fits`.
+    """Best fit of one model: the linear stage's nodes polished by ``local_fits``.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ Each starts at the state the equation-error stage estimated, or is simulated fro
 has been forgotten by the time the residual counts (a damped seat forgets it within a few
 of its time constants).
 That keeps a small error of the parameters from accumulating into a drifted phase over the
-whole record — the point of multiple shooting — without free initial states. Outputs and
+whole record — the point of multiple shooting [2]_ — without free initial states. Outputs and
 measurements are compared in the same band: the simulated outputs are computed at
 ``upsample`` × the recording rate, decimated through an anti-alias filter, and both are
 low-passed (zero phase, at ``prefilter`` × fs) before they are compared, so that contact

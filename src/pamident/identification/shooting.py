@@ -2,10 +2,10 @@
 
 :class:`Record` holds a shaker test in SI; :class:`Segment` is a stretch of it whose
 simulation error counts; :class:`SegmentSimulator` runs the project's compiled kernel
-(:func:`pamident.seat.kernel.run_kernel`) on every segment — each started after a washout
+(:func:`pamident.seat.kernel.run_kernel`) on every segment (multiple shooting [1]_) — each started after a washout
 from rest, or at the state the equation-error stage estimated (a shaped lead-in brings the
 simulation there) — and compares the decimated, prefiltered outputs with the measurement
-alike filtered. It is the simulator of the output-error refinement
+alike filtered [2]_. It is the simulator of the output-error refinement
 (:mod:`pamident.identification.output_error`), of the validation and of the uncertainty
 checks (``docs/identification.md#dynamic-identification``).
 
