@@ -1,4 +1,4 @@
-"""Air power: volume model, charging mass flow, isothermal air power, 1 s moving average."""
+"""Air power: volume by virtual work, charging mass flow, flow power and exergy, 1 s moving average."""
 
 import math
 
@@ -6,47 +6,79 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from pamident.seat.airpower import (R_AIR, air_energy, air_power, braid_constants, mass_flow,
-                               muscle_volume, peak_moving_average)
+from pamident.seat.airpower import (MIN_VOLUME_FRACTION, R_AIR, air_energy, air_exergy,
+                                    air_power, braid_constants, exergy_factor,
+                                    ideal_braid_volume, mass_flow, muscle_volume,
+                                    peak_moving_average, rest_volume)
 from pamident.errors import DataError, UsageError
+from pamident.muscle.models import ExponentialModel, Muscle, MuscleGeometry
 from pamident.units import BAR, P_ATM
-from pamident.muscle.models import Muscle, MuscleGeometry
 
 GEOM = MuscleGeometry()
+M = Muscle()
 T = 293.15
 
 
-def test_volume_matches_the_cylinder_at_rest_and_grows_on_contraction():
-    v0 = muscle_volume(GEOM.l_m0, GEOM)
+def _exact_volume(l, m=M):
+    """Closed form of V(lm0) − ∫_lm0^l g for the exponential model (l above ηm·lm0)."""
+    p, g = m.params, m.geometry
+    k = g.area * ExponentialModel.braid_term(p["beta_m"]) / p["mu_m"]
+    prim = lambda x: k * (p["nu_m"] * np.exp((x - p["eta_m"] * g.l_m0) / p["nu_m"]) - x)  # noqa: E731
+    return rest_volume(g) - (prim(l) - prim(g.l_m0))
+
+
+def test_volume_by_virtual_work_matches_the_closed_form_and_grows_on_contraction():
+    v0 = muscle_volume(GEOM.l_m0, M)
     assert v0 == pytest.approx(math.pi / 4 * GEOM.d_m**2 * GEOM.l_m0, rel=1e-12)
+    l = np.linspace(0.19, 0.255, 60)
+    v = muscle_volume(l, M)
+    np.testing.assert_allclose(v, _exact_volume(l), rtol=0, atol=1e-7 * v0)
+    assert np.all(np.diff(v) < 0)                       # shortening adds volume
+    # dV/dl = −F/(p − p0) = −g(l): the virtual-work identity, anywhere on the stroke
+    h = 1e-5
+    for length in (0.2, 0.225, 0.25):
+        dvdl = (muscle_volume(length + h, M) - muscle_volume(length - h, M)) / (2 * h)
+        assert dvdl == pytest.approx(-float(M.gain(length)), rel=1e-4)
+    assert muscle_volume(GEOM.l_m0, M, dead_volume=1e-5) == pytest.approx(v0 + 1e-5)
+    # beyond maximum contraction the force law has no gain: the volume stops growing
+    lmin = M.min_length
+    assert muscle_volume(lmin - 0.01, M) == pytest.approx(muscle_volume(lmin, M), rel=1e-9)
+    # far stretched the law would give V ≤ 0: floored, a small positive volume, no error
+    assert muscle_volume(0.3, M) == pytest.approx(MIN_VOLUME_FRACTION * v0)
+    with pytest.raises(DataError, match="> 0"):
+        muscle_volume(0.0, M)
+    with pytest.raises(UsageError, match="force law"):
+        muscle_volume(0.25, GEOM)
+
+
+def test_volume_does_not_depend_on_the_braid_angle_for_the_same_force_law():
+    # βm and μm enter the force only as (2/tan²βm − 1)/μm: two muscles with equal ratio
+    # pull alike, so their volumes by virtual work are the same
+    b1, b2 = math.radians(23.0), math.radians(30.0)
+    mu2 = 3.8 * ExponentialModel.braid_term(b2) / ExponentialModel.braid_term(b1)
+    m2 = Muscle(params={"beta_m": b2, "mu_m": mu2})
+    l = np.linspace(0.2, 0.25, 11)
+    np.testing.assert_allclose(muscle_volume(l, m2), muscle_volume(l, M), rtol=1e-12)
+    # the ideal braid, by contrast, needs the angle
+    assert ideal_braid_volume(0.23, m2) != pytest.approx(ideal_braid_volume(0.23, M))
+
+
+def test_ideal_braid_volume_agrees_with_the_virtual_work_volume_at_rest_length():
+    v0 = rest_volume(GEOM)
     b, n = braid_constants(GEOM)
     assert b == pytest.approx(GEOM.l_m0 / math.cos(math.radians(23)))
-    l = np.linspace(0.2, 0.27, 50)
-    v = muscle_volume(l, GEOM)
-    # ideal braid: V' = (b² − 3l²)/(4πn²) < 0 above b/√3 (shortening adds volume)
-    assert np.all(np.diff(v) < 0)
-    assert muscle_volume(b / math.sqrt(3), GEOM) > muscle_volume(b / math.sqrt(3) * 1.01, GEOM)
-    assert muscle_volume(GEOM.l_m0, GEOM, dead_volume=1e-5) == pytest.approx(v0 + 1e-5)
-    # stretched past the straight-fibre limit: clipped, a small positive volume, no error
-    v_long = muscle_volume(np.array([b, 0.3]), GEOM)
-    assert np.all(v_long > 0) and v_long[0] == v_long[1] < 0.02 * v0
-    with pytest.raises(DataError, match="> 0"):
-        muscle_volume(0.0, GEOM)
-
-
-def test_volume_uses_the_muscle_braid_angle():
-    m = Muscle(params={"beta_m": math.radians(30)})
-    assert braid_constants(m)[0] == pytest.approx(GEOM.l_m0 / math.cos(math.radians(30)))
-    # same volume at rest regardless of angle (calibration), different elsewhere
-    assert muscle_volume(GEOM.l_m0, m) == pytest.approx(muscle_volume(GEOM.l_m0, GEOM))
-    assert muscle_volume(0.23, m) != pytest.approx(muscle_volume(0.23, GEOM))
+    assert ideal_braid_volume(GEOM.l_m0, GEOM) == pytest.approx(v0, rel=1e-12)
+    # the shipped force law pulls 0.7 % less than the ideal cylinder at rest length
+    h = 1e-5
+    slope = (ideal_braid_volume(GEOM.l_m0 + h, GEOM) - ideal_braid_volume(GEOM.l_m0 - h, GEOM)) / (2 * h)
+    assert slope == pytest.approx(-float(M.gain(GEOM.l_m0)), rel=0.01)
 
 
 def test_constant_pressure_and_length_draw_no_power():
     t = np.linspace(0, 3, 301)
     p = np.full((t.size, 2), 1.013 * BAR)
     l = np.full((t.size, 2), GEOM.l_m0)
-    assert np.all(air_power(t, p, l, GEOM) == 0.0)
+    assert np.all(air_power(t, p, l, M) == 0.0)
 
 
 @pytest.mark.parametrize("n_poly", [1.0, 1.4])
@@ -55,34 +87,37 @@ def test_pressure_ramp_into_fixed_volume_gives_analytic_mass_and_energy(n_poly):
     p = np.interp(t, [0, 0.5, 1.5, 2.0], [1e5, 1e5, 5e5, 5e5])        # gauge, 1 → 5 bar
     l = np.full_like(t, GEOM.l_m0)
     vol = math.pi / 4 * GEOM.d_m**2 * GEOM.l_m0
-    mdot = mass_flow(t, p, l, GEOM, polytropic_index=n_poly)
+    mdot = mass_flow(t, p, l, M, polytropic_index=n_poly)
     mass = air_energy(t, mdot)[-1]
     assert mass == pytest.approx(4e5 * vol / (n_poly * R_AIR * T), rel=1e-3)
     ps = P_ATM + 8 * BAR
-    energy = air_energy(t, air_power(t, p, l, GEOM, supply_pressure=ps,
-                                     polytropic_index=n_poly))[-1]
-    assert energy == pytest.approx(mass * R_AIR * T * math.log(ps / P_ATM), rel=1e-3)
-    # during the ramp the isothermal power is constant: Δp·V/Δt·ln(ps/pa)/n
+    flow = air_power(t, p, l, M, polytropic_index=n_poly)
+    assert air_energy(t, flow)[-1] == pytest.approx(mass * R_AIR * T, rel=1e-3)
+    exergy = air_exergy(t, p, l, M, supply_pressure=ps, polytropic_index=n_poly)
+    assert air_energy(t, exergy)[-1] == pytest.approx(mass * R_AIR * T * math.log(ps / P_ATM),
+                                                      rel=1e-3)
+    # during the ramp the flow power is constant, Δp·V/Δt/n; the exergy ln(ps/pa) times that
     mid = (t > 0.7) & (t < 1.3)
-    power = air_power(t, p, l, GEOM, supply_pressure=ps, polytropic_index=n_poly)
-    np.testing.assert_allclose(power[mid], 4e5 * vol * math.log(ps / P_ATM) / n_poly, rtol=1e-9)
+    np.testing.assert_allclose(flow[mid], 4e5 * vol / n_poly, rtol=1e-9)
+    np.testing.assert_allclose(exergy[mid], flow[mid] * exergy_factor(ps), rtol=1e-12)
+    assert exergy_factor(ps) == pytest.approx(math.log(9.01325 / 1.01325))
 
 
 def test_exhausting_costs_the_supply_nothing():
     t = np.linspace(0, 1, 101)
     p = np.linspace(6e5, 0.0, t.size)
     l = np.full_like(t, GEOM.l_m0)
-    assert np.all(mass_flow(t, p, l, GEOM) < 0)
-    assert np.all(air_power(t, p, l, GEOM) == 0.0)
+    assert np.all(mass_flow(t, p, l, M) < 0)
+    assert np.all(air_power(t, p, l, M) == 0.0)
 
 
 def test_contraction_at_constant_pressure_draws_p_dV():
     t = np.linspace(0, 1, 1001)
     l = np.linspace(GEOM.l_m0, GEOM.l_m0 - 0.02, t.size)
     p = np.full_like(t, 3e5)
-    dv = muscle_volume(l[-1], GEOM) - muscle_volume(l[0], GEOM)
+    dv = muscle_volume(l[-1], M) - muscle_volume(l[0], M)
     for n_poly in (1.0, 1.4):   # no pressure change: the process index does not matter
-        mass = air_energy(t, mass_flow(t, p, l, GEOM, polytropic_index=n_poly))[-1]
+        mass = air_energy(t, mass_flow(t, p, l, M, polytropic_index=n_poly))[-1]
         assert mass == pytest.approx((3e5 + P_ATM) * dv / (R_AIR * T), rel=1e-6)
 
 
@@ -91,9 +126,9 @@ def test_pair_sum_and_per_muscle():
     z = 0.01 * np.sin(2 * np.pi * 2 * t)
     p = np.column_stack([2e5 + 1e5 * np.sin(2 * np.pi * 2 * t), 2e5 - 1e5 * np.sin(2 * np.pi * 2 * t)])
     l = np.column_stack([GEOM.l_m0 - z, GEOM.l_m0 + z])
-    each = air_power(t, p, l, GEOM, per_muscle=True)
+    each = air_power(t, p, l, M, per_muscle=True)
     assert each.shape == (t.size, 2)
-    np.testing.assert_allclose(air_power(t, p, l, GEOM), each.sum(axis=1))
+    np.testing.assert_allclose(air_power(t, p, l, M), each.sum(axis=1))
     assert np.all(each >= 0) and each.max() > 0
 
 
@@ -125,10 +160,10 @@ def test_moving_average_never_exceeds_the_peak_and_reaches_the_mean_of_a_constan
 def test_bad_inputs():
     t = np.linspace(0, 1, 11)
     with pytest.raises(DataError, match="do not match"):
-        air_power(t, np.zeros((11, 2)), np.full((11, 3), 0.25), GEOM)
+        air_power(t, np.zeros((11, 2)), np.full((11, 3), 0.25), M)
     with pytest.raises(DataError, match="samples"):
-        air_power(t, np.zeros(12), np.full(12, 0.25), GEOM)
+        air_power(t, np.zeros(12), np.full(12, 0.25), M)
     with pytest.raises(UsageError, match="supply_pressure"):
-        air_power(t, np.zeros(11), np.full(11, 0.25), GEOM, supply_pressure=5e4)
+        air_exergy(t, np.zeros(11), np.full(11, 0.25), M, supply_pressure=5e4)
     with pytest.raises(DataError, match="increase"):
-        air_power(t[::-1], np.zeros(11), np.full(11, 0.25), GEOM)
+        air_power(t[::-1], np.zeros(11), np.full(11, 0.25), M)

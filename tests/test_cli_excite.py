@@ -120,3 +120,15 @@ def test_a_bad_second_output_leaves_no_first_output(run_cli, tmp_path, bad):
     assert not out.exists() and not png.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "folder"]
     assert list((tmp_path / "folder").iterdir()) == []
+
+
+def test_excite_keeps_the_iso_rms_while_simulate_applies_the_horizontal_level(run_cli, tmp_path):
+    from pamident.signals.iso7096 import get_class, horizontal_level
+
+    out, js = tmp_path / "em3.csv", tmp_path / "em3.json"
+    code, _, err = run_cli("excite", "EM3", *FAST, "-o", out, "--json", js)
+    assert code == 0, err
+    r = json.loads(js.read_text())
+    assert horizontal_level("EM3") != 1.0
+    assert r["scale"] == 1.0 and r["target_rms_mps2"] == pytest.approx(get_class("EM3").rms_target)
+    assert r["rms_mps2"] == pytest.approx(get_class("EM3").rms_target, rel=1e-6)

@@ -105,3 +105,42 @@ def test_bad_json_path_writes_no_time_series(run_cli, tmp_path, platform_csv):
                            "--json", folder)
     assert code == 2 and "folder" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
+
+
+def test_a_class_is_applied_at_its_horizontal_level_unless_scale_is_given(run_cli, tmp_path):
+    from pamident.signals.iso7096 import get_class, horizontal_level
+
+    cls = get_class("EM3")
+    out = tmp_path / "lvl.json"
+    code, _, err = run_cli("simulate", "--excitation", "EM3", "--duration", "4", "--json", out)
+    assert code == 0, err
+    s = json.loads(out.read_text())["summary"]
+    assert s["excitation_scale"] == pytest.approx(horizontal_level("EM3")) != 1.0
+    assert "inferred from the paper" in s["excitation_scale_source"]
+    assert s["platform_rms_mps2"] == pytest.approx(horizontal_level("EM3") * cls.rms_target,
+                                                   rel=0.02)
+    code, _, err = run_cli("simulate", "--excitation", "EM3", "--duration", "4", "--scale", "1",
+                           "--json", out)
+    assert code == 0, err
+    s = json.loads(out.read_text())["summary"]
+    assert s["excitation_scale"] == 1.0 and s["excitation_scale_source"] == "--scale"
+    assert s["platform_rms_mps2"] == pytest.approx(cls.rms_target, rel=0.02)
+
+
+def test_a_file_is_scaled_only_by_scale(run_cli, tmp_path, platform_csv):
+    out = tmp_path / "file.json"
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "--json", out)
+    assert code == 0, err
+    s = json.loads(out.read_text())["summary"]
+    assert s["excitation_scale"] == 1.0 and s["excitation_scale_source"] == "file as recorded"
+
+
+def test_summary_states_both_air_power_measures_and_the_window(run_cli, tmp_path):
+    out = tmp_path / "air.json"
+    code, stdout, err = run_cli("simulate", "--duration", "4", "--json", out)
+    assert code == 0, err
+    s = json.loads(out.read_text())["summary"]
+    assert s["air_power_window_s"] == 1.0 and s["peak_air_power_W"] > 0
+    # exergy = flow power × ln(p_supply/p0), supply at the valves' 8 bar gauge
+    assert s["peak_air_exergy_W"] == pytest.approx(s["peak_air_power_W"] * 2.18557, rel=1e-4)
+    assert "flow" in stdout and "exergy" in stdout

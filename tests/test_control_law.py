@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
+from pamident.seat.mounting import Mounting
 from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
 from pamident.errors import UsageError
 from pamident.units import BAR
@@ -43,7 +44,7 @@ def test_split_is_exact_and_single_sided(f):
 @given(st.floats(0.0, 400.0), z_st)
 def test_inverse_model_produces_the_demanded_tension(f, z):
     cmd = command_pressures(f, 0.0, z, M)
-    l1, _ = M.lengths(z)
+    l1, _ = Mounting().lengths(M, z)      # the inverse uses the seat's (default) mounting
     achieved = float(M.force(cmd.p1, l1))
     if cmd.saturated[0]:  # more than 8 bar needed: the muscle gives its most, which is less
         assert float(cmd.p1) == M.geometry.p_max and achieved < f

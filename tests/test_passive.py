@@ -27,7 +27,9 @@ def test_odd_symmetry(z, v):
 def test_bumper_only_beyond_free_stroke():
     z = np.array([-0.025, -0.018, 0.0, 0.017, 0.02])
     fb = bumper_force(z, 0.0, P)
-    np.testing.assert_allclose(fb, [P.kb * 0.007, 0.0, 0.0, 0.0, -P.kb * 0.002])
+    law = lambda d: P.kb * d + P.kb3 * d**3  # noqa: E731 - the progressive buffer law
+    np.testing.assert_allclose(fb, [law(0.007), 0.0, 0.0, 0.0, -law(0.002)])
+    assert P.kb3 > 0   # the default buffers are progressive (inferred, docs/model/calibration.md)
 
 
 def test_static_spring_and_friction_levels():

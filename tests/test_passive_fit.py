@@ -11,7 +11,7 @@ from pamident.errors import DataError, UsageError
 from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.identification.passive import PARAMS, design_matrix, fit_passive
 from pamident.seat.passive_data import read_passive_forces
-from pamident.seat.synthetic import synthesize_passive_loop, write_passive_dataset
+from pamident.seat.synthetic import SYNTHETIC_TRUTH, synthesize_passive_loop, write_passive_dataset
 
 OTHER = PassiveParams(m1=50.0, kc=8000.0, zb=0.015, kb=6.0e4, kb3=2.0e8, cb=300.0,
                       fd0=35.0, v0=0.005, c=100.0)
@@ -225,7 +225,9 @@ def test_shipped_file_is_regenerated_byte_for_byte(tmp_path):
     csv, truth = write_passive_dataset(tmp_path / "passive_forces.csv")
     assert csv.read_bytes() == shipped.read_bytes()
     assert truth.read_bytes() == shipped.with_name("passive_forces.truth.json").read_bytes()
-    assert json.loads(truth.read_text())["params"] == PassiveParams().as_dict()
+    # the shipped test keeps its own truth (linear buffers), not the default seat's
+    # progressive ones (inferred from the paper's text)
+    assert json.loads(truth.read_text())["params"] == SYNTHETIC_TRUTH.as_dict()
 
 
 def test_derive_velocity_uniform_and_non_uniform():

@@ -12,10 +12,12 @@ from pamident.seat.controller import dac_output, get_profile
 from pamident.errors import DataError, DataWarning, UsageError
 from pamident.units import P_ATM
 from pamident.muscle.models import Muscle
+from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams, passive_force
 from pamident.seat.plant import (PlatformMotion, band_limited_noise, gain_table, numba_available,
                             simulate)
 from pamident.io.timeseries import read_timeseries
+from pamident.seat.synthetic import SYNTHETIC_TRUTH
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_response
 
 MUSCLE = Muscle()
@@ -68,8 +70,13 @@ def test_linear_system_matches_lsim():
 
 @pytest.mark.parametrize("controller", ["atmega328p", "passive"])
 def test_halving_the_step_changes_body_rms_below_one_percent(em5, controller):
-    a = simulate(em5, controller=controller, internal_rate=10_000.0)
-    b = simulate(em5, controller=controller, internal_rate=20_000.0)
+    # Uncontrolled at the full ISO level, the seat slams its progressive buffers; that impact
+    # sequence is chaotic (runs at 10 and 20 kHz part after 2–4 s and the impact-dominated
+    # rms differs by 10–20 %), so the passive seat's numerics are checked with the linear
+    # buffers of the synthetic passive test; the controlled seat with the default ones.
+    passive = SYNTHETIC_TRUTH if controller == "passive" else None
+    a = simulate(em5, controller=controller, passive=passive, internal_rate=10_000.0)
+    b = simulate(em5, controller=controller, passive=passive, internal_rate=20_000.0)
     assert b.internal_rate == 2 * a.internal_rate
     assert abs(_rms(b.body_acc) / _rms(a.body_acc) - 1) < 0.01
 
@@ -86,7 +93,12 @@ def test_numba_and_numpy_engines_agree():
 
 def test_gain_table_error_is_small():
     z, g1, g2, info = gain_table(MUSCLE, PASSIVE.zb)
-    np.testing.assert_allclose(g1, MUSCLE.gain(MUSCLE.geometry.l_m0 - z))
+    # the default seat mounts its muscles pre-contracted: g1 = g(lm0·(1 − ε0) − z)
+    eps = Mounting().contraction
+    np.testing.assert_allclose(g1, MUSCLE.gain(MUSCLE.geometry.l_m0 * (1 - eps) - z))
+    np.testing.assert_allclose(g2, MUSCLE.gain(MUSCLE.geometry.l_m0 * (1 - eps) + z))
+    _, g1_rest, _, _ = gain_table(MUSCLE, PASSIVE.zb, mounting=Mounting(contraction=0.0))
+    np.testing.assert_allclose(g1_rest, MUSCLE.gain(MUSCLE.geometry.l_m0 - z))
     assert info["max_error_rel_to_g_lm0"] < 1e-6
     assert z[0] <= -(PASSIVE.zb + 0.04) and z[-1] >= PASSIVE.zb + 0.04
 
@@ -99,7 +111,8 @@ def test_equation_of_motion_holds_at_every_output(em5):
     lhs = res.passive.m1 * res.body_acc
     rhs = passive_force(res.z, zdot, res.passive) + res.force_achieved
     np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-6)
-    l1, l2 = MUSCLE.lengths(res.z)
+    l1, l2 = res.lengths                      # lm0·(1 − ε0) ∓ z, the seat's mounting
+    assert res.seat.mounting.contraction > 0
     exact = MUSCLE.force(res.p1 + P_ATM, l1) - MUSCLE.force(res.p2 + P_ATM, l2)
     np.testing.assert_allclose(res.force_achieved, exact, rtol=1e-6, atol=1e-3)
 
@@ -110,7 +123,7 @@ def test_controller_output_is_the_chain_of_array_functions(em5):
     res = simulate(em5, controller=prof, valve=valve)
     f = desired_force(res.vel_measured, res.z_measured, res.gains)
     split = split_force(f)
-    cmd = command_pressures(split.fax1, split.fax2, res.z_measured, MUSCLE)
+    cmd = command_pressures(split.fax1, split.fax2, res.z_measured, MUSCLE, res.seat.mounting)
     u1 = dac_output(pressure_to_voltage(cmd.p1, valve), prof)
     u2 = dac_output(pressure_to_voltage(cmd.p2, valve), prof)
     # latency one sample: the output applied at t_k was computed from the reading at t_(k-1)
@@ -238,7 +251,7 @@ def test_frame_input_without_velocity_is_integrated(em5):
 
 
 def test_leaving_the_gain_grid_is_reported():
-    soft = PassiveParams(kb=500.0, cb=0.0)  # bumpers too soft to stop a hard push
+    soft = PassiveParams(kb=500.0, kb3=0.0, cb=0.0)  # bumpers too soft to stop a hard push
     n = 3001
     t = np.arange(n) / 1000.0
     push = PlatformMotion(t, np.where(t < 1.0, 30.0, 0.0), np.minimum(t, 1.0) * 30.0, 1000.0)

@@ -23,7 +23,7 @@ def pmap():
 
 def test_forward_of_inverse_is_the_demand_on_the_feasible_region(pmap):
     F, Z = np.meshgrid(pmap.force, pmap.z, indexing="ij")
-    l1, l2 = MUSCLE.lengths(Z)
+    l1, l2 = pmap.mounting.lengths(MUSCLE, Z)     # the seat's mounting, as the controller
     ok1 = ~(pmap.saturated1 | pmap.infeasible1)
     ok2 = ~(pmap.saturated2 | pmap.infeasible2)
     assert ok1.mean() > 0.5 and ok2.mean() > 0.5
@@ -32,8 +32,11 @@ def test_forward_of_inverse_is_the_demand_on_the_feasible_region(pmap):
 
 
 def test_orientation_muscle_1_shortens_forward(pmap):
-    # muscle 1 is at lm0 − z: pulling harder needs more pressure as z grows (it shortens)
-    i = np.searchsorted(pmap.force, 200.0)
+    # muscle 1 is at lc − z: pulling harder needs more pressure as z grows (it shortens);
+    # the largest demand that neither muscle saturates anywhere on the stroke
+    i = max(k for k in range(pmap.force.size)
+            if not (pmap.saturated1[k].any() or pmap.saturated2[k].any()))
+    assert pmap.force[i] >= 20.0     # ≈ 50 N: all the shortest pre-contracted muscle pulls at 8 bar
     assert np.all(np.diff(pmap.p1[i]) > 0)
     assert np.all(np.diff(pmap.p2[i]) < 0)
     # mirror symmetry of the pair
@@ -42,7 +45,7 @@ def test_orientation_muscle_1_shortens_forward(pmap):
 
 def test_masks_where_demand_exceeds_8_bar(pmap):
     F, Z = np.meshgrid(pmap.force, pmap.z, indexing="ij")
-    g1 = MUSCLE.gain(MUSCLE.lengths(Z)[0])
+    g1 = MUSCLE.gain(pmap.mounting.lengths(MUSCLE, Z)[0])
     demand = P_ATM + F / g1                     # absolute model pressure, unclipped
     np.testing.assert_array_equal(pmap.saturated1, demand > 8 * BAR)
     assert pmap.saturated1.any() and not pmap.saturated1[0].any()
@@ -55,7 +58,7 @@ def test_infeasible_below_maximum_contraction():
     # a muscle that is at its maximum contraction (ηm·lm0) within the stroke
     m = Muscle(params={"eta_m": 0.95})
     pm = pressure_map(m, force=np.linspace(0, 100, 5), z=np.linspace(-0.02, 0.02, 41))
-    l1 = m.geometry.l_m0 - pm.z
+    l1 = m.geometry.l_m0 * (1 - pm.mounting.contraction) - pm.z
     expect = (l1 <= m.min_length)[None, :] & (pm.force[:, None] > 0)
     np.testing.assert_array_equal(pm.infeasible1, expect)
     assert expect.any() and np.all(pm.saturated1[expect])
@@ -81,7 +84,7 @@ def test_frame_and_csv(tmp_path, pmap):
     from pamident.io.csvio import read_commented_csv
 
     meta, back = read_commented_csv(path, numeric=["p2_abs_bar"])
-    assert "lm0 - z" in meta["orientation"]
+    assert "lc - z" in meta["orientation"] and "lm0*(1 - 0.133)" in meta["orientation"]
     np.testing.assert_allclose(back["p2_abs_bar"], frame["p2_abs_bar"], rtol=1e-5)
 
 

@@ -49,9 +49,10 @@ static float pressure_for(float f, float l)
     return p;
 }
 
-/* muscle 1 (pulls forward) is at l_m0 - z, muscle 2 at l_m0 + z */
-#define MUSCLE1(f, z) code_from_pressure(pressure_for((f), PAM_L_M0_M - (z)))
-#define MUSCLE2(f, z) code_from_pressure(pressure_for((f), PAM_L_M0_M + (z)))
+/* muscle 1 (pulls forward) is at l_c - z, muscle 2 at l_c + z; l_c = l_m0*(1 - e0) is the
+ * length of each muscle with the seat centred, the mounting folded into PAM_L_C_M */
+#define MUSCLE1(f, z) code_from_pressure(pressure_for((f), PAM_L_C_M - (z)))
+#define MUSCLE2(f, z) code_from_pressure(pressure_for((f), PAM_L_C_M + (z)))
 #else
 /* The table holds the valve code for a demanded tension at a displacement in mm. */
 #define MUSCLE1(f, z) pam_map_lookup(pam_map_muscle1, (f), (z) * 1000.0f)

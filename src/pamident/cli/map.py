@@ -32,8 +32,8 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, metavar="FILE",
                    help=f"output file ({', '.join(_SUFFIXES)})")
     p.add_argument("--force-max", type=positive_float, metavar="N",
-                   help="top of the force axis [N] (default: the muscle's pull at rest length "
-                        "and full pressure, rounded down to 50 N)")
+                   help="top of the force axis [N] (default: the muscle's pull at its "
+                        "centred length on the seat and full pressure, rounded down to 50 N)")
     p.add_argument("--n-force", type=_GRID, default=51, metavar="N",
                    help="force grid points (default 51)")
     p.add_argument("--z-max", type=positive_float, default=18.0, metavar="MM",

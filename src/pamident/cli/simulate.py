@@ -1,8 +1,11 @@
 """``pamident simulate``: closed-loop simulation of the seat (docs/model/equation-of-motion.md, docs/cli.md#pamident-simulate).
 
 The platform motion is an ISO 7096 class synthesised on the fly (``--excitation EM5``, the
-default) or a §5.1 time-series file (``--excitation FILE``, needs ``time_s`` and
-``platform_acc_mps2``). Prints the summary (body and platform weighted rms, SEAT, max |z|,
+default) at the class's horizontal level (:func:`pamident.signals.iso7096.horizontal_level`,
+a factor on its ISO rms target inferred from the paper's text; ``--scale K`` replaces it),
+or a §5.1 time-series file (``--excitation FILE``, needs ``time_s`` and
+``platform_acc_mps2``; scaled only by ``--scale``). The JSON summary states the factor
+applied (``excitation_scale``) and where it came from (``excitation_scale_source``). Prints the summary (body and platform weighted rms, SEAT, max |z|,
 end-stop contacts, peak air power); ``--json`` writes it with every parameter; the time
 series is written only with ``-o FILE``.
 """
@@ -45,8 +48,10 @@ def register(subparsers) -> None:
     p.add_argument("--seed", metavar="N", type=int_at_least(0, "a whole number"), default=0,
                    help="seed of the synthesised excitation and of the controller's noise "
                         "and jitter (default 0)")
-    p.add_argument("--scale", metavar="K", type=positive_float, default=1.0,
-                   help="amplitude factor on the platform motion (default 1)")
+    p.add_argument("--scale", metavar="K", type=positive_float, default=None,
+                   help="amplitude factor on the platform motion; for a class, on its ISO "
+                        "rms target (default: the class's horizontal level inferred from the "
+                        "paper's text, EM3 0.624, EM5 0.53, EM6 0.582, others 1; 1 for a file)")
     p.add_argument("--ka1", metavar="NS_PER_M", type=non_negative_float, default=None,
                    help="velocity gain ka1 in N·s/m (default 600)")
     p.add_argument("--ka2", metavar="N_PER_M", type=non_negative_float, default=None,
@@ -93,14 +98,25 @@ def _platform(args):
             keep = motion.time - motion.time[0] <= args.duration + 1e-9
             motion = PlatformMotion(motion.time[keep], motion.acceleration[keep],
                                     motion.velocity[keep], motion.fs, motion.source)
-        if args.scale != 1.0:
+        if args.scale is not None and args.scale != 1.0:
             motion = PlatformMotion(motion.time, motion.acceleration * args.scale,
                                     motion.velocity * args.scale, motion.fs,
                                     {**motion.source, "scale": args.scale})
         return motion, path
     cls = excitation.get_class(args.excitation)
     duration = 180.0 if args.duration is None else args.duration
-    return excitation.synthesize(cls, duration, scale=args.scale, seed=args.seed), None
+    # a class is applied at its horizontal level unless --scale says otherwise
+    scale = excitation.horizontal_level(cls) if args.scale is None else args.scale
+    return excitation.synthesize(cls, duration, scale=scale, seed=args.seed), None
+
+
+def _scale_source(args) -> str:
+    """Where the factor on the platform motion came from (recorded in the JSON)."""
+    from pamident.signals.iso7096 import HORIZONTAL_LEVEL_SOURCE
+
+    if args.scale is not None:
+        return "--scale"
+    return "file as recorded" if _is_file(args.excitation) else HORIZONTAL_LEVEL_SOURCE
 
 
 def run(args) -> int:
@@ -127,6 +143,8 @@ def run(args) -> int:
     def document():
         doc = result.to_dict()
         doc["summary"]["excitation"] = str(args.excitation)
+        doc["summary"]["excitation_scale"] = float(result.source.get("scale", 1.0))
+        doc["summary"]["excitation_scale_source"] = _scale_source(args)
         return doc
 
     return emit(args, result.report(), document=document, figure=result.plot,

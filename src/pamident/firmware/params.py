@@ -22,6 +22,7 @@ from pamident.seat.control_law import ControlGains
 from pamident.seat.controller import ControllerProfile, get_profile
 from pamident.errors import PamidentError, UsageError
 from pamident.muscle.models import Muscle
+from pamident.seat.mounting import Mounting
 from pamident.seat.seat import default_valve
 from pamident.seat.valves import ValveParams
 
@@ -29,14 +30,19 @@ __all__ = ["FLOAT_NAMES", "firmware_constants", "as_float32", "params_header_tex
 
 #: Names of the float constants in ``pam_params.h``, in the order they are written.
 FLOAT_NAMES = ("PAM_Z_LO_M", "PAM_Z_PER_CODE_M", "PAM_V_LO_MPS", "PAM_V_PER_CODE_MPS",
-               "PAM_MINUS_KA1", "PAM_KA2", "PAM_L_M0_M", "PAM_L_MIN_M", "PAM_INV_NU_PER_M",
+               "PAM_MINUS_KA1", "PAM_KA2", "PAM_L_C_M", "PAM_L_MIN_M", "PAM_INV_NU_PER_M",
                "PAM_GAIN_PA", "PAM_P0_PA", "PAM_P_MAX_PA", "PAM_CODE_PER_PA")
 
 
 def firmware_constants(profile: ControllerProfile | str = "atmega328p",
                        muscle: Muscle | None = None, gains: ControlGains | None = None,
-                       valve: ValveParams | None = None) -> dict[str, float]:
+                       valve: ValveParams | None = None,
+                       mounting: Mounting | None = None) -> dict[str, float]:
     """Every constant of the control step, in float64 (SI units, see the names).
+
+    The mounting is folded into ``PAM_L_C_M``, the length of each muscle with the seat
+    centred, lm0·(1 − ε0): the chip computes l1 = PAM_L_C_M − z and l2 = PAM_L_C_M + z,
+    the lengths of the simulator's forward model and inverse.
 
     Parameters
     ----------
@@ -49,6 +55,8 @@ def firmware_constants(profile: ControllerProfile | str = "atmega328p",
         ka1 [N·s/m], ka2 [N/m] (default: the paper's).
     valve : ValveParams, optional
         Eq. 6 gain and input range (default: as the simulator's).
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133).
 
     Returns
     -------
@@ -59,6 +67,7 @@ def firmware_constants(profile: ControllerProfile | str = "atmega328p",
     muscle = muscle or Muscle()
     gains = gains or ControlGains()
     valve = valve or default_valve(muscle)
+    mounting = mounting or Mounting()
     if profile.mode != "sampled" or not profile.adc_bits or not profile.dac_bits:
         raise UsageError(f"controller {profile.name!r} has no ADC and DAC to build firmware for")
     s0, s1 = profile.sensor_span
@@ -86,7 +95,8 @@ def firmware_constants(profile: ControllerProfile | str = "atmega328p",
         "PAM_Z_LO_M": z_lo, "PAM_Z_PER_CODE_M": z_per,
         "PAM_V_LO_MPS": v_lo, "PAM_V_PER_CODE_MPS": v_per,
         "PAM_MINUS_KA1": -gains.ka1, "PAM_KA2": gains.ka2,
-        "PAM_L_M0_M": geom.l_m0, "PAM_L_MIN_M": l_min, "PAM_INV_NU_PER_M": inv_nu,
+        "PAM_L_C_M": mounting.centre_length(muscle), "PAM_L_MIN_M": l_min,
+        "PAM_INV_NU_PER_M": inv_nu,
         "PAM_GAIN_PA": gain,
         "PAM_P0_PA": geom.p0,
         # the inverse model clips to the muscle's rating; Eq. 6 cannot command beyond u_max

@@ -296,13 +296,15 @@ class KernelController:
         The valve (Eq. 6 and its range).
     passive : PassiveParams
         The passive sub-system (its free stroke sets the gain table's span).
+    mounting : pamident.seat.mounting.Mounting, optional
+        How the muscles are mounted (default: the seat's default, as the simulator's).
     """
 
-    def __init__(self, profile, muscle, gains, valve, passive):
+    def __init__(self, profile, muscle, gains, valve, passive, mounting=None):
         from pamident.seat.plant import gain_table
 
         self.p = profile
-        zgrid, self.g1, self.g2, _ = gain_table(muscle, passive.zb)
+        zgrid, self.g1, self.g2, _ = gain_table(muscle, passive.zb, mounting=mounting)
         self.tlo = zgrid[0]
         self.tinvh = (zgrid.size - 1) / (zgrid[-1] - zgrid[0])
         self.p0 = muscle.geometry.p0
@@ -420,7 +422,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
-    zgrid, g1, g2, table_info = gain_table(muscle, passive.zb)
+    zgrid, g1, g2, table_info = gain_table(muscle, passive.zb, mounting=seat.mounting)
     # controller instants, as the simulator's schedule without jitter
     k = np.arange(int(math.floor(n_steps / rate_int * prof.rate)) + 1)
     samp = np.rint(np.maximum(k * (1.0 / prof.rate), 0.0) * rate_int).astype(np.int64)

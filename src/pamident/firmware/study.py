@@ -39,7 +39,7 @@ def code_errors(twin: Twin, muscle=None) -> np.ndarray:
     """
     z, v = all_readings()
     d1, d2 = twin.step(z, v)
-    m1, m2 = model_codes(z, v, muscle or twin.muscle)
+    m1, m2 = model_codes(z, v, muscle or twin.muscle, mounting=twin.mounting)
     return np.maximum(np.abs(m1 - d1.astype(int)), np.abs(m2 - d2.astype(int)))
 
 

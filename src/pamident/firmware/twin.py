@@ -28,9 +28,9 @@ from pamident.seat.control_law import ControlGains, command_pressures, desired_f
 from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle
-from pamident.seat.valves import ValveParams, pressure_to_voltage
-
+from pamident.seat.mounting import Mounting
 from pamident.seat.seat import default_valve
+from pamident.seat.valves import ValveParams, pressure_to_voltage
 
 from .params import as_float32, firmware_constants
 
@@ -173,7 +173,8 @@ class LookupTable:
         return np.trunc(r).astype(np.uint16) if rounded else r
 
 
-def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Path:
+def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None,
+                 mounting: Mounting | None = None) -> Path:
     """Write the ``pam_table.h`` the firmware Makefile would write for ``spec``.
 
     Parameters
@@ -184,6 +185,9 @@ def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Pa
         The muscle (default: the shipped one).
     path : path-like, optional
         Destination (default: a file in a new temporary folder, left for the caller).
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, as the Makefile's
+        ``pamident map``).
     """
     from pamident.seat.pressure_map import pressure_map
 
@@ -192,11 +196,12 @@ def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None) -> Pa
         path = Path(tempfile.mkdtemp(prefix="pamident-table-")) / "pam_table.h"
     force = np.linspace(0.0, spec.force_max, spec.n_force)
     z = np.linspace(-spec.z_max_mm, spec.z_max_mm, spec.n_z) * 1e-3
-    pressure_map(muscle, force=force, z=z).to_c_header(path, "atmega328p")
+    pressure_map(muscle, force=force, z=z, mounting=mounting).to_c_header(path, "atmega328p")
     return Path(path)
 
 
-def lookup_table(spec: TableSpec, muscle: Muscle | None = None) -> LookupTable:
+def lookup_table(spec: TableSpec, muscle: Muscle | None = None,
+                 mounting: Mounting | None = None) -> LookupTable:
     """The table the firmware would be built with for ``spec``, read back as it sees it.
 
     Parameters
@@ -205,9 +210,12 @@ def lookup_table(spec: TableSpec, muscle: Muscle | None = None) -> LookupTable:
         The grid.
     muscle : Muscle, optional
         The muscle (default: the shipped one).
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default).
     """
     with tempfile.TemporaryDirectory(prefix="pamident-table-") as folder:
-        return LookupTable.from_header(table_header(spec, muscle, Path(folder) / "pam_table.h"))
+        return LookupTable.from_header(table_header(spec, muscle, Path(folder) / "pam_table.h",
+                                                    mounting))
 
 
 class Twin:
@@ -228,11 +236,15 @@ class Twin:
         Control gains (default: the paper's).
     valve : ValveParams, optional
         The valve (default: as the simulator's).
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133; folded into
+        ``PAM_L_C_M`` and into the default table).
     """
 
     def __init__(self, variant: str = "expf", muscle: Muscle | None = None, table=None,
                  profile: ControllerProfile | str = "atmega328p",
-                 gains: ControlGains | None = None, valve: ValveParams | None = None):
+                 gains: ControlGains | None = None, valve: ValveParams | None = None,
+                 mounting: Mounting | None = None):
         if variant not in VARIANTS:
             raise UsageError(f"firmware variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
         self.variant = variant
@@ -240,15 +252,17 @@ class Twin:
         self.profile = get_profile(profile)
         self.gains = gains or ControlGains()
         self.valve = valve or default_valve(self.muscle)
+        self.mounting = mounting or Mounting()
         if variant == "expf" and self.muscle.model.name != "exponential":
             raise UsageError(f"the expf variant computes the exponential muscle model; this "
                              f"muscle is {self.muscle.model.name!r}: use the table variant")
-        self.constants = firmware_constants(self.profile, self.muscle, self.gains, self.valve)
+        self.constants = firmware_constants(self.profile, self.muscle, self.gains, self.valve,
+                                            self.mounting)
         self.c = as_float32(self.constants)
         self.table = None
         if variant == "table":
             if table is None:
-                table = lookup_table(TableSpec(), self.muscle)
+                table = lookup_table(TableSpec(), self.muscle, self.mounting)
             self.table = table if isinstance(table, LookupTable) else LookupTable.from_header(table)
         self._all = None
         self.set_level = int(self._code_from_pressure(np.array([self.c["PAM_P0_PA"]]))[0])
@@ -273,7 +287,7 @@ class Twin:
     def _muscle(self, which: int, f, z) -> np.ndarray:
         if self.variant == "table":
             return self.table.lookup(which, f, z * _F32(1000))
-        length = self.c["PAM_L_M0_M"] - z if which == 1 else self.c["PAM_L_M0_M"] + z
+        length = self.c["PAM_L_C_M"] - z if which == 1 else self.c["PAM_L_C_M"] + z
         return self._code_from_pressure(self._pressure_for(f, length))
 
     def readings(self, adc_z, adc_v):
@@ -339,8 +353,8 @@ class Twin:
             c = np.full(f.shape, np.nan, _F32)
             fs = f[sel] if which == 1 else -f[sel]
             if self.variant == "expf":
-                length = (self.c["PAM_L_M0_M"] - z[sel] if which == 1
-                          else self.c["PAM_L_M0_M"] + z[sel])
+                length = (self.c["PAM_L_C_M"] - z[sel] if which == 1
+                          else self.c["PAM_L_C_M"] + z[sel])
                 c[sel] = self._pressure_for(fs, length) * self.c["PAM_CODE_PER_PA"] + _F32(0.5)
             else:
                 c[sel] = self.table.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
@@ -377,7 +391,8 @@ def _check_codes(codes, name: str) -> np.ndarray:
 
 def model_codes(adc_z, adc_v, muscle: Muscle | None = None,
                 profile: ControllerProfile | str = "atmega328p",
-                gains: ControlGains | None = None, valve: ValveParams | None = None):
+                gains: ControlGains | None = None, valve: ValveParams | None = None,
+                mounting: Mounting | None = None):
     """DAC codes of the float64 model for the same readings (the library's own chain).
 
     The readings are decoded as :mod:`pamident.seat.controller` does (code·LSB/divider back to
@@ -397,6 +412,8 @@ def model_codes(adc_z, adc_v, muscle: Muscle | None = None,
         Control gains (default: the paper's).
     valve : ValveParams, optional
         The valve (default: as the simulator's).
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default).
 
     Returns
     -------
@@ -413,7 +430,7 @@ def model_codes(adc_z, adc_v, muscle: Muscle | None = None,
     z = reading_to_value(volts[0], profile.z_range, profile)
     v = reading_to_value(volts[1], profile.vel_range, profile)
     split = split_force(desired_force(v, z, gains))
-    cmd = command_pressures(split.fax1, split.fax2, z, muscle)
+    cmd = command_pressures(split.fax1, split.fax2, z, muscle, mounting)
     out = []
     for p in (cmd.p1, cmd.p2):
         u = dac_output(pressure_to_voltage(p, valve), profile, valve.u_max)

@@ -59,6 +59,7 @@ from pamident.identification.uncertainty import (correlations, curve_covariance,
                                                   parameter_stderr)
 from pamident.seat.passive import PassiveParams
 from pamident.seat.passive_data import check_passive_frame, derive_velocity, read_passive_forces
+from pamident.seat.synthetic import SYNTHETIC_TRUTH
 
 __all__ = ["LINEAR", "NONLINEAR", "PARAMS", "BUMPER", "PassiveFit",
            "fit_passive"]
@@ -633,8 +634,10 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
         Body mass m1 [kg] for the returned :class:`PassiveParams` (not identifiable from a
         quasi-static test); the prior's when omitted.
     prior : PassiveParams, optional
-        Values for what the data do not determine (the :class:`PassiveParams` defaults
-        when omitted).
+        Values for what the data do not determine (default: the seat's defaults with linear
+        buffers, :data:`pamident.seat.synthetic.SYNTHETIC_TRUTH` — the simplest buffer law;
+        the default seat's progressive kb3 is inferred for the simulated seat from the
+        paper's text, not a prior on a measured loop).
     smooth_s : float
         Smoothing window [s] if the velocity has to be derived.
 
@@ -665,7 +668,7 @@ def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | N
     >>> abs(fit.passive.kc / truth["params"]["kc"] - 1) < 0.02    # spring rate within 2 %
     True
     """
-    prior = PassiveParams() if prior is None else prior
+    prior = SYNTHETIC_TRUTH if prior is None else prior
     data, source = _as_frame(data, smooth_s)
     fixed_eng, fix_mass = _parse_fix(fix, prior)
     m1_given = mass is not None or fix_mass is not None

@@ -39,7 +39,7 @@ COLUMNS = {
     "u2_V": "valve 2 control voltage [V]",
     "force_demand_N": "demanded active force F* [N]",
     "force_achieved_N": "achieved active force Fax1 − Fax2 [N]",
-    "air_power_W": "air power drawn by the muscles [W]",
+    "air_power_W": "flow power of the air charged into the muscles, sum of max(mdot, 0)*R*T [W]",
 }
 
 #: Lowest sampling rate accepted [Hz]: seat vibration of interest reaches 20 Hz (ISO 7096) and

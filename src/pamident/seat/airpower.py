@@ -1,44 +1,49 @@
-"""Air power drawn by the pneumatic muscles (docs/model/analysis.md#air-power; paper §4, "maximum power").
+"""Air drawn by the pneumatic muscles: volume, charging mass flow, flow power and exergy.
 
-The paper reports the peak power of the air supply while the active seat runs (98.1 W for
-EM3, 63.5 W for EM5, 31.9 W for EM6) without saying how it was computed. This module
-defines it from the simulated (or recorded) pressure and length histories of the muscles:
+The paper reports the "maximum power" of the active seat (98.1 W for EM3, 63.5 W for EM5,
+31.9 W for EM6) without saying how it was obtained. This module defines two measures from
+the simulated (or recorded) pressure and length histories of the muscles, and the simulator's
+summary reports both (``peak_air_power_W`` and ``peak_air_exergy_W``;
+docs/model/analysis.md#air-power):
 
-1. **Volume model.** The ideal McKibben braid [1]_: fibres of fixed length b wound n times
-   round the tube; at braid angle θ (from the axis) the muscle is l = b·cosθ long and
-   D = b·sinθ/(n·π) wide, so
+1. **Volume by virtual work.** For a muscle whose force law is F(p, l) = (p − p0)·g(l), the
+   work balance of a quasi-static length change at constant pressure, (p − p0)·dV = −F·dl,
+   gives
 
-       V(l) = π/4·D²·l = b³·sin²θ·cosθ/(4π·n²) = l·(b² − l²)/(4π·n²).
+       dV/dl = −F/(p − p0) = −g(l),      V(l) = V(lm0) − ∫_lm0^l g(λ) dλ,
 
-   b and n are calibrated so that at the rest length lm0 the braid angle is βm (the muscle
-   model's braid angle) and the diameter is dm: b = lm0/cosβm, n = b·sinβm/(π·dm); then
-   V(lm0) = π/4·dm²·lm0 exactly. Assumptions: a cylinder (no tapered ends), an
-   inextensible braid, a rubber wall of no thickness, and an optional ``dead_volume`` for
-   fittings and tubing (zero by default). An ideal braid cannot be longer than its fibres
-   (V → 0 as l → b); lengths beyond b·cos 2° are clipped there, so a muscle stretched in
-   hard bumper contact keeps ≈ 1 % of its rest volume instead of failing the model. The volume grows as the muscle shortens (for
-   θ < 54.7°), which is why a contracting muscle draws air even at constant pressure.
+   so the volume follows from the *identified force law* alone — it does not depend on the
+   braid angle βm, which force data cannot identify (only the lumped gain). The constant is
+   the cylinder at rest, V(lm0) = (π/4)·dm²·lm0, plus an optional ``dead_volume`` (fittings,
+   tubing; zero by default). Shortening a muscle adds volume (g > 0), so a contracting muscle
+   draws air even at constant pressure. A muscle stretched far beyond its rest length would
+   reach V ≤ 0 under this law; the volume is floored at :data:`MIN_VOLUME_FRACTION` of the
+   rest volume (and :func:`muscle_volume` can report where it was). Beyond maximum
+   contraction (g = 0) the volume stays constant. :func:`ideal_braid_volume` keeps the ideal
+   McKibben braid volume [1]_ for comparison (it needs βm).
 2. **Charging mass flow.** With a pressure-regulating valve the muscle pressure p(t)
    follows the command; the mass flow that realises p(t) in V(t) is, from the energy
    balance of an open volume filled at supply temperature T [2]_,
 
        ṁ = (V·ṗ/n + p·V̇)/(R·T),
 
-   with polytropic index n. The default is **isothermal** (n = 1, ṁ = d(pV)/dt/(R·T)):
-   the thin wall of a muscle with its braid exchanges heat well, the figure of merit is an
-   average over 1 s (many pressure cycles), over which an adiabatically heated charge cools
-   and is topped up to the isothermal mass, and it is the reference state of the air-power
-   definition below. ``polytropic_index=1.4`` gives the adiabatic charging bound (less
-   mass, by up to 1/1.4 for a fixed volume).
-3. **Air power.** Compressed air at the supply pressure p_s has the isothermal *air power*
-   (exergy flow) P = ṁ·R·T·ln(p_s/p_a) [3]_ — the minimum power a compressor needs to
-   supply the flow ṁ. Only charging counts (ṁ > 0): exhausting a muscle to the atmosphere
-   costs the supply nothing (the exergy of the vented air is lost, not drawn). The result
-   is summed over the muscles and reported, as in the paper, as the peak of a 1 s moving
-   average (:func:`peak_moving_average`).
+   with polytropic index n (default 1, isothermal: the thin wall of a muscle with its braid
+   exchanges heat well over the 1 s averaging window; 1.4 gives the adiabatic bound).
+3. **Flow power** (``peak_air_power_W``): P = Σ_i max(ṁ_i, 0)·R·T, summed over the
+   muscles — the absolute pressure times the volume flow at the muscle's own state (p·Q),
+   which is what a flow meter and a pressure gauge on the supply line give. Only charging
+   counts (ṁ > 0): exhausting to the atmosphere costs the supply nothing.
+4. **Exergy** (``peak_air_exergy_W``): P_ex = P·ln(p_s/p0), the isothermal air power
+   [3]_, i.e. the least power a compressor needs to supply the flow at the
+   supply pressure p_s (8 bar gauge by default: ln(9.013/1.013) = 2.19).
 
-The derivatives are central differences of the sampled histories; noisy recorded pressures
-should be low-pass filtered first (rectifying noise at ṁ > 0 adds spurious power).
+Both are reported, as in the paper, as the peak of a trailing moving average
+(:func:`peak_moving_average`; the window is the simulator's
+:data:`pamident.seat.plant.AIR_POWER_WINDOW`, 1 s, and the summary states it as
+``air_power_window_s``). On the seat the lengths are the mounted ones,
+l = lm0·(1 − ε0) ∓ z (:class:`pamident.seat.mounting.Mounting`). Derivatives are central differences of the sampled
+histories; noisy recorded pressures should be low-pass filtered first (rectifying noise at
+ṁ > 0 adds spurious power).
 
 References
 ----------
@@ -57,21 +62,24 @@ import math
 import numpy as np
 
 from pamident.errors import DataError, UsageError, positive_number
-from pamident.units import BAR, P_ATM
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.units import BAR, P_ATM
 
-__all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "DEFAULT_SUPPLY",
-           "braid_angle_of", "braid_constants", "muscle_volume", "mass_flow", "air_power",
-           "air_energy", "moving_average", "peak_moving_average"]
+__all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "MIN_VOLUME_FRACTION",
+           "VOLUME_STEP", "DEFAULT_SUPPLY", "braid_angle_of", "rest_volume", "muscle_volume",
+           "braid_constants", "ideal_braid_volume", "mass_flow", "air_power", "exergy_factor",
+           "air_exergy", "air_energy", "moving_average", "peak_moving_average"]
 
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05
 #: Braid angle used when the muscle model has none [rad] (docs/model/muscle.md#defaults).
 DEFAULT_BRAID_ANGLE = math.radians(23.0)
-#: Smallest braid angle of the volume model [rad]: an ideal braid stretched until its fibres
-#: are straight would hold no air, a real muscle's tube keeps some; longer lengths are
-#: clipped to b·cos(2°), where V is ≈ 1 % of the rest volume.
+#: Smallest braid angle of the ideal-braid volume model [rad] (:func:`ideal_braid_volume`).
 MIN_BRAID_ANGLE = math.radians(2.0)
+#: Floor of the virtual-work volume, as a fraction of the rest volume (π/4)·dm²·lm0 [-].
+MIN_VOLUME_FRACTION = 0.01
+#: Grid step of the tabulated virtual-work volume [m].
+VOLUME_STEP = 1.0e-5
 #: Default supply pressure [Pa, absolute]: the valves' 8 bar gauge maximum.
 DEFAULT_SUPPLY = P_ATM + 8.0 * BAR
 
@@ -90,20 +98,70 @@ def braid_angle_of(muscle: Muscle) -> float:
     return DEFAULT_BRAID_ANGLE
 
 
-def _geometry_and_angle(geometry, braid_angle):
-    if isinstance(geometry, Muscle):
-        angle = braid_angle_of(geometry) if braid_angle is None else braid_angle
-        return geometry.geometry, float(angle)
-    if not isinstance(geometry, MuscleGeometry):
-        raise UsageError("geometry must be a MuscleGeometry or a Muscle")
-    angle = DEFAULT_BRAID_ANGLE if braid_angle is None else float(braid_angle)
-    if not (0.0 < angle < math.pi / 2):
-        raise UsageError(f"braid angle must be between 0 and 90°, got {math.degrees(angle):g}°")
-    return geometry, angle
+def _muscle(muscle) -> Muscle:
+    if not isinstance(muscle, Muscle):
+        raise UsageError("the volume by virtual work needs the muscle's force law: pass a Muscle "
+                         f"(got {type(muscle).__name__})")
+    if not getattr(muscle.model, "pressure_linear", False):
+        raise UsageError(f"muscle model {muscle.model.name!r} is not linear in pressure: "
+                         "dV/dl = −F/(p − p0) needs F = (p − p0)·g(l)")
+    return muscle
+
+
+def rest_volume(geometry: MuscleGeometry) -> float:
+    """Volume of the muscle at its rest length, the cylinder (π/4)·dm²·lm0 [m³].
+
+    Parameters
+    ----------
+    geometry : MuscleGeometry
+        Diameter and rest length.
+    """
+    return geometry.area * geometry.l_m0
+
+
+def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.ndarray:
+    """Inner volume of a muscle [m³] by virtual work on its force law (module notes, item 1).
+
+    Parameters
+    ----------
+    length : array_like
+        Muscle length [m], > 0.
+    muscle : Muscle
+        The force law F = (p − p0)·g(l) (any pressure-linear model) and its geometry.
+    dead_volume : float
+        Volume of fittings and tubing pressurised with the muscle [m³].
+
+    Returns
+    -------
+    ndarray
+        V(l) = (π/4)·dm²·lm0 − ∫_lm0^l g(λ) dλ, floored at :data:`MIN_VOLUME_FRACTION` of
+        the rest volume, plus ``dead_volume`` [m³]. The integral is the trapezoidal rule on
+        a grid of step :data:`VOLUME_STEP` (within ≈ 2e-8 of the rest volume for the
+        shipped muscle), interpolated linearly.
+    """
+    muscle = _muscle(muscle)
+    length = np.asarray(length, dtype=float)
+    if not np.all(np.isfinite(length)):
+        raise DataError("muscle length has non-finite values")
+    if np.any(length <= 0):
+        raise DataError(f"muscle length must be > 0, got {float(np.min(length)):.4g} m")
+    if not (math.isfinite(dead_volume) and dead_volume >= 0):
+        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
+    geom = muscle.geometry
+    lo = min(float(np.min(length)), geom.l_m0)
+    hi = max(float(np.max(length)), geom.l_m0)
+    n = max(int(math.ceil((hi - lo) / VOLUME_STEP)), 1) + 1
+    grid = np.linspace(lo, hi, n)
+    g = np.asarray(muscle.gain(grid), dtype=float)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(grid))])
+    cum -= np.interp(geom.l_m0, grid, cum)          # ∫ from lm0
+    v0 = rest_volume(geom)
+    vol = np.maximum(v0 - np.interp(length, grid, cum), MIN_VOLUME_FRACTION * v0)
+    return vol + dead_volume
 
 
 def braid_constants(geometry: MuscleGeometry | Muscle, braid_angle: float | None = None):
-    """Fibre length b [m] and number of turns n [-] of the calibrated ideal braid.
+    """Fibre length b [m] and number of turns n [-] of the ideal braid through (lm0, dm, βm).
 
     Parameters
     ----------
@@ -119,44 +177,45 @@ def braid_constants(geometry: MuscleGeometry | Muscle, braid_angle: float | None
     n : float
         Turns of one fibre round the tube.
     """
-    geometry, angle = _geometry_and_angle(geometry, braid_angle)
+    if isinstance(geometry, Muscle):
+        angle = braid_angle_of(geometry) if braid_angle is None else braid_angle
+        geometry = geometry.geometry
+    elif isinstance(geometry, MuscleGeometry):
+        angle = DEFAULT_BRAID_ANGLE if braid_angle is None else braid_angle
+    else:
+        raise UsageError("geometry must be a MuscleGeometry or a Muscle")
+    angle = float(angle)
+    if not (0.0 < angle < math.pi / 2):
+        raise UsageError(f"braid angle must be between 0 and 90°, got {math.degrees(angle):g}°")
     b = geometry.l_m0 / math.cos(angle)
     n = b * math.sin(angle) / (math.pi * geometry.d_m)
     return b, n
 
 
-def muscle_volume(length, geometry: MuscleGeometry | Muscle, *, braid_angle: float | None = None,
-                  dead_volume: float = 0.0) -> np.ndarray:
-    """Inner volume of a muscle [m³] at ``length`` (ideal braid, see the module notes).
+def ideal_braid_volume(length, geometry: MuscleGeometry | Muscle, *,
+                       braid_angle: float | None = None) -> np.ndarray:
+    """Volume of the ideal McKibben braid [m³], V(l) = l·(b² − l²)/(4π·n²) (for comparison).
+
+    The braid is calibrated through (lm0, dm, βm) by :func:`braid_constants`, so
+    V(lm0) = (π/4)·dm²·lm0 and dV/dl(lm0) = −(π/4)·dm²·(2/tan²βm − 1), the ideal muscle's
+    gain: for a force law at the ideal bound the two volumes agree near lm0. Lengths beyond
+    b·cos(2°) are clipped there (:data:`MIN_BRAID_ANGLE`).
 
     Parameters
     ----------
     length : array_like
-        Muscle length [m], > 0; lengths beyond b·cos(2°) (fibres nearly straight, only
-        reached in hard bumper contact: z > 21.5 mm for the shipped muscle) are clipped
-        there (:data:`MIN_BRAID_ANGLE`).
+        Muscle length [m], > 0.
     geometry : MuscleGeometry or Muscle
         Diameter and rest length (a Muscle also gives its braid angle).
     braid_angle : float, optional
         Braid angle at rest [rad]; the muscle's βm, else 23°.
-    dead_volume : float
-        Volume of fittings and tubing that is pressurised with the muscle [m³].
-
-    Returns
-    -------
-    ndarray
-        V(l) = l·(b² − l²)/(4π·n²) + dead_volume [m³]; V(lm0) = π/4·dm²·lm0 + dead_volume.
     """
     b, n = braid_constants(geometry, braid_angle)
     length = np.asarray(length, dtype=float)
-    if not np.all(np.isfinite(length)):
-        raise DataError("muscle length has non-finite values")
-    if np.any(length <= 0):
-        raise DataError(f"muscle length must be > 0, got {float(np.min(length)):.4g} m")
-    if not (math.isfinite(dead_volume) and dead_volume >= 0):
-        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
+    if np.any(length <= 0) or not np.all(np.isfinite(length)):
+        raise DataError("muscle length must be finite and > 0")
     length = np.minimum(length, b * math.cos(MIN_BRAID_ANGLE))
-    return length * (b * b - length * length) / (4.0 * math.pi * n * n) + dead_volume
+    return length * (b * b - length * length) / (4.0 * math.pi * n * n)
 
 
 def _histories(time, p_gauge, length):
@@ -178,9 +237,8 @@ def _histories(time, p_gauge, length):
     return t, p, l
 
 
-def mass_flow(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
-              temperature: float = 293.15, polytropic_index: float = 1.0,
-              braid_angle: float | None = None, dead_volume: float = 0.0) -> np.ndarray:
+def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
+              polytropic_index: float = 1.0, dead_volume: float = 0.0) -> np.ndarray:
     """Mass flow into each muscle [kg/s] (positive charging, negative exhausting).
 
     Parameters
@@ -191,14 +249,12 @@ def mass_flow(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
         Gauge pressure in the muscle(s) [Pa].
     length : array_like, shape like ``p_gauge``
         Muscle length(s) [m].
-    geometry : MuscleGeometry or Muscle
-        Muscle geometry (a Muscle also gives its braid angle).
+    muscle : Muscle
+        Force law and geometry (the volume is by virtual work, :func:`muscle_volume`).
     temperature : float
         Air (supply) temperature T [K].
     polytropic_index : float
         n of ṁ = (V·ṗ/n + p·V̇)/(R·T): 1 isothermal (default), 1.4 adiabatic.
-    braid_angle : float, optional
-        Braid angle at rest [rad] for the volume model.
     dead_volume : float
         Extra pressurised volume per muscle [m³].
 
@@ -210,10 +266,10 @@ def mass_flow(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
     temperature = positive_number(temperature, "temperature [K]")
     if not (1.0 <= polytropic_index <= 1.67):
         raise UsageError(f"polytropic_index must be in [1, 1.67], got {polytropic_index!r}")
+    muscle = _muscle(muscle)
     t, p, l = _histories(time, p_gauge, length)
-    geom, _ = _geometry_and_angle(geometry, braid_angle)
-    p_abs = p + geom.p0
-    vol = muscle_volume(l, geometry, braid_angle=braid_angle, dead_volume=dead_volume)
+    p_abs = p + muscle.geometry.p0
+    vol = muscle_volume(l, muscle, dead_volume=dead_volume)
     # Differentiate the change from the first sample: a constant history then gives an
     # exactly zero flow (the non-uniform-step weights of np.gradient do not sum to 0 exactly).
     dp = np.gradient(p_abs - p_abs[:1], t, axis=0)
@@ -221,14 +277,19 @@ def mass_flow(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
     return (vol * dp / polytropic_index + p_abs * dv) / (R_AIR * temperature)
 
 
-def air_power(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
-              supply_pressure: float = DEFAULT_SUPPLY, temperature: float = 293.15,
-              polytropic_index: float = 1.0, braid_angle: float | None = None,
-              dead_volume: float = 0.0, per_muscle: bool = False) -> np.ndarray:
-    """Isothermal air power drawn from the supply by charging the muscles [W].
+def _summed(power, per_muscle):
+    if per_muscle or power.ndim == 1:
+        return power
+    return power.reshape(power.shape[0], -1).sum(axis=1)
 
-    P = Σ_i max(ṁ_i, 0)·R·T·ln(p_s/p_a) (see the module notes for the definition and
-    its assumptions).
+
+def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
+              polytropic_index: float = 1.0, dead_volume: float = 0.0,
+              per_muscle: bool = False) -> np.ndarray:
+    """Flow power of the air charged into the muscles [W]: P = Σ_i max(ṁ_i, 0)·R·T.
+
+    For isothermal charging this is Σ_i max(d(p_i·V_i)/dt, 0): the absolute pressure times
+    the volume flow at the muscle's own state (module notes, item 3).
 
     Parameters
     ----------
@@ -237,17 +298,13 @@ def air_power(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
     p_gauge : array_like, shape (n,) or (n, k)
         Gauge pressure in each muscle [Pa] (k = 2 for the seat's pair).
     length : array_like, shape like ``p_gauge``
-        Length of each muscle [m] (l1 = lm0 − z, l2 = lm0 + z for the seat).
-    geometry : MuscleGeometry or Muscle
-        Muscle geometry (a Muscle also gives its braid angle).
-    supply_pressure : float
-        Absolute supply pressure p_s [Pa] (default 8 bar gauge).
+        Length of each muscle [m] (l1 = lm0·(1 − ε0) − z, l2 = lm0·(1 − ε0) + z on the seat).
+    muscle : Muscle
+        Force law and geometry.
     temperature : float
         Air temperature T [K].
     polytropic_index : float
         Index of the charging process (1 isothermal, 1.4 adiabatic).
-    braid_angle : float, optional
-        Braid angle at rest [rad] for the volume model.
     dead_volume : float
         Extra pressurised volume per muscle [m³].
     per_muscle : bool
@@ -258,17 +315,63 @@ def air_power(time, p_gauge, length, geometry: MuscleGeometry | Muscle, *,
     ndarray
         Power [W], shape (n,) (or like ``p_gauge`` with ``per_muscle``).
     """
-    geom, _ = _geometry_and_angle(geometry, braid_angle)
-    if not (supply_pressure > geom.p0 and math.isfinite(supply_pressure)):
-        raise UsageError(f"supply_pressure must be an absolute pressure above "
-                         f"{geom.p0:g} Pa, got {supply_pressure!r}")
-    mdot = mass_flow(time, p_gauge, length, geometry, temperature=temperature,
-                     polytropic_index=polytropic_index, braid_angle=braid_angle,
-                     dead_volume=dead_volume)
-    power = np.maximum(mdot, 0.0) * R_AIR * temperature * math.log(supply_pressure / geom.p0)
-    if per_muscle or power.ndim == 1:
-        return power
-    return power.reshape(power.shape[0], -1).sum(axis=1)
+    mdot = mass_flow(time, p_gauge, length, muscle, temperature=temperature,
+                     polytropic_index=polytropic_index, dead_volume=dead_volume)
+    return _summed(np.maximum(mdot, 0.0) * R_AIR * temperature, per_muscle)
+
+
+def exergy_factor(supply_pressure: float = DEFAULT_SUPPLY, p0: float = P_ATM) -> float:
+    """ln(p_s/p0): exergy per unit flow power of isothermal air at the supply pressure [-].
+
+    Parameters
+    ----------
+    supply_pressure : float
+        Absolute supply pressure p_s [Pa].
+    p0 : float
+        Atmospheric pressure [Pa].
+    """
+    if not (math.isfinite(supply_pressure) and supply_pressure > p0):
+        raise UsageError(f"supply_pressure must be an absolute pressure above {p0:g} Pa, "
+                         f"got {supply_pressure!r}")
+    return math.log(supply_pressure / p0)
+
+
+def air_exergy(time, p_gauge, length, muscle: Muscle, *,
+               supply_pressure: float = DEFAULT_SUPPLY, temperature: float = 293.15,
+               polytropic_index: float = 1.0, dead_volume: float = 0.0,
+               per_muscle: bool = False) -> np.ndarray:
+    """Isothermal exergy of the air charged into the muscles [W]: :func:`air_power`·ln(p_s/p0).
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Time [s], increasing.
+    p_gauge : array_like, shape (n,) or (n, k)
+        Gauge pressure in each muscle [Pa].
+    length : array_like, shape like ``p_gauge``
+        Length of each muscle [m].
+    muscle : Muscle
+        Force law and geometry.
+    supply_pressure : float
+        Absolute supply pressure p_s [Pa] (default 8 bar gauge).
+    temperature : float
+        Air temperature T [K].
+    polytropic_index : float
+        Index of the charging process.
+    dead_volume : float
+        Extra pressurised volume per muscle [m³].
+    per_muscle : bool
+        Return one column per muscle instead of the sum.
+
+    Returns
+    -------
+    ndarray
+        Exergy flow [W].
+    """
+    factor = exergy_factor(supply_pressure, _muscle(muscle).geometry.p0)
+    return factor * air_power(time, p_gauge, length, muscle, temperature=temperature,
+                              polytropic_index=polytropic_index, dead_volume=dead_volume,
+                              per_muscle=per_muscle)
 
 
 def air_energy(time, power) -> np.ndarray:
@@ -326,7 +429,8 @@ def moving_average(time, power, window: float = 1.0):
 def peak_moving_average(time, power, window: float = 1.0) -> float:
     """Peak of the trailing ``window``-second moving average of ``power`` [W].
 
-    The paper's figure of merit for the air supply (docs/model/analysis.md#air-power).
+    The paper's figure of merit for the air supply ("maximum power",
+    docs/model/analysis.md#air-power).
 
     Parameters
     ----------

@@ -8,8 +8,9 @@ of the isolated body and the relative displacement of the suspension (docs/model
 and, because a pneumatic muscle can only pull, splits it between the two antagonistic
 muscles: muscle 1 pulls forward (Fax1 = F* for F* > 0), muscle 2 backward
 (Fax2 = −F* for F* < 0). The inverse muscle model (Eq. 4–5) turns each demand into the
-absolute pressure p_i = p0 + Fax_i/g(l_i), with l1 = lm0 − z and l2 = lm0 + z
-(docs/model/muscle.md#orientation). Eq. 6 (:mod:`pamident.seat.valves`) then turns pressures into voltages.
+absolute pressure p_i = p0 + Fax_i/g(l_i), with l1 = lc − z and l2 = lc + z at the
+mounted length lc = lm0·(1 − ε0) (docs/model/muscle.md#orientation,
+:class:`pamident.seat.mounting.Mounting`). Eq. 6 (:mod:`pamident.seat.valves`) then turns pressures into voltages.
 
 Each step is a function of arrays, so the chain can be tested and plotted step by step:
 :func:`desired_force` → :func:`split_force` → :func:`command_pressures`.
@@ -135,7 +136,7 @@ class PressureCommand(NamedTuple):
     infeasible: np.ndarray
 
 
-def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
+def command_pressures(fax1, fax2, z, muscle=None, mounting=None) -> PressureCommand:
     """Inverse muscle model: absolute pressures that produce the demanded tensions.
 
     Parameters
@@ -144,9 +145,12 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
         Demanded tensions of muscle 1 and 2 [N] (see :func:`split_force`).
     z : array_like
         Suspension displacement the controller measured [m]; muscle 1 is at length
-        lm0 − z and muscle 2 at lm0 + z (docs/model/muscle.md#orientation).
+        lc − z and muscle 2 at lc + z, lc = lm0·(1 − ε0) (docs/model/muscle.md#orientation).
     muscle : pamident.muscle.models.Muscle, optional
         The muscle model (default: the shipped synthetic muscle).
+    mounting : pamident.seat.mounting.Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133, the lengths
+        the simulator's forward model uses, so the inverse and the plant agree).
 
     Returns
     -------
@@ -156,9 +160,10 @@ def command_pressures(fax1, fax2, z, muscle=None) -> PressureCommand:
         docs/model/valves.md#set-level.
     """
     from pamident.muscle.models import Muscle
+    from pamident.seat.mounting import Mounting
 
     muscle = muscle or Muscle()
-    l1, l2 = muscle.lengths(z)
+    l1, l2 = (mounting or Mounting()).lengths(muscle, z)
     inv1 = muscle.inverse_pressure(fax1, l1)
     inv2 = muscle.inverse_pressure(fax2, l2)
     return PressureCommand(inv1.pressure, inv2.pressure,

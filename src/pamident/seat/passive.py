@@ -27,8 +27,13 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.params import ParamSet, param
 
-__all__ = ["PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
+__all__ = ["CALIBRATED_KB3", "PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
            "friction_force", "passive_force", "load_cell_force"]
+
+
+#: Cubic stiffness of the default seat's end-stop buffers [N/m³], inferred from the paper's
+#: text (docs/model/calibration.md; on top of the linear kb = 100 kN/m).
+CALIBRATED_KB3 = 1.0e11
 
 
 @dataclass(frozen=True)
@@ -57,8 +62,10 @@ class PassiveParams(ParamSet):
         Viscous friction [N·s/m].
 
     Defaults are the shipped synthetic seat (``docs/model/equation-of-motion.md#default-seat``): m1 = 70 kg,
-    kc = 5 kN/m, zb = 18 mm, kb = 100 kN/m, kb3 = 0, cb = 500 N·s/m, Fd0 = 20 N,
-    v0 = 10 mm/s, c = 0.
+    kc = 5 kN/m, zb = 18 mm, kb = 100 kN/m, kb3 = 1e11 N/m³, cb = 500 N·s/m, Fd0 = 20 N,
+    v0 = 10 mm/s, c = 0. The progressive buffer term kb3 is *inferred from the paper's text*
+    (its "end bumpers, limiting the maximum displacement"; docs/model/calibration.md): a
+    linear 100 kN/m buffer alone lets the body sink 7–8 mm into it under EM3.
 
     Examples
     --------
@@ -79,7 +86,11 @@ class PassiveParams(ParamSet):
     zb: float = param(0.018, "m", symbol="zb", min=0.0, strict=True,
                       description="free stroke: bumper contact begins at |z| = zb")
     kb: float = param(1.0e5, "N/m", symbol="kb", min=0.0, description="linear bumper stiffness")
-    kb3: float = param(0.0, "N/m^3", symbol="kb3", min=0.0, description="cubic bumper stiffness")
+    # inferred from the paper's text (docs/model/calibration.md): the calibration's optimum,
+    # on the upper bound of its search, a plausible rubber buffer (6.8 kN at 4 mm)
+    kb3: float = param(CALIBRATED_KB3, "N/m^3", symbol="kb3", min=0.0,
+                       description="cubic bumper stiffness; inferred from the paper's text "
+                                   "(docs/model/calibration.md)")
     cb: float = param(500.0, "N*s/m", symbol="cb", min=0.0,
                       description="bumper damping while in contact")
     fd0: float = param(20.0, "N", symbol="Fd0", min=0.0,

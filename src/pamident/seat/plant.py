@@ -5,8 +5,10 @@ relative coordinate z = q1x − qsx (paper Eq. 1, docs/model/equation-of-motion.
 
     m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
 
-with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lm0 − z pulling
-forward and muscle 2 at l2 = lm0 + z pulling backward, and the gauge pressures p_i
+with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lc − z pulling
+forward and muscle 2 at l2 = lc + z pulling backward — lc = lm0·(1 − ε0), the muscles
+mounted pre-contracted by ε0 (:class:`pamident.seat.mounting.Mounting`) — and the gauge
+pressures p_i
 delivered by the valves (:mod:`pamident.seat.valves`). The controller
 (:mod:`pamident.seat.controller`) samples z and the absolute body velocity at its own rate,
 computes the desired force (:mod:`pamident.seat.control_law`), inverts the muscle model, maps
@@ -73,6 +75,7 @@ from pamident.seat.controller import ControllerProfile, dac_output
 from pamident.seat.kernel import OUTPUTS, kernel_params, numba_available, run_kernel
 from pamident.seat.motion import (VELOCITY_F_LO, PlatformMotion,  # noqa: F401 (re-exported)
                                   band_limited_noise, platform_motion)
+from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams
 from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
@@ -95,8 +98,11 @@ ENGINES = ("auto", "numba", "numpy")
 # -- the simulator -----------------------------------------------------------------------
 
 def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
-               margin: float = GAIN_TABLE_MARGIN):
+               margin: float = GAIN_TABLE_MARGIN, mounting: Mounting | None = None):
     """Tabulate both muscles' pressure gains on a uniform grid of z.
+
+    The one table serves the forward model and the controller's inverse, so both see the
+    muscles at the same mounted lengths.
 
     Parameters
     ----------
@@ -108,13 +114,15 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
         Grid step [m].
     margin : float
         Extra stroke covered beyond the bumpers [m].
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133).
 
     Returns
     -------
     z : ndarray
         Grid [m].
     g1, g2 : ndarray
-        g(lm0 − z) and g(lm0 + z) [N/Pa].
+        g(lc − z) and g(lc + z) [N/Pa], lc = lm0·(1 − ε0).
     info : dict
         Grid description and the largest linear-interpolation error at the midpoints,
         absolute [N/Pa] and relative to g(lm0).
@@ -125,16 +133,17 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
     half = zb + margin
     n = int(math.ceil(2 * half / step)) + 1
     z = np.linspace(-half, half, n)
-    l1, l2 = muscle.lengths(z)
+    mounting = Mounting() if mounting is None else mounting
+    l1, l2 = mounting.lengths(muscle, z)
     g1 = np.asarray(muscle.gain(l1), dtype=float)
     g2 = np.asarray(muscle.gain(l2), dtype=float)
     zmid = 0.5 * (z[1:] + z[:-1])
-    m1, m2 = muscle.lengths(zmid)
+    m1, m2 = mounting.lengths(muscle, zmid)
     err = max(float(np.max(np.abs(0.5 * (g1[1:] + g1[:-1]) - muscle.gain(m1)))),
               float(np.max(np.abs(0.5 * (g2[1:] + g2[:-1]) - muscle.gain(m2)))))
     g_nom = float(muscle.gain(muscle.geometry.l_m0))
     info = {"z_min_m": -half, "z_max_m": half, "step_m": float(z[1] - z[0]), "points": n,
-            "interpolation": "linear", "max_abs_error_N_per_Pa": err,
+            "mount_contraction": mounting.contraction, "interpolation": "linear", "max_abs_error_N_per_Pa": err,
             "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan")}
     return z, g1, g2, info
 
@@ -289,7 +298,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
             f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
 
     profile, valve = seat.controller, seat.valve
-    zgrid, g1, g2, table_info = gain_table(seat.muscle, seat.passive.zb)
+    zgrid, g1, g2, table_info = gain_table(seat.muscle, seat.passive.zb, mounting=seat.mounting)
     rng = np.random.default_rng(seed)
     samp, appl, applv, noise_z, noise_v = _schedule(profile, n_steps, rate_int, valve, rng)
     u_init = initial_command(profile, valve, seat.muscle.geometry.p0)
@@ -423,9 +432,17 @@ class SimulationResult(Result):
         """The seat's controller profile."""
         return self.seat.controller
 
+    @property
+    def lengths(self) -> tuple[np.ndarray, np.ndarray]:
+        """Muscle lengths (l1, l2) [m] over the record, as mounted on the seat
+        (lm0·(1 − ε0) ∓ z, :meth:`pamident.seat.seat.Seat.lengths`)."""
+        return self.seat.lengths(self.z)
+
     @functools.cached_property
     def air_power(self) -> np.ndarray:
-        """Air power drawn by both muscles [W], computed on first use (:mod:`pamident.seat.airpower`).
+        """Flow power of the air charged into both muscles [W], Σ max(ṁ_i, 0)·R·T
+        (:func:`pamident.seat.airpower.air_power`, volume by virtual work on the force law),
+        computed on first use.
 
         Zero for profiles without control (``passive``, ``vented``: the muscles are held,
         docs/model/controllers.md); NaN, with a note, when the air-power model rejects the histories.
@@ -434,7 +451,7 @@ class SimulationResult(Result):
             return np.zeros(self.time.size)
         from pamident.seat.airpower import air_power
 
-        l1, l2 = self.muscle.lengths(self.z)
+        l1, l2 = self.lengths
         try:
             power = air_power(self.time, np.column_stack([self.p1, self.p2]),
                               np.column_stack([l1, l2]), self.muscle)
@@ -442,6 +459,16 @@ class SimulationResult(Result):
             self.notes.append(f"air power not computed: {exc}")
             return np.full(self.time.size, np.nan)
         return np.asarray(power, dtype=float)
+
+    @property
+    def air_exergy(self) -> np.ndarray:
+        """Isothermal exergy of the charged air [W]: :attr:`air_power` × ln(p_s/p0), the
+        supply at the valves' maximum, p_s = p0 + ``valve.p_max_gauge``
+        (:func:`pamident.seat.airpower.exergy_factor`)."""
+        from pamident.seat.airpower import exergy_factor
+
+        p0 = self.muscle.geometry.p0
+        return self.air_power * exergy_factor(p0 + self.valve.p_max_gauge, p0)
 
     @property
     def duration(self) -> float:
@@ -465,8 +492,11 @@ class SimulationResult(Result):
             with ``weighting`` "none" if :mod:`pamident.signals.comfort` is unavailable),
             ``platform_rms_mps2``, ``body_rms_mps2`` (unweighted), ``seat``,
             ``max_abs_z_mm``, ``endstop_contacts`` (entries into |z| > zb),
-            ``time_in_contact_s``, ``peak_air_power_W`` (peak of the 1 s moving average),
-            ``mean_air_power_W``, ``max_pressure_bar``, plus controller, duration and rates.
+            ``time_in_contact_s``, ``peak_air_power_W`` (flow power Σ max(ṁ, 0)·R·T, peak
+            of the trailing moving average over ``air_power_window_s``),
+            ``peak_air_exergy_W`` (the same for the isothermal exergy, × ln(p_s/p0)),
+            ``air_power_window_s``, ``mean_air_power_W``, ``max_pressure_bar``, plus
+            controller, duration and rates (docs/model/analysis.md#air-power).
         """
         if getattr(self, "_summary", None) is None:
             self._summary = self._compute_summary()
@@ -499,20 +529,20 @@ class SimulationResult(Result):
             "max_abs_z_mm": float(np.max(np.abs(self.z))) * 1e3,
             "endstop_contacts": entries,
             "time_in_contact_s": float(np.count_nonzero(contact)) / self.fs,
-            "peak_air_power_W": self._peak_air_power(),
+            "peak_air_power_W": self._peak(self.air_power),
+            "peak_air_exergy_W": self._peak(self.air_exergy),
+            "air_power_window_s": AIR_POWER_WINDOW,
             "mean_air_power_W": float(np.mean(self.air_power)),
             "max_pressure_bar": float(max(self.p1.max(), self.p2.max())) / BAR,
         }
 
-    def _peak_air_power(self) -> float:
-        if (self.duration < AIR_POWER_WINDOW * (1 - 1e-9)
-                or not np.all(np.isfinite(self.air_power))):
+    def _peak(self, power) -> float:
+        """Peak of the trailing :data:`AIR_POWER_WINDOW` moving average of ``power`` [W]."""
+        if self.duration < AIR_POWER_WINDOW * (1 - 1e-9) or not np.all(np.isfinite(power)):
             return float("nan")
-        try:
-            from pamident.seat.airpower import peak_moving_average
-        except ImportError:
-            return float("nan")
-        return float(peak_moving_average(self.time, self.air_power, window=AIR_POWER_WINDOW))
+        from pamident.seat.airpower import peak_moving_average
+
+        return float(peak_moving_average(self.time, power, window=AIR_POWER_WINDOW))
 
     def parameters(self) -> dict[str, Any]:
         """Everything that produced the result, JSON-ready (SI; muscle in fit-JSON units)."""
@@ -668,7 +698,9 @@ def _report_lines(s: dict, profile: ControllerProfile, source: dict, fs: float,
         f"{s['body_aw_mps2']:.3f} m/s², SEAT {s['seat']:.3f}",
         f"  max |z| {s['max_abs_z_mm']:.1f} mm, end-stop contacts {s['endstop_contacts']} "
         f"({s['time_in_contact_s']:.2f} s)",
-        f"  peak air power (1 s mean) {_fmt(s['peak_air_power_W'], 'W')}, "
+        f"  peak air power ({s.get('air_power_window_s', AIR_POWER_WINDOW):g} s mean) "
+        f"{_fmt(s['peak_air_power_W'], 'W')} flow, "
+        f"{_fmt(s.get('peak_air_exergy_W', float('nan')), 'W')} exergy; "
         f"max pressure {s['max_pressure_bar']:.2f} bar",
     ]
     lines += [f"  note: {n}" for n in notes]

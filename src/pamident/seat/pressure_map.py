@@ -10,10 +10,11 @@ exactly what the simulated controller commands.
 
 Conventions the paper does not state (docs/model/muscle.md):
 
-* **Orientation.** Muscle 1 (pulls the body forward) is at length lm0 − z and muscle 2 at
-  lm0 + z. The printed Eq. 4 has lm0 + z for muscle 1, which contradicts Eq. 1; with the
-  printed form the two panels of Fig. 4 would swap their z axes. This module uses the
-  physically consistent convention.
+* **Orientation.** Muscle 1 (pulls the body forward) is at length lc − z and muscle 2 at
+  lc + z, lc = lm0·(1 − ε0) the mounted length (:class:`pamident.seat.mounting.Mounting`;
+  the simulated controller uses the same lengths). The printed Eq. 4 has lm0 + z for
+  muscle 1, which contradicts Eq. 1; with the printed form the two panels of Fig. 4 would
+  swap their z axes. This module uses the physically consistent convention.
 * **Set level.** At F = 0 the inverse model gives p0 (absolute, 1.01325 bar) at every z;
   Eq. 6 commands u = p0/km ≈ 1.013 V and the valve, which delivers gauge pressure km·u,
   holds both muscles at ≈ 1.013 bar gauge: the co-contraction "set level" that keeps the
@@ -49,6 +50,7 @@ from pamident.errors import UsageError
 from pamident.results import Provenance, Result
 from pamident.units import BAR
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
@@ -75,16 +77,21 @@ def _cfloat(x: float) -> str:
     return text + "f"
 
 
-def default_force_max(muscle: Muscle) -> float:
-    """Default top of the force axis [N]: the muscle's pull at rest length and full pressure,
-    rounded down to 50 N (630 N → 600 N for the shipped muscle).
+def default_force_max(muscle: Muscle, mounting: Mounting | None = None) -> float:
+    """Default top of the force axis [N]: the muscle's pull at its centred length and full
+    pressure, rounded down to 50 N (184 N → 150 N for the shipped muscle on the default
+    seat; 630 N → 600 N mounted at rest length).
 
     Parameters
     ----------
     muscle : Muscle
         The muscle model.
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default); the centred length is
+        lm0·(1 − ε0).
     """
-    f = float(muscle.force(muscle.geometry.p_max, muscle.geometry.l_m0))
+    centre = (Mounting() if mounting is None else mounting).centre_length(muscle)
+    f = float(muscle.force(muscle.geometry.p_max, centre))
     return max(50.0 * math.floor(f / 50.0), 10.0) if f > 0 else 100.0
 
 
@@ -115,6 +122,8 @@ class PressureMap(Result):
         Demand beyond what the valve (or muscle) can deliver.
     infeasible1, infeasible2 : ndarray of bool
         Pull demanded at or below maximum contraction.
+    mounting : Mounting
+        How the muscles are mounted (their lengths lc ∓ z).
 
     Notes
     -----
@@ -139,6 +148,7 @@ class PressureMap(Result):
     saturated2: np.ndarray = field(repr=False)
     infeasible1: np.ndarray = field(repr=False)
     infeasible2: np.ndarray = field(repr=False)
+    mounting: Mounting = field(default_factory=Mounting)
 
     # -- derived ------------------------------------------------------------------------
     def pressure(self, muscle: int, *, gauge: bool = False) -> np.ndarray:
@@ -159,7 +169,7 @@ class PressureMap(Result):
     @property
     def set_level(self) -> dict:
         """The co-contraction set level at F = 0: model pressure, command, delivered pressure."""
-        p = float(command_pressures(0.0, 0.0, 0.0, self.muscle).p1)
+        p = float(command_pressures(0.0, 0.0, 0.0, self.muscle, self.mounting).p1)
         u = float(pressure_to_voltage(p, self.valve))
         return {"pressure_abs_bar": p / BAR, "command_V": u,
                 "delivered_gauge_bar": float(valve_target(u, self.valve)) / BAR}
@@ -175,6 +185,7 @@ class PressureMap(Result):
             "model": self.muscle.model.name,
             "params": self.muscle.params_json(),
             "constants": self.muscle.constants_json(),
+            "mounting": self.mounting.to_dict(),
             "valve": self.valve.to_dict(),
             "set_level": self.set_level,
             "saturated_fraction": [float(self.saturated1.sum()) / n,
@@ -236,8 +247,9 @@ class PressureMap(Result):
             muscle = Muscle(m["model"], {k: float(v) for k, v in m["params"].items()},
                             MuscleGeometry(**{k: float(v) for k, v in m["geometry"].items()}))
             valve = ValveParams(**{k: float(v) for k, v in payload["valve"].items()})
+            mounting = Mounting.from_dict(payload.get("mounting", {"contraction": 0.0}))
             pmap = pressure_map(muscle, force=payload["force_grid_N"], z=payload["z_grid_m"],
-                                valve=valve)
+                                valve=valve, mounting=mounting)
         return with_provenance(pmap, provenance)
 
     # -- output -------------------------------------------------------------------------
@@ -277,7 +289,8 @@ class PressureMap(Result):
             "params": ", ".join(f"{k}={v:.6g}" for k, v in s["params"].items()),
             "constants": ", ".join(f"{k}={v:.6g}" for k, v in s["constants"].items()),
             "valve_km_bar_per_V": self.valve.km / BAR,
-            "orientation": "muscle 1 at lm0 - z, muscle 2 at lm0 + z (docs/model/muscle.md#orientation)",
+            "orientation": f"muscle 1 at lc - z, muscle 2 at lc + z, lc = lm0*(1 - "
+                           f"{self.mounting.contraction:g}) (docs/model/muscle.md#orientation)",
             "set_level": f"{s['set_level']['delivered_gauge_bar']:.5g} bar gauge at F = 0",
         }
 
@@ -369,7 +382,8 @@ class PressureMap(Result):
  * Generated by pamident {__version__} -- do not edit; regenerate with `pamident map -o FILE.h`.
  *
  * Muscle model: {self.muscle.model.name} ({params}); d_m = {self.muscle.geometry.d_m:g} m,
- * l_m0 = {self.muscle.geometry.l_m0:g} m. Muscle 1 is at l_m0 - z, muscle 2 at l_m0 + z.
+ * l_m0 = {self.muscle.geometry.l_m0:g} m, mounted at l_c = l_m0*(1 - {self.mounting.contraction:g}).
+ * Muscle 1 is at l_c - z, muscle 2 at l_c + z.
  * Table entry [i][j] is the DAC code for a demanded tension force_N(i) = FORCE_MIN_N + i*FORCE_STEP_N
  * of that muscle at displacement z_mm(j) = Z_MIN_MM + j*Z_STEP_MM.
  * Scaling: valve voltage u = code * {P}_VOLTS_PER_CODE [V] ({profile.dac_bits}-bit DAC,
@@ -487,7 +501,8 @@ static inline uint16_t {prefix}_lookup(const uint16_t table[{P}_N_FORCE][{P}_N_Z
 
 
 def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
-                 valve: ValveParams | None = None, inputs=()) -> PressureMap:
+                 valve: ValveParams | None = None, inputs=(),
+                 mounting: Mounting | None = None) -> PressureMap:
     """Pressures pm1(F, z), pm2(F, z) of the inverse muscle model over a grid (paper Fig. 4).
 
     Parameters
@@ -496,7 +511,7 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
         The muscle model (default: the shipped synthetic muscle).
     force : array_like, optional
         Demanded tensions [N], increasing, ≥ 0 (default 51 values from 0 to
-        :func:`default_force_max`).
+        :func:`default_force_max` of the mounted muscle).
     z : array_like, optional
         Displacements [m], increasing (default 37 values over the free stroke ±zb = ±18 mm).
     valve : ValveParams, optional
@@ -504,6 +519,9 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
     inputs : sequence of path-like
         Files the muscle was read from (a fit JSON), recorded with their sha256 in the
         map's provenance.
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133, as the
+        simulated controller; a :class:`pamident.seat.seat.Seat`'s ``mounting``).
 
     Returns
     -------
@@ -514,12 +532,13 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
     >>> pmap = pressure_map()
     >>> s = pmap.summary()
     >>> s["n_force"], s["n_z"], s["force_max_N"]
-    (51, 37, 600.0)
+    (51, 37, 150.0)
     """
     muscle = Muscle() if muscle is None else muscle
     valve = ValveParams() if valve is None else valve
+    mounting = Mounting() if mounting is None else mounting
     if force is None:
-        force = np.linspace(0.0, default_force_max(muscle), 51)
+        force = np.linspace(0.0, default_force_max(muscle, mounting), 51)
     if z is None:
         zb = PassiveParams().zb
         z = np.linspace(-zb, zb, 37)
@@ -531,8 +550,8 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
         raise UsageError(f"|z| must stay below the rest length l_m0 = {muscle.geometry.l_m0:g} m")
     F, Z = np.meshgrid(force, z, indexing="ij")
     # The same call the controller makes, once per muscle with its own demand.
-    cmd1 = command_pressures(F, 0.0 * F, Z, muscle)
-    cmd2 = command_pressures(0.0 * F, F, Z, muscle)
+    cmd1 = command_pressures(F, 0.0 * F, Z, muscle, mounting)
+    cmd2 = command_pressures(0.0 * F, F, Z, muscle, mounting)
     p1, p2 = cmd1.p1, cmd2.p2
     u1, u2 = pressure_to_voltage(p1, valve), pressure_to_voltage(p2, valve)
     d1, d2 = valve_target(u1, valve), valve_target(u2, valve)
@@ -541,8 +560,10 @@ def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
     sat2 = cmd2.saturated[..., 1] | (valve.km * u2 > valve.p_max_gauge) | (p2 / valve.km > valve.u_max)
     pmap = PressureMap(force=force, z=z, muscle=muscle, valve=valve, p1=p1, p2=p2, u1=u1,
                        u2=u2, delivered1=d1, delivered2=d2, saturated1=sat1, saturated2=sat2,
-                       infeasible1=cmd1.infeasible[..., 0], infeasible2=cmd2.infeasible[..., 1])
+                       infeasible1=cmd1.infeasible[..., 0], infeasible2=cmd2.infeasible[..., 1],
+                       mounting=mounting)
     settings = {"model": muscle.model.name, "muscle_params": muscle.params_json(),
+                "mounting": mounting.to_dict(),
                 "force_N": [float(force[0]), float(force[-1]), int(force.size)],
                 "z_m": [float(z[0]), float(z[-1]), int(z.size)], "valve": valve.to_dict()}
     return with_provenance(pmap, Provenance.of(inputs, settings))

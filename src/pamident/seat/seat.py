@@ -1,13 +1,15 @@
-"""The seat as one object: muscle, passive parts, control gains, valves and controller.
+"""The seat as one object: muscle, passive parts, gains, valves, controller and mounting.
 
 A :class:`Seat` composes the parameter families of the active seat suspension, each a
-:class:`pamident.params.ParamSet` (or, for the muscle, a model with its own specs). It is
-what :func:`pamident.seat.plant.simulate`, the pressure maps, the sweeps and the command
-line take, and it serialises one way. Every parameter has a dotted name
-(``passive.kc``, ``gains.ka1``, ``valve.tau``, ``controller.rate``, ``muscle.nu_m``,
-``muscle.d_m``) and, where it is unique across the families, a short name (``kc``,
-``ka1``, ``tau``, ``nu_m``); values given by name through :meth:`Seat.with_text` are in
-the JSON units of the parameter's spec (the units of the fit and simulate JSON files),
+:class:`pamident.params.ParamSet` (or, for the muscle, a model with its own specs): the
+muscle, the passive parts, the control gains, the valves, the controller hardware and the
+mounting of the muscles (:class:`pamident.seat.mounting.Mounting`). It is what
+:func:`pamident.seat.plant.simulate`, the pressure maps, the sweeps and the command line
+take, and it serialises one way. Every parameter has a dotted name (``passive.kc``,
+``gains.ka1``, ``valve.tau``, ``controller.rate``, ``muscle.nu_m``, ``muscle.d_m``,
+``mounting.contraction``) and, where it is unique across the families, a short name
+(``kc``, ``ka1``, ``tau``, ``nu_m``, ``contraction``); values given by name through
+:meth:`Seat.with_text` are in the JSON units of the parameter's spec (the units of the fit and simulate JSON files),
 values given through :meth:`Seat.with_` are SI (see ``docs/conventions.md#parameters``).
 
 Examples
@@ -33,13 +35,14 @@ from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.params import ParamSpec
 from pamident.seat.control_law import ControlGains
 from pamident.seat.controller import ControllerProfile, get_profile
+from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams
 from pamident.seat.valves import ValveParams
 
 __all__ = ["Seat", "default_valve", "FAMILIES"]
 
 #: The families of a seat, in the order of its fields and of its JSON.
-FAMILIES = ("muscle", "passive", "gains", "valve", "controller")
+FAMILIES = ("muscle", "passive", "gains", "valve", "controller", "mounting")
 
 
 def default_valve(muscle: Muscle) -> ValveParams:
@@ -75,6 +78,9 @@ class Seat:
         when the muscle changes through :meth:`with_`).
     controller : ControllerProfile or str
         Controller hardware profile or its name (:data:`pamident.seat.controller.PROFILES`).
+    mounting : Mounting
+        How the muscles are mounted: their pre-contraction with the seat centred (default
+        ε0 = 0.133, inferred from the paper's text, docs/model/calibration.md).
 
     Examples
     --------
@@ -90,9 +96,11 @@ class Seat:
     gains: ControlGains = field(default_factory=ControlGains)
     valve: ValveParams | None = None
     controller: ControllerProfile | str = "atmega328p"
+    mounting: Mounting = field(default_factory=Mounting)
 
     def __post_init__(self):
-        checks = (("muscle", Muscle), ("passive", PassiveParams), ("gains", ControlGains))
+        checks = (("muscle", Muscle), ("passive", PassiveParams), ("gains", ControlGains),
+                  ("mounting", Mounting))
         for name, cls in checks:
             if not isinstance(getattr(self, name), cls):
                 raise UsageError(f"seat {name} must be a {cls.__name__}, got "
@@ -216,12 +224,23 @@ class Seat:
             muscle = dataclasses.replace(muscle, geometry=muscle.geometry.replace(**geometry_keys))
         return muscle
 
+    def lengths(self, z):
+        """Lengths (l1, l2) [m] of the seat's muscles at displacement ``z`` [m], mounted
+        (:meth:`pamident.seat.mounting.Mounting.lengths`).
+
+        Parameters
+        ----------
+        z : array_like
+            Suspension displacement, body minus platform [m].
+        """
+        return self.mounting.lengths(self.muscle, z)
+
     # -- serialisation ------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: each family in its JSON units (the muscle as in the fit JSON)."""
         return {"muscle": self.muscle.to_dict(), "passive": self.passive.to_dict(),
                 "gains": self.gains.to_dict(), "valve": self.valve.to_dict(),
-                "controller": self.controller.to_dict()}
+                "controller": self.controller.to_dict(), "mounting": self.mounting.to_dict()}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "Seat":
@@ -234,12 +253,13 @@ class Seat:
         """
         if not isinstance(data, Mapping):
             raise DataError("a seat must be a JSON object with muscle, passive, gains, "
-                            "valve and controller")
+                            "valve, controller and mounting")
         kw: dict[str, Any] = {}
         if "muscle" in data:
             kw["muscle"] = Muscle.from_dict(data["muscle"])
         for name, cls_ in (("passive", PassiveParams), ("gains", ControlGains),
-                           ("valve", ValveParams), ("controller", ControllerProfile)):
+                           ("valve", ValveParams), ("controller", ControllerProfile),
+                           ("mounting", Mounting)):
             if name in data:
                 kw[name] = cls_.from_dict(data[name])
         return cls(**kw)
@@ -257,6 +277,8 @@ class Seat:
             f"valve: km {v.km / 1e5:g} bar/V, tau {v.tau * 1e3:g} ms, dead time "
             f"{v.dead_time * 1e3:g} ms, up to {v.p_max_gauge / 1e5:g} bar",
             f"controller: {self.controller}",
+            f"mounting: muscles pre-contracted by {self.mounting.contraction:g} with the seat "
+            f"centred (lc = {self.mounting.centre_length(self.muscle) * 1e3:.4g} mm)",
         ])
 
 

@@ -2,7 +2,7 @@
 
 The paper's recordings are not public, so the project ships a passive force–displacement
 test (``data/passive_forces.csv``) produced here from a known passive sub-system
-(:class:`pamident.seat.passive.PassiveParams` defaults, ``docs/model/equation-of-motion.md#passive-forces``):
+(:data:`SYNTHETIC_TRUTH`, ``docs/model/equation-of-motion.md#passive-forces``):
 :func:`synthesize_passive_loop` simulates the test machine and the load cell,
 :func:`write_passive_dataset` writes the table and its ``<stem>.truth.json``
 (:func:`pamident.io.truth.write_with_truth`). ``pamident synth passive`` is the
@@ -21,7 +21,15 @@ from pamident.errors import UsageError
 from pamident.io.truth import write_with_truth
 from pamident.seat.passive import PassiveParams, load_cell_force
 
-__all__ = ["synthesize_passive_loop", "write_passive_dataset"]
+__all__ = ["SYNTHETIC_TRUTH", "synthesize_passive_loop", "write_passive_dataset"]
+
+#: Ground truth of the shipped synthetic passive test (``data/passive_forces.csv``): the
+#: default seat with linear 100 kN/m buffers (kb3 = 0). Kept apart from the
+#: :class:`PassiveParams` defaults, whose buffers are progressive (kb3 inferred from the
+#: paper's text, docs/model/calibration.md), so that the shipped data stay what they are;
+#: a test of the progressive buffers at the default 25 mm amplitude would reach ≈ 35 kN
+#: (≈ 20 mm would be the amplitude for them).
+SYNTHETIC_TRUTH = PassiveParams(kb3=0.0)
 
 
 def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 1,
@@ -52,7 +60,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
     Parameters
     ----------
     params : PassiveParams, optional
-        Ground truth (the :class:`PassiveParams` defaults when omitted).
+        Ground truth (:data:`SYNTHETIC_TRUTH` when omitted).
     seed : int
         Seed of the noise generator.
     amplitude : float
@@ -80,7 +88,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
     """
     import pandas as pd
 
-    params = PassiveParams() if params is None else params
+    params = SYNTHETIC_TRUTH if params is None else params
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
     if not (np.all(speeds > 0) and np.all(np.isfinite(speeds)) and speeds.size):
         raise UsageError("speeds must be positive numbers [m/s]")
@@ -147,7 +155,7 @@ def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *
     seed : int
         Noise seed.
     params : PassiveParams, optional
-        Ground truth (the :class:`PassiveParams` defaults when omitted).
+        Ground truth (:data:`SYNTHETIC_TRUTH` when omitted).
 
     Returns
     -------

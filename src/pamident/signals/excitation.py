@@ -59,8 +59,8 @@ from pamident.results import Provenance, Result
 # the class table lives in pamident.signals.iso7096; its names stay importable here
 from pamident.signals.iso7096 import (  # noqa: F401
     _BUTTERWORTH_Q, _MEASURING_ORDER, CLASSES, DEFAULT_BAND_FRACTION, DEFAULT_BAND_LO,
-    PAPER_BANDS, PSD_TOLERANCE, ExcitationClass, butterworth_gain2, butterworth_q, get_class,
-    resolve_band)
+    HORIZONTAL_LEVELS, PAPER_BANDS, PSD_TOLERANCE, ExcitationClass, butterworth_gain2,
+    butterworth_q, get_class, horizontal_level, resolve_band)
 
 __all__ = ["Excitation", "METHODS", "LEVELS", "MAX_SAMPLES", "CHECK_RESOLUTION",
            "CHECK_OVERLAP", "target_psd", "measuring_band_rms", "synthesize",

@@ -12,7 +12,11 @@ bands); an independent transcription of ``hvtestspectrum.m`` agrees row by row (
 time-domain generator builds the order-1 low-pass of EM5 as a second-order section with a
 zero at its pole and Q = 0.5, which reduces to the same first-order magnitude). The standard's own table is not
 public and could not be checked directly. The paper [3]_ uses EM3, EM5 and EM6 in the
-horizontal direction, band-limited to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`PAPER_BANDS`).
+horizontal direction, band-limited to 0.5–5, 0.5–12.5 and 0.5–20 Hz (:data:`PAPER_BANDS`),
+at a level it does not state: the rms targets here are the standard's, for *vertical*
+input, and :data:`HORIZONTAL_LEVELS` holds the factor on them with which each of the
+paper's classes is applied to the seat horizontally, inferred from the paper's text
+(:func:`horizontal_level`, docs/model/calibration.md).
 
 Records of a class are synthesised by :func:`pamident.signals.excitation.synthesize`
 (every name here is also importable from :mod:`pamident.signals.excitation`).
@@ -38,9 +42,10 @@ import numpy as np
 
 from pamident.errors import UsageError
 
-__all__ = ["ExcitationClass", "CLASSES", "PAPER_BANDS", "DEFAULT_BAND_LO",
-           "DEFAULT_BAND_FRACTION", "PSD_TOLERANCE", "butterworth_q", "butterworth_gain2",
-           "get_class", "resolve_band"]
+__all__ = ["ExcitationClass", "CLASSES", "PAPER_BANDS", "HORIZONTAL_LEVELS",
+           "HORIZONTAL_LEVEL_SOURCE", "DEFAULT_BAND_LO", "DEFAULT_BAND_FRACTION",
+           "PSD_TOLERANCE", "butterworth_q", "butterworth_gain2", "get_class", "resolve_band",
+           "horizontal_level"]
 
 #: Q of the second-order sections of the analog Butterworth filters, as HVLab [2] lists
 #: them (rounded to 3–4 digits; other orders are computed exactly).
@@ -277,6 +282,41 @@ CLASSES: dict[str, ExcitationClass] = {c.name: c for c in (
 
 #: Bands [Hz] to which the paper limits its three signals (§4, Fig. 13 and 15).
 PAPER_BANDS = {"EM3": (0.5, 5.0), "EM5": (0.5, 12.5), "EM6": (0.5, 20.0)}
+
+#: Factor on the ISO 7096 (vertical) rms target with which each of the paper's classes is
+#: applied to the seat horizontally [-]. Inferred from the paper's text: the calibration
+#: of docs/model/calibration.md (optimum 0.6239, 0.5300, 0.5818, rounded), which keeps the
+#: paper's ranking of input power (EM3 the highest, EM6 the lowest). Classes the paper does
+#: not use are applied at their ISO level (factor 1).
+HORIZONTAL_LEVELS = {"EM3": 0.624, "EM5": 0.53, "EM6": 0.582}
+#: Where :data:`HORIZONTAL_LEVELS` come from, as recorded in the JSON of ``pamident simulate``.
+HORIZONTAL_LEVEL_SOURCE = "horizontal level inferred from the paper's text (docs/model/calibration.md)"
+
+
+def horizontal_level(name) -> float:
+    """Factor on a class's ISO rms target with which it is applied to the seat horizontally [-].
+
+    ISO 7096 states its rms targets for vertical vibration; the paper applies EM3, EM5 and
+    EM6 horizontally and gives no level. ``pamident simulate --excitation CLASS`` (and
+    :func:`pamident.paper.paper_simulations`) apply this factor unless a scale is given,
+    while ``pamident excite`` keeps the ISO rms.
+
+    Parameters
+    ----------
+    name : str or ExcitationClass
+        The class.
+
+    Returns
+    -------
+    float
+        :data:`HORIZONTAL_LEVELS` of the class, 1 for a class the paper does not use.
+
+    Examples
+    --------
+    >>> horizontal_level("EM3"), horizontal_level("em1")
+    (0.624, 1.0)
+    """
+    return float(HORIZONTAL_LEVELS.get(get_class(name).name, 1.0))
 
 
 def get_class(name) -> ExcitationClass:
