@@ -174,9 +174,14 @@ def test_fig14_overlays_controllers_per_class():
     assert len(fig.axes) == 4
     ax_a, ax_z = fig.axes[0], fig.axes[1]
     assert len(ax_a.lines) == 2                                # Atmega328p and cRIO only
-    assert [ln.get_label() for ln in ax_a.lines] == [figures.CONTROLLERS["atmega328p"]["label"],
-                                                     figures.CONTROLLERS["crio9074"]["label"]]
-    assert ax_a.lines[0].get_color() == figures.CONTROLLERS["atmega328p"]["color"]
+    # the cRIO is drawn first, solid and wide; the Atmega on top, dashed: both stay visible
+    assert [ln.get_label() for ln in ax_a.lines] == [figures.CONTROLLERS["crio9074"]["label"],
+                                                     figures.CONTROLLERS["atmega328p"]["label"]]
+    crio, atm = ax_a.lines
+    assert atm.get_color() == figures.CONTROLLERS["atmega328p"]["color"]
+    assert atm.get_zorder() > crio.get_zorder() and atm.get_linestyle() == "--"
+    assert crio.get_linewidth() > atm.get_linewidth()
+    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends   # legend below the panels
     x = ax_a.lines[0].get_xdata()
     assert x.min() >= 5.0 and x.max() <= 10.0
     zb_lines = [ln for ln in ax_z.lines if np.allclose(np.abs(ln.get_ydata()), 18.0)]
@@ -193,7 +198,13 @@ def test_fig15_tp_equals_the_body_to_platform_gain():
     assert len(fig.axes) == 4
     ax_p, ax_t = fig.axes[0], fig.axes[1]
     assert len(ax_t.lines) == 4                                 # 3 controllers + Tp = 1 line
-    for line, name in zip(ax_t.lines, ("atmega328p", "crio9074", "passive")):
+    by_label = {v["label"]: k for k, v in figures.CONTROLLERS.items()}
+    # drawn bottom to top: passive, cRIO, Atmega (draw_order)
+    assert [by_label[ln.get_label()] for ln in ax_t.lines[:3]] == ["passive", "crio9074",
+                                                                    "atmega328p"]
+    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends   # no curve under a legend
+    for line in ax_t.lines[:3]:
+        name = by_label[line.get_label()]
         y = np.asarray(line.get_ydata(), float)
         f = np.asarray(line.get_xdata(), float)
         inside = np.isfinite(y)

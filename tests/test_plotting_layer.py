@@ -38,8 +38,10 @@ ALLOWED: dict[str, str] = {}
 #: Plotting modules whose plot functions have no example below yet, with the reason.
 PENDING: dict[str, str] = {}
 
-#: Plotting modules that are not plot-function modules.
-NOT_PLOT_MODULES = {"pamident.plotting.style", "pamident.plotting.figures"}
+#: Plotting modules that are not plot-function modules: ``firmwareplot`` composes whole
+#: figures of notebook 09 (Figures, like ``figures``), it has no axes-level plot functions.
+NOT_PLOT_MODULES = {"pamident.plotting.style", "pamident.plotting.figures",
+                    "pamident.plotting.firmwareplot"}
 
 
 def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
@@ -195,7 +197,46 @@ def _passive_fit():
     return fit_passive(loop)
 
 
+def _ledger_table():
+    import pandas as pd
+
+    return pd.DataFrame({"paper": ["almost ±20 mm", "31.9 W"], "pamident": ["21 mm", "9 W"],
+                         "verdict": ["reproduced", "not"]}, index=["em3_travel", "air_power_em6"])
+
+
+def _calibration_history():
+    return [{"stage": "screen", "loss": 20.0}, {"stage": "screen", "loss": 14.0},
+            {"stage": "local", "loss": 12.0}, {"stage": "local", "loss": 11.0}]
+
+
+def _ka2_tables():
+    import pandas as pd
+
+    ka2 = [0.0, 900.0, 10000.0]
+    lin = {(c, tau): pd.DataFrame({"z_rms_mm": [7.0, 7.2, 8.0 if tau else 6.0]},
+                                  index=pd.Index(ka2, name="ka2_N_per_m"))
+           for c in ("EM3", "EM5") for tau in (0.03, 0.0)}
+    return lin
+
+
+def _muscle():
+    from pamident.muscle.models import Muscle
+
+    return Muscle()
+
+
+def _buffers():
+    from pamident.seat.passive import PassiveParams
+
+    return PassiveParams()
+
+
 EXAMPLES = {
+    "claims_plot": (_ledger_table, 1),
+    "calibration_history_plot": (_calibration_history, 1),
+    "ka2_plot": (_ka2_tables, 2),
+    "mounting_plot": (_muscle, 1),
+    "buffer_plot": (_buffers, 1),
     "force_data_plot": (_force_data, 3),
     "muscle_fit_plot": (_muscle_fit, 4),
     "passive_fit_plot": (_passive_fit, 3),

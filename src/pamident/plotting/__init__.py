@@ -3,8 +3,9 @@
 ``style`` (the look, :class:`~pamident.plotting.style.PamPlot`), one module per kind of
 data — ``fitplot`` (force tests and fits), ``specplot`` (spectra, transmissibility,
 analyses), ``timeplot`` (excitation records, simulations), ``mapplot`` (pressure maps),
-``firmwareplot`` (the controller's arithmetic), ``reportplot`` (report builds) — and
-``figures``, the paper's figures laid out from those."""
+``firmwareplot`` (the controller's arithmetic), ``reportplot`` (report builds),
+``paperplot`` (the paper's claims and the calibration) — and ``figures``, the paper's
+figures laid out from those."""
 
 from pamident._lazy import attach
 
@@ -20,6 +21,7 @@ _EXPORTS = {
     "fig15_spectra": "figures",
     "gain_map": "figures",
     "what_if": "figures",
+    "calibration_physics": "figures",
     "table1_controllers": "figures",
     "arithmetic_figure": "firmwareplot",
     "resolution_figure": "firmwareplot",
@@ -27,6 +29,12 @@ _EXPORTS = {
     "muscle_fit_plot": "fitplot",
     "passive_fit_plot": "fitplot",
     "pressure_map_plot": "mapplot",
+    "VERDICT_COLORS": "paperplot",
+    "claims_plot": "paperplot",
+    "calibration_history_plot": "paperplot",
+    "ka2_plot": "paperplot",
+    "mounting_plot": "paperplot",
+    "buffer_plot": "paperplot",
     "timing_plot": "reportplot",
     "spectrum_plot": "specplot",
     "tp_plot": "specplot",
@@ -36,8 +44,10 @@ _EXPORTS = {
     "limit_to_band": "specplot",
     "STYLE": "style",
     "CONTROLLERS": "style",
+    "DRAW_ORDER": "style",
     "CLASS_COLORS": "style",
     "controller_style": "style",
+    "draw_order": "style",
     "styled": "style",
     "PamPlot": "style",
     "new_figure": "style",

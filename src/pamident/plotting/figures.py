@@ -8,11 +8,12 @@ function                   paper
 :func:`fig4_pressure_maps` Fig. 4 — pm1, pm2 over demanded force and displacement
 :func:`fig13_excitations`  Fig. 13 — EM3/EM5/EM6 time histories and PSDs
 :func:`fig14_time_histories` Fig. 14 — body acceleration and z, Atmega328p vs cRIO
-:func:`fig15_spectra`      Fig. 15 — body-acceleration PSD and Tp, both controllers and passive
+:func:`fig15_spectra`      Fig. 15 — body-acceleration PSD and Tp, both controllers, both passive seats
 :func:`table1_controllers` Table 1 — the two controller profiles the simulator uses
 =========================  ==========================================================
 
-and, beyond the paper, :func:`model_errors`, :func:`gain_map` and :func:`what_if`.
+and, beyond the paper, :func:`model_errors`, :func:`gain_map`, :func:`what_if` and
+:func:`calibration_physics` (the calibrated mounting and buffers, notebook 08).
 
 **Convention.** A figure function composes a whole figure and returns the
 :class:`matplotlib.figure.Figure` (ready for ``savefig`` or a notebook), not a
@@ -23,9 +24,12 @@ so a paper figure and a result's own figure cannot drift apart; this module only
 panels out in the paper's rows and adds what the paper's figure has on top (titles per
 class, the overlay of controllers). Table 1 is a :class:`pandas.DataFrame`.
 
-Every figure uses the same look (:data:`STYLE`) and the same colour per controller
-(:data:`CONTROLLERS`: Atmega328p blue and CompactRIO red, as in the paper's Fig. 14;
-passive grey, dashed) and per excitation class (:data:`CLASS_COLORS`).
+Every figure uses the same look (:data:`STYLE`) and the same colour, line style and
+width per controller (:data:`CONTROLLERS`: Atmega328p dark blue and dashed on top,
+CompactRIO light red, solid and wide underneath, as the paper's blue and red of Fig. 14;
+passive grey, vented purple dotted) and per excitation class (:data:`CLASS_COLORS`);
+overlaid controllers are drawn in :func:`pamident.plotting.style.draw_order`, and a
+figure with several panels has one legend below them, so that no curve is hidden under it.
 
 Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
 [m/s²], ``z`` [m] (anything with those, e.g. :class:`pamident.seat.plant.SimulationResult`).
@@ -48,15 +52,16 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.paper import PAPER_TABLE1
 from pamident.plotting.mapplot import pressure_map_plot
+from pamident.plotting.paperplot import buffer_plot, mounting_plot
 from pamident.plotting.specplot import shade_band, spectrum_plot, tp_plot
 from pamident.plotting.style import (CLASS_COLORS, CONTROLLERS, STYLE, PamPlot,  # noqa: F401
-                                     controller_style, new_figure, styled)
-from pamident.plotting.timeplot import (_overlay_width, _series, excitation_history_plot,
-                                        excitation_psd_plot, histories_plot)
+                                     controller_style, draw_order, new_figure, styled)
+from pamident.plotting.timeplot import (_series, excitation_history_plot, excitation_psd_plot,
+                                        histories_plot)
 
 __all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
            "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",
-           "gain_map", "what_if", "table1_controllers"]
+           "gain_map", "what_if", "calibration_physics", "table1_controllers"]
 
 
 def _check_results(results) -> list[tuple[str, dict]]:
@@ -283,7 +288,9 @@ def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p",
     results : mapping
         ``{class: {controller: result}}`` simulation results (``time``, ``body_acc``, ``z``).
     controllers : sequence of str
-        Which controllers to overlay, in drawing order (the paper: Atmega328p and cRIO).
+        Which controllers to overlay (the paper: Atmega328p and cRIO), drawn in
+        :func:`pamident.plotting.style.draw_order` with the styles of :data:`CONTROLLERS`
+        (the cRIO solid and wide underneath, the Atmega dashed on top).
     window : tuple of float
         Time span shown [s] (clipped to the records).
 
@@ -293,23 +300,29 @@ def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p",
         One row per class (:func:`~pamident.plotting.timeplot.histories_plot`): (left)
         body acceleration [m/s²], (right) relative displacement z [mm] with the bumper
         onset ±zb if the results carry their passive parameters; the titles give the rms
-        of the difference between the first two controllers.
+        of the difference between the first two controllers; one legend below the panels.
     """
     rows = _check_results(results)
     with styled():
-        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.5 * len(rows)), sharex=True)
+        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.5 * len(rows) + 0.4),
+                               sharex=True)
+        handles = None
         for r, (cls, per) in enumerate(rows):
             pair = axes[2 * r:2 * r + 2]
             try:
-                histories_plot(per, ax=pair, controllers=controllers, window=window, title=cls)
+                drawn = histories_plot(per, ax=pair, controllers=controllers, window=window,
+                                       title=cls, legend="none")
             except UsageError as exc:
                 raise UsageError(f"results[{cls!r}]: {exc}") from None
+            if handles is None:
+                handles = [drawn.lines[n][0] for n in controllers if n in drawn.lines]
             for ax in pair:
-                if r:
-                    ax.get_legend().remove()
                 if r < len(rows) - 1:
                     ax.set_xlabel("")
         axes[0].set_xlim(*_window_limits(rows, window))
+        # one legend below the panels: inside an axis it would hide the traces
+        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles),
+                   frameon=False)
     return fig
 
 
@@ -358,7 +371,8 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
     return out
 
 
-def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074", "passive"),
+def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074", "passive",
+                                                           "vented"),
                   resolution: float | None = None, band=None, confidence: bool = False):
     """Paper Fig. 15: PSD of the body acceleration and transmissibility Tp per class.
 
@@ -367,7 +381,9 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
     results : mapping
         ``{class: {controller: result or Transmissibility}}`` (see :func:`spectra_of`).
     controllers : sequence of str
-        Controllers to overlay (the paper: Atmega328p, cRIO, passive).
+        Controllers to overlay (the paper: Atmega328p, cRIO and the passive seat; both
+        passive references by default, the muscles held at the set level and vented),
+        drawn in :func:`pamident.plotting.style.draw_order`; those a class lacks are left out.
     resolution : float, optional
         Welch resolution [Hz] for results that still need their spectra.
     band : tuple of float or mapping, optional
@@ -381,11 +397,12 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
         One row per class: (left) PSD of the body acceleration [(m/s²)²/Hz] with the
         platform's for reference, (right) Tp = sqrt(G_body/G_platform) on a log axis,
         inside the excited band (the shaded span; outside it Tp is undefined, the
-        paper's "tends to infinity").
+        paper's "tends to infinity"). One legend for the figure, below the panels, so
+        that no curve is hidden under it.
     """
     spectra = spectra_of(results, resolution=resolution, band=band)
     with styled():
-        fig, axes = new_figure(len(spectra), 2, figsize=(10.0, 2.7 * len(spectra)))
+        fig, axes = new_figure(len(spectra), 2, figsize=(10.0, 2.6 * len(spectra) + 0.6))
         for r, (cls, per) in enumerate(spectra.items()):
             ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
             drawn = [n for n in controllers if n in per]
@@ -395,11 +412,10 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
             f_top = _top_frequency(ref)
             spectrum_plot(ref.psd_platform, ax=ax_p, label="platform (input)", color="0.75",
                           confidence=False, lw=1.6)
-            for k, name in enumerate(drawn):
+            for k, name in enumerate(draw_order(drawn)):
                 tr, st = per[name], controller_style(name, k)
-                # the controllers nearly coincide: the first drawn widest, underneath
-                line = dict(color=st["color"], ls=st["ls"], lw=_overlay_width(k, len(drawn)),
-                            label=st["label"], zorder=2 + k)
+                line = dict(color=st["color"], ls=st["ls"], lw=st["lw"], label=st["label"],
+                            zorder=2 + k)
                 spectrum_plot(tr.psd_body, ax=ax_p, confidence=confidence, **line)
                 tp_plot(tr, ax=ax_t, excited_only=True, **line)
             for ax in (ax_p, ax_t):
@@ -410,8 +426,9 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
             ax_t.axhline(1.0, color="0.5", lw=0.8)
             ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration", loc="left")
             ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
-        axes[0].legend(loc="upper right")
-        axes[1].legend(loc="lower left")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
+                   frameon=False)
     return fig
 
 
@@ -530,6 +547,41 @@ def what_if(table, *, metric: str = "seat", label: str = "SEAT [-]", baseline: f
         axes[0].set_ylabel(label)
         if baseline is not None:
             axes[0].legend(loc="best")
+    return fig
+
+
+def calibration_physics(muscle, mounting, passive, reference=None, *,
+                        penetration: float | None = None, stroke: float = 0.022):
+    """The two seat laws the calibration sets: the muscles' mounting and the end-stop buffers.
+
+    Parameters
+    ----------
+    muscle : pamident.muscle.models.Muscle
+        Force law (its βm gives the ideal McKibben bound).
+    mounting : pamident.seat.mounting.Mounting
+        The calibrated mounting.
+    passive : pamident.seat.passive.PassiveParams
+        The calibrated buffer law.
+    reference : pamident.seat.passive.PassiveParams, optional
+        The buffer law before the calibration (linear).
+    penetration : float, optional
+        Deepest buffer penetration of the calibrated seat [m], marked.
+    stroke : float
+        |z| range of the mounting panel [m].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left (:func:`~pamident.plotting.paperplot.mounting_plot`): tension at full pressure
+        of the stretching muscle (lc + z) against z, with the ideal McKibben bound, mounted
+        at rest length and pre-contracted. Right
+        (:func:`~pamident.plotting.paperplot.buffer_plot`): buffer force against
+        penetration, linear and progressive.
+    """
+    with styled():
+        fig, (ax_m, ax_b) = new_figure(1, 2, figsize=(10.0, 3.6))
+        mounting_plot(muscle, ax=ax_m, mounting=mounting, stroke=stroke)
+        buffer_plot(passive, ax=ax_b, reference=reference, penetration=penetration)
     return fig
 
 

@@ -17,7 +17,10 @@ function                       draws
 
 The excited band is shaded in light green on every frequency axis: outside it the
 platform carries (almost) no power and Tp, H1 and the coherence are not defined — the
-paper's "tends to infinity".
+paper's "tends to infinity", where Tp = sqrt(G_body/G_platform) of leakage runs to 1e5.
+:func:`transmissibility_plot` and :func:`analysis_plot` therefore draw them only inside
+the band (``excited_only``), and the PSD axis spans six decades below its largest value
+shown, so that what lies outside the band does not set the scales.
 """
 
 from __future__ import annotations
@@ -83,6 +86,15 @@ def limit_to_band(ax, f, mask) -> None:
         ys = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
         if ys.size:
             a.set_ylim(np.percentile(ys, 0.5) / 3, ys.max() * 3)
+
+
+def _six_decades(ax, spectra) -> None:
+    """Lower the PSD axis to six decades below the largest value shown, at most."""
+    hi = ax.get_xlim()[1]
+    top = max(float(np.nanmax(s.psd[(s.f > 0) & (s.f <= hi)], initial=0.0)) for s in spectra)
+    if top > 0 and math.isfinite(top):
+        lo, _ = ax.get_ylim()
+        ax.set_ylim(max(lo, top * 1e-6), top * 3)
 
 
 def spectrum_plot(spectrum, *, ax=None, label: str | None = None, color=None,
@@ -157,7 +169,8 @@ def tp_plot(transmissibility, *, ax=None, label: str | None = "Tp = √(G_body/G
     return PamPlot(fig, (ax,), lines={"tp": [line]})
 
 
-def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> PamPlot:
+def transmissibility_plot(transmissibility, *, ax=None, color=None, excited_only: bool = True,
+                          **style) -> PamPlot:
     """Tp and |H1| (log), the H1 phase and the coherence against frequency.
 
     Parameters
@@ -169,6 +182,9 @@ def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> 
     color : optional
         Colour of Tp, the phase and the coherence (|H1| is drawn dashed in
         ``H1_COLOR``).
+    excited_only : bool
+        Draw the four curves only inside the excited band (shaded), where they are
+        defined; outside it they are the ratios of leakage.
     **style
         Passed to the Tp line.
 
@@ -179,20 +195,25 @@ def transmissibility_plot(transmissibility, *, ax=None, color=None, **style) -> 
     """
     tr = transmissibility
     style.setdefault("lw", 1.4)
+
+    def shown(y):
+        return np.where(tr.mask, y, np.nan) if excited_only else y
+
     with styled():
         fig, axes = new_figure(3, 1, ax=ax, figsize=(6.0, 7.0), sharex=True,
                                gridspec_kw={"height_ratios": [2, 1, 1]})
         ax_m, ax_p, ax_c = axes
-        tp = tp_plot(tr, ax=ax_m, color=color, **style).lines["tp"]
-        h1 = ax_m.semilogy(tr.f, tr.h1_mag, "--", color=H1_COLOR, label="|H1|", lw=1.0)
+        tp = tp_plot(tr, ax=ax_m, color=color, excited_only=excited_only, **style).lines["tp"]
+        h1 = ax_m.semilogy(tr.f, shown(tr.h1_mag), "--", color=H1_COLOR, label="|H1|", lw=1.0)
         ax_m.axhline(1.0, color="0.5", lw=0.8)
         ax_m.set_ylabel("transmissibility [-]")
         ax_m.set_xlabel("")
-        legend = ax_m.legend()
-        phase = ax_p.plot(tr.f, tr.h1_phase_deg, lw=1.0, color=tp[0].get_color())
+        legend = ax_m.legend(title="shaded: excited band" if excited_only else None,
+                             title_fontsize=7)
+        phase = ax_p.plot(tr.f, shown(tr.h1_phase_deg), lw=1.0, color=tp[0].get_color())
         ax_p.set_ylabel("H1 phase [°]")
         ax_p.set_yticks([-180, -90, 0, 90, 180])
-        coherence = ax_c.plot(tr.f, tr.coherence, lw=1.0, color=tp[0].get_color())
+        coherence = ax_c.plot(tr.f, shown(tr.coherence), lw=1.0, color=tp[0].get_color())
         ax_c.set_ylim(0, 1.05)
         ax_c.set_ylabel("coherence [-]")
         ax_c.set_xlabel("frequency [Hz]")
@@ -235,6 +256,7 @@ def analysis_plot(analysis, *, ax=None, **style) -> PamPlot:
         ax_p.set_xlabel("frequency [Hz]")
         shade_band(ax_psd, tr.band)
         limit_to_band(ax_psd, tr.f, tr.mask)
+        _six_decades(ax_psd, (tr.psd_platform, tr.psd_body))
         if ax is None:
             m = analysis.metrics
             fig.suptitle(f"{m['weighting']}: a_w platform {m['platform']['aw_mps2']:.3g}, body "

@@ -6,7 +6,10 @@ new figure in :data:`STYLE`) and returns a :class:`PamPlot` holding the figure, 
 the named line groups and the legend — the pattern of python-control's ``ControlPlot``.
 Colours are fixed per controller (:data:`CONTROLLERS`: Atmega328p blue and CompactRIO
 red, as in the paper's Fig. 14) and per excitation class (:data:`CLASS_COLORS`), so
-that a reader can tell them apart across pages.
+that a reader can tell them apart across pages. The two controllers nearly coincide, so
+they differ in line style and width too and are drawn in a fixed order
+(:func:`draw_order`): the cRIO wide, solid and light underneath, the Atmega thin, dashed
+and dark on top — both stay visible wherever they overlap.
 """
 
 from __future__ import annotations
@@ -15,8 +18,8 @@ import contextlib
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["STYLE", "CONTROLLERS", "CLASS_COLORS", "controller_style", "styled", "PamPlot",
-           "new_figure"]
+__all__ = ["STYLE", "CONTROLLERS", "DRAW_ORDER", "CLASS_COLORS", "controller_style",
+           "draw_order", "styled", "PamPlot", "new_figure"]
 
 #: Matplotlib settings shared by every figure of the report.
 STYLE = {
@@ -34,21 +37,25 @@ STYLE = {
     "lines.linewidth": 1.0,
 }
 
-#: Colour, label and line style per controller profile (paper Fig. 14: blue = custom
-#: microcontroller, red = CompactRIO).
+#: Colour, label, line style and width per controller profile (paper Fig. 14: blue =
+#: custom microcontroller, red = CompactRIO).
 CONTROLLERS = {
-    "atmega328p": {"color": "#1f5fa8", "label": "Atmega328p (custom board)", "ls": "-"},
-    "crio9074": {"color": "#c62828", "label": "CompactRIO-9074", "ls": "-"},
-    "passive": {"color": "#555555", "label": "passive (muscles at set level)", "ls": "--"},
-    "ideal": {"color": "#2e7d32", "label": "ideal controller", "ls": "-."},
-    "vented": {"color": "#8e24aa", "label": "vented muscles", "ls": ":"},
+    "atmega328p": {"color": "#0d3b7a", "label": "Atmega328p (custom board)", "ls": "--",
+                   "lw": 1.0},
+    "crio9074": {"color": "#e57373", "label": "CompactRIO-9074", "ls": "-", "lw": 2.2},
+    "passive": {"color": "#555555", "label": "passive (muscles at set level)", "ls": "-",
+                "lw": 1.1},
+    "ideal": {"color": "#2e7d32", "label": "ideal controller", "ls": "-.", "lw": 1.0},
+    "vented": {"color": "#8e24aa", "label": "passive (muscles vented)", "ls": ":", "lw": 1.4},
 }
+#: Drawing order of the controllers, bottom to top (:func:`draw_order`).
+DRAW_ORDER = ("passive", "vented", "crio9074", "atmega328p", "ideal")
 
 #: Colour per excitation class.
 CLASS_COLORS = {"EM3": "#6a3d9a", "EM5": "#e08214", "EM6": "#1b7837"}
 
 def controller_style(name: str, index: int = 0) -> dict:
-    """Colour, label and line style of a controller (a cycle colour for unknown names).
+    """Colour, label, line style and width of a controller (a cycle colour for unknown names).
 
     Parameters
     ----------
@@ -59,7 +66,21 @@ def controller_style(name: str, index: int = 0) -> dict:
     """
     if name in CONTROLLERS:
         return dict(CONTROLLERS[name])
-    return {"color": f"C{index % 10}", "label": str(name), "ls": "-"}
+    return {"color": f"C{index % 10}", "label": str(name), "ls": "-", "lw": 1.0}
+
+
+def draw_order(names) -> list[str]:
+    """Controllers in drawing order, bottom first (:data:`DRAW_ORDER`; unknown names last,
+    in the order given).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Controller profile names.
+    """
+    names = list(names)
+    rank = {n: i for i, n in enumerate(DRAW_ORDER)}
+    return sorted(names, key=lambda n: (rank.get(n, len(rank)), names.index(n)))
 
 
 @contextlib.contextmanager

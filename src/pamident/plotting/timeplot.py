@@ -27,7 +27,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from pamident.errors import UsageError
-from pamident.plotting.style import CLASS_COLORS, PamPlot, controller_style, new_figure, styled
+from pamident.plotting.style import (CLASS_COLORS, PamPlot, controller_style, draw_order,
+                                     new_figure, styled)
 from pamident.units import BAR
 
 __all__ = ["excitation_history_plot", "excitation_psd_plot", "excitation_plot",
@@ -311,18 +312,14 @@ def _simulation_title(result, name: str) -> str:
             f"m/s² ({weighting}), max |z| {s.get('max_abs_z_mm', float('nan')):.1f} mm")
 
 
-def _overlay_width(k: int, n: int) -> float:
-    """Line width of the k-th of n overlaid curves: widest first, so all stay visible."""
-    return 0.7 + 0.8 * (n - 1 - k) / max(n - 1, 1)
-
-
 def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
 def histories_plot(results: Mapping, *, ax=None,
                    controllers: Sequence[str] = ("atmega328p", "crio9074"),
-                   window=(20.0, 30.0), title: str = "", **style) -> PamPlot:
+                   window=(20.0, 30.0), title: str = "", legend: str = "auto",
+                   **style) -> PamPlot:
     """Body acceleration and travel z of several controllers on one excitation, overlaid.
 
     Parameters
@@ -333,13 +330,18 @@ def histories_plot(results: Mapping, *, ax=None,
     ax : sequence of 2 matplotlib.axes.Axes, optional
         Axes for the acceleration and z (a new figure otherwise).
     controllers : sequence of str
-        Which controllers to overlay, in drawing order (the paper: Atmega328p and cRIO);
-        each in its house colour (:data:`pamident.plotting.style.CONTROLLERS`), the first
-        widest and underneath, since they nearly coincide.
+        Which controllers to overlay (the paper: Atmega328p and cRIO); each in its house
+        colour, line style and width (:data:`pamident.plotting.style.CONTROLLERS`), drawn
+        in :func:`pamident.plotting.style.draw_order` (the cRIO wide and solid underneath,
+        the Atmega dashed on top), since they nearly coincide.
     window : tuple of float
         Time span shown [s] (all of a record that does not reach it).
     title : str
         Prefix of the panel titles (the excitation class, say).
+    legend : {"auto", "below", "axes", "none"}
+        Where the legend goes: ``below`` the panels (a figure legend, so that no trace is
+        hidden under it), on the acceleration ``axes``, or ``none``; ``auto`` is ``below``
+        on a figure of its own and ``axes`` in axes that were given.
     **style
         Passed to every curve (``alpha`` ...).
 
@@ -354,14 +356,16 @@ def histories_plot(results: Mapping, *, ax=None,
     drawn = [n for n in controllers if n in results]
     if not drawn:
         raise UsageError(f"results have none of the controllers {list(controllers)}")
+    if legend not in ("auto", "below", "axes", "none"):
+        raise UsageError(f"legend must be auto, below, axes or none, got {legend!r}")
     lines: dict = {}
     with styled():
-        fig, (ax_a, ax_z) = new_figure(1, 2, ax=ax, figsize=(10.0, 2.6), sharex=True)
-        for k, name in enumerate(drawn):
+        fig, (ax_a, ax_z) = new_figure(1, 2, ax=ax, figsize=(10.0, 3.0), sharex=True)
+        for k, name in enumerate(draw_order(drawn)):
             res, st = results[name], controller_style(name, k)
             t = _series(res, "time")
             sel = _span(t, window)
-            line = {"color": st["color"], "lw": _overlay_width(k, len(drawn)),
+            line = {"color": st["color"], "lw": st["lw"], "ls": st["ls"],
                     "label": st["label"], "zorder": 2 + k, **style}
             lines[name] = [ax_a.plot(t[sel], _series(res, "body_acc")[sel], **line)[0],
                            ax_z.plot(t[sel], 1e3 * _series(res, "z")[sel], **line)[0]]
@@ -383,6 +387,12 @@ def histories_plot(results: Mapping, *, ax=None,
         ax_z.set_title(f"{prefix}relative displacement z{gap_z}", loc="left")
         for a in (ax_a, ax_z):
             a.set_xlabel("time [s]")
-        legend = ax_a.legend(loc="upper right")
-        ax_z.legend(loc="upper right")
-    return PamPlot(fig, (ax_a, ax_z), legend=legend, lines=lines)
+        where = ("below" if ax is None else "axes") if legend == "auto" else legend
+        handles = [lines[n][0] for n in drawn]
+        handle = None
+        if where == "below":
+            handle = fig.legend(handles=handles, loc="outside lower center",
+                                ncols=len(handles), frameon=False)
+        elif where == "axes":
+            handle = ax_a.legend(handles=handles, loc="upper right")
+    return PamPlot(fig, (ax_a, ax_z), legend=handle, lines=lines)

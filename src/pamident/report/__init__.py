@@ -23,6 +23,8 @@ _EXPORTS = {
     "library_fingerprint": "cache",
     "prune_cache": "cache",
     "THUMB_SIZE": "html",
+    "CLAIMS_ITEM": "html",
+    "CLAIMS_COLUMNS": "html",
     "render_page": "html",
     "thumbnail": "html",
     "render_index": "html",

@@ -9,9 +9,9 @@ invalidates the entry. Notebooks running in parallel that ask for the same resul
 each other (a file lock) instead of computing it twice. Entries not used by a successful
 build are removed at its end (:func:`prune_cache`).
 
-What is cached in the shipped report: the muscle fit (:func:`pamident.paper.fitted_muscle`,
+What is cached in the shipped report: the muscle fit (:func:`pamident.paper.experiment.fitted_muscle`,
 used by notebooks 03, 05, 06, 07). What is not: the simulations
-(:func:`pamident.paper.paper_simulations`) — a 180 s run takes ≈ 0.3 s with the numba
+(:func:`pamident.paper.experiment.paper_simulations`) — a 180 s run takes ≈ 0.3 s with the numba
 kernel while its pickled time series take ≈ 22 MB, so recomputing is cheaper than storing.
 """
 

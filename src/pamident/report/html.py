@@ -3,9 +3,10 @@
 A notebook's page is nbconvert's ``lab`` template [1]_ with a navigation bar back to the
 index, code cells folded under "code" (the ``parameters`` cell left open) and an anchor
 ``fig-K`` before the K-th figure, so the index can link each thumbnail to its figure. The
-index (:func:`render_index`) shows the "at a glance" headline values, the notebooks with
-status and time, then per notebook its figure thumbnails and every value it published
-(:mod:`pamident.report.published`). Nothing here executes a notebook or writes a file: the
+index (:func:`render_index`) shows the "at a glance" headline values, the paper's claims
+(the ledger a notebook publishes as :data:`CLAIMS_ITEM`: claim / paper / pamident / verdict
+/ reason), the notebooks with status and time, then per notebook its figure thumbnails and
+every value it published (:mod:`pamident.report.published`). Nothing here executes a notebook or writes a file: the
 runner (:mod:`pamident.report.runner`) does, and hands the text and bytes made here to
 :mod:`pamident.io.outputs`.
 
@@ -26,7 +27,8 @@ from pamident.report.published import format_value
 if TYPE_CHECKING:  # pragma: no cover
     from pamident.report.runner import ReportResult
 
-__all__ = ["THUMB_SIZE", "render_page", "thumbnail", "render_index"]
+__all__ = ["THUMB_SIZE", "CLAIMS_ITEM", "CLAIMS_COLUMNS", "render_page", "thumbnail",
+           "render_index"]
 
 #: Largest thumbnail size in the index [px] (width, height).
 THUMB_SIZE = (480, 360)
@@ -45,6 +47,10 @@ _PAGE_TEMPLATE = r"""{%- extends 'lab/index.html.j2' -%}
                                padding: 2px 0 2px 4px; list-style-position: inside; }
   details.pam-code[open] > summary { color: #444; }
   .jp-RenderedImage img { max-width: 100%; height: auto; }
+  /* JupyterLab breaks preformatted output anywhere (word-break: break-all), which cuts
+     words and the aligned columns of printed reports; keep lines whole and scroll. */
+  .jp-OutputArea-output pre { word-break: normal; overflow-wrap: normal; white-space: pre;
+                              overflow-x: auto; }
 </style>
 {% endblock extra_css %}
 {%- block body_header -%}
@@ -148,7 +154,41 @@ h4 { font-size: 14px; margin: 14px 0 4px; }
 figure { margin: 0; border: 1px solid #e5e5e5; border-radius: 6px; padding: 8px; background: #fff; }
 figure img { width: 100%; height: auto; display: block; }
 figcaption { font-size: 13px; color: #444; margin-top: 6px; }
+table.claims td { text-align: left; vertical-align: top; max-width: 360px; }
+.v-reproduced { color: #1b7f3b; font-weight: 600; } .v-partly { color: #b26a00; font-weight: 600; }
+.v-not { color: #b00020; font-weight: 600; }
 """
+
+#: Name of the published table that the index shows as the claims ledger
+#: (:meth:`pamident.paper.claims.Ledger.to_frame`, published by notebook 11).
+CLAIMS_ITEM = "claims_ledger"
+#: Columns of the ledger the index shows, after the claim id.
+CLAIMS_COLUMNS = ("where", "paper", "pamident", "verdict", "reason")
+
+
+def _claims_html(run, item: Mapping, out) -> str:
+    """The ledger section of the index: claim / paper / pamident / verdict (with the reason)."""
+    value = item["value"]
+    cols = list(value["columns"])
+    want = [c for c in CLAIMS_COLUMNS if c in cols]
+    index = {c: cols.index(c) for c in want}
+    counts: dict = {}
+    rows = []
+    for claim, row in zip(value["index"], value["data"]):
+        verdict = str(row[index["verdict"]]) if "verdict" in index else ""
+        counts[verdict] = counts.get(verdict, 0) + 1
+        cells = [f"<td>{html.escape(str(claim))}</td>"]
+        for c in want:
+            klass = f" class='v-{html.escape(verdict)}'" if c == "verdict" else ""
+            cells.append(f"<td{klass}>{html.escape(format_value(row[index[c]]))}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    href = run.page.relative_to(out).as_posix() if run.page else "#"
+    tally = ", ".join(f"{n} {html.escape(k)}" for k, n in counts.items())
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in ["claim", *want])
+    return (f"<h2>The paper's claims</h2><p class='note'>{tally} — every statement of the "
+            f"paper about its results, measured on the simulated seat "
+            f"(<a href='{html.escape(href)}'>{html.escape(run.title)}</a>).</p>"
+            f"<table class='claims'><tr>{head}</tr>{''.join(rows)}</table>")
 
 
 def _cell_html(value: Any, fmt: str | None = None) -> str:
@@ -218,6 +258,8 @@ def render_index(result: ReportResult) -> str:
                          f"<td>{html.escape(value)}</td><td class='txt'>{html.escape(it.get('note') or '')}</td>"
                          f"<td class='txt'><a href='{html.escape(href)}'>{html.escape(r.name[:2])}</a></td></tr>")
         parts.append("</table>")
+    parts.extend(_claims_html(r, it, out) for r in result.runs for it in r.published
+                 if it.get("name") == CLAIMS_ITEM and it.get("kind") == "table")
     parts.append("<h2>Notebooks</h2><table><tr><th>notebook</th><th>status</th><th>time [s]</th>"
                  "<th>figures</th></tr>")
     for r in result.runs:

@@ -298,7 +298,7 @@ def horizontal_level(name) -> float:
 
     ISO 7096 states its rms targets for vertical vibration; the paper applies EM3, EM5 and
     EM6 horizontally and gives no level. ``pamident simulate --excitation CLASS`` (and
-    :func:`pamident.paper.paper_simulations`) apply this factor unless a scale is given,
+    :func:`pamident.paper.experiment.paper_simulations`) apply this factor unless a scale is given,
     while ``pamident excite`` keeps the ISO rms.
 
     Parameters
