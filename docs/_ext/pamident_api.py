@@ -41,6 +41,13 @@ def _module_exports(package) -> dict[str, list[str]]:
     if exports is not None:
         for name, module in exports.items():
             groups.setdefault(f"{package.__name__}.{module}", []).append(name)
+        # a function named like its module (seat.pressure_map.pressure_map) cannot be in the
+        # export map (the submodule shadows it on the package) but is documented all the same
+        for info in pkgutil.iter_modules(package.__path__):
+            modname = f"{package.__name__}.{info.name}"
+            if not info.ispkg and info.name in getattr(importlib.import_module(modname),
+                                                       "__all__", ()):
+                groups.setdefault(modname, []).append(info.name)
     else:
         for name in package.__all__:
             groups.setdefault(package.__name__, []).append(name)

@@ -27,7 +27,7 @@ P_ATM = 101325.0
 BAR = 1e5
 #: Metres per millimetre.
 MM = 1e-3
-#: Standard acceleration of gravity [m/s²] [1]_.
+#: Standard acceleration of gravity [m/s²] (the SI brochure, the module's reference [1]).
 G_N = 9.80665
 
 

@@ -185,7 +185,7 @@ def build(folder=None, *, muscle_json=None, rate_hz: float = DEFAULT_RATE_HZ,
     rate_hz : float
         Loop rate of the timer [Hz] (integer number of CPU cycles per period).
     table : TableSpec, optional
-        Grid of the lookup table (default :class:`TableSpec` ``()``).
+        Grid of the lookup table (default :class:`~pamident.firmware.twin.TableSpec` ``()``).
     harness : bool
         Also build the simavr harness.
 

@@ -54,6 +54,7 @@ _EXPORTS = {
     "LVM_END_OF_HEADER": "recordings",
     "supported_suffixes": "recordings",
     "load_table": "recordings",
+    "describe": "recordings",
     "Clock": "sampling",
     "clock": "sampling",
     "printed_resolution": "sampling",

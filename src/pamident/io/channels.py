@@ -425,7 +425,7 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
 
 
 def warn_conversions(frame, source: str) -> None:
-    """Emit one :class:`DataWarning` per conversion made on the file's word for the unit.
+    """Emit one :class:`~pamident.errors.DataWarning` per conversion made on the file's word for the unit.
 
     Conversions the user declared (``units=``) are not announced: they were asked for.
 

@@ -276,7 +276,8 @@ def check_force_test(pressure_bar, force_N, d_m: float, source: str = "force tab
                      declared=(), default_diameter: bool = False) -> None:
     """Refuse a muscle force test whose forces do not fit its pressures and diameter.
 
-    A muscle of diameter d at gauge pressure p pulls at most about 40·p·πd²/4 [1]_ and, over
+    A muscle of diameter d at gauge pressure p pulls at most about 40·p·πd²/4 (Chou & Hannaford, the module's
+    reference [1]) and, over
     a test across its stroke, reaches a good fraction of p·πd²/4. Forces far below that
     look like kN, far above like pressures in MPa.
 
@@ -333,7 +334,7 @@ def check_passive_table(frame, source: str = "passive data") -> None:
 
     The time axis need not be uniform here (its rate is the median step). Forces,
     displacements and velocities are refused here only when they overflow: the passive
-    reader (:func:`pamident.identification.passive.check_passive_frame`) names their
+    reader (:func:`pamident.seat.passive_data.check_passive_frame`) names their
     slips (metres, kN, mm/s) itself.
 
     Parameters

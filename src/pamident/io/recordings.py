@@ -47,8 +47,6 @@ from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
 __all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table", "describe",
            "coerce_numeric", "row_location"]
 
-__all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table"]
-
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
 

@@ -261,7 +261,7 @@ def get_claim(claim_id: str) -> Claim:
     Parameters
     ----------
     claim_id : str
-        A :attr:`Claim.id` of :data:`CLAIMS`.
+        The ``id`` of a claim of :data:`CLAIMS`.
     """
     for c in CLAIMS:
         if c.id == claim_id:

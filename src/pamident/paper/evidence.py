@@ -11,7 +11,8 @@ that share a run share its cost.
 Conventions of the quantities it derives (the claims' ``quantity`` texts repeat them):
 
 * Tp = sqrt(G_body/G_platform), Welch with the default resolution for the record length
-  (0.075 Hz for 120 s), restricted to the paper's band of the class (:data:`PAPER_BANDS`);
+  (0.075 Hz for 120 s), restricted to the paper's band of the class
+  (:data:`pamident.signals.iso7096.PAPER_BANDS`);
 * "below 1 Hz" is the median of Tp over the band's bins up to 1 Hz, "the top third" the
   median over the band's upper third (EM5: 8.5–12.5 Hz, EM6: 13.7–20 Hz);
 * the body PSD peak is the frequency of the largest body-acceleration PSD bin in the band.

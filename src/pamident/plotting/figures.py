@@ -1,16 +1,16 @@
 """One function per figure of the paper [1]_: data in, matplotlib Figure out.
 
-=========================  ==========================================================
-function                   paper
-=========================  ==========================================================
-:func:`fig2_passive`       Fig. 2 — passive force characteristics (loop + fitted model)
-:func:`fig3_active`        Fig. 3 — active sub-system, 1–8 bar, measured vs fitted
-:func:`fig4_pressure_maps` Fig. 4 — pm1, pm2 over demanded force and displacement
-:func:`fig13_excitations`  Fig. 13 — EM3/EM5/EM6 time histories and PSDs
-:func:`fig14_time_histories` Fig. 14 — body acceleration and z, Atmega328p vs cRIO
-:func:`fig15_spectra`      Fig. 15 — body-acceleration PSD and Tp, both controllers, both passive seats
-:func:`table1_controllers` Table 1 — the two controller profiles the simulator uses
-=========================  ==========================================================
+============================  ===========================================================
+function                      paper
+============================  ===========================================================
+:func:`fig2_passive`          Fig. 2 — passive force characteristics (loop + fitted model)
+:func:`fig3_active`           Fig. 3 — active sub-system, 1–8 bar, measured vs fitted
+:func:`fig4_pressure_maps`    Fig. 4 — pm1, pm2 over demanded force and displacement
+:func:`fig13_excitations`     Fig. 13 — EM3/EM5/EM6 time histories and PSDs
+:func:`fig14_time_histories`  Fig. 14 — body acceleration and z, Atmega328p vs cRIO
+:func:`fig15_spectra`         Fig. 15 — body PSD and Tp, both controllers and passive seats
+:func:`table1_controllers`    Table 1 — the two controller profiles the simulator uses
+============================  ===========================================================
 
 and, beyond the paper, :func:`model_errors`, :func:`gain_map`, :func:`what_if` and
 :func:`calibration_physics` (the calibrated mounting and buffers, notebook 08).
@@ -24,10 +24,10 @@ so a paper figure and a result's own figure cannot drift apart; this module only
 panels out in the paper's rows and adds what the paper's figure has on top (titles per
 class, the overlay of controllers). Table 1 is a :class:`pandas.DataFrame`.
 
-Every figure uses the same look (:data:`STYLE`) and the same colour, line style and
-width per controller (:data:`CONTROLLERS`: Atmega328p dark blue and dashed on top,
+Every figure uses the same look (:data:`~pamident.plotting.style.STYLE`) and the same colour,
+line style and width per controller (:data:`~pamident.plotting.style.CONTROLLERS`: Atmega328p dark blue and dashed on top,
 CompactRIO light red, solid and wide underneath, as the paper's blue and red of Fig. 14;
-passive grey, vented purple dotted) and per excitation class (:data:`CLASS_COLORS`);
+passive grey, vented purple dotted) and per excitation class (:data:`~pamident.plotting.style.CLASS_COLORS`);
 overlaid controllers are drawn in :func:`pamident.plotting.style.draw_order`, and a
 figure with several panels has one legend below them, so that no curve is hidden under it.
 
@@ -289,7 +289,7 @@ def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p",
         ``{class: {controller: result}}`` simulation results (``time``, ``body_acc``, ``z``).
     controllers : sequence of str
         Which controllers to overlay (the paper: Atmega328p and cRIO), drawn in
-        :func:`pamident.plotting.style.draw_order` with the styles of :data:`CONTROLLERS`
+        :func:`pamident.plotting.style.draw_order` with the styles of :data:`~pamident.plotting.style.CONTROLLERS`
         (the cRIO solid and wide underneath, the Atmega dashed on top).
     window : tuple of float
         Time span shown [s] (clipped to the records).
@@ -343,7 +343,7 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
         ``{class: {controller: result}}``; a value that is already a
         :class:`pamident.signals.spectral.Transmissibility` is kept as it is.
     resolution : float, optional
-        Welch resolution [Hz] (default :func:`pamident.signals.spectral.default_resolution`).
+        Welch resolution [Hz] (default :func:`pamident.signals.welch.default_resolution`).
     band : tuple of float or mapping, optional
         Excited band [Hz] for the mask, one for all or ``{class: band}``; by default the
         band each result's excitation records (``result.source["band"]``), else the

@@ -3,15 +3,15 @@
 :func:`force_data_plot`
     A :class:`~pamident.muscle.forcedata.ForceData` as measured: force against
     displacement, one colour per pressure, one panel per kind of row (pair, muscle 1,
-    muscle 2); what :meth:`ForceData.plot` shows.
+    muscle 2); what :meth:`pamident.muscle.forcedata.ForceData.plot` shows.
 :func:`muscle_fit_plot`
     A :class:`~pamident.identification.muscle.MuscleFit`: measured and fitted force per
-    pressure (pair curves, isobars) with the residuals below (:meth:`MuscleFit.plot`, the
+    pressure (pair curves, isobars) with the residuals below (:meth:`pamident.identification.muscle.MuscleFit.plot`, the
     left half of paper Fig. 3 in :func:`pamident.plotting.figures.fig3_active`).
 :func:`passive_fit_plot`
     A :class:`~pamident.identification.passive.PassiveFit`: the loop coloured by speed with
     the fitted model, the residuals, and the friction part against velocity
-    (:meth:`PassiveFit.plot`, paper Fig. 2).
+    (:meth:`pamident.identification.passive.PassiveFit.plot`, paper Fig. 2).
 
 Each has the form ``f(data, *, ax=None, **style) -> PamPlot`` and draws in the house style
 (:func:`pamident.plotting.style.styled`).

@@ -5,15 +5,15 @@ Each function has the form ``f(data, *, ax=None, **style) -> PamPlot`` (see
 and :meth:`pamident.seat.plant.SimulationResult.plot` call them, and the paper figures
 of ``pamident.plotting.figures`` are rows of the same panels.
 
-==============================  ========================================================
-function                        draws
-==============================  ========================================================
-:func:`excitation_history_plot` platform acceleration (or displacement) of an excitation
-:func:`excitation_psd_plot`     its Welch PSD against the target and ±0.1·Gmax tolerance
-:func:`excitation_plot`         the record: acceleration, displacement, PSD
-:func:`simulation_plot`         accelerations, travel z, pressures and valve voltages
-:func:`histories_plot`          body acceleration and z of several controllers overlaid
-==============================  ========================================================
+===============================  ========================================================
+function                         draws
+===============================  ========================================================
+:func:`excitation_history_plot`  platform acceleration (or displacement) of an excitation
+:func:`excitation_psd_plot`      its Welch PSD against the target and ±0.1·Gmax tolerance
+:func:`excitation_plot`          the record: acceleration, displacement, PSD
+:func:`simulation_plot`          accelerations, travel z, pressures and valve voltages
+:func:`histories_plot`           body acceleration and z of several controllers overlaid
+===============================  ========================================================
 
 Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``body_acc``
 [m/s²], ``z`` [m], and for :func:`simulation_plot` also ``p1``, ``p2`` [Pa] and ``u1``,

@@ -25,10 +25,10 @@ __all__ = ["SYNTHETIC_TRUTH", "synthesize_passive_loop", "write_passive_dataset"
 
 #: Ground truth of the shipped synthetic passive test (``data/passive_forces.csv``): the
 #: default seat with linear 100 kN/m buffers (kb3 = 0). Kept apart from the
-#: :class:`PassiveParams` defaults, whose buffers are progressive (kb3 inferred from the
-#: paper's text, docs/model/calibration.md), so that the shipped data stay what they are;
-#: a test of the progressive buffers at the default 25 mm amplitude would reach ≈ 35 kN
-#: (≈ 20 mm would be the amplitude for them).
+#: :class:`~pamident.seat.passive.PassiveParams` defaults, whose buffers are progressive
+#: (kb3 inferred from the paper's text, docs/model/calibration.md), so that the shipped
+#: data stay what they are; a test of the progressive buffers at the default 25 mm
+#: amplitude would reach ≈ 35 kN (≈ 20 mm would be the amplitude for them).
 SYNTHETIC_TRUTH = PassiveParams(kb3=0.0)
 
 
@@ -84,7 +84,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
         ``force_N`` (load-cell force, = −F_p) and ``branch`` (``loading`` while |z| grows,
         ``unloading`` while it shrinks).
     truth : dict
-        Ground truth (SI, :class:`PassiveParams` fields) and the protocol.
+        Ground truth (SI, :class:`~pamident.seat.passive.PassiveParams` fields) and the protocol.
     """
     import pandas as pd
 
