@@ -32,7 +32,8 @@ TASK_SIZE = 16
 #: The figures of a run that become columns of a row (see
 #: :func:`pamident.seat.metrics.run_summaries`).
 METRICS = ("seat", "body_aw_mps2", "platform_aw_mps2", "max_abs_z_mm", "endstop_contacts",
-           "time_in_contact_s", "peak_air_power_W", "mean_air_power_W", "max_pressure_bar")
+           "time_in_contact_s", "peak_air_power_W", "peak_air_exergy_W",
+           "mean_air_power_W", "max_pressure_bar")
 
 
 @dataclass(frozen=True)
@@ -66,10 +67,15 @@ class Task:
 
 @functools.lru_cache(maxsize=8)
 def _excitation(name: str, duration: float, seed: int):
-    """The platform motion of a class, synthesised once per process."""
-    from pamident.signals.excitation import synthesize
+    """The platform motion of a class, synthesised once per process.
 
-    return synthesize(name, duration, seed=seed)
+    At the class's horizontal level, as ``pamident simulate --excitation CLASS`` applies it,
+    so that a swept point reproduces the simulation of the same seat.
+    """
+    from pamident.signals.excitation import synthesize
+    from pamident.signals.iso7096 import horizontal_level
+
+    return synthesize(name, duration, seed=seed, scale=horizontal_level(name))
 
 
 def run_task(task: Task) -> list[dict[str, Any]]:

@@ -276,7 +276,8 @@ def check_force_test(pressure_bar, force_N, d_m: float, source: str = "force tab
                      declared=(), default_diameter: bool = False) -> None:
     """Refuse a muscle force test whose forces do not fit its pressures and diameter.
 
-    A muscle of diameter d at gauge pressure p pulls at most about 40·p·πd²/4 [1]_ and, over
+    A muscle of diameter d at gauge pressure p pulls at most about 40·p·πd²/4 (Chou & Hannaford, the module's
+    reference [1]) and, over
     a test across its stroke, reaches a good fraction of p·πd²/4. Forces far below that
     look like kN, far above like pressures in MPa.
 

@@ -4,8 +4,8 @@
 data — ``fitplot`` (force tests and fits), ``specplot`` (spectra, transmissibility,
 analyses), ``timeplot`` (excitation records, simulations), ``mapplot`` (pressure maps),
 ``firmwareplot`` (the controller's arithmetic), ``identplot`` (the dynamic
-identification), ``reportplot`` (report builds) — and
-``figures``, the paper's figures laid out from those."""
+identification), ``reportplot`` (report builds), ``paperplot`` (the paper's claims and
+the calibration) — and ``figures``, the paper's figures laid out from those."""
 
 from pamident._lazy import attach
 
@@ -24,6 +24,7 @@ _EXPORTS = {
     "fig15_spectra": "figures",
     "gain_map": "figures",
     "what_if": "figures",
+    "calibration_physics": "figures",
     "table1_controllers": "figures",
     "arithmetic_plot": "firmwareplot",
     "resolution_plot": "firmwareplot",
@@ -32,6 +33,12 @@ _EXPORTS = {
     "passive_fit_plot": "fitplot",
     "identification_plot": "identplot",
     "pressure_map_plot": "mapplot",
+    "VERDICT_COLORS": "paperplot",
+    "claims_plot": "paperplot",
+    "calibration_history_plot": "paperplot",
+    "ka2_plot": "paperplot",
+    "mounting_plot": "paperplot",
+    "buffer_plot": "paperplot",
     "timing_plot": "reportplot",
     "spectrum_plot": "specplot",
     "tp_plot": "specplot",
@@ -41,8 +48,10 @@ _EXPORTS = {
     "limit_to_band": "specplot",
     "STYLE": "style",
     "CONTROLLERS": "style",
+    "DRAW_ORDER": "style",
     "CLASS_COLORS": "style",
     "controller_style": "style",
+    "draw_order": "style",
     "styled": "style",
     "PamPlot": "style",
     "new_figure": "style",
