@@ -49,6 +49,47 @@ def vented(tmp_path_factory):
     return json.loads(out.read_text(encoding="utf-8"))
 
 
+def test_the_verdict_says_where_the_known_values_came_from(vented, gentle):
+    # the mass and the mounting came from the header: not "fixed by the user"
+    sentence = vented["identifiability"]["sentence"]
+    assert "fixed by the user" not in sentence
+    assert "m1 = 70 kg and ε0 = 0.133 from the file's header" in sentence
+    assert "m1" not in vented["identifiability"]["fixed_by_user"]
+    known = vented["settings"]["known"]
+    assert known["passive.m1"] == {"value": 70.0, "source": "header"}
+    assert known["mounting.contraction"] == {"value": 0.133, "source": "header"}
+    # given as an argument it is the user's
+    fit = gentle[0]
+    assert "m1 = 70 kg fixed by the user" in fit.identifiability.sentence
+    assert "of the default seat" in fit.identifiability.sentence
+    assert fit.settings["mounting_source"] == "default"
+
+
+def test_the_mounting_is_known_from_header_option_or_default():
+    from pamident.identification.dynamic import prepare
+    from pamident.seat.mounting import Mounting
+
+    path = DATA / "shaker_em5_vented.csv"
+    truth = _truth("shaker_em5_vented")
+    assert truth["mounting_contraction"] == Seat.from_dict(truth["seat"]).mounting.contraction
+    prep = prepare(path)
+    assert prep.seat.mounting.contraction == truth["mounting_contraction"]
+    assert prep.known["mounting.contraction"]["source"] == "header"
+    prep = prepare(path, fix={"mounting.contraction": 0.05, "kc": 5000.0})
+    assert prep.seat.mounting.contraction == 0.05 and prep.fixed == {"kc": 5000.0}
+    assert prep.known["mounting.contraction"] == {"value": 0.05, "source": "argument"}
+    frame, _ = synthesize_shaker_test(truth_seat("vented"), duration=12.0, seed=2)
+    frame.attrs["meta"] = {}
+    prep = prepare(frame, mass=70.0)
+    assert prep.seat.mounting == Mounting()
+    assert prep.known["mounting.contraction"]["source"] == "default"
+    # the mounting changes the muscle force the equation error subtracts
+    from pamident.identification.equation_error import muscle_force
+
+    at_rest = prep.seat.with_(contraction=0.0)
+    assert muscle_force(prep.seat, 0.01, 2e5, 1e5) != muscle_force(at_rest, 0.01, 2e5, 1e5)
+
+
 def test_vented_test_recovers_the_truth_in_si(vented):
     truth = _truth("shaker_em5_vented")
     params = vented["params"]
@@ -173,6 +214,8 @@ def test_bad_input_is_one_line_and_exit_2(name, tmp_path, run_cli):
     (["--fix", "kc=-5"], "outside"),
     (["--free", ","], "at least one name"),
     (["--controller", "nope"], "invalid choice"),
+    (["--fix", "mounting.contraction=0.9"], "outside"),
+    (["--fix", "m1=80"], "--mass"),
 ])
 def test_bad_options_are_one_line(args, words, run_cli):
     code, _, err = run_cli("identify", DATA / "shaker_em5_vented.csv", *args)
@@ -222,6 +265,12 @@ def test_shipped_tests_are_small_and_record_their_truth():
         seat = Seat.from_dict(truth["seat"])
         assert truth["params"] == pytest.approx(identified_values(seat))
         assert truth["m1_kg"] == seat.passive.m1
+        # the whole seat behind the data, mounting and progressive buffer term included
+        assert seat == truth_seat(truth["controller"])
+        assert truth["seat"]["mounting"]["contraction"] == truth["mounting_contraction"]
+        assert truth["seat"]["passive"]["kb3"] == truth["params"]["kb3"]
+        head = (DATA / f"{stem}.csv").read_text(encoding="utf-8").split("time_s", 1)[0]
+        assert f"# mounting_contraction: {truth['mounting_contraction']:g}" in head
 
 
 def test_write_shaker_dataset_refuses_a_bad_rate(tmp_path):

@@ -110,6 +110,10 @@ class Prepared:
         What the preparation had to say.
     mass_source : str
         ``argument``, ``header`` or ``seat``.
+    known : dict
+        Seat values taken as known, not identified, by dotted name: ``value`` [SI] and
+        ``source`` (``argument``, ``header``, ``seat`` or ``default``) — the load mass and
+        the mounting of the muscles always, other seat parameters the user fixed.
     """
 
     record: Any
@@ -123,6 +127,7 @@ class Prepared:
     meta: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
     mass_source: str = "argument"
+    known: dict = field(default_factory=dict)
 
     @property
     def active(self) -> bool:
@@ -205,7 +210,8 @@ def prepare(data, *, mass: float | None = None, controller: str | None = None, s
     free : sequence of str, optional
         Quantities to fit (JSON keys; default :data:`HOLD_FREE` or :data:`ACTIVE_FREE`).
     fix : mapping, optional
-        Quantities held at values [SI, JSON keys].
+        Quantities held at values [SI, JSON keys]; other seat parameters by dotted or
+        short name (``mounting.contraction``) are taken as known values [SI].
     internal_rate : float
         Internal rate of the final simulations [Hz].
     """
@@ -240,12 +246,13 @@ def prepare(data, *, mass: float | None = None, controller: str | None = None, s
     if isinstance(name, str) and name not in PROFILES:
         raise UsageError(f"unknown controller {name!r}; profiles are {', '.join(PROFILES)}")
     seat = oe.quiet_controller(seat.with_(m1=float(m1), controller=name))
+    fix = {k: float(v) for k, v in (fix or {}).items()}
+    seat, known, fix = _known_values(seat, test, fix, given_seat)
     params = oe.dynamic_params(seat, internal_rate)
     if not seat.controller.uses_air:
         # muscles held: valves and controller do nothing, the muscle scale only enters
         # with the springs (a pneumatic spring at the set level is not told from kc)
         params = {k: v for k, v in params.items() if v.seat_name.startswith("passive.")}
-    fix = {k: float(v) for k, v in (fix or {}).items()}
     unknown = [k for k in [*fix, *(free or [])] if k not in params]
     if unknown:
         raise UsageError(f"cannot identify {', '.join(map(repr, unknown))} with the "
@@ -260,8 +267,48 @@ def prepare(data, *, mass: float | None = None, controller: str | None = None, s
     noise = {c: ee.white_noise_std(getattr(rec, c), rec.fs)
              for c in ("platform_acc", "body_acc", "z", "p1", "p2", "u1", "u2") if rec.has(c)}
     band = _excited_band(rec.platform_acc, rec.fs)
+    known = {"passive.m1": {"value": float(m1), "source": mass_source}, **known}
     return Prepared(rec, seat, params, free, fix, noise, band, test.source, dict(test.meta),
-                    notes, mass_source)
+                    notes, mass_source, known)
+
+
+def _known_values(seat, test, fix: dict, given_seat: bool):
+    """The seat values taken as known, not identified: the mounting of the muscles (from
+    ``fix["mounting.contraction"]``, else the header's ``mounting_contraction``, else the
+    given seat's, else the default :class:`~pamident.seat.mounting.Mounting`) and any other
+    seat parameter named in ``fix`` that is not an identified quantity.
+
+    Returns the seat with them, ``{dotted name: {"value", "source"}}`` and the rest of
+    ``fix`` (the identified quantities held by the user)."""
+    from pamident.seat.shaker import IDENTIFIED
+
+    by_dotted = {v: k for k, v in IDENTIFIED.items()}
+    specs = seat.parameters()
+    known, rest = {}, {}
+    for key, value in fix.items():
+        try:
+            dotted = key if key in IDENTIFIED else seat.resolve(key)
+        except UsageError:
+            rest[key] = value                   # refused below as not identifiable
+            continue
+        if dotted in IDENTIFIED or dotted in by_dotted:
+            rest[by_dotted.get(dotted, dotted)] = value
+            continue
+        if dotted == "passive.m1":
+            raise UsageError("give the load mass with --mass KG (mass=), not --fix")
+        spec = specs[dotted]
+        if not (math.isfinite(value) and spec.min <= value <= spec.max):
+            raise UsageError(f"--fix {key}={value:g} is outside [{spec.min:g}, {spec.max:g}] "
+                             f"{spec.unit}")
+        known[dotted] = {"value": value, "source": "argument"}
+    if "mounting.contraction" not in known:
+        eps = test.mounting
+        source = "header" if eps is not None else ("seat" if given_seat else "default")
+        known["mounting.contraction"] = {"value": float(seat.mounting.contraction
+                                                        if eps is None else eps),
+                                         "source": source}
+    seat = seat.with_(**{d.replace(".", "__"): k["value"] for d, k in known.items()})
+    return seat, known, rest
 
 
 # --------------------------------------------------------------------------------------
@@ -558,7 +605,9 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
         ``displacement_mm``, optionally ``p1_bar``, ``p2_bar``, ``u1_V``, ``u2_V``
         (``docs/formats.md#shaker-tests``).
     mass : float, optional
-        Load mass m1 [kg]; else the header's ``m1_kg``.
+        Load mass m1 [kg]; else the header's ``m1_kg``. The mounting of the muscles is
+        known as well: ``fix={"mounting.contraction": ...}``, else the header's
+        ``mounting_contraction``, else ``seat``'s.
     controller : str, optional
         Controller profile that ran the test; else the header's ``controller``.
     seat : Seat, optional
@@ -570,7 +619,8 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
         ``muscle_mu_m``); default all passive ones, with an active controller also
         ``valve_tau_s`` and ``muscle_mu_m``.
     fix : mapping, optional
-        Quantities held at values [SI, JSON keys].
+        Quantities held at values [SI, JSON keys]; other seat parameters by dotted or
+        short name (``mounting.contraction``) are taken as known values [SI].
     validate : path-like, ShakerTest or pandas.DataFrame, optional
         A second record to simulate the identified seat against.
     segment_s : float, optional
@@ -669,6 +719,9 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
     if validate is not None:
         checks.append(validation(prep, seat_id, oe_stage["sim"], validate))
     settings = {"mass_kg": float(prep.seat.passive.m1), "mass_source": prep.mass_source,
+                "mounting_contraction": float(prep.seat.mounting.contraction),
+                "mounting_source": prep.known["mounting.contraction"]["source"],
+                "known": {k: dict(v) for k, v in prep.known.items()},
                 "controller": prep.seat.controller.name, "free": list(prep.free),
                 "fix": dict(prep.fixed), "segment_s": float(segment_s),
                 "washout_s": float(washout_s), "internal_rate_Hz": float(internal_rate),

@@ -490,13 +490,13 @@ def muscle_force(seat, z, p1, p2) -> np.ndarray:
     Parameters
     ----------
     seat : Seat
-        The seat (its muscle).
+        The seat (its muscle and mounting).
     z : array_like
         Displacement [m].
     p1, p2 : array_like or float
         Gauge pressures of muscle 1 and 2 [Pa] (negative values count as vented).
     """
-    l1, l2 = seat.muscle.lengths(z)
+    l1, l2 = seat.lengths(z)
     return (np.maximum(p1, 0.0) * seat.muscle.gain(l1)
             - np.maximum(p2, 0.0) * seat.muscle.gain(l2))
 
@@ -527,7 +527,7 @@ def commanded_pressures(seat, z, body_velocity):
     from pamident.seat.valves import pressure_to_voltage, valve_target
 
     split = split_force(desired_force(body_velocity, z, seat.gains))
-    cmd = command_pressures(split.fax1, split.fax2, z, seat.muscle)
+    cmd = command_pressures(split.fax1, split.fax2, z, seat.muscle, seat.mounting)
     u1 = pressure_to_voltage(cmd.p1, seat.valve)
     u2 = pressure_to_voltage(cmd.p2, seat.valve)
     return u1, u2, valve_target(u1, seat.valve), valve_target(u2, seat.valve)

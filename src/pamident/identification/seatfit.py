@@ -237,22 +237,43 @@ def judge(prep, ee_stage: dict, oe_stage: dict, unc: dict, *, max_rel_stderr: fl
         resolved_by_prior={k: values[k] for k in prep.params if statuses[k] == "prior"},
         carriers=[k for k in prep.params if statuses[k] == "fitted given priors"],
         fixed_by_user={**{k: values[k] for k in prep.params if statuses[k] == "fixed"},
-                       "m1": float(prep.seat.passive.m1)},
+                       **({"m1": float(prep.seat.passive.m1)}
+                          if prep.mass_source == "argument" else {})},
         combinations=combos, structural=[], cost_increase=None,
         consistent_with_zero=[k for k in analysed if statuses[k] == "consistent with zero"],
         extra={"bumpers_reached": bool(ee_stage["bumpers_reached"]),
                "delta_aic_bumpers": ee_stage["delta_aic_bumpers"],
-               "max_abs_z_mm": 1e3 * ee_stage["max_abs_z"], "notes": []})
+               "max_abs_z_mm": 1e3 * ee_stage["max_abs_z"], "notes": [],
+               "known": {k: dict(v) for k, v in prep.known.items()}})
     ident.extra["notes"] = _notes(prep, ee_stage, statuses)
     spec = _spec_of(prep)
     rec = prep.record
     intro = (f"From this shaker test ({rec.duration:.3g} s at {rec.fs:g} Hz, "
-             f"{prep.seat.controller.name} controller, |z| up to {1e3 * ee_stage['max_abs_z']:.3g} mm")
+             f"{prep.seat.controller.name} controller, |z| up to {1e3 * ee_stage['max_abs_z']:.3g} mm"
+             + _known_text(prep))
     ident.sentence = verdict_sentence(
         intro, ident, spec, subject="seat", reasons=reasons,
         undefined=[k for k in confounded if stderr.get(k) is None],
         advice=" ".join(ident.extra["notes"]))
     return statuses, ident
+
+
+#: Where a known value came from, in words (``argument`` is "fixed by the user").
+_SOURCE_WORDS = {"header": "from the file's header", "seat": "of the given seat",
+                 "default": "of the default seat"}
+
+
+def _known_text(prep) -> str:
+    """The known seat values not given by the user, with where they came from
+    (``", with m1 = 70 kg and ε0 = 0.133 from the file's header"``)."""
+    from pamident.identification.identifiability import value_text, words
+
+    specs = prep.seat.parameters()
+    groups: dict[str, list[str]] = {}
+    for dotted, k in prep.known.items():
+        if k["source"] in _SOURCE_WORDS:
+            groups.setdefault(k["source"], []).append(value_text(specs[dotted], k["value"]))
+    return "".join(f", {words(v)} {_SOURCE_WORDS[s]}" for s, v in groups.items())
 
 
 def _notes(prep, ee_stage, statuses) -> list[str]:

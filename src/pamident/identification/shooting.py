@@ -279,9 +279,10 @@ class SegmentSimulator:
         from pamident.seat.plant import gain_table
 
         key = (seat.muscle.model.name, tuple(sorted(seat.muscle.params.items())),
-               seat.muscle.geometry)
+               seat.muscle.geometry, seat.mounting)
         if key not in self._tables:
-            z, g1, g2, _ = gain_table(seat.muscle, max(self.zmax, seat.passive.zb) + 0.01)
+            z, g1, g2, _ = gain_table(seat.muscle, max(self.zmax, seat.passive.zb) + 0.01,
+                                      mounting=seat.mounting)
             self._tables = {key: (z[0], (z.size - 1) / (z[-1] - z[0]), g1, g2)}
         return self._tables[key]
 

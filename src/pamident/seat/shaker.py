@@ -34,12 +34,13 @@ from pamident.errors import UsageError
 from pamident.io.truth import write_with_truth
 from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.seat.control_law import ControlGains
+from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams, friction_force
 from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams
 from pamident.units import BAR, P_ATM
 
-__all__ = ["TRUTH_PASSIVE", "TRUTH_VALVE", "TRUTH_GAINS", "TRUTH_MUSCLE", "SHIPPED",
+__all__ = ["TRUTH_PASSIVE", "TRUTH_VALVE", "TRUTH_GAINS", "TRUTH_MUSCLE", "TRUTH_MOUNTING", "SHIPPED",
            "IDENTIFIED", "truth_seat", "identified_values", "synthesize_shaker_test", "write_shaker_dataset",
            "dissipated_force"]
 
@@ -57,6 +58,12 @@ TRUTH_MUSCLE = {"model": "exponential",
                 "params": {"beta_m": math.radians(23.0), "mu_m": 3.8, "eta_m": 0.75,
                            "nu_m": 0.040},
                 "geometry": {"d_m": 0.010, "l_m0": 0.250, "p0": P_ATM, "p_max_gauge": 8.0 * BAR}}
+
+#: Mounting of the muscles on the seat behind the shipped tests [SI]: pre-contracted by
+#: ε0 = 0.133 with the seat centred, as the calibrated reference seat
+#: (docs/model/calibration.md); written in the header (``mounting_contraction``), since
+#: the identification takes the mounting as known, like the mass.
+TRUTH_MOUNTING = {"contraction": 0.133}
 
 #: What a shaker test identifies: JSON key of ``pamident identify`` → the Seat parameter
 #: (passive parts by their spec names; the others ``<family>_<name>[_<unit>]``, SI; the loop
@@ -80,7 +87,8 @@ _DEFAULTS = {"duration": 60.0, "fs": 200.0, "sim_fs": 2000.0, "internal_rate": 1
 
 def truth_seat(controller: str = "vented", *, passive: Mapping[str, float] | None = None,
                valve: Mapping[str, float] | None = None,
-               gains: Mapping[str, float] | None = None, muscle: Mapping | None = None) -> Seat:
+               gains: Mapping[str, float] | None = None, muscle: Mapping | None = None,
+               mounting: Mapping[str, float] | None = None) -> Seat:
     """The seat behind the shipped shaker tests, every number given explicitly.
 
     Parameters
@@ -92,12 +100,16 @@ def truth_seat(controller: str = "vented", *, passive: Mapping[str, float] | Non
         :data:`TRUTH_GAINS` (a test of another seat).
     muscle : mapping, optional
         ``{"params": {...}, "geometry": {...}}`` [SI] replacing those of :data:`TRUTH_MUSCLE`.
+    mounting : mapping, optional
+        Values [SI] replacing those of :data:`TRUTH_MOUNTING`.
 
     Examples
     --------
     >>> seat = truth_seat("vented", passive={"kc": 6000.0})
-    >>> seat.passive.kc, seat.passive.zb, seat.controller.name
-    (6000.0, 0.017, 'vented')
+    >>> seat.passive.kc, seat.passive.zb, seat.passive.kb3, seat.controller.name
+    (6000.0, 0.017, 0.0, 'vented')
+    >>> seat.mounting.contraction
+    0.133
     """
     m = {"params": {**TRUTH_MUSCLE["params"], **dict((muscle or {}).get("params", {}))},
          "geometry": {**TRUTH_MUSCLE["geometry"], **dict((muscle or {}).get("geometry", {}))}}
@@ -105,7 +117,8 @@ def truth_seat(controller: str = "vented", *, passive: Mapping[str, float] | Non
                 passive=PassiveParams(**{**TRUTH_PASSIVE, **dict(passive or {})}),
                 gains=ControlGains(**{**TRUTH_GAINS, **dict(gains or {})}),
                 valve=ValveParams(**{**TRUTH_VALVE, **dict(valve or {})}),
-                controller=controller)
+                controller=controller,
+                mounting=Mounting(**{**TRUTH_MOUNTING, **dict(mounting or {})}))
 
 
 def dissipated_force(seat_or_passive, speed: float = 0.1) -> float:
@@ -246,6 +259,7 @@ def synthesize_shaker_test(seat: Seat | None = None, *, excitation: str = "EM5",
                   "v0": "m/s", "c": "N*s/m", "valve_tau_s": "s", "valve_dead_time_s": "s",
                   "controller_latency_s": "s", "muscle_mu_m": "1"},
         "m1_kg": float(seat.passive.m1),
+        "mounting_contraction": float(seat.mounting.contraction),
         "controller": seat.controller.name,
         "derived": {
             "dissipated_force_0p1mps_N": dissipated_force(seat, 0.1),
@@ -270,6 +284,7 @@ def synthesize_shaker_test(seat: Seat | None = None, *, excitation: str = "EM5",
     frame.attrs["meta"] = {
         "source": "synthetic (pamident.seat.shaker.synthesize_shaker_test); not a measurement",
         "m1_kg": f"{seat.passive.m1:g}",
+        "mounting_contraction": f"{seat.mounting.contraction:g}",
         "controller": seat.controller.name,
         "excitation": f"{exc.name} x {scale:g}",
     }

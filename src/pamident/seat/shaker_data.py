@@ -4,9 +4,11 @@ A shaker test (``docs/formats.md#shaker-tests``) is a time series with the colum
 ``docs/formats.md#time-series``: ``time_s``, ``platform_acc_mps2``, ``body_acc_mps2``,
 ``displacement_mm`` and, from an active seat, ``p1_bar``, ``p2_bar`` (gauge) and ``u1_V``,
 ``u2_V``; ``platform_vel_mps`` is used when present. The header may name the inert load
-mass (``m1_kg``) and the controller (``controller``: a profile name of
-:data:`pamident.seat.controller.PROFILES`), which :func:`pamident.identification.dynamic.identify_seat`
-then needs not be told. :func:`read_shaker_test` reads CSV (with a ``# key: value``
+mass (``m1_kg``), the controller (``controller``: a profile name of
+:data:`pamident.seat.controller.PROFILES`) and the mounting of the muscles
+(``mounting_contraction``: their pre-contraction ε0 with the seat centred,
+:class:`pamident.seat.mounting.Mounting`), which
+:func:`pamident.identification.dynamic.identify_seat` then needs not be told. :func:`read_shaker_test` reads CSV (with a ``# key: value``
 header) or any recording :mod:`pamident.io.recordings` reads.
 """
 
@@ -19,7 +21,7 @@ from dataclasses import dataclass
 from pamident.errors import DataError
 
 __all__ = ["REQUIRED", "ACTIVE", "ShakerTest", "read_shaker_test", "header_mass",
-           "header_controller"]
+           "header_controller", "header_mounting"]
 
 #: Columns every shaker test must have.
 REQUIRED = ("platform_acc_mps2", "body_acc_mps2", "displacement_mm")
@@ -56,6 +58,12 @@ class ShakerTest:
         return header_mass(self.meta, self.source)
 
     @property
+    def mounting(self) -> float | None:
+        """The muscles' mounting pre-contraction from the header [-], if given
+        (:func:`header_mounting`)."""
+        return header_mounting(self.meta, self.source)
+
+    @property
     def controller(self) -> str | None:
         """The controller from the header, if given (:func:`header_controller`)."""
         return header_controller(self.meta, self.source)
@@ -80,6 +88,33 @@ def header_mass(meta, source: str = "shaker test") -> float | None:
         raise DataError(f"{source}: header m1_kg {text!r} is not a number [kg]") from None
     if not (math.isfinite(value) and value > 0):
         raise DataError(f"{source}: header m1_kg must be a positive mass [kg], got {text!r}")
+    return value
+
+
+def header_mounting(meta, source: str = "shaker test") -> float | None:
+    """The mounting pre-contraction ε0 of a header (``mounting_contraction``) [-], or None.
+
+    Parameters
+    ----------
+    meta : mapping
+        Header metadata.
+    source : str
+        Name in messages.
+    """
+    from pamident.seat.mounting import Mounting
+
+    text = (meta or {}).get("mounting_contraction")
+    if text is None:
+        return None
+    spec = Mounting.spec("contraction")
+    try:
+        value = float(str(text).strip())
+    except ValueError:
+        raise DataError(f"{source}: header mounting_contraction {text!r} is not a number "
+                        "(the muscles' pre-contraction with the seat centred, e.g. 0.133)") from None
+    if not (math.isfinite(value) and spec.min <= value <= spec.max):
+        raise DataError(f"{source}: header mounting_contraction must lie in "
+                        f"[{spec.min:g}, {spec.max:g}], got {text!r}")
     return value
 
 
@@ -135,5 +170,5 @@ def read_shaker_test(path: str | os.PathLike, *, map=None, units=None, group=Non
                                   usecols=[*REQUIRED, "platform_vel_mps", *ACTIVE],
                                   map=map, units=units, group=group, variable=variable)
     test = ShakerTest(frame, dict(meta), str(path))
-    test.mass, test.controller  # noqa: B018 - check the header keys now, not later
+    test.mass, test.controller, test.mounting  # noqa: B018 - check the header keys now, not later
     return test
