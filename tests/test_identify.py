@@ -278,3 +278,27 @@ def test_write_shaker_dataset_refuses_a_bad_rate(tmp_path):
 
     with pytest.raises(UsageError, match="integer multiple"):
         write_shaker_dataset(tmp_path / "x.csv", fs=300.0, sim_fs=1000.0)
+
+
+def test_bootstrap_over_segments_from_the_command_line(tmp_path, run_cli):
+    path = tmp_path / "short.csv"
+    write_shaker_dataset(path, excitation="EM5", scale=0.45, seed=8, duration=20.0)
+    out = tmp_path / "boot.json"
+    code, _, err = run_cli("identify", path, "--bootstrap", "3", "--seed", "4",
+                           "--internal-rate", "4000", "--json", out)
+    assert code == 0, err
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    boot = doc["bootstrap"]
+    assert doc["settings"]["bootstrap"] == 3 and boot["requested"] == 3 and boot["seed"] == 4
+    n = boot["replicates"]
+    assert 2 <= n <= 3
+    fitted = [k for k, e in doc["params"].items() if e["vary"]]
+    assert set(boot["stderr"]) == set(fitted) == set(boot["values"])
+    for k in fitted:
+        reps = np.array(boot["values"][k])
+        assert reps.size == n
+        assert boot["stderr"][k] == pytest.approx(float(np.std(reps, ddof=1)), rel=1e-9)
+    # resampled segments move the estimate, but not far from the full-record one
+    assert np.ptp(boot["values"]["kc"]) > 0
+    kc = doc["params"]["kc"]["value"]
+    assert all(abs(v / kc - 1) < 0.1 for v in boot["values"]["kc"])

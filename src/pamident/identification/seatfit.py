@@ -488,12 +488,16 @@ class SeatIdentification(FitResult):
     def _data_text(self):
         st = self.settings
         return (f"{self.source or 'in memory'}: {self.statistics['ndata']} residuals, "
-                f"{st['controller']} controller, m1 = {st['mass_kg']:g} kg ({st['mass_source']})")
+                f"{st['controller']} controller, m1 = {st['mass_kg']:g} kg ({st['mass_source']})"
+                + ("" if "mounting_contraction" not in st else
+                   f", ε0 = {st['mounting_contraction']:g} ({st['mounting_source']})"))
 
     def _settings_text(self):
         st = self.settings
-        return (f"equation error, then output error on {st['segment_s']:g} s segments after a "
-                f"{st['washout_s']:g} s washout at {st['internal_rate_Hz']:g} Hz, loss "
+        start = ("each started at the estimated state" if st.get("shooting") == "state"
+                 else f"after a {st['washout_s']:g} s washout")
+        return (f"equation error, then output error on {st['segment_s']:g} s segments {start} "
+                f"at {st['internal_rate_Hz']:g} Hz, loss "
                 f"{st['loss']}, outputs compared below {st['prefilter_Hz']:.3g} Hz; "
                 f"{self.elapsed_s:.1f} s")
 
