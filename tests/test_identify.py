@@ -61,8 +61,9 @@ def test_the_verdict_says_where_the_known_values_came_from(vented, gentle):
     # given as an argument it is the user's
     fit = gentle[0]
     assert "m1 = 70 kg fixed by the user" in fit.identifiability.sentence
-    assert "of the default seat" in fit.identifiability.sentence
-    assert fit.settings["mounting_source"] == "default"
+    # the synthesised frame carries its header in attrs: the mounting came from there
+    assert "ε0 = 0.133 from the file's header" in fit.identifiability.sentence
+    assert fit.settings["mounting_source"] == "header"
 
 
 def test_the_mounting_is_known_from_header_option_or_default():
