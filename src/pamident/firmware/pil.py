@@ -40,6 +40,17 @@ TWI_PERIODS_PER_DAC_WRITE = 1 + 3 * 9 + 1
 DAC_WRITES_PER_STEP = 2
 
 
+def _linear_gain_table(muscle, zb: float):
+    """The simulator's gain table, for the pressure-linear muscles the firmware supports."""
+    from pamident.seat.plant import gain_table
+
+    if not muscle.model.pressure_linear:
+        raise UsageError(f"the firmware co-simulation supports muscle models linear in pressure "
+                         f"(exponential, weibull, tondu_lopez, chou_hannaford), not "
+                         f"{muscle.model.name!r} with its elastic term")
+    return gain_table(muscle, zb)
+
+
 def i2c_bus_cycles(f_cpu: float = F_CPU_HZ, twi_hz: float = TWI_HZ) -> int:
     """CPU cycles the two DAC writes keep the I²C bus busy, from the datasheet [cycles].
 
@@ -299,10 +310,8 @@ class KernelController:
     """
 
     def __init__(self, profile, muscle, gains, valve, passive):
-        from pamident.seat.plant import gain_table
-
         self.p = profile
-        zgrid, self.g1, self.g2, _ = gain_table(muscle, passive.zb)
+        zgrid, self.g1, self.g2, _ = _linear_gain_table(muscle, passive.zb)
         self.tlo = zgrid[0]
         self.tinvh = (zgrid.size - 1) / (zgrid[-1] - zgrid[0])
         self.p0 = muscle.geometry.p0
@@ -394,7 +403,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     pamident.seat.plant.SimulationResult
         With ``engine`` ``"cosim: <controller>"``.
     """
-    from pamident.seat.plant import gain_table, initial_command, platform_motion
+    from pamident.seat.plant import initial_command, platform_motion
     from pamident.seat.seat import Seat
     from pamident.seat.valves import valve_target
 
@@ -420,7 +429,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
-    zgrid, g1, g2, table_info = gain_table(muscle, passive.zb)
+    zgrid, g1, g2, table_info = _linear_gain_table(muscle, passive.zb)
     # controller instants, as the simulator's schedule without jitter
     k = np.arange(int(math.floor(n_steps / rate_int * prof.rate)) + 1)
     samp = np.rint(np.maximum(k * (1.0 / prof.rate), 0.0) * rate_int).astype(np.int64)

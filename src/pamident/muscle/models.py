@@ -1,14 +1,18 @@
 """Pneumatic artificial muscle (McKibben muscle) force models.
 
 The force of one muscle at absolute pressure ``p`` [Pa] and length ``l`` [m]. Every model
-shipped here is linear in the gauge pressure,
+shipped here is affine in the gauge pressure,
 
-    F(p, l) = max(p − p0, 0) · g(l),
+    F(p, l) = max(g(l)·(p − p0) − e(l), 0),
 
 with a model-specific *pressure gain* ``g(l)`` [N/Pa] that is zero at and below the
-muscle's maximum contraction. That makes the inverse (pressure for a demanded force,
-paper Eq. 4–5) exact: ``p = p0 + F / g(l)``. A model that is not linear in pressure
-only needs to implement :meth:`MuscleModel.force`; the base class inverts it by bisection.
+muscle's maximum contraction and an *elastic term* ``e(l)`` [N], the pressure-independent
+part of the force (the bladder's elastic resistance): a muscle pulls only above the
+threshold pressure e(l)/g(l). The paper's models are linear in pressure
+(:attr:`MuscleModel.pressure_linear`, e = 0). That makes the inverse (pressure for a
+demanded force, paper Eq. 4–5) exact: ``p = p0 + (F + e(l)) / g(l)``. A model that is not
+affine in pressure only needs to implement :meth:`MuscleModel.force`; the base class
+inverts it by bisection.
 
 Models (:data:`MODELS`):
 
@@ -23,6 +27,9 @@ Models (:data:`MODELS`):
     a = 3/tan²α0, b = 1/sin²α0; k lumps the end effects.
 ``chou_hannaford``
     Chou & Hannaford [3]_: Tondu–Lopez with k = 1 (ideal cylinder, no end effects).
+``tondu_lopez_elastic``, ``sarosi`` (in :data:`ALL_MODELS`, not :data:`MODELS`)
+    Models with a contraction-dependent threshold pressure (an elastic term), for real
+    fluidic muscles: :mod:`pamident.muscle.threshold`.
 
 Orientation (docs/model/muscle.md#orientation): muscle 1 pulls the body forward and so is at
 length ``lm0 − z``; muscle 2 at ``lm0 + z``. The printed Eq. 4 has ``lm0 + z`` for muscle 1,
@@ -55,7 +62,7 @@ from pamident.units import BAR, P_ATM
 
 __all__ = ["MuscleGeometry", "ParamSpec", "InversePressure", "MuscleModel",
            "ExponentialModel", "WeibullModel", "TonduLopezModel", "ChouHannafordModel",
-           "MODELS", "DEFAULT_MODEL", "get_model", "MuscleParams", "Muscle"]
+           "MODELS", "ALL_MODELS", "DEFAULT_MODEL", "get_model", "MuscleParams", "Muscle"]
 
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
 _EXP_CAP = 500.0
@@ -135,9 +142,10 @@ def _deg(x: float) -> float:
 class MuscleModel:
     """Interface of a muscle force model.
 
-    Subclasses define :attr:`name`, :attr:`specs` and either :meth:`gain` (for models
-    linear in gauge pressure) or :meth:`force`. Parameters are passed as keyword
-    arguments in SI units, named as in :attr:`specs`.
+    Subclasses define :attr:`name`, :attr:`specs` and either :meth:`gain` (with
+    :meth:`elastic` for models with a threshold pressure: affine in gauge pressure) or
+    :meth:`force`. Parameters are passed as keyword arguments in SI units, named as in
+    :attr:`specs`.
     """
 
     #: Name in :data:`MODELS`, JSON files and ``--model``.
@@ -146,7 +154,11 @@ class MuscleModel:
     description: ClassVar[str] = ""
     #: The fitted parameters, in the order of the paper.
     specs: ClassVar[tuple[ParamSpec, ...]] = ()
-    #: True when force is (p − p0)·g(l); enables the exact inverse and lumped-gain analysis.
+    #: True when force is max(g(l)·(p − p0) − e(l), 0): the exact inverse, and the
+    #: simulator's tabulated gains and elastic terms.
+    pressure_affine: ClassVar[bool] = True
+    #: True when, moreover, e(l) = 0: force is (p − p0)·g(l) (the paper's models), which
+    #: enables the lumped-gain analysis and the firmware's float-exp controller.
     pressure_linear: ClassVar[bool] = True
 
     # -- parameters ---------------------------------------------------------------------
@@ -157,7 +169,13 @@ class MuscleModel:
 
     def spec(self, name: str) -> ParamSpec:
         """The :class:`ParamSpec` called ``name`` (a :class:`~pamident.errors.UsageError`
-        naming the model's parameters otherwise)."""
+        naming the model's parameters otherwise).
+
+        Parameters
+        ----------
+        name : str
+            Parameter name.
+        """
         for s in self.specs:
             if s.name == name:
                 return s
@@ -170,7 +188,13 @@ class MuscleModel:
         return {s.name: s.default for s in self.specs}
 
     def check_params(self, params: Mapping[str, float]) -> dict[str, float]:
-        """Complete ``params`` with defaults and check names, finiteness and bounds."""
+        """Complete ``params`` with defaults and check names, finiteness and bounds.
+
+        Parameters
+        ----------
+        params : mapping
+            Parameter values [SI].
+        """
         out = self.defaults()
         for k, v in params.items():
             spec = self.spec(k)
@@ -186,8 +210,52 @@ class MuscleModel:
 
     # -- physics ------------------------------------------------------------------------
     def gain(self, length, geometry: MuscleGeometry, **params) -> np.ndarray:
-        """Pressure gain dF/dp at ``length`` [N/Pa]; zero at and below maximum contraction."""
-        raise NotImplementedError(f"model {self.name!r} is not linear in pressure")
+        """Pressure gain dF/dp at ``length`` [N/Pa]; zero at and below maximum contraction.
+
+        Parameters
+        ----------
+        length : array_like
+            Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
+        raise NotImplementedError(f"model {self.name!r} is not affine in pressure")
+
+    def elastic(self, length, geometry: MuscleGeometry, **params) -> np.ndarray:
+        """Elastic term e(l) [N]: the pressure-independent force the gain must overcome.
+
+        Positive where the bladder resists (the muscle pulls only above the threshold
+        gauge pressure e/g), negative where it pulls by itself (stretched beyond rest).
+        Zero for the models linear in pressure.
+
+        Parameters
+        ----------
+        length : array_like
+            Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
+        return np.zeros(np.shape(length))
+
+    def threshold_pressure(self, length, geometry: MuscleGeometry, **params) -> np.ndarray:
+        """Gauge pressure below which the muscle pulls nothing, e(l)/g(l) [Pa] (≥ 0; inf
+        where the gain vanishes).
+
+        Parameters
+        ----------
+        length : array_like
+            Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
+        g = np.asarray(self.gain(length, geometry, **params), dtype=float)
+        e = np.asarray(self.elastic(length, geometry, **params), dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.where(g > 0, np.maximum(e, 0.0) / np.where(g > 0, g, 1.0), np.inf)
+        return out
 
     def force(self, pressure, length, geometry: MuscleGeometry, **params) -> np.ndarray:
         """Tension of one muscle [N] (≥ 0).
@@ -203,15 +271,28 @@ class MuscleModel:
             Model parameters [SI].
         """
         gauge = np.maximum(np.asarray(pressure, dtype=float) - geometry.p0, 0.0)
-        return gauge * self.gain(length, geometry, **params)
+        pull = gauge * self.gain(length, geometry, **params)
+        if self.pressure_linear:
+            return pull
+        return np.maximum(pull - self.elastic(length, geometry, **params), 0.0)
 
     def min_length(self, geometry: MuscleGeometry, **params) -> float:
-        """Length of maximum contraction [m]: no force at or below it at any pressure."""
+        """Length of maximum contraction [m]: no force at or below it at any pressure.
+
+        Parameters
+        ----------
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
         raise NotImplementedError
 
     def inverse_pressure(self, force, length, geometry: MuscleGeometry,
                          **params) -> InversePressure:
         """Absolute pressure that makes the muscle pull with ``force`` at ``length``.
+
+        For the affine models p = p0 + (F + e(l))/g(l), exact; where the elastic term
+        alone pulls more than demanded (e < −F) the muscle is vented (p0).
 
         Parameters
         ----------
@@ -219,6 +300,9 @@ class MuscleModel:
             Demanded tension [N]; values ≤ 0 give ``p0`` (a muscle cannot push).
         length : array_like
             Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
 
         Returns
         -------
@@ -239,11 +323,17 @@ class MuscleModel:
         length = np.asarray(length, dtype=float)
         force, length = np.broadcast_arrays(force, length)
         want = force > 0
-        if self.pressure_linear:
+        if self.pressure_affine:
             g = self.gain(length, geometry, **params)
+            need = np.where(want, force, 0.0)
+            if not self.pressure_linear:
+                e = np.asarray(self.elastic(length, geometry, **params), dtype=float)
+                # a stretched bladder that alone pulls the demand needs no air
+                want = want & (force > -e)
+                need = need + e
             infeasible = want & ~(g > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
-                p = np.where(want & (g > 0), geometry.p0 + np.where(want, force, 0.0) / np.where(g > 0, g, 1.0),
+                p = np.where(want & (g > 0), geometry.p0 + need / np.where(g > 0, g, 1.0),
                              geometry.p0)
         else:
             p, infeasible = self._bisect_pressure(force, length, geometry, params)
@@ -396,10 +486,14 @@ class ChouHannafordModel(TonduLopezModel):
         return 1.0
 
 
-#: Registered models by name.
+#: The models linear in pressure (the paper's reading and its classic alternatives), by name.
 MODELS: dict[str, MuscleModel] = {
     m.name: m for m in (ExponentialModel(), WeibullModel(), TonduLopezModel(), ChouHannafordModel())
 }
+#: Every model the library has, by name: :data:`MODELS` and the threshold models of
+#: :mod:`pamident.muscle.threshold` (which add themselves when imported, at the end of this
+#: module). ``--model auto`` chooses among these.
+ALL_MODELS: dict[str, MuscleModel] = dict(MODELS)
 #: Name of the model used when none is given (the paper's, as reconstructed).
 DEFAULT_MODEL = "exponential"
 
@@ -410,7 +504,7 @@ def get_model(name: str | MuscleModel) -> MuscleModel:
     Parameters
     ----------
     name : str or MuscleModel
-        A key of :data:`MODELS`.
+        A key of :data:`ALL_MODELS`.
 
     Returns
     -------
@@ -418,18 +512,18 @@ def get_model(name: str | MuscleModel) -> MuscleModel:
 
     Examples
     --------
-    >>> sorted(MODELS)
-    ['chou_hannaford', 'exponential', 'tondu_lopez', 'weibull']
+    >>> list(ALL_MODELS)
+    ['exponential', 'weibull', 'tondu_lopez', 'chou_hannaford', 'tondu_lopez_elastic', 'sarosi']
     >>> [s.name for s in get_model("exponential").specs]
     ['beta_m', 'mu_m', 'eta_m', 'nu_m']
     """
     if isinstance(name, MuscleModel):
         return name
     try:
-        return MODELS[name]
+        return ALL_MODELS[name]
     except KeyError:
         raise UsageError(
-            f"unknown muscle model {name!r}; choose one of {', '.join(MODELS)}"
+            f"unknown muscle model {name!r}; choose one of {', '.join(ALL_MODELS)}"
         ) from None
 
 
@@ -499,6 +593,14 @@ class Muscle:
     def gain(self, length) -> np.ndarray:
         """Pressure gain dF/dp [N/Pa] at ``length`` [m]."""
         return self.model.gain(length, self.geometry, **self.params)
+
+    def elastic(self, length) -> np.ndarray:
+        """Elastic term e [N] at ``length`` [m] (zero for the paper's models)."""
+        return self.model.elastic(length, self.geometry, **self.params)
+
+    def threshold_pressure(self, length) -> np.ndarray:
+        """Gauge pressure [Pa] below which the muscle pulls nothing, at ``length`` [m]."""
+        return self.model.threshold_pressure(length, self.geometry, **self.params)
 
     def inverse_pressure(self, force, length) -> InversePressure:
         """Absolute pressure [Pa] for a demanded tension [N] at ``length`` [m]."""
@@ -587,3 +689,8 @@ class Muscle:
     def with_params(self, **params) -> "Muscle":
         """A copy with some parameters replaced [SI]."""
         return replace(self, params={**self.params, **params})
+
+
+# The threshold models subclass the ones above and register themselves in MODELS when
+# their module runs; importing it here makes every model available from this module.
+import pamident.muscle.threshold  # noqa: E402,F401

@@ -75,8 +75,12 @@ _GAINS = _gains_table
 
 
 def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
-            pend_u1, pend_u2, pend_f, out):
-    """Fixed-step closed-loop simulation; see the module docstring. Returns #beyond-grid."""
+            pend_u1, pend_u2, pend_f, out, e1, e2):
+    """Fixed-step closed-loop simulation; see the module docstring. Returns #beyond-grid.
+
+    e1, e2 tabulate the muscles' elastic terms on the grid of g1, g2 (empty: e = 0): a
+    muscle pulls max(p·g − e, 0) and the controller's inverse asks p = p0 + (F + e)/g.
+    """
     inv_m1 = 1.0 / ph.m1
     kc = ph.kc
     zb = ph.zb
@@ -130,9 +134,15 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
     zm = 0.0
     vm = vel[0]
     outside = 0
+    elastic = len(e1) > 0
+    ea = 0.0
+    eb = 0.0
 
     ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-    acc_rel = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - acc[0]
+    if elastic:
+        ea, eb, flag = _GAINS(z, e1, e2, tlo, tinvh)
+    acc_rel = (_PF(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv)
+               + max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)) * inv_m1 - acc[0]
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -172,12 +182,16 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
                 fa1 = max(fstar, 0.0)
                 fa2 = max(-fstar, 0.0)
                 ca, cb2, flag = _GAINS(zm, g1, g2, tlo, tinvh)
+                cea = 0.0
+                ceb = 0.0
+                if elastic:
+                    cea, ceb, flag = _GAINS(zm, e1, e2, tlo, tinvh)
                 q1 = p0
                 q2 = p0
-                if fa1 > 0.0:
-                    q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
-                if fa2 > 0.0:
-                    q2 = p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs
+                if fa1 > 0.0 and fa1 + cea > 0.0:
+                    q1 = p0 + (fa1 + cea) / ca if ca > 0.0 else pmaxabs
+                if fa2 > 0.0 and fa2 + ceb > 0.0:
+                    q2 = p0 + (fa2 + ceb) / cb2 if cb2 > 0.0 else pmaxabs
                 q1 = min(max(q1, p0), pmaxabs)
                 q2 = min(max(q2, p0), pmaxabs)
                 w1 = min(max(q1 / km, 0.0), umax)
@@ -206,7 +220,9 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
         # -- record at the input instants -------------------------------------------------
         if j == 0:
             ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
-            fm = p1 * ga - p2 * gb
+            if elastic:
+                ea, eb, flag = _GAINS(z, e1, e2, tlo, tinvh)
+            fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
             o = i * _NOUT
             out[o + _O_Z] = z
             out[o + _O_ZD] = zd
@@ -236,7 +252,10 @@ def _kernel(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z, noise_v,
         vpred = vh + half * acc_rel
         ga, gb, flag = _GAINS(z, g1, g2, tlo, tinvh)
         outside += flag
-        acc_rel = (_PF(z, vpred, kc, zb, kb, kb3, cb, fd0, v0, cv) + p1 * ga - p2 * gb) * inv_m1 - ap
+        if elastic:
+            ea, eb, _ = _GAINS(z, e1, e2, tlo, tinvh)
+        acc_rel = (_PF(z, vpred, kc, zb, kb, kb3, cb, fd0, v0, cv)
+                   + max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)) * inv_m1 - ap
         zd = vh + half * acc_rel
     return outside
 
@@ -306,7 +325,7 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
 
 
 def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, appl, applv,
-               noise_z, noise_v):
+               noise_z, noise_v, e1=None, e2=None):
     """Run the kernel on one engine; returns the outputs (n_in × len(OUTPUTS)) and the
     number of internal steps spent beyond the tabulated stroke.
 
@@ -327,24 +346,31 @@ def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, ap
         [internal steps].
     noise_z, noise_v : ndarray
         Sensor-line noise per controller sample [V].
+    e1, e2 : ndarray, optional
+        Tabulated elastic terms of muscle 1 and 2 on the grid of g1, g2 [N]
+        (:func:`pamident.seat.plant.elastic_table`); none (or empty) for e = 0.
     """
     import numpy as np
+
+    e1 = np.zeros(0) if e1 is None else np.ascontiguousarray(e1, dtype=float)
+    e2 = np.zeros(0) if e2 is None else np.ascontiguousarray(e2, dtype=float)
 
     n_in = len(acc)
     if engine == "numba":
         out = np.zeros(n_in * _NOUT)
         pend = [np.zeros(len(samp)) for _ in range(3)]
         outside = _numba_kernel()(acc, vel, r, g1, g2, ph, samp, appl, applv, noise_z,
-                                  noise_v, pend[0], pend[1], pend[2], out)
+                                  noise_v, pend[0], pend[1], pend[2], out, e1, e2)
     else:
         # plain lists and Python floats: the interpreter is several times faster on them
         # than on numpy scalars
         out_list = [0.0] * (n_in * _NOUT)
         n = len(samp)
         lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, samp, appl, applv,
-                                                   noise_z, noise_v)]
-        acc_l, vel_l, g1_l, g2_l, samp_l, appl_l, applv_l, nz_l, nv_l = lists
+                                                   noise_z, noise_v, e1, e2)]
+        acc_l, vel_l, g1_l, g2_l, samp_l, appl_l, applv_l, nz_l, nv_l, e1_l, e2_l = lists
         outside = _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, ph, samp_l, appl_l, applv_l,
-                                   nz_l, nv_l, [0.0] * n, [0.0] * n, [0.0] * n, out_list)
+                                   nz_l, nv_l, [0.0] * n, [0.0] * n, [0.0] * n, out_list,
+                                   e1_l, e2_l)
         out = np.asarray(out_list)
     return out.reshape(n_in, _NOUT), int(outside)

@@ -3,7 +3,7 @@
 The isolated body (mass m1) rides on a platform moving with a given acceleration. In the
 relative coordinate z = q1x − qsx (paper Eq. 1, docs/model/equation-of-motion.md)
 
-    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
+    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i·g(l_i) − e(l_i), 0),
 
 with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lm0 − z pulling
 forward and muscle 2 at l2 = lm0 + z pulling backward, and the gauge pressures p_i
@@ -26,7 +26,8 @@ Numerics
   position uses it.
 * Controller instants, latency, jitter and valve dead time are resolved to the internal
   step; the instants and the sensor noise are drawn up front from ``seed``.
-* Muscles: the model's pressure gain g(l) (every shipped model is F = (p − p0)·g(l)) is
+* Muscles: the model's pressure gain g(l) and elastic term e(l) (every shipped model is
+  F = max((p − p0)·g(l) − e(l), 0); e = 0 for the paper's) are
   tabulated on a uniform grid of z (step :data:`GAIN_TABLE_STEP` = 0.025 mm, covering
   ±(zb + :data:`GAIN_TABLE_MARGIN`)) for both muscles and interpolated linearly, for the
   forward force and for the controller's inverse alike; any model works. The largest
@@ -79,7 +80,7 @@ from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 from pamident.results import InputFile, Provenance, Result
 from pamident.units import BAR
 
-__all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX_STEPS",
+__all__ = ["simulate", "SimulationResult", "gain_table", "elastic_table", "initial_command", "MAX_STEPS",
            "GAIN_TABLE_STEP", "GAIN_TABLE_MARGIN", "AIR_POWER_WINDOW", "ENGINES",
            "numba_available", "PlatformMotion", "band_limited_noise", "platform_motion"]
 
@@ -101,7 +102,8 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
     Parameters
     ----------
     muscle : Muscle
-        The muscle model (must be linear in pressure, as all shipped models are).
+        The muscle model (must be affine in pressure, as all shipped models are; the
+        elastic terms are tabulated by :func:`elastic_table`).
     zb : float
         Free stroke [m]; the grid covers |z| ≤ zb + margin.
     step : float
@@ -119,9 +121,9 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
         Grid description and the largest linear-interpolation error at the midpoints,
         absolute [N/Pa] and relative to g(lm0).
     """
-    if not getattr(muscle.model, "pressure_linear", False):
-        raise UsageError(f"muscle model {muscle.model.name!r} is not linear in pressure; "
-                         "the simulator needs F = (p − p0)·g(l)")
+    if not getattr(muscle.model, "pressure_affine", False):
+        raise UsageError(f"muscle model {muscle.model.name!r} is not affine in pressure; "
+                         "the simulator needs F = max((p − p0)·g(l) − e(l), 0)")
     half = zb + margin
     n = int(math.ceil(2 * half / step)) + 1
     z = np.linspace(-half, half, n)
@@ -137,6 +139,29 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
             "interpolation": "linear", "max_abs_error_N_per_Pa": err,
             "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan")}
     return z, g1, g2, info
+
+
+def elastic_table(muscle: Muscle, z) -> tuple[np.ndarray, np.ndarray]:
+    """Tabulate both muscles' elastic terms on the grid of :func:`gain_table`.
+
+    Parameters
+    ----------
+    muscle : Muscle
+        The muscle model.
+    z : ndarray
+        The grid of :func:`gain_table` [m].
+
+    Returns
+    -------
+    e1, e2 : ndarray
+        e(lm0 − z) and e(lm0 + z) [N]; empty arrays for a model linear in pressure (e = 0),
+        which the kernel then skips.
+    """
+    if muscle.model.pressure_linear:
+        return np.zeros(0), np.zeros(0)
+    l1, l2 = muscle.lengths(z)
+    return (np.ascontiguousarray(muscle.elastic(l1), dtype=float),
+            np.ascontiguousarray(muscle.elastic(l2), dtype=float))
 
 
 #: Most internal steps one simulation may take (≈ 1.4 h of seat motion at 10 kHz); a few
@@ -290,6 +315,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
 
     profile, valve = seat.controller, seat.valve
     zgrid, g1, g2, table_info = gain_table(seat.muscle, seat.passive.zb)
+    e1, e2 = elastic_table(seat.muscle, zgrid)
     rng = np.random.default_rng(seed)
     samp, appl, applv, noise_z, noise_v = _schedule(profile, n_steps, rate_int, valve, rng)
     u_init = initial_command(profile, valve, seat.muscle.geometry.p0)
@@ -298,7 +324,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
     acc = np.ascontiguousarray(motion.acceleration, dtype=float)
     vel = np.ascontiguousarray(motion.velocity, dtype=float)
     out, outside = run_kernel(engine, acc, vel, r, g1, g2, ph, samp, appl, applv,
-                              noise_z, noise_v)
+                              noise_z, noise_v, e1=e1, e2=e2)
     notes = []
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
         notes.append(f"the record ({motion.duration:.3g} s) is shorter than the "
