@@ -14,13 +14,24 @@ A pam_forces table holds quasi-static force tests of the active sub-system:
     ``pair`` (default; also an empty cell or ``0``), ``1`` or ``2``.
 ``branch`` (optional)
     ``loading`` or ``unloading`` (or empty). In this project *loading* means the measured
-    force is being increased — the pair pushed forward (z rising) or the single muscle
-    stretched — and *unloading* the return stroke, so a friction-like hysteresis puts the
-    loading branch above the unloading one for every kind of row.
+    force is being increased — the pair pushed forward (z rising), the single muscle
+    stretched, or the muscle inflated at a held length — and *unloading* the return
+    stroke (venting).
+``time_s``, ``phase`` (optional)
+    A continuous sweep recording: sample time [s] and the phase (``inflate``/``vent``,
+    ``up``/``down`` ...); the samples are binned into points
+    (:func:`pamident.muscle.protocol.bin_sweep`).
+
+A curve is all rows at one pressure level (``isobaric`` tests) or at one length
+(``isometric`` tests: the pressure swept at a held length), both branches and every
+repeat together (:mod:`pamident.muscle.protocol`); the header's ``protocol`` key says
+which, or the data show it.
 
 A ``# key: value`` header may carry the geometry (``d_m_mm``, ``l_m0_mm``, ``p0_bar``,
-``p_max_bar`` for the rated gauge pressure) and provenance (``source``). MATLAB, TDMS and
-LabVIEW files with the same columns load too (:func:`pamident.io.recordings.load_table`).
+``p_max_bar`` for the rated gauge pressure — or ``d_m``, ``l_m0`` in metres and ``p0``,
+``p_max_gauge`` in bar, the ``constants`` of a fit JSON), the ``protocol`` and provenance
+(``source``); keys it does not know are reported (:data:`KNOWN_HEADER_KEYS`). MATLAB, TDMS
+and LabVIEW files with the same columns load too (:func:`pamident.io.recordings.load_table`).
 
 Pressure levels
 ---------------
@@ -44,30 +55,34 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field, replace
-from typing import Callable, Mapping
+from typing import Mapping
 
 import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError
 from pamident.units import BAR
+from pamident.muscle import _forcecheck
 from pamident.muscle.models import MuscleGeometry
+from pamident.muscle.protocol import PROTOCOLS, Curve, clusters, group_curves
 
 __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
            "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
            "NEGATIVE_PRESSURE_TOL_BAR", "MAX_FORCE_N", "NEGATIVE_TENSION_TOL",
-           "MAX_STROKE_FRACTION", "MUSCLE_NAMES", "BRANCHES", "pressure_levels",
-           "ForceData", "read_pam_forces", "geometry_from_meta", "geometry_to_meta"]
+           "MAX_STROKE_FRACTION", "MUSCLE_NAMES", "BRANCHES", "KNOWN_HEADER_KEYS",
+           "pressure_levels", "ForceData", "read_pam_forces", "geometry_from_meta",
+           "geometry_to_meta"]
 
 #: Columns a pam_forces table must have.
 REQUIRED_COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
-#: Optional columns.
-OPTIONAL_COLUMNS = ("muscle", "branch")
+#: Optional columns (``time_s`` and ``phase`` mark a continuous sweep recording).
+OPTIONAL_COLUMNS = ("muscle", "branch", "time_s", "phase")
 #: Sorted gauge pressures further apart than this start a new level [bar].
 LEVEL_TOLERANCE_BAR = 0.05
 #: A level whose rows spread over more than this is reported as not held constant [bar].
 LEVEL_SPREAD_WARN_BAR = 0.25
-#: Fewest rows (and distinct displacements, 3) a pressure curve must have.
-MIN_ROWS_PER_CURVE = 5
+#: Fewest rows a curve must have, at as many distinct points (displacements of an
+#: isobaric curve, pressure levels of an isometric one).
+MIN_ROWS_PER_CURVE = 3
 #: Gauge pressures above this cannot be bar: they are Pa or kPa [bar].
 PA_THRESHOLD_BAR = 50.0
 #: Slightly negative gauge pressures (sensor offset on a vented muscle) are accepted [bar].
@@ -114,18 +129,7 @@ def pressure_levels(pressure, tol: float) -> tuple[np.ndarray, np.ndarray]:
     >>> levels.tolist(), index.tolist()
     ([1.0, 2.0], [0, 0, 1, 0, 1])
     """
-    p = np.asarray(pressure, dtype=float)
-    if p.size == 0:
-        return np.empty(0), np.empty(0, dtype=int)
-    order = np.argsort(p, kind="stable")
-    starts = np.concatenate([[0], np.nonzero(np.diff(p[order]) > tol)[0] + 1])
-    sorted_index = np.zeros(p.size, dtype=int)
-    sorted_index[starts[1:]] = 1
-    sorted_index = np.cumsum(sorted_index)
-    index = np.empty(p.size, dtype=int)
-    index[order] = sorted_index
-    levels = np.array([np.median(p[index == k]) for k in range(len(starts))])
-    return levels, index
+    return clusters(pressure, tol)
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,18 +146,24 @@ class ForceData:
         Force [N]: pair rows in the load-cell convention of docs/formats.md#pam-forces-csv, single rows
         the tension of that muscle.
     muscle : ndarray of int
-        0 = pair, 1 or 2 = single-muscle isobar of that muscle.
+        0 = pair, 1 or 2 = single-muscle test of that muscle.
     branch : ndarray of str
         ``"loading"``, ``"unloading"`` or ``""``.
     geometry : MuscleGeometry
-        From the header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar`` (``p_max_bar``) when
-        present, else the defaults.
+        From the header keys ``d_m_mm``/``d_m``, ``l_m0_mm``/``l_m0``, ``p0_bar``/``p0``
+        (``p_max_bar``/``p_max_gauge``) when present, else the defaults.
     meta : dict
         The file header.
     source : str
         File path or ``"arrays"``.
     notes : tuple of str
         What the reader repaired or could not check, in words.
+    protocol : {"isobaric", "isometric"}
+        Whether each curve is at one pressure level or at one length
+        (:mod:`pamident.muscle.protocol`).
+    binning : dict or None
+        How a continuous sweep was binned into these rows (``swept``, ``width``, ``unit``,
+        ``samples``, ``points``, ``branch_from``, ``cycles``); ``None`` for step tests.
     """
 
     pressure: np.ndarray
@@ -165,6 +175,8 @@ class ForceData:
     meta: dict = field(default_factory=dict)
     source: str = "arrays"
     notes: tuple[str, ...] = ()
+    protocol: str = "isobaric"
+    binning: dict | None = None
 
     # -- structure ---------------------------------------------------------------------
     def __len__(self) -> int:
@@ -179,26 +191,34 @@ class ForceData:
         """Sorted gauge pressure levels [bar]."""
         return self.levels()[0] / BAR
 
-    def curves(self) -> list[tuple[int, float, np.ndarray]]:
-        """One entry per measured curve, sorted by muscle (pair first) then pressure.
+    @property
+    def isometric(self) -> bool:
+        """True when each curve is at one length (the pressure swept)."""
+        return self.protocol == "isometric"
+
+    def curves(self) -> list[Curve]:
+        """One entry per measured curve, sorted by muscle (pair first), then held value.
 
         Returns
         -------
-        list of (muscle, pressure_Pa, mask)
-            ``muscle`` 0 (pair), 1 or 2; ``pressure_Pa`` the level's gauge pressure [Pa];
-            ``mask`` a boolean array selecting the curve's rows (both branches).
+        list of Curve
+            ``(muscle, held, mask)``: ``muscle`` 0 (pair), 1 or 2; ``held`` the curve's
+            gauge pressure [Pa] (isobaric) or displacement z [m] (isometric); ``mask`` a
+            boolean array selecting the curve's rows (both branches, every repeat).
         """
-        levels, index = self.levels()
-        out = []
-        for m in sorted(set(self.muscle.tolist())):
-            for k, level in enumerate(levels):
-                mask = (self.muscle == m) & (index == k)
-                if mask.any():
-                    out.append((int(m), float(level), mask))
-        return out
+        scale = 1e-3 if self.isometric else BAR
+        return [Curve(m, held * scale, mask) for m, held, mask in
+                group_curves(self.pressure / BAR, self.z * 1e3, self.muscle, self.protocol,
+                             LEVEL_TOLERANCE_BAR)]
 
     def subset(self, mask) -> "ForceData":
-        """The rows selected by ``mask`` (boolean array or indices), not re-validated."""
+        """The rows selected by ``mask`` (boolean array or indices), not re-validated.
+
+        Parameters
+        ----------
+        mask : array_like
+            Boolean array or row indices.
+        """
         mask = np.asarray(mask)
         return replace(self, pressure=self.pressure[mask], z=self.z[mask],
                        force=self.force[mask], muscle=self.muscle[mask],
@@ -206,13 +226,19 @@ class ForceData:
 
     @property
     def has_single_muscle(self) -> bool:
-        """True when the data hold single-muscle isobars (rows with muscle 1 or 2)."""
+        """True when the data hold single-muscle tests (rows with muscle 1 or 2)."""
         return bool(np.any(self.muscle != 0))
+
+    @property
+    def has_pair(self) -> bool:
+        """True when the data hold pair tests (rows with muscle ``pair``)."""
+        return bool(np.any(self.muscle == 0))
 
     # -- construction ------------------------------------------------------------------
     @classmethod
     def from_arrays(cls, pressure, z, force, muscle=None, branch=None, geometry=None,
-                    meta=None, source="arrays", *, max_nan_fraction=0.05) -> "ForceData":
+                    meta=None, source="arrays", *, max_nan_fraction=0.05, protocol=None,
+                    time=None, phase=None, bin_width=None) -> "ForceData":
         """Build from SI arrays, validated like :func:`read_pam_forces`.
 
         Parameters
@@ -233,10 +259,18 @@ class ForceData:
         max_nan_fraction : float
             Rows with NaN are dropped (with a warning) when they are at most this
             fraction of all rows; more is a :class:`~pamident.errors.DataError`.
+        protocol : {"isobaric", "isometric"}, optional
+            What a curve is (default: the ``protocol`` of ``meta``, else recognised).
+        time : array_like, optional
+            Sample times [s] of a continuous sweep (binned into points).
+        phase : array_like, optional
+            Phase words of a continuous sweep (:data:`pamident.muscle.protocol.PHASE_WORDS`).
+        bin_width : float, optional
+            Bin width of a continuous sweep [bar or mm, the swept variable's unit].
         """
-        p = _as_1d(pressure, "pressure")
-        zz = _as_1d(z, "z")
-        f = _as_1d(force, "force")
+        p = _forcecheck.as_1d(pressure, "pressure")
+        zz = _forcecheck.as_1d(z, "z")
+        f = _forcecheck.as_1d(force, "force")
         if not (p.size == zz.size == f.size):
             raise DataError(f"{source}: pressure, z and force have different lengths "
                             f"({p.size}, {zz.size}, {f.size})")
@@ -248,13 +282,26 @@ class ForceData:
         if finite_z.size and np.max(np.abs(finite_z)) > 1.0:
             raise DataError(f"{source}: displacements up to {np.max(np.abs(finite_z)):g} look "
                             "like mm; from_arrays takes metres (divide by 1000)")
-        ctx = _Context(source=str(source), where=lambda i: f"row {i + 1}", file=False)
-        return _assemble(ctx, p / BAR, zz * 1e3, f, muscle, branch, geometry,
-                         dict(meta or {}), max_nan_fraction)
+        ctx = _forcecheck.Context(source=str(source), where=lambda i: f"row {i + 1}", file=False)
+        meta = dict(meta or {})
+        return cls._build(ctx, (p / BAR, zz * 1e3, f), muscle, branch, geometry, meta,
+                          max_nan_fraction, [], time=time, phase=phase, bin_width=bin_width,
+                          protocol=protocol if protocol is not None else meta.get("protocol"))
+
+    @classmethod
+    def _build(cls, ctx, cols, muscle, branch, geometry, meta, max_nan_fraction, notes,
+               **kw) -> "ForceData":
+        geometry = geometry if geometry is not None else MuscleGeometry()
+        c = _forcecheck.assemble(ctx, *cols, muscle, branch, geometry, max_nan_fraction,
+                                 notes, **kw)
+        return cls(pressure=c.p_bar * BAR, z=c.z_mm / 1e3, force=c.force, muscle=c.muscle,
+                   branch=c.branch, geometry=geometry, meta=meta, source=ctx.source,
+                   notes=tuple(c.notes), protocol=c.protocol, binning=c.binning)
 
     @classmethod
     def from_frame(cls, frame, meta=None, *, geometry=None, source="frame",
-                   max_nan_fraction=0.05) -> "ForceData":
+                   max_nan_fraction=0.05, protocol=None, bin_width=None, d_m=None,
+                   l_m0=None) -> "ForceData":
         """Build from a table with the §5.1 columns (engineering units), validated.
 
         This is what :func:`read_pam_forces` does after loading the file; ``frame``
@@ -264,16 +311,23 @@ class ForceData:
         ----------
         frame : pandas.DataFrame
             Columns ``pressure_bar``, ``displacement_mm``, ``force_N``, optional
-            ``muscle`` and ``branch``; ``frame.attrs["first_line"]`` (set by
-            :func:`pamident.io.recordings.load_table`) lets messages cite file lines.
+            ``muscle``, ``branch``, ``time_s`` and ``phase``; ``frame.attrs["first_line"]``
+            (set by :func:`pamident.io.recordings.load_table`) lets messages cite file lines.
         meta : dict, optional
-            Header; geometry keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
+            Header; geometry keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar`` (or
+            ``d_m``, ``l_m0`` in metres, ``p0``, ``p_max_gauge`` in bar), ``protocol``.
         geometry : MuscleGeometry, optional
             Overrides the header's geometry.
         source : str
             Named in messages and kept as ``source``.
         max_nan_fraction : float
             See :func:`read_pam_forces`.
+        protocol : {"isobaric", "isometric"}, optional
+            Overrides the header's ``protocol``.
+        bin_width : float, optional
+            Bin width of a continuous sweep (:func:`read_pam_forces`).
+        d_m, l_m0 : float, optional
+            Diameter and rest length [m] overriding the header's.
         """
         from pamident.io.csvio import coerce_numeric, row_location
 
@@ -286,21 +340,21 @@ class ForceData:
                 f"table needs {', '.join(REQUIRED_COLUMNS)} and optionally muscle, branch"
             )
         frame = frame.copy()
-        coerce_numeric(frame, REQUIRED_COLUMNS, source)
-        ctx = _Context(source=str(source), where=lambda i: row_location(frame, i), file=True)
-        cols = {c: frame[c].to_numpy(dtype=float) for c in REQUIRED_COLUMNS}
-        notes = []
-        if geometry is None:
-            geometry = geometry_from_meta(meta, source)
-            if "d_m_mm" not in meta or "l_m0_mm" not in meta:
-                notes.append(f"no d_m_mm/l_m0_mm in the header: geometry assumed d_m = "
-                             f"{geometry.d_m * 1e3:g} mm, l_m0 = {geometry.l_m0 * 1e3:g} mm")
-        elif _geometry_keys(meta) and geometry_from_meta(meta, source) != geometry:
-            notes.append("the geometry given by the caller overrides the one in the header")
-        muscle = frame["muscle"].to_numpy() if "muscle" in frame.columns else None
-        branch = frame["branch"].to_numpy() if "branch" in frame.columns else None
-        return _assemble(ctx, cols["pressure_bar"], cols["displacement_mm"], cols["force_N"],
-                         muscle, branch, geometry, meta, max_nan_fraction, notes)
+        coerce_numeric(frame, (*REQUIRED_COLUMNS, "time_s"), source)
+        ctx = _forcecheck.Context(source=str(source), where=lambda i: row_location(frame, i),
+                                  file=True)
+        notes = _header_notes(meta, frame, source)
+        geometry = _geometry_of(meta, geometry, d_m, l_m0, source, notes)
+
+        def column(name):
+            return frame[name].to_numpy() if name in frame.columns else None
+
+        time = column("time_s")
+        return cls._build(ctx, tuple(frame[c].to_numpy(dtype=float) for c in REQUIRED_COLUMNS),
+                          column("muscle"), column("branch"), geometry, meta, max_nan_fraction,
+                          notes, time=None if time is None else time.astype(float),
+                          phase=column("phase"), bin_width=bin_width,
+                          protocol=protocol if protocol is not None else meta.get("protocol"))
 
     def to_frame(self):
         """The rows as a §5.1 table: pressure_bar, displacement_mm, force_N, muscle[, branch]."""
@@ -320,45 +374,63 @@ class ForceData:
         """Header keys that carry the ``geometry`` in a pam_forces file."""
         return geometry_to_meta(self.geometry)
 
+    def header_meta(self) -> dict:
+        """Header keys that let a file of :meth:`to_frame` read back the same:
+        the geometry and the ``protocol``."""
+        return {**self.geometry_meta(), "protocol": self.protocol}
+
     # -- reporting ---------------------------------------------------------------------
+    def _curve_entry(self, m: int, held: float, mask) -> dict:
+        entry = {"muscle": MUSCLE_NAMES[m], "protocol": self.protocol,
+                 "pressure_bar": None if self.isometric else held / BAR,
+                 "displacement_mm_held": held * 1e3 if self.isometric else None,
+                 "rows": int(mask.sum()),
+                 "branches": sorted(set(self.branch[mask].tolist()) - {""}),
+                 "displacement_mm": [float(self.z[mask].min() * 1e3),
+                                     float(self.z[mask].max() * 1e3)],
+                 "pressure_range_bar": [float(self.pressure[mask].min() / BAR),
+                                        float(self.pressure[mask].max() / BAR)],
+                 "force_N": [float(self.force[mask].min()), float(self.force[mask].max())]}
+        return entry
+
     def to_dict(self) -> dict:
-        """What the data hold, for JSON (curves, ranges, geometry, notes)."""
-        curves = []
-        for m, level, mask in self.curves():
-            curves.append({
-                "muscle": MUSCLE_NAMES[m],
-                "pressure_bar": level / BAR,
-                "rows": int(mask.sum()),
-                "branches": sorted(set(self.branch[mask].tolist()) - {""}),
-                "displacement_mm": [float(self.z[mask].min() * 1e3), float(self.z[mask].max() * 1e3)],
-                "force_N": [float(self.force[mask].min()), float(self.force[mask].max())],
-            })
+        """What the data hold, for JSON (protocol, curves, ranges, geometry, notes)."""
         return {
             "kind": "pam_forces",
             "source": self.source,
             "rows": len(self),
+            "protocol": self.protocol,
+            "binning": self.binning,
             "pressure_levels_bar": self.pressure_levels_bar.tolist(),
             "single_muscle": self.has_single_muscle,
             "geometry": geometry_to_meta(self.geometry),
-            "curves": curves,
+            "curves": [self._curve_entry(*c) for c in self.curves()],
             "notes": list(self.notes),
         }
 
     def report(self) -> str:
         """Human summary: rows, curves per muscle, ranges, geometry, notes."""
-        lines = [f"pam_forces {self.source}: {len(self)} rows"]
+        lines = [f"pam_forces {self.source}: {len(self)} rows, {self.protocol} tests"
+                 + (f" (a sweep of {self.binning['samples']} samples binned into "
+                    f"{self.binning['width']:g} {self.binning['unit']} bins)"
+                    if self.binning else "")]
         for m in sorted(set(self.muscle.tolist())):
             sel = self.muscle == m
-            levels = pressure_levels(self.pressure[sel], LEVEL_TOLERANCE_BAR * BAR)[0] / BAR
-            what = "pair tests" if m == 0 else f"muscle {m} isobars"
             branches = sorted(set(self.branch[sel].tolist()) - {""})
-            lines.append(
-                f"  {what}: {int(sel.sum())} rows at {len(levels)} level(s) "
-                f"{', '.join(f'{v:.3g}' for v in levels)} bar; "
-                f"z {self.z[sel].min() * 1e3:.4g} to {self.z[sel].max() * 1e3:.4g} mm; "
-                f"force {self.force[sel].min():.4g} to {self.force[sel].max():.4g} N"
-                + (f"; branches {', '.join(branches)}" if branches else "")
-            )
+            if self.isometric:
+                held = clusters(self.z[sel] * 1e3, 0.5)[0]
+                what = "pair, pressure swept" if m == 0 else f"muscle {m} isometric"
+                count = (f"{len(held)} length(s) z = {', '.join(f'{v:.4g}' for v in held)} mm; "
+                         f"pressure {self.pressure[sel].min() / BAR:.3g} to "
+                         f"{self.pressure[sel].max() / BAR:.3g} bar")
+            else:
+                levels = pressure_levels(self.pressure[sel], LEVEL_TOLERANCE_BAR * BAR)[0] / BAR
+                what = "pair tests" if m == 0 else f"muscle {m} isobars"
+                count = (f"{len(levels)} level(s) {', '.join(f'{v:.3g}' for v in levels)} bar; "
+                         f"z {self.z[sel].min() * 1e3:.4g} to {self.z[sel].max() * 1e3:.4g} mm")
+            lines.append(f"  {what}: {int(sel.sum())} rows at {count}; "
+                         f"force {self.force[sel].min():.4g} to {self.force[sel].max():.4g} N"
+                         + (f"; branches {', '.join(branches)}" if branches else ""))
         g = self.geometry
         lines.append(f"  geometry: d_m = {g.d_m * 1e3:g} mm, l_m0 = {g.l_m0 * 1e3:g} mm, "
                      f"p0 = {g.p0 / BAR:g} bar, rated {g.p_max_gauge / BAR:g} bar gauge")
@@ -370,7 +442,8 @@ class ForceData:
         return self.report()
 
     def plot(self, ax=None, **style):
-        """Force against displacement, one colour per pressure, one panel per row kind.
+        """Force against displacement (isobaric) or pressure (isometric), one colour per
+        curve, one panel per row kind.
 
         Parameters
         ----------
@@ -390,7 +463,9 @@ class ForceData:
 
 def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,
                     max_nan_fraction: float = 0.05, map=None, units=None, group=None,
-                    variable=None, columns=None) -> ForceData:
+                    variable=None, columns=None, protocol: str | None = None,
+                    bin_width: float | None = None, d_m: float | None = None,
+                    l_m0: float | None = None) -> ForceData:
     """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; docs/formats.md#pam-forces-csv).
 
     Parameters
@@ -410,6 +485,16 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
         ``{NAME: unit}``, e.g. ``{"force": "kN"}``: the values are converted.
     group, variable, columns : optional
         TDMS group or LVM segment, MAT variable, names of a MAT 2-D array's columns.
+    protocol : {"isobaric", "isometric"}, optional
+        What a curve is; overrides the header's ``protocol`` (default: recognised from
+        the data, :func:`pamident.muscle.protocol.recognise`).
+    bin_width : float, optional
+        Bin width of a continuous sweep recording, in the swept variable's unit (bar for
+        an isometric sweep, mm for an isobaric one; default
+        :data:`pamident.muscle.protocol.DEFAULT_BIN_WIDTH`).
+    d_m, l_m0 : float, optional
+        Muscle diameter and rest length [m], overriding the header's (``--diameter-mm``,
+        ``--length-mm`` of ``pamident fit``).
 
     Returns
     -------
@@ -425,22 +510,26 @@ def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None 
     Examples
     --------
     >>> data = read_pam_forces("data/pam_forces.csv")     # the shipped synthetic tests
-    >>> len(data.force), data.has_single_muscle
-    (1616, True)
+    >>> len(data.force), data.has_single_muscle, data.protocol
+    (1616, True, 'isobaric')
     """
     from pamident.io.recordings import load_table
 
     if not (0.0 <= max_nan_fraction <= 1.0):
         raise UsageError(f"max_nan_fraction must be within [0, 1], got {max_nan_fraction!r}")
+    if bin_width is not None and not (isinstance(bin_width, (int, float)) and bin_width > 0
+                                      and math.isfinite(bin_width)):
+        raise UsageError(f"bin_width must be a positive number, got {bin_width!r}")
     meta, frame = load_table(path, numeric=REQUIRED_COLUMNS, map=map, units=units, group=group,
                              variable=variable, columns=columns)
     data = ForceData.from_frame(frame, meta, geometry=geometry, source=str(path),
-                                max_nan_fraction=max_nan_fraction)
-    _check_units(data, frame, meta, geometry)
+                                max_nan_fraction=max_nan_fraction, protocol=protocol,
+                                bin_width=bin_width, d_m=d_m, l_m0=l_m0)
+    _check_units(data, frame, meta, geometry is None and d_m is None)
     return data
 
 
-def _check_units(data: ForceData, frame, meta, geometry) -> None:
+def _check_units(data: ForceData, frame, meta, default_diameter: bool) -> None:
     """Forces that do not fit pressure and diameter name their unit slip (io.plausibility).
 
     Run after the table's own checks, which name the more specific faults first.
@@ -450,17 +539,70 @@ def _check_units(data: ForceData, frame, meta, geometry) -> None:
     plausibility.check_force_test(
         data.pressure / BAR, data.force, data.geometry.d_m, data.source,
         declared=plausibility.known_units(frame),
-        default_diameter=geometry is None and "d_m_mm" not in meta)
+        default_diameter=default_diameter and not _given(meta, "d_m"))
 
 
-# -- geometry in the header ----------------------------------------------------------------
-#: Header key → (MuscleGeometry field, scale from the header unit to SI).
+# -- the header ----------------------------------------------------------------------------
+#: Header key → (MuscleGeometry field, scale from the header unit to SI). Engineering
+#: keys first (what pamident writes), then the ``constants`` of a fit JSON.
 _GEOMETRY_KEYS = {
     "d_m_mm": ("d_m", 1e-3),
     "l_m0_mm": ("l_m0", 1e-3),
     "p0_bar": ("p0", BAR),
     "p_max_bar": ("p_max_gauge", BAR),
+    "d_m": ("d_m", 1.0),
+    "l_m0": ("l_m0", 1.0),
+    "p0": ("p0", BAR),
+    "p_max_gauge": ("p_max_gauge", BAR),
 }
+#: Header keys a pam_forces file may carry: the geometry (both spellings), the protocol
+#: and provenance. Any other key is reported (a note and a warning), never silently used.
+KNOWN_HEADER_KEYS = (*_GEOMETRY_KEYS, "protocol", "source", "command", "truth", "noise",
+                     "hysteresis", "columns", "description", "note", "notes", "date",
+                     "repeats", "rig", "muscle_type")
+
+
+def _given(meta: Mapping, field_name: str) -> bool:
+    """Whether the header gives the geometry field ``field_name`` in either spelling."""
+    return any(k in meta for k, (name, _) in _GEOMETRY_KEYS.items() if name == field_name)
+
+
+def _header_notes(meta: Mapping, frame, source: str) -> list[str]:
+    """Notes (and warnings) for ``# key: value`` keys the reader does not know."""
+    if getattr(frame, "attrs", {}).get("format", "csv") != "csv":
+        return []   # TDMS, LVM and MAT properties are the instrument's, not a header
+    unknown = [k for k in meta if k not in KNOWN_HEADER_KEYS]
+    if not unknown:
+        return []
+    text = (f"header key(s) {', '.join(unknown)} not known to pamident and not used "
+            f"(geometry: d_m_mm, l_m0_mm, p0_bar, p_max_bar or d_m, l_m0 in metres; "
+            f"protocol: {' or '.join(PROTOCOLS)})")
+    warnings.warn(f"{source}: {text}", DataWarning, stacklevel=4)
+    return [text]
+
+
+def _geometry_of(meta, geometry, d_m, l_m0, source, notes) -> MuscleGeometry:
+    """The geometry: the caller's, else the header's with the caller's d_m and l_m0."""
+    if geometry is not None:
+        if _geometry_keys(meta) and geometry_from_meta(meta, source) != geometry:
+            notes.append("the geometry given by the caller overrides the one in the header")
+        return geometry
+    geometry = geometry_from_meta(meta, source)
+    given = {k: v for k, v in (("d_m", d_m), ("l_m0", l_m0)) if v is not None}
+    for name, value in given.items():
+        if _given(meta, name) and not math.isclose(getattr(geometry, name), value, rel_tol=1e-9):
+            notes.append(f"{name} = {value * 1e3:g} mm given by the caller overrides the "
+                         f"header's {getattr(geometry, name) * 1e3:g} mm")
+    if given:
+        try:
+            geometry = geometry.replace(**given)
+        except UsageError as exc:
+            raise UsageError(f"bad muscle geometry: {exc}") from None
+    missing = [f"{k}_mm" for k in ("d_m", "l_m0") if not _given(meta, k) and k not in given]
+    if missing:
+        notes.append(f"no {'/'.join(missing)} in the header: geometry assumed d_m = "
+                     f"{geometry.d_m * 1e3:g} mm, l_m0 = {geometry.l_m0 * 1e3:g} mm")
+    return geometry
 
 
 def _geometry_keys(meta: Mapping) -> list[str]:
@@ -468,7 +610,9 @@ def _geometry_keys(meta: Mapping) -> list[str]:
 
 
 def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
-    """Muscle geometry from header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
+    """Muscle geometry from header keys ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``
+    (or ``d_m``, ``l_m0`` in metres and ``p0``, ``p_max_gauge`` in bar, as the
+    ``constants`` of a fit JSON).
 
     Parameters
     ----------
@@ -481,17 +625,32 @@ def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
     Returns
     -------
     MuscleGeometry
+
+    Raises
+    ------
+    DataError
+        A value that is not a number, a bad geometry, or one quantity given twice with two
+        values.
+
+    Examples
+    --------
+    >>> g = geometry_from_meta({"d_m_mm": "10", "l_m0": "0.26"})
+    >>> round(g.d_m, 6), round(g.l_m0, 6)
+    (0.01, 0.26)
     """
-    kw = {}
+    kw, seen = {}, {}
     for key, (name, scale) in _GEOMETRY_KEYS.items():
         if key not in meta:
             continue
         text = str(meta[key]).strip()
         try:
-            value = float(text)
+            value = float(text) * scale
         except ValueError:
             raise DataError(f"{source}: header {key}: {text!r} is not a number") from None
-        kw[name] = value * scale
+        if name in kw and not math.isclose(kw[name], value, rel_tol=1e-6):
+            raise DataError(f"{source}: header gives {name} twice with different values "
+                            f"({seen[name]}: {meta[seen[name]]}, {key}: {text}); keep one")
+        kw[name], seen[name] = value, key
     try:
         return MuscleGeometry(**kw)
     except UsageError as exc:
@@ -511,257 +670,4 @@ def geometry_to_meta(geometry: MuscleGeometry) -> dict[str, float]:
         ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
     """
     return {key: float(f"{getattr(geometry, name) / scale:.12g}")
-            for key, (name, scale) in _GEOMETRY_KEYS.items()}
-
-
-# -- validation ----------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _Context:
-    """Where the rows come from: names in messages and how to cite a row."""
-
-    source: str
-    where: Callable[[int], str]
-    file: bool  # True: engineering column names (a file); False: SI arrays
-
-    def name(self, column: str) -> str:
-        if self.file:
-            return column
-        return {"pressure_bar": "pressure", "displacement_mm": "z", "force_N": "force"}.get(
-            column, column)
-
-
-def _as_1d(values, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
-        raise DataError(f"{name} must be an array of numbers") from None
-    return arr.reshape(-1)
-
-
-def _parse_muscle(ctx: _Context, raw, n: int) -> np.ndarray:
-    if raw is None:
-        return np.zeros(n, dtype=int)
-    raw = np.asarray(raw, dtype=object).reshape(-1)
-    if raw.size != n:
-        raise DataError(f"{ctx.source}: muscle has {raw.size} values for {n} rows")
-    out = np.empty(n, dtype=int)
-    for i, v in enumerate(raw.tolist()):
-        code = _muscle_code(v)
-        if code is None:
-            raise DataError(f"{ctx.source}: column muscle has {v!r} at {ctx.where(i)}; "
-                            "use pair, 1 or 2 (empty means pair)")
-        out[i] = code
-    return out
-
-
-def _muscle_code(v) -> int | None:
-    if v is None or (isinstance(v, float) and math.isnan(v)):
-        return 0
-    if isinstance(v, (bool, np.bool_)):
-        return None
-    if isinstance(v, (int, float, np.integer, np.floating)):
-        return int(v) if float(v) in (0.0, 1.0, 2.0) else None
-    text = str(v).strip().lower()
-    if text in ("", "pair", "0", "nan"):
-        return 0
-    try:
-        number = float(text)
-    except ValueError:
-        return None
-    return int(number) if number in (1.0, 2.0, 0.0) else None
-
-
-def _parse_branch(ctx: _Context, raw, n: int) -> np.ndarray:
-    if raw is None:
-        return np.full(n, "", dtype=object)
-    raw = np.asarray(raw, dtype=object).reshape(-1)
-    if raw.size != n:
-        raise DataError(f"{ctx.source}: branch has {raw.size} values for {n} rows")
-    out = np.empty(n, dtype=object)
-    for i, v in enumerate(raw.tolist()):
-        if v is None or (isinstance(v, float) and math.isnan(v)):
-            out[i] = ""
-            continue
-        text = str(v).strip().lower()
-        if text not in ("", *BRANCHES):
-            raise DataError(f"{ctx.source}: column branch has {v!r} at {ctx.where(i)}; "
-                            "use loading, unloading or leave it empty")
-        out[i] = text
-    return out
-
-
-def _assemble(ctx: _Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometry, meta,
-              max_nan_fraction, notes: list[str] | None = None) -> ForceData:
-    """Validate engineering-unit columns and build a :class:`ForceData` (SI)."""
-    notes = list(notes or [])
-
-    def note(text: str, warn: bool = True) -> None:
-        notes.append(text)
-        if warn:
-            warnings.warn(f"{ctx.source}: {text}", DataWarning, stacklevel=4)
-
-    geometry = geometry if geometry is not None else MuscleGeometry()
-    p_bar = np.asarray(p_bar, dtype=float)
-    z_mm = np.asarray(z_mm, dtype=float)
-    force = np.asarray(force, dtype=float)
-    n = p_bar.size
-    if n == 0:
-        raise DataError(f"{ctx.source}: no data rows")
-    muscle = _parse_muscle(ctx, muscle_raw, n)
-    branch = _parse_branch(ctx, branch_raw, n)
-    rows = np.arange(n)  # original row of every kept row, to cite lines after dropping
-
-    # Missing values: a few are dropped, many mean the file is broken.
-    finite = np.isfinite(p_bar) & np.isfinite(z_mm) & np.isfinite(force)
-    if not finite.all():
-        n_bad = int((~finite).sum())
-        cols = [ctx.name(c) for c, v in zip(REQUIRED_COLUMNS, (p_bar, z_mm, force))
-                if not np.isfinite(v).all()]
-        first = ctx.where(int(np.argmax(~finite)))
-        frac = n_bad / n
-        if frac > max_nan_fraction:
-            raise DataError(
-                f"{ctx.source}: {n_bad} of {n} rows ({frac:.1%}) have missing or non-finite "
-                f"values in {', '.join(cols)} (first at {first}); more than "
-                f"{max_nan_fraction:.0%} — fix the file rather than drop them"
-            )
-        note(f"dropped {n_bad} of {n} rows with missing values in {', '.join(cols)} "
-             f"(first at {first})")
-        p_bar, z_mm, force = p_bar[finite], z_mm[finite], force[finite]
-        muscle, branch, rows = muscle[finite], branch[finite], rows[finite]
-
-    def at(i: int) -> str:
-        return ctx.where(int(rows[i]))
-
-    pname, zname, fname = (ctx.name(c) for c in REQUIRED_COLUMNS)
-
-    # Pressure: gauge, in bar, within what a muscle is rated for.
-    p_max = float(np.max(p_bar))
-    if p_max > PA_THRESHOLD_BAR:
-        i = int(np.argmax(p_bar))
-        if not ctx.file:
-            raise DataError(f"{ctx.source}: gauge pressure up to {p_max * BAR:g} Pa "
-                            f"({p_max:g} bar, at {at(i)}) is no muscle test pressure; check units")
-        unit, factor = ("Pa", "1e5") if p_max > 100 * PA_THRESHOLD_BAR else ("kPa", "100")
-        raise DataError(f"{ctx.source}: {pname} values up to {p_max:g} (at {at(i)}) look like "
-                        f"{unit}, not bar; divide the column by {factor}")
-    p_min = float(np.min(p_bar))
-    if p_min < -NEGATIVE_PRESSURE_TOL_BAR:
-        i = int(np.argmin(p_bar))
-        raise DataError(f"{ctx.source}: negative gauge pressure {p_min:g} bar in {pname} at "
-                        f"{at(i)}; pressures are gauge (0 = atmospheric) — a vacuum cannot "
-                        "drive a muscle, check the sign or the zero of the sensor")
-    if p_max <= LEVEL_TOLERANCE_BAR:
-        raise DataError(f"{ctx.source}: every gauge pressure in {pname} is within "
-                        f"{LEVEL_TOLERANCE_BAR * 1e3:g} mbar of 0 (largest {p_max:g} bar); a "
-                        "muscle at atmospheric pressure pulls no force, so there is nothing to "
-                        "fit — check that the column holds gauge pressure in bar")
-    rated = geometry.p_max_gauge / BAR
-    if p_max > rated + LEVEL_TOLERANCE_BAR:
-        note(f"pressures up to {p_max:g} bar exceed the muscle's rated {rated:g} bar gauge")
-
-    # Displacement: millimetres, within what a muscle of this length can travel.
-    z_abs = np.abs(z_mm)
-    if ctx.file and z_abs.max() < 0.1 and np.ptp(z_mm) > 0:
-        raise DataError(f"{ctx.source}: all {zname} values are within ±0.1 (largest "
-                        f"|z| = {z_abs.max():g}); they look like metres — multiply by 1000")
-    z_limit = MAX_STROKE_FRACTION * geometry.l_m0 * 1e3
-    if z_abs.max() >= z_limit:
-        i = int(np.argmax(z_abs))
-        raise DataError(
-            f"{ctx.source}: |{zname}| = {z_abs[i]:g} mm at {at(i)} is beyond the range of a "
-            f"muscle of l_m0 = {geometry.l_m0 * 1e3:g} mm (a McKibben muscle travels at most "
-            f"{MAX_STROKE_FRACTION:.0%} of its length, {z_limit:.0f} mm); check the units or "
-            "the l_m0_mm header"
-        )
-
-    # Force: newtons, of a size a muscle test can have, and actually measured.
-    f_abs = np.abs(force)
-    if f_abs.max() > MAX_FORCE_N:
-        i = int(np.argmax(f_abs))
-        raise DataError(f"{ctx.source}: |{fname}| = {f_abs[i]:g} N at {at(i)} is beyond any "
-                        f"pneumatic muscle (over {MAX_FORCE_N:g} N); check the units of "
-                        f"{fname} (newtons)")
-    if np.ptp(force) == 0:
-        raise DataError(f"{ctx.source}: {fname} is {force[0]:g} N in every row; the load cell "
-                        "recorded no force change, so there is nothing to fit")
-
-    # Single-muscle rows carry a tension: a muscle can only pull.
-    single = muscle != 0
-    if single.any():
-        for m in (1, 2):
-            sel = muscle == m
-            if not sel.any():
-                continue
-            tol = NEGATIVE_TENSION_TOL * max(float(np.max(force[sel])), 0.0)
-            low = sel & (force < -tol)
-            if low.any():
-                i = int(np.argmax(low))
-                raise DataError(
-                    f"{ctx.source}: muscle {m} tension {force[i]:g} N at {at(i)} is negative; "
-                    f"{fname} of single-muscle rows is that muscle's tension (≥ 0) — "
-                    "check its sign or the load-cell zero"
-                )
-            slightly = sel & (force < 0)
-            if slightly.any():
-                note(f"{int(slightly.sum())} muscle {m} tension(s) slightly below zero "
-                     f"(≥ {-tol:.3g} N, load-cell offset) kept as measured", warn=False)
-
-    # Pressure levels and curves.
-    levels, index = pressure_levels(p_bar, LEVEL_TOLERANCE_BAR)
-    for k, level in enumerate(levels):
-        spread = float(np.ptp(p_bar[index == k]))
-        if spread > LEVEL_SPREAD_WARN_BAR:
-            note(f"the pressure of the {level:.3g} bar level spreads over {spread:.3g} bar; "
-                 "it was not held constant (levels are split at gaps over "
-                 f"{LEVEL_TOLERANCE_BAR * 1e3:g} mbar)")
-    for m in sorted(set(muscle.tolist())):
-        for k, level in enumerate(levels):
-            sel = (muscle == m) & (index == k)
-            count = int(sel.sum())
-            if count == 0:
-                continue
-            distinct = np.unique(z_mm[sel]).size
-            if count < MIN_ROWS_PER_CURVE or distinct < 3:
-                what = "pair" if m == 0 else f"muscle {m}"
-                i = int(np.argmax(sel))
-                raise DataError(
-                    f"{ctx.source}: the {level:.3g} bar curve ({what}, from {at(i)}) has only "
-                    f"{count} row(s) at {distinct} displacement(s); a curve needs at least "
-                    f"{MIN_ROWS_PER_CURVE} rows at 3 or more displacements — check {pname} "
-                    "for a stray value or drop those rows"
-                )
-    if len(levels) < 2:
-        note(f"only one pressure level ({levels[0]:.3g} bar): the pressure dependence of the "
-             "model cannot be checked")
-
-    # Pair rows must follow the load-cell convention (force rising with z).
-    pair = muscle == 0
-    if pair.any():
-        slopes = []
-        for k, level in enumerate(levels):
-            sel = pair & (index == k)
-            if sel.sum() >= 3 and np.ptp(z_mm[sel]) > 0 and level > LEVEL_TOLERANCE_BAR:
-                slopes.append((level, np.polyfit(z_mm[sel], force[sel], 1)[0]))
-        falling = [lv for lv, s in slopes if s < 0]
-        if slopes and len(falling) == len(slopes):
-            raise DataError(
-                f"{ctx.source}: pair {fname} falls as {zname} grows at every pressure; pair rows "
-                "hold the force the load cell applies, which rises with z like a spring "
-                "(docs/formats.md#pam-forces-csv) — negate the pair forces"
-            )
-        if falling:
-            note("pair force falls with z at " + ", ".join(f"{lv:.3g}" for lv in falling)
-                 + " bar, unlike the other levels")
-
-    return ForceData(
-        pressure=p_bar * BAR,
-        z=z_mm / 1e3,
-        force=force,
-        muscle=muscle,
-        branch=branch,
-        geometry=geometry,
-        meta=meta,
-        source=ctx.source,
-        notes=tuple(notes),
-    )
+            for key, (name, scale) in list(_GEOMETRY_KEYS.items())[:4]}
