@@ -1,7 +1,10 @@
 """``pamident synth``: regenerate the shipped synthetic data sets with their ground truth.
 
 ``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
-(:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth passive`` writes
+(:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth pam-isometric``
+writes ``data/pam_isometric.csv`` and its truth, isometric tests of a realistic muscle
+with a threshold pressure (:func:`pamident.muscle.synthetic.generate_isometric_forces`;
+``--sweep`` gives the same tests as a continuous recording); ``pamident synth passive`` writes
 ``data/passive_forces.csv`` and its truth (:func:`pamident.seat.synthetic.write_passive_dataset`).
 With the default arguments the files are reproduced byte for byte.
 """
@@ -40,6 +43,25 @@ def register(subparsers) -> None:
                    help="load-cell noise sigma as a fraction of each curve's peak |force| "
                         "(default 0.01)")
     a.set_defaults(func=run_pam_forces)
+    c = sub.add_parser(
+        "pam-isometric",
+        help="isometric tests of a realistic muscle: threshold pressure, hysteresis, repeats",
+        description=("Each muscle held at 0, 4, 8.5 and 13 %% contraction while the pressure is "
+                     "stepped from 0 to 6.2 bar and vented, three times, for a muscle whose "
+                     "threshold pressure rises with contraction (tondu_lopez_elastic), with "
+                     "hysteresis, pressure wander and load-cell noise "
+                     "(docs/formats.md#isometric-tests)."),
+    )
+    c.add_argument("-o", "--output", type=Path, default=Path("data/pam_isometric.csv"),
+                   metavar="FILE", help="CSV to write (default: data/pam_isometric.csv)")
+    c.add_argument("--seed", type=int_at_least(0), default=None,
+                   help="noise seed (default: that of the shipped file, 20240723)")
+    c.add_argument("--noise", type=non_negative_float, default=None, metavar="N",
+                   help="load-cell noise sigma [N] (default 1.5)")
+    c.add_argument("--sweep", action="store_true",
+                   help="continuous inflate-vent sweeps at 0.5 bar/s sampled at 200 Hz "
+                        "(time_s and phase columns) instead of pressure steps")
+    c.set_defaults(func=run_pam_isometric)
     b = sub.add_parser(
         "passive",
         help="passive sub-system: constant-speed force-displacement loops (paper Fig. 2)",
@@ -89,6 +111,28 @@ def run_pam_forces(args) -> int:
           + ", ".join(f"{k} = {v['value']:g}" + ("" if v["unit"] == "1" else f" {v['unit']}")
                       for k, v in truth["params"].items())
           + ")")
+    return 0
+
+
+def run_pam_isometric(args) -> int:
+    from pamident.io.truth import write_with_truth
+    from pamident.muscle.synthetic import (ISOMETRIC_SEED, generate_isometric_forces,
+                                           pam_isometric_meta)
+
+    csv_path, truth_path = _outputs(args.output)
+    kw = {} if args.noise is None else {"noise_N": args.noise}
+    seed = ISOMETRIC_SEED if args.seed is None else args.seed
+    frame, truth = generate_isometric_forces(seed=seed, sweep=args.sweep, **kw)
+    truth["command"] = (f"pamident synth pam-isometric --seed {seed} "
+                        f"--noise {truth['noise']['std_N']:g}" + (" --sweep" if args.sweep else ""))
+    write_with_truth(csv_path, frame, truth, pam_isometric_meta(truth, truth_path.name))
+    t = truth["tests"]
+    print(f"wrote {csv_path}: {len(frame)} rows (muscles {', '.join(map(str, t['muscles']))} at "
+          f"{len(t['contractions'])} held lengths, {t['cycles']} inflate-vent cycles"
+          + (", continuous sweeps" if args.sweep else "") + f"), seed {seed}")
+    print(f"wrote {truth_path}: ground truth (model {truth['model']}, "
+          + ", ".join(f"{k} = {v['value']:g}" + ("" if v["unit"] == "1" else f" {v['unit']}")
+                      for k, v in truth["params"].items()) + ")")
     return 0
 
 

@@ -29,6 +29,14 @@ Measurement imperfections, each seeded and recorded in the truth:
   curve (one muscle kind at one pressure level, both branches), as from a load cell whose
   range is matched to each test.
 
+:func:`generate_isometric_forces` simulates the isometric tests of a *realistic* muscle
+(docs/formats.md#isometric-tests, ``data/pam_isometric.csv``): a muscle with a threshold
+pressure that rises with contraction (:func:`realistic_muscle`, the ``tondu_lopez_elastic``
+model), held at 0–13 % contraction while the pressure is stepped from 0 to 6.2 bar and
+vented, three times, with hysteresis, pressure wander and load-cell noise — data that the
+paper's exponential model cannot describe. With ``sweep=True`` the same tests come as a
+continuous recording (``time_s``, ``phase``).
+
 :func:`~pamident.io.truth.write_with_truth` writes a table and its ``<stem>.truth.json``
 atomically and byte for byte reproducibly; ``pamident synth`` is the command-line face of
 both.
@@ -50,7 +58,9 @@ from pamident.io.truth import truth_path_for, write_with_truth
 
 __all__ = ["GENERATOR_VERSION", "DEFAULT_SEED", "PAIR_PRESSURES_BAR",
            "SINGLE_PRESSURES_BAR", "SINGLE_STROKE_MM", "PRESSURE_RESOLUTION_BAR",
-           "generate_pam_forces", "pam_forces_meta", "truth_path_for", "write_with_truth"]
+           "generate_pam_forces", "pam_forces_meta", "truth_path_for", "write_with_truth",
+           "ISOMETRIC_SEED", "ISOMETRIC_CONTRACTIONS", "ISOMETRIC_PRESSURES_BAR",
+           "realistic_muscle", "generate_isometric_forces", "pam_isometric_meta"]
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
 GENERATOR_VERSION = "1"
@@ -144,17 +154,57 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
         constants, the test plan, hysteresis, noise and pressure wander (with the
         per-curve values in N), seed, generator version and the equivalent call.
     """
-    from pamident.muscle.forcedata import ForceData, geometry_to_meta
+    muscle = _checked(muscle, Muscle(), seed, hysteresis=hysteresis, noise_rel=noise_rel,
+                      pressure_wander_bar=pressure_wander_bar)
+    plan = _pam_forces_plan(muscle, pressures_bar, stroke_mm, step_mm, single_muscle,
+                            single_pressures_bar, single_stroke_mm)
+    rng = np.random.default_rng(seed)
+    p_bar = _recorded_pressure(plan["set_bar"], pressure_wander_bar, rng)
+    p_pa, z, m_code = p_bar * BAR, plan["z_mm"] / 1e3, plan["muscle"]
+    clean = np.where(m_code == 0, muscle.pair_force(p_pa, z),
+                     np.where(m_code == 1, muscle.single_force(1, p_pa, z),
+                              muscle.single_force(2, p_pa, z)))
+    g = muscle.geometry
+    rest_tension = muscle.force(p_pa + g.p0, g.l_m0)
+    band = hysteresis * rest_tension * np.where(m_code == 0, 2.0, 1.0)
+    true_force = clean + plan["sign"] * band
+    measured, curve_rows = _relative_noise(plan, true_force, band, noise_rel, rng)
+    frame = _validated_frame(p_pa, z, measured, m_code, plan["sign"], g,
+                             f"lower noise_rel ({noise_rel:g})",
+                             "pamident.muscle.synthetic.generate_pam_forces")
+    given = {"pressures_bar": tuple(plan["pair_levels"]), "stroke_mm": float(stroke_mm),
+             "step_mm": float(step_mm), "single_muscle": bool(single_muscle),
+             "single_pressures_bar": tuple(float(v) for v in single_pressures_bar),
+             "single_stroke_mm": tuple(float(v) for v in single_stroke_mm),
+             "hysteresis": float(hysteresis), "noise_rel": float(noise_rel),
+             "pressure_wander_bar": float(pressure_wander_bar)}
+    truth = _pam_forces_truth(muscle, plan, given, seed, curve_rows, frame,
+                              stroke_mm=stroke_mm, step_mm=step_mm, single_muscle=single_muscle,
+                              single_stroke_mm=single_stroke_mm, hysteresis=hysteresis,
+                              noise_rel=noise_rel, pressure_wander_bar=pressure_wander_bar)
+    return frame, truth
 
-    muscle = Muscle() if muscle is None else muscle
+
+def _checked(muscle, default: Muscle, seed, **amounts) -> Muscle:
+    """The ground-truth muscle, with the imperfection amounts and the seed checked."""
+    muscle = default if muscle is None else muscle
     if not isinstance(muscle, Muscle):
         raise UsageError("muscle must be a pamident.muscle.models.Muscle")
-    for name, value in (("hysteresis", hysteresis), ("noise_rel", noise_rel),
-                        ("pressure_wander_bar", pressure_wander_bar)):
+    for name, value in amounts.items():
         if not (math.isfinite(value) and value >= 0):
             raise UsageError(f"{name} must be a number ≥ 0, got {value!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise UsageError(f"seed must be a whole number ≥ 0, got {seed!r}")
+    return muscle
+
+
+def _pam_forces_plan(muscle, pressures_bar, stroke_mm, step_mm, single_muscle,
+                     single_pressures_bar, single_stroke_mm) -> dict:
+    """The test plan, row by row: muscle, set level, z and branch sign.
+
+    Loading raises the measured force: z up for the pair and muscle 2, z down (stretch)
+    for muscle 1.
+    """
     g = muscle.geometry
     rated = g.p_max_gauge / BAR
     l0_mm = g.l_m0 * 1e3
@@ -175,9 +225,6 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
             )
     else:
         single_levels, dl = [], np.empty(0)
-
-    # Test plan, row by row: (muscle, set level, z, branch sign). Loading raises the
-    # measured force: z up for the pair and muscle 2, z down (stretch) for muscle 1.
     plan_m, plan_p, plan_z, plan_s = [], [], [], []
 
     def add(m, level, z, sign):
@@ -195,29 +242,25 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
             z_load = -dl if m == 1 else dl
             add(m, level, z_load, +1)
             add(m, level, z_load[::-1], -1)
-    m_code = np.concatenate(plan_m)
-    set_bar = np.concatenate(plan_p)
-    z_mm = np.round(np.concatenate(plan_z), 9)
-    sign = np.concatenate(plan_s)
+    return {"muscle": np.concatenate(plan_m), "set_bar": np.concatenate(plan_p),
+            "z_mm": np.round(np.concatenate(plan_z), 9), "sign": np.concatenate(plan_s),
+            "pair_levels": pair_levels, "single_levels": single_levels,
+            "curves": ((0, pair_levels), (1, single_levels), (2, single_levels))}
 
-    rng = np.random.default_rng(seed)
-    p_bar = set_bar + rng.normal(0.0, pressure_wander_bar, set_bar.size) if pressure_wander_bar > 0 \
+
+def _recorded_pressure(set_bar, wander_bar: float, rng) -> np.ndarray:
+    """Set level plus Gaussian wander, rounded to the sensor resolution [bar]."""
+    p_bar = set_bar + rng.normal(0.0, wander_bar, set_bar.size) if wander_bar > 0 \
         else set_bar.copy()
-    p_bar = np.round(p_bar / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
-    p_pa = p_bar * BAR
-    z = z_mm / 1e3
+    return np.round(p_bar / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
 
-    clean = np.where(m_code == 0, muscle.pair_force(p_pa, z),
-                     np.where(m_code == 1, muscle.single_force(1, p_pa, z),
-                              muscle.single_force(2, p_pa, z)))
-    rest_tension = muscle.force(p_pa + g.p0, g.l_m0)
-    band = hysteresis * rest_tension * np.where(m_code == 0, 2.0, 1.0)
-    true_force = clean + sign * band
 
-    # Noise per curve: σ = noise_rel · peak |force| of that curve (both branches).
+def _relative_noise(plan, true_force, band, noise_rel: float, rng):
+    """Noise per curve: σ = noise_rel · peak |force| of that curve (both branches)."""
+    m_code, set_bar = plan["muscle"], plan["set_bar"]
     sigma = np.zeros(m_code.size)
     curve_rows = []
-    for m, levels in ((0, pair_levels), (1, single_levels), (2, single_levels)):
+    for m, levels in plan["curves"]:
         for level in levels:
             sel = (m_code == m) & (set_bar == level)
             s = noise_rel * float(np.max(np.abs(true_force[sel])))
@@ -229,7 +272,13 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
                 "noise_std_N": _round(s),
                 "hysteresis_half_width_N": _round(float(np.median(band[sel]))),
             })
-    measured = true_force + rng.normal(0.0, 1.0, m_code.size) * sigma
+    return true_force + rng.normal(0.0, 1.0, m_code.size) * sigma, curve_rows
+
+
+def _validated_frame(p_pa, z, force, m_code, sign, geometry, advice: str, source: str,
+                     **kw):
+    """The rows through the reader's checks (errors become the caller's UsageError)."""
+    from pamident.muscle.forcedata import ForceData
 
     with warnings.catch_warnings():
         # The reader's checks guard the generator against itself (errors still raise);
@@ -237,52 +286,61 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
         warnings.simplefilter("ignore", DataWarning)
         try:
             data = ForceData.from_arrays(
-                p_pa, z, measured, muscle=m_code,
-                branch=np.where(sign > 0, "loading", "unloading"), geometry=g,
-                source="pamident.muscle.synthetic.generate_pam_forces",
-            )
+                p_pa, z, force, muscle=m_code,
+                branch=np.where(sign > 0, "loading", "unloading"), geometry=geometry,
+                source=source, **kw)
         except DataError as exc:
             # e.g. noise so large that tensions near maximum contraction go negative
-            raise UsageError(f"this plan gives a table the reader refuses ({exc}); lower "
-                             f"noise_rel ({noise_rel:g}) or change the plan") from None
-    frame = data.to_frame()
+            raise UsageError(f"this plan gives a table the reader refuses ({exc}); {advice} "
+                             "or change the plan") from None
+    return data.to_frame()
+
+
+def _call(function: str, given: Mapping, defaults: Mapping, muscle, default_muscle, seed) -> str:
+    """The equivalent Python call: the arguments that differ from the defaults."""
+    changed = [f"{k}={v!r}" for k, v in given.items() if v != defaults[k]]
+    if muscle != default_muscle:
+        changed.insert(0, "muscle=Muscle.from_dict(truth)")
+    return f"{function}(" + ", ".join([*changed, f"seed={int(seed)}"]) + ")"
+
+
+def _muscle_truth(muscle: Muscle) -> dict:
+    """Model, params and constants in JSON units, rounded for a stable text."""
+    description = muscle.to_dict()
+    return {"model": description["model"],
+            "params": {k: {"value": _round(v["value"]), "unit": v["unit"]}
+                       for k, v in description["params"].items()},
+            "constants": {k: _round(v) for k, v in description["constants"].items()}}
+
+
+def _pam_forces_truth(muscle, plan, given, seed, curve_rows, frame, *, stroke_mm, step_mm,
+                      single_muscle, single_stroke_mm, hysteresis, noise_rel,
+                      pressure_wander_bar) -> dict:
+    """The truth document of :func:`generate_pam_forces`."""
+    from pamident.muscle.forcedata import geometry_to_meta
 
     defaults = {"pressures_bar": PAIR_PRESSURES_BAR, "stroke_mm": 18.0, "step_mm": 1.0,
                 "single_muscle": True, "single_pressures_bar": SINGLE_PRESSURES_BAR,
                 "single_stroke_mm": SINGLE_STROKE_MM, "hysteresis": 0.01, "noise_rel": 0.01,
                 "pressure_wander_bar": 0.002}
-    given = {"pressures_bar": tuple(pair_levels), "stroke_mm": float(stroke_mm),
-             "step_mm": float(step_mm), "single_muscle": bool(single_muscle),
-             "single_pressures_bar": tuple(float(v) for v in single_pressures_bar),
-             "single_stroke_mm": tuple(float(v) for v in single_stroke_mm),
-             "hysteresis": float(hysteresis), "noise_rel": float(noise_rel),
-             "pressure_wander_bar": float(pressure_wander_bar)}
-    changed = [f"{k}={v!r}" for k, v in given.items() if v != defaults[k]]
-    if muscle != Muscle():
-        changed.insert(0, "muscle=Muscle.from_dict(truth)")
-    call = "pamident.muscle.synthetic.generate_pam_forces(" + ", ".join([*changed, f"seed={int(seed)}"]) + ")"
-
-    description = muscle.to_dict()
-    truth = {
+    function = "pamident.muscle.synthetic.generate_pam_forces"
+    return {
         "description": ("Synthetic pneumatic-muscle force tests "
                         "(docs/formats.md#pam-forces-csv): equal-pressure pair tests and single-muscle isobars of a known muscle, with "
                         "friction-like hysteresis, pressure wander and load-cell noise. "
                         "Not a measurement."),
-        "generator": "pamident.muscle.synthetic.generate_pam_forces",
+        "generator": function,
         "generator_version": GENERATOR_VERSION,
         "seed": int(seed),
-        "call": call,
-        "model": description["model"],
-        "params": {k: {"value": _round(v["value"]), "unit": v["unit"]}
-                   for k, v in description["params"].items()},
-        "constants": {k: _round(v) for k, v in description["constants"].items()},
-        "header": geometry_to_meta(g),
+        "call": _call(function, given, defaults, muscle, Muscle(), seed),
+        **_muscle_truth(muscle),
+        "header": geometry_to_meta(muscle.geometry),
         "derived": _derived(muscle),
         "tests": {
-            "pair": {"pressures_bar": pair_levels, "stroke_mm": float(stroke_mm),
+            "pair": {"pressures_bar": plan["pair_levels"], "stroke_mm": float(stroke_mm),
                      "step_mm": float(step_mm),
                      "force": "load-cell force F2(p, lm0 + z) - F1(p, lm0 - z) [N]"},
-            "single": ({"muscles": [1, 2], "pressures_bar": single_levels,
+            "single": ({"muscles": [1, 2], "pressures_bar": plan["single_levels"],
                         "length_change_mm": [float(v) for v in single_stroke_mm],
                         "step_mm": float(step_mm),
                         "force": "tension of the muscle [N]; muscle 1 at lm0 - z, muscle 2 at lm0 + z"}
@@ -313,7 +371,6 @@ def generate_pam_forces(muscle: Muscle | None = None, *,
         "rows": int(len(frame)),
         "columns": list(frame.columns),
     }
-    return frame, truth
 
 
 def _round(value: float) -> float:
@@ -361,4 +418,309 @@ def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -
                           "tension per muscle (+ loading, - unloading)")
     meta["columns"] = ("pressure_bar gauge [bar]; displacement_mm z [mm]; force_N load-cell "
                        "force (pair) or tension (muscle 1, 2) [N]; muscle pair/1/2; branch")
+    return meta
+
+
+# -- isometric tests of a realistic muscle ---------------------------------------------------
+#: Seed of the shipped isometric data set (``data/pam_isometric.csv``).
+ISOMETRIC_SEED = 20240723
+#: Held contractions of the isometric tests [-]: 0 to 13 %, as the public tests of a 10 mm
+#: fluidic muscle (docs/model/muscle.md#threshold-models).
+ISOMETRIC_CONTRACTIONS = (0.0, 0.04, 0.085, 0.13)
+#: Pressure steps of each inflate-vent cycle [bar gauge]: 0 to 6.2 bar in 0.2 bar steps.
+ISOMETRIC_PRESSURES_BAR = tuple(round(0.2 * k, 1) for k in range(32))
+
+
+def realistic_muscle() -> Muscle:
+    """The ground truth of the isometric data: a 10 mm fluidic muscle with a threshold.
+
+    ``tondu_lopez_elastic`` with α0 = 23°, k = 1.2, pe0 = 5.85 bar, pe1 = 21.6 bar,
+    εe = 0.055 (dm = 10 mm, lm0 = 250 mm): at 6 bar it pulls 430 N at rest length and
+    51 N at 13 % contraction, and its threshold pressure rises from 0.58 bar at rest to
+    2.0 bar at 4 % and 4.8 bar at 13 % — the behaviour of the public isometric tests of a
+    10 mm fluidic muscle (docs/model/muscle.md#threshold-models).
+
+    Returns
+    -------
+    Muscle
+
+    Examples
+    --------
+    >>> m = realistic_muscle()
+    >>> round(float(m.single_force(1, 6 * BAR, 0.0)))
+    430
+    """
+    return Muscle("tondu_lopez_elastic", {"alpha_0": math.radians(23.0), "k": 1.2,
+                                          "p_e0": 5.85 * BAR, "p_e1": 21.6 * BAR,
+                                          "eps_e": 0.055})
+
+
+def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dict:
+    """Rows of the step protocol: per muscle and held length, ``cycles`` inflate-vent cycles."""
+    g = muscle.geometry
+    levels = sorted(_levels_allowing_zero(pressures_bar, g.p_max_gauge / BAR))
+    eps = [float(e) for e in np.atleast_1d(np.asarray(contractions, dtype=float))]
+    if not eps or any(not (-0.1 <= e < 1.0 - muscle.min_length / g.l_m0) for e in eps):
+        raise UsageError("contractions must lie between -0.1 and the muscle's maximum "
+                         f"contraction {1.0 - muscle.min_length / g.l_m0:.3g}")
+    if int(cycles) < 1 or set(muscles) - {1, 2} or not muscles:
+        raise UsageError("cycles must be ≥ 1 and muscles a selection of 1 and 2")
+    up = np.array(levels)
+    cycle = np.concatenate([up, up[-2::-1]])
+    sign = np.concatenate([np.ones(up.size), -np.ones(up.size - 1)])
+    rows = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "cycle": []}
+    for m in muscles:
+        for e in eps:
+            z = (1 if m == 1 else -1) * e * g.l_m0 * 1e3    # muscle 1 at lm0 - z
+            for c in range(int(cycles)):
+                rows["muscle"].append(np.full(cycle.size, m))
+                rows["set_bar"].append(cycle)
+                rows["z_mm"].append(np.full(cycle.size, round(z, 9) + 0.0))  # no "-0"
+                rows["sign"].append(sign)
+                rows["cycle"].append(np.full(cycle.size, c))
+    out = {k: np.concatenate(v) for k, v in rows.items()}
+    out.update(levels=levels, contractions=eps)
+    return out
+
+
+def _levels_allowing_zero(values, rated_bar: float) -> list[float]:
+    levels = [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
+    if len(levels) < 3 or len(set(levels)) != len(levels):
+        raise UsageError("pressures_bar: give 3 or more different pressures")
+    if any(not (0 <= v <= rated_bar) for v in levels):
+        raise UsageError(f"pressures_bar must lie within [0, {rated_bar:g}] bar gauge")
+    return levels
+
+
+def _sweep_samples(plan: dict, fs: float, rate_bar_s: float):
+    """Continuous triangle sweeps replacing each step cycle: time, true pressure, branch."""
+    if not (fs > 0 and rate_bar_s > 0):
+        raise UsageError("fs and rate_bar_s must be positive")
+    top = max(plan["levels"])
+    lo = min(plan["levels"])
+    period = 2 * (top - lo) / rate_bar_s
+    t_cycle = np.arange(0.0, period, 1.0 / fs)
+    p_cycle = np.where(t_cycle <= period / 2, lo + rate_bar_s * t_cycle,
+                       top - rate_bar_s * (t_cycle - period / 2))
+    s_cycle = np.where(t_cycle <= period / 2, 1.0, -1.0)
+    keys = np.unique(np.stack([plan["muscle"], plan["z_mm"], plan["cycle"]]), axis=1).T
+    out = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "time": []}
+    t0 = 0.0
+    order = sorted(keys.tolist(), key=lambda k: (k[0], abs(k[1]), k[2]))
+    for m, z, _ in order:
+        out["muscle"].append(np.full(t_cycle.size, int(m)))
+        out["set_bar"].append(p_cycle)
+        out["z_mm"].append(np.full(t_cycle.size, z))
+        out["sign"].append(s_cycle)
+        out["time"].append(t0 + t_cycle)
+        t0 += period
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def generate_isometric_forces(muscle: Muscle | None = None, *,
+                              contractions: Sequence[float] = ISOMETRIC_CONTRACTIONS,
+                              pressures_bar: Sequence[float] = ISOMETRIC_PRESSURES_BAR,
+                              cycles: int = 3, muscles: Sequence[int] = (1, 2),
+                              hysteresis: float = 0.03, noise_N: float = 1.5,
+                              pressure_wander_bar: float = 0.002, sweep: bool = False,
+                              fs: float = 200.0, rate_bar_s: float = 0.5,
+                              seed: int = ISOMETRIC_SEED):
+    """Isometric tests of a realistic muscle (threshold, hysteresis, repeats) with ground truth.
+
+    Each muscle is held at each contraction while the pressure is stepped up through
+    ``pressures_bar`` and back down (inflate, vent), ``cycles`` times: the rig of the public
+    tests of a 10 mm fluidic muscle (docs/model/muscle.md#threshold-models). The tension
+    follows the ground-truth model at the recorded pressure, times (1 ± ``hysteresis``) on
+    the loading (inflating) and unloading (venting) branch — the hysteresis term the fit
+    states (:mod:`pamident.identification.hysteresis`) — plus Gaussian load-cell noise of
+    ``noise_N``. With ``sweep=True`` each cycle is a continuous triangle sweep at
+    ``rate_bar_s`` sampled at ``fs`` (a ``time_s`` column and a ``phase`` column
+    inflate/vent), the recording that the reader bins into points.
+
+    Parameters
+    ----------
+    muscle : Muscle, optional
+        Ground truth (default :func:`realistic_muscle`).
+    contractions : sequence of float
+        Held contractions ε = 1 − l/lm0 [-]; muscle 1 at z = ε·lm0, muscle 2 at z = −ε·lm0.
+    pressures_bar : sequence of float
+        Pressure steps of a cycle [bar gauge] (3 or more, within the rating).
+    cycles : int
+        Inflate-vent cycles per held length (the repeats).
+    muscles : sequence of int
+        Which muscles are tested (1, 2).
+    hysteresis : float
+        Half-width of the band as a fraction of the tension [-] (+ inflating, − venting).
+    noise_N : float
+        Load-cell noise σ [N].
+    pressure_wander_bar : float
+        σ of the recorded pressure about its step (or, in a sweep, of the pressure sensor)
+        [bar].
+    sweep : bool
+        Continuous sweeps instead of steps.
+    fs : float
+        Sampling rate of a sweep [Hz].
+    rate_bar_s : float
+        Pressure rate of a sweep [bar/s].
+    seed : int
+        Seed of :func:`numpy.random.default_rng`.
+
+    Returns
+    -------
+    frame : pandas.DataFrame
+        ``pressure_bar``, ``displacement_mm``, ``force_N``, ``muscle``, ``branch`` (steps)
+        or ``time_s``, ``pressure_bar``, ``displacement_mm``, ``force_N``, ``muscle``,
+        ``phase`` (sweep).
+    truth : dict
+        Everything that produced the table, JSON-ready (as :func:`generate_pam_forces`).
+
+    Examples
+    --------
+    >>> frame, truth = generate_isometric_forces(cycles=1, muscles=(1,))
+    >>> len(frame), truth["model"], truth["header"]["protocol"]
+    (252, 'tondu_lopez_elastic', 'isometric')
+    """
+    muscle = _checked(muscle, realistic_muscle(), seed, hysteresis=hysteresis,
+                      noise_N=noise_N, pressure_wander_bar=pressure_wander_bar)
+    plan = _isometric_plan(muscle, contractions, pressures_bar, cycles, tuple(muscles))
+    rows = _sweep_samples(plan, fs, rate_bar_s) if sweep else plan
+    rng = np.random.default_rng(seed)
+    g = muscle.geometry
+    p_true = rows["set_bar"] if sweep else _recorded_pressure(rows["set_bar"],
+                                                              pressure_wander_bar, rng)
+    m_code, z = rows["muscle"], rows["z_mm"] / 1e3
+    tension = np.where(m_code == 1, muscle.single_force(1, p_true * BAR, z),
+                       muscle.single_force(2, p_true * BAR, z))
+    force = tension * (1.0 + hysteresis * rows["sign"]) + rng.normal(0.0, noise_N, m_code.size)
+    p_rec = p_true
+    if sweep:   # the sensor's noise on the recorded pressure, not on the muscle
+        p_rec = np.round((p_true + rng.normal(0.0, pressure_wander_bar, p_true.size))
+                         / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
+    frame = _isometric_frame(rows, p_rec, force, g, sweep)
+    given = {"contractions": tuple(plan["contractions"]), "pressures_bar": tuple(plan["levels"]),
+             "cycles": int(cycles), "muscles": tuple(int(m) for m in muscles),
+             "hysteresis": float(hysteresis), "noise_N": float(noise_N),
+             "pressure_wander_bar": float(pressure_wander_bar), "sweep": bool(sweep),
+             "fs": float(fs), "rate_bar_s": float(rate_bar_s)}
+    return frame, _isometric_truth(muscle, plan, given, seed, frame)
+
+
+def _isometric_frame(rows, p_bar, force, geometry, sweep: bool):
+    """The table, checked by the reader (a sweep is checked binned, returned as samples)."""
+    import pandas as pd
+
+    source = "pamident.muscle.synthetic.generate_isometric_forces"
+    z = rows["z_mm"] / 1e3
+    if not sweep:
+        return _validated_frame(p_bar * BAR, z, force, rows["muscle"], rows["sign"], geometry,
+                                "lower noise_N", source, protocol="isometric")
+    phase = np.where(rows["sign"] > 0, "inflate", "vent").astype(object)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        try:
+            from pamident.muscle.forcedata import ForceData
+
+            ForceData.from_arrays(p_bar * BAR, z, force, muscle=rows["muscle"],
+                                  geometry=geometry, source=source, protocol="isometric",
+                                  time=rows["time"], phase=phase)
+        except DataError as exc:
+            raise UsageError(f"this plan gives a table the reader refuses ({exc}); lower "
+                             "noise_N or change the plan") from None
+    return pd.DataFrame({"time_s": np.round(rows["time"], 6), "pressure_bar": p_bar,
+                         "displacement_mm": rows["z_mm"], "force_N": force,
+                         "muscle": [str(int(m)) for m in rows["muscle"]], "phase": phase})
+
+
+def _isometric_truth(muscle, plan, given, seed, frame) -> dict:
+    """The truth document of :func:`generate_isometric_forces`."""
+    from pamident.muscle.forcedata import geometry_to_meta
+
+    g = muscle.geometry
+    defaults = {"contractions": ISOMETRIC_CONTRACTIONS, "pressures_bar": ISOMETRIC_PRESSURES_BAR,
+                "cycles": 3, "muscles": (1, 2), "hysteresis": 0.03, "noise_N": 1.5,
+                "pressure_wander_bar": 0.002, "sweep": False, "fs": 200.0, "rate_bar_s": 0.5}
+    function = "pamident.muscle.synthetic.generate_isometric_forces"
+    lengths = [g.l_m0 * (1 - e) for e in plan["contractions"]]
+    return {
+        "description": ("Synthetic isometric tests of a pneumatic muscle with a threshold "
+                        "pressure (docs/formats.md#isometric-tests): each muscle held at each "
+                        "contraction while the pressure is stepped up and vented, repeated, "
+                        "with hysteresis, pressure wander and load-cell noise. Not a "
+                        "measurement."),
+        "generator": function,
+        "generator_version": GENERATOR_VERSION,
+        "seed": int(seed),
+        "call": _call(function, given, defaults, muscle, realistic_muscle(), seed),
+        **_muscle_truth(muscle),
+        "header": {**geometry_to_meta(g), "protocol": "isometric"},
+        "derived": {
+            "contraction": [_round(e) for e in plan["contractions"]],
+            "threshold_pressure_bar": [_round(float(muscle.threshold_pressure(x)) / BAR)
+                                       for x in lengths],
+            "force_at_6_bar_N": [_round(float(muscle.force(g.p0 + 6 * BAR, x))) for x in lengths],
+            "min_length_mm": _round(muscle.min_length * 1e3),
+        },
+        "tests": {
+            "protocol": "isometric",
+            "muscles": list(given["muscles"]),
+            "contractions": [_round(e) for e in plan["contractions"]],
+            "displacement_mm": {str(m): [_round((1 if m == 1 else -1) * e * g.l_m0 * 1e3)
+                                         for e in plan["contractions"]]
+                                for m in given["muscles"]},
+            "pressures_bar": list(plan["levels"]),
+            "cycles": given["cycles"],
+            "sweep": ({"fs_Hz": given["fs"], "rate_bar_per_s": given["rate_bar_s"]}
+                      if given["sweep"] else None),
+            "branches": {"loading": "inflating (pressure rising)",
+                         "unloading": "venting (pressure falling)"},
+        },
+        "hysteresis": {
+            "kind": "fraction of tension",
+            "fraction": float(given["hysteresis"]),
+            "definition": ("the tension is F * (1 + fraction) while inflating and "
+                           "F * (1 - fraction) while venting, F the model's tension"),
+        },
+        "noise": {"kind": "additive gaussian", "std_N": float(given["noise_N"])},
+        "pressure_wander": {
+            "std_bar": float(given["pressure_wander_bar"]),
+            "resolution_bar": PRESSURE_RESOLUTION_BAR,
+            "definition": ("recorded gauge pressure = step + gaussian wander (a sweep: the "
+                           "sensor's noise), rounded to the resolution"),
+        },
+        "rows": int(len(frame)),
+        "columns": list(frame.columns),
+    }
+
+
+def pam_isometric_meta(truth: Mapping, truth_name: str = "pam_isometric.truth.json") -> dict:
+    """The ``# key: value`` header of a synthetic isometric file, from its truth.
+
+    Parameters
+    ----------
+    truth : mapping
+        As returned by :func:`generate_isometric_forces` (optionally with ``"command"``).
+    truth_name : str
+        File name of the truth JSON, named in the header.
+
+    Returns
+    -------
+    dict
+        ``source``, ``command``, ``truth``, the geometry keys, ``protocol``, ``repeats`` and
+        the noise/hysteresis in words.
+    """
+    meta = {"source": "synthetic: pamident.muscle.synthetic.generate_isometric_forces "
+                      f"v{truth['generator_version']}, seed {truth['seed']}; not a measurement"}
+    if truth.get("command"):
+        meta["command"] = truth["command"]
+    meta["truth"] = truth_name
+    meta.update(truth["header"])
+    meta["repeats"] = f"{truth['tests']['cycles']} inflate-vent cycles per held length"
+    meta["noise"] = f"gaussian, sigma = {truth['noise']['std_N']:g} N"
+    meta["hysteresis"] = (f"tension x (1 +- {truth['hysteresis']['fraction']:g}) "
+                          "(+ inflating, - venting)")
+    sweep = truth["tests"].get("sweep")
+    meta["columns"] = (("time_s [s]; " if sweep else "")
+                       + "pressure_bar gauge [bar]; displacement_mm z [mm] (muscle 1 at "
+                       "lm0 - z, muscle 2 at lm0 + z); force_N tension [N]; muscle 1/2; "
+                       + ("phase inflate/vent" if sweep else "branch loading = inflating"))
     return meta
