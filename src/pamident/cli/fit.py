@@ -1,8 +1,11 @@
 """``pamident fit FILE``: identify the muscle model from force tests (docs/cli.md#pamident-fit).
 
-Reads a pam_forces table (:func:`pamident.muscle.forcedata.read_pam_forces`), fits the muscle
-model over all pressure curves at once (:func:`pamident.identification.muscle.fit_muscle`),
-prints the parameter table and what the data could and could not determine, and on
+Reads a pam_forces table (:func:`pamident.muscle.forcedata.read_pam_forces`: isobaric or
+isometric tests, or a continuous sweep binned into points), fits the muscle model over all
+curves at once (:func:`pamident.identification.muscle.fit_muscle`; ``--model auto``
+fits every model and keeps the best by BIC, :func:`pamident.identification.selection.select_model`),
+prints the parameter table, what the data could and could not determine, and whether the
+model describes the data at all (a lack-of-fit warning naming a better model), and on
 request writes the JSON of docs/cli.md#pamident-fit (``--json``, loadable by ``simulate --muscle``)
 and a figure (``--plot``). ``--fix`` values are in the JSON's units (βm in degrees, νm in
 metres). The input is never written; outputs appear whole or not at all.
@@ -12,7 +15,7 @@ from __future__ import annotations
 
 from pamident.errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      emit, existing_file, int_at_least, parse_assignments)
+                      emit, existing_file, int_at_least, parse_assignments, positive_float)
 
 __all__ = ["register", "run"]
 
@@ -32,7 +35,22 @@ def register(subparsers) -> None:
     p.add_argument("file", type=existing_file, metavar="FILE", help="force tests (pam_forces CSV)")
     p.add_argument("--model", default="exponential", metavar="NAME",
                    help="muscle model: exponential (default), weibull, tondu_lopez, "
-                        "chou_hannaford")
+                        "chou_hannaford, tondu_lopez_elastic, sarosi; auto fits every model "
+                        "and keeps the best by BIC")
+    p.add_argument("--hysteresis", action="store_true",
+                   help="fit the loading and unloading branches with a hysteresis term "
+                        "(tension x (1 +- chi)); without it the fit passes between them")
+    p.add_argument("--diameter-mm", type=positive_float, default=None, metavar="MM",
+                   help="muscle diameter [mm] (overrides the header's d_m_mm / d_m)")
+    p.add_argument("--length-mm", type=positive_float, default=None, metavar="MM",
+                   help="muscle rest length l_m0 [mm] (overrides the header's l_m0_mm / l_m0)")
+    p.add_argument("--protocol", choices=("isobaric", "isometric"), default=None,
+                   help="what a curve is: one pressure (isobaric) or one length (isometric); "
+                        "default the header's protocol key, else recognised from the data")
+    p.add_argument("--bin-width", type=positive_float, default=None, metavar="W",
+                   help="bin width of a continuous sweep recording, in the swept variable's "
+                        "unit (bar for an isometric sweep, mm for an isobaric one; default "
+                        "0.1 bar / 0.5 mm)")
     p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="hold a parameter at VALUE in the JSON's units (beta_m in degrees, "
                         "nu_m in metres, mu_m and eta_m dimensionless); repeatable, or "
@@ -70,16 +88,28 @@ def _assignments(items, model, option: str) -> dict[str, float]:
 def run(args) -> int:
     """Run ``pamident fit`` (see the module docstring); returns the exit code."""
     from pamident.identification.muscle import fit_muscle
+    from pamident.identification.selection import name_better_model, select_model
     from pamident.muscle.forcedata import read_pam_forces
     from pamident.muscle.models import get_model
 
-    model = get_model(args.model)
-    fix = _assignments(args.fix, model, "--fix")
-    priors = _assignments(args.prior, model, "--prior")
+    auto = args.model == "auto"
+    if auto and (args.fix or args.prior):
+        raise UsageError("--fix and --prior name one model's parameters; give --model NAME "
+                         "rather than auto")
+    model = None if auto else get_model(args.model)
+    fix = {} if auto else _assignments(args.fix, model, "--fix")
+    priors = {} if auto else _assignments(args.prior, model, "--prior")
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
 
-    data = read_pam_forces(args.file)
-    fit = fit_muscle(data, model=model, fix=fix, priors=priors, error=args.error,
-                     loss=args.loss, starts=args.starts, seed=args.seed)
+    mm = {k: None if v is None else v * 1e-3
+          for k, v in (("d_m", args.diameter_mm), ("l_m0", args.length_mm))}
+    data = read_pam_forces(args.file, protocol=args.protocol, bin_width=args.bin_width, **mm)
+    options = dict(error=args.error, loss=args.loss, starts=args.starts, seed=args.seed,
+                   hysteresis=args.hysteresis)
+    if auto:
+        fit = select_model(data, **options)
+    else:
+        fit = fit_muscle(data, model=model, fix=fix, priors=priors, **options)
+        fit = name_better_model(fit, data)   # only when the verdict is lack of fit
     return emit(args, fit.report(), document=fit, figure=fit.plot)

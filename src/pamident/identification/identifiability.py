@@ -628,7 +628,7 @@ def parameter_status(name: str, ident: Identifiability) -> str:
 
 #: Engineering display of SI units: unit → (shown unit, factor from SI).
 _DISPLAY = {"rad": ("°", 180.0 / math.pi), "m": ("mm", 1e3), "N/m": ("kN/m", 1e-3),
-            "N/m^3": ("N/mm^3", 1e-9), "m/s": ("mm/s", 1e3)}
+            "N/m^3": ("N/mm^3", 1e-9), "m/s": ("mm/s", 1e3), "Pa": ("bar", 1e-5)}
 
 
 def display_unit(spec) -> tuple[float, str]:

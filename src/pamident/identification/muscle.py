@@ -51,18 +51,17 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from pamident.errors import DataError, RunError, UsageError
-from pamident.identification.identifiability import (COMBINATIONS, PRIOR_ORDER, PRIOR_REASONS,
-                                                     Identifiability, combinations,
-                                                     most_degenerate, not_identified,
-                                                     priors_to_fix, structural,
-                                                     verdict_sentence, weakly_determined,
-                                                     words)
+from pamident.identification.identifiability import (PRIOR_ORDER, Identifiability,
+                                                     most_degenerate)
 from pamident.identification.multistart import local_fit, multistart, values_of
-from pamident.identification.problem import (ERRORS, LOSSES, CurveError, MuscleProblem,
-                                             cost)
+from pamident.identification.problem import ERRORS, LOSSES, CurveError, MuscleProblem
+from pamident.identification.adequacy import Adequacy, assess
+from pamident.identification.hysteresis import HYSTERESIS, HystereticModel, band_newtons
 from pamident.identification.result import FitResult
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification._musclestages import (_check_choice, _final_fit,
+                                                    _identifiability, _initial_parameters,
+                                                    _lsq, _notes, _resolve, _scatter,
+                                                    _statistics, _uncertainty)
 from pamident.muscle.models import Muscle, MuscleGeometry, MuscleModel, get_model
 
 __all__ = ["FitSettings", "MuscleFit", "fit_muscle", "compare_models"]
@@ -99,6 +98,9 @@ class FitSettings:
         Relative singular value below which a direction counts as not determined.
     max_rel_stderr : float
         Relative standard error above which a direction counts as not determined.
+    hysteresis : bool
+        Whether the loading/unloading band was fitted
+        (:mod:`pamident.identification.hysteresis`).
     """
 
     model: str
@@ -112,6 +114,12 @@ class FitSettings:
     prior_order: tuple[str, ...]
     rcond: float
     max_rel_stderr: float
+    hysteresis: bool = False
+
+    def fit_model(self) -> MuscleModel:
+        """The model the fit varied: the muscle model, with χ when the band was fitted."""
+        model = get_model(self.model)
+        return HystereticModel(model) if self.hysteresis else model
 
     def to_dict(self, model: MuscleModel) -> dict:
         """JSON form (parameter values in JSON units).
@@ -126,7 +134,7 @@ class FitSettings:
                 "f_scale": self.f_scale, "starts": self.starts, "seed": self.seed,
                 "fix": conv(self.fix), "priors": conv(self.priors),
                 "prior_order": list(self.prior_order), "rcond": self.rcond,
-                "max_rel_stderr": self.max_rel_stderr}
+                "max_rel_stderr": self.max_rel_stderr, "hysteresis": self.hysteresis}
 
     @classmethod
     def from_dict(cls, data: Mapping, model: MuscleModel) -> "FitSettings":
@@ -139,11 +147,14 @@ class FitSettings:
         model : MuscleModel
             Gives the JSON units of the parameters.
         """
+        hysteresis = bool(data.get("hysteresis", False))
+        if hysteresis and not isinstance(model, HystereticModel):
+            model = HystereticModel(model)
         conv = lambda d: {k: model.spec(k).from_json(v) for k, v in d.items()}  # noqa: E731
         return cls(str(data["model"]), str(data["error"]), str(data["loss"]),
                    float(data["f_scale"]), int(data["starts"]), int(data["seed"]),
                    conv(data["fix"]), conv(data["priors"]), tuple(data["prior_order"]),
-                   float(data["rcond"]), float(data["max_rel_stderr"]))
+                   float(data["rcond"]), float(data["max_rel_stderr"]), hysteresis)
 
 
 @dataclass
@@ -194,6 +205,19 @@ class MuscleFit(FitResult):
         The final minimizer (for :meth:`conf_interval`).
     notes : list of str
         Things the user should know (convergence, bounds reached, data remarks).
+    adequacy : Adequacy or None
+        Whether the model describes the data: the lack-of-fit verdict
+        (:mod:`pamident.identification.adequacy`).
+    protocol : dict
+        ``name`` (``isobaric``/``isometric``), ``curves`` and the ``binning`` of a
+        continuous sweep (or ``None``).
+    band : dict or None
+        The fitted hysteresis band in newtons (``max_half_width_N``, ``at_tension_N``);
+        ``None`` without the hysteresis term.
+    comparison : list of dict or None
+        With model choice (:func:`pamident.identification.selection.select_model`): one
+        entry per model tried (``model``, ``aic``, ``bic``, ``rms_error_N``,
+        ``max_relative_error``, ``n_varied``, ``lack_of_fit``, ``chosen``).
     """
 
     kind = "muscle_fit"
@@ -218,15 +242,25 @@ class MuscleFit(FitResult):
     result: object = None
     minimizer: object = None
     notes: list = field(default_factory=list)
+    adequacy: Adequacy | None = None
+    protocol: dict = field(default_factory=lambda: {"name": "isobaric", "curves": 0,
+                                                    "binning": None})
+    band: dict | None = None
+    comparison: list | None = None
 
     @property
     def model(self) -> MuscleModel:
         """The fitted muscle model."""
         return self.muscle.model
 
+    @property
+    def lack_of_fit(self) -> bool:
+        """True when the residuals show structure the noise cannot explain."""
+        return bool(self.adequacy is not None and self.adequacy.lack_of_fit)
+
     def specs(self):
-        """Specs of the model's parameters."""
-        return self.model.specs
+        """Specs of the fitted parameters: the model's, and χ with the hysteresis term."""
+        return self.model.specs + ((HYSTERESIS,) if self.settings.hysteresis else ())
 
     def combination(self, name: str) -> dict:
         """A determined combination by name (e.g. ``"lumped_gain"``); KeyError if absent.
@@ -273,33 +307,53 @@ class MuscleFit(FitResult):
     def _payload(self) -> dict:
         """The JSON of ``pamident fit --json`` (``docs/identification.md``); loads with
         ``Muscle.from_dict``."""
+        shared = self._shared_payload()
+        # ``params`` is the muscle (``Muscle.from_dict``); χ has its own key
+        chi = shared["params"].pop(HYSTERESIS.name, None)
         return {
             "model": self.model.name,
-            **self._shared_payload(),
+            **shared,
             "constants": self.muscle.constants_json(),
+            "protocol": dict(self.protocol),
             "per_pressure": self.per_pressure,
             "per_curve": [c.to_dict() for c in self.per_curve],
             "correlations": self.correlations,
-            "settings": self.settings.to_dict(self.model),
+            "hysteresis": None if chi is None else {
+                **chi, "term": "tension x (1 + s*chi), s = +1 loading, -1 unloading",
+                **(self.band or {})},
+            "adequacy": None if self.adequacy is None else self.adequacy.to_dict(),
+            "comparison": self.comparison,
+            "settings": self.settings.to_dict(self.settings.fit_model()),
         }
 
     @classmethod
     def _from_payload(cls, payload, provenance):
         muscle = Muscle.from_dict(payload)
-        model = muscle.model
-        fit = cls(muscle=muscle, **cls._shared_fields(payload, model.specs),
+        settings = FitSettings.from_dict(payload["settings"], muscle.model)
+        fit_model = settings.fit_model()
+        chi = payload.get("hysteresis")
+        if chi is not None:
+            payload = {**payload, "params": {**payload["params"], HYSTERESIS.name: chi}}
+        adequacy = payload.get("adequacy")
+        fit = cls(muscle=muscle, **cls._shared_fields(payload, fit_model.specs),
                   correlations=dict(payload.get("correlations", {})),
                   per_curve=[CurveError.from_dict(c) for c in payload.get("per_curve", [])],
                   per_pressure=list(payload["per_pressure"]),
                   identifiability=Identifiability.from_dict(payload["identifiability"],
-                                                            model.spec),
-                  data=None, settings=FitSettings.from_dict(payload["settings"], model),
-                  fitted_force=None, source=payload.get("source"))
+                                                            fit_model.spec),
+                  data=None, settings=settings, fitted_force=None, source=payload.get("source"),
+                  adequacy=None if adequacy is None else Adequacy.from_dict(adequacy),
+                  protocol=dict(payload.get("protocol") or {"name": "isobaric", "curves": 0,
+                                                            "binning": None}),
+                  band=None if chi is None else {k: chi[k] for k in ("max_half_width_N",
+                                                                     "at_tension_N") if k in chi},
+                  comparison=payload.get("comparison"))
         fit._provenance = provenance
         return fit
 
     def _problem(self, data) -> MuscleProblem:
-        return MuscleProblem(data, self.model, self.muscle.geometry, self.settings.error)
+        return MuscleProblem(data, self.settings.fit_model(), self.muscle.geometry,
+                             self.settings.error)
 
     def _measured_force(self):
         return np.asarray(self.require_data().force, dtype=float)
@@ -317,9 +371,16 @@ class MuscleFit(FitResult):
 
     def _data_text(self):
         n_pair = sum(1 for c in self.per_curve if c.muscle == 0)
-        n_iso = len(self.per_curve) - n_pair
-        return (f"{self.source if self.source else 'in memory'}: {n_pair} pair curve(s), "
-                f"{n_iso} single-muscle isobar(s), {self.statistics['ndata']} points")
+        n_single = len(self.per_curve) - n_pair
+        where = self.source if self.source else "in memory"
+        binning = self.protocol.get("binning")
+        binned = (f" (a sweep of {binning['samples']} samples binned in {binning['width']:g} "
+                  f"{binning['unit']} bins)" if binning else "")
+        if self.protocol.get("name") == "isometric":
+            return (f"{where}: isometric tests, {n_pair} pair and {n_single} single-muscle "
+                    f"curve(s) at held lengths, {self.statistics['ndata']} points{binned}")
+        return (f"{where}: {n_pair} pair curve(s), {n_single} single-muscle isobar(s), "
+                f"{self.statistics['ndata']} points{binned}")
 
     def _settings_text(self):
         s = self.settings
@@ -329,44 +390,50 @@ class MuscleFit(FitResult):
 
     def _error_lines(self):
         lines = [f"max relative error {100 * self.max_relative_error:.2f} % of the curve's "
-                 f"force range; rms error {self.rms_error_N:.3g} N",
-                 f"  {'p [bar]':>8} {'max rel. err [%]':>17} {'rms [N]':>9}"]
-        for row in self.per_pressure:
-            lines.append(f"  {row['pressure_bar']:>8.3g} {100 * row['max_relative_error']:>17.2f} "
-                         f"{row['rms_error_N']:>9.3g}")
+                 f"force range; rms error {self.rms_error_N:.3g} N"]
+        if self.protocol.get("name") == "isometric":
+            lines.append(f"  {'curve':>8} {'z [mm]':>8} {'max rel. err [%]':>17} {'rms [N]':>9}")
+            for c in self.per_curve:
+                what = "pair" if c.muscle == 0 else f"muscle {c.muscle}"
+                lines.append(f"  {what:>8} {c.displacement_mm:>8.4g} "
+                             f"{100 * c.max_relative_error:>17.2f} {c.rms_error_N:>9.3g}")
+        else:
+            lines.append(f"  {'p [bar]':>8} {'max rel. err [%]':>17} {'rms [N]':>9}")
+            for row in self.per_pressure:
+                lines.append(f"  {row['pressure_bar']:>8.3g} "
+                             f"{100 * row['max_relative_error']:>17.2f} {row['rms_error_N']:>9.3g}")
+        if self.band is not None:
+            chi = self.values[HYSTERESIS.name]
+            lines.append(f"hysteresis: tension x (1 ± {chi:.3g}) on loading/unloading, a band of "
+                         f"± {self.band['max_half_width_N']:.3g} N at the largest tension "
+                         f"({self.band['at_tension_N']:.4g} N)")
+        return lines
+
+    def _warning_lines(self):
+        if not self.lack_of_fit:
+            return []
+        better = self.adequacy.better_model
+        return [f"WARNING: the {self.model.name} model does not describe these data (lack of "
+                "fit, see below)" + (f"; the {better} model does — use --model {better}"
+                                     if better else "")]
+
+    def _verdict_lines(self):
+        lines = [] if self.adequacy is None else ["", self.adequacy.sentence]
+        if self.comparison:
+            lines += ["", "model choice by BIC (lowest first):",
+                      f"  {'model':<21} {'BIC':>10} {'AIC':>10} {'rms [N]':>8} "
+                      f"{'max rel. [%]':>12}  lack of fit"]
+            for row in self.comparison:
+                mark = "*" if row.get("chosen") else " "
+                lines.append(f"{mark} {row['model']:<21} {row['bic']:>10.1f} {row['aic']:>10.1f} "
+                             f"{row['rms_error_N']:>8.3g} {100 * row['max_relative_error']:>12.2f}"
+                             f"  {'yes' if row.get('lack_of_fit') else 'no'}")
         return lines
 
 
 # --------------------------------------------------------------------------------------
 # Stages of the fit
 # --------------------------------------------------------------------------------------
-def _check_choice(name: str, value: str, allowed: Sequence[str]) -> str:
-    if value not in allowed:
-        raise UsageError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
-    return value
-
-
-def _initial_parameters(model: MuscleModel, params, fix: Mapping[str, float]):
-    """lmfit Parameters from the model's specs, the caller's Parameters and ``fix`` [SI]."""
-    import lmfit
-
-    out = lmfit.Parameters()
-    for spec in model.specs:
-        out.add(spec.name, value=spec.default, min=spec.min, max=spec.max)
-    if params is not None:
-        for name, par in params.items():
-            if name not in out:
-                model.spec(name)  # raises with the list of valid names
-            out[name].set(min=par.min, max=par.max)
-            out[name].set(value=par.value, vary=par.vary)
-            if par.expr:
-                out[name].set(expr=par.expr)
-    for name, value in fix.items():
-        model.check_params({name: value})
-        out[name].set(value=float(value), vary=False, expr="")
-    return out
-
-
 def _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
               max_rel_stderr) -> FitSettings:
     """The checked settings (``f_scale`` may still be None: estimated in stage 1)."""
@@ -388,154 +455,6 @@ def _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_orde
                        prior_order=order, rcond=rcond, max_rel_stderr=max_rel_stderr)
 
 
-def _lsq(loss: str, f_scale: float) -> dict:
-    """least_squares options of the polishing and final fits."""
-    tol = 1e-8
-    return {"loss": loss, "f_scale": f_scale, "x_scale": "jac", "ftol": tol, "xtol": tol,
-            "gtol": tol}
-
-
-def _scatter(problem: MuscleProblem, runs, n_free: int, s: FitSettings):
-    """Residual scatter σ of the best start, and the robust loss's f_scale from its MAD.
-
-    With a robust loss the scatter the robust fit will see counts: outliers must not make a
-    parameter look undetermined.
-    """
-    sigma = float(np.sqrt(2.0 * runs[0].cost / max(problem.n - n_free, 1)))
-    f_scale = s.f_scale
-    if s.loss != "linear":
-        r = problem.residual(values_of(runs[0].result.params))
-        mad = 1.4826 * float(np.median(np.abs(r - np.median(r))))
-        if f_scale is None:
-            f_scale = 2.5 * mad if mad > 0 else 1.0
-        if mad > 0:
-            sigma = min(sigma, mad)
-    return sigma, f_scale
-
-
-def _resolve(an, free: Sequence[str], model: MuscleModel, sigma: float, s: FitSettings):
-    """Confounded parameters (sorted as the model's) and those to fix at their priors."""
-    unidentified = not_identified(an, s.max_rel_stderr)
-    confounded = [k for k in model.param_names if k in free and unidentified[free.index(k)]]
-    to_fix = priors_to_fix(an, free, confounded, s.prior_order, sigma, s.rcond,
-                           s.max_rel_stderr)
-    # a parameter set from its prior is never reported as identified
-    confounded = [k for k in model.param_names if k in confounded or k in to_fix]
-    return confounded, to_fix
-
-
-def _final_fit(problem: MuscleProblem, params1, to_fix, free, sigma: float, s: FitSettings):
-    """Fit of what the data determine, the others at their priors.
-
-    If fixing made the fit statistically worse than the unconstrained solution (Δcost ≥ σ²),
-    the reduced problem gets its own global stage. Returns the minimizer, the result, the
-    relative cost increase and whether the fit stayed worse.
-    """
-    params2 = params1.copy()
-    for k in to_fix:
-        params2[k].set(value=s.priors[k], vary=False)
-    minimizer, result = local_fit(problem.residual, params2, **_lsq(s.loss, s.f_scale))
-    cost1 = cost(problem.residual(values_of(params1)), s.loss, s.f_scale)
-
-    def cost_of(res) -> float:
-        return cost(problem.residual(values_of(res.params)), s.loss, s.f_scale)
-
-    if to_fix and (cost_of(result) - cost1) / sigma**2 >= 1.0 and s.starts:
-        reduced = [k for k in free if k not in to_fix]
-        again = multistart(problem.residual, params2, reduced, starts=s.starts, seed=s.seed + 1,
-                           spec_of=problem.model.spec, loss=s.loss, f_scale=s.f_scale)
-        if again and again[0].cost < cost_of(result):
-            minimizer, result = local_fit(problem.residual, again[0].result.params,
-                                          **_lsq(s.loss, s.f_scale))
-    curve_covariance(result, problem.groups, robust=s.loss != "linear")
-    cost2 = cost_of(result)
-    increase = float(max(cost2 - cost1, 0.0) / cost1) if cost1 > 0 else 0.0
-    worse = bool(to_fix) and (cost2 - cost1) / sigma**2 >= 1.0
-    return minimizer, result, increase, worse
-
-
-def _uncertainty(result, model: MuscleModel, an, free, confounded, to_fix, values):
-    """Standard errors and correlations of the identified parameters.
-
-    A parameter fixed because it is only weakly determined (not flat) still carries
-    uncertainty into the others: their standard errors conditional on its prior would be
-    too small, so the marginal one from the analysis is used when it is larger.
-    """
-    stderr = parameter_stderr(result.params, model.param_names, undefined=confounded)
-    weak = weakly_determined(an, free, to_fix)
-    if weak:
-        for k, se in stderr.items():
-            if se is not None:
-                stderr[k] = max(se, float(an.ln_stderr[free.index(k)]) * abs(values[k]))
-    names = [k for k in model.param_names if stderr[k] is not None]
-    return stderr, correlations(result.params, names)
-
-
-def _notes(data, result, model, free, to_fix, increase, worse, vary, confounded) -> list[str]:
-    """What the user should know: data remarks, convergence, priors that hurt, bounds."""
-    notes = [str(n) for n in getattr(data, "notes", []) or []]
-    if not result.success:
-        notes.append(f"the final fit did not report convergence ({result.message})")
-    if worse:
-        notes.append("fixing the undetermined parameters at their priors made the fit "
-                     f"worse (cost up by {100 * increase:.2g} %): the priors may not suit "
-                     "these data; set them with priors=/--fix")
-    for k in free:
-        par = result.params[k]
-        if k not in to_fix and (np.isclose(par.value, par.min, rtol=1e-6)
-                                or np.isclose(par.value, par.max, rtol=1e-6)):
-            spec = model.spec(k)
-            notes.append(f"{spec.symbol} ended at its bound {spec.to_json(par.value):.4g} "
-                         f"{spec.json_unit}")
-    if not result.errorbars and any(vary[k] and k not in confounded for k in model.param_names):
-        notes.append("the covariance matrix could not be estimated; standard errors are undefined")
-    return notes
-
-
-def _advice(problem: MuscleProblem, model: MuscleModel, confounded, structural_) -> str:
-    """Which data would separate the confounded parameters, if any could."""
-    def sym(ks):
-        return words([model.spec(k).symbol for k in ks])
-
-    n_iso = sum(1 for c in problem.curves if c[0] != 0)
-    fixed = [k for k in confounded if k in structural_]
-    separable = [k for k in confounded if k not in structural_]
-    text = ""
-    if separable:
-        text += (f"Single-muscle isobars or pair tests at unequal pressures would separate "
-                 f"{sym(separable)}. " if n_iso == 0 else
-                 f"Isobars over a wider stroke or more pressures would separate {sym(separable)}. ")
-    if fixed:
-        text += (f"{sym(fixed)} cannot be separated by any force data in this model "
-                 "(they enter every force through one combination); fix one from independent "
-                 "knowledge if needed.")
-    return text
-
-
-def _identifiability(problem, model, geometry, analysis, free, confounded, to_fix, vary,
-                     final_values, increase, result, fixed_by_user, rcond) -> Identifiability:
-    """The record and the sentence of what the data determine."""
-    params_a, values_a, an = analysis
-    structural_ = structural(problem.rich(values_a).residual, params_a, values_a, free, rcond,
-                             model.param_names) if confounded else []
-    combos = combinations(COMBINATIONS.get(model.name, ()), geometry, free, values_a,
-                          final_values, an.null, confounded, result)
-    ident = Identifiability(
-        analysed=tuple(free), singular_values=[float(x) for x in an.rel_sv],
-        null_directions=[{k: float(c) for k, c in zip(free, v)} for v in an.null.T],
-        determined=[k for k in free if k not in confounded], confounded=confounded,
-        resolved_by_prior={k: float(final_values[k]) for k in to_fix},
-        carriers=[k for k in confounded if k not in to_fix and vary[k]],
-        fixed_by_user=fixed_by_user, combinations=combos, structural=structural_,
-        cost_increase=increase)
-    reasons = {k: PRIOR_REASONS.get((model.name, k), "model default") for k in model.param_names}
-    ident.sentence = verdict_sentence(
-        f"From these data ({problem.describe()}", ident, model.spec, subject="muscle",
-        rel_sv=ident.singular_values, reasons=reasons,
-        advice=_advice(problem, model, confounded, structural_))
-    return ident
-
-
 def fit_muscle(data, *, model: str | MuscleModel = "exponential",
                fix: Mapping[str, float] | None = None,
                priors: Mapping[str, float] | None = None,
@@ -544,7 +463,8 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
                starts: int = 4, seed: int = 0,
                geometry: MuscleGeometry | None = None,
                prior_order: Sequence[str] | None = None,
-               rcond: float = 1e-6, max_rel_stderr: float = 2.0) -> MuscleFit:
+               rcond: float = 1e-6, max_rel_stderr: float = 2.0,
+               hysteresis: bool = False) -> MuscleFit:
     """Fit a muscle model to force data, all curves at once, and say what is determined.
 
     Parameters
@@ -554,7 +474,7 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         ``pressure`` (gauge) [Pa], ``z`` [m], ``force`` [N], ``muscle`` (0 pair, 1, 2)
         and ``curves()``.
     model : str or MuscleModel
-        A key of :data:`pamident.muscle.models.MODELS`.
+        A key of :data:`pamident.muscle.models.ALL_MODELS`.
     fix : mapping, optional
         Parameters held at the given values [SI: βm in rad, νm in m].
     priors : mapping, optional
@@ -586,10 +506,16 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     max_rel_stderr : float
         Relative standard error (in ln-parameter units) above which a direction counts
         as not determined by these data (practical non-identifiability [2]_).
+    hysteresis : bool
+        Fit the loading and unloading branches with the hysteresis term χ
+        (:mod:`pamident.identification.hysteresis`); the muscle returned is the model
+        without the band.
 
     Returns
     -------
     MuscleFit
+        With the lack-of-fit verdict in ``adequacy``
+        (:func:`pamident.identification.adequacy.assess`).
 
     Raises
     ------
@@ -609,9 +535,15 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     >>> round(fit.muscle.params["nu_m"] * 1e3)            # νm [mm]; the truth is 40 mm
     40
     """
-    model = get_model(model)
+    base = get_model(model)
+    base = base.base if isinstance(base, HystereticModel) else base
+    model = HystereticModel(base) if hysteresis else base
     s = _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
                   max_rel_stderr)
+    s = replace(s, hysteresis=bool(hysteresis))
+    if hysteresis and not np.any(np.asarray(getattr(data, "branch", [""])) != ""):
+        raise UsageError("the hysteresis term needs loading and unloading branches; these "
+                         "data have no branch column")
     geometry = geometry or getattr(data, "geometry", None) or MuscleGeometry()
     problem = MuscleProblem(data, model, geometry, s.error)
     params0 = _initial_parameters(model, params, s.fix)
@@ -645,7 +577,8 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     per_curve = problem.curve_errors(fitted)
     d = fitted - problem.force
     fit = MuscleFit(
-        muscle=Muscle(model, values, geometry), values=values, stderr=stderr, vary=vary,
+        muscle=Muscle(base, {k: values[k] for k in base.param_names}, geometry),
+        values=values, stderr=stderr, vary=vary,
         correlations=correl, per_curve=per_curve, per_pressure=problem.per_pressure(fitted),
         max_relative_error=float(max(c.max_relative_error for c in per_curve)),
         rms_error_N=float(np.sqrt(np.mean(d**2))), max_error_N=float(np.max(np.abs(d))),
@@ -654,18 +587,14 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         starts=[{"start": r.start, "cost": r.cost,
                  "end": {k: float(r.result.params[k].value) for k in free}} for r in runs],
         result=result, minimizer=minimizer,
-        notes=_notes(data, result, model, free, to_fix, increase, worse, vary, confounded))
+        notes=_notes(data, result, model, free, to_fix, increase, worse, vary, confounded),
+        adequacy=assess(problem, fitted, int(result.nvarys), base.name),
+        protocol={"name": problem.protocol, "curves": len(problem.curves),
+                  "binning": getattr(data, "binning", None)},
+        band=(band_newtons(values["hysteresis"], problem.total_tension(values))
+              if hysteresis else None))
     fit._provenance = FitResult._provenance_of(fit.source, s.to_dict(model), s.seed)
     return fit
-
-
-def _statistics(result) -> dict:
-    """Statistics of the final lmfit fit, JSON-ready."""
-    return {"chisqr": float(result.chisqr), "redchi": float(result.redchi),
-            "aic": float(result.aic), "bic": float(result.bic),
-            "ndata": int(result.ndata), "nvarys": int(result.nvarys),
-            "nfev": int(result.nfev), "success": bool(result.success),
-            "message": str(result.message)}
 
 
 def compare_models(data, models: Sequence[str] | None = None, **kwargs):
@@ -676,7 +605,9 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
     data : ForceData
         Measurements (see :func:`fit_muscle`).
     models : sequence of str, optional
-        Model names; all of :data:`pamident.muscle.models.MODELS` by default.
+        Model names; all of :data:`pamident.muscle.models.MODELS` (the models linear in
+        pressure) by default — :data:`~pamident.muscle.models.ALL_MODELS` adds the
+        threshold models (model choice by BIC: :func:`pamident.identification.selection.select_model`).
     **kwargs
         Passed to :func:`fit_muscle` (``error``, ``loss``, ``seed``, ...).
 
@@ -685,7 +616,7 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
     table : pandas.DataFrame
         One row per model (index ``model``): ``n_params``, ``n_varied``,
         ``identified``, ``aic``, ``bic``, ``chisqr``, ``max_relative_error`` [-],
-        ``rms_error_N`` [N]; sorted by AIC. ``table.attrs["fits"]`` holds the
+        ``rms_error_N`` [N], ``lack_of_fit``; sorted by AIC. ``table.attrs["fits"]`` holds the
         :class:`MuscleFit` of each model.
 
     Examples
@@ -710,7 +641,7 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
                      "identified": fit.identifiability.identified,
                      "aic": fit.aic, "bic": fit.bic, "chisqr": fit.chisqr,
                      "max_relative_error": fit.max_relative_error,
-                     "rms_error_N": fit.rms_error_N})
+                     "rms_error_N": fit.rms_error_N, "lack_of_fit": fit.lack_of_fit})
     table = pd.DataFrame(rows).set_index("model").sort_values("aic")
     table.attrs["fits"] = fits
     return table

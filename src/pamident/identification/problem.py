@@ -5,11 +5,14 @@ curve goes into one :class:`lmfit.Minimizer` [1]_). Two problems are defined her
 
 :class:`MuscleProblem`
     All curves of a :class:`~pamident.muscle.forcedata.ForceData` for one muscle model —
-    equal-pressure pair tests and single-muscle isobars — with one set of parameters. With
-    ``error="relative"`` (the paper's criterion [2]_) each residual is divided by the force
-    range of its curve: the pair force vanishes at z = 0, so a pointwise relative error
-    would be unbounded there (``docs/identification.md``); ``error="absolute"`` keeps
-    newtons.
+    equal-pressure pair tests and single-muscle tests, isobaric or isometric — with one set
+    of parameters. With ``error="relative"`` (the paper's criterion [2]_) each residual is
+    divided by the force range of its curve (all rows at one pressure level, or at one
+    length, both branches and every repeat): the pair force vanishes at z = 0, so a
+    pointwise relative error would be unbounded there (``docs/identification.md``);
+    ``error="absolute"`` keeps newtons. A model with the hysteresis term
+    (:class:`~pamident.identification.hysteresis.HystereticModel`) adds the signed band to
+    the loading and unloading rows.
 :class:`PassiveProblem`
     One slow force–displacement loop of the passive sub-system, in newtons, with the
     parameters in fitting units (mm, mm/s, N) so that they are all of order 1–100.
@@ -33,17 +36,21 @@ from typing import Mapping
 
 import numpy as np
 
+from pamident.identification.hysteresis import HystereticModel, branch_signs
 from pamident.muscle.models import MuscleGeometry, MuscleModel
 from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.units import BAR
 
-__all__ = ["ERRORS", "LOSSES", "cost", "CurveError", "MuscleProblem", "PassiveProblem",
-           "design_matrix"]
+__all__ = ["ERRORS", "LOSSES", "PRESSURE_BAND_BAR", "cost", "CurveError", "MuscleProblem",
+           "PassiveProblem", "design_matrix"]
 
 #: Residual normalisations of the muscle fit.
 ERRORS = ("relative", "absolute")
 #: Losses of :func:`scipy.optimize.least_squares` (robust ones resist outliers).
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
+#: Width of the pressure bands of ``per_pressure`` for isometric tests [bar] (their
+#: pressures are swept, so rows are grouped in bands rather than levels).
+PRESSURE_BAND_BAR = 0.5
 
 
 def cost(r: np.ndarray, loss: str = "linear", f_scale: float = 1.0) -> float:
@@ -79,9 +86,9 @@ class CurveError:
     Parameters
     ----------
     muscle : int
-        0 for the pair, 1 or 2 for a single-muscle isobar.
+        0 for the pair, 1 or 2 for a single-muscle curve.
     pressure_bar : float
-        Gauge pressure of the curve [bar].
+        Gauge pressure of an isobaric curve [bar] (NaN for an isometric one).
     n : int
         Number of points.
     force_range_N : float
@@ -90,6 +97,10 @@ class CurveError:
         max |fit − measured| / force range [-].
     rms_error_N : float
         Root-mean-square of fit − measured [N].
+    protocol : str
+        ``"isobaric"`` or ``"isometric"``.
+    displacement_mm : float or None
+        Held displacement z of an isometric curve [mm] (``None`` for an isobaric one).
     """
 
     muscle: int
@@ -98,11 +109,23 @@ class CurveError:
     force_range_N: float
     max_relative_error: float
     rms_error_N: float
+    protocol: str = "isobaric"
+    displacement_mm: float | None = None
+
+    def label(self) -> str:
+        """The curve in words: ``"4 bar"`` or ``"z = 10 mm"``."""
+        if self.protocol == "isometric":
+            return f"z = {self.displacement_mm:.4g} mm"
+        return f"{self.pressure_bar:.3g} bar"
 
     def to_dict(self) -> dict:
         """The curve's entry of the JSON ``per_curve`` list."""
+        iso = self.protocol == "isometric"
         return {"muscle": "pair" if self.muscle == 0 else self.muscle,
-                "pressure_bar": self.pressure_bar, "n": self.n,
+                "protocol": self.protocol,
+                "pressure_bar": None if iso else self.pressure_bar,
+                "displacement_mm": self.displacement_mm if iso else None,
+                "n": self.n,
                 "force_range_N": self.force_range_N,
                 "max_relative_error": self.max_relative_error,
                 "rms_error_N": self.rms_error_N}
@@ -117,10 +140,13 @@ class CurveError:
             A ``per_curve`` entry.
         """
         nan = float("nan")
+        number = (lambda v: nan if v is None else float(v))  # noqa: E731
+        z = data.get("displacement_mm")
         return cls(0 if data["muscle"] == "pair" else int(data["muscle"]),
-                   float(data["pressure_bar"]), int(data["n"]), float(data["force_range_N"]),
-                   nan if data["max_relative_error"] is None else float(data["max_relative_error"]),
-                   nan if data["rms_error_N"] is None else float(data["rms_error_N"]))
+                   number(data.get("pressure_bar")), int(data["n"]),
+                   float(data["force_range_N"]), number(data["max_relative_error"]),
+                   number(data["rms_error_N"]), str(data.get("protocol", "isobaric")),
+                   None if z is None else float(z))
 
 
 class MuscleProblem:
@@ -129,10 +155,11 @@ class MuscleProblem:
     Parameters
     ----------
     data : ForceData
-        Arrays ``pressure`` (gauge) [Pa], ``z`` [m], ``force`` [N], ``muscle`` (0, 1, 2)
-        and ``curves()``.
+        Arrays ``pressure`` (gauge) [Pa], ``z`` [m], ``force`` [N], ``muscle`` (0, 1, 2),
+        optionally ``branch`` and ``protocol``, and ``curves()``.
     model : MuscleModel
-        The force model.
+        The force model (a :class:`~pamident.identification.hysteresis.HystereticModel`
+        fits the loading/unloading band too).
     geometry : MuscleGeometry
         Muscle geometry.
     error : {"relative", "absolute"}
@@ -144,12 +171,23 @@ class MuscleProblem:
         self.model = model
         self.geometry = geometry
         self.error = error
+        self.protocol = getattr(data, "protocol", "isobaric")
+        self.hysteretic = isinstance(model, HystereticModel)
+        self.base = model.base if self.hysteretic else model
+        self._names = self.base.param_names
         pressure = np.asarray(data.pressure, dtype=float)
         z = np.asarray(data.z, dtype=float)
+        self.pressure = pressure
+        self.z = z
         self.force = np.asarray(data.force, dtype=float)
         muscle = np.asarray(data.muscle, dtype=int)
+        self.muscle = muscle
         self.n = self.force.size
         self.p_abs = pressure + geometry.p0
+        branch = getattr(data, "branch", None)
+        self.branch = (np.asarray(branch, dtype=object) if branch is not None
+                       else np.full(self.n, "", dtype=object))
+        self.sign = branch_signs(self.branch)
         # Muscle 1 pulls forward and is at lm0 − z, muscle 2 at lm0 + z
         # (docs/identification.md: the orientation of the printed Eq. 4 is corrected).
         self.i1 = np.flatnonzero((muscle == 0) | (muscle == 1))
@@ -159,13 +197,13 @@ class MuscleProblem:
         self.l2 = geometry.l_m0 + z[self.i2]
         self.curves = []
         scale = np.ones(self.n)
-        for m, p, mask in data.curves():
+        for m, held, mask in data.curves():
             idx = np.flatnonzero(mask)
             f = self.force[idx]
             rng = float(np.ptp(f)) if idx.size else 0.0
             if not rng > 0:
                 rng = max(float(np.max(np.abs(f))) if idx.size else 0.0, 1.0)
-            self.curves.append((int(m), float(p), idx, rng))
+            self.curves.append((int(m), float(held), idx, rng))
             if error == "relative":
                 scale[idx] = rng
         self.scale = scale
@@ -175,6 +213,19 @@ class MuscleProblem:
         """Row indices of each curve (the curves have their own scatter)."""
         return [idx for _, _, idx, _ in self.curves]
 
+    def tensions(self, values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Modelled tension of muscle 1 (rows ``i1``) and muscle 2 (rows ``i2``) [N].
+
+        Parameters
+        ----------
+        values : mapping
+            All model parameters [SI].
+        """
+        g, m = self.geometry, self.base
+        v = {k: values[k] for k in self._names}
+        return (m.force(self.p_abs[self.i1], self.l1, g, **v),
+                m.force(self.p_abs[self.i2], self.l2, g, **v))
+
     def predict(self, values: Mapping[str, float]) -> np.ndarray:
         """Model force of every row [N] (pair: load-cell convention F2 − F1).
 
@@ -183,11 +234,31 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        g, m = self.geometry, self.model
+        f1, f2 = self.tensions(values)
         out = np.zeros(self.n)
-        out[self.i2] += m.force(self.p_abs[self.i2], self.l2, g, **values)
-        out[self.i1] += self.sign1 * m.force(self.p_abs[self.i1], self.l1, g, **values)
+        out[self.i2] += f2
+        out[self.i1] += self.sign1 * f1
+        if self.hysteretic:
+            # the band of each muscle rubs the same way: loading raises both tensions' reading
+            total = np.zeros(self.n)
+            total[self.i2] += f2
+            total[self.i1] += f1
+            out += self.sign * values["hysteresis"] * total
         return out
+
+    def total_tension(self, values: Mapping[str, float]) -> np.ndarray:
+        """F1 + F2 of pair rows, the muscle's tension of single rows [N] (what the band scales).
+
+        Parameters
+        ----------
+        values : mapping
+            All model parameters [SI].
+        """
+        f1, f2 = self.tensions(values)
+        total = np.zeros(self.n)
+        total[self.i2] += f2
+        total[self.i1] += f1
+        return total
 
     def residual(self, values: Mapping[str, float]) -> np.ndarray:
         """(model − measured) / scale of every row.
@@ -199,6 +270,15 @@ class MuscleProblem:
         """
         return (self.predict(values) - self.force) / self.scale
 
+    def _curve_error(self, m, held, idx, rng, fitted) -> CurveError:
+        d = fitted[idx] - self.force[idx]
+        rel = float(np.max(np.abs(d)) / rng) if idx.size else float("nan")
+        rms = float(np.sqrt(np.mean(d**2))) if idx.size else float("nan")
+        if self.protocol == "isometric":
+            return CurveError(m, float("nan"), int(idx.size), rng, rel, rms, "isometric",
+                              held * 1e3)
+        return CurveError(m, held / BAR, int(idx.size), rng, rel, rms)
+
     def curve_errors(self, fitted: np.ndarray) -> list[CurveError]:
         """Error of every curve.
 
@@ -207,42 +287,42 @@ class MuscleProblem:
         fitted : ndarray
             Model force of every row [N].
         """
-        out = []
-        for m, p, idx, rng in self.curves:
-            d = fitted[idx] - self.force[idx]
-            out.append(CurveError(m, p / BAR, int(idx.size), rng,
-                                  float(np.max(np.abs(d)) / rng) if idx.size else float("nan"),
-                                  float(np.sqrt(np.mean(d**2))) if idx.size else float("nan")))
-        return out
+        return [self._curve_error(m, held, idx, rng, fitted) for m, held, idx, rng in self.curves]
 
     def per_pressure(self, fitted: np.ndarray) -> list[dict]:
         """``pressure_bar``, ``max_relative_error`` [-] and ``rms_error_N`` [N] per pressure.
+
+        Isobaric tests: per pressure level (the curves at that level). Isometric tests:
+        per band of :data:`PRESSURE_BAND_BAR` across the curves, each row's error relative
+        to the force range of its own curve.
 
         Parameters
         ----------
         fitted : ndarray
             Model force of every row [N].
         """
-        rows: dict[float, list] = {}
-        for m, p, idx, rng in self.curves:
-            key = round(p / BAR, 9)
-            rows.setdefault(key, []).append((idx, rng))
+        rel_row = np.zeros(self.n)
+        key = np.zeros(self.n)
+        for m, held, idx, rng in self.curves:
+            rel_row[idx] = np.abs(fitted[idx] - self.force[idx]) / rng
+            key[idx] = round(held / BAR, 9) if self.protocol != "isometric" else 0.0
+        if self.protocol == "isometric":
+            key = np.round(self.pressure / BAR / PRESSURE_BAND_BAR) * PRESSURE_BAND_BAR
         out = []
-        for key in sorted(rows):
-            idx = np.concatenate([i for i, _ in rows[key]])
-            rel = max(float(np.max(np.abs(fitted[i] - self.force[i])) / r)
-                      for i, r in rows[key] if i.size)
-            d = fitted[idx] - self.force[idx]
-            out.append({"pressure_bar": key, "max_relative_error": rel,
+        for k in np.unique(key):
+            sel = key == k
+            d = fitted[sel] - self.force[sel]
+            out.append({"pressure_bar": float(k), "max_relative_error": float(np.max(rel_row[sel])),
                         "rms_error_N": float(np.sqrt(np.mean(d**2)))})
         return out
 
     def rich(self, values: Mapping[str, float]) -> "MuscleProblem":
         """The model's own forces on a rich design, as if measured (structural check).
 
-        Pair curves and both isobars at 1–8 bar over the data's stroke, with the forces of
-        the model at ``values``: directions still undetermined there are a property of the
-        model, not of the data design.
+        Pair curves and both isobars at 1–8 bar over the data's stroke (both branches
+        when the model has the hysteresis term), with the forces of the model at
+        ``values``: directions still undetermined there are a property of the model, not
+        of the data design.
 
         Parameters
         ----------
@@ -253,27 +333,37 @@ class MuscleProblem:
         z = np.linspace(z_data.min(), z_data.max(), 25)
         pressures = np.linspace(1.0, 8.0, 8) * BAR
         P, M, Z = (a.ravel() for a in np.meshgrid(pressures, [0, 1, 2], z, indexing="ij"))
-        blank = MuscleProblem(_Design(P, Z, np.zeros_like(P), M), self.model, self.geometry,
+        B = np.full(P.size, "", dtype=object)
+        if self.hysteretic:
+            P, M, Z = (np.concatenate([a, a]) for a in (P, M, Z))
+            B = np.repeat(np.array(["loading", "unloading"], dtype=object), B.size)
+        blank = MuscleProblem(_Design(P, Z, np.zeros_like(P), M, B), self.model, self.geometry,
                               "absolute")
-        return MuscleProblem(_Design(P, Z, blank.predict(values), M), self.model,
+        return MuscleProblem(_Design(P, Z, blank.predict(values), M, B), self.model,
                              self.geometry, "relative")
 
     def describe(self) -> str:
-        """The data in words: how many pair curves and isobars, at which pressures."""
+        """The data in words: how many pair curves and single-muscle curves, at which
+        pressures or lengths."""
         n_pair = sum(1 for c in self.curves if c[0] == 0)
-        n_iso = len(self.curves) - n_pair
+        n_single = len(self.curves) - n_pair
+        if self.protocol == "isometric":
+            p = self.pressure / BAR
+            return (f"{n_pair} pair and {n_single} single-muscle isometric curve(s), "
+                    f"pressure swept {p.min():.3g}–{p.max():.3g} bar, {self.n} points")
         pressures = sorted({round(c[1] / BAR, 6) for c in self.curves})
         p_txt = (f"{pressures[0]:.3g} bar" if len(pressures) == 1
                  else f"{pressures[0]:.3g}–{pressures[-1]:.3g} bar")
-        return (f"{n_pair} equal-pressure pair curve(s) and {n_iso} single-muscle isobar(s) "
+        return (f"{n_pair} equal-pressure pair curve(s) and {n_single} single-muscle isobar(s) "
                 f"at {p_txt}, {self.n} points")
 
 
 class _Design:
     """Minimal force-data stand-in for a designed (not measured) set of rows."""
 
-    def __init__(self, pressure, z, force, muscle):
+    def __init__(self, pressure, z, force, muscle, branch=None):
         self.pressure, self.z, self.force, self.muscle = pressure, z, force, muscle
+        self.branch = np.full(pressure.size, "", dtype=object) if branch is None else branch
 
     def curves(self):
         keys = np.stack([self.muscle, self.pressure])

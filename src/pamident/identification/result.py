@@ -270,7 +270,8 @@ class FitResult(Result):
     def report(self) -> str:
         """A printable table in engineering units (βm in °, νm in mm, kc in kN/m) and the
         verdict, in the layout shared by every fit."""
-        lines = [self._title(), f"data: {self._data_text()}", self._settings_text(), ""]
+        lines = [self._title(), *self._warning_lines(), f"data: {self._data_text()}",
+                 self._settings_text(), ""]
         lines += self._table()
         lines.append("")
         lines += self._error_lines()
@@ -280,6 +281,7 @@ class FitResult(Result):
                      f"({st['ndata']} points, {st['nvarys']} varied)")
         lines.append("")
         lines.append(self.identifiability.sentence)
+        lines += self._verdict_lines()
         lines += [f"note: {note}" for note in self.notes]
         return "\n".join(lines)
 
@@ -309,6 +311,14 @@ class FitResult(Result):
 
     def _error_lines(self) -> list[str]:
         raise NotImplementedError
+
+    def _warning_lines(self) -> list[str]:
+        """Lines right under the title that the reader must not miss (none by default)."""
+        return []
+
+    def _verdict_lines(self) -> list[str]:
+        """Lines after the identifiability verdict (none by default)."""
+        return []
 
     def _shared_payload(self) -> dict[str, Any]:
         """The JSON keys every fit has (``params``, errors, ``identifiability`` ...)."""
