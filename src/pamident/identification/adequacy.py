@@ -179,18 +179,26 @@ def runs_z(signs) -> float:
     return float((runs - mean) / math.sqrt(var)) if var > 0 else 0.0
 
 
-def _cells(problem, idx, by_branch: bool) -> np.ndarray:
-    """Cell of every row of one curve: the point along the swept variable (and branch)."""
-    from pamident.muscle.protocol import clusters
+def _groups(values, tol: float) -> np.ndarray:
+    """Group index of every value: sorted values more than ``tol`` apart start a new group."""
+    order = np.argsort(values, kind="stable")
+    step = np.concatenate([[0], (np.diff(values[order]) > tol).astype(int)])
+    index = np.empty(values.size, dtype=int)
+    index[order] = np.cumsum(step)
+    return index
 
+
+def _cells(problem, idx, by_branch: bool) -> np.ndarray:
+    """Cell of every row of one curve (0, 1, ...): the point along the swept variable (and
+    the branch)."""
     if problem.protocol == "isometric":
-        _, point = clusters(problem.pressure[idx] / BAR, 0.05)
+        point = _groups(problem.pressure[idx] / BAR, 0.05)
     else:
-        _, point = clusters(problem.z[idx] * 1e3, 1e-3)
-    if not by_branch:
-        return point
-    codes = {"loading": 0, "unloading": 1, "": 2}
-    return point * 3 + np.array([codes.get(b, 2) for b in problem.branch[idx]])
+        point = _groups(problem.z[idx] * 1e3, 1e-3)
+    if by_branch:
+        point = point * 3 + np.select([problem.branch[idx] == "loading",
+                                       problem.branch[idx] == "unloading"], [0, 1], 2)
+    return np.unique(point, return_inverse=True)[1].ravel()
 
 
 def _second_difference_sigma(r, order) -> float:
@@ -204,12 +212,10 @@ def _second_difference_sigma(r, order) -> float:
 
 def _curve_noise(problem, r, idx, cell):
     """(σ of the curve [N], pure-error degrees of freedom, whether repeats gave it)."""
-    ss, df = 0.0, 0
-    for k in np.unique(cell):
-        rk = r[cell == k]
-        if rk.size > 1:
-            ss += float(np.sum((rk - rk.mean()) ** 2))
-            df += rk.size - 1
+    sizes = np.bincount(cell)
+    means = np.bincount(cell, weights=r) / np.maximum(sizes, 1)
+    ss = float(np.sum((r - means[cell]) ** 2))
+    df = int(np.sum(sizes[sizes > 1] - 1))
     if df >= 3:
         return math.sqrt(ss / df), df, True
     swept = problem.pressure[idx] if problem.protocol == "isometric" else problem.z[idx]
@@ -278,9 +284,9 @@ def assess(problem, fitted, n_varied: int, model_name: str) -> Adequacy:
         if not (sigma > 0 and math.isfinite(sigma)):
             sigma = max(float(np.std(r[idx])), 1e-12)
         u[idx] = r[idx] / sigma
-        keys = np.unique(cell)
-        means = np.array([u[idx][cell == k].mean() for k in keys])
-        sizes = np.array([np.sum(cell == k) for k in keys])
+        sizes = np.bincount(cell)
+        keys = np.arange(sizes.size)
+        means = np.bincount(cell, weights=u[idx]) / sizes
         sum_sq += float(np.sum(sizes * means**2))
         n_cells += keys.size
         df_pe += df
@@ -290,8 +296,13 @@ def assess(problem, fitted, n_varied: int, model_name: str) -> Adequacy:
         from_repeats.append(repeats)
         # cells in the order of the swept variable (one branch after the other)
         swept = problem.pressure[idx] if problem.protocol == "isometric" else problem.z[idx]
-        centre = np.array([swept[cell == k].mean() for k in keys])
-        cell_order.append(np.lexsort((centre, keys % 3 if by_branch else np.zeros(keys.size))))
+        centre = np.bincount(cell, weights=swept) / sizes
+        branch_of = np.zeros(keys.size)
+        if by_branch:
+            code = np.select([problem.branch[idx] == "loading",
+                              problem.branch[idx] == "unloading"], [0, 1], 2)
+            branch_of[cell] = code
+        cell_order.append(np.lexsort((centre, branch_of)))
         cell_means.append(means)
     df_lof = max(n_cells - int(n_varied), 1)
     ratio = sum_sq / df_lof

@@ -195,6 +195,11 @@ class MuscleProblem:
         self.sign1 = np.where(muscle[self.i1] == 0, -1.0, 1.0)
         self.l1 = geometry.l_m0 - z[self.i1]
         self.l2 = geometry.l_m0 + z[self.i2]
+        # both muscles' rows in one model call (half the per-call overhead of the fit)
+        self._p_both = np.concatenate([self.p_abs[self.i1], self.p_abs[self.i2]])
+        self._l_both = np.concatenate([self.l1, self.l2])
+        self._rows_both = np.concatenate([self.i1, self.i2])
+        self._sign_both = np.concatenate([self.sign1, np.ones(self.i2.size)])
         self.curves = []
         scale = np.ones(self.n)
         for m, held, mask in data.curves():
@@ -221,10 +226,9 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        g, m = self.geometry, self.base
         v = {k: values[k] for k in self._names}
-        return (m.force(self.p_abs[self.i1], self.l1, g, **v),
-                m.force(self.p_abs[self.i2], self.l2, g, **v))
+        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        return both[:self.i1.size], both[self.i1.size:]
 
     def predict(self, values: Mapping[str, float]) -> np.ndarray:
         """Model force of every row [N] (pair: load-cell convention F2 − F1).
@@ -234,15 +238,12 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        f1, f2 = self.tensions(values)
-        out = np.zeros(self.n)
-        out[self.i2] += f2
-        out[self.i1] += self.sign1 * f1
+        v = {k: values[k] for k in self._names}
+        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        out = np.bincount(self._rows_both, weights=self._sign_both * both, minlength=self.n)
         if self.hysteretic:
             # the band of each muscle rubs the same way: loading raises both tensions' reading
-            total = np.zeros(self.n)
-            total[self.i2] += f2
-            total[self.i1] += f1
+            total = np.bincount(self._rows_both, weights=both, minlength=self.n)
             out += self.sign * values["hysteresis"] * total
         return out
 
@@ -254,11 +255,9 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        f1, f2 = self.tensions(values)
-        total = np.zeros(self.n)
-        total[self.i2] += f2
-        total[self.i1] += f1
-        return total
+        v = {k: values[k] for k in self._names}
+        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        return np.bincount(self._rows_both, weights=both, minlength=self.n)
 
     def residual(self, values: Mapping[str, float]) -> np.ndarray:
         """(model − measured) / scale of every row.

@@ -271,10 +271,23 @@ class MuscleModel:
             Model parameters [SI].
         """
         gauge = np.maximum(np.asarray(pressure, dtype=float) - geometry.p0, 0.0)
-        pull = gauge * self.gain(length, geometry, **params)
         if self.pressure_linear:
-            return pull
-        return np.maximum(pull - self.elastic(length, geometry, **params), 0.0)
+            return gauge * self.gain(length, geometry, **params)
+        g, e = self.affine(length, geometry, **params)
+        return np.maximum(gauge * g - e, 0.0)
+
+    def affine(self, length, geometry: MuscleGeometry, **params) -> tuple[np.ndarray, np.ndarray]:
+        """Gain g(l) [N/Pa] and elastic term e(l) [N] together (models may share work).
+
+        Parameters
+        ----------
+        length : array_like
+            Muscle length [m].
+        geometry : MuscleGeometry
+        **params : float
+            Model parameters [SI].
+        """
+        return self.gain(length, geometry, **params), self.elastic(length, geometry, **params)
 
     def min_length(self, geometry: MuscleGeometry, **params) -> float:
         """Length of maximum contraction [m]: no force at or below it at any pressure.

@@ -62,6 +62,8 @@ References
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from pamident.muscle.models import ALL_MODELS, MuscleModel, ParamSpec, TonduLopezModel
@@ -100,10 +102,22 @@ class TonduLopezElasticModel(TonduLopezModel):
     )
 
     def elastic(self, length, geometry, **params):
-        eps = _contraction(length, geometry)
+        return self._elastic(_contraction(length, geometry), geometry, params)
+
+    @staticmethod
+    def _elastic(eps, geometry, params):
         scale = params["eps_e"]
         shape = np.where(eps > 0, -np.expm1(-np.maximum(eps, 0.0) / scale), eps / scale)
         return geometry.area * np.maximum(params["p_e0"] + params["p_e1"] * shape, 0.0)
+
+    def affine(self, length, geometry, **params):
+        length = np.asarray(length, dtype=float)
+        eps = 1.0 - length / geometry.l_m0
+        a = 3.0 / math.tan(params["alpha_0"]) ** 2
+        b = 1.0 / math.sin(params["alpha_0"]) ** 2
+        g = geometry.area * (a * (1.0 - params["k"] * eps) ** 2 - b)
+        g = np.where(length > self.min_length(geometry, **params), g, 0.0)
+        return g, self._elastic(eps, geometry, params)
 
 
 class SarosiModel(MuscleModel):
@@ -147,6 +161,13 @@ class SarosiModel(MuscleModel):
     def elastic(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):
         eps = _contraction(length, geometry)
         return geometry.area * np.maximum(phi - beta * self._decay(eps, gamma), 0.0)
+
+    def affine(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):
+        eps = _contraction(length, geometry)
+        decay = self._decay(eps, gamma)
+        g = eta + alpha * (1.0 - decay - gamma * eps) - delta * eps
+        return (geometry.area * np.maximum(g, 0.0),
+                geometry.area * np.maximum(phi - beta * decay, 0.0))
 
     def min_length(self, geometry, **params):
         """Length at which the gain vanishes on shortening [m] (0 if it never does).
