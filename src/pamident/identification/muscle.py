@@ -218,6 +218,8 @@ class MuscleFit(FitResult):
         With model choice (:func:`pamident.identification.selection.select_model`): one
         entry per model tried (``model``, ``aic``, ``bic``, ``rms_error_N``,
         ``max_relative_error``, ``n_varied``, ``lack_of_fit``, ``chosen``).
+    alternatives : dict or None
+        The fits of every model tried, by name (in memory only; not written to JSON).
     """
 
     kind = "muscle_fit"
@@ -247,6 +249,7 @@ class MuscleFit(FitResult):
                                                     "binning": None})
     band: dict | None = None
     comparison: list | None = None
+    alternatives: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def model(self) -> MuscleModel:

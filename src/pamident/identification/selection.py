@@ -88,8 +88,9 @@ def select_model(data, models: Sequence[str] | None = None, *, criterion: str = 
     Returns
     -------
     MuscleFit
-        The chosen model's fit, with ``comparison`` filled and, when even it shows lack
-        of fit, the verdict saying that no model describes the data.
+        The chosen model's fit, with ``comparison`` filled (and every fit in
+        ``alternatives``) and, when even it shows lack of fit, the verdict saying that no
+        model describes the data.
 
     Raises
     ------
@@ -120,6 +121,7 @@ def select_model(data, models: Sequence[str] | None = None, *, criterion: str = 
     best = min(fits, key=lambda n: getattr(fits[n], criterion))
     fit = fits[best]
     fit.comparison = comparison_rows(fits, best, criterion)
+    fit.alternatives = fits
     fit.notes = [*fit.notes, *notes,
                  f"model chosen by {criterion.upper()} among {', '.join(fits)}"]
     if fit.lack_of_fit:
@@ -162,5 +164,6 @@ def name_better_model(fit, data, models: Sequence[str] | None = None, **kwargs):
     candidates = [n for n, f in others.items() if not f.lack_of_fit and f.bic < fit.bic]
     better = min(candidates, key=lambda n: others[n].bic) if candidates else None
     fit.adequacy = fit.adequacy.naming(better, fit.bic - others[better].bic if better else None)
-    fit.comparison = comparison_rows({fit.model.name: fit, **others}, fit.model.name)
+    fit.alternatives = {fit.model.name: fit, **others}
+    fit.comparison = comparison_rows(fit.alternatives, fit.model.name)
     return fit

@@ -230,6 +230,11 @@ class ForceData:
         return bool(np.any(self.muscle != 0))
 
     @property
+    def has_branches(self) -> bool:
+        """True when the rows carry both a loading and an unloading branch."""
+        return bool(np.any(self.branch == "loading") and np.any(self.branch == "unloading"))
+
+    @property
     def has_pair(self) -> bool:
         """True when the data hold pair tests (rows with muscle ``pair``)."""
         return bool(np.any(self.muscle == 0))

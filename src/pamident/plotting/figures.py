@@ -155,7 +155,8 @@ def fig3_active(fit, *, limit: float = 0.10):
         ax_r.bar(p, rms, width=width, color="#6a8caf")
         ax_r.set_ylabel("rms error [N]")
         ax_r.set_xlabel("gauge pressure [bar]")
-        ax_r.set_xticks(p)
+        if p.size <= 10:   # isometric tests have a band every 0.5 bar: leave the default ticks
+            ax_r.set_xticks(p)
     return fig
 
 

@@ -2,12 +2,14 @@
 
 :func:`force_data_plot`
     A :class:`~pamident.muscle.forcedata.ForceData` as measured: force against
-    displacement, one colour per pressure, one panel per kind of row (pair, muscle 1,
+    displacement, one colour per pressure (isobaric tests), or against pressure, one
+    colour per held length (isometric tests); one panel per kind of row (pair, muscle 1,
     muscle 2); what :meth:`ForceData.plot` shows.
 :func:`muscle_fit_plot`
     A :class:`~pamident.identification.muscle.MuscleFit`: measured and fitted force per
-    pressure (pair curves, isobars) with the residuals below (:meth:`MuscleFit.plot`, the
-    left half of paper Fig. 3 in :func:`pamident.plotting.figures.fig3_active`).
+    curve (pair curves, single-muscle curves; isobaric or isometric) with the residuals
+    below (:meth:`MuscleFit.plot`, the left half of paper Fig. 3 in
+    :func:`pamident.plotting.figures.fig3_active`).
 :func:`passive_fit_plot`
     A :class:`~pamident.identification.passive.PassiveFit`: the loop coloured by speed with
     the fitted model, the residuals, and the friction part against velocity
@@ -35,8 +37,32 @@ def _pressure_colours(pressures):
     return {p: cmap(i / max(len(pressures) - 1, 1)) for i, p in enumerate(pressures)}
 
 
+def _held_colours(data) -> tuple[dict, callable]:
+    """Colour of every curve ``(muscle, held)`` and its legend label: one colour per
+    pressure (isobaric), per contraction of the muscle (isometric; pair curves by z)."""
+    curves = [(m, h) for m, h, _ in data.curves()]
+    if getattr(data, "protocol", "isobaric") == "isometric":
+        l0 = data.geometry.l_m0
+
+        def key(m, h):   # muscle 1 at lm0 − z, muscle 2 at lm0 + z: the same contraction
+            return round({0: h * 1e3, 1: 100 * h / l0, 2: -100 * h / l0}[m], 6) + 0.0
+
+        def label(m, h):
+            return f"z = {h * 1e3:.4g} mm" if m == 0 else f"{key(m, h):.3g} % contraction"
+    else:
+        def key(m, h):
+            return round(h / BAR, 6)
+
+        def label(m, h):
+            return f"{h / BAR:.3g} bar"
+    values = sorted({key(m, h) for m, h in curves})
+    colours = _pressure_colours(values)
+    return {(m, h): colours[key(m, h)] for m, h in curves}, label
+
+
 def force_data_plot(data, *, ax=None, ms: float = 3.0, **style) -> PamPlot:
-    """Force against displacement, one colour per pressure, one panel per row kind.
+    """Force against displacement (isobaric) or pressure (isometric), one colour per
+    curve, one panel per row kind.
 
     Parameters
     ----------
@@ -56,29 +82,31 @@ def force_data_plot(data, *, ax=None, ms: float = 3.0, **style) -> PamPlot:
         ``lines``: ``measured`` (the markers of every curve and branch).
     """
     kinds = sorted(set(np.asarray(data.muscle).tolist()))
+    iso = getattr(data, "protocol", "isobaric") == "isometric"
+    x_all = np.asarray(data.pressure) / BAR if iso else np.asarray(data.z) * 1e3
     with styled():
         if ax is not None and not np.iterable(ax):
             fig, axes = ax.figure, [ax] * len(kinds)
         else:
             fig, axes = new_figure(1, len(kinds), ax=ax, figsize=(5.0 * len(kinds), 4.0))
-        levels = data.pressure_levels_bar
-        colours = _pressure_colours(list(levels))
+        colour, label = _held_colours(data)
         measured = []
         for a, m in zip(axes, kinds):
-            for mm, level, mask in data.curves():
+            for mm, held, mask in data.curves():
                 if mm != m:
                     continue
-                colour = colours[levels[int(np.searchsorted(levels, level / BAR - 1e-9))]]
                 for br, marker in (("loading", "^"), ("unloading", "v"), ("", "o")):
                     sel = mask & (data.branch == br)
                     if sel.any():
-                        measured += a.plot(data.z[sel] * 1e3, data.force[sel], marker, ms=ms,
-                                           color=colour, **style,
-                                           label=f"{level / BAR:.3g} bar"
-                                           if br in ("loading", "") else None)
-            a.set_xlabel("displacement z [mm]")
+                        measured += a.plot(x_all[sel], data.force[sel], marker, ms=ms,
+                                           color=colour[mm, held], **style,
+                                           label=label(mm, held) if br in ("loading", "")
+                                           else None)
+            a.set_xlabel("gauge pressure [bar]" if iso else "displacement z [mm]")
             a.set_ylabel("load-cell force [N]" if m == 0 else f"muscle {m} tension [N]")
-            a.set_title("pair, equal pressure" if m == 0 else f"muscle {m} isobars")
+            kind = "isometric" if iso else ("pair, equal pressure" if m == 0 else "isobars")
+            a.set_title(f"pair, {kind}" if m == 0 and iso else
+                        kind if m == 0 else f"muscle {m} {kind}")
             a.legend(fontsize="small", ncol=2)
     return PamPlot(fig, tuple(dict.fromkeys(axes)), lines={"measured": measured})
 
@@ -109,14 +137,17 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
     """
     data = fit.require_data()
     muscle = np.asarray(data.muscle)
-    z_mm = np.asarray(data.z) * 1e3
+    iso = getattr(data, "protocol", "isobaric") == "isometric"
+    x_all = np.asarray(data.pressure) / BAR if iso else np.asarray(data.z) * 1e3
     force = np.asarray(data.force)
     # one column per kind of curve present (isobars-only data get no empty pair panel)
+    single = "isometric curves" if iso else "isobars"
     groups = []
     if np.any(muscle == 0):
-        groups.append(("equal-pressure pair (load cell)", [0]))
+        groups.append(("pair, pressure swept (load cell)" if iso
+                       else "equal-pressure pair (load cell)", [0]))
     if np.any(muscle != 0):
-        groups.append(("single-muscle isobars (▽ muscle 1, △ muscle 2)", [1, 2]))
+        groups.append((f"single-muscle {single} (▽ muscle 1, △ muscle 2)", [1, 2]))
     style = {"lw": 1.0, **style}
     with styled():
         if ax is None and fig is not None:
@@ -129,37 +160,49 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
         else:
             fig, flat = new_figure(2, len(groups), ax=ax)
             axes = np.array(flat, dtype=object).reshape(2, len(groups))
-        colour = _pressure_colours(sorted({c.pressure_bar for c in fit.per_curve}))
+        colour, label = _held_colours(data)
         markers = {0: "o", 1: "v", 2: "^"}
         lines = {"measured": [], "fitted": [], "residuals": []}
         for col, (title, which) in enumerate(groups):
             a, ar = axes[0, col], axes[1, col]
-            for c, (m, p, idx, _) in zip(fit.per_curve, fit.curves()):
+            for m, held, idx, _ in fit.curves():
                 if m not in which:
                     continue
-                lines["measured"] += a.plot(z_mm[idx], force[idx], markers[m], ms=ms,
-                                            color=colour[c.pressure_bar], alpha=0.6, label=None)
-                # the model over the curve's own stroke: no extrapolation past the data
-                z = np.linspace(z_mm[idx].min(), z_mm[idx].max(), 200) * 1e-3
-                p_gauge = np.full_like(z, p)
-                model = (fit.muscle.pair_force(p_gauge, z) if m == 0
-                         else fit.muscle.single_force(m, p_gauge, z))
-                label = f"{c.pressure_bar:.3g} bar" if m in (0, 1) else None
-                lines["fitted"] += a.plot(z * 1e3, model, "-", color=colour[c.pressure_bar],
-                                          label=label, **style)
-                lines["residuals"] += ar.plot(z_mm[idx], force[idx] - fit.fitted_force[idx],
-                                              markers[m], ms=0.8 * ms,
-                                              color=colour[c.pressure_bar], alpha=0.6)
+                c = colour[m, held]
+                lines["measured"] += a.plot(x_all[idx], force[idx], markers[m], ms=ms,
+                                            color=c, alpha=0.6, label=None)
+                lines["fitted"] += a.plot(*_model_line(fit, m, held, x_all[idx], iso), "-",
+                                          color=c, label=label(m, held) if m in (0, 1) else None,
+                                          **style)
+                lines["residuals"] += ar.plot(x_all[idx], force[idx] - fit.fitted_force[idx],
+                                              markers[m], ms=0.8 * ms, color=c, alpha=0.6)
             a.set_title(title)
             a.set_ylabel("force [N]")
             ar.axhline(0.0, color="k", lw=0.6)
             ar.set_ylabel("measured − fit [N]")
-            ar.set_xlabel("displacement z [mm]")
-        legend = axes[0, 0].legend(fontsize="small", ncols=2, title="gauge pressure")
+            ar.set_xlabel("gauge pressure [bar]" if iso else "displacement z [mm]")
+        legend = axes[0, 0].legend(fontsize="small", ncols=2,
+                                   title="held length" if iso else "gauge pressure")
+        if fit.band is not None:
+            axes[0, 0].text(0.98, 0.02, f"hysteresis band ± {fit.band['max_half_width_N']:.3g} N "
+                            "(lines: its middle)", transform=axes[0, 0].transAxes,
+                            ha="right", va="bottom", fontsize="small", color="0.35")
         if ax is None:
             fig.suptitle(f"Muscle model '{fit.model.name}': max relative error "
                          f"{100 * fit.max_relative_error:.2f} %")
     return PamPlot(fig.figure, tuple(axes.ravel()), lines=lines, legend=legend)
+
+
+def _model_line(fit, m: int, held: float, x_data, iso: bool):
+    """The fitted model over one curve's own range (no extrapolation past the data)."""
+    x = np.linspace(np.min(x_data), np.max(x_data), 200)
+    if iso:
+        p_gauge, z = x * BAR, np.full_like(x, held)
+    else:
+        p_gauge, z = np.full_like(x, held), x * 1e-3
+    model = (fit.muscle.pair_force(p_gauge, z) if m == 0
+             else fit.muscle.single_force(m, p_gauge, z))
+    return x, model
 
 
 def passive_fit_plot(fit, *, ax=None, s: float = 4.0, cmap: str = "viridis",
