@@ -227,6 +227,9 @@ def json_outputs(tmp_path_factory):
     data = ROOT / "data"
     runs = {
         "fit": ["fit", str(data / "pam_forces.csv"), "--starts", "0"],
+        "fit auto": ["fit", str(data / "pam_isometric.csv"), "--model", "auto", "--hysteresis",
+                     "--starts", "0"],
+        "check isometric": ["check", str(data / "pam_isometric.csv")],
         "fit-passive": ["fit-passive", str(data / "passive_forces.csv")],
         "excite": ["excite", "EM5", "--duration", "20", "--fs", "200",
                    "-o", str(tmp / "em5.csv")],

@@ -40,6 +40,7 @@ _EXPORTS = {
     # identification
     "fit_muscle": "identification.muscle",
     "compare_models": "identification.muscle",
+    "select_model": "identification.selection",
     "fit_passive": "identification.passive",
     # the seat
     "Seat": "seat.seat",

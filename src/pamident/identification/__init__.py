@@ -62,6 +62,20 @@ _EXPORTS = {
     "correlations": "uncertainty",
     "delta_stderr": "uncertainty",
     "conf_interval": "uncertainty",
+    "LOF_RATIO": "adequacy",
+    "LOF_P_VALUE": "adequacy",
+    "Adequacy": "adequacy",
+    "assess": "adequacy",
+    "runs_z": "adequacy",
+    "HYSTERESIS": "hysteresis",
+    "HystereticModel": "hysteresis",
+    "branch_signs": "hysteresis",
+    "band_newtons": "hysteresis",
+    "PRESSURE_BAND_BAR": "problem",
+    "CRITERIA": "selection",
+    "select_model": "selection",
+    "name_better_model": "selection",
+    "comparison_rows": "selection",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)

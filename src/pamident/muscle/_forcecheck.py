@@ -28,7 +28,17 @@ _COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
 
 @dataclass(frozen=True)
 class Context:
-    """Where the rows come from: names in messages and how to cite a row."""
+    """Where the rows come from: names in messages and how to cite a row.
+
+    Parameters
+    ----------
+    source : str
+        The file (or ``"arrays"``), named in every message.
+    where : callable
+        ``where(i)`` → the place of row ``i`` in words (``"line 17"``).
+    file : bool
+        True: engineering column names (a file); False: SI arrays.
+    """
 
     source: str
     where: Callable[[int], str]
@@ -68,7 +78,15 @@ class _Notes:
 
 
 def as_1d(values, name: str) -> np.ndarray:
-    """Values as a flat float array (a :class:`DataError` for anything else)."""
+    """Values as a flat float array (a :class:`DataError` for anything else).
+
+    Parameters
+    ----------
+    values : array_like
+        The values.
+    name : str
+        Named in the message.
+    """
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
@@ -77,7 +95,17 @@ def as_1d(values, name: str) -> np.ndarray:
 
 
 def parse_muscle(ctx: Context, raw, n: int) -> np.ndarray:
-    """The ``muscle`` column as codes 0 (pair), 1, 2."""
+    """The ``muscle`` column as codes 0 (pair), 1, 2.
+
+    Parameters
+    ----------
+    ctx : Context
+        Where the rows come from.
+    raw : array_like or None
+        The column (None: every row a pair row).
+    n : int
+        Number of rows.
+    """
     if raw is None:
         return np.zeros(n, dtype=int)
     raw = np.asarray(raw, dtype=object).reshape(-1)
@@ -111,7 +139,19 @@ def _muscle_code(v) -> int | None:
 
 
 def parse_branch(ctx: Context, raw, n: int, branches) -> np.ndarray:
-    """The ``branch`` column: ``loading``, ``unloading`` or ``""``."""
+    """The ``branch`` column: ``loading``, ``unloading`` or ``""``.
+
+    Parameters
+    ----------
+    ctx : Context
+        Where the rows come from.
+    raw : array_like or None
+        The column (None: no branch).
+    n : int
+        Number of rows.
+    branches : sequence of str
+        The accepted words.
+    """
     if raw is None:
         return np.full(n, "", dtype=object)
     raw = np.asarray(raw, dtype=object).reshape(-1)
@@ -358,7 +398,35 @@ def _check_pair_sign(ctx, p_bar, z_mm, force, muscle, protocol, fd, note) -> Non
 def assemble(ctx: Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometry,
              max_nan_fraction, notes=None, *, time=None, phase=None, protocol=None,
              bin_width=None) -> Checked:
-    """Validate engineering-unit columns (see the module docstring)."""
+    """Validate engineering-unit columns (see the module docstring).
+
+    Parameters
+    ----------
+    ctx : Context
+        Where the rows come from.
+    p_bar, z_mm, force : array_like
+        Gauge pressure [bar], displacement [mm], force [N].
+    muscle_raw, branch_raw : array_like or None
+        The ``muscle`` and ``branch`` columns.
+    geometry : MuscleGeometry
+        The muscle (its length bounds the stroke, its rating the pressure).
+    max_nan_fraction : float
+        Largest share of rows with missing values that are dropped.
+    notes : list of str, optional
+        Notes made before (header, geometry).
+    time : array_like, optional
+        Sample times [s] of a continuous sweep.
+    phase : array_like, optional
+        Its ``phase`` column.
+    protocol : str, optional
+        ``isobaric`` or ``isometric`` (default: recognised from the data).
+    bin_width : float, optional
+        Bin width of a sweep, in the swept variable's unit.
+
+    Returns
+    -------
+    Checked
+    """
     from pamident.muscle import forcedata as fd
 
     note = _Notes(ctx, notes)

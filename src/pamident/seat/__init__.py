@@ -75,6 +75,7 @@ _EXPORTS = {
     "pressure_to_voltage": "valves",
     "valve_target": "valves",
     "valve_response": "valves",
+    "elastic_table": "plant",
 }
 
 __getattr__, __dir__, __all__ = attach(__name__, __path__, _EXPORTS)
