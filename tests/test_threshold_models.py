@@ -20,6 +20,7 @@ from pamident.errors import UsageError
 from pamident.muscle.models import ALL_MODELS, MODELS, Muscle, MuscleGeometry
 from pamident.muscle.threshold import SarosiModel, TonduLopezElasticModel
 from pamident.units import BAR
+from test_muscle import _param_strategy   # parameters drawn inside each model's bounds
 
 GEOM = MuscleGeometry()
 STROKE = 0.018
@@ -34,21 +35,8 @@ def test_the_threshold_family_is_registered_beside_the_linear_one():
     assert all(m.pressure_linear for m in MODELS.values())
 
 
-def _params(model):
-    parts = {}
-    for spec in model.specs:
-        lo, hi = spec.min, spec.max
-        if lo > 0 and hi / lo > 10:
-            parts[spec.name] = st.floats(math.log(lo), math.log(hi)).map(
-                lambda x, lo=lo, hi=hi: min(max(math.exp(x), lo), hi))
-        else:
-            lo = max(lo, 1e-6 * hi) if spec.strict else lo
-            parts[spec.name] = st.floats(lo, hi)
-    return st.fixed_dictionaries(parts)
-
-
 def _muscle(name, data):
-    return Muscle(name, data.draw(_params(ALL_MODELS[name])), GEOM)
+    return Muscle(name, data.draw(_param_strategy(ALL_MODELS[name])), GEOM)
 
 
 lengths = st.floats(0.5 * GEOM.l_m0, GEOM.l_m0 + 2 * STROKE)

@@ -437,8 +437,40 @@ class MuscleFit(FitResult):
 # --------------------------------------------------------------------------------------
 # Stages of the fit
 # --------------------------------------------------------------------------------------
+def _result(problem: MuscleProblem, values, stderr, vary, correl, ident, result,
+            s: FitSettings, **extra) -> MuscleFit:
+    """The fit record: the muscle (without the band), its errors, the verdict (stage 4)."""
+    base, data = problem.base, problem.data
+    fitted = problem.predict(values)
+    per_curve = problem.curve_errors(fitted)
+    d = fitted - problem.force
+    return MuscleFit(
+        muscle=Muscle(base, {k: values[k] for k in base.param_names}, problem.geometry),
+        values=values, stderr=stderr, vary=vary,
+        correlations=correl, per_curve=per_curve, per_pressure=problem.per_pressure(fitted),
+        max_relative_error=float(max(c.max_relative_error for c in per_curve)),
+        rms_error_N=float(np.sqrt(np.mean(d**2))), max_error_N=float(np.max(np.abs(d))),
+        statistics=_statistics(result), identifiability=ident, data=data, settings=s,
+        fitted_force=fitted, source=getattr(data, "source", None), result=result,
+        adequacy=assess(problem, fitted, int(result.nvarys), base.name),
+        protocol={"name": problem.protocol, "curves": len(problem.curves),
+                  "binning": getattr(data, "binning", None)},
+        band=(band_newtons(values["hysteresis"], problem.total_tension(values))
+              if s.hysteresis else None), **extra)
+
+
+def _fit_model(model, hysteresis: bool, data) -> MuscleModel:
+    """The model to vary: the muscle model, wrapped with χ for the hysteresis term."""
+    base = get_model(model)
+    base = base.base if isinstance(base, HystereticModel) else base
+    if hysteresis and not np.any(np.asarray(getattr(data, "branch", [""])) != ""):
+        raise UsageError("the hysteresis term needs loading and unloading branches; these "
+                         "data have no branch column")
+    return HystereticModel(base) if hysteresis else base
+
+
 def _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
-              max_rel_stderr) -> FitSettings:
+              max_rel_stderr, hysteresis=False) -> FitSettings:
     """The checked settings (``f_scale`` may still be None: estimated in stage 1)."""
     error = _check_choice("error", error, ERRORS)
     loss = _check_choice("loss", loss, LOSSES)
@@ -455,7 +487,8 @@ def _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_orde
     order = order + tuple(k for k in model.param_names if k not in order)
     return FitSettings(model=model.name, error=error, loss=loss, f_scale=f_scale,
                        starts=int(starts), seed=seed, fix=fix, priors=prior_values,
-                       prior_order=order, rcond=rcond, max_rel_stderr=max_rel_stderr)
+                       prior_order=order, rcond=rcond, max_rel_stderr=max_rel_stderr,
+                       hysteresis=bool(hysteresis))
 
 
 def fit_muscle(data, *, model: str | MuscleModel = "exponential",
@@ -538,15 +571,9 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     >>> round(fit.muscle.params["nu_m"] * 1e3)            # νm [mm]; the truth is 40 mm
     40
     """
-    base = get_model(model)
-    base = base.base if isinstance(base, HystereticModel) else base
-    model = HystereticModel(base) if hysteresis else base
+    model = _fit_model(model, hysteresis, data)
     s = _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
-                  max_rel_stderr)
-    s = replace(s, hysteresis=bool(hysteresis))
-    if hysteresis and not np.any(np.asarray(getattr(data, "branch", [""])) != ""):
-        raise UsageError("the hysteresis term needs loading and unloading branches; these "
-                         "data have no branch column")
+                  max_rel_stderr, hysteresis)
     geometry = geometry or getattr(data, "geometry", None) or MuscleGeometry()
     problem = MuscleProblem(data, model, geometry, s.error)
     params0 = _initial_parameters(model, params, s.fix)
@@ -576,26 +603,12 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     fixed_by_user = {k: float(p.value) for k, p in params0.items() if not p.vary and not p.expr}
     ident = _identifiability(problem, model, geometry, analysis, free, confounded, to_fix, vary,
                              values, increase, result, fixed_by_user, s.rcond)
-    fitted = problem.predict(values)
-    per_curve = problem.curve_errors(fitted)
-    d = fitted - problem.force
-    fit = MuscleFit(
-        muscle=Muscle(base, {k: values[k] for k in base.param_names}, geometry),
-        values=values, stderr=stderr, vary=vary,
-        correlations=correl, per_curve=per_curve, per_pressure=problem.per_pressure(fitted),
-        max_relative_error=float(max(c.max_relative_error for c in per_curve)),
-        rms_error_N=float(np.sqrt(np.mean(d**2))), max_error_N=float(np.max(np.abs(d))),
-        statistics=_statistics(result), identifiability=ident, data=data, settings=s,
-        fitted_force=fitted, source=getattr(data, "source", None),
-        starts=[{"start": r.start, "cost": r.cost,
-                 "end": {k: float(r.result.params[k].value) for k in free}} for r in runs],
-        result=result, minimizer=minimizer,
-        notes=_notes(data, result, model, free, to_fix, increase, worse, vary, confounded),
-        adequacy=assess(problem, fitted, int(result.nvarys), base.name),
-        protocol={"name": problem.protocol, "curves": len(problem.curves),
-                  "binning": getattr(data, "binning", None)},
-        band=(band_newtons(values["hysteresis"], problem.total_tension(values))
-              if hysteresis else None))
+    fit = _result(problem, values, stderr, vary, correl, ident, result, s,
+                  minimizer=minimizer, starts=[{"start": r.start, "cost": r.cost,
+                                                "end": {k: float(r.result.params[k].value)
+                                                        for k in free}} for r in runs],
+                  notes=_notes(data, result, model, free, to_fix, increase, worse, vary,
+                               confounded))
     fit._provenance = FitResult._provenance_of(fit.source, s.to_dict(model), s.seed)
     return fit
 

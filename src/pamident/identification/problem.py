@@ -226,8 +226,7 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        v = {k: values[k] for k in self._names}
-        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        both = self._both(values)
         return both[:self.i1.size], both[self.i1.size:]
 
     def predict(self, values: Mapping[str, float]) -> np.ndarray:
@@ -238,14 +237,18 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        v = {k: values[k] for k in self._names}
-        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        both = self._both(values)
         out = np.bincount(self._rows_both, weights=self._sign_both * both, minlength=self.n)
         if self.hysteretic:
             # the band of each muscle rubs the same way: loading raises both tensions' reading
             total = np.bincount(self._rows_both, weights=both, minlength=self.n)
             out += self.sign * values["hysteresis"] * total
         return out
+
+    def _both(self, values: Mapping[str, float]) -> np.ndarray:
+        """Tension of muscle 1 at rows ``i1``, then of muscle 2 at rows ``i2`` [N]."""
+        v = {k: values[k] for k in self._names}
+        return self.base.force(self._p_both, self._l_both, self.geometry, **v)
 
     def total_tension(self, values: Mapping[str, float]) -> np.ndarray:
         """F1 + F2 of pair rows, the muscle's tension of single rows [N] (what the band scales).
@@ -255,9 +258,7 @@ class MuscleProblem:
         values : mapping
             All model parameters [SI].
         """
-        v = {k: values[k] for k in self._names}
-        both = self.base.force(self._p_both, self._l_both, self.geometry, **v)
-        return np.bincount(self._rows_both, weights=both, minlength=self.n)
+        return np.bincount(self._rows_both, weights=self._both(values), minlength=self.n)
 
     def residual(self, values: Mapping[str, float]) -> np.ndarray:
         """(model − measured) / scale of every row.

@@ -388,6 +388,17 @@ def _derived(muscle: Muscle) -> dict:
     return out
 
 
+def _meta_start(truth: Mapping, truth_name: str) -> dict:
+    """``source``, ``command``, ``truth`` and the ``header`` keys of a synthetic file."""
+    meta = {"source": f"synthetic: {truth['generator']} v{truth['generator_version']}, "
+                      f"seed {truth['seed']}; not a measurement"}
+    if truth.get("command"):
+        meta["command"] = truth["command"]
+    meta["truth"] = truth_name
+    meta.update(truth["header"])
+    return meta
+
+
 def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -> dict:
     """The ``# key: value`` header of a synthetic pam_forces file, from its truth.
 
@@ -404,14 +415,7 @@ def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -
         ``source``, ``command``, ``truth``, the geometry keys ``d_m_mm``, ``l_m0_mm``,
         ``p0_bar``, ``p_max_bar``, and the noise/hysteresis in words.
     """
-    meta = {
-        "source": "synthetic: pamident.muscle.synthetic.generate_pam_forces "
-                  f"v{truth['generator_version']}, seed {truth['seed']}; not a measurement",
-    }
-    if truth.get("command"):
-        meta["command"] = truth["command"]
-    meta["truth"] = truth_name
-    meta.update(truth["header"])
+    meta = _meta_start(truth, truth_name)
     meta["noise"] = (f"gaussian, sigma = {truth['noise']['noise_rel']:g} x peak |force| "
                      "of each curve")
     meta["hysteresis"] = (f"+-{truth['hysteresis']['fraction_of_rest_tension']:g} x rest "
@@ -708,12 +712,7 @@ def pam_isometric_meta(truth: Mapping, truth_name: str = "pam_isometric.truth.js
         ``source``, ``command``, ``truth``, the geometry keys, ``protocol``, ``repeats`` and
         the noise/hysteresis in words.
     """
-    meta = {"source": "synthetic: pamident.muscle.synthetic.generate_isometric_forces "
-                      f"v{truth['generator_version']}, seed {truth['seed']}; not a measurement"}
-    if truth.get("command"):
-        meta["command"] = truth["command"]
-    meta["truth"] = truth_name
-    meta.update(truth["header"])
+    meta = _meta_start(truth, truth_name)
     meta["repeats"] = f"{truth['tests']['cycles']} inflate-vent cycles per held length"
     meta["noise"] = f"gaussian, sigma = {truth['noise']['std_N']:g} N"
     meta["hysteresis"] = (f"tension x (1 +- {truth['hysteresis']['fraction']:g}) "

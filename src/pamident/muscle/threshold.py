@@ -106,9 +106,14 @@ class TonduLopezElasticModel(TonduLopezModel):
 
     @staticmethod
     def _elastic(eps, geometry, params):
-        scale = params["eps_e"]
-        shape = np.where(eps > 0, -np.expm1(-np.maximum(eps, 0.0) / scale), eps / scale)
-        return geometry.area * np.maximum(params["p_e0"] + params["p_e1"] * shape, 0.0)
+        x = eps / params["eps_e"]
+        # 1 − exp(−x) for x > 0, continued by its tangent x beyond rest length
+        shape = np.where(x > 0, -np.expm1(-np.maximum(x, 0.0)), x)
+        shape *= params["p_e1"]
+        shape += params["p_e0"]
+        np.maximum(shape, 0.0, out=shape)
+        shape *= geometry.area
+        return shape
 
     def affine(self, length, geometry, **params):
         length = np.asarray(length, dtype=float)
