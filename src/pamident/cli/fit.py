@@ -7,7 +7,8 @@ fits every model and keeps the best by BIC, :func:`pamident.identification.selec
 prints the parameter table, what the data could and could not determine, and whether the
 model describes the data at all (a lack-of-fit warning naming a better model), and on
 request writes the JSON of docs/cli.md#pamident-fit (``--json``, loadable by ``simulate --muscle``)
-and a figure (``--plot``). ``--fix`` values are in the JSON's units (βm in degrees, νm in
+and a figure (``--plot``); ``--progress`` shows how far a long fit is on standard error
+(:mod:`pamident.cli.progress`). ``--fix`` values are in the JSON's units (βm in degrees, νm in
 metres). The input is never written; outputs appear whole or not at all.
 """
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 from pamident.errors import UsageError
 from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
                       emit, existing_file, int_at_least, parse_assignments, positive_float)
+from .progress import add_progress_option, progress_for
 
 __all__ = ["register", "run"]
 
@@ -68,6 +70,7 @@ def register(subparsers) -> None:
                         "defaults only)")
     p.add_argument("--seed", type=int_at_least(0), default=0, metavar="N",
                    help="seed of the global first stage (default 0)")
+    add_progress_option(p)
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -88,6 +91,7 @@ def _assignments(items, model, option: str) -> dict[str, float]:
 def run(args) -> int:
     """Run ``pamident fit`` (see the module docstring); returns the exit code."""
     from pamident.identification.muscle import fit_muscle
+    from pamident.identification.progress import span
     from pamident.identification.selection import name_better_model, select_model
     from pamident.muscle.forcedata import read_pam_forces
     from pamident.muscle.models import get_model
@@ -107,9 +111,18 @@ def run(args) -> int:
     data = read_pam_forces(args.file, protocol=args.protocol, bin_width=args.bin_width, **mm)
     options = dict(error=args.error, loss=args.loss, starts=args.starts, seed=args.seed,
                    hysteresis=args.hysteresis)
-    if auto:
-        fit = select_model(data, **options)
-    else:
-        fit = fit_muscle(data, model=model, fix=fix, priors=priors, **options)
-        fit = name_better_model(fit, data)   # only when the verdict is lack of fit
+    bar = progress_for(args, "pamident fit")
+    if bar is not None:
+        bar(0.0, "starting the fit" + (" of every model" if auto else ""))
+    try:
+        if auto:
+            fit = select_model(data, progress=bar, **options)
+        else:
+            fit = fit_muscle(data, model=model, fix=fix, priors=priors, progress=bar,
+                             **options)
+            # only when the verdict is lack of fit: the other models, a second pass
+            fit = name_better_model(fit, data, progress=span(bar, 0, 1, "other models"))
+    finally:
+        if bar is not None:
+            bar.close()
     return emit(args, fit.report(), document=fit, figure=fit.plot)

@@ -33,6 +33,7 @@ from typing import Callable, Mapping, NamedTuple, Sequence
 import numpy as np
 
 from pamident.identification.problem import cost
+from pamident.identification.progress import Progress, span, step
 
 __all__ = ["Run", "values_of", "with_values", "sample_box", "sobol_points", "local_fit",
            "local_fits", "multistart"]
@@ -214,7 +215,8 @@ def local_fit(residual: Residual, params, **least_squares_kw):
 
 
 def local_fits(residual: Residual, starts: Sequence, cost_of: Callable[[np.ndarray], float],
-               points: Sequence[dict] | None = None, **least_squares_kw) -> list[Run]:
+               points: Sequence[dict] | None = None, progress: Progress | None = None,
+               **least_squares_kw) -> list[Run]:
     """Local fits from several starts, best first.
 
     Parameters
@@ -227,6 +229,9 @@ def local_fits(residual: Residual, starts: Sequence, cost_of: Callable[[np.ndarr
         Cost of a residual vector (the sort key).
     points : sequence of dict, optional
         The start values to record with each run (default: the varied values of each start).
+    progress : callable, optional
+        ``progress(fraction, label)`` after each local fit
+        (:mod:`pamident.identification.progress`).
     **least_squares_kw
         Passed to :func:`local_fit`.
 
@@ -244,6 +249,8 @@ def local_fits(residual: Residual, starts: Sequence, cost_of: Callable[[np.ndarr
             minimizer, res = local_fit(residual, params, **least_squares_kw)
         except (ValueError, FloatingPointError):
             continue
+        finally:
+            step(progress, (i + 1) / len(starts), f"start {i + 1} of {len(starts)}")
         if not np.all(np.isfinite(res.residual)):
             continue
         runs.append(Run(cost_of(res.residual), res, minimizer, point))
@@ -252,7 +259,8 @@ def local_fits(residual: Residual, starts: Sequence, cost_of: Callable[[np.ndarr
 
 
 def multistart(residual: Residual, params0, free: Sequence[str], *, starts: int, seed: int,
-               spec_of: Callable, loss: str = "linear", f_scale: float = 1.0) -> list[Run]:
+               spec_of: Callable, loss: str = "linear", f_scale: float = 1.0,
+               progress: Progress | None = None) -> list[Run]:
     """Local fits from the initial values and the best distinct Sobol points.
 
     Parameters
@@ -273,6 +281,9 @@ def multistart(residual: Residual, params0, free: Sequence[str], *, starts: int,
         Loss of the local fits and of their cost.
     f_scale : float
         Soft margin of a robust loss (residual units).
+    progress : callable, optional
+        ``progress(fraction, label)`` after the screening and after each local fit
+        (:mod:`pamident.identification.progress`).
 
     Returns
     -------
@@ -281,7 +292,9 @@ def multistart(residual: Residual, params0, free: Sequence[str], *, starts: int,
     """
     cost_of = partial(cost, loss=loss, f_scale=f_scale)
     points = [{k: float(params0[k].value) for k in free}]
-    if starts and free:
+    screened = bool(starts and free)
+    if screened:
+        step(progress, 0.0, "screening the parameter box")
         points += sobol_points(residual, params0, free, starts, seed, spec_of, cost_of)
     params = []
     for sp in points:
@@ -290,6 +303,10 @@ def multistart(residual: Residual, params0, free: Sequence[str], *, starts: int,
             p[k].value = v
         params.append(p)
     tol = _STAGE1_TOL
-    return local_fits(residual, params, cost_of, points, loss=loss, f_scale=f_scale,
+    # the screening costs about as much as one local fit
+    share = 1.0 / (len(points) + 1) if screened else 0.0
+    step(progress, share, f"{len(points)} local fit(s)")
+    return local_fits(residual, params, cost_of, points, span(progress, share, 1.0),
+                      loss=loss, f_scale=f_scale,
                       x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
                       max_nfev=_STAGE1_NFEV * (len(free) + 1))

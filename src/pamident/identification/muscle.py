@@ -54,6 +54,7 @@ from pamident.errors import DataError, RunError, UsageError
 from pamident.identification.identifiability import (PRIOR_ORDER, Identifiability,
                                                      most_degenerate)
 from pamident.identification.multistart import local_fit, multistart, values_of
+from pamident.identification.progress import Progress, span, step
 from pamident.identification.problem import ERRORS, LOSSES, CurveError, MuscleProblem
 from pamident.identification.adequacy import Adequacy, assess
 from pamident.identification.hysteresis import HYSTERESIS, HystereticModel, band_newtons
@@ -500,7 +501,7 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
                geometry: MuscleGeometry | None = None,
                prior_order: Sequence[str] | None = None,
                rcond: float = 1e-6, max_rel_stderr: float = 2.0,
-               hysteresis: bool = False) -> MuscleFit:
+               hysteresis: bool = False, progress: Progress | None = None) -> MuscleFit:
     """Fit a muscle model to force data, all curves at once, and say what is determined.
 
     Parameters
@@ -546,6 +547,8 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
         Fit the loading and unloading branches with the hysteresis term χ
         (:mod:`pamident.identification.hysteresis`); the muscle returned is the model
         without the band.
+    progress : callable, optional
+        ``progress(fraction, label)`` after each step (:mod:`pamident.identification.progress`).
 
     Returns
     -------
@@ -575,19 +578,15 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     s = _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
                   max_rel_stderr, hysteresis)
     geometry = geometry or getattr(data, "geometry", None) or MuscleGeometry()
-    problem = MuscleProblem(data, model, geometry, s.error)
-    params0 = _initial_parameters(model, params, s.fix)
-    free = [k for k, p in params0.items() if p.vary and not p.expr]
-    if problem.n <= len(free):
-        raise DataError(f"{problem.n} data points cannot determine {len(free)} parameters")
-
+    problem, params0, free = _problem(data, model, geometry, params, s)
     runs = multistart(problem.residual, params0, free, starts=s.starts, seed=s.seed,
-                      spec_of=model.spec)                              # 1: global stage
+                      spec_of=model.spec, progress=span(progress, 0, 0.9))  # 1: global stage
     if not runs:
         raise RunError("the fit did not produce a finite result from any start; "
                        "check the data units and the model bounds")
     sigma, f_scale = _scatter(problem, runs, len(free), s)
-    analysis = most_degenerate(problem.residual, runs, free, sigma, s.rcond,  # 2: analysis
+    step(progress, 0.9, "identifiability and final fit")              # 2: analysis
+    analysis = most_degenerate(problem.residual, runs, free, sigma, s.rcond,
                                s.max_rel_stderr, s.priors)
     params1 = analysis[0]
     if s.loss != "linear":
@@ -604,13 +603,28 @@ def fit_muscle(data, *, model: str | MuscleModel = "exponential",
     ident = _identifiability(problem, model, geometry, analysis, free, confounded, to_fix, vary,
                              values, increase, result, fixed_by_user, s.rcond)
     fit = _result(problem, values, stderr, vary, correl, ident, result, s,
-                  minimizer=minimizer, starts=[{"start": r.start, "cost": r.cost,
-                                                "end": {k: float(r.result.params[k].value)
-                                                        for k in free}} for r in runs],
+                  minimizer=minimizer, starts=_start_records(runs, free),
                   notes=_notes(data, result, model, free, to_fix, increase, worse, vary,
                                confounded))
     fit._provenance = FitResult._provenance_of(fit.source, s.to_dict(model), s.seed)
+    step(progress, 1.0, "done")
     return fit
+
+
+def _problem(data, model, geometry, params, s: FitSettings):
+    """The residual, the start parameters and the varied names; refuses too few points."""
+    problem = MuscleProblem(data, model, geometry, s.error)
+    params0 = _initial_parameters(model, params, s.fix)
+    free = [k for k, p in params0.items() if p.vary and not p.expr]
+    if problem.n <= len(free):
+        raise DataError(f"{problem.n} data points cannot determine {len(free)} parameters")
+    return problem, params0, free
+
+
+def _start_records(runs, free) -> list[dict]:
+    """``start``, ``cost`` and ``end`` values of every local fit of the global stage."""
+    return [{"start": r.start, "cost": r.cost,
+             "end": {k: float(r.result.params[k].value) for k in free}} for r in runs]
 
 
 def compare_models(data, models: Sequence[str] | None = None, **kwargs):

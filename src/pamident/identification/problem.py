@@ -200,6 +200,16 @@ class MuscleProblem:
         self._l_both = np.concatenate([self.l1, self.l2])
         self._rows_both = np.concatenate([self.i1, self.i2])
         self._sign_both = np.concatenate([self.sign1, np.ones(self.i2.size)])
+        # Tests hold few distinct lengths (a grid of displacements, a few isometric holds):
+        # an affine model's g(l) and e(l) are computed once per distinct length, then
+        # F = max(gauge·g − e, 0) per row — the same numbers, a fraction of the work.
+        self._gauge_both = np.maximum(self._p_both - geometry.p0, 0.0)
+        self._by_length = None
+        if (self.base.pressure_affine and type(self.base).force is MuscleModel.force
+                and self._l_both.size):
+            lengths, inverse = np.unique(self._l_both, return_inverse=True)
+            if lengths.size <= self._l_both.size // 2:
+                self._by_length = (lengths, inverse.ravel())
         self.curves = []
         scale = np.ones(self.n)
         for m, held, mask in data.curves():
@@ -248,7 +258,16 @@ class MuscleProblem:
     def _both(self, values: Mapping[str, float]) -> np.ndarray:
         """Tension of muscle 1 at rows ``i1``, then of muscle 2 at rows ``i2`` [N]."""
         v = {k: values[k] for k in self._names}
-        return self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        if self._by_length is None:
+            return self.base.force(self._p_both, self._l_both, self.geometry, **v)
+        lengths, inverse = self._by_length
+        if self.base.pressure_linear:
+            return self._gauge_both * np.asarray(self.base.gain(lengths, self.geometry, **v),
+                                                dtype=float)[inverse]
+        g, e = self.base.affine(lengths, self.geometry, **v)
+        out = self._gauge_both * np.asarray(g, dtype=float)[inverse]
+        out -= np.asarray(e, dtype=float)[inverse]
+        return np.maximum(out, 0.0, out=out)
 
     def total_tension(self, values: Mapping[str, float]) -> np.ndarray:
         """F1 + F2 of pair rows, the muscle's tension of single rows [N] (what the band scales).

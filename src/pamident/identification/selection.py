@@ -24,6 +24,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from pamident.errors import DataError, RunError
+from pamident.identification.progress import Progress, span
 
 __all__ = ["CRITERIA", "select_model", "name_better_model", "comparison_rows"]
 
@@ -31,14 +32,16 @@ __all__ = ["CRITERIA", "select_model", "name_better_model", "comparison_rows"]
 CRITERIA = ("bic", "aic")
 
 
-def _fit_all(data, names, kwargs) -> tuple[dict, list[str]]:
+def _fit_all(data, names, kwargs, progress=None) -> tuple[dict, list[str]]:
     """Fits of every model that can be fitted, and notes for those that cannot."""
     from pamident.identification.muscle import fit_muscle
 
     fits, notes = {}, []
-    for name in names:
+    for i, name in enumerate(names):
+        part = span(progress, i / len(names), (i + 1) / len(names),
+                    f"model {i + 1} of {len(names)}, {name}")
         try:
-            fits[name] = fit_muscle(data, model=name, **kwargs)
+            fits[name] = fit_muscle(data, model=name, progress=part, **kwargs)
         except (DataError, RunError) as exc:   # e.g. more parameters than points
             notes.append(f"model {name} could not be fitted: {exc}")
     return fits, notes
@@ -70,7 +73,7 @@ def comparison_rows(fits, chosen: str | None, criterion: str = "bic") -> list[di
 
 
 def select_model(data, models: Sequence[str] | None = None, *, criterion: str = "bic",
-                 **kwargs):
+                 progress: Progress | None = None, **kwargs):
     """Fit every model and keep the best by an information criterion.
 
     Parameters
@@ -81,6 +84,9 @@ def select_model(data, models: Sequence[str] | None = None, *, criterion: str = 
         Model names (default: all of :data:`pamident.muscle.models.ALL_MODELS`).
     criterion : {"bic", "aic"}
         The criterion (lowest wins).
+    progress : callable, optional
+        ``progress(fraction, label)`` as the fits go (one share per model,
+        :mod:`pamident.identification.progress`).
     **kwargs
         Passed to :func:`~pamident.identification.muscle.fit_muscle` (``hysteresis``,
         ``error``, ``seed`` ...).
@@ -115,7 +121,7 @@ def select_model(data, models: Sequence[str] | None = None, *, criterion: str = 
     names = list(models) if models is not None else list(ALL_MODELS)
     for name in names:
         get_model(name)
-    fits, notes = _fit_all(data, names, kwargs)
+    fits, notes = _fit_all(data, names, kwargs, progress)
     if not fits:
         raise RunError("no muscle model could be fitted to these data: " + "; ".join(notes))
     best = min(fits, key=lambda n: getattr(fits[n], criterion))
@@ -129,7 +135,8 @@ def select_model(data, models: Sequence[str] | None = None, *, criterion: str = 
     return fit
 
 
-def name_better_model(fit, data, models: Sequence[str] | None = None, **kwargs):
+def name_better_model(fit, data, models: Sequence[str] | None = None, *,
+                      progress: Progress | None = None, **kwargs):
     """Name, in a lack-of-fit verdict, the model that describes the data better.
 
     The other models are fitted with the fit's own settings; the best by BIC among those
@@ -144,6 +151,8 @@ def name_better_model(fit, data, models: Sequence[str] | None = None, **kwargs):
         Its data.
     models : sequence of str, optional
         Models to try (default: all others of :data:`pamident.muscle.models.ALL_MODELS`).
+    progress : callable, optional
+        ``progress(fraction, label)`` as the other models are fitted.
     **kwargs
         Passed to :func:`~pamident.identification.muscle.fit_muscle`.
 
@@ -160,7 +169,7 @@ def name_better_model(fit, data, models: Sequence[str] | None = None, **kwargs):
     s = fit.settings
     options = {"error": s.error, "loss": s.loss, "starts": s.starts, "seed": s.seed,
                "hysteresis": s.hysteresis, **kwargs}
-    others, _ = _fit_all(data, names, options)
+    others, _ = _fit_all(data, names, options, progress)
     candidates = [n for n, f in others.items() if not f.lack_of_fit and f.bic < fit.bic]
     better = min(candidates, key=lambda n: others[n].bic) if candidates else None
     fit.adequacy = fit.adequacy.naming(better, fit.bic - others[better].bic if better else None)
