@@ -85,8 +85,9 @@ LEVEL_SPREAD_WARN_BAR = 0.25
 MIN_ROWS_PER_CURVE = 3
 #: Gauge pressures above this cannot be bar: they are Pa or kPa [bar].
 PA_THRESHOLD_BAR = 50.0
-#: Slightly negative gauge pressures (sensor offset on a vented muscle) are accepted [bar].
-NEGATIVE_PRESSURE_TOL_BAR = 0.02
+#: Slightly negative gauge pressures (sensor offset on a vented muscle) are accepted [bar]:
+#: the zero of a 10 bar transducer of 1 % full-scale accuracy; a sign slip is far beyond.
+NEGATIVE_PRESSURE_TOL_BAR = 0.1
 #: Largest |force| a muscle test can hold [N]: the biggest commercial fluidic muscles pull
 #: about 6 kN, so anything beyond 1 MN is a unit or data error (and would overflow the
 #: squared residuals of the fit).
