@@ -34,10 +34,7 @@ def register(subparsers) -> None:
                      "and single-muscle isobars, loading and unloading, with friction-like "
                      "hysteresis and load-cell noise (docs/formats.md#pam-forces-csv)."),
     )
-    a.add_argument("-o", "--output", type=Path, default=Path("data/pam_forces.csv"),
-                   metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")
-    a.add_argument("--seed", type=int_at_least(0), default=None,
-                   help="noise seed (default: that of the shipped file, 20240722)")
+    _output_and_seed(a, "data/pam_forces.csv", ", 20240722")
     a.add_argument("--noise", type=non_negative_float, default=None, metavar="REL",
                    help="load-cell noise sigma as a fraction of each curve's peak |force| "
                         "(default 0.01)")
@@ -51,10 +48,7 @@ def register(subparsers) -> None:
                      "hysteresis, pressure wander and load-cell noise "
                      "(docs/formats.md#isometric-tests)."),
     )
-    c.add_argument("-o", "--output", type=Path, default=Path("data/pam_isometric.csv"),
-                   metavar="FILE", help="CSV to write (default: data/pam_isometric.csv)")
-    c.add_argument("--seed", type=int_at_least(0), default=None,
-                   help="noise seed (default: that of the shipped file, 20240723)")
+    _output_and_seed(c, "data/pam_isometric.csv", ", 20240723")
     c.add_argument("--noise", type=non_negative_float, default=None, metavar="N",
                    help="load-cell noise sigma [N] (default 1.5)")
     c.add_argument("--sweep", action="store_true",
@@ -66,12 +60,17 @@ def register(subparsers) -> None:
         help="passive sub-system: constant-speed force-displacement loops (paper Fig. 2)",
         description="Slow triangle-wave loops of the passive suspension (springs, bumpers, friction).",
     )
-    b.add_argument("-o", "--output", type=Path, default=Path("data/passive_forces.csv"),
-                   metavar="FILE", help="CSV to write (default: data/passive_forces.csv)")
-    b.add_argument("--seed", type=int_at_least(0), default=None,
-                   help="noise seed (default: that of the shipped file)")
+    _output_and_seed(b, "data/passive_forces.csv")
     b.set_defaults(func=run_passive)
     p.set_defaults(func=run, _parser=p)
+
+
+def _output_and_seed(parser, default: str, seed_note: str = "") -> None:
+    """``-o/--output`` (default the shipped file) and ``--seed`` of a data set."""
+    parser.add_argument("-o", "--output", type=Path, default=Path(default), metavar="FILE",
+                        help=f"CSV to write (default: {default})")
+    parser.add_argument("--seed", type=int_at_least(0), default=None,
+                        help=f"noise seed (default: that of the shipped file{seed_note})")
 
 
 def run(args) -> int:

@@ -43,6 +43,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from pamident._payload import as_float
 from pamident.units import BAR
 
 __all__ = ["LOF_RATIO", "LOF_P_VALUE", "Adequacy", "assess", "runs_z"]
@@ -120,12 +121,10 @@ class Adequacy:
         data : mapping
             An ``adequacy`` object.
         """
-        nan = float("nan")
-        number = (lambda v: nan if v is None else float(v))  # noqa: E731
-        return cls(bool(data["lack_of_fit"]), str(data["sentence"]), number(data["ratio"]),
-                   number(data["p_value"]), int(data["df_lack_of_fit"]),
+        return cls(bool(data["lack_of_fit"]), str(data["sentence"]), as_float(data["ratio"]),
+                   as_float(data["p_value"]), int(data["df_lack_of_fit"]),
                    int(data["df_pure_error"]), str(data["noise_from"]),
-                   number(data["noise_rms_N"]), number(data["misfit_rms_N"]),
+                   as_float(data["noise_rms_N"]), as_float(data["misfit_rms_N"]),
                    dict(data.get("runs", {})), dict(data.get("systematic", {})),
                    data.get("better_model"))
 

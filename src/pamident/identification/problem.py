@@ -36,6 +36,7 @@ from typing import Mapping
 
 import numpy as np
 
+from pamident._payload import as_float
 from pamident.identification.hysteresis import HystereticModel, branch_signs
 from pamident.muscle.models import MuscleGeometry, MuscleModel
 from pamident.seat.passive import PassiveParams, load_cell_force
@@ -139,13 +140,11 @@ class CurveError:
         data : mapping
             A ``per_curve`` entry.
         """
-        nan = float("nan")
-        number = (lambda v: nan if v is None else float(v))  # noqa: E731
         z = data.get("displacement_mm")
         return cls(0 if data["muscle"] == "pair" else int(data["muscle"]),
-                   number(data.get("pressure_bar")), int(data["n"]),
-                   float(data["force_range_N"]), number(data["max_relative_error"]),
-                   number(data["rms_error_N"]), str(data.get("protocol", "isobaric")),
+                   as_float(data.get("pressure_bar")), int(data["n"]),
+                   float(data["force_range_N"]), as_float(data["max_relative_error"]),
+                   as_float(data["rms_error_N"]), str(data.get("protocol", "isobaric")),
                    None if z is None else float(z))
 
 

@@ -33,6 +33,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from pamident._payload import as_float
 from pamident.errors import DataError
 from pamident.identification.identifiability import display_unit, parameter_status
 from pamident.identification.uncertainty import conf_interval
@@ -340,17 +341,15 @@ class FitResult(Result):
     def _shared_fields(payload, specs) -> dict[str, Any]:
         """Constructor arguments common to every fit, from a payload (SI values)."""
         params = payload["params"]
-        nan = float("nan")
-        number = (lambda v: nan if v is None else float(v))  # noqa: E731 - NaN → null in JSON
         by_name = {s.name: s for s in specs}
         return {
             "values": {k: by_name[k].from_json(e["value"]) for k, e in params.items()},
             "stderr": {k: None if e["stderr"] is None else by_name[k].from_json(e["stderr"])
                        for k, e in params.items()},
             "vary": {k: bool(e["vary"]) for k, e in params.items()},
-            "rms_error_N": number(payload["rms_error_N"]),
-            "max_error_N": number(payload.get("max_error_N")),
-            "max_relative_error": number(payload["max_relative_error"]),
+            "rms_error_N": as_float(payload["rms_error_N"]),
+            "max_error_N": as_float(payload.get("max_error_N")),
+            "max_relative_error": as_float(payload["max_relative_error"]),
             "statistics": dict(payload["statistics"]),
             "notes": list(payload.get("notes", [])),
         }
