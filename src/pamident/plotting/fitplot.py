@@ -147,7 +147,10 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
         groups.append(("pair, pressure swept (load cell)" if iso
                        else "equal-pressure pair (load cell)", [0]))
     if np.any(muscle != 0):
-        groups.append((f"single-muscle {single} (▽ muscle 1, △ muscle 2)", [1, 2]))
+        # name the markers of the muscles present only
+        marks = ", ".join(f"{m} muscle {k}" for k, m in ((1, "▽"), (2, "△"))
+                          if np.any(muscle == k))
+        groups.append((f"single-muscle {single} ({marks})", [1, 2]))
     style = {"lw": 1.0, **style}
     with styled():
         if ax is None and fig is not None:
