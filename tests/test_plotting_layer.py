@@ -195,7 +195,63 @@ def _passive_fit():
     return fit_passive(loop)
 
 
+def _arithmetic_table():
+    import pandas as pd
+
+    return pd.DataFrame({"max_error_mbar": [0.2, 40.0, 0.01], "rms_error_mbar": [0.1, 5.0, 0.005],
+                         "flash_bytes": [2828.0, 8126.0, np.nan],
+                         "cycles_per_step": [6142.0, 5162.0, np.nan],
+                         "max_loop_rate_Hz": [1327.0, 1444.0, 2000.0]},
+                        index=["firmware, expf", "firmware, table", "cRIO-9074"])
+
+
+def _resolution_study():
+    import pandas as pd
+
+    return pd.DataFrame({"table_bytes": [1400.0, 5500.0], "max_code_error": [900.0, 274.0],
+                         "rms_code_error": [30.0, 8.0], "body_aw_change_pct": [-0.14, -0.03]},
+                        index=["11 x 21", "27 x 51"])
+
+
+def _sweep_rows():
+    import pandas as pd
+
+    rng = np.random.default_rng(4)
+    n = 12
+    return pd.DataFrame({"excitation": ["EM3"] * n + ["EM5"] * n,
+                         "ka1": np.tile(np.linspace(0, 2000, n), 2),
+                         "seat": rng.uniform(0.4, 1.2, 2 * n),
+                         "max_abs_z_mm": rng.uniform(10, 22, 2 * n),
+                         "peak_air_power_W": rng.uniform(20, 150, 2 * n)})
+
+
+def _mc_bands():
+    import pandas as pd
+
+    index = pd.MultiIndex.from_tuples([("EM3", "600/900"), ("EM3", "1200/900"),
+                                       ("EM5", "600/900"), ("EM5", "1200/900")],
+                                      names=["excitation", "gains"])
+    cols = {}
+    for q, shift in (("q05", -0.05), ("q50", 0.0), ("q95", 0.05)):
+        cols[f"seat_{q}"] = np.array([1.0, 0.8, 0.7, 0.6]) + shift
+        cols[f"max_abs_z_mm_{q}"] = np.array([20.0, 18.0, 15.0, 14.0]) + 10 * shift
+    return pd.DataFrame(cols, index=index)
+
+
+def _sensitivity():
+    import pandas as pd
+
+    m = np.array([55.0, 70.0, 90.0, 110.0])
+    return pd.DataFrame({"excitation": ["EM5"] * 4, "m1": m, "ka1": 10 * m, "ka2": 12 * m,
+                         "seat": 0.5 + m / 1000})
+
+
 EXAMPLES = {
+    "pareto_plot": (_sweep_rows, 2),
+    "band_plot": (_mc_bands, 2),
+    "sensitivity_plot": (lambda: _sensitivity(), 3),
+    "arithmetic_plot": (_arithmetic_table, 4),
+    "resolution_plot": (_resolution_study, 2),
     "force_data_plot": (_force_data, 3),
     "muscle_fit_plot": (_muscle_fit, 4),
     "passive_fit_plot": (_passive_fit, 3),

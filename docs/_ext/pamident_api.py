@@ -23,7 +23,7 @@ from pathlib import Path
 
 #: Order of the pages in the reference: the layers of docs/architecture.md, bottom up.
 LAYERS = ("errors", "units", "params", "results", "io", "muscle", "signals", "seat",
-          "identification", "firmware", "plotting", "report", "paper")
+          "identification", "design", "firmware", "plotting", "report", "paper")
 #: Not in the API reference: the command line has its own page (docs/cli.md).
 SKIP = {"cli"}
 #: Values longer than this are not printed after a constant's name.
@@ -35,12 +35,25 @@ def _title(text: str, char: str) -> str:
 
 
 def _module_exports(package) -> dict[str, list[str]]:
-    """Defining module → exported names, in the order of the package's export map."""
+    """Defining module → exported names, in the order of the package's export map.
+
+    A module's ``__all__`` may name something the package cannot re-export because a
+    submodule has the same name (``pamident.seat.pressure_map.pressure_map``): it is still
+    public, so it is documented in its module's section.
+    """
     exports = getattr(package, "_EXPORTS", None)
     groups: dict[str, list[str]] = {}
     if exports is not None:
         for name, module in exports.items():
             groups.setdefault(f"{package.__name__}.{module}", []).append(name)
+        for info in pkgutil.iter_modules(package.__path__):
+            if info.ispkg or info.name.startswith("_"):
+                continue
+            modname = f"{package.__name__}.{info.name}"
+            module = importlib.import_module(modname)
+            extra = [n for n in getattr(module, "__all__", ()) if n not in exports]
+            if extra:
+                groups.setdefault(modname, []).extend(extra)
     else:
         for name in package.__all__:
             groups.setdefault(package.__name__, []).append(name)

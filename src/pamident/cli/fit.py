@@ -15,8 +15,9 @@ metres). The input is never written; outputs appear whole or not at all.
 from __future__ import annotations
 
 from pamident.errors import UsageError
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      emit, existing_file, int_at_least, parse_assignments, positive_float)
+from ._common import (add_json_option, add_plot_option, add_recording_options,
+                      check_outputs, check_plot_suffix, emit, existing_file, int_at_least,
+                      parse_assignments, positive_float, recording_options)
 from .progress import add_progress_option, progress_for
 
 __all__ = ["register", "run"]
@@ -70,6 +71,7 @@ def register(subparsers) -> None:
                         "defaults only)")
     p.add_argument("--seed", type=int_at_least(0), default=0, metavar="N",
                    help="seed of the global first stage (default 0)")
+    add_recording_options(p)
     add_progress_option(p)
     add_json_option(p)
     add_plot_option(p)
@@ -108,7 +110,8 @@ def run(args) -> int:
 
     mm = {k: None if v is None else v * 1e-3
           for k, v in (("d_m", args.diameter_mm), ("l_m0", args.length_mm))}
-    data = read_pam_forces(args.file, protocol=args.protocol, bin_width=args.bin_width, **mm)
+    data = read_pam_forces(args.file, protocol=args.protocol, bin_width=args.bin_width,
+                           **recording_options(args), **mm)
     options = dict(error=args.error, loss=args.loss, starts=args.starts, seed=args.seed,
                    hysteresis=args.hysteresis)
     bar = progress_for(args, "pamident fit")

@@ -100,7 +100,7 @@ class Combination:
     description : str
         The formula in words.
     unit : str
-        Unit of :attr:`display_scale` × value.
+        Unit of ``display_scale`` × value.
     display_scale : float
         Factor from SI to ``unit``.
     params : tuple of str
@@ -396,7 +396,7 @@ def structural(rich_residual: Callable, params, values: Mapping[str, float],
     ----------
     rich_residual : callable
         ``rich_residual(values)`` → residual vector of the model's own forces on a rich
-        test design (:meth:`MuscleProblem.rich`), all parameter values [SI].
+        test design (:meth:`~pamident.identification.problem.MuscleProblem.rich`), all parameter values [SI].
     params : lmfit.Parameters
         The solution (for constraint expressions).
     values : mapping

@@ -106,8 +106,8 @@ class FitResult(Result):
     ``max_relative_error``, ``notes``, ``correlations`` (``{a: {b: r}}``), ``data`` and
     ``fitted_force`` (``None`` when read back from JSON), ``result`` and ``minimizer``
     (the final lmfit fit, ``None`` when read back), and implements :meth:`specs`,
-    :meth:`_measured_force`, :meth:`_read_data`, :meth:`_predict` and the report's
-    :meth:`_title`, :meth:`_data_text`, :meth:`_settings_text`, :meth:`_error_lines`.
+    ``_measured_force``, ``_read_data``, ``_predict`` and the report's
+    ``_title``, ``_data_text``, ``_settings_text``, ``_error_lines``.
     """
 
     # -- what a fit provides ------------------------------------------------------------

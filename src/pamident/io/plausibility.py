@@ -333,7 +333,7 @@ def check_passive_table(frame, source: str = "passive data") -> None:
 
     The time axis need not be uniform here (its rate is the median step). Forces,
     displacements and velocities are refused here only when they overflow: the passive
-    reader (:func:`pamident.identification.passive.check_passive_frame`) names their
+    reader (:func:`~pamident.seat.passive_data.check_passive_frame`) names their
     slips (metres, kN, mm/s) itself.
 
     Parameters

@@ -26,8 +26,9 @@ target only on average. Velocity and displacement are the same bins divided by j
 so the three signals are consistent and the stroke is bounded (no bin below the band's
 lower edge carries energy).
 
-A record is an :class:`Excitation`, a result of :mod:`pamident.results` (kind
-``"excitation"``) whose figure :mod:`pamident.plotting.timeplot` draws.
+The seat's response to such an input is judged by ISO 10326-1 [4]_ (SEAT). A record is an
+:class:`Excitation`, a result of :mod:`pamident.results` (kind ``"excitation"``) whose
+figure :mod:`pamident.plotting.timeplot` draws.
 
 References
 ----------
