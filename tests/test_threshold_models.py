@@ -206,3 +206,21 @@ def test_firmware_cosimulation_refuses_a_threshold_muscle_in_one_line():
         cosimulate(band_limited_noise(duration=1.0, rms=0.5, seed=1), controller=None,
                    muscle=Muscle("sarosi"), profile=quiet_profile())
     assert "\n" not in str(info.value)
+
+
+def test_a_batch_mixing_threshold_and_linear_muscles_runs_each_as_alone():
+    # the batched kernel reads the elastic tables only for the seats whose model has one
+    from pamident.muscle.synthetic import realistic_muscle
+    from pamident.seat.batch import simulate_batch
+    from pamident.seat.motion import band_limited_noise
+    from pamident.seat.plant import simulate
+    from pamident.seat.seat import Seat
+
+    motion = band_limited_noise(duration=0.5, rms=0.5, seed=2)
+    linear, threshold = Seat(), Seat(muscle=realistic_muscle())
+    batch = simulate_batch(motion, [threshold, linear, threshold], series=True, engine="numpy")
+    alone = [simulate(motion, s, engine="numpy") for s in (threshold, linear)]
+    for got, want in zip(batch[:2], alone):
+        np.testing.assert_array_equal(got.body_acc, want.body_acc)
+        np.testing.assert_array_equal(got.p1, want.p1)
+    assert np.max(np.abs(batch[0].body_acc - batch[1].body_acc)) > 0.05

@@ -5,7 +5,7 @@ starts) reports how far it is through a *progress callback*
 ``progress(fraction, label)``: ``fraction`` of the whole work done, from 0 to 1 and never
 decreasing, and ``label`` the step in words (``"weibull: start 3 of 5"``). The library
 never prints; the command line turns the calls into a line on standard error
-(:mod:`pamident.cli.progress`). A fit made of parts hands each part :func:`span`, which
+(``pamident.cli.progress``). A fit made of parts hands each part :func:`span`, which
 maps the part's own 0–1 onto its share of the whole.
 
 Examples

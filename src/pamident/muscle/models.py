@@ -148,7 +148,7 @@ class MuscleModel:
     :attr:`specs`.
     """
 
-    #: Name in :data:`MODELS`, JSON files and ``--model``.
+    #: Name in :data:`~pamident.muscle.models.MODELS`, JSON files and ``--model``.
     name: ClassVar[str] = ""
     #: One line: where the model comes from and what its length factor is.
     description: ClassVar[str] = ""

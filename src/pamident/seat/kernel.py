@@ -146,12 +146,14 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
         S[q + _S_VM] = vel[0]
         outside[k] = 0
         ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
-        fm = S[q + _S_P1] * ga - S[q + _S_P2] * gb
         if eon[k]:
             ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[b + _F.tlo],
                                   P[b + _F.tinvh])
-            fm = max(S[q + _S_P1] * ga - ea, 0.0) - max(S[q + _S_P2] * gb - eb, 0.0)
-        S[q + _S_AR] = (_PASSIVE(0.0, 0.0, P, b) + fm) * P[b + _F.inv_m1] - acc[0]
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + max(S[q + _S_P1] * ga - ea, 0.0)
+                             - max(S[q + _S_P2] * gb - eb, 0.0)) * P[b + _F.inv_m1] - acc[0])
+        else:
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
+                            * P[b + _F.inv_m1] - acc[0])
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -312,12 +314,13 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
             vpred = vh + half * acc_rel
             ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
             outside[k] += flag
-            fm = p1 * ga - p2 * gb
             if eon[k]:
                 ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
                                       P[b + _F.tinvh])
-                fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
-            acc_rel = (_PASSIVE(z, vpred, P, b) + fm) * P[b + _F.inv_m1] - ap
+                acc_rel = ((_PASSIVE(z, vpred, P, b) + max(p1 * ga - ea, 0.0)
+                            - max(p2 * gb - eb, 0.0)) * P[b + _F.inv_m1] - ap)
+            else:
+                acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
             S[q + _S_Z] = z
             S[q + _S_ZD] = vh + half * acc_rel
             S[q + _S_AR] = acc_rel
