@@ -3,7 +3,7 @@
 The isolated body (mass m1) rides on a platform moving with a given acceleration. In the
 relative coordinate z = q1x − qsx (paper Eq. 1, docs/model/equation-of-motion.md)
 
-    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
+    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i·g(l_i) − e(l_i), 0),
 
 with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lc − z pulling
 forward and muscle 2 at l2 = lc + z pulling backward — lc = lm0·(1 − ε0), the muscles
@@ -28,7 +28,8 @@ Numerics
   position uses it.
 * Controller instants, latency, jitter and valve dead time are resolved to the internal
   step; the instants and the sensor noise are drawn up front from ``seed``.
-* Muscles: the model's pressure gain g(l) (every shipped model is F = (p − p0)·g(l)) is
+* Muscles: the model's pressure gain g(l) and elastic term e(l) (every shipped model is
+  F = max((p − p0)·g(l) − e(l), 0); e = 0 for the paper's) are
   tabulated on a uniform grid of z (step :data:`GAIN_TABLE_STEP` = 0.025 mm, covering
   ±(zb + :data:`GAIN_TABLE_MARGIN`)) for both muscles and interpolated linearly, for the
   forward force and for the controller's inverse alike; any model works. The largest
@@ -82,7 +83,8 @@ from pamident.seat.valves import ValveParams, pressure_to_voltage
 from pamident.results import InputFile, Provenance, Result
 from pamident.units import BAR
 
-__all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX_STEPS",
+__all__ = ["simulate", "SimulationResult", "gain_table", "elastic_table", "initial_command",
+           "MAX_STEPS",
            "GAIN_TABLE_STEP", "GAIN_TABLE_MARGIN", "AIR_POWER_WINDOW", "ENGINES",
            "numba_available", "PlatformMotion", "band_limited_noise", "platform_motion"]
 
@@ -104,7 +106,8 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
     Parameters
     ----------
     muscle : Muscle
-        The muscle model (must be linear in pressure, as all shipped models are).
+        The muscle model (must be affine in pressure, as all shipped models are; the
+        elastic terms are tabulated by :func:`elastic_table`).
     zb : float
         Free stroke [m]; the grid covers |z| ≤ zb + margin.
     step : float
@@ -124,9 +127,9 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
         Grid description and the largest linear-interpolation error at the midpoints,
         absolute [N/Pa] and relative to g(lm0).
     """
-    if not getattr(muscle.model, "pressure_linear", False):
-        raise UsageError(f"muscle model {muscle.model.name!r} is not linear in pressure; "
-                         "the simulator needs F = (p − p0)·g(l)")
+    if not getattr(muscle.model, "pressure_affine", False):
+        raise UsageError(f"muscle model {muscle.model.name!r} is not affine in pressure; "
+                         "the simulator needs F = max((p − p0)·g(l) − e(l), 0)")
     half = zb + margin
     n = int(math.ceil(2 * half / step)) + 1
     z = np.linspace(-half, half, n)
@@ -143,6 +146,33 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
             "mount_contraction": mounting.contraction, "interpolation": "linear", "max_abs_error_N_per_Pa": err,
             "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan")}
     return z, g1, g2, info
+
+
+def elastic_table(muscle: Muscle, z, mounting: Mounting | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Tabulate both muscles' elastic terms on the grid of :func:`gain_table`.
+
+    Parameters
+    ----------
+    muscle : Muscle
+        The muscle model.
+    z : ndarray
+        The grid of :func:`gain_table` [m].
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133), as for
+        :func:`gain_table`.
+
+    Returns
+    -------
+    e1, e2 : ndarray
+        e(lc − z) and e(lc + z) [N], lc = lm0·(1 − ε0); empty arrays for a model linear in
+        pressure (e = 0), which the kernel then skips.
+    """
+    if muscle.model.pressure_linear:
+        return np.zeros(0), np.zeros(0)
+    l1, l2 = (Mounting() if mounting is None else mounting).lengths(muscle, z)
+    return (np.ascontiguousarray(muscle.elastic(l1), dtype=float),
+            np.ascontiguousarray(muscle.elastic(l2), dtype=float))
 
 
 #: Most internal steps one simulation may take (≈ 1.4 h of seat motion at 10 kHz); a few
