@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import types
 from collections import namedtuple
+from typing import Any
 
 from pamident.seat.control_law import ControlGains
 from pamident.seat.passive import PassiveParams, passive_force_scalar, register_numba
@@ -50,8 +51,9 @@ DERIVED_FIELDS = (
 
 #: The kernel's parameter record: every passive and gain parameter by its spec name,
 #: then :data:`DERIVED_FIELDS` (floats for one seat; arrays of K for a batch).
-KernelParams = namedtuple("KernelParams",
-                          (*PassiveParams.names(), *ControlGains.names(), *DERIVED_FIELDS))
+# (fields generated at import: a static checker sees a record without fields)
+_FIELDS: tuple[str, ...] = (*PassiveParams.names(), *ControlGains.names(), *DERIVED_FIELDS)
+KernelParams = namedtuple("KernelParams", _FIELDS)  # type: ignore[misc]
 
 #: Controller modes as the kernel codes them.
 MODE_CODES = {"sampled": 0, "continuous": 1, "hold": 2}
@@ -66,8 +68,8 @@ _NOUT = len(OUTPUTS)
 
 # The kernel reads the parameters of seat k from P[k·_NP + _F.<field>]: one flat array,
 # seat after seat, the field offsets generated from KernelParams (no index kept by hand).
-_F = KernelParams(*range(len(KernelParams._fields)))
-_NP = len(KernelParams._fields)
+_F: Any = KernelParams(*range(len(_FIELDS)))
+_NP = len(_FIELDS)
 # Its state, seat after seat, S[k·_NS + _S_*].
 (_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM) = range(12)
 _NS = 12
@@ -322,7 +324,7 @@ def _numba_kernel():
         import numba
 
         register_numba()
-        opts = dict(cache=True, nogil=True, error_model="numpy")
+        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy")
         _PF = numba.njit(**opts)(passive_force_scalar)
         _GAINS = numba.njit(**opts)(_gains_table)
         _PASSIVE = numba.njit(**opts)(_passive_at)
@@ -402,7 +404,7 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
         dmax=float(2**profile.dac_bits - 1), amp=profile.amp_gain,
         p1i=p_init, p2i=p_init, u1i=u_init, u2i=u_init, tlo=grid_lo, tinvh=grid_inv_step)
     values = {**seat.passive.values(), **seat.gains.values(), **derived}
-    return KernelParams(**{k: float(values[k]) for k in KernelParams._fields})
+    return KernelParams(**{k: float(values[k]) for k in _FIELDS})
 
 
 def pack_params(records):
@@ -505,11 +507,11 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     acc_l, vel_l, g1_l, g2_l, goff_l, glast_l, samp_l, appl_l, applv_l, nz_l, nv_l = lists
     flat_l = flat.tolist()
     out_l = [0.0] * (n_sets * n_in * _NOUT)
-    pend = [[0.0] * (n_sets * slots) for _ in range(3)]
-    state = [0.0] * (n_sets * _NS)
+    pend_l = [[0.0] * (n_sets * slots) for _ in range(3)]
+    state_l = [0.0] * (n_sets * _NS)
     outside_l = [0] * n_sets
     _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
-                     applv_l, nz_l, nv_l, pend[0], pend[1], pend[2], slots, state, out_l,
+                     applv_l, nz_l, nv_l, pend_l[0], pend_l[1], pend_l[2], slots, state_l, out_l,
                      outside_l)
     return (np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
             np.asarray(outside_l, dtype=np.int64))
