@@ -166,7 +166,7 @@ class ParamSpec:
         if self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, Integral):
                 if isinstance(value, Real) and float(value).is_integer():
-                    value = int(value)
+                    value = int(float(value))
                 else:
                     raise UsageError(f"{label} must be a whole number, got {value!r}")
             if not self.min <= value <= self.max:
@@ -211,7 +211,7 @@ class ParamSpec:
         except ValueError:
             kind = {"int": "a whole number", "range": "LOW:HIGH"}.get(self.kind, "a number")
             raise UsageError(f"{self.name}={text!r}: expected {kind}"
-                             f"{' in ' + self.json_unit if self.json_unit not in ('1', '') else ''}") \
+                             f"{' in ' + self.json_unit if self.json_unit and self.json_unit != '1' else ''}") \
                 from None
 
 
@@ -276,6 +276,9 @@ class ParamSet:
     what: ClassVar[str] = "parameter"
     #: Keys ``to_dict`` adds that ``from_dict`` ignores (derived quantities).
     derived_keys: ClassVar[tuple[str, ...]] = ()
+    # set on the subclasses (by @dataclass, by specs()); declared for the type checker
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+    _specs_cache: ClassVar[tuple[ParamSpec, ...]]
 
     def __post_init__(self):
         for spec in self.specs():

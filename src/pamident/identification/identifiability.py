@@ -341,6 +341,7 @@ def most_degenerate(residual: Callable, runs: Sequence, free: Sequence[str], sig
         if (chosen is None or an.deficiency > chosen[2].deficiency
                 or (an.deficiency == chosen[2].deficiency and dist < chosen[3])):
             chosen = (run.result.params, v, an, dist)
+    assert chosen is not None  # the first run is always chosen
     return chosen[:3]
 
 
@@ -444,7 +445,7 @@ def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
     if not confounded:
         return []
     n_needed = len(confounded) - null.shape[1]
-    out = []
+    out: list[dict] = []
     for comb in sorted(candidates, key=lambda c: len(c.params)):
         if len(out) >= n_needed:
             break

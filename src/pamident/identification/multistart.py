@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import warnings
 from functools import partial
-from typing import Callable, Mapping, NamedTuple, Sequence
+from typing import Any, Callable, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
@@ -63,8 +63,8 @@ class Run(NamedTuple):
     """
 
     cost: float
-    result: object
-    minimizer: object
+    result: Any
+    minimizer: Any
     start: dict
 
 
@@ -134,9 +134,9 @@ def sample_box(params, names: Sequence[str], n: int, seed: int, spec_of: Callabl
         logs.append(log)
     m = max(int(math.ceil(math.log2(max(n, 2)))), 1)
     u = qmc.Sobol(d=len(names), scramble=True, seed=seed).random_base2(m)
-    lo, hi, logs = np.array(lo), np.array(hi), np.array(logs)
-    x = lo + u * (hi - lo)
-    x[:, logs] = np.exp(x[:, logs])
+    lo_a, hi_a, log_a = np.array(lo), np.array(hi), np.array(logs)
+    x = lo_a + u * (hi_a - lo_a)
+    x[:, log_a] = np.exp(x[:, log_a])
     return x, u
 
 

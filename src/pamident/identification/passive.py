@@ -91,8 +91,8 @@ class _Candidate:
     nvary: int
     success: bool
     message: str
-    result: object = None
-    minimizer: object = None
+    result: Any = None
+    minimizer: Any = None
 
     @property
     def chisqr(self) -> float:
@@ -214,6 +214,7 @@ class PassiveFit(FitResult):
     def fitted(self) -> np.ndarray:
         """Alias of ``fitted_force`` (the name of earlier versions)."""
         self.require_data()
+        assert self.fitted_force is not None  # require_data computes it
         return self.fitted_force
 
     def specs(self):
@@ -370,7 +371,8 @@ def _parameters(start: Mapping[str, float], vary: Mapping[str, bool],
     return pars
 
 
-def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
+def _grids(problem: PassiveProblem, fixed, use_bumpers: bool,
+           prior_eng) -> tuple[list[float] | np.ndarray, list[float] | np.ndarray]:
     """The (zb, v0) nodes of the linear stage [mm, mm/s]."""
     z, v = problem.z, problem.v
     zmax = float(np.max(np.abs(z)))
@@ -378,14 +380,14 @@ def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
     vmax = float(np.max(np.abs(v)))
     if use_bumpers:
         if "zb" in fixed:
-            zb_grid = [fixed["zb"]]
+            zb_grid: list[float] | np.ndarray = [fixed["zb"]]
         else:
             zb_hi = float(np.sort(np.abs(z))[-_MIN_CONTACT])
             zb_grid = np.linspace(0.2 * zmax, zb_hi, 36)
     else:
         zb_grid = [fixed.get("zb", max(prior_eng["zb"], 1.001 * zmax))]
     if "v0" in fixed:
-        v0_grid = [fixed["v0"]]
+        v0_grid: list[float] | np.ndarray = [fixed["v0"]]
     else:
         v_lo = max(float(np.min(vabs)) if vabs.size else vmax, 1e-4 * vmax) * 0.1
         v0_grid = np.geomspace(v_lo, vmax, 24)
@@ -489,6 +491,7 @@ def _choose_model(problem: PassiveProblem, fixed_eng, prior_eng):
         stiff = elastic > 3.0 * math.sqrt(bump_fit.chisqr / n)
         reached = bumper_fixed or (delta > _AIC_BUMPER and n_contact >= _MIN_CONTACT and stiff)
     best = bump_fit if reached else free_fit
+    assert best is not None  # reached only where the bumper model was fitted
     if not (best.success and np.all(np.isfinite(best.residual))):
         raise RunError(f"passive fit did not converge: {best.message}")
     return best, bool(reached), delta

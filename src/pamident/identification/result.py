@@ -34,7 +34,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from pamident.errors import DataError
-from pamident.identification.identifiability import display_unit, parameter_status
+from pamident.identification.identifiability import (
+    Identifiability,
+    display_unit,
+    parameter_status,
+)
 from pamident.identification.uncertainty import conf_interval
 from pamident.params import ParamSpec
 from pamident.results import Provenance, Result, sha256_of
@@ -46,17 +50,17 @@ def _fmt(x: float, digits: int = 4) -> str:
     return f"{x:.{digits}g}"
 
 
-def summary_key(name: str, unit: str) -> str:
+def summary_key(name: str, unit: str | None) -> str:
     """Summary key of a parameter with its JSON unit (``beta_m_deg``, ``kc_N_per_m``).
 
     Parameters
     ----------
     name : str
         Parameter name.
-    unit : str
-        Its unit in JSON (``"1"`` for dimensionless: no suffix).
+    unit : str or None
+        Its unit in JSON (``"1"``, ``""`` or None for dimensionless: no suffix).
     """
-    if unit in ("1", ""):
+    if not unit or unit == "1":
         return name
     return f"{name}_" + unit.replace("/", "_per_").replace("*", "").replace("^", "")
 
@@ -108,6 +112,23 @@ class FitResult(Result):
     ``_measured_force``, ``_read_data``, ``_predict`` and the report's
     ``_title``, ``_data_text``, ``_settings_text``, ``_error_lines``.
     """
+
+    # the attributes every subclass holds (declared for the type checker, not fields)
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    vary: dict[str, bool]
+    identifiability: Identifiability
+    statistics: dict[str, Any]
+    rms_error_N: float
+    max_error_N: float
+    max_relative_error: float
+    notes: list[str]
+    correlations: dict[str, dict[str, float]]
+    data: Any
+    fitted_force: np.ndarray | None
+    result: Any
+    minimizer: Any
+    _provenance: Provenance | None
 
     # -- what a fit provides ------------------------------------------------------------
     def specs(self) -> tuple[ParamSpec, ...]:

@@ -154,8 +154,8 @@ def delta_stderr(func: Callable[[Mapping[str, float]], float], values: Mapping[s
         v = values[k]
         h = 1e-6 * max(abs(v), 1e-12)
         grad.append((func({**values, k: v + h}) - func({**values, k: v - h})) / (2 * h))
-    grad = np.array(grad)
-    var = float(grad @ covar @ grad)
+    g = np.array(grad)
+    var = float(g @ covar @ g)
     return math.sqrt(var) if var >= 0 and np.isfinite(var) else None
 
 
@@ -192,7 +192,8 @@ def conf_interval(minimizer, result, values: Mapping[str, float],
     import lmfit
     from scipy.special import erf
 
-    names = [k for k, se in stderr.items() if se is not None]
+    known = {k: se for k, se in stderr.items() if se is not None}
+    names = list(known)
     if minimizer is None or result is None:
         reason = "the profile needs the fit in memory (this result was read from a file)"
     else:
@@ -211,6 +212,6 @@ def conf_interval(minimizer, result, values: Mapping[str, float],
         rows = [(0.0, values[k])]
         for s in sigmas:
             prob = float(erf(s / math.sqrt(2)))
-            rows += [(prob, values[k] - s * stderr[k]), (prob, values[k] + s * stderr[k])]
+            rows += [(prob, values[k] - s * known[k]), (prob, values[k] + s * known[k])]
         out[k] = sorted(rows, key=lambda row: row[1])
     return {"method": "covariance", "reason": reason, "intervals": out}

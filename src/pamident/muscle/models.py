@@ -45,7 +45,7 @@ import json
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import ClassVar, Mapping, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, Mapping, NamedTuple
 
 import numpy as np
 
@@ -295,13 +295,14 @@ class ExponentialModel(MuscleModel):
         """Ideal McKibben factor 2/tan²βm − 1 (positive for βm < 54.7°)."""
         return 2.0 / math.tan(beta_m) ** 2 - 1.0
 
-    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):
+    # a model takes exactly its own parameters (the base's **params)
+    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):  # type: ignore[override]
         length = np.asarray(length, dtype=float)
         arg = np.minimum((length - eta_m * geometry.l_m0) / nu_m, _EXP_CAP)
         stretch = np.where(arg > 0, np.expm1(np.maximum(arg, 0.0)), 0.0)
         return geometry.area * self.braid_term(beta_m) * stretch / mu_m
 
-    def min_length(self, geometry, *, eta_m, **_):
+    def min_length(self, geometry, *, eta_m, **_):  # type: ignore[override]
         return eta_m * geometry.l_m0
 
     @staticmethod
@@ -337,7 +338,8 @@ class WeibullModel(MuscleModel):
                   "Weibull shape exponent (dimensionless)"),
     )
 
-    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):
+    # a model takes exactly its own parameters (the base's **params)
+    def gain(self, length, geometry, *, beta_m, mu_m, eta_m, nu_m):  # type: ignore[override]
         length = np.maximum(np.asarray(length, dtype=float), 0.0)
         braid = 1.0 - 2.0 * math.tan(beta_m) ** 2
         ratio = np.minimum(length / (eta_m * geometry.l_m0), 1e6)
@@ -357,7 +359,7 @@ class TonduLopezModel(MuscleModel):
 
     name = "tondu_lopez"
     description = "Tondu & Lopez 2000: ideal McKibben cylinder with end-effect factor k"
-    specs = (
+    specs: ClassVar[tuple[ParamSpec, ...]] = (
         ParamSpec("alpha_0", "α0", _deg(23.0), _deg(5.0), _deg(54.0), "rad", "deg",
                   180.0 / math.pi, "initial braid angle"),
         ParamSpec("k", "k", 1.4, 0.5, 10.0, "1", "1", 1.0,
@@ -482,7 +484,14 @@ class Muscle:
     630
     """
 
-    model: MuscleModel | str = DEFAULT_MODEL
+    if TYPE_CHECKING:
+        # given by name or as the object, the model is held as the object (__post_init__)
+        model: MuscleModel
+
+        def __init__(self, model: MuscleModel | str = ..., params: Mapping[str, float] = ...,
+                     geometry: MuscleGeometry = ...) -> None: ...
+    else:
+        model: MuscleModel | str = DEFAULT_MODEL
     params: Mapping[str, float] = field(default_factory=dict)
     geometry: MuscleGeometry = field(default_factory=MuscleGeometry)
 

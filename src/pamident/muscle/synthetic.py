@@ -323,7 +323,7 @@ def _round(value: float) -> float:
 
 def _derived(muscle: Muscle) -> dict:
     """Combinations the pair data determine, for checking fits (docs/model/muscle.md#identifiability)."""
-    out = {"min_length_mm": _round(muscle.min_length * 1e3)}
+    out: dict[str, float | str] = {"min_length_mm": _round(muscle.min_length * 1e3)}
     if isinstance(muscle.model, ExponentialModel):
         G = ExponentialModel.lumped_gain(muscle.geometry, **muscle.params)
         out["lumped_gain_N_per_bar"] = _round(G * BAR)
