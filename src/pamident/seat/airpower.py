@@ -90,7 +90,7 @@ def braid_angle_of(muscle: Muscle) -> float:
     return DEFAULT_BRAID_ANGLE
 
 
-def _geometry_and_angle(geometry, braid_angle):
+def _geometry_and_angle(geometry, braid_angle) -> tuple[MuscleGeometry, float]:
     if isinstance(geometry, Muscle):
         angle = braid_angle_of(geometry) if braid_angle is None else braid_angle
         return geometry.geometry, float(angle)

@@ -116,7 +116,7 @@ def prepare_run(platform, internal_rate: float = 10_000.0, seed: int = 0,
         raise UsageError(
             f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
             f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
-    notes = ()
+    notes: tuple[str, ...] = ()
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
         notes = (f"the record ({motion.duration:.3g} s) is shorter than the "
                  f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power",)

@@ -96,7 +96,8 @@ def _weighted(platform_acc, body_acc, fs):
 
 
 def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Sequence,
-                  internal_rate: float, air_power=None) -> tuple[list[dict[str, Any]], list]:
+                  internal_rate: float,
+                  air_power=None) -> tuple[list[dict[str, Any]], list[np.ndarray], list[list[str]]]:
     """Key figures of K runs driven by one platform motion.
 
     Parameters

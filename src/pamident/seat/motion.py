@@ -112,6 +112,7 @@ def platform_motion(platform) -> PlatformMotion:
     """
     from pamident.io.timeseries import sampling_rate
 
+    vel: np.ndarray | None
     if isinstance(platform, PlatformMotion):
         t, acc, vel = platform.time, platform.acceleration, platform.velocity
         source = dict(platform.source)

@@ -476,7 +476,7 @@ class SimulationResult(Result):
     def provenance(self) -> Provenance:
         """The seat, the settings and the platform motion that produced the run."""
         inputs = self.source.get("path")
-        files = ()
+        files: tuple[InputFile, ...] = ()
         if inputs and self.source.get("sha256"):
             files = (InputFile(str(inputs), str(self.source["sha256"])),)
         return Provenance(files, self.parameters(), self.seed)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle, MuscleGeometry
@@ -88,8 +88,19 @@ class Seat:
     muscle: Muscle = field(default_factory=Muscle)
     passive: PassiveParams = field(default_factory=PassiveParams)
     gains: ControlGains = field(default_factory=ControlGains)
-    valve: ValveParams | None = None
-    controller: ControllerProfile | str = "atmega328p"
+    if TYPE_CHECKING:
+        # given as None (derived from the muscle) and by name, held as the objects
+        # (__post_init__); the real defaults and constructor are those of the else branch
+        valve: ValveParams = field(default_factory=ValveParams)
+        controller: ControllerProfile = field(default_factory=get_profile)
+        _valve_derived: bool = field(init=False)
+
+        def __init__(self, muscle: Muscle = ..., passive: PassiveParams = ...,
+                     gains: ControlGains = ..., valve: ValveParams | None = None,
+                     controller: ControllerProfile | str = ...) -> None: ...
+    else:
+        valve: ValveParams | None = None
+        controller: ControllerProfile | str = "atmega328p"
 
     def __post_init__(self):
         checks = (("muscle", Muscle), ("passive", PassiveParams), ("gains", ControlGains))

@@ -97,10 +97,10 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
                 knots_t.append(knots_t[-1] + abs(dz) / v)
                 knots_z.append(target)
                 seg_v.append(math.copysign(v, dz))
-    knots_t = np.asarray(knots_t)
-    t = np.arange(0.0, knots_t[-1], 1.0 / fs)
-    z = np.interp(t, knots_t, knots_z)
-    seg = np.clip(np.searchsorted(knots_t, t, side="right") - 1, 0, len(seg_v) - 1)
+    knots = np.asarray(knots_t)
+    t = np.arange(0.0, knots[-1], 1.0 / fs)
+    z = np.interp(t, knots, knots_z)
+    seg = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(seg_v) - 1)
     v = np.asarray(seg_v)[seg]
     force = load_cell_force(z, v, params)
     rng = np.random.default_rng(seed)
@@ -124,7 +124,7 @@ def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 
             "speeds_mps": speeds.tolist(),
             "cycles_per_speed": int(cycles),
             "fs_Hz": float(fs),
-            "duration_s": float(knots_t[-1]),
+            "duration_s": float(knots[-1]),
         },
         "noise": {
             "force_fraction_of_peak": float(noise),
