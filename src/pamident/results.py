@@ -242,7 +242,8 @@ class Result:
         if not isinstance(data, Mapping):
             raise DataError("a result must be a JSON object")
         kind = data.get("kind")
-        target = _REGISTRY.get(kind) if cls is Result else cls
+        known = _REGISTRY.get(kind) if isinstance(kind, str) else None
+        target = known if cls is Result else cls
         if target is None or (cls is not Result and kind != cls.kind):
             want = "a pamident result" if cls is Result else f"a {cls.kind!r} result"
             raise DataError(f"expected {want}, got kind {kind!r}")

@@ -131,6 +131,7 @@ def emit(args, text: str, *, document: Any = None, figure: Callable[[], Any] | N
         raise UsageError("only one output can go to standard output ('-')")
     with atomic_paths(*(p for p, _ in outputs)) as tmps:
         for (_, writer), tmp in zip(outputs, tmps):
+            assert tmp is not None  # None paths were left out above
             writer(tmp)
     say(text, to_stderr=bool(to_stdout))
     written = [str(p) for p, _ in outputs if not is_stdout(p)]

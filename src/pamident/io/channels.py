@@ -258,14 +258,14 @@ def apply_channel_map(frame, cmap: ChannelMap | None = None, source: str = "tabl
     for name in names:
         if name in rename or name in COLUMN_UNITS:
             continue
-        stem, unit = split_unit_suffix(name)
-        target = next((c for c in COLUMN_UNITS if column_stem(c) == stem
-                       and column_unit(c) is not None and unit is not None
-                       and column_unit(c).quantity == unit.quantity), None)
-        if target is not None and target not in taken:
-            rename[name] = target
-            taken.add(target)
-            file_units.setdefault(name, unit.symbol)
+        stem, suffix = split_unit_suffix(name)
+        column = next((c for c in COLUMN_UNITS if column_stem(c) == stem
+                       and (cu := column_unit(c)) is not None and suffix is not None
+                       and cu.quantity == suffix.quantity), None)
+        if column is not None and suffix is not None and column not in taken:
+            rename[name] = column
+            taken.add(column)
+            file_units.setdefault(name, suffix.symbol)
     clash = [c for c in set(rename.values()) if c in names and c not in rename]
     if clash:
         raise DataError(f"{source}: the file already has a channel {clash[0]!r}; map it away "
@@ -363,7 +363,7 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
         taken.add(col)
         out["map"][col] = ch.name
         u = parse_unit(unit) if unit else None
-        if u is not None and column_unit(col) is not None and u.symbol != column_unit(col).symbol:
+        if u is not None and (cu := column_unit(col)) is not None and u.symbol != cu.symbol:
             out["units"][col] = u.symbol
         return True
 
@@ -374,9 +374,9 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
             take(ch.name, ch, ch.unit)
             continue
         target = next((c for c in COLUMN_UNITS if column_stem(c) == stem and suffix is not None
-                       and column_unit(c) is not None
-                       and column_unit(c).quantity == suffix.quantity), None)
-        if target is not None and take(target, ch, suffix.symbol):
+                       and (cu := column_unit(c)) is not None
+                       and cu.quantity == suffix.quantity), None)
+        if target is not None and suffix is not None and take(target, ch, suffix.symbol):
             continue
         rest.append(ch)
     leftover = []

@@ -16,6 +16,7 @@ file must contain is checked by the reader of that file.
 from __future__ import annotations
 
 import os
+from collections import Counter
 from pathlib import Path
 from typing import Iterable, Mapping
 
@@ -136,8 +137,7 @@ def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = (), *,
     if heading is None:
         raise DataError(f"{path}: has a header but no table")
     header_cells = [c.strip() for c in heading.split(",")]
-    seen: set[str] = set()
-    dups = sorted({c for c in header_cells if c in seen or seen.add(c)})
+    dups = sorted(c for c, n in Counter(header_cells).items() if n > 1)
     if dups:
         raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
     keep = None
@@ -240,7 +240,8 @@ def format_header(meta: Mapping[str, object]) -> str:
     return "".join(out)
 
 
-def write_commented_csv(path: str | os.PathLike, frame, meta: Mapping[str, object] = (),
+def write_commented_csv(path: str | os.PathLike, frame,
+                        meta: Mapping[str, object] | Iterable[tuple[str, object]] = (),
                         float_format: str = "%.6g") -> Path:
     """Write ``frame`` with a ``# key: value`` header to ``path`` atomically.
 

@@ -31,6 +31,7 @@ References
 from __future__ import annotations
 
 import io
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -97,7 +98,7 @@ def _tags(lines, sep: str) -> dict[str, list[str]]:
 def _blocks(lines, sep, decimal):
     """Header blocks and the data sections after them: [(header lines, body start, body end)]."""
     ends = [i for i, line in enumerate(lines) if line.startswith(END_OF_HEADER)]
-    blocks = []
+    blocks: list[list] = []  # [header lines, body start, body end]
     prev = 0
     for k, e in enumerate(ends):
         start = e
@@ -152,7 +153,7 @@ def read_lvm(path, *, group=None, wanted=()):
         raise DataError(f"{path}: comma used both as separator and decimal mark; cannot parse")
     meta = {**header, "encoding": encoding}
 
-    segments = []
+    segments: list[dict] = []
     for k, (hlines, b0, b1) in enumerate(_blocks(lines, sep, decimal)):
         tags = _tags(hlines, sep)
         if hlines and hlines[0].startswith("LabVIEW Measurement"):
@@ -330,8 +331,7 @@ def _assemble(path, meta, segments, n_segments):
         meta["lvm.segments"] = (f"{n_segments} segments"
                                 + (f"; read segment {segments[0]['number']}" if len(segments) == 1
                                    else f"; {len(segments)} joined"))
-    seen: set[str] = set()
-    dups = sorted({c for c in out.columns if c in seen or seen.add(c)})
+    dups = sorted(c for c, n in Counter(out.columns).items() if n > 1)
     if dups:
         raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
     out.attrs.update({

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -267,7 +268,9 @@ def _candidates(tree: dict):
         if isinstance(v, _Opaque):
             opaque.append(f"{name} ({v.classname})")
         elif isinstance(v, dict):
-            cols, sc, extra = {}, {}, {}
+            cols: dict[str, Any] = {}
+            sc: dict[str, Any] = {}
+            extra: dict[str, Any] = {}
             _flatten("", v, cols, sc, extra)
             if cols:
                 tables.append(_Table(name, f"struct {name}", cols, sc))
@@ -434,7 +437,7 @@ def _one_length(cols, named, wanted):
     lengths = {p: len(v) for p, v in cols.items()}
     want = [lengths[p] for p, n in named.items() if n in wanted]
     pool = want or list(lengths.values())
-    counts = {}
+    counts: dict[int, int] = {}
     for n in pool:
         counts[n] = counts.get(n, 0) + 1
     n = max(counts, key=lambda k: (counts[k], k))

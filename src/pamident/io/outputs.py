@@ -115,7 +115,7 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
         raise UsageError(f"{path}: {blocker} is a file, not a folder")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(
+        fd, tmp_name = tempfile.mkstemp(
             prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
             dir=path.parent,
         )
@@ -126,8 +126,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     # mkstemp creates the file 0600; give the result the mode an ordinary open() would.
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    tmp_path = Path(tmp)
+    os.chmod(tmp_name, 0o666 & ~umask)
+    tmp_path = Path(tmp_name)
     try:
         yield tmp_path
         try:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -212,8 +213,10 @@ def _common_clock(path, series, wanted, time_channel, resample):
     notes: dict[str, str] = {}
     if not series:
         return pd.DataFrame(), notes, None
-    key = {n: ((round(1.0 / tm[0], 9), round(tm[1], 12)) if tm else None, v.size)
-           for n, (v, tm) in series.items()}
+    # per channel ((rate, start) or None, length)
+    key: dict[str, tuple[Any, int]] = {
+        n: ((round(1.0 / tm[0], 9), round(tm[1], 12)) if tm else None, v.size)
+        for n, (v, tm) in series.items()}
     need = [w for w in wanted if w in series]
     # The reference clock: that of the needed channels, else the most common one.
     pool = need or list(series)

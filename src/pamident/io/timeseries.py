@@ -202,7 +202,8 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
     return meta, frame
 
 
-def write_timeseries(path: str | os.PathLike, frame, meta: Mapping[str, object] = ()) -> Path:
+def write_timeseries(path: str | os.PathLike, frame,
+                     meta: Mapping[str, object] | Iterable[tuple[str, object]] = ()) -> Path:
     """Write a §5.1 time series atomically (8 significant digits, header first).
 
     Parameters
