@@ -233,6 +233,7 @@ def open_executor(workers: int = 1, scheduler=None):
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise UsageError(f"workers must be a whole number ≥ 1, got {workers!r}")
+    executor: SerialExecutor | LocalExecutor | DaskExecutor
     if scheduler is not None:
         executor = DaskExecutor(scheduler)
     elif workers > 1:
@@ -247,7 +248,8 @@ def open_executor(workers: int = 1, scheduler=None):
             close()
 
 
-def make_tasks(base, excitations: Iterable[str], points: Sequence, duration: float,
+def make_tasks(base, excitations: Iterable[str], points: Sequence | dict[str, list],
+               duration: float,
                seed: int, internal_rate: float, task_size: int = TASK_SIZE) -> list[Task]:
     """Cut (class, point) runs into tasks of at most ``task_size`` seats of one class.
 

@@ -88,7 +88,7 @@ def grid_axis(name: str, lo: float, hi: float, n: int, seat=None) -> GridAxis:
         if not np.all(np.abs(raw - np.rint(raw)) < 1e-9):
             raise UsageError(f"--grid {name}={lo:g}:{hi:g}:{n}: {dotted} takes whole numbers, "
                              f"and these steps give {', '.join(f'{v:g}' for v in raw)}")
-        values = tuple(int(v) for v in np.rint(raw))
+        values: tuple[float, ...] = tuple(int(v) for v in np.rint(raw))
     else:
         values = tuple(float(v) for v in raw)
     si = []

@@ -104,9 +104,10 @@ class ParameterUncertainty:
             Correlation coefficients, nested (``{a: {b: r}}``, as ``MuscleFit``) or by
             pair (``{"a,b": r}`` or ``{(a, b): r}``, as ``PassiveFit``).
         """
-        names = tuple(n for n in mean if stderr.get(n) is not None
-                      and math.isfinite(float(stderr[n])) and float(stderr[n]) > 0)
-        sd = np.array([float(stderr[n]) for n in names])
+        known = {n: float(se) for n in mean if (se := stderr.get(n)) is not None
+                 and math.isfinite(float(se)) and float(se) > 0}
+        names = tuple(known)
+        sd = np.array(list(known.values()))
         corr = np.eye(len(names))
         for a, b, r in _pairs(correlations or {}):
             if a in names and b in names:
@@ -283,7 +284,7 @@ class RobustnessResult(Result):
 
 
 def monte_carlo(base, uncertainty: ParameterUncertainty, *,
-                gains: Mapping[str, tuple] | None = None,
+                gains: Mapping[str, tuple | Mapping[str, tuple]] | None = None,
                 excitations: Sequence[str] = ("EM3", "EM5", "EM6"), draws: int = 64,
                 seed: int = 0, duration: float = 60.0, workers: int = 1, scheduler=None,
                 progress: Callable | None = None, internal_rate: float = 10_000.0

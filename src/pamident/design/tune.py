@@ -318,7 +318,8 @@ def tune_gains(base=None, excitations: Sequence[str] = ("EM3", "EM5", "EM6"), *,
 
     recommended, paper = {}, {}
     for name in names:
-        best = dict(min(evaluated[name].values(), key=lambda r: _rank(r, limits)))
+        best_row = min(evaluated[name].values(), key=lambda r: _rank(r, limits))
+        best = dict(best_row)
         best["feasible"] = violation(best, limits) == 0.0
         recommended[name] = best
         paper[name] = dict(evaluated[name][PAPER_GAINS])

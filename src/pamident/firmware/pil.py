@@ -234,7 +234,7 @@ class SimavrController:
 
     def __init__(self, fw: FirmwareBuild, variant: str = "expf"):
         self.variant = variant
-        self.steps = []
+        self.steps: list[list[int]] = []
         try:
             self._proc = subprocess.Popen([str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)],
                                           stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -243,15 +243,17 @@ class SimavrController:
             raise RunError(f"{fw.harness}: the simavr harness was not built") from None
 
     def __call__(self, adc_z: int, adc_v: int) -> tuple[int, int]:
+        stdin, stdout, stderr = self._proc.stdin, self._proc.stdout, self._proc.stderr
+        assert stdin is not None and stdout is not None and stderr is not None  # all pipes
         try:
-            self._proc.stdin.write(f"{int(adc_z)} {int(adc_v)}\n")
-            self._proc.stdin.flush()
-            line = self._proc.stdout.readline()
+            stdin.write(f"{int(adc_z)} {int(adc_v)}\n")
+            stdin.flush()
+            line = stdout.readline()
         except BrokenPipeError:
             line = ""
         if not line:
             self._proc.wait(timeout=10)
-            raise _harness_error(self._proc.stderr.read(), self._proc.returncode)
+            raise _harness_error(stderr.read(), self._proc.returncode)
         values = [int(x) for x in line.split()]
         self.steps.append(values)
         return values[0], values[1]
@@ -263,6 +265,7 @@ class SimavrController:
     def close(self) -> None:
         """End the harness (it exits at the end of its input)."""
         if self._proc.poll() is None:
+            assert self._proc.stdin is not None  # opened as a pipe
             self._proc.stdin.close()
             try:
                 self._proc.wait(timeout=10)

@@ -245,12 +245,12 @@ class Twin:
                              f"muscle is {self.muscle.model.name!r}: use the table variant")
         self.constants = firmware_constants(self.profile, self.muscle, self.gains, self.valve)
         self.c = as_float32(self.constants)
-        self.table = None
+        self.table: LookupTable | None = None
         if variant == "table":
             if table is None:
                 table = lookup_table(TableSpec(), self.muscle)
             self.table = table if isinstance(table, LookupTable) else LookupTable.from_header(table)
-        self._all = None
+        self._all: tuple[list[int], list[int]] | None = None
         self.set_level = int(self._code_from_pressure(np.array([self.c["PAM_P0_PA"]]))[0])
 
     # -- the pieces of pam_control.c --------------------------------------------------------
@@ -270,9 +270,15 @@ class Twin:
         p[ok] = c["PAM_P0_PA"] + f[ok] / g[ok]
         return np.where(p > c["PAM_P_MAX_PA"], c["PAM_P_MAX_PA"], p)
 
+    @property
+    def _lut(self) -> LookupTable:
+        """The table of the table variant."""
+        assert self.table is not None  # the table variant always has one
+        return self.table
+
     def _muscle(self, which: int, f, z) -> np.ndarray:
         if self.variant == "table":
-            return self.table.lookup(which, f, z * _F32(1000))
+            return self._lut.lookup(which, f, z * _F32(1000))
         length = self.c["PAM_L_M0_M"] - z if which == 1 else self.c["PAM_L_M0_M"] + z
         return self._code_from_pressure(self._pressure_for(f, length))
 
@@ -343,7 +349,7 @@ class Twin:
                           else self.c["PAM_L_M0_M"] + z[sel])
                 c[sel] = self._pressure_for(fs, length) * self.c["PAM_CODE_PER_PA"] + _F32(0.5)
             else:
-                c[sel] = self.table.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
+                c[sel] = self._lut.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
             out.append(c)
         return out[0], out[1]
 
@@ -364,7 +370,7 @@ class Twin:
     def describe(self) -> str:
         """One line: which arithmetic this is."""
         what = ("expf (float32, correctly rounded exp)" if self.variant == "expf"
-                else f"table {self.table.muscle1.shape[0]}×{self.table.muscle1.shape[1]} (float32 bilinear)")
+                else f"table {self._lut.muscle1.shape[0]}×{self._lut.muscle1.shape[1]} (float32 bilinear)")
         return f"Python twin of the Atmega328p firmware, inverse model {what}"
 
 

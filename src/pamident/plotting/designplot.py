@@ -57,7 +57,8 @@ def pareto_plot(data, *, ax=None, marks=None, **style) -> PamPlot:
                                                      **style))
                 on = rows[front].sort_values(x)
                 # the 2-D front of this panel (the 3-objective front projected may zig-zag)
-                best = np.minimum.accumulate(on["seat"].to_numpy()) if len(on) else []
+                best: np.ndarray | list = (np.minimum.accumulate(on["seat"].to_numpy())
+                                           if len(on) else [])
                 keep = on[on["seat"].to_numpy() <= best] if len(on) else on
                 groups["front"] += axis.plot(keep[x], keep["seat"], "-", color=color, lw=1.4)
         for label, rows in (marks or {}).items():

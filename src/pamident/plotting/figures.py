@@ -137,7 +137,8 @@ def fig3_active(fit, *, limit: float = 0.10):
     with styled():
         n_groups = 2 if np.any(np.asarray(fit.data.muscle) != 0) else 1
         fig = plt.figure(figsize=(5.0 * n_groups + 3.6, 6.2), layout="constrained")
-        left, right = fig.subfigures(1, 2, width_ratios=[5.0 * n_groups, 3.6])
+        # (matplotlib's stubs do not tell one subfigure from an array of them)
+        left, right = fig.subfigures(1, 2, width_ratios=[5.0 * n_groups, 3.6])  # type: ignore[misc]
         fit.plot(fig=left)
         ax_e, ax_r = right.subplots(2, 1, sharex=True)
         p = np.array([r["pressure_bar"] for r in rows])

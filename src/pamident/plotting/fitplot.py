@@ -131,7 +131,7 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
             axes = np.array(flat, dtype=object).reshape(2, len(groups))
         colour = _pressure_colours(sorted({c.pressure_bar for c in fit.per_curve}))
         markers = {0: "o", 1: "v", 2: "^"}
-        lines = {"measured": [], "fitted": [], "residuals": []}
+        lines: dict[str, list] = {"measured": [], "fitted": [], "residuals": []}
         for col, (title, which) in enumerate(groups):
             a, ar = axes[0, col], axes[1, col]
             for c, (m, p, idx, _) in zip(fit.per_curve, fit.curves()):

@@ -80,9 +80,9 @@ def limit_to_band(ax, f, mask) -> None:
             continue
         ys = [np.asarray(line.get_ydata(), float)[np.asarray(line.get_xdata(), float) <= hi]
               for line in a.get_lines()]
-        ys = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
-        if ys.size:
-            a.set_ylim(np.percentile(ys, 0.5) / 3, ys.max() * 3)
+        y_all = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
+        if y_all.size:
+            a.set_ylim(np.percentile(y_all, 0.5) / 3, y_all.max() * 3)
 
 
 def spectrum_plot(spectrum, *, ax=None, label: str | None = None, color=None,

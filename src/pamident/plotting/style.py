@@ -73,12 +73,14 @@ def styled():
     """
     import matplotlib
 
-    saved = {k: matplotlib.rcParams[k] for k in STYLE}
-    matplotlib.rcParams.update(STYLE)
+    # keys are plain strings here (matplotlib checks them when they are set)
+    rc: dict[Any, Any] = matplotlib.rcParams
+    saved = {k: rc[k] for k in STYLE}
+    rc.update(STYLE)
     try:
         yield
     finally:
-        matplotlib.rcParams.update(saved)
+        rc.update(saved)
 
 
 @dataclass
