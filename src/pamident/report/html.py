@@ -111,8 +111,8 @@ def thumbnail(png: bytes) -> bytes:
     """
     from PIL import Image  # Pillow is a dependency of matplotlib
 
-    with Image.open(io.BytesIO(png)) as img:
-        img = img.convert("RGBA")
+    with Image.open(io.BytesIO(png)) as original:
+        img = original.convert("RGBA")
         img.thumbnail(THUMB_SIZE, Image.Resampling.LANCZOS)
         buf = io.BytesIO()
         img.save(buf, format="PNG")
@@ -162,7 +162,8 @@ def _item_html(item: Mapping) -> str:
     unit = item.get("unit")
     fmt = item.get("fmt")
     note = f'<div class="note">{html.escape(item["note"])}</div>' if item.get("note") else ""
-    kind, value = item.get("kind"), item.get("value")
+    kind = item.get("kind")
+    value: Any = item.get("value")
     if kind == "table":
         head = "".join(f"<th>{html.escape(str(c))}</th>" for c in
                        [value.get("index_name") or ""] + list(value["columns"]))
@@ -223,7 +224,7 @@ def render_index(result: ReportResult) -> str:
     for r in result.runs:
         link = (f"<a href='{html.escape(r.page.relative_to(out).as_posix())}'>{html.escape(r.title)}</a>"
                 if r.page else html.escape(r.title))
-        status = ("<span class='ok'>ok</span>" if r.ok else
+        status = ("<span class='ok'>ok</span>" if r.failure is None else
                   f"<span class='failed'>failed at cell {r.failure.cell}</span>")
         parts.append(f"<tr><td>{link}<div class='note'>{html.escape(r.source.name)}</div></td>"
                      f"<td class='txt'>{status}</td><td>{r.elapsed:.1f}</td><td>{len(r.figures)}</td></tr>")

@@ -35,11 +35,9 @@ PUBLISH_ENV = "PAMIDENT_PUBLISH"
 
 def _plain(value: Any) -> Any:
     """A JSON-ready copy of a scalar, mapping or sequence (numpy scalars → Python)."""
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover - numpy is a hard dependency
-        np = None
-    if np is not None and isinstance(value, np.generic):
+    import numpy as np
+
+    if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}

@@ -193,8 +193,9 @@ class NotebookRun:
                   n_cells=int(data.get("n_cells", 0)), elapsed=float(data.get("elapsed_s", 0.0)),
                   failure=None if failure is None else CellFailure(**failure), page=page,
                   published=list(data.get("published", [])))
-        for k, caption in enumerate(captions, start=1):
+        for k, caption in enumerate(captions if page is not None else [], start=1):
             png, thumb = _figure_files(out_dir, run.name, k)
+            assert page is not None  # figures are written with their notebook's page
             run.figures.append(FigureRef(k, png, thumb, page, f"fig-{k}", caption))
         return run
 
@@ -261,7 +262,8 @@ class ReportResult(Result):
     def report(self) -> str:
         """Table of the build: one line per notebook (status, time, figures, values)."""
         width = max([len(r.name) for r in self.runs] + [8])
-        statuses = ["ok" if r.ok else f"FAILED at cell {r.failure.cell}" for r in self.runs]
+        statuses = ["ok" if r.failure is None else f"FAILED at cell {r.failure.cell}"
+                    for r in self.runs]
         sw = max(len(s) for s in statuses + ["status"])
         lines = [f"{'notebook':<{width}}  {'status':<{sw}}  time [s]  figures  values"]
         for r, status in zip(self.runs, statuses):
@@ -334,7 +336,8 @@ class ConsoleProgress:
     def done(self, run: NotebookRun) -> None:
         """Notebook finished (or failed)."""
         self.state.pop(run.name, None)
-        status = "done" if run.ok else "FAILED: " + run.failure.line(run.source.name)
+        status = ("done" if run.failure is None
+                  else "FAILED: " + run.failure.line(run.source.name))
         self._emit(f"{run.name} {status} in {run.elapsed:.1f} s", final=True)
         if self.tty and self.state:
             self._emit(" | ".join(self.state.values()))
@@ -382,7 +385,8 @@ def _kernel_manager_class():
         def _default_ksm(self):
             return _ThisPythonSpecs(parent=self)
 
-        async def start_kernel(self, **kw):
+        # (jupyter_client types the synchronous manager's start_kernel on the async one)
+        async def start_kernel(self, **kw):  # type: ignore[override]
             # The kernel's own log (e.g. the ZMQ traceback of a cell interrupted at its
             # timeout) is not the user's business: what a cell prints is captured in the
             # notebook, and a failure is reported in one line by the runner.
