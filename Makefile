@@ -6,7 +6,7 @@ PY     := $(VENV)/bin/python
 PAM    := $(VENV)/bin/pamident
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test report bench docs venv clean firmware firmware-timing
+.PHONY: demo test lint report bench docs venv clean firmware firmware-timing
 
 venv: $(STAMP)
 
@@ -20,8 +20,15 @@ demo: $(STAMP)
 	$(PAM) simulate --excitation EM5 --controller atmega328p --muscle reports/fit.json --duration 60 --seed 1 --json reports/simulate_EM5.json
 	$(PAM) report --out reports
 
-test: $(STAMP)
+# the checks of docs/architecture.md#checks first (seconds), then the suite (minutes)
+test: lint
 	$(PY) -m pytest -q
+
+# lint rules, formatting and types, configured in pyproject.toml
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 report: $(STAMP)
 	$(PAM) report --out reports

@@ -49,9 +49,9 @@ def main() -> int:
     import pandas as pd
     import scipy.signal as ss
 
-    from pamident.signals import spectral
     from pamident.cli import main as cli_main
     from pamident.io.timeseries import write_timeseries
+    from pamident.signals import spectral
 
     t, x, y = _record()
     ok = True

@@ -30,8 +30,8 @@ TARGET_S = 0.2
 
 
 def main() -> int:
-    from pamident.signals import excitation
     from pamident.cli import main as cli_main
+    from pamident.signals import excitation
 
     n = int(DURATION * FS)
     rng = np.random.default_rng(0)

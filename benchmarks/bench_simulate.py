@@ -36,8 +36,13 @@ def _nonlinear_iosys():
     """The simulator's plant as a python-control NonlinearIOSystem (continuous controller)."""
     import control
 
-    from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
     from pamident.muscle.models import Muscle
+    from pamident.seat.control_law import (
+        ControlGains,
+        command_pressures,
+        desired_force,
+        split_force,
+    )
     from pamident.seat.passive import PassiveParams, passive_force_scalar
     from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
 
@@ -90,8 +95,8 @@ def main(argv=None) -> int:
 
     from pamident.seat import kernel as kernel_module
     from pamident.seat import plant
-    from pamident.signals.excitation import synthesize
     from pamident.seat.passive import PassiveParams
+    from pamident.signals.excitation import synthesize
 
     runs = 7
     duration = 60.0

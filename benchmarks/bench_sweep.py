@@ -40,7 +40,8 @@ def _cpu_min(func, repeat: int) -> float:
 def main(argv=None) -> int:
     import scipy.signal as ss
 
-    from pamident.seat import kernel as K, plant
+    from pamident.seat import kernel as K
+    from pamident.seat import plant
     from pamident.seat.seat import Seat
     from pamident.signals.excitation import synthesize
 

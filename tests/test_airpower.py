@@ -4,13 +4,21 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.seat.airpower import (R_AIR, air_energy, air_power, braid_constants, mass_flow,
-                               muscle_volume, peak_moving_average)
 from pamident.errors import DataError, UsageError
-from pamident.units import BAR, P_ATM
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.seat.airpower import (
+    R_AIR,
+    air_energy,
+    air_power,
+    braid_constants,
+    mass_flow,
+    muscle_volume,
+    peak_moving_average,
+)
+from pamident.units import BAR, P_ATM
 
 GEOM = MuscleGeometry()
 T = 293.15

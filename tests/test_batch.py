@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pamident.seat import passive as passive_module
-from pamident.seat.batch import run_group, prepare_run, schedule_key, simulate_batch
+from pamident.seat.batch import prepare_run, run_group, schedule_key, simulate_batch
 from pamident.seat.motion import band_limited_noise
 from pamident.seat.passive import TANH_CLIP, TANH_MAX_ERROR, tanh_rational
 from pamident.seat.plant import numba_available, simulate

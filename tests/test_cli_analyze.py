@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from test_spectral import assert_analyze_contract, base_excited_record, tp_1dof
 
 from pamident.io.timeseries import write_timeseries
-from test_spectral import assert_analyze_contract, base_excited_record, tp_1dof
 
 
 def _write(path, duration=60.0, fs=200.0, **columns):

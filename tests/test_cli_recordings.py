@@ -10,7 +10,6 @@ import json
 
 import numpy as np
 import pytest
-
 from test_lvm import _cells, _file_header, _segment_header
 from test_recordings import _write_tdms
 
@@ -18,7 +17,6 @@ from test_recordings import _write_tdms
 def _labview_run(tmp_path, fs=500.0, seconds=40.0):
     """X_Columns No, decimal comma, accelerations in g on channels named by the DAQ."""
     n = int(fs * seconds)
-    t = np.arange(n) / fs
     rng = np.random.default_rng(2)
     platform = np.convolve(rng.standard_normal(n), np.ones(25) / 25, mode="same")
     body = 0.6 * np.convolve(platform, np.ones(9) / 9, mode="same")

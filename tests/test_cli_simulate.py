@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from pamident.seat.plant import band_limited_noise
 from pamident.io.timeseries import read_timeseries, write_timeseries
+from pamident.seat.plant import band_limited_noise
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,11 @@ import math
 import numpy as np
 import pytest
 import scipy.signal as ss
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.signals import comfort
 from pamident.errors import DataError, UsageError
+from pamident.signals import comfort
 
 # ISO 2631-1:1997 Table 3, Wk (factor × 1000 / 1000) at the nominal one-third-octave
 # frequencies 0.5–80 Hz. Source: the standard's table as transcribed in several public codes

@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
 from pamident.errors import UsageError
-from pamident.units import BAR
 from pamident.muscle.models import Muscle
+from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
+from pamident.units import BAR
 
 M = Muscle()
 force_st = st.floats(-2000.0, 2000.0, allow_nan=False)

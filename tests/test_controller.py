@@ -3,11 +3,19 @@
 import numpy as np
 import pytest
 import scipy.signal as ss
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.seat.controller import (PROFILES, adc_read, dac_output, get_profile, measure,
-                                 reading_to_value, sensor_voltage)
 from pamident.errors import UsageError
+from pamident.seat.controller import (
+    PROFILES,
+    adc_read,
+    dac_output,
+    get_profile,
+    measure,
+    reading_to_value,
+    sensor_voltage,
+)
 from pamident.seat.plant import band_limited_noise, simulate
 
 ATM = PROFILES["atmega328p"]

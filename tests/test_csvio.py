@@ -3,10 +3,11 @@
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.io.csvio import read_commented_csv, write_commented_csv
 from pamident.errors import DataError
+from pamident.io.csvio import read_commented_csv, write_commented_csv
 
 
 def test_header_and_table(tmp_path):

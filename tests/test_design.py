@@ -6,14 +6,23 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from result_protocol import assert_result_protocol
 
-from pamident.design import (ParameterUncertainty, SweepSpec, TuneLimits, monte_carlo,
-                             parse_axis, pareto_front, read_results, run_sweep, tune_gains,
-                             violation)
+from pamident.design import (
+    ParameterUncertainty,
+    SweepSpec,
+    TuneLimits,
+    monte_carlo,
+    pareto_front,
+    parse_axis,
+    read_results,
+    run_sweep,
+    tune_gains,
+    violation,
+)
 from pamident.errors import DataError, UsageError
 from pamident.results import Result
 from pamident.seat.seat import Seat
-from result_protocol import assert_result_protocol
 
 DURATION = 2.0
 

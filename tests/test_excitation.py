@@ -4,13 +4,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import signal
 
-from pamident.signals import excitation as ex
 from pamident.errors import DataError, UsageError
 from pamident.io.outputs import to_json_text
 from pamident.io.timeseries import read_timeseries
+from pamident.signals import excitation as ex
 
 # Rms [m/s²] that each row's G0 gives through its measuring band (full band), as the code
 # computes it. All rows agree with their tabulated target within 0.4 % except EM7, whose

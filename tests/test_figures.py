@@ -9,13 +9,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from pamident.errors import UsageError
+from pamident.muscle.models import Muscle
 from pamident.paper import PAPER_TABLE1
 from pamident.plotting import figures
 from pamident.seat.controller import PROFILES, get_profile
-from pamident.errors import UsageError
-from pamident.units import BAR
-from pamident.muscle.models import Muscle
 from pamident.seat.passive import PassiveParams
+from pamident.units import BAR
 
 
 @pytest.fixture(autouse=True)
@@ -84,10 +84,15 @@ def _force_data(pressures_bar=(2.0, 5.0, 8.0), isobars=True):
     p_all, z_all, f_all, mus = [], [], [], []
     for p in pressures_bar:
         pg = np.full_like(z, p * BAR)
-        p_all.append(pg); z_all.append(z); f_all.append(m.pair_force(pg, z)); mus.append(np.zeros(z.size))
+        p_all.append(pg)
+        z_all.append(z)
+        f_all.append(m.pair_force(pg, z))
+        mus.append(np.zeros(z.size))
         if isobars:
             for k in (1, 2):
-                p_all.append(pg); z_all.append(z); f_all.append(m.single_force(k, pg, z))
+                p_all.append(pg)
+                z_all.append(z)
+                f_all.append(m.single_force(k, pg, z))
                 mus.append(np.full(z.size, k))
     rng = np.random.default_rng(0)
     f = np.concatenate(f_all)
@@ -215,7 +220,7 @@ def test_gain_map_marks_the_minimum_and_needs_a_full_grid():
     fig = figures.gain_map(pd.DataFrame(rows))
     mains = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     assert len(mains) == 2
-    ring = [ln for ln in mains[0].lines if ln.get_marker() == "o"][0]
+    ring = next(ln for ln in mains[0].lines if ln.get_marker() == "o")
     assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (1, 0)   # grid index of the minimum
     assert [t.get_text() for t in mains[0].get_xticklabels()] == ["0", "600", "1200"]
     with pytest.raises(UsageError):

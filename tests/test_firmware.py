@@ -11,13 +11,13 @@ import math
 import numpy as np
 import pytest
 
-from pamident.seat.controller import get_profile
 from pamident.errors import DataError, UsageError
 from pamident.firmware import timing
 from pamident.firmware.params import as_float32, firmware_constants, params_header_text
 from pamident.firmware.pil import KernelController, cosimulate, quiet_profile
 from pamident.firmware.pil import test_vector as make_vector
 from pamident.firmware.twin import LookupTable, TableSpec, Twin, model_codes, table_header
+from pamident.seat.controller import get_profile
 
 ALL_Z, ALL_V = (a.ravel() for a in np.meshgrid(np.arange(1024), np.arange(1024), indexing="ij"))
 
@@ -140,11 +140,10 @@ def test_vector_covers_range_saturation_and_set_level():
 
 @pytest.mark.parametrize("noise", [False, True])
 def test_cosimulation_with_the_simulators_controller_is_the_simulator(em5, noise):
-    from pamident.seat.control_law import ControlGains
     from pamident.muscle.models import Muscle
+    from pamident.seat.control_law import ControlGains
     from pamident.seat.passive import PassiveParams
     from pamident.seat.plant import simulate
-
     from pamident.seat.seat import default_valve
 
     prof = get_profile("atmega328p", jitter=0.0) if noise else quiet_profile()

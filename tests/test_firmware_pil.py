@@ -61,13 +61,13 @@ def test_expf_firmware_differs_only_where_avr_libc_expf_rounds_otherwise(reports
     r = reports["expf"]
     assert r["max_dac_code_error"] <= 1 and r["mismatches"] <= 3
     for d in r["mismatch_detail"]:
-        value = [u for u in d["twin_unrounded"] if u is not None][0]
+        value = next(u for u in d["twin_unrounded"] if u is not None)
         assert abs(value - round(value)) < 1e-3  # on a rounding boundary, nowhere else
     assert r["model_max_code_error"] <= 2  # and within a code or two of the float64 model
 
 
 def test_cycle_counts_are_the_firmwares(reports):
-    for v, r in reports.items():
+    for r in reports.values():
         # two conversions of 13 ADC clocks at F_CPU/128, plus a few instructions
         assert 2 * 13 * 128 <= r["adc_cycles"] <= 2 * 13 * 128 + 100
         assert r["measured_rate_Hz"] == pytest.approx(1000.0)

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from pamident.errors import DataWarning, UsageError
-from pamident.io.outputs import to_json_text
 from pamident.identification.muscle import compare_models, fit_muscle
+from pamident.io.outputs import to_json_text
 from pamident.muscle.forcedata import ForceData
-from pamident.units import BAR
 from pamident.muscle.models import MODELS, ExponentialModel, Muscle
+from pamident.units import BAR
 
 TRUTHS = {
     "shipped": Muscle(),
@@ -286,7 +286,7 @@ def test_every_model_fits_its_own_data(name):
 
 def test_compare_models_ranks_the_true_model_first():
     table = compare_models(make_data(Muscle(), 0.01, seed=71))
-    assert list(table.index)[0] == "exponential"
+    assert next(iter(table.index)) == "exponential"
     assert set(table.index) == set(MODELS)
     assert {"aic", "bic", "max_relative_error", "rms_error_N"} <= set(table.columns)
     assert table.loc["exponential", "max_relative_error"] < table.loc["chou_hannaford",

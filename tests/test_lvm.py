@@ -193,7 +193,7 @@ def test_appended_segments_with_their_own_headers_are_joined(tmp_path):
 def test_segments_that_restart_their_time_name_the_segment(tmp_path):
     n = 40
     text = _file_header("One", ".")
-    for s in range(2):
+    for _s in range(2):
         text += _segment_header(n, ["m/s^2", "m/s^2"], "0.001000", dec=".")
         text += "X_Value\tplatform_acc_mps2\tbody_acc_mps2\tComment\n"
         for i in range(n):

@@ -6,15 +6,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.io import csvio
 from pamident.errors import DataError, DataWarning
+from pamident.io import csvio
 from pamident.muscle.forcedata import (
-    LEVEL_TOLERANCE_BAR, ForceData, pressure_levels, read_pam_forces,
+    LEVEL_TOLERANCE_BAR,
+    ForceData,
+    pressure_levels,
+    read_pam_forces,
 )
-from pamident.units import BAR
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.units import BAR
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "pam_forces.csv"
 HEADER = "# source: test\n# d_m_mm: 10\n# l_m0_mm: 250\n"
@@ -281,7 +285,7 @@ def force_sets(draw):
     tenths = draw(st.lists(st.integers(2, 79), min_size=2, max_size=4, unique=True))
     levels = sorted(t / 10.0 for t in tenths)
     p, z, f, m, b = [], [], [], [], []
-    for k, level in enumerate(levels):
+    for level in levels:
         muscle = draw(st.sampled_from([0, 1, 2]))
         zs = draw(st.lists(st.integers(-400, 400), min_size=5, max_size=12, unique=True))
         for zi in zs:

@@ -17,8 +17,8 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from pamident.errors import DataError
-from pamident.units import BAR
 from pamident.muscle.models import MODELS, ExponentialModel, Muscle, MuscleGeometry
+from pamident.units import BAR
 
 GEOM = MuscleGeometry()
 STROKE = 0.018  # free stroke of the seat [m]

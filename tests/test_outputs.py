@@ -75,7 +75,7 @@ def test_atomic_paths_all_or_nothing(tmp_path):
     good, bad = tmp_path / "good.txt", tmp_path / "afile" / "bad.txt"
     (tmp_path / "afile").write_text("")
     with pytest.raises(UsageError):
-        with outputs.atomic_paths(good, None, bad) as tmps:
+        with outputs.atomic_paths(good, None, bad):
             pass  # pragma: no cover - the bad path fails before the block runs
     assert not good.exists()
     with pytest.raises(RuntimeError):

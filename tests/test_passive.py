@@ -2,11 +2,17 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pamident.errors import UsageError
-from pamident.seat.passive import (PassiveParams, bumper_force, load_cell_force, passive_force,
-                              passive_force_scalar)
+from pamident.seat.passive import (
+    PassiveParams,
+    bumper_force,
+    load_cell_force,
+    passive_force,
+    passive_force_scalar,
+)
 
 P = PassiveParams()
 z_st = st.floats(-0.04, 0.04, allow_nan=False)

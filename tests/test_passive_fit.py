@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 
 from pamident.errors import DataError, UsageError
-from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.identification.passive import PARAMS, design_matrix, fit_passive
+from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.seat.passive_data import read_passive_forces
 from pamident.seat.synthetic import synthesize_passive_loop, write_passive_dataset
 

@@ -7,16 +7,21 @@ import pandas as pd
 import pytest
 import scipy.signal as ss
 
+from pamident.errors import DataError, DataWarning, UsageError
+from pamident.io.timeseries import read_timeseries
+from pamident.muscle.models import Muscle
 from pamident.seat.control_law import command_pressures, desired_force, split_force
 from pamident.seat.controller import dac_output, get_profile
-from pamident.errors import DataError, DataWarning, UsageError
-from pamident.units import P_ATM
-from pamident.muscle.models import Muscle
 from pamident.seat.passive import PassiveParams, passive_force
-from pamident.seat.plant import (PlatformMotion, band_limited_noise, gain_table, numba_available,
-                            simulate)
-from pamident.io.timeseries import read_timeseries
+from pamident.seat.plant import (
+    PlatformMotion,
+    band_limited_noise,
+    gain_table,
+    numba_available,
+    simulate,
+)
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_response
+from pamident.units import P_ATM
 
 MUSCLE = Muscle()
 PASSIVE = PassiveParams()
@@ -280,10 +285,10 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating():
 
 
 def test_a_muscle_rated_below_8_bar_is_kept_within_its_rating():
-    from pamident.signals.excitation import synthesize
-    from pamident.units import BAR
     from pamident.muscle.models import Muscle, MuscleGeometry
     from pamident.seat.plant import simulate
+    from pamident.signals.excitation import synthesize
+    from pamident.units import BAR
 
     weak = Muscle(geometry=MuscleGeometry(p_max_gauge=4.0 * BAR))
     em3 = synthesize("EM3", duration=20.0, fs=500.0, seed=2)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from pamident.errors import UsageError
-from pamident.units import BAR, P_ATM
 from pamident.muscle.models import Muscle
 from pamident.seat.pressure_map import pressure_map
+from pamident.units import BAR, P_ATM
 
 MUSCLE = Muscle()
 

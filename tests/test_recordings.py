@@ -7,12 +7,12 @@ import pandas as pd
 import pytest
 import scipy.io
 
-from pamident.io import csvio
 from pamident.errors import DataError
-from pamident.muscle.forcedata import read_pam_forces
-from pamident.units import BAR
-from pamident.muscle.models import Muscle
+from pamident.io import csvio
 from pamident.io.recordings import load_table
+from pamident.muscle.forcedata import read_pam_forces
+from pamident.muscle.models import Muscle
+from pamident.units import BAR
 
 NUMERIC = ("pressure_bar", "displacement_mm", "force_N")
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from result_protocol import assert_result_protocol
 
 from pamident.errors import DataError
 from pamident.identification.identifiability import STATUSES
@@ -22,8 +23,6 @@ from pamident.muscle.models import Muscle
 from pamident.results import load, sha256_of
 from pamident.seat.passive import PassiveParams
 from pamident.seat.synthetic import synthesize_passive_loop
-
-from result_protocol import assert_result_protocol
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from result_protocol import assert_result_protocol
 
 from pamident.report import ReportResult, build_report, render_index
 from pamident.results import load
-from result_protocol import assert_result_protocol
 
 V4 = nbformat.v4
 #: The keys report.json had before it became a result; they stay.

@@ -13,13 +13,13 @@ import json
 
 import numpy as np
 import pytest
+from result_protocol import _same, assert_result_protocol
 
 from pamident.errors import DataError
 from pamident.results import Result, load, sha256_of
 from pamident.seat.pressure_map import PressureMap, pressure_map
 from pamident.signals import spectral
 from pamident.signals.excitation import Excitation, ExcitationClass, synthesize
-from result_protocol import _same, assert_result_protocol
 
 
 def _record(n=2048, fs=64.0, seed=0):

@@ -3,7 +3,8 @@
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pamident.errors import DataError
 from pamident.io.sampling import clock, printed_resolution, rate_from_step

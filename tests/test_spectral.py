@@ -5,11 +5,12 @@ import json
 import numpy as np
 import pytest
 import scipy.signal as ss
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.signals import spectral
 from pamident.errors import DataError, UsageError
 from pamident.io.outputs import to_json_text
+from pamident.signals import spectral
 
 # Base-excited linear 1-DOF seat: m·ẍ = −k(x − u) − c(ẋ − u̇)
 M, K, C = 70.0, 10e3, 300.0

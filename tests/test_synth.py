@@ -9,9 +9,9 @@ import pytest
 
 from pamident.errors import UsageError
 from pamident.muscle.forcedata import ForceData, read_pam_forces
-from pamident.units import BAR
 from pamident.muscle.models import Muscle
 from pamident.muscle.synthetic import generate_pam_forces, write_with_truth
+from pamident.units import BAR
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -62,7 +62,7 @@ def _residual_and_sigma(data, truth):
     band = np.where(data.muscle == 0, 2.0, 1.0) * h
     resid = data.force - clean - sign * band
     sigma = np.zeros(len(data))
-    for mm, p, mask in data.curves():
+    for _mm, _p, mask in data.curves():
         peak = np.max(np.abs(clean[mask] + sign[mask] * band[mask]))
         sigma[mask] = truth["noise"]["noise_rel"] * peak
     return resid, sigma, clean
@@ -76,7 +76,7 @@ def test_noise_is_one_percent_of_each_curves_peak():
     assert abs(np.mean(ratio)) < 0.1  # no bias left: model, pressure and band are right
     assert np.std(ratio) == pytest.approx(1.0, abs=0.06)
     peaks = []
-    for m, p, mask in data.curves():
+    for _m, _p, mask in data.curves():
         peaks.append(np.std(resid[mask]) / np.max(np.abs(data.force[mask])))
     assert np.median(peaks) == pytest.approx(0.01, rel=0.15)  # "about 1 %" of the peak force
 

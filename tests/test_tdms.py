@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from test_recordings import _write_tdms as _write  # one TDMS writer for the tests
 
 from pamident.errors import DataError, DataWarning
 from pamident.io.recordings import describe, load_table
 from pamident.io.timeseries import read_timeseries
-from test_recordings import _write_tdms as _write  # one TDMS writer for the tests
 
 
 def _wave(fs, unit, start=0.0):

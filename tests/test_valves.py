@@ -2,11 +2,12 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pamident.errors import UsageError
-from pamident.units import BAR, P_ATM
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_response, valve_target
+from pamident.units import BAR, P_ATM
 
 
 def test_eq6_set_level_and_limits():

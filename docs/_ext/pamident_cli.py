@@ -16,6 +16,7 @@ so ``make docs`` (warnings are errors) fails until the new command is documented
 from __future__ import annotations
 
 import argparse
+from typing import ClassVar
 
 from docutils import nodes
 from docutils.parsers.rst import directives
@@ -114,7 +115,7 @@ class PamidentCli(SphinxDirective):
 
     optional_arguments = 2
     has_content = False
-    option_spec = {"no-description": directives.flag}
+    option_spec: ClassVar[dict] = {"no-description": directives.flag}
 
     def run(self):
         path = list(self.arguments)
@@ -154,8 +155,8 @@ def _every_command() -> list[str]:
 
     def walk(parser, path):
         for name, sub in _subparsers(parser).items():
-            out.append(" ".join(path + [name]))
-            walk(sub, path + [name])
+            out.append(" ".join([*path, name]))
+            walk(sub, [*path, name])
 
     walk(_parser(), [])
     return out

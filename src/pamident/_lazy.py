@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 
 def attach(package: str, path, exports: Mapping[str, str] | None = None

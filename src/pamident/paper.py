@@ -21,8 +21,8 @@ References
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 from pamident.report.cache import cached
 

@@ -32,9 +32,10 @@ import html
 import json
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Mapping
+from typing import Any, ClassVar
 
 from pamident.errors import DataError
 
@@ -42,7 +43,7 @@ __all__ = ["Result", "Provenance", "InputFile", "load", "load_dict", "result_cla
            "format_summary", "summary_html"]
 
 #: kind → class, filled by :class:`Result` subclasses as they are defined.
-_REGISTRY: dict[str, type["Result"]] = {}
+_REGISTRY: dict[str, type[Result]] = {}
 
 
 def sha256_of(path: str | os.PathLike) -> str:
@@ -76,7 +77,7 @@ class InputFile:
     sha256: str
 
     @classmethod
-    def of(cls, path: str | os.PathLike) -> "InputFile":
+    def of(cls, path: str | os.PathLike) -> InputFile:
         """Describe an existing file (hashing its bytes).
 
         Parameters
@@ -122,7 +123,7 @@ class Provenance:
 
     @classmethod
     def of(cls, inputs=(), parameters: Mapping[str, Any] | None = None,
-           seed: int | None = None) -> "Provenance":
+           seed: int | None = None) -> Provenance:
         """Provenance of files that exist now (hashed) and the given settings.
 
         Parameters
@@ -145,7 +146,7 @@ class Provenance:
                 "pamident_version": self.version}
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any] | None) -> "Provenance":
+    def from_dict(cls, data: Mapping[str, Any] | None) -> Provenance:
         """Inverse of :meth:`to_dict` (an absent or empty mapping gives an empty record).
 
         Parameters
@@ -202,7 +203,7 @@ class Result:
         raise NotImplementedError
 
     @classmethod
-    def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> "Result":
+    def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> Result:
         """Rebuild from :meth:`_payload` output."""
         raise NotImplementedError
 
@@ -225,7 +226,7 @@ class Result:
                 "provenance": self.provenance.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Result":
+    def from_dict(cls, data: Mapping[str, Any]) -> Result:
         """Rebuild a result from :meth:`to_dict` output (of this class or, on the base
         class, of any registered kind).
 
@@ -270,7 +271,7 @@ class Result:
         return text
 
     @classmethod
-    def from_json(cls, path: str | os.PathLike) -> "Result":
+    def from_json(cls, path: str | os.PathLike) -> Result:
         """Read a result written by :meth:`to_json` (or ``--json`` of the command line).
 
         Parameters

@@ -8,11 +8,17 @@ a_w, VDV, MTVV, crest factor, SEAT), and optionally writes the JSON result and a
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ._common import (add_json_option, add_plot_option, add_recording_options,
-                      check_outputs, check_plot_suffix, emit, existing_file, positive_float,
-                      recording_options)
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    add_recording_options,
+    check_outputs,
+    check_plot_suffix,
+    emit,
+    existing_file,
+    positive_float,
+    recording_options,
+)
 
 __all__ = ["register", "run"]
 
@@ -49,8 +55,8 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     """Analyse, then write the figure and JSON; returns the exit code."""
-    from pamident.signals.spectral import analyze
     from pamident.io.timeseries import read_timeseries
+    from pamident.signals.spectral import analyze
 
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)

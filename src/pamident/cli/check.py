@@ -14,8 +14,15 @@ import warnings
 from pathlib import Path
 
 from pamident.errors import DataError
-from ._common import (add_json_option, add_recording_options, check_outputs, emit,
-                      existing_file, recording_options)
+
+from ._common import (
+    add_json_option,
+    add_recording_options,
+    check_outputs,
+    emit,
+    existing_file,
+    recording_options,
+)
 
 __all__ = ["register", "run"]
 

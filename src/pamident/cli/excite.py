@@ -7,11 +7,19 @@ target, peak platform displacement, band), and optionally the JSON result and a 
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option, check_outputs,
-                      check_plot_suffix, check_suffix, emit, int_at_least, positive_float)
+from ._common import (
+    SERIES_SUFFIXES,
+    add_json_option,
+    add_plot_option,
+    check_outputs,
+    check_plot_suffix,
+    check_suffix,
+    emit,
+    int_at_least,
+    positive_float,
+)
 
 __all__ = ["register", "run"]
 

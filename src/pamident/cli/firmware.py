@@ -6,8 +6,15 @@ import shlex
 import sys
 from pathlib import Path
 
-from ._common import (add_json_option, check_outputs, emit, existing_file, int_at_least,
-                      non_negative_float, positive_float)
+from ._common import (
+    add_json_option,
+    check_outputs,
+    emit,
+    existing_file,
+    int_at_least,
+    non_negative_float,
+    positive_float,
+)
 
 __all__ = ["register", "run"]
 

@@ -11,9 +11,19 @@ metres). The input is never written; outputs appear whole or not at all.
 from __future__ import annotations
 
 from pamident.errors import UsageError
-from ._common import (add_json_option, add_plot_option, add_recording_options,
-                      check_outputs, check_plot_suffix, emit, existing_file, int_at_least,
-                      parse_assignments, recording_options)
+
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    add_recording_options,
+    check_outputs,
+    check_plot_suffix,
+    emit,
+    existing_file,
+    int_at_least,
+    parse_assignments,
+    recording_options,
+)
 
 __all__ = ["register", "run"]
 

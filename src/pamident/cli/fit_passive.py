@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
-                      existing_file, parse_assignments, positive_float, add_recording_options, recording_options)
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    add_recording_options,
+    check_outputs,
+    check_plot_suffix,
+    emit,
+    existing_file,
+    parse_assignments,
+    positive_float,
+    recording_options,
+)
 
 __all__ = ["register", "run"]
 

@@ -5,7 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from pamident.errors import UsageError
-from ._common import add_json_option, check_outputs, emit, existing_file, int_at_least, positive_float
+
+from ._common import (
+    add_json_option,
+    check_outputs,
+    emit,
+    existing_file,
+    int_at_least,
+    positive_float,
+)
 
 __all__ = ["register", "run"]
 

@@ -11,10 +11,25 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (SERIES_SUFFIXES, add_json_option, add_plot_option,
-                      add_recording_options, add_set_option, check_outputs, recording_options, check_plot_suffix, check_suffix, emit, existing_file,
-                      int_at_least, non_negative_float, positive_float, text_assignments)
 from pamident.errors import UsageError
+
+from ._common import (
+    SERIES_SUFFIXES,
+    add_json_option,
+    add_plot_option,
+    add_recording_options,
+    add_set_option,
+    check_outputs,
+    check_plot_suffix,
+    check_suffix,
+    emit,
+    existing_file,
+    int_at_least,
+    non_negative_float,
+    positive_float,
+    recording_options,
+    text_assignments,
+)
 
 __all__ = ["register", "run"]
 
@@ -75,9 +90,9 @@ def _is_file(text: str) -> bool:
 
 def _platform(args):
     """The platform motion asked for, and the input file (or None)."""
-    from pamident.signals import excitation
-    from pamident.seat.plant import PlatformMotion, platform_motion
     from pamident.io.timeseries import read_timeseries
+    from pamident.seat.plant import PlatformMotion, platform_motion
+    from pamident.signals import excitation
 
     if _is_file(args.excitation):
         path = Path(args.excitation)

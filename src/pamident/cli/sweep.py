@@ -12,8 +12,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix,
-                      check_suffix, emit)
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    check_outputs,
+    check_plot_suffix,
+    check_suffix,
+    emit,
+)
 from ._design import ProgressBar, add_study_options, base_seat, classes, inputs_of
 
 __all__ = ["register", "run"]

@@ -8,7 +8,6 @@ With the default arguments the files are reproduced byte for byte.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ._common import check_outputs, int_at_least, non_negative_float

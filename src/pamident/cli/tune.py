@@ -8,8 +8,15 @@ end-stop contact, peak air power ≤ 100 W (about the most the paper's rig drew)
 
 from __future__ import annotations
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
-                      int_at_least, non_negative_float)
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    check_outputs,
+    check_plot_suffix,
+    emit,
+    int_at_least,
+    non_negative_float,
+)
 from ._design import ProgressBar, add_study_options, base_seat, classes, inputs_of
 
 __all__ = ["register", "run"]

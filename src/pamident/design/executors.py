@@ -17,8 +17,9 @@ import contextlib
 import functools
 import os
 import threading
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 from pamident.errors import PamidentError, RunError, UsageError
 

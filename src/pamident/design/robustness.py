@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ class ParameterUncertainty:
 
     @classmethod
     def from_covariance(cls, mean: Mapping[str, float], cov, names: Sequence[str] | None = None
-                        ) -> "ParameterUncertainty":
+                        ) -> ParameterUncertainty:
         """From parameter values and their covariance.
 
         Parameters
@@ -91,7 +92,7 @@ class ParameterUncertainty:
 
     @classmethod
     def from_stderr(cls, mean: Mapping[str, float], stderr: Mapping[str, float | None],
-                    correlations: Mapping | None = None) -> "ParameterUncertainty":
+                    correlations: Mapping | None = None) -> ParameterUncertainty:
         """From standard errors and correlation coefficients, as fits report them.
 
         Parameters

@@ -20,12 +20,13 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from pamident.design.executors import METRICS, evaluate, make_tasks, open_executor
-from pamident.design.grid import GridAxis, grid_points, point_changes
+from pamident.design.grid import grid_points, point_changes
 from pamident.errors import DataError, UsageError
 from pamident.results import Provenance, Result
 

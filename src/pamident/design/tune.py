@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class TuneLimits:
     max_air_power_W: float | None = DEFAULT_AIR_POWER_W
 
     @classmethod
-    def defaults(cls, seat) -> "TuneLimits":
+    def defaults(cls, seat) -> TuneLimits:
         """The documented defaults for ``seat``: travel ≤ 0.9·zb, no end-stop contact,
         peak air power ≤ 100 W.
 

@@ -250,8 +250,8 @@ def measure(steps: int = 4096, seed: int = 0, *, muscle_json=None,
     -------
     FirmwareReport
     """
-    from pamident.seat.controller import get_profile
     from pamident.muscle.models import Muscle
+    from pamident.seat.controller import get_profile
 
     muscle = Muscle.from_json(muscle_json) if muscle_json is not None else Muscle()
     if muscle.model.name != "exponential":

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pamident.seat.control_law import ControlGains
-from pamident.seat.controller import ControllerProfile, get_profile
 from pamident.errors import PamidentError, UsageError
 from pamident.muscle.models import Muscle
+from pamident.seat.control_law import ControlGains
+from pamident.seat.controller import ControllerProfile, get_profile
 from pamident.seat.seat import default_valve
 from pamident.seat.valves import ValveParams
 

@@ -24,13 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
-from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle
-from pamident.seat.valves import ValveParams, pressure_to_voltage
-
+from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
+from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.seat.seat import default_valve
+from pamident.seat.valves import ValveParams, pressure_to_voltage
 
 from .params import as_float32, firmware_constants
 
@@ -104,7 +103,7 @@ class LookupTable:
     set_level: int
 
     @classmethod
-    def from_header(cls, path, prefix: str = "pam_map") -> "LookupTable":
+    def from_header(cls, path, prefix: str = "pam_map") -> LookupTable:
         """Parse a header written by :meth:`pamident.seat.pressure_map.PressureMap.to_c_header`.
 
         Parameters

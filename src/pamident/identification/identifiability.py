@@ -38,8 +38,9 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -451,7 +452,8 @@ def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
             break
         if not set(comb.params) & set(confounded):
             continue
-        grad = log_jacobian(lambda v: np.array([math.log(comb.func(geometry, v))]),
+        # (the closures below are called at once, while comb is this one)
+        grad = log_jacobian(lambda v: np.array([math.log(comb.func(geometry, v))]),  # noqa: B023
                             values, free)[0]
         norm = float(np.linalg.norm(grad))
         # 5 %: directions found from the spread of equal-fit starts are chords of a
@@ -459,7 +461,7 @@ def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
         if norm == 0 or np.any(np.abs(null.T @ grad) > 0.05 * norm):
             continue
         value = float(comb.func(geometry, final_values))
-        se = delta_stderr(lambda v: comb.func(geometry, v), final_values, result)
+        se = delta_stderr(lambda v: comb.func(geometry, v), final_values, result)  # noqa: B023
         out.append({"name": comb.name, "symbol": comb.symbol, "formula": comb.description,
                     "value": value, "stderr": se, "unit_si": "N/Pa" if comb.unit == "N/bar" else "-",
                     "unit": comb.unit, "value_display": value * comb.display_scale,
@@ -568,7 +570,7 @@ class Identifiability:
         return {**out, **self.extra}
 
     @classmethod
-    def from_dict(cls, data: Mapping, spec_of: Callable | None = None) -> "Identifiability":
+    def from_dict(cls, data: Mapping, spec_of: Callable | None = None) -> Identifiability:
         """Inverse of :meth:`to_dict`.
 
         Parameters

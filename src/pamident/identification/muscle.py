@@ -46,24 +46,31 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from pamident.errors import DataError, RunError, UsageError
-from pamident.identification.identifiability import (COMBINATIONS, PRIOR_ORDER, PRIOR_REASONS,
-                                                     Identifiability, combinations,
-                                                     most_degenerate, not_identified,
-                                                     priors_to_fix, structural,
-                                                     verdict_sentence, weakly_determined,
-                                                     words)
+from pamident.identification.identifiability import (
+    COMBINATIONS,
+    PRIOR_ORDER,
+    PRIOR_REASONS,
+    Identifiability,
+    combinations,
+    most_degenerate,
+    not_identified,
+    priors_to_fix,
+    structural,
+    verdict_sentence,
+    weakly_determined,
+    words,
+)
 from pamident.identification.multistart import local_fit, multistart, values_of
-from pamident.identification.problem import (ERRORS, LOSSES, CurveError, MuscleProblem,
-                                             cost)
+from pamident.identification.problem import ERRORS, LOSSES, CurveError, MuscleProblem, cost
 from pamident.identification.result import FitResult
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.muscle.models import Muscle, MuscleGeometry, MuscleModel, get_model
 
 __all__ = ["FitSettings", "MuscleFit", "fit_muscle", "compare_models"]
@@ -130,7 +137,7 @@ class FitSettings:
                 "max_rel_stderr": self.max_rel_stderr}
 
     @classmethod
-    def from_dict(cls, data: Mapping, model: MuscleModel) -> "FitSettings":
+    def from_dict(cls, data: Mapping, model: MuscleModel) -> FitSettings:
         """Inverse of :meth:`to_dict`.
 
         Parameters

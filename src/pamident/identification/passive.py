@@ -45,8 +45,9 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -55,8 +56,7 @@ from pamident.identification.identifiability import Identifiability, verdict_sen
 from pamident.identification.multistart import local_fits
 from pamident.identification.problem import PassiveProblem, cost, design_matrix
 from pamident.identification.result import FitResult
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.seat.passive import PassiveParams
 from pamident.seat.passive_data import check_passive_frame, derive_velocity, read_passive_forces
 
@@ -411,7 +411,7 @@ def _fit_model(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers:
                  **fixed, **theta, "zb": zb, "v0": v0}
         if not use_bumpers:
             start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
-        for k in BUMPER + ("v0",):  # a start outside the bounds widens them (for later ones too)
+        for k in (*BUMPER, "v0"):  # a start outside the bounds widens them (for later ones too)
             lo, hi = bounds[k]
             if not (lo <= start[k] <= hi):
                 bounds[k] = (min(lo, start[k]), max(hi, start[k]))

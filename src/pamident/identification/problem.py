@@ -28,8 +28,9 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
+from typing import ClassVar
 
 import numpy as np
 
@@ -108,7 +109,7 @@ class CurveError:
                 "rms_error_N": self.rms_error_N}
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "CurveError":
+    def from_dict(cls, data: Mapping) -> CurveError:
         """Inverse of :meth:`to_dict`.
 
         Parameters
@@ -224,7 +225,7 @@ class MuscleProblem:
             Model force of every row [N].
         """
         rows: dict[float, list] = {}
-        for m, p, idx, rng in self.curves:
+        for _m, p, idx, rng in self.curves:
             key = round(p / BAR, 9)
             rows.setdefault(key, []).append((idx, rng))
         out = []
@@ -237,7 +238,7 @@ class MuscleProblem:
                         "rms_error_N": float(np.sqrt(np.mean(d**2)))})
         return out
 
-    def rich(self, values: Mapping[str, float]) -> "MuscleProblem":
+    def rich(self, values: Mapping[str, float]) -> MuscleProblem:
         """The model's own forces on a rich design, as if measured (structural check).
 
         Pair curves and both isobars at 1–8 bar over the data's stroke, with the forces of
@@ -315,7 +316,7 @@ class PassiveProblem:
     """
 
     #: Fitting units → SI, per parameter of the load-cell law.
-    to_si: dict[str, float] = {
+    to_si: ClassVar[dict[str, float]] = {
         s.name: 1000.0 ** -_metre_power(s.unit) for s in PassiveParams.specs() if s.name != "m1"}
 
     def __init__(self, z_mm, v_mmps, force_N):

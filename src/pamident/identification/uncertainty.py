@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -205,7 +205,7 @@ def conf_interval(minimizer, result, values: Mapping[str, float],
             return {"method": "profile", "reason": "",
                     "intervals": {k: [(float(pr), float(v) * scale.get(k, 1.0)) for pr, v in rows]
                                   for k, rows in ci.items()}}
-        except Exception as exc:  # noqa: BLE001 - lmfit raises many kinds here
+        except Exception as exc:  # lmfit raises many kinds here
             reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
     out = {}
     for k in names:

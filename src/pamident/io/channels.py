@@ -23,8 +23,8 @@ from __future__ import annotations
 import difflib
 import re
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 
@@ -156,7 +156,7 @@ class ChannelMap:
     units: Mapping[str, str] = field(default_factory=dict)
 
     @classmethod
-    def parse(cls, maps=(), units=()) -> "ChannelMap":
+    def parse(cls, maps=(), units=()) -> ChannelMap:
         """Build from command-line items ``COLUMN=CHANNEL`` and ``NAME=UNIT``.
 
         Parameters

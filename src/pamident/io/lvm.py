@@ -100,7 +100,7 @@ def _blocks(lines, sep, decimal):
     ends = [i for i, line in enumerate(lines) if line.startswith(END_OF_HEADER)]
     blocks: list[list] = []  # [header lines, body start, body end]
     prev = 0
-    for k, e in enumerate(ends):
+    for e in ends:
         start = e
         while start > prev and lines[start - 1].strip() and not _is_data(lines[start - 1], sep, decimal):
             start -= 1
@@ -154,7 +154,7 @@ def read_lvm(path, *, group=None, wanted=()):
     meta = {**header, "encoding": encoding}
 
     segments: list[dict] = []
-    for k, (hlines, b0, b1) in enumerate(_blocks(lines, sep, decimal)):
+    for hlines, b0, b1 in _blocks(lines, sep, decimal):
         tags = _tags(hlines, sep)
         if hlines and hlines[0].startswith("LabVIEW Measurement"):
             continue  # a file header (also one repeated where a file was appended to)

@@ -238,7 +238,7 @@ def _describe(v) -> str:
     if isinstance(v, tuple):
         return f"{'x'.join(map(str, v[1]))} cell array"
     if isinstance(v, np.ndarray):
-        return f"{'x'.join(map(str, v.shape))} {v.dtype.kind == 'O' and 'text' or 'array'}"
+        return f"{'x'.join(map(str, v.shape))} {(v.dtype.kind == 'O' and 'text') or 'array'}"
     return type(v).__name__
 
 
@@ -406,8 +406,8 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
         if unit is not None:
             units[name] = unit.symbol
     time_col = next((c for c in frame.columns if str(c).lower() in TIME_NAMES
-                     or split_unit_suffix(str(c))[0].lower() in ("t", "time")
-                     and units.get(c) and units[c] in ("s", "ms", "us", "min")), None)
+                     or (split_unit_suffix(str(c))[0].lower() in ("t", "time")
+                     and units.get(c) and units[c] in ("s", "ms", "us", "min"))), None)
     if "time_s" not in frame.columns:
         if time_col is not None and str(time_col).lower() in TIME_NAMES:
             frame = frame.rename(columns={time_col: "time_s"})

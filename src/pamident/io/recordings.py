@@ -34,13 +34,20 @@ callers can name the offending line of a bad value (see :func:`pamident.io.csvio
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 from pamident.errors import DataError, PamidentError
 from pamident.io import csvio
-from pamident.io.channels import (ChannelInfo, ChannelMap, apply_channel_map, column_stem,
-                                  propose_mapping, split_unit_suffix, warn_conversions)
+from pamident.io.channels import (
+    ChannelInfo,
+    ChannelMap,
+    apply_channel_map,
+    column_stem,
+    propose_mapping,
+    split_unit_suffix,
+    warn_conversions,
+)
 from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
 

@@ -13,8 +13,8 @@ numeric finite columns, and the columns the caller asks for.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 

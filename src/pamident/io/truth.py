@@ -10,9 +10,9 @@ truth file of a data file.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from contextlib import ExitStack
 from pathlib import Path
-from typing import Mapping
 
 from pamident.errors import UsageError
 
@@ -52,8 +52,7 @@ def write_with_truth(path: str | os.PathLike, frame, truth: Mapping, meta: Mappi
     -------
     (csv_path, truth_path) : tuple of Path
     """
-    from pamident.io import csvio
-    from pamident.io import outputs
+    from pamident.io import csvio, outputs
 
     path = Path(path)
     truth_path = truth_path_for(path)

@@ -43,14 +43,14 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
-from typing import Callable, Mapping
 
 import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError
-from pamident.units import BAR
 from pamident.muscle.models import MuscleGeometry
+from pamident.units import BAR
 
 __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
            "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
@@ -197,7 +197,7 @@ class ForceData:
                     out.append((int(m), float(level), mask))
         return out
 
-    def subset(self, mask) -> "ForceData":
+    def subset(self, mask) -> ForceData:
         """The rows selected by ``mask`` (boolean array or indices), not re-validated."""
         mask = np.asarray(mask)
         return replace(self, pressure=self.pressure[mask], z=self.z[mask],
@@ -212,7 +212,7 @@ class ForceData:
     # -- construction ------------------------------------------------------------------
     @classmethod
     def from_arrays(cls, pressure, z, force, muscle=None, branch=None, geometry=None,
-                    meta=None, source="arrays", *, max_nan_fraction=0.05) -> "ForceData":
+                    meta=None, source="arrays", *, max_nan_fraction=0.05) -> ForceData:
         """Build from SI arrays, validated like :func:`read_pam_forces`.
 
         Parameters
@@ -254,7 +254,7 @@ class ForceData:
 
     @classmethod
     def from_frame(cls, frame, meta=None, *, geometry=None, source="frame",
-                   max_nan_fraction=0.05) -> "ForceData":
+                   max_nan_fraction=0.05) -> ForceData:
         """Build from a table with the §5.1 columns (engineering units), validated.
 
         This is what :func:`read_pam_forces` does after loading the file; ``frame``

@@ -43,9 +43,10 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, ClassVar, Mapping, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -558,7 +559,7 @@ class Muscle:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "Muscle":
+    def from_dict(cls, data: Mapping) -> Muscle:
         """Build from a fit JSON (or :meth:`to_dict`) — JSON units, see docs/cli.md#pamident-fit."""
         try:
             model = get_model(data.get("model", DEFAULT_MODEL))
@@ -576,7 +577,7 @@ class Muscle:
         return cls(model, values, geometry)
 
     @classmethod
-    def from_json(cls, path) -> "Muscle":
+    def from_json(cls, path) -> Muscle:
         """Read the JSON written by ``pamident fit --json``."""
         path = Path(path)
         try:
@@ -593,6 +594,6 @@ class Muscle:
             # out-of-bounds values and bad geometry too: name the file they came from
             raise DataError(f"{path}: {exc}") from None
 
-    def with_params(self, **params) -> "Muscle":
+    def with_params(self, **params) -> Muscle:
         """A copy with some parameters replaced [SI]."""
         return replace(self, params={**self.params, **params})

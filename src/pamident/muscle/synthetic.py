@@ -38,15 +38,16 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError, positive_number
-from pamident.units import BAR
-from pamident.muscle.models import ExponentialModel, Muscle
+
 # shared by every synthetic data set; re-exported here, where they were defined first
 from pamident.io.truth import truth_path_for, write_with_truth
+from pamident.muscle.models import ExponentialModel, Muscle
+from pamident.units import BAR
 
 __all__ = ["GENERATOR_VERSION", "DEFAULT_SEED", "PAIR_PRESSURES_BAR",
            "SINGLE_PRESSURES_BAR", "SINGLE_STROKE_MM", "PRESSURE_RESOLUTION_BAR",

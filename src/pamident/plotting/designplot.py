@@ -167,7 +167,7 @@ def sensitivity_plot(table, *, x: str | None = None, ax=None, xlabel: str | None
                 groups.setdefault(name, []).extend(
                     axis.plot(rows[x], rows[col], color=_class_color(name, i), label=name,
                               **style))
-        for axis, (col, ylabel) in zip(axes, (("ka1", "tuned ka1 [N·s/m]"),
+        for axis, (_col, ylabel) in zip(axes, (("ka1", "tuned ka1 [N·s/m]"),
                                               ("ka2", "tuned ka2 [N/m]"),
                                               ("seat", "SEAT at the tuned gains [-]"))):
             axis.set_xlabel(xlabel or x)

@@ -41,7 +41,7 @@ References
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -49,10 +49,22 @@ from pamident.errors import UsageError
 from pamident.paper import PAPER_TABLE1
 from pamident.plotting.mapplot import pressure_map_plot
 from pamident.plotting.specplot import shade_band, spectrum_plot, tp_plot
-from pamident.plotting.style import (CLASS_COLORS, CONTROLLERS, STYLE, PamPlot,  # noqa: F401
-                                     controller_style, new_figure, styled)
-from pamident.plotting.timeplot import (_overlay_width, _series, excitation_history_plot,
-                                        excitation_psd_plot, histories_plot)
+from pamident.plotting.style import (  # noqa: F401
+    CLASS_COLORS,
+    CONTROLLERS,
+    STYLE,
+    PamPlot,
+    controller_style,
+    new_figure,
+    styled,
+)
+from pamident.plotting.timeplot import (
+    _overlay_width,
+    _series,
+    excitation_history_plot,
+    excitation_psd_plot,
+    histories_plot,
+)
 
 __all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
            "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",

@@ -43,7 +43,7 @@ def timing_plot(result, *, ax=None, **style) -> PamPlot:
             axis.annotate(note, (bar.get_width(), bar.get_y() + bar.get_height() / 2),
                           va="center", fontsize=8)
         axis.set_xlabel("wall time [s]")
-        axis.set_xlim(0, 1.25 * max(seconds + [1e-3]))
+        axis.set_xlim(0, 1.25 * max([*seconds, 0.001]))
         axis.grid(axis="y", visible=False)
         axis.set_title(f"{len(runs)} notebooks in {result.elapsed:.1f} s "
                        f"({result.jobs} at a time, cache {'on' if result.cache else 'off'})")

@@ -22,7 +22,7 @@ Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``b
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 

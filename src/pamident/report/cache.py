@@ -33,8 +33,9 @@ import json
 import os
 import re
 import warnings
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from pamident.io.outputs import write_bytes
 

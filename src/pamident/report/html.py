@@ -19,7 +19,8 @@ from __future__ import annotations
 import html
 import io
 import time
-from typing import TYPE_CHECKING, Any, Mapping
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 from pamident.report.published import format_value
 
@@ -166,7 +167,7 @@ def _item_html(item: Mapping) -> str:
     value: Any = item.get("value")
     if kind == "table":
         head = "".join(f"<th>{html.escape(str(c))}</th>" for c in
-                       [value.get("index_name") or ""] + list(value["columns"]))
+                       [value.get("index_name") or "", *value["columns"]])
         rows = "".join(
             "<tr>" + _cell_html(idx) + "".join(_cell_html(v, fmt) for v in row) + "</tr>"
             for idx, row in zip(value["index"], value["data"]))

@@ -39,9 +39,10 @@ import re
 import subprocess
 import sys
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from pamident.errors import UsageError
 from pamident.io.outputs import ensure_folder, write_bytes, write_json, write_text
@@ -175,7 +176,7 @@ class NotebookRun:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], out_dir: str | os.PathLike) -> "NotebookRun":
+    def from_dict(cls, data: Mapping[str, Any], out_dir: str | os.PathLike) -> NotebookRun:
         """Inverse of ``to_dict()``.
 
         Parameters
@@ -264,7 +265,7 @@ class ReportResult(Result):
         width = max([len(r.name) for r in self.runs] + [8])
         statuses = ["ok" if r.failure is None else f"FAILED at cell {r.failure.cell}"
                     for r in self.runs]
-        sw = max(len(s) for s in statuses + ["status"])
+        sw = max(len(s) for s in [*statuses, "status"])
         lines = [f"{'notebook':<{width}}  {'status':<{sw}}  time [s]  figures  values"]
         for r, status in zip(self.runs, statuses):
             lines.append(f"{r.name:<{width}}  {status:<{sw}}  {r.elapsed:8.1f}  {len(r.figures):7d}"
@@ -295,7 +296,7 @@ class ReportResult(Result):
                 "out_dir": str(self.out_dir)}
 
     @classmethod
-    def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> "ReportResult":
+    def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> ReportResult:
         out_dir = Path(payload["out_dir"])
         runs = [NotebookRun.from_dict(n, out_dir) for n in payload["notebooks"]]
         return cls(out_dir, runs, float(payload["elapsed_s"]), int(payload["jobs"]),

@@ -57,8 +57,8 @@ import math
 import numpy as np
 
 from pamident.errors import DataError, UsageError, positive_number
-from pamident.units import BAR, P_ATM
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.units import BAR, P_ATM
 
 __all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "DEFAULT_SUPPLY",
            "braid_angle_of", "braid_constants", "muscle_volume", "mass_flow", "air_power",

@@ -24,8 +24,15 @@ from pamident.errors import DataWarning, RunError, UsageError
 from pamident.seat.kernel import kernel_params, numba_available, run_kernel_batch
 from pamident.seat.metrics import AIR_POWER_WINDOW, run_summaries
 from pamident.seat.motion import PlatformMotion, platform_motion
-from pamident.seat.plant import (ENGINES, MAX_STEPS, SimulationResult, _schedule, gain_table,
-                                 initial_command, result_of)
+from pamident.seat.plant import (
+    ENGINES,
+    MAX_STEPS,
+    SimulationResult,
+    _schedule,
+    gain_table,
+    initial_command,
+    result_of,
+)
 from pamident.seat.seat import Seat
 from pamident.seat.valves import valve_target
 

@@ -28,7 +28,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pamident.errors import UsageError
 from pamident.params import ParamSet, param
 
 __all__ = ["ControlGains", "desired_force", "ForceSplit", "split_force", "PressureCommand",

@@ -12,7 +12,8 @@ others gives the same numbers to the last digit.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

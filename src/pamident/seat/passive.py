@@ -32,7 +32,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pamident.errors import UsageError
 from pamident.params import ParamSet, param
 
 __all__ = ["PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",

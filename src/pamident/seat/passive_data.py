@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pamident.io.plausibility import check_passive_table
 from pamident.errors import DataError
+from pamident.io.plausibility import check_passive_table
 
 __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "derive_velocity", "check_passive_frame",
            "read_passive_forces"]

@@ -67,16 +67,15 @@ import numpy as np
 
 from pamident.errors import DataError, DataWarning, PamidentError, UsageError
 from pamident.muscle.models import Muscle
+from pamident.results import InputFile, Provenance, Result
 from pamident.seat.control_law import ControlGains
 from pamident.seat.controller import ControllerProfile, dac_output
 from pamident.seat.kernel import OUTPUTS, numba_available
 from pamident.seat.metrics import AIR_POWER_WINDOW, air_power_rows, run_summaries
-from pamident.seat.motion import (VELOCITY_F_LO, PlatformMotion,  # noqa: F401 (re-exported)
-                                  band_limited_noise, platform_motion)
+from pamident.seat.motion import VELOCITY_F_LO, PlatformMotion, band_limited_noise, platform_motion  # noqa: F401 (re-exported)
 from pamident.seat.passive import PassiveParams
 from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams, pressure_to_voltage
-from pamident.results import InputFile, Provenance, Result
 from pamident.units import BAR
 
 __all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX_STEPS",
@@ -211,7 +210,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
              passive: PassiveParams | None = None,
              controller: str | ControllerProfile | None = None,
              gains: ControlGains | None = None, valve: ValveParams | None = None
-             ) -> "SimulationResult":
+             ) -> SimulationResult:
     """Simulate the seat suspension driven by a platform motion, in closed loop.
 
     Parameters
@@ -271,7 +270,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
 
 
 def result_of(run, seat: Seat, out: np.ndarray, table_info: dict,
-              notes: list) -> "SimulationResult":
+              notes: list) -> SimulationResult:
     """The :class:`SimulationResult` of one seat's kernel outputs.
 
     Parameters

@@ -43,14 +43,14 @@ from pathlib import Path
 import numpy as np
 
 from pamident._payload import reading, with_provenance
+from pamident.errors import UsageError
+from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.results import Provenance, Result
 from pamident.seat.control_law import command_pressures
 from pamident.seat.controller import ControllerProfile, dac_output, get_profile
-from pamident.errors import UsageError
-from pamident.results import Provenance, Result
-from pamident.units import BAR
-from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.seat.passive import PassiveParams
 from pamident.seat.valves import ValveParams, pressure_to_voltage, valve_target
+from pamident.units import BAR
 
 __all__ = ["SUFFIXES", "default_force_max", "PressureMap", "pressure_map"]
 
@@ -229,7 +229,7 @@ class PressureMap(Result):
                                            "p_max_gauge": g.p_max_gauge}}}
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "PressureMap":
+    def _from_payload(cls, payload, provenance) -> PressureMap:
         """Compute the map again from its grids, muscle and valve (SI, hence exact)."""
         with reading(cls.kind):
             m = payload["muscle_si"]

@@ -25,8 +25,9 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle, MuscleGeometry
@@ -170,7 +171,7 @@ class Seat:
             return getattr(self.muscle.geometry, key)
         return getattr(getattr(self, family), key)
 
-    def with_(self, **changes) -> "Seat":
+    def with_(self, **changes) -> Seat:
         """A copy with parameters (SI) or whole families replaced.
 
         Parameters
@@ -200,7 +201,7 @@ class Seat:
             families["valve"] = None      # keep the valve derived from the (new) muscle
         return dataclasses.replace(self, **families)
 
-    def with_text(self, assignments: Mapping[str, str]) -> "Seat":
+    def with_text(self, assignments: Mapping[str, str]) -> Seat:
         """A copy with parameters given as text in JSON units (``--set NAME=VALUE``).
 
         Parameters
@@ -235,7 +236,7 @@ class Seat:
                 "controller": self.controller.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Seat":
+    def from_dict(cls, data: Mapping[str, Any]) -> Seat:
         """Inverse of :meth:`to_dict`; absent families take their defaults.
 
         Parameters

@@ -495,7 +495,7 @@ def comfort_metrics(acc, fs: float, weighting="Wd", *, k: float = 1.0,
     if mtvv_window > 0 and int(round(mtvv_window * fs)) > aw.size:
         # one metric undefined is no reason to refuse the others
         warnings.warn(f"record of {aw.size / fs:.3g} s is shorter than the {mtvv_window:g} s "
-                      f"MTVV window: MTVV not computed", DataWarning)
+                      f"MTVV window: MTVV not computed", DataWarning, stacklevel=1)
         mtvv_value = math.nan
     else:
         mtvv_value = k * _mtvv(aw, fs, mtvv_window)

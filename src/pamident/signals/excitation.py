@@ -59,9 +59,19 @@ from pamident.results import Provenance, Result
 
 # the class table lives in pamident.signals.iso7096; its names stay importable here
 from pamident.signals.iso7096 import (  # noqa: F401
-    _BUTTERWORTH_Q, _MEASURING_ORDER, CLASSES, DEFAULT_BAND_FRACTION, DEFAULT_BAND_LO,
-    PAPER_BANDS, PSD_TOLERANCE, ExcitationClass, butterworth_gain2, butterworth_q, get_class,
-    resolve_band)
+    _BUTTERWORTH_Q,
+    _MEASURING_ORDER,
+    CLASSES,
+    DEFAULT_BAND_FRACTION,
+    DEFAULT_BAND_LO,
+    PAPER_BANDS,
+    PSD_TOLERANCE,
+    ExcitationClass,
+    butterworth_gain2,
+    butterworth_q,
+    get_class,
+    resolve_band,
+)
 
 __all__ = ["Excitation", "METHODS", "LEVELS", "MAX_SAMPLES", "CHECK_RESOLUTION",
            "CHECK_OVERLAP", "target_psd", "measuring_band_rms", "synthesize",
@@ -218,7 +228,7 @@ def integrate_acceleration(acc, fs: float, f_lo: float) -> tuple[np.ndarray, np.
 
 def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
                scale: float = 1.0, seed: int = 0, method: str = "random_phase",
-               level: str = "rms") -> "Excitation":
+               level: str = "rms") -> Excitation:
     """Synthesise a platform acceleration record of an ISO 7096 class.
 
     Parameters
@@ -552,7 +562,7 @@ class Excitation(Result):
         return {**self._figures(), "params": self.params}
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "Excitation":
+    def _from_payload(cls, payload, provenance) -> Excitation:
         """Synthesise the record again from its ``params``: the synthesis is deterministic
         in its seed, so this gives the same samples (checked against the stored rms)."""
         with reading(cls.kind):

@@ -30,6 +30,7 @@ References
 
 from __future__ import annotations
 
+import itertools
 import math
 import operator
 from dataclasses import asdict, dataclass
@@ -247,7 +248,7 @@ class ExcitationClass:
                         if lo < p < hi)
         edges = [lo, *breaks, hi]
         total = 0.0
-        for a, b in zip(edges[:-1], edges[1:]):
+        for a, b in itertools.pairwise(edges):
             value, _ = quad(lambda f: float(self.psd(f) * self.measuring_gain2(f)), a, b,
                             limit=200, epsabs=0.0, epsrel=1e-10)
             total += value

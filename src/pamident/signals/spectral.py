@@ -39,18 +39,29 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from pamident.errors import DataError, UsageError, positive_number
 from pamident._payload import as_array, as_complex, as_float, nan_for_none, reading, with_provenance
+from pamident.errors import DataError, UsageError, positive_number
 from pamident.results import Provenance, Result
 from pamident.signals import comfort
 
 # the Welch machinery lives in pamident.signals.welch; its public names stay importable here
-from pamident.signals.welch import (FINE_RESOLUTION_HZ, LONG_RECORD_S, _averaged,  # noqa: F401
-                                    _bin_dof, _setup, _Setup, _signal, chi2_band,
-                                    default_resolution, segment_length, welch_dof)
+from pamident.signals.welch import (  # noqa: F401
+    FINE_RESOLUTION_HZ,
+    LONG_RECORD_S,
+    _averaged,
+    _bin_dof,
+    _Setup,
+    _setup,
+    _signal,
+    chi2_band,
+    default_resolution,
+    segment_length,
+    welch_dof,
+)
 
 __all__ = ["MASK_FRACTION", "Spectrum", "Transmissibility", "Analysis", "welch_psd",
            "cross_spectrum", "transmissibility", "analyze"]
@@ -149,7 +160,7 @@ class Spectrum(Result):
                 "upper": self.upper, **self.params()}
 
     @classmethod
-    def _from_settings(cls, f, psd, lower, upper, settings) -> "Spectrum":
+    def _from_settings(cls, f, psd, lower, upper, settings) -> Spectrum:
         """Rebuild from the curves and the :meth:`params` dict."""
         return cls(as_array(f), as_array(psd), as_array(lower), as_array(upper),
                    as_float(settings["dof"]), as_float(settings["resolution_Hz"]),
@@ -158,7 +169,7 @@ class Spectrum(Result):
                    as_float(settings["fs_Hz"]), settings["detrend"], int(settings["noverlap"]))
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "Spectrum":
+    def _from_payload(cls, payload, provenance) -> Spectrum:
         with reading(cls.kind):
             spec = cls._from_settings(payload["frequency_Hz"], payload["psd"], payload["lower"],
                                       payload["upper"], payload)
@@ -418,7 +429,7 @@ class Transmissibility(Result):
         }
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "Transmissibility":
+    def _from_payload(cls, payload, provenance) -> Transmissibility:
         with reading(cls.kind):
             f, settings = payload["frequency_Hz"], payload["spectrum"]
             spectra = [Spectrum._from_settings(f, payload[k], payload[f"{k}_lower"],
@@ -595,7 +606,7 @@ class Analysis(Result):
     body_acc: np.ndarray | None = field(default=None, repr=False)
 
     #: Units of the quantities of the JSON document.
-    UNITS = {"frequency_Hz": "Hz", "psd": "(m/s^2)^2/Hz", "transmissibility": "-",
+    UNITS: ClassVar[dict[str, str]] = {"frequency_Hz": "Hz", "psd": "(m/s^2)^2/Hz", "transmissibility": "-",
              "h1_phase_deg": "deg", "aw_mps2": "m/s^2", "vdv": "m/s^1.75",
              "mtvv": "m/s^2", "crest_factor": "-", "seat": "-"}
 
@@ -635,7 +646,7 @@ class Analysis(Result):
                 "params": self.params, "units": dict(self.UNITS)}
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "Analysis":
+    def _from_payload(cls, payload, provenance) -> Analysis:
         tr = Transmissibility._from_payload(payload, Provenance())
         with reading(cls.kind):
             metrics = nan_for_none(payload["metrics"])

@@ -84,8 +84,8 @@ def segment_length(fs: float, resolution: float) -> int:
 def _window(window, nperseg: int) -> np.ndarray:
     from scipy.signal import get_window
 
-    if isinstance(window, np.ndarray) or isinstance(window, (list, tuple)) and \
-            all(isinstance(v, (int, float)) for v in window):
+    if isinstance(window, np.ndarray) or (isinstance(window, (list, tuple)) and \
+            all(isinstance(v, (int, float)) for v in window)):
         w = np.asarray(window, dtype=float)
         if w.shape != (nperseg,):
             raise UsageError(f"window array has {w.size} values, the segment {nperseg}")
