@@ -67,10 +67,14 @@ def test_sweep_rows_columns_and_protocol(serial):
 def test_a_row_is_the_single_simulation_of_its_point(serial):
     from pamident.seat.plant import simulate
     from pamident.signals.excitation import synthesize
+    from pamident.signals.iso7096 import horizontal_level
 
     row = serial.rows[-1]
     seat = Seat().with_(ka1=row["ka1"], m1=row["passive.m1"])
-    s = simulate(synthesize(row["excitation"], DURATION, seed=3), seat, seed=3).summary()
+    # the class at its horizontal level, as `pamident simulate --excitation` applies it
+    level = horizontal_level(row["excitation"])
+    s = simulate(synthesize(row["excitation"], DURATION, seed=3, scale=level), seat,
+                 seed=3).summary()
     assert (row["seat"], row["max_abs_z_mm"], row["peak_air_power_W"]) == (
         s["seat"], s["max_abs_z_mm"], s["peak_air_power_W"])
 

@@ -18,9 +18,9 @@ both are checked on reading: a corrupt, truncated or foreign entry is recomputed
 warning saying so. Values that are neither plain data, arrays nor results are returned
 uncached, with a warning.
 
-What is cached in the shipped report: the muscle fit (:func:`pamident.paper.fitted_muscle`,
+What is cached in the shipped report: the muscle fit (:func:`pamident.paper.experiment.fitted_muscle`,
 used by notebooks 03, 05, 06, 07). What is not: the simulations
-(:func:`pamident.paper.paper_simulations`) — a 180 s run takes ≈ 0.3 s with the numba
+(:func:`pamident.paper.experiment.paper_simulations`) — a 180 s run takes ≈ 0.3 s with the numba
 kernel while its time series take ≈ 20 MB, so recomputing is cheaper than storing.
 """
 

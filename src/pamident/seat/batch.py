@@ -191,9 +191,10 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
     parts_g1, parts_g2, goff, glast, params, infos = [], [], [], [], [], []
     used = 0
     for seat in seats:
-        key = (id(seat.muscle), seat.passive.zb)
+        key = (id(seat.muscle), seat.passive.zb, seat.mounting.contraction)
         if key not in tables:
-            zgrid, g1, g2, info = gain_table(seat.muscle, seat.passive.zb)
+            zgrid, g1, g2, info = gain_table(seat.muscle, seat.passive.zb,
+                                             mounting=seat.mounting)
             tables[key] = (zgrid, used, info)
             parts_g1.append(g1)
             parts_g2.append(g2)

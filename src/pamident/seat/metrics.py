@@ -38,8 +38,8 @@ def _rows(x) -> np.ndarray:
     return np.ascontiguousarray(x.reshape(1, -1) if x.ndim == 1 else x)
 
 
-def air_power_rows(time, p1, p2, z, muscle):
-    """Air power drawn by both muscles of K runs of one muscle [W], shape (K, n).
+def air_power_rows(time, p1, p2, z, muscle, mounting=None):
+    """Flow power drawn by both muscles of K runs of one muscle [W], shape (K, n).
 
     One call of :func:`pamident.seat.airpower.air_power` for all runs (the muscles of
     every run side by side), each run's two muscles then summed as that function sums
@@ -52,9 +52,12 @@ def air_power_rows(time, p1, p2, z, muscle):
     p1, p2 : array_like, shape (K, n) or (n,)
         Gauge pressures of muscle 1 and 2 [Pa].
     z : array_like, shape like ``p1``
-        Suspension displacement [m] (muscle lengths lm0 − z and lm0 + z).
+        Suspension displacement [m].
     muscle : pamident.muscle.models.Muscle
         The muscle of every run.
+    mounting : pamident.seat.mounting.Mounting, optional
+        How the muscles are mounted on the seat: their lengths are lc ∓ z,
+        lc = lm0·(1 − ε0) (default: the seat's default mounting).
 
     Raises
     ------
@@ -62,10 +65,11 @@ def air_power_rows(time, p1, p2, z, muscle):
         When the air-power model rejects the histories.
     """
     from pamident.seat.airpower import air_power
+    from pamident.seat.mounting import Mounting
 
     p1, p2, z = _rows(p1), _rows(p2), _rows(z)
     n_runs, n = z.shape
-    l1, l2 = muscle.lengths(z)
+    l1, l2 = (Mounting() if mounting is None else mounting).lengths(muscle, z)
     pressures = np.empty((n, 2 * n_runs))
     lengths = np.empty((n, 2 * n_runs))
     pressures[:, 0::2], pressures[:, 1::2] = p1.T, p2.T
@@ -83,6 +87,14 @@ def _peak_air_power(time, power, duration: float) -> float:
     except ImportError:
         return float("nan")
     return float(peak_moving_average(time, power, window=AIR_POWER_WINDOW))
+
+
+def _exergy_factor(seat) -> float:
+    """ln(p_s/p0) of a seat, the supply at its valves' maximum (exergy per flow power)."""
+    from pamident.seat.airpower import exergy_factor
+
+    p0 = seat.muscle.geometry.p0
+    return exergy_factor(p0 + seat.valve.p_max_gauge, p0)
 
 
 def _weighted(platform_acc, body_acc, fs):
@@ -127,10 +139,13 @@ def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Seq
         plain rms with ``weighting`` "none" if :mod:`pamident.signals.comfort` is
         unavailable), ``seat``, ``platform_rms_mps2``, ``body_rms_mps2``,
         ``max_abs_z_mm``, ``endstop_contacts`` (entries into |z| > zb),
-        ``time_in_contact_s``, ``peak_air_power_W`` (peak of the 1 s moving average),
-        ``mean_air_power_W``, ``max_pressure_bar``.
+        ``time_in_contact_s``, ``peak_air_power_W`` (flow power Σ max(ṁ, 0)·R·T, peak
+        of the trailing moving average over ``air_power_window_s``),
+        ``peak_air_exergy_W`` (the same for the isothermal exergy, × ln(p_s/p0), p_s the
+        valves' maximum), ``air_power_window_s``, ``mean_air_power_W``,
+        ``max_pressure_bar`` (``docs/model/analysis.md#air-power``).
     air : list of ndarray
-        The air power of each run [W] (zeros for profiles without control, NaN with a
+        The flow power of each run [W] (zeros for profiles without control, NaN with a
         note when the air-power model rejects the histories).
     notes : list of list of str
         What each run's user should know.
@@ -146,6 +161,8 @@ def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Seq
     for k, seat in enumerate(seats):
         contact = np.abs(zz[k]) > seat.passive.zb
         entries = int(np.count_nonzero(contact[1:] & ~contact[:-1]) + bool(contact[0]))
+        # the exergy is the flow power times a constant: the same window peaks for both
+        peak = _peak_air_power(time, air[k], duration)
         out.append({
             "controller": seat.controller.name,
             "duration_s": duration,
@@ -160,7 +177,9 @@ def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Seq
             "max_abs_z_mm": float(np.max(np.abs(zz[k]))) * 1e3,
             "endstop_contacts": entries,
             "time_in_contact_s": float(np.count_nonzero(contact)) / fs,
-            "peak_air_power_W": _peak_air_power(time, air[k], duration),
+            "peak_air_power_W": peak,
+            "peak_air_exergy_W": peak * _exergy_factor(seat),
+            "air_power_window_s": AIR_POWER_WINDOW,
             "mean_air_power_W": float(np.mean(air[k])),
             "max_pressure_bar": float(max(pp1[k].max(), pp2[k].max())) / BAR,
         })
@@ -174,16 +193,17 @@ def _air(time, p1, p2, z, seats, given):
     if given is not None:
         return [np.ascontiguousarray(row) for row in _rows(given)], notes
     air: list = [np.zeros(n) for _ in range(n_runs)]
-    groups: dict[int, list[int]] = {}
+    groups: dict[tuple[int, float], list[int]] = {}
     muscles = {}
     for k, seat in enumerate(seats):
         if seat.controller.uses_air:
-            groups.setdefault(id(seat.muscle), []).append(k)
-            muscles[id(seat.muscle)] = seat.muscle
+            key = (id(seat.muscle), seat.mounting.contraction)
+            groups.setdefault(key, []).append(k)
+            muscles[key] = (seat.muscle, seat.mounting)
     for key, index in groups.items():
-        muscle = muscles[key]
+        muscle, mounting = muscles[key]
         try:
-            rows = air_power_rows(time, p1[index], p2[index], z[index], muscle)
+            rows = air_power_rows(time, p1[index], p2[index], z[index], muscle, mounting)
         except PamidentError as exc:
             for k in index:
                 notes[k].append(f"air power not computed: {exc}")

@@ -64,12 +64,14 @@ from pamident.signals.iso7096 import (  # noqa: F401
     CLASSES,
     DEFAULT_BAND_FRACTION,
     DEFAULT_BAND_LO,
+    HORIZONTAL_LEVELS,
     PAPER_BANDS,
     PSD_TOLERANCE,
     ExcitationClass,
     butterworth_gain2,
     butterworth_q,
     get_class,
+    horizontal_level,
     resolve_band,
 )
 
