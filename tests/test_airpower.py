@@ -4,14 +4,25 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from pamident.seat.airpower import (MIN_VOLUME_FRACTION, R_AIR, air_energy, air_exergy,
-                                    air_power, braid_constants, exergy_factor,
-                                    ideal_braid_volume, mass_flow, muscle_volume,
-                                    peak_moving_average, rest_volume)
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import ExponentialModel, Muscle, MuscleGeometry
+from pamident.seat.airpower import (
+    MIN_VOLUME_FRACTION,
+    R_AIR,
+    air_energy,
+    air_exergy,
+    air_power,
+    braid_constants,
+    exergy_factor,
+    ideal_braid_volume,
+    mass_flow,
+    muscle_volume,
+    peak_moving_average,
+    rest_volume,
+)
 from pamident.units import BAR, P_ATM
 
 GEOM = MuscleGeometry()

@@ -9,12 +9,12 @@ import json
 from types import SimpleNamespace
 
 import pytest
+from result_protocol import assert_result_protocol
 
 from pamident.errors import UsageError
 from pamident.paper import claims
 from pamident.paper.evidence import Evidence
 from pamident.paper.measures import VERDICTS, Measurement
-from result_protocol import assert_result_protocol
 
 
 @pytest.fixture(scope="module")

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from test_muscle import _param_strategy  # parameters drawn inside each model's bounds
 
 from pamident.errors import UsageError
 from pamident.muscle.models import ALL_MODELS, MODELS, Muscle, MuscleGeometry
 from pamident.muscle.threshold import SarosiModel, TonduLopezElasticModel
 from pamident.units import BAR
-from test_muscle import _param_strategy   # parameters drawn inside each model's bounds
 
 GEOM = MuscleGeometry()
 STROKE = 0.018

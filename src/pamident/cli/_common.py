@@ -7,8 +7,9 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from pamident.errors import UsageError
 
@@ -131,6 +132,7 @@ def emit(args, text: str, *, document: Any = None, figure: Callable[[], Any] | N
         raise UsageError("only one output can go to standard output ('-')")
     with atomic_paths(*(p for p, _ in outputs)) as tmps:
         for (_, writer), tmp in zip(outputs, tmps):
+            assert tmp is not None  # None paths were left out above
             writer(tmp)
     say(text, to_stderr=bool(to_stdout))
     written = [str(p) for p, _ in outputs if not is_stdout(p)]

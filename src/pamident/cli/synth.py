@@ -114,8 +114,11 @@ def run_pam_forces(args) -> int:
 
 def run_pam_isometric(args) -> int:
     from pamident.io.truth import write_with_truth
-    from pamident.muscle.synthetic import (ISOMETRIC_SEED, generate_isometric_forces,
-                                           pam_isometric_meta)
+    from pamident.muscle.synthetic import (
+        ISOMETRIC_SEED,
+        generate_isometric_forces,
+        pam_isometric_meta,
+    )
 
     csv_path, truth_path = _outputs(args.output)
     kw = {} if args.noise is None else {"noise_N": args.noise}

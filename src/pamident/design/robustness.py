@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ class ParameterUncertainty:
 
     @classmethod
     def from_covariance(cls, mean: Mapping[str, float], cov, names: Sequence[str] | None = None
-                        ) -> "ParameterUncertainty":
+                        ) -> ParameterUncertainty:
         """From parameter values and their covariance.
 
         Parameters
@@ -91,7 +92,7 @@ class ParameterUncertainty:
 
     @classmethod
     def from_stderr(cls, mean: Mapping[str, float], stderr: Mapping[str, float | None],
-                    correlations: Mapping | None = None) -> "ParameterUncertainty":
+                    correlations: Mapping | None = None) -> ParameterUncertainty:
         """From standard errors and correlation coefficients, as fits report them.
 
         Parameters
@@ -104,9 +105,10 @@ class ParameterUncertainty:
             Correlation coefficients, nested (``{a: {b: r}}``, as ``MuscleFit``) or by
             pair (``{"a,b": r}`` or ``{(a, b): r}``, as ``PassiveFit``).
         """
-        names = tuple(n for n in mean if stderr.get(n) is not None
-                      and math.isfinite(float(stderr[n])) and float(stderr[n]) > 0)
-        sd = np.array([float(stderr[n]) for n in names])
+        known = {n: float(se) for n in mean if (se := stderr.get(n)) is not None
+                 and math.isfinite(float(se)) and float(se) > 0}
+        names = tuple(known)
+        sd = np.array(list(known.values()))
         corr = np.eye(len(names))
         for a, b, r in _pairs(correlations or {}):
             if a in names and b in names:
@@ -283,7 +285,7 @@ class RobustnessResult(Result):
 
 
 def monte_carlo(base, uncertainty: ParameterUncertainty, *,
-                gains: Mapping[str, tuple] | None = None,
+                gains: Mapping[str, tuple | Mapping[str, tuple]] | None = None,
                 excitations: Sequence[str] = ("EM3", "EM5", "EM6"), draws: int = 64,
                 seed: int = 0, duration: float = 60.0, workers: int = 1, scheduler=None,
                 progress: Callable | None = None, internal_rate: float = 10_000.0

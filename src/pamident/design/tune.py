@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,7 @@ class TuneLimits:
     max_air_power_W: float | None = DEFAULT_AIR_POWER_W
 
     @classmethod
-    def defaults(cls, seat) -> "TuneLimits":
+    def defaults(cls, seat) -> TuneLimits:
         """The documented defaults for ``seat``: travel ≤ 0.9·zb, no end-stop contact,
         peak air power ≤ 100 W.
 
@@ -318,7 +319,8 @@ def tune_gains(base=None, excitations: Sequence[str] = ("EM3", "EM5", "EM6"), *,
 
     recommended, paper = {}, {}
     for name in names:
-        best = dict(min(evaluated[name].values(), key=lambda r: _rank(r, limits)))
+        best_row = min(evaluated[name].values(), key=lambda r: _rank(r, limits))
+        best = dict(best_row)
         best["feasible"] = violation(best, limits) == 0.0
         recommended[name] = best
         paper[name] = dict(evaluated[name][PAPER_GAINS])

@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
-from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle
+from pamident.seat.control_law import ControlGains, command_pressures, desired_force, split_force
+from pamident.seat.controller import ControllerProfile, dac_output, get_profile
 from pamident.seat.mounting import Mounting
 from pamident.seat.seat import default_valve
 from pamident.seat.valves import ValveParams, pressure_to_voltage
@@ -104,7 +104,7 @@ class LookupTable:
     set_level: int
 
     @classmethod
-    def from_header(cls, path, prefix: str = "pam_map") -> "LookupTable":
+    def from_header(cls, path, prefix: str = "pam_map") -> LookupTable:
         """Parse a header written by :meth:`pamident.seat.pressure_map.PressureMap.to_c_header`.
 
         Parameters
@@ -259,12 +259,12 @@ class Twin:
         self.constants = firmware_constants(self.profile, self.muscle, self.gains, self.valve,
                                             self.mounting)
         self.c = as_float32(self.constants)
-        self.table = None
+        self.table: LookupTable | None = None
         if variant == "table":
             if table is None:
                 table = lookup_table(TableSpec(), self.muscle, self.mounting)
             self.table = table if isinstance(table, LookupTable) else LookupTable.from_header(table)
-        self._all = None
+        self._all: tuple[list[int], list[int]] | None = None
         self.set_level = int(self._code_from_pressure(np.array([self.c["PAM_P0_PA"]]))[0])
 
     # -- the pieces of pam_control.c --------------------------------------------------------
@@ -284,9 +284,15 @@ class Twin:
         p[ok] = c["PAM_P0_PA"] + f[ok] / g[ok]
         return np.where(p > c["PAM_P_MAX_PA"], c["PAM_P_MAX_PA"], p)
 
+    @property
+    def _lut(self) -> LookupTable:
+        """The table of the table variant."""
+        assert self.table is not None  # the table variant always has one
+        return self.table
+
     def _muscle(self, which: int, f, z) -> np.ndarray:
         if self.variant == "table":
-            return self.table.lookup(which, f, z * _F32(1000))
+            return self._lut.lookup(which, f, z * _F32(1000))
         length = self.c["PAM_L_C_M"] - z if which == 1 else self.c["PAM_L_C_M"] + z
         return self._code_from_pressure(self._pressure_for(f, length))
 
@@ -357,7 +363,7 @@ class Twin:
                           else self.c["PAM_L_C_M"] + z[sel])
                 c[sel] = self._pressure_for(fs, length) * self.c["PAM_CODE_PER_PA"] + _F32(0.5)
             else:
-                c[sel] = self.table.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
+                c[sel] = self._lut.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
             out.append(c)
         return out[0], out[1]
 
@@ -378,7 +384,7 @@ class Twin:
     def describe(self) -> str:
         """One line: which arithmetic this is."""
         what = ("expf (float32, correctly rounded exp)" if self.variant == "expf"
-                else f"table {self.table.muscle1.shape[0]}×{self.table.muscle1.shape[1]} (float32 bilinear)")
+                else f"table {self._lut.muscle1.shape[0]}×{self._lut.muscle1.shape[1]} (float32 bilinear)")
         return f"Python twin of the Atmega328p firmware, inverse model {what}"
 
 

@@ -7,20 +7,27 @@ errors, notes and the identifiability record — one function each.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pamident.errors import UsageError
-from pamident.identification.identifiability import (COMBINATIONS, PRIOR_REASONS,
-                                                     Identifiability, combinations,
-                                                     not_identified, priors_to_fix,
-                                                     structural, verdict_sentence,
-                                                     weakly_determined, words)
+from pamident.identification.identifiability import (
+    COMBINATIONS,
+    PRIOR_REASONS,
+    Identifiability,
+    combinations,
+    not_identified,
+    priors_to_fix,
+    structural,
+    verdict_sentence,
+    weakly_determined,
+    words,
+)
 from pamident.identification.multistart import local_fit, multistart, values_of
 from pamident.identification.problem import MuscleProblem, cost
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.muscle.models import MuscleModel
 
 if TYPE_CHECKING:  # pragma: no cover

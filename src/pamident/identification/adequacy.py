@@ -38,8 +38,9 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ class Adequacy:
                 "better_model": self.better_model}
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "Adequacy":
+    def from_dict(cls, data: Mapping) -> Adequacy:
         """Inverse of :meth:`to_dict`.
 
         Parameters
@@ -128,7 +129,7 @@ class Adequacy:
                    dict(data.get("runs", {})), dict(data.get("systematic", {})),
                    data.get("better_model"))
 
-    def naming(self, better: str | None, bic_gain: float | None = None) -> "Adequacy":
+    def naming(self, better: str | None, bic_gain: float | None = None) -> Adequacy:
         """A copy naming the better model in the sentence.
 
         Parameters

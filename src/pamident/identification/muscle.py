@@ -46,24 +46,32 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from pamident.errors import DataError, RunError, UsageError
-from pamident.identification.identifiability import (PRIOR_ORDER, Identifiability,
-                                                     most_degenerate)
-from pamident.identification.multistart import local_fit, multistart, values_of
-from pamident.identification.progress import Progress, span, step
-from pamident.identification.problem import ERRORS, LOSSES, CurveError, MuscleProblem
+from pamident.identification._musclestages import (
+    _check_choice,
+    _final_fit,
+    _identifiability,
+    _initial_parameters,
+    _lsq,
+    _notes,
+    _resolve,
+    _scatter,
+    _statistics,
+    _uncertainty,
+)
 from pamident.identification.adequacy import Adequacy, assess
 from pamident.identification.hysteresis import HYSTERESIS, HystereticModel, band_newtons
+from pamident.identification.identifiability import PRIOR_ORDER, Identifiability, most_degenerate
+from pamident.identification.multistart import local_fit, multistart, values_of
+from pamident.identification.problem import ERRORS, LOSSES, CurveError, MuscleProblem
+from pamident.identification.progress import Progress, span, step
 from pamident.identification.result import FitResult
-from pamident.identification._musclestages import (_check_choice, _final_fit,
-                                                    _identifiability, _initial_parameters,
-                                                    _lsq, _notes, _resolve, _scatter,
-                                                    _statistics, _uncertainty)
 from pamident.muscle.models import Muscle, MuscleGeometry, MuscleModel, get_model
 
 __all__ = ["FitSettings", "MuscleFit", "fit_muscle", "compare_models"]
@@ -139,7 +147,7 @@ class FitSettings:
                 "max_rel_stderr": self.max_rel_stderr, "hysteresis": self.hysteresis}
 
     @classmethod
-    def from_dict(cls, data: Mapping, model: MuscleModel) -> "FitSettings":
+    def from_dict(cls, data: Mapping, model: MuscleModel) -> FitSettings:
         """Inverse of :meth:`to_dict`.
 
         Parameters

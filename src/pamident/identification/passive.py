@@ -45,8 +45,9 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -55,8 +56,7 @@ from pamident.identification.identifiability import Identifiability, verdict_sen
 from pamident.identification.multistart import local_fits
 from pamident.identification.problem import PassiveProblem, cost, design_matrix
 from pamident.identification.result import FitResult
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.seat.passive import PassiveParams
 from pamident.seat.passive_data import check_passive_frame, derive_velocity, read_passive_forces
 from pamident.seat.synthetic import SYNTHETIC_TRUTH
@@ -92,8 +92,8 @@ class _Candidate:
     nvary: int
     success: bool
     message: str
-    result: object = None
-    minimizer: object = None
+    result: Any = None
+    minimizer: Any = None
 
     @property
     def chisqr(self) -> float:
@@ -215,6 +215,7 @@ class PassiveFit(FitResult):
     def fitted(self) -> np.ndarray:
         """Alias of ``fitted_force`` (the name of earlier versions)."""
         self.require_data()
+        assert self.fitted_force is not None  # require_data computes it
         return self.fitted_force
 
     def specs(self):
@@ -371,7 +372,8 @@ def _parameters(start: Mapping[str, float], vary: Mapping[str, bool],
     return pars
 
 
-def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
+def _grids(problem: PassiveProblem, fixed, use_bumpers: bool,
+           prior_eng) -> tuple[list[float] | np.ndarray, list[float] | np.ndarray]:
     """The (zb, v0) nodes of the linear stage [mm, mm/s]."""
     z, v = problem.z, problem.v
     zmax = float(np.max(np.abs(z)))
@@ -379,14 +381,14 @@ def _grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
     vmax = float(np.max(np.abs(v)))
     if use_bumpers:
         if "zb" in fixed:
-            zb_grid = [fixed["zb"]]
+            zb_grid: list[float] | np.ndarray = [fixed["zb"]]
         else:
             zb_hi = float(np.sort(np.abs(z))[-_MIN_CONTACT])
             zb_grid = np.linspace(0.2 * zmax, zb_hi, 36)
     else:
         zb_grid = [fixed.get("zb", max(prior_eng["zb"], 1.001 * zmax))]
     if "v0" in fixed:
-        v0_grid = [fixed["v0"]]
+        v0_grid: list[float] | np.ndarray = [fixed["v0"]]
     else:
         v_lo = max(float(np.min(vabs)) if vabs.size else vmax, 1e-4 * vmax) * 0.1
         v0_grid = np.geomspace(v_lo, vmax, 24)
@@ -410,7 +412,7 @@ def _fit_model(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers:
                  **fixed, **theta, "zb": zb, "v0": v0}
         if not use_bumpers:
             start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
-        for k in BUMPER + ("v0",):  # a start outside the bounds widens them (for later ones too)
+        for k in (*BUMPER, "v0"):  # a start outside the bounds widens them (for later ones too)
             lo, hi = bounds[k]
             if not (lo <= start[k] <= hi):
                 bounds[k] = (min(lo, start[k]), max(hi, start[k]))
@@ -490,6 +492,7 @@ def _choose_model(problem: PassiveProblem, fixed_eng, prior_eng):
         stiff = elastic > 3.0 * math.sqrt(bump_fit.chisqr / n)
         reached = bumper_fixed or (delta > _AIC_BUMPER and n_contact >= _MIN_CONTACT and stiff)
     best = bump_fit if reached else free_fit
+    assert best is not None  # reached only where the bumper model was fitted
     if not (best.success and np.all(np.isfinite(best.residual))):
         raise RunError(f"passive fit did not converge: {best.message}")
     return best, bool(reached), delta

@@ -31,8 +31,9 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
+from typing import ClassVar
 
 import numpy as np
 
@@ -132,7 +133,7 @@ class CurveError:
                 "rms_error_N": self.rms_error_N}
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "CurveError":
+    def from_dict(cls, data: Mapping) -> CurveError:
         """Inverse of :meth:`to_dict`.
 
         Parameters
@@ -334,7 +335,7 @@ class MuscleProblem:
                         "rms_error_N": float(np.sqrt(np.mean(d**2)))})
         return out
 
-    def rich(self, values: Mapping[str, float]) -> "MuscleProblem":
+    def rich(self, values: Mapping[str, float]) -> MuscleProblem:
         """The model's own forces on a rich design, as if measured (structural check).
 
         Pair curves and both isobars at 1–8 bar over the data's stroke (both branches
@@ -423,7 +424,7 @@ class PassiveProblem:
     """
 
     #: Fitting units → SI, per parameter of the load-cell law.
-    to_si: dict[str, float] = {
+    to_si: ClassVar[dict[str, float]] = {
         s.name: 1000.0 ** -_metre_power(s.unit) for s in PassiveParams.specs() if s.name != "m1"}
 
     def __init__(self, z_mm, v_mmps, force_N):

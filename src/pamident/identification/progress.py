@@ -19,7 +19,7 @@ Examples
 
 from __future__ import annotations
 
-from typing import Callable, Optional
+from collections.abc import Callable
 
 __all__ = ["Progress", "span", "step"]
 
@@ -27,8 +27,8 @@ __all__ = ["Progress", "span", "step"]
 Progress = Callable[[float, str], None]
 
 
-def span(progress: Optional[Progress], start: float, stop: float,
-         prefix: str = "") -> Optional[Progress]:
+def span(progress: Progress | None, start: float, stop: float,
+         prefix: str = "") -> Progress | None:
     """The callback of a part of the work that runs from ``start`` to ``stop`` of the whole.
 
     Parameters
@@ -55,7 +55,7 @@ def span(progress: Optional[Progress], start: float, stop: float,
     return part
 
 
-def step(progress: Optional[Progress], fraction: float, label: str) -> None:
+def step(progress: Progress | None, fraction: float, label: str) -> None:
     """Call ``progress(fraction, label)`` if there is a callback.
 
     Parameters

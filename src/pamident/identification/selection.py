@@ -21,7 +21,7 @@ References
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from pamident.errors import DataError, RunError
 from pamident.identification.progress import Progress, span

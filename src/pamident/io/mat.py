@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -237,7 +238,7 @@ def _describe(v) -> str:
     if isinstance(v, tuple):
         return f"{'x'.join(map(str, v[1]))} cell array"
     if isinstance(v, np.ndarray):
-        return f"{'x'.join(map(str, v.shape))} {v.dtype.kind == 'O' and 'text' or 'array'}"
+        return f"{'x'.join(map(str, v.shape))} {(v.dtype.kind == 'O' and 'text') or 'array'}"
     return type(v).__name__
 
 
@@ -267,7 +268,9 @@ def _candidates(tree: dict):
         if isinstance(v, _Opaque):
             opaque.append(f"{name} ({v.classname})")
         elif isinstance(v, dict):
-            cols, sc, extra = {}, {}, {}
+            cols: dict[str, Any] = {}
+            sc: dict[str, Any] = {}
+            extra: dict[str, Any] = {}
             _flatten("", v, cols, sc, extra)
             if cols:
                 tables.append(_Table(name, f"struct {name}", cols, sc))
@@ -403,8 +406,8 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
         if unit is not None:
             units[name] = unit.symbol
     time_col = next((c for c in frame.columns if str(c).lower() in TIME_NAMES
-                     or split_unit_suffix(str(c))[0].lower() in ("t", "time")
-                     and units.get(c) and units[c] in ("s", "ms", "us", "min")), None)
+                     or (split_unit_suffix(str(c))[0].lower() in ("t", "time")
+                     and units.get(c) and units[c] in ("s", "ms", "us", "min"))), None)
     if "time_s" not in frame.columns:
         if time_col is not None and str(time_col).lower() in TIME_NAMES:
             frame = frame.rename(columns={time_col: "time_s"})
@@ -434,7 +437,7 @@ def _one_length(cols, named, wanted):
     lengths = {p: len(v) for p, v in cols.items()}
     want = [lengths[p] for p, n in named.items() if n in wanted]
     pool = want or list(lengths.values())
-    counts = {}
+    counts: dict[int, int] = {}
     for n in pool:
         counts[n] = counts.get(n, 0) + 1
     n = max(counts, key=lambda k: (counts[k], k))

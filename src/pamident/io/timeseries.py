@@ -13,8 +13,8 @@ numeric finite columns, and the columns the caller asks for.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Iterable, Mapping
 
 import numpy as np
 
@@ -202,7 +202,8 @@ def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",
     return meta, frame
 
 
-def write_timeseries(path: str | os.PathLike, frame, meta: Mapping[str, object] = ()) -> Path:
+def write_timeseries(path: str | os.PathLike, frame,
+                     meta: Mapping[str, object] | Iterable[tuple[str, object]] = ()) -> Path:
     """Write a §5.1 time series atomically (8 significant digits, header first).
 
     Parameters

@@ -54,16 +54,16 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Mapping
 
 import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError
-from pamident.units import BAR
 from pamident.muscle import _forcecheck
 from pamident.muscle.models import MuscleGeometry
 from pamident.muscle.protocol import PROTOCOLS, Curve, clusters, group_curves
+from pamident.units import BAR
 
 __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
            "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
@@ -212,7 +212,7 @@ class ForceData:
                 group_curves(self.pressure / BAR, self.z * 1e3, self.muscle, self.protocol,
                              LEVEL_TOLERANCE_BAR)]
 
-    def subset(self, mask) -> "ForceData":
+    def subset(self, mask) -> ForceData:
         """The rows selected by ``mask`` (boolean array or indices), not re-validated.
 
         Parameters
@@ -244,7 +244,7 @@ class ForceData:
     @classmethod
     def from_arrays(cls, pressure, z, force, muscle=None, branch=None, geometry=None,
                     meta=None, source="arrays", *, max_nan_fraction=0.05, protocol=None,
-                    time=None, phase=None, bin_width=None) -> "ForceData":
+                    time=None, phase=None, bin_width=None) -> ForceData:
         """Build from SI arrays, validated like :func:`read_pam_forces`.
 
         Parameters
@@ -296,7 +296,7 @@ class ForceData:
 
     @classmethod
     def _build(cls, ctx, cols, muscle, branch, geometry, meta, max_nan_fraction, notes,
-               **kw) -> "ForceData":
+               **kw) -> ForceData:
         geometry = geometry if geometry is not None else MuscleGeometry()
         c = _forcecheck.assemble(ctx, *cols, muscle, branch, geometry, max_nan_fraction,
                                  notes, **kw)
@@ -307,7 +307,7 @@ class ForceData:
     @classmethod
     def from_frame(cls, frame, meta=None, *, geometry=None, source="frame",
                    max_nan_fraction=0.05, protocol=None, bin_width=None, d_m=None,
-                   l_m0=None) -> "ForceData":
+                   l_m0=None) -> ForceData:
         """Build from a table with the §5.1 columns (engineering units), validated.
 
         This is what :func:`read_pam_forces` does after loading the file; ``frame``

@@ -33,18 +33,38 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 from pamident.errors import UsageError
 from pamident.paper.evidence import NOISE_BAND_HZ, Evidence
-from pamident.paper.measures import (VERDICTS, Measurement, active_vs, air_power,
-                                     air_power_ranking, atmega_less_noisy,
-                                     controllers_comparable, cost, crio_faster,
-                                     crio_resilient, em6_peaks, fit_error, gain_effect,
-                                     impacts, input_power_ranking, ka2_travel,
-                                     lower_amplitudes, passive_uses_no_air, resonance,
-                                     set_level, summary_band, tp_median, tp_outside, tp_shape)
+from pamident.paper.measures import (
+    VERDICTS,
+    Measurement,
+    active_vs,
+    air_power,
+    air_power_ranking,
+    atmega_less_noisy,
+    controllers_comparable,
+    cost,
+    crio_faster,
+    crio_resilient,
+    em6_peaks,
+    fit_error,
+    gain_effect,
+    impacts,
+    input_power_ranking,
+    ka2_travel,
+    lower_amplitudes,
+    passive_uses_no_air,
+    resonance,
+    set_level,
+    summary_band,
+    tp_median,
+    tp_outside,
+    tp_shape,
+)
 from pamident.results import Provenance, Result
 
 __all__ = ["Claim", "CLAIMS", "get_claim", "Ledger", "evaluate"]
@@ -346,7 +366,7 @@ class Ledger(Result):
                             "verdict": m.verdict, "reason": m.reason} for c, m in self.rows]}
 
     @classmethod
-    def _from_payload(cls, payload, provenance) -> "Ledger":
+    def _from_payload(cls, payload, provenance) -> Ledger:
         """The ledger as recorded; a claim known here keeps its measure."""
         from pamident._payload import reading, with_provenance
 

@@ -21,7 +21,8 @@ class, and :func:`ka2_sweep` the same on the simulated seat, with the valve lag 
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 

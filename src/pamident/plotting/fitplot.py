@@ -165,7 +165,7 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
             axes = np.array(flat, dtype=object).reshape(2, len(groups))
         colour, label = _held_colours(data)
         markers = {0: "o", 1: "v", 2: "^"}
-        lines = {"measured": [], "fitted": [], "residuals": []}
+        lines: dict[str, list] = {"measured": [], "fitted": [], "residuals": []}
         for col, (title, which) in enumerate(groups):
             a, ar = axes[0, col], axes[1, col]
             for m, held, idx, _ in fit.curves():

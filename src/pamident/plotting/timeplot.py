@@ -22,13 +22,19 @@ Simulation results are read by attribute: ``time`` [s], ``platform_acc`` and ``b
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from pamident.errors import UsageError
-from pamident.plotting.style import (CLASS_COLORS, PamPlot, controller_style, draw_order,
-                                     new_figure, styled)
+from pamident.plotting.style import (
+    CLASS_COLORS,
+    PamPlot,
+    controller_style,
+    draw_order,
+    new_figure,
+    styled,
+)
 from pamident.units import BAR
 
 __all__ = ["excitation_history_plot", "excitation_psd_plot", "excitation_plot",

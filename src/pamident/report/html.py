@@ -20,7 +20,8 @@ from __future__ import annotations
 import html
 import io
 import time
-from typing import TYPE_CHECKING, Any, Mapping
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 from pamident.report.published import format_value
 
@@ -117,8 +118,8 @@ def thumbnail(png: bytes) -> bytes:
     """
     from PIL import Image  # Pillow is a dependency of matplotlib
 
-    with Image.open(io.BytesIO(png)) as img:
-        img = img.convert("RGBA")
+    with Image.open(io.BytesIO(png)) as original:
+        img = original.convert("RGBA")
         img.thumbnail(THUMB_SIZE, Image.Resampling.LANCZOS)
         buf = io.BytesIO()
         img.save(buf, format="PNG")
@@ -202,10 +203,11 @@ def _item_html(item: Mapping) -> str:
     unit = item.get("unit")
     fmt = item.get("fmt")
     note = f'<div class="note">{html.escape(item["note"])}</div>' if item.get("note") else ""
-    kind, value = item.get("kind"), item.get("value")
+    kind = item.get("kind")
+    value: Any = item.get("value")
     if kind == "table":
         head = "".join(f"<th>{html.escape(str(c))}</th>" for c in
-                       [value.get("index_name") or ""] + list(value["columns"]))
+                       [value.get("index_name") or "", *value["columns"]])
         rows = "".join(
             "<tr>" + _cell_html(idx) + "".join(_cell_html(v, fmt) for v in row) + "</tr>"
             for idx, row in zip(value["index"], value["data"]))
@@ -265,7 +267,7 @@ def render_index(result: ReportResult) -> str:
     for r in result.runs:
         link = (f"<a href='{html.escape(r.page.relative_to(out).as_posix())}'>{html.escape(r.title)}</a>"
                 if r.page else html.escape(r.title))
-        status = ("<span class='ok'>ok</span>" if r.ok else
+        status = ("<span class='ok'>ok</span>" if r.failure is None else
                   f"<span class='failed'>failed at cell {r.failure.cell}</span>")
         parts.append(f"<tr><td>{link}<div class='note'>{html.escape(r.source.name)}</div></td>"
                      f"<td class='txt'>{status}</td><td>{r.elapsed:.1f}</td><td>{len(r.figures)}</td></tr>")

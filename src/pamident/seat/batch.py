@@ -24,8 +24,16 @@ from pamident.errors import DataWarning, RunError, UsageError
 from pamident.seat.kernel import kernel_params, numba_available, run_kernel_batch
 from pamident.seat.metrics import AIR_POWER_WINDOW, run_summaries
 from pamident.seat.motion import PlatformMotion, platform_motion
-from pamident.seat.plant import (ENGINES, MAX_STEPS, SimulationResult, _schedule, elastic_table,
-                                 gain_table, initial_command, result_of)
+from pamident.seat.plant import (
+    ENGINES,
+    MAX_STEPS,
+    SimulationResult,
+    _schedule,
+    elastic_table,
+    gain_table,
+    initial_command,
+    result_of,
+)
 from pamident.seat.seat import Seat
 from pamident.seat.valves import valve_target
 
@@ -116,7 +124,7 @@ def prepare_run(platform, internal_rate: float = 10_000.0, seed: int = 0,
         raise UsageError(
             f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
             f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
-    notes = ()
+    notes: tuple[str, ...] = ()
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
         notes = (f"the record ({motion.duration:.3g} s) is shorter than the "
                  f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power",)

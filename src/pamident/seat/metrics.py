@@ -12,7 +12,8 @@ others gives the same numbers to the last digit.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -108,7 +109,8 @@ def _weighted(platform_acc, body_acc, fs):
 
 
 def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Sequence,
-                  internal_rate: float, air_power=None) -> tuple[list[dict[str, Any]], list]:
+                  internal_rate: float,
+                  air_power=None) -> tuple[list[dict[str, Any]], list[np.ndarray], list[list[str]]]:
     """Key figures of K runs driven by one platform motion.
 
     Parameters
@@ -191,7 +193,7 @@ def _air(time, p1, p2, z, seats, given):
     if given is not None:
         return [np.ascontiguousarray(row) for row in _rows(given)], notes
     air: list = [np.zeros(n) for _ in range(n_runs)]
-    groups: dict[int, list[int]] = {}
+    groups: dict[tuple[int, float], list[int]] = {}
     muscles = {}
     for k, seat in enumerate(seats):
         if seat.controller.uses_air:
