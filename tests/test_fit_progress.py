@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import re
 import sys
@@ -29,7 +30,7 @@ def _recorder():
 
 
 def _monotone(fractions):
-    return all(b >= a for a, b in zip(fractions, fractions[1:]))
+    return all(b >= a for a, b in itertools.pairwise(fractions))
 
 
 def test_a_multistart_fit_reports_every_local_fit_and_ends_at_one(data):

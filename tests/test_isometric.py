@@ -66,7 +66,7 @@ def test_the_header_protocol_groups_rows_by_length():
     assert data.protocol == "isometric" and data.has_branches
     curves = data.curves()
     assert len(curves) == 8      # two muscles at four lengths
-    for m, held, mask in curves:
+    for _m, _held, mask in curves:
         # a curve: one length, both branches and all three repeats
         assert np.ptp(data.z[mask]) == 0 and set(data.branch[mask]) == {"loading", "unloading"}
         assert mask.sum() == 3 * 63
@@ -117,7 +117,7 @@ def test_a_continuous_sweep_is_binned_with_the_width_reported(sweep_file):
     assert len(data) == b["points"] < len(frame) / 3
     assert any("0.1 bar bins" in n for n in data.notes)
     # each bin of each curve, branch and cycle is one point: 2 cycles × 2 branches × ~62 bins
-    for m, held, mask in data.curves():
+    for _m, _held, mask in data.curves():
         assert 200 < mask.sum() < 260
     wide = read_pam_forces(path, bin_width=0.5)
     assert wide.binning["width"] == 0.5 and len(wide) < len(data) / 3
@@ -160,7 +160,7 @@ def auto_fit(iso_data):
 def test_the_best_model_is_the_true_one_at_the_noise_floor(auto_fit):
     fit = auto_fit
     assert fit.model.name == "tondu_lopez_elastic"
-    assert [r["model"] for r in fit.comparison][0] == "tondu_lopez_elastic"
+    assert fit.comparison[0]["model"] == "tondu_lopez_elastic"
     assert fit.rms_error_N == pytest.approx(TRUTH["noise"]["std_N"], rel=0.1)
     assert not fit.lack_of_fit and fit.adequacy.ratio < 1.5
     assert fit.adequacy.noise_from == "repeats"   # three cycles per cell, per branch

@@ -14,6 +14,8 @@ metres). The input is never written; outputs appear whole or not at all.
 
 from __future__ import annotations
 
+from typing import Any
+
 from pamident.errors import UsageError
 
 from ._common import (
@@ -119,7 +121,7 @@ def run(args) -> int:
     check_outputs([args.file], [args.json, args.plot])
     check_plot_suffix(args.plot)
 
-    mm = {k: None if v is None else v * 1e-3
+    mm: dict[str, Any] = {k: None if v is None else v * 1e-3
           for k, v in (("d_m", args.diameter_mm), ("l_m0", args.length_mm))}
     data = read_pam_forces(args.file, protocol=args.protocol, bin_width=args.bin_width,
                            **recording_options(args), **mm)
@@ -132,6 +134,7 @@ def run(args) -> int:
         if auto:
             fit = select_model(data, progress=bar, **options)
         else:
+            assert model is not None          # given unless --model auto
             fit = fit_muscle(data, model=model, fix=fix, priors=priors, progress=bar,
                              **options)
             # only when the verdict is lack of fit: the other models, a second pass

@@ -49,11 +49,11 @@ class HystereticModel(MuscleModel):
 
     def __init__(self, base: MuscleModel):
         self.base = base
-        self.name = base.name
-        self.description = base.description
-        self.specs = tuple(base.specs) + (HYSTERESIS,)
-        self.pressure_affine = base.pressure_affine
-        self.pressure_linear = base.pressure_linear
+        # what models declare per class, this wrapper takes per instance from its base
+        vars(self).update(name=base.name, description=base.description,
+                          specs=(*tuple(base.specs), HYSTERESIS),
+                          pressure_affine=base.pressure_affine,
+                          pressure_linear=base.pressure_linear)
 
     def base_params(self, params) -> dict:
         """The base model's parameters out of ``params`` (χ dropped).

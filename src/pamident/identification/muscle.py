@@ -425,7 +425,7 @@ class MuscleFit(FitResult):
     def _warning_lines(self):
         if not self.lack_of_fit:
             return []
-        better = self.adequacy.better_model
+        better = self.adequacy.better_model if self.adequacy is not None else None
         return [f"WARNING: the {self.model.name} model does not describe these data (lack of "
                 "fit, see below)" + (f"; the {better} model does — use --model {better}"
                                      if better else "")]

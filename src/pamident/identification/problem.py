@@ -173,7 +173,7 @@ class MuscleProblem:
         self.error = error
         self.protocol = getattr(data, "protocol", "isobaric")
         self.hysteretic = isinstance(model, HystereticModel)
-        self.base = model.base if self.hysteretic else model
+        self.base = model.base if isinstance(model, HystereticModel) else model
         self._names = self.base.param_names
         pressure = np.asarray(data.pressure, dtype=float)
         z = np.asarray(data.z, dtype=float)
@@ -248,11 +248,11 @@ class MuscleProblem:
             All model parameters [SI].
         """
         both = self._both(values)
-        out = np.bincount(self._rows_both, weights=self._sign_both * both, minlength=self.n)
+        out: np.ndarray = np.bincount(self._rows_both, weights=self._sign_both * both, minlength=self.n)
         if self.hysteretic:
             # the band of each muscle rubs the same way: loading raises both tensions' reading
             total = np.bincount(self._rows_both, weights=both, minlength=self.n)
-            out += self.sign * values["hysteresis"] * total
+            out = out + self.sign * values["hysteresis"] * total
         return out
 
     def _both(self, values: Mapping[str, float]) -> np.ndarray:
@@ -322,7 +322,7 @@ class MuscleProblem:
         """
         rel_row = np.zeros(self.n)
         key = np.zeros(self.n)
-        for m, held, idx, rng in self.curves:
+        for _m, held, idx, rng in self.curves:
             rel_row[idx] = np.abs(fitted[idx] - self.force[idx]) / rng
             key[idx] = round(held / BAR, 9) if self.protocol != "isometric" else 0.0
         if self.protocol == "isometric":

@@ -451,12 +451,12 @@ def assemble(ctx: Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometry,
     _check_force(ctx, cols[2], at, fd)
     chosen = _choose_protocol(ctx, cols[0], cols[1], muscle, protocol, fd, note)
     binning = None
-    if (extra["time"] is not None or bin_width is not None) and _is_sweep(*cols[:2], chosen, fd):
+    if (extra["time"] is not None or bin_width is not None) and _is_sweep(cols[0], cols[1], chosen, fd):
         cols, muscle, branch, first, binning = _bin(ctx, cols, muscle, branch, extra, chosen,
                                                     bin_width, fd, note)
         rows = rows[first]
     _check_tensions(ctx, cols[2], muscle, at, fd, note)
     _held_notes(cols[0], cols[1], chosen, fd, note)
     _check_curves(ctx, cols[0], cols[1], muscle, chosen, at, fd)
-    _check_pair_sign(ctx, *cols, muscle, chosen, fd, note)
+    _check_pair_sign(ctx, cols[0], cols[1], cols[2], muscle, chosen, fd, note)
     return Checked(cols[0], cols[1], cols[2], muscle, branch, chosen, binning, note.items)

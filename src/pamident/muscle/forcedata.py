@@ -298,8 +298,9 @@ class ForceData:
     def _build(cls, ctx, cols, muscle, branch, geometry, meta, max_nan_fraction, notes,
                **kw) -> ForceData:
         geometry = geometry if geometry is not None else MuscleGeometry()
-        c = _forcecheck.assemble(ctx, *cols, muscle, branch, geometry, max_nan_fraction,
-                                 notes, **kw)
+        p_bar, z_mm, force = cols
+        c = _forcecheck.assemble(ctx, p_bar, z_mm, force, muscle, branch, geometry,
+                                 max_nan_fraction, notes, **kw)
         return cls(pressure=c.p_bar * BAR, z=c.z_mm / 1e3, force=c.force, muscle=c.muscle,
                    branch=c.branch, geometry=geometry, meta=meta, source=ctx.source,
                    notes=tuple(c.notes), protocol=c.protocol, binning=c.binning)
@@ -644,7 +645,8 @@ def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
     >>> round(g.d_m, 6), round(g.l_m0, 6)
     (0.01, 0.26)
     """
-    kw, seen = {}, {}
+    kw: dict[str, float] = {}
+    seen: dict[str, str] = {}
     for key, (name, scale) in _GEOMETRY_KEYS.items():
         if key not in meta:
             continue

@@ -294,7 +294,7 @@ class SweepBins(NamedTuple):
         Branch of each bin.
     first : ndarray of int
         First sample of each bin (to cite the file's line).
-    count : ndarray of int
+    samples : ndarray of int
         Samples averaged in each bin.
     info : dict
         ``swept``, ``width``, ``unit``, ``samples``, ``points``, ``branch_from``,
@@ -307,7 +307,7 @@ class SweepBins(NamedTuple):
     muscle: np.ndarray
     branch: np.ndarray
     first: np.ndarray
-    count: np.ndarray
+    samples: np.ndarray
     info: dict
 
 
@@ -392,7 +392,7 @@ def bin_sweep(p_bar, z_mm, force, muscle, protocol: str, *, time=None, phase=Non
             rows.append((float(p[sel].mean()), float(z[sel].mean()), float(f[sel].mean()),
                          code, str(b[first_pos[k]]), int(sel.min()), int(counts[k])))
     rows.sort(key=lambda r: r[5])
-    cols = list(zip(*rows)) if rows else [[] for _ in range(7)]
+    cols: list = list(zip(*rows)) if rows else [[] for _ in range(7)]
     info = {"swept": "pressure_bar" if iso else "displacement_mm", "width": width,
             "unit": unit, "samples": int(n), "points": len(rows), "branch_from": source,
             "cycles": most_cycles}

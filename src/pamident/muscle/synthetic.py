@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -473,7 +474,7 @@ def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dic
     up = np.array(levels)
     cycle = np.concatenate([up, up[-2::-1]])
     sign = np.concatenate([np.ones(up.size), -np.ones(up.size - 1)])
-    rows = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "cycle": []}
+    rows: dict[str, list] = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "cycle": []}
     for m in muscles:
         for e in eps:
             z = (1 if m == 1 else -1) * e * g.l_m0 * 1e3    # muscle 1 at lm0 - z
@@ -483,7 +484,7 @@ def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dic
                 rows["z_mm"].append(np.full(cycle.size, round(z, 9) + 0.0))  # no "-0"
                 rows["sign"].append(sign)
                 rows["cycle"].append(np.full(cycle.size, c))
-    out = {k: np.concatenate(v) for k, v in rows.items()}
+    out: dict[str, Any] = {k: np.concatenate(v) for k, v in rows.items()}
     out.update(levels=levels, contractions=eps)
     return out
 
@@ -509,7 +510,7 @@ def _sweep_samples(plan: dict, fs: float, rate_bar_s: float):
                        top - rate_bar_s * (t_cycle - period / 2))
     s_cycle = np.where(t_cycle <= period / 2, 1.0, -1.0)
     keys = np.unique(np.stack([plan["muscle"], plan["z_mm"], plan["cycle"]]), axis=1).T
-    out = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "time": []}
+    out: dict[str, list] = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "time": []}
     t0 = 0.0
     order = sorted(keys.tolist(), key=lambda k: (k[0], abs(k[1]), k[2]))
     for m, z, _ in order:

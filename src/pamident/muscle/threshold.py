@@ -63,6 +63,7 @@ References
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ from pamident.units import BAR
 
 __all__ = ["TonduLopezElasticModel", "SarosiModel"]
 
-_BAR_SPEC = dict(unit="Pa", json_unit="bar", json_scale=1.0 / BAR)
+_BAR_SPEC: dict[str, Any] = dict(unit="Pa", json_unit="bar", json_scale=1.0 / BAR)
 
 
 def _contraction(length, geometry) -> np.ndarray:
@@ -90,7 +91,7 @@ class TonduLopezElasticModel(TonduLopezModel):
     description = ("Tondu & Lopez 2000 gain with a saturating elastic (bladder) term: "
                    "threshold pressure rising with contraction")
     pressure_linear = False
-    specs = TonduLopezModel.specs + (
+    specs = (*TonduLopezModel.specs,
         ParamSpec("p_e0", "pe0", 5.0 * BAR, 0.0, 50.0 * BAR, **_BAR_SPEC,
                   description="bladder's elastic resistance at rest length, over the nominal "
                               "cross-section"),
@@ -158,16 +159,16 @@ class SarosiModel(MuscleModel):
         """exp(−γε) for ε ≥ 0, its tangent 1 − γε beyond rest length."""
         return np.where(eps > 0, np.exp(-gamma * np.maximum(eps, 0.0)), 1.0 - gamma * eps)
 
-    def gain(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):
+    def gain(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):  # type: ignore[override]
         eps = _contraction(length, geometry)
         g = eta + alpha * (1.0 - self._decay(eps, gamma) - gamma * eps) - delta * eps
         return geometry.area * np.maximum(g, 0.0)
 
-    def elastic(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):
+    def elastic(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):  # type: ignore[override]
         eps = _contraction(length, geometry)
         return geometry.area * np.maximum(phi - beta * self._decay(eps, gamma), 0.0)
 
-    def affine(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):
+    def affine(self, length, geometry, *, alpha, beta, gamma, delta, eta, phi):  # type: ignore[override]
         eps = _contraction(length, geometry)
         decay = self._decay(eps, gamma)
         g = eta + alpha * (1.0 - decay - gamma * eps) - delta * eps

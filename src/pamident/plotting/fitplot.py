@@ -21,6 +21,8 @@ Each has the form ``f(data, *, ax=None, **style) -> PamPlot`` and draws in the h
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from pamident.plotting.style import PamPlot, new_figure, styled
@@ -37,7 +39,7 @@ def _pressure_colours(pressures):
     return {p: cmap(i / max(len(pressures) - 1, 1)) for i, p in enumerate(pressures)}
 
 
-def _held_colours(data) -> tuple[dict, callable]:
+def _held_colours(data) -> tuple[dict, Callable]:
     """Colour of every curve ``(muscle, held)`` and its legend label: one colour per
     pressure (isobaric), per contraction of the muscle (isometric; pair curves by z)."""
     curves = [(m, h) for m, h, _ in data.curves()]

@@ -546,7 +546,7 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     state_l = [0.0] * (n_sets * _NS)
     outside_l = [0] * n_sets
     _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
-                     applv_l, nz_l, nv_l, pend[0], pend[1], pend[2], slots, state, out_l,
+                     applv_l, nz_l, nv_l, pend_l[0], pend_l[1], pend_l[2], slots, state_l, out_l,
                      outside_l, e1_l, e2_l, eon_l)
     return (np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
             np.asarray(outside_l, dtype=np.int64))
