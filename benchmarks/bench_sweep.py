@@ -40,7 +40,8 @@ def _cpu_min(func, repeat: int) -> float:
 def main(argv=None) -> int:
     import scipy.signal as ss
 
-    from pamident.seat import kernel as K, plant
+    from pamident.seat import kernel as K
+    from pamident.seat import plant
     from pamident.seat.seat import Seat
     from pamident.signals.excitation import synthesize
 
@@ -61,8 +62,9 @@ def main(argv=None) -> int:
     batch_module.run_kernel_batch = grab
     plant.simulate(em5)
     batch_module.run_kernel_batch = original
+    # the shipped muscle is linear in pressure: its elastic tables (the last three) are unused
     (engine, acc, vel, r, g1, g2, goff, glast, params, samp, appl, applv, nz, nv) = \
-        captured["args"]
+        captured["args"][:14]
     n = (len(acc) - 1) * r
     x = np.random.default_rng(0).standard_normal(n + 1)
     sos = ss.butter(2, 10.0, fs=10_000.0, output="sos")

@@ -122,7 +122,7 @@ def test_calibrate_runs_end_to_end_and_writes_a_record(tmp_path):
     # a tiny budget: one screened point, three local evaluations on a short record
     result = calibration.calibrate(duration=3.0, n_screen=1, screen_duration=3.0, maxfev=3,
                                    local_controllers=("atmega328p",))
-    assert [h["stage"] for h in result.history][0] == "screen"
+    assert next(h["stage"] for h in result.history) == "screen"
     assert result.loss == min(h["loss"] for h in result.history if h["stage"] == "local")
     lo, hi = result.bounds["mount_contraction"]
     assert lo <= result.values["mount_contraction"] <= hi

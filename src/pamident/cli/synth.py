@@ -1,7 +1,10 @@
 """``pamident synth``: regenerate the shipped synthetic data sets with their ground truth.
 
 ``pamident synth pam-forces`` writes ``data/pam_forces.csv`` and ``pam_forces.truth.json``
-(:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth passive`` writes
+(:func:`pamident.muscle.synthetic.generate_pam_forces`); ``pamident synth pam-isometric``
+writes ``data/pam_isometric.csv`` and its truth, isometric tests of a realistic muscle
+with a threshold pressure (:func:`pamident.muscle.synthetic.generate_isometric_forces`;
+``--sweep`` gives the same tests as a continuous recording); ``pamident synth passive`` writes
 ``data/passive_forces.csv`` and its truth (:func:`pamident.seat.synthetic.write_passive_dataset`);
 ``pamident synth shaker`` writes a shaker test and its truth
 (:func:`pamident.seat.shaker.write_shaker_dataset`). With the default arguments (for a shaker
@@ -10,7 +13,6 @@ test: the arguments its truth records) the files are reproduced byte for byte.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ._common import check_outputs, int_at_least, non_negative_float, positive_float
@@ -34,23 +36,33 @@ def register(subparsers) -> None:
                      "and single-muscle isobars, loading and unloading, with friction-like "
                      "hysteresis and load-cell noise (docs/formats.md#pam-forces-csv)."),
     )
-    a.add_argument("-o", "--output", type=Path, default=Path("data/pam_forces.csv"),
-                   metavar="FILE", help="CSV to write (default: data/pam_forces.csv)")
-    a.add_argument("--seed", type=int_at_least(0), default=None,
-                   help="noise seed (default: that of the shipped file, 20240722)")
+    _output_and_seed(a, "data/pam_forces.csv", ", 20240722")
     a.add_argument("--noise", type=non_negative_float, default=None, metavar="REL",
                    help="load-cell noise sigma as a fraction of each curve's peak |force| "
                         "(default 0.01)")
     a.set_defaults(func=run_pam_forces)
+    c = sub.add_parser(
+        "pam-isometric",
+        help="isometric tests of a realistic muscle: threshold pressure, hysteresis, repeats",
+        description=("Each muscle held at 0, 4, 8.5 and 13 %% contraction while the pressure is "
+                     "stepped from 0 to 6.2 bar and vented, three times, for a muscle whose "
+                     "threshold pressure rises with contraction (tondu_lopez_elastic), with "
+                     "hysteresis, pressure wander and load-cell noise "
+                     "(docs/formats.md#isometric-tests)."),
+    )
+    _output_and_seed(c, "data/pam_isometric.csv", ", 20240723")
+    c.add_argument("--noise", type=non_negative_float, default=None, metavar="N",
+                   help="load-cell noise sigma [N] (default 1.5)")
+    c.add_argument("--sweep", action="store_true",
+                   help="continuous inflate-vent sweeps at 0.5 bar/s sampled at 200 Hz "
+                        "(time_s and phase columns) instead of pressure steps")
+    c.set_defaults(func=run_pam_isometric)
     b = sub.add_parser(
         "passive",
         help="passive sub-system: constant-speed force-displacement loops (paper Fig. 2)",
         description="Slow triangle-wave loops of the passive suspension (springs, bumpers, friction).",
     )
-    b.add_argument("-o", "--output", type=Path, default=Path("data/passive_forces.csv"),
-                   metavar="FILE", help="CSV to write (default: data/passive_forces.csv)")
-    b.add_argument("--seed", type=int_at_least(0), default=None,
-                   help="noise seed (default: that of the shipped file)")
+    _output_and_seed(b, "data/passive_forces.csv")
     b.set_defaults(func=run_passive)
     c = sub.add_parser(
         "shaker",
@@ -80,6 +92,14 @@ def register(subparsers) -> None:
                         "(default 0.01)")
     c.set_defaults(func=run_shaker)
     p.set_defaults(func=run, _parser=p)
+
+
+def _output_and_seed(parser, default: str, seed_note: str = "") -> None:
+    """``-o/--output`` (default the shipped file) and ``--seed`` of a data set."""
+    parser.add_argument("-o", "--output", type=Path, default=Path(default), metavar="FILE",
+                        help=f"CSV to write (default: {default})")
+    parser.add_argument("--seed", type=int_at_least(0), default=None,
+                        help=f"noise seed (default: that of the shipped file{seed_note})")
 
 
 def run(args) -> int:
@@ -118,6 +138,31 @@ def run_pam_forces(args) -> int:
           + ", ".join(f"{k} = {v['value']:g}" + ("" if v["unit"] == "1" else f" {v['unit']}")
                       for k, v in truth["params"].items())
           + ")")
+    return 0
+
+
+def run_pam_isometric(args) -> int:
+    from pamident.io.truth import write_with_truth
+    from pamident.muscle.synthetic import (
+        ISOMETRIC_SEED,
+        generate_isometric_forces,
+        pam_isometric_meta,
+    )
+
+    csv_path, truth_path = _outputs(args.output)
+    kw = {} if args.noise is None else {"noise_N": args.noise}
+    seed = ISOMETRIC_SEED if args.seed is None else args.seed
+    frame, truth = generate_isometric_forces(seed=seed, sweep=args.sweep, **kw)
+    truth["command"] = (f"pamident synth pam-isometric --seed {seed} "
+                        f"--noise {truth['noise']['std_N']:g}" + (" --sweep" if args.sweep else ""))
+    write_with_truth(csv_path, frame, truth, pam_isometric_meta(truth, truth_path.name))
+    t = truth["tests"]
+    print(f"wrote {csv_path}: {len(frame)} rows (muscles {', '.join(map(str, t['muscles']))} at "
+          f"{len(t['contractions'])} held lengths, {t['cycles']} inflate-vent cycles"
+          + (", continuous sweeps" if args.sweep else "") + f"), seed {seed}")
+    print(f"wrote {truth_path}: ground truth (model {truth['model']}, "
+          + ", ".join(f"{k} = {v['value']:g}" + ("" if v["unit"] == "1" else f" {v['unit']}")
+                      for k, v in truth["params"].items()) + ")")
     return 0
 
 

@@ -17,8 +17,9 @@ import contextlib
 import functools
 import os
 import threading
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 from pamident.errors import PamidentError, RunError, UsageError
 
@@ -239,6 +240,7 @@ def open_executor(workers: int = 1, scheduler=None):
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise UsageError(f"workers must be a whole number ≥ 1, got {workers!r}")
+    executor: SerialExecutor | LocalExecutor | DaskExecutor
     if scheduler is not None:
         executor = DaskExecutor(scheduler)
     elif workers > 1:
@@ -253,7 +255,8 @@ def open_executor(workers: int = 1, scheduler=None):
             close()
 
 
-def make_tasks(base, excitations: Iterable[str], points: Sequence, duration: float,
+def make_tasks(base, excitations: Iterable[str], points: Sequence | dict[str, list],
+               duration: float,
                seed: int, internal_rate: float, task_size: int = TASK_SIZE) -> list[Task]:
     """Cut (class, point) runs into tasks of at most ``task_size`` seats of one class.
 

@@ -40,6 +40,18 @@ TWI_PERIODS_PER_DAC_WRITE = 1 + 3 * 9 + 1
 DAC_WRITES_PER_STEP = 2
 
 
+def _linear_gain_table(muscle, zb: float, mounting=None):
+    """The simulator's gain table (muscles as mounted on the seat), for the pressure-linear
+    muscles the firmware supports."""
+    from pamident.seat.plant import gain_table
+
+    if not muscle.model.pressure_linear:
+        raise UsageError(f"the firmware co-simulation supports muscle models linear in pressure "
+                         f"(exponential, weibull, tondu_lopez, chou_hannaford), not "
+                         f"{muscle.model.name!r} with its elastic term")
+    return gain_table(muscle, zb, mounting=mounting)
+
+
 def i2c_bus_cycles(f_cpu: float = F_CPU_HZ, twi_hz: float = TWI_HZ) -> int:
     """CPU cycles the two DAC writes keep the I²C bus busy, from the datasheet [cycles].
 
@@ -234,7 +246,7 @@ class SimavrController:
 
     def __init__(self, fw: FirmwareBuild, variant: str = "expf"):
         self.variant = variant
-        self.steps = []
+        self.steps: list[list[int]] = []
         try:
             self._proc = subprocess.Popen([str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)],
                                           stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -243,15 +255,17 @@ class SimavrController:
             raise RunError(f"{fw.harness}: the simavr harness was not built") from None
 
     def __call__(self, adc_z: int, adc_v: int) -> tuple[int, int]:
+        stdin, stdout, stderr = self._proc.stdin, self._proc.stdout, self._proc.stderr
+        assert stdin is not None and stdout is not None and stderr is not None  # all pipes
         try:
-            self._proc.stdin.write(f"{int(adc_z)} {int(adc_v)}\n")
-            self._proc.stdin.flush()
-            line = self._proc.stdout.readline()
+            stdin.write(f"{int(adc_z)} {int(adc_v)}\n")
+            stdin.flush()
+            line = stdout.readline()
         except BrokenPipeError:
             line = ""
         if not line:
             self._proc.wait(timeout=10)
-            raise _harness_error(self._proc.stderr.read(), self._proc.returncode)
+            raise _harness_error(stderr.read(), self._proc.returncode)
         values = [int(x) for x in line.split()]
         self.steps.append(values)
         return values[0], values[1]
@@ -263,6 +277,7 @@ class SimavrController:
     def close(self) -> None:
         """End the harness (it exits at the end of its input)."""
         if self._proc.poll() is None:
+            assert self._proc.stdin is not None  # opened as a pipe
             self._proc.stdin.close()
             try:
                 self._proc.wait(timeout=10)
@@ -301,10 +316,8 @@ class KernelController:
     """
 
     def __init__(self, profile, muscle, gains, valve, passive, mounting=None):
-        from pamident.seat.plant import gain_table
-
         self.p = profile
-        zgrid, self.g1, self.g2, _ = gain_table(muscle, passive.zb, mounting=mounting)
+        zgrid, self.g1, self.g2, _ = _linear_gain_table(muscle, passive.zb, mounting)
         self.tlo = zgrid[0]
         self.tinvh = (zgrid.size - 1) / (zgrid[-1] - zgrid[0])
         self.p0 = muscle.geometry.p0
@@ -396,7 +409,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     pamident.seat.plant.SimulationResult
         With ``engine`` ``"cosim: <controller>"``.
     """
-    from pamident.seat.plant import gain_table, initial_command, platform_motion
+    from pamident.seat.plant import initial_command, platform_motion
     from pamident.seat.seat import Seat
     from pamident.seat.valves import valve_target
 
@@ -422,7 +435,7 @@ def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, pr
     dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
-    zgrid, g1, g2, table_info = gain_table(muscle, passive.zb, mounting=seat.mounting)
+    zgrid, g1, g2, table_info = _linear_gain_table(muscle, passive.zb, seat.mounting)
     # controller instants, as the simulator's schedule without jitter
     k = np.arange(int(math.floor(n_steps / rate_int * prof.rate)) + 1)
     samp = np.rint(np.maximum(k * (1.0 / prof.rate), 0.0) * rate_int).astype(np.int64)

@@ -554,7 +554,7 @@ def validation(prep: Prepared, seat, sim, test=None) -> dict:
         alone), ``adequacy`` (``lack_of_fit``, ``sentence``), ``series`` (time and the
         measured and simulated channels, not written to JSON), ``washout_s``.
     """
-    from pamident.identification.seatfit import adequacy, nrmse_table
+    from pamident.identification.seatfit import adequacy_verdict, nrmse_table
 
     if test is None:
         rec, noise, source = prep.record, prep.noise, prep.source
@@ -575,7 +575,7 @@ def validation(prep: Prepared, seat, sim, test=None) -> dict:
     free = s.free_run(run_seat)
     table = nrmse_table(s, run_seat, free, noise)
     out = {"source": str(source), **table,
-           "adequacy": adequacy(table, "the identification record" if test is None
+           "adequacy": adequacy_verdict(table, "the identification record" if test is None
                                 else "the validation record"),
            "washout_s": s.washout_s, "mass_kg": float(run_seat.passive.m1),
            "series": {"time": rec.time, "platform_acc": rec.platform_acc,

@@ -38,8 +38,9 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -341,6 +342,7 @@ def most_degenerate(residual: Callable, runs: Sequence, free: Sequence[str], sig
         if (chosen is None or an.deficiency > chosen[2].deficiency
                 or (an.deficiency == chosen[2].deficiency and dist < chosen[3])):
             chosen = (run.result.params, v, an, dist)
+    assert chosen is not None  # the first run is always chosen
     return chosen[:3]
 
 
@@ -444,13 +446,14 @@ def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
     if not confounded:
         return []
     n_needed = len(confounded) - null.shape[1]
-    out = []
+    out: list[dict] = []
     for comb in sorted(candidates, key=lambda c: len(c.params)):
         if len(out) >= n_needed:
             break
         if not set(comb.params) & set(confounded):
             continue
-        grad = log_jacobian(lambda v: np.array([math.log(comb.func(geometry, v))]),
+        # (the closures below are called at once, while comb is this one)
+        grad = log_jacobian(lambda v: np.array([math.log(comb.func(geometry, v))]),  # noqa: B023
                             values, free)[0]
         norm = float(np.linalg.norm(grad))
         # 5 %: directions found from the spread of equal-fit starts are chords of a
@@ -458,7 +461,7 @@ def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
         if norm == 0 or np.any(np.abs(null.T @ grad) > 0.05 * norm):
             continue
         value = float(comb.func(geometry, final_values))
-        se = delta_stderr(lambda v: comb.func(geometry, v), final_values, result)
+        se = delta_stderr(lambda v: comb.func(geometry, v), final_values, result)  # noqa: B023
         out.append({"name": comb.name, "symbol": comb.symbol, "formula": comb.description,
                     "value": value, "stderr": se, "unit_si": "N/Pa" if comb.unit == "N/bar" else "-",
                     "unit": comb.unit, "value_display": value * comb.display_scale,
@@ -567,7 +570,7 @@ class Identifiability:
         return {**out, **self.extra}
 
     @classmethod
-    def from_dict(cls, data: Mapping, spec_of: Callable | None = None) -> "Identifiability":
+    def from_dict(cls, data: Mapping, spec_of: Callable | None = None) -> Identifiability:
         """Inverse of :meth:`to_dict`.
 
         Parameters
@@ -628,7 +631,7 @@ def parameter_status(name: str, ident: Identifiability) -> str:
 
 #: Engineering display of SI units: unit → (shown unit, factor from SI).
 _DISPLAY = {"rad": ("°", 180.0 / math.pi), "m": ("mm", 1e3), "N/m": ("kN/m", 1e-3),
-            "N/m^3": ("N/mm^3", 1e-9), "m/s": ("mm/s", 1e3)}
+            "N/m^3": ("N/mm^3", 1e-9), "m/s": ("mm/s", 1e3), "Pa": ("bar", 1e-5)}
 
 
 def display_unit(spec) -> tuple[float, str]:

@@ -44,8 +44,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -168,6 +169,7 @@ class PassiveFit(FitResult):
     def fitted(self) -> np.ndarray:
         """Alias of ``fitted_force`` (the name of earlier versions)."""
         self.require_data()
+        assert self.fitted_force is not None  # require_data computes it
         return self.fitted_force
 
     def specs(self):

@@ -27,14 +27,20 @@ changed), so that it can still be plotted.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
+from pamident._payload import as_float
 from pamident.errors import DataError
-from pamident.identification.identifiability import display_unit, parameter_status
+from pamident.identification.identifiability import (
+    Identifiability,
+    display_unit,
+    parameter_status,
+)
 from pamident.identification.uncertainty import conf_interval
 from pamident.params import ParamSpec
 from pamident.results import Provenance, Result, sha256_of
@@ -46,17 +52,17 @@ def _fmt(x: float, digits: int = 4) -> str:
     return f"{x:.{digits}g}"
 
 
-def summary_key(name: str, unit: str) -> str:
+def summary_key(name: str, unit: str | None) -> str:
     """Summary key of a parameter with its JSON unit (``beta_m_deg``, ``kc_N_per_m``).
 
     Parameters
     ----------
     name : str
         Parameter name.
-    unit : str
-        Its unit in JSON (``"1"`` for dimensionless: no suffix).
+    unit : str or None
+        Its unit in JSON (``"1"``, ``""`` or None for dimensionless: no suffix).
     """
-    if unit in ("1", ""):
+    if not unit or unit == "1":
         return name
     return f"{name}_" + unit.replace("/", "_per_").replace("*", "").replace("^", "")
 
@@ -108,6 +114,23 @@ class FitResult(Result):
     ``_measured_force``, ``_read_data``, ``_predict`` and the report's
     ``_title``, ``_data_text``, ``_settings_text``, ``_error_lines``.
     """
+
+    # the attributes every subclass holds (declared for the type checker, not fields)
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    vary: dict[str, bool]
+    identifiability: Identifiability
+    statistics: dict[str, Any]
+    rms_error_N: float
+    max_error_N: float
+    max_relative_error: float
+    notes: list[str]
+    correlations: dict[str, dict[str, float]]
+    data: Any
+    fitted_force: np.ndarray | None
+    result: Any
+    minimizer: Any
+    _provenance: Provenance | None
 
     # -- what a fit provides ------------------------------------------------------------
     def specs(self) -> tuple[ParamSpec, ...]:
@@ -270,7 +293,8 @@ class FitResult(Result):
     def report(self) -> str:
         """A printable table in engineering units (βm in °, νm in mm, kc in kN/m) and the
         verdict, in the layout shared by every fit."""
-        lines = [self._title(), f"data: {self._data_text()}", self._settings_text(), ""]
+        lines = [self._title(), *self._warning_lines(), f"data: {self._data_text()}",
+                 self._settings_text(), ""]
         lines += self._table()
         lines.append("")
         lines += self._error_lines()
@@ -280,6 +304,7 @@ class FitResult(Result):
                      f"({st['ndata']} points, {st['nvarys']} varied)")
         lines.append("")
         lines.append(self.identifiability.sentence)
+        lines += self._verdict_lines()
         lines += [f"note: {note}" for note in self.notes]
         return "\n".join(lines)
 
@@ -310,6 +335,14 @@ class FitResult(Result):
     def _error_lines(self) -> list[str]:
         raise NotImplementedError
 
+    def _warning_lines(self) -> list[str]:
+        """Lines right under the title that the reader must not miss (none by default)."""
+        return []
+
+    def _verdict_lines(self) -> list[str]:
+        """Lines after the identifiability verdict (none by default)."""
+        return []
+
     def _shared_payload(self) -> dict[str, Any]:
         """The JSON keys every fit has (``params``, errors, ``identifiability`` ...)."""
         source = self.provenance.inputs[0].path if self.provenance.inputs else None
@@ -330,17 +363,15 @@ class FitResult(Result):
     def _shared_fields(payload, specs) -> dict[str, Any]:
         """Constructor arguments common to every fit, from a payload (SI values)."""
         params = payload["params"]
-        nan = float("nan")
-        number = (lambda v: nan if v is None else float(v))  # noqa: E731 - NaN → null in JSON
         by_name = {s.name: s for s in specs}
         return {
             "values": {k: by_name[k].from_json(e["value"]) for k, e in params.items()},
             "stderr": {k: None if e["stderr"] is None else by_name[k].from_json(e["stderr"])
                        for k, e in params.items()},
             "vary": {k: bool(e["vary"]) for k, e in params.items()},
-            "rms_error_N": number(payload["rms_error_N"]),
-            "max_error_N": number(payload.get("max_error_N")),
-            "max_relative_error": number(payload["max_relative_error"]),
+            "rms_error_N": as_float(payload["rms_error_N"]),
+            "max_error_N": as_float(payload.get("max_error_N")),
+            "max_relative_error": as_float(payload["max_relative_error"]),
             "statistics": dict(payload["statistics"]),
             "notes": list(payload.get("notes", [])),
         }

@@ -28,7 +28,7 @@ from pamident.identification.identifiability import Identifiability, analyse, ve
 from pamident.identification.result import FitResult
 from pamident.params import ParamSpec
 
-__all__ = ["SeatIdentification", "judge", "nrmse_table", "adequacy", "build_result",
+__all__ = ["SeatIdentification", "judge", "nrmse_table", "adequacy_verdict", "build_result",
            "CHANNEL_NAMES"]
 
 #: Channel → its name in ``nrmse`` (and the units of its series).
@@ -91,7 +91,7 @@ def nrmse_table(sim, seat, free: Mapping[str, np.ndarray], noise: Mapping[str, f
     return out
 
 
-def adequacy(table: Mapping, what: str) -> dict:
+def adequacy_verdict(table: Mapping, what: str) -> dict:
     """Whether the model describes a record, in words.
 
     Parameters

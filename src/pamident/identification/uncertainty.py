@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -237,8 +237,8 @@ def delta_stderr(func: Callable[[Mapping[str, float]], float], values: Mapping[s
         v = values[k]
         h = 1e-6 * max(abs(v), 1e-12)
         grad.append((func({**values, k: v + h}) - func({**values, k: v - h})) / (2 * h))
-    grad = np.array(grad)
-    var = float(grad @ covar @ grad)
+    g = np.array(grad)
+    var = float(g @ covar @ g)
     return math.sqrt(var) if var >= 0 and np.isfinite(var) else None
 
 
@@ -275,7 +275,8 @@ def conf_interval(minimizer, result, values: Mapping[str, float],
     import lmfit
     from scipy.special import erf
 
-    names = [k for k, se in stderr.items() if se is not None]
+    known = {k: se for k, se in stderr.items() if se is not None}
+    names = list(known)
     if minimizer is None or result is None:
         reason = "the profile needs the fit in memory (this result was read from a file)"
     else:
@@ -287,13 +288,13 @@ def conf_interval(minimizer, result, values: Mapping[str, float],
             return {"method": "profile", "reason": "",
                     "intervals": {k: [(float(pr), float(v) * scale.get(k, 1.0)) for pr, v in rows]
                                   for k, rows in ci.items()}}
-        except Exception as exc:  # noqa: BLE001 - lmfit raises many kinds here
+        except Exception as exc:  # lmfit raises many kinds here
             reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
     out = {}
     for k in names:
         rows = [(0.0, values[k])]
         for s in sigmas:
             prob = float(erf(s / math.sqrt(2)))
-            rows += [(prob, values[k] - s * stderr[k]), (prob, values[k] + s * stderr[k])]
+            rows += [(prob, values[k] - s * known[k]), (prob, values[k] + s * known[k])]
         out[k] = sorted(rows, key=lambda row: row[1])
     return {"method": "covariance", "reason": reason, "intervals": out}

@@ -16,8 +16,9 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -115,7 +116,7 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
         raise UsageError(f"{path}: {blocker} is a file, not a folder")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(
+        fd, tmp_name = tempfile.mkstemp(
             prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
             dir=path.parent,
         )
@@ -126,8 +127,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     # mkstemp creates the file 0600; give the result the mode an ordinary open() would.
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
-    tmp_path = Path(tmp)
+    os.chmod(tmp_name, 0o666 & ~umask)
+    tmp_path = Path(tmp_name)
     try:
         yield tmp_path
         try:

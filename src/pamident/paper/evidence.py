@@ -21,7 +21,8 @@ Conventions of the quantities it derives (the claims' ``quantity`` texts repeat 
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 

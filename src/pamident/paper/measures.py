@@ -17,8 +17,8 @@ the reason says by how much and, where known, why.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -232,7 +232,7 @@ def resonance(cls: str) -> Callable:
 
     def measure(ev, claim) -> Measurement:
         lo, hi = claim.tol["lo"], claim.tol["hi"]
-        vals = {c: ev.body_psd_peak(cls, c) for c in ACTIVE + ("passive",)}
+        vals = {c: ev.body_psd_peak(cls, c) for c in (*ACTIVE, "passive")}
         ok = {c: _in(vals[c], lo, hi) for c in ACTIVE}
         verdict = _all_or_some(ok)
         reason = ""

@@ -45,7 +45,7 @@ References
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -54,10 +54,22 @@ from pamident.paper import PAPER_TABLE1
 from pamident.plotting.mapplot import pressure_map_plot
 from pamident.plotting.paperplot import buffer_plot, mounting_plot
 from pamident.plotting.specplot import shade_band, spectrum_plot, tp_plot
-from pamident.plotting.style import (CLASS_COLORS, CONTROLLERS, STYLE, PamPlot,  # noqa: F401
-                                     controller_style, draw_order, new_figure, styled)
-from pamident.plotting.timeplot import (_series, excitation_history_plot, excitation_psd_plot,
-                                        histories_plot)
+from pamident.plotting.style import (  # noqa: F401
+    CLASS_COLORS,
+    CONTROLLERS,
+    STYLE,
+    PamPlot,
+    controller_style,
+    draw_order,
+    new_figure,
+    styled,
+)
+from pamident.plotting.timeplot import (
+    _series,
+    excitation_history_plot,
+    excitation_psd_plot,
+    histories_plot,
+)
 
 __all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
            "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",
@@ -142,7 +154,8 @@ def fig3_active(fit, *, limit: float = 0.10):
     with styled():
         n_groups = 2 if np.any(np.asarray(fit.data.muscle) != 0) else 1
         fig = plt.figure(figsize=(5.0 * n_groups + 3.6, 6.2), layout="constrained")
-        left, right = fig.subfigures(1, 2, width_ratios=[5.0 * n_groups, 3.6])
+        # (matplotlib's stubs do not tell one subfigure from an array of them)
+        left, right = fig.subfigures(1, 2, width_ratios=[5.0 * n_groups, 3.6])  # type: ignore[misc]
         fit.plot(fig=left)
         ax_e, ax_r = right.subplots(2, 1, sharex=True)
         p = np.array([r["pressure_bar"] for r in rows])
@@ -160,7 +173,8 @@ def fig3_active(fit, *, limit: float = 0.10):
         ax_r.bar(p, rms, width=width, color="#6a8caf")
         ax_r.set_ylabel("rms error [N]")
         ax_r.set_xlabel("gauge pressure [bar]")
-        ax_r.set_xticks(p)
+        if p.size <= 10:   # isometric tests have a band every 0.5 bar: leave the default ticks
+            ax_r.set_xticks(p)
     return fig
 
 
@@ -321,6 +335,7 @@ def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p",
                     ax.set_xlabel("")
         axes[0].set_xlim(*_window_limits(rows, window))
         # one legend below the panels: inside an axis it would hide the traces
+        assert handles is not None  # _check_results refuses results without a class
         fig.legend(handles=handles, loc="outside lower center", ncols=len(handles),
                    frameon=False)
     return fig

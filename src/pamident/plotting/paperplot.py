@@ -272,7 +272,7 @@ def buffer_plot(passive, *, ax=None, reference=None, penetration: float | None =
     top = max(passive.zb * 0.25, 0.006)
     pen = np.linspace(0.0, top, 200)
     kw = {"lw": 1.4, **style}
-    lines = {"buffer": [], "reference": [], "penetration": []}
+    lines: dict[str, list] = {"buffer": [], "reference": [], "penetration": []}
     with styled():
         fig, (ax,) = new_figure(ax=ax, figsize=(5.5, 3.6))
         for key, p, color in (("reference", reference, _BEFORE), ("buffer", passive, _AFTER)):

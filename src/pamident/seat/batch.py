@@ -24,8 +24,16 @@ from pamident.errors import DataWarning, RunError, UsageError
 from pamident.seat.kernel import kernel_params, numba_available, run_kernel_batch
 from pamident.seat.metrics import AIR_POWER_WINDOW, run_summaries
 from pamident.seat.motion import PlatformMotion, platform_motion
-from pamident.seat.plant import (ENGINES, MAX_STEPS, SimulationResult, _schedule, gain_table,
-                                 initial_command, result_of)
+from pamident.seat.plant import (
+    ENGINES,
+    MAX_STEPS,
+    SimulationResult,
+    _schedule,
+    elastic_table,
+    gain_table,
+    initial_command,
+    result_of,
+)
 from pamident.seat.seat import Seat
 from pamident.seat.valves import valve_target
 
@@ -116,7 +124,7 @@ def prepare_run(platform, internal_rate: float = 10_000.0, seed: int = 0,
         raise UsageError(
             f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
             f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
-    notes = ()
+    notes: tuple[str, ...] = ()
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
         notes = (f"the record ({motion.duration:.3g} s) is shorter than the "
                  f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power",)
@@ -182,19 +190,25 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
                                                     first.valve, rng)
     tables: dict[tuple, tuple] = {}
     parts_g1, parts_g2, goff, glast, params, infos = [], [], [], [], [], []
+    parts_e1, parts_e2, eon = [], [], []
     used = 0
     for seat in seats:
         key = (id(seat.muscle), seat.passive.zb, seat.mounting.contraction)
         if key not in tables:
             zgrid, g1, g2, info = gain_table(seat.muscle, seat.passive.zb,
                                              mounting=seat.mounting)
-            tables[key] = (zgrid, used, info)
+            e1, e2 = elastic_table(seat.muscle, zgrid, mounting=seat.mounting)
+            tables[key] = (zgrid, used, info, e1.size > 0)
             parts_g1.append(g1)
             parts_g2.append(g2)
+            # elastic terms in the layout of the gains (zeros where a model has none)
+            parts_e1.append(e1 if e1.size else np.zeros_like(g1))
+            parts_e2.append(e2 if e2.size else np.zeros_like(g2))
             used += g1.size
-        zgrid, offset, info = tables[key]
+        zgrid, offset, info, elastic = tables[key]
         goff.append(offset)
         glast.append(zgrid.size - 1)
+        eon.append(int(elastic))
         infos.append(info)
         u_init = initial_command(seat.controller, seat.valve, seat.muscle.geometry.p0)
         params.append(kernel_params(seat, 1.0 / run.rate_int, zgrid[0],
@@ -204,7 +218,8 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
     vel = np.ascontiguousarray(run.motion.velocity, dtype=float)
     out, outside = run_kernel_batch(run.engine, acc, vel, run.r, np.concatenate(parts_g1),
                                     np.concatenate(parts_g2), goff, glast, params, samp, appl,
-                                    applv, noise_z, noise_v)
+                                    applv, noise_z, noise_v, np.concatenate(parts_e1),
+                                    np.concatenate(parts_e2), eon)
     if not np.all(np.isfinite(out)):
         raise RunError("the simulation diverged (non-finite state); check the parameters")
     return out, outside, infos

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 import types
 from collections import namedtuple
+from typing import Any
 
 from pamident.seat.control_law import ControlGains
 from pamident.seat.passive import PassiveParams, passive_force_scalar, register_numba
@@ -50,8 +51,9 @@ DERIVED_FIELDS = (
 
 #: The kernel's parameter record: every passive and gain parameter by its spec name,
 #: then :data:`DERIVED_FIELDS` (floats for one seat; arrays of K for a batch).
-KernelParams = namedtuple("KernelParams",
-                          (*PassiveParams.names(), *ControlGains.names(), *DERIVED_FIELDS))
+# (fields generated at import: a static checker sees a record without fields)
+_FIELDS: tuple[str, ...] = (*PassiveParams.names(), *ControlGains.names(), *DERIVED_FIELDS)
+KernelParams = namedtuple("KernelParams", _FIELDS)  # type: ignore[misc]
 
 #: Controller modes as the kernel codes them.
 MODE_CODES = {"sampled": 0, "continuous": 1, "hold": 2}
@@ -66,8 +68,8 @@ _NOUT = len(OUTPUTS)
 
 # The kernel reads the parameters of seat k from P[k·_NP + _F.<field>]: one flat array,
 # seat after seat, the field offsets generated from KernelParams (no index kept by hand).
-_F = KernelParams(*range(len(KernelParams._fields)))
-_NP = len(KernelParams._fields)
+_F: Any = KernelParams(*range(len(_FIELDS)))
+_NP = len(_FIELDS)
 # Its state, seat after seat, S[k·_NS + _S_*].
 (_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM) = range(12)
 _NS = 12
@@ -108,8 +110,12 @@ _PASSIVE = _passive_at
 
 
 def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noise_v,
-            pend_u1, pend_u2, pend_f, slots, S, out, outside):
+            pend_u1, pend_u2, pend_f, slots, S, out, outside, e1, e2, eon):
     """Fixed-step closed-loop simulation of K seats; see the module docstring.
+
+    ``e1``, ``e2`` tabulate the muscles' elastic terms in the layout of ``g1``, ``g2``
+    for the seats with ``eon[k]`` = 1 (the others have e = 0 and skip them): a muscle
+    pulls max(p·g − e, 0) and the controller's inverse asks p = p0 + (F + e)/g.
 
     ``P`` holds the parameters and ``S`` the state, seat after seat (``_F``, ``_S_*``),
     ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
@@ -142,8 +148,14 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
         S[q + _S_VM] = vel[0]
         outside[k] = 0
         ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
-        S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
-                        * P[b + _F.inv_m1] - acc[0])
+        if eon[k]:
+            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                  P[b + _F.tinvh])
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + max(S[q + _S_P1] * ga - ea, 0.0)
+                             - max(S[q + _S_P2] * gb - eb, 0.0)) * P[b + _F.inv_m1] - acc[0])
+        else:
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
+                            * P[b + _F.inv_m1] - acc[0])
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -207,6 +219,11 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                     umax = P[b + _F.umax]
                     q1 = p0
                     q2 = p0
+                    if eon[k]:
+                        cea, ceb, flag = _GAINS(zm, e1, e2, goff[k], glast[k],
+                                                P[b + _F.tlo], P[b + _F.tinvh])
+                        fa1 = fa1 + cea if fa1 > 0.0 else 0.0
+                        fa2 = fa2 + ceb if fa2 > 0.0 else 0.0
                     if fa1 > 0.0:
                         q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
                     if fa2 > 0.0:
@@ -260,6 +277,10 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo],
                                       P[b + _F.tinvh])
                 fm = p1 * ga - p2 * gb
+                if eon[k]:
+                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                          P[b + _F.tinvh])
+                    fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
                 o = k * _NOUT * n_in + i   # seat k's column c at o + c·n_in
                 out[o + _O_Z * n_in] = z
                 out[o + _O_ZD * n_in] = zd
@@ -295,7 +316,13 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
             vpred = vh + half * acc_rel
             ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
             outside[k] += flag
-            acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
+            if eon[k]:
+                ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                      P[b + _F.tinvh])
+                acc_rel = ((_PASSIVE(z, vpred, P, b) + max(p1 * ga - ea, 0.0)
+                            - max(p2 * gb - eb, 0.0)) * P[b + _F.inv_m1] - ap)
+            else:
+                acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
             S[q + _S_Z] = z
             S[q + _S_ZD] = vh + half * acc_rel
             S[q + _S_AR] = acc_rel
@@ -322,7 +349,7 @@ def _numba_kernel():
         import numba
 
         register_numba()
-        opts = dict(cache=True, nogil=True, error_model="numpy")
+        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy")
         _PF = numba.njit(**opts)(passive_force_scalar)
         _GAINS = numba.njit(**opts)(_gains_table)
         _PASSIVE = numba.njit(**opts)(_passive_at)
@@ -402,7 +429,7 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
         dmax=float(2**profile.dac_bits - 1), amp=profile.amp_gain,
         p1i=p_init, p2i=p_init, u1i=u_init, u2i=u_init, tlo=grid_lo, tinvh=grid_inv_step)
     values = {**seat.passive.values(), **seat.gains.values(), **derived}
-    return KernelParams(**{k: float(values[k]) for k in KernelParams._fields})
+    return KernelParams(**{k: float(values[k]) for k in _FIELDS})
 
 
 def pack_params(records):
@@ -453,7 +480,7 @@ def pending_slots(samp, applv) -> int:
 
 
 def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params, samp,
-                     appl, applv, noise_z, noise_v):
+                     appl, applv, noise_z, noise_v, e1=None, e2=None, eon=None):
     """Run the kernel for K seats that share one platform motion and one schedule.
 
     Parameters
@@ -475,6 +502,11 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
         [internal steps].
     noise_z, noise_v : ndarray
         Sensor-line noise per controller sample [V].
+    e1, e2 : ndarray, optional
+        Tabulated elastic terms of muscle 1 and 2 in the layout of ``g1``, ``g2`` [N]
+        (:func:`pamident.seat.plant.elastic_table`); default none (e = 0 for every seat).
+    eon : ndarray of int64, optional
+        Per seat: 1 where its model has an elastic term (read from ``e1``, ``e2``), else 0.
 
     Returns
     -------
@@ -490,33 +522,38 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     slots = pending_slots(samp, applv)
     goff = np.ascontiguousarray(goff, dtype=np.int64)
     glast = np.ascontiguousarray(glast, dtype=np.int64)
+    eon = np.zeros(n_sets, np.int64) if eon is None else np.ascontiguousarray(eon, np.int64)
+    e1 = np.zeros(0) if e1 is None or not eon.any() else np.ascontiguousarray(e1, dtype=float)
+    e2 = np.zeros(0) if e2 is None or not eon.any() else np.ascontiguousarray(e2, dtype=float)
     if engine == "numba":
         out = np.zeros(n_sets * n_in * _NOUT)
         outside = np.zeros(n_sets, np.int64)
         pend = np.zeros((3, n_sets * slots))
         state = np.zeros(n_sets * _NS)
         _numba_kernel()(acc, vel, r, g1, g2, goff, glast, flat, samp, appl, applv, noise_z,
-                        noise_v, pend[0], pend[1], pend[2], slots, state, out, outside)
+                        noise_v, pend[0], pend[1], pend[2], slots, state, out, outside,
+                        e1, e2, eon)
         return out.reshape(n_sets, _NOUT, n_in), outside
     # plain lists and Python floats: the interpreter is several times faster on them
     # than on numpy scalars
     lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, goff, glast, samp, appl,
-                                               applv, noise_z, noise_v)]
-    acc_l, vel_l, g1_l, g2_l, goff_l, glast_l, samp_l, appl_l, applv_l, nz_l, nv_l = lists
+                                               applv, noise_z, noise_v, e1, e2, eon)]
+    (acc_l, vel_l, g1_l, g2_l, goff_l, glast_l, samp_l, appl_l, applv_l, nz_l, nv_l,
+     e1_l, e2_l, eon_l) = lists
     flat_l = flat.tolist()
     out_l = [0.0] * (n_sets * n_in * _NOUT)
-    pend = [[0.0] * (n_sets * slots) for _ in range(3)]
-    state = [0.0] * (n_sets * _NS)
+    pend_l = [[0.0] * (n_sets * slots) for _ in range(3)]
+    state_l = [0.0] * (n_sets * _NS)
     outside_l = [0] * n_sets
     _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
-                     applv_l, nz_l, nv_l, pend[0], pend[1], pend[2], slots, state, out_l,
-                     outside_l)
+                     applv_l, nz_l, nv_l, pend_l[0], pend_l[1], pend_l[2], slots, state_l, out_l,
+                     outside_l, e1_l, e2_l, eon_l)
     return (np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
             np.asarray(outside_l, dtype=np.int64))
 
 
 def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, appl, applv,
-               noise_z, noise_v):
+               noise_z, noise_v, e1=None, e2=None):
     """Run the kernel for one seat; returns the outputs (n_in × len(OUTPUTS)) and the
     number of internal steps spent beyond the tabulated stroke.
 
@@ -537,7 +574,12 @@ def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, ap
         [internal steps].
     noise_z, noise_v : ndarray
         Sensor-line noise per controller sample [V].
+    e1, e2 : ndarray, optional
+        Tabulated elastic terms of muscle 1 and 2 on the grid of g1, g2 [N]
+        (:func:`pamident.seat.plant.elastic_table`); none (or empty) for e = 0.
     """
+    elastic = e1 is not None and len(e1) > 0
     out, outside = run_kernel_batch(engine, acc, vel, r, g1, g2, [0], [len(g1) - 1], [ph],
-                                    samp, appl, applv, noise_z, noise_v)
+                                    samp, appl, applv, noise_z, noise_v, e1, e2,
+                                    [1 if elastic else 0])
     return out[0].T, int(outside[0])

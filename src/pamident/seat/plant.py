@@ -3,7 +3,7 @@
 The isolated body (mass m1) rides on a platform moving with a given acceleration. In the
 relative coordinate z = q1x − qsx (paper Eq. 1, docs/model/equation-of-motion.md)
 
-    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i, 0)·g(l_i),
+    m1·(z̈ + q̈sx) = F_p(z, ż) + F1 − F2,     F_i = max(p_i·g(l_i) − e(l_i), 0),
 
 with the passive force F_p of :mod:`pamident.seat.passive`, muscle 1 at l1 = lc − z pulling
 forward and muscle 2 at l2 = lc + z pulling backward — lc = lm0·(1 − ε0), the muscles
@@ -28,7 +28,8 @@ Numerics
   position uses it.
 * Controller instants, latency, jitter and valve dead time are resolved to the internal
   step; the instants and the sensor noise are drawn up front from ``seed``.
-* Muscles: the model's pressure gain g(l) (every shipped model is F = (p − p0)·g(l)) is
+* Muscles: the model's pressure gain g(l) and elastic term e(l) (every shipped model is
+  F = max((p − p0)·g(l) − e(l), 0); e = 0 for the paper's) are
   tabulated on a uniform grid of z (step :data:`GAIN_TABLE_STEP` = 0.025 mm, covering
   ±(zb + :data:`GAIN_TABLE_MARGIN`)) for both muscles and interpolated linearly, for the
   forward force and for the controller's inverse alike; any model works. The largest
@@ -69,20 +70,20 @@ import numpy as np
 
 from pamident.errors import DataError, DataWarning, PamidentError, UsageError
 from pamident.muscle.models import Muscle
+from pamident.results import InputFile, Provenance, Result
 from pamident.seat.control_law import ControlGains
 from pamident.seat.controller import ControllerProfile, dac_output
 from pamident.seat.kernel import OUTPUTS, numba_available
 from pamident.seat.metrics import AIR_POWER_WINDOW, air_power_rows, run_summaries
-from pamident.seat.motion import (VELOCITY_F_LO, PlatformMotion,  # noqa: F401 (re-exported)
-                                  band_limited_noise, platform_motion)
+from pamident.seat.motion import VELOCITY_F_LO, PlatformMotion, band_limited_noise, platform_motion  # noqa: F401 (re-exported)
 from pamident.seat.mounting import Mounting
 from pamident.seat.passive import PassiveParams
 from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams, pressure_to_voltage
-from pamident.results import InputFile, Provenance, Result
 from pamident.units import BAR
 
-__all__ = ["simulate", "SimulationResult", "gain_table", "initial_command", "MAX_STEPS",
+__all__ = ["simulate", "SimulationResult", "gain_table", "elastic_table", "initial_command",
+           "MAX_STEPS",
            "GAIN_TABLE_STEP", "GAIN_TABLE_MARGIN", "AIR_POWER_WINDOW", "ENGINES",
            "numba_available", "PlatformMotion", "band_limited_noise", "platform_motion"]
 
@@ -104,7 +105,8 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
     Parameters
     ----------
     muscle : Muscle
-        The muscle model (must be linear in pressure, as all shipped models are).
+        The muscle model (must be affine in pressure, as all shipped models are; the
+        elastic terms are tabulated by :func:`elastic_table`).
     zb : float
         Free stroke [m]; the grid covers |z| ≤ zb + margin.
     step : float
@@ -124,9 +126,9 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
         Grid description and the largest linear-interpolation error at the midpoints,
         absolute [N/Pa] and relative to g(lm0).
     """
-    if not getattr(muscle.model, "pressure_linear", False):
-        raise UsageError(f"muscle model {muscle.model.name!r} is not linear in pressure; "
-                         "the simulator needs F = (p − p0)·g(l)")
+    if not getattr(muscle.model, "pressure_affine", False):
+        raise UsageError(f"muscle model {muscle.model.name!r} is not affine in pressure; "
+                         "the simulator needs F = max((p − p0)·g(l) − e(l), 0)")
     half = zb + margin
     n = int(math.ceil(2 * half / step)) + 1
     z = np.linspace(-half, half, n)
@@ -143,6 +145,33 @@ def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
             "mount_contraction": mounting.contraction, "interpolation": "linear", "max_abs_error_N_per_Pa": err,
             "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan")}
     return z, g1, g2, info
+
+
+def elastic_table(muscle: Muscle, z, mounting: Mounting | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Tabulate both muscles' elastic terms on the grid of :func:`gain_table`.
+
+    Parameters
+    ----------
+    muscle : Muscle
+        The muscle model.
+    z : ndarray
+        The grid of :func:`gain_table` [m].
+    mounting : Mounting, optional
+        How the muscles are mounted (default: the seat's default, ε0 = 0.133), as for
+        :func:`gain_table`.
+
+    Returns
+    -------
+    e1, e2 : ndarray
+        e(lc − z) and e(lc + z) [N], lc = lm0·(1 − ε0); empty arrays for a model linear in
+        pressure (e = 0), which the kernel then skips.
+    """
+    if muscle.model.pressure_linear:
+        return np.zeros(0), np.zeros(0)
+    l1, l2 = (Mounting() if mounting is None else mounting).lengths(muscle, z)
+    return (np.ascontiguousarray(muscle.elastic(l1), dtype=float),
+            np.ascontiguousarray(muscle.elastic(l2), dtype=float))
 
 
 #: Most internal steps one simulation may take (≈ 1.4 h of seat motion at 10 kHz); a few
@@ -220,7 +249,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
              passive: PassiveParams | None = None,
              controller: str | ControllerProfile | None = None,
              gains: ControlGains | None = None, valve: ValveParams | None = None
-             ) -> "SimulationResult":
+             ) -> SimulationResult:
     """Simulate the seat suspension driven by a platform motion, in closed loop.
 
     Parameters
@@ -280,7 +309,7 @@ def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_00
 
 
 def result_of(run, seat: Seat, out: np.ndarray, table_info: dict,
-              notes: list) -> "SimulationResult":
+              notes: list) -> SimulationResult:
     """The :class:`SimulationResult` of one seat's kernel outputs.
 
     Parameters
@@ -507,7 +536,7 @@ class SimulationResult(Result):
     def provenance(self) -> Provenance:
         """The seat, the settings and the platform motion that produced the run."""
         inputs = self.source.get("path")
-        files = ()
+        files: tuple[InputFile, ...] = ()
         if inputs and self.source.get("sha256"):
             files = (InputFile(str(inputs), str(self.source["sha256"])),)
         return Provenance(files, self.parameters(), self.seed)

@@ -27,8 +27,9 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any
 
 from pamident.errors import DataError, UsageError
 from pamident.muscle.models import Muscle, MuscleGeometry
@@ -94,8 +95,20 @@ class Seat:
     muscle: Muscle = field(default_factory=Muscle)
     passive: PassiveParams = field(default_factory=PassiveParams)
     gains: ControlGains = field(default_factory=ControlGains)
-    valve: ValveParams | None = None
-    controller: ControllerProfile | str = "atmega328p"
+    if TYPE_CHECKING:
+        # given as None (derived from the muscle) and by name, held as the objects
+        # (__post_init__); the real defaults and constructor are those of the else branch
+        valve: ValveParams = field(default_factory=ValveParams)
+        controller: ControllerProfile = field(default_factory=get_profile)
+        _valve_derived: bool = field(init=False)
+
+        def __init__(self, muscle: Muscle = ..., passive: PassiveParams = ...,
+                     gains: ControlGains = ..., valve: ValveParams | None = None,
+                     controller: ControllerProfile | str = ...,
+                     mounting: Mounting = ...) -> None: ...
+    else:
+        valve: ValveParams | None = None
+        controller: ControllerProfile | str = "atmega328p"
     mounting: Mounting = field(default_factory=Mounting)
 
     def __post_init__(self):
@@ -167,7 +180,7 @@ class Seat:
             return getattr(self.muscle.geometry, key)
         return getattr(getattr(self, family), key)
 
-    def with_(self, **changes) -> "Seat":
+    def with_(self, **changes) -> Seat:
         """A copy with parameters (SI) or whole families replaced.
 
         Parameters
@@ -197,7 +210,7 @@ class Seat:
             families["valve"] = None      # keep the valve derived from the (new) muscle
         return dataclasses.replace(self, **families)
 
-    def with_text(self, assignments: Mapping[str, str]) -> "Seat":
+    def with_text(self, assignments: Mapping[str, str]) -> Seat:
         """A copy with parameters given as text in JSON units (``--set NAME=VALUE``).
 
         Parameters
@@ -243,7 +256,7 @@ class Seat:
                 "controller": self.controller.to_dict(), "mounting": self.mounting.to_dict()}
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "Seat":
+    def from_dict(cls, data: Mapping[str, Any]) -> Seat:
         """Inverse of :meth:`to_dict`; absent families take their defaults.
 
         Parameters
