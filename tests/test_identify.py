@@ -13,8 +13,13 @@ import pytest
 from pamident.identification.dynamic import identify_seat
 from pamident.identification.uncertainty import hac_covariance
 from pamident.seat.seat import Seat
-from pamident.seat.shaker import (SHIPPED, identified_values, synthesize_shaker_test, truth_seat,
-                                  write_shaker_dataset)
+from pamident.seat.shaker import (
+    SHIPPED,
+    identified_values,
+    synthesize_shaker_test,
+    truth_seat,
+    write_shaker_dataset,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 
@@ -192,7 +197,7 @@ BAD = {
     "no_mass": (lambda ls: [x for x in ls if not x.startswith("# m1_kg")], "load mass"),
     "no_column": (lambda ls: [x.replace("displacement_mm", "disp") for x in ls],
                   "displacement_mm"),
-    "nan": (lambda ls: ls[:40] + [ls[40].rsplit(",", 1)[0] + ",nan"] + ls[41:], "non-finite"),
+    "nan": (lambda ls: [*ls[:40], ls[40].rsplit(",", 1)[0] + ",nan", *ls[41:]], "non-finite"),
     "short": (lambda ls: ls[:900], "at least"),
     "metres": (lambda ls: _scale_column(ls, 3, 1e-3), "metres"),
 }

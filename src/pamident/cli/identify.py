@@ -9,8 +9,17 @@ identified seat reproduces the test and, with ``--validate``, another one
 
 from __future__ import annotations
 
-from ._common import (add_json_option, add_plot_option, check_outputs, check_plot_suffix, emit,
-                      existing_file, int_at_least, parse_assignments, positive_float)
+from ._common import (
+    add_json_option,
+    add_plot_option,
+    check_outputs,
+    check_plot_suffix,
+    emit,
+    existing_file,
+    int_at_least,
+    parse_assignments,
+    positive_float,
+)
 
 __all__ = ["register", "run"]
 

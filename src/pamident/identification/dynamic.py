@@ -51,8 +51,9 @@ import math
 import os
 import time
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,7 +72,7 @@ __all__ = ["HOLD_FREE", "ACTIVE_FREE", "MIN_DURATION", "MAX_REL_STDERR", "TESTED
 HOLD_FREE = ("kc", "zb", "kb", "kb3", "cb", "fd0", "v0", "c")
 #: Quantities fitted by default with the controller active (the delays come from the
 #: equation-error stage when voltages and pressures are recorded).
-ACTIVE_FREE = HOLD_FREE + ("valve_tau_s", "muscle_mu_m")
+ACTIVE_FREE = (*HOLD_FREE, "valve_tau_s", "muscle_mu_m")
 #: Shortest record identified [s].
 MIN_DURATION = 10.0
 #: Largest relative standard error of an identified parameter (larger: not identified).
@@ -166,12 +167,14 @@ def _record(test):
 
     f = test.frame
     fs = test.fs
-    col = (lambda c: f[c].to_numpy(dtype=float) if c in f.columns else None)
+    def col(c):
+        return (f[c].to_numpy(dtype=float) if c in f.columns else None)
     acc = col("platform_acc_mps2")
     vel = col("platform_vel_mps")
     if vel is None:
         vel, _ = integrate_acceleration(acc, fs, VELOCITY_F_LO)
-    bar = (lambda c: None if col(c) is None else col(c) * BAR)
+    def bar(c):
+        return (None if col(c) is None else col(c) * BAR)
     return oe.Record(fs, acc, np.asarray(vel, dtype=float), col("body_acc_mps2"),
                      col("displacement_mm") * 1e-3, bar("p1_bar"), bar("p2_bar"),
                      col("u1_V"), col("u2_V"), test.source)

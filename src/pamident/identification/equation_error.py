@@ -44,16 +44,15 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 
 from pamident.errors import DataError, RunError
 from pamident.identification.multistart import local_fits
 from pamident.identification.problem import PassiveProblem, cost, design_matrix
-from pamident.identification.uncertainty import (correlations, curve_covariance,
-                                                  parameter_stderr)
+from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.seat.passive import PassiveParams
 
 __all__ = ["LINEAR", "NONLINEAR", "PARAMS", "BUMPER", "MIN_CONTACT", "AIC_BUMPER", "Candidate",
@@ -302,7 +301,7 @@ def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bo
                  **fixed, **theta, "zb": zb, "v0": v0}
         if not use_bumpers:
             start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
-        for k in BUMPER + ("v0",):  # a start outside the bounds widens them (for later ones too)
+        for k in (*BUMPER, "v0"):  # a start outside the bounds widens them (for later ones too)
             lo, hi = bounds[k]
             if not (lo <= start[k] <= hi):
                 bounds[k] = (min(lo, start[k]), max(hi, start[k]))
@@ -650,7 +649,7 @@ def fit_lag(inputs: Sequence[np.ndarray], outputs: Sequence[np.ndarray], fs: flo
     for d in delays[:: max(1, len(delays) // 40)]:
         for tau in taus:
             th = [tau, d] if lag else [d]
-            th = th + [1.0] if fit_gain else th
+            th = [*th, 1.0] if fit_gain else th
             c = float(np.sum(resid(np.array(th)) ** 2))
             if best is None or c < best[0]:
                 best = (c, th)

@@ -35,17 +35,17 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 import numpy as np
 
 from pamident.errors import RunError
-from pamident.params import ParamSpec
 
 # the simulator of the segments lives in pamident.identification.shooting; these names are
 # used here and by the pipeline as oe.Record, oe.SegmentSimulator
 from pamident.identification.shooting import Record, Segment, SegmentSimulator  # noqa: F401
+from pamident.params import ParamSpec
 
 __all__ = ["DynamicParam", "dynamic_params", "seat_with", "quiet_controller", "OutputErrorFit",
            "jacobian", "refine", "robust_scale", "loss_weights"]

@@ -52,7 +52,14 @@ import numpy as np
 
 from pamident.errors import DataError, UsageError, positive_number
 from pamident.identification.equation_error import (  # noqa: F401 (LINEAR, NONLINEAR re-exported)
-    AIC_BUMPER, BUMPER, LINEAR, MIN_CONTACT, NONLINEAR, PARAMS, choose_bumper_model)
+    AIC_BUMPER,
+    BUMPER,
+    LINEAR,
+    MIN_CONTACT,
+    NONLINEAR,
+    PARAMS,
+    choose_bumper_model,
+)
 from pamident.identification.identifiability import Identifiability, verdict_sentence
 from pamident.identification.problem import PassiveProblem, design_matrix  # noqa: F401
 from pamident.identification.result import FitResult

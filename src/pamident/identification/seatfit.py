@@ -19,8 +19,9 @@ the simulated body acceleration, the quantity the force balance of the model get
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

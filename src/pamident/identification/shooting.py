@@ -19,9 +19,10 @@ References
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -127,11 +128,11 @@ def _segments(n: int, fs: float, segment_s: float, washout_s: float, tail_s: flo
         count = max(1, int(round((n - w) / length)))
         edges = np.linspace(w, n, count + 1).round().astype(int)
         return [Segment(int(a), int(b), max(0, int(a) - w), min(n, int(b) + tail))
-                for a, b in zip(edges[:-1], edges[1:])]
+                for a, b in itertools.pairwise(edges)]
     count = max(1, int(round(n / length)))
     edges = np.linspace(0, n, count + 1).round().astype(int)
     return [Segment(int(a) + w, int(b), int(a), min(n, int(b) + tail))
-            for a, b in zip(edges[:-1], edges[1:]) if int(b) - int(a) > 2 * w]
+            for a, b in itertools.pairwise(edges) if int(b) - int(a) > 2 * w]
 
 
 def _fir_taps(fc: float, fs: float) -> int:
@@ -244,7 +245,7 @@ class SegmentSimulator:
         self.evaluations = 0
 
     def variant(self, *, record: Record | None = None, internal_rate: float | None = None
-                ) -> "SegmentSimulator":
+                ) -> SegmentSimulator:
         """The same simulator (segments, scales, filters, start states) on another record
         of the same length or at another internal rate: the checks of the uncertainty.
 
