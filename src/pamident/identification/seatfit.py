@@ -12,7 +12,7 @@ Its "force" is the body's inertial force m1·a1: ``rms_error_N`` is m1 × the rm
 the simulated body acceleration, the quantity the force balance of the model gets wrong.
 
 :func:`judge` gives every quantity its status and builds the identifiability record;
-:func:`nrmse_table` and :func:`adequacy` say how well a simulation reproduces a record;
+:func:`nrmse_table` and :func:`adequacy_verdict` say how well a simulation reproduces a record;
 :func:`build_result` assembles the result of :func:`pamident.identification.dynamic.identify_seat`.
 """
 
