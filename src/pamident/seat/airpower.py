@@ -68,7 +68,8 @@ from pamident.units import BAR, P_ATM
 __all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "MIN_VOLUME_FRACTION",
            "VOLUME_STEP", "DEFAULT_SUPPLY", "braid_angle_of", "rest_volume", "muscle_volume",
            "braid_constants", "ideal_braid_volume", "mass_flow", "air_power", "exergy_factor",
-           "air_exergy", "air_energy", "moving_average", "peak_moving_average"]
+           "air_exergy", "air_energy", "moving_average", "peak_moving_average", "time_step",
+           "UNIFORM_STEP_TOLERANCE"]
 
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05
@@ -161,8 +162,26 @@ def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.nda
     cum[i0 + 1:] = np.cumsum(seg[i0:])
     cum[:i0] = -np.cumsum(seg[:i0][::-1])[::-1]
     v0 = rest_volume(geom)
-    vol = np.maximum(v0 - np.interp(length, grid, cum), MIN_VOLUME_FRACTION * v0)
+    vol = np.maximum(v0 - _interp_uniform(length, geom.l_m0, k_lo, cum), MIN_VOLUME_FRACTION * v0)
     return vol + dead_volume
+
+
+def _interp_uniform(x, anchor, k_lo, values):
+    """Linear interpolation of ``values`` given at ``anchor + VOLUME_STEP·(k_lo + i)``.
+
+    The cell and the fraction come from arithmetic on the uniform grid rather than a
+    search (``np.interp`` bisects for every sample: most of the time of a long record);
+    the fraction is taken before ``k_lo`` is subtracted, so a length's value does not
+    depend on the other lengths of the call. Every ``x`` lies inside the grid.
+    """
+    u = (x - anchor) * (1.0 / VOLUME_STEP)
+    cell = np.floor(u)
+    frac = u - cell
+    i = cell.astype(np.intp)
+    i -= k_lo
+    np.clip(i, 0, values.size - 2, out=i)
+    lo = values[i]
+    return lo + frac * (values[i + 1] - lo)
 
 
 def braid_constants(geometry: MuscleGeometry | Muscle, braid_angle: float | None = None):
@@ -277,9 +296,51 @@ def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
     vol = muscle_volume(l, muscle, dead_volume=dead_volume)
     # Differentiate the change from the first sample: a constant history then gives an
     # exactly zero flow (the non-uniform-step weights of np.gradient do not sum to 0 exactly).
-    dp = np.gradient(p_abs - p_abs[:1], t, axis=0)
-    dv = np.gradient(vol - vol[:1], t, axis=0)
+    # On a uniform axis the scalar step: the same central differences without the
+    # per-sample weights (docs/design.md).
+    step = time_step(t)
+    dp = np.gradient(p_abs - p_abs[:1], step, axis=0)
+    dv = np.gradient(vol - vol[:1], step, axis=0)
     return (vol * dp / polytropic_index + p_abs * dv) / (R_AIR * temperature)
+
+
+#: Largest spread of the sampling intervals, relative to their mean, for which
+#: :func:`time_step` takes a time axis as uniform [-]: the rounding of ``k/fs`` or
+#: ``t − t0`` in double precision (≈ 1e-12 for an hour at 10 kHz), far below a real clock's
+#: jitter.
+UNIFORM_STEP_TOLERANCE = 1e-9
+
+
+def time_step(time):
+    """The sampling interval of a uniform time axis [s], else the axis itself.
+
+    What :func:`numpy.gradient` takes as its spacing: the scalar step when every interval
+    equals the mean interval within :data:`UNIFORM_STEP_TOLERANCE` (the central
+    differences then need no per-sample weights, and agree with those on the axis to
+    rounding), the time stamps otherwise.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Time [s], increasing, n ≥ 2.
+
+    Returns
+    -------
+    float or ndarray
+        Step [s], or ``time`` as an array.
+
+    Examples
+    --------
+    >>> time_step(np.arange(5) / 1000.0)
+    0.001
+    >>> time_step([0.0, 0.001, 0.003])
+    array([0.   , 0.001, 0.003])
+    """
+    t = np.asarray(time, dtype=float)
+    step = (t[-1] - t[0]) / (t.size - 1)
+    if np.max(np.abs(np.diff(t) - step)) <= UNIFORM_STEP_TOLERANCE * step:
+        return float(step)
+    return t
 
 
 def _summed(power, per_muscle):
