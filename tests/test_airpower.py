@@ -167,3 +167,44 @@ def test_bad_inputs():
         air_exergy(t, np.zeros(11), np.full(11, 0.25), M, supply_pressure=5e4)
     with pytest.raises(DataError, match="increase"):
         air_power(t[::-1], np.zeros(11), np.full(11, 0.25), M)
+
+
+def test_uniform_time_step_gives_the_flow_of_the_general_gradient():
+    """The scalar step of a uniform axis and np.gradient on the stamps agree to rounding;
+    an axis with a real gap keeps the stamps."""
+    from pamident.seat.airpower import time_step
+
+    fs = 1000.0
+    t = np.arange(20_001) / fs
+    assert time_step(t) == pytest.approx(1 / fs, rel=1e-15)
+    assert isinstance(time_step(t - 3.7), float)
+    jagged = t.copy()
+    jagged[100:] += 2e-4                                   # a 0.2 ms gap: not uniform
+    assert isinstance(time_step(jagged), np.ndarray)
+    rng = np.random.default_rng(3)
+    p = 2e5 + 1e5 * np.sin(2 * np.pi * 1.3 * t)[:, None] + 1e3 * rng.standard_normal((t.size, 2))
+    z = 0.01 * np.sin(2 * np.pi * 0.7 * t)
+    l = np.column_stack([0.22 - z, 0.22 + z])
+    fast = mass_flow(t, p, l, M)
+    p_abs = p + GEOM.p0
+    vol = muscle_volume(l, M)
+    dp = np.gradient(p_abs - p_abs[:1], t, axis=0)
+    dv = np.gradient(vol - vol[:1], t, axis=0)
+    general = (vol * dp + p_abs * dv) / (R_AIR * T)
+    scale = np.max(np.abs(general))
+    np.testing.assert_allclose(fast, general, rtol=1e-9, atol=1e-11 * scale)
+
+
+def test_volume_interpolation_equals_np_interp_on_the_anchored_grid():
+    """The arithmetic cell lookup gives np.interp's values on the same grid (to rounding),
+    and a length's volume does not depend on the other lengths of the call."""
+    from pamident.seat.airpower import VOLUME_STEP
+
+    l = np.random.default_rng(1).uniform(0.17, 0.27, 5000)
+    k_lo = int(math.floor((l.min() - GEOM.l_m0) / VOLUME_STEP))
+    k_hi = int(math.ceil((l.max() - GEOM.l_m0) / VOLUME_STEP))
+    grid = GEOM.l_m0 + VOLUME_STEP * np.arange(k_lo, k_hi + 1)
+    v_grid = muscle_volume(grid, M)
+    np.testing.assert_allclose(muscle_volume(l, M), np.interp(l, grid, v_grid), rtol=1e-12)
+    alone = np.array([muscle_volume(x, M) for x in l[:50]])
+    np.testing.assert_array_equal(muscle_volume(l[:50], M), alone)

@@ -177,9 +177,7 @@ def _interp_uniform(x, anchor, k_lo, values):
     u = (x - anchor) * (1.0 / VOLUME_STEP)
     cell = np.floor(u)
     frac = u - cell
-    i = cell.astype(np.intp)
-    i -= k_lo
-    np.clip(i, 0, values.size - 2, out=i)
+    i = np.clip(cell.astype(np.intp) - k_lo, 0, values.size - 2)
     lo = values[i]
     return lo + frac * (values[i + 1] - lo)
 
