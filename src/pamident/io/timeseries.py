@@ -21,8 +21,12 @@ import numpy as np
 from pamident.errors import DataError
 from pamident.io import csvio
 
-__all__ = ["COLUMNS", "MIN_RATE", "sampling_rate", "validate_timeseries", "read_timeseries",
-           "write_timeseries"]
+__all__ = ["COLUMNS", "MIN_RATE", "TIMESERIES_FLOAT_FORMAT", "sampling_rate",
+           "validate_timeseries", "read_timeseries", "write_timeseries", "csv_text"]
+
+#: Format of every value of a written time series: 8 significant digits
+#: (docs/formats.md#time-series).
+TIMESERIES_FLOAT_FORMAT = "%.8g"
 
 #: Known columns and their meaning (unit in the name).
 COLUMNS = {
@@ -216,4 +220,51 @@ def write_timeseries(path: str | os.PathLike, frame, meta: Mapping[str, object] 
     """
     if "time_s" not in frame.columns:
         raise DataError("a time series needs a time_s column")
-    return csvio.write_commented_csv(path, frame, meta, float_format="%.8g")
+    from pamident.io import outputs
+
+    return outputs.write_text(path, csvio.format_header(dict(meta)) + csv_text(frame))
+
+
+#: Rows formatted by one ``%`` operation in :func:`csv_text` (bounds the temporary tuple).
+_ROWS_PER_BLOCK = 20_000
+
+
+def csv_text(frame, float_format: str = TIMESERIES_FLOAT_FORMAT) -> str:
+    """The CSV text of a table of floats: a header row, then one line per row.
+
+    The text ``frame.to_csv(index=False, float_format=float_format, lineterminator="\\n")``
+    gives, byte for byte, several times faster: a block of rows is formatted by one
+    printf-style ``%`` over a row template (the per-value work stays in C; pandas formats
+    value by value in Python). Tables that are not all finite floats, or whose column
+    names need quoting, are written by pandas itself.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The table (written without its index).
+    float_format : str
+        printf-style format of every value (default ``%.8g``, 8 significant digits).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> print(csv_text(pd.DataFrame({"time_s": [0.0, 0.001], "x": [1 / 3, -2e-9]})), end="")
+    time_s,x
+    0,0.33333333
+    0.001,-2e-09
+    """
+    import numpy as np
+
+    names = [str(c) for c in frame.columns]
+    values = frame.to_numpy()
+    plain = (values.dtype.kind == "f" and values.ndim == 2 and len(names) > 0
+             and not any(ch in name for name in names for ch in ',"\n\r')
+             and bool(np.all(np.isfinite(values))))
+    if not plain:   # NaN (written empty), integers, strings, quoted names: pandas' rules
+        return frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
+    row = ",".join([float_format] * len(names)) + "\n"
+    parts = [",".join(names) + "\n"]
+    for start in range(0, len(values), _ROWS_PER_BLOCK):
+        block = values[start:start + _ROWS_PER_BLOCK]
+        parts.append((row * len(block)) % tuple(block.ravel().tolist()))
+    return "".join(parts)
