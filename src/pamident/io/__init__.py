@@ -64,6 +64,8 @@ _EXPORTS = {
     "TIME_CHANNEL_NAMES": "tdms",
     "COLUMNS": "timeseries",
     "MIN_RATE": "timeseries",
+    "TIMESERIES_FLOAT_FORMAT": "timeseries",
+    "csv_text": "timeseries",
     "sampling_rate": "timeseries",
     "validate_timeseries": "timeseries",
     "read_timeseries": "timeseries",

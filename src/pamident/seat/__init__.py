@@ -7,6 +7,8 @@ _EXPORTS = {
     "R_AIR": "airpower",
     "DEFAULT_BRAID_ANGLE": "airpower",
     "MIN_BRAID_ANGLE": "airpower",
+    "time_step": "airpower",
+    "UNIFORM_STEP_TOLERANCE": "airpower",
     "MIN_VOLUME_FRACTION": "airpower",
     "VOLUME_STEP": "airpower",
     "DEFAULT_SUPPLY": "airpower",
