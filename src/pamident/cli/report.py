@@ -18,6 +18,21 @@ def _default_notebooks() -> Path:
     return checkout if checkout.is_dir() else here
 
 
+def _selected(folder: Path, only: str) -> list[Path]:
+    """The notebooks of ``folder`` whose names start with one of the ``--only`` prefixes."""
+    from pamident.errors import UsageError
+    from pamident.report.runner import find_notebooks
+
+    prefixes = [p.strip() for p in only.split(",") if p.strip()]
+    found = find_notebooks(folder)
+    chosen = [p for p in found if any(p.name.startswith(x) for x in prefixes)]
+    missing = [x for x in prefixes if not any(p.name.startswith(x) for p in found)]
+    if missing or not chosen:
+        raise UsageError(f"--only {only}: no notebook {', '.join(missing) or only} in {folder} "
+                         f"(notebooks: {', '.join(p.name[:2] for p in found)})")
+    return chosen
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "report", help="execute the notebooks and write the HTML report",
@@ -37,6 +52,15 @@ def register(subparsers) -> None:
     p.add_argument("--no-cache", action="store_true",
                    help="recompute everything instead of sharing the fit and the simulations "
                         "between notebooks through DIR/.cache")
+    p.add_argument("--recordings", metavar="DIR", type=Path, default=None,
+                   help="a folder of your own recordings named by role (pam_forces.*, "
+                        "passive_forces.*, CLASS_CONTROLLER.* such as EM5_atmega328p.csv; "
+                        "optional map.json of channel names and units): they replace the "
+                        "simulated series of their roles, and each page says which series "
+                        "are recorded (docs/report.md)")
+    p.add_argument("--only", metavar="NN,...", default=None,
+                   help="run only the notebooks whose names start with these numbers, "
+                        "e.g. 05,06")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
 
@@ -46,9 +70,11 @@ def run(args) -> int:
     from pamident.report.runner import ConsoleProgress, build_report
 
     folder = args.notebooks if args.notebooks is not None else _default_notebooks()
-    result = build_report(folder, args.out, jobs=args.jobs, timeout=args.timeout,
+    notebooks = _selected(folder, args.only) if args.only else folder
+    result = build_report(notebooks, args.out, jobs=args.jobs, timeout=args.timeout,
                           cache=not args.no_cache,
-                          progress=None if args.quiet else ConsoleProgress())
+                          progress=None if args.quiet else ConsoleProgress(),
+                          recordings=args.recordings)
     print(result.report())
     if not result.ok:
         raise RunError("; ".join(result.failure_lines()))

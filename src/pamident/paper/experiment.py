@@ -59,14 +59,16 @@ PAPER_TABLE1 = {
 PAPER_COST_PLN = {"atmega328p": 300.0, "crio9074": 4000.0}
 
 
-def _fit_muscle_file(path, model: str, seed: int):
+def _fit_muscle_file(path, model: str, seed: int, channels=None):
     from pamident.identification.muscle import fit_muscle
     from pamident.muscle.forcedata import read_pam_forces
 
-    return fit_muscle(read_pam_forces(path), model=model, seed=seed).muscle
+    return fit_muscle(read_pam_forces(path, **dict(channels or {})), model=model,
+                      seed=seed).muscle
 
 
-def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0):
+def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0,
+                  channels=None):
     """The muscle identified from a force-data file, fitted once per report build.
 
     Notebooks 03 and later need the muscle that notebook 02 identifies; under the runner
@@ -81,11 +83,16 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
         Muscle model name.
     seed : int
         Seed of the fit's multi-start stage.
+    channels : mapping, optional
+        A recording's channel names and units (``map``, ``units``, ``group``,
+        ``variable``, ``columns``, as :func:`pamident.io.recordings.load_table` takes them).
 
     Returns
     -------
     pamident.muscle.models.Muscle
     """
+    if channels:
+        return cached(_fit_muscle_file, Path(path), model, int(seed), dict(channels))
     return cached(_fit_muscle_file, Path(path), model, int(seed))
 
 

@@ -10,6 +10,7 @@ function                      paper
 :func:`fig14_time_histories`  Fig. 14 — body acceleration and z, Atmega328p vs cRIO
 :func:`fig15_spectra`         Fig. 15 — body PSD and Tp, both controllers and passive seats
 :func:`table1_controllers`    Table 1 — the two controller profiles the simulator uses
+:func:`model_vs_measurement`  Fig. 15 of a user's own seat: recorded Tp and body PSD vs model
 ============================  ===========================================================
 
 and, beyond the paper, :func:`model_errors`, :func:`gain_map`, :func:`what_if` and
@@ -55,12 +56,14 @@ from pamident.plotting.mapplot import pressure_map_plot
 from pamident.plotting.paperplot import buffer_plot, mounting_plot
 from pamident.plotting.specplot import shade_band, spectrum_plot, tp_plot
 from pamident.plotting.style import (CLASS_COLORS, CONTROLLERS, STYLE, PamPlot,  # noqa: F401
-                                     controller_style, draw_order, new_figure, styled)
+                                     controller_style, draw_order, new_figure, source_label,
+                                     styled)
 from pamident.plotting.timeplot import (_series, excitation_history_plot, excitation_psd_plot,
                                         histories_plot)
 
 __all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
            "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",
+           "model_vs_measurement",
            "gain_map", "what_if", "calibration_physics", "table1_controllers"]
 
 
@@ -341,7 +344,9 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
     ----------
     results : mapping
         ``{class: {controller: result}}``; a value that is already a
-        :class:`pamident.signals.spectral.Transmissibility` is kept as it is.
+        :class:`pamident.signals.spectral.Transmissibility` is kept as it is, and a
+        recorded run (:class:`pamident.report.measured.RecordedRun`) gives its own
+        analysis's, marked ``recorded`` (so the figures label it).
     resolution : float, optional
         Welch resolution [Hz] (default :func:`~pamident.signals.welch.default_resolution`).
     band : tuple of float or mapping, optional
@@ -362,6 +367,10 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
         for name, res in per.items():
             if hasattr(res, "tp") and hasattr(res, "psd_body"):
                 out[cls][name] = res
+                continue
+            if getattr(res, "recorded", False):  # a recording: its own analysis, marked
+                out[cls][name] = res.transmissibility
+                out[cls][name].recorded = True
                 continue
             b = band.get(cls) if isinstance(band, Mapping) else band
             if b is None:  # the band the excitation was synthesised in, if recorded
@@ -414,8 +423,8 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
                           confidence=False, lw=1.6)
             for k, name in enumerate(draw_order(drawn)):
                 tr, st = per[name], controller_style(name, k)
-                line = dict(color=st["color"], ls=st["ls"], lw=st["lw"], label=st["label"],
-                            zorder=2 + k)
+                line = dict(color=st["color"], ls=st["ls"], lw=st["lw"],
+                            label=source_label(st["label"], tr), zorder=2 + k)
                 spectrum_plot(tr.psd_body, ax=ax_p, confidence=confidence, **line)
                 tp_plot(tr, ax=ax_t, excited_only=True, **line)
             for ax in (ax_p, ax_t):
@@ -428,6 +437,55 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
             ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
+                   frameon=False)
+    return fig
+
+
+def model_vs_measurement(pairs):
+    """Recorded body PSD and Tp beside the model's, one row per recording.
+
+    Parameters
+    ----------
+    pairs : mapping
+        ``{class: {controller: (recorded, model)}}`` of
+        :class:`pamident.signals.spectral.Transmissibility` at the same Welch settings
+        (:meth:`pamident.report.measured.Experiment.model_spectra`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        (left) body PSD [(m/s²)²/Hz] with the recorded platform's, (right) Tp inside the
+        recording's excited band; the recording in its controller's colour, solid, marked
+        RECORDED, the model black and dashed; the titles give the Tp peaks of both.
+    """
+    rows = [(cls, name, rec, mod) for cls, per in _check_results(pairs)
+            for name, (rec, mod) in per.items()]
+    with styled():
+        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.6 * len(rows) + 0.6))
+        for r, (cls, name, rec, mod) in enumerate(rows):
+            ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
+            f_top = _top_frequency(rec)
+            st = controller_style(name, r)
+            spectrum_plot(rec.psd_platform, ax=ax_p, label="platform (recorded)", color="0.75",
+                          confidence=False, lw=1.6)
+            for tr, line in ((rec, dict(color=st["color"], ls="-", lw=1.8,
+                                        label=f"{st['label']} — RECORDED")),
+                             (mod, dict(color="k", ls="--", lw=1.2,
+                                        label="model of the identified seat"))):
+                spectrum_plot(tr.psd_body, ax=ax_p, confidence=False, **line)
+                tp_plot(tr, ax=ax_t, excited_only=True, **line)
+            for ax in (ax_p, ax_t):
+                ax.set_xlim(0, f_top)
+                shade_band(ax, rec.band, alpha=0.06)
+                ax.set_xlabel("frequency [Hz]" if r == len(rows) - 1 else "")
+            _psd_ylim(ax_p, [rec.psd_body, mod.psd_body, rec.psd_platform], f_top)
+            ax_t.axhline(1.0, color="0.5", lw=0.8)
+            (f_r, p_r), (f_m, p_m) = rec.peak(), mod.peak()
+            ax_p.set_title(f"{cls} · {name}: body PSD, recorded vs model", loc="left")
+            ax_t.set_title(f"Tp peak {p_r:.3g} at {f_r:.3g} Hz recorded, {p_m:.3g} at "
+                           f"{f_m:.3g} Hz model", loc="left")
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
                    frameon=False)
     return fig
 

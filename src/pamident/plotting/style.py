@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 __all__ = ["STYLE", "CONTROLLERS", "DRAW_ORDER", "CLASS_COLORS", "controller_style",
-           "draw_order", "styled", "PamPlot", "new_figure"]
+           "source_label", "draw_order", "styled", "PamPlot", "new_figure"]
 
 #: Matplotlib settings shared by every figure of the report.
 STYLE = {
@@ -67,6 +67,20 @@ def controller_style(name: str, index: int = 0) -> dict:
     if name in CONTROLLERS:
         return dict(CONTROLLERS[name])
     return {"color": f"C{index % 10}", "label": str(name), "ls": "-", "lw": 1.0}
+
+
+def source_label(label: str, data) -> str:
+    """A curve's legend label, marked "RECORDED" when its data are a recording.
+
+    Parameters
+    ----------
+    label : str
+        The controller's label.
+    data : object
+        What the curve draws; a recording has ``recorded = True``
+        (:class:`pamident.report.measured.RecordedRun`).
+    """
+    return f"{label} — RECORDED" if getattr(data, "recorded", False) else label
 
 
 def draw_order(names) -> list[str]:

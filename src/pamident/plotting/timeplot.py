@@ -28,7 +28,7 @@ import numpy as np
 
 from pamident.errors import UsageError
 from pamident.plotting.style import (CLASS_COLORS, PamPlot, controller_style, draw_order,
-                                     new_figure, styled)
+                                     new_figure, source_label, styled)
 from pamident.units import BAR
 
 __all__ = ["excitation_history_plot", "excitation_psd_plot", "excitation_plot",
@@ -366,7 +366,7 @@ def histories_plot(results: Mapping, *, ax=None,
             t = _series(res, "time")
             sel = _span(t, window)
             line = {"color": st["color"], "lw": st["lw"], "ls": st["ls"],
-                    "label": st["label"], "zorder": 2 + k, **style}
+                    "label": source_label(st["label"], res), "zorder": 2 + k, **style}
             lines[name] = [ax_a.plot(t[sel], _series(res, "body_acc")[sel], **line)[0],
                            ax_z.plot(t[sel], 1e3 * _series(res, "z")[sel], **line)[0]]
         gap_a = gap_z = ""

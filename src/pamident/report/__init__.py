@@ -9,6 +9,12 @@
     :class:`~pamident.report.runner.ReportResult`.
 :mod:`~pamident.report.html`
     the notebook pages, thumbnails and the index page.
+:mod:`~pamident.report.recordings`
+    :func:`~pamident.report.recordings.scan_recordings` — a researcher's recordings folder by role,
+    its ``map.json``, and the parameters it gives each notebook.
+:mod:`~pamident.report.measured`
+    :func:`~pamident.report.measured.recorded_experiment` — recorded runs in the figures, the model
+    beside each, the key numbers with their source.
 
 Everything is importable from here (``from pamident.report import publish``); the
 submodules load on first use. No submodule shares a name with a function it exports
@@ -33,6 +39,32 @@ _EXPORTS = {
     "read_published": "published",
     "published_frame": "published",
     "format_value": "published",
+    "FORCE_ROLES": "recordings",
+    "MAP_FILE": "recordings",
+    "READER_OPTIONS": "recordings",
+    "PARAMETER_ROLES": "recordings",
+    "RecordingFile": "recordings",
+    "RecordingSet": "recordings",
+    "read_map_file": "recordings",
+    "scan_recordings": "recordings",
+    "parameters_cell": "recordings",
+    "declared_parameters": "recordings",
+    "inject_parameters": "recordings",
+    "KEY_NUMBERS_ITEM": "measured",
+    "KEY_QUANTITIES": "measured",
+    "RECORD_COLUMNS": "measured",
+    "BADGE_COLORS": "measured",
+    "RecordedRun": "measured",
+    "check_run": "measured",
+    "read_record": "measured",
+    "check_file": "measured",
+    "identified_seat": "measured",
+    "Experiment": "measured",
+    "recorded_experiment": "measured",
+    "key_numbers": "measured",
+    "sources_html": "measured",
+    "data_sources_html": "measured",
+    "show_html": "measured",
     "DEFAULT_TIMEOUT": "runner",
     "CellFailure": "runner",
     "FigureRef": "runner",

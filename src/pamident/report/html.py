@@ -22,6 +22,7 @@ import io
 import time
 from typing import TYPE_CHECKING, Any, Mapping
 
+from pamident.report.measured import KEY_NUMBERS_ITEM
 from pamident.report.published import format_value
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -63,7 +64,8 @@ _PAGE_TEMPLATE = r"""{%- extends 'lab/index.html.j2' -%}
 {%- endblock body_header -%}
 {% block input_group -%}
 {%- set tags = cell.metadata.get('tags', []) -%}
-<details class="pam-code"{% if 'parameters' in tags %} open{% endif %}><summary>{{ 'parameters' if 'parameters' in tags else 'code' }}</summary>
+{%- set params = 'parameters' in tags or 'injected-parameters' in tags -%}
+<details class="pam-code"{% if params %} open{% endif %}><summary>{{ ('injected parameters' if 'injected-parameters' in tags else 'parameters') if params else 'code' }}</summary>
 {{ super() }}
 </details>
 {%- endblock input_group %}
@@ -142,6 +144,10 @@ table { border-collapse: collapse; margin: 6px 0 14px; font-size: 14px; }
 th, td { padding: 3px 10px; border-bottom: 1px solid #eee; text-align: right; }
 th { background: #f3f5f8; font-weight: 600; } td:first-child, th:first-child { text-align: left; }
 td.txt { text-align: left; }
+.badge { display: inline-block; padding: 0 7px; border-radius: 4px; color: #fff;
+         font: 600 12px/1.6 system-ui, sans-serif; }
+.b-recorded { background: #1b7f3b; } .b-simulated { background: #6c757d; }
+.b-unusable { background: #b00020; }
 .ok { color: #1b7f3b; font-weight: 600; } .failed { color: #b00020; font-weight: 600; }
 .banner { background: #fdecee; border: 1px solid #f5c2c7; color: #842029; padding: 10px 14px;
           border-radius: 6px; margin: 10px 0; }
@@ -222,6 +228,46 @@ def _item_html(item: Mapping) -> str:
     return f"<dt>{label}</dt><dd>{text}{note}</dd>"
 
 
+def _badge(kind: str) -> str:
+    return f"<span class='badge b-{kind}'>{kind.upper()}</span>"
+
+
+def _recordings_html(result: ReportResult) -> str:
+    """The recordings section: every file with its role, sha256 and check line."""
+    rows = []
+    for f in result.recordings:
+        kind = "recorded" if f.get("usable") else "unusable"
+        rows.append(f"<tr><td><code>{html.escape(f['file'])}</code></td>"
+                    f"<td class='txt'>{html.escape(f['role'])}</td><td class='txt'>{_badge(kind)}</td>"
+                    f"<td class='txt'><code>{html.escape(f['sha256'][:12])}…</code></td>"
+                    f"<td class='txt'>{html.escape(f.get('check') or '')}</td></tr>")
+    ignored = "".join(f"<li>{html.escape(line)}</li>" for line in result.ignored)
+    bad = result.unusable_lines()
+    banner = ("<div class='banner'><b>Unusable recordings</b> (their figures are simulated):<br>"
+              + "<br>".join(html.escape(b) for b in bad) + "</div>") if bad else ""
+    return (f"<h2>Recordings</h2><p class='note'>From <code>{html.escape(str(result.recordings_folder))}"
+            f"</code>; roles without a usable file are simulated.</p>{banner}"
+            "<table><tr><th>file</th><th>role</th><th>status</th><th>sha256</th><th>check</th></tr>"
+            + "".join(rows) + "</table>"
+            + (f"<p class='note'>Files without a role:</p><ul class='note'>{ignored}</ul>" if ignored else ""))
+
+
+def _key_numbers_html(rows) -> str:
+    """The key numbers per class and controller, each with its source badge."""
+    body = []
+    for k in rows:
+        src = k["source"]
+        badge = _badge("simulated") if src == "simulated" else \
+            f"{_badge('recorded')} <code>{html.escape(src)}</code>"
+        body.append(f"<tr><td>{html.escape(k['class'])}</td><td class='txt'>{html.escape(k['controller'])}</td>"
+                    f"<td class='txt'>{html.escape(k['quantity'])}</td>{_cell_html(k['value'])}"
+                    f"<td class='txt'>{html.escape(k['unit'])}</td><td class='txt'>{badge}</td></tr>")
+    return ("<h2>Key numbers</h2><p class='note'>Per class and controller; a recorded number "
+            "is what <code>pamident analyze FILE</code> gives for that file.</p>"
+            "<table><tr><th>class</th><th>controller</th><th>quantity</th><th>value</th>"
+            "<th>unit</th><th>source</th></tr>" + "".join(body) + "</table>")
+
+
 def render_index(result: ReportResult) -> str:
     """The HTML text of the index page of a build.
 
@@ -240,7 +286,10 @@ def render_index(result: ReportResult) -> str:
              "<p class='sub'>I. Maciejewski et al., <i>Controller of Pneumatic Muscles Implemented in "
              "Active Seat Suspension</i>, Appl. Sci. 14(14) 6385, 2024 "
              "(<a href='https://doi.org/10.3390/app14146385'>doi:10.3390/app14146385</a>). "
-             "All data shipped with pamident are synthetic; every number below was computed by "
+             + ("Series marked RECORDED come from the researcher's recordings; everything else is "
+                "simulated. " if result.recordings_folder else
+                "All data shipped with pamident are synthetic; ")
+             + "every number below was computed by "
              f"the notebooks in this build ({time.strftime('%Y-%m-%d %H:%M')}, pamident {__version__}, "
              f"{result.elapsed:.0f} s).</p>"]
     if not result.ok:
@@ -258,6 +307,10 @@ def render_index(result: ReportResult) -> str:
                          f"<td>{html.escape(value)}</td><td class='txt'>{html.escape(it.get('note') or '')}</td>"
                          f"<td class='txt'><a href='{html.escape(href)}'>{html.escape(r.name[:2])}</a></td></tr>")
         parts.append("</table>")
+    if result.recordings_folder:
+        parts.append(_recordings_html(result))
+    if result.key_numbers:
+        parts.append(_key_numbers_html(result.key_numbers))
     parts.extend(_claims_html(r, it, out) for r in result.runs for it in r.published
                  if it.get("name") == CLAIMS_ITEM and it.get("kind") == "table")
     parts.append("<h2>Notebooks</h2><table><tr><th>notebook</th><th>status</th><th>time [s]</th>"
@@ -286,7 +339,8 @@ def render_index(result: ReportResult) -> str:
                     f"</a><figcaption>{f.number}. {html.escape(f.caption)} · "
                     f"<a href='{html.escape(f.png.relative_to(out).as_posix())}'>PNG</a></figcaption></figure>")
             parts.append("</div>")
-        scalars = [it for it in r.published if it.get("kind") in ("scalar", "list")]
+        scalars = [it for it in r.published if it.get("kind") in ("scalar", "list")
+                   and it.get("name") != KEY_NUMBERS_ITEM]
         if scalars:
             parts.append("<dl class='values'>" + "".join(_item_html(it) for it in scalars) + "</dl>")
         parts.extend(_item_html(it) for it in r.published if it.get("kind") in ("table", "mapping"))

@@ -15,8 +15,16 @@ a time, and writes into the output folder (default ``reports/``)::
     published/NN_name.json  the values the notebook published
                             (:mod:`pamident.report.published`)
     report.json             the build as a result (:class:`ReportResult`: status, timings,
-                            published values, provenance)
+                            published values, provenance, the key numbers with their
+                            source, the recordings used)
     .cache/                 results shared between notebooks (:mod:`pamident.report.cache`)
+
+With ``recordings`` (``pamident report --recordings DIR``) a researcher's files feed the
+notebooks (:mod:`pamident.report.recordings`): each notebook gets, in an
+``injected-parameters`` cell after its parameters cell (as papermill injects them), the
+recordings its parameters cell declares; roles without a file stay simulated, and a file
+the checks refuse is named on the index and in ``report.json`` while the rest builds.
+``parameters`` sets any parameter a notebook declares (``DURATION_S`` ...) the same way.
 
 Every file is written atomically (:mod:`pamident.io.outputs`); the pages and the index are
 made by :mod:`pamident.report.html`. A failing cell does not stop the other notebooks: the
@@ -47,6 +55,7 @@ from pamident.errors import UsageError
 from pamident.io.outputs import ensure_folder, write_bytes, write_json, write_text
 from pamident.report import html
 from pamident.report.cache import CACHE_ENV, prune_cache
+from pamident.report.measured import KEY_NUMBERS_ITEM
 from pamident.report.published import PUBLISH_ENV, read_published
 from pamident.results import Provenance, Result
 
@@ -223,6 +232,12 @@ class ReportResult(Result):
         Whether :func:`pamident.report.cache.cached` was enabled.
     _provenance : pamident.results.Provenance, optional
         What produced the build (set by :func:`build_report` and by reading it back).
+    recordings : list of dict, optional
+        The recordings folder's files (:meth:`pamident.report.recordings.RecordingSet.to_dict`).
+    recordings_folder : str, optional
+        The recordings folder, None when every series is simulated.
+    ignored : list of str, optional
+        One line per file of the folder that has no role.
     """
 
     kind = "report"
@@ -234,6 +249,29 @@ class ReportResult(Result):
     jobs: int
     cache: bool
     _provenance: Provenance | None = field(default=None, repr=False, compare=False)
+    recordings: list = field(default_factory=list)
+    recordings_folder: str | None = None
+    ignored: list = field(default_factory=list)
+
+    @property
+    def key_numbers(self) -> list[dict]:
+        """The key numbers the notebooks published (:data:`pamident.report.measured.KEY_NUMBERS_ITEM`),
+        one per quantity, class and controller (the first notebook to publish one wins)."""
+        seen, out = set(), []
+        for r in self.runs:
+            for it in r.published:
+                if it.get("name") != KEY_NUMBERS_ITEM or it.get("kind") != "list":
+                    continue
+                for row in it["value"]:
+                    key = (row.get("quantity"), row.get("class"), row.get("controller"))
+                    if key not in seen:
+                        seen.add(key)
+                        out.append(row)
+        return out
+
+    def unusable_lines(self) -> list[str]:
+        """One line per recording the figures could not use."""
+        return [f["check"] for f in self.recordings if not f.get("usable", True)]
 
     @property
     def ok(self) -> bool:
@@ -256,7 +294,9 @@ class ReportResult(Result):
                 "notebooks_failed": len(self.runs) - n_ok,
                 "figures": sum(len(r.figures) for r in self.runs),
                 "published_values": sum(len(r.published) for r in self.runs),
-                "elapsed_s": float(self.elapsed), "jobs": self.jobs, "cache": self.cache}
+                "elapsed_s": float(self.elapsed), "jobs": self.jobs, "cache": self.cache,
+                "recordings": len(self.recordings),
+                "recordings_unusable": len(self.unusable_lines())}
 
     def report(self) -> str:
         """Table of the build: one line per notebook (status, time, figures, values)."""
@@ -268,6 +308,11 @@ class ReportResult(Result):
             lines.append(f"{r.name:<{width}}  {status:<{sw}}  {r.elapsed:8.1f}  {len(r.figures):7d}"
                          f"  {len(r.published):6d}")
         n_fig = sum(len(r.figures) for r in self.runs)
+        if self.recordings_folder:
+            n_used = len(self.recordings) - len(self.unusable_lines())
+            lines.append(f"recordings {self.recordings_folder}: {n_used} used, "
+                         f"{len(self.unusable_lines())} unusable")
+            lines.extend(f"  unusable: {line}" for line in self.unusable_lines())
         lines.append(f"{len(self.runs)} notebooks, {n_fig} figures in {self.elapsed:.1f} s "
                      f"({self.jobs} at a time, cache {'on' if self.cache else 'off'}) → {self.index}")
         return "\n".join(lines)
@@ -290,14 +335,21 @@ class ReportResult(Result):
         # the keys report.json has always had first; out_dir lets the runs be read back
         return {"ok": self.ok, "elapsed_s": float(self.elapsed), "jobs": self.jobs,
                 "cache": self.cache, "notebooks": [r.to_dict() for r in self.runs],
-                "out_dir": str(self.out_dir)}
+                "out_dir": str(self.out_dir), "key_numbers": self.key_numbers,
+                "recordings_folder": self.recordings_folder, "recordings": self.recordings,
+                "unusable_recordings": [f["file"] for f in self.recordings
+                                        if not f.get("usable", True)],
+                "ignored_files": list(self.ignored)}
 
     @classmethod
     def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> "ReportResult":
         out_dir = Path(payload["out_dir"])
         runs = [NotebookRun.from_dict(n, out_dir) for n in payload["notebooks"]]
         return cls(out_dir, runs, float(payload["elapsed_s"]), int(payload["jobs"]),
-                   bool(payload["cache"]), _provenance=provenance)
+                   bool(payload["cache"]), _provenance=provenance,
+                   recordings=list(payload.get("recordings", [])),
+                   recordings_folder=payload.get("recordings_folder"),
+                   ignored=list(payload.get("ignored_files", [])))
 
 
 class ConsoleProgress:
@@ -406,8 +458,21 @@ def _last_line(text: str) -> str:
     return lines[-1] if lines else ""
 
 
+def _inject(nb, parameters: Mapping[str, Any], recordings) -> None:
+    """Put the build's parameters and recordings into the notebook (in memory only)."""
+    from pamident.report.recordings import declared_parameters, inject_parameters
+
+    declared = declared_parameters(nb)
+    values = {k: v for k, v in parameters.items() if k in declared}
+    if recordings is not None:
+        values.update(recordings.parameters(nb))
+    inject_parameters(nb, values)
+
+
 async def _execute(path: Path, out_dir: Path, *, timeout: float, env: dict,
-                   progress: ConsoleProgress | None, kernel_manager_class) -> tuple[NotebookRun, Any]:
+                   progress: ConsoleProgress | None, kernel_manager_class,
+                   parameters: Mapping[str, Any] | None = None,
+                   recordings=None) -> tuple[NotebookRun, Any]:
     import nbformat
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
@@ -419,6 +484,7 @@ async def _execute(path: Path, out_dir: Path, *, timeout: float, env: dict,
     except Exception as exc:
         run = NotebookRun(path, name, name, failure=CellFailure(0, "NotebookReadError", _last_line(str(exc))))
         return run, None
+    _inject(nb, parameters or {}, recordings)
     run = NotebookRun(path, name, _title(nb, name), n_cells=len(nb.cells))
     current = {"index": -1}
 
@@ -493,7 +559,9 @@ def _write_outputs(run: NotebookRun, nb, out_dir: Path, published_path: Path) ->
 
 
 async def _run_all(paths: Sequence[Path], out_dir: Path, *, jobs: int, timeout: float,
-                   cache_dir: Path | None, progress: ConsoleProgress | None) -> list[NotebookRun]:
+                   cache_dir: Path | None, progress: ConsoleProgress | None,
+                   parameters: Mapping[str, Any] | None = None,
+                   recordings=None) -> list[NotebookRun]:
     kmc = _kernel_manager_class()
     gate = asyncio.Semaphore(jobs)
     pub_dir = out_dir / "published"
@@ -513,7 +581,8 @@ async def _run_all(paths: Sequence[Path], out_dir: Path, *, jobs: int, timeout: 
             env["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
             env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")  # quiets a debugpy warning
             run, nb = await _execute(path, out_dir, timeout=timeout, env=env, progress=progress,
-                                     kernel_manager_class=kmc)
+                                     kernel_manager_class=kmc, parameters=parameters,
+                                     recordings=recordings)
             # HTML export is CPU work in this process: keep the event loop responsive
             await asyncio.get_running_loop().run_in_executor(
                 None, _write_outputs, run, nb, out_dir, published_path)
@@ -527,7 +596,9 @@ async def _run_all(paths: Sequence[Path], out_dir: Path, *, jobs: int, timeout: 
 def build_report(notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "notebooks",
                  out_dir: str | os.PathLike = "reports", *, jobs: int | None = None,
                  timeout: float = DEFAULT_TIMEOUT, cache: bool = True,
-                 progress: ConsoleProgress | None = None) -> ReportResult:
+                 progress: ConsoleProgress | None = None,
+                 recordings: str | os.PathLike | None = None,
+                 parameters: Mapping[str, Any] | None = None) -> ReportResult:
     """Execute the notebooks and write the report (see the module docstring).
 
     Parameters
@@ -545,6 +616,12 @@ def build_report(notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "n
         :func:`pamident.report.cache.cached` (``out_dir/.cache``).
     progress : ConsoleProgress, optional
         Progress reporter; None for silence.
+    recordings : path-like, optional
+        A researcher's recordings folder (:func:`pamident.report.recordings.scan_recordings`):
+        its files replace the simulated series of the roles they fill.
+    parameters : mapping, optional
+        ``{NAME: value}`` set in every notebook whose parameters cell assigns NAME
+        (Python literals, e.g. ``{"DURATION_S": 60.0}``).
 
     Returns
     -------
@@ -569,17 +646,29 @@ def build_report(notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "n
     if jobs < 1:
         raise UsageError(f"jobs must be at least 1, got {jobs}")
     out_dir = Path(out_dir)
+    recset = None
+    if recordings is not None:
+        from pamident.report.recordings import scan_recordings
+
+        recset = scan_recordings(recordings)  # a bad folder or map.json: one line, no build
     ensure_folder(out_dir)  # a read-only or blocked --out is one line, before any work
     # the notebooks as they were when the build started (nbclient never writes them back)
-    provenance = Provenance.of(paths, {"out_dir": str(out_dir), "jobs": jobs,
-                                       "timeout_s": float(timeout), "cache": bool(cache)})
+    inputs = list(paths) + ([f.path for f in recset.files] if recset is not None else [])
+    provenance = Provenance.of(inputs, {"out_dir": str(out_dir), "jobs": jobs,
+                                        "timeout_s": float(timeout), "cache": bool(cache),
+                                        "recordings": None if recset is None else str(recordings),
+                                        "parameters": dict(parameters or {})})
     cache_dir = out_dir / ".cache" if cache else None
     runs = asyncio.run(_run_all(paths, out_dir, jobs=jobs, timeout=timeout,
-                                cache_dir=cache_dir, progress=progress))
+                                cache_dir=cache_dir, progress=progress,
+                                parameters=parameters, recordings=recset))
     if cache_dir is not None and all(r.ok for r in runs):
         prune_cache(cache_dir, started)
     result = ReportResult(out_dir, runs, time.perf_counter() - t0, jobs, cache,
-                          _provenance=provenance)
+                          _provenance=provenance,
+                          recordings=[] if recset is None else recset.to_dict(),
+                          recordings_folder=None if recset is None else str(recordings),
+                          ignored=[] if recset is None else list(recset.ignored))
     write_text(result.index, html.render_index(result))
     write_json(out_dir / "report.json", result.to_dict())
     return result

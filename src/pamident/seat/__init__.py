@@ -56,6 +56,7 @@ _EXPORTS = {
     "MODE_CODES": "kernel",
     "run_summaries": "metrics",
     "air_power_rows": "metrics",
+    "contact_entries": "metrics",
     "AIR_POWER_WINDOW": "metrics",
     "PlatformMotion": "motion",
     "band_limited_noise": "motion",

@@ -19,7 +19,7 @@ import numpy as np
 from pamident.errors import PamidentError
 from pamident.units import BAR
 
-__all__ = ["run_summaries", "air_power_rows", "AIR_POWER_WINDOW"]
+__all__ = ["run_summaries", "air_power_rows", "contact_entries", "AIR_POWER_WINDOW"]
 
 #: Window of the moving average whose peak is the reported air power [s]
 #: (``docs/model/analysis.md``).
@@ -29,6 +29,27 @@ AIR_POWER_WINDOW = 1.0
 def _rms(x) -> float:
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x)))
+
+
+def contact_entries(z, zb: float) -> int:
+    """Number of entries into end-stop contact |z| > zb (a record starting in contact counts one).
+
+    Parameters
+    ----------
+    z : array_like
+        Suspension displacement [m].
+    zb : float
+        Bumper onset [m].
+
+    Examples
+    --------
+    >>> contact_entries([0.0, 0.02, 0.0, -0.02, -0.03, 0.0], 0.018)
+    2
+    """
+    contact = np.abs(np.asarray(z, dtype=float)) > zb
+    if contact.size == 0:
+        return 0
+    return int(np.count_nonzero(contact[1:] & ~contact[:-1]) + bool(contact[0]))
 
 
 def _rows(x) -> np.ndarray:
@@ -158,7 +179,7 @@ def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Seq
     out = []
     for k, seat in enumerate(seats):
         contact = np.abs(zz[k]) > seat.passive.zb
-        entries = int(np.count_nonzero(contact[1:] & ~contact[:-1]) + bool(contact[0]))
+        entries = contact_entries(zz[k], seat.passive.zb)
         # the exergy is the flow power times a constant: the same window peaks for both
         peak = _peak_air_power(time, air[k], duration)
         out.append({
