@@ -369,8 +369,10 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
                 out[cls][name] = res
                 continue
             if getattr(res, "recorded", False):  # a recording: its own analysis, marked
-                out[cls][name] = res.transmissibility
-                out[cls][name].recorded = True
+                tr = res.transmissibility
+                # mark the (frozen) result so the figures label its curves RECORDED
+                object.__setattr__(tr, "recorded", True)
+                out[cls][name] = tr
                 continue
             b = band.get(cls) if isinstance(band, Mapping) else band
             if b is None:  # the band the excitation was synthesised in, if recorded
@@ -433,7 +435,9 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
                 ax.set_xlabel("frequency [Hz]" if r == len(spectra) - 1 else "")
             _psd_ylim(ax_p, [per[n].psd_body for n in drawn] + [ref.psd_platform], f_top)
             ax_t.axhline(1.0, color="0.5", lw=0.8)
-            ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration", loc="left")
+            rec = [n for n in drawn if getattr(per[n], "recorded", False)]
+            tag = f" · RECORDED: {', '.join(rec)}" if rec else ""
+            ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration{tag}", loc="left")
             ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),

@@ -380,7 +380,8 @@ def histories_plot(results: Mapping, *, ax=None,
         zb = next((getattr(getattr(r, "passive", None), "zb", None) for r in results.values()
                    if getattr(getattr(r, "passive", None), "zb", None)), None)
         lines["bumpers"] = _bumper_lines(ax_z, zb)
-        prefix = f"{title}: " if title else ""
+        rec = [n for n in drawn if getattr(results[n], "recorded", False)]
+        prefix = (f"{title}: " if title else "") + (f"RECORDED {', '.join(rec)} · " if rec else "")
         ax_a.set_ylabel("body acc. [m/s²]")
         ax_z.set_ylabel("z [mm]")
         ax_a.set_title(f"{prefix}body acceleration{gap_a}", loc="left")

@@ -23,7 +23,7 @@ from pamident.errors import UsageError
 __all__ = ["OTHER_SEAT", "DAQ_CHANNELS", "write_example_recordings"]
 
 #: The seat the example recordings come from [SI], as ``Seat.with_`` takes it.
-OTHER_SEAT = {"kc": 6500.0, "fd0": 30.0, "zb": 0.016, "mu_m": 4.2}
+OTHER_SEAT = {"kc": 6500.0, "fd0": 30.0, "zb": 0.016, "kb3": 0.0, "mu_m": 4.2}
 #: The channel names a TDMS run is written with (DAQ names), pamident column → channel.
 DAQ_CHANNELS = {"platform_acc_mps2": "Dev1/ai0", "body_acc_mps2": "Dev1/ai1",
                 "displacement_mm": "Dev1/ai2"}

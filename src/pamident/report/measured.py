@@ -551,7 +551,9 @@ def recorded_experiment(seat, records: Mapping | None = None, *,
             try:
                 run = read_record(spec, str(cls), str(name), zb=seat.passive.zb)
             except PamidentError as exc:
-                exp.unusable.append(f"{exc} — simulated instead")
+                path = _spec(spec)[0]
+                msg = str(exc).replace(str(path), path.name)
+                exp.unusable.append(f"{msg} — simulated instead")
                 continue
             exp.checks.append(run.check)
             exp.results.setdefault(run.cls, {})[name] = run

@@ -34,6 +34,7 @@ from __future__ import annotations
 import ast
 import json
 import os
+import pprint
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -259,14 +260,14 @@ def inject_parameters(nb, values: Mapping[str, Any]) -> bool:
     for name, value in values.items():
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", str(name)):
             raise UsageError(f"parameter name {name!r} is not an identifier")
-        text = repr(value)
+        text = pprint.pformat(value, width=96, sort_dicts=False)
         try:
             if ast.literal_eval(text) != value:
                 raise ValueError
         except (ValueError, SyntaxError):
             raise UsageError(f"parameter {name}: {type(value).__name__} is not a Python "
                              "literal") from None
-        lines.append(f"{name} = {text}")
+        lines.append(f"{name} = " + text.replace("\n", "\n" + " " * (len(name) + 3)))
     new = nbformat.v4.new_code_cell("\n".join(lines))
     new.metadata["tags"] = ["injected-parameters"]
     nb.cells.insert(nb.cells.index(cell) + 1, new)
@@ -414,6 +415,6 @@ def scan_recordings(folder: str | os.PathLike, *, check: bool = True) -> Recordi
             try:
                 f.check = check_file(f.path, f.role, f.options)
             except PamidentError as exc:
-                msg = str(exc)
+                msg = str(exc).replace(str(f.path), f.path.name)
                 f.usable, f.check = False, msg if f.path.name in msg else f"{f.path.name}: {msg}"
     return RecordingSet(folder, files, ignored)
