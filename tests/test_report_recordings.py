@@ -23,6 +23,7 @@ from pamident.io.timeseries import read_timeseries
 from pamident.report.example import write_example_recordings
 from pamident.report.measured import check_run
 from pamident.report.recordings import read_map_file, scan_recordings
+from pamident.results import load_dict
 
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = REPO / "notebooks"
@@ -78,10 +79,14 @@ def test_recorded_numbers_equal_analyze(built, folder, run_cli):
                                   "--json", "-")
         assert code == 0, err
         doc = json.loads(text[text.index("{"):])
-        summary = doc.get("summary", doc)
+        m = doc["metrics"]
+        tp = load_dict(doc).summary()          # the analysis as analyze wrote it, read back
+        theirs = {"platform_aw_mps2": m["platform"]["aw_mps2"], "body_aw_mps2": m["body"]["aw_mps2"],
+                  "seat": m["seat"], "tp_peak": tp["tp_peak"],
+                  "tp_peak_frequency_Hz": tp["tp_peak_frequency_Hz"]}
         mine = {k["quantity"]: k["value"] for k in rows if k["source"] == name}
         for q in ANALYZED:
-            assert mine[q] == pytest.approx(summary[q], rel=1e-9, abs=1e-12), (name, q)
+            assert mine[q] == pytest.approx(theirs[q], rel=1e-9, abs=1e-12), (name, q)
         opts = json.loads((folder / "map.json").read_text()).get(Path(name).stem, {})
         _, frame = read_timeseries(folder / name, require=["displacement_mm"], **opts)
         assert mine["max_abs_z_mm"] == pytest.approx(np.abs(frame["displacement_mm"]).max())

@@ -12,6 +12,8 @@
 :mod:`~pamident.report.recordings`
     :func:`~pamident.report.recordings.scan_recordings` — a researcher's recordings folder by role,
     its ``map.json``, and the parameters it gives each notebook.
+:mod:`~pamident.report.example`
+    :func:`~pamident.report.example.write_example_recordings` — a synthetic recordings folder of another seat.
 :mod:`~pamident.report.measured`
     :func:`~pamident.report.measured.recorded_experiment` — recorded runs in the figures, the model
     beside each, the key numbers with their source.
@@ -65,6 +67,9 @@ _EXPORTS = {
     "sources_html": "measured",
     "data_sources_html": "measured",
     "show_html": "measured",
+    "OTHER_SEAT": "example",
+    "DAQ_CHANNELS": "example",
+    "write_example_recordings": "example",
     "DEFAULT_TIMEOUT": "runner",
     "CellFailure": "runner",
     "FigureRef": "runner",
