@@ -20,7 +20,7 @@ parameters (:mod:`pamident.report.recordings`) and hands them to this module:
   ``simulated``); :func:`sources_html` is the badge line a page shows above each figure.
 
 A recording the checks refuse is not drawn: the page says why in one line and the figure
-falls back to the simulation (:attr:`Experiment.checks`).
+falls back to the simulation (``Experiment.unusable``).
 """
 
 from __future__ import annotations
