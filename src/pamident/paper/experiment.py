@@ -99,7 +99,8 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
 def paper_simulations(muscle=None, passive=None, *, seat=None,
                       classes: Sequence[str] = PAPER_CLASSES,
                       controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
-                      fs: float = 1000.0, seed: int = 0, gains=None, levels=None) -> dict:
+                      fs: float = 1000.0, seed: int = 0, gains=None, levels=None,
+                      skip=()) -> dict:
     """The paper's experiment: every excitation class driving the seat under every controller.
 
     The same excitation record (seed ``seed + k`` for the k-th class, at the class's
@@ -131,6 +132,9 @@ def paper_simulations(muscle=None, passive=None, *, seat=None,
     levels : mapping, optional
         Factor on the ISO rms target per class (default
         :func:`pamident.signals.iso7096.horizontal_level`, inferred from the paper's text).
+    skip : collection of (str, str)
+        (class, controller) pairs not simulated (recorded instead); the others get the
+        same excitations and seeds as without them.
 
     Returns
     -------
@@ -153,5 +157,5 @@ def paper_simulations(muscle=None, passive=None, *, seat=None,
         scale = float((levels or {}).get(name, horizontal_level(name)))
         exc = synthesize(name, duration=duration, fs=fs, seed=seed + k, scale=scale)
         out[name] = {ctrl: simulate(exc, seat.with_(controller=ctrl), seed=seed)
-                     for ctrl in controllers}
+                     for ctrl in controllers if (name, ctrl) not in set(skip)}
     return out

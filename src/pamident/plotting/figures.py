@@ -420,21 +420,15 @@ def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9
             if not drawn:
                 raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
             ref = per[drawn[0]]
-            f_top = _top_frequency(ref)
             spectrum_plot(ref.psd_platform, ax=ax_p, label="platform (input)", color="0.75",
                           confidence=False, lw=1.6)
+            curves = []
             for k, name in enumerate(draw_order(drawn)):
                 tr, st = per[name], controller_style(name, k)
-                line = dict(color=st["color"], ls=st["ls"], lw=st["lw"],
-                            label=source_label(st["label"], tr), zorder=2 + k)
-                spectrum_plot(tr.psd_body, ax=ax_p, confidence=confidence, **line)
-                tp_plot(tr, ax=ax_t, excited_only=True, **line)
-            for ax in (ax_p, ax_t):
-                ax.set_xlim(0, f_top)
-                shade_band(ax, ref.band, alpha=0.06)
-                ax.set_xlabel("frequency [Hz]" if r == len(spectra) - 1 else "")
-            _psd_ylim(ax_p, [per[n].psd_body for n in drawn] + [ref.psd_platform], f_top)
-            ax_t.axhline(1.0, color="0.5", lw=0.8)
+                curves.append((tr, dict(color=st["color"], ls=st["ls"], lw=st["lw"],
+                                        label=source_label(st["label"], tr), zorder=2 + k)))
+            _spectra_row(ax_p, ax_t, curves, ref, last=r == len(spectra) - 1,
+                         confidence=confidence)
             rec = [n for n in drawn if getattr(per[n], "recorded", False)]
             tag = f" · RECORDED: {', '.join(rec)}" if rec else ""
             ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration{tag}", loc="left")
@@ -468,22 +462,13 @@ def model_vs_measurement(pairs):
         fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.6 * len(rows) + 0.6))
         for r, (cls, name, rec, mod) in enumerate(rows):
             ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
-            f_top = _top_frequency(rec)
             st = controller_style(name, r)
             spectrum_plot(rec.psd_platform, ax=ax_p, label="platform (recorded)", color="0.75",
                           confidence=False, lw=1.6)
-            for tr, line in ((rec, dict(color=st["color"], ls="-", lw=1.8,
-                                        label=f"{st['label']} — RECORDED")),
-                             (mod, dict(color="k", ls="--", lw=1.2,
-                                        label="model of the identified seat"))):
-                spectrum_plot(tr.psd_body, ax=ax_p, confidence=False, **line)
-                tp_plot(tr, ax=ax_t, excited_only=True, **line)
-            for ax in (ax_p, ax_t):
-                ax.set_xlim(0, f_top)
-                shade_band(ax, rec.band, alpha=0.06)
-                ax.set_xlabel("frequency [Hz]" if r == len(rows) - 1 else "")
-            _psd_ylim(ax_p, [rec.psd_body, mod.psd_body, rec.psd_platform], f_top)
-            ax_t.axhline(1.0, color="0.5", lw=0.8)
+            _spectra_row(ax_p, ax_t, [
+                (rec, dict(color=st["color"], ls="-", lw=1.8, label=f"{st['label']} — RECORDED")),
+                (mod, dict(color="k", ls="--", lw=1.2, label="model of the identified seat"))],
+                rec, last=r == len(rows) - 1)
             (f_r, p_r), (f_m, p_m) = rec.peak(), mod.peak()
             ax_p.set_title(f"{cls} · {name}: body PSD, recorded vs model", loc="left")
             ax_t.set_title(f"Tp peak {p_r:.3g} at {f_r:.3g} Hz recorded, {p_m:.3g} at "
@@ -492,6 +477,21 @@ def model_vs_measurement(pairs):
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
                    frameon=False)
     return fig
+
+
+def _spectra_row(ax_p, ax_t, curves, ref, *, last: bool, confidence: bool = False) -> None:
+    """One row of a Fig. 15-like figure: body PSDs (left) and Tp (right) of ``curves``
+    [(Transmissibility, line style)], limits, excited band and axis labels from ``ref``."""
+    f_top = _top_frequency(ref)
+    for tr, line in curves:
+        spectrum_plot(tr.psd_body, ax=ax_p, confidence=confidence, **line)
+        tp_plot(tr, ax=ax_t, excited_only=True, **line)
+    for ax in (ax_p, ax_t):
+        ax.set_xlim(0, f_top)
+        shade_band(ax, ref.band, alpha=0.06)
+        ax.set_xlabel("frequency [Hz]" if last else "")
+    _psd_ylim(ax_p, [tr.psd_body for tr, _ in curves] + [ref.psd_platform], f_top)
+    ax_t.axhline(1.0, color="0.5", lw=0.8)
 
 
 def _top_frequency(tr) -> float:

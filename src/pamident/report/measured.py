@@ -309,6 +309,9 @@ def read_record(spec, cls: str, controller: str, *, zb: float | None = None) -> 
 def check_file(path, role: str, options: Mapping | None = None) -> str:
     """Read a recordings-folder file as its role needs it; one line of what was found.
 
+    A run is read (its accelerations only) and checked by :func:`check_run`; its band is
+    judged where it is drawn (:func:`read_record`).
+
     Parameters
     ----------
     path : path-like
@@ -334,8 +337,13 @@ def check_file(path, role: str, options: Mapping | None = None) -> str:
 
         loop = read_passive_forces(path, **options)
         return f"{path.name}: {len(loop)} samples of the passive loop"
+    from pamident.io.timeseries import read_timeseries
+
     cls, _, ctrl = role.partition("_")
-    return read_record({"path": path, **options}, cls, ctrl).check
+    _, frame = read_timeseries(path, require=list(RECORD_COLUMNS), usecols=[], **options)
+    fs = float(frame.attrs["fs"])
+    check_run(fs, len(frame) / fs, cls, path.name)
+    return f"{path.name}: {len(frame) / fs:.4g} s at {fs:.6g} Hz"
 
 
 def _fit_passive_file(path, channels: Mapping, mass: float | None):
@@ -540,25 +548,31 @@ def recorded_experiment(seat, records: Mapping | None = None, *,
     from pamident.paper.experiment import paper_simulations
     from pamident.seat.plant import simulate
 
-    results = paper_simulations(seat=seat, classes=list(classes), controllers=list(controllers),
-                                duration=duration, seed=seed)
-    exp = Experiment(results, seat=seat,
-                     seat_from=[Path(p).name for p in seat_from if p is not None])
+    exp = Experiment({}, seat=seat, seat_from=[Path(p).name for p in seat_from if p is not None])
+    runs = []
     for cls, per in (records or {}).items():
         if not isinstance(per, Mapping):
             raise UsageError(f"RECORDS[{cls!r}] must map controller names to recordings")
         for name, spec in per.items():
             try:
-                run = read_record(spec, str(cls), str(name), zb=seat.passive.zb)
+                runs.append(read_record(spec, str(cls), str(name), zb=seat.passive.zb))
             except PamidentError as exc:
                 path = _spec(spec)[0]
                 msg = str(exc).replace(str(path), path.name)
                 exp.unusable.append(f"{msg} — simulated instead")
-                continue
-            exp.checks.append(run.check)
-            exp.results.setdefault(run.cls, {})[name] = run
-            exp.model.setdefault(run.cls, {})[name] = simulate(
-                run.frame, seat.with_(controller=name), seed=seed)
+    # the recorded roles are not simulated; the others keep their excitations and seeds
+    exp.results = paper_simulations(seat=seat, classes=list(classes),
+                                    controllers=list(controllers), duration=duration,
+                                    seed=seed, skip={(r.cls, r.controller) for r in runs})
+    for run in runs:
+        exp.checks.append(run.check)
+        exp.results.setdefault(run.cls, {})[run.controller] = run
+        exp.model.setdefault(run.cls, {})[run.controller] = simulate(
+            run.frame, seat.with_(controller=run.controller), seed=seed)
+    # controllers in the order asked for, whether recorded or simulated
+    order = {c: i for i, c in enumerate(controllers)}
+    exp.results = {c: dict(sorted(per.items(), key=lambda kv: order.get(kv[0], len(order))))
+                   for c, per in exp.results.items()}
     return exp
 
 
