@@ -287,7 +287,7 @@ def render_index(result: ReportResult) -> str:
              "Active Seat Suspension</i>, Appl. Sci. 14(14) 6385, 2024 "
              "(<a href='https://doi.org/10.3390/app14146385'>doi:10.3390/app14146385</a>). "
              + ("Series marked RECORDED come from the researcher's recordings; everything else is "
-                "simulated. " if result.recordings_folder else
+                "simulated; " if result.recordings_folder else
                 "All data shipped with pamident are synthetic; ")
              + "every number below was computed by "
              f"the notebooks in this build ({time.strftime('%Y-%m-%d %H:%M')}, pamident {__version__}, "
