@@ -33,6 +33,7 @@ from pamident.plotting.style import (
     controller_style,
     draw_order,
     new_figure,
+    source_label,
     styled,
 )
 from pamident.units import BAR
@@ -372,7 +373,7 @@ def histories_plot(results: Mapping, *, ax=None,
             t = _series(res, "time")
             sel = _span(t, window)
             line = {"color": st["color"], "lw": st["lw"], "ls": st["ls"],
-                    "label": st["label"], "zorder": 2 + k, **style}
+                    "label": source_label(st["label"], res), "zorder": 2 + k, **style}
             lines[name] = [ax_a.plot(t[sel], _series(res, "body_acc")[sel], **line)[0],
                            ax_z.plot(t[sel], 1e3 * _series(res, "z")[sel], **line)[0]]
         gap_a = gap_z = ""
@@ -386,7 +387,8 @@ def histories_plot(results: Mapping, *, ax=None,
         zb = next((getattr(getattr(r, "passive", None), "zb", None) for r in results.values()
                    if getattr(getattr(r, "passive", None), "zb", None)), None)
         lines["bumpers"] = _bumper_lines(ax_z, zb)
-        prefix = f"{title}: " if title else ""
+        rec = [n for n in drawn if getattr(results[n], "recorded", False)]
+        prefix = (f"{title}: " if title else "") + (f"RECORDED {', '.join(rec)} · " if rec else "")
         ax_a.set_ylabel("body acc. [m/s²]")
         ax_z.set_ylabel("z [mm]")
         ax_a.set_title(f"{prefix}body acceleration{gap_a}", loc="left")
