@@ -363,9 +363,9 @@ def _read_json(path) -> Any:
 
 def _plain(obj: Any) -> Any:
     """JSON-ready copy (numpy arrays and scalars, tuples, paths → plain types)."""
-    from pamident.io.outputs import to_json_text
+    from pamident.io.outputs import json_ready
 
-    return json.loads(to_json_text(obj))
+    return json_ready(obj)
 
 
 # -- reporting, shared by every result (as lmfit's printfuncs) --------------------------

@@ -15,7 +15,9 @@ import contextlib
 import json
 import math
 import os
+import re
 import tempfile
+import uuid
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,7 +27,7 @@ import numpy as np
 from pamident.errors import RunError, UsageError
 
 __all__ = ["STDOUT", "is_stdout", "atomic_path", "atomic_paths", "ensure_folder", "write_text",
-           "write_bytes", "to_json_text", "write_json", "save_figure"]
+           "write_bytes", "to_json_text", "json_ready", "write_json", "save_figure"]
 
 #: The path that means "standard output".
 STDOUT = "-"
@@ -229,6 +231,8 @@ def _plain(obj: Any):
     if isinstance(obj, dict):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
+        if len(obj) > _NUMERIC_RUN and _finite_floats(obj):
+            return list(obj)              # already plain: no pass over every element
         return [_plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
         if obj.dtype.kind == "f" and np.isfinite(obj).all():
@@ -243,8 +247,63 @@ def _plain(obj: Any):
     raise TypeError(f"cannot serialise {type(obj).__name__} to JSON")
 
 
+def json_ready(obj: Any) -> Any:
+    """A JSON-ready copy of ``obj``: what :func:`to_json_text` writes, as Python values.
+
+    Numpy arrays and scalars become lists and numbers, NaN and infinities ``None``, tuples
+    lists, paths strings, dict keys strings, and objects with ``to_dict()`` their dict.
+
+    Parameters
+    ----------
+    obj : object
+        Dicts, lists, numbers, strings, numpy arrays/scalars, paths, or objects with
+        ``to_dict()``.
+
+    Returns
+    -------
+    object
+        Plain dicts, lists, strings, numbers, booleans and ``None``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> json_ready({"x": np.array([1.0, np.nan]), 2: (np.int64(3), "a")})
+    {'x': [1.0, None], '2': [3, 'a']}
+    """
+    return _plain(obj)
+
+
+def _finite_floats(values) -> bool:
+    """Whether a list holds only finite Python floats (then it is JSON-ready as it is)."""
+    if not all(type(v) is float for v in values):
+        return False
+    return bool(np.isfinite(np.fromiter(values, dtype=float, count=len(values))).all())
+
+
+#: Lists longer than this that hold only numbers are written on one line each by the C
+#: encoder (an indented document is otherwise encoded element by element in Python).
+_NUMERIC_RUN = 16
+
+
+def _numeric_runs(obj, runs: list, mark: str):
+    """``obj`` with every long list of numbers replaced by ``mark`` % its index in ``runs``."""
+    if isinstance(obj, dict):
+        return {k: _numeric_runs(v, runs, mark) for k, v in obj.items()}
+    if isinstance(obj, list):
+        if len(obj) > _NUMERIC_RUN and all(
+                type(v) in (float, int) or v is None for v in obj):
+            runs.append(obj)
+            return mark % (len(runs) - 1)
+        return [_numeric_runs(v, runs, mark) for v in obj]
+    return obj
+
+
 def to_json_text(obj: Any, indent: int = 2) -> str:
     """Serialise ``obj`` to JSON text (numpy arrays/scalars allowed, NaN → null).
+
+    The document is indented; a long list of numbers (a spectrum, a time series) is
+    written on one line, so that large documents are encoded at the C encoder's speed
+    (the indenting encoder is pure Python).
 
     Parameters
     ----------
@@ -254,7 +313,14 @@ def to_json_text(obj: Any, indent: int = 2) -> str:
     indent : int
         Indentation of the output.
     """
-    return json.dumps(_plain(obj), indent=indent, allow_nan=False) + "\n"
+    runs: list = []
+    token = f"pamident-run-{uuid.uuid4().hex}"
+    skeleton = _numeric_runs(_plain(obj), runs, token + "-%d")
+    text = json.dumps(skeleton, indent=indent, allow_nan=False)
+    if runs:
+        text = re.sub(f'"{token}-([0-9]+)"',
+                      lambda m: json.dumps(runs[int(m.group(1))], allow_nan=False), text)
+    return text + "\n"
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:

@@ -59,14 +59,16 @@ PAPER_TABLE1 = {
 PAPER_COST_PLN = {"atmega328p": 300.0, "crio9074": 4000.0}
 
 
-def _fit_muscle_file(path, model: str, seed: int):
+def _fit_muscle_file(path, model: str, seed: int, channels=None):
     from pamident.identification.muscle import fit_muscle
     from pamident.muscle.forcedata import read_pam_forces
 
-    return fit_muscle(read_pam_forces(path), model=model, seed=seed).muscle
+    return fit_muscle(read_pam_forces(path, **dict(channels or {})), model=model,
+                      seed=seed).muscle
 
 
-def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0):
+def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0,
+                  channels=None):
     """The muscle identified from a force-data file, fitted once per report build.
 
     Notebooks 03 and later need the muscle that notebook 02 identifies; under the runner
@@ -81,18 +83,24 @@ def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: 
         Muscle model name.
     seed : int
         Seed of the fit's multi-start stage.
+    channels : mapping, optional
+        A recording's channel names and units (``map``, ``units``, ``group``,
+        ``variable``, ``columns``, as :func:`pamident.io.recordings.load_table` takes them).
 
     Returns
     -------
     pamident.muscle.models.Muscle
     """
+    if channels:
+        return cached(_fit_muscle_file, Path(path), model, int(seed), dict(channels))
     return cached(_fit_muscle_file, Path(path), model, int(seed))
 
 
 def paper_simulations(muscle=None, passive=None, *, seat=None,
                       classes: Sequence[str] = PAPER_CLASSES,
                       controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
-                      fs: float = 1000.0, seed: int = 0, gains=None, levels=None) -> dict:
+                      fs: float = 1000.0, seed: int = 0, gains=None, levels=None,
+                      skip=()) -> dict:
     """The paper's experiment: every excitation class driving the seat under every controller.
 
     The same excitation record (seed ``seed + k`` for the k-th class, at the class's
@@ -124,6 +132,9 @@ def paper_simulations(muscle=None, passive=None, *, seat=None,
     levels : mapping, optional
         Factor on the ISO rms target per class (default
         :func:`pamident.signals.iso7096.horizontal_level`, inferred from the paper's text).
+    skip : collection of (str, str)
+        (class, controller) pairs not simulated (recorded instead); the others get the
+        same excitations and seeds as without them.
 
     Returns
     -------
@@ -146,5 +157,5 @@ def paper_simulations(muscle=None, passive=None, *, seat=None,
         scale = float((levels or {}).get(name, horizontal_level(name)))
         exc = synthesize(name, duration=duration, fs=fs, seed=seed + k, scale=scale)
         out[name] = {ctrl: simulate(exc, seat.with_(controller=ctrl), seed=seed)
-                     for ctrl in controllers}
+                     for ctrl in controllers if (name, ctrl) not in set(skip)}
     return out
