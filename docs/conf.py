@@ -83,7 +83,7 @@ nitpick_ignore: list[tuple[str, str]] = []
 # pages are built offline, without intersphinx inventories.
 nitpicky = True
 nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|pandas|lmfit|matplotlib|numba|nbclient|"
-                                    r"nbconvert|nptdms|control|os|pathlib)(\..*)?")]
+                                    r"nbconvert|nptdms|control|os|pathlib|collections)(\..*)?")]
 
 
 def _pending_entries() -> list[dict]:
