@@ -254,7 +254,7 @@ class MuscleModel:
         """
         g = np.asarray(self.gain(length, geometry, **params), dtype=float)
         e = np.asarray(self.elastic(length, geometry, **params), dtype=float)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             out = np.where(g > 0, np.maximum(e, 0.0) / np.where(g > 0, g, 1.0), np.inf)
         return out
 
