@@ -271,7 +271,7 @@ def prepare(data, *, mass: float | None = None, controller: str | None = None, s
              for c in ("platform_acc", "body_acc", "z", "p1", "p2", "u1", "u2") if rec.has(c)}
     band = _excited_band(rec.platform_acc, rec.fs)
     known = {"passive.m1": {"value": float(m1), "source": mass_source}, **known}
-    return Prepared(rec, seat, params, free, fix, noise, band, test.source, dict(test.meta),
+    return Prepared(rec, seat, params, free, dict(fix), noise, band, test.source, dict(test.meta),
                     notes, mass_source, known)
 
 
@@ -503,6 +503,7 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
                        "simulations": fit.nfev, "elapsed_s": time.perf_counter() - t0,
                        "cost": fit.cost, "message": fit.message, "start_rms": start_rms,
                        "trace": [(int(n), float(c)) for n, c in fit.trace]})
+    assert sim is not None                      # at least one stage ran
     return {"fit": fit, "sim": sim, "scales": dict(sim.scales), "prefilter_Hz": pre * rec.fs,
             "stages": stages}
 

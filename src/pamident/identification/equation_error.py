@@ -46,6 +46,7 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -243,6 +244,8 @@ def scan_grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
         Prior values [fitting units] (zb of the model without bumpers).
     """
     z, v = problem.z, problem.v
+    zb_grid: Any
+    v0_grid: Any
     zmax = float(np.max(np.abs(z)))
     vabs = np.abs(v[v != 0])
     vmax = float(np.max(np.abs(v)))
@@ -288,9 +291,9 @@ def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bo
     """
     zmax = float(np.max(np.abs(problem.z)))
     vmax = float(np.max(np.abs(problem.v)))
-    nodes = linear_stage(problem.z, problem.v, problem.force,
-                         *scan_grids(problem, fixed, use_bumpers, prior_eng), fixed, use_bumpers,
-                         keep=starts)
+    zb_grid, v0_grid = scan_grids(problem, fixed, use_bumpers, prior_eng)
+    nodes = linear_stage(problem.z, problem.v, problem.force, zb_grid, v0_grid, fixed,
+                         use_bumpers, keep=starts)
     bounds = {k: (0.0, np.inf) for k in LINEAR}
     bounds["zb"] = (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf)
     bounds["v0"] = (1e-6 * vmax, 10.0 * vmax)
@@ -369,6 +372,8 @@ def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng, starts: i
         stiff = elastic > 3.0 * math.sqrt(bump_fit.chisqr / n)
         reached = bumper_fixed or (delta > AIC_BUMPER and n_contact >= MIN_CONTACT and stiff)
     best = bump_fit if reached else free_fit
+    if best is None:
+        raise RunError(f"{what} did not converge: no start succeeded")
     if not (best.success and np.all(np.isfinite(best.residual))):
         raise RunError(f"{what} did not converge: {best.message}")
     return best, bool(reached), delta
@@ -653,6 +658,7 @@ def fit_lag(inputs: Sequence[np.ndarray], outputs: Sequence[np.ndarray], fs: flo
             c = float(np.sum(resid(np.array(th)) ** 2))
             if best is None or c < best[0]:
                 best = (c, th)
+    assert best is not None                 # the scan above always runs
     lo = ([0.0, 0.0] if lag else [0.0]) + ([0.0] if fit_gain else [])
     hi = ([1.0, max_delay] if lag else [max_delay]) + ([10.0] if fit_gain else [])
     start = np.clip(best[1], lo, hi)
@@ -660,7 +666,7 @@ def fit_lag(inputs: Sequence[np.ndarray], outputs: Sequence[np.ndarray], fs: flo
                         diff_step=1e-3)
     r = sol.fun
     n, p = r.size, sol.x.size
-    se = [None] * p
+    se: list[float | None] = [None] * p
     try:
         cov = np.linalg.inv(sol.jac.T @ sol.jac) * float(r @ r) / max(n - p, 1)
         # neighbouring samples of a band-limited record are not independent: count the

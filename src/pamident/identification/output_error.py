@@ -356,9 +356,9 @@ def refine(sim: SegmentSimulator, seat0, params: Mapping[str, DynamicParam],
         return jacobian(sim, seat0, params, v, free, residual(v), rel=rel, segments=segments)
 
     if not free:
-        v = dict(start)
-        r = residual(v)
-        return OutputErrorFit(v, [], r, np.zeros((r.size, 0)), cost(r, loss, f_scale),
+        given = dict(start)
+        r = residual(given)
+        return OutputErrorFit(given, [], r, np.zeros((r.size, 0)), cost(r, loss, f_scale),
                               sim.evaluations - n0, True, "nothing to fit")
     # xtol and gtol tiny: near the optimum the trust region shrinks on the jitter of the
     # simulated outputs, and that must not end the fit while the cost still falls

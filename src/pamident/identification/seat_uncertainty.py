@@ -192,7 +192,7 @@ def score_test(prep, stage: dict, keys: Sequence[str], *, loss: str,
     from pamident.identification.uncertainty import hac_covariance
 
     fit, sim = stage["fit"], stage["sim"]
-    out = {}
+    out: dict[str, Any] = {}
     if not keys:
         return out
     cols = oe.jacobian(sim, prep.seat, prep.params, fit.values, list(keys), fit.residual)

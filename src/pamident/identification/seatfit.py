@@ -73,7 +73,7 @@ def nrmse_table(sim, seat, free: Mapping[str, np.ndarray], noise: Mapping[str, f
     again = None
     if noise.get("platform_acc", 0.0) > 0:
         again = sim.free_run(seat, input_noise=noise["platform_acc"], seed=1)
-    out = {"nrmse": {}, "fit_percent": {}, "noise_floor": {}}
+    out: dict[str, dict[str, Any]] = {"nrmse": {}, "fit_percent": {}, "noise_floor": {}}
     for c in sim.channels:
         y = sim.lowpass(getattr(rec, c))[i0:]
         yhat = sim.lowpass(free[c])[i0:]
@@ -109,7 +109,7 @@ def adequacy_verdict(table: Mapping, what: str) -> dict:
         (that channel), ``ratio`` (its NRMSE over its floor) and ``sentence``.
     """
     ratios = {c: v / max(table["noise_floor"].get(c, 0.0), 1e-12) for c, v in table["nrmse"].items()}
-    worst = max(ratios, key=ratios.get)
+    worst = max(ratios, key=lambda c: ratios[c])
     n, floor = table["nrmse"][worst], table["noise_floor"][worst]
     listing = ", ".join(f"{c} {100 * v:.3g} %" for c, v in table["nrmse"].items())
     if ratios[worst] <= _WITHIN_NOISE:

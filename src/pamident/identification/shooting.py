@@ -313,6 +313,7 @@ class SegmentSimulator:
         from pamident.seat.valves import valve_target
 
         u = self.upsample
+        assert self.initial_state is not None   # set when the record is prepared
         z0, v0 = float(self.initial_state[0][a]), float(self.initial_state[1][a])
         hold = float(valve_target(initial_command(seat.controller, seat.valve,
                                                   seat.muscle.geometry.p0), seat.valve))

@@ -145,7 +145,7 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
     except np.linalg.LinAlgError:
         return None, 0
     score = J * (w * r)[:, None]
-    series = [score[idx].sum(axis=0) for idx in blocks]            # (T, p) per block
+    series: list[np.ndarray] = [score[idx].sum(axis=0) for idx in blocks]            # (T, p) per block
     if lags == "block":
         S = sum(np.outer(g.sum(axis=0), g.sum(axis=0)) for g in series)
         cov = b_inv @ S @ b_inv * len(series) / max(len(series) - 1, 1)
@@ -162,14 +162,15 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
                 break
             lag = k
         lags = int(min(max(2 * lag, 1), max(shortest // 4, 1)))
+    n_lags = int(lags)
     S = np.zeros((p, p))
     for g in series:
         S += g.T @ g
-        for k in range(1, lags + 1):
+        for k in range(1, n_lags + 1):
             c = g[k:].T @ g[:-k]
-            S += (1.0 - k / (lags + 1.0)) * (c + c.T)
+            S += (1.0 - k / (n_lags + 1.0)) * (c + c.T)
     cov = b_inv @ S @ b_inv * n / max(n - p, 1)
-    return cov, int(lags)
+    return cov, n_lags
 
 
 def parameter_stderr(params, names: Sequence[str], undefined: Sequence[str] = ()

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ TRUTH_VALVE = {"km": 1.0e5, "u_max": 10.0, "p_max_gauge": 8.0e5, "tau": 0.025,
 #: Control gains of the seat behind the shipped active tests [SI] (the paper's).
 TRUTH_GAINS = {"ka1": 600.0, "ka2": 900.0}
 #: Muscle of the seat behind the shipped active tests (model, parameters [SI], geometry [SI]).
-TRUTH_MUSCLE = {"model": "exponential",
+TRUTH_MUSCLE: dict[str, Any] = {"model": "exponential",
                 "params": {"beta_m": math.radians(23.0), "mu_m": 3.8, "eta_m": 0.75,
                            "nu_m": 0.040},
                 "geometry": {"d_m": 0.010, "l_m0": 0.250, "p0": P_ATM, "p_max_gauge": 8.0 * BAR}}

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 from pamident.errors import DataError
 
@@ -43,7 +44,7 @@ class ShakerTest:
         The file (or ``in memory``).
     """
 
-    frame: object
+    frame: Any
     meta: dict
     source: str
 
