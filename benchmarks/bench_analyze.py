@@ -40,7 +40,7 @@ def _record(seed: int = 0):
     sos = ss.butter(4, [0.5, 20.0], btype="bandpass", fs=FS, output="sos")
     platform = ss.sosfilt(sos, rng.standard_normal(n))
     wn, zeta = 2 * np.pi * 2.0, 0.15
-    b, a = ss.bilinear([2 * zeta * wn, wn**2], [1, 2 * zeta * wn, wn**2], FS)
+    b, a = ss.bilinear([2 * zeta * wn, wn ** 2], [1, 2 * zeta * wn, wn ** 2], FS)
     body = ss.lfilter(b, a, platform) + 1e-3 * rng.standard_normal(n)
     return np.arange(n) / FS, platform, body
 
@@ -66,31 +66,22 @@ def main() -> int:
             ss.csd(x, y, FS, nperseg=nperseg)
 
         t_base = median_time(baseline, 15, warmup=True)
-        t_tr = median_time(
-            lambda: spectral.transmissibility(x, y, FS, resolution=resolution), 15, warmup=True
-        )
-        t_an = median_time(
-            lambda: spectral.analyze(t, x, y, resolution=resolution), 15, warmup=True
-        )
+        t_tr = median_time(lambda: spectral.transmissibility(x, y, FS, resolution=resolution), 15, warmup=True)
+        t_an = median_time(lambda: spectral.analyze(t, x, y, resolution=resolution), 15, warmup=True)
         label = "default" if resolution is None else "given"
         print(f"  resolution {res:.3g} Hz ({label}; nperseg {nperseg})")
         print(f"    baseline welch x2 + csd        {t_base * 1e3:8.1f} ms")
-        print(
-            f"    transmissibility               {t_tr * 1e3:8.1f} ms  = "
-            f"{t_tr / t_base:5.2f} x baseline"
-        )
-        print(
-            f"    analyze (spectra + metrics)    {t_an * 1e3:8.1f} ms  = "
-            f"{t_an / t_base:5.2f} x baseline   target < {TARGET_S * 1e3:.0f} ms: "
-            f"{'met' if t_an < TARGET_S else 'MISSED'}"
-        )
+        print(f"    transmissibility               {t_tr * 1e3:8.1f} ms  = "
+              f"{t_tr / t_base:5.2f} x baseline")
+        print(f"    analyze (spectra + metrics)    {t_an * 1e3:8.1f} ms  = "
+              f"{t_an / t_base:5.2f} x baseline   target < {TARGET_S * 1e3:.0f} ms: "
+              f"{'met' if t_an < TARGET_S else 'MISSED'}")
         ok &= t_an < TARGET_S
 
     with tempfile.TemporaryDirectory() as tmp:
         csv, js = Path(tmp) / "run.csv", Path(tmp) / "run.json"
-        write_timeseries(
-            csv, pd.DataFrame({"time_s": t, "platform_acc_mps2": x, "body_acc_mps2": y})
-        )
+        write_timeseries(csv, pd.DataFrame({"time_s": t, "platform_acc_mps2": x,
+                                            "body_acc_mps2": y}))
 
         def command():
             with contextlib.redirect_stdout(io.StringIO()):

@@ -39,11 +39,8 @@ def main() -> int:
 
     t_fft = median_time(lambda: np.fft.irfft(spec, n), 21, warmup=True)
     t_syn = median_time(lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1), 11, warmup=True)
-    t_gau = median_time(
-        lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1, method="gaussian"),
-        11,
-        warmup=True,
-    )
+    t_gau = median_time(lambda: excitation.synthesize(CLASS, DURATION, FS, seed=1,
+                                                      method="gaussian"), 11, warmup=True)
     rec = excitation.synthesize(CLASS, DURATION, FS, seed=1)
     t_sum = median_time(rec.summary, 7, warmup=True)
 
@@ -60,44 +57,21 @@ def main() -> int:
 
         t_cli = median_time(in_process, 3, warmup=True)
         script = Path(sys.executable).with_name("pamident")
-        exe = (
-            [str(script)]
-            if script.exists()
-            else [
-                sys.executable,
-                "-c",
-                "import sys; from pamident.cli import main; sys.exit(main(sys.argv[1:]))",
-            ]
-        ) + args
-        t_proc = median_time(
-            lambda: subprocess.run(exe, check=True, capture_output=True), 3, warmup=True
-        )
-        t_bare = median_time(
-            lambda: subprocess.run(
-                [sys.executable, "-c", "import numpy"], check=True, capture_output=True
-            ),
-            3,
-            warmup=True,
-        )
+        exe = ([str(script)] if script.exists() else
+               [sys.executable, "-c", "import sys; from pamident.cli import main; "
+                                      "sys.exit(main(sys.argv[1:]))"]) + args
+        t_proc = median_time(lambda: subprocess.run(exe, check=True, capture_output=True), 3, warmup=True)
+        t_bare = median_time(lambda: subprocess.run([sys.executable, "-c", "import numpy"],
+                                                    check=True, capture_output=True), 3, warmup=True)
 
     print(f"excite {CLASS}, {DURATION:g} s at {FS:g} Hz ({n} samples)")
     print(f"  baseline one irfft                 {t_fft * 1e3:8.2f} ms")
-    print(
-        f"  synthesize (random_phase)          {t_syn * 1e3:8.2f} ms  = {t_syn / t_fft:6.1f} x irfft"
-        f"   [target < {TARGET_S * 1e3:.0f} ms: {'met' if t_syn < TARGET_S else 'MISSED'}]"
-    )
-    print(
-        f"  synthesize (gaussian)              {t_gau * 1e3:8.2f} ms  = {t_gau / t_fft:6.1f} x irfft"
-    )
-    print(
-        f"  summary (rms, strokes, Welch check){t_sum * 1e3:8.2f} ms  = {t_sum / t_fft:6.1f} x irfft"
-    )
-    print(
-        f"  CLI in process (incl. CSV write)   {t_cli * 1e3:8.2f} ms  = {t_cli / t_syn:6.1f} x synthesize"
-    )
-    print(
-        f"  CLI end to end (new process)       {t_proc * 1e3:8.2f} ms  = {t_proc / t_bare:6.1f} x bare python+numpy start"
-    )
+    print(f"  synthesize (random_phase)          {t_syn * 1e3:8.2f} ms  = {t_syn / t_fft:6.1f} x irfft"
+          f"   [target < {TARGET_S * 1e3:.0f} ms: {'met' if t_syn < TARGET_S else 'MISSED'}]")
+    print(f"  synthesize (gaussian)              {t_gau * 1e3:8.2f} ms  = {t_gau / t_fft:6.1f} x irfft")
+    print(f"  summary (rms, strokes, Welch check){t_sum * 1e3:8.2f} ms  = {t_sum / t_fft:6.1f} x irfft")
+    print(f"  CLI in process (incl. CSV write)   {t_cli * 1e3:8.2f} ms  = {t_cli / t_syn:6.1f} x synthesize")
+    print(f"  CLI end to end (new process)       {t_proc * 1e3:8.2f} ms  = {t_proc / t_bare:6.1f} x bare python+numpy start")
     print(f"  baseline python -c 'import numpy'  {t_bare * 1e3:8.2f} ms")
     return 0
 

@@ -55,11 +55,8 @@ def main(argv=None) -> int:
 
     exe = Path(sys.executable)
     cli = exe.with_name("pamident")
-    cli_cmd = (
-        [str(cli), "fit", str(args.file)]
-        if cli.exists()
-        else [str(exe), "-m", "pamident.cli", "fit", str(args.file)]
-    )
+    cli_cmd = [str(cli), "fit", str(args.file)] if cli.exists() else \
+        [str(exe), "-m", "pamident.cli", "fit", str(args.file)]
     imports_cmd = [str(exe), "-c", "import numpy, scipy.optimize, pandas, lmfit"]
     auto_cmd = [*cli_cmd, "--model", "auto"]
     auto_iso_cmd = [*cli_cmd[:-1], str(ISOMETRIC_FILE), "--model", "auto"]
@@ -73,9 +70,8 @@ def main(argv=None) -> int:
     hi = np.array([s.max for s in model.specs])
 
     def lsq():
-        least_squares(
-            lambda x: problem.residual(dict(zip(names, x))), x0, bounds=(lo, hi), x_scale="jac"
-        )
+        least_squares(lambda x: problem.residual(dict(zip(names, x))), x0, bounds=(lo, hi),
+                      x_scale="jac")
 
     fit_muscle(data)  # warm the lazy imports
     results = {
@@ -90,24 +86,16 @@ def main(argv=None) -> int:
     print(f"pamident fit {args.file.name}: median of {args.repeat} runs on this machine")
     for k, v in results.items():
         print(f"  {k:<8} {v * 1e3:8.0f} ms")
-    print(
-        f"  cli / imports = {results['cli'] / results['imports']:.2f}   "
-        f"(target: cli ≤ 2000 ms, now {results['cli'] * 1e3:.0f} ms)"
-    )
-    print(
-        f"  cli_auto / imports = {results['cli_auto'] / results['imports']:.2f}, "
-        f"cli_auto_iso / imports = {results['cli_auto_iso'] / results['imports']:.2f}   "
-        f"(target: cli_auto ≤ 3000 ms, now {results['cli_auto'] * 1e3:.0f} ms and "
-        f"{results['cli_auto_iso'] * 1e3:.0f} ms)"
-    )
-    print(
-        f"  fit / lsq     = {results['fit'] / results['lsq']:.1f}   "
-        "(multi-start + identifiability vs one local least-squares fit)"
-    )
-    print(
-        f"  auto / fit    = {results['auto'] / results['fit']:.1f}   "
-        "(six models against the default one)"
-    )
+    print(f"  cli / imports = {results['cli'] / results['imports']:.2f}   "
+          f"(target: cli ≤ 2000 ms, now {results['cli'] * 1e3:.0f} ms)")
+    print(f"  cli_auto / imports = {results['cli_auto'] / results['imports']:.2f}, "
+          f"cli_auto_iso / imports = {results['cli_auto_iso'] / results['imports']:.2f}   "
+          f"(target: cli_auto ≤ 3000 ms, now {results['cli_auto'] * 1e3:.0f} ms and "
+          f"{results['cli_auto_iso'] * 1e3:.0f} ms)")
+    print(f"  fit / lsq     = {results['fit'] / results['lsq']:.1f}   "
+          "(multi-start + identifiability vs one local least-squares fit)")
+    print(f"  auto / fit    = {results['auto'] / results['fit']:.1f}   "
+          "(six models against the default one)")
     return 0
 
 

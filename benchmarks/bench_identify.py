@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     seat = truth_seat("vented")
     frame, truth = synthesize_shaker_test(seat, duration=args.duration, seed=51)
     exc = synthesize("EM5", args.duration, 400.0, scale=0.45, seed=51)
-    identify_seat(frame.iloc[:3000], mass=70.0)  # compile the kernel first
+    identify_seat(frame.iloc[:3000], mass=70.0)        # compile the kernel first
     results = []
 
     def identify():
@@ -51,23 +51,18 @@ def main(argv=None) -> int:
             equation_error(prepare(frame, mass=70.0))
 
     t_id = median_time(identify, args.repeat)
-    t_sim = median_time(
-        lambda: simulate(exc, seat, internal_rate=10_000.0), args.repeat, warmup=True
-    )
+    t_sim = median_time(lambda: simulate(exc, seat, internal_rate=10_000.0), args.repeat,
+                        warmup=True)
     t_ee = median_time(equation, args.repeat)
     fit = results[-1]
-    print(
-        f"record: {args.duration:g} s at 200 Hz, {frame.shape[0]} samples; "
-        f"{fit.statistics['nfev']} kernel runs (segments × evaluations) in the fit"
-    )
+    print(f"record: {args.duration:g} s at 200 Hz, {frame.shape[0]} samples; "
+          f"{fit.statistics['nfev']} kernel runs (segments × evaluations) in the fit")
     print(f"identify  median {t_id:8.2f} s   (target ≤ 30 s)")
     print(f"simulate  median {t_sim:8.3f} s   identify/simulate = {t_id / t_sim:6.1f}")
     print(f"equation  median {t_ee:8.2f} s   equation/identify = {t_ee / t_id:6.3f}")
     for k in ("kc", "zb", "kb", "cb"):
-        print(
-            f"  {k}: {fit.values[k]:.5g} (truth {truth['params'][k]:.5g}, "
-            f"{100 * (fit.values[k] / truth['params'][k] - 1):+.2f} %)"
-        )
+        print(f"  {k}: {fit.values[k]:.5g} (truth {truth['params'][k]:.5g}, "
+              f"{100 * (fit.values[k] / truth['params'][k] - 1):+.2f} %)")
     return 0
 
 

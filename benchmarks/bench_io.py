@@ -33,7 +33,6 @@ def _quiet(func):
     def run():
         with contextlib.redirect_stdout(io.StringIO()):
             return func()
-
     return run
 
 
@@ -50,58 +49,39 @@ def main(argv=None) -> int:
     repeat = 3 if "--quick" in (argv or sys.argv[1:]) else 5
     print(f"load average before: {os.getloadavg()}")
     em5 = synthesize("EM5", 600.0, seed=0)
-    plant.simulate(synthesize("EM5", 2.0, seed=0))  # compile or load the kernel
+    plant.simulate(synthesize("EM5", 2.0, seed=0))           # compile or load the kernel
     t_sim = median_time(lambda: plant.simulate(em5), repeat)
     run = plant.simulate(em5)
-    t_sum = median_time(
-        lambda: (
-            run.__dict__.pop("air_power", None),
-            setattr(run, "_summary", None),
-            run.summary(),
-        ),
-        repeat,
-    )
+    t_sum = median_time(lambda: (run.__dict__.pop("air_power", None),
+                                 setattr(run, "_summary", None), run.summary()), repeat)
     t_frame = median_time(run.to_frame, repeat)
     frame = run.to_frame()
-    print(
-        f"\nsimulate 600 s EM5: {t_sim:.2f} s; summary() {t_sum:.2f} s; to_frame() "
-        f"{t_frame:.2f} s ({len(frame)} rows x {frame.shape[1]} columns)"
-    )
+    print(f"\nsimulate 600 s EM5: {t_sim:.2f} s; summary() {t_sum:.2f} s; to_frame() "
+          f"{t_frame:.2f} s ({len(frame)} rows x {frame.shape[1]} columns)")
 
     reference = frame.to_csv(index=False, float_format="%.8g", lineterminator="\n")
     assert csv_text(frame) == reference
 
     def savetxt():
         buf = io.StringIO()
-        np.savetxt(
-            buf,
-            frame.to_numpy(),
-            fmt="%.8g",
-            delimiter=",",
-            header=",".join(frame.columns),
-            comments="",
-        )
+        np.savetxt(buf, frame.to_numpy(), fmt="%.8g", delimiter=",",
+                   header=",".join(frame.columns), comments="")
         return buf.getvalue()
 
     assert savetxt() == reference
-    t_pd = median_time(
-        lambda: frame.to_csv(index=False, float_format="%.8g", lineterminator="\n"),
-        max(1, repeat - 2),
-    )
+    t_pd = median_time(lambda: frame.to_csv(index=False, float_format="%.8g",
+                                            lineterminator="\n"), max(1, repeat - 2))
     t_np = median_time(savetxt, max(1, repeat - 2))
     t_ct = median_time(lambda: csv_text(frame), repeat)
-    print(
-        f"writers of that frame (same text, {len(reference) / 1e6:.0f} MB): pandas to_csv "
-        f"{t_pd:.2f} s, np.savetxt {t_np:.2f} s, csv_text {t_ct:.2f} s "
-        f"({t_pd / t_ct:.1f}x faster than pandas)"
-    )
+    print(f"writers of that frame (same text, {len(reference) / 1e6:.0f} MB): pandas to_csv "
+          f"{t_pd:.2f} s, np.savetxt {t_np:.2f} s, csv_text {t_ct:.2f} s "
+          f"({t_pd / t_ct:.1f}x faster than pandas)")
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run.csv"
         t_write = median_time(lambda: write_timeseries(out, frame, run.header()), repeat)
-        t_cmd = median_time(
-            _quiet(lambda: cli_main(["simulate", "--duration", "600", "-o", str(out)])), repeat
-        )
+        t_cmd = median_time(_quiet(lambda: cli_main(["simulate", "--duration", "600", "-o",
+                                                     str(out)])), repeat)
         print(f"write_timeseries (header + text + atomic write): {t_write:.2f} s")
         print(f"simulate --duration 600 -o run.csv, in process: {t_cmd:.2f} s (target 3 s)")
 
@@ -112,23 +92,15 @@ def main(argv=None) -> int:
         x = ss.sosfilt(sos, rng.standard_normal(n))
         y = ss.sosfilt(ss.butter(2, 4.0, fs=1000.0, output="sos"), x)
         rec = Path(tmp) / "rec.csv"
-        write_timeseries(
-            rec,
-            pd.DataFrame(
-                {
-                    "time_s": np.arange(n) / 1000.0,
-                    "platform_acc_mps2": x,
-                    "body_acc_mps2": y,
-                    "p1_bar": x + 2.0,
-                    "p2_bar": y + 2.0,
-                    "displacement_mm": 3 * y,
-                }
-            ),
-        )
+        write_timeseries(rec, pd.DataFrame({"time_s": np.arange(n) / 1000.0,
+                                            "platform_acc_mps2": x, "body_acc_mps2": y,
+                                            "p1_bar": x + 2.0, "p2_bar": y + 2.0,
+                                            "displacement_mm": 3 * y}))
         nperseg = spectral.segment_length(1000.0, spectral.default_resolution(600.0))
 
         def baseline():
-            _, f = read_timeseries(rec, require=["platform_acc_mps2", "body_acc_mps2"], usecols=[])
+            _, f = read_timeseries(rec, require=["platform_acc_mps2", "body_acc_mps2"],
+                                   usecols=[])
             a = f["platform_acc_mps2"].to_numpy()
             b = f["body_acc_mps2"].to_numpy()
             ss.welch(a, 1000.0, nperseg=nperseg)
@@ -137,13 +109,10 @@ def main(argv=None) -> int:
 
         js = Path(tmp) / "rec.json"
         t_base = median_time(baseline, repeat, warmup=True)
-        t_an = median_time(
-            _quiet(lambda: cli_main(["analyze", str(rec), "--json", str(js)])), repeat, warmup=True
-        )
-        print(
-            f"\nanalyze 600 s at 1 kHz, in process: {t_an:.2f} s; read 2 columns + welch x2 "
-            f"+ csd: {t_base:.2f} s; ratio {t_an / t_base:.2f} (target 1.3)"
-        )
+        t_an = median_time(_quiet(lambda: cli_main(["analyze", str(rec), "--json", str(js)])),
+                           repeat, warmup=True)
+        print(f"\nanalyze 600 s at 1 kHz, in process: {t_an:.2f} s; read 2 columns + welch x2 "
+              f"+ csd: {t_base:.2f} s; ratio {t_an / t_base:.2f} (target 1.3)")
     print(f"load average after: {os.getloadavg()}")
     return 0
 

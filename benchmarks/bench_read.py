@@ -40,11 +40,8 @@ def _record(fs: float, duration: float, decimals: int | None = None) -> pd.DataF
     if decimals is not None:
         t = np.round(t, decimals)
     rng = np.random.default_rng(0)
-    cols = {
-        c: (t if c == "time_s" else rng.standard_normal(n) * 0.5)
-        for c in COLUMNS
-        if c != "platform_disp_mm"
-    }
+    cols = {c: (t if c == "time_s" else rng.standard_normal(n) * 0.5) for c in COLUMNS
+            if c != "platform_disp_mm"}
     cols["p1_bar"] = 3.0 + 0.1 * cols["p1_bar"]
     cols["p2_bar"] = 3.0 + 0.1 * cols["p2_bar"]
     return pd.DataFrame(cols)
@@ -80,28 +77,20 @@ def main() -> int:
 
         slow = Path(tmp) / "ms.csv"
         write_timeseries(slow, _record(400.0, DURATION, decimals=3))
-        t_slow_base = median_time(
-            lambda: pd.read_csv(slow, comment="#", usecols=NEEDED), 5, warmup=True
-        )
-        t_slow = median_time(
-            lambda: read_timeseries(slow, require=require, usecols=require), 5, warmup=True
-        )
+        t_slow_base = median_time(lambda: pd.read_csv(slow, comment="#", usecols=NEEDED), 5,
+                                  warmup=True)
+        t_slow = median_time(lambda: read_timeseries(slow, require=require, usecols=require), 5,
+                             warmup=True)
 
     ratio = read / base
     print(f"read a {DURATION:g} s, {FS:g} Hz record ({size:.0f} MB, 13 columns; 3 needed)")
     print(f"  baseline read_csv(usecols=3 columns)   {base * 1e3:8.1f} ms")
-    print(
-        f"  read_timeseries(usecols=needed)        {read * 1e3:8.1f} ms  = {ratio:5.2f} x baseline"
-        f"   [target <= {TARGET:g}: {'met' if ratio <= TARGET else 'MISSED'}]"
-    )
-    print(
-        f"  read_timeseries (every column)         {t_all * 1e3:8.1f} ms  = {t_all / base:5.2f} x baseline"
-    )
+    print(f"  read_timeseries(usecols=needed)        {read * 1e3:8.1f} ms  = {ratio:5.2f} x baseline"
+          f"   [target <= {TARGET:g}: {'met' if ratio <= TARGET else 'MISSED'}]")
+    print(f"  read_timeseries (every column)         {t_all * 1e3:8.1f} ms  = {t_all / base:5.2f} x baseline")
     print(f"  400 Hz printed to 1 ms: read_csv       {t_slow_base * 1e3:8.1f} ms")
-    print(
-        f"  400 Hz printed to 1 ms: read_timeseries{t_slow * 1e3:8.1f} ms  = "
-        f"{t_slow / t_slow_base:5.2f} x its read_csv (clock within the printed resolution)"
-    )
+    print(f"  400 Hz printed to 1 ms: read_timeseries{t_slow * 1e3:8.1f} ms  = "
+          f"{t_slow / t_slow_base:5.2f} x its read_csv (clock within the printed resolution)")
     return 0
 
 

@@ -25,18 +25,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _build(out: Path, extra: list[str]) -> float:
-    cmd = [
-        sys.executable,
-        "-m",
-        "pamident.cli",
-        "report",
-        "--out",
-        str(out),
-        "--quiet",
-        "--notebooks",
-        str(REPO / "notebooks"),
-        *extra,
-    ]
+    cmd = [sys.executable, "-m", "pamident.cli", "report", "--out", str(out), "--quiet",
+           "--notebooks", str(REPO / "notebooks"), *extra]
     t0 = time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True)
     elapsed = time.perf_counter() - t0
@@ -59,10 +49,8 @@ def main(argv=None) -> int:
         tmp = Path(tmp)
         t0 = time.perf_counter()
         folder = write_example_recordings(tmp / "rig", duration=args.duration)
-        print(
-            f"example recordings ({args.duration:g} s runs) written in "
-            f"{time.perf_counter() - t0:.1f} s"
-        )
+        print(f"example recordings ({args.duration:g} s runs) written in "
+              f"{time.perf_counter() - t0:.1f} s")
         t_rec = _build(tmp / "with", ["--recordings", str(folder), *only])
         print(f"report from recordings: {t_rec:.1f} s wall (load {os.getloadavg()[0]:.1f})")
         if args.baseline:

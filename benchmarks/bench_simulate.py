@@ -58,17 +58,9 @@ def _nonlinear_iosys():
         t1 = valve_target(pressure_to_voltage(cmd.p1, valve), valve)
         t2 = valve_target(pressure_to_voltage(cmd.p2, valve), valve)
         l1, l2 = muscle.lengths(z)
-        f = (
-            passive_force_scalar(z, zd, *args)
-            + max(p1, 0.0) * float(muscle.gain(l1))
-            - max(p2, 0.0) * float(muscle.gain(l2))
-        )
-        return [
-            zd,
-            f / passive.m1 - acc_p,
-            (float(t1) - p1) / valve.tau,
-            (float(t2) - p2) / valve.tau,
-        ]
+        f = (passive_force_scalar(z, zd, *args) + max(p1, 0.0) * float(muscle.gain(l1))
+             - max(p2, 0.0) * float(muscle.gain(l2)))
+        return [zd, f / passive.m1 - acc_p, (float(t1) - p1) / valve.tau, (float(t2) - p2) / valve.tau]
 
     def outfcn(t, x, u, params):
         return [x[0]]
@@ -92,9 +84,8 @@ _FRESH = textwrap.dedent("""
 
 def _fresh_process(cache_dir: str) -> tuple[float, float]:
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-    out = subprocess.run(
-        [sys.executable, "-c", _FRESH], env=env, capture_output=True, text=True, check=True
-    )
+    out = subprocess.run([sys.executable, "-c", _FRESH], env=env, capture_output=True, text=True,
+                         check=True)
     imp, first = (float(x) for x in out.stdout.split())
     return imp, first
 
@@ -111,10 +102,8 @@ def main(argv=None) -> int:
     duration = 60.0
     em5 = synthesize("EM5", duration, seed=1)
     n_internal = (em5.time.size - 1) * 10 + 1
-    print(
-        f"60 s of EM5 at 1 kHz, internal rate 10 kHz: {n_internal} internal steps; "
-        f"medians of {runs} runs\n"
-    )
+    print(f"60 s of EM5 at 1 kHz, internal rate 10 kHz: {n_internal} internal steps; "
+          f"medians of {runs} runs\n")
 
     plant.simulate(em5)  # compile or load the kernel
     kernel = kernel_module._numba_kernel()
@@ -158,10 +147,8 @@ def main(argv=None) -> int:
     t_ct *= duration / short
     # accuracy cross-check: the same plant with the continuous controller
     ref = control.input_output_response(sysnl, em5.time[:n_s], u, x0).outputs
-    ours = plant.simulate(
-        plant.PlatformMotion(em5.time[:n_s], em5.acceleration[:n_s], em5.velocity[:n_s], em5.fs),
-        controller="ideal",
-    ).z
+    ours = plant.simulate(plant.PlatformMotion(em5.time[:n_s], em5.acceleration[:n_s],
+                                               em5.velocity[:n_s], em5.fs), controller="ideal").z
     z_err = float(np.sqrt(np.mean((ours - np.ravel(ref)) ** 2)) / np.sqrt(np.mean(ours**2)))
 
     # interpreted fallback, shorter record
@@ -178,33 +165,21 @@ def main(argv=None) -> int:
         ("  of which the kernel", t_kernel, f"{runs}"),
         ("sosfilt, one SOS, same samples", t_sos, f"{runs}"),
         ("lsim, linear 1-DOF, same samples", t_lsim, f"{runs}"),
-        (
-            f"python-control input_output_response (RK45), {short:g} s x{duration / short:g}",
-            t_ct,
-            "3",
-        ),
+        (f"python-control input_output_response (RK45), {short:g} s x{duration / short:g}", t_ct, "3"),
         (f"simulate(engine='numpy'), {fb.duration:g} s x{duration / fb.duration:g}", t_np, "3"),
     ]
     print(f"{'case':64s} {'median [s]':>11s} {'runs':>5s} {'/ sosfilt':>10s} {'/ simulate':>11s}")
     for name, t, n in rows:
         print(f"{name:64s} {t:11.4f} {n:>5s} {t / t_sos:10.1f} {t / t_sim:11.2f}")
-    print(
-        f"\nreal-time factor of simulate(): {duration / t_sim:.0f}x "
-        f"(target: <= 0.1 s, i.e. >= 600x; within 10x of sosfilt: {t_sim / t_sos:.1f}x, "
-        f"kernel alone {t_kernel / t_sos:.1f}x)"
-    )
-    print(
-        f"z of simulate(controller='ideal') vs python-control over {short:g} s: rms difference "
-        f"{z_err:.2%} of rms z"
-    )
-    print(
-        f"first call in a fresh process, empty numba cache: import {cold_imp:.2f} s + "
-        f"first simulate {cold_first:.2f} s (compilation)"
-    )
-    print(
-        f"first call in a fresh process, warm numba cache:  import {warm_imp:.2f} s + "
-        f"first simulate {warm_first:.2f} s (numba import and cache load)"
-    )
+    print(f"\nreal-time factor of simulate(): {duration / t_sim:.0f}x "
+          f"(target: <= 0.1 s, i.e. >= 600x; within 10x of sosfilt: {t_sim / t_sos:.1f}x, "
+          f"kernel alone {t_kernel / t_sos:.1f}x)")
+    print(f"z of simulate(controller='ideal') vs python-control over {short:g} s: rms difference "
+          f"{z_err:.2%} of rms z")
+    print(f"first call in a fresh process, empty numba cache: import {cold_imp:.2f} s + "
+          f"first simulate {cold_first:.2f} s (compilation)")
+    print(f"first call in a fresh process, warm numba cache:  import {warm_imp:.2f} s + "
+          f"first simulate {warm_first:.2f} s (numba import and cache load)")
     return 0
 
 

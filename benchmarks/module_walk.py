@@ -36,11 +36,8 @@ def walk(argv: list[str]) -> tuple[int, list[Path]]:
     finally:
         sys.setprofile(None)
     mods = sorted(Path(f) for f in seen if f.startswith(str(root)))
-    lib = [
-        m
-        for m in mods
-        if "cli" not in m.relative_to(root).parts and m.name not in ("__init__.py", "_lazy.py")
-    ]
+    lib = [m for m in mods if "cli" not in m.relative_to(root).parts
+           and m.name not in ("__init__.py", "_lazy.py")]
     return code, lib
 
 
@@ -50,11 +47,8 @@ def main(argv=None) -> int:
     lines = [len(m.read_text(encoding="utf-8").splitlines()) for m in lib]
     for m, n in zip(lib, lines):
         print(f"{n:6d}  {m.parent.name}/{m.name}", file=sys.stderr)
-    print(
-        f"exit {code}: {len(lib)} library modules, median {statistics.median(lines):.0f} "
-        f"lines, largest {max(lines)}",
-        file=sys.stderr,
-    )
+    print(f"exit {code}: {len(lib)} library modules, median {statistics.median(lines):.0f} "
+          f"lines, largest {max(lines)}", file=sys.stderr)
     return 0
 
 

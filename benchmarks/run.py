@@ -18,11 +18,7 @@ def main(argv=None) -> int:
     wanted = set(argv or sys.argv[1:])
     failed = 0
     for script in scripts:
-        if (
-            wanted
-            and script.stem not in wanted
-            and script.stem.removeprefix("bench_") not in wanted
-        ):
+        if wanted and script.stem not in wanted and script.stem.removeprefix("bench_") not in wanted:
             continue
         print(f"\n=== {script.name} ===", flush=True)
         failed += subprocess.call([sys.executable, str(script)]) != 0

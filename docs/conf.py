@@ -36,7 +36,8 @@ extensions = [
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "_citations.md", "_pending_warnings.txt", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "_citations.md", "_pending_warnings.txt", "Thumbs.db",
+                    ".DS_Store"]
 templates_path = []
 
 # -- MyST ---------------------------------------------------------------------------------
@@ -46,9 +47,9 @@ myst_heading_anchors = 3
 
 # -- autodoc / numpydoc ---------------------------------------------------------------------
 autodoc_member_order = "bysource"
-autodoc_typehints = "none"  # the numpydoc Parameters sections carry the types
+autodoc_typehints = "none"          # the numpydoc Parameters sections carry the types
 autodoc_default_options = {"exclude-members": "__init__, __new__"}
-autosummary_generate = False  # the pages are written by _ext/pamident_api.py
+autosummary_generate = False        # the pages are written by _ext/pamident_api.py
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
@@ -81,13 +82,8 @@ nitpick_ignore: list[tuple[str, str]] = []
 # Every cross-reference must resolve (-n), except to other projects' documentation: the
 # pages are built offline, without intersphinx inventories.
 nitpicky = True
-nitpick_ignore_regex = [
-    (
-        r"py:.*",
-        r"(numpy|scipy|pandas|lmfit|matplotlib|numba|nbclient|"
-        r"nbconvert|nptdms|control|os|pathlib|collections)(\..*)?",
-    )
-]
+nitpick_ignore_regex = [(r"py:.*", r"(numpy|scipy|pandas|lmfit|matplotlib|numba|nbclient|"
+                                    r"nbconvert|nptdms|control|os|pathlib|collections)(\..*)?")]
 
 
 def _pending_entries() -> list[dict]:
@@ -101,13 +97,10 @@ def _pending_entries() -> list[dict]:
         try:
             origin, where, message = (part.strip() for part in line.split(" | "))
         except ValueError:
-            raise ValueError(
-                f"docs/_pending_warnings.txt:{number}: expected "
-                "'FILE:LINE | WHERE | MESSAGE', got {line!r}"
-            ) from None
-        entries.append(
-            {"origin": origin, "where": where, "message": re.compile(message), "hits": 0}
-        )
+            raise ValueError(f"docs/_pending_warnings.txt:{number}: expected "
+                             "'FILE:LINE | WHERE | MESSAGE', got {line!r}") from None
+        entries.append({"origin": origin, "where": where, "message": re.compile(message),
+                        "hits": 0})
     return entries
 
 
@@ -152,19 +145,15 @@ def _note_read_docs(app, env, docnames):
 
 
 def _report_stale_entries(app, exception):
-    if (
-        exception is None
-        and app.builder.name == "html"
-        and getattr(app, "_pamident_full_read", False)
-    ):
+    if exception is None and app.builder.name == "html" and getattr(
+            app, "_pamident_full_read", False):
         from sphinx.util import logging as sphinx_logging
 
         for entry in app._pamident_pending.entries:
             if entry["hits"] == 0:
                 sphinx_logging.getLogger("pamident").warning(
                     f"docs/_pending_warnings.txt: no warning matches the entry for "
-                    f"{entry['origin']} ({entry['message'].pattern!r}); delete it"
-                )
+                    f"{entry['origin']} ({entry['message'].pattern!r}); delete it")
 
 
 def _reuse_numpydoc_template(app):
@@ -189,17 +178,14 @@ def _reuse_numpydoc_template(app):
                 from jinja2 import FileSystemLoader
 
                 loader = FileSystemLoader(dirs)
-            cache[key] = SandboxedEnvironment(loader=loader).get_template("numpydoc_docstring.rst")
+            cache[key] = SandboxedEnvironment(loader=loader).get_template(
+                "numpydoc_docstring.rst")
         config["template"] = cache[key]
         return docscrape.get_doc_object(
-            obj,
-            what=what,
-            doc=doc,
-            config=config,
+            obj, what=what, doc=doc, config=config,
             class_doc=docscrape_sphinx.SphinxClassDoc,
             func_doc=docscrape_sphinx.SphinxFunctionDoc,
-            obj_doc=docscrape_sphinx.SphinxObjDoc,
-        )
+            obj_doc=docscrape_sphinx.SphinxObjDoc)
 
     numpydoc_ext.get_doc_object = get_doc_object
 

@@ -44,7 +44,7 @@ def test_volume_by_virtual_work_matches_the_closed_form_and_grows_on_contraction
     l = np.linspace(0.19, 0.255, 60)
     v = muscle_volume(l, M)
     np.testing.assert_allclose(v, _exact_volume(l), rtol=0, atol=1e-7 * v0)
-    assert np.all(np.diff(v) < 0)  # shortening adds volume
+    assert np.all(np.diff(v) < 0)                       # shortening adds volume
     # dV/dl = −F/(p − p0) = −g(l): the virtual-work identity, anywhere on the stroke
     h = 1e-5
     for length in (0.2, 0.225, 0.25):
@@ -81,9 +81,7 @@ def test_ideal_braid_volume_agrees_with_the_virtual_work_volume_at_rest_length()
     assert ideal_braid_volume(GEOM.l_m0, GEOM) == pytest.approx(v0, rel=1e-12)
     # the shipped force law pulls 0.7 % less than the ideal cylinder at rest length
     h = 1e-5
-    slope = (ideal_braid_volume(GEOM.l_m0 + h, GEOM) - ideal_braid_volume(GEOM.l_m0 - h, GEOM)) / (
-        2 * h
-    )
+    slope = (ideal_braid_volume(GEOM.l_m0 + h, GEOM) - ideal_braid_volume(GEOM.l_m0 - h, GEOM)) / (2 * h)
     assert slope == pytest.approx(-float(M.gain(GEOM.l_m0)), rel=0.01)
 
 
@@ -97,7 +95,7 @@ def test_constant_pressure_and_length_draw_no_power():
 @pytest.mark.parametrize("n_poly", [1.0, 1.4])
 def test_pressure_ramp_into_fixed_volume_gives_analytic_mass_and_energy(n_poly):
     t = np.linspace(0.0, 2.0, 2001)
-    p = np.interp(t, [0, 0.5, 1.5, 2.0], [1e5, 1e5, 5e5, 5e5])  # gauge, 1 → 5 bar
+    p = np.interp(t, [0, 0.5, 1.5, 2.0], [1e5, 1e5, 5e5, 5e5])        # gauge, 1 → 5 bar
     l = np.full_like(t, GEOM.l_m0)
     vol = math.pi / 4 * GEOM.d_m**2 * GEOM.l_m0
     mdot = mass_flow(t, p, l, M, polytropic_index=n_poly)
@@ -107,9 +105,8 @@ def test_pressure_ramp_into_fixed_volume_gives_analytic_mass_and_energy(n_poly):
     flow = air_power(t, p, l, M, polytropic_index=n_poly)
     assert air_energy(t, flow)[-1] == pytest.approx(mass * R_AIR * T, rel=1e-3)
     exergy = air_exergy(t, p, l, M, supply_pressure=ps, polytropic_index=n_poly)
-    assert air_energy(t, exergy)[-1] == pytest.approx(
-        mass * R_AIR * T * math.log(ps / P_ATM), rel=1e-3
-    )
+    assert air_energy(t, exergy)[-1] == pytest.approx(mass * R_AIR * T * math.log(ps / P_ATM),
+                                                      rel=1e-3)
     # during the ramp the flow power is constant, Δp·V/Δt/n; the exergy ln(ps/pa) times that
     mid = (t > 0.7) & (t < 1.3)
     np.testing.assert_allclose(flow[mid], 4e5 * vol / n_poly, rtol=1e-9)
@@ -130,7 +127,7 @@ def test_contraction_at_constant_pressure_draws_p_dV():
     l = np.linspace(GEOM.l_m0, GEOM.l_m0 - 0.02, t.size)
     p = np.full_like(t, 3e5)
     dv = muscle_volume(l[-1], M) - muscle_volume(l[0], M)
-    for n_poly in (1.0, 1.4):  # no pressure change: the process index does not matter
+    for n_poly in (1.0, 1.4):   # no pressure change: the process index does not matter
         mass = air_energy(t, mass_flow(t, p, l, M, polytropic_index=n_poly))[-1]
         assert mass == pytest.approx((3e5 + P_ATM) * dv / (R_AIR * T), rel=1e-6)
 
@@ -138,9 +135,7 @@ def test_contraction_at_constant_pressure_draws_p_dV():
 def test_pair_sum_and_per_muscle():
     t = np.linspace(0, 2, 401)
     z = 0.01 * np.sin(2 * np.pi * 2 * t)
-    p = np.column_stack(
-        [2e5 + 1e5 * np.sin(2 * np.pi * 2 * t), 2e5 - 1e5 * np.sin(2 * np.pi * 2 * t)]
-    )
+    p = np.column_stack([2e5 + 1e5 * np.sin(2 * np.pi * 2 * t), 2e5 - 1e5 * np.sin(2 * np.pi * 2 * t)])
     l = np.column_stack([GEOM.l_m0 - z, GEOM.l_m0 + z])
     each = air_power(t, p, l, M, per_muscle=True)
     assert each.shape == (t.size, 2)
@@ -195,7 +190,7 @@ def test_uniform_time_step_gives_the_flow_of_the_general_gradient():
     assert time_step(t) == pytest.approx(1 / fs, rel=1e-15)
     assert isinstance(time_step(t - 3.7), float)
     jagged = t.copy()
-    jagged[100:] += 2e-4  # a 0.2 ms gap: not uniform
+    jagged[100:] += 2e-4                                   # a 0.2 ms gap: not uniform
     assert isinstance(time_step(jagged), np.ndarray)
     rng = np.random.default_rng(3)
     p = 2e5 + 1e5 * np.sin(2 * np.pi * 1.3 * t)[:, None] + 1e3 * rng.standard_normal((t.size, 2))

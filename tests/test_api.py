@@ -16,16 +16,10 @@ import pytest
 
 import pamident
 
-PACKAGES = sorted(
-    info.name
-    for info in pkgutil.walk_packages(pamident.__path__, "pamident.")
-    if info.ispkg and not info.name.startswith("pamident.cli")
-)
-MODULES = sorted(
-    info.name
-    for info in pkgutil.walk_packages(pamident.__path__, "pamident.")
-    if not info.ispkg and not info.name.rsplit(".", 1)[1].startswith("_")
-)
+PACKAGES = sorted(info.name for info in pkgutil.walk_packages(pamident.__path__, "pamident.")
+                  if info.ispkg and not info.name.startswith("pamident.cli"))
+MODULES = sorted(info.name for info in pkgutil.walk_packages(pamident.__path__, "pamident.")
+                 if not info.ispkg and not info.name.rsplit(".", 1)[1].startswith("_"))
 
 
 @pytest.mark.parametrize("name", MODULES)
@@ -47,12 +41,11 @@ def test_export_map_is_the_modules_all(name):
             continue
         module = importlib.import_module(f"{name}.{info.name}")
         for n in module.__all__:
-            if n not in submodules:  # reached as module.name: the submodule shadows it
+            if n not in submodules:   # reached as module.name: the submodule shadows it
                 declared.setdefault(n, info.name)
     assert set(exports) == set(declared), (
         f"{name}: export map differs from its modules' __all__: "
-        f"missing {sorted(set(declared) - set(exports))}, stale {sorted(set(exports) - set(declared))}"
-    )
+        f"missing {sorted(set(declared) - set(exports))}, stale {sorted(set(exports) - set(declared))}")
     wrong = {n: (m, declared[n]) for n, m in exports.items() if declared[n] != m}
     assert not wrong, f"{name}: names mapped to the wrong module: {wrong}"
     assert not set(exports) & submodules, "an exported name would be shadowed by its submodule"
@@ -75,6 +68,5 @@ def test_entry_points_have_examples(name):
     obj = getattr(pamident, name)
     doc = inspect.getdoc(obj) or ""
     assert doc.strip(), f"pamident.{name} has no docstring"
-    assert "Examples\n--------" in doc and ">>> " in doc, (
+    assert "Examples\n--------" in doc and ">>> " in doc, \
         f"pamident.{name}: a user entry point needs an Examples section with a doctest"
-    )

@@ -19,27 +19,17 @@ MOTION = band_limited_noise(duration=4.0, rms=0.8, band=(0.5, 12.0), seed=5)
 def _same(a: dict, b: dict) -> bool:
     """Equal summaries (NaN equal to NaN)."""
     return a.keys() == b.keys() and all(
-        x == y
-        or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
-        for x, y in zip(a.values(), b.values())
-    )
+        x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x)
+                   and math.isnan(y)) for x, y in zip(a.values(), b.values()))
 
 
 def _seats():
     base = Seat()
-    return [
-        base,
-        base.with_(ka1=0.0, ka2=0.0),
-        base.with_(ka1=2400.0, ka2=1800.0),
-        base.with_(m1=110.0),
-        base.with_(tau=0.06),
-        base.with_(kb3=4e8, kc=7000.0),
-        base.with_(controller="crio9074"),
-        base.with_(dead_time=0.003),
-        Seat(controller="ideal"),
-        Seat(controller="passive"),
-        base.with_(controller__adc_bits=8),
-    ]
+    return [base, base.with_(ka1=0.0, ka2=0.0), base.with_(ka1=2400.0, ka2=1800.0),
+            base.with_(m1=110.0), base.with_(tau=0.06), base.with_(kb3=4e8, kc=7000.0),
+            base.with_(controller="crio9074"), base.with_(dead_time=0.003),
+            Seat(controller="ideal"), Seat(controller="passive"),
+            base.with_(controller__adc_bits=8)]
 
 
 @pytest.mark.parametrize("engine", ["numba", "numpy"])
@@ -51,17 +41,8 @@ def test_batch_gives_every_seat_its_single_run_to_the_last_digit(engine):
     runs = simulate_batch(motion, seats, seed=4, engine=engine, series=True, batch_size=3)
     for seat, run in zip(seats, runs):
         alone = simulate(motion, seat, seed=4, engine=engine)
-        for name in (
-            "z",
-            "body_acc",
-            "p1",
-            "p2",
-            "u1",
-            "u2",
-            "force_demand",
-            "z_measured",
-            "air_power",
-        ):
+        for name in ("z", "body_acc", "p1", "p2", "u1", "u2", "force_demand", "z_measured",
+                     "air_power"):
             np.testing.assert_array_equal(getattr(run, name), getattr(alone, name), err_msg=name)
         assert _same(run.summary(), alone.summary())
 
@@ -78,7 +59,8 @@ def test_seats_of_different_schedules_are_not_stepped_together():
     run = prepare_run(MOTION)
     a, b = Seat(), Seat().with_(controller__rate=500.0)
     assert schedule_key(a, run.rate_int) != schedule_key(b, run.rate_int)
-    assert schedule_key(a, run.rate_int) == schedule_key(a.with_(ka1=1.0, tau=0.01), run.rate_int)
+    assert schedule_key(a, run.rate_int) == schedule_key(a.with_(ka1=1.0, tau=0.01),
+                                                         run.rate_int)
     from pamident.errors import UsageError
 
     with pytest.raises(UsageError, match="share the controller schedule"):
@@ -96,14 +78,13 @@ def test_rational_tanh_is_bounded_odd_monotone_and_accurate():
     assert np.max(np.abs(t - np.tanh(x))) <= TANH_MAX_ERROR
     assert np.all(np.abs(t) < 1.0)
     np.testing.assert_array_equal(tanh_rational(-x), -t)
-    assert np.all(np.diff(t) >= -4e-16)  # monotone up to rounding
+    assert np.all(np.diff(t) >= -4e-16)      # monotone up to rounding
     assert tanh_rational(0.0) == 0.0
     small = np.array([1e-9, 1e-6])
-    np.testing.assert_allclose(tanh_rational(small), small, rtol=1e-10)  # slope 1 at 0
+    np.testing.assert_allclose(tanh_rational(small), small, rtol=1e-10)   # slope 1 at 0
     for v in (0.3, -2.0, 7.5, 40.0):
-        assert passive_module._tanh_rational_scalar(v) == pytest.approx(
-            float(tanh_rational(v)), rel=1e-15
-        )
+        assert passive_module._tanh_rational_scalar(v) == pytest.approx(float(tanh_rational(v)),
+                                                                       rel=1e-15)
 
 
 def test_rational_tanh_changes_body_aw_and_travel_by_under_1e6(monkeypatch):

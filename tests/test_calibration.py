@@ -63,9 +63,8 @@ def test_values_lie_inside_their_bounds_and_the_mounting_is_physical():
     assert 1 - l1.min() / m.geometry.l_m0 <= calibration.MAX_CONTRACTION
     # mounted at rest length it would not be: 42 % above the bound at +20 mm
     _, l2_rest = Mounting(contraction=0.0).lengths(m, 0.02)
-    ratio = float(
-        m.gain(l2_rest) / calibration.ideal_mckibben_gain(l2_rest, m.geometry, m.params["beta_m"])
-    )
+    ratio = float(m.gain(l2_rest) / calibration.ideal_mckibben_gain(l2_rest, m.geometry,
+                                                                    m.params["beta_m"]))
     assert ratio == pytest.approx(1.42, abs=0.01)
 
 
@@ -81,7 +80,7 @@ def test_ideal_mckibben_gain_is_the_cylinder_at_rest_length():
 def test_levels_keep_the_papers_ranking_of_input_power():
     rms = {c: horizontal_level(c) * get_class(c).rms_target for c in ("EM3", "EM5", "EM6")}
     assert rms["EM3"] > rms["EM5"] > rms["EM6"]
-    assert horizontal_level("EM1") == 1.0  # a class the paper does not use: ISO level
+    assert horizontal_level("EM1") == 1.0        # a class the paper does not use: ISO level
 
 
 def test_the_recorded_ledger_evaluates_every_claim():
@@ -105,7 +104,7 @@ def test_linearised_seat_lagged_displacement_feedback_is_negative_damping():
 def test_set_level_stiffness_falls_with_the_pre_contraction():
     k0 = set_level_stiffness(Seat().with_(contraction=0.0))
     k1 = set_level_stiffness()
-    assert k0 == pytest.approx(5045.0, rel=1e-3)  # 2·G·p0/νm of the shipped muscle
+    assert k0 == pytest.approx(5045.0, rel=1e-3)     # 2·G·p0/νm of the shipped muscle
     assert 0 < k1 < k0
 
 
@@ -113,7 +112,7 @@ def test_loss_terms_on_a_short_seat():
     ev = Evidence(duration=6.0, seed=2)
     terms = calibration.loss_terms(ev, controllers=("atmega328p",))
     assert {c for c, *_ in terms} <= {c.id for c in claims.CLAIMS}
-    assert all(math.isfinite(x) for *_, x in terms)  # a missing quantity is a far violation
+    assert all(math.isfinite(x) for *_, x in terms)   # a missing quantity is a far violation
     assert calibration.loss(ev, ("atmega328p",)) >= 0.0
     assert calibration.term_cost("input_ranking", 1.0) == 10.0
     assert calibration.term_cost("em3_tp", 1.0) == pytest.approx(math.log(2.0))
@@ -121,17 +120,15 @@ def test_loss_terms_on_a_short_seat():
 
 def test_calibrate_runs_end_to_end_and_writes_a_record(tmp_path):
     # a tiny budget: one screened point, three local evaluations on a short record
-    result = calibration.calibrate(
-        duration=3.0, n_screen=1, screen_duration=3.0, maxfev=3, local_controllers=("atmega328p",)
-    )
+    result = calibration.calibrate(duration=3.0, n_screen=1, screen_duration=3.0, maxfev=3,
+                                   local_controllers=("atmega328p",))
     assert next(h["stage"] for h in result.history) == "screen"
     assert result.loss == min(h["loss"] for h in result.history if h["stage"] == "local")
     lo, hi = result.bounds["mount_contraction"]
     assert lo <= result.values["mount_contraction"] <= hi
     adopted = {k: calibration.round_sig(v) for k, v in result.values.items()}
-    ledger = claims.evaluate(
-        calibration.evidence_at(adopted, 3.0), claims=[claims.get_claim("cost")]
-    )
+    ledger = claims.evaluate(calibration.evidence_at(adopted, 3.0),
+                             claims=[claims.get_claim("cost")])
     path = calibration.write_record(result, adopted, ledger, tmp_path / "rec.json")
     back = calibration.read_record(path)
     assert back["adopted"] == adopted and back["ledger_at_adopted"]["counts"]["reproduced"] == 1

@@ -18,22 +18,10 @@ from pamident.units import convert, parse_unit, unit_factor
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 
-@pytest.mark.parametrize(
-    "text, symbol",
-    [
-        ("kN", "kN"),
-        ("Newtons", "N"),
-        ("m/s^2", "m/s2"),
-        ("g", "g"),
-        ("KPA", "kPa"),
-        ("Deg C", "degC"),
-        ("[mm]", "mm"),
-        ("µm", "um"),
-        ("Volts", "V"),
-        ("ms", "ms"),
-        ("mm/s²", "mm/s2"),
-    ],
-)
+@pytest.mark.parametrize("text, symbol", [("kN", "kN"), ("Newtons", "N"), ("m/s^2", "m/s2"),
+                                          ("g", "g"), ("KPA", "kPa"), ("Deg C", "degC"),
+                                          ("[mm]", "mm"), ("µm", "um"), ("Volts", "V"),
+                                          ("ms", "ms"), ("mm/s²", "mm/s2")])
 def test_unit_strings_of_real_files(text, symbol):
     assert parse_unit(text).symbol == symbol
 
@@ -55,9 +43,8 @@ def test_unit_suffixes():
 
 
 def test_channel_map_from_command_line_items():
-    cmap = ChannelMap.parse(
-        ["platform_acc_mps2=Dev1/ai0", "body_acc_mps2=seat"], ["platform_acc=g"]
-    )
+    cmap = ChannelMap.parse(["platform_acc_mps2=Dev1/ai0", "body_acc_mps2=seat"],
+                            ["platform_acc=g"])
     assert cmap.columns == {"platform_acc_mps2": "Dev1/ai0", "body_acc_mps2": "seat"}
     with pytest.raises(UsageError, match="takes NAME=VALUE"):
         ChannelMap.parse(["platform_acc_mps2"])
@@ -82,11 +69,9 @@ def test_map_and_declared_units_convert_onto_the_columns(tmp_path):
     with pytest.raises(DataError, match="missing column"):
         read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"])
     meta, back = read_timeseries(
-        path,
-        require=["platform_acc_mps2", "body_acc_mps2"],
+        path, require=["platform_acc_mps2", "body_acc_mps2"],
         map={"time_s": "t_ms", "platform_acc_mps2": "floor", "body_acc_mps2": "seat"},
-        units={"time": "ms", "platform_acc": "cm/s2", "body_acc": "g"},
-    )
+        units={"time": "ms", "platform_acc": "cm/s2", "body_acc": "g"})
     np.testing.assert_allclose(back["time_s"], t, atol=1e-12)
     np.testing.assert_allclose(back["platform_acc_mps2"], np.sin(t), rtol=1e-9)
     np.testing.assert_allclose(back["body_acc_mps2"], np.cos(t), rtol=1e-9)
@@ -95,12 +80,8 @@ def test_map_and_declared_units_convert_onto_the_columns(tmp_path):
 
 def test_unit_suffix_columns_map_themselves(tmp_path):
     t = np.arange(500) / 250.0
-    path = _csv(
-        tmp_path,
-        pd.DataFrame(
-            {"time_ms": t * 1e3, "platform_acc_mps2": np.sin(t), "body_acc_g": np.cos(t) / 9.80665}
-        ),
-    )
+    path = _csv(tmp_path, pd.DataFrame({"time_ms": t * 1e3, "platform_acc_mps2": np.sin(t),
+                                        "body_acc_g": np.cos(t) / 9.80665}))
     _, back = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"])
     np.testing.assert_allclose(back["body_acc_mps2"], np.cos(t), rtol=1e-9)
     assert back.attrs["fs"] == 250.0
@@ -116,33 +97,21 @@ def test_mapped_channel_missing_or_of_the_wrong_quantity(tmp_path):
 
 def test_usecols_reads_only_what_is_asked_for(tmp_path):
     t = np.arange(200) / 100.0
-    path = _csv(
-        tmp_path,
-        pd.DataFrame(
-            {"time_s": t, "platform_acc_mps2": np.sin(t), "body_acc_mps2": np.cos(t), "p1_bar": t}
-        ),
-    )
+    path = _csv(tmp_path, pd.DataFrame({"time_s": t, "platform_acc_mps2": np.sin(t),
+                                        "body_acc_mps2": np.cos(t), "p1_bar": t}))
     _, back = read_timeseries(path, require=["platform_acc_mps2"], usecols=["body_acc_mps2"])
     assert list(back.columns) == ["time_s", "platform_acc_mps2", "body_acc_mps2"]
 
 
 def test_proposal_for_a_file_of_lab_names():
-    chans = [
-        ChannelInfo("Time", "s", None, 100),
-        ChannelInfo("Seat accel", "g", 1000.0, 100),
-        ChannelInfo("Floor accel", "m/s^2", 1000.0, 100),
-        ChannelInfo("LVDT", "mm", 1000.0, 100),
-        ChannelInfo("P1", "kPa", 1000.0, 100),
-        ChannelInfo("Dev1/ai7", "V", 1000.0, 100),
-    ]
+    chans = [ChannelInfo("Time", "s", None, 100), ChannelInfo("Seat accel", "g", 1000.0, 100),
+             ChannelInfo("Floor accel", "m/s^2", 1000.0, 100),
+             ChannelInfo("LVDT", "mm", 1000.0, 100), ChannelInfo("P1", "kPa", 1000.0, 100),
+             ChannelInfo("Dev1/ai7", "V", 1000.0, 100)]
     p = propose_mapping(chans)
-    assert p["map"] == {
-        "time_s": "Time",
-        "body_acc_mps2": "Seat accel",
-        "platform_acc_mps2": "Floor accel",
-        "displacement_mm": "LVDT",
-        "p1_bar": "P1",
-    }
+    assert p["map"] == {"time_s": "Time", "body_acc_mps2": "Seat accel",
+                        "platform_acc_mps2": "Floor accel", "displacement_mm": "LVDT",
+                        "p1_bar": "P1"}
     assert p["units"] == {"body_acc_mps2": "g", "p1_bar": "kPa"}
     assert p["unassigned"] == ["Dev1/ai7"]
 
@@ -188,27 +157,15 @@ def test_passive_test_timed_in_ms_is_refused(tmp_path):
         read_passive_forces(path)
 
 
-@pytest.mark.parametrize(
-    "column, factor, slip",
-    [
-        ("platform_acc_mps2", 1000.0, "mm/s²"),
-        ("body_acc_mps2", 1000.0, "mm/s²"),
-        ("p1_bar", 100.0, "kPa"),
-        ("displacement_mm", 1000.0, "µm"),
-        ("displacement_mm", 1e-3, "metres"),
-    ],
-)
+@pytest.mark.parametrize("column, factor, slip", [
+    ("platform_acc_mps2", 1000.0, "mm/s²"), ("body_acc_mps2", 1000.0, "mm/s²"),
+    ("p1_bar", 100.0, "kPa"), ("displacement_mm", 1000.0, "µm"), ("displacement_mm", 1e-3, "metres"),
+])
 def test_time_series_slips_are_named(tmp_path, column, factor, slip):
     t = np.arange(2000) / 500.0
-    frame = pd.DataFrame(
-        {
-            "time_s": t,
-            "platform_acc_mps2": 1.5 * np.sin(9 * t),
-            "body_acc_mps2": 0.7 * np.sin(9 * t),
-            "displacement_mm": 12 * np.sin(9 * t),
-            "p1_bar": 3 + np.sin(t),
-        }
-    )
+    frame = pd.DataFrame({"time_s": t, "platform_acc_mps2": 1.5 * np.sin(9 * t),
+                          "body_acc_mps2": 0.7 * np.sin(9 * t), "displacement_mm": 12 * np.sin(9 * t),
+                          "p1_bar": 3 + np.sin(t)})
     frame[column] = frame[column] * factor
     path = tmp_path / "ts.csv"
     write_timeseries(path, frame)

@@ -40,13 +40,9 @@ def test_shipped_passive_loop_is_usable(run_cli):
 
 def _series(n=500, fs=100.0):
     t = np.arange(n) / fs
-    return pd.DataFrame(
-        {
-            "time_s": t,
-            "platform_acc_mps2": np.sin(2 * np.pi * 2 * t),
-            "displacement_mm": 3 * np.cos(2 * np.pi * 2 * t),
-        }
-    )
+    return pd.DataFrame({"time_s": t,
+                         "platform_acc_mps2": np.sin(2 * np.pi * 2 * t),
+                         "displacement_mm": 3 * np.cos(2 * np.pi * 2 * t)})
 
 
 def test_time_series_csv(tmp_path, run_cli):

@@ -78,7 +78,7 @@ def test_evidence_uses_the_cli_conventions():
     exc = ev.excitation("EM5")
     assert exc.seed == 4 and exc.scale == pytest.approx(horizontal_level("EM5"))
     run = ev.run("EM5", "atmega328p")
-    assert run is ev.run("EM5", "atmega328p")  # memoised
+    assert run is ev.run("EM5", "atmega328p")            # memoised
     assert run.seed == 4 and run.seat.mounting == ev.seat.mounting
     # a gain set to the seat's own value is the unchanged seat: the same run
     assert ev.run("EM5", "atmega328p", ka2=ev.seat.gains.ka2) is run

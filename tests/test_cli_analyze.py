@@ -12,14 +12,8 @@ from pamident.io.timeseries import write_timeseries
 
 def _write(path, duration=60.0, fs=200.0, **columns):
     t, platform, body = base_excited_record(duration=duration, fs=fs, band=(0.5, 10.0))
-    frame = pd.DataFrame(
-        {
-            "time_s": t,
-            "platform_acc_mps2": platform,
-            "body_acc_mps2": body,
-            "displacement_mm": 0.0 * t,
-        }
-    )
+    frame = pd.DataFrame({"time_s": t, "platform_acc_mps2": platform, "body_acc_mps2": body,
+                          "displacement_mm": 0.0 * t})
     for name, value in columns.items():
         frame[name] = value
     write_timeseries(path, frame, {"source": "test 1-DOF"})
@@ -40,7 +34,8 @@ def _one_line_error(code, out, err, *words):
 
 def test_summary_json_and_plot(run_cli, record, tmp_path):
     js, png = tmp_path / "out" / "a.json", tmp_path / "out" / "a.png"
-    code, out, err = run_cli("analyze", record, "--resolution", "0.1", "--json", js, "--plot", png)
+    code, out, err = run_cli("analyze", record, "--resolution", "0.1", "--json", js,
+                             "--plot", png)
     assert code == 0, err
     assert "SEAT" in out and "a_w" in out and "resolution 0.1 Hz" in out
     doc = json.loads(js.read_text())
@@ -58,9 +53,8 @@ def test_summary_json_and_plot(run_cli, record, tmp_path):
 def test_weighting_and_band_options(run_cli, record, tmp_path):
     js_d, js_k = tmp_path / "d.json", tmp_path / "k.json"
     assert run_cli("analyze", record, "--json", js_d)[0] == 0
-    code, out, err = run_cli(
-        "analyze", record, "--weighting", "Wk", "--band", "1", "6", "--json", js_k
-    )
+    code, out, err = run_cli("analyze", record, "--weighting", "Wk", "--band", "1", "6",
+                             "--json", js_k)
     assert code == 0, err
     d, k = json.loads(js_d.read_text()), json.loads(js_k.read_text())
     assert k["metrics"]["weighting"] == "Wk" and d["metrics"]["weighting"] == "Wd"
@@ -99,22 +93,17 @@ def test_non_uniform_time(run_cli, tmp_path):
     t = np.arange(4000) / 100.0
     t[2000:] += 0.004
     path = tmp_path / "jitter.csv"
-    write_timeseries(
-        path,
-        pd.DataFrame({"time_s": t, "platform_acc_mps2": np.sin(t), "body_acc_mps2": np.cos(t)}),
-    )
+    write_timeseries(path, pd.DataFrame({"time_s": t, "platform_acc_mps2": np.sin(t),
+                                         "body_acc_mps2": np.cos(t)}))
     _one_line_error(*run_cli("analyze", path), "not uniformly sampled")
 
 
-@pytest.mark.parametrize(
-    "args, words",
-    [
-        (("--band", "5", "1"), ("band",)),
-        (("--overlap", "1.2"), ("overlap",)),
-        (("--weighting", "Wz"), ("invalid choice",)),
-        (("--resolution", "-1"), ("positive",)),
-    ],
-)
+@pytest.mark.parametrize("args, words", [
+    (("--band", "5", "1"), ("band",)),
+    (("--overlap", "1.2"), ("overlap",)),
+    (("--weighting", "Wz"), ("invalid choice",)),
+    (("--resolution", "-1"), ("positive",)),
+])
 def test_bad_options(run_cli, record, args, words):
     _one_line_error(*run_cli("analyze", record, *args), *words)
 
@@ -132,9 +121,8 @@ def test_outputs_never_touch_input_or_existing_files_on_error(run_cli, record, t
     _one_line_error(*run_cli("analyze", record, "--resolution", "1000", "--json", js))
     assert js.read_text() == "old"
     # an unknown figure format fails before anything is written
-    _one_line_error(
-        *run_cli("analyze", record, "--json", js, "--plot", tmp_path / "f.xyz"), "f.xyz"
-    )
+    _one_line_error(*run_cli("analyze", record, "--json", js, "--plot", tmp_path / "f.xyz"),
+                    "f.xyz")
     assert js.read_text() == "old" and not (tmp_path / "f.xyz").exists()
     _one_line_error(*run_cli("analyze", record, "--json", js, "--plot", js), "choose different")
 

@@ -13,13 +13,11 @@ FAST = ("--duration", "20", "--fs", "200")
 
 def test_writes_the_time_series_and_prints_a_summary(run_cli, tmp_path):
     out, js, png = tmp_path / "em5.csv", tmp_path / "em5.json", tmp_path / "em5.png"
-    code, stdout, err = run_cli(
-        "excite", "EM5", *FAST, "--seed", "3", "-o", out, "--json", js, "--plot", png
-    )
+    code, stdout, err = run_cli("excite", "EM5", *FAST, "--seed", "3", "-o", out,
+                                "--json", js, "--plot", png)
     assert code == 0, err
-    meta, frame = read_timeseries(
-        out, require=["platform_acc_mps2", "platform_vel_mps", "platform_disp_mm"]
-    )
+    meta, frame = read_timeseries(out, require=["platform_acc_mps2", "platform_vel_mps",
+                                                "platform_disp_mm"])
     assert frame.attrs["fs"] == pytest.approx(200.0) and len(frame) == 4000
     assert meta["class"].startswith("EM5") and meta["seed"] == "3"
     assert meta["band_Hz"] == "0.5 12.5"
@@ -27,8 +25,7 @@ def test_writes_the_time_series_and_prints_a_summary(run_cli, tmp_path):
     assert result["class"] == "EM5" and result["rms_mps2"] == pytest.approx(1.94)
     assert result["target_rms_mps2"] == 1.94 and result["band_Hz"] == [0.5, 12.5]
     assert result["peak_displacement_mm"] == pytest.approx(
-        np.abs(frame["platform_disp_mm"]).max(), rel=1e-6
-    )
+        np.abs(frame["platform_disp_mm"]).max(), rel=1e-6)
     assert result["params"]["seed"] == 3 and result["output"] == str(out)
     assert png.stat().st_size > 10_000
     # the summary: rms against the target, peak displacement, band
@@ -39,26 +36,9 @@ def test_writes_the_time_series_and_prints_a_summary(run_cli, tmp_path):
 
 def test_options_reach_the_synthesis(run_cli, tmp_path):
     js = tmp_path / "r.json"
-    code, _, err = run_cli(
-        "excite",
-        "em3",
-        *FAST,
-        "--band",
-        "1",
-        "4",
-        "--scale",
-        "0.5",
-        "--method",
-        "gaussian",
-        "--level",
-        "psd",
-        "--seed",
-        "9",
-        "-o",
-        tmp_path / "r.csv",
-        "--json",
-        js,
-    )
+    code, _, err = run_cli("excite", "em3", *FAST, "--band", "1", "4", "--scale", "0.5",
+                           "--method", "gaussian", "--level", "psd", "--seed", "9",
+                           "-o", tmp_path / "r.csv", "--json", js)
     assert code == 0, err
     r = json.loads(js.read_text())
     assert r["band_Hz"] == [1.0, 4.0] and r["scale"] == 0.5 and r["method"] == "gaussian"
@@ -81,33 +61,30 @@ def test_defaults_are_180_s_at_1_khz(run_cli, tmp_path):
     assert len(frame) == 180_000 and frame.attrs["fs"] == pytest.approx(1000.0)
 
 
-@pytest.mark.parametrize(
-    "args, fragment",
-    [
-        (("EM10",), "unknown excitation class"),
-        (("EM3", "--band", "4", "2"), "below its upper edge"),
-        (("EM3", "--band", "2", "2"), "below its upper edge"),
-        (("EM3", "--band", "0", "5"), "must be > 0"),
-        (("EM3", "--band", "-1", "5"), "must be > 0"),
-        (("EM3", "--band", "0.5", "100"), "fs/2"),
-        (("EM3", "--band", "0.5", "inf"), "finite"),
-        (("EM6", "--fs", "30"), "fs/2"),
-        (("EM3", "--band", "0.5"), "--band"),
-        (("EM3", "--band", "a", "5"), "--band"),
-        (("EM3", "--duration", "0"), "--duration"),
-        (("EM3", "--duration", "-5"), "--duration"),
-        (("EM3", "--duration", "0.001"), "no frequency bin"),
-        (("EM3", "--fs", "0"), "--fs"),
-        (("EM3", "--scale", "-1"), "--scale"),
-        (("EM3", "--seed", "-1"), "--seed"),
-        (("EM3", "--seed", "1.5"), "--seed"),
-        (("EM3", "--method", "pink"), "--method"),
-        (("EM3", "--plot", "fig.xyz"), "unknown figure format"),
-        (("EM6", "--scale", "1e300"), "overflow"),
-        (("EM3", "--band", "40", "90"), "measuring band"),
-        (("EM3", "--fs", "1e9"), "samples"),
-    ],
-)
+@pytest.mark.parametrize("args, fragment", [
+    (("EM10",), "unknown excitation class"),
+    (("EM3", "--band", "4", "2"), "below its upper edge"),
+    (("EM3", "--band", "2", "2"), "below its upper edge"),
+    (("EM3", "--band", "0", "5"), "must be > 0"),
+    (("EM3", "--band", "-1", "5"), "must be > 0"),
+    (("EM3", "--band", "0.5", "100"), "fs/2"),
+    (("EM3", "--band", "0.5", "inf"), "finite"),
+    (("EM6", "--fs", "30"), "fs/2"),
+    (("EM3", "--band", "0.5"), "--band"),
+    (("EM3", "--band", "a", "5"), "--band"),
+    (("EM3", "--duration", "0"), "--duration"),
+    (("EM3", "--duration", "-5"), "--duration"),
+    (("EM3", "--duration", "0.001"), "no frequency bin"),
+    (("EM3", "--fs", "0"), "--fs"),
+    (("EM3", "--scale", "-1"), "--scale"),
+    (("EM3", "--seed", "-1"), "--seed"),
+    (("EM3", "--seed", "1.5"), "--seed"),
+    (("EM3", "--method", "pink"), "--method"),
+    (("EM3", "--plot", "fig.xyz"), "unknown figure format"),
+    (("EM6", "--scale", "1e300"), "overflow"),
+    (("EM3", "--band", "40", "90"), "measuring band"),
+    (("EM3", "--fs", "1e9"), "samples"),
+])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(run_cli, tmp_path, args, fragment):
     out = tmp_path / "keep.csv"
     out.write_text("precious\n")
@@ -137,9 +114,8 @@ def test_a_bad_second_output_leaves_no_first_output(run_cli, tmp_path, bad):
     (tmp_path / "folder").mkdir()
     (tmp_path / "afile").write_text("")
     out, png = tmp_path / "x.csv", tmp_path / "x.png"
-    code, _, err = run_cli(
-        "excite", "EM3", *FAST, "-o", out, "--plot", png, "--json", tmp_path / bad
-    )
+    code, _, err = run_cli("excite", "EM3", *FAST, "-o", out, "--plot", png,
+                           "--json", tmp_path / bad)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not out.exists() and not png.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "folder"]

@@ -22,13 +22,8 @@ SHIPPED = ROOT / "data" / "pam_forces.csv"
 def _pamident(*args, env=None, cwd=None):
     """Run the installed console entry point in a fresh interpreter."""
     full_env = {**os.environ, **(env or {})}
-    return subprocess.run(
-        [sys.executable, "-m", "pamident.cli", *map(str, args)],
-        capture_output=True,
-        env=full_env,
-        cwd=cwd,
-        timeout=300,
-    )
+    return subprocess.run([sys.executable, "-m", "pamident.cli", *map(str, args)],
+                          capture_output=True, env=full_env, cwd=cwd, timeout=300)
 
 
 @pytest.fixture(scope="module")
@@ -37,29 +32,24 @@ def series(tmp_path_factory):
     path = tmp_path_factory.mktemp("series") / "run.csv"
     from pamident.cli import main
 
-    assert (
-        main(["simulate", "--excitation", "EM5", "--duration", "8", "--seed", "1", "-o", str(path)])
-        == 0
-    )
+    assert main(["simulate", "--excitation", "EM5", "--duration", "8", "--seed", "1",
+                 "-o", str(path)]) == 0
     return path
 
 
-@pytest.mark.parametrize(
-    "command",
-    [
-        ["fit", SHIPPED, "--starts", "0"],
-        ["excite", "EM5", "--duration", "4", "-o", "{tmp}/e.csv"],
-        ["map", "-o", "{tmp}/m.csv"],
-        ["simulate", "--duration", "3"],
-    ],
-)
+@pytest.mark.parametrize("command", [
+    ["fit", SHIPPED, "--starts", "0"],
+    ["excite", "EM5", "--duration", "4", "-o", "{tmp}/e.csv"],
+    ["map", "-o", "{tmp}/m.csv"],
+    ["simulate", "--duration", "3"],
+])
 def test_json_dash_puts_only_json_on_stdout(command, tmp_path, run_cli):
     args = [str(a).replace("{tmp}", str(tmp_path)) for a in command]
     code, out, err = run_cli(*args, "--json", "-")
     assert code == 0, err
-    doc = json.loads(out)  # stdout is the JSON and nothing else
+    doc = json.loads(out)                        # stdout is the JSON and nothing else
     assert isinstance(doc, dict) and doc
-    assert err.strip()  # the human summary went to stderr
+    assert err.strip()                           # the human summary went to stderr
     assert not (tmp_path / "-").exists() and not Path("-").exists()
 
 
@@ -86,8 +76,8 @@ def test_csv_to_stdout_through_dash(run_cli):
     code, out, err = run_cli("excite", "EM5", "--duration", "2", "-o", "-")
     assert code == 0, err
     lines = [ln for ln in out.splitlines() if not ln.startswith("#")]
-    assert lines[0].startswith("time_s,") and len(lines) == 1 + 2000  # header + 2 s at 1 kHz
-    assert "wrote" not in out  # the summary went to stderr
+    assert lines[0].startswith("time_s,") and len(lines) == 1 + 2000   # header + 2 s at 1 kHz
+    assert "wrote" not in out                   # the summary went to stderr
 
 
 def test_fifo_is_written_in_place(tmp_path, run_cli):
@@ -105,7 +95,7 @@ def test_fifo_is_written_in_place(tmp_path, run_cli):
     thread.join(timeout=60)
     assert code == 0, err
     assert json.loads(got["data"])["model"] == "exponential"
-    assert fifo.is_fifo()  # still a pipe, not replaced by a file
+    assert fifo.is_fifo()                        # still a pipe, not replaced by a file
 
 
 def test_symlink_is_kept_and_its_target_replaced(tmp_path, run_cli):
@@ -142,7 +132,7 @@ def test_a_console_that_cannot_encode_gets_ascii(encoding, tmp_path):
         _pamident("fit", SHIPPED, "--starts", "0", env=env),
         _pamident("simulate", "--duration", "2", env=env),
         _pamident("excite", "EM5", "--duration", "2", "-o", tmp_path / "e.csv", env=env),
-        _pamident("analyze", tmp_path / "e.csv", env=env),  # one line: no body column
+        _pamident("analyze", tmp_path / "e.csv", env=env),   # one line: no body column
         _pamident("map", "-o", tmp_path / "m.csv", env=env),
         _pamident("fit", "--help", env=env),
     ]
@@ -179,15 +169,11 @@ def test_a_cell_timeout_is_one_line_without_the_kernels_traceback(tmp_path):
     folder.mkdir()
     nb = nbformat.v4.new_notebook()
     nb.cells = [nbformat.v4.new_code_cell("import time\ntime.sleep(60)")]
-    nb.metadata["kernelspec"] = {
-        "name": "python3",
-        "display_name": "Python 3",
-        "language": "python",
-    }
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
     nbformat.write(nb, folder / "01_slow.ipynb")
-    proc = _pamident(
-        "report", "--notebooks", folder, "--out", tmp_path / "out", "--timeout", "2", "--quiet"
-    )
+    proc = _pamident("report", "--notebooks", folder, "--out", tmp_path / "out", "--timeout",
+                     "2", "--quiet")
     err = proc.stderr.decode()
     assert proc.returncode == 1
     assert "Traceback" not in err and "ZMQError" not in err, err

@@ -40,16 +40,8 @@ def test_a_labview_recording_is_analysed_with_map_end_to_end(tmp_path, run_cli):
     assert listing["usable"] is False and listing["reason"]
     assert [c["name"] for c in listing["channels"]][:2] == ["Voltage_0", "Voltage_1"]
     assert listing["fs_Hz"] == pytest.approx(500.0) and listing["samples"] == platform.size
-    code, text, err = run_cli(
-        "analyze",
-        path,
-        "--map",
-        "platform_acc_mps2=Voltage_0",
-        "--map",
-        "body_acc_mps2=Voltage_1",
-        "--json",
-        out,
-    )
+    code, text, err = run_cli("analyze", path, "--map", "platform_acc_mps2=Voltage_0",
+                              "--map", "body_acc_mps2=Voltage_1", "--json", out)
     assert code == 0, err
     doc = json.loads(out.read_text())
     # the file states g: converted to m/s², so the ratio is the true one
@@ -57,14 +49,8 @@ def test_a_labview_recording_is_analysed_with_map_end_to_end(tmp_path, run_cli):
 
     want = weighted_rms(body, 500.0) / weighted_rms(platform, 500.0)
     assert doc["metrics"]["seat"] == pytest.approx(want, rel=2e-3)
-    code, _, err = run_cli(
-        "check",
-        path,
-        "--map",
-        "platform_acc_mps2=Voltage_0,body_acc_mps2=Voltage_1",
-        "--json",
-        tmp_path / "c2.json",
-    )
+    code, _, err = run_cli("check", path, "--map", "platform_acc_mps2=Voltage_0,"
+                           "body_acc_mps2=Voltage_1", "--json", tmp_path / "c2.json")
     assert code == 0, err
     again = json.loads((tmp_path / "c2.json").read_text())
     assert again["usable"] is True and "analyze" in again["usable_by"]
@@ -76,19 +62,8 @@ def test_check_and_analyze_agree_on_a_tdms_file(tmp_path, run_cli):
     acc = 0.3 * np.sin(2 * np.pi * 3 * t)
     wave = {"wf_increment": 1 / fs, "wf_start_offset": 0.0, "unit_string": "m/s^2"}
     path = tmp_path / "daq.tdms"
-    _write_tdms(
-        path,
-        {
-            "Acc": (
-                {},
-                {
-                    "Dev1/ai0": (acc, wave),
-                    "Dev1/ai1": (0.5 * acc, wave),
-                    "Dev1/port0/line0": ((t % 1) < 0.5, {}),
-                },
-            )
-        },
-    )
+    _write_tdms(path, {"Acc": ({}, {"Dev1/ai0": (acc, wave), "Dev1/ai1": (0.5 * acc, wave),
+                                    "Dev1/port0/line0": ((t % 1) < 0.5, {})})})
     # without a map: neither accepts it, and check says why and proposes channels
     code_c, out_c, err_c = run_cli("check", path, "--json", tmp_path / "c.json")
     code_a, _, err_a = run_cli("analyze", path)
@@ -111,7 +86,7 @@ def test_unit_flag_converts_and_a_slip_is_named(tmp_path, run_cli):
     path = tmp_path / "kn.csv"
     kn.to_csv(path, index=False)
     code, _, err = run_cli("fit", path, "--starts", "0")
-    assert code == 2 and "kN" in err  # the slip is named
+    assert code == 2 and "kN" in err                       # the slip is named
     code, out, err = run_cli("fit", path, "--starts", "0", "--unit", "force=kN")
     assert code == 0, err
 

@@ -14,11 +14,8 @@ def platform_csv(tmp_path_factory):
 
     m = band_limited_noise(4.0, 1000.0, (0.5, 10.0), 1.0, seed=2)
     path = tmp_path_factory.mktemp("sim") / "platform.csv"
-    write_timeseries(
-        path,
-        pd.DataFrame({"time_s": m.time, "platform_acc_mps2": m.acceleration}),
-        {"source": "test"},
-    )
+    write_timeseries(path, pd.DataFrame({"time_s": m.time, "platform_acc_mps2": m.acceleration}),
+                     {"source": "test"})
     return path
 
 
@@ -29,13 +26,8 @@ def test_default_class_summary_and_json_without_time_series(run_cli, tmp_path):
     assert "EM5" in stdout and "SEAT" in stdout and "end-stop contacts" in stdout
     d = json.loads(out.read_text())
     s = d["summary"]
-    for key in (
-        "platform_aw_mps2",
-        "body_aw_mps2",
-        "max_abs_z_mm",
-        "endstop_contacts",
-        "peak_air_power_W",
-    ):
+    for key in ("platform_aw_mps2", "body_aw_mps2", "max_abs_z_mm", "endstop_contacts",
+                "peak_air_power_W"):
         assert key in s
     assert s["excitation"] == "EM5" and d["parameters"]["controller"]["name"] == "atmega328p"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.json"]
@@ -43,19 +35,8 @@ def test_default_class_summary_and_json_without_time_series(run_cli, tmp_path):
 
 def test_file_input_time_series_output_and_options(run_cli, tmp_path, platform_csv):
     out = tmp_path / "out.csv"
-    code, stdout, err = run_cli(
-        "simulate",
-        "--excitation",
-        platform_csv,
-        "--controller",
-        "crio9074",
-        "--ka1",
-        "400",
-        "--duration",
-        "3",
-        "-o",
-        out,
-    )
+    code, stdout, err = run_cli("simulate", "--excitation", platform_csv, "--controller",
+                                "crio9074", "--ka1", "400", "--duration", "3", "-o", out)
     assert code == 0, err
     meta, frame = read_timeseries(out, require=["body_acc_mps2", "displacement_mm", "u1_V"])
     assert frame["time_s"].iloc[-1] == pytest.approx(3.0)
@@ -64,22 +45,18 @@ def test_file_input_time_series_output_and_options(run_cli, tmp_path, platform_c
 
 def test_passive_uses_no_air(run_cli, tmp_path, platform_csv):
     out = tmp_path / "p.json"
-    code, _, err = run_cli(
-        "simulate", "--excitation", platform_csv, "--controller", "passive", "--json", out
-    )
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "--controller", "passive",
+                           "--json", out)
     assert code == 0, err
     assert json.loads(out.read_text())["summary"]["peak_air_power_W"] == 0.0
 
 
-@pytest.mark.parametrize(
-    "args, needle",
-    [
-        (["--excitation", "EM42"], "unknown excitation class"),
-        (["--excitation", "missing.csv"], "no such file"),
-        (["--controller", "arduino"], "invalid choice"),
-        (["--duration", "-1"], "positive"),
-    ],
-)
+@pytest.mark.parametrize("args, needle", [
+    (["--excitation", "EM42"], "unknown excitation class"),
+    (["--excitation", "missing.csv"], "no such file"),
+    (["--controller", "arduino"], "invalid choice"),
+    (["--duration", "-1"], "positive"),
+])
 def test_bad_usage_one_line_exit_2(run_cli, args, needle):
     code, out, err = run_cli("simulate", *args)
     assert code == 2
@@ -124,9 +101,8 @@ def test_muscle_option_must_be_a_file(run_cli, tmp_path):
 def test_bad_json_path_writes_no_time_series(run_cli, tmp_path, platform_csv):
     folder = tmp_path / "taken"
     folder.mkdir()
-    code, _, err = run_cli(
-        "simulate", "--excitation", platform_csv, "-o", tmp_path / "out.csv", "--json", folder
-    )
+    code, _, err = run_cli("simulate", "--excitation", platform_csv, "-o", tmp_path / "out.csv",
+                           "--json", folder)
     assert code == 2 and "folder" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["taken"]
 
@@ -141,12 +117,10 @@ def test_a_class_is_applied_at_its_horizontal_level_unless_scale_is_given(run_cl
     s = json.loads(out.read_text())["summary"]
     assert s["excitation_scale"] == pytest.approx(horizontal_level("EM3")) != 1.0
     assert "inferred from the paper" in s["excitation_scale_source"]
-    assert s["platform_rms_mps2"] == pytest.approx(
-        horizontal_level("EM3") * cls.rms_target, rel=0.02
-    )
-    code, _, err = run_cli(
-        "simulate", "--excitation", "EM3", "--duration", "4", "--scale", "1", "--json", out
-    )
+    assert s["platform_rms_mps2"] == pytest.approx(horizontal_level("EM3") * cls.rms_target,
+                                                   rel=0.02)
+    code, _, err = run_cli("simulate", "--excitation", "EM3", "--duration", "4", "--scale", "1",
+                           "--json", out)
     assert code == 0, err
     s = json.loads(out.read_text())["summary"]
     assert s["excitation_scale"] == 1.0 and s["excitation_scale_source"] == "--scale"

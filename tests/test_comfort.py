@@ -21,60 +21,11 @@ from pamident.signals import comfort
 # frequencies 0.5–80 Hz. Source: the standard's table as transcribed in several public codes
 # found with the search tool (e.g. an "ISO2631Analyzer" script, "Exact frequency weightings
 # from ISO 2631-1 Tables 3 and 4", and road-comfort scripts), which agree with one another.
-TABLE3_F = np.array(
-    [
-        0.5,
-        0.63,
-        0.8,
-        1,
-        1.25,
-        1.6,
-        2,
-        2.5,
-        3.15,
-        4,
-        5,
-        6.3,
-        8,
-        10,
-        12.5,
-        16,
-        20,
-        25,
-        31.5,
-        40,
-        50,
-        63,
-        80,
-    ]
-)
-TABLE3_WK = np.array(
-    [
-        0.418,
-        0.459,
-        0.477,
-        0.482,
-        0.484,
-        0.494,
-        0.531,
-        0.631,
-        0.804,
-        0.967,
-        1.039,
-        1.054,
-        1.036,
-        0.988,
-        0.902,
-        0.768,
-        0.636,
-        0.513,
-        0.405,
-        0.314,
-        0.246,
-        0.186,
-        0.132,
-    ]
-)
+TABLE3_F = np.array([0.5, 0.63, 0.8, 1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8, 10, 12.5, 16,
+                     20, 25, 31.5, 40, 50, 63, 80])
+TABLE3_WK = np.array([0.418, 0.459, 0.477, 0.482, 0.484, 0.494, 0.531, 0.631, 0.804, 0.967,
+                      1.039, 1.054, 1.036, 0.988, 0.902, 0.768, 0.636, 0.513, 0.405, 0.314,
+                      0.246, 0.186, 0.132])
 
 
 def iso_formula(f, f3, f4, q4, f5=None, q5=None, f6=None, q6=None):
@@ -87,12 +38,8 @@ def iso_formula(f, f3, f4, q4, f5=None, q5=None, f6=None, q6=None):
     h = hh * hl * ht
     if f5 is not None:
         w5, w6 = 2 * np.pi * f5, 2 * np.pi * f6
-        h = (
-            h
-            * (1 + s / (q5 * w5) + (s / w5) ** 2)
-            / (1 + s / (q6 * w6) + (s / w6) ** 2)
+        h = h * (1 + s / (q5 * w5) + (s / w5) ** 2) / (1 + s / (q6 * w6) + (s / w6) ** 2) \
             * (w5 / w6) ** 2
-        )
     return h
 
 
@@ -110,7 +57,6 @@ def sine(f0, duration, fs, amplitude=1.0):
 
 # --- the weightings ---------------------------------------------------------------------
 
-
 def test_wd_reference_values():
     got = np.abs(comfort.weighting_response([1, 2, 4, 8], "Wd"))
     np.testing.assert_allclose(got, [1.011, 0.890, 0.512, 0.253], atol=6e-4)
@@ -123,18 +69,13 @@ def test_wk_matches_iso_2631_1_table_3():
     assert abs(comfort.weighting_response(4.0, "Wk")) == pytest.approx(0.967, abs=1e-3)
 
 
-@pytest.mark.parametrize(
-    "name, args",
-    [
-        ("Wd", (2.0, 2.0, 0.63)),
-        ("Wk", (12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)),
-    ],
-)
+@pytest.mark.parametrize("name, args", [
+    ("Wd", (2.0, 2.0, 0.63)), ("Wk", (12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91)),
+])
 def test_response_equals_the_standards_formula_assembled_independently(name, args):
     f = np.logspace(-2, 3, 300)
-    np.testing.assert_allclose(
-        comfort.weighting_response(f, name), iso_formula(f, *args), rtol=1e-10
-    )
+    np.testing.assert_allclose(comfort.weighting_response(f, name), iso_formula(f, *args),
+                               rtol=1e-10)
 
 
 def test_band_limits_and_upward_step_asymptotes():
@@ -144,7 +85,7 @@ def test_band_limits_and_upward_step_asymptotes():
     low = (f / wk.f1) ** 2 * (wk.f5 / wk.f6) ** 2
     assert abs(comfort.weighting_response(f, "Wk")) == pytest.approx(low, rel=1e-2)
     f = 1e4
-    high = wk.f2**2 * wk.f4**2 / (wk.f3 * f**3)
+    high = wk.f2 ** 2 * wk.f4 ** 2 / (wk.f3 * f ** 3)
     assert abs(comfort.weighting_response(f, "Wk")) == pytest.approx(high, rel=1e-2)
 
 
@@ -184,7 +125,6 @@ def test_time_domain_filter_agrees_with_frequency_domain_weighting(name):
 
 # --- metrics on analytic signals --------------------------------------------------------
 
-
 @pytest.mark.parametrize("name", ["Wd", "Wk"])
 @pytest.mark.parametrize("f0", [0.8, 1.0, 2.0, 4.0, 8.0, 16.0])
 def test_weighted_rms_of_tone_is_weighting_times_tone_rms(name, f0):
@@ -209,7 +149,7 @@ def test_crest_factor_of_faded_in_sine_is_sqrt2_over_envelope_rms(f0):
     fs, duration, ramp = 1000.0, 60.0, 5.0
     t, x = sine(f0, duration, fs)
     env = np.where(t < ramp, np.sin(np.pi * t / (2 * ramp)) ** 2, 1.0)
-    expected = math.sqrt(2) / math.sqrt(np.mean(env**2))
+    expected = math.sqrt(2) / math.sqrt(np.mean(env ** 2))
     assert comfort.crest_factor(env * x, fs) == pytest.approx(expected, rel=3e-3)
 
 
@@ -231,10 +171,8 @@ def test_mtvv_of_burst_and_of_steady_sine():
 
 def test_comfort_metrics_bundle_and_k_factor():
     fs = 500.0
-    x = ss.sosfilt(
-        ss.butter(2, [0.5, 10], btype="bandpass", fs=fs, output="sos"),
-        np.random.default_rng(8).standard_normal(int(60 * fs)),
-    )
+    x = ss.sosfilt(ss.butter(2, [0.5, 10], btype="bandpass", fs=fs, output="sos"),
+                   np.random.default_rng(8).standard_normal(int(60 * fs)))
     m = comfort.comfort_metrics(x, fs, "Wd")
     assert m["aw_mps2"] == pytest.approx(comfort.weighted_rms(x, fs, "Wd"))
     assert m["vdv"] == pytest.approx(comfort.vdv(x, fs, "Wd"))
@@ -253,13 +191,11 @@ def test_seat_time_domain_and_from_psd_agree_on_long_random_record():
 
     fs = 500.0
     rng = np.random.default_rng(9)
-    platform = ss.sosfilt(
-        ss.butter(4, [0.5, 20], btype="bandpass", fs=fs, output="sos"),
-        rng.standard_normal(int(300 * fs)),
-    )
+    platform = ss.sosfilt(ss.butter(4, [0.5, 20], btype="bandpass", fs=fs, output="sos"),
+                          rng.standard_normal(int(300 * fs)))
     # a lightly damped 2 Hz "seat" (bilinear-discretised 1-DOF transmissibility)
     wn, zeta = 2 * np.pi * 2.0, 0.15
-    b, a = ss.bilinear([2 * zeta * wn, wn**2], [1, 2 * zeta * wn, wn**2], fs)
+    b, a = ss.bilinear([2 * zeta * wn, wn ** 2], [1, 2 * zeta * wn, wn ** 2], fs)
     body = ss.lfilter(b, a, platform)
     time_domain = comfort.seat(platform, body, fs, "Wd")
     gp, gb = welch_psd(platform, fs, resolution=0.05), welch_psd(body, fs, resolution=0.05)
@@ -269,7 +205,6 @@ def test_seat_time_domain_and_from_psd_agree_on_long_random_record():
 
 
 # --- bad input --------------------------------------------------------------------------
-
 
 def test_bad_input():
     x = np.ones(1000)
@@ -294,8 +229,8 @@ def test_bad_input():
 
 # --- invariants --------------------------------------------------------------------------
 
-
-@given(scale=st.floats(1e-3, 1e3), seed=st.integers(0, 2**16), name=st.sampled_from(["Wd", "Wk"]))
+@given(scale=st.floats(1e-3, 1e3), seed=st.integers(0, 2**16),
+       name=st.sampled_from(["Wd", "Wk"]))
 def test_metrics_are_homogeneous_and_seat_scale_free(scale, seed, name):
     rng = np.random.default_rng(seed)
     x = rng.standard_normal(3000)
@@ -306,15 +241,12 @@ def test_metrics_are_homogeneous_and_seat_scale_free(scale, seed, name):
         assert m2[key] == pytest.approx(scale * m1[key], rel=1e-9)
     assert m2["crest_factor"] == pytest.approx(m1["crest_factor"], rel=1e-9)
     assert comfort.seat(scale * x, scale * y, 300.0, name) == pytest.approx(
-        comfort.seat(x, y, 300.0, name), rel=1e-9
-    )
+        comfort.seat(x, y, 300.0, name), rel=1e-9)
 
 
 @pytest.mark.parametrize("name", ["Wd", "Wk"])
-@pytest.mark.parametrize(
-    "fs, f0",
-    [(200.0, 10.0), (200.0, 20.0), (100.0, 20.0), (100.0, 40.0), (50.0, 20.0), (20.0, 8.0)],
-)
+@pytest.mark.parametrize("fs, f0", [(200.0, 10.0), (200.0, 20.0), (100.0, 20.0),
+                                    (100.0, 40.0), (50.0, 20.0), (20.0, 8.0)])
 def test_weighted_rms_of_tone_at_low_sampling_rates(name, fs, f0):
     # A recording at 200 Hz or less: the filter at the record's own rate read 3 % (200 Hz)
     # to 58 % (20 Hz) low near Nyquist (bilinear warping); weight() upsamples first.

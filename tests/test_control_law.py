@@ -28,9 +28,8 @@ def test_paper_gains_and_formula():
 def test_desired_force_is_linear_and_opposes_motion(v1, z1, v2, z2):
     g = ControlGains(ka1=600.0, ka2=900.0)
     total = desired_force(v1 + v2, z1 + z2, g)
-    assert float(total) == pytest.approx(
-        float(desired_force(v1, z1, g) + desired_force(v2, z2, g)), abs=1e-9
-    )
+    assert float(total) == pytest.approx(float(desired_force(v1, z1, g) + desired_force(v2, z2, g)),
+                                         abs=1e-9)
     # the demand never adds energy: it has the opposite sign of ka1*v + ka2*z
     assert float(desired_force(v1, z1, g)) * (600.0 * v1 + 900.0 * z1) <= 1e-12
 
@@ -46,7 +45,7 @@ def test_split_is_exact_and_single_sided(f):
 @given(st.floats(0.0, 400.0), z_st)
 def test_inverse_model_produces_the_demanded_tension(f, z):
     cmd = command_pressures(f, 0.0, z, M)
-    l1, _ = Mounting().lengths(M, z)  # the inverse uses the seat's (default) mounting
+    l1, _ = Mounting().lengths(M, z)      # the inverse uses the seat's (default) mounting
     achieved = float(M.force(cmd.p1, l1))
     if cmd.saturated[0]:  # more than 8 bar needed: the muscle gives its most, which is less
         assert float(cmd.p1) == M.geometry.p_max and achieved < f

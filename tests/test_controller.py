@@ -43,16 +43,8 @@ def test_what_if_overrides():
         get_profile("atmega328p", adc_resolution=12)
 
 
-@pytest.mark.parametrize(
-    "kw",
-    [
-        {"mode": "digital"},
-        {"jitter": 0.6e-3},
-        {"adc_bits": 10.5},
-        {"z_range": (0.05, -0.05)},
-        {"rate": 0.0},
-    ],
-)
+@pytest.mark.parametrize("kw", [{"mode": "digital"}, {"jitter": 0.6e-3}, {"adc_bits": 10.5},
+                                {"z_range": (0.05, -0.05)}, {"rate": 0.0}])
 def test_bad_profiles(kw):
     with pytest.raises(UsageError):
         get_profile("atmega328p", **kw)
@@ -74,9 +66,8 @@ def test_sensor_saturates_and_ideal_is_exact():
     np.testing.assert_array_equal(measure(z, ATM.z_range, PROFILES["ideal"]), z)
     v = sensor_voltage(np.array([-0.05, 0.0, 0.05]), ATM.z_range, ATM)
     np.testing.assert_allclose(v, [0.0, 5.0, 10.0])
-    np.testing.assert_allclose(
-        reading_to_value(adc_read(v, CRIO), ATM.z_range, CRIO)[:2], [-0.05, 0.0]
-    )
+    np.testing.assert_allclose(reading_to_value(adc_read(v, CRIO), ATM.z_range, CRIO)[:2],
+                               [-0.05, 0.0])
 
 
 @given(st.floats(0.0, 9.99, allow_nan=False))
@@ -111,9 +102,7 @@ def test_crio_departs_less_from_the_ideal_controller(runs):
 def test_atmega_control_signals_are_less_noisy(runs):
     # content above 100 Hz: far above the excitation (≤ 12 Hz) and the valve bandwidth
     sos = ss.butter(4, 100.0, "highpass", fs=1000.0, output="sos")
-    hf = {
-        c: _rms(ss.sosfiltfilt(sos, r.u1)) + _rms(ss.sosfiltfilt(sos, r.u2))
-        for c, r in runs.items()
-    }
+    hf = {c: _rms(ss.sosfiltfilt(sos, r.u1)) + _rms(ss.sosfiltfilt(sos, r.u2))
+          for c, r in runs.items()}
     assert hf["atmega328p"] < 0.7 * hf["crio9074"]
     assert hf["ideal"] < hf["atmega328p"]

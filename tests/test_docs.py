@@ -40,12 +40,8 @@ def _text_files():
         path = ROOT / name
         files = [path] if path.is_file() else sorted(path.rglob("*"))
         for f in files:
-            if (
-                f.is_file()
-                and "_build" not in f.parts
-                and "generated" not in f.parts
-                and f.suffix in (".py", ".md", ".ipynb", ".csv", ".json", ".txt", ".sed")
-            ):
+            if f.is_file() and "_build" not in f.parts and "generated" not in f.parts \
+                    and f.suffix in (".py", ".md", ".ipynb", ".csv", ".json", ".txt", ".sed"):
                 yield f
 
 
@@ -94,19 +90,11 @@ def test_citation_map_leaves_no_outside_citation():
         text = f.read_text(encoding="utf-8", errors="replace")
         if not OUTSIDE.search(text):
             continue
-        out = subprocess.run(
-            ["sed", "-E", "-f", str(script), str(f)],
-            capture_output=True,
-            text=True,
-            check=True,
-            env={**os.environ, "LC_ALL": "C.UTF-8"},
-        ).stdout
+        out = subprocess.run(["sed", "-E", "-f", str(script), str(f)], capture_output=True,
+                             text=True, check=True, env={**os.environ, "LC_ALL": "C.UTF-8"}).stdout
         rel = str(f.relative_to(ROOT))
-        left += [
-            f"{rel}:{i}: {line.strip()}"
-            for i, line in enumerate(out.splitlines(), 1)
-            if OUTSIDE.search(line)
-        ]
+        left += [f"{rel}:{i}: {line.strip()}" for i, line in enumerate(out.splitlines(), 1)
+                 if OUTSIDE.search(line)]
         bad += _bad_refs(out, rel)
     assert not left, "citations the map does not replace:\n" + "\n".join(left)
     assert not bad, "\n".join(bad)
@@ -170,7 +158,7 @@ def test_default_tables_are_the_code_defaults():
     def numbers(page):
         table = {}
         for row in _table(page, "parameter"):
-            cell = row[2].split("(")[0].strip()  # "0.018 (18 mm)" -> "0.018"
+            cell = row[2].split("(")[0].strip()          # "0.018 (18 mm)" -> "0.018"
             table[row[0].strip("`")] = cell
         return table
 
@@ -212,21 +200,8 @@ def test_controller_table_is_the_shipped_profiles():
 
 #: Mappings whose keys are data (header keys, parameter pairs, column names, copies of
 #: parameter dataclasses): docs/cli.md describes them as a whole, not key by key.
-_OPEN = {
-    "input_meta",
-    "correlations",
-    "columns",
-    "parameters",
-    "passive",
-    "prior",
-    "units",
-    "fixed",
-    "fix",
-    "priors",
-    "resolved_by_prior",
-    "fixed_by_user",
-    "null_directions",
-}
+_OPEN = {"input_meta", "correlations", "columns", "parameters", "passive", "prior", "units",
+         "fixed", "fix", "priors", "resolved_by_prior", "fixed_by_user", "null_directions"}
 
 
 def _keys(doc, depth: int = 0, out: set | None = None) -> set[str]:
@@ -252,42 +227,21 @@ def json_outputs(tmp_path_factory):
     data = ROOT / "data"
     runs = {
         "fit": ["fit", str(data / "pam_forces.csv"), "--starts", "0"],
-        "fit auto": [
-            "fit",
-            str(data / "pam_isometric.csv"),
-            "--model",
-            "auto",
-            "--hysteresis",
-            "--starts",
-            "0",
-        ],
+        "fit auto": ["fit", str(data / "pam_isometric.csv"), "--model", "auto", "--hysteresis",
+                     "--starts", "0"],
         "check isometric": ["check", str(data / "pam_isometric.csv")],
         "fit-passive": ["fit-passive", str(data / "passive_forces.csv")],
-        "excite": ["excite", "EM5", "--duration", "20", "--fs", "200", "-o", str(tmp / "em5.csv")],
-        "simulate": [
-            "simulate",
-            "--duration",
-            "2",
-            "--engine",
-            "numpy",
-            "--internal-rate",
-            "2000",
-            "-o",
-            str(tmp / "sim.csv"),
-        ],
+        "excite": ["excite", "EM5", "--duration", "20", "--fs", "200",
+                   "-o", str(tmp / "em5.csv")],
+        "simulate": ["simulate", "--duration", "2", "--engine", "numpy", "--internal-rate",
+                     "2000", "-o", str(tmp / "sim.csv")],
         "analyze": ["analyze", str(tmp / "sim.csv")],
         "map": ["map", "--n-force", "3", "--n-z", "3", "-o", str(tmp / "map.csv")],
         "check": ["check", str(data / "pam_forces.csv")],
         "check passive": ["check", str(data / "passive_forces.csv")],
         "check timeseries": ["check", str(tmp / "sim.csv")],
-        "identify": [
-            "identify",
-            str(tmp / "shaker.csv"),
-            "--internal-rate",
-            "2000",
-            "--validate",
-            str(tmp / "shaker.csv"),
-        ],
+        "identify": ["identify", str(tmp / "shaker.csv"), "--internal-rate", "2000",
+                     "--validate", str(tmp / "shaker.csv")],
     }
     from pamident.seat.shaker import write_shaker_dataset
 

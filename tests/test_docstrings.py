@@ -40,11 +40,8 @@ def _params(obj):
         sig = inspect.signature(obj)
     except (TypeError, ValueError):
         return []
-    return [
-        p.name
-        for p in sig.parameters.values()
-        if p.name not in ("self", "cls") and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-    ]
+    return [p.name for p in sig.parameters.values()
+            if p.name not in ("self", "cls") and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
 
 
 def _public_objects():
@@ -57,11 +54,7 @@ def _public_objects():
                 yield f"{modname}.{name}", obj, obj
             elif inspect.isclass(obj):
                 # the class docstring documents the constructor (dataclass fields)
-                init = (
-                    obj.__init__
-                    if "__init__" in vars(obj) or hasattr(obj, "__dataclass_fields__")
-                    else None
-                )
+                init = obj.__init__ if "__init__" in vars(obj) or hasattr(obj, "__dataclass_fields__") else None
                 if init is not None and not issubclass(obj, BaseException):
                     yield f"{modname}.{name}", init, obj
 

@@ -23,17 +23,14 @@ def _thing(positive):
     return Thing
 
 
-@pytest.mark.parametrize(
-    "a, b, positive, message",
-    [
-        (math.nan, 0.0, (), "a must be a finite number ≥ 0, got nan"),
-        (1.0, -1e-9, (), "b must be a finite number ≥ 0"),
-        (True, 0.0, (), "a must be a finite number"),  # a bool is not a number here
-        ("1", 0.0, (), "a must be a finite number"),
-        (1.0, 0.0, ("b",), "b must be a positive number, got 0.0"),
-        (-2.0, 1.0, True, "a must be a positive number, got -2.0"),
-    ],
-)
+@pytest.mark.parametrize("a, b, positive, message", [
+    (math.nan, 0.0, (), "a must be a finite number ≥ 0, got nan"),
+    (1.0, -1e-9, (), "b must be a finite number ≥ 0"),
+    (True, 0.0, (), "a must be a finite number"),          # a bool is not a number here
+    ("1", 0.0, (), "a must be a finite number"),
+    (1.0, 0.0, ("b",), "b must be a positive number, got 0.0"),
+    (-2.0, 1.0, True, "a must be a positive number, got -2.0"),
+])
 def test_refused(a, b, positive, message):
     with pytest.raises(UsageError, match=message.replace("(", r"\(")):
         _thing(positive)(a, b)
@@ -43,29 +40,26 @@ def test_refused(a, b, positive, message):
 def test_accepted(a, b):
     thing = _thing(("a",))(a, b)
     assert (thing.a, thing.b) == (float(a), float(b))
-    assert type(thing.a) is float and type(thing.b) is float  # coerced to plain floats
+    assert type(thing.a) is float and type(thing.b) is float   # coerced to plain floats
 
 
 def test_only_the_declared_parameters_are_checked():
     @dataclass(frozen=True)
     class Thing(ParamSet):
         a: float = param(1.0, min=0.0)
-        b: float = math.inf  # a plain field, no spec: not validated
+        b: float = math.inf            # a plain field, no spec: not validated
 
     assert Thing().b == math.inf
 
 
-@pytest.mark.parametrize(
-    "value, message",
-    [
-        ("abc", "rate must be a number, got 'abc'"),
-        (None, "rate must be a number, got None"),
-        (0.0, "rate must be a finite number > 0, got 0.0"),
-        (-3, "rate must be a finite number > 0, got -3"),
-        (math.inf, "rate must be a finite number > 0, got inf"),
-        (math.nan, "rate must be a finite number > 0, got nan"),
-    ],
-)
+@pytest.mark.parametrize("value, message", [
+    ("abc", "rate must be a number, got 'abc'"),
+    (None, "rate must be a number, got None"),
+    (0.0, "rate must be a finite number > 0, got 0.0"),
+    (-3, "rate must be a finite number > 0, got -3"),
+    (math.inf, "rate must be a finite number > 0, got inf"),
+    (math.nan, "rate must be a finite number > 0, got nan"),
+])
 def test_positive_number_refuses(value, message):
     from pamident.errors import positive_number
 

@@ -16,17 +16,8 @@ from pamident.signals import excitation as ex
 # Rms [m/s²] that each row's G0 gives through its measuring band (full band), as the code
 # computes it. All rows agree with their tabulated target within 0.4 % except EM7, whose
 # G0 gives 2.255 m/s² against a target of 2.36 (see ExcitationClass).
-COMPUTED_RMS = {
-    "EM1": 1.7114,
-    "EM2": 2.0462,
-    "EM3": 1.7236,
-    "EM4": 0.9610,
-    "EM5": 1.9342,
-    "EM6": 1.6436,
-    "EM7": 2.2548,
-    "EM8": 1.0487,
-    "EM9": 1.6299,
-}
+COMPUTED_RMS = {"EM1": 1.7114, "EM2": 2.0462, "EM3": 1.7236, "EM4": 0.9610, "EM5": 1.9342,
+                "EM6": 1.6436, "EM7": 2.2548, "EM8": 1.0487, "EM9": 1.6299}
 
 # Welch settings of the tolerance tests: 0.2 Hz, Hann, 75 % overlap (see Excitation.psd_check
 # for why 50 % overlap or finer resolution scatter beyond ±0.1·Gmax even for exact spectra).
@@ -46,7 +37,6 @@ def records():
 
 # ---------------------------------------------------------------- the table as data
 
-
 @pytest.mark.parametrize("name", list(ex.CLASSES))
 def test_each_row_states_its_computed_rms(name):
     cls = ex.CLASSES[name]
@@ -65,8 +55,7 @@ def test_computed_rms_matches_a_dense_sum():
     assert cls.computed_rms() == pytest.approx(dense, rel=1e-6)
     m = (f >= 0.5) & (f <= 20.0)
     assert cls.computed_rms((0.5, 20.0)) == pytest.approx(
-        math.sqrt(np.sum((cls.psd(f) * cls.measuring_gain2(f))[m]) * 5e-4), rel=1e-4
-    )
+        math.sqrt(np.sum((cls.psd(f) * cls.measuring_gain2(f))[m]) * 5e-4), rel=1e-4)
 
 
 def _scipy_butter2(f, order, fc, kind):
@@ -81,11 +70,8 @@ def test_psd_is_g0_times_butterworth_magnitudes(name):
     # rounded to 3 digits (0.541 for 0.5412, 2.563 for 2.5629): up to 0.5 % near the cut-offs
     cls = ex.CLASSES[name]
     f = np.geomspace(0.1, 100.0, 400)
-    ref = (
-        cls.g0
-        * _scipy_butter2(f, cls.hp_order, cls.hp_fc, "high")
-        * _scipy_butter2(f, cls.lp_order, cls.lp_fc, "low")
-    )
+    ref = (cls.g0 * _scipy_butter2(f, cls.hp_order, cls.hp_fc, "high")
+           * _scipy_butter2(f, cls.lp_order, cls.lp_fc, "low"))
     np.testing.assert_allclose(cls.psd(f), ref, rtol=6e-3, atol=1e-12 * cls.g0)
 
 
@@ -93,22 +79,16 @@ def test_psd_is_g0_times_butterworth_magnitudes(name):
 @pytest.mark.parametrize("kind", ["low", "high"])
 def test_butterworth_sections_for_any_order(order, kind):
     f = np.geomspace(0.05, 50.0, 300)
-    np.testing.assert_allclose(
-        ex.butterworth_gain2(f, order, 2.0, kind),
-        _scipy_butter2(f, order, 2.0, kind),
-        rtol=6e-3,
-        atol=1e-14,
-    )
+    np.testing.assert_allclose(ex.butterworth_gain2(f, order, 2.0, kind),
+                               _scipy_butter2(f, order, 2.0, kind), rtol=6e-3, atol=1e-14)
     # −3 dB at the cut-off whatever the order
     assert ex.butterworth_gain2(2.0, order, 2.0, kind) == pytest.approx(0.5, rel=2e-3)
 
 
 def test_tabulated_q_values_are_the_butterworth_ones():
     for order, qs in ex._BUTTERWORTH_Q.items():
-        exact = sorted(
-            1 / (2 * math.sin((2 * k - 1) * math.pi / (2 * order)))
-            for k in range(1, order // 2 + 1)
-        )
+        exact = sorted(1 / (2 * math.sin((2 * k - 1) * math.pi / (2 * order)))
+                       for k in range(1, order // 2 + 1))
         np.testing.assert_allclose(sorted(qs), exact, atol=1e-3)
     assert ex.butterworth_q(3) == pytest.approx((1.0,))
     with pytest.raises(UsageError):
@@ -160,16 +140,14 @@ def test_target_psd_is_band_limited_and_level_scaled():
     ratio = g[(f > 1) & (f < 12)] / cls.psd(f[(f > 1) & (f < 12)])
     np.testing.assert_allclose(ratio, (1.94 / cls.computed_rms((0.5, 12.5))) ** 2)
     assert ratio[0] == pytest.approx(1.094, abs=1e-3)
-    np.testing.assert_allclose(
-        ex.target_psd("EM5", f, level="psd")[(f > 1) & (f < 12)], cls.psd(f[(f > 1) & (f < 12)])
-    )
+    np.testing.assert_allclose(ex.target_psd("EM5", f, level="psd")[(f > 1) & (f < 12)],
+                               cls.psd(f[(f > 1) & (f < 12)]))
     # the rms of the target through the measuring band is the tabulated one
     df = f[1] - f[0]
     assert math.sqrt(np.sum(g * cls.measuring_gain2(f)) * df) == pytest.approx(1.94, rel=2e-3)
 
 
 # ---------------------------------------------------------------- synthesis
-
 
 @pytest.mark.parametrize("name", list(ex.CLASSES))
 def test_psd_lies_inside_the_tolerance_band(records, name):
@@ -198,14 +176,10 @@ def test_the_paper_signals_meet_the_tabulated_psd_too(records):
 def _time_domain_band_rms(acc, fs, band):
     """Independent check: digital 8-pole HP and LP (bilinear, as HVLab), periodic steady state."""
     lo, hi = band
-    sos = np.vstack(
-        [
-            signal.butter(8, lo, "highpass", fs=fs, output="sos"),
-            signal.butter(8, hi, "lowpass", fs=fs, output="sos"),
-        ]
-    )
-    y = signal.sosfilt(sos, np.tile(acc, 2))[acc.size :]  # the record is one period
-    return float(np.sqrt(np.mean(y**2)))
+    sos = np.vstack([signal.butter(8, lo, "highpass", fs=fs, output="sos"),
+                     signal.butter(8, hi, "lowpass", fs=fs, output="sos")])
+    y = signal.sosfilt(sos, np.tile(acc, 2))[acc.size:]  # the record is one period
+    return float(np.sqrt(np.mean(y ** 2)))
 
 
 @pytest.mark.parametrize("name", list(ex.CLASSES))
@@ -215,8 +189,7 @@ def test_rms_hits_the_target(records, name):
     assert rec.rms == pytest.approx(rec.target_rms, rel=1e-9)
     band = ex.CLASSES[name].measuring_band()
     assert _time_domain_band_rms(rec.acceleration, rec.fs, band) == pytest.approx(
-        rec.target_rms, rel=2e-3
-    )
+        rec.target_rms, rel=2e-3)
 
 
 def test_level_psd_keeps_g0_as_tabulated():
@@ -226,9 +199,8 @@ def test_level_psd_keeps_g0_as_tabulated():
     assert rec.rms == pytest.approx(rec.target_rms, rel=1e-9)
     ref = ex.synthesize("EM5", 120.0, 500.0, seed=3)
     # same phases, amplitude ratio = sqrt of the level gain
-    np.testing.assert_allclose(
-        ref.acceleration, rec.acceleration * math.sqrt(ref.params["psd_gain"]), atol=1e-12
-    )
+    np.testing.assert_allclose(ref.acceleration,
+                               rec.acceleration * math.sqrt(ref.params["psd_gain"]), atol=1e-12)
 
 
 def test_scale_multiplies_the_amplitude():
@@ -285,16 +257,15 @@ def _periodic_derivative(x, fs):
 @pytest.mark.parametrize("name", ["EM3", "EM5", "EM6"])
 def test_velocity_and_displacement_are_consistent(records, name):
     rec = records[name]
-    acc_rms = np.sqrt(np.mean(rec.acceleration**2))
+    acc_rms = np.sqrt(np.mean(rec.acceleration ** 2))
     # central differences lose (2πf/fs)²/6 ≈ 3e-3 at 20 Hz and 1 kHz
     acc_from_vel = _periodic_derivative(rec.velocity, rec.fs)
-    acc_from_disp = (
-        np.roll(rec.displacement, -1) - 2 * rec.displacement + np.roll(rec.displacement, 1)
-    ) * rec.fs**2
+    acc_from_disp = (np.roll(rec.displacement, -1) - 2 * rec.displacement
+                     + np.roll(rec.displacement, 1)) * rec.fs ** 2
     vel_from_disp = _periodic_derivative(rec.displacement, rec.fs)
     assert np.sqrt(np.mean((acc_from_vel - rec.acceleration) ** 2)) < 5e-3 * acc_rms
     assert np.sqrt(np.mean((acc_from_disp - rec.acceleration) ** 2)) < 5e-3 * acc_rms
-    vel_rms = np.sqrt(np.mean(rec.velocity**2))
+    vel_rms = np.sqrt(np.mean(rec.velocity ** 2))
     assert np.sqrt(np.mean((vel_from_disp - rec.velocity) ** 2)) < 5e-3 * vel_rms
     # the public integrator gives the same signals from the acceleration alone
     vel, disp = ex.integrate_acceleration(rec.acceleration, rec.fs, rec.band[0])
@@ -310,11 +281,11 @@ def test_stroke_is_bounded_and_does_not_drift(records):
         rec = records[name]
         d = rec.displacement
         assert abs(d.mean()) < 1e-12
-        assert 1e3 * np.sqrt(np.mean(d**2)) == pytest.approx(want, rel=0.08)
+        assert 1e3 * np.sqrt(np.mean(d ** 2)) == pytest.approx(want, rel=0.08)
         assert rec.peak_displacement == pytest.approx(np.max(np.abs(d)))
-        assert rec.peak_displacement < 6 * np.sqrt(np.mean(d**2))
+        assert rec.peak_displacement < 6 * np.sqrt(np.mean(d ** 2))
         thirds = np.array_split(d, 3)
-        rms_thirds = [np.sqrt(np.mean(t**2)) for t in thirds]
+        rms_thirds = [np.sqrt(np.mean(t ** 2)) for t in thirds]
         assert max(rms_thirds) < 1.3 * min(rms_thirds)
 
 
@@ -327,8 +298,8 @@ def test_gaussian_matches_the_target_on_average():
     sel = (f >= lo) & (f <= hi)
     g_max = recs[0].target(np.linspace(lo, hi, 4001)).max()
     assert np.max(np.abs(mean_psd[sel] - recs[0].target(f[sel]))) <= 0.1 * g_max
-    ms = np.array([r.rms**2 for r in recs])
-    assert ms.mean() == pytest.approx(1.94**2, rel=0.02)
+    ms = np.array([r.rms ** 2 for r in recs])
+    assert ms.mean() == pytest.approx(1.94 ** 2, rel=0.02)
     # and it really is random in amplitude: per-bin power is exponential (CV ≈ 1), and the
     # realised rms scatters from record to record, unlike random phase
     n = recs[0].acceleration.size
@@ -345,18 +316,9 @@ def test_gaussian_mean_rms_through_bins():
     n_seeds = 200
     rp = ex.synthesize("EM6", 10.0, 100.0, seed=0)
     spec_rp = np.abs(np.fft.rfft(rp.acceleration)) ** 2
-    acc = np.mean(
-        [
-            np.abs(
-                np.fft.rfft(
-                    ex.synthesize("EM6", 10.0, 100.0, seed=s, method="gaussian").acceleration
-                )
-            )
-            ** 2
-            for s in range(n_seeds)
-        ],
-        axis=0,
-    )
+    acc = np.mean([np.abs(np.fft.rfft(ex.synthesize("EM6", 10.0, 100.0, seed=s,
+                                                    method="gaussian").acceleration)) ** 2
+                   for s in range(n_seeds)], axis=0)
     f = np.fft.rfftfreq(rp.acceleration.size, 1 / 100.0)
     inb = (f >= rp.band[0]) & (f <= rp.band[1])
     ratio = acc[inb] / spec_rp[inb]
@@ -364,7 +326,6 @@ def test_gaussian_mean_rms_through_bins():
 
 
 # ---------------------------------------------------------------- integration, band rms
-
 
 def test_integrate_acceleration_analytic():
     fs, n = 200.0, 4000
@@ -374,7 +335,7 @@ def test_integrate_acceleration_analytic():
     acc = 3.0 * np.cos(w * t) + 1.0 * np.cos(2 * np.pi * f_slow * t) + 0.7
     vel, disp = ex.integrate_acceleration(acc, fs, f_lo=0.5)
     np.testing.assert_allclose(vel, 3.0 / w * np.sin(w * t), atol=1e-12)
-    np.testing.assert_allclose(disp, -3.0 / w**2 * np.cos(w * t), atol=1e-12)
+    np.testing.assert_allclose(disp, -3.0 / w ** 2 * np.cos(w * t), atol=1e-12)
 
 
 def test_integrate_acceleration_rejects_bad_input():
@@ -394,46 +355,41 @@ def test_measuring_band_rms_of_a_tone(f0):
     t = np.arange(n) / fs
     a = 2.0
     band = (0.89, 11.22)
-    gain2 = ex.butterworth_gain2(f0, 8, band[0], "high") * ex.butterworth_gain2(
-        f0, 8, band[1], "low"
-    )
+    gain2 = (ex.butterworth_gain2(f0, 8, band[0], "high")
+             * ex.butterworth_gain2(f0, 8, band[1], "low"))
     got = ex.measuring_band_rms(a * np.sin(2 * np.pi * f0 * t), fs, band)
     assert got == pytest.approx(a / math.sqrt(2) * math.sqrt(gain2), rel=1e-9)
 
 
 # ---------------------------------------------------------------- input checking
 
-
-@pytest.mark.parametrize(
-    "kwargs, match",
-    [
-        (dict(name="EM10"), "unknown excitation class"),
-        (dict(band=(5.0, 1.0)), "below its upper edge"),
-        (dict(band=(1.0, 1.0)), "below its upper edge"),
-        (dict(band=(0.0, 5.0)), "must be > 0"),
-        (dict(band=(-1.0, 5.0)), "must be > 0"),
-        (dict(band=(0.5, float("nan"))), "finite"),
-        (dict(band=(0.5, 600.0)), "fs/2"),
-        (dict(band=(0.5, 500.0)), "fs/2"),
-        (dict(band="wide"), "two numbers"),
-        (dict(fs=30.0), "fs/2"),  # EM5's 12.5 Hz band needs fs > 25 Hz; EM6 here needs 40
-        (dict(duration=0.0), "duration"),
-        (dict(duration=-3.0), "duration"),
-        (dict(duration=float("inf")), "duration"),
-        (dict(duration=0.04), "no frequency bin"),  # resolution 25 Hz
-        (dict(fs=0.0), "sampling rate"),
-        (dict(scale=0.0), "scale"),
-        (dict(scale=float("nan")), "scale"),
-        (dict(method="pink"), "method"),
-        (dict(level="peak"), "level"),
-        (dict(seed=-1), "seed"),
-        (dict(seed=1.5), "seed"),
-        (dict(scale=1e300), "overflow"),  # was an OverflowError traceback from scale ** 2
-        (dict(band=(100.0, 200.0)), "measuring band"),  # rms scaling would multiply G by 1e16
-        (dict(name="EM3", band=(12.0, 20.0)), "measuring band"),  # above 0.89–11.22 Hz
-        (dict(fs=1e9), "samples"),  # 1e10 samples: refused instead of exhausting memory
-    ],
-)
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(name="EM10"), "unknown excitation class"),
+    (dict(band=(5.0, 1.0)), "below its upper edge"),
+    (dict(band=(1.0, 1.0)), "below its upper edge"),
+    (dict(band=(0.0, 5.0)), "must be > 0"),
+    (dict(band=(-1.0, 5.0)), "must be > 0"),
+    (dict(band=(0.5, float("nan"))), "finite"),
+    (dict(band=(0.5, 600.0)), "fs/2"),
+    (dict(band=(0.5, 500.0)), "fs/2"),
+    (dict(band="wide"), "two numbers"),
+    (dict(fs=30.0), "fs/2"),  # EM5's 12.5 Hz band needs fs > 25 Hz; EM6 here needs 40
+    (dict(duration=0.0), "duration"),
+    (dict(duration=-3.0), "duration"),
+    (dict(duration=float("inf")), "duration"),
+    (dict(duration=0.04), "no frequency bin"),  # resolution 25 Hz
+    (dict(fs=0.0), "sampling rate"),
+    (dict(scale=0.0), "scale"),
+    (dict(scale=float("nan")), "scale"),
+    (dict(method="pink"), "method"),
+    (dict(level="peak"), "level"),
+    (dict(seed=-1), "seed"),
+    (dict(seed=1.5), "seed"),
+    (dict(scale=1e300), "overflow"),  # was an OverflowError traceback from scale ** 2
+    (dict(band=(100.0, 200.0)), "measuring band"),  # rms scaling would multiply G by 1e16
+    (dict(name="EM3", band=(12.0, 20.0)), "measuring band"),  # above 0.89–11.22 Hz
+    (dict(fs=1e9), "samples"),  # 1e10 samples: refused instead of exhausting memory
+])
 def test_bad_requests_raise_one_clear_usage_error(kwargs, match):
     args = dict(name="EM6", duration=10.0, fs=1000.0)
     args.update(kwargs)
@@ -447,23 +403,16 @@ def test_custom_class_with_odd_orders():
     rec = ex.synthesize(cls, 60.0, 200.0, band=(0.5, 10.0), seed=1)
     assert rec.rms == pytest.approx(1.0, rel=1e-9) and rec.name == "X3"
     f = np.geomspace(0.2, 20, 50)
-    np.testing.assert_allclose(
-        cls.psd(f), _scipy_butter2(f, 3, 1.0, "high") * _scipy_butter2(f, 5, 4.0, "low"), rtol=1e-9
-    )
+    np.testing.assert_allclose(cls.psd(f), _scipy_butter2(f, 3, 1.0, "high")
+                               * _scipy_butter2(f, 5, 4.0, "low"), rtol=1e-9)
     with pytest.raises(UsageError):
         ex.butterworth_gain2(f, 2, 1.0, "band")
 
 
 @settings(max_examples=25)
-@given(
-    duration=st.floats(2.0, 40.0),
-    fs=st.sampled_from([64.0, 100.0, 250.0, 1000.0]),
-    lo=st.floats(0.3, 3.0),
-    width=st.floats(1.0, 25.0),
-    scale=st.floats(0.1, 5.0),
-    seed=st.integers(0, 2**32 - 1),
-    name=st.sampled_from(list(ex.CLASSES)),
-)
+@given(duration=st.floats(2.0, 40.0), fs=st.sampled_from([64.0, 100.0, 250.0, 1000.0]),
+       lo=st.floats(0.3, 3.0), width=st.floats(1.0, 25.0), scale=st.floats(0.1, 5.0),
+       seed=st.integers(0, 2**32 - 1), name=st.sampled_from(list(ex.CLASSES)))
 def test_invariants_over_random_requests(duration, fs, lo, width, scale, seed, name):
     hi = min(lo + width, 0.45 * fs)
     rec = ex.synthesize(name, duration, fs, band=(lo, hi), scale=scale, seed=seed)
@@ -479,31 +428,18 @@ def test_invariants_over_random_requests(duration, fs, lo, width, scale, seed, n
 
 # ---------------------------------------------------------------- result object
 
-
 def test_frame_and_csv_round_trip(tmp_path, records):
     rec = ex.synthesize("EM6", 20.0, 250.0, seed=4)
     frame = rec.to_frame()
-    assert list(frame.columns) == [
-        "time_s",
-        "platform_acc_mps2",
-        "platform_vel_mps",
-        "platform_disp_mm",
-    ]
+    assert list(frame.columns) == ["time_s", "platform_acc_mps2", "platform_vel_mps",
+                                   "platform_disp_mm"]
     path = rec.to_csv(tmp_path / "em6.csv")
     meta, back = read_timeseries(path, require=["platform_acc_mps2", "platform_disp_mm"])
     assert back.attrs["fs"] == pytest.approx(250.0)
-    np.testing.assert_allclose(
-        back["platform_acc_mps2"],
-        rec.acceleration,
-        rtol=1e-7,
-        atol=1e-8 * np.abs(rec.acceleration).max(),
-    )
-    np.testing.assert_allclose(
-        back["platform_disp_mm"],
-        1e3 * rec.displacement,
-        rtol=1e-7,
-        atol=1e-8 * 1e3 * rec.peak_displacement,
-    )
+    np.testing.assert_allclose(back["platform_acc_mps2"], rec.acceleration, rtol=1e-7,
+                               atol=1e-8 * np.abs(rec.acceleration).max())
+    np.testing.assert_allclose(back["platform_disp_mm"], 1e3 * rec.displacement, rtol=1e-7,
+                               atol=1e-8 * 1e3 * rec.peak_displacement)
     assert meta["class"].startswith("EM6") and meta["seed"] == "4"
     assert meta["band_Hz"] == "0.5 20" and float(meta["rms_mps2"]) == pytest.approx(1.65)
 

@@ -31,7 +31,7 @@ def test_styled_restores_only_its_keys_and_keeps_interactive_mode():
         matplotlib.interactive(False)
         with figures.styled():
             assert matplotlib.rcParams["font.size"] == figures.STYLE["font.size"]
-            matplotlib.interactive(True)  # what the inline backend does when it loads
+            matplotlib.interactive(True)   # what the inline backend does when it loads
         assert matplotlib.is_interactive()
         assert matplotlib.rcParams["font.size"] == before
     finally:
@@ -96,12 +96,8 @@ def _force_data(pressures_bar=(2.0, 5.0, 8.0), isobars=True):
                 mus.append(np.full(z.size, k))
     rng = np.random.default_rng(0)
     f = np.concatenate(f_all)
-    return ForceData.from_arrays(
-        np.concatenate(p_all),
-        np.concatenate(z_all),
-        f + rng.normal(0, 0.5, f.size),
-        muscle=np.concatenate(mus),
-    )
+    return ForceData.from_arrays(np.concatenate(p_all), np.concatenate(z_all),
+                                 f + rng.normal(0, 0.5, f.size), muscle=np.concatenate(mus))
 
 
 @pytest.mark.parametrize("isobars", [True, False])
@@ -116,7 +112,7 @@ def test_fig3_active_bars_per_pressure(isobars):
     assert len(ax_err.patches) == 3 and len(ax_rms.patches) == 3
     heights = sorted(100 * r["max_relative_error"] for r in fit.per_pressure)
     assert sorted(p.get_height() for p in ax_err.patches) == pytest.approx(heights)
-    assert any(np.allclose(line.get_ydata(), 10.0) for line in ax_err.lines)  # the paper's bound
+    assert any(np.allclose(line.get_ydata(), 10.0) for line in ax_err.lines)   # the paper's bound
 
 
 def test_model_errors_one_line_per_model():
@@ -137,7 +133,7 @@ def test_fig4_pressure_maps_from_muscle_or_map():
     fig = figures.fig4_pressure_maps(small)
     mains = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     assert len(mains) == 2
-    assert all(ax.collections for ax in mains)  # filled contours
+    assert all(ax.collections for ax in mains)                          # filled contours
     assert len(figures.fig4_pressure_maps(Muscle()).axes) == len(fig.axes)
     with pytest.raises(UsageError):
         figures.fig4_pressure_maps("EM3")
@@ -154,19 +150,15 @@ def test_fig13_rows_per_class_with_target_and_tolerance():
         assert rec.name in ax_t.get_title(loc="left")
         target = ax_f.lines[0]
         f = target.get_xdata()
-        assert np.allclose(target.get_ydata(), rec.target(f))  # the target G(f) itself
-        assert len(ax_f.collections) == 1  # the tolerance band
+        assert np.allclose(target.get_ydata(), rec.target(f))          # the target G(f) itself
+        assert len(ax_f.collections) == 1                               # the tolerance band
         assert ax_f.get_xlim()[1] > rec.band[1]
     with pytest.raises(UsageError):
         figures.fig13_excitations([])
 
 
-def _fake_results(
-    classes=("EM3", "EM6"),
-    controllers=("atmega328p", "crio9074", "passive"),
-    fs=200.0,
-    duration=60.0,
-):
+def _fake_results(classes=("EM3", "EM6"), controllers=("atmega328p", "crio9074", "passive"),
+                  fs=200.0, duration=60.0):
     """Stand-in simulation results: body = gain × platform, so Tp = gain exactly."""
     t = np.arange(int(duration * fs)) / fs
     rng = np.random.default_rng(1)
@@ -174,18 +166,10 @@ def _fake_results(
     gains = {"atmega328p": 0.5, "crio9074": 0.4, "passive": 1.5}
     for cls in classes:
         plat = rng.normal(size=t.size)
-        out[cls] = {
-            c: SimpleNamespace(
-                time=t,
-                platform_acc=plat,
-                body_acc=gains[c] * plat,
-                z=0.01 * np.sin(t) * gains[c],
-                fs=fs,
-                passive=PassiveParams(),
-                source={"band": (1.0, 20.0)},
-            )
-            for c in controllers
-        }
+        out[cls] = {c: SimpleNamespace(time=t, platform_acc=plat, body_acc=gains[c] * plat,
+                                       z=0.01 * np.sin(t) * gains[c], fs=fs,
+                                       passive=PassiveParams(), source={"band": (1.0, 20.0)})
+                    for c in controllers}
     return out, gains
 
 
@@ -194,21 +178,19 @@ def test_fig14_overlays_controllers_per_class():
     fig = figures.fig14_time_histories(results, window=(5.0, 10.0))
     assert len(fig.axes) == 4
     ax_a, ax_z = fig.axes[0], fig.axes[1]
-    assert len(ax_a.lines) == 2  # Atmega328p and cRIO only
+    assert len(ax_a.lines) == 2                                # Atmega328p and cRIO only
     # the cRIO is drawn first, solid and wide; the Atmega on top, dashed: both stay visible
-    assert [ln.get_label() for ln in ax_a.lines] == [
-        figures.CONTROLLERS["crio9074"]["label"],
-        figures.CONTROLLERS["atmega328p"]["label"],
-    ]
+    assert [ln.get_label() for ln in ax_a.lines] == [figures.CONTROLLERS["crio9074"]["label"],
+                                                     figures.CONTROLLERS["atmega328p"]["label"]]
     crio, atm = ax_a.lines
     assert atm.get_color() == figures.CONTROLLERS["atmega328p"]["color"]
     assert atm.get_zorder() > crio.get_zorder() and atm.get_linestyle() == "--"
     assert crio.get_linewidth() > atm.get_linewidth()
-    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends  # legend below the panels
+    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends   # legend below the panels
     x = ax_a.lines[0].get_xdata()
     assert x.min() >= 5.0 and x.max() <= 10.0
     zb_lines = [ln for ln in ax_z.lines if np.allclose(np.abs(ln.get_ydata()), 18.0)]
-    assert len(zb_lines) == 2  # ± bumper onset in mm
+    assert len(zb_lines) == 2                                  # ± bumper onset in mm
     with pytest.raises(UsageError):
         figures.fig14_time_histories({"EM3": {"ideal": results["EM3"]["passive"]}})
     with pytest.raises(UsageError):
@@ -220,15 +202,12 @@ def test_fig15_tp_equals_the_body_to_platform_gain():
     fig = figures.fig15_spectra(results, resolution=1.0)
     assert len(fig.axes) == 4
     ax_p, ax_t = fig.axes[0], fig.axes[1]
-    assert len(ax_t.lines) == 4  # 3 controllers + Tp = 1 line
+    assert len(ax_t.lines) == 4                                 # 3 controllers + Tp = 1 line
     by_label = {v["label"]: k for k, v in figures.CONTROLLERS.items()}
     # drawn bottom to top: passive, cRIO, Atmega (draw_order)
-    assert [by_label[ln.get_label()] for ln in ax_t.lines[:3]] == [
-        "passive",
-        "crio9074",
-        "atmega328p",
-    ]
-    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends  # no curve under a legend
+    assert [by_label[ln.get_label()] for ln in ax_t.lines[:3]] == ["passive", "crio9074",
+                                                                    "atmega328p"]
+    assert not any(ax.get_legend() for ax in fig.axes) and fig.legends   # no curve under a legend
     for line in ax_t.lines[:3]:
         name = by_label[line.get_label()]
         y = np.asarray(line.get_ydata(), float)
@@ -237,9 +216,9 @@ def test_fig15_tp_equals_the_body_to_platform_gain():
         assert inside.any() and np.all((f[inside] >= 1.0) & (f[inside] <= 20.0))
         assert np.allclose(y[inside], gains[name], rtol=1e-6)
         assert line.get_color() == figures.CONTROLLERS[name]["color"]
-    assert len(ax_p.lines) == 4  # platform + 3 bodies
+    assert len(ax_p.lines) == 4                                 # platform + 3 bodies
     spectra = figures.spectra_of(results, resolution=1.0)
-    again = figures.fig15_spectra(spectra)  # precomputed Transmissibility
+    again = figures.fig15_spectra(spectra)                      # precomputed Transmissibility
     assert len(again.axes) == 4
 
 
@@ -247,19 +226,16 @@ def test_gain_map_marks_the_minimum_and_needs_a_full_grid():
     import pandas as pd
 
     ka1, ka2 = [0.0, 600.0, 1200.0], [0.0, 900.0]
-    rows = [
-        {"ka1": a, "ka2": b, "seat": (a - 600.0) ** 2 + b, "max_abs_z_mm": a / 100}
-        for a in ka1
-        for b in ka2
-    ]
+    rows = [{"ka1": a, "ka2": b, "seat": (a - 600.0) ** 2 + b, "max_abs_z_mm": a / 100}
+            for a in ka1 for b in ka2]
     fig = figures.gain_map(pd.DataFrame(rows))
     mains = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     assert len(mains) == 2
     ring = next(ln for ln in mains[0].lines if ln.get_marker() == "o")
-    assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (1, 0)  # grid index of the minimum
+    assert (ring.get_xdata()[0], ring.get_ydata()[0]) == (1, 0)   # grid index of the minimum
     assert [t.get_text() for t in mains[0].get_xticklabels()] == ["0", "600", "1200"]
     with pytest.raises(UsageError):
-        figures.gain_map(pd.DataFrame(rows[:-1]))  # a hole in the grid
+        figures.gain_map(pd.DataFrame(rows[:-1]))                     # a hole in the grid
     with pytest.raises(UsageError):
         figures.gain_map(pd.DataFrame(rows).drop(columns="seat"))
 
@@ -267,13 +243,8 @@ def test_gain_map_marks_the_minimum_and_needs_a_full_grid():
 def test_what_if_one_panel_per_change():
     import pandas as pd
 
-    table = pd.DataFrame(
-        {
-            "change": ["ADC bits"] * 3 + ["latency"] * 2,
-            "value": [8, 10, 12, 1, 2],
-            "seat": [1.1, 1.0, 1.0, 1.0, 1.2],
-        }
-    )
+    table = pd.DataFrame({"change": ["ADC bits"] * 3 + ["latency"] * 2,
+                          "value": [8, 10, 12, 1, 2], "seat": [1.1, 1.0, 1.0, 1.0, 1.2]})
     fig = figures.what_if(table, baseline=1.0)
     assert len(fig.axes) == 2
     assert list(fig.axes[0].lines[0].get_ydata()) == [1.1, 1.0, 1.0]

@@ -36,7 +36,6 @@ def em5():
 
 # -- the profile from the measurement ---------------------------------------------------
 
-
 def test_profile_rate_and_latency_come_from_the_committed_measurement():
     data = json.loads(timing.TIMING_FILE.read_text())
     prof = get_profile("atmega328p")
@@ -68,7 +67,6 @@ def test_timing_file_that_contradicts_its_profile_is_refused(tmp_path):
 
 
 # -- the twin against the float64 model and the pressure map ----------------------------
-
 
 def test_expf_twin_is_within_one_code_of_the_float64_model_everywhere():
     d1, d2 = Twin("expf").step(ALL_Z, ALL_V)
@@ -140,7 +138,6 @@ def test_vector_covers_range_saturation_and_set_level():
 
 # -- the co-simulation --------------------------------------------------------------------
 
-
 @pytest.mark.parametrize("noise", [False, True])
 def test_cosimulation_with_the_simulators_controller_is_the_simulator(em5, noise):
     from pamident.muscle.models import Muscle
@@ -166,8 +163,7 @@ def test_cosimulation_with_the_twin_agrees_with_the_simulator(em5):
     co = cosimulate(em5, Twin("expf"), profile=prof)
     lsb = prof.dac_lsb
     differ = np.count_nonzero(np.abs(co.u1 - ref.u1) > lsb / 2) + np.count_nonzero(
-        np.abs(co.u2 - ref.u2) > lsb / 2
-    )
+        np.abs(co.u2 - ref.u2) > lsb / 2)
     assert differ <= 0.01 * co.u1.size  # float32 vs float64 commands: rare 1-code steps
     assert co.summary()["body_aw_mps2"] == pytest.approx(ref.summary()["body_aw_mps2"], rel=1e-3)
     assert np.max(np.abs(co.z - ref.z)) < 1e-4

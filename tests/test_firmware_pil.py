@@ -15,10 +15,8 @@ from pamident.firmware.build import DEBIAN_PACKAGES, missing_tools
 
 _MISSING = missing_tools()
 if _MISSING:
-    pytest.skip(
-        f"firmware toolchain missing ({', '.join(_MISSING)}): apt-get install {DEBIAN_PACKAGES}",
-        allow_module_level=True,
-    )
+    pytest.skip(f"firmware toolchain missing ({', '.join(_MISSING)}): apt-get install "
+                f"{DEBIAN_PACKAGES}", allow_module_level=True)
 
 from pamident.firmware import timing  # noqa: E402
 from pamident.firmware.build import build, run_host  # noqa: E402
@@ -84,11 +82,7 @@ def test_committed_timing_agrees_with_a_fresh_measurement(fw, reports):
     for v, r in reports.items():
         committed = data["variants"][v]
         # a shorter vector finds a maximum at most as high, and not much lower
-        assert (
-            0.9 * committed["cycles_per_step"]
-            <= r["cycles_per_step"]
-            <= committed["cycles_per_step"]
-        )
+        assert 0.9 * committed["cycles_per_step"] <= r["cycles_per_step"] <= committed["cycles_per_step"]
         assert r["adc_cycles"] == committed["adc_cycles"]
         if fw.tools.get("avr-gcc") == data["produced_by"].get("avr-gcc"):
             assert r["flash_bytes"] == committed["flash_bytes"]
@@ -112,17 +106,8 @@ def test_cli_json_contract(run_cli, tmp_path):
     code, stdout, err = run_cli("firmware", "--steps", "1000", "--json", out)
     assert code == 0, err
     data = json.loads(out.read_text())
-    for key in (
-        "steps",
-        "mismatches",
-        "max_dac_code_error",
-        "cycles_per_step",
-        "f_cpu_Hz",
-        "max_loop_rate_Hz",
-        "flash_bytes",
-        "ram_bytes",
-        "profile_rate_Hz",
-    ):
+    for key in ("steps", "mismatches", "max_dac_code_error", "cycles_per_step", "f_cpu_Hz",
+                "max_loop_rate_Hz", "flash_bytes", "ram_bytes", "profile_rate_Hz"):
         assert isinstance(data[key], (int, float)) and not isinstance(data[key], bool), key
     assert data["steps"] == 1000 and data["f_cpu_Hz"] == 16_000_000
     assert set(data["variants"]) == {"table"}

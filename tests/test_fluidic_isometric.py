@@ -27,13 +27,12 @@ FORCE_AT_6_BAR_N = (430.0, 265.0, 150.0, 50.0)
 L_M0_MM = 250.0
 
 
-def fluidic_isometric_rows(
-    seed: int, *, knee_bar=0.3, concavity=0.03, vent_higher=True, repeats=3, step_bar=0.2
-):
+def fluidic_isometric_rows(seed: int, *, knee_bar=0.3, concavity=0.03, vent_higher=True,
+                           repeats=3, step_bar=0.2):
     """Rows (pressure_bar, displacement_mm, force_N, muscle, branch) of such tests."""
     rng = np.random.default_rng(seed)
 
-    def rounded(x):  # max(x, 0) with a knee of width knee_bar
+    def rounded(x):                      # max(x, 0) with a knee of width knee_bar
         return knee_bar * np.logaddexp(0.0, x / knee_bar)
 
     up = np.arange(0.0, 6.2 + 1e-9, step_bar)
@@ -45,26 +44,19 @@ def fluidic_isometric_rows(
     for kappa, p_th, f6 in zip(CONTRACTION, THRESHOLD_BAR, FORCE_AT_6_BAR_N):
         slope = f6 / (rounded(6.0 - p_th) * (1.0 - concavity))
         for _ in range(repeats):
-            p = sweep + rng.normal(0.0, 0.01, sweep.size)  # regulator wander [bar]
+            p = sweep + rng.normal(0.0, 0.01, sweep.size)      # regulator wander [bar]
             f = slope * rounded(p - p_th) * (1.0 - concavity * (p - 3.0) / 3.0)
             f = f + sign * (0.035 * f + 5.0 * np.tanh(f / 20.0))  # inflate/vent band
             f += rng.normal(0.0, 1.5, f.size) + rng.normal(0.0, 1.0)  # cell noise, drift
-            rows += [
-                (round(float(a), 3), L_M0_MM * kappa, round(float(b), 2), 1, c)
-                for a, b, c in zip(p, f, branch)
-            ]
+            rows += [(round(float(a), 3), L_M0_MM * kappa, round(float(b), 2), 1, c)
+                     for a, b, c in zip(p, f, branch)]
     return rows
 
 
 def _write(path, rows):
-    lines = [
-        "# source: synthetic, resembling public isometric tests of a 10 mm fluidic "
-        "muscle; not a measurement",
-        "# protocol: isometric",
-        "# d_m_mm: 10",
-        f"# l_m0_mm: {L_M0_MM:g}",
-        "pressure_bar,displacement_mm,force_N,muscle,branch",
-    ]
+    lines = ["# source: synthetic, resembling public isometric tests of a 10 mm fluidic "
+             "muscle; not a measurement", "# protocol: isometric", "# d_m_mm: 10",
+             f"# l_m0_mm: {L_M0_MM:g}", "pressure_bar,displacement_mm,force_N,muscle,branch"]
     lines += [",".join(str(v) for v in row) for row in rows]
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -77,35 +69,32 @@ def test_the_data_look_like_the_description():
         at = (np.abs(z - L_M0_MM * kappa) < 1e-9) & (np.abs(p - 6.0) < 0.05)
         assert np.mean(f[at]) == pytest.approx(f6, rel=0.12)
     at4 = np.abs(z - L_M0_MM * 0.04) < 1e-9
-    assert np.all(f[at4 & (p < 1.4)] < 15.0)  # nothing well below 2 bar
+    assert np.all(f[at4 & (p < 1.4)] < 15.0)                  # nothing well below 2 bar
     assert np.all(f[at4 & (p > 2.8)] > 30.0)
 
 
 VARIANTS = {
     "vent above inflate": dict(seed=1),
-    "vent below, sharper knee, straight": dict(
-        seed=2, knee_bar=0.15, concavity=0.0, vent_higher=False
-    ),
+    "vent below, sharper knee, straight": dict(seed=2, knee_bar=0.15, concavity=0.0,
+                                               vent_higher=False),
 }
 
 
 @pytest.mark.parametrize("hysteresis", [False, True], ids=["plain", "hysteresis"])
 @pytest.mark.parametrize("variant", list(VARIANTS))
 def test_the_best_model_describes_the_muscle_and_the_paper_model_is_flagged(
-    tmp_path, run_cli, variant, hysteresis
-):
+        tmp_path, run_cli, variant, hysteresis):
     path = _write(tmp_path / "fluidic.csv", fluidic_isometric_rows(**VARIANTS[variant]))
     out = tmp_path / "fit.json"
-    code, stdout, _ = run_cli(
-        "fit", path, "--model", "auto", "--json", out, *(["--hysteresis"] if hysteresis else [])
-    )
+    code, stdout, _ = run_cli("fit", path, "--model", "auto", "--json", out,
+                              *(["--hysteresis"] if hysteresis else []))
     assert code == 0
     doc = json.loads(out.read_text())
     assert doc["protocol"]["name"] == "isometric" and doc["protocol"]["curves"] == 4
     rows = {r["model"]: r for r in doc["comparison"]}
     best = doc["comparison"][0]
     assert best["chosen"] and best["model"] == doc["model"]
-    assert doc["model"] in ("tondu_lopez_elastic", "sarosi")  # a threshold model
+    assert doc["model"] in ("tondu_lopez_elastic", "sarosi")     # a threshold model
     assert doc["rms_error_N"] <= 12.0, doc["rms_error_N"]
     per_curve = [c["max_relative_error"] for c in doc["per_curve"]]
     assert len(per_curve) == 4 and max(per_curve) <= 0.25, per_curve

@@ -39,24 +39,12 @@ def seed_of(*parts):
 def truth_force(muscle, data):
     """Noise-free force of every row of ``data`` [N]."""
     p, z, m = data.pressure, data.z, data.muscle
-    return np.where(
-        m == 0,
-        muscle.pair_force(p, z),
-        np.where(m == 1, muscle.single_force(1, p, z), muscle.single_force(2, p, z)),
-    )
+    return np.where(m == 0, muscle.pair_force(p, z),
+                    np.where(m == 1, muscle.single_force(1, p, z), muscle.single_force(2, p, z)))
 
 
-def make_data(
-    truth,
-    noise,
-    seed,
-    *,
-    isobars=True,
-    n=37,
-    stroke=0.018,
-    pressures_bar=tuple(range(1, 9)),
-    contraction=0.045,
-):
+def make_data(truth, noise, seed, *, isobars=True, n=37, stroke=0.018,
+              pressures_bar=tuple(range(1, 9)), contraction=0.045):
     """Pair curves at each pressure over ±``stroke`` (and isobars of both muscles from
     ``stroke`` stretched to ``contraction`` shortened), Gaussian noise of ``noise`` × the
     curve's peak |force|."""
@@ -91,9 +79,8 @@ def lumped_gain(muscle):
 def noise_floor(truth, data):
     """Max relative error of the true muscle itself on ``data`` (the best any fit can do)."""
     t = truth_force(truth, data)
-    return max(
-        np.max(np.abs(t[m] - data.force[m])) / np.ptp(data.force[m]) for _, _, m in data.curves()
-    )
+    return max(np.max(np.abs(t[m] - data.force[m])) / np.ptp(data.force[m])
+               for _, _, m in data.curves())
 
 
 def assert_force_within_noise(fit, truth, noise):
@@ -211,8 +198,7 @@ def test_priors_are_honoured_and_leave_the_forces_unchanged():
     rng = np.ptp(data.force)
     assert np.max(np.abs(a.fitted_force - b.fitted_force)) < 1e-5 * rng
     assert b.combination("lumped_gain")["value"] == pytest.approx(
-        a.combination("lumped_gain")["value"], rel=1e-5
-    )
+        a.combination("lumped_gain")["value"], rel=1e-5)
 
 
 def test_a_fixed_parameter_is_held_and_reported_as_fixed():
@@ -248,9 +234,8 @@ def test_robust_loss_resists_gross_outliers():
     rng = np.random.default_rng(4)
     bad = rng.choice(force.size, 10, replace=False)
     force[bad] += 0.4 * np.max(np.abs(force)) + 200.0
-    data = ForceData.from_arrays(
-        clean.pressure, clean.z, force, clean.muscle, geometry=clean.geometry
-    )
+    data = ForceData.from_arrays(clean.pressure, clean.z, force, clean.muscle,
+                                 geometry=clean.geometry)
     fix = {"beta_m": truth.params["beta_m"]}
     linear = fit_muscle(data, fix=fix)
     reference = fit_muscle(clean, fix=fix)
@@ -269,26 +254,17 @@ def test_robust_loss_resists_gross_outliers():
 
 def test_absolute_error_also_recovers_the_truth():
     truth = TRUTHS["stiff"]
-    fit = fit_muscle(
-        make_data(truth, 0.01, seed=51), error="absolute", fix={"beta_m": truth.params["beta_m"]}
-    )
+    fit = fit_muscle(make_data(truth, 0.01, seed=51), error="absolute",
+                     fix={"beta_m": truth.params["beta_m"]})
     assert fit.settings.error == "absolute"
     for k in ("mu_m", "eta_m", "nu_m"):
         assert abs(fit.values[k] - truth.params[k]) < 4 * fit.stderr[k], k
 
 
-@pytest.mark.parametrize(
-    "kwargs",
-    [
-        {"model": "nope"},
-        {"fix": {"foo": 1.0}},
-        {"fix": {"beta_m": 1.2}},
-        {"error": "squared"},
-        {"loss": "l2"},
-        {"starts": -1},
-        {"priors": {"eta_m": 2.0}},
-    ],
-)
+@pytest.mark.parametrize("kwargs", [
+    {"model": "nope"}, {"fix": {"foo": 1.0}}, {"fix": {"beta_m": 1.2}}, {"error": "squared"},
+    {"loss": "l2"}, {"starts": -1}, {"priors": {"eta_m": 2.0}},
+])
 def test_bad_requests_raise_usage_errors(kwargs):
     data = make_data(Muscle(), 0.01, seed=1, isobars=False, pressures_bar=(2, 4))
     with pytest.raises(UsageError):
@@ -313,10 +289,8 @@ def test_compare_models_ranks_the_true_model_first():
     assert next(iter(table.index)) == "exponential"
     assert set(table.index) == set(MODELS)
     assert {"aic", "bic", "max_relative_error", "rms_error_N"} <= set(table.columns)
-    assert (
-        table.loc["exponential", "max_relative_error"]
-        < table.loc["chou_hannaford", "max_relative_error"]
-    )
+    assert table.loc["exponential", "max_relative_error"] < table.loc["chou_hannaford",
+                                                                      "max_relative_error"]
     assert set(table.attrs["fits"]) == set(MODELS)
 
 

@@ -48,16 +48,8 @@ def vented(tmp_path_factory):
     from pamident.cli import main
 
     out = tmp_path_factory.mktemp("identify") / "em5.json"
-    code = main(
-        [
-            "identify",
-            str(DATA / "shaker_em5_vented.csv"),
-            "--validate",
-            str(DATA / "shaker_em3_vented.csv"),
-            "--json",
-            str(out),
-        ]
-    )
+    code = main(["identify", str(DATA / "shaker_em5_vented.csv"), "--validate",
+                 str(DATA / "shaker_em3_vented.csv"), "--json", str(out)])
     assert code == 0
     return json.loads(out.read_text(encoding="utf-8"))
 
@@ -144,7 +136,8 @@ def test_active_test_recovers_the_truth_and_the_valve():
 @pytest.fixture(scope="module")
 def gentle():
     """A short test that never reaches the bumpers."""
-    frame, truth = synthesize_shaker_test(truth_seat("vented"), scale=0.12, duration=20.0, seed=5)
+    frame, truth = synthesize_shaker_test(truth_seat("vented"), scale=0.12, duration=20.0,
+                                          seed=5)
     assert truth["derived"]["max_abs_z_mm"] < 1e3 * truth["params"]["zb"]
     return identify_seat(frame, mass=70.0, internal_rate=4000.0), truth
 
@@ -181,7 +174,6 @@ def test_a_model_that_does_not_describe_the_data_is_said_in_words():
 
 # -- bad input: one line, exit 2 ---------------------------------------------------------
 
-
 def _variant(tmp_path, name, edit):
     lines = (DATA / "shaker_em5_vented.csv").read_text(encoding="utf-8").splitlines()
     path = tmp_path / f"{name}.csv"
@@ -203,7 +195,8 @@ def _scale_column(lines, col, factor):
 
 BAD = {
     "no_mass": (lambda ls: [x for x in ls if not x.startswith("# m1_kg")], "load mass"),
-    "no_column": (lambda ls: [x.replace("displacement_mm", "disp") for x in ls], "displacement_mm"),
+    "no_column": (lambda ls: [x.replace("displacement_mm", "disp") for x in ls],
+                  "displacement_mm"),
     "nan": (lambda ls: [*ls[:40], ls[40].rsplit(",", 1)[0] + ",nan", *ls[41:]], "non-finite"),
     "short": (lambda ls: ls[:900], "at least"),
     "metres": (lambda ls: _scale_column(ls, 3, 1e-3), "metres"),
@@ -222,24 +215,20 @@ def test_bad_input_is_one_line_and_exit_2(name, tmp_path, run_cli):
     assert not out.exists()
 
 
-@pytest.mark.parametrize(
-    "args, words",
-    [
-        (["--fix", "nonsense=3"], "cannot identify"),
-        (["--fix", "kc=-5"], "outside"),
-        (["--free", ","], "at least one name"),
-        (["--controller", "nope"], "invalid choice"),
-        (["--fix", "mounting.contraction=0.9"], "outside"),
-        (["--fix", "m1=80"], "--mass"),
-    ],
-)
+@pytest.mark.parametrize("args, words", [
+    (["--fix", "nonsense=3"], "cannot identify"),
+    (["--fix", "kc=-5"], "outside"),
+    (["--free", ","], "at least one name"),
+    (["--controller", "nope"], "invalid choice"),
+    (["--fix", "mounting.contraction=0.9"], "outside"),
+    (["--fix", "m1=80"], "--mass"),
+])
 def test_bad_options_are_one_line(args, words, run_cli):
     code, _, err = run_cli("identify", DATA / "shaker_em5_vented.csv", *args)
     assert code == 2 and words in err and "Traceback" not in err
 
 
 # -- the pieces ------------------------------------------------------------------------
-
 
 def test_hac_covariance_is_the_ols_covariance_for_white_residuals():
     rng = np.random.default_rng(1)
@@ -252,9 +241,8 @@ def test_hac_covariance_is_the_ols_covariance_for_white_residuals():
     assert np.allclose(np.sqrt(np.diag(cov)), np.sqrt(np.diag(ols)), rtol=0.1)
     # residuals correlated over ~20 samples: the plain covariance is too small by ~√20
     smooth = np.convolve(rng.normal(0.0, sigma, n + 19), np.ones(20) / 20, mode="valid")
-    Js = np.column_stack(
-        [np.ones(n), np.convolve(rng.normal(size=n + 19), np.ones(20), mode="valid")]
-    )
+    Js = np.column_stack([np.ones(n), np.convolve(rng.normal(size=n + 19), np.ones(20),
+                                                  mode="valid")])
     wide, lags = hac_covariance(Js, smooth, blocks, lags=None)
     plain = np.linalg.inv(Js.T @ Js) * np.var(smooth)
     assert lags >= 10
@@ -265,20 +253,9 @@ def test_regenerating_a_shipped_test_reproduces_it_byte_for_byte(tmp_path, run_c
     stem = "shaker_em3_vented"
     args = SHIPPED[stem]
     out = tmp_path / f"{stem}.csv"
-    code, _, err = run_cli(
-        "synth",
-        "shaker",
-        "-o",
-        out,
-        "--excitation",
-        args["excitation"],
-        "--controller",
-        args["controller"],
-        "--scale",
-        args["scale"],
-        "--seed",
-        args["seed"],
-    )
+    code, _, err = run_cli("synth", "shaker", "-o", out, "--excitation", args["excitation"],
+                           "--controller", args["controller"], "--scale", args["scale"],
+                           "--seed", args["seed"])
     assert code == 0, err
     assert out.read_bytes() == (DATA / f"{stem}.csv").read_bytes()
     truth = _truth(stem)
@@ -313,18 +290,8 @@ def test_bootstrap_over_segments_from_the_command_line(tmp_path, run_cli):
     path = tmp_path / "short.csv"
     write_shaker_dataset(path, excitation="EM5", scale=0.45, seed=8, duration=20.0)
     out = tmp_path / "boot.json"
-    code, _, err = run_cli(
-        "identify",
-        path,
-        "--bootstrap",
-        "3",
-        "--seed",
-        "4",
-        "--internal-rate",
-        "4000",
-        "--json",
-        out,
-    )
+    code, _, err = run_cli("identify", path, "--bootstrap", "3", "--seed", "4",
+                           "--internal-rate", "4000", "--json", out)
     assert code == 0, err
     doc = json.loads(out.read_text(encoding="utf-8"))
     boot = doc["bootstrap"]

@@ -44,9 +44,8 @@ def test_regenerating_reproduces_the_isometric_files_byte_for_byte(tmp_path, run
     code, _, err = run_cli("synth", "pam-isometric", "-o", out)
     assert code == 0, err
     assert out.read_bytes() == ISO.read_bytes()
-    assert (tmp_path / "pam_isometric.truth.json").read_bytes() == (
-        DATA / "pam_isometric.truth.json"
-    ).read_bytes()
+    assert (tmp_path / "pam_isometric.truth.json").read_bytes() == \
+        (DATA / "pam_isometric.truth.json").read_bytes()
     readme = (DATA / "README.md").read_text()
     assert "pamident synth pam-isometric -o data/pam_isometric.csv" in readme
     assert TRUTH["command"].startswith("pamident synth pam-isometric --seed 20240723")
@@ -66,21 +65,18 @@ def test_the_header_protocol_groups_rows_by_length():
     data = read_pam_forces(ISO)
     assert data.protocol == "isometric" and data.has_branches
     curves = data.curves()
-    assert len(curves) == 8  # two muscles at four lengths
+    assert len(curves) == 8      # two muscles at four lengths
     for _m, _held, mask in curves:
         # a curve: one length, both branches and all three repeats
         assert np.ptp(data.z[mask]) == 0 and set(data.branch[mask]) == {"loading", "unloading"}
         assert mask.sum() == 3 * 63
-    assert any("slightly below zero" in n for n in data.notes)  # kept as measured
+    assert any("slightly below zero" in n for n in data.notes)   # kept as measured
     assert data.force.min() < 0
 
 
 def test_isometric_tests_are_recognised_without_the_header(tmp_path):
-    text = "".join(
-        line
-        for line in ISO.read_text().splitlines(keepends=True)
-        if not line.startswith("# protocol")
-    )
+    text = "".join(line for line in ISO.read_text().splitlines(keepends=True)
+                   if not line.startswith("# protocol"))
     path = tmp_path / "iso.csv"
     path.write_text(text)
     data = read_pam_forces(path)
@@ -92,26 +88,21 @@ def test_isometric_tests_are_recognised_without_the_header(tmp_path):
 
 
 def test_a_curve_needs_three_distinct_points(tmp_path):
-    frame, _ = generate_isometric_forces(
-        cycles=1, muscles=(1,), pressures_bar=(2.0, 4.0, 6.0), seed=1
-    )
+    frame, _ = generate_isometric_forces(cycles=1, muscles=(1,), pressures_bar=(2.0, 4.0, 6.0),
+                                         seed=1)
     ok = read_pam_forces(_write(tmp_path / "three.csv", frame, {"protocol": "isometric"}))
-    assert len(ok.curves()) == 4  # 5 rows at 3 pressure levels each: usable
+    assert len(ok.curves()) == 4     # 5 rows at 3 pressure levels each: usable
     two = frame[frame["pressure_bar"].round(0) != 6.0]
-    with pytest.raises(
-        DataError,
-        match=r"curve \(muscle 1, from line \d+\) has only \d+ row\(s\) "
-        r"at 2 pressure level",
-    ):
+    with pytest.raises(DataError, match=r"curve \(muscle 1, from line \d+\) has only \d+ row\(s\) "
+                                         r"at 2 pressure level"):
         read_pam_forces(_write(tmp_path / "two.csv", two, {"protocol": "isometric"}))
 
 
 # -- continuous sweeps -------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def sweep_file(tmp_path_factory):
-    frame, truth = generate_isometric_forces(
-        cycles=2, muscles=(1,), sweep=True, fs=50.0, rate_bar_s=1.0, seed=2
-    )
+    frame, truth = generate_isometric_forces(cycles=2, muscles=(1,), sweep=True, fs=50.0,
+                                             rate_bar_s=1.0, seed=2)
     path = tmp_path_factory.mktemp("sweep") / "sweep.csv"
     return _write(path, frame, truth["header"]), frame
 
@@ -137,13 +128,11 @@ def test_without_a_phase_column_the_branch_is_the_sign_of_dp_dt(sweep_file, tmp_
     with_phase = read_pam_forces(path)
     bare = _write(tmp_path / "bare.csv", frame.drop(columns=["phase"]), {})
     data = read_pam_forces(bare)
-    assert data.protocol == "isometric"  # recognised: the pressure is swept
+    assert data.protocol == "isometric"          # recognised: the pressure is swept
     assert data.binning["branch_from"] == "sign of d(pressure)/dt"
     loading = {b: int(np.sum(d.branch == b)) for d in (data, with_phase) for b in ("loading",)}
-    assert (
-        abs(int(np.sum(data.branch == "loading")) - int(np.sum(with_phase.branch == "loading")))
-        <= 0.05 * len(data) + 5
-    ), loading
+    assert abs(int(np.sum(data.branch == "loading")) - int(np.sum(with_phase.branch == "loading"))) \
+        <= 0.05 * len(data) + 5, loading
 
 
 def test_sweep_fit_recovers_the_muscle(sweep_file):
@@ -174,7 +163,7 @@ def test_the_best_model_is_the_true_one_at_the_noise_floor(auto_fit):
     assert fit.comparison[0]["model"] == "tondu_lopez_elastic"
     assert fit.rms_error_N == pytest.approx(TRUTH["noise"]["std_N"], rel=0.1)
     assert not fit.lack_of_fit and fit.adequacy.ratio < 1.5
-    assert fit.adequacy.noise_from == "repeats"  # three cycles per cell, per branch
+    assert fit.adequacy.noise_from == "repeats"   # three cycles per cell, per branch
 
 
 def test_its_parameters_are_recovered_within_their_standard_errors(auto_fit):
@@ -185,11 +174,10 @@ def test_its_parameters_are_recovered_within_their_standard_errors(auto_fit):
         se = fit.stderr[name]
         assert se is not None and se > 0, name
         z[name] = (fit.values[name] - value) / se
-    z["hysteresis"] = (fit.values["hysteresis"] - TRUTH["hysteresis"]["fraction"]) / fit.stderr[
-        "hysteresis"
-    ]
+    z["hysteresis"] = (fit.values["hysteresis"] - TRUTH["hysteresis"]["fraction"]) / \
+        fit.stderr["hysteresis"]
     assert all(abs(v) < 3.0 for v in z.values()), z
-    assert sum(abs(v) < 1.0 for v in z.values()) >= 3, z  # most within one standard error
+    assert sum(abs(v) < 1.0 for v in z.values()) >= 3, z   # most within one standard error
     band = fit.band["max_half_width_N"]
     assert band == pytest.approx(0.03 * fit.band["at_tension_N"], rel=0.1)
 
@@ -200,9 +188,8 @@ def test_the_exponential_model_is_flagged_and_the_better_model_named(iso_data, a
     a = paper.adequacy
     assert a.runs["too_few"] == a.runs["curves"] == 8
     assert a.systematic["by_length"]["one_sided"] >= 6
-    single = name_better_model(
-        fit_muscle(iso_data, model="exponential", starts=1), iso_data, starts=1
-    )
+    single = name_better_model(fit_muscle(iso_data, model="exponential", starts=1), iso_data,
+                               starts=1)
     assert single.adequacy.better_model in ("tondu_lopez_elastic", "sarosi")
     report = single.report()
     assert report.splitlines()[1].startswith("WARNING: the exponential model does not describe")
@@ -226,8 +213,8 @@ def test_the_shipped_isobaric_data_are_described_by_their_true_model():
 
 
 def test_runs_z_counts_runs():
-    assert runs_z([1, -1] * 10) > 3  # alternating: too many runs
-    assert runs_z([1] * 10 + [-1] * 10) < -3  # one shape: too few
+    assert runs_z([1, -1] * 10) > 3            # alternating: too many runs
+    assert runs_z([1] * 10 + [-1] * 10) < -3   # one shape: too few
     assert runs_z([1, 1, 1]) == 0.0
 
 
@@ -235,7 +222,7 @@ def test_json_round_trip_keeps_the_new_keys(auto_fit, tmp_path):
     path = tmp_path / "fit.json"
     doc = json.loads(auto_fit.to_json(path))
     assert {"comparison", "adequacy", "protocol", "hysteresis"} <= set(doc)
-    assert "hysteresis" not in doc["params"]  # params load as a Muscle
+    assert "hysteresis" not in doc["params"]          # params load as a Muscle
     assert Muscle.from_dict(doc).model.name == "tondu_lopez_elastic"
     row = doc["comparison"][0]
     assert {"model", "aic", "bic", "rms_error_N", "max_relative_error"} <= set(row)
@@ -247,12 +234,8 @@ def test_json_round_trip_keeps_the_new_keys(auto_fit, tmp_path):
 
 # -- geometry from the user -----------------------------------------------------------------------
 def _pair(tmp_path, meta):
-    frame = pd.DataFrame(
-        {
-            "pressure_bar": np.repeat([2.0, 4.0], 7),
-            "displacement_mm": np.tile(np.linspace(-15, 15, 7), 2),
-        }
-    )
+    frame = pd.DataFrame({"pressure_bar": np.repeat([2.0, 4.0], 7),
+                          "displacement_mm": np.tile(np.linspace(-15, 15, 7), 2)})
     z = frame["displacement_mm"].to_numpy() * 1e-3
     frame["force_N"] = Muscle().pair_force(frame["pressure_bar"].to_numpy() * BAR, z)
     return _write(tmp_path / "pair.csv", frame, meta)
@@ -275,9 +258,8 @@ def test_two_spellings_must_agree_and_unknown_keys_are_reported(tmp_path):
 def test_cli_diameter_and_length_override_the_header(tmp_path, run_cli):
     path = _pair(tmp_path, {"d_m_mm": 10, "l_m0_mm": 250})
     out = tmp_path / "fit.json"
-    code, stdout, err = run_cli(
-        "fit", path, "--diameter-mm", "12", "--length-mm", "300", "--starts", "0", "--json", out
-    )
+    code, stdout, err = run_cli("fit", path, "--diameter-mm", "12", "--length-mm", "300",
+                                "--starts", "0", "--json", out)
     assert code == 0, err
     doc = json.loads(out.read_text())
     assert doc["constants"]["d_m"] == pytest.approx(0.012)
@@ -299,15 +281,12 @@ def test_cli_auto_prints_the_table_and_writes_comparison(tmp_path, run_cli):
     assert {"exponential", "weibull", "tondu_lopez", "chou_hannaford"} <= flagged
 
 
-@pytest.mark.parametrize(
-    "argv, pattern",
-    [
-        (["--model", "auto", "--fix", "beta_m=20"], "--fix and --prior name one model"),
-        (["--hysteresis"], "needs loading and unloading branches"),
-        (["--bin-width", "0"], "positive"),
-        (["--protocol", "isochoric"], "invalid choice"),
-    ],
-)
+@pytest.mark.parametrize("argv, pattern", [
+    (["--model", "auto", "--fix", "beta_m=20"], "--fix and --prior name one model"),
+    (["--hysteresis"], "needs loading and unloading branches"),
+    (["--bin-width", "0"], "positive"),
+    (["--protocol", "isochoric"], "invalid choice"),
+])
 def test_cli_refuses_bad_requests_in_one_line(tmp_path, run_cli, argv, pattern):
     path = _pair(tmp_path, {})
     code, _, err = run_cli("fit", path, "--starts", "0", *argv)
@@ -327,18 +306,12 @@ def test_generator_refuses_bad_plans():
 
 
 def test_from_arrays_takes_a_protocol_and_a_sweep():
-    frame, _ = generate_isometric_forces(
-        cycles=1, muscles=(1,), sweep=True, fs=20.0, rate_bar_s=1.0, seed=3
-    )
+    frame, _ = generate_isometric_forces(cycles=1, muscles=(1,), sweep=True, fs=20.0,
+                                         rate_bar_s=1.0, seed=3)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DataWarning)
-        data = ForceData.from_arrays(
-            frame["pressure_bar"] * BAR,
-            frame["displacement_mm"] / 1e3,
-            frame["force_N"],
-            muscle=frame["muscle"],
-            time=frame["time_s"],
-            phase=frame["phase"],
-            protocol="isometric",
-        )
+        data = ForceData.from_arrays(frame["pressure_bar"] * BAR, frame["displacement_mm"] / 1e3,
+                                     frame["force_N"], muscle=frame["muscle"],
+                                     time=frame["time_s"], phase=frame["phase"],
+                                     protocol="isometric")
     assert data.binning["samples"] == len(frame) and math.isclose(data.binning["width"], 0.1)

@@ -13,12 +13,10 @@ from pamident.errors import DataError
 from pamident.io.recordings import describe, load_table
 from pamident.io.timeseries import read_timeseries
 
-FILE_HEADER = (
-    "LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\n"
-    "{decimal}Multi_Headings\t{multi}\nX_Columns\t{xcols}\nTime_Pref\tAbsolute\n"
-    "Operator\t{operator}\nDate\t2013/02/19\nTime\t09:51:39{d}1970510124996275989\n"
-    "***End_of_Header***\t\n\t\n"
-)
+FILE_HEADER = ("LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\n"
+               "{decimal}Multi_Headings\t{multi}\nX_Columns\t{xcols}\nTime_Pref\tAbsolute\n"
+               "Operator\t{operator}\nDate\t2013/02/19\nTime\t09:51:39{d}1970510124996275989\n"
+               "***End_of_Header***\t\n\t\n")
 
 
 def _file_header(xcols="No", dec=",", operator="JS", decimal_tag=True, multi="Yes"):
@@ -37,22 +35,12 @@ def _segment_header(n, units, dx, dec=",", multi=False, samples=None):
         return tag + "\t" + "\t".join(str(c) for c in cells) + "\t\n"
 
     x0 = "0.0000000000000000E+0".replace(".", dec)
-    return (
-        "Channels\t"
-        + str(k)
-        + "\t" * (k + (k if multi else 0))
-        + "\n"
-        + row("Samples", samples)
-        + row("Date", ["2013/02/19"] * k)
-        + row("Time", [f"09:51:40{dec}7271890640258789063"] * k)
-        + row("Y_Unit_Label", units)
-        + row("X_Dimension", ["Time"] * k)
-        + row("X0", [x0] * k)
-        + row("Delta_X", [dx.replace(".", dec)] * k)
-        + "***End_of_Header***"
-        + "\t" * (k + 1 + (k if multi else 0))
-        + "\n"
-    )
+    return ("Channels\t" + str(k) + "\t" * (k + (k if multi else 0)) + "\n"
+            + row("Samples", samples) + row("Date", ["2013/02/19"] * k)
+            + row("Time", [f"09:51:40{dec}7271890640258789063"] * k)
+            + row("Y_Unit_Label", units) + row("X_Dimension", ["Time"] * k)
+            + row("X0", [x0] * k) + row("Delta_X", [dx.replace(".", dec)] * k)
+            + "***End_of_Header***" + "\t" * (k + 1 + (k if multi else 0)) + "\n")
 
 
 def _cells(values, fmt="{:.6f}", dec=","):
@@ -111,9 +99,8 @@ def test_multi_x_columns_without_decimal_tag(tmp_path):
     n, fs = 64, 4000.0
     t = np.arange(n) / fs
     chans = [np.sin(t * k) for k in (1.0, 2.0, 3.0)]
-    text = _file_header("Multi", ".", decimal_tag=False).replace(
-        "Writer_Version\t2", "Writer_Version\t0.92"
-    )
+    text = _file_header("Multi", ".", decimal_tag=False).replace("Writer_Version\t2",
+                                                                  "Writer_Version\t0.92")
     text += _segment_header(n, ["g", "g", "g"], "0.000250", dec=".", multi=True)
     text += "X_Value\tax\tX_Value\tay\tX_Value\taz\tComment\n"
     for i in range(n):
@@ -146,15 +133,10 @@ def test_multi_x_columns_that_disagree_are_refused(tmp_path):
 def test_latin1_header_and_units(tmp_path):
     # with_comments.lvm layout: Portuguese channel names and a °C unit, written in cp1252
     text = _file_header("One", ".", operator="LaGEsc") + _segment_header(
-        4, ["MPa", "°C", "ml"], "1.000000", dec="."
-    )
+        4, ["MPa", "°C", "ml"], "1.000000", dec=".")
     text += "X_Value\tPressão ABS. (MPa)\tTemperatura (°C)\tVolume (ml)\tComment\n"
-    rows = [
-        (0.0, 1.833787, 5.479238, 0.0, "LOST COMMUNICATION"),
-        (0.328878, 1.522167, 5.3, 89.8, "OK"),
-        (1.208397, 1.682756, 5.36, 89.82, "OK"),
-        (1.533401, 1.63, 5.41, 89.83, "OK"),
-    ]
+    rows = [(0.0, 1.833787, 5.479238, 0.0, "LOST COMMUNICATION"), (0.328878, 1.522167, 5.3, 89.8, "OK"),
+            (1.208397, 1.682756, 5.36, 89.82, "OK"), (1.533401, 1.63, 5.41, 89.83, "OK")]
     for r in rows:
         text += "\t".join(f"{v:.6f}" for v in r[:4]) + f"\t{r[4]}\n"
     path = tmp_path / "latin.lvm"
@@ -166,29 +148,14 @@ def test_latin1_header_and_units(tmp_path):
     assert frame.attrs["units"]["Temperatura (°C)"] == "°C"
     assert frame["Comment"].tolist()[0] == "LOST COMMUNICATION"
     info = describe(path)
-    assert info["channels"][0] == {
-        "name": "Pressão ABS. (MPa)",
-        "unit": "MPa",
-        "fs_Hz": 1.0,
-        "samples": 4,
-        "group": None,
-    }
+    assert info["channels"][0] == {"name": "Pressão ABS. (MPa)", "unit": "MPa", "fs_Hz": 1.0,
+                                   "samples": 4, "group": None}
 
 
 def test_empty_channels_and_sample_counts_that_disagree(tmp_path):
     # with_empty_fields.lvm layout: Samples says 100, 7 rows follow; 4 channels hold nothing
-    names = [
-        "Dev0/Ai0",
-        "Dev0/Ai2",
-        "Untitled",
-        "Untitled 1",
-        "Untitled 2",
-        "Untitled 3",
-        "Dev0/Ai0 1",
-    ]
-    text = _file_header("One", ".", multi="No").replace(
-        "LabVIEW Measurement\t\n", "LabVIEW Measurement\n"
-    )
+    names = ["Dev0/Ai0", "Dev0/Ai2", "Untitled", "Untitled 1", "Untitled 2", "Untitled 3", "Dev0/Ai0 1"]
+    text = _file_header("One", ".", multi="No").replace("LabVIEW Measurement\t\n", "LabVIEW Measurement\n")
     text += "Notes\tX values guaranteed valid only for Dev0/Ai0\n"
     text += _segment_header(100, [""] * 7, "0.001000", dec=".", samples=[100, 100, 0, 0, 0, 0, 100])
     text += "X_Value\t" + "\t".join(names) + "\tComment\n"

@@ -39,18 +39,14 @@ def test_2d_array_transposed_and_a_rate_scalar(tmp_path):
     t, a, b = _signals()
     path = tmp_path / "rows.mat"
     scipy.io.savemat(path, {"acc": np.vstack([a, b]), "Fs": 500.0})  # channels × samples
-    _, frame = read_timeseries(
-        path,
-        map={"platform_acc_mps2": "acc_1", "body_acc_mps2": "acc_2"},
-        require=["platform_acc_mps2", "body_acc_mps2"],
-    )
+    _, frame = read_timeseries(path, map={"platform_acc_mps2": "acc_1", "body_acc_mps2": "acc_2"},
+                               require=["platform_acc_mps2", "body_acc_mps2"])
     np.testing.assert_allclose(frame["time_s"], t)
     np.testing.assert_allclose(frame["platform_acc_mps2"], a)
 
 
-@pytest.mark.parametrize(
-    "rate", [{"fs": 500.0}, {"sample_rate": 500}, {"dt": 0.002}, {"dt_ms": 2.0}, {"Ts": 0.002}]
-)
+@pytest.mark.parametrize("rate", [{"fs": 500.0}, {"sample_rate": 500}, {"dt": 0.002},
+                                  {"dt_ms": 2.0}, {"Ts": 0.002}])
 def test_rate_scalar_without_time_vector(tmp_path, rate):
     t, a, b = _signals()
     path = tmp_path / "rate.mat"
@@ -62,12 +58,8 @@ def test_rate_scalar_without_time_vector(tmp_path, rate):
 
 def test_struct_nested_and_unit_suffix(tmp_path):
     t, a, b = _signals()
-    rec = {
-        "time": t,
-        "sensors": {"platform_acc_g": a / 9.80665, "body_acc_mps2": b},
-        "fs": 500.0,
-        "note": "run 3",
-    }
+    rec = {"time": t, "sensors": {"platform_acc_g": a / 9.80665, "body_acc_mps2": b},
+           "fs": 500.0, "note": "run 3"}
     path = tmp_path / "rec.mat"
     scipy.io.savemat(path, {"rec": rec})
     meta, frame = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"])
@@ -92,13 +84,8 @@ def test_struct_as_record_loaded_either_way_and_struct_arrays(tmp_path):
 def test_several_tables_chosen_by_the_columns_needed(tmp_path):
     t, a, b = _signals(300)
     path = tmp_path / "two.mat"
-    scipy.io.savemat(
-        path,
-        {
-            "cal": {"x": np.arange(5.0), "y": np.arange(5.0)},
-            "run": {"time_s": t, "platform_acc_mps2": a, "body_acc_mps2": b},
-        },
-    )
+    scipy.io.savemat(path, {"cal": {"x": np.arange(5.0), "y": np.arange(5.0)},
+                            "run": {"time_s": t, "platform_acc_mps2": a, "body_acc_mps2": b}})
     _, frame = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"])
     assert len(frame) == 300
     _, cal = load_table(path, variable="cal")
@@ -123,7 +110,6 @@ def test_only_scalars_holds_no_table(tmp_path):
 
 def _with_table_object(path, extra):
     """A v7 MAT file holding ``extra`` and a MATLAB table T (MCOS opaque, as MATLAB saves it)."""
-
     def elem(mtype, payload):
         return struct.pack("<II", mtype, len(payload)) + payload + b"\x00" * ((-len(payload)) % 8)
 
@@ -131,24 +117,16 @@ def _with_table_object(path, extra):
     scipy.io.savemat(buf, extra)
     ref = io.BytesIO()
     scipy.io.savemat(ref, {"r": np.array([[0xDD000000, 2, 1, 1, 1, 1]], dtype=np.uint32)})
-    content = (
-        elem(6, struct.pack("<II", 17, 0))
-        + elem(1, b"T")
-        + elem(1, b"MCOS")
-        + elem(1, b"table")
-        + ref.getvalue()[128:]
-    )
+    content = (elem(6, struct.pack("<II", 17, 0)) + elem(1, b"T") + elem(1, b"MCOS")
+               + elem(1, b"table") + ref.getvalue()[128:])
     path.write_bytes(buf.getvalue() + struct.pack("<II", 14, len(content)) + content)
 
 
 def test_matlab_table_object_is_named_unreadable_with_what_can_be_read(tmp_path):
     path = tmp_path / "tbl.mat"
     _with_table_object(path, {"fs": 1000.0, "comment": "rig"})
-    with pytest.raises(
-        DataError,
-        match=r"T \(table\) cannot be read.*MCOS.*readable variables: "
-        r"fs, comment.*table2struct",
-    ):
+    with pytest.raises(DataError, match=r"T \(table\) cannot be read.*MCOS.*readable variables: "
+                                        r"fs, comment.*table2struct"):
         load_table(path)
     t, a, b = _signals(100)
     _with_table_object(path, {"force_N": a, "pressure_bar": b + 3, "displacement_mm": t})
@@ -173,9 +151,8 @@ def _v73(path, variables):
             ds.attrs["MATLAB_class"] = np.bytes_("char")
             ds.attrs["MATLAB_int_decode"] = np.int32(2)
         elif isinstance(value, tuple) and value[0] == "table":
-            ds = group.create_dataset(
-                name, data=np.array([[0xDD000000, 2, 1, 1, 1, 1]], dtype=np.uint32).T
-            )
+            ds = group.create_dataset(name, data=np.array([[0xDD000000, 2, 1, 1, 1, 1]],
+                                                          dtype=np.uint32).T)
             ds.attrs["MATLAB_class"] = np.bytes_("table")
             ds.attrs["MATLAB_object_decode"] = np.int32(3)
         else:
@@ -188,10 +165,8 @@ def _v73(path, variables):
     with h5py.File(path, "w", userblock_size=512) as f:
         for k, v in variables.items():
             put(f, k, v)
-    text = (
-        b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jul 22 10:00:00 2024 "
-        b"HDF5 schema 1.00 ."
-    ).ljust(116, b" ")
+    text = (b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jul 22 10:00:00 2024 "
+            b"HDF5 schema 1.00 .").ljust(116, b" ")
     header = text + b"\x00" * 8 + struct.pack("<H", 0x0200) + b"IM"
     with open(path, "r+b") as fh:
         fh.write(header.ljust(512, b"\x00"))
@@ -200,54 +175,31 @@ def _v73(path, variables):
 def test_v73_file_with_matrix_struct_and_text(tmp_path):
     t, a, b = _signals(1000)
     path = tmp_path / "new.mat"
-    _v73(
-        path,
-        {
-            "data": np.column_stack([a, b]),
-            "fs": 500.0,
-            "who": "operator A",
-            "info": {"rig": "seat 2", "gain": 2.0},
-        },
-    )
+    _v73(path, {"data": np.column_stack([a, b]), "fs": 500.0, "who": "operator A",
+                "info": {"rig": "seat 2", "gain": 2.0}})
     assert path.read_bytes()[:10] == b"MATLAB 7.3" and path.read_bytes()[512:516] == b"\x89HDF"
-    meta, frame = read_timeseries(
-        path,
-        map={"platform_acc_mps2": "data_1", "body_acc_mps2": "data_2"},
-        require=["platform_acc_mps2", "body_acc_mps2"],
-    )
+    meta, frame = read_timeseries(path, map={"platform_acc_mps2": "data_1", "body_acc_mps2": "data_2"},
+                                  require=["platform_acc_mps2", "body_acc_mps2"])
     np.testing.assert_allclose(frame["platform_acc_mps2"], a)
     np.testing.assert_allclose(frame["time_s"], t)
     assert meta["who"] == "operator A" and frame.attrs["fs"] == 500.0
     info = describe(path)
-    assert info["fs_Hz"] == 500.0 and [c["name"] for c in info["channels"]][:3] == [
-        "time_s",
-        "data_1",
-        "data_2",
-    ]
+    assert info["fs_Hz"] == 500.0 and [c["name"] for c in info["channels"]][:3] == ["time_s", "data_1", "data_2"]
 
 
 def test_v73_struct_of_vectors_and_table_object(tmp_path):
     t, a, b = _signals(400)
     path = tmp_path / "s73.mat"
-    _v73(
-        path,
-        {
-            "run": {"t": t, "force_N": a, "pressure_bar": b + 3, "displacement_mm": t},
-            "T": ("table",),
-        },
-    )
+    _v73(path, {"run": {"t": t, "force_N": a, "pressure_bar": b + 3, "displacement_mm": t},
+                "T": ("table",)})
     meta, frame = load_table(path, numeric=["force_N"])
     np.testing.assert_allclose(frame["force_N"], a)
     assert "time_s" in frame.columns and "T (table)" in meta["unreadable"]
 
 
 def test_v73_broken_hdf5_is_refused_with_the_fix(tmp_path):
-    header = (
-        b"MATLAB 7.3 MAT-file, Platform: GLNXA64".ljust(116, b" ")
-        + b"\x00" * 8
-        + struct.pack("<H", 0x0200)
-        + b"IM"
-    )
+    header = b"MATLAB 7.3 MAT-file, Platform: GLNXA64".ljust(116, b" ") + b"\x00" * 8 \
+        + struct.pack("<H", 0x0200) + b"IM"
     path = tmp_path / "broken.mat"
     path.write_bytes(header.ljust(512, b"\x00") + b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
     with pytest.raises(DataError, match=r"v7\.3.*-v7"):

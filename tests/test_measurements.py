@@ -181,77 +181,34 @@ ERROR_CASES = [
     ("empty", b"", "empty"),
     ("binary", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" * 20, "binary"),
     ("header-only", HEADER, "no table"),
-    (
-        "missing-column",
-        _csv("pressure_bar,displacement_mm,force\n1,0,0\n"),
-        r"missing column\(s\) force_N \(has: pressure_bar, displacement_mm, force\)",
-    ),
-    (
-        "duplicated-column",
-        _csv("pressure_bar,displacement_mm,force_N,force_N\n1,0,0,0\n"),
-        r"duplicated column\(s\) force_N",
-    ),
-    (
-        "text-in-number",
-        _csv(_edit("force_N", 4, "12,5N".replace(",", ";"))),
-        r"column 'force_N' has text '12;5N' on line 9\b",
-    ),
+    ("missing-column", _csv("pressure_bar,displacement_mm,force\n1,0,0\n"),
+     r"missing column\(s\) force_N \(has: pressure_bar, displacement_mm, force\)"),
+    ("duplicated-column", _csv("pressure_bar,displacement_mm,force_N,force_N\n1,0,0,0\n"),
+     r"duplicated column\(s\) force_N"),
+    ("text-in-number", _csv(_edit("force_N", 4, "12,5N".replace(",", ";"))),
+     r"column 'force_N' has text '12;5N' on line 9\b"),
     ("many-nan", _csv(_many_nan()), r"3 of 18 rows \(16\.7%\).*force_N.*line 6\b"),
-    (
-        "pressure-in-Pa",
-        _csv(_pa()),
-        r"pressure_bar values up to 400000 \(at line 14\) look like Pa, not bar; divide.*1e5",
-    ),
+    ("pressure-in-Pa", _csv(_pa()), r"pressure_bar values up to 400000 \(at line 14\) look like Pa, not bar; divide.*1e5"),
     ("pressure-in-kPa", _csv(_kpa()), r"look like kPa.*divide the column by 100"),
-    (
-        "negative-pressure",
-        _csv(_edit("pressure_bar", 2, -0.5)),
-        r"negative gauge pressure -0\.5 bar in pressure_bar at line 7\b",
-    ),
-    (
-        "metres-under-mm",
-        _csv(_metres()),
-        r"all displacement_mm values are within.*look like metres — multiply by 1000",
-    ),
-    (
-        "beyond-muscle-range",
-        _csv(_far()),
-        r"\|displacement_mm\| = 120 mm.*beyond the range.*l_m0 = 250 mm",
-    ),
-    (
-        "bad-muscle",
-        _csv(_with(muscle=["pair"] * 17 + ["left"])),
-        r"column muscle has 'left' at line 22\b.*pair, 1 or 2",
-    ),
-    (
-        "bad-branch",
-        _csv(_with(branch=["loading"] * 5 + ["up"] + ["loading"] * 12)),
-        r"column branch has 'up' at line 10\b.*loading, unloading",
-    ),
+    ("negative-pressure", _csv(_edit("pressure_bar", 2, -0.5)),
+     r"negative gauge pressure -0\.5 bar in pressure_bar at line 7\b"),
+    ("metres-under-mm", _csv(_metres()), r"all displacement_mm values are within.*look like metres — multiply by 1000"),
+    ("beyond-muscle-range", _csv(_far()), r"\|displacement_mm\| = 120 mm.*beyond the range.*l_m0 = 250 mm"),
+    ("bad-muscle", _csv(_with(muscle=["pair"] * 17 + ["left"])),
+     r"column muscle has 'left' at line 22\b.*pair, 1 or 2"),
+    ("bad-branch", _csv(_with(branch=["loading"] * 5 + ["up"] + ["loading"] * 12)),
+     r"column branch has 'up' at line 10\b.*loading, unloading"),
     ("negative-tension", _csv(_negative_tension()), r"muscle 1 tension .* is negative"),
-    (
-        "too-few-rows",
-        _csv(_stray_level()),
-        r"the 3 bar curve \(pair, from line 23\) has only 2 row",
-    ),
+    ("too-few-rows", _csv(_stray_level()), r"the 3 bar curve \(pair, from line 23\) has only 2 row"),
     ("pair-sign-flipped", _csv(_flipped()), r"pair force_N falls as displacement_mm grows.*negate"),
     ("bad-geometry", "# d_m_mm: ten\n" + GOOD, r"header d_m_mm: 'ten' is not a number"),
     ("zero-geometry", "# l_m0_mm: 0\n" + GOOD, r"bad muscle geometry"),
-    (
-        "vented-only",
-        _csv(_scaled("pressure_bar", value=0.0)),
-        r"every gauge pressure in pressure_bar is within 50 mbar of 0.*nothing to fit",
-    ),
-    (
-        "absurd-force",
-        _csv(_scaled("force_N", 1e300)),
-        r"\|force_N\| = \S+ N at line \d+ is beyond any pneumatic muscle.*units",
-    ),
-    (
-        "no-force-recorded",
-        _csv(_scaled("force_N", value=0.0)),
-        r"force_N is 0 N in every row.*nothing to fit",
-    ),
+    ("vented-only", _csv(_scaled("pressure_bar", value=0.0)),
+     r"every gauge pressure in pressure_bar is within 50 mbar of 0.*nothing to fit"),
+    ("absurd-force", _csv(_scaled("force_N", 1e300)),
+     r"\|force_N\| = \S+ N at line \d+ is beyond any pneumatic muscle.*units"),
+    ("no-force-recorded", _csv(_scaled("force_N", value=0.0)),
+     r"force_N is 0 N in every row.*nothing to fit"),
 ]
 
 
@@ -298,14 +255,8 @@ def test_slightly_negative_tension_is_kept_as_an_offset(tmp_path):
     z = np.linspace(-40, 10, 20)
     f = Muscle().single_force(1, 4 * BAR, z * 1e-3)
     f[np.argmin(f)] = -0.01 * f.max()
-    frame = pd.DataFrame(
-        {
-            "pressure_bar": 4.0 + rng.normal(0, 1e-3, z.size),
-            "displacement_mm": z,
-            "force_N": f,
-            "muscle": 1,
-        }
-    )
+    frame = pd.DataFrame({"pressure_bar": 4.0 + rng.normal(0, 1e-3, z.size),
+                          "displacement_mm": z, "force_N": f, "muscle": 1})
     with pytest.warns(DataWarning, match="only one pressure level"):
         data = read_pam_forces(write(tmp_path, frame))
     assert data.force.min() < 0 and any("slightly below zero" in n for n in data.notes)

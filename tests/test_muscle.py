@@ -31,8 +31,7 @@ def _param_strategy(model):
         lo, hi = spec.min, spec.max
         if lo > 0 and hi / lo > 10:
             parts[spec.name] = st.floats(math.log(lo), math.log(hi)).map(
-                lambda x, lo=lo, hi=hi: min(max(math.exp(x), lo), hi)
-            )
+                lambda x, lo=lo, hi=hi: min(max(math.exp(x), lo), hi))
         else:
             parts[spec.name] = st.floats(lo, hi)
     return st.fixed_dictionaries(parts)
@@ -155,14 +154,8 @@ def test_demand_beyond_rating_saturates_and_is_flagged(name, data, extra, z):
 
 
 def test_the_rated_pressure_itself_is_not_saturation():
-    m = Muscle(
-        params={
-            "beta_m": 0.6065306597126334,
-            "mu_m": 1.4238740391551596,
-            "eta_m": 0.5,
-            "nu_m": 0.22313016014842982,
-        }
-    )
+    m = Muscle(params={"beta_m": 0.6065306597126334, "mu_m": 1.4238740391551596,
+                       "eta_m": 0.5, "nu_m": 0.22313016014842982})
     length = m.min_length + 0.02 * (GEOM.l_m0 + 2 * STROKE - m.min_length)
     inv = m.inverse_pressure(m.force(GEOM.p_max, length), length)
     assert not inv.saturated
@@ -190,14 +183,11 @@ def test_json_round_trip_keeps_the_forces(name):
     np.testing.assert_allclose(back.pair_force(4 * BAR, z), m.pair_force(4 * BAR, z), rtol=1e-12)
 
 
-@pytest.mark.parametrize(
-    "edit, words",
-    [
-        (lambda d: d["params"]["beta_m"].update(value=80.0), "beta_m = 80 deg is outside"),
-        (lambda d: d["constants"].update(d_m=-1.0), "d_m must be a positive number"),
-        (lambda d: d["params"].update(nu_m={"value": None}), "not a muscle description"),
-    ],
-)
+@pytest.mark.parametrize("edit, words", [
+    (lambda d: d["params"]["beta_m"].update(value=80.0), "beta_m = 80 deg is outside"),
+    (lambda d: d["constants"].update(d_m=-1.0), "d_m must be a positive number"),
+    (lambda d: d["params"].update(nu_m={"value": None}), "not a muscle description"),
+])
 def test_a_bad_fit_json_is_a_data_error_naming_the_file(tmp_path, edit, words):
     doc = json.loads(json.dumps(Muscle().to_dict()))
     edit(doc)

@@ -31,13 +31,12 @@ def _write(path: Path, frame, meta=None) -> Path:
 
 def _files(folder: Path) -> dict[str, Path]:
     small = dict(stroke_mm=18.0, step_mm=3.0, single_stroke_mm=(-45.0, 18.0), seed=3)
-    both, _ = generate_pam_forces(
-        pressures_bar=(2.0, 5.0, 8.0), single_pressures_bar=(3.0, 7.0), **small
-    )
-    iso, _ = generate_isometric_forces(
-        cycles=2, muscles=(1,), pressures_bar=tuple(0.5 * k for k in range(13)), seed=4
-    )
-    single, _ = generate_pam_forces(pressures_bar=(4.0,), single_muscle=False, step_mm=2.0, seed=6)
+    both, _ = generate_pam_forces(pressures_bar=(2.0, 5.0, 8.0), single_pressures_bar=(3.0, 7.0),
+                                  **small)
+    iso, _ = generate_isometric_forces(cycles=2, muscles=(1,),
+                                       pressures_bar=tuple(0.5 * k for k in range(13)), seed=4)
+    single, _ = generate_pam_forces(pressures_bar=(4.0,), single_muscle=False, step_mm=2.0,
+                                    seed=6)
     return {
         "pair tests only": _write(folder / "pair.csv", both[both["muscle"] == "pair"]),
         "isobars only": _write(folder / "isobars.csv", both[both["muscle"] != "pair"]),
@@ -54,25 +53,16 @@ def _run(path: Path, data: Path, out: Path, hysteresis: bool):
 
     nb = nbformat.read(path, as_version=4)
     params = next(c for c in nb.cells if "parameters" in c.metadata.get("tags", []))
-    params.source = (
-        f"DATA = {str(data)!r}\nTRUTH = None\nMODEL = 'auto'\n"
-        f"HYSTERESIS = {hysteresis}\nPAPER_MODEL = 'exponential'\nSTARTS = 1\n"
-        "SEED = 0\n"
-    )
+    params.source = (f"DATA = {str(data)!r}\nTRUTH = None\nMODEL = 'auto'\n"
+                     f"HYSTERESIS = {hysteresis}\nPAPER_MODEL = 'exponential'\nSTARTS = 1\n"
+                     "SEED = 0\n")
     published = out / f"{data.stem}.published.json"
     # figures reach the notebook as in the report build (not with the test session's Agg)
-    env = {
-        **os.environ,
-        PUBLISH_ENV: str(published),
-        "MPLBACKEND": "module://matplotlib_inline.backend_inline",
-    }
-    client = NotebookClient(
-        nb,
-        timeout=300,
-        kernel_name="python3",
-        kernel_manager_class=_kernel_manager_class(),
-        resources={"metadata": {"path": str(out)}},
-    )
+    env = {**os.environ, PUBLISH_ENV: str(published),
+           "MPLBACKEND": "module://matplotlib_inline.backend_inline"}
+    client = NotebookClient(nb, timeout=300, kernel_name="python3",
+                            kernel_manager_class=_kernel_manager_class(),
+                            resources={"metadata": {"path": str(out)}})
     client.execute(env=env)
     items = json.loads(published.read_text())["items"]
     return nb, {item["name"]: item for item in items}
@@ -97,32 +87,24 @@ def _text(nb) -> str:
     return "\n".join(parts)
 
 
-@pytest.mark.parametrize(
-    "kind", ["pair tests only", "isobars only", "isometric", "a single pressure"]
-)
+@pytest.mark.parametrize("kind", ["pair tests only", "isobars only", "isometric",
+                                  "a single pressure"])
 def test_runs_through_on_every_kind_of_force_test(runs, kind):
     nb, items = runs[kind]
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
-    assert {
-        "model_chosen",
-        "max_relative_error_pct",
-        "rms_error_N",
-        "paper_model_lack_of_fit",
-    } <= set(items)
-    figures = sum(
-        1 for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {})
-    )
-    assert figures >= 2  # the data and the fit at least
+    assert {"model_chosen", "max_relative_error_pct", "rms_error_N",
+            "paper_model_lack_of_fit"} <= set(items)
+    figures = sum(1 for c in nb.cells for o in c.get("outputs", [])
+                  if "image/png" in o.get("data", {}))
+    assert figures >= 2   # the data and the fit at least
 
 
 def test_panels_adapt_to_what_the_data_hold(runs):
     pair_text = _text(runs["pair tests only"][0])
     iso_text = _text(runs["isobars only"][0])
     assert "no pair-only subset" in pair_text and "no pair-only subset" in iso_text
-    assert "isometric" in _text(runs["isometric"][0]) and "hysteresis" in _text(
-        runs["isometric"][0]
-    )
+    assert "isometric" in _text(runs["isometric"][0]) and "hysteresis" in _text(runs["isometric"][0])
     assert "only one pressure level" in _text(runs["a single pressure"][0])
 
 

@@ -28,15 +28,10 @@ def test_one_notebook_per_paper_figure_and_one_beyond():
 def test_committed_without_outputs(path):
     nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
-    dirty = [
-        i + 1
-        for i, c in enumerate(nb.cells)
-        if c.cell_type == "code" and (c.outputs or c.execution_count is not None)
-    ]
-    assert not dirty, (
-        f"{path.name}: cells {dirty} have outputs or execution counts "
-        "(clear them before committing)"
-    )
+    dirty = [i + 1 for i, c in enumerate(nb.cells)
+             if c.cell_type == "code" and (c.outputs or c.execution_count is not None)]
+    assert not dirty, f"{path.name}: cells {dirty} have outputs or execution counts " \
+                      "(clear them before committing)"
     assert not nb.metadata.get("widgets"), f"{path.name}: widget state committed"
 
 
@@ -46,9 +41,8 @@ def test_kernelspec_and_parameters_cell(path):
     spec = nb.metadata.get("kernelspec", {})
     assert spec.get("name") == "python3" and spec.get("language") == "python"
     first_code = next(c for c in nb.cells if c.cell_type == "code")
-    assert "parameters" in first_code.metadata.get("tags", []), (
+    assert "parameters" in first_code.metadata.get("tags", []), \
         f"{path.name}: the first code cell must be tagged 'parameters'"
-    )
     assert re.search(r"^\w+\s*=", first_code.source, flags=re.M), "parameters cell assigns nothing"
     assert "import" not in first_code.source, "the parameters cell holds only assignments"
 
@@ -57,9 +51,8 @@ def test_kernelspec_and_parameters_cell(path):
 def test_opens_with_what_the_paper_shows_and_what_is_synthetic(path):
     nb = nbformat.read(path, as_version=4)
     head = nb.cells[0]
-    assert head.cell_type == "markdown" and head.source.startswith("# "), (
+    assert head.cell_type == "markdown" and head.source.startswith("# "), \
         f"{path.name}: must open with a Markdown title"
-    )
     text = head.source.lower()
     assert "what the paper shows" in text or "beyond the paper" in text
     assert "synthetic" in text or "reconstructed" in text
@@ -70,11 +63,7 @@ def test_publishes_key_numbers_and_reads_data_from_parameters(path):
     nb = nbformat.read(path, as_version=4)
     code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
     assert "publish(" in code, f"{path.name}: publishes nothing to the report index"
-    body = "\n".join(
-        c.source
-        for c in nb.cells[1:]
-        if c.cell_type == "code" and "parameters" not in c.metadata.get("tags", [])
-    )
-    assert not re.search(r"['\"][^'\"]*data/[^'\"]+['\"]", body), (
+    body = "\n".join(c.source for c in nb.cells[1:] if c.cell_type == "code"
+                     and "parameters" not in c.metadata.get("tags", []))
+    assert not re.search(r"['\"][^'\"]*data/[^'\"]+['\"]", body), \
         f"{path.name}: a data path outside the parameters cell"
-    )

@@ -32,8 +32,8 @@ def test_every_family_declares_documented_specs(cls):
 def test_profiles_round_trip_with_their_derived_keys(name):
     profile = PROFILES[name]
     d = profile.to_dict()
-    assert "mean_delay_s" in d  # derived keys are written ...
-    assert ControllerProfile.from_dict(d) == profile  # ... and ignored on reading
+    assert "mean_delay_s" in d                      # derived keys are written ...
+    assert ControllerProfile.from_dict(d) == profile   # ... and ignored on reading
 
 
 def test_model_specs_are_paramspecs():
@@ -43,11 +43,8 @@ def test_model_specs_are_paramspecs():
 
 @given(st.floats(1e-6, 1e7, allow_nan=False))
 def test_json_units_round_trip_exactly(value):
-    for spec in (
-        MuscleGeometry.spec("p0"),
-        MODELS["exponential"].spec("beta_m"),
-        PassiveParams.spec("kc"),
-    ):
+    for spec in (MuscleGeometry.spec("p0"), MODELS["exponential"].spec("beta_m"),
+                 PassiveParams.spec("kc")):
         assert spec.from_json(spec.to_json(value)) == pytest.approx(value, rel=1e-15)
 
 

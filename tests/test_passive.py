@@ -22,15 +22,12 @@ v_st = st.floats(-1.0, 1.0, allow_nan=False)
 @given(z_st, v_st)
 def test_scalar_equals_vectorised(z, v):
     assert passive_force_scalar(z, v, *P.force_args()) == pytest.approx(
-        float(passive_force(z, v, P)), rel=1e-12, abs=1e-9
-    )
+        float(passive_force(z, v, P)), rel=1e-12, abs=1e-9)
 
 
 @given(z_st, v_st)
 def test_odd_symmetry(z, v):
-    assert float(passive_force(-z, -v, P)) == pytest.approx(
-        -float(passive_force(z, v, P)), abs=1e-9
-    )
+    assert float(passive_force(-z, -v, P)) == pytest.approx(-float(passive_force(z, v, P)), abs=1e-9)
 
 
 def test_bumper_only_beyond_free_stroke():
@@ -38,7 +35,7 @@ def test_bumper_only_beyond_free_stroke():
     fb = bumper_force(z, 0.0, P)
     law = lambda d: P.kb * d + P.kb3 * d**3  # noqa: E731 - the progressive buffer law
     np.testing.assert_allclose(fb, [law(0.007), 0.0, 0.0, 0.0, -law(0.002)])
-    assert P.kb3 > 0  # the default buffers are progressive (inferred, docs/model/calibration.md)
+    assert P.kb3 > 0   # the default buffers are progressive (inferred, docs/model/calibration.md)
 
 
 def test_static_spring_and_friction_levels():
@@ -54,9 +51,7 @@ def test_numba_compiles_the_same_law():
     numba = pytest.importorskip("numba")
     f = numba.njit(passive_force_scalar)
     for z, v in [(0.03, -0.2), (-0.019, 0.05), (0.001, 0.0)]:
-        assert f(z, v, *P.force_args()) == pytest.approx(
-            passive_force_scalar(z, v, *P.force_args())
-        )
+        assert f(z, v, *P.force_args()) == pytest.approx(passive_force_scalar(z, v, *P.force_args()))
 
 
 @pytest.mark.parametrize("kw", [{"m1": 0.0}, {"kc": -1.0}, {"v0": float("nan")}])

@@ -13,9 +13,8 @@ from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.seat.passive_data import read_passive_forces
 from pamident.seat.synthetic import SYNTHETIC_TRUTH, synthesize_passive_loop, write_passive_dataset
 
-OTHER = PassiveParams(
-    m1=50.0, kc=8000.0, zb=0.015, kb=6.0e4, kb3=2.0e8, cb=300.0, fd0=35.0, v0=0.005, c=100.0
-)
+OTHER = PassiveParams(m1=50.0, kc=8000.0, zb=0.015, kb=6.0e4, kb3=2.0e8, cb=300.0,
+                      fd0=35.0, v0=0.005, c=100.0)
 
 # Absolute tolerances [SI] for parameters whose truth may be 0; relative ones otherwise.
 REL = {"kc": 0.02, "zb": 0.02, "kb": 0.03, "cb": 0.25, "fd0": 0.12, "v0": 0.2}
@@ -38,12 +37,13 @@ def _check_recovery(fit, truth: PassiveParams):
 
 def test_design_matrix_matches_the_library_law():
     rng = np.random.default_rng(0)
-    z = rng.uniform(-30, 30, 200)  # mm
-    v = rng.uniform(-80, 80, 200)  # mm/s
+    z = rng.uniform(-30, 30, 200)            # mm
+    v = rng.uniform(-80, 80, 200)            # mm/s
     p = PassiveParams(kc=6000, zb=0.017, kb=8e4, kb3=1e8, cb=400, fd0=25, v0=0.008, c=50)
     theta = np.array([p.kc / 1e3, p.kb / 1e3, p.kb3 / 1e9, p.cb / 1e3, p.fd0, p.c / 1e3])
     got = design_matrix(z, v, p.zb * 1e3, p.v0 * 1e3) @ theta
-    np.testing.assert_allclose(got, load_cell_force(z * 1e-3, v * 1e-3, p), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(got, load_cell_force(z * 1e-3, v * 1e-3, p), rtol=1e-12,
+                               atol=1e-9)
 
 
 @pytest.mark.parametrize("seed, noise", [(1, 0.01), (7, 0.01), (3, 0.003)])
@@ -97,7 +97,7 @@ def test_prior_free_stroke_below_the_reach_is_raised_to_it():
     frame, _ = synthesize_passive_loop(seed=4, amplitude=0.015)
     fit = fit_passive(frame, prior=PassiveParams(zb=0.010))
     assert not fit.bumpers_reached
-    assert fit.passive.zb >= 0.0149  # no contact was seen up to 15 mm
+    assert fit.passive.zb >= 0.0149   # no contact was seen up to 15 mm
 
 
 def test_fixed_parameters_stay_fixed_and_others_still_recovered():
@@ -148,18 +148,15 @@ def test_reader_round_trip(tmp_path):
     assert json.loads(truth.read_text())["params"]["kc"] == 5000.0
 
 
-@pytest.mark.parametrize(
-    "mutate, message",
-    [
-        (lambda f: f.drop(columns=["force_N"]), "missing column"),
-        (lambda f: f.drop(columns=["velocity_mps", "time_s"]), "velocity_mps or time_s"),
-        (lambda f: f.assign(displacement_mm=f["displacement_mm"] / 1000), "look like metres"),
-        (lambda f: f.assign(velocity_mps=f["velocity_mps"] * 1000), "look like mm/s"),
-        (lambda f: f.assign(force_N=f["force_N"] / 1e4), "look like kN"),
-        (lambda f: f.assign(force_N=f["force_N"].where(f.index != 17)), "non-finite"),
-        (lambda f: f.head(5), "at least 20"),
-    ],
-)
+@pytest.mark.parametrize("mutate, message", [
+    (lambda f: f.drop(columns=["force_N"]), "missing column"),
+    (lambda f: f.drop(columns=["velocity_mps", "time_s"]), "velocity_mps or time_s"),
+    (lambda f: f.assign(displacement_mm=f["displacement_mm"] / 1000), "look like metres"),
+    (lambda f: f.assign(velocity_mps=f["velocity_mps"] * 1000), "look like mm/s"),
+    (lambda f: f.assign(force_N=f["force_N"] / 1e4), "look like kN"),
+    (lambda f: f.assign(force_N=f["force_N"].where(f.index != 17)), "non-finite"),
+    (lambda f: f.head(5), "at least 20"),
+])
 def test_reader_rejects_bad_files_in_one_line(tmp_path, loop, mutate, message):
     path = _write(tmp_path, mutate(loop))
     with pytest.raises(DataError, match=message) as info:
@@ -183,32 +180,24 @@ def test_cli_fit_passive(tmp_path, run_cli):
     csv, _ = write_passive_dataset(tmp_path / "pf.csv", seed=2)
     before = _digest(csv)
     js, png = tmp_path / "out.json", tmp_path / "fig.png"
-    code, out, err = run_cli(
-        "fit-passive", csv, "--json", js, "--plot", png, "--mass", "80", "--fix", "v0=0.01"
-    )
+    code, out, err = run_cli("fit-passive", csv, "--json", js, "--plot", png,
+                             "--mass", "80", "--fix", "v0=0.01")
     assert code == 0, err
     assert "kc" in out and "determined" in out
     d = json.loads(js.read_text())
     assert d["params"]["m1"]["value"] == 80.0
-    assert d["params"]["v0"] == {
-        **d["params"]["v0"],
-        "value": 0.01,
-        "vary": False,
-        "status": "fixed",
-    }
+    assert d["params"]["v0"] == {**d["params"]["v0"], "value": 0.01, "vary": False,
+                                 "status": "fixed"}
     assert d["passive"]["kc"] == pytest.approx(5000, rel=0.02)
     assert png.stat().st_size > 1000
     assert _digest(csv) == before
 
 
-@pytest.mark.parametrize(
-    "extra, message",
-    [
-        (("--fix", "zb"), "NAME=VALUE"),
-        (("--fix", "nope=1"), "cannot fix"),
-        (("--mass", "-3"), "positive"),
-    ],
-)
+@pytest.mark.parametrize("extra, message", [
+    (("--fix", "zb"), "NAME=VALUE"),
+    (("--fix", "nope=1"), "cannot fix"),
+    (("--mass", "-3"), "positive"),
+])
 def test_cli_bad_usage_exit_2(tmp_path, run_cli, extra, message):
     csv, _ = write_passive_dataset(tmp_path / "pf.csv", seed=2)
     code, out, err = run_cli("fit-passive", csv, *extra)

@@ -60,7 +60,6 @@ def em5():
 
 # -- numerics ---------------------------------------------------------------------------
 
-
 def test_linear_system_matches_lsim():
     """Friction off, muscles vented, inside the free stroke: a linear 1-DOF with an exact answer."""
     passive = PassiveParams(fd0=0.0, c=300.0)
@@ -111,14 +110,13 @@ def test_gain_table_error_is_small():
 
 # -- consistency with the chain modules ---------------------------------------------------
 
-
 def test_equation_of_motion_holds_at_every_output(em5):
     res = simulate(em5, controller="crio9074")
     zdot = res.body_vel - res.platform_vel
     lhs = res.passive.m1 * res.body_acc
     rhs = passive_force(res.z, zdot, res.passive) + res.force_achieved
     np.testing.assert_allclose(lhs, rhs, rtol=1e-9, atol=1e-6)
-    l1, l2 = res.lengths  # lm0·(1 − ε0) ∓ z, the seat's mounting
+    l1, l2 = res.lengths                      # lm0·(1 − ε0) ∓ z, the seat's mounting
     assert res.seat.mounting.contraction > 0
     exact = MUSCLE.force(res.p1 + P_ATM, l1) - MUSCLE.force(res.p2 + P_ATM, l2)
     np.testing.assert_allclose(res.force_achieved, exact, rtol=1e-6, atol=1e-3)
@@ -146,13 +144,11 @@ def test_pressures_follow_the_valve_model(em5, dead_time):
     valve = ValveParams(dead_time=dead_time)
     res = simulate(em5, controller=get_profile("atmega328p", jitter=0.0), valve=valve)
     for p, u in ((res.p1, res.u1), (res.p2, res.u2)):
-        np.testing.assert_allclose(
-            p, valve_response(u, res.fs, valve, p_initial=p[0]), rtol=1e-9, atol=1e-3
-        )
+        np.testing.assert_allclose(p, valve_response(u, res.fs, valve, p_initial=p[0]),
+                                   rtol=1e-9, atol=1e-3)
 
 
 # -- physics -------------------------------------------------------------------------------
-
 
 def test_passive_seat_resonates_near_2_hz(broadband):
     res = simulate(broadband, controller="passive")
@@ -220,9 +216,8 @@ def test_profiles_without_control_use_no_air(em5, controller, level):
     assert res.summary()["peak_air_power_W"] == 0.0
 
 
-@pytest.mark.parametrize(
-    "controller, tol", [("passive", 1e-12), ("ideal", 1e-12), ("atmega328p", 2e-4)]
-)
+@pytest.mark.parametrize("controller, tol", [("passive", 1e-12), ("ideal", 1e-12),
+                                             ("atmega328p", 2e-4)])
 def test_zero_input_keeps_the_seat_centred(controller, tol):
     n = 5001
     still = PlatformMotion(np.arange(n) / 1000.0, np.zeros(n), np.zeros(n), 1000.0)
@@ -232,7 +227,6 @@ def test_zero_input_keeps_the_seat_centred(controller, tol):
 
 
 # -- result and input handling ------------------------------------------------------------
-
 
 def test_result_round_trip_and_summary(tmp_path, em5):
     res = simulate(em5, controller="atmega328p", seed=7)
@@ -244,9 +238,7 @@ def test_result_round_trip_and_summary(tmp_path, em5):
     d = res.to_dict()
     json.dumps(d, allow_nan=True)
     s = d["summary"]
-    assert s["weighting"] == "Wd" and s["seat"] == pytest.approx(
-        s["body_aw_mps2"] / s["platform_aw_mps2"]
-    )
+    assert s["weighting"] == "Wd" and s["seat"] == pytest.approx(s["body_aw_mps2"] / s["platform_aw_mps2"])
     assert d["parameters"]["seed"] == 7 and "atmega328p" in str(res)
     fig = res.plot(t_range=(0, 5))
     assert len(fig.axes) == 4

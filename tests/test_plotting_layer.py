@@ -40,11 +40,8 @@ PENDING: dict[str, str] = {}
 
 #: Plotting modules that are not plot-function modules: ``firmwareplot`` composes whole
 #: figures of notebook 09 (Figures, like ``figures``), it has no axes-level plot functions.
-NOT_PLOT_MODULES = {
-    "pamident.plotting.style",
-    "pamident.plotting.figures",
-    "pamident.plotting.firmwareplot",
-}
+NOT_PLOT_MODULES = {"pamident.plotting.style", "pamident.plotting.figures",
+                    "pamident.plotting.firmwareplot"}
 
 
 def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
@@ -57,9 +54,8 @@ def _matplotlib_imports(path: Path) -> list[tuple[int, str]]:
             names = [node.module]
         else:
             continue
-        found += [
-            (node.lineno, n) for n in names if n == "matplotlib" or n.startswith("matplotlib.")
-        ]
+        found += [(node.lineno, n) for n in names
+                  if n == "matplotlib" or n.startswith("matplotlib.")]
     return found
 
 
@@ -72,10 +68,8 @@ def _library_files():
 
 def test_scan_finds_imports_in_functions_too(tmp_path):
     probe = tmp_path / "probe.py"
-    probe.write_text(
-        "import os\n\ndef f():\n    from matplotlib import pyplot as plt\n"
-        "    import matplotlib.ticker, numpy\n"
-    )
+    probe.write_text("import os\n\ndef f():\n    from matplotlib import pyplot as plt\n"
+                     "    import matplotlib.ticker, numpy\n")
     assert _matplotlib_imports(probe) == [(4, "matplotlib"), (5, "matplotlib.ticker")]
 
 
@@ -94,18 +88,12 @@ def test_allow_list_is_not_stale():
 
 
 def test_cli_only_asks_matplotlib_for_its_file_formats():
-    drawing = [
-        f"{rel}:{line}: {name}"
-        for rel, path in _library_files()
-        if rel.startswith("cli/")
-        for line, name in _matplotlib_imports(path)
-        if name != "matplotlib.figure"
-    ]
+    drawing = [f"{rel}:{line}: {name}" for rel, path in _library_files() if rel.startswith("cli/")
+               for line, name in _matplotlib_imports(path) if name != "matplotlib.figure"]
     assert not drawing, drawing
 
 
 # -- the plot functions ------------------------------------------------------------------
-
 
 def _plot_modules():
     for info in pkgutil.iter_modules(pamident.plotting.__path__, "pamident.plotting."):
@@ -126,13 +114,8 @@ PLOTS = [(m, n, f) for m, n, f in FUNCTIONS if n.endswith("_plot")]
 
 
 def test_there_are_plot_functions():
-    assert {n for _, n, _ in PLOTS} >= {
-        "spectrum_plot",
-        "analysis_plot",
-        "excitation_plot",
-        "simulation_plot",
-        "pressure_map_plot",
-    }
+    assert {n for _, n, _ in PLOTS} >= {"spectrum_plot", "analysis_plot", "excitation_plot",
+                                        "simulation_plot", "pressure_map_plot"}
 
 
 @pytest.mark.parametrize("module, name, func", PLOTS, ids=[n for _, n, _ in PLOTS])
@@ -140,17 +123,14 @@ def test_plot_signature(module, name, func):
     params = list(inspect.signature(func).parameters.values())
     assert params[0].kind == params[0].POSITIONAL_OR_KEYWORD, f"{name}: data comes first"
     ax = inspect.signature(func).parameters.get("ax")
-    assert ax is not None and ax.kind == ax.KEYWORD_ONLY and ax.default is None, (
+    assert ax is not None and ax.kind == ax.KEYWORD_ONLY and ax.default is None, \
         f"{name} must take ax=None as a keyword"
-    )
     assert params[-1].kind == params[-1].VAR_KEYWORD, f"{name} must take **style"
 
 
-@pytest.mark.parametrize(
-    "module, name, func",
-    [f for f in FUNCTIONS if not f[1].endswith("_plot")],
-    ids=[n for _, n, _ in FUNCTIONS if not n.endswith("_plot")],
-)
+@pytest.mark.parametrize("module, name, func",
+                         [f for f in FUNCTIONS if not f[1].endswith("_plot")],
+                         ids=[n for _, n, _ in FUNCTIONS if not n.endswith("_plot")])
 def test_other_public_functions_decorate_a_given_axes(module, name, func):
     first = next(iter(inspect.signature(func).parameters))
     assert first == "ax", f"{module}.{name}: not a *_plot function, so it must take ax first"
@@ -158,13 +138,13 @@ def test_other_public_functions_decorate_a_given_axes(module, name, func):
 
 # small data for each plot function, and how many axes it draws on
 
-
 def _spectral():
     from pamident.signals.spectral import analyze
 
     rng = np.random.default_rng(0)
     x = rng.standard_normal(2048)
-    return analyze(None, x, np.convolve(x, [0.5, 0.3, 0.2], mode="same"), fs=64.0, resolution=1.0)
+    return analyze(None, x, np.convolve(x, [0.5, 0.3, 0.2], mode="same"), fs=64.0,
+                   resolution=1.0)
 
 
 def _excitation():
@@ -179,19 +159,9 @@ def _simulation(gain=0.5, name="atmega328p"):
 
     t = np.arange(500) / 100.0
     a = np.sin(2 * np.pi * t)
-    return SimpleNamespace(
-        time=t,
-        platform_acc=a,
-        body_acc=gain * a,
-        z=0.01 * a,
-        p1=2e5 + 1e5 * a,
-        p2=2e5 - 1e5 * a,
-        u1=2 + a,
-        u2=2 - a,
-        fs=100.0,
-        passive=PassiveParams(),
-        profile=get_profile(name),
-    )
+    return SimpleNamespace(time=t, platform_acc=a, body_acc=gain * a, z=0.01 * a,
+                           p1=2e5 + 1e5 * a, p2=2e5 - 1e5 * a, u1=2 + a, u2=2 - a, fs=100.0,
+                           passive=PassiveParams(), profile=get_profile(name))
 
 
 def _pressure_map():
@@ -202,9 +172,8 @@ def _pressure_map():
 
 def _report_build():
     ok = SimpleNamespace(name="01_first", elapsed=3.2, ok=True, figures=[1, 2], failure=None)
-    bad = SimpleNamespace(
-        name="02_second", elapsed=1.1, ok=False, figures=[], failure=SimpleNamespace(cell=4)
-    )
+    bad = SimpleNamespace(name="02_second", elapsed=1.1, ok=False, figures=[],
+                          failure=SimpleNamespace(cell=4))
     return SimpleNamespace(runs=[ok, bad], elapsed=3.5, jobs=2, cache=True)
 
 
@@ -231,44 +200,27 @@ def _passive_fit():
 def _identification():
     t = np.arange(800) / 100.0
     a = np.sin(2 * np.pi * 1.5 * t) + 0.3 * np.sin(2 * np.pi * 4.0 * t)
-    series = {
-        "time": t,
-        "platform_acc": a,
-        "body_acc": 0.8 * a,
-        "body_acc_sim": 0.78 * a,
-        "z": 0.01 * a,
-        "z_sim": 0.0102 * a,
-    }
+    series = {"time": t, "platform_acc": a, "body_acc": 0.8 * a, "body_acc_sim": 0.78 * a,
+              "z": 0.01 * a, "z_sim": 0.0102 * a}
     return SimpleNamespace(series=series, validation_series=series, values={"zb": 0.012})
 
 
 def _arithmetic_table():
     import pandas as pd
 
-    return pd.DataFrame(
-        {
-            "max_error_mbar": [0.2, 40.0, 0.01],
-            "rms_error_mbar": [0.1, 5.0, 0.005],
-            "flash_bytes": [2828.0, 8126.0, np.nan],
-            "cycles_per_step": [6142.0, 5162.0, np.nan],
-            "max_loop_rate_Hz": [1327.0, 1444.0, 2000.0],
-        },
-        index=["firmware, expf", "firmware, table", "cRIO-9074"],
-    )
+    return pd.DataFrame({"max_error_mbar": [0.2, 40.0, 0.01], "rms_error_mbar": [0.1, 5.0, 0.005],
+                         "flash_bytes": [2828.0, 8126.0, np.nan],
+                         "cycles_per_step": [6142.0, 5162.0, np.nan],
+                         "max_loop_rate_Hz": [1327.0, 1444.0, 2000.0]},
+                        index=["firmware, expf", "firmware, table", "cRIO-9074"])
 
 
 def _resolution_study():
     import pandas as pd
 
-    return pd.DataFrame(
-        {
-            "table_bytes": [1400.0, 5500.0],
-            "max_code_error": [900.0, 274.0],
-            "rms_code_error": [30.0, 8.0],
-            "body_aw_change_pct": [-0.14, -0.03],
-        },
-        index=["11 x 21", "27 x 51"],
-    )
+    return pd.DataFrame({"table_bytes": [1400.0, 5500.0], "max_code_error": [900.0, 274.0],
+                         "rms_code_error": [30.0, 8.0], "body_aw_change_pct": [-0.14, -0.03]},
+                        index=["11 x 21", "27 x 51"])
 
 
 def _sweep_rows():
@@ -276,24 +228,19 @@ def _sweep_rows():
 
     rng = np.random.default_rng(4)
     n = 12
-    return pd.DataFrame(
-        {
-            "excitation": ["EM3"] * n + ["EM5"] * n,
-            "ka1": np.tile(np.linspace(0, 2000, n), 2),
-            "seat": rng.uniform(0.4, 1.2, 2 * n),
-            "max_abs_z_mm": rng.uniform(10, 22, 2 * n),
-            "peak_air_power_W": rng.uniform(20, 150, 2 * n),
-        }
-    )
+    return pd.DataFrame({"excitation": ["EM3"] * n + ["EM5"] * n,
+                         "ka1": np.tile(np.linspace(0, 2000, n), 2),
+                         "seat": rng.uniform(0.4, 1.2, 2 * n),
+                         "max_abs_z_mm": rng.uniform(10, 22, 2 * n),
+                         "peak_air_power_W": rng.uniform(20, 150, 2 * n)})
 
 
 def _mc_bands():
     import pandas as pd
 
-    index = pd.MultiIndex.from_tuples(
-        [("EM3", "600/900"), ("EM3", "1200/900"), ("EM5", "600/900"), ("EM5", "1200/900")],
-        names=["excitation", "gains"],
-    )
+    index = pd.MultiIndex.from_tuples([("EM3", "600/900"), ("EM3", "1200/900"),
+                                       ("EM5", "600/900"), ("EM5", "1200/900")],
+                                      names=["excitation", "gains"])
     cols = {}
     for q, shift in (("q05", -0.05), ("q50", 0.0), ("q95", 0.05)):
         cols[f"seat_{q}"] = np.array([1.0, 0.8, 0.7, 0.6]) + shift
@@ -305,44 +252,29 @@ def _sensitivity():
     import pandas as pd
 
     m = np.array([55.0, 70.0, 90.0, 110.0])
-    return pd.DataFrame(
-        {"excitation": ["EM5"] * 4, "m1": m, "ka1": 10 * m, "ka2": 12 * m, "seat": 0.5 + m / 1000}
-    )
+    return pd.DataFrame({"excitation": ["EM5"] * 4, "m1": m, "ka1": 10 * m, "ka2": 12 * m,
+                         "seat": 0.5 + m / 1000})
 
 
 def _ledger_table():
     import pandas as pd
 
-    return pd.DataFrame(
-        {
-            "paper": ["almost ±20 mm", "31.9 W"],
-            "pamident": ["21 mm", "9 W"],
-            "verdict": ["reproduced", "not"],
-        },
-        index=["em3_travel", "air_power_em6"],
-    )
+    return pd.DataFrame({"paper": ["almost ±20 mm", "31.9 W"], "pamident": ["21 mm", "9 W"],
+                         "verdict": ["reproduced", "not"]}, index=["em3_travel", "air_power_em6"])
 
 
 def _calibration_history():
-    return [
-        {"stage": "screen", "loss": 20.0},
-        {"stage": "screen", "loss": 14.0},
-        {"stage": "local", "loss": 12.0},
-        {"stage": "local", "loss": 11.0},
-    ]
+    return [{"stage": "screen", "loss": 20.0}, {"stage": "screen", "loss": 14.0},
+            {"stage": "local", "loss": 12.0}, {"stage": "local", "loss": 11.0}]
 
 
 def _ka2_tables():
     import pandas as pd
 
     ka2 = [0.0, 900.0, 10000.0]
-    lin = {
-        (c, tau): pd.DataFrame(
-            {"z_rms_mm": [7.0, 7.2, 8.0 if tau else 6.0]}, index=pd.Index(ka2, name="ka2_N_per_m")
-        )
-        for c in ("EM3", "EM5")
-        for tau in (0.03, 0.0)
-    }
+    lin = {(c, tau): pd.DataFrame({"z_rms_mm": [7.0, 7.2, 8.0 if tau else 6.0]},
+                                  index=pd.Index(ka2, name="ka2_N_per_m"))
+           for c in ("EM3", "EM5") for tau in (0.03, 0.0)}
     return lin
 
 
@@ -398,7 +330,7 @@ def test_plot_draws_into_the_given_axes_and_returns_a_pamplot(module, name, func
         pytest.skip(PENDING.get(module, "no example"))
     make, n_axes = EXAMPLES[name]
     data = make()
-    fig, grid = plt.subplots(1, n_axes + 1, squeeze=False)  # one axes more than needed
+    fig, grid = plt.subplots(1, n_axes + 1, squeeze=False)   # one axes more than needed
     try:
         axes = list(grid[0, :n_axes])
         handle = func(data, ax=axes if n_axes > 1 else axes[0])
@@ -412,7 +344,7 @@ def test_plot_draws_into_the_given_axes_and_returns_a_pamplot(module, name, func
             func(data, ax=list(grid[0]))
     finally:
         plt.close(fig)
-    alone = func(data)  # and on a figure of its own
+    alone = func(data)                                         # and on a figure of its own
     try:
         assert isinstance(alone, PamPlot) and alone.figure is not fig
         assert len([a for a in alone.axes if a.has_data()]) >= min(n_axes, 1)

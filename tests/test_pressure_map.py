@@ -23,7 +23,7 @@ def pmap():
 
 def test_forward_of_inverse_is_the_demand_on_the_feasible_region(pmap):
     F, Z = np.meshgrid(pmap.force, pmap.z, indexing="ij")
-    l1, l2 = pmap.mounting.lengths(MUSCLE, Z)  # the seat's mounting, as the controller
+    l1, l2 = pmap.mounting.lengths(MUSCLE, Z)     # the seat's mounting, as the controller
     ok1 = ~(pmap.saturated1 | pmap.infeasible1)
     ok2 = ~(pmap.saturated2 | pmap.infeasible2)
     assert ok1.mean() > 0.5 and ok2.mean() > 0.5
@@ -34,12 +34,9 @@ def test_forward_of_inverse_is_the_demand_on_the_feasible_region(pmap):
 def test_orientation_muscle_1_shortens_forward(pmap):
     # muscle 1 is at lc − z: pulling harder needs more pressure as z grows (it shortens);
     # the largest demand that neither muscle saturates anywhere on the stroke
-    i = max(
-        k
-        for k in range(pmap.force.size)
-        if not (pmap.saturated1[k].any() or pmap.saturated2[k].any())
-    )
-    assert pmap.force[i] >= 20.0  # ≈ 50 N: all the shortest pre-contracted muscle pulls at 8 bar
+    i = max(k for k in range(pmap.force.size)
+            if not (pmap.saturated1[k].any() or pmap.saturated2[k].any()))
+    assert pmap.force[i] >= 20.0     # ≈ 50 N: all the shortest pre-contracted muscle pulls at 8 bar
     assert np.all(np.diff(pmap.p1[i]) > 0)
     assert np.all(np.diff(pmap.p2[i]) < 0)
     # mirror symmetry of the pair
@@ -49,7 +46,7 @@ def test_orientation_muscle_1_shortens_forward(pmap):
 def test_masks_where_demand_exceeds_8_bar(pmap):
     F, Z = np.meshgrid(pmap.force, pmap.z, indexing="ij")
     g1 = MUSCLE.gain(pmap.mounting.lengths(MUSCLE, Z)[0])
-    demand = P_ATM + F / g1  # absolute model pressure, unclipped
+    demand = P_ATM + F / g1                     # absolute model pressure, unclipped
     np.testing.assert_array_equal(pmap.saturated1, demand > 8 * BAR)
     assert pmap.saturated1.any() and not pmap.saturated1[0].any()
     # the valve never delivers more than its rating, and saturated cells get the maximum
@@ -70,7 +67,7 @@ def test_infeasible_below_maximum_contraction():
 def test_set_level_at_zero_force(pmap):
     np.testing.assert_allclose(pmap.p1[0], P_ATM)
     np.testing.assert_allclose(pmap.p2[0], P_ATM)
-    np.testing.assert_allclose(pmap.u1[0], P_ATM / 1e5)  # Eq. 6: u = p/km
+    np.testing.assert_allclose(pmap.u1[0], P_ATM / 1e5)          # Eq. 6: u = p/km
     sl = pmap.set_level
     assert sl["delivered_gauge_bar"] == pytest.approx(1.01325)
     assert sl["command_V"] == pytest.approx(1.01325)
@@ -81,9 +78,7 @@ def test_frame_and_csv(tmp_path, pmap):
     frame = pmap.to_frame()
     assert len(frame) == pmap.force.size * pmap.z.size
     row = frame.iloc[5 * pmap.z.size + 7]
-    assert row["force_N"] == pmap.force[5] and row["displacement_mm"] == pytest.approx(
-        pmap.z[7] * 1e3
-    )
+    assert row["force_N"] == pmap.force[5] and row["displacement_mm"] == pytest.approx(pmap.z[7] * 1e3)
     assert row["p1_abs_bar"] == pytest.approx(pmap.p1[5, 7] / BAR)
     path = pmap.to_csv(tmp_path / "m.csv")
     from pamident.io.csvio import read_commented_csv
@@ -117,41 +112,21 @@ def test_c_header_values_match_the_map(tmp_path, pmap):
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
 def test_c_header_compiles_and_interpolates_like_python(tmp_path, pmap):
     header = pmap.to_c_header(tmp_path / "map.h")
-    subprocess.run(
-        [
-            "gcc",
-            "-fsyntax-only",
-            "-std=c99",
-            "-Wall",
-            "-Wextra",
-            "-pedantic",
-            "-Werror",
-            "-x",
-            "c",
-            str(header),
-        ],
-        check=True,
-    )
+    subprocess.run(["gcc", "-fsyntax-only", "-std=c99", "-Wall", "-Wextra", "-pedantic",
+                    "-Werror", "-x", "c", str(header)], check=True)
     src = tmp_path / "probe.c"
-    src.write_text(
-        '#include <stdio.h>\n#include "map.h"\n'
-        "int main(void) { float f, z;\n"
-        '  while (scanf("%f %f", &f, &z) == 2)\n'
-        '    printf("%u\\n", (unsigned)pam_map_lookup(pam_map_muscle1, f, z));\n'
-        "  return 0; }\n"
-    )
+    src.write_text('#include <stdio.h>\n#include "map.h"\n'
+                   "int main(void) { float f, z;\n"
+                   "  while (scanf(\"%f %f\", &f, &z) == 2)\n"
+                   "    printf(\"%u\\n\", (unsigned)pam_map_lookup(pam_map_muscle1, f, z));\n"
+                   "  return 0; }\n")
     exe = tmp_path / "probe"
     subprocess.run(["gcc", "-std=c99", "-Wall", "-Werror", "-o", str(exe), str(src)], check=True)
     rng = np.random.default_rng(1)
     f = np.concatenate([pmap.force[[0, 3, 50]], rng.uniform(-50, 650, 30)])
     z = np.concatenate([pmap.z[[0, 20, 36]] * 1e3, rng.uniform(-20, 20, 30)])
-    out = subprocess.run(
-        [str(exe)],
-        input="\n".join(f"{a} {b}" for a, b in zip(f, z)),
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout.split()
+    out = subprocess.run([str(exe)], input="\n".join(f"{a} {b}" for a, b in zip(f, z)),
+                         capture_output=True, text=True, check=True).stdout.split()
     from scipy.interpolate import RegularGridInterpolator
 
     code1, _, _ = pmap.dac_codes()
@@ -187,9 +162,8 @@ def test_plot(pmap):
 def test_cli_map_outputs(tmp_path, run_cli):
     for suffix in (".csv", ".png", ".h"):
         out = tmp_path / f"map{suffix}"
-        code, stdout, err = run_cli(
-            "map", "-o", out, "--n-force", "11", "--n-z", "9", "--json", tmp_path / "s.json"
-        )
+        code, stdout, err = run_cli("map", "-o", out, "--n-force", "11", "--n-z", "9",
+                                    "--json", tmp_path / "s.json")
         assert code == 0, err
         assert out.stat().st_size > 100 and "set level" in stdout
     d = json.loads((tmp_path / "s.json").read_text())
@@ -212,16 +186,13 @@ def test_cli_map_with_a_fit_json(tmp_path, run_cli):
     assert fit.read_bytes() == before
 
 
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (("-o", "map.txt"), ".csv, .png, .pdf, .svg, .h"),
-        (("-o", "map"), "unknown output format"),
-        (("-o", "m.h", "--controller", "ideal"), "no DAC"),
-        (("-o", "m.csv", "--n-z", "1"), "2 or more"),
-        (("-o", "m.csv", "--muscle", "missing.json"), "no such file"),
-    ],
-)
+@pytest.mark.parametrize("args, message", [
+    (("-o", "map.txt"), ".csv, .png, .pdf, .svg, .h"),
+    (("-o", "map"), "unknown output format"),
+    (("-o", "m.h", "--controller", "ideal"), "no DAC"),
+    (("-o", "m.csv", "--n-z", "1"), "2 or more"),
+    (("-o", "m.csv", "--muscle", "missing.json"), "no such file"),
+])
 def test_cli_map_errors(tmp_path, run_cli, monkeypatch, args, message):
     monkeypatch.chdir(tmp_path)
     code, _, err = run_cli("map", *args)

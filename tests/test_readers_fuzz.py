@@ -24,14 +24,8 @@ _N = 60
 
 def _table():
     t = np.arange(_N) / 100.0
-    return pd.DataFrame(
-        {
-            "time_s": t,
-            "platform_acc_mps2": np.sin(9 * t),
-            "body_acc_mps2": 0.5 * np.cos(9 * t),
-            "force_N": 100 * t,
-        }
-    )
+    return pd.DataFrame({"time_s": t, "platform_acc_mps2": np.sin(9 * t),
+                         "body_acc_mps2": 0.5 * np.cos(9 * t), "force_N": 100 * t})
 
 
 def _csv_bytes():
@@ -41,19 +35,15 @@ def _csv_bytes():
 
 def _lvm_bytes():
     f = _table()
-    head = (
-        "LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\n"
-        "Decimal_Separator\t,\nMulti_Headings\tYes\nX_Columns\tNo\nTime_Pref\tRelative\n"
-        "Operator\tJosé\n***End_of_Header***\t\n\t\nChannels\t3\t\t\t\nSamples\t60\t60\t60\t\n"
-        "Y_Unit_Label\tm/s^2\tm/s^2\tN\t\nX_Dimension\tTime\tTime\tTime\t\n"
-        "X0\t0,0000000000000000E+0\t0,0000000000000000E+0\t0,0000000000000000E+0\t\n"
-        "Delta_X\t0,010000\t0,010000\t0,010000\t\n***End_of_Header***\t\t\t\t\n"
-        "X_Value\tplatform_acc_mps2\tbody_acc_mps2\tforce_N\tComment\n"
-    )
-    rows = "".join(
-        "\t" + "\t".join(f"{v:.6f}".replace(".", ",") for v in r) + "\n"
-        for r in f[["platform_acc_mps2", "body_acc_mps2", "force_N"]].to_numpy()
-    )
+    head = ("LabVIEW Measurement\t\nWriter_Version\t2\nReader_Version\t2\nSeparator\tTab\n"
+            "Decimal_Separator\t,\nMulti_Headings\tYes\nX_Columns\tNo\nTime_Pref\tRelative\n"
+            "Operator\tJosé\n***End_of_Header***\t\n\t\nChannels\t3\t\t\t\nSamples\t60\t60\t60\t\n"
+            "Y_Unit_Label\tm/s^2\tm/s^2\tN\t\nX_Dimension\tTime\tTime\tTime\t\n"
+            "X0\t0,0000000000000000E+0\t0,0000000000000000E+0\t0,0000000000000000E+0\t\n"
+            "Delta_X\t0,010000\t0,010000\t0,010000\t\n***End_of_Header***\t\t\t\t\n"
+            "X_Value\tplatform_acc_mps2\tbody_acc_mps2\tforce_N\tComment\n")
+    rows = "".join("\t" + "\t".join(f"{v:.6f}".replace(".", ",") for v in r) + "\n"
+                   for r in f[["platform_acc_mps2", "body_acc_mps2", "force_N"]].to_numpy())
     return (head + rows).encode("cp1252")
 
 
@@ -64,30 +54,18 @@ def _tdms_bytes():
     buf = io.BytesIO()
     props = {"wf_increment": 0.01, "wf_start_offset": 0.0, "unit_string": "m/s^2"}
     with TdmsWriter(buf) as w:
-        w.write_segment(
-            [
-                RootObject({"name": "fuzz"}),
-                GroupObject("g", {}),
-                ChannelObject("g", "platform_acc_mps2", f["platform_acc_mps2"].to_numpy(), props),
-                ChannelObject("g", "body_acc_mps2", f["body_acc_mps2"].to_numpy(), props),
-                ChannelObject("g", "line", (np.arange(_N) % 2).astype(bool), {}),
-            ]
-        )
+        w.write_segment([RootObject({"name": "fuzz"}), GroupObject("g", {}),
+                         ChannelObject("g", "platform_acc_mps2", f["platform_acc_mps2"].to_numpy(), props),
+                         ChannelObject("g", "body_acc_mps2", f["body_acc_mps2"].to_numpy(), props),
+                         ChannelObject("g", "line", (np.arange(_N) % 2).astype(bool), {})])
     return buf.getvalue()
 
 
 def _mat_bytes():
     f = _table()
     buf = io.BytesIO()
-    scipy.io.savemat(
-        buf,
-        {
-            "rec": {c: f[c].to_numpy() for c in f.columns},
-            "fs": 100.0,
-            "data": f.to_numpy(),
-            "who": "lab",
-        },
-    )
+    scipy.io.savemat(buf, {"rec": {c: f[c].to_numpy() for c in f.columns}, "fs": 100.0,
+                           "data": f.to_numpy(), "who": "lab"})
     return buf.getvalue()
 
 
@@ -126,22 +104,8 @@ def _mutated(draw, suffix):
             j = draw(st.integers(0, len(lines) - 1))
             cells = lines[j].split(sep)
             c = draw(st.integers(0, len(cells) - 1))
-            cells[c] = draw(
-                st.sampled_from(
-                    [
-                        b"",
-                        b"nan",
-                        b"inf",
-                        b"-1e400",
-                        b"x",
-                        b"1e308",
-                        b"\xff\xfe",
-                        b"***End_of_Header***",
-                        b"0,5",
-                        b"#",
-                    ]
-                )
-            )
+            cells[c] = draw(st.sampled_from([b"", b"nan", b"inf", b"-1e400", b"x", b"1e308",
+                                             b"\xff\xfe", b"***End_of_Header***", b"0,5", b"#"]))
             lines[j] = sep.join(cells)
             raw = bytearray(b"\n".join(lines))
     return bytes(raw)
@@ -151,11 +115,9 @@ def _exercise(suffix, content):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"fuzz{suffix}"
         path.write_bytes(content)
-        for call in (
-            lambda: load_table(path, numeric=list(COLUMNS)),
-            lambda: read_timeseries(path, require=["platform_acc_mps2"]),
-            lambda: describe(path),
-        ):
+        for call in (lambda: load_table(path, numeric=list(COLUMNS)),
+                     lambda: read_timeseries(path, require=["platform_acc_mps2"]),
+                     lambda: describe(path)):
             try:
                 call()
             except PamidentError as exc:
@@ -168,10 +130,10 @@ def _exercise(suffix, content):
 def test_valid_files_read(suffix, tmp_path):
     path = tmp_path / f"ok{suffix}"
     path.write_bytes(VALID[suffix])
-    names = {"platform_acc_mps2": "data_2", "body_acc_mps2": "data_3"} if suffix == ".mat" else None
-    _, frame = read_timeseries(
-        path, require=["platform_acc_mps2"], **({"variable": "rec"} if suffix == ".mat" else {})
-    )
+    names = ({"platform_acc_mps2": "data_2", "body_acc_mps2": "data_3"}
+             if suffix == ".mat" else None)
+    _, frame = read_timeseries(path, require=["platform_acc_mps2"],
+                               **({"variable": "rec"} if suffix == ".mat" else {}))
     assert frame.attrs["fs"] == pytest.approx(100.0) and len(frame) == _N
     assert names is None or load_table(path, variable="data", map=names) is not None
 

@@ -36,15 +36,8 @@ def test_mat_file_loads_like_the_csv(tmp_path, table):
     csv = tmp_path / "t.csv"
     csvio.write_commented_csv(csv, table, {"d_m_mm": 10}, float_format="%.17g")
     mat = tmp_path / "t.mat"
-    scipy.io.savemat(
-        mat,
-        {
-            **{c: table[c].to_numpy() for c in table.columns},
-            "d_m_mm": 10.0,
-            "source": "rig 3",
-            "calibration": np.ones((3, 3)),
-        },
-    )
+    scipy.io.savemat(mat, {**{c: table[c].to_numpy() for c in table.columns},
+                           "d_m_mm": 10.0, "source": "rig 3", "calibration": np.ones((3, 3))})
     _, from_csv = load_table(csv, NUMERIC)
     meta, from_mat = load_table(mat, NUMERIC)
     assert set(from_mat.columns) == set(NUMERIC)
@@ -56,9 +49,8 @@ def test_mat_file_loads_like_the_csv(tmp_path, table):
 
 def test_mat_vectors_of_another_length_go_to_the_metadata(tmp_path, table):
     mat = tmp_path / "t.mat"
-    scipy.io.savemat(
-        mat, {**{c: table[c].to_numpy() for c in table.columns}, "range_bar": np.array([0.0, 8.0])}
-    )
+    scipy.io.savemat(mat, {**{c: table[c].to_numpy() for c in table.columns},
+                           "range_bar": np.array([0.0, 8.0])})
     meta, frame = load_table(mat, NUMERIC)
     assert list(frame.columns) == list(NUMERIC)
     assert "range_bar" in meta and "2 values" in meta["range_bar"]
@@ -111,11 +103,8 @@ def _write_tdms(path, groups, file_props=None):
 def test_tdms_file_loads_like_the_csv(tmp_path, table):
     path = tmp_path / "t.tdms"
     channels = {c: (table[c].to_numpy(), {"unit_string": c.split("_")[-1]}) for c in table.columns}
-    _write_tdms(
-        path,
-        {"empty": ({}, {}), "pam": ({"operator": "lab"}, channels)},
-        file_props={"d_m_mm": 10.0, "l_m0_mm": 250.0},
-    )
+    _write_tdms(path, {"empty": ({}, {}), "pam": ({"operator": "lab"}, channels)},
+                file_props={"d_m_mm": 10.0, "l_m0_mm": 250.0})
     meta, frame = load_table(path, NUMERIC)
     _same_columns(table, frame)
     assert meta["tdms_group"] == "pam" and meta["operator"] == "lab"
@@ -208,8 +197,7 @@ def test_unknown_suffix_lists_what_is_supported(tmp_path):
 
 def test_csv_line_numbers_count_the_header(tmp_path):
     path = tmp_path / "t.csv"
-    path.write_text(
-        "# source: x\n# d_m_mm: 10\n\npressure_bar,displacement_mm,force_N\n1,0,0\n1,1,1\n"
-    )
+    path.write_text("# source: x\n# d_m_mm: 10\n\npressure_bar,displacement_mm,force_N\n"
+                    "1,0,0\n1,1,1\n")
     _, frame = load_table(path, NUMERIC)
     assert frame.attrs["first_line"] == 5

@@ -29,37 +29,27 @@ def _notebook(cells) -> nbformat.NotebookNode:
 def _write_set(folder: Path) -> None:
     params = V4.new_code_cell("n_points = 4")
     params.metadata["tags"] = ["parameters"]
-    ok = _notebook(
-        [
-            V4.new_markdown_cell("# A working notebook\nTwo figures and three values."),
-            params,
-            V4.new_code_cell(
-                "import sys\nimport matplotlib.pyplot as plt\n"
-                "fig, ax = plt.subplots(); ax.plot(range(n_points)); plt.show()"
-            ),
-            V4.new_markdown_cell("## The second figure"),
-            V4.new_code_cell(
-                "fig, ax = plt.subplots(); ax.bar([1, 2], [3, 4]); plt.show()\n"
-                "from pamident.report import publish\nimport pandas as pd\n"
-                "publish('kernel_python', sys.executable, label='Kernel interpreter')\n"
-                "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz', headline=True, note='paper: 2 Hz')\n"
-                "publish('table', pd.DataFrame({'rms [m/s²]': [0.5, 0.25]}, index=['EM3', 'EM5']),"
-                " label='Per class')"
-            ),
-        ]
-    )
-    failing = _notebook(
-        [
-            V4.new_markdown_cell("# A failing notebook"),
-            V4.new_code_cell("x = 1"),
-            V4.new_markdown_cell("text"),
-            V4.new_code_cell(
-                "import matplotlib.pyplot as plt\nplt.plot([1, 2]); plt.show()\n"
-                "raise ValueError('the sensor file is empty')"
-            ),
-            V4.new_code_cell("never = True"),
-        ]
-    )
+    ok = _notebook([
+        V4.new_markdown_cell("# A working notebook\nTwo figures and three values."),
+        params,
+        V4.new_code_cell("import sys\nimport matplotlib.pyplot as plt\n"
+                         "fig, ax = plt.subplots(); ax.plot(range(n_points)); plt.show()"),
+        V4.new_markdown_cell("## The second figure"),
+        V4.new_code_cell("fig, ax = plt.subplots(); ax.bar([1, 2], [3, 4]); plt.show()\n"
+                         "from pamident.report import publish\nimport pandas as pd\n"
+                         "publish('kernel_python', sys.executable, label='Kernel interpreter')\n"
+                         "publish('resonance_Hz', 2.0412345, label='Resonance', unit='Hz', headline=True, note='paper: 2 Hz')\n"
+                         "publish('table', pd.DataFrame({'rms [m/s²]': [0.5, 0.25]}, index=['EM3', 'EM5']),"
+                         " label='Per class')"),
+    ])
+    failing = _notebook([
+        V4.new_markdown_cell("# A failing notebook"),
+        V4.new_code_cell("x = 1"),
+        V4.new_markdown_cell("text"),
+        V4.new_code_cell("import matplotlib.pyplot as plt\nplt.plot([1, 2]); plt.show()\n"
+                         "raise ValueError('the sensor file is empty')"),
+        V4.new_code_cell("never = True"),
+    ])
     folder.mkdir(parents=True, exist_ok=True)
     nbformat.write(ok, folder / "01_ok.ipynb")
     nbformat.write(failing, folder / "02_fails.ipynb")
@@ -89,9 +79,7 @@ def _check_index_links_every_figure(out: Path) -> None:
     for ref in targets:
         assert (out / ref).is_file(), f"index links a missing file {ref}"
     figures = sorted(p.relative_to(out).as_posix() for p in (out / "figures").glob("*.png"))
-    thumbs = sorted(
-        p.relative_to(out).as_posix() for p in (out / "figures" / "thumbs").glob("*.png")
-    )
+    thumbs = sorted(p.relative_to(out).as_posix() for p in (out / "figures" / "thumbs").glob("*.png"))
     assert figures, "no figures written"
     assert set(figures) <= targets, f"figures not linked: {set(figures) - targets}"
     assert set(thumbs) <= targets, f"thumbnails not shown: {set(thumbs) - targets}"
@@ -137,18 +125,17 @@ def test_index_links_every_figure_and_shows_published_values(built):
     out = root / "out"
     _check_index_links_every_figure(out)
     text = (out / "index.html").read_text(encoding="utf-8")
-    assert "Resonance" in text and "2.041 Hz" in text  # 4 significant digits
-    glance = text[text.index("At a glance") : text.index("<h2>Notebooks")]
+    assert "Resonance" in text and "2.041 Hz" in text          # 4 significant digits
+    glance = text[text.index("At a glance"):text.index("<h2>Notebooks")]
     assert "2.041 Hz" in glance and "paper: 2 Hz" in glance and "Kernel interpreter" not in glance
     assert "rms [m/s²]" in text and "EM5" in text and "0.25" in text
-    assert "02_fails.ipynb cell 4: ValueError" in text  # failure banner
+    assert "02_fails.ipynb cell 4: ValueError" in text         # failure banner
     pages = {p.name for p in out.glob("*.html")}
     assert pages == {"index.html", "01_ok.html", "02_fails.html"}
     summary = json.loads((out / "report.json").read_text())
     assert summary["ok"] is False and [n["ok"] for n in summary["notebooks"]] == [True, False]
-    assert not list(out.rglob(".*.tmp")) and not [
-        p for p in out.rglob(".*") if p.is_file() and p.parent.name != ".cache"
-    ]
+    assert not list(out.rglob(".*.tmp")) and not [p for p in out.rglob(".*") if p.is_file()
+                                                   and p.parent.name != ".cache"]
 
 
 def test_page_folds_code_but_keeps_parameters_open(built):
@@ -163,17 +150,13 @@ def test_page_folds_code_but_keeps_parameters_open(built):
 def test_cli_failure_is_one_line_with_exit_1(tmp_path, run_cli):
     folder = tmp_path / "nb"
     folder.mkdir()
-    nbformat.write(
-        _notebook([V4.new_markdown_cell("# x"), V4.new_code_cell("undefined_name")]),
-        folder / "01_broken.ipynb",
-    )
+    nbformat.write(_notebook([V4.new_markdown_cell("# x"), V4.new_code_cell("undefined_name")]),
+                   folder / "01_broken.ipynb")
     code, out, err = run_cli("report", "--notebooks", folder, "--out", tmp_path / "out", "--quiet")
     assert code == 1
     lines = err.strip().splitlines()
-    assert lines == [
-        "pamident report: error: 01_broken.ipynb cell 2: NameError: "
-        "name 'undefined_name' is not defined"
-    ]
+    assert lines == ["pamident report: error: 01_broken.ipynb cell 2: NameError: "
+                     "name 'undefined_name' is not defined"]
     assert (tmp_path / "out" / "01_broken.html").is_file()
     assert "01_broken" in out
 
@@ -195,7 +178,6 @@ def test_cli_bad_usage_exit_2(tmp_path, run_cli, case):
 
 
 # --- publish ------------------------------------------------------------------------------
-
 
 def test_publish_without_runner_only_displays(monkeypatch, capsys):
     monkeypatch.delenv(report.PUBLISH_ENV, raising=False)
@@ -252,20 +234,20 @@ def test_cached_reuses_and_invalidates(tmp_path, monkeypatch):
     monkeypatch.delenv(report.CACHE_ENV, raising=False)
     report.cached(_expensive, data)
     report.cached(_expensive, data)
-    assert len(CALLS) == 2  # no runner: plain calls
+    assert len(CALLS) == 2                                   # no runner: plain calls
     monkeypatch.setenv(report.CACHE_ENV, str(tmp_path / "cache"))
     CALLS.clear()
     assert report.cached(_expensive, data) == {"sum": 6.0}
-    assert report.cached(_expensive, str(data)) == {"sum": 6.0}  # same file, other spelling
+    assert report.cached(_expensive, str(data)) == {"sum": 6.0}   # same file, other spelling
     assert len(CALLS) == 1
     assert report.cached(_expensive, data, scale=2.0) == {"sum": 12.0}
-    assert len(CALLS) == 2  # other argument → other key
+    assert len(CALLS) == 2                                   # other argument → other key
     data.write_text("1 2 4")
-    assert report.cached(_expensive, data) == {"sum": 7.0}  # file contents are the key
+    assert report.cached(_expensive, data) == {"sum": 7.0}     # file contents are the key
     assert len(CALLS) == 3
     entries = list((tmp_path / "cache").glob("*.json"))
     assert len(entries) == 3
-    entries[0].write_bytes(b"garbage")  # a damaged entry is recomputed
+    entries[0].write_bytes(b"garbage")                       # a damaged entry is recomputed
     for e in entries[1:]:
         e.unlink()
     CALLS.clear()
@@ -288,7 +270,6 @@ def test_cache_prune_removes_unused_entries(tmp_path):
 
 
 # --- the real report, when it has been built ------------------------------------------------
-
 
 def test_built_report_index_links_every_figure():
     """Checks ``reports/`` after ``make report`` (CI builds it before the tests)."""
@@ -321,9 +302,8 @@ def test_fitted_muscle_is_shared_through_the_cache(tmp_path, monkeypatch):
 
 
 def test_paper_simulations_share_the_excitation_between_controllers():
-    res = paper.paper_simulations(
-        classes=("EM6",), controllers=("crio9074", "passive"), duration=5.0, fs=200.0, seed=3
-    )
+    res = paper.paper_simulations(classes=("EM6",), controllers=("crio9074", "passive"),
+                                  duration=5.0, fs=200.0, seed=3)
     a, p = res["EM6"]["crio9074"], res["EM6"]["passive"]
     assert (a.platform_acc == p.platform_acc).all()
     assert a.source["seed"] == 3 and tuple(a.source["band"]) == (0.5, 20.0)
@@ -347,5 +327,4 @@ def test_package_exports_are_not_shadowed_by_submodules():
     for name in package.__all__:
         assert not isinstance(getattr(package, name), types.ModuleType), name
     from pamident.report import publish
-
     assert callable(publish)

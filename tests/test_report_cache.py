@@ -12,14 +12,8 @@ from pamident.report import cache
 
 def _arrays_and_more(n, seed=0):
     rng = np.random.default_rng(seed)
-    return {
-        "x": rng.standard_normal(n),
-        "ints": np.arange(n),
-        "label": "run",
-        "n": n,
-        "pair": (1.5, "two"),
-        "nested": [{"k": np.float64(2.5)}],
-    }
+    return {"x": rng.standard_normal(n), "ints": np.arange(n), "label": "run", "n": n,
+            "pair": (1.5, "two"), "nested": [{"k": np.float64(2.5)}]}
 
 
 @pytest.fixture
@@ -54,8 +48,8 @@ def test_a_crafted_pickle_in_the_folder_is_never_loaded(folder, tmp_path):
 
     cache.cached(_arrays_and_more, 10)
     entry = next(folder.glob("*.json"))
-    entry.with_suffix(".pkl").write_bytes(pickle.dumps(Evil()))  # an old-style entry
-    entry.with_suffix(".npz").write_bytes(pickle.dumps(Evil()))  # arrays swapped for a pickle
+    entry.with_suffix(".pkl").write_bytes(pickle.dumps(Evil()))   # an old-style entry
+    entry.with_suffix(".npz").write_bytes(pickle.dumps(Evil()))   # arrays swapped for a pickle
     with pytest.warns(UserWarning, match="recomputing"):
         value = cache.cached(_arrays_and_more, 10)
     assert not marker.exists() and value["n"] == 10
@@ -71,12 +65,12 @@ def test_a_tampered_or_foreign_entry_is_recomputed(folder):
     cache.cached(counted, 3)
     entry = next(folder.glob("*.json"))
     doc = json.loads(entry.read_text())
-    doc["key"] = "0" * 32  # another cache's entry
+    doc["key"] = "0" * 32                                        # another cache's entry
     entry.write_text(json.dumps(doc))
     with pytest.warns(UserWarning, match="not an entry of this cache"):
         cache.cached(counted, 3)
     npz = entry.with_suffix(".npz")
-    npz.write_bytes(npz.read_bytes()[:-10] + b"0123456789")  # damaged arrays
+    npz.write_bytes(npz.read_bytes()[:-10] + b"0123456789")     # damaged arrays
     with pytest.warns(UserWarning, match="checksum"):
         out = cache.cached(counted, 3)
     assert calls == [3, 3, 3] and out["y"].tolist() == [3.0, 3.0, 3.0]
@@ -97,7 +91,7 @@ def test_an_entry_naming_a_foreign_type_is_refused(folder):
     def muscle():
         return Muscle()
 
-    assert cache.cached(muscle) == Muscle()  # stored by value, read back equal
+    assert cache.cached(muscle) == Muscle()            # stored by value, read back equal
     entry = next(folder.glob("*.json"))
     doc = json.loads(entry.read_text())
     doc["value"]["__value__"] = "os.system"

@@ -33,24 +33,16 @@ ANALYZED = ("platform_aw_mps2", "body_aw_mps2", "seat", "tp_peak", "tp_peak_freq
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
-    return write_example_recordings(
-        tmp_path_factory.mktemp("recordings") / "rig",
-        runs=RUNS,
-        duration=40.0,
-        short=["EM5_crio9074"],
-    )
+    return write_example_recordings(tmp_path_factory.mktemp("recordings") / "rig", runs=RUNS,
+                                    duration=40.0, short=["EM5_crio9074"])
 
 
 @pytest.fixture(scope="module")
 def built(folder, tmp_path_factory):
     out = tmp_path_factory.mktemp("report-rec") / "out"
-    result = report.build_report(
-        [NOTEBOOKS / "06_spectra_transmissibility.ipynb"],
-        out,
-        recordings=folder,
-        parameters={"DURATION_S": 40.0},
-        timeout=600,
-    )
+    result = report.build_report([NOTEBOOKS / "06_spectra_transmissibility.ipynb"], out,
+                                 recordings=folder, parameters={"DURATION_S": 40.0},
+                                 timeout=600)
     return out, result
 
 
@@ -83,20 +75,15 @@ def test_recorded_numbers_equal_analyze(built, folder, run_cli):
     rows = [k for k in result.key_numbers if k["source"] != "simulated"]
     assert {k["source"] for k in rows} == {f"{n}.{f}" for n, f in RUNS.items()}
     for name in {k["source"] for k in rows}:
-        code, text, err = run_cli(
-            "analyze", folder / name, *_analyze_args(folder, name), "--json", "-"
-        )
+        code, text, err = run_cli("analyze", folder / name, *_analyze_args(folder, name),
+                                  "--json", "-")
         assert code == 0, err
-        doc = json.loads(text[text.index("{") :])
+        doc = json.loads(text[text.index("{"):])
         m = doc["metrics"]
-        tp = load_dict(doc).summary()  # the analysis as analyze wrote it, read back
-        theirs = {
-            "platform_aw_mps2": m["platform"]["aw_mps2"],
-            "body_aw_mps2": m["body"]["aw_mps2"],
-            "seat": m["seat"],
-            "tp_peak": tp["tp_peak"],
-            "tp_peak_frequency_Hz": tp["tp_peak_frequency_Hz"],
-        }
+        tp = load_dict(doc).summary()          # the analysis as analyze wrote it, read back
+        theirs = {"platform_aw_mps2": m["platform"]["aw_mps2"], "body_aw_mps2": m["body"]["aw_mps2"],
+                  "seat": m["seat"], "tp_peak": tp["tp_peak"],
+                  "tp_peak_frequency_Hz": tp["tp_peak_frequency_Hz"]}
         mine = {k["quantity"]: k["value"] for k in rows if k["source"] == name}
         for q in ANALYZED:
             assert mine[q] == pytest.approx(theirs[q], rel=1e-9, abs=1e-12), (name, q)
@@ -111,8 +98,8 @@ def test_every_key_number_has_a_source_and_the_rest_is_simulated(built):
     keys = {(k["class"], k["controller"]): k["source"] for k in result.key_numbers}
     assert keys[("EM5", "atmega328p")] == "EM5_atmega328p.csv"
     assert keys[("EM3", "passive")] == "EM3_passive.tdms"
-    assert keys[("EM5", "crio9074")] == "simulated"  # its recording is unusable
-    assert keys[("EM3", "atmega328p")] == "simulated"  # no file for that role
+    assert keys[("EM5", "crio9074")] == "simulated"          # its recording is unusable
+    assert keys[("EM3", "atmega328p")] == "simulated"        # no file for that role
     for k in result.key_numbers:
         assert set(k) == {"quantity", "class", "controller", "value", "unit", "source"}
 
@@ -136,21 +123,15 @@ def test_model_beside_measurement_recovers_the_recorded_seat(built):
     item = next(it for r in result.runs for it in r.published if it["name"] == "model_vs_recording")
     table = report.published_frame(item)
     aw = table[table["quantity"] == "platform_aw_mps2 [m/s²]"]
-    assert np.allclose(aw["difference"], 0.0, atol=1e-9)  # the same platform input
+    assert np.allclose(aw["difference"], 0.0, atol=1e-9)     # the same platform input
     body = table[table["quantity"] == "body_aw_mps2 [m/s²]"]
     assert (body["difference [%]"].abs() < 25).all(), body
 
 
 def test_scan_roles_maps_and_ignored_files(folder, tmp_path):
     rs = scan_recordings(folder, check=False)
-    assert {f.role for f in rs.files} >= {
-        "pam_forces",
-        "passive_forces",
-        "EM3_passive",
-        "EM5_atmega328p",
-        "EM6_atmega328p",
-        "EM5_crio9074",
-    }
+    assert {f.role for f in rs.files} >= {"pam_forces", "passive_forces", "EM3_passive",
+                                           "EM5_atmega328p", "EM6_atmega328p", "EM5_crio9074"}
     assert rs.role("EM3_passive").options["map"]["body_acc_mps2"] == "Dev1/ai1"
     assert any(line.startswith("truth.json") for line in rs.ignored)
     (tmp_path / "EM5_atmega328p.csv").write_text("x")
@@ -166,24 +147,20 @@ def test_unreadable_file_is_unusable_not_fatal(tmp_path):
     assert not f.usable and "\n" not in f.check and f.check.startswith("EM5_atmega328p.csv")
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
-        ("{not json", "not JSON"),
-        ('{"EM5_atmega328p": {"mapping": {}}}', "unknown key 'mapping'"),
-        ('{"EM5_atmega328p": {"map": {"body_acc": "ai1"}}}', "not a pamident column"),
-        ('{"EM5_atmega328p": {"units": {"ai1": "furlongs"}}}', "not a unit"),
-        ('{"EM4_atmega328p": {"units": {"ai1": "g"}}}', "names no recording"),
-    ],
-)
+@pytest.mark.parametrize("text, message", [
+    ("{not json", "not JSON"),
+    ('{"EM5_atmega328p": {"mapping": {}}}', "unknown key 'mapping'"),
+    ('{"EM5_atmega328p": {"map": {"body_acc": "ai1"}}}', "not a pamident column"),
+    ('{"EM5_atmega328p": {"units": {"ai1": "furlongs"}}}', "not a unit"),
+    ('{"EM4_atmega328p": {"units": {"ai1": "g"}}}', "names no recording"),
+])
 def test_bad_map_json_is_one_line(tmp_path, run_cli, text, message):
     (tmp_path / "EM5_atmega328p.csv").write_text("time_s\n")
     (tmp_path / "map.json").write_text(text)
     with pytest.raises(UsageError, match=message):
         scan_recordings(tmp_path, check=False)
-    code, out, err = run_cli(
-        "report", "--recordings", tmp_path, "--out", tmp_path / "out", "--quiet"
-    )
+    code, out, err = run_cli("report", "--recordings", tmp_path, "--out", tmp_path / "out",
+                             "--quiet")
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
 
@@ -214,10 +191,10 @@ def test_parameters_follow_the_roles_each_notebook_declares(folder):
     assert set(p5["RECORDS"]) == {"EM3", "EM5", "EM6"}
     assert p5["RECORDS"]["EM3"]["passive"]["units"]["Dev1/ai1"] == "g"
     assert p5["CONTROLLERS"] == ["atmega328p", "crio9074", "passive"]
-    assert "CLASSES" not in p5  # already the recorded ones
+    assert "CLASSES" not in p5                                  # already the recorded ones
     report.inject_parameters(nb5, p5)
     ns: dict = {}
-    exec(nb5.cells[2].source, ns)  # the injected cell runs
+    exec(nb5.cells[2].source, ns)                               # the injected cell runs
     assert ns["RECORDS"] == p5["RECORDS"]
     nb4 = nbformat.read(NOTEBOOKS / "04_excitation_signals.ipynb", as_version=4)
     assert rs.parameters(nb4) == {}

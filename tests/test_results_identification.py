@@ -27,20 +27,8 @@ from pamident.seat.synthetic import synthesize_passive_loop
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 #: Summary keys every fit has, with the same meaning.
-SHARED = {
-    "n_points",
-    "n_varied",
-    "rms_error_N",
-    "max_error_N",
-    "max_relative_error",
-    "chisqr",
-    "redchi",
-    "aic",
-    "bic",
-    "success",
-    "identified",
-    "n_not_identified",
-}
+SHARED = {"n_points", "n_varied", "rms_error_N", "max_error_N", "max_relative_error",
+          "chisqr", "redchi", "aic", "bic", "success", "identified", "n_not_identified"}
 
 
 @pytest.fixture(scope="module")
@@ -92,16 +80,8 @@ def test_both_fits_share_summary_keys_and_the_parameter_table(muscle_fit, passiv
     assert p["m1_kg"] == 70.0 and p["m1_kg_stderr"] is None
     for fit in (muscle_fit, passive_fit):
         d = fit.to_dict()
-        assert SHARED - {
-            "n_varied",
-            "chisqr",
-            "redchi",
-            "aic",
-            "bic",
-            "success",
-            "identified",
-            "n_not_identified",
-        } <= set(d)
+        assert SHARED - {"n_varied", "chisqr", "redchi", "aic", "bic", "success", "identified",
+                         "n_not_identified"} <= set(d)
         assert {"params", "identifiability", "statistics", "notes", "provenance"} <= set(d)
         for name, row in fit.params.items():
             assert row.status in STATUSES
@@ -110,26 +90,15 @@ def test_both_fits_share_summary_keys_and_the_parameter_table(muscle_fit, passiv
             assert entry["status"] == row.status
             assert (entry["stderr"] is None) == (row.stderr is None)
         ident = d["identifiability"]
-        assert {
-            "identified",
-            "sentence",
-            "determined",
-            "not_identified",
-            "resolved_by_prior",
-            "fixed_by_user",
-            "consistent_with_zero",
-        } <= set(ident)
+        assert {"identified", "sentence", "determined", "not_identified", "resolved_by_prior",
+                "fixed_by_user", "consistent_with_zero"} <= set(ident)
         assert ident["sentence"] == fit.identifiability.sentence in fit.report()
 
 
 def test_the_status_says_how_each_value_was_obtained(muscle_fit, passive_fit):
     status = {k: p.status for k, p in muscle_fit.params.items()}
-    assert status == {
-        "beta_m": "prior",
-        "mu_m": "fitted given priors",
-        "eta_m": "fitted",
-        "nu_m": "fitted",
-    }
+    assert status == {"beta_m": "prior", "mu_m": "fitted given priors", "eta_m": "fitted",
+                      "nu_m": "fitted"}
     status = {k: p.status for k, p in passive_fit.params.items()}
     assert status["m1"] == "prior" and status["kc"] == status["fd0"] == "fitted"
     assert status["kb3"] == status["c"] == "consistent with zero"  # both are 0 in the truth

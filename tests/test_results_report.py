@@ -17,26 +17,13 @@ from pamident.results import load
 V4 = nbformat.v4
 #: The keys report.json had before it became a result; they stay.
 REPORT_KEYS = {"ok", "elapsed_s", "jobs", "cache", "notebooks"}
-NOTEBOOK_KEYS = {
-    "source",
-    "name",
-    "title",
-    "n_cells",
-    "elapsed_s",
-    "ok",
-    "failure",
-    "page",
-    "figures",
-    "published",
-}
+NOTEBOOK_KEYS = {"source", "name", "title", "n_cells", "elapsed_s", "ok", "failure", "page",
+                 "figures", "published"}
 
 
 def _nb(cells):
-    nb = V4.new_notebook(
-        metadata={
-            "kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}
-        }
-    )
+    nb = V4.new_notebook(metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                  "language": "python"}})
     nb.cells = cells
     return nb
 
@@ -46,25 +33,15 @@ def build(tmp_path_factory):
     root = tmp_path_factory.mktemp("build")
     folder = root / "nb"
     folder.mkdir()
-    nbformat.write(
-        _nb(
-            [
-                V4.new_markdown_cell("# Two figures"),
-                V4.new_code_cell(
-                    "import matplotlib.pyplot as plt\nfrom pamident.report import publish\n"
-                    "plt.plot([1, 2]); plt.show()"
-                ),
-                V4.new_markdown_cell("## Bars"),
-                V4.new_code_cell(
-                    "plt.bar([1], [2]); plt.show()\npublish('x_Hz', 1.25, unit='Hz', headline=True)"
-                ),
-            ]
-        ),
-        folder / "01_two.ipynb",
-    )
-    nbformat.write(
-        _nb([V4.new_markdown_cell("# Fails"), V4.new_code_cell("1 / 0")]), folder / "02_fails.ipynb"
-    )
+    nbformat.write(_nb([
+        V4.new_markdown_cell("# Two figures"),
+        V4.new_code_cell("import matplotlib.pyplot as plt\nfrom pamident.report import publish\n"
+                         "plt.plot([1, 2]); plt.show()"),
+        V4.new_markdown_cell("## Bars"),
+        V4.new_code_cell("plt.bar([1], [2]); plt.show()\npublish('x_Hz', 1.25, unit='Hz', headline=True)"),
+    ]), folder / "01_two.ipynb")
+    nbformat.write(_nb([V4.new_markdown_cell("# Fails"), V4.new_code_cell("1 / 0")]),
+                   folder / "02_fails.ipynb")
     result = build_report(folder, root / "out", jobs=2, timeout=60, cache=False)
     return folder, root / "out", result
 
@@ -104,7 +81,6 @@ def test_provenance_names_every_notebook_with_its_sha256(build):
     assert prov.parameters["jobs"] == 2 and prov.parameters["cache"] is False
     assert prov.parameters["timeout_s"] == 60.0
     from pamident import __version__
-
     assert prov.version == __version__
 
 
@@ -113,11 +89,8 @@ def test_read_back_result_renders_the_same_index(build, monkeypatch):
     _, out, result = build
     back = load(out / "report.json")
     assert isinstance(back, ReportResult) and back.ok is False
-    assert (
-        back.failure_lines()
-        == result.failure_lines()
-        == ["02_fails.ipynb cell 2: ZeroDivisionError: division by zero"]
-    )
+    assert back.failure_lines() == result.failure_lines() == [
+        "02_fails.ipynb cell 2: ZeroDivisionError: division by zero"]
     figures = [f for r in back.runs for f in r.figures]
     assert [f.caption for f in figures] == ["Two figures", "Bars"]
     assert all(f.png.is_file() and f.thumb.is_file() and f.page.is_file() for f in figures)

@@ -51,7 +51,7 @@ def test_transmissibility(tmp_path, analysis):
     tr = analysis.transmissibility
     assert_result_protocol(tr, tmp_path=tmp_path)
     again = spectral.Transmissibility.from_dict(tr.to_dict())
-    np.testing.assert_array_equal(again.h1, tr.h1)  # complex, exactly
+    np.testing.assert_array_equal(again.h1, tr.h1)           # complex, exactly
     np.testing.assert_array_equal(again.h2, tr.h2)
     np.testing.assert_array_equal(again.mask, tr.mask)
     assert again.summary() == tr.summary()
@@ -123,11 +123,8 @@ def test_excitation_whose_recipe_does_not_give_its_numbers_is_refused():
 def test_pressure_map(tmp_path):
     from pamident.muscle.models import Muscle
 
-    pmap = pressure_map(
-        Muscle(params={"nu_m": 0.05}),
-        force=[0.0, 50.0, 200.0, 400.0, 700.0],
-        z=np.linspace(-0.02, 0.02, 5),
-    )  # non-uniform force grid
+    pmap = pressure_map(Muscle(params={"nu_m": 0.05}), force=[0.0, 50.0, 200.0, 400.0, 700.0],
+                        z=np.linspace(-0.02, 0.02, 5))            # non-uniform force grid
     assert_result_protocol(pmap, tmp_path=tmp_path)
     again = PressureMap.from_dict(pmap.to_dict())
     np.testing.assert_array_equal(again.p1, pmap.p1)
@@ -139,10 +136,8 @@ def test_pressure_map(tmp_path):
 
 
 def test_missing_key_is_a_data_error(analysis):
-    for cls, result in (
-        (spectral.Analysis, analysis),
-        (spectral.Spectrum, analysis.transmissibility.psd_body),
-    ):
+    for cls, result in ((spectral.Analysis, analysis),
+                        (spectral.Spectrum, analysis.transmissibility.psd_body)):
         d = result.to_dict()
         del d["frequency_Hz"]
         with pytest.raises(DataError, match="frequency_Hz"):
@@ -160,12 +155,8 @@ def test_command_outputs_are_read_back_by_load(run_cli, tmp_path):
 
     x, y, fs = _record(n=4000, fs=100.0)
     csv = tmp_path / "run.csv"
-    write_timeseries(
-        csv,
-        pd.DataFrame(
-            {"time_s": np.arange(x.size) / fs, "platform_acc_mps2": x, "body_acc_mps2": y}
-        ),
-    )
+    write_timeseries(csv, pd.DataFrame({"time_s": np.arange(x.size) / fs,
+                                        "platform_acc_mps2": x, "body_acc_mps2": y}))
     js = tmp_path / "a.json"
     assert run_cli("analyze", csv, "--resolution", "1", "--json", js)[0] == 0
     back = load(js)
@@ -176,30 +167,13 @@ def test_command_outputs_are_read_back_by_load(run_cli, tmp_path):
     assert record.path == str(csv) and record.sha256 == sha256_of(csv)
 
     js = tmp_path / "e.json"
-    assert (
-        run_cli(
-            "excite",
-            "EM5",
-            "--duration",
-            "10",
-            "--fs",
-            "100",
-            "--seed",
-            "4",
-            "-o",
-            tmp_path / "e.csv",
-            "--json",
-            js,
-        )[0]
-        == 0
-    )
+    assert run_cli("excite", "EM5", "--duration", "10", "--fs", "100", "--seed", "4",
+                   "-o", tmp_path / "e.csv", "--json", js)[0] == 0
     exc = load(js)
     assert isinstance(exc, Excitation) and exc.seed == 4
     assert _same(exc.summary(), synthesize("EM5", 10.0, 100.0, seed=4).summary())
 
     js = tmp_path / "m.json"
-    assert (
-        run_cli("map", "-o", tmp_path / "m.csv", "--n-force", "5", "--n-z", "3", "--json", js)[0]
-        == 0
-    )
+    assert run_cli("map", "-o", tmp_path / "m.csv", "--n-force", "5", "--n-z", "3",
+                   "--json", js)[0] == 0
     assert isinstance(load(js), PressureMap) and load(js).summary()["n_z"] == 3

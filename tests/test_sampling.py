@@ -16,7 +16,7 @@ def _printed(t, fmt):
 
 
 def test_400_hz_log_stamped_to_1_ms_is_uniform_at_exactly_400_hz():
-    t = np.round(np.arange(40000) / 400.0, 3)  # steps of 2 and 3 ms
+    t = np.round(np.arange(40000) / 400.0, 3)          # steps of 2 and 3 ms
     assert set(np.round(np.diff(t), 4)) == {0.002, 0.003}
     c = clock(t)
     assert c.fs_Hz == 400.0 and c.exact
@@ -49,12 +49,9 @@ def test_pamidents_own_excite_output_at_2048_hz(tmp_path):
 @pytest.mark.parametrize("gap", [2, 3, 50])
 def test_gap_is_refused_naming_the_step(gap):
     t = np.round(np.arange(20000) / 1000.0, 6)
-    t = np.concatenate([t[:7000], t[7000 + gap - 1 :]])  # gap-1 samples lost at sample 7000
-    with pytest.raises(
-        DataError,
-        match=r"not uniformly sampled: the step at sample 7000 "
-        r"\(t = 6\.999 s\)",
-    ):
+    t = np.concatenate([t[:7000], t[7000 + gap - 1:]])  # gap-1 samples lost at sample 7000
+    with pytest.raises(DataError, match=r"not uniformly sampled: the step at sample 7000 "
+                                        r"\(t = 6\.999 s\)"):
         clock(t)
 
 
@@ -86,17 +83,9 @@ def test_unusual_rate_falls_back_to_the_fitted_one():
     assert c.fs_Hz == pytest.approx(fs, rel=1e-9)
 
 
-@pytest.mark.parametrize(
-    "step, rate",
-    [
-        ("0.000977", 1024.0),
-        ("3,906250E-5", 25600.0),
-        ("1.953125E-5", 51200.0),
-        ("0.000250", 4000.0),
-        ("0.500000", 2.0),
-        ("0.0025", 400.0),
-    ],
-)
+@pytest.mark.parametrize("step, rate", [("0.000977", 1024.0), ("3,906250E-5", 25600.0),
+                                        ("1.953125E-5", 51200.0), ("0.000250", 4000.0),
+                                        ("0.500000", 2.0), ("0.0025", 400.0)])
 def test_rate_from_a_printed_step(step, rate):
     assert rate_from_step(step) == rate
 
@@ -117,22 +106,18 @@ def test_csv_time_series_printed_to_ms_reads(tmp_path):
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    fs=st.sampled_from([100.0, 400.0, 500.0, 1000.0, 1024.0, 2048.0, 2500.0, 5000.0]),
-    n=st.integers(50, 3000),
-    t0=st.floats(0, 1000),
-    decimals=st.integers(3, 8),
-)
+@given(fs=st.sampled_from([100.0, 400.0, 500.0, 1000.0, 1024.0, 2048.0, 2500.0, 5000.0]),
+       n=st.integers(50, 3000), t0=st.floats(0, 1000), decimals=st.integers(3, 8))
 def test_rounded_uniform_clocks_are_accepted_with_their_rate(fs, n, t0, decimals):
     t0 = round(t0, 2)
-    if 10.0**-decimals > 0.45 / fs:
+    if 10.0 ** -decimals > 0.45 / fs:
         decimals = 6
     t = np.round(t0 + np.arange(n) / fs, decimals)
     if np.any(np.diff(t) <= 0):
         return
     c = clock(t)
-    assert c.fs_Hz == pytest.approx(fs, rel=max(10.0**-decimals * fs / n * 4, 1e-9))
-    assert c.jitter_max_s <= 0.5 * 10.0**-decimals + 1e-9
+    assert c.fs_Hz == pytest.approx(fs, rel=max(10.0 ** -decimals * fs / n * 4, 1e-9))
+    assert c.jitter_max_s <= 0.5 * 10.0 ** -decimals + 1e-9
 
 
 @settings(max_examples=40, deadline=None)
@@ -140,6 +125,6 @@ def test_rounded_uniform_clocks_are_accepted_with_their_rate(fs, n, t0, decimals
 def test_lost_samples_are_always_refused(n, at, lost):
     t = np.round(np.arange(n + lost) / 1000.0, 6)
     i = int(at * n)
-    t = np.concatenate([t[:i], t[i + lost :]])
+    t = np.concatenate([t[:i], t[i + lost:]])
     with pytest.raises(DataError, match="not uniformly sampled"):
         sampling_rate(t)

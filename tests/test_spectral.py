@@ -19,7 +19,7 @@ M, K, C = 70.0, 10e3, 300.0
 def tp_1dof(f, m=M, k=K, c=C):
     """Analytic absolute-acceleration transmissibility (k + jωc)/(k − mω² + jωc)."""
     w = 2 * np.pi * np.asarray(f)
-    return (k + 1j * w * c) / (k - m * w**2 + 1j * w * c)
+    return (k + 1j * w * c) / (k - m * w ** 2 + 1j * w * c)
 
 
 def base_excited_record(duration=200.0, fs=500.0, band=(0.5, 10.0), seed=0, noise=0.0):
@@ -40,11 +40,11 @@ def base_excited_record(duration=200.0, fs=500.0, band=(0.5, 10.0), seed=0, nois
 
 # --- resolution, segment length ---------------------------------------------------------
 
-
 def test_segment_length_from_resolution_and_actual_resolution():
     assert spectral.segment_length(1000.0, 0.05) == 20000
     assert spectral.segment_length(1000.0, 0.3) == 3333
-    s = spectral.welch_psd(np.random.default_rng(0).standard_normal(10000), 1000.0, resolution=0.3)
+    s = spectral.welch_psd(np.random.default_rng(0).standard_normal(10000), 1000.0,
+                           resolution=0.3)
     assert s.nperseg == 3333 and s.resolution == pytest.approx(1000.0 / 3333)
     assert s.f[1] == pytest.approx(s.resolution)
 
@@ -74,35 +74,30 @@ def test_too_short_for_resolution_is_data_error():
 
 # --- equality with SciPy -----------------------------------------------------------------
 
-
-@pytest.mark.parametrize(
-    "window, overlap, detrend",
-    [
-        ("hann", 0.5, "constant"),
-        ("hamming", 0.75, "linear"),
-        ("boxcar", 0.0, False),
-        (("tukey", 0.25), 0.6, "constant"),
-    ],
-)
+@pytest.mark.parametrize("window, overlap, detrend", [
+    ("hann", 0.5, "constant"), ("hamming", 0.75, "linear"), ("boxcar", 0.0, False),
+    (("tukey", 0.25), 0.6, "constant"),
+])
 def test_psd_and_csd_equal_scipy(window, overlap, detrend):
     rng = np.random.default_rng(2)
     fs = 250.0
     x = rng.standard_normal(7777) + 0.01 * np.arange(7777)
     y = ss.lfilter([1, 0.5], [1, -0.3], x) + rng.standard_normal(x.size)
-    s = spectral.welch_psd(x, fs, resolution=0.5, window=window, overlap=overlap, detrend=detrend)
+    s = spectral.welch_psd(x, fs, resolution=0.5, window=window, overlap=overlap,
+                           detrend=detrend)
     noverlap = s.noverlap
-    f, p = ss.welch(x, fs, window=window, nperseg=s.nperseg, noverlap=noverlap, detrend=detrend)
+    f, p = ss.welch(x, fs, window=window, nperseg=s.nperseg, noverlap=noverlap,
+                    detrend=detrend)
     np.testing.assert_allclose(s.f, f)
     np.testing.assert_allclose(s.psd, p, rtol=1e-10, atol=1e-14 * p.max())
-    _, pxy = ss.csd(x, y, fs, window=window, nperseg=s.nperseg, noverlap=noverlap, detrend=detrend)
-    _, mine = spectral.cross_spectrum(
-        x, y, fs, resolution=0.5, window=window, overlap=overlap, detrend=detrend
-    )
+    _, pxy = ss.csd(x, y, fs, window=window, nperseg=s.nperseg, noverlap=noverlap,
+                    detrend=detrend)
+    _, mine = spectral.cross_spectrum(x, y, fs, resolution=0.5, window=window,
+                                      overlap=overlap, detrend=detrend)
     np.testing.assert_allclose(mine, pxy, rtol=1e-10, atol=1e-14 * np.abs(pxy).max())
 
 
 # --- degrees of freedom and confidence bands --------------------------------------------
-
 
 def test_welch_dof_closed_forms():
     # no overlap: independent segments, 2 dof each
@@ -110,12 +105,10 @@ def test_welch_dof_closed_forms():
     # Hann at 50 %: rho(1) = 1/6 exactly, so nu = 2K / (1 + 2 (1 - 1/K) / 36)
     for k in (2, 17, 100):
         assert spectral.welch_dof(k, 1000, 500, "hann") == pytest.approx(
-            2 * k / (1 + 2 * (1 - 1 / k) / 36), rel=1e-12
-        )
+            2 * k / (1 + 2 * (1 - 1 / k) / 36), rel=1e-12)
     # boxcar at 50 %: rho(1) = 1/2
     assert spectral.welch_dof(50, 1000, 500, "boxcar") == pytest.approx(
-        100 / (1 + 2 * (1 - 1 / 50) * 0.25), rel=1e-12
-    )
+        100 / (1 + 2 * (1 - 1 / 50) * 0.25), rel=1e-12)
     # heavy overlap adds segments but little information
     assert spectral.welch_dof(97, 1000, 750, "hann") < 1.1 * spectral.welch_dof(49, 1000, 500)
 
@@ -125,9 +118,8 @@ def test_variance_of_white_noise_estimate_matches_dof(overlap):
     # Var(G^)/G^2 = 2/nu over many records of 7 (50 %) or 13 (75 %) Hann segments; the
     # uncorrected 2K would be 5 % (50 %) and 87 % (75 %) off
     records = np.random.default_rng(3).standard_normal((2500, 256))
-    psd = np.array(
-        [spectral.welch_psd(x, 64.0, resolution=1.0, overlap=overlap).psd for x in records]
-    )[:, 1:-1]
+    psd = np.array([spectral.welch_psd(x, 64.0, resolution=1.0, overlap=overlap).psd
+                    for x in records])[:, 1:-1]
     s = spectral.welch_psd(records[0], 64.0, resolution=1.0, overlap=overlap)
     rel_var = np.mean(np.var(psd, axis=0) / np.mean(psd, axis=0) ** 2)
     assert rel_var == pytest.approx(2 / s.dof, rel=0.025)
@@ -137,7 +129,7 @@ def test_variance_of_white_noise_estimate_matches_dof(overlap):
 @pytest.mark.parametrize("overlap", [0.5, 0.75])
 def test_white_noise_psd_inside_its_band_at_the_stated_rate(overlap):
     fs, sigma = 200.0, 1.7
-    true = sigma**2 / (fs / 2)
+    true = sigma ** 2 / (fs / 2)
     inside = []
     for seed in range(24):
         x = sigma * np.random.default_rng(seed).standard_normal(12_000)
@@ -171,7 +163,6 @@ def test_parseval(kind):
 
 # --- H1, H2, coherence, Tp ---------------------------------------------------------------
 
-
 def test_h1_of_known_filter_in_magnitude_and_phase_h2_biased_by_output_noise():
     rng = np.random.default_rng(6)
     fs = 500.0
@@ -188,7 +179,7 @@ def test_h1_of_known_filter_in_magnitude_and_phase_h2_biased_by_output_noise():
     stop = (tr.f > 120) & (tr.f < 200)
     assert np.median(np.abs(tr.h2[stop]) / np.abs(h[stop])) > 3
     # coherence = |H|²Gxx / (|H|²Gxx + Gnn), with Gxx = 1, Gnn = 0.05² (same scaling)
-    expected = np.abs(h) ** 2 / (np.abs(h) ** 2 + 0.05**2)
+    expected = np.abs(h) ** 2 / (np.abs(h) ** 2 + 0.05 ** 2)
     high = (expected > 0.9) & (tr.f > 0)
     np.testing.assert_allclose(tr.coherence[high], expected[high], atol=0.03)
     assert np.mean(np.abs(tr.coherence - expected)[1:-1]) < 0.03
@@ -217,7 +208,8 @@ def test_mask_follows_the_platform_psd_or_the_given_band():
     assert 0.4 < lo < 1.0 and 8.0 < hi < 14.0
     g = tr.psd_platform.psd
     assert np.all(g[tr.mask] >= 0.01 * g[1:].max()) and not tr.mask[0]
-    given_band = spectral.transmissibility(platform, body, 200.0, resolution=0.25, band=(2.0, 5.0))
+    given_band = spectral.transmissibility(platform, body, 200.0, resolution=0.25,
+                                           band=(2.0, 5.0))
     assert given_band.band == (2.0, 5.0) and given_band.mask_fraction is None
     np.testing.assert_array_equal(given_band.mask, (tr.f >= 2.0) & (tr.f <= 5.0))
 
@@ -233,25 +225,11 @@ def test_tp_is_nan_not_a_warning_where_the_platform_is_silent():
 
 # --- analyze -----------------------------------------------------------------------------
 
-
 def assert_analyze_contract(doc):
     """The ``analyze --json`` keys of docs/cli.md#pamident-analyze and the additions the brief asks for."""
-    for key in (
-        "frequency_Hz",
-        "psd_platform",
-        "psd_body",
-        "transmissibility",
-        "h1_mag",
-        "h1_phase_deg",
-        "coherence",
-        "psd_platform_lower",
-        "psd_platform_upper",
-        "psd_body_lower",
-        "psd_body_upper",
-        "resolution_Hz",
-        "band_Hz",
-        "params",
-    ):
+    for key in ("frequency_Hz", "psd_platform", "psd_body", "transmissibility", "h1_mag",
+                "h1_phase_deg", "coherence", "psd_platform_lower", "psd_platform_upper",
+                "psd_body_lower", "psd_body_upper", "resolution_Hz", "band_Hz", "params"):
         assert key in doc, key
         if key.startswith(("psd", "trans", "h1", "coh")):
             assert len(doc[key]) == len(doc["frequency_Hz"]), key
@@ -272,8 +250,7 @@ def test_analyze_frame_and_arrays_agree_and_json_holds_the_contract():
     doc = json.loads(to_json_text(a.to_dict()))
     assert_analyze_contract(doc)
     assert doc["metrics"]["seat"] == pytest.approx(
-        a.metrics["body"]["aw_mps2"] / a.metrics["platform"]["aw_mps2"]
-    )
+        a.metrics["body"]["aw_mps2"] / a.metrics["platform"]["aw_mps2"])
     assert len(doc["frequency_Hz"]) == len(doc["transmissibility"])
     assert doc["params"]["resolution_Hz"] == pytest.approx(200 / doc["params"]["nperseg"])
     assert doc["params"]["weighting"] == "Wd"
@@ -299,17 +276,11 @@ def test_analyze_plot_has_the_four_panels():
     assert len(ax_psd.collections) >= 2  # two confidence bands
 
 
-@pytest.mark.parametrize(
-    "bad, error",
-    [
-        (dict(band=(5.0, 1.0)), UsageError),
-        (dict(overlap=1.0), UsageError),
-        (dict(confidence=1.5), UsageError),
-        (dict(weighting="Wz"), UsageError),
-        (dict(resolution=0.001), DataError),
-        (dict(window="nosuchwindow"), UsageError),
-    ],
-)
+@pytest.mark.parametrize("bad, error", [
+    (dict(band=(5.0, 1.0)), UsageError), (dict(overlap=1.0), UsageError),
+    (dict(confidence=1.5), UsageError), (dict(weighting="Wz"), UsageError),
+    (dict(resolution=0.001), DataError), (dict(window="nosuchwindow"), UsageError),
+])
 def test_analyze_rejects_bad_settings(bad, error):
     t, platform, body = base_excited_record(duration=20.0, fs=100.0)
     with pytest.raises(error):
@@ -332,7 +303,6 @@ def test_bad_signals_are_data_errors():
 
 # --- invariants --------------------------------------------------------------------------
 
-
 @given(scale=st.floats(1e-3, 1e3), gain=st.floats(1e-2, 1e2), seed=st.integers(0, 2**16))
 def test_psd_scales_quadratically_and_tp_is_a_ratio(scale, gain, seed):
     rng = np.random.default_rng(seed)
@@ -340,9 +310,8 @@ def test_psd_scales_quadratically_and_tp_is_a_ratio(scale, gain, seed):
     y = np.convolve(x, [0.5, 0.3, 0.2], mode="same")
     base = spectral.transmissibility(x, y, 64.0, resolution=1.0)
     scaled = spectral.transmissibility(scale * x, scale * gain * y, 64.0, resolution=1.0)
-    np.testing.assert_allclose(
-        scaled.psd_platform.psd, scale**2 * base.psd_platform.psd, rtol=1e-9, atol=1e-300
-    )
+    np.testing.assert_allclose(scaled.psd_platform.psd, scale ** 2 * base.psd_platform.psd,
+                               rtol=1e-9, atol=1e-300)
     sel = base.mask
     np.testing.assert_allclose(scaled.tp[sel], gain * base.tp[sel], rtol=1e-9)
     np.testing.assert_allclose(scaled.coherence[sel], base.coherence[sel], rtol=1e-7, atol=1e-12)

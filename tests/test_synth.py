@@ -21,9 +21,8 @@ def test_regenerating_reproduces_the_shipped_files_byte_for_byte(tmp_path, run_c
     code, stdout, err = run_cli("synth", "pam-forces", "-o", out)
     assert code == 0, err
     assert out.read_bytes() == (DATA / "pam_forces.csv").read_bytes()
-    assert (tmp_path / "pam_forces.truth.json").read_bytes() == (
-        DATA / "pam_forces.truth.json"
-    ).read_bytes()
+    assert (tmp_path / "pam_forces.truth.json").read_bytes() == \
+        (DATA / "pam_forces.truth.json").read_bytes()
 
 
 def test_readme_gives_the_command_recorded_in_the_truth():
@@ -36,25 +35,9 @@ def test_readme_gives_the_command_recorded_in_the_truth():
 
 def test_truth_records_every_parameter():
     truth = json.loads((DATA / "pam_forces.truth.json").read_text())
-    for key in (
-        "model",
-        "params",
-        "constants",
-        "header",
-        "derived",
-        "tests",
-        "hysteresis",
-        "noise",
-        "pressure_wander",
-        "seed",
-        "generator",
-        "generator_version",
-        "call",
-        "command",
-        "curves",
-        "rows",
-        "columns",
-    ):
+    for key in ("model", "params", "constants", "header", "derived", "tests", "hysteresis",
+                "noise", "pressure_wander", "seed", "generator", "generator_version",
+                "call", "command", "curves", "rows", "columns"):
         assert key in truth, key
     assert set(truth["params"]) == {"beta_m", "mu_m", "eta_m", "nu_m"}
     assert truth["params"]["beta_m"] == {"value": 23.0, "unit": "deg"}
@@ -63,25 +46,18 @@ def test_truth_records_every_parameter():
     G = truth["derived"]["lumped_gain_N_per_bar"] / BAR
     z = np.linspace(-0.018, 0.018, 5)
     m = Muscle()
-    np.testing.assert_allclose(
-        m.pair_force(4 * BAR, z), 2 * G * 4 * BAR * np.sinh(z / 0.04), rtol=1e-9
-    )
+    np.testing.assert_allclose(m.pair_force(4 * BAR, z), 2 * G * 4 * BAR * np.sinh(z / 0.04),
+                               rtol=1e-9)
 
 
 def _residual_and_sigma(data, truth):
     """Measured force minus the truth (model + signed hysteresis band), and the σ per row."""
     m = Muscle.from_dict(truth)
-    clean = np.select(
-        [data.muscle == 0, data.muscle == 1, data.muscle == 2],
-        [
-            m.pair_force(data.pressure, data.z),
-            m.single_force(1, data.pressure, data.z),
-            m.single_force(2, data.pressure, data.z),
-        ],
-    )
-    h = truth["hysteresis"]["fraction_of_rest_tension"] * m.force(
-        data.pressure + m.geometry.p0, m.geometry.l_m0
-    )
+    clean = np.select([data.muscle == 0, data.muscle == 1, data.muscle == 2],
+                      [m.pair_force(data.pressure, data.z), m.single_force(1, data.pressure, data.z),
+                       m.single_force(2, data.pressure, data.z)])
+    h = truth["hysteresis"]["fraction_of_rest_tension"] * m.force(data.pressure + m.geometry.p0,
+                                                                  m.geometry.l_m0)
     sign = np.where(data.branch == "loading", 1.0, -1.0)
     band = np.where(data.muscle == 0, 2.0, 1.0) * h
     resid = data.force - clean - sign * band
@@ -121,9 +97,8 @@ def test_hysteresis_puts_loading_above_unloading_by_the_band():
 
 
 def test_noise_free_data_are_the_model_exactly():
-    frame, truth = generate_pam_forces(
-        noise_rel=0.0, hysteresis=0.0, pressure_wander_bar=0.0, seed=1
-    )
+    frame, truth = generate_pam_forces(noise_rel=0.0, hysteresis=0.0, pressure_wander_bar=0.0,
+                                       seed=1)
     data = ForceData.from_frame(frame, truth["header"])
     resid, _, clean = _residual_and_sigma(data, truth)
     np.testing.assert_allclose(data.force, clean, rtol=1e-12, atol=1e-9)
@@ -139,29 +114,25 @@ def test_seed_decides_the_noise():
 
 def test_other_muscle_models_and_plans():
     muscle = Muscle("tondu_lopez")
-    frame, truth = generate_pam_forces(
-        muscle, pressures_bar=(2, 6), single_muscle=False, stroke_mm=10, step_mm=2.5, seed=3
-    )
+    frame, truth = generate_pam_forces(muscle, pressures_bar=(2, 6), single_muscle=False,
+                                       stroke_mm=10, step_mm=2.5, seed=3)
     assert len(frame) == 2 * 2 * 9 and set(frame["muscle"]) == {"pair"}
     assert truth["model"] == "tondu_lopez" and "lumped_gain_N_per_bar" not in truth["derived"]
     assert Muscle.from_dict(truth) == muscle and truth["tests"]["single"] is None
     assert "muscle=" in truth["call"] and "seed=3" in truth["call"]
 
 
-@pytest.mark.parametrize(
-    "kwargs, pattern",
-    [
-        ({"stroke_mm": 18.0, "step_mm": 0.7}, "not a whole number"),
-        ({"pressures_bar": (1, 9)}, r"9 bar is outside \(0, 8\]"),
-        ({"pressures_bar": ()}, "at least one pressure"),
-        ({"single_stroke_mm": (-70.0, 18.0)}, "maximum contraction"),
-        ({"stroke_mm": 70.0}, "maximum contraction"),
-        ({"noise_rel": -0.1}, "noise_rel must be"),
-        ({"seed": -1}, "seed must be a whole number"),
-        ({"seed": 1.5}, "seed must be a whole number"),
-        ({"noise_rel": 0.5}, r"reader refuses .*negative.*lower noise_rel \(0\.5\)"),
-    ],
-)
+@pytest.mark.parametrize("kwargs, pattern", [
+    ({"stroke_mm": 18.0, "step_mm": 0.7}, "not a whole number"),
+    ({"pressures_bar": (1, 9)}, r"9 bar is outside \(0, 8\]"),
+    ({"pressures_bar": ()}, "at least one pressure"),
+    ({"single_stroke_mm": (-70.0, 18.0)}, "maximum contraction"),
+    ({"stroke_mm": 70.0}, "maximum contraction"),
+    ({"noise_rel": -0.1}, "noise_rel must be"),
+    ({"seed": -1}, "seed must be a whole number"),
+    ({"seed": 1.5}, "seed must be a whole number"),
+    ({"noise_rel": 0.5}, r"reader refuses .*negative.*lower noise_rel \(0\.5\)"),
+])
 def test_bad_plans_are_refused(kwargs, pattern):
     with pytest.raises(UsageError, match=pattern):
         generate_pam_forces(**kwargs)
@@ -184,9 +155,7 @@ def test_cli_noise_option_and_usage_errors(tmp_path, run_cli):
     code, stdout, _ = run_cli("synth", "pam-forces", "-o", out, "--noise", "0.02", "--seed", "7")
     assert code == 0 and "seed 7" in stdout
     truth = json.loads((tmp_path / "n.truth.json").read_text())
-    assert truth["noise"]["noise_rel"] == 0.02 and truth["command"].endswith(
-        "--seed 7 --noise 0.02"
-    )
+    assert truth["noise"]["noise_rel"] == 0.02 and truth["command"].endswith("--seed 7 --noise 0.02")
     assert read_pam_forces(out).meta["command"] == truth["command"]
     code, _, err = run_cli("synth", "pam-forces", "--noise", "abc")
     assert code == 2 and "not a number" in err
@@ -204,6 +173,5 @@ def test_cli_passive_reproduces_the_shipped_passive_data(tmp_path, run_cli):
     code, _, err = run_cli("synth", "passive", "-o", out)
     assert code == 0, err
     assert out.read_bytes() == (DATA / "passive_forces.csv").read_bytes()
-    assert (tmp_path / "passive_forces.truth.json").read_bytes() == (
-        DATA / "passive_forces.truth.json"
-    ).read_bytes()
+    assert (tmp_path / "passive_forces.truth.json").read_bytes() == \
+        (DATA / "passive_forces.truth.json").read_bytes()

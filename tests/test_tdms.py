@@ -22,21 +22,14 @@ def daq_file(tmp_path):
     acc_b = 0.1 * np.sin(2 * np.pi * 4 * t + 0.5) / 9.80665  # in g
     trigger = (np.arange(n) % 100) < 50
     path = tmp_path / "daq.tdms"
-    _write(
-        path,
-        {
-            "Acceleration": (
-                {"rate": "1 kHz"},
-                {
-                    "Dev1/ai0": (acc_p, _wave(fs, "m/s^2")),
-                    "Dev1/ai1": (acc_b, _wave(fs, "g")),
-                    "Dev1/port0/line0": (trigger, {}),  # digital: no waveform properties
-                },
-            ),
-            "Decimated": ({}, {"Dev1/ai0": (acc_p[::10], _wave(fs / 10, "m/s^2"))}),
-        },
-        file_props={"name": "seat run 3"},
-    )
+    _write(path, {
+        "Acceleration": ({"rate": "1 kHz"}, {
+            "Dev1/ai0": (acc_p, _wave(fs, "m/s^2")),
+            "Dev1/ai1": (acc_b, _wave(fs, "g")),
+            "Dev1/port0/line0": (trigger, {}),           # digital: no waveform properties
+        }),
+        "Decimated": ({}, {"Dev1/ai0": (acc_p[::10], _wave(fs / 10, "m/s^2"))}),
+    }, file_props={"name": "seat run 3"})
     return path, t, acc_p, acc_b * 9.80665
 
 
@@ -53,9 +46,8 @@ def test_mapping_and_units_from_unit_string(daq_file):
     path, t, acc_p, acc_b = daq_file
     cmap = {"platform_acc_mps2": "Dev1/ai0", "body_acc_mps2": "Dev1/ai1"}
     with pytest.warns(DataWarning, match=r"converted body_acc_mps2: g → m/s2 .*unit from the file"):
-        meta, frame = read_timeseries(
-            path, require=["platform_acc_mps2", "body_acc_mps2"], map=cmap
-        )
+        meta, frame = read_timeseries(path, require=["platform_acc_mps2", "body_acc_mps2"],
+                                      map=cmap)
     np.testing.assert_allclose(frame["body_acc_mps2"], acc_b, rtol=1e-12)  # g → m/s²
     np.testing.assert_allclose(frame["platform_acc_mps2"], acc_p)
     assert frame.attrs["fs"] == 1000.0
@@ -88,19 +80,11 @@ def test_decimated_group_by_name_and_unknown_group(daq_file):
 
 def test_the_group_holding_the_needed_channels_is_chosen(tmp_path):
     path = tmp_path / "two.tdms"
-    _write(
-        path,
-        {
-            "Setup": ({}, {"note": (np.arange(3.0), {})}),
-            "Run": (
-                {},
-                {
-                    "time": (np.arange(500) / 500.0, {"unit_string": "s"}),
-                    "force": (np.linspace(0, 1, 500), {"unit_string": "kN"}),
-                },
-            ),
-        },
-    )
+    _write(path, {
+        "Setup": ({}, {"note": (np.arange(3.0), {})}),
+        "Run": ({}, {"time": (np.arange(500) / 500.0, {"unit_string": "s"}),
+                     "force": (np.linspace(0, 1, 500), {"unit_string": "kN"})}),
+    })
     meta, frame = load_table(path, map={"force_N": "force"})
     assert meta["tdms_group"] == "Run"
     np.testing.assert_allclose(frame["force_N"], np.linspace(0, 1000, 500))
@@ -110,45 +94,32 @@ def test_the_group_holding_the_needed_channels_is_chosen(tmp_path):
 def test_channels_of_different_rates_asked_together(tmp_path):
     path = tmp_path / "rates.tdms"
     n = 1000
-    _write(
-        path,
-        {
-            "g": (
-                {},
-                {
-                    "fast": (np.sin(np.arange(n) / 50.0), _wave(1000.0, "m/s^2")),
-                    "slow": (np.sin(np.arange(n // 4) / 12.5), _wave(250.0, "m/s^2")),
-                },
-            )
-        },
-    )
+    _write(path, {"g": ({}, {
+        "fast": (np.sin(np.arange(n) / 50.0), _wave(1000.0, "m/s^2")),
+        "slow": (np.sin(np.arange(n // 4) / 12.5), _wave(250.0, "m/s^2")),
+    })})
     cmap = {"platform_acc_mps2": "fast", "body_acc_mps2": "slow"}
     with pytest.raises(DataError, match="different rates.*resample"):
         load_table(path, map=cmap)
     meta, frame = load_table(path, map=cmap, resample=True)
     assert frame.attrs["fs_Hz"] == 1000.0 and len(frame) == n
     inside = frame["time_s"] <= (n // 4 - 1) / 250.0
-    np.testing.assert_allclose(
-        frame["body_acc_mps2"][inside], np.sin(frame["time_s"][inside] * 20.0), atol=2e-3
-    )
+    np.testing.assert_allclose(frame["body_acc_mps2"][inside],
+                               np.sin(frame["time_s"][inside] * 20.0), atol=2e-3)
     assert "linear interpolation" in meta["slow.resampled"]
 
 
 def test_integer_channel_and_timestamp_time_channel(tmp_path):
     path = tmp_path / "ints.tdms"
     stamps = np.datetime64("2024-07-22T10:00:00") + (np.arange(200) * 5).astype("timedelta64[ms]")
-    _write(
-        path, {"log": ({}, {"Time": (stamps, {}), "counts": (np.arange(200, dtype=np.int16), {})})}
-    )
+    _write(path, {"log": ({}, {"Time": (stamps, {}), "counts": (np.arange(200, dtype=np.int16), {})})})
     _, frame = load_table(path)
     np.testing.assert_allclose(frame["time_s"], np.arange(200) * 0.005)
     assert frame["counts"].dtype.kind == "f"
 
 
-@pytest.mark.parametrize(
-    "content",
-    [b"TDSm" + b"\x00" * 20, b"TDSm\x0e\x00\x00\x00" + b"\xff" * 40, b"hello, this is text\n" * 5],
-)
+@pytest.mark.parametrize("content", [b"TDSm" + b"\x00" * 20, b"TDSm\x0e\x00\x00\x00" + b"\xff" * 40,
+                                     b"hello, this is text\n" * 5])
 def test_broken_files_give_one_line(tmp_path, content):
     path = tmp_path / "bad.tdms"
     path.write_bytes(content)

@@ -30,9 +30,8 @@ names = pytest.mark.parametrize("name", THRESHOLD)
 
 def test_the_threshold_family_is_registered_beside_the_linear_one():
     assert THRESHOLD == ["sarosi", "tondu_lopez_elastic"]
-    assert all(
-        not ALL_MODELS[n].pressure_linear and ALL_MODELS[n].pressure_affine for n in THRESHOLD
-    )
+    assert all(not ALL_MODELS[n].pressure_linear and ALL_MODELS[n].pressure_affine
+               for n in THRESHOLD)
     assert all(m.pressure_linear for m in MODELS.values())
 
 
@@ -67,9 +66,8 @@ def test_inverse_of_forward_is_identity_above_threshold(name, data, p, length):
 
 
 @names
-@given(
-    data=st.data(), p1=st.floats(0.0, 8 * BAR), p2=st.floats(0.0, 8 * BAR), l1=lengths, l2=lengths
-)
+@given(data=st.data(), p1=st.floats(0.0, 8 * BAR), p2=st.floats(0.0, 8 * BAR),
+       l1=lengths, l2=lengths)
 def test_force_is_monotonic_in_pressure_and_stretch(name, data, p1, p2, l1, l2):
     m = _muscle(name, data)
     lo, hi = sorted((p1, p2))
@@ -152,18 +150,15 @@ def threshold_run():
 
     muscle = Muscle("tondu_lopez_elastic")
     motion = band_limited_noise(duration=3.0, rms=1.0, seed=1)
-    return (
-        muscle,
-        simulate(motion, controller="ideal", muscle=muscle, engine="numpy"),
-        simulate(motion, controller="ideal", muscle=muscle),
-    )
+    return muscle, simulate(motion, controller="ideal", muscle=muscle, engine="numpy"), \
+        simulate(motion, controller="ideal", muscle=muscle)
 
 
 def test_simulated_force_is_the_threshold_model(threshold_run):
     muscle, slow, fast = threshold_run
     g = muscle.geometry
     for run in (slow, fast):
-        l1, l2 = run.lengths  # as mounted on the seat
+        l1, l2 = run.lengths                        # as mounted on the seat
         model = muscle.force(run.p1 + g.p0, l1) - muscle.force(run.p2 + g.p0, l2)
         # the elastic term is ~100 N here: dropping it would miss by that much
         elastic = muscle.elastic(l1)
@@ -176,7 +171,7 @@ def test_simulated_controller_inverts_with_the_elastic_term(threshold_run):
     muscle, _, run = threshold_run
     g = muscle.geometry
     demand = np.maximum(run.force_demand, 0.0)
-    l1 = run.seat.mounting.lengths(muscle, run.z_measured)[0]  # as the controller sees it
+    l1 = run.seat.mounting.lengths(muscle, run.z_measured)[0]   # as the controller sees it
     inv = muscle.inverse_pressure(demand, l1)
     ok = ~inv.saturated & (demand > 1.0)
     assert ok.sum() > 100
@@ -213,12 +208,8 @@ def test_firmware_cosimulation_refuses_a_threshold_muscle_in_one_line():
     from pamident.seat.motion import band_limited_noise
 
     with pytest.raises(UsageError, match="linear in pressure") as info:
-        cosimulate(
-            band_limited_noise(duration=1.0, rms=0.5, seed=1),
-            controller=None,
-            muscle=Muscle("sarosi"),
-            profile=quiet_profile(),
-        )
+        cosimulate(band_limited_noise(duration=1.0, rms=0.5, seed=1), controller=None,
+                   muscle=Muscle("sarosi"), profile=quiet_profile())
     assert "\n" not in str(info.value)
 
 

@@ -22,9 +22,7 @@ def test_eq6_set_level_and_limits():
 @given(st.floats(0.0, 7.9e5))
 def test_voltage_map_round_trip_inside_the_range(p):
     v = ValveParams()
-    assert float(valve_target(pressure_to_voltage(p, v), v)) == pytest.approx(
-        p, rel=1e-12, abs=1e-9
-    )
+    assert float(valve_target(pressure_to_voltage(p, v), v)) == pytest.approx(p, rel=1e-12, abs=1e-9)
 
 
 def test_step_response_is_the_exact_exponential():

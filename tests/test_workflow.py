@@ -63,10 +63,8 @@ def test_fresh_ubuntu_python_311_and_the_report_uploaded(workflow):
     assert job["runs-on"] == "ubuntu-latest"
     uses = {step["uses"].split("@")[0]: step for step in _steps(workflow) if "uses" in step}
     assert str(uses["actions/setup-python"]["with"]["python-version"]) == "3.11"
-    requires = re.search(
-        r'requires-python\s*=\s*">=\s*([\d.]+)"',
-        (REPO / "pyproject.toml").read_text(encoding="utf-8"),
-    )
+    requires = re.search(r'requires-python\s*=\s*">=\s*([\d.]+)"',
+                         (REPO / "pyproject.toml").read_text(encoding="utf-8"))
     assert requires and requires.group(1) == "3.11", "CI tests the oldest supported Python"
     upload = uses["actions/upload-artifact"]
     assert upload["with"]["path"].rstrip("/") == "reports"

@@ -60,7 +60,8 @@ def _find(path: list[str]) -> tuple[argparse.ArgumentParser, str]:
 
 def _usage(parser: argparse.ArgumentParser) -> str:
     formatter = argparse.HelpFormatter(parser.prog, width=88, max_help_position=40)
-    formatter.add_usage(parser.usage, parser._actions, parser._mutually_exclusive_groups, prefix="")
+    formatter.add_usage(parser.usage, parser._actions, parser._mutually_exclusive_groups,
+                        prefix="")
     return formatter.format_help().strip()
 
 
@@ -95,11 +96,8 @@ def _option_list(parser: argparse.ArgumentParser) -> nodes.definition_list:
         if action.option_strings and action.required:
             extra.append("required")
         # choices are shown by the invocation itself unless a metavar hides them
-        if (
-            action.choices is not None
-            and action.metavar is not None
-            and not isinstance(action.choices, dict)
-        ):
+        if action.choices is not None and action.metavar is not None \
+                and not isinstance(action.choices, dict):
             extra.append("choices: " + ", ".join(map(str, action.choices)))
         if isinstance(action, argparse._AppendAction) and "repeatable" not in text:
             extra.append("repeatable")
@@ -168,10 +166,8 @@ def _check_all_documented(app, env):
     documented = env.domaindata.get("pamident_cli", {})
     for command in _every_command():
         if command not in documented:
-            logger.warning(
-                f"pamident {command}: command has no '{{pamident-cli}} {command}' "
-                "directive in docs/ (document every command in docs/cli.md)"
-            )
+            logger.warning(f"pamident {command}: command has no '{{pamident-cli}} {command}' "
+                           "directive in docs/ (document every command in docs/cli.md)")
 
 
 def _purge(app, env, docname):
@@ -181,7 +177,8 @@ def _purge(app, env, docname):
 
 
 def _merge(app, env, docnames, other):
-    env.domaindata.setdefault("pamident_cli", {}).update(other.domaindata.get("pamident_cli", {}))
+    env.domaindata.setdefault("pamident_cli", {}).update(
+        other.domaindata.get("pamident_cli", {}))
 
 
 def setup(app):

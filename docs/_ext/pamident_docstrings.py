@@ -44,7 +44,7 @@ def _escape_line(line: str, prefix: str | None = None) -> str:
     out = []
     pos = 0
     for m in _PROTECTED.finditer(line):
-        out.append(_plain(line[pos : m.start()], prefix))
+        out.append(_plain(line[pos:m.start()], prefix))
         out.append(m.group(0))
         pos = m.end()
     out.append(_plain(line[pos:], prefix))
@@ -97,11 +97,8 @@ def escape_bars(lines: list[str], prefix: str | None = None) -> list[str]:
 
 def _process(app, what, name, obj, options, lines):
     type_doc = getattr(type(obj), "__doc__", None)
-    if (
-        what in ("data", "attribute")
-        and isinstance(type_doc, str)
-        and "\n".join(lines).strip() == type_doc.strip()
-    ):
+    if what in ("data", "attribute") and isinstance(type_doc, str) and \
+            "\n".join(lines).strip() == type_doc.strip():
         lines[:] = []  # the type's own docstring says nothing about the constant
         return
     depth = app.env.docname.count("/") if app.env.docname else 0

@@ -14,9 +14,8 @@ import pkgutil
 from collections.abc import Callable, Mapping
 
 
-def attach(
-    package: str, path, exports: Mapping[str, str] | None = None
-) -> tuple[Callable, Callable, list[str]]:
+def attach(package: str, path, exports: Mapping[str, str] | None = None
+           ) -> tuple[Callable, Callable, list[str]]:
     """``(__getattr__, __dir__, __all__)`` for a package with lazily imported contents.
 
     Parameters

@@ -7,15 +7,8 @@ running (docs/cli.md#behaviour-common-to-every-command). Library callers get ord
 
 from __future__ import annotations
 
-__all__ = [
-    "PamidentError",
-    "DataError",
-    "UsageError",
-    "InfeasibleError",
-    "RunError",
-    "DataWarning",
-    "positive_number",
-]
+__all__ = ["PamidentError", "DataError", "UsageError", "InfeasibleError", "RunError",
+           "DataWarning", "positive_number"]
 
 
 class PamidentError(Exception):

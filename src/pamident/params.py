@@ -88,9 +88,7 @@ class ParamSpec:
         if self.json_unit is None:
             object.__setattr__(self, "json_unit", self.unit)
         if self.kind not in _KINDS:
-            raise UsageError(
-                f"parameter kind must be one of {', '.join(_KINDS)}, got {self.kind!r}"
-            )
+            raise UsageError(f"parameter kind must be one of {', '.join(_KINDS)}, got {self.kind!r}")
 
     def _scale(self, value: float, inverse: bool = False) -> float:
         # A factor below one such as 1/BAR is applied as a division by its reciprocal so
@@ -134,10 +132,8 @@ class ParamSpec:
         """The accepted interval in JSON units, for messages (``[0, inf)``)."""
         lo = "-inf" if self.min == -math.inf else f"{self._scale(self.min):g}"
         hi = "inf" if self.max == math.inf else f"{self._scale(self.max):g}"
-        return (
-            f"{'(' if self.strict or self.min == -math.inf else '['}{lo}, {hi}"
-            f"{')' if self.max == math.inf else ']'}"
-        )
+        return f"{'(' if self.strict or self.min == -math.inf else '['}{lo}, {hi}" \
+               f"{')' if self.max == math.inf else ']'}"
 
     def validate(self, value, what: str = "parameter"):
         """``value`` checked against the spec and coerced to its kind [SI].
@@ -175,11 +171,11 @@ class ParamSpec:
                 else:
                     raise UsageError(f"{label} must be a whole number, got {value!r}")
             if not self.min <= value <= self.max:
-                raise UsageError(
-                    f"{label} must be an integer in {self.bounds_text()}, got {value!r}"
-                )
+                raise UsageError(f"{label} must be an integer in {self.bounds_text()}, "
+                                 f"got {value!r}")
             return int(value)
-        number = not isinstance(value, bool) and isinstance(value, Real) and math.isfinite(value)
+        number = (not isinstance(value, bool) and isinstance(value, Real)
+                  and math.isfinite(value))
         if self.min == 0 and self.strict and not (number and value > 0):
             raise UsageError(f"{label} must be a positive number, got {value!r}")
         if self.min == 0 and not self.strict and not (number and value >= 0):
@@ -188,10 +184,8 @@ class ParamSpec:
             raise UsageError(f"{label} must be a finite number, got {value!r}")
         value = float(value)
         if value < self.min or value > self.max or (self.strict and value <= self.min):
-            raise UsageError(
-                f"{label} = {self.to_json(value):g} {self.json_unit} is outside "
-                f"{self.bounds_text()}"
-            )
+            raise UsageError(f"{label} = {self.to_json(value):g} {self.json_unit} is outside "
+                             f"{self.bounds_text()}")
         return value
 
     def parse(self, text: str):
@@ -217,26 +211,15 @@ class ParamSpec:
             return self.from_json(float(text))
         except ValueError:
             kind = {"int": "a whole number", "range": "LOW:HIGH"}.get(self.kind, "a number")
-            raise UsageError(
-                f"{self.name}={text!r}: expected {kind}"
-                f"{' in ' + self.json_unit if self.json_unit and self.json_unit != '1' else ''}"
-            ) from None
+            raise UsageError(f"{self.name}={text!r}: expected {kind}"
+                             f"{' in ' + self.json_unit if self.json_unit and self.json_unit != '1' else ''}") \
+                from None
 
 
-def param(
-    default,
-    unit: str = "1",
-    *,
-    symbol: str = "",
-    min: float = -math.inf,
-    max: float = math.inf,
-    description: str = "",
-    json_unit: str | None = None,
-    json_scale: float = 1.0,
-    strict: bool = False,
-    kind: str | None = None,
-    choices: tuple[str, ...] = (),
-):
+def param(default, unit: str = "1", *, symbol: str = "", min: float = -math.inf,
+          max: float = math.inf, description: str = "", json_unit: str | None = None,
+          json_scale: float = 1.0, strict: bool = False, kind: str | None = None,
+          choices: tuple[str, ...] = ()):
     """A dataclass field of a :class:`ParamSet` carrying its :class:`ParamSpec`.
 
     Parameters
@@ -263,29 +246,11 @@ def param(
         Accepted words of a ``str`` parameter.
     """
     if kind is None:
-        kind = (
-            "str"
-            if isinstance(default, str)
-            else "range"
-            if isinstance(default, tuple)
-            else "int"
-            if isinstance(default, int) and not isinstance(default, bool)
-            else "float"
-        )
-    spec = ParamSpec(
-        "",
-        symbol,
-        default,
-        min,
-        max,
-        unit,
-        json_unit,
-        json_scale,
-        description,
-        strict,
-        kind,
-        tuple(choices),
-    )
+        kind = ("str" if isinstance(default, str) else "range" if isinstance(default, tuple)
+                else "int" if isinstance(default, int) and not isinstance(default, bool)
+                else "float")
+    spec = ParamSpec("", symbol, default, min, max, unit, json_unit, json_scale, description,
+                     strict, kind, tuple(choices))
     return dataclasses.field(default=default, metadata={"spec": spec})
 
 
@@ -326,11 +291,8 @@ class ParamSet:
         """The specs of every parameter, in declaration order."""
         cached = cls.__dict__.get("_specs_cache")
         if cached is None:
-            cached = tuple(
-                dataclasses.replace(f.metadata["spec"], name=f.name)
-                for f in dataclasses.fields(cls)
-                if "spec" in f.metadata
-            )
+            cached = tuple(dataclasses.replace(f.metadata["spec"], name=f.name)
+                           for f in dataclasses.fields(cls) if "spec" in f.metadata)
             cls._specs_cache = cached
         return cached
 
@@ -351,10 +313,8 @@ class ParamSet:
         for s in cls.specs():
             if s.name == name:
                 return s
-        raise UsageError(
-            f"{cls.family or cls.__name__} has no parameter {name!r}; it has "
-            f"{', '.join(s.name for s in cls.specs())}"
-        )
+        raise UsageError(f"{cls.family or cls.__name__} has no parameter {name!r}; it has "
+                         f"{', '.join(s.name for s in cls.specs())}")
 
     @classmethod
     def names(cls) -> tuple[str, ...]:
@@ -392,10 +352,8 @@ class ParamSet:
         names = set(cls.names())
         unknown = sorted(k for k in data if k not in names and k not in cls.derived_keys)
         if unknown:
-            raise DataError(
-                f"{cls.family or cls.__name__}: unknown parameter(s) "
-                f"{', '.join(unknown)}; known: {', '.join(cls.names())}"
-            )
+            raise DataError(f"{cls.family or cls.__name__}: unknown parameter(s) "
+                            f"{', '.join(unknown)}; known: {', '.join(cls.names())}")
         try:
             return cls(**{k: cls.spec(k).from_json(v) for k, v in data.items() if k in names})
         except (UsageError, TypeError, ValueError) as exc:

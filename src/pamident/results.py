@@ -39,17 +39,8 @@ from typing import Any, ClassVar
 
 from pamident.errors import DataError
 
-__all__ = [
-    "Result",
-    "Provenance",
-    "InputFile",
-    "load",
-    "load_dict",
-    "result_class",
-    "sha256_of",
-    "format_summary",
-    "summary_html",
-]
+__all__ = ["Result", "Provenance", "InputFile", "load", "load_dict", "result_class", "sha256_of",
+           "format_summary", "summary_html"]
 
 #: kind → class, filled by :class:`Result` subclasses as they are defined.
 _REGISTRY: dict[str, type[Result]] = {}
@@ -127,16 +118,12 @@ class Provenance:
             from pamident import __version__
 
             object.__setattr__(self, "version", __version__)
-        object.__setattr__(
-            self,
-            "inputs",
-            tuple(i if isinstance(i, InputFile) else InputFile(**i) for i in self.inputs),
-        )
+        object.__setattr__(self, "inputs", tuple(
+            i if isinstance(i, InputFile) else InputFile(**i) for i in self.inputs))
 
     @classmethod
-    def of(
-        cls, inputs=(), parameters: Mapping[str, Any] | None = None, seed: int | None = None
-    ) -> Provenance:
+    def of(cls, inputs=(), parameters: Mapping[str, Any] | None = None,
+           seed: int | None = None) -> Provenance:
         """Provenance of files that exist now (hashed) and the given settings.
 
         Parameters
@@ -148,19 +135,15 @@ class Provenance:
         seed : int, optional
             Seed of the random parts.
         """
-        files = tuple(
-            i if isinstance(i, InputFile) else InputFile.of(i) for i in inputs if i is not None
-        )
+        files = tuple(i if isinstance(i, InputFile) else InputFile.of(i)
+                      for i in inputs if i is not None)
         return cls(files, dict(parameters or {}), seed)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
-        return {
-            "inputs": [i.to_dict() for i in self.inputs],
-            "parameters": _plain(self.parameters),
-            "seed": self.seed,
-            "pamident_version": self.version,
-        }
+        return {"inputs": [i.to_dict() for i in self.inputs],
+                "parameters": _plain(self.parameters), "seed": self.seed,
+                "pamident_version": self.version}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any] | None) -> Provenance:
@@ -172,12 +155,9 @@ class Provenance:
             What :meth:`to_dict` wrote.
         """
         data = data or {}
-        return cls(
-            tuple(InputFile(**i) for i in data.get("inputs", ())),
-            dict(data.get("parameters", {})),
-            data.get("seed"),
-            str(data.get("pamident_version", "")),
-        )
+        return cls(tuple(InputFile(**i) for i in data.get("inputs", ())),
+                   dict(data.get("parameters", {})), data.get("seed"),
+                   str(data.get("pamident_version", "")))
 
 
 class Result:
@@ -236,17 +216,14 @@ class Result:
         return self.report()
 
     def _repr_html_(self) -> str:
-        return summary_html(self.summary(), title=self.kind.replace("_", " "), text=self.report())
+        return summary_html(self.summary(), title=self.kind.replace("_", " "),
+                            text=self.report())
 
     def to_dict(self) -> dict[str, Any]:
         """The tagged, JSON-ready form: ``kind``, ``version``, the body, ``provenance``."""
         body = _plain(self._payload())
-        return {
-            "kind": self.kind,
-            "version": self.version,
-            **body,
-            "provenance": self.provenance.to_dict(),
-        }
+        return {"kind": self.kind, "version": self.version, **body,
+                "provenance": self.provenance.to_dict()}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Result:
@@ -273,10 +250,8 @@ class Result:
             raise DataError(f"expected {want}, got kind {kind!r}")
         version = data.get("version")
         if not isinstance(version, int) or version > target.version:
-            raise DataError(
-                f"{kind} result of version {version!r}: this pamident reads "
-                f"up to version {target.version}; upgrade pamident"
-            )
+            raise DataError(f"{kind} result of version {version!r}: this pamident reads "
+                            f"up to version {target.version}; upgrade pamident")
         payload = {k: v for k, v in data.items() if k not in ("kind", "version", "provenance")}
         return target._from_payload(payload, Provenance.from_dict(data.get("provenance")))
 
@@ -318,9 +293,8 @@ def result_class(kind: str) -> type[Result]:
     try:
         return _REGISTRY[kind]
     except KeyError:
-        raise DataError(
-            f"unknown result kind {kind!r}; known: {', '.join(sorted(_REGISTRY))}"
-        ) from None
+        raise DataError(f"unknown result kind {kind!r}; known: {', '.join(sorted(_REGISTRY))}") \
+            from None
 
 
 def load_dict(data: Mapping[str, Any]) -> Result:
@@ -396,7 +370,6 @@ def _plain(obj: Any) -> Any:
 
 # -- reporting, shared by every result (as lmfit's printfuncs) --------------------------
 
-
 def _format_value(value: Any) -> str:
     if isinstance(value, bool) or value is None:
         return str(value)
@@ -435,15 +408,9 @@ def summary_html(summary: Mapping[str, Any], title: str = "", text: str = "") ->
     text : str
         The human report, shown below the table in a ``<pre>`` block.
     """
-    rows = "".join(
-        f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
-        f"<td style='text-align:right'>{html.escape(_format_value(v))}</td></tr>"
-        for k, v in summary.items()
-    )
+    rows = "".join(f"<tr><th style='text-align:left'>{html.escape(str(k))}</th>"
+                   f"<td style='text-align:right'>{html.escape(_format_value(v))}</td></tr>"
+                   for k, v in summary.items())
     caption = f"<caption>{html.escape(title)}</caption>" if title else ""
-    pre = (
-        f"<details><summary>report</summary><pre>{html.escape(text)}</pre></details>"
-        if text
-        else ""
-    )
+    pre = f"<details><summary>report</summary><pre>{html.escape(text)}</pre></details>" if text else ""
     return f"<table>{caption}{rows}</table>{pre}"

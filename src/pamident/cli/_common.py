@@ -25,9 +25,8 @@ def existing_file(text: str) -> Path:
         with open(path, "rb"):
             pass
     except OSError as exc:
-        raise argparse.ArgumentTypeError(
-            f"{text}: cannot be read ({exc.strerror or exc})"
-        ) from None
+        raise argparse.ArgumentTypeError(f"{text}: cannot be read ({exc.strerror or exc})") \
+            from None
     return path
 
 
@@ -55,23 +54,15 @@ def non_negative_float(text: str) -> float:
 
 def add_json_option(parser: argparse.ArgumentParser) -> None:
     """``--json PATH``: the machine-readable result (``-``: standard output)."""
-    parser.add_argument(
-        "--json",
-        metavar="PATH",
-        type=Path,
-        help="write the machine-readable result to PATH (JSON); '-' writes it "
-        "to standard output, and the summary goes to standard error",
-    )
+    parser.add_argument("--json", metavar="PATH", type=Path,
+                        help="write the machine-readable result to PATH (JSON); '-' writes it "
+                             "to standard output, and the summary goes to standard error")
 
 
 def add_plot_option(parser: argparse.ArgumentParser) -> None:
     """``--plot PATH``: a figure, its format from the suffix."""
-    parser.add_argument(
-        "--plot",
-        metavar="PATH",
-        type=Path,
-        help="save a figure to PATH (format from the suffix: .png, .pdf, .svg)",
-    )
+    parser.add_argument("--plot", metavar="PATH", type=Path,
+                        help="save a figure to PATH (format from the suffix: .png, .pdf, .svg)")
 
 
 def say(text: str = "", *, to_stderr: bool = False) -> None:
@@ -87,14 +78,8 @@ def say(text: str = "", *, to_stderr: bool = False) -> None:
     print(text, file=sys.stderr if to_stderr else sys.stdout)
 
 
-def emit(
-    args,
-    text: str,
-    *,
-    document: Any = None,
-    figure: Callable[[], Any] | None = None,
-    files: Sequence[tuple[Any, Callable[[Path], Any]]] = (),
-) -> int:
+def emit(args, text: str, *, document: Any = None, figure: Callable[[], Any] | None = None,
+         files: Sequence[tuple[Any, Callable[[Path], Any]]] = ()) -> int:
     """Write every output of a command, all or none, then print its summary.
 
     The one output path of the command line: ``--json`` (``args.json``), ``--plot``
@@ -204,9 +189,8 @@ def check_plot_suffix(path) -> None:
     formats = Figure().canvas.get_supported_filetypes()
     suffix = Path(path).suffix.lstrip(".").lower()
     if suffix not in formats:
-        raise UsageError(
-            f"{path}: unknown figure format {suffix!r}; use one of {', '.join(sorted(formats))}"
-        )
+        raise UsageError(f"{path}: unknown figure format {suffix!r}; use one of "
+                         f"{', '.join(sorted(formats))}")
 
 
 #: Suffixes a time series can be written with (``-``: standard output, as CSV).
@@ -234,11 +218,9 @@ def check_suffix(path, allowed: Sequence[str], what: str) -> None:
         return  # a pipe or a device: the bytes go there as they are
     suffix = target.suffix.lower()
     if suffix not in allowed:
-        raise UsageError(
-            f"{path}: {what} is written as {', '.join(allowed)}, not "
-            f"{suffix or '(no suffix)'}; give a file name ending in "
-            f"{' or '.join(allowed)}"
-        )
+        raise UsageError(f"{path}: {what} is written as {', '.join(allowed)}, not "
+                         f"{suffix or '(no suffix)'}; give a file name ending in "
+                         f"{' or '.join(allowed)}")
 
 
 def int_at_least(minimum: int, what: str = "a whole number"):
@@ -274,59 +256,33 @@ def name_value(text: str) -> tuple[str, float]:
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
     """``--set NAME=VALUE`` (repeatable): any Seat parameter, in JSON units."""
-    parser.add_argument(
-        "--set",
-        metavar="NAME=VALUE",
-        action="append",
-        default=[],
-        dest="set_params",
-        help="set a seat parameter, dotted (passive.kb=3e5, gains.ka1=800, "
-        "controller.adc_bits=12) or by its short name where unique "
-        "(kc=6000, tau=0.02); values in the units of the JSON files "
-        "(SI; beta_m in degrees); repeatable",
-    )
+    parser.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
+                        dest="set_params",
+                        help="set a seat parameter, dotted (passive.kb=3e5, gains.ka1=800, "
+                             "controller.adc_bits=12) or by its short name where unique "
+                             "(kc=6000, tau=0.02); values in the units of the JSON files "
+                             "(SI; beta_m in degrees); repeatable")
 
 
 def add_recording_options(parser: argparse.ArgumentParser) -> None:
     """``--map``, ``--unit``, ``--group``, ``--variable``, ``--columns``: a recording's own
     channel names and units (``docs/formats-recordings.md``)."""
     g = parser.add_argument_group("recordings (a file's own channel names and units)")
-    g.add_argument(
-        "--map",
-        metavar="COLUMN=CHANNEL",
-        action="append",
-        default=[],
-        help="read the file's channel CHANNEL as pamident's COLUMN, e.g. "
-        "platform_acc_mps2=Dev1/ai0 (repeatable, or comma-separated; "
-        "'pamident check FILE' proposes a mapping)",
-    )
-    g.add_argument(
-        "--unit",
-        metavar="NAME=UNIT",
-        action="append",
-        default=[],
-        help="the unit NAME's values are in, NAME a column, its stem or a file "
-        "channel: force=kN, body_acc_mps2=g, time=ms, pressure=kPa "
-        "(repeatable); units the file states are used otherwise",
-    )
-    g.add_argument(
-        "--group",
-        metavar="NAME",
-        default=None,
-        help="TDMS group or LVM segment to read (default: the one holding the needed channels)",
-    )
-    g.add_argument(
-        "--variable",
-        metavar="NAME",
-        default=None,
-        help="MAT variable to read, where a file holds several",
-    )
-    g.add_argument(
-        "--columns",
-        metavar="A,B,...",
-        default=None,
-        help="names of the columns of a MAT 2-D array (samples x channels)",
-    )
+    g.add_argument("--map", metavar="COLUMN=CHANNEL", action="append", default=[],
+                   help="read the file's channel CHANNEL as pamident's COLUMN, e.g. "
+                        "platform_acc_mps2=Dev1/ai0 (repeatable, or comma-separated; "
+                        "'pamident check FILE' proposes a mapping)")
+    g.add_argument("--unit", metavar="NAME=UNIT", action="append", default=[],
+                   help="the unit NAME's values are in, NAME a column, its stem or a file "
+                        "channel: force=kN, body_acc_mps2=g, time=ms, pressure=kPa "
+                        "(repeatable); units the file states are used otherwise")
+    g.add_argument("--group", metavar="NAME", default=None,
+                   help="TDMS group or LVM segment to read (default: the one holding the "
+                        "needed channels)")
+    g.add_argument("--variable", metavar="NAME", default=None,
+                   help="MAT variable to read, where a file holds several")
+    g.add_argument("--columns", metavar="A,B,...", default=None,
+                   help="names of the columns of a MAT 2-D array (samples x channels)")
 
 
 def recording_options(args) -> dict[str, Any]:

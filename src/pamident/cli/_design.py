@@ -24,67 +24,28 @@ def add_study_options(p, duration: float) -> None:
     duration : float
         Default record length [s].
     """
-    p.add_argument(
-        "--excitation",
-        metavar="A,B,...",
-        default=DEFAULT_CLASSES,
-        help=f"ISO 7096 classes, comma-separated (default {DEFAULT_CLASSES})",
-    )
-    p.add_argument(
-        "--duration",
-        metavar="S",
-        type=positive_float,
-        default=duration,
-        help=f"seconds simulated per run (default {duration:g})",
-    )
-    p.add_argument(
-        "--seed",
-        metavar="N",
-        type=int_at_least(0, "a whole number"),
-        default=0,
-        help="seed of the excitations and of the controller's jitter and noise, "
-        "the same for every run (default 0)",
-    )
-    p.add_argument(
-        "--controller",
-        choices=_CONTROLLERS,
-        default="atmega328p",
-        help="controller hardware profile (default atmega328p)",
-    )
-    p.add_argument(
-        "--muscle",
-        metavar="FIT.json",
-        type=existing_file,
-        default=None,
-        help="muscle model from 'pamident fit --json' (default: the shipped synthetic muscle)",
-    )
+    p.add_argument("--excitation", metavar="A,B,...", default=DEFAULT_CLASSES,
+                   help=f"ISO 7096 classes, comma-separated (default {DEFAULT_CLASSES})")
+    p.add_argument("--duration", metavar="S", type=positive_float, default=duration,
+                   help=f"seconds simulated per run (default {duration:g})")
+    p.add_argument("--seed", metavar="N", type=int_at_least(0, "a whole number"), default=0,
+                   help="seed of the excitations and of the controller's jitter and noise, "
+                        "the same for every run (default 0)")
+    p.add_argument("--controller", choices=_CONTROLLERS, default="atmega328p",
+                   help="controller hardware profile (default atmega328p)")
+    p.add_argument("--muscle", metavar="FIT.json", type=existing_file, default=None,
+                   help="muscle model from 'pamident fit --json' (default: the shipped "
+                        "synthetic muscle)")
     add_set_option(p)
-    p.add_argument(
-        "--internal-rate",
-        metavar="HZ",
-        type=positive_float,
-        default=10_000.0,
-        help="internal integration rate in Hz (default 10000)",
-    )
-    p.add_argument(
-        "--workers",
-        metavar="N",
-        type=int_at_least(1, "a whole number"),
-        default=1,
-        help="local processes to run on (default 1: this process)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="run on an existing dask.distributed cluster instead "
-        "(e.g. tcp://10.0.0.5:8786); its workers need pamident installed",
-    )
-    p.add_argument(
-        "--quiet",
-        action="store_true",
-        help="no progress bar (there is none either when stderr is not a terminal)",
-    )
+    p.add_argument("--internal-rate", metavar="HZ", type=positive_float, default=10_000.0,
+                   help="internal integration rate in Hz (default 10000)")
+    p.add_argument("--workers", metavar="N", type=int_at_least(1, "a whole number"), default=1,
+                   help="local processes to run on (default 1: this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on an existing dask.distributed cluster instead "
+                        "(e.g. tcp://10.0.0.5:8786); its workers need pamident installed")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (there is none either when stderr is not a terminal)")
 
 
 def base_seat(args):
@@ -135,10 +96,8 @@ class ProgressBar:
         elapsed = time.perf_counter() - self.t0
         fill = int(self.width * done / total)
         left = f", {elapsed * (total - done) / done:.0f} s left" if 0 < done < total else ""
-        sys.stderr.write(
-            f"\r[{'#' * fill}{' ' * (self.width - fill)}] {done}/{total} runs  "
-            f"{elapsed:.0f} s{left}   "
-        )
+        sys.stderr.write(f"\r[{'#' * fill}{' ' * (self.width - fill)}] {done}/{total} runs  "
+                         f"{elapsed:.0f} s{left}   ")
         sys.stderr.flush()
         self._drawn = True
         if done >= total:

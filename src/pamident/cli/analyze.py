@@ -29,52 +29,24 @@ def register(subparsers) -> None:
         "analyze",
         help="PSDs, transmissibility Tp/H1 and ISO 2631-1 comfort metrics of a time series",
         description="Welch PSDs of platform and body acceleration with overlap-corrected "
-        "chi-square confidence bands, the transmissibility Tp = "
-        "sqrt(G_body/G_platform) with H1, H2 and coherence, and the ISO 2631-1 "
-        "weighted rms, VDV, MTVV, crest factor and SEAT.",
+                    "chi-square confidence bands, the transmissibility Tp = "
+                    "sqrt(G_body/G_platform) with H1, H2 and coherence, and the ISO 2631-1 "
+                    "weighted rms, VDV, MTVV, crest factor and SEAT.",
     )
-    p.add_argument(
-        "file",
-        metavar="FILE",
-        type=existing_file,
-        help="time-series CSV with time_s, platform_acc_mps2, body_acc_mps2",
-    )
-    p.add_argument(
-        "--resolution",
-        metavar="HZ",
-        type=positive_float,
-        default=None,
-        help="frequency resolution in Hz (default 0.05 for records of 180 s or "
-        "more, coarser for shorter ones: max(0.05, 9/duration))",
-    )
-    p.add_argument(
-        "--weighting",
-        choices=("Wd", "Wk"),
-        default="Wd",
-        help="ISO 2631-1 frequency weighting: Wd horizontal (default), Wk vertical",
-    )
-    p.add_argument(
-        "--band",
-        metavar=("LO", "HI"),
-        nargs=2,
-        type=float,
-        default=None,
-        help="excited band in Hz (default: where the platform PSD is at least 1%% of its maximum)",
-    )
-    p.add_argument(
-        "--overlap",
-        metavar="FRACTION",
-        type=float,
-        default=0.5,
-        help="Welch segment overlap, 0 ≤ FRACTION < 1 (default 0.5)",
-    )
-    p.add_argument(
-        "--confidence",
-        metavar="LEVEL",
-        type=float,
-        default=0.95,
-        help="level of the PSD confidence bands (default 0.95)",
-    )
+    p.add_argument("file", metavar="FILE", type=existing_file,
+                   help="time-series CSV with time_s, platform_acc_mps2, body_acc_mps2")
+    p.add_argument("--resolution", metavar="HZ", type=positive_float, default=None,
+                   help="frequency resolution in Hz (default 0.05 for records of 180 s or "
+                        "more, coarser for shorter ones: max(0.05, 9/duration))")
+    p.add_argument("--weighting", choices=("Wd", "Wk"), default="Wd",
+                   help="ISO 2631-1 frequency weighting: Wd horizontal (default), Wk vertical")
+    p.add_argument("--band", metavar=("LO", "HI"), nargs=2, type=float, default=None,
+                   help="excited band in Hz (default: where the platform PSD is at least "
+                        "1%% of its maximum)")
+    p.add_argument("--overlap", metavar="FRACTION", type=float, default=0.5,
+                   help="Welch segment overlap, 0 ≤ FRACTION < 1 (default 0.5)")
+    p.add_argument("--confidence", metavar="LEVEL", type=float, default=0.95,
+                   help="level of the PSD confidence bands (default 0.95)")
     add_recording_options(p)
     add_json_option(p)
     add_plot_option(p)
@@ -90,24 +62,12 @@ def run(args) -> int:
     check_plot_suffix(args.plot)
 
     # only the two accelerations are needed: reading no other column keeps a long record fast
-    meta, frame = read_timeseries(
-        args.file,
-        require=["platform_acc_mps2", "body_acc_mps2"],
-        usecols=[],
-        **recording_options(args),
-    )
-    result = analyze(
-        frame,
-        resolution=args.resolution,
-        weighting=args.weighting,
-        band=args.band,
-        overlap=args.overlap,
-        confidence=args.confidence,
-        inputs=[args.file],
-    )
-    return emit(
-        args,
-        f"{args.file}:\n{result}",
-        document=lambda: {"input": str(args.file), "input_meta": meta, **result.to_dict()},
-        figure=result.plot,
-    )
+    meta, frame = read_timeseries(args.file, require=["platform_acc_mps2", "body_acc_mps2"],
+                                  usecols=[], **recording_options(args))
+    result = analyze(frame, resolution=args.resolution, weighting=args.weighting,
+                     band=args.band, overlap=args.overlap, confidence=args.confidence,
+                     inputs=[args.file])
+    return emit(args, f"{args.file}:\n{result}",
+                document=lambda: {"input": str(args.file), "input_meta": meta,
+                                  **result.to_dict()},
+                figure=result.plot)

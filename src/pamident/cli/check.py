@@ -31,12 +31,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "check",
         help="validate a muscle force table, passive loop or time series and say what it holds",
-        description=(
-            "Validate a muscle force table (pressure_bar, displacement_mm, force_N, "
-            "optional muscle, branch), a passive loop (displacement_mm, force_N, "
-            "velocity_mps or time_s) or a time series (time_s, ...) in CSV, MATLAB "
-            ".mat, NI .tdms or LabVIEW .lvm format. Exit 0 if usable, 2 otherwise."
-        ),
+        description=("Validate a muscle force table (pressure_bar, displacement_mm, force_N, "
+                     "optional muscle, branch), a passive loop (displacement_mm, force_N, "
+                     "velocity_mps or time_s) or a time series (time_s, ...) in CSV, MATLAB "
+                     ".mat, NI .tdms or LabVIEW .lvm format. Exit 0 if usable, 2 otherwise."),
     )
     p.add_argument("file", type=existing_file, metavar="FILE", help="the file to check")
     add_recording_options(p)
@@ -77,19 +75,13 @@ def _check_passive(path: Path, rec: dict):
     z = frame["displacement_mm"].to_numpy(dtype=float)
     f = frame["force_N"].to_numpy(dtype=float)
     v = frame["velocity_mps"].to_numpy(dtype=float)
-    lines = [
-        f"passive loop {path}: {len(frame)} rows; z {z.min():.4g} to {z.max():.4g} mm; "
-        f"force {f.min():.4g} to {f.max():.4g} N; |velocity| up to {abs(v).max() * 1e3:.4g} mm/s",
-        f"  velocity: {frame.attrs.get('velocity_source', 'measured')}",
-    ]
-    info = {
-        "kind": "passive",
-        "source": str(path),
-        "rows": int(len(frame)),
-        "displacement_mm": [float(z.min()), float(z.max())],
-        "force_N": [float(f.min()), float(f.max())],
-        "velocity_source": frame.attrs.get("velocity_source"),
-    }
+    lines = [f"passive loop {path}: {len(frame)} rows; z {z.min():.4g} to {z.max():.4g} mm; "
+             f"force {f.min():.4g} to {f.max():.4g} N; |velocity| up to {abs(v).max() * 1e3:.4g} mm/s",
+             f"  velocity: {frame.attrs.get('velocity_source', 'measured')}"]
+    info = {"kind": "passive", "source": str(path), "rows": int(len(frame)),
+            "displacement_mm": [float(z.min()), float(z.max())],
+            "force_N": [float(f.min()), float(f.max())],
+            "velocity_source": frame.attrs.get("velocity_source")}
     return lines, info
 
 
@@ -103,35 +95,22 @@ def _check_timeseries(path: Path, meta, frame):
     t = frame["time_s"].to_numpy(dtype=float)
     known = [c for c in frame.columns if c in COLUMNS]
     other = [c for c in frame.columns if c not in COLUMNS]
-    lines = [
-        f"time series {path}: {len(frame)} samples at {fs:.6g} Hz, "
-        f"{t[-1] - t[0]:.6g} s from {t[0]:.6g} s"
-    ]
+    lines = [f"time series {path}: {len(frame)} samples at {fs:.6g} Hz, "
+             f"{t[-1] - t[0]:.6g} s from {t[0]:.6g} s"]
     ranges = {}
     for c in known:
         if c == "time_s":
             continue
         v = frame[c].to_numpy(dtype=float)
-        ranges[c] = {
-            "min": float(v.min()),
-            "max": float(v.max()),
-            "rms": float(np.sqrt(np.mean(v**2))),
-        }
-        lines.append(
-            f"  {c:<18} {v.min():>11.4g} to {v.max():<11.4g} rms {ranges[c]['rms']:.4g}"
-            f"   {COLUMNS[c]}"
-        )
+        ranges[c] = {"min": float(v.min()), "max": float(v.max()),
+                     "rms": float(np.sqrt(np.mean(v**2)))}
+        lines.append(f"  {c:<18} {v.min():>11.4g} to {v.max():<11.4g} rms {ranges[c]['rms']:.4g}"
+                     f"   {COLUMNS[c]}")
     if other:
         lines.append(f"  not a §5.1 column (ignored): {', '.join(map(str, other))}")
-    info = {
-        "kind": "timeseries",
-        "source": str(path),
-        "samples": int(len(frame)),
-        "fs_Hz": float(fs),
-        "duration_s": float(t[-1] - t[0]),
-        "columns": ranges,
-        "ignored_columns": [str(c) for c in other],
-    }
+    info = {"kind": "timeseries", "source": str(path), "samples": int(len(frame)),
+            "fs_Hz": float(fs), "duration_s": float(t[-1] - t[0]), "columns": ranges,
+            "ignored_columns": [str(c) for c in other]}
     return lines, info
 
 
@@ -145,18 +124,15 @@ _SERIES_USES = {
 
 def _channel_lines(described: dict) -> list[str]:
     """The file's own channels (name, unit, rate, samples) and the proposed mapping."""
-    lines = [
-        f"{described['format']} file: {described['samples']} rows"
-        + (f" at {described['fs_Hz']:.6g} Hz" if described.get("fs_Hz") else "")
-    ]
+    lines = [f"{described['format']} file: {described['samples']} rows"
+             + (f" at {described['fs_Hz']:.6g} Hz" if described.get("fs_Hz") else "")]
     if described.get("groups"):
         lines.append(f"  groups: {', '.join(map(str, described['groups']))}")
     lines.append("  channels:")
     for ch in described["channels"]:
         rate = f"{ch['fs_Hz']:.6g} Hz" if ch.get("fs_Hz") else ""
-        lines.append(
-            f"    {ch['name']!s:<28} {ch.get('unit') or '':<10} {rate:<12} {ch.get('samples', '')}"
-        )
+        lines.append(f"    {ch['name']!s:<28} {ch.get('unit') or '':<10} {rate:<12} "
+                     f"{ch.get('samples', '')}")
     proposal = described.get("proposal", {})
     mapped = {c: ch for c, ch in proposal.get("map", {}).items() if c != ch}
     if mapped:
@@ -203,12 +179,10 @@ def run(args) -> int:
     path = Path(args.file)
     check_outputs([path], [args.json])
     rec = recording_options(args)
-    described = describe(path, **rec)  # not readable at all: one line, no JSON
+    described = describe(path, **rec)        # not readable at all: one line, no JSON
     lines = _channel_lines(described)
-    info = {
-        "source": str(path),
-        **{k: described[k] for k in ("format", "fs_Hz", "samples", "channels", "proposal")},
-    }
+    info = {"source": str(path), **{k: described[k] for k in
+                                    ("format", "fs_Hz", "samples", "channels", "proposal")}}
     kind, reason = None, None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataWarning)
@@ -226,12 +200,8 @@ def run(args) -> int:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         elif kind != "pam_forces":
             lines.append(f"  note: {w.message}")
-    what = {
-        "pam_forces": "muscle force table",
-        "passive": "passive loop",
-        "timeseries": "time series",
-        None: "no command",
-    }[kind]
+    what = {"pam_forces": "muscle force table", "passive": "passive loop",
+            "timeseries": "time series", None: "no command"}[kind]
     info.update(kind=kind, usable=reason is None, reason=reason)
     lines.append(f"usable: yes ({what})" if reason is None else f"usable: no — {reason}")
     emit(args, "\n".join(lines), document=info)

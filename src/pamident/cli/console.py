@@ -20,56 +20,13 @@ HANDLER = "pamident-ascii"
 
 #: ASCII spellings of the characters pamident prints.
 ASCII_FALLBACK = {
-    "²": "^2",
-    "³": "^3",
-    "⁴": "^4",
-    "¹": "^1",
-    "½": "1/2",
-    "¼": "1/4",
-    "·": "*",
-    "×": "x",
-    "µ": "u",
-    "μ": "mu",
-    "β": "beta",
-    "η": "eta",
-    "ν": "nu",
-    "α": "alpha",
-    "τ": "tau",
-    "ω": "omega",
-    "π": "pi",
-    "σ": "sigma",
-    "χ": "chi",
-    "Δ": "Delta",
-    "δ": "delta",
-    "≥": ">=",
-    "≤": "<=",
-    "≠": "!=",
-    "≈": "~",
-    "±": "+/-",
-    "→": "->",
-    "←": "<-",
-    "↔": "<->",
-    "−": "-",
-    "–": "-",
-    "—": "-",
-    "…": "...",
-    "‘": "'",
-    "’": "'",
-    "“": '"',
-    "”": '"',
-    "°": " deg",
-    "√": "sqrt",
-    "∞": "inf",
-    "§": "S",
-    "ε": "eps",
-    "γ": "gamma",
-    "λ": "lambda",
-    "ẋ": "xdot",
-    "ż": "zdot",
-    "̇": "",
-    "•": "*",
-    "✓": "ok",
-    "✗": "x",
+    "²": "^2", "³": "^3", "⁴": "^4", "¹": "^1", "½": "1/2", "¼": "1/4", "·": "*", "×": "x",
+    "µ": "u", "μ": "mu", "β": "beta", "η": "eta", "ν": "nu", "α": "alpha", "τ": "tau",
+    "ω": "omega", "π": "pi", "σ": "sigma", "χ": "chi", "Δ": "Delta", "δ": "delta",
+    "≥": ">=", "≤": "<=", "≠": "!=", "≈": "~", "±": "+/-", "→": "->", "←": "<-", "↔": "<->",
+    "−": "-", "–": "-", "—": "-", "…": "...", "‘": "'", "’": "'", "“": '"', "”": '"',
+    "°": " deg", "√": "sqrt", "∞": "inf", "§": "S", "ε": "eps", "γ": "gamma", "λ": "lambda",
+    "ẋ": "xdot", "ż": "zdot", "̇": "", "•": "*", "✓": "ok", "✗": "x",
 }
 
 
@@ -83,7 +40,7 @@ def ascii_fallback(error: UnicodeError):
     """
     if not isinstance(error, UnicodeEncodeError):
         raise error
-    bad = error.object[error.start : error.end]
+    bad = error.object[error.start:error.end]
     return "".join(ASCII_FALLBACK.get(ch, "?") for ch in bad), error.end
 
 

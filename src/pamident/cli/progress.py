@@ -37,7 +37,8 @@ class ProgressBar:
         Seconds since an arbitrary origin (for the elapsed time) [s].
     """
 
-    def __init__(self, stream, title: str = "", redraw: bool | None = None, clock=time.monotonic):
+    def __init__(self, stream, title: str = "", redraw: bool | None = None,
+                 clock=time.monotonic):
         self.stream = stream
         self.title = title
         self.redraw = _isatty(stream) if redraw is None else bool(redraw)
@@ -59,7 +60,8 @@ class ProgressBar:
         filled = int(round(WIDTH * fraction))
         bar = "#" * filled + "." * (WIDTH - filled)
         head = f"{self.title} " if self.title else ""
-        return f"{head}[{bar}] {100 * fraction:3.0f} %  {label}   {self.clock() - self.start:.1f} s"
+        return (f"{head}[{bar}] {100 * fraction:3.0f} %  {label}"
+                f"   {self.clock() - self.start:.1f} s")
 
     def __call__(self, fraction: float, label: str) -> None:
         # a later phase (naming a better model) may start again from 0: the bar follows
@@ -73,7 +75,7 @@ class ProgressBar:
             else:
                 self.stream.write(text + "\n")
             self.stream.flush()
-        except (OSError, ValueError):  # a closed stream: progress is not worth failing for
+        except (OSError, ValueError):   # a closed stream: progress is not worth failing for
             pass
 
     def close(self) -> None:
@@ -104,13 +106,9 @@ def add_progress_option(parser) -> None:
     """
     import argparse
 
-    parser.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="show the fit's progress on standard error (default: when it is "
-        "a terminal and --json is not '-')",
-    )
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="show the fit's progress on standard error (default: when it is "
+                             "a terminal and --json is not '-')")
 
 
 def progress_for(args, title: str, stream=None) -> ProgressBar | None:

@@ -33,31 +33,21 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "sweep",
         help="simulate a grid of seat parameters (gains, load mass, valve lag, ...) on "
-        "excitation classes",
+             "excitation classes",
         description="Simulate the full factorial of --grid axes on each excitation class "
-        "and write one row per point and class: SEAT, body a_w, max |z|, "
-        "end-stop contacts, peak air power. Resumable: run again with the same "
-        "arguments and it skips the points already in -o.",
+                    "and write one row per point and class: SEAT, body a_w, max |z|, "
+                    "end-stop contacts, peak air power. Resumable: run again with the same "
+                    "arguments and it skips the points already in -o.",
     )
-    p.add_argument(
-        "--grid",
-        metavar="NAME=LO:HI:N",
-        action="append",
-        default=[],
-        help="N values from LO to HI of a seat parameter (names as in --set: "
-        "ka1, ka2, passive.m1, valve.tau, controller.adc_bits, "
-        "controller.rate ...; values in its JSON units); repeatable, the "
-        "sweep runs every combination",
-    )
+    p.add_argument("--grid", metavar="NAME=LO:HI:N", action="append", default=[],
+                   help="N values from LO to HI of a seat parameter (names as in --set: "
+                        "ka1, ka2, passive.m1, valve.tau, controller.adc_bits, "
+                        "controller.rate ...; values in its JSON units); repeatable, the "
+                        "sweep runs every combination")
     add_study_options(p, duration=60.0)
-    p.add_argument(
-        "-o",
-        "--output",
-        metavar="FILE",
-        type=Path,
-        default=None,
-        help="results file (.csv, or .parquet); rows already in it are kept and not computed again",
-    )
+    p.add_argument("-o", "--output", metavar="FILE", type=Path, default=None,
+                   help="results file (.csv, or .parquet); rows already in it are kept and "
+                        "not computed again")
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -79,20 +69,17 @@ def run(args) -> int:
         try:
             import pyarrow  # noqa: F401
         except ImportError:
-            raise UsageError(
-                "writing .parquet needs pyarrow (pip install pyarrow); or use .csv"
-            ) from None
+            raise UsageError("writing .parquet needs pyarrow (pip install pyarrow); or use "
+                             ".csv") from None
     check_plot_suffix(args.plot)
     seat = base_seat(args)
     axes = tuple(parse_axis(text, seat) for text in args.grid)
-    spec = SweepSpec(
-        axes, classes(args.excitation), args.duration, args.seed, seat, args.internal_rate
-    )
+    spec = SweepSpec(axes, classes(args.excitation), args.duration, args.seed, seat,
+                     args.internal_rate)
     bar = ProgressBar(not args.quiet)
     try:
-        result = run_sweep(
-            spec, output=args.output, workers=args.workers, scheduler=args.scheduler, progress=bar
-        )
+        result = run_sweep(spec, output=args.output, workers=args.workers,
+                           scheduler=args.scheduler, progress=bar)
     finally:
         bar.close()
     return emit(args, result.report(), document=result, figure=result.plot)

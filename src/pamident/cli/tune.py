@@ -52,62 +52,27 @@ def register(subparsers) -> None:
         "tune",
         help="recommend the control gains ka1, ka2 per excitation class",
         description="Find, for each excitation class, the gains ka1, ka2 of lowest SEAT "
-        "whose travel, end-stop contacts and peak air power stay within the "
-        "limits (a coarse grid, then a local refinement); compare with the "
-        "paper's 600 N·s/m and 900 N/m.",
+                    "whose travel, end-stop contacts and peak air power stay within the "
+                    "limits (a coarse grid, then a local refinement); compare with the "
+                    "paper's 600 N·s/m and 900 N/m.",
     )
     add_study_options(p, duration=60.0)
-    p.add_argument(
-        "--ka1-range",
-        metavar="LOW:HIGH",
-        type=_range,
-        default=(0.0, 4800.0),
-        help="range of ka1 in N·s/m (default 0:4800)",
-    )
-    p.add_argument(
-        "--ka2-range",
-        metavar="LOW:HIGH",
-        type=_range,
-        default=(0.0, 3600.0),
-        help="range of ka2 in N/m (default 0:3600)",
-    )
-    p.add_argument(
-        "--coarse",
-        metavar="N",
-        type=int_at_least(2, "a whole number"),
-        default=7,
-        help="values per gain of the coarse grid (default 7: 49 pairs)",
-    )
-    p.add_argument(
-        "--refine",
-        metavar="N",
-        type=int_at_least(0, "a whole number"),
-        default=4,
-        help="rounds of local refinement, each halving the step (default 4)",
-    )
-    p.add_argument(
-        "--max-travel",
-        metavar="MM",
-        type=_limit,
-        default=None,
-        help="largest |z| in mm, or 'none' (default 0.9 × the free stroke zb: "
-        "16.2 mm for the shipped seat)",
-    )
-    p.add_argument(
-        "--max-contacts",
-        metavar="N",
-        type=_limit,
-        default=0.0,
-        help="most end-stop contacts per run, or 'none' (default 0)",
-    )
-    p.add_argument(
-        "--max-air-power",
-        metavar="W",
-        type=_limit,
-        default=100.0,
-        help="largest peak (1 s mean) air power in W, or 'none' (default 100, "
-        "about the most the paper's rig drew: 98.1 W on EM3)",
-    )
+    p.add_argument("--ka1-range", metavar="LOW:HIGH", type=_range, default=(0.0, 4800.0),
+                   help="range of ka1 in N·s/m (default 0:4800)")
+    p.add_argument("--ka2-range", metavar="LOW:HIGH", type=_range, default=(0.0, 3600.0),
+                   help="range of ka2 in N/m (default 0:3600)")
+    p.add_argument("--coarse", metavar="N", type=int_at_least(2, "a whole number"), default=7,
+                   help="values per gain of the coarse grid (default 7: 49 pairs)")
+    p.add_argument("--refine", metavar="N", type=int_at_least(0, "a whole number"), default=4,
+                   help="rounds of local refinement, each halving the step (default 4)")
+    p.add_argument("--max-travel", metavar="MM", type=_limit, default=None,
+                   help="largest |z| in mm, or 'none' (default 0.9 × the free stroke zb: "
+                        "16.2 mm for the shipped seat)")
+    p.add_argument("--max-contacts", metavar="N", type=_limit, default=0.0,
+                   help="most end-stop contacts per run, or 'none' (default 0)")
+    p.add_argument("--max-air-power", metavar="W", type=_limit, default=100.0,
+                   help="largest peak (1 s mean) air power in W, or 'none' (default 100, "
+                        "about the most the paper's rig drew: 98.1 W on EM3)")
     add_json_option(p)
     add_plot_option(p)
     p.set_defaults(func=run)
@@ -120,32 +85,18 @@ def run(args) -> int:
     check_outputs(inputs_of(args), [args.json, args.plot])
     check_plot_suffix(args.plot)
     seat = base_seat(args)
-    travel = (
-        TRAVEL_MARGIN * seat.passive.zb * 1e3
-        if args.max_travel is None
-        else _finite_or_none(args.max_travel)
-    )
+    travel = (TRAVEL_MARGIN * seat.passive.zb * 1e3 if args.max_travel is None
+              else _finite_or_none(args.max_travel))
     contacts = _finite_or_none(args.max_contacts)
-    limits = TuneLimits(
-        travel, None if contacts is None else int(contacts), _finite_or_none(args.max_air_power)
-    )
+    limits = TuneLimits(travel, None if contacts is None else int(contacts),
+                        _finite_or_none(args.max_air_power))
     bar = ProgressBar(not args.quiet)
     try:
-        result = tune_gains(
-            seat,
-            classes(args.excitation),
-            duration=args.duration,
-            seed=args.seed,
-            ka1_range=args.ka1_range,
-            ka2_range=args.ka2_range,
-            coarse=args.coarse,
-            refine=args.refine,
-            limits=limits,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            progress=bar,
-            internal_rate=args.internal_rate,
-        )
+        result = tune_gains(seat, classes(args.excitation), duration=args.duration,
+                            seed=args.seed, ka1_range=args.ka1_range, ka2_range=args.ka2_range,
+                            coarse=args.coarse, refine=args.refine, limits=limits,
+                            workers=args.workers, scheduler=args.scheduler, progress=bar,
+                            internal_rate=args.internal_rate)
     finally:
         bar.close()
     return emit(args, result.report(), document=result, figure=result.plot)

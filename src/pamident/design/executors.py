@@ -23,18 +23,8 @@ from typing import Any
 
 from pamident.errors import PamidentError, RunError, UsageError
 
-__all__ = [
-    "Task",
-    "run_task",
-    "make_tasks",
-    "evaluate",
-    "open_executor",
-    "SerialExecutor",
-    "LocalExecutor",
-    "DaskExecutor",
-    "TASK_SIZE",
-    "METRICS",
-]
+__all__ = ["Task", "run_task", "make_tasks", "evaluate", "open_executor", "SerialExecutor",
+           "LocalExecutor", "DaskExecutor", "TASK_SIZE", "METRICS"]
 
 #: Seats per task: enough to amortise the excitation and the task overhead and to fill
 #: the batched kernel, few enough that the workers stay balanced.
@@ -42,18 +32,9 @@ TASK_SIZE = 16
 
 #: The figures of a run that become columns of a row (see
 #: :func:`pamident.seat.metrics.run_summaries`).
-METRICS = (
-    "seat",
-    "body_aw_mps2",
-    "platform_aw_mps2",
-    "max_abs_z_mm",
-    "endstop_contacts",
-    "time_in_contact_s",
-    "peak_air_power_W",
-    "peak_air_exergy_W",
-    "mean_air_power_W",
-    "max_pressure_bar",
-)
+METRICS = ("seat", "body_aw_mps2", "platform_aw_mps2", "max_abs_z_mm", "endstop_contacts",
+           "time_in_contact_s", "peak_air_power_W", "peak_air_exergy_W",
+           "mean_air_power_W", "max_pressure_bar")
 
 
 @dataclass(frozen=True)
@@ -115,20 +96,13 @@ def run_task(task: Task) -> list[dict[str, Any]]:
 
     motion = _excitation(task.excitation, float(task.duration), int(task.seed))
     seats = [task.base.with_(**changes) for _, _, changes in task.points]
-    runs = simulate_batch(
-        motion, seats, internal_rate=task.internal_rate, seed=task.seed, batch_size=len(seats)
-    )
+    runs = simulate_batch(motion, seats, internal_rate=task.internal_rate, seed=task.seed,
+                          batch_size=len(seats))
     rows = []
     for (index, columns, _), run in zip(task.points, runs):
         summary = run.summary()
-        rows.append(
-            {
-                "point": index,
-                **columns,
-                "excitation": task.excitation,
-                **{k: summary[k] for k in METRICS},
-            }
-        )
+        rows.append({"point": index, **columns, "excitation": task.excitation,
+                     **{k: summary[k] for k in METRICS}})
     return rows
 
 
@@ -174,8 +148,7 @@ class LocalExecutor:
             method = "forkserver"
         self.workers = int(workers)
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context(method)
-        )
+            max_workers=self.workers, mp_context=multiprocessing.get_context(method))
 
     def map_unordered(self, func: Callable, tasks: Sequence) -> Iterator:
         """Results of ``func`` on each task, as they complete.
@@ -217,16 +190,16 @@ class DaskExecutor:
         try:
             import distributed
         except ImportError:
-            raise UsageError(
-                "--scheduler needs dask.distributed: pip install distributed"
-            ) from None
+            raise UsageError("--scheduler needs dask.distributed: pip install distributed") \
+                from None
         if isinstance(scheduler, distributed.Client):
             self.client, self._own = scheduler, False
         else:
             try:
                 self.client = distributed.Client(str(scheduler), timeout="20s")
             except (OSError, TimeoutError, ValueError) as exc:
-                raise UsageError(f"cannot reach the dask scheduler at {scheduler}: {exc}") from None
+                raise UsageError(f"cannot reach the dask scheduler at {scheduler}: {exc}") \
+                    from None
             self._own = True
 
     def map_unordered(self, func: Callable, tasks: Sequence) -> Iterator:
@@ -282,15 +255,9 @@ def open_executor(workers: int = 1, scheduler=None):
             close()
 
 
-def make_tasks(
-    base,
-    excitations: Iterable[str],
-    points: Sequence | dict[str, list],
-    duration: float,
-    seed: int,
-    internal_rate: float,
-    task_size: int = TASK_SIZE,
-) -> list[Task]:
+def make_tasks(base, excitations: Iterable[str], points: Sequence | dict[str, list],
+               duration: float,
+               seed: int, internal_rate: float, task_size: int = TASK_SIZE) -> list[Task]:
     """Cut (class, point) runs into tasks of at most ``task_size`` seats of one class.
 
     Parameters
@@ -315,25 +282,13 @@ def make_tasks(
     for name in excitations:
         chosen = points[name] if isinstance(points, dict) else points
         for start in range(0, len(chosen), task_size):
-            tasks.append(
-                Task(
-                    base,
-                    name,
-                    float(duration),
-                    int(seed),
-                    float(internal_rate),
-                    tuple(chosen[start : start + task_size]),
-                )
-            )
+            tasks.append(Task(base, name, float(duration), int(seed), float(internal_rate),
+                              tuple(chosen[start:start + task_size])))
     return tasks
 
 
-def evaluate(
-    tasks: Sequence[Task],
-    executor,
-    progress: Callable | None = None,
-    on_rows: Callable | None = None,
-) -> list[dict[str, Any]]:
+def evaluate(tasks: Sequence[Task], executor, progress: Callable | None = None,
+             on_rows: Callable | None = None) -> list[dict[str, Any]]:
     """Run tasks on an executor and collect their rows (in task order, not arrival order).
 
     Parameters
@@ -368,9 +323,8 @@ def evaluate(
     except PamidentError:
         raise
     except Exception as exc:  # a worker's failure: say what, not where
-        raise RunError(
-            f"a simulation task failed on the {executor.name} executor: {type(exc).__name__}: {exc}"
-        ) from None
+        raise RunError(f"a simulation task failed on the {executor.name} executor: "
+                       f"{type(exc).__name__}: {exc}") from None
     order = {t.excitation: i for i, t in enumerate(tasks)}
     rows.sort(key=lambda r: (order.get(r["excitation"], 0), r["point"]))
     return rows

@@ -75,14 +75,11 @@ def grid_axis(name: str, lo: float, hi: float, n: int, seat=None) -> GridAxis:
     dotted = seat.resolve(name)
     spec = seat.parameters()[dotted]
     if spec.kind not in ("float", "int"):
-        raise UsageError(
-            f"--grid {name}: {dotted} is a {spec.kind} parameter, not a number; "
-            "sweep numeric parameters (set the others with --set)"
-        )
+        raise UsageError(f"--grid {name}: {dotted} is a {spec.kind} parameter, not a number; "
+                         "sweep numeric parameters (set the others with --set)")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise UsageError(
-            f"--grid {name}: the number of values must be a whole number ≥ 1, got {n!r}"
-        )
+        raise UsageError(f"--grid {name}: the number of values must be a whole number ≥ 1, "
+                         f"got {n!r}")
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise UsageError(f"--grid {name}: LO and HI must be finite numbers")
     if n == 1 and lo != hi:
@@ -90,10 +87,8 @@ def grid_axis(name: str, lo: float, hi: float, n: int, seat=None) -> GridAxis:
     raw = np.linspace(float(lo), float(hi), int(n))
     if spec.kind == "int":
         if not np.all(np.abs(raw - np.rint(raw)) < 1e-9):
-            raise UsageError(
-                f"--grid {name}={lo:g}:{hi:g}:{n}: {dotted} takes whole numbers, "
-                f"and these steps give {', '.join(f'{v:g}' for v in raw)}"
-            )
+            raise UsageError(f"--grid {name}={lo:g}:{hi:g}:{n}: {dotted} takes whole numbers, "
+                             f"and these steps give {', '.join(f'{v:g}' for v in raw)}")
         values: tuple[float, ...] = tuple(int(v) for v in np.rint(raw))
     else:
         values = tuple(float(v) for v in raw)
@@ -128,7 +123,8 @@ def parse_axis(text: str, seat=None) -> GridAxis:
         lo, hi = float(parts[0]), float(parts[1])
         n_float = float(parts[2])
     except ValueError:
-        raise UsageError(f"--grid {text!r}: LO, HI and N must be numbers (NAME=LO:HI:N)") from None
+        raise UsageError(f"--grid {text!r}: LO, HI and N must be numbers (NAME=LO:HI:N)") \
+            from None
     if not n_float.is_integer():
         raise UsageError(f"--grid {text!r}: N must be a whole number")
     return grid_axis(name.strip(), lo, hi, int(n_float), seat)

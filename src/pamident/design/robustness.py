@@ -60,10 +60,8 @@ class ParameterUncertainty:
         cov = np.array(self.cov, dtype=float)
         n = len(self.names)
         if len(self.mean) != n or cov.shape != (n, n):
-            raise UsageError(
-                f"ParameterUncertainty needs {n} means and an {n}×{n} covariance, "
-                f"got {len(self.mean)} and {cov.shape}"
-            )
+            raise UsageError(f"ParameterUncertainty needs {n} means and an {n}×{n} covariance, "
+                             f"got {len(self.mean)} and {cov.shape}")
         if not np.all(np.isfinite(cov)) or not np.allclose(cov, cov.T, rtol=1e-9, atol=0):
             raise UsageError("the covariance must be finite and symmetric")
         if n and np.min(np.linalg.eigvalsh(cov)) < -1e-9 * max(np.max(np.diag(cov)), 1e-300):
@@ -73,9 +71,8 @@ class ParameterUncertainty:
         object.__setattr__(self, "mean", tuple(float(m) for m in self.mean))
 
     @classmethod
-    def from_covariance(
-        cls, mean: Mapping[str, float], cov, names: Sequence[str] | None = None
-    ) -> ParameterUncertainty:
+    def from_covariance(cls, mean: Mapping[str, float], cov, names: Sequence[str] | None = None
+                        ) -> ParameterUncertainty:
         """From parameter values and their covariance.
 
         Parameters
@@ -94,12 +91,8 @@ class ParameterUncertainty:
         return cls(names, tuple(float(mean[n]) for n in names), np.asarray(cov, dtype=float))
 
     @classmethod
-    def from_stderr(
-        cls,
-        mean: Mapping[str, float],
-        stderr: Mapping[str, float | None],
-        correlations: Mapping | None = None,
-    ) -> ParameterUncertainty:
+    def from_stderr(cls, mean: Mapping[str, float], stderr: Mapping[str, float | None],
+                    correlations: Mapping | None = None) -> ParameterUncertainty:
         """From standard errors and correlation coefficients, as fits report them.
 
         Parameters
@@ -112,11 +105,8 @@ class ParameterUncertainty:
             Correlation coefficients, nested (``{a: {b: r}}``, as ``MuscleFit``) or by
             pair (``{"a,b": r}`` or ``{(a, b): r}``, as ``PassiveFit``).
         """
-        known = {
-            n: float(se)
-            for n in mean
-            if (se := stderr.get(n)) is not None and math.isfinite(float(se)) and float(se) > 0
-        }
+        known = {n: float(se) for n in mean if (se := stderr.get(n)) is not None
+                 and math.isfinite(float(se)) and float(se) > 0}
         names = tuple(known)
         sd = np.array(list(known.values()))
         corr = np.eye(len(names))
@@ -166,10 +156,9 @@ class ParameterUncertainty:
             except UsageError:
                 rejects += 1
                 if rejects > _MAX_REJECTS + 10 * n:
-                    raise DataError(
-                        "most draws of the parameter distribution fall outside "
-                        "the parameters' bounds; check the means and covariance"
-                    ) from None
+                    raise DataError("most draws of the parameter distribution fall outside "
+                                    "the parameters' bounds; check the means and covariance"
+                                    ) from None
                 continue
             out.append({name: float(v) for name, v in zip(dotted, draw)})
         return out
@@ -250,11 +239,8 @@ class RobustnessResult(Result):
 
     def summary(self) -> dict[str, Any]:
         """Draws, and per class and gains the 5–95 % range of SEAT (flat)."""
-        out: dict[str, Any] = {
-            "draws": self.settings["draws"],
-            "rows": len(self.rows),
-            "elapsed_s": round(self.elapsed, 3),
-        }
+        out: dict[str, Any] = {"draws": self.settings["draws"], "rows": len(self.rows),
+                               "elapsed_s": round(self.elapsed, 3)}
         for (exc, gains), row in self.bands().iterrows():
             key = f"{exc}_{gains}".replace(" ", "_").replace("/", "_")
             out[f"seat_q05_{key}"] = float(row["seat_q05"])
@@ -263,18 +249,14 @@ class RobustnessResult(Result):
 
     def report(self) -> str:
         """The bands in a table."""
-        lines = [
-            f"robustness: {self.settings['draws']} draws of "
-            f"{', '.join(self.settings['uncertainty']['names'])} "
-            f"(seed {self.settings['seed']}), {self.settings['duration_s']:g} s per run"
-        ]
+        lines = [f"robustness: {self.settings['draws']} draws of "
+                 f"{', '.join(self.settings['uncertainty']['names'])} "
+                 f"(seed {self.settings['seed']}), {self.settings['duration_s']:g} s per run"]
         for (exc, gains), r in self.bands().iterrows():
-            lines.append(
-                f"  {exc} {gains}: SEAT {r['seat_q50']:.3f} "
-                f"[{r['seat_q05']:.3f}, {r['seat_q95']:.3f}], max |z| "
-                f"{r['max_abs_z_mm_q50']:.1f} [{r['max_abs_z_mm_q05']:.1f}, "
-                f"{r['max_abs_z_mm_q95']:.1f}] mm"
-            )
+            lines.append(f"  {exc} {gains}: SEAT {r['seat_q50']:.3f} "
+                         f"[{r['seat_q05']:.3f}, {r['seat_q95']:.3f}], max |z| "
+                         f"{r['max_abs_z_mm_q50']:.1f} [{r['max_abs_z_mm_q05']:.1f}, "
+                         f"{r['max_abs_z_mm_q95']:.1f}] mm")
         return "\n".join(lines)
 
     def plot(self, ax=None, **style):
@@ -293,37 +275,21 @@ class RobustnessResult(Result):
         return band_plot(self.bands(), ax=ax, **style)
 
     def _payload(self) -> dict[str, Any]:
-        return {
-            "summary": self.summary(),
-            "settings": self.settings,
-            "rows": self.rows,
-            "elapsed_s": self.elapsed,
-        }
+        return {"summary": self.summary(), "settings": self.settings, "rows": self.rows,
+                "elapsed_s": self.elapsed}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
-        return cls(
-            dict(payload["settings"]),
-            [dict(r) for r in payload["rows"]],
-            float(payload.get("elapsed_s", 0.0)),
-            _provenance=provenance,
-        )
+        return cls(dict(payload["settings"]), [dict(r) for r in payload["rows"]],
+                   float(payload.get("elapsed_s", 0.0)), _provenance=provenance)
 
 
-def monte_carlo(
-    base,
-    uncertainty: ParameterUncertainty,
-    *,
-    gains: Mapping[str, tuple | Mapping[str, tuple]] | None = None,
-    excitations: Sequence[str] = ("EM3", "EM5", "EM6"),
-    draws: int = 64,
-    seed: int = 0,
-    duration: float = 60.0,
-    workers: int = 1,
-    scheduler=None,
-    progress: Callable | None = None,
-    internal_rate: float = 10_000.0,
-) -> RobustnessResult:
+def monte_carlo(base, uncertainty: ParameterUncertainty, *,
+                gains: Mapping[str, tuple | Mapping[str, tuple]] | None = None,
+                excitations: Sequence[str] = ("EM3", "EM5", "EM6"), draws: int = 64,
+                seed: int = 0, duration: float = 60.0, workers: int = 1, scheduler=None,
+                progress: Callable | None = None, internal_rate: float = 10_000.0
+                ) -> RobustnessResult:
     """Simulate seats drawn from ``uncertainty`` with each gain pair on each class.
 
     Parameters
@@ -374,24 +340,16 @@ def monte_carlo(
             for d, sample in enumerate(samples):
                 changes = {k.replace(".", "__"): v for k, v in sample.items()}
                 changes.update(gains__ka1=float(ka1), gains__ka2=float(ka2))
-                inputs[name].append(
-                    (
-                        len(inputs[name]),
-                        {"draw": d, "gains": label, "ka1": float(ka1), "ka2": float(ka2)},
-                        changes,
-                    )
-                )
+                inputs[name].append((len(inputs[name]), {"draw": d, "gains": label,
+                                                         "ka1": float(ka1), "ka2": float(ka2)},
+                                     changes))
     tasks = make_tasks(base, names, inputs, duration, seed, internal_rate)
     with open_executor(workers, scheduler) as executor:
         rows = evaluate(tasks, executor, progress=progress)
-    settings = {
-        "draws": draws,
-        "seed": int(seed),
-        "excitation": list(names),
-        "duration_s": float(duration),
-        "gains": {k: (dict(v) if isinstance(v, Mapping) else list(v)) for k, v in gains.items()},
-        "uncertainty": uncertainty.to_dict(),
-        "internal_rate_Hz": float(internal_rate),
-        "seat": base.to_dict(),
-    }
+    settings = {"draws": draws, "seed": int(seed), "excitation": list(names),
+                "duration_s": float(duration),
+                "gains": {k: (dict(v) if isinstance(v, Mapping) else list(v))
+                          for k, v in gains.items()},
+                "uncertainty": uncertainty.to_dict(), "internal_rate_Hz": float(internal_rate),
+                "seat": base.to_dict()}
     return RobustnessResult(settings, rows, time.perf_counter() - t0)

@@ -30,16 +30,8 @@ from pamident.design.grid import grid_points, point_changes
 from pamident.errors import DataError, UsageError
 from pamident.results import Provenance, Result
 
-__all__ = [
-    "SweepSpec",
-    "SweepResult",
-    "run_sweep",
-    "read_results",
-    "write_results",
-    "pareto_front",
-    "SETTINGS_KEY",
-    "CHECKPOINT_S",
-]
+__all__ = ["SweepSpec", "SweepResult", "run_sweep", "read_results", "write_results",
+           "pareto_front", "SETTINGS_KEY", "CHECKPOINT_S"]
 
 #: Key of the settings record in a results file (CSV comment line, Parquet metadata).
 SETTINGS_KEY = "pamident-sweep"
@@ -88,14 +80,10 @@ class SweepSpec:
         if len(set(names)) != len(names):
             raise UsageError(f"excitation classes given twice: {', '.join(names)}")
         object.__setattr__(self, "excitations", names)
-        if not (
-            isinstance(self.duration, (int, float))
-            and math.isfinite(self.duration)
-            and self.duration > 0
-        ):
-            raise UsageError(
-                f"duration must be a positive number of seconds, got {self.duration!r}"
-            )
+        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and self.duration > 0):
+            raise UsageError(f"duration must be a positive number of seconds, got "
+                             f"{self.duration!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise UsageError(f"seed must be a whole number ≥ 0, got {self.seed!r}")
         if not self.axes:
@@ -104,9 +92,8 @@ class SweepSpec:
         reserved = {"point", "excitation", *METRICS}
         clash = sorted(set(columns) & reserved)
         if clash:
-            raise UsageError(
-                f"--grid {clash[0]}: the name clashes with a result column; use the dotted name"
-            )
+            raise UsageError(f"--grid {clash[0]}: the name clashes with a result column; "
+                             "use the dotted name")
         grid_points(self.axes)  # refuses a parameter given twice
 
     @property
@@ -123,15 +110,10 @@ class SweepSpec:
         """Everything the rows depend on, JSON-ready (the record that guards a resume)."""
         from pamident import __version__
 
-        return {
-            "grid": [a.to_dict() for a in self.axes],
-            "excitation": list(self.excitations),
-            "duration_s": float(self.duration),
-            "seed": int(self.seed),
-            "internal_rate_Hz": float(self.internal_rate),
-            "seat": _plain(self.base.to_dict()),
-            "pamident_version": __version__,
-        }
+        return {"grid": [a.to_dict() for a in self.axes],
+                "excitation": list(self.excitations), "duration_s": float(self.duration),
+                "seed": int(self.seed), "internal_rate_Hz": float(self.internal_rate),
+                "seat": _plain(self.base.to_dict()), "pamident_version": __version__}
 
     def point_inputs(self) -> list[tuple]:
         """Per point: its index, its columns (JSON units) and its seat changes (SI)."""
@@ -193,22 +175,20 @@ class SweepResult(Result):
         excitation : str
             Class name.
         """
-        rows = [r for r in self.rows if r["excitation"] == excitation and math.isfinite(r["seat"])]
+        rows = [r for r in self.rows if r["excitation"] == excitation
+                and math.isfinite(r["seat"])]
         if not rows:
             raise DataError(f"the sweep has no finite row on {excitation}")
         return min(rows, key=lambda r: (r["seat"], r["point"]))
 
     def summary(self) -> dict[str, Any]:
         """Counts, and per class the lowest SEAT and where (flat, JSON scalars)."""
-        out: dict[str, Any] = {
-            "points": len({r["point"] for r in self.rows}),
-            "excitations": len(self.settings.get("excitation", [])),
-            "rows": len(self.rows),
-            "skipped": self.skipped,
-            "duration_s": self.settings.get("duration_s"),
-            "seed": self.settings.get("seed"),
-            "elapsed_s": round(self.elapsed, 3),
-        }
+        out: dict[str, Any] = {"points": len({r["point"] for r in self.rows}),
+                               "excitations": len(self.settings.get("excitation", [])),
+                               "rows": len(self.rows), "skipped": self.skipped,
+                               "duration_s": self.settings.get("duration_s"),
+                               "seed": self.settings.get("seed"),
+                               "elapsed_s": round(self.elapsed, 3)}
         for name in self.settings.get("excitation", []):
             try:
                 best = self.best(name)
@@ -221,16 +201,12 @@ class SweepResult(Result):
 
     def report(self) -> str:
         """The sweep in a few lines: the grid, and the lowest SEAT per class."""
-        grid = ", ".join(
-            f"{g['name']} {g['values'][0]:g}…{g['values'][-1]:g} ({len(g['values'])})"
-            for g in self.settings["grid"]
-        )
-        lines = [
-            f"sweep: {grid} on {', '.join(self.settings['excitation'])}, "
-            f"{self.settings['duration_s']:g} s, seed {self.settings['seed']}",
-            f"  {len(self.rows)} rows ({self.skipped} from the file, "
-            f"{len(self.rows) - self.skipped} computed in {self.elapsed:.1f} s)",
-        ]
+        grid = ", ".join(f"{g['name']} {g['values'][0]:g}…{g['values'][-1]:g} "
+                         f"({len(g['values'])})" for g in self.settings["grid"])
+        lines = [f"sweep: {grid} on {', '.join(self.settings['excitation'])}, "
+                 f"{self.settings['duration_s']:g} s, seed {self.settings['seed']}",
+                 f"  {len(self.rows)} rows ({self.skipped} from the file, "
+                 f"{len(self.rows) - self.skipped} computed in {self.elapsed:.1f} s)"]
         for name in self.settings["excitation"]:
             try:
                 b = self.best(name)
@@ -238,11 +214,9 @@ class SweepResult(Result):
                 lines.append(f"  {name}: no finite row")
                 continue
             at = ", ".join(f"{g} = {b[g]:g}" for g in self.grid_names)
-            lines.append(
-                f"  {name}: lowest SEAT {b['seat']:.3f} at {at} (max |z| "
-                f"{b['max_abs_z_mm']:.1f} mm, {b['endstop_contacts']} end-stop "
-                f"contacts, peak air {b['peak_air_power_W']:.1f} W)"
-            )
+            lines.append(f"  {name}: lowest SEAT {b['seat']:.3f} at {at} (max |z| "
+                         f"{b['max_abs_z_mm']:.1f} mm, {b['endstop_contacts']} end-stop "
+                         f"contacts, peak air {b['peak_air_power_W']:.1f} W)")
         return "\n".join(lines)
 
     def plot(self, ax=None, **style):
@@ -261,26 +235,18 @@ class SweepResult(Result):
         return pareto_plot(self.to_frame(), ax=ax, **style)
 
     def _payload(self) -> dict[str, Any]:
-        return {
-            "summary": self.summary(),
-            "settings": self.settings,
-            "rows": self.rows,
-            "elapsed_s": self.elapsed,
-            "skipped": self.skipped,
-        }
+        return {"summary": self.summary(), "settings": self.settings, "rows": self.rows,
+                "elapsed_s": self.elapsed, "skipped": self.skipped}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
-        return cls(
-            dict(payload["settings"]),
-            [dict(r) for r in payload["rows"]],
-            float(payload.get("elapsed_s", 0.0)),
-            int(payload.get("skipped", 0)),
-            _provenance=provenance,
-        )
+        return cls(dict(payload["settings"]), [dict(r) for r in payload["rows"]],
+                   float(payload.get("elapsed_s", 0.0)), int(payload.get("skipped", 0)),
+                   _provenance=provenance)
 
 
-def pareto_front(frame, objectives: Sequence[str] = ("seat", "max_abs_z_mm", "peak_air_power_W")):
+def pareto_front(frame, objectives: Sequence[str] = ("seat", "max_abs_z_mm",
+                                                      "peak_air_power_W")):
     """Which rows no other row beats in every objective (all minimised).
 
     Parameters
@@ -309,7 +275,6 @@ def pareto_front(frame, objectives: Sequence[str] = ("seat", "max_abs_z_mm", "pe
 
 
 # -- files ------------------------------------------------------------------------------
-
 
 def _plain(obj):
     from pamident.io.outputs import to_json_text
@@ -388,11 +353,9 @@ def read_results(path) -> tuple[dict, list]:
                 first = fh.readline()
                 prefix = f"# {SETTINGS_KEY}: "
                 if not first.startswith(prefix):
-                    raise DataError(
-                        f"{path}: not a pamident sweep file (its first line is not "
-                        f"the '{prefix.strip()}' settings record)"
-                    )
-                settings = json.loads(first[len(prefix) :])
+                    raise DataError(f"{path}: not a pamident sweep file (its first line is not "
+                                    f"the '{prefix.strip()}' settings record)")
+                settings = json.loads(first[len(prefix):])
                 frame = pd.read_csv(fh)
     except (OSError, ValueError) as exc:
         if isinstance(exc, DataError):
@@ -414,15 +377,12 @@ def _resume(path, spec: SweepSpec) -> list:
     wanted = _plain(spec.settings())
     differ = _differences(settings, wanted)
     if differ:
-        raise UsageError(
-            f"{path} holds a sweep with other settings ({', '.join(differ)} "
-            "differ); give another -o, or delete the file to start again"
-        )
+        raise UsageError(f"{path} holds a sweep with other settings ({', '.join(differ)} "
+                         "differ); give another -o, or delete the file to start again")
     columns = spec.columns
     if rows and set(rows[0]) != set(columns):
-        raise DataError(
-            f"{path}: its columns are not those of this sweep; delete it to start again"
-        )
+        raise DataError(f"{path}: its columns are not those of this sweep; delete it to start "
+                        "again")
     return [_typed(r, spec) for r in rows]
 
 
@@ -437,15 +397,8 @@ def _typed(row: dict, spec: SweepSpec) -> dict:
     return out
 
 
-def run_sweep(
-    spec: SweepSpec,
-    *,
-    output=None,
-    workers: int = 1,
-    scheduler=None,
-    progress: Callable | None = None,
-    task_size: int | None = None,
-) -> SweepResult:
+def run_sweep(spec: SweepSpec, *, output=None, workers: int = 1, scheduler=None,
+              progress: Callable | None = None, task_size: int | None = None) -> SweepResult:
     """Run a sweep (resuming from ``output`` if it holds part of it).
 
     Parameters
@@ -477,15 +430,8 @@ def run_sweep(
     done = {(r["excitation"], r["point"]) for r in old}
     inputs = spec.point_inputs()
     todo = {e: [p for p in inputs if (e, p[0]) not in done] for e in spec.excitations}
-    tasks = make_tasks(
-        spec.base,
-        spec.excitations,
-        todo,
-        spec.duration,
-        spec.seed,
-        spec.internal_rate,
-        task_size or TASK_SIZE,
-    )
+    tasks = make_tasks(spec.base, spec.excitations, todo, spec.duration, spec.seed,
+                       spec.internal_rate, task_size or TASK_SIZE)
     rows = list(old)
     last = [time.perf_counter()]
 

@@ -29,15 +29,8 @@ from pamident.design.executors import evaluate, make_tasks, open_executor
 from pamident.errors import UsageError
 from pamident.results import Provenance, Result
 
-__all__ = [
-    "TuneLimits",
-    "TuneResult",
-    "tune_gains",
-    "PAPER_GAINS",
-    "violation",
-    "DEFAULT_AIR_POWER_W",
-    "TRAVEL_MARGIN",
-]
+__all__ = ["TuneLimits", "TuneResult", "tune_gains", "PAPER_GAINS", "violation",
+           "DEFAULT_AIR_POWER_W", "TRAVEL_MARGIN"]
 
 #: The paper's gains (ka1 [N·s/m], ka2 [N/m]).
 PAPER_GAINS = (600.0, 900.0)
@@ -81,11 +74,8 @@ class TuneLimits:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
-        return {
-            "max_travel_mm": self.max_travel_mm,
-            "max_contacts": self.max_contacts,
-            "max_air_power_W": self.max_air_power_W,
-        }
+        return {"max_travel_mm": self.max_travel_mm, "max_contacts": self.max_contacts,
+                "max_air_power_W": self.max_air_power_W}
 
 
 def violation(row: dict, limits: TuneLimits) -> float:
@@ -99,11 +89,9 @@ def violation(row: dict, limits: TuneLimits) -> float:
         The limits.
     """
     total = 0.0
-    checks = (
-        (row["max_abs_z_mm"], limits.max_travel_mm),
-        (row["endstop_contacts"], limits.max_contacts),
-        (row["peak_air_power_W"], limits.max_air_power_W),
-    )
+    checks = ((row["max_abs_z_mm"], limits.max_travel_mm),
+              (row["endstop_contacts"], limits.max_contacts),
+              (row["peak_air_power_W"], limits.max_air_power_W))
     for value, limit in checks:
         if limit is None:
             continue
@@ -156,10 +144,8 @@ class TuneResult(Result):
 
     def summary(self) -> dict[str, Any]:
         """Per class: the recommended gains, their SEAT, and the paper's SEAT (flat)."""
-        out: dict[str, Any] = {
-            "evaluations": len(self.evaluations),
-            "elapsed_s": round(self.elapsed, 3),
-        }
+        out: dict[str, Any] = {"evaluations": len(self.evaluations),
+                               "elapsed_s": round(self.elapsed, 3)}
         for name, row in self.recommended.items():
             out[f"ka1_{name}"] = row["ka1"]
             out[f"ka2_{name}"] = row["ka2"]
@@ -175,53 +161,35 @@ class TuneResult(Result):
         rows = []
         for name, rec in self.recommended.items():
             pap = self.paper[name]
-            rows.append(
-                {
-                    "excitation": name,
-                    "ka1": rec["ka1"],
-                    "ka2": rec["ka2"],
-                    "seat": rec["seat"],
-                    "max_abs_z_mm": rec["max_abs_z_mm"],
-                    "endstop_contacts": rec["endstop_contacts"],
-                    "peak_air_power_W": rec["peak_air_power_W"],
-                    "feasible": rec["feasible"],
-                    "paper_seat": pap["seat"],
-                    "paper_max_abs_z_mm": pap["max_abs_z_mm"],
-                    "paper_endstop_contacts": pap["endstop_contacts"],
-                    "paper_peak_air_power_W": pap["peak_air_power_W"],
-                }
-            )
+            rows.append({"excitation": name, "ka1": rec["ka1"], "ka2": rec["ka2"],
+                         "seat": rec["seat"], "max_abs_z_mm": rec["max_abs_z_mm"],
+                         "endstop_contacts": rec["endstop_contacts"],
+                         "peak_air_power_W": rec["peak_air_power_W"],
+                         "feasible": rec["feasible"], "paper_seat": pap["seat"],
+                         "paper_max_abs_z_mm": pap["max_abs_z_mm"],
+                         "paper_endstop_contacts": pap["endstop_contacts"],
+                         "paper_peak_air_power_W": pap["peak_air_power_W"]})
         return pd.DataFrame(rows).set_index("excitation")
 
     def report(self) -> str:
         """Recommended gains per class against the paper's 600/900, in a table."""
         lim = self.settings["limits"]
-        limits = (
-            ", ".join(
-                f"{k.removeprefix('max_').replace('_', ' ')} ≤ {v:g}"
-                for k, v in lim.items()
-                if v is not None
-            )
-            or "none"
-        )
-        lines = [
-            f"tune: lowest SEAT per class with {limits}; {self.settings['duration_s']:g} s "
-            f"per run, seed {self.settings['seed']}, {len(self.evaluations)} runs in "
-            f"{self.elapsed:.1f} s",
-            f"  {'class':<6}{'ka1':>8}{'ka2':>8}{'SEAT':>8}{'max|z|':>8}{'stops':>6}"
-            f"{'air W':>7}   | paper 600/900: {'SEAT':>6}{'max|z|':>8}{'stops':>6}"
-            f"{'air W':>7}",
-        ]
+        limits = ", ".join(f"{k.removeprefix('max_').replace('_', ' ')} ≤ {v:g}"
+                           for k, v in lim.items() if v is not None) or "none"
+        lines = [f"tune: lowest SEAT per class with {limits}; {self.settings['duration_s']:g} s "
+                 f"per run, seed {self.settings['seed']}, {len(self.evaluations)} runs in "
+                 f"{self.elapsed:.1f} s",
+                 f"  {'class':<6}{'ka1':>8}{'ka2':>8}{'SEAT':>8}{'max|z|':>8}{'stops':>6}"
+                 f"{'air W':>7}   | paper 600/900: {'SEAT':>6}{'max|z|':>8}{'stops':>6}"
+                 f"{'air W':>7}"]
         for name, r in self.recommended.items():
             p = self.paper[name]
             flag = "" if r["feasible"] else "  (no pair keeps the limits: least violation)"
-            lines.append(
-                f"  {name:<6}{r['ka1']:8.0f}{r['ka2']:8.0f}{r['seat']:8.3f}"
-                f"{r['max_abs_z_mm']:8.1f}{r['endstop_contacts']:6d}"
-                f"{r['peak_air_power_W']:7.1f}   |{'':15}{p['seat']:6.3f}"
-                f"{p['max_abs_z_mm']:8.1f}{p['endstop_contacts']:6d}"
-                f"{p['peak_air_power_W']:7.1f}{flag}"
-            )
+            lines.append(f"  {name:<6}{r['ka1']:8.0f}{r['ka2']:8.0f}{r['seat']:8.3f}"
+                         f"{r['max_abs_z_mm']:8.1f}{r['endstop_contacts']:6d}"
+                         f"{r['peak_air_power_W']:7.1f}   |{'':15}{p['seat']:6.3f}"
+                         f"{p['max_abs_z_mm']:8.1f}{p['endstop_contacts']:6d}"
+                         f"{p['peak_air_power_W']:7.1f}{flag}")
         return "\n".join(lines)
 
     def plot(self, ax=None, **style):
@@ -239,32 +207,20 @@ class TuneResult(Result):
 
         from pamident.plotting.designplot import pareto_plot
 
-        marks = {
-            "tuned": list(self.recommended.values()),
-            "paper 600/900": list(self.paper.values()),
-        }
+        marks = {"tuned": list(self.recommended.values()),
+                 "paper 600/900": list(self.paper.values())}
         return pareto_plot(pd.DataFrame(self.evaluations), ax=ax, marks=marks, **style)
 
     def _payload(self) -> dict[str, Any]:
-        return {
-            "summary": self.summary(),
-            "settings": self.settings,
-            "recommended": self.recommended,
-            "paper": self.paper,
-            "evaluations": self.evaluations,
-            "elapsed_s": self.elapsed,
-        }
+        return {"summary": self.summary(), "settings": self.settings,
+                "recommended": self.recommended, "paper": self.paper,
+                "evaluations": self.evaluations, "elapsed_s": self.elapsed}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
-        return cls(
-            dict(payload["settings"]),
-            dict(payload["recommended"]),
-            dict(payload["paper"]),
-            [dict(r) for r in payload["evaluations"]],
-            float(payload.get("elapsed_s", 0.0)),
-            _provenance=provenance,
-        )
+        return cls(dict(payload["settings"]), dict(payload["recommended"]),
+                   dict(payload["paper"]), [dict(r) for r in payload["evaluations"]],
+                   float(payload.get("elapsed_s", 0.0)), _provenance=provenance)
 
 
 def _check_range(rng, what: str) -> tuple[float, float]:
@@ -277,22 +233,12 @@ def _check_range(rng, what: str) -> tuple[float, float]:
     return lo, hi
 
 
-def tune_gains(
-    base=None,
-    excitations: Sequence[str] = ("EM3", "EM5", "EM6"),
-    *,
-    duration: float = 60.0,
-    seed: int = 0,
-    ka1_range: tuple = (0.0, 4800.0),
-    ka2_range: tuple = (0.0, 3600.0),
-    coarse: int = 7,
-    refine: int = 4,
-    limits: TuneLimits | None = None,
-    workers: int = 1,
-    scheduler=None,
-    progress: Callable | None = None,
-    internal_rate: float = 10_000.0,
-) -> TuneResult:
+def tune_gains(base=None, excitations: Sequence[str] = ("EM3", "EM5", "EM6"), *,
+               duration: float = 60.0, seed: int = 0,
+               ka1_range: tuple = (0.0, 4800.0), ka2_range: tuple = (0.0, 3600.0),
+               coarse: int = 7, refine: int = 4, limits: TuneLimits | None = None,
+               workers: int = 1, scheduler=None, progress: Callable | None = None,
+               internal_rate: float = 10_000.0) -> TuneResult:
     """The ka1, ka2 of lowest SEAT on each class within the limits (see the module notes).
 
     Parameters
@@ -347,16 +293,14 @@ def tune_gains(
     evaluated: dict[str, dict[tuple, dict]] = {n: {} for n in names}
 
     with open_executor(workers, scheduler) as executor:
-
         def run(todo: dict[str, list[tuple]]) -> None:
             inputs = {}
             for name, chosen in todo.items():
                 start = len(evaluated[name])
                 unique = list(dict.fromkeys(p for p in chosen if p not in evaluated[name]))
-                inputs[name] = [
-                    (start + i, {"ka1": a, "ka2": b}, {"gains__ka1": a, "gains__ka2": b})
-                    for i, (a, b) in enumerate(unique)
-                ]
+                inputs[name] = [(start + i, {"ka1": a, "ka2": b},
+                                 {"gains__ka1": a, "gains__ka2": b})
+                                for i, (a, b) in enumerate(unique)]
             tasks = make_tasks(base, names, inputs, duration, seed, internal_rate)
             for row in evaluate(tasks, executor, progress=progress):
                 evaluated[row["excitation"]][(row["ka1"], row["ka2"])] = row
@@ -368,15 +312,9 @@ def tune_gains(
             todo = {}
             for name in names:
                 best = min(evaluated[name].values(), key=lambda r: _rank(r, limits))
-                todo[name] = [
-                    (
-                        min(max(best["ka1"] + i * step[0], lo1), hi1),
-                        min(max(best["ka2"] + j * step[1], lo2), hi2),
-                    )
-                    for i in (-1, 0, 1)
-                    for j in (-1, 0, 1)
-                    if i or j
-                ]
+                todo[name] = [(min(max(best["ka1"] + i * step[0], lo1), hi1),
+                               min(max(best["ka2"] + j * step[1], lo2), hi2))
+                              for i in (-1, 0, 1) for j in (-1, 0, 1) if i or j]
             run(todo)
 
     recommended, paper = {}, {}
@@ -386,17 +324,10 @@ def tune_gains(
         best["feasible"] = violation(best, limits) == 0.0
         recommended[name] = best
         paper[name] = dict(evaluated[name][PAPER_GAINS])
-    rows = [r for name in names for r in sorted(evaluated[name].values(), key=lambda r: r["point"])]
-    settings = {
-        "excitation": list(names),
-        "duration_s": float(duration),
-        "seed": int(seed),
-        "ka1_range": [lo1, hi1],
-        "ka2_range": [lo2, hi2],
-        "coarse": coarse,
-        "refine": refine,
-        "limits": limits.to_dict(),
-        "internal_rate_Hz": float(internal_rate),
-        "seat": base.to_dict(),
-    }
+    rows = [r for name in names for r in sorted(evaluated[name].values(),
+                                                key=lambda r: r["point"])]
+    settings = {"excitation": list(names), "duration_s": float(duration), "seed": int(seed),
+                "ka1_range": [lo1, hi1], "ka2_range": [lo2, hi2], "coarse": coarse,
+                "refine": refine, "limits": limits.to_dict(),
+                "internal_rate_Hz": float(internal_rate), "seat": base.to_dict()}
     return TuneResult(settings, recommended, paper, rows, time.perf_counter() - t0)

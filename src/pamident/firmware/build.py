@@ -21,20 +21,9 @@ from pamident.errors import RunError, UsageError
 
 from .twin import VARIANTS, TableSpec
 
-__all__ = [
-    "DEBIAN_PACKAGES",
-    "F_CPU_HZ",
-    "DEFAULT_RATE_HZ",
-    "SOURCE_ENV",
-    "source_dir",
-    "missing_tools",
-    "check_toolchain",
-    "FirmwareBuild",
-    "avr_size",
-    "tool_versions",
-    "run_host",
-    "build",
-]
+__all__ = ["DEBIAN_PACKAGES", "F_CPU_HZ", "DEFAULT_RATE_HZ", "SOURCE_ENV", "source_dir",
+           "missing_tools", "check_toolchain", "FirmwareBuild", "avr_size", "tool_versions",
+           "run_host", "build"]
 
 #: Debian packages of the toolchain (README "Firmware").
 DEBIAN_PACKAGES = "gcc-avr avr-libc binutils-avr simavr libsimavr-dev"
@@ -51,10 +40,8 @@ def source_dir() -> Path:
     """The firmware sources: ``$PAMIDENT_FIRMWARE_SRC`` or the repository's ``firmware/``."""
     path = Path(os.environ.get(SOURCE_ENV) or Path(__file__).resolve().parents[3] / "firmware")
     if not (path / "Makefile").is_file():
-        raise UsageError(
-            f"{path}: no firmware sources (Makefile) there; run from a checkout of "
-            f"pamident or set {SOURCE_ENV}"
-        )
+        raise UsageError(f"{path}: no firmware sources (Makefile) there; run from a checkout of "
+                         f"pamident or set {SOURCE_ENV}")
     return path
 
 
@@ -88,10 +75,8 @@ def check_toolchain(harness: bool = True) -> None:
     """
     missing = missing_tools(harness)
     if missing:
-        raise RunError(
-            f"missing {', '.join(missing)}: install the Debian packages "
-            f"{DEBIAN_PACKAGES} (apt-get install -y {DEBIAN_PACKAGES})"
-        )
+        raise RunError(f"missing {', '.join(missing)}: install the Debian packages "
+                       f"{DEBIAN_PACKAGES} (apt-get install -y {DEBIAN_PACKAGES})")
 
 
 @dataclass
@@ -139,9 +124,8 @@ def _run(cmd, cwd=None) -> str:
     try:
         proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=300)
     except FileNotFoundError as exc:
-        raise RunError(
-            f"cannot run {cmd[0]}: {exc.strerror}; install the Debian packages {DEBIAN_PACKAGES}"
-        ) from None
+        raise RunError(f"cannot run {cmd[0]}: {exc.strerror}; install the Debian packages "
+                       f"{DEBIAN_PACKAGES}") from None
     except subprocess.TimeoutExpired:
         raise RunError(f"{' '.join(map(str, cmd[:2]))} took more than 300 s") from None
     if proc.returncode != 0:
@@ -187,14 +171,8 @@ def tool_versions() -> dict:
     return out
 
 
-def build(
-    folder=None,
-    *,
-    muscle_json=None,
-    rate_hz: float = DEFAULT_RATE_HZ,
-    table: TableSpec | None = None,
-    harness: bool = True,
-) -> FirmwareBuild:
+def build(folder=None, *, muscle_json=None, rate_hz: float = DEFAULT_RATE_HZ,
+          table: TableSpec | None = None, harness: bool = True) -> FirmwareBuild:
     """Build both firmware variants, their host builds and (optionally) the simavr harness.
 
     Parameters
@@ -219,40 +197,23 @@ def build(
     src = source_dir()
     table = table or TableSpec()
     if not (245.0 <= float(rate_hz) <= 100_000.0):
-        raise UsageError(
-            f"firmware loop rate must be 245 Hz to 100 kHz (Timer1 at the CPU "
-            f"clock), got {rate_hz:g} Hz"
-        )
+        raise UsageError(f"firmware loop rate must be 245 Hz to 100 kHz (Timer1 at the CPU "
+                         f"clock), got {rate_hz:g} Hz")
     folder = Path(folder) if folder is not None else Path(tempfile.mkdtemp(prefix="pamident-fw-"))
     folder = folder.resolve()
-    args = [
-        "make",
-        "-C",
-        str(src),
-        f"BUILD={folder}",
-        f"PYTHON={sys.executable}",
-        f"RATE_HZ={int(round(rate_hz))}",
-        f"F_CPU={F_CPU_HZ}",
-        *table.make_args(),
-    ]
+    args = ["make", "-C", str(src), f"BUILD={folder}", f"PYTHON={sys.executable}",
+            f"RATE_HZ={int(round(rate_hz))}", f"F_CPU={F_CPU_HZ}", *table.make_args()]
     if muscle_json is not None:
         args.append(f"MUSCLE={Path(muscle_json).resolve()}")
     _run(args + ["firmware", "host"] + (["harness"] if harness else []))
     flash, ram = {}, {}
     for v in VARIANTS:
         flash[v], ram[v] = avr_size(folder / v / "firmware.elf")
-    return FirmwareBuild(
-        folder=folder,
-        elf={v: folder / v / "firmware.elf" for v in VARIANTS},
-        host={v: folder / v / "host_step" for v in VARIANTS},
-        harness=folder / "pil_harness",
-        table_header=folder / "pam_table.h",
-        flash_bytes=flash,
-        ram_bytes=ram,
-        rate_hz=float(int(round(rate_hz))),
-        table=table,
-        tools=tool_versions(),
-    )
+    return FirmwareBuild(folder=folder, elf={v: folder / v / "firmware.elf" for v in VARIANTS},
+                         host={v: folder / v / "host_step" for v in VARIANTS},
+                         harness=folder / "pil_harness", table_header=folder / "pam_table.h",
+                         flash_bytes=flash, ram_bytes=ram, rate_hz=float(int(round(rate_hz))),
+                         table=table, tools=tool_versions())
 
 
 def run_host(host_exe, adc_z, adc_v):
@@ -273,9 +234,8 @@ def run_host(host_exe, adc_z, adc_v):
 
     pairs = np.column_stack([np.asarray(adc_z), np.asarray(adc_v)]).astype("<u2")
     try:
-        proc = subprocess.run(
-            [str(host_exe)], input=pairs.tobytes(), capture_output=True, timeout=120
-        )
+        proc = subprocess.run([str(host_exe)], input=pairs.tobytes(), capture_output=True,
+                              timeout=120)
     except (FileNotFoundError, subprocess.TimeoutExpired) as exc:
         raise RunError(f"{host_exe}: {exc}") from None
     if proc.returncode != 0:

@@ -28,19 +28,9 @@ from pamident.errors import RunError, UsageError
 
 from .build import F_CPU_HZ, FirmwareBuild
 
-__all__ = [
-    "TWI_HZ",
-    "TWI_PERIODS_PER_DAC_WRITE",
-    "DAC_WRITES_PER_STEP",
-    "i2c_bus_cycles",
-    "test_vector",
-    "PILRun",
-    "run_vector",
-    "SimavrController",
-    "KernelController",
-    "cosimulate",
-    "quiet_profile",
-]
+__all__ = ["TWI_HZ", "TWI_PERIODS_PER_DAC_WRITE", "DAC_WRITES_PER_STEP", "i2c_bus_cycles",
+           "test_vector", "PILRun", "run_vector", "SimavrController", "KernelController",
+           "cosimulate", "quiet_profile"]
 
 #: TWI bit rate the firmware sets [Hz] (firmware/src/main.c).
 TWI_HZ = 400_000
@@ -56,11 +46,9 @@ def _linear_gain_table(muscle, zb: float, mounting=None):
     from pamident.seat.plant import gain_table
 
     if not muscle.model.pressure_linear:
-        raise UsageError(
-            f"the firmware co-simulation supports muscle models linear in pressure "
-            f"(exponential, weibull, tondu_lopez, chou_hannaford), not "
-            f"{muscle.model.name!r} with its elastic term"
-        )
+        raise UsageError(f"the firmware co-simulation supports muscle models linear in pressure "
+                         f"(exponential, weibull, tondu_lopez, chou_hannaford), not "
+                         f"{muscle.model.name!r} with its elastic term")
     return gain_table(muscle, zb, mounting=mounting)
 
 
@@ -229,13 +217,8 @@ def run_vector(fw: FirmwareBuild, variant: str, adc_z, adc_v, timeout: float = 6
     adc_v = np.asarray(adc_v, dtype=int)
     text = "".join(f"{a} {b}\n" for a, b in zip(adc_z.tolist(), adc_v.tolist()))
     try:
-        proc = subprocess.run(
-            [str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)],
-            input=text,
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-        )
+        proc = subprocess.run([str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)], input=text,
+                              capture_output=True, text=True, timeout=timeout)
     except FileNotFoundError:
         raise RunError(f"{fw.harness}: the simavr harness was not built") from None
     except subprocess.TimeoutExpired:
@@ -243,9 +226,8 @@ def run_vector(fw: FirmwareBuild, variant: str, adc_z, adc_v, timeout: float = 6
     if proc.returncode != 0:
         raise _harness_error(proc.stderr, proc.returncode)
     d = _parse(proc.stdout.splitlines(), adc_z.size)
-    return PILRun(
-        variant, adc_z, adc_v, d[:, 0], d[:, 1], d[:, 2], d[:, 3], d[:, 4], d[:, 5], d[:, 6]
-    )
+    return PILRun(variant, adc_z, adc_v, d[:, 0], d[:, 1], d[:, 2], d[:, 3], d[:, 4], d[:, 5],
+                  d[:, 6])
 
 
 class SimavrController:
@@ -266,14 +248,9 @@ class SimavrController:
         self.variant = variant
         self.steps: list[list[int]] = []
         try:
-            self._proc = subprocess.Popen(
-                [str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)],
-                stdin=subprocess.PIPE,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-                bufsize=1,
-            )
+            self._proc = subprocess.Popen([str(fw.harness), str(fw.elf[variant]), str(F_CPU_HZ)],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          stderr=subprocess.PIPE, text=True, bufsize=1)
         except FileNotFoundError:
             raise RunError(f"{fw.harness}: the simavr harness was not built") from None
 
@@ -367,14 +344,8 @@ class KernelController:
         p = self.p
         s0, s1 = p.sensor_span
         sspan = s1 - s0
-        zm = (
-            p.z_range[0]
-            + (adc_z * self.alsb / p.divider - s0) * (p.z_range[1] - p.z_range[0]) / sspan
-        )
-        vm = (
-            p.vel_range[0]
-            + (adc_v * self.alsb / p.divider - s0) * (p.vel_range[1] - p.vel_range[0]) / sspan
-        )
+        zm = p.z_range[0] + (adc_z * self.alsb / p.divider - s0) * (p.z_range[1] - p.z_range[0]) / sspan
+        vm = p.vel_range[0] + (adc_v * self.alsb / p.divider - s0) * (p.vel_range[1] - p.vel_range[0]) / sspan
         fstar = -self.ka1 * vm - self.ka2 * zm
         fa1 = max(fstar, 0.0)
         fa2 = max(-fstar, 0.0)
@@ -388,9 +359,7 @@ class KernelController:
         for q in (q1, q2):
             q = min(max(q, self.p0), self.pmaxabs)
             w = min(max(q / self.km, 0.0), self.umax)
-            codes.append(
-                int(min(max(math.floor(w / p.amp_gain / self.dlsb + 0.5), 0.0), self.dmax))
-            )
+            codes.append(int(min(max(math.floor(w / p.amp_gain / self.dlsb + 0.5), 0.0), self.dmax)))
         return codes[0], codes[1]
 
     def describe(self) -> str:
@@ -398,19 +367,8 @@ class KernelController:
         return "the simulator's float64 controller (tabulated gains)"
 
 
-def cosimulate(
-    platform,
-    controller,
-    seat=None,
-    *,
-    muscle=None,
-    passive=None,
-    profile=None,
-    gains=None,
-    valve=None,
-    internal_rate: float = 10_000.0,
-    seed: int = 0,
-):
+def cosimulate(platform, controller, seat=None, *, muscle=None, passive=None, profile=None,
+               gains=None, valve=None, internal_rate: float = 10_000.0, seed: int = 0):
     """Simulate the seat with a code-to-code controller in the loop (a Python plant loop).
 
     The plant, its numerics and the controller instants are those of
@@ -457,43 +415,23 @@ def cosimulate(
 
     motion = platform_motion(platform)
     seat = seat if seat is not None else Seat()
-    overrides = {
-        k: v
-        for k, v in (
-            ("muscle", muscle),
-            ("passive", passive),
-            ("gains", gains),
-            ("valve", valve),
-            ("controller", profile),
-        )
-        if v is not None
-    }
+    overrides = {k: v for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains),
+                                   ("valve", valve), ("controller", profile)) if v is not None}
     if overrides:
         seat = seat.with_(**overrides)
-    muscle, passive, gains, valve, prof = (
-        seat.muscle,
-        seat.passive,
-        seat.gains,
-        seat.valve,
-        seat.controller,
-    )
+    muscle, passive, gains, valve, prof = (seat.muscle, seat.passive, seat.gains, seat.valve,
+                                           seat.controller)
     if prof.mode != "sampled" or not prof.adc_bits or not prof.dac_bits:
-        raise UsageError(
-            f"co-simulation needs a sampled controller with ADC and DAC, not {prof.name!r}"
-        )
+        raise UsageError(f"co-simulation needs a sampled controller with ADC and DAC, not {prof.name!r}")
     if prof.jitter > 0:
-        raise UsageError(
-            "co-simulation does not resolve timing jitter; use a profile with jitter=0"
-        )
+        raise UsageError("co-simulation does not resolve timing jitter; use a profile with jitter=0")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise UsageError(f"seed must be an integer ≥ 0, got {seed!r}")
     fs = motion.fs
     r = max(1, int(math.ceil(internal_rate / fs - 1e-9)))
     rate_int = r * fs
     if prof.rate > rate_int:
-        raise UsageError(
-            f"controller rate {prof.rate:g} Hz exceeds the internal rate {rate_int:g} Hz"
-        )
+        raise UsageError(f"controller rate {prof.rate:g} Hz exceeds the internal rate {rate_int:g} Hz")
     dt = 1.0 / rate_int
     n_in = motion.time.size
     n_steps = (n_in - 1) * r
@@ -510,27 +448,8 @@ def cosimulate(
         noise = np.zeros((2, samp.size))
     u_init = initial_command(prof, valve, muscle.geometry.p0)
     p_init = float(valve_target(u_init, valve))
-    out = _loop(
-        motion,
-        r,
-        dt,
-        n_steps,
-        samp,
-        prof.latency,
-        n_dead,
-        noise,
-        controller,
-        prof,
-        passive,
-        valve,
-        muscle,
-        gains,
-        g1,
-        g2,
-        zgrid,
-        u_init,
-        p_init,
-    )
+    out = _loop(motion, r, dt, n_steps, samp, prof.latency, n_dead, noise, controller, prof,
+                passive, valve, muscle, gains, g1, g2, zgrid, u_init, p_init)
     if not np.all(np.isfinite(out)):
         raise RunError("the co-simulation diverged (non-finite state)")
     from pamident.seat.plant import SimulationResult
@@ -538,53 +457,17 @@ def cosimulate(
     describe = getattr(controller, "describe", lambda: type(controller).__name__)()
     notes = [f"co-simulation: valve commands from {describe}"]
     return SimulationResult(
-        time=motion.time - motion.time[0],
-        platform_acc=motion.acceleration,
-        platform_vel=motion.velocity,
-        body_acc=out[:, 2],
-        body_vel=out[:, 1] + motion.velocity,
-        z=out[:, 0],
-        p1=out[:, 3],
-        p2=out[:, 4],
-        u1=out[:, 5],
-        u2=out[:, 6],
-        force_demand=out[:, 7],
-        force_achieved=out[:, 8],
-        z_measured=out[:, 9],
-        vel_measured=out[:, 10],
-        fs=fs,
-        seat=seat,
-        internal_rate=rate_int,
-        requested_internal_rate=float(internal_rate),
-        seed=int(seed),
-        engine=f"cosim: {describe}",
-        source=dict(motion.source),
-        gain_table=table_info,
-        notes=notes,
-    )
+        time=motion.time - motion.time[0], platform_acc=motion.acceleration,
+        platform_vel=motion.velocity, body_acc=out[:, 2], body_vel=out[:, 1] + motion.velocity,
+        z=out[:, 0], p1=out[:, 3], p2=out[:, 4], u1=out[:, 5], u2=out[:, 6],
+        force_demand=out[:, 7], force_achieved=out[:, 8], z_measured=out[:, 9],
+        vel_measured=out[:, 10], fs=fs, seat=seat, internal_rate=rate_int,
+        requested_internal_rate=float(internal_rate), seed=int(seed), engine=f"cosim: {describe}",
+        source=dict(motion.source), gain_table=table_info, notes=notes)
 
 
-def _loop(
-    motion,
-    r,
-    dt,
-    n_steps,
-    samp,
-    latency,
-    n_dead,
-    noise,
-    controller,
-    prof,
-    passive,
-    valve,
-    muscle,
-    gains,
-    g1,
-    g2,
-    zgrid,
-    u_init,
-    p_init,
-) -> np.ndarray:
+def _loop(motion, r, dt, n_steps, samp, latency, n_dead, noise, controller, prof, passive,
+          valve, muscle, gains, g1, g2, zgrid, u_init, p_init) -> np.ndarray:
     """The fixed-step loop of pamident.seat.plant._kernel (sampled mode), controller outside."""
     from pamident.seat.passive import passive_force_scalar as pf
 
@@ -679,19 +562,8 @@ def _loop(
         if j == 0:
             ga, gb = gains_at(z)
             fm = p1 * ga - p2 * gb
-            out[i] = (
-                z,
-                zd,
-                (pf(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + fm) * inv_m1,
-                p1,
-                p2,
-                u1,
-                u2,
-                fdem,
-                fm,
-                zm,
-                vm,
-            )
+            out[i] = (z, zd, (pf(z, zd, kc, zb, kb, kb3, cb, fd0, v0, cv) + fm) * inv_m1,
+                      p1, p2, u1, u2, fdem, fm, zm, vm)
         if n == n_steps:
             break
         p1 = t1 + (p1 - t1) * alag
@@ -722,9 +594,5 @@ def quiet_profile(profile="atmega328p"):
     """
     from pamident.seat.controller import get_profile
 
-    return replace(
-        get_profile(profile),
-        jitter=0.0,
-        input_noise=0.0,
-        name=f"{get_profile(profile).name} (no jitter, no noise)",
-    )
+    return replace(get_profile(profile), jitter=0.0, input_noise=0.0,
+                   name=f"{get_profile(profile).name} (no jitter, no noise)")

@@ -13,7 +13,8 @@ from pamident.units import BAR
 
 from .twin import ADC_MAX, Twin, lookup_table, model_codes
 
-__all__ = ["CRIO_NOTE", "all_readings", "code_errors", "accuracy", "comparison", "resolution_study"]
+__all__ = ["CRIO_NOTE", "all_readings", "code_errors", "accuracy", "comparison",
+           "resolution_study"]
 
 #: The cRIO-9074's arithmetic for comparison: LabVIEW FPGA/RT double precision, 2 kHz loop
 #: (the profile), 16-bit output module; no flash budget to speak of.
@@ -61,12 +62,9 @@ def accuracy(twin: Twin) -> dict:
     """
     err = code_errors(twin).astype(float)
     bar_per_code = twin.valve.km * twin.profile.dac_lsb / BAR
-    out = {
-        "max_code_error": float(err.max()),
-        "rms_code_error": float(np.sqrt(np.mean(err**2))),
-        "p99_code_error": float(np.percentile(err, 99)),
-        "share_exact": float(np.mean(err == 0)),
-    }
+    out = {"max_code_error": float(err.max()), "rms_code_error": float(np.sqrt(np.mean(err**2))),
+           "p99_code_error": float(np.percentile(err, 99)),
+           "share_exact": float(np.mean(err == 0))}
     for k in ("max", "rms", "p99"):
         out[f"{k}_error_bar"] = out[f"{k}_code_error"] * bar_per_code
     return out
@@ -90,28 +88,13 @@ def comparison(timing_data: dict, accuracies: dict, crio_rate_hz: float):
     for v in ("expf", "table"):
         t = timing_data["variants"][v]
         a = accuracies[v]
-        rows.append(
-            {
-                "arithmetic": f"Atmega328p, {v}",
-                "max_error_mbar": 1e3 * a["max_error_bar"],
-                "rms_error_mbar": 1e3 * a["rms_error_bar"],
-                "flash_bytes": t["flash_bytes"],
-                "ram_bytes": t["ram_bytes"],
-                "cycles_per_step": t["cycles_per_step"],
-                "max_loop_rate_Hz": t["max_loop_rate_Hz"],
-            }
-        )
-    rows.append(
-        {
-            "arithmetic": "cRIO-9074, float64",
-            "max_error_mbar": 0.0,
-            "rms_error_mbar": 0.0,
-            "flash_bytes": np.nan,
-            "ram_bytes": np.nan,
-            "cycles_per_step": np.nan,
-            "max_loop_rate_Hz": crio_rate_hz,
-        }
-    )
+        rows.append({"arithmetic": f"Atmega328p, {v}", "max_error_mbar": 1e3 * a["max_error_bar"],
+                     "rms_error_mbar": 1e3 * a["rms_error_bar"], "flash_bytes": t["flash_bytes"],
+                     "ram_bytes": t["ram_bytes"], "cycles_per_step": t["cycles_per_step"],
+                     "max_loop_rate_Hz": t["max_loop_rate_Hz"]})
+    rows.append({"arithmetic": "cRIO-9074, float64", "max_error_mbar": 0.0, "rms_error_mbar": 0.0,
+                 "flash_bytes": np.nan, "ram_bytes": np.nan, "cycles_per_step": np.nan,
+                 "max_loop_rate_Hz": crio_rate_hz})
     return pd.DataFrame(rows).set_index("arithmetic")
 
 
@@ -145,9 +128,8 @@ def resolution_study(grids, platform, *, profile, reference=None, muscle=None, s
     from .pil import cosimulate
 
     if reference is None:
-        reference = cosimulate(
-            platform, Twin("expf", muscle), muscle=muscle, profile=profile, seed=seed
-        )
+        reference = cosimulate(platform, Twin("expf", muscle), muscle=muscle, profile=profile,
+                               seed=seed)
     ref_aw = reference.summary()["body_aw_mps2"]
     rows = []
     for spec in grids:
@@ -155,18 +137,11 @@ def resolution_study(grids, platform, *, profile, reference=None, muscle=None, s
         acc = accuracy(twin)
         run = cosimulate(platform, twin, muscle=muscle, profile=profile, seed=seed)
         s = run.summary()
-        rows.append(
-            {
-                "grid": f"{spec.n_force}×{spec.n_z}",
-                "n_force": spec.n_force,
-                "n_z": spec.n_z,
-                "table_bytes": spec.flash_bytes,
-                "max_code_error": acc["max_code_error"],
-                "rms_code_error": acc["rms_code_error"],
-                "body_aw_mps2": s["body_aw_mps2"],
-                "body_aw_change_pct": 100 * (s["body_aw_mps2"] / ref_aw - 1),
-                "max_abs_z_mm": s["max_abs_z_mm"],
-                "rms_dz_mm": 1e3 * float(np.sqrt(np.mean((run.z - reference.z) ** 2))),
-            }
-        )
+        rows.append({"grid": f"{spec.n_force}×{spec.n_z}", "n_force": spec.n_force,
+                     "n_z": spec.n_z, "table_bytes": spec.flash_bytes,
+                     "max_code_error": acc["max_code_error"], "rms_code_error": acc["rms_code_error"],
+                     "body_aw_mps2": s["body_aw_mps2"],
+                     "body_aw_change_pct": 100 * (s["body_aw_mps2"] / ref_aw - 1),
+                     "max_abs_z_mm": s["max_abs_z_mm"],
+                     "rms_dz_mm": 1e3 * float(np.sqrt(np.mean((run.z - reference.z) ** 2)))})
     return pd.DataFrame(rows).set_index("grid")

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from pamident.errors import DataError
 
-__all__ = ["TIMING_FILE", "TIMING_ENV", "timing_path", "load_timing", "atmega328p_rate_latency"]
+__all__ = ["TIMING_FILE", "TIMING_ENV", "timing_path", "load_timing",
+           "atmega328p_rate_latency"]
 
 #: The committed measurement, shipped inside the package (so an installed pamident finds it).
 TIMING_FILE = Path(__file__).with_name("atmega328p_timing.json")
@@ -59,23 +60,16 @@ def load_timing(path=None) -> dict:
         max_rate = float(meas["max_loop_rate_Hz"])
         step_s = float(meas["step_time_max_s"])
     except FileNotFoundError:
-        raise DataError(
-            f"{path}: missing; the atmega328p profile takes its loop rate from it "
-            "(write it with `pamident firmware --timing PATH`)"
-        ) from None
+        raise DataError(f"{path}: missing; the atmega328p profile takes its loop rate from it "
+                        "(write it with `pamident firmware --timing PATH`)") from None
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise DataError(
-            f"{path}: not a firmware timing file ({exc.__class__.__name__}: {exc})"
-        ) from None
+        raise DataError(f"{path}: not a firmware timing file ({exc.__class__.__name__}: {exc})") from None
     if not (math.isfinite(rate) and 0 < rate <= max_rate):
-        raise DataError(
-            f"{path}: profile rate {rate:g} Hz is above the {max_rate:g} Hz the firmware can run"
-        )
+        raise DataError(f"{path}: profile rate {rate:g} Hz is above the {max_rate:g} Hz the "
+                        "firmware can run")
     if latency < max(1, math.ceil(step_s * rate - 1e-9)):
-        raise DataError(
-            f"{path}: latency {latency} samples is shorter than the measured step "
-            f"({step_s * 1e3:.3g} ms at {rate:g} Hz)"
-        )
+        raise DataError(f"{path}: latency {latency} samples is shorter than the measured step "
+                        f"({step_s * 1e3:.3g} ms at {rate:g} Hz)")
     return data
 
 

@@ -34,17 +34,8 @@ from pamident.seat.valves import ValveParams, pressure_to_voltage
 
 from .params import as_float32, firmware_constants
 
-__all__ = [
-    "VARIANTS",
-    "DAC_MAX",
-    "ADC_MAX",
-    "TableSpec",
-    "LookupTable",
-    "table_header",
-    "lookup_table",
-    "Twin",
-    "model_codes",
-]
+__all__ = ["VARIANTS", "DAC_MAX", "ADC_MAX", "TableSpec", "LookupTable", "table_header",
+           "lookup_table", "Twin", "model_codes"]
 
 #: Variants of the inverse muscle model the firmware can be built with.
 VARIANTS = ("expf", "table")
@@ -84,12 +75,8 @@ class TableSpec:
 
     def make_args(self) -> list[str]:
         """The firmware Makefile's variables for this grid."""
-        return [
-            f"TABLE_FORCE_MAX={self.force_max:g}",
-            f"TABLE_N_FORCE={self.n_force}",
-            f"TABLE_Z_MAX={self.z_max_mm:g}",
-            f"TABLE_N_Z={self.n_z}",
-        ]
+        return [f"TABLE_FORCE_MAX={self.force_max:g}", f"TABLE_N_FORCE={self.n_force}",
+                f"TABLE_Z_MAX={self.z_max_mm:g}", f"TABLE_N_Z={self.n_z}"]
 
 
 @dataclass(frozen=True)
@@ -137,29 +124,20 @@ class LookupTable:
             return m.group(1)
 
         def table(name, shape):
-            m = re.search(
-                rf"{prefix}_{name}\[{P}_N_FORCE\]\[{P}_N_Z\][^=]*=\s*\{{(.*?)\}};", text, flags=re.S
-            )
+            m = re.search(rf"{prefix}_{name}\[{P}_N_FORCE\]\[{P}_N_Z\][^=]*=\s*\{{(.*?)\}};",
+                          text, flags=re.S)
             if not m:
                 raise DataError(f"{path}: no table {prefix}_{name}")
             values = np.array([int(x) for x in re.findall(r"\d+", m.group(1))], dtype=np.uint16)
             if values.size != shape[0] * shape[1]:
-                raise DataError(
-                    f"{path}: table {prefix}_{name} has {values.size} entries, "
-                    f"expected {shape[0]}×{shape[1]}"
-                )
+                raise DataError(f"{path}: table {prefix}_{name} has {values.size} entries, "
+                                f"expected {shape[0]}×{shape[1]}")
             return values.reshape(shape)
 
         shape = (int(macro("N_FORCE")), int(macro("N_Z")))
-        return cls(
-            table("muscle1", shape),
-            table("muscle2", shape),
-            _F32(macro("FORCE_MIN_N")),
-            _F32(macro("FORCE_STEP_N")),
-            _F32(macro("Z_MIN_MM")),
-            _F32(macro("Z_STEP_MM")),
-            int(macro("CODE_SET_LEVEL")),
-        )
+        return cls(table("muscle1", shape), table("muscle2", shape),
+                   _F32(macro("FORCE_MIN_N")), _F32(macro("FORCE_STEP_N")),
+                   _F32(macro("Z_MIN_MM")), _F32(macro("Z_STEP_MM")), int(macro("CODE_SET_LEVEL")))
 
     def lookup(self, which: int, force_n, z_mm, rounded: bool = True) -> np.ndarray:
         """``pam_map_lookup`` of the header, in float32 (bilinear, clamped), vectorised.
@@ -195,9 +173,8 @@ class LookupTable:
         return np.trunc(r).astype(np.uint16) if rounded else r
 
 
-def table_header(
-    spec: TableSpec, muscle: Muscle | None = None, path=None, mounting: Mounting | None = None
-) -> Path:
+def table_header(spec: TableSpec, muscle: Muscle | None = None, path=None,
+                 mounting: Mounting | None = None) -> Path:
     """Write the ``pam_table.h`` the firmware Makefile would write for ``spec``.
 
     Parameters
@@ -223,9 +200,8 @@ def table_header(
     return Path(path)
 
 
-def lookup_table(
-    spec: TableSpec, muscle: Muscle | None = None, mounting: Mounting | None = None
-) -> LookupTable:
+def lookup_table(spec: TableSpec, muscle: Muscle | None = None,
+                 mounting: Mounting | None = None) -> LookupTable:
     """The table the firmware would be built with for ``spec``, read back as it sees it.
 
     Parameters
@@ -238,9 +214,8 @@ def lookup_table(
         How the muscles are mounted (default: the seat's default).
     """
     with tempfile.TemporaryDirectory(prefix="pamident-table-") as folder:
-        return LookupTable.from_header(
-            table_header(spec, muscle, Path(folder) / "pam_table.h", mounting)
-        )
+        return LookupTable.from_header(table_header(spec, muscle, Path(folder) / "pam_table.h",
+                                                    mounting))
 
 
 class Twin:
@@ -266,20 +241,12 @@ class Twin:
         ``PAM_L_C_M`` and into the default table).
     """
 
-    def __init__(
-        self,
-        variant: str = "expf",
-        muscle: Muscle | None = None,
-        table=None,
-        profile: ControllerProfile | str = "atmega328p",
-        gains: ControlGains | None = None,
-        valve: ValveParams | None = None,
-        mounting: Mounting | None = None,
-    ):
+    def __init__(self, variant: str = "expf", muscle: Muscle | None = None, table=None,
+                 profile: ControllerProfile | str = "atmega328p",
+                 gains: ControlGains | None = None, valve: ValveParams | None = None,
+                 mounting: Mounting | None = None):
         if variant not in VARIANTS:
-            raise UsageError(
-                f"firmware variant must be one of {', '.join(VARIANTS)}, got {variant!r}"
-            )
+            raise UsageError(f"firmware variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
         self.variant = variant
         self.muscle = muscle or Muscle()
         self.profile = get_profile(profile)
@@ -287,13 +254,10 @@ class Twin:
         self.valve = valve or default_valve(self.muscle)
         self.mounting = mounting or Mounting()
         if variant == "expf" and self.muscle.model.name != "exponential":
-            raise UsageError(
-                f"the expf variant computes the exponential muscle model; this "
-                f"muscle is {self.muscle.model.name!r}: use the table variant"
-            )
-        self.constants = firmware_constants(
-            self.profile, self.muscle, self.gains, self.valve, self.mounting
-        )
+            raise UsageError(f"the expf variant computes the exponential muscle model; this "
+                             f"muscle is {self.muscle.model.name!r}: use the table variant")
+        self.constants = firmware_constants(self.profile, self.muscle, self.gains, self.valve,
+                                            self.mounting)
         self.c = as_float32(self.constants)
         self.table: LookupTable | None = None
         if variant == "table":
@@ -395,9 +359,8 @@ class Twin:
             c = np.full(f.shape, np.nan, _F32)
             fs = f[sel] if which == 1 else -f[sel]
             if self.variant == "expf":
-                length = (
-                    self.c["PAM_L_C_M"] - z[sel] if which == 1 else self.c["PAM_L_C_M"] + z[sel]
-                )
+                length = (self.c["PAM_L_C_M"] - z[sel] if which == 1
+                          else self.c["PAM_L_C_M"] + z[sel])
                 c[sel] = self._pressure_for(fs, length) * self.c["PAM_CODE_PER_PA"] + _F32(0.5)
             else:
                 c[sel] = self._lut.lookup(which, fs, z[sel] * _F32(1000), rounded=False)
@@ -411,10 +374,8 @@ class Twin:
         all 1024 × 1024 of them (vectorised, ≈ 0.2 s) and then looked up.
         """
         if self._all is None:
-            z, v = (
-                a.ravel()
-                for a in np.meshgrid(np.arange(ADC_MAX + 1), np.arange(ADC_MAX + 1), indexing="ij")
-            )
+            z, v = (a.ravel() for a in np.meshgrid(np.arange(ADC_MAX + 1), np.arange(ADC_MAX + 1),
+                                                   indexing="ij"))
             d1, d2 = self.step(z, v)
             self._all = (d1.tolist(), d2.tolist())
         k = int(adc_z) * (ADC_MAX + 1) + int(adc_v)
@@ -422,11 +383,8 @@ class Twin:
 
     def describe(self) -> str:
         """One line: which arithmetic this is."""
-        what = (
-            "expf (float32, correctly rounded exp)"
-            if self.variant == "expf"
-            else f"table {self._lut.muscle1.shape[0]}×{self._lut.muscle1.shape[1]} (float32 bilinear)"
-        )
+        what = ("expf (float32, correctly rounded exp)" if self.variant == "expf"
+                else f"table {self._lut.muscle1.shape[0]}×{self._lut.muscle1.shape[1]} (float32 bilinear)")
         return f"Python twin of the Atmega328p firmware, inverse model {what}"
 
 
@@ -437,15 +395,10 @@ def _check_codes(codes, name: str) -> np.ndarray:
     return a
 
 
-def model_codes(
-    adc_z,
-    adc_v,
-    muscle: Muscle | None = None,
-    profile: ControllerProfile | str = "atmega328p",
-    gains: ControlGains | None = None,
-    valve: ValveParams | None = None,
-    mounting: Mounting | None = None,
-):
+def model_codes(adc_z, adc_v, muscle: Muscle | None = None,
+                profile: ControllerProfile | str = "atmega328p",
+                gains: ControlGains | None = None, valve: ValveParams | None = None,
+                mounting: Mounting | None = None):
     """DAC codes of the float64 model for the same readings (the library's own chain).
 
     The readings are decoded as :mod:`pamident.seat.controller` does (code·LSB/divider back to
@@ -478,10 +431,8 @@ def model_codes(
     muscle = muscle or Muscle()
     valve = valve or default_valve(muscle)
     lsb = profile.adc_ref / 2**profile.adc_bits
-    volts = [
-        np.asarray(_check_codes(c, n), float) * lsb / profile.divider
-        for c, n in ((adc_z, "adc_z"), (adc_v, "adc_v"))
-    ]
+    volts = [np.asarray(_check_codes(c, n), float) * lsb / profile.divider
+             for c, n in ((adc_z, "adc_z"), (adc_v, "adc_v"))]
     z = reading_to_value(volts[0], profile.z_range, profile)
     v = reading_to_value(volts[1], profile.vel_range, profile)
     split = split_force(desired_force(v, z, gains))

@@ -66,14 +66,8 @@ def _initial_parameters(model: MuscleModel, params, fix: Mapping[str, float]):
 def _lsq(loss: str, f_scale: float) -> dict:
     """least_squares options of the polishing and final fits."""
     tol = 1e-8
-    return {
-        "loss": loss,
-        "f_scale": f_scale,
-        "x_scale": "jac",
-        "ftol": tol,
-        "xtol": tol,
-        "gtol": tol,
-    }
+    return {"loss": loss, "f_scale": f_scale, "x_scale": "jac", "ftol": tol, "xtol": tol,
+            "gtol": tol}
 
 
 def _scatter(problem: MuscleProblem, runs, n_free: int, s: FitSettings):
@@ -98,7 +92,8 @@ def _resolve(an, free: Sequence[str], model: MuscleModel, sigma: float, s: FitSe
     """Confounded parameters (sorted as the model's) and those to fix at their priors."""
     unidentified = not_identified(an, s.max_rel_stderr)
     confounded = [k for k in model.param_names if k in free and unidentified[free.index(k)]]
-    to_fix = priors_to_fix(an, free, confounded, s.prior_order, sigma, s.rcond, s.max_rel_stderr)
+    to_fix = priors_to_fix(an, free, confounded, s.prior_order, sigma, s.rcond,
+                           s.max_rel_stderr)
     # a parameter set from its prior is never reported as identified
     confounded = [k for k in model.param_names if k in confounded or k in to_fix]
     return confounded, to_fix
@@ -122,20 +117,11 @@ def _final_fit(problem: MuscleProblem, params1, to_fix, free, sigma: float, s: F
 
     if to_fix and (cost_of(result) - cost1) / sigma**2 >= 1.0 and s.starts:
         reduced = [k for k in free if k not in to_fix]
-        again = multistart(
-            problem.residual,
-            params2,
-            reduced,
-            starts=s.starts,
-            seed=s.seed + 1,
-            spec_of=problem.model.spec,
-            loss=s.loss,
-            f_scale=s.f_scale,
-        )
+        again = multistart(problem.residual, params2, reduced, starts=s.starts, seed=s.seed + 1,
+                           spec_of=problem.model.spec, loss=s.loss, f_scale=s.f_scale)
         if again and again[0].cost < cost_of(result):
-            minimizer, result = local_fit(
-                problem.residual, again[0].result.params, **_lsq(s.loss, s.f_scale)
-            )
+            minimizer, result = local_fit(problem.residual, again[0].result.params,
+                                          **_lsq(s.loss, s.f_scale))
     curve_covariance(result, problem.groups, robust=s.loss != "linear")
     cost2 = cost_of(result)
     increase = float(max(cost2 - cost1, 0.0) / cost1) if cost1 > 0 else 0.0
@@ -166,20 +152,16 @@ def _notes(data, result, model, free, to_fix, increase, worse, vary, confounded)
     if not result.success:
         notes.append(f"the final fit did not report convergence ({result.message})")
     if worse:
-        notes.append(
-            "fixing the undetermined parameters at their priors made the fit "
-            f"worse (cost up by {100 * increase:.2g} %): the priors may not suit "
-            "these data; set them with priors=/--fix"
-        )
+        notes.append("fixing the undetermined parameters at their priors made the fit "
+                     f"worse (cost up by {100 * increase:.2g} %): the priors may not suit "
+                     "these data; set them with priors=/--fix")
     for k in free:
         par = result.params[k]
-        if k not in to_fix and (
-            np.isclose(par.value, par.min, rtol=1e-6) or np.isclose(par.value, par.max, rtol=1e-6)
-        ):
+        if k not in to_fix and (np.isclose(par.value, par.min, rtol=1e-6)
+                                or np.isclose(par.value, par.max, rtol=1e-6)):
             spec = model.spec(k)
-            notes.append(
-                f"{spec.symbol} ended at its bound {spec.to_json(par.value):.4g} {spec.json_unit}"
-            )
+            notes.append(f"{spec.symbol} ended at its bound {spec.to_json(par.value):.4g} "
+                         f"{spec.json_unit}")
     if not result.errorbars and any(vary[k] and k not in confounded for k in model.param_names):
         notes.append("the covariance matrix could not be estimated; standard errors are undefined")
     return notes
@@ -187,7 +169,6 @@ def _notes(data, result, model, free, to_fix, increase, worse, vary, confounded)
 
 def _advice(problem: MuscleProblem, model: MuscleModel, confounded, structural_) -> str:
     """Which data would separate the confounded parameters, if any could."""
-
     def sym(ks):
         return words([model.spec(k).symbol for k in ks])
 
@@ -196,91 +177,44 @@ def _advice(problem: MuscleProblem, model: MuscleModel, confounded, structural_)
     separable = [k for k in confounded if k not in structural_]
     text = ""
     if separable:
-        text += (
-            f"Single-muscle isobars or pair tests at unequal pressures would separate "
-            f"{sym(separable)}. "
-            if n_iso == 0
-            else f"Isobars over a wider stroke or more pressures would separate {sym(separable)}. "
-        )
+        text += (f"Single-muscle isobars or pair tests at unequal pressures would separate "
+                 f"{sym(separable)}. " if n_iso == 0 else
+                 f"Isobars over a wider stroke or more pressures would separate {sym(separable)}. ")
     if fixed:
-        text += (
-            f"{sym(fixed)} cannot be separated by any force data in this model "
-            "(they enter every force through one combination); fix one from independent "
-            "knowledge if needed."
-        )
+        text += (f"{sym(fixed)} cannot be separated by any force data in this model "
+                 "(they enter every force through one combination); fix one from independent "
+                 "knowledge if needed.")
     return text
 
 
-def _identifiability(
-    problem,
-    model,
-    geometry,
-    analysis,
-    free,
-    confounded,
-    to_fix,
-    vary,
-    final_values,
-    increase,
-    result,
-    fixed_by_user,
-    rcond,
-) -> Identifiability:
+def _identifiability(problem, model, geometry, analysis, free, confounded, to_fix, vary,
+                     final_values, increase, result, fixed_by_user, rcond) -> Identifiability:
     """The record and the sentence of what the data determine."""
     params_a, values_a, an = analysis
-    structural_ = (
-        structural(
-            problem.rich(values_a).residual, params_a, values_a, free, rcond, model.param_names
-        )
-        if confounded
-        else []
-    )
-    combos = combinations(
-        COMBINATIONS.get(model.name, ()),
-        geometry,
-        free,
-        values_a,
-        final_values,
-        an.null,
-        confounded,
-        result,
-    )
+    structural_ = structural(problem.rich(values_a).residual, params_a, values_a, free, rcond,
+                             model.param_names) if confounded else []
+    combos = combinations(COMBINATIONS.get(model.name, ()), geometry, free, values_a,
+                          final_values, an.null, confounded, result)
     ident = Identifiability(
-        analysed=tuple(free),
-        singular_values=[float(x) for x in an.rel_sv],
+        analysed=tuple(free), singular_values=[float(x) for x in an.rel_sv],
         null_directions=[{k: float(c) for k, c in zip(free, v)} for v in an.null.T],
-        determined=[k for k in free if k not in confounded],
-        confounded=confounded,
+        determined=[k for k in free if k not in confounded], confounded=confounded,
         resolved_by_prior={k: float(final_values[k]) for k in to_fix},
         carriers=[k for k in confounded if k not in to_fix and vary[k]],
-        fixed_by_user=fixed_by_user,
-        combinations=combos,
-        structural=structural_,
-        cost_increase=increase,
-    )
+        fixed_by_user=fixed_by_user, combinations=combos, structural=structural_,
+        cost_increase=increase)
     reasons = {k: PRIOR_REASONS.get((model.name, k), "model default") for k in model.param_names}
     ident.sentence = verdict_sentence(
-        f"From these data ({problem.describe()}",
-        ident,
-        model.spec,
-        subject="muscle",
-        rel_sv=ident.singular_values,
-        reasons=reasons,
-        advice=_advice(problem, model, confounded, structural_),
-    )
+        f"From these data ({problem.describe()}", ident, model.spec, subject="muscle",
+        rel_sv=ident.singular_values, reasons=reasons,
+        advice=_advice(problem, model, confounded, structural_))
     return ident
 
 
 def _statistics(result) -> dict:
     """Statistics of the final lmfit fit, JSON-ready."""
-    return {
-        "chisqr": float(result.chisqr),
-        "redchi": float(result.redchi),
-        "aic": float(result.aic),
-        "bic": float(result.bic),
-        "ndata": int(result.ndata),
-        "nvarys": int(result.nvarys),
-        "nfev": int(result.nfev),
-        "success": bool(result.success),
-        "message": str(result.message),
-    }
+    return {"chisqr": float(result.chisqr), "redchi": float(result.redchi),
+            "aic": float(result.aic), "bic": float(result.bic),
+            "ndata": int(result.ndata), "nvarys": int(result.nvarys),
+            "nfev": int(result.nfev), "success": bool(result.success),
+            "message": str(result.message)}

@@ -105,20 +105,13 @@ class Adequacy:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON ``adequacy`` object."""
-        return {
-            "lack_of_fit": bool(self.lack_of_fit),
-            "sentence": self.sentence,
-            "ratio": self.ratio,
-            "p_value": self.p_value,
-            "df_lack_of_fit": int(self.df_lack_of_fit),
-            "df_pure_error": int(self.df_pure_error),
-            "noise_from": self.noise_from,
-            "noise_rms_N": self.noise_rms_N,
-            "misfit_rms_N": self.misfit_rms_N,
-            "runs": dict(self.runs),
-            "systematic": dict(self.systematic),
-            "better_model": self.better_model,
-        }
+        return {"lack_of_fit": bool(self.lack_of_fit), "sentence": self.sentence,
+                "ratio": self.ratio, "p_value": self.p_value,
+                "df_lack_of_fit": int(self.df_lack_of_fit),
+                "df_pure_error": int(self.df_pure_error), "noise_from": self.noise_from,
+                "noise_rms_N": self.noise_rms_N, "misfit_rms_N": self.misfit_rms_N,
+                "runs": dict(self.runs), "systematic": dict(self.systematic),
+                "better_model": self.better_model}
 
     @classmethod
     def from_dict(cls, data: Mapping) -> Adequacy:
@@ -129,20 +122,12 @@ class Adequacy:
         data : mapping
             An ``adequacy`` object.
         """
-        return cls(
-            bool(data["lack_of_fit"]),
-            str(data["sentence"]),
-            as_float(data["ratio"]),
-            as_float(data["p_value"]),
-            int(data["df_lack_of_fit"]),
-            int(data["df_pure_error"]),
-            str(data["noise_from"]),
-            as_float(data["noise_rms_N"]),
-            as_float(data["misfit_rms_N"]),
-            dict(data.get("runs", {})),
-            dict(data.get("systematic", {})),
-            data.get("better_model"),
-        )
+        return cls(bool(data["lack_of_fit"]), str(data["sentence"]), as_float(data["ratio"]),
+                   as_float(data["p_value"]), int(data["df_lack_of_fit"]),
+                   int(data["df_pure_error"]), str(data["noise_from"]),
+                   as_float(data["noise_rms_N"]), as_float(data["misfit_rms_N"]),
+                   dict(data.get("runs", {})), dict(data.get("systematic", {})),
+                   data.get("better_model"))
 
     def naming(self, better: str | None, bic_gain: float | None = None) -> Adequacy:
         """A copy naming the better model in the sentence.
@@ -211,9 +196,8 @@ def _cells(problem, idx, by_branch: bool) -> np.ndarray:
     else:
         point = _groups(problem.z[idx] * 1e3, 1e-3)
     if by_branch:
-        point = point * 3 + np.select(
-            [problem.branch[idx] == "loading", problem.branch[idx] == "unloading"], [0, 1], 2
-        )
+        point = point * 3 + np.select([problem.branch[idx] == "loading",
+                                       problem.branch[idx] == "unloading"], [0, 1], 2)
     return np.unique(point, return_inverse=True)[1].ravel()
 
 
@@ -236,7 +220,7 @@ def _curve_noise(problem, r, idx, cell):
         return math.sqrt(ss / df), df, True
     swept = problem.pressure[idx] if problem.protocol == "isometric" else problem.z[idx]
     sigma = float("nan")
-    for b in np.unique(problem.branch[idx]):  # along each branch, in swept order
+    for b in np.unique(problem.branch[idx]):   # along each branch, in swept order
         sel = problem.branch[idx] == b
         order = np.argsort(swept[sel], kind="stable")
         s = _second_difference_sigma(r[sel], order)
@@ -248,11 +232,8 @@ def _curve_noise(problem, r, idx, cell):
 def _pattern(problem, u, cell_means, cell_order) -> tuple[dict, dict]:
     """Runs per curve and systematic signs by pressure and by length."""
     zs = [runs_z(np.sign(means[order])) for means, order in zip(cell_means, cell_order)]
-    runs = {
-        "curves": len(zs),
-        "too_few": int(sum(z < -3.0 for z in zs)),
-        "z": float(np.sum(zs) / math.sqrt(len(zs))) if zs else 0.0,
-    }
+    runs = {"curves": len(zs), "too_few": int(sum(z < -3.0 for z in zs)),
+            "z": float(np.sum(zs) / math.sqrt(len(zs))) if zs else 0.0}
 
     def one_sided(key) -> dict:
         groups = np.unique(key)
@@ -310,18 +291,16 @@ def assess(problem, fitted, n_varied: int, model_name: str) -> Adequacy:
         n_cells += keys.size
         df_pe += df
         noise_sq.append(sigma**2 * idx.size)
-        misfit_sq.append(
-            max(float(np.sum(sizes * (means * sigma) ** 2)) - sigma**2 * keys.size, 0.0)
-        )
+        misfit_sq.append(max(float(np.sum(sizes * (means * sigma) ** 2)) - sigma**2 * keys.size,
+                             0.0))
         from_repeats.append(repeats)
         # cells in the order of the swept variable (one branch after the other)
         swept = problem.pressure[idx] if problem.protocol == "isometric" else problem.z[idx]
         centre = np.bincount(cell, weights=swept) / sizes
         branch_of = np.zeros(keys.size)
         if by_branch:
-            code = np.select(
-                [problem.branch[idx] == "loading", problem.branch[idx] == "unloading"], [0, 1], 2
-            )
+            code = np.select([problem.branch[idx] == "loading",
+                              problem.branch[idx] == "unloading"], [0, 1], 2)
             branch_of[cell] = code
         cell_order.append(np.lexsort((centre, branch_of)))
         cell_means.append(means)
@@ -332,29 +311,15 @@ def assess(problem, fitted, n_varied: int, model_name: str) -> Adequacy:
     noise_rms = math.sqrt(sum(noise_sq) / max(problem.n, 1))
     misfit_rms = math.sqrt(sum(misfit_sq) / max(problem.n, 1))
     if all(from_repeats):
-        noise_from = (
-            "repeats"
-            if by_branch or not np.any(problem.branch != "")
-            else "repeats and the loading/unloading band"
-        )
+        noise_from = ("repeats" if by_branch or not np.any(problem.branch != "")
+                      else "repeats and the loading/unloading band")
     elif any(from_repeats):
         noise_from = "repeats where there are any, point-to-point scatter elsewhere"
     else:
         noise_from = "point-to-point scatter"
     lack = bool(p_value < LOF_P_VALUE and ratio >= LOF_RATIO)
-    out = Adequacy(
-        lack,
-        "",
-        float(ratio),
-        p_value,
-        int(df_lof),
-        int(df_pe),
-        noise_from,
-        noise_rms,
-        misfit_rms,
-        runs,
-        systematic,
-    )
+    out = Adequacy(lack, "", float(ratio), p_value, int(df_lof), int(df_pe), noise_from,
+                   noise_rms, misfit_rms, runs, systematic)
     out.sentence = _sentence(out, model_name, problem.protocol)
     return out
 
@@ -363,19 +328,15 @@ def _sentence(a: Adequacy, model: str, protocol: str) -> str:
     """The verdict in words."""
     noise = f"the scatter of the data ({a.noise_from}, {a.noise_rms_N:.3g} N rms)"
     if not a.lack_of_fit:
-        return (
-            f"The {model} model describes these data: its residuals scatter like "
-            f"{noise} (lack-of-fit ratio {a.ratio:.2g}, ≈ 1 expected)."
-        )
+        return (f"The {model} model describes these data: its residuals scatter like "
+                f"{noise} (lack-of-fit ratio {a.ratio:.2g}, ≈ 1 expected).")
     sides = a.systematic
     along = "pressure" if protocol == "isometric" else "displacement"
-    return (
-        f"LACK OF FIT: the {model} model does not describe these data. Its residuals "
-        f"carry a systematic part of {a.misfit_rms_N:.3g} N rms beyond {noise} "
-        f"(lack-of-fit ratio {a.ratio:.3g}, p = {a.p_value:.1g}); "
-        f"{a.runs.get('too_few', 0)} of {a.runs.get('curves', 0)} curves have too few "
-        f"sign runs along the {along} axis, and the residual keeps one sign at "
-        f"{sides['by_pressure']['one_sided']} of {sides['by_pressure']['groups']} "
-        f"pressures and {sides['by_length']['one_sided']} of "
-        f"{sides['by_length']['groups']} lengths."
-    )
+    return (f"LACK OF FIT: the {model} model does not describe these data. Its residuals "
+            f"carry a systematic part of {a.misfit_rms_N:.3g} N rms beyond {noise} "
+            f"(lack-of-fit ratio {a.ratio:.3g}, p = {a.p_value:.1g}); "
+            f"{a.runs.get('too_few', 0)} of {a.runs.get('curves', 0)} curves have too few "
+            f"sign runs along the {along} axis, and the residual keeps one sign at "
+            f"{sides['by_pressure']['one_sided']} of {sides['by_pressure']['groups']} "
+            f"pressures and {sides['by_length']['one_sided']} of "
+            f"{sides['by_length']['groups']} lengths.")

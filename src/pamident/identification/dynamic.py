@@ -63,20 +63,10 @@ from pamident.identification import output_error as oe
 from pamident.identification import seat_uncertainty
 from pamident.units import BAR
 
-__all__ = [
-    "HOLD_FREE",
-    "ACTIVE_FREE",
-    "MIN_DURATION",
-    "MAX_REL_STDERR",
-    "TESTED",
-    "Prepared",
-    "prepare",
-    "equation_error",
-    "output_error",
-    "verdict",
-    "validation",
-    "identify_seat",
-]
+__all__ = ["HOLD_FREE", "ACTIVE_FREE", "MIN_DURATION", "MAX_REL_STDERR", "TESTED", "Prepared",
+           "prepare",
+           "equation_error", "output_error", "verdict", "validation",
+           "identify_seat"]
 
 #: Quantities fitted by default with the muscles held (``vented``, ``passive``).
 HOLD_FREE = ("kc", "zb", "kb", "kb3", "cb", "fd0", "v0", "c")
@@ -177,30 +167,17 @@ def _record(test):
 
     f = test.frame
     fs = test.fs
-
     def col(c):
-        return f[c].to_numpy(dtype=float) if c in f.columns else None
-
+        return (f[c].to_numpy(dtype=float) if c in f.columns else None)
     acc = col("platform_acc_mps2")
     vel = col("platform_vel_mps")
     if vel is None:
         vel, _ = integrate_acceleration(acc, fs, VELOCITY_F_LO)
-
     def bar(c):
-        return None if col(c) is None else col(c) * BAR
-
-    return oe.Record(
-        fs,
-        acc,
-        np.asarray(vel, dtype=float),
-        col("body_acc_mps2"),
-        col("displacement_mm") * 1e-3,
-        bar("p1_bar"),
-        bar("p2_bar"),
-        col("u1_V"),
-        col("u2_V"),
-        test.source,
-    )
+        return (None if col(c) is None else col(c) * BAR)
+    return oe.Record(fs, acc, np.asarray(vel, dtype=float), col("body_acc_mps2"),
+                     col("displacement_mm") * 1e-3, bar("p1_bar"), bar("p2_bar"),
+                     col("u1_V"), col("u2_V"), test.source)
 
 
 def _excited_band(acc, fs: float) -> tuple[float, float]:
@@ -212,23 +189,14 @@ def _excited_band(acc, fs: float) -> tuple[float, float]:
     floor = np.median(p[(f >= ee.NOISE_BAND[0] * fs) & (f <= ee.NOISE_BAND[1] * fs)])
     above = np.flatnonzero(p > 10.0 * max(floor, 1e-300))
     if above.size == 0:
-        raise DataError(
-            "the platform acceleration has no content above its noise floor: "
-            "this is not a shaker test (check platform_acc_mps2)"
-        )
+        raise DataError("the platform acceleration has no content above its noise floor: "
+                        "this is not a shaker test (check platform_acc_mps2)")
     return float(f[above[0]]), float(f[above[-1]])
 
 
-def prepare(
-    data,
-    *,
-    mass: float | None = None,
-    controller: str | None = None,
-    seat=None,
-    free: Sequence[str] | None = None,
-    fix: Mapping[str, float] | None = None,
-    internal_rate: float = 10_000.0,
-) -> Prepared:
+def prepare(data, *, mass: float | None = None, controller: str | None = None, seat=None,
+            free: Sequence[str] | None = None, fix: Mapping[str, float] | None = None,
+            internal_rate: float = 10_000.0) -> Prepared:
     """Stage 1: the data in SI, the prior seat, what is free, the noise of each channel.
 
     Parameters
@@ -256,11 +224,9 @@ def prepare(
     test = _as_test(data)
     rec = _record(test)
     if rec.duration < MIN_DURATION:
-        raise DataError(
-            f"{test.source}: the record is {rec.duration:.3g} s long; identifying the "
-            f"seat needs at least {MIN_DURATION:g} s of vibration (a minute or two "
-            "is typical)"
-        )
+        raise DataError(f"{test.source}: the record is {rec.duration:.3g} s long; identifying the "
+                        f"seat needs at least {MIN_DURATION:g} s of vibration (a minute or two "
+                        "is typical)")
     notes = []
     given_seat = seat is not None
     seat = Seat() if seat is None else seat
@@ -270,18 +236,14 @@ def prepare(
     if m1 is None and given_seat:
         m1, mass_source = seat.passive.m1, "seat"
     if m1 is None:
-        raise UsageError(
-            f"{test.source}: the load mass is not known; give --mass KG (mass=) or "
-            "a header line '# m1_kg: ...' (ISO 10326 tests use an inert mass)"
-        )
+        raise UsageError(f"{test.source}: the load mass is not known; give --mass KG (mass=) or "
+                         "a header line '# m1_kg: ...' (ISO 10326 tests use an inert mass)")
     name = controller or test.controller or (seat.controller.name if given_seat else None)
     if name is None:
         if rec.has("p1") or rec.has("u1"):
-            raise UsageError(
-                f"{test.source}: the file holds muscle pressures or voltages; say "
-                "which controller ran (--controller NAME, or a header line "
-                "'# controller: NAME')"
-            )
+            raise UsageError(f"{test.source}: the file holds muscle pressures or voltages; say "
+                             "which controller ran (--controller NAME, or a header line "
+                             "'# controller: NAME')")
         name = "vented"
         notes.append("No controller named: the muscles are taken as vented.")
     if isinstance(name, str) and name not in PROFILES:
@@ -296,10 +258,8 @@ def prepare(
         params = {k: v for k, v in params.items() if v.seat_name.startswith("passive.")}
     unknown = [k for k in [*fix, *(free or [])] if k not in params]
     if unknown:
-        raise UsageError(
-            f"cannot identify {', '.join(map(repr, unknown))} with the "
-            f"{seat.controller.name} controller; quantities are {', '.join(params)}"
-        )
+        raise UsageError(f"cannot identify {', '.join(map(repr, unknown))} with the "
+                         f"{seat.controller.name} controller; quantities are {', '.join(params)}")
     for k, v in fix.items():
         spec = params[k].spec
         if not (math.isfinite(v) and spec.min <= v <= spec.max):
@@ -307,27 +267,12 @@ def prepare(
     seat = oe.seat_with(seat, params, fix)
     default = ACTIVE_FREE if seat.controller.uses_air else HOLD_FREE
     free = [k for k in (free if free is not None else default) if k in params and k not in fix]
-    noise = {
-        c: ee.white_noise_std(getattr(rec, c), rec.fs)
-        for c in ("platform_acc", "body_acc", "z", "p1", "p2", "u1", "u2")
-        if rec.has(c)
-    }
+    noise = {c: ee.white_noise_std(getattr(rec, c), rec.fs)
+             for c in ("platform_acc", "body_acc", "z", "p1", "p2", "u1", "u2") if rec.has(c)}
     band = _excited_band(rec.platform_acc, rec.fs)
     known = {"passive.m1": {"value": float(m1), "source": mass_source}, **known}
-    return Prepared(
-        rec,
-        seat,
-        params,
-        free,
-        dict(fix),
-        noise,
-        band,
-        test.source,
-        dict(test.meta),
-        notes,
-        mass_source,
-        known,
-    )
+    return Prepared(rec, seat, params, free, dict(fix), noise, band, test.source, dict(test.meta),
+                    notes, mass_source, known)
 
 
 def _known_values(seat, test, fix: dict, given_seat: bool):
@@ -347,7 +292,7 @@ def _known_values(seat, test, fix: dict, given_seat: bool):
         try:
             dotted = key if key in IDENTIFIED else seat.resolve(key)
         except UsageError:
-            rest[key] = value  # refused below as not identifiable
+            rest[key] = value                   # refused below as not identifiable
             continue
         if dotted in IDENTIFIED or dotted in by_dotted:
             rest[by_dotted.get(dotted, dotted)] = value
@@ -356,17 +301,15 @@ def _known_values(seat, test, fix: dict, given_seat: bool):
             raise UsageError("give the load mass with --mass KG (mass=), not --fix")
         spec = specs[dotted]
         if not (math.isfinite(value) and spec.min <= value <= spec.max):
-            raise UsageError(
-                f"--fix {key}={value:g} is outside [{spec.min:g}, {spec.max:g}] {spec.unit}"
-            )
+            raise UsageError(f"--fix {key}={value:g} is outside [{spec.min:g}, {spec.max:g}] "
+                             f"{spec.unit}")
         known[dotted] = {"value": value, "source": "argument"}
     if "mounting.contraction" not in known:
         eps = test.mounting
         source = "header" if eps is not None else ("seat" if given_seat else "default")
-        known["mounting.contraction"] = {
-            "value": float(seat.mounting.contraction if eps is None else eps),
-            "source": source,
-        }
+        known["mounting.contraction"] = {"value": float(seat.mounting.contraction
+                                                        if eps is None else eps),
+                                         "source": source}
     seat = seat.with_(**{d.replace(".", "__"): k["value"] for d, k in known.items()})
     return seat, known, rest
 
@@ -384,9 +327,8 @@ def _lag_stage(prep: Prepared, zs, vs, out: dict) -> None:
     lat0 = prof.latency * period if prof.mode == "sampled" else 0.0
     hold = (lat0 + 0.5 * period) if prof.mode == "sampled" else 0.0
     if rec.has("u1") and rec.has("u2"):
-        lat = ee.fit_lag(
-            [u1c, u2c], [rec.u1, rec.u2], rec.fs, lag=False, max_delay=max(0.05, 8 * period)
-        )
+        lat = ee.fit_lag([u1c, u2c], [rec.u1, rec.u2], rec.fs, lag=False,
+                         max_delay=max(0.05, 8 * period))
         out["lag_fits"]["latency"] = lat
         if prof.mode == "sampled" and "controller_latency_s" not in prep.fixed:
             steps = max(0, int(round(lat.delay / period - 0.5)))
@@ -395,17 +337,11 @@ def _lag_stage(prep: Prepared, zs, vs, out: dict) -> None:
         if rec.has("p1") and rec.has("p2"):
             from pamident.seat.valves import valve_target
 
-            valve = ee.fit_lag(
-                [valve_target(rec.u1, seat.valve), valve_target(rec.u2, seat.valve)],
-                [rec.p1, rec.p2],
-                rec.fs,
-                lag=True,
-            )
+            valve = ee.fit_lag([valve_target(rec.u1, seat.valve), valve_target(rec.u2, seat.valve)],
+                               [rec.p1, rec.p2], rec.fs, lag=True)
             out["lag_fits"]["valve"] = valve
-            for key, value, se in (
-                ("valve_tau_s", valve.tau, valve.tau_stderr),
-                ("valve_dead_time_s", valve.delay, valve.delay_stderr),
-            ):
+            for key, value, se in (("valve_tau_s", valve.tau, valve.tau_stderr),
+                                   ("valve_dead_time_s", valve.delay, valve.delay_stderr)):
                 if key not in prep.fixed:
                     out["values"][key], out["stderr"][key] = value, se
     elif rec.has("p1") and rec.has("p2"):
@@ -417,13 +353,11 @@ def _lag_stage(prep: Prepared, zs, vs, out: dict) -> None:
         if "valve_dead_time_s" not in prep.fixed:
             out["values"]["valve_dead_time_s"] = max(total.delay - hold, 0.0)
             out["stderr"]["valve_dead_time_s"] = total.delay_stderr
-        out["notes"].append(
-            "No valve voltages recorded: the loop latency and the valve dead "
-            "time enter only through their sum "
-            f"({1e3 * total.delay:.3g} ms with the half period of the hold); "
-            "the latency is kept at the prior and the rest given to the dead "
-            "time. Recording u1_V and u2_V would separate them."
-        )
+        out["notes"].append("No valve voltages recorded: the loop latency and the valve dead "
+                            "time enter only through their sum "
+                            f"({1e3 * total.delay:.3g} ms with the half period of the hold); "
+                            "the latency is kept at the prior and the rest given to the dead "
+                            "time. Recording u1_V and u2_V would separate them.")
         out["sum_only"] = ["valve_dead_time_s", "controller_latency_s"]
 
 
@@ -449,14 +383,10 @@ def equation_error(prep: Prepared, *, starts: int = 1) -> dict:
     t0 = time.perf_counter()
     rec, seat = prep.record, prep.seat
     rel = rec.body_acc - rec.platform_acc
-    zs, vs = ee.relative_state(
-        rec.z,
-        rel,
-        rec.fs,
-        prep.noise["z"],
-        math.hypot(prep.noise["body_acc"], prep.noise["platform_acc"]),
-    )
-    out: dict[str, Any] = {"values": {}, "stderr": {}, "lag_fits": {}, "notes": [], "sum_only": []}
+    zs, vs = ee.relative_state(rec.z, rel, rec.fs, prep.noise["z"],
+                               math.hypot(prep.noise["body_acc"], prep.noise["platform_acc"]))
+    out: dict[str, Any] = {"values": {}, "stderr": {}, "lag_fits": {}, "notes": [],
+                           "sum_only": []}
     if prep.active:
         _lag_stage(prep, zs, vs, out)
     seat_ee = oe.seat_with(seat, prep.params, out["values"])
@@ -466,39 +396,26 @@ def equation_error(prep: Prepared, *, starts: int = 1) -> dict:
         _, _, p1c, p2c = ee.commanded_pressures(seat_ee, zs, vs + rec.platform_vel)
         v = seat_ee.valve
         delay = v.dead_time + (seat_ee.controller.latency + 0.5) * seat_ee.controller.period
-        fm = ee.muscle_force(
-            seat_ee,
-            zs,
-            ee.first_order_lag(p1c, rec.fs, v.tau, delay),
-            ee.first_order_lag(p2c, rec.fs, v.tau, delay),
-        )
+        fm = ee.muscle_force(seat_ee, zs, ee.first_order_lag(p1c, rec.fs, v.tau, delay),
+                             ee.first_order_lag(p2c, rec.fs, v.tau, delay))
     else:
         from pamident.seat.plant import initial_command
         from pamident.seat.valves import valve_target
 
-        hold = float(
-            valve_target(
-                initial_command(seat.controller, seat.valve, seat.muscle.geometry.p0), seat.valve
-            )
-        )
+        hold = float(valve_target(initial_command(seat.controller, seat.valve,
+                                                  seat.muscle.geometry.p0), seat.valve))
         fm = ee.muscle_force(seat, zs, hold, hold)
     problem = PassiveProblem(zs * 1e3, vs * 1e3, fm - seat.passive.m1 * rec.body_acc)
     fixed_eng = PassiveProblem.eng({k: v for k, v in prep.fixed.items() if k in ee.PARAMS})
     prior_eng = PassiveProblem.eng(seat.passive.values())
-    best, reached, delta = ee.choose_bumper_model(
-        problem, fixed_eng, prior_eng, starts, "equation-error stage"
-    )
+    best, reached, delta = ee.choose_bumper_model(problem, fixed_eng, prior_eng, starts,
+                                                  "equation-error stage")
     law = PassiveProblem.si(best.values)
     out["values"].update({k: v for k, v in law.items() if k not in prep.fixed})
-    out.update(
-        bumpers_reached=bool(reached),
-        delta_aic_bumpers=delta,
-        state=(zs, vs),
-        rms_N=float(np.sqrt(np.mean(best.residual**2))),
-        max_abs_z=float(np.max(np.abs(rec.z))),
-        elapsed_s=time.perf_counter() - t0,
-        law=law,
-    )
+    out.update(bumpers_reached=bool(reached), delta_aic_bumpers=delta, state=(zs, vs),
+               rms_N=float(np.sqrt(np.mean(best.residual ** 2))),
+               max_abs_z=float(np.max(np.abs(rec.z))), elapsed_s=time.perf_counter() - t0,
+               law=law)
     return out
 
 
@@ -515,21 +432,11 @@ def _prefilter(prep: Prepared, prefilter_hz: float | None) -> float:
     return hz / fs
 
 
-def output_error(
-    prep: Prepared,
-    start: Mapping[str, float],
-    free: Sequence[str],
-    *,
-    state=None,
-    segment_s: float = 10.0,
-    washout_s: float = 2.0,
-    internal_rate: float = 10_000.0,
-    coarse_rate: float = 2_000.0,
-    prefilter_hz: float | None = None,
-    loss: str = "soft_l1",
-    f_scale: float = 3.0,
-    tol: float = 1e-3,
-) -> dict:
+def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str], *,
+                 state=None, segment_s: float = 10.0, washout_s: float = 2.0,
+                 internal_rate: float = 10_000.0, coarse_rate: float = 2_000.0,
+                 prefilter_hz: float | None = None, loss: str = "soft_l1",
+                 f_scale: float = 3.0, tol: float = 1e-3) -> dict:
     """Stage 3: the simulation error minimised (optionally at a coarse internal rate first).
 
     Parameters
@@ -569,25 +476,17 @@ def output_error(
     rec, seat = prep.record, prep.seat
     channels = prep.channels()
     pre = _prefilter(prep, prefilter_hz)
-    base = {
-        c: max(prep.noise.get(c, 0.0), 1e-3 * float(np.std(getattr(rec, c))), 1e-12)
-        for c in channels
-    }
-    kw = dict(
-        channels=channels,
-        segment_s=segment_s,
-        washout_s=washout_s,
-        prefilter=pre,
-        initial_state=state,
-    )
+    base = {c: max(prep.noise.get(c, 0.0), 1e-3 * float(np.std(getattr(rec, c))), 1e-12)
+            for c in channels}
+    kw = dict(channels=channels, segment_s=segment_s, washout_s=washout_s, prefilter=pre,
+              initial_state=state)
     values = {k: float(v) for k, v in start.items()}
     stages = []
     plan = ([(coarse_rate, 1, 2e-2, 1e-2)] if coarse_rate else []) + [(internal_rate, 2, 1e-2, tol)]
     sim = None
     for rate, upsample, rel, tol in plan:
-        sim = oe.SegmentSimulator(
-            rec, seat, scales=base, internal_rate=rate, upsample=upsample, **kw
-        )
+        sim = oe.SegmentSimulator(rec, seat, scales=base, internal_rate=rate, upsample=upsample,
+                                  **kw)
         # residual scale of each channel: its robust scatter at the start, so that both
         # outputs weigh alike and the loss's margin is in units of the typical error
         parts = sim.residual_parts(oe.seat_with(seat, prep.params, values))
@@ -597,44 +496,24 @@ def output_error(
             start_rms[c] = float(np.sqrt(np.mean(r**2))) * base[c]
             sim.scales[c] = base[c] * max(oe.robust_scale(r), 1.0)
         t0 = time.perf_counter()
-        fit = oe.refine(
-            sim, seat, prep.params, values, free, loss=loss, f_scale=f_scale, tol=tol, rel=rel
-        )
+        fit = oe.refine(sim, seat, prep.params, values, free, loss=loss, f_scale=f_scale, tol=tol,
+                        rel=rel)
         values = dict(fit.values)
-        stages.append(
-            {
-                "internal_rate_Hz": sim.rate_int,
-                "upsample": upsample,
-                "simulations": fit.nfev,
-                "elapsed_s": time.perf_counter() - t0,
-                "cost": fit.cost,
-                "message": fit.message,
-                "start_rms": start_rms,
-                "trace": [(int(n), float(c)) for n, c in fit.trace],
-            }
-        )
-    assert sim is not None  # at least one stage ran
-    return {
-        "fit": fit,
-        "sim": sim,
-        "scales": dict(sim.scales),
-        "prefilter_Hz": pre * rec.fs,
-        "stages": stages,
-    }
+        stages.append({"internal_rate_Hz": sim.rate_int, "upsample": upsample,
+                       "simulations": fit.nfev, "elapsed_s": time.perf_counter() - t0,
+                       "cost": fit.cost, "message": fit.message, "start_rms": start_rms,
+                       "trace": [(int(n), float(c)) for n, c in fit.trace]})
+    assert sim is not None                      # at least one stage ran
+    return {"fit": fit, "sim": sim, "scales": dict(sim.scales), "prefilter_Hz": pre * rec.fs,
+            "stages": stages}
 
 
 # --------------------------------------------------------------------------------------
 # Stage 5: verdict — in pamident.identification.seatfit (shared with the result)
 # Stage 6: validation
 # --------------------------------------------------------------------------------------
-def verdict(
-    prep: Prepared,
-    ee_stage: dict,
-    oe_stage: dict,
-    unc: dict,
-    *,
-    max_rel_stderr: float = MAX_REL_STDERR,
-):
+def verdict(prep: Prepared, ee_stage: dict, oe_stage: dict, unc: dict, *,
+            max_rel_stderr: float = MAX_REL_STDERR):
     """Stage 5: the status of every quantity and the identifiability record.
 
     Parameters
@@ -686,74 +565,41 @@ def validation(prep: Prepared, seat, sim, test=None) -> dict:
         run_seat = seat
         s = sim
     else:
-        other = prepare(
-            test,
-            mass=None if _as_test(test).mass else seat.passive.m1,
-            controller=_as_test(test).controller or seat.controller.name,
-            seat=seat,
-        )
+        other = prepare(test, mass=None if _as_test(test).mass else seat.passive.m1,
+                        controller=_as_test(test).controller or seat.controller.name,
+                        seat=seat)
         rec, noise, source = other.record, other.noise, other.source
         run_seat = oe.seat_with(seat, other.params, {})
         if other.seat.passive.m1 != seat.passive.m1:
             run_seat = run_seat.with_(m1=other.seat.passive.m1)
-        s = oe.SegmentSimulator(
-            rec,
-            run_seat,
-            channels=prep.channels(),
-            scales=sim.scales,
-            segment_s=sim.segment_s,
-            washout_s=sim.washout_s,
-            internal_rate=sim.rate_int,
-            upsample=sim.upsample,
-            prefilter=sim.prefilter,
-        )
+        s = oe.SegmentSimulator(rec, run_seat, channels=prep.channels(), scales=sim.scales,
+                                segment_s=sim.segment_s, washout_s=sim.washout_s,
+                                internal_rate=sim.rate_int, upsample=sim.upsample,
+                                prefilter=sim.prefilter)
     free = s.free_run(run_seat)
     table = nrmse_table(s, run_seat, free, noise)
-    out = {
-        "source": str(source),
-        **table,
-        "adequacy": adequacy_verdict(
-            table, "the identification record" if test is None else "the validation record"
-        ),
-        "washout_s": s.washout_s,
-        "mass_kg": float(run_seat.passive.m1),
-        "series": {
-            "time": rec.time,
-            "platform_acc": rec.platform_acc,
-            "body_acc": rec.body_acc,
-            "z": rec.z,
-            **{f"{k}_sim": v for k, v in free.items()},
-            **{c: getattr(rec, c) for c in ("p1", "p2") if rec.has(c)},
-        },
-    }
+    out = {"source": str(source), **table,
+           "adequacy": adequacy_verdict(table, "the identification record" if test is None
+                                else "the validation record"),
+           "washout_s": s.washout_s, "mass_kg": float(run_seat.passive.m1),
+           "series": {"time": rec.time, "platform_acc": rec.platform_acc,
+                      "body_acc": rec.body_acc, "z": rec.z,
+                      **{f"{k}_sim": v for k, v in free.items()},
+                      **{c: getattr(rec, c) for c in ("p1", "p2") if rec.has(c)}}}
     return out
 
 
 # --------------------------------------------------------------------------------------
 # The pipeline
 # --------------------------------------------------------------------------------------
-def identify_seat(
-    data,
-    *,
-    mass: float | None = None,
-    controller: str | None = None,
-    seat=None,
-    free: Sequence[str] | None = None,
-    fix: Mapping[str, float] | None = None,
-    validate=None,
-    segment_s: float | None = None,
-    washout_s: float = 2.0,
-    internal_rate: float = 10_000.0,
-    coarse_rate: float = 0.0,
-    prefilter_hz: float | None = None,
-    loss: str = "soft_l1",
-    f_scale: float = 3.0,
-    tol: float = 1e-3,
-    bootstrap: int = 0,
-    seed: int = 0,
-    max_rel_stderr: float = MAX_REL_STDERR,
-    shooting: str = "auto",
-):
+def identify_seat(data, *, mass: float | None = None, controller: str | None = None,
+                  seat=None, free: Sequence[str] | None = None,
+                  fix: Mapping[str, float] | None = None, validate=None,
+                  segment_s: float | None = None, washout_s: float = 2.0,
+                  internal_rate: float = 10_000.0, coarse_rate: float = 0.0,
+                  prefilter_hz: float | None = None, loss: str = "soft_l1",
+                  f_scale: float = 3.0, tol: float = 1e-3, bootstrap: int = 0, seed: int = 0,
+                  max_rel_stderr: float = MAX_REL_STDERR, shooting: str = "auto"):
     """Identify the seat from a shaker test (grey-box, output error).
 
     Parameters
@@ -828,12 +674,8 @@ def identify_seat(
 
     if loss not in LOSSES:
         raise UsageError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}")
-    for name, value in (
-        ("segment_s", 1.0 if segment_s is None else segment_s),
-        ("internal_rate", internal_rate),
-        ("f_scale", f_scale),
-        ("tol", tol),
-    ):
+    for name, value in (("segment_s", 1.0 if segment_s is None else segment_s),
+                        ("internal_rate", internal_rate), ("f_scale", f_scale), ("tol", tol)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise UsageError(f"{name} must be a positive number, got {value!r}")
     if not (washout_s >= 0 and coarse_rate >= 0):
@@ -841,21 +683,13 @@ def identify_seat(
     if shooting not in ("auto", "state", "washout"):
         raise UsageError(f"shooting must be auto, state or washout, got {shooting!r}")
     t0 = time.perf_counter()
-    prep = prepare(
-        data,
-        mass=mass,
-        controller=controller,
-        seat=seat,
-        free=free,
-        fix=fix,
-        internal_rate=internal_rate,
-    )  # 1
+    prep = prepare(data, mass=mass, controller=controller, seat=seat, free=free, fix=fix,
+                   internal_rate=internal_rate)                                   # 1
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        ee_stage = equation_error(prep)  # 2
-        start = {
-            k: prep.fixed.get(k, ee_stage["values"].get(k, _prior(prep, k))) for k in prep.params
-        }
+        ee_stage = equation_error(prep)                                           # 2
+        start = {k: prep.fixed.get(k, ee_stage["values"].get(k, _prior(prep, k)))
+                 for k in prep.params}
         if not ee_stage["bumpers_reached"]:
             # the law without bumpers says nothing about them: they keep the prior's values
             start.update({k: prep.fixed.get(k, _prior(prep, k)) for k in ee.BUMPER})
@@ -864,88 +698,44 @@ def identify_seat(
         mode = shooting if shooting != "auto" else ("washout" if prep.active else "state")
         if segment_s is None:
             segment_s = 2.0 if mode == "state" else 10.0
-        oe_stage = output_error(
-            prep,
-            start,
-            free_now,
-            segment_s=segment_s,  # 3
-            state=ee_stage["state"] if mode == "state" else None,
-            washout_s=washout_s,
-            internal_rate=internal_rate,
-            coarse_rate=coarse_rate,
-            prefilter_hz=prefilter_hz,
-            loss=loss,
-            f_scale=f_scale,
-            tol=tol,
-        )
+        oe_stage = output_error(prep, start, free_now, segment_s=segment_s,         # 3
+                                state=ee_stage["state"] if mode == "state" else None,
+                                washout_s=washout_s, internal_rate=internal_rate,
+                                coarse_rate=coarse_rate, prefilter_hz=prefilter_hz,
+                                loss=loss, f_scale=f_scale, tol=tol)
         tests = seat_uncertainty.score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
         needed = [k for k, t in tests.items() if t["needed"]]
-        if needed:  # 3b
+        if needed:                                                                # 3b
             again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
             first = oe_stage["stages"]
-            oe_stage = output_error(
-                prep,
-                again,
-                free_now + needed,
-                segment_s=segment_s,
-                state=ee_stage["state"] if mode == "state" else None,
-                washout_s=washout_s,
-                internal_rate=internal_rate,
-                prefilter_hz=prefilter_hz,
-                loss=loss,
-                f_scale=f_scale,
-                tol=tol,
-            )
+            oe_stage = output_error(prep, again, free_now + needed, segment_s=segment_s,
+                                    state=ee_stage["state"] if mode == "state" else None,
+                                    washout_s=washout_s, internal_rate=internal_rate,
+                                    prefilter_hz=prefilter_hz, loss=loss, f_scale=f_scale,
+                                    tol=tol)
             oe_stage["stages"] = first + oe_stage["stages"]
-        unc = seat_uncertainty.estimate_uncertainty(
-            prep,
-            oe_stage,
-            loss=loss,
-            f_scale=f_scale,  # 4
-            bootstrap=bootstrap,
-            seed=seed,
-        )
+        unc = seat_uncertainty.estimate_uncertainty(prep, oe_stage, loss=loss, f_scale=f_scale,            # 4
+                          bootstrap=bootstrap, seed=seed)
         unc["tested"] = tests
     statuses, ident = verdict(prep, ee_stage, oe_stage, unc, max_rel_stderr=max_rel_stderr)  # 5
     seat_id = oe.seat_with(prep.seat, prep.params, oe_stage["fit"].values)
-    checks = [validation(prep, seat_id, oe_stage["sim"])]  # 6
+    checks = [validation(prep, seat_id, oe_stage["sim"])]                         # 6
     if validate is not None:
         checks.append(validation(prep, seat_id, oe_stage["sim"], validate))
-    settings = {
-        "mass_kg": float(prep.seat.passive.m1),
-        "mass_source": prep.mass_source,
-        "mounting_contraction": float(prep.seat.mounting.contraction),
-        "mounting_source": prep.known["mounting.contraction"]["source"],
-        "known": {k: dict(v) for k, v in prep.known.items()},
-        "controller": prep.seat.controller.name,
-        "free": list(prep.free),
-        "fix": dict(prep.fixed),
-        "segment_s": float(segment_s),
-        "washout_s": float(washout_s),
-        "internal_rate_Hz": float(internal_rate),
-        "coarse_rate_Hz": float(coarse_rate),
-        "prefilter_Hz": oe_stage["prefilter_Hz"],
-        "loss": loss,
-        "f_scale": float(f_scale),
-        "tol": float(tol),
-        "bootstrap": int(bootstrap),
-        "shooting": mode,
-        "seed": int(seed),
-        "max_rel_stderr": float(max_rel_stderr),
-        "validate": None if validate is None else str(checks[-1]["source"]),
-    }
-    return build_result(
-        prep,
-        ee_stage,
-        oe_stage,
-        unc,
-        statuses,
-        ident,
-        seat_id,
-        checks,
-        settings,
-        time.perf_counter() - t0,
-    )
+    settings = {"mass_kg": float(prep.seat.passive.m1), "mass_source": prep.mass_source,
+                "mounting_contraction": float(prep.seat.mounting.contraction),
+                "mounting_source": prep.known["mounting.contraction"]["source"],
+                "known": {k: dict(v) for k, v in prep.known.items()},
+                "controller": prep.seat.controller.name, "free": list(prep.free),
+                "fix": dict(prep.fixed), "segment_s": float(segment_s),
+                "washout_s": float(washout_s), "internal_rate_Hz": float(internal_rate),
+                "coarse_rate_Hz": float(coarse_rate), "prefilter_Hz": oe_stage["prefilter_Hz"],
+                "loss": loss, "f_scale": float(f_scale), "tol": float(tol),
+                "bootstrap": int(bootstrap), "shooting": mode,
+                "seed": int(seed), "max_rel_stderr": float(max_rel_stderr),
+                "validate": None if validate is None else str(checks[-1]["source"])}
+    return build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat_id, checks,
+                        settings, time.perf_counter() - t0)
 
 
 def _prior(prep: Prepared, key: str) -> float:

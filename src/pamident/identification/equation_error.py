@@ -56,28 +56,10 @@ from pamident.identification.problem import PassiveProblem, cost, design_matrix
 from pamident.identification.uncertainty import correlations, curve_covariance, parameter_stderr
 from pamident.seat.passive import PassiveParams
 
-__all__ = [
-    "LINEAR",
-    "NONLINEAR",
-    "PARAMS",
-    "BUMPER",
-    "MIN_CONTACT",
-    "AIC_BUMPER",
-    "Candidate",
-    "linear_stage",
-    "law_parameters",
-    "scan_grids",
-    "fit_law",
-    "choose_bumper_model",
-    "white_noise_std",
-    "relative_state",
-    "muscle_force",
-    "commanded_pressures",
-    "NOISE_BAND",
-    "first_order_lag",
-    "LagFit",
-    "fit_lag",
-]
+__all__ = ["LINEAR", "NONLINEAR", "PARAMS", "BUMPER", "MIN_CONTACT", "AIC_BUMPER", "Candidate",
+           "linear_stage", "law_parameters", "scan_grids", "fit_law", "choose_bumper_model",
+           "white_noise_std", "relative_state", "muscle_force", "commanded_pressures",
+           "NOISE_BAND", "first_order_lag", "LagFit", "fit_lag"]
 
 #: Fitted parameters in the order of the linear design matrix, then the nonlinear ones.
 LINEAR = ("kc", "kb", "kb3", "cb", "fd0", "c")
@@ -144,22 +126,15 @@ class Candidate:
 
     def statistics(self, n: int) -> dict:
         """Statistics in the layout of every fit."""
-        return {
-            "chisqr": self.chisqr,
-            "redchi": self.chisqr / max(n - self.nvary, 1),
-            "aic": float(self.aic(n)),
-            "bic": float(self.bic(n)),
-            "ndata": int(n),
-            "nvarys": int(self.nvary),
-            "nfev": int(getattr(self.result, "nfev", 0)),
-            "success": bool(self.success),
-            "message": str(self.message),
-        }
+        return {"chisqr": self.chisqr, "redchi": self.chisqr / max(n - self.nvary, 1),
+                "aic": float(self.aic(n)), "bic": float(self.bic(n)), "ndata": int(n),
+                "nvarys": int(self.nvary), "nfev": int(getattr(self.result, "nfev", 0)),
+                "success": bool(self.success), "message": str(self.message)}
 
 
-def linear_stage(
-    z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bumpers: bool, keep: int = 3
-):
+
+def linear_stage(z, v, y, zb_grid, v0_grid, fixed: Mapping[str, float], use_bumpers: bool,
+                  keep: int = 3):
     """Scan (zb, v0); solve the non-negative linear problem at each node; the best ``keep``.
 
     Parameters
@@ -191,7 +166,7 @@ def linear_stage(
     # design matrix (docs: design_matrix) are z, three bumper columns that depend on zb
     # only, tanh(ż/v0) that depends on v0 only, and ż. Building the tall matrix per node
     # made a 500 Hz loop or a minute of vibration take seconds per scan.
-    X = np.column_stack([z, v, y])  # design columns 0, 5 and the data
+    X = np.column_stack([z, v, y])                       # design columns 0, 5 and the data
     T = np.tanh(v[:, None] / np.asarray(v0_grid, dtype=float)[None, :])
     XX, XT, TT = X.T @ X, X.T @ T, np.einsum("ij,ij->j", T, T)
     xi, bi, ti, yi = [0, 5, 6], [1, 2, 3], 4, 6
@@ -200,7 +175,7 @@ def linear_stage(
         B = design_matrix(z, v, zb, 1.0)[:, 1:4]
         XB, BB, BT = X.T @ B, B.T @ B, B.T @ T
         for j, v0 in enumerate(v0_grid):
-            W = np.empty((7, 7))  # Gram of [design | y]
+            W = np.empty((7, 7))                          # Gram of [design | y]
             W[np.ix_(xi, xi)] = XX
             W[np.ix_(xi, bi)] = XB
             W[np.ix_(bi, xi)] = XB.T
@@ -210,11 +185,8 @@ def linear_stage(
             W[ti, ti] = TT[j]
             G = W[np.ix_(cols, cols)]
             Mty = W[cols, yi] - W[np.ix_(cols, held)] @ theta_held
-            yty = (
-                W[yi, yi]
-                - 2.0 * theta_held @ W[held, yi]
-                + theta_held @ W[np.ix_(held, held)] @ theta_held
-            )
+            yty = (W[yi, yi] - 2.0 * theta_held @ W[held, yi]
+                   + theta_held @ W[np.ix_(held, held)] @ theta_held)
             scale = np.sqrt(np.maximum(np.diag(G), 0.0))
             scale[scale == 0] = 1.0
             # The least-squares problem on a square root of the normal matrix (six columns
@@ -226,9 +198,8 @@ def linear_stage(
             lam, vec = np.linalg.eigh(Gs)
             pos = lam > 1e-12 * max(float(lam[-1]), 1e-300)
             root = np.sqrt(lam[pos])
-            coef, _ = nnls(
-                root[:, None] * vec[:, pos].T, (vec[:, pos].T @ bs) / root, maxiter=50 * len(cols)
-            )
+            coef, _ = nnls(root[:, None] * vec[:, pos].T, (vec[:, pos].T @ bs) / root,
+                           maxiter=50 * len(cols))
             rnorm = float(math.sqrt(max(coef @ Gs @ coef - 2.0 * coef @ bs + yty, 0.0)))
             theta = {k: c / s for k, c, s in zip(free, coef, scale)}
             results.append((rnorm, zb, v0, theta))
@@ -236,9 +207,8 @@ def linear_stage(
     return results[:keep]
 
 
-def law_parameters(
-    start: Mapping[str, float], vary: Mapping[str, bool], bounds: Mapping[str, tuple[float, float]]
-):
+def law_parameters(start: Mapping[str, float], vary: Mapping[str, bool],
+                bounds: Mapping[str, tuple[float, float]]):
     """lmfit Parameters of the load-cell law (fitting units), starts clipped into bounds.
 
     Parameters
@@ -295,14 +265,9 @@ def scan_grids(problem: PassiveProblem, fixed, use_bumpers: bool, prior_eng):
     return zb_grid, v0_grid
 
 
-def fit_law(
-    problem: PassiveProblem,
-    fixed: Mapping[str, float],
-    use_bumpers: bool,
-    prior_eng: Mapping[str, float],
-    starts: int = 3,
-    what: str = "passive fit",
-) -> Candidate:
+def fit_law(problem: PassiveProblem, fixed: Mapping[str, float], use_bumpers: bool,
+            prior_eng: Mapping[str, float], starts: int = 3, what: str = "passive fit"
+            ) -> Candidate:
     """Best fit of one model: the linear stage's nodes polished by ``local_fits``.
 
     Parameters
@@ -327,23 +292,16 @@ def fit_law(
     zmax = float(np.max(np.abs(problem.z)))
     vmax = float(np.max(np.abs(problem.v)))
     zb_grid, v0_grid = scan_grids(problem, fixed, use_bumpers, prior_eng)
-    nodes = linear_stage(
-        problem.z, problem.v, problem.force, zb_grid, v0_grid, fixed, use_bumpers, keep=starts
-    )
+    nodes = linear_stage(problem.z, problem.v, problem.force, zb_grid, v0_grid, fixed,
+                         use_bumpers, keep=starts)
     bounds = {k: (0.0, np.inf) for k in LINEAR}
     bounds["zb"] = (1e-3 * zmax, zmax) if use_bumpers else (1e-3 * zmax, np.inf)
     bounds["v0"] = (1e-6 * vmax, 10.0 * vmax)
     vary = {k: k not in fixed and (use_bumpers or k not in BUMPER) for k in PARAMS}
     start_params = []
     for _, zb, v0, theta in nodes:
-        start = {
-            **prior_eng,
-            **{k: 0.0 for k in BUMPER if not use_bumpers},
-            **fixed,
-            **theta,
-            "zb": zb,
-            "v0": v0,
-        }
+        start = {**prior_eng, **{k: 0.0 for k in BUMPER if not use_bumpers},
+                 **fixed, **theta, "zb": zb, "v0": v0}
         if not use_bumpers:
             start.update({"kb": 0.0, "kb3": 0.0, "cb": 0.0})
         for k in (*BUMPER, "v0"):  # a start outside the bounds widens them (for later ones too)
@@ -358,22 +316,14 @@ def fit_law(
     curve_covariance(res, problem.groups, robust=False)
     varied = [k for k in PARAMS if res.params[k].vary]
     values = {k: float(res.params[k].value) for k in PARAMS}
-    return Candidate(
-        values,
-        parameter_stderr(res.params, PARAMS),
-        correlations(res.params, varied),
-        problem.residual(values),
-        int(res.nvarys),
-        bool(res.success),
-        str(res.message),
-        res,
-        runs[0].minimizer,
-    )
+    return Candidate(values, parameter_stderr(res.params, PARAMS),
+                     correlations(res.params, varied), problem.residual(values),
+                     int(res.nvarys), bool(res.success), str(res.message), res,
+                     runs[0].minimizer)
 
 
-def choose_bumper_model(
-    problem: PassiveProblem, fixed_eng, prior_eng, starts: int = 3, what: str = "passive fit"
-):
+def choose_bumper_model(problem: PassiveProblem, fixed_eng, prior_eng, starts: int = 3,
+                        what: str = "passive fit"):
     """Fit with and without bumpers; the bumpers count only if the data show them.
 
     Parameters
@@ -408,11 +358,8 @@ def choose_bumper_model(
         bumper_fixed = all(k in fixed_eng for k in BUMPER)
         enough_stroke = np.sum(np.abs(z) > 0.2 * zmax) > 2 * MIN_CONTACT
         free_fit = fit_law(problem, fixed_eng, False, prior_eng, starts, what)
-        bump_fit = (
-            fit_law(problem, fixed_eng, True, prior_eng, starts, what)
-            if (enough_stroke or bumper_fixed)
-            else None
-        )
+        bump_fit = (fit_law(problem, fixed_eng, True, prior_eng, starts, what)
+                    if (enough_stroke or bumper_fixed) else None)
     delta, reached = None, False
     if bump_fit is not None:
         delta = free_fit.aic(n) - bump_fit.aic(n)
@@ -510,7 +457,7 @@ def relative_state(z, rel_acc, fs: float, sigma_z: float, sigma_a: float):
     G = np.array([0.5 * h * h, h])
     Q = sa**2 * np.outer(G, G) + 1e-12 * sz**2 * np.eye(2)
     H = np.array([[1.0, 0.0]])
-    P = solve_discrete_are(F.T, H.T, Q, np.array([[sz**2]]))  # prior covariance
+    P = solve_discrete_are(F.T, H.T, Q, np.array([[sz**2]]))       # prior covariance
     K = (P @ H.T / (P[0, 0] + sz**2)).ravel()
     Pf = (np.eye(2) - np.outer(K, H)) @ P
     C = Pf @ F.T @ np.linalg.inv(P)
@@ -519,8 +466,8 @@ def relative_state(z, rel_acc, fs: float, sigma_z: float, sigma_a: float):
     g0, g1 = float(G[0]), float(G[1])
     n = z.size
     zl, al = z.tolist(), a.tolist()
-    pz, pv = [0.0] * n, [0.0] * n  # predictions
-    fz, fv = [0.0] * n, [0.0] * n  # filtered
+    pz, pv = [0.0] * n, [0.0] * n           # predictions
+    fz, fv = [0.0] * n, [0.0] * n           # filtered
     xz, xv = zl[0], 0.0
     for k in range(n):
         pz[k], pv[k] = xz, xv
@@ -554,7 +501,8 @@ def muscle_force(seat, z, p1, p2) -> np.ndarray:
         Gauge pressures of muscle 1 and 2 [Pa] (negative values count as vented).
     """
     l1, l2 = seat.lengths(z)
-    return np.maximum(p1, 0.0) * seat.muscle.gain(l1) - np.maximum(p2, 0.0) * seat.muscle.gain(l2)
+    return (np.maximum(p1, 0.0) * seat.muscle.gain(l1)
+            - np.maximum(p2, 0.0) * seat.muscle.gain(l2))
 
 
 def commanded_pressures(seat, z, body_velocity):
@@ -658,15 +606,8 @@ class LagFit:
     gain: float = 1.0
 
 
-def fit_lag(
-    inputs: Sequence[np.ndarray],
-    outputs: Sequence[np.ndarray],
-    fs: float,
-    *,
-    lag: bool = True,
-    max_delay: float = 0.05,
-    fit_gain: bool = False,
-) -> LagFit:
+def fit_lag(inputs: Sequence[np.ndarray], outputs: Sequence[np.ndarray], fs: float, *,
+            lag: bool = True, max_delay: float = 0.05, fit_gain: bool = False) -> LagFit:
     """Fit y ≈ lag(x) (or a pure delay) over several channel pairs at once.
 
     A grid of delays (quarter samples up to ``max_delay``) gives the start; a bounded
@@ -717,13 +658,12 @@ def fit_lag(
             c = float(np.sum(resid(np.array(th)) ** 2))
             if best is None or c < best[0]:
                 best = (c, th)
-    assert best is not None  # the scan above always runs
+    assert best is not None                 # the scan above always runs
     lo = ([0.0, 0.0] if lag else [0.0]) + ([0.0] if fit_gain else [])
     hi = ([1.0, max_delay] if lag else [max_delay]) + ([10.0] if fit_gain else [])
     start = np.clip(best[1], lo, hi)
-    sol = least_squares(
-        resid, start, bounds=(lo, hi), x_scale=np.maximum(np.abs(start), 1e-3), diff_step=1e-3
-    )
+    sol = least_squares(resid, start, bounds=(lo, hi), x_scale=np.maximum(np.abs(start), 1e-3),
+                        diff_step=1e-3)
     r = sol.fun
     n, p = r.size, sol.x.size
     se: list[float | None] = [None] * p
@@ -737,14 +677,9 @@ def fit_lag(
         pass
     tau, delay = (sol.x[0], sol.x[1]) if lag else (0.0, sol.x[0])
     tau_se, delay_se = (se[0], se[1]) if lag else (None, se[0])
-    return LagFit(
-        float(tau),
-        float(delay),
-        tau_se,
-        delay_se,
-        float(math.sqrt(np.mean(r**2))) * scale,
-        float(sol.x[-1]) if fit_gain else 1.0,
-    )
+    return LagFit(float(tau), float(delay), tau_se, delay_se,
+                  float(math.sqrt(np.mean(r**2))) * scale,
+                  float(sol.x[-1]) if fit_gain else 1.0)
 
 
 def _correlation_length(r: np.ndarray, max_lag: int = 200) -> float:

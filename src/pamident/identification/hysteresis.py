@@ -33,18 +33,9 @@ from pamident.muscle.models import MuscleModel, ParamSpec
 __all__ = ["HYSTERESIS", "HystereticModel", "branch_signs", "band_newtons"]
 
 #: The hysteresis parameter χ: half-width of the band as a fraction of the tension.
-HYSTERESIS = ParamSpec(
-    "hysteresis",
-    "χ",
-    0.0,
-    -0.5,
-    0.5,
-    "1",
-    "1",
-    1.0,
-    "half-width of the loading/unloading band as a fraction of the tension "
-    "(+ loading, − unloading)",
-)
+HYSTERESIS = ParamSpec("hysteresis", "χ", 0.0, -0.5, 0.5, "1", "1", 1.0,
+                       "half-width of the loading/unloading band as a fraction of the tension "
+                       "(+ loading, − unloading)")
 
 
 class HystereticModel(MuscleModel):
@@ -59,13 +50,10 @@ class HystereticModel(MuscleModel):
     def __init__(self, base: MuscleModel):
         self.base = base
         # what models declare per class, this wrapper takes per instance from its base
-        vars(self).update(
-            name=base.name,
-            description=base.description,
-            specs=(*tuple(base.specs), HYSTERESIS),
-            pressure_affine=base.pressure_affine,
-            pressure_linear=base.pressure_linear,
-        )
+        vars(self).update(name=base.name, description=base.description,
+                          specs=(*tuple(base.specs), HYSTERESIS),
+                          pressure_affine=base.pressure_affine,
+                          pressure_linear=base.pressure_linear)
 
     def base_params(self, params) -> dict:
         """The base model's parameters out of ``params`` (χ dropped).

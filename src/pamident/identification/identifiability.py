@@ -48,38 +48,15 @@ from pamident.identification.uncertainty import delta_stderr
 from pamident.muscle.models import ExponentialModel, MuscleGeometry
 from pamident.units import BAR
 
-__all__ = [
-    "STATUSES",
-    "PRIOR_ORDER",
-    "PRIOR_REASONS",
-    "Combination",
-    "COMBINATIONS",
-    "log_jacobian",
-    "Analysis",
-    "analyse",
-    "not_identified",
-    "weakly_determined",
-    "most_degenerate",
-    "priors_to_fix",
-    "structural",
-    "combinations",
-    "Identifiability",
-    "parameter_status",
-    "display_unit",
-    "words",
-    "value_text",
-    "verdict_sentence",
-]
+__all__ = ["STATUSES", "PRIOR_ORDER", "PRIOR_REASONS", "Combination", "COMBINATIONS",
+           "log_jacobian", "Analysis", "analyse", "not_identified", "weakly_determined",
+           "most_degenerate", "priors_to_fix", "structural", "combinations",
+           "Identifiability", "parameter_status", "display_unit", "words", "value_text",
+           "verdict_sentence"]
 
 #: Status of a parameter in a fit result, the same words for every fit.
-STATUSES = (
-    "fitted",
-    "fixed",
-    "prior",
-    "fitted given priors",
-    "not identified",
-    "consistent with zero",
-)
+STATUSES = ("fitted", "fixed", "prior", "fitted given priors", "not identified",
+            "consistent with zero")
 
 #: Order in which confounded parameters are resolved by their priors, per model: the
 #: parameters with a physical prior first (braid angle, maximum contraction), so that
@@ -158,23 +135,16 @@ def _tl_pair_gain(geometry, v):
 #: Combinations tried when parameters are confounded, per model (fewest parameters first).
 COMBINATIONS: dict[str, tuple[Combination, ...]] = {
     "exponential": (
-        Combination(
-            "braid_ratio", "K", "(2/tan²βm − 1)/μm", "-", 1.0, ("beta_m", "mu_m"), _braid_ratio
-        ),
-        Combination(
-            "lumped_gain",
-            "G",
-            "(π/4)·dm²·(2/tan²βm − 1)/μm·exp((1 − ηm)·lm0/νm)",
-            "N/bar",
-            BAR,
-            ("beta_m", "mu_m", "eta_m", "nu_m"),
-            lambda g, v: ExponentialModel.lumped_gain(g, **v),
-        ),
+        Combination("braid_ratio", "K", "(2/tan²βm − 1)/μm", "-", 1.0,
+                    ("beta_m", "mu_m"), _braid_ratio),
+        Combination("lumped_gain", "G",
+                    "(π/4)·dm²·(2/tan²βm − 1)/μm·exp((1 − ηm)·lm0/νm)", "N/bar", BAR,
+                    ("beta_m", "mu_m", "eta_m", "nu_m"),
+                    lambda g, v: ExponentialModel.lumped_gain(g, **v)),
     ),
     "weibull": (
-        Combination(
-            "braid_ratio", "K", "(1 − 2·tan²βm)/μm", "-", 1.0, ("beta_m", "mu_m"), _weibull_ratio
-        ),
+        Combination("braid_ratio", "K", "(1 − 2·tan²βm)/μm", "-", 1.0,
+                    ("beta_m", "mu_m"), _weibull_ratio),
     ),
     "tondu_lopez": (
         Combination("pair_gain", "a·k", "3·k/tan²α0", "-", 1.0, ("alpha_0", "k"), _tl_pair_gain),
@@ -185,12 +155,8 @@ COMBINATIONS: dict[str, tuple[Combination, ...]] = {
 # --------------------------------------------------------------------------------------
 # The SVD analysis of the scaled sensitivity
 # --------------------------------------------------------------------------------------
-def log_jacobian(
-    fun: Callable[[dict], np.ndarray],
-    values: Mapping[str, float],
-    names: Sequence[str],
-    step: float = _LOG_STEP,
-) -> np.ndarray:
+def log_jacobian(fun: Callable[[dict], np.ndarray], values: Mapping[str, float],
+                 names: Sequence[str], step: float = _LOG_STEP) -> np.ndarray:
     """Central-difference d fun / d ln θ for the parameters ``names`` (others held).
 
     Parameters
@@ -299,11 +265,8 @@ def not_identified(a: Analysis, max_rel_stderr: float) -> np.ndarray:
     max_rel_stderr : float
         Largest marginal standard error in ln-parameter units of an identified parameter.
     """
-    return (
-        (a.structural_weight > _WEIGHT)
-        | (a.ln_stderr > max_rel_stderr)
-        | (a.practical_weight > 0.5)
-    )
+    return ((a.structural_weight > _WEIGHT) | (a.ln_stderr > max_rel_stderr)
+            | (a.practical_weight > 0.5))
 
 
 def weakly_determined(a: Analysis, free: Sequence[str], names: Sequence[str]) -> list[str]:
@@ -325,15 +288,8 @@ def _log_ratio(a: float, b: float) -> float:
     return math.log(a / b) if a > 0 and b > 0 else a - b
 
 
-def most_degenerate(
-    residual: Callable,
-    runs: Sequence,
-    free: Sequence[str],
-    sigma: float,
-    rcond: float,
-    max_rel_stderr: float,
-    priors: Mapping[str, float],
-):
+def most_degenerate(residual: Callable, runs: Sequence, free: Sequence[str], sigma: float,
+                    rcond: float, max_rel_stderr: float, priors: Mapping[str, float]):
     """The analysis at the most degenerate of the equally good solutions.
 
     Every start that ended statistically as good as the best (inside its joint 95 %
@@ -383,25 +339,16 @@ def most_degenerate(
 
         an = analyse(log_jacobian(resid_free, v, free), sigma, rcond, max_rel_stderr)
         dist = sum(_log_ratio(v[k], priors[k]) ** 2 for k in free)
-        if (
-            chosen is None
-            or an.deficiency > chosen[2].deficiency
-            or (an.deficiency == chosen[2].deficiency and dist < chosen[3])
-        ):
+        if (chosen is None or an.deficiency > chosen[2].deficiency
+                or (an.deficiency == chosen[2].deficiency and dist < chosen[3])):
             chosen = (run.result.params, v, an, dist)
     assert chosen is not None  # the first run is always chosen
     return chosen[:3]
 
 
-def priors_to_fix(
-    an: Analysis,
-    free: Sequence[str],
-    confounded: Sequence[str],
-    order: Sequence[str],
-    sigma: float,
-    rcond: float,
-    max_rel_stderr: float,
-) -> list[str]:
+def priors_to_fix(an: Analysis, free: Sequence[str], confounded: Sequence[str],
+                  order: Sequence[str], sigma: float, rcond: float,
+                  max_rel_stderr: float) -> list[str]:
     """Confounded parameters to fix at their priors, in ``order``, while that helps.
 
     A column whose removal lowers the deficiency lies in the null space: parameters are
@@ -421,7 +368,6 @@ def priors_to_fix(
     sigma, rcond, max_rel_stderr : float
         See :func:`analyse`.
     """
-
     def deficiency_without(removed: Sequence[str]) -> int:
         cols = [free.index(j) for j in free if j not in removed]
         return analyse(an.jac[:, cols], sigma, rcond, max_rel_stderr).deficiency if cols else 0
@@ -430,9 +376,8 @@ def priors_to_fix(
     remaining = list(free)
     deficiency = an.deficiency
     while deficiency and remaining:
-        cand = [k for k in order if k in remaining and k in confounded] or [
-            k for k in order if k in remaining
-        ]
+        cand = [k for k in order if k in remaining and k in confounded] or \
+            [k for k in order if k in remaining]
         picked, picked_def = cand[0], None
         for k in cand:
             d = deficiency_without([*to_fix, k])
@@ -445,14 +390,8 @@ def priors_to_fix(
     return to_fix
 
 
-def structural(
-    rich_residual: Callable,
-    params,
-    values: Mapping[str, float],
-    free: Sequence[str],
-    rcond: float,
-    names: Sequence[str],
-) -> list[str]:
+def structural(rich_residual: Callable, params, values: Mapping[str, float],
+               free: Sequence[str], rcond: float, names: Sequence[str]) -> list[str]:
     """Parameters that stay confounded on a rich design: the model cannot separate them.
 
     Parameters
@@ -473,23 +412,16 @@ def structural(
     """
     from pamident.identification.multistart import with_values
 
-    jac = log_jacobian(
-        lambda v: rich_residual(with_values(params, {k: v[k] for k in free})), values, free
-    )
+    jac = log_jacobian(lambda v: rich_residual(with_values(params, {k: v[k] for k in free})),
+                       values, free)
     w = analyse(jac, 0.0, max(rcond, 1e-8), np.inf).structural_weight
     return [k for k in names if k in free and w[free.index(k)] > _WEIGHT]
 
 
-def combinations(
-    candidates: Sequence[Combination],
-    geometry: MuscleGeometry,
-    free: Sequence[str],
-    values: Mapping[str, float],
-    final_values: Mapping[str, float],
-    null: np.ndarray,
-    confounded: Sequence[str],
-    result,
-) -> list[dict]:
+def combinations(candidates: Sequence[Combination], geometry: MuscleGeometry,
+                 free: Sequence[str], values: Mapping[str, float],
+                 final_values: Mapping[str, float], null: np.ndarray,
+                 confounded: Sequence[str], result) -> list[dict]:
     """Named combinations of confounded parameters that the null directions leave unchanged.
 
     Parameters
@@ -521,11 +453,8 @@ def combinations(
         if not set(comb.params) & set(confounded):
             continue
         # (the closures below are called at once, while comb is this one)
-        grad = log_jacobian(
-            lambda v: np.array([math.log(comb.func(geometry, v))]),  # noqa: B023
-            values,
-            free,
-        )[0]
+        grad = log_jacobian(lambda v: np.array([math.log(comb.func(geometry, v))]),  # noqa: B023
+                            values, free)[0]
         norm = float(np.linalg.norm(grad))
         # 5 %: directions found from the spread of equal-fit starts are chords of a
         # curved valley, orthogonal to the invariant only approximately
@@ -533,20 +462,11 @@ def combinations(
             continue
         value = float(comb.func(geometry, final_values))
         se = delta_stderr(lambda v: comb.func(geometry, v), final_values, result)  # noqa: B023
-        out.append(
-            {
-                "name": comb.name,
-                "symbol": comb.symbol,
-                "formula": comb.description,
-                "value": value,
-                "stderr": se,
-                "unit_si": "N/Pa" if comb.unit == "N/bar" else "-",
-                "unit": comb.unit,
-                "value_display": value * comb.display_scale,
-                "stderr_display": None if se is None else se * comb.display_scale,
-                "params": list(comb.params),
-            }
-        )
+        out.append({"name": comb.name, "symbol": comb.symbol, "formula": comb.description,
+                    "value": value, "stderr": se, "unit_si": "N/Pa" if comb.unit == "N/bar" else "-",
+                    "unit": comb.unit, "value_display": value * comb.display_scale,
+                    "stderr_display": None if se is None else se * comb.display_scale,
+                    "params": list(comb.params)})
     return out
 
 
@@ -554,22 +474,10 @@ def combinations(
 # The verdict
 # --------------------------------------------------------------------------------------
 #: Keys of :meth:`Identifiability.to_dict` (any other key of a fit's record is ``extra``).
-_KEYS = (
-    "identified",
-    "sentence",
-    "determined",
-    "not_identified",
-    "resolved_by_prior",
-    "fitted_given_priors",
-    "fixed_by_user",
-    "consistent_with_zero",
-    "combinations",
-    "structural",
-    "analysed",
-    "relative_singular_values",
-    "null_directions",
-    "cost_increase",
-)
+_KEYS = ("identified", "sentence", "determined", "not_identified", "resolved_by_prior",
+         "fitted_given_priors", "fixed_by_user", "consistent_with_zero", "combinations",
+         "structural", "analysed", "relative_singular_values", "null_directions",
+         "cost_increase")
 
 
 @dataclass
@@ -687,8 +595,7 @@ class Identifiability:
             cost_increase=data.get("cost_increase"),
             sentence=str(data.get("sentence", "")),
             consistent_with_zero=list(data.get("consistent_with_zero", [])),
-            extra={k: v for k, v in data.items() if k not in _KEYS},
-        )
+            extra={k: v for k, v in data.items() if k not in _KEYS})
 
     def __str__(self) -> str:
         return self.sentence
@@ -723,14 +630,8 @@ def parameter_status(name: str, ident: Identifiability) -> str:
 
 
 #: Engineering display of SI units: unit → (shown unit, factor from SI).
-_DISPLAY = {
-    "rad": ("°", 180.0 / math.pi),
-    "m": ("mm", 1e3),
-    "N/m": ("kN/m", 1e-3),
-    "N/m^3": ("N/mm^3", 1e-9),
-    "m/s": ("mm/s", 1e3),
-    "Pa": ("bar", 1e-5),
-}
+_DISPLAY = {"rad": ("°", 180.0 / math.pi), "m": ("mm", 1e3), "N/m": ("kN/m", 1e-3),
+            "N/m^3": ("N/mm^3", 1e-9), "m/s": ("mm/s", 1e3), "Pa": ("bar", 1e-5)}
 
 
 def display_unit(spec) -> tuple[float, str]:
@@ -784,17 +685,10 @@ def value_text(spec, value: float) -> str:
     return f"{spec.symbol} = {_fmt(value * scale)}" + ("" if unit == "-" else f" {unit}")
 
 
-def verdict_sentence(
-    intro: str,
-    ident: Identifiability,
-    spec_of: Callable,
-    *,
-    subject: str,
-    rel_sv: Sequence[float] | None = None,
-    reasons: Mapping[str, str] | None = None,
-    advice: str = "",
-    undefined: Sequence[str] = (),
-) -> str:
+def verdict_sentence(intro: str, ident: Identifiability, spec_of: Callable, *,
+                     subject: str, rel_sv: Sequence[float] | None = None,
+                     reasons: Mapping[str, str] | None = None, advice: str = "",
+                     undefined: Sequence[str] = ()) -> str:
     """The identifiability verdict in words (one sentence structure for every fit).
 
     Parameters
@@ -818,58 +712,40 @@ def verdict_sentence(
         Not-identified parameters without a standard error (default: all of them when the
         verdict comes from the sensitivity).
     """
-
     def sym(ks):
         return words([spec_of(k).symbol for k in ks])
 
     text = intro
     if ident.fixed_by_user:
-        text += (
-            ", with "
-            + ", ".join(value_text(spec_of(k), v) for k, v in ident.fixed_by_user.items())
-            + " fixed by the user"
-        )
+        text += ", with " + ", ".join(value_text(spec_of(k), v)
+                                      for k, v in ident.fixed_by_user.items()) + \
+            " fixed by the user"
     text += ") "
     if not ident.analysed:
-        return text + (
-            "no parameter was fitted (all are fixed by the user): the errors are "
-            f"those of the given {subject} on these data."
-        )
+        return text + ("no parameter was fitted (all are fixed by the user): the errors are "
+                       f"those of the given {subject} on these data.")
     zero = [k for k in ident.determined if k in ident.consistent_with_zero]
-    zero_text = (
-        f"; {sym(zero)} {'is' if len(zero) == 1 else 'are'} consistent with zero "
-        "(within two standard errors of 0)"
-        if zero
-        else ""
-    )
+    zero_text = (f"; {sym(zero)} {'is' if len(zero) == 1 else 'are'} consistent with zero "
+                 "(within two standard errors of 0)" if zero else "")
     if not ident.confounded:
-        text += (
-            f"all {len(ident.analysed)} fitted parameters ({sym(ident.analysed)}) are determined"
-        )
+        text += f"all {len(ident.analysed)} fitted parameters ({sym(ident.analysed)}) are determined"
         if rel_sv is not None:
             smin = min(rel_sv) if len(rel_sv) else float("nan")
-            text += f" (smallest relative singular value of the scaled sensitivity {smin:.1e})"
+            text += (f" (smallest relative singular value of the scaled sensitivity "
+                     f"{smin:.1e})")
         text += zero_text + ". "
     elif rel_sv is not None:
         text += _svd_part(ident, spec_of, sym)
     else:
         what = [spec_of(k).symbol for k in ident.determined]
-        text += (
-            words(what) + (" is" if len(what) == 1 else " are") + " determined" + zero_text + "; "
-            if what
-            else ""
-        )
+        text += (words(what) + (" is" if len(what) == 1 else " are") + " determined" + zero_text
+                 + "; " if what else "")
         missing = [k for k in ident.confounded if k in undefined]
-        text += (
-            f"{sym(ident.confounded)} {'is' if len(ident.confounded) == 1 else 'are'} not "
-            "identified by these data"
-        )
+        text += (f"{sym(ident.confounded)} {'is' if len(ident.confounded) == 1 else 'are'} not "
+                 "identified by these data")
         if missing:
-            text += (
-                ": their standard errors are undefined (null)"
-                if missing == ident.confounded
-                else f" (standard error undefined, null, for {sym(missing)})"
-            )
+            text += (": their standard errors are undefined (null)" if missing == ident.confounded
+                     else f" (standard error undefined, null, for {sym(missing)})")
         text += ". "
     if ident.resolved_by_prior:
         reasons = reasons or {}
@@ -886,11 +762,8 @@ def verdict_sentence(
         if ident.cost_increase is None:
             text += ". "
         else:
-            text += (
-                ", which leaves the fitted forces unchanged. "
-                if ident.cost_increase < 1e-3
-                else f" (cost up by {100 * ident.cost_increase:.2g} %). "
-            )
+            text += (", which leaves the fitted forces unchanged. " if ident.cost_increase < 1e-3
+                     else f" (cost up by {100 * ident.cost_increase:.2g} %). ")
     return (text + advice).strip()
 
 
@@ -906,10 +779,8 @@ def _svd_part(ident: Identifiability, spec_of: Callable, sym: Callable) -> str:
     what = [spec_of(k).symbol for k in ident.determined]
     what += combos if combos else [f"{max(n_comb, 0)} combination(s) of {sym(ident.confounded)}"]
     text = "only " + words(what) + " are determined; "
-    return text + (
-        f"{sym(ident.confounded)} enter the force only through "
-        + ("that combination" if combos and n_comb == 1 else "these combinations")
-        + " and are not identified (the scaled sensitivity has "
-        f"{len(ident.null_directions)} undetermined direction(s)): their standard "
-        "errors are undefined (null). "
-    )
+    return text + (f"{sym(ident.confounded)} enter the force only through "
+                   + ("that combination" if combos and n_comb == 1 else "these combinations")
+                   + " and are not identified (the scaled sensitivity has "
+                   f"{len(ident.null_directions)} undetermined direction(s)): their standard "
+                   "errors are undefined (null). ")

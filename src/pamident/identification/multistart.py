@@ -36,16 +36,8 @@ import numpy as np
 from pamident.identification.problem import cost
 from pamident.identification.progress import Progress, span, step
 
-__all__ = [
-    "Run",
-    "values_of",
-    "with_values",
-    "sample_box",
-    "sobol_points",
-    "local_fit",
-    "local_fits",
-    "multistart",
-]
+__all__ = ["Run", "values_of", "with_values", "sample_box", "sobol_points", "local_fit",
+           "local_fits", "multistart"]
 
 #: Points of the Sobol screening per varied parameter (at least 64 in all).
 _SCREEN_PER_PARAM = 32
@@ -150,15 +142,8 @@ def sample_box(params, names: Sequence[str], n: int, seed: int, spec_of: Callabl
     return x, u
 
 
-def sobol_points(
-    residual: Residual,
-    params0,
-    free: Sequence[str],
-    starts: int,
-    seed: int,
-    spec_of: Callable,
-    cost_of: Callable[[np.ndarray], float],
-) -> list[dict]:
+def sobol_points(residual: Residual, params0, free: Sequence[str], starts: int, seed: int,
+                 spec_of: Callable, cost_of: Callable[[np.ndarray], float]) -> list[dict]:
     """The ``starts`` best distinct points of a Sobol screening of the parameter box.
 
     Parameters
@@ -187,9 +172,8 @@ def sobol_points(
     """
     x, u = sample_box(params0, free, max(64, _SCREEN_PER_PARAM * len(free)), seed, spec_of)
     with np.errstate(all="ignore"):
-        costs = np.array(
-            [cost_of(residual(with_values(params0, dict(zip(free, row))))) for row in x]
-        )
+        costs = np.array([cost_of(residual(with_values(params0, dict(zip(free, row)))))
+                          for row in x])
     costs = np.where(np.isfinite(costs), costs, np.inf)
     chosen: list[int] = []
     for i in np.argsort(costs):
@@ -231,14 +215,9 @@ def local_fit(residual: Residual, params, **least_squares_kw):
     return minimizer, result
 
 
-def local_fits(
-    residual: Residual,
-    starts: Sequence,
-    cost_of: Callable[[np.ndarray], float],
-    points: Sequence[dict] | None = None,
-    progress: Progress | None = None,
-    **least_squares_kw,
-) -> list[Run]:
+def local_fits(residual: Residual, starts: Sequence, cost_of: Callable[[np.ndarray], float],
+               points: Sequence[dict] | None = None, progress: Progress | None = None,
+               **least_squares_kw) -> list[Run]:
     """Local fits from several starts, best first.
 
     Parameters
@@ -265,11 +244,8 @@ def local_fits(
     """
     runs = []
     for i, params in enumerate(starts):
-        point = (
-            points[i]
-            if points is not None
-            else {k: float(p.value) for k, p in params.items() if p.vary}
-        )
+        point = points[i] if points is not None else {
+            k: float(p.value) for k, p in params.items() if p.vary}
         try:
             minimizer, res = local_fit(residual, params, **least_squares_kw)
         except (ValueError, FloatingPointError):
@@ -283,18 +259,9 @@ def local_fits(
     return runs
 
 
-def multistart(
-    residual: Residual,
-    params0,
-    free: Sequence[str],
-    *,
-    starts: int,
-    seed: int,
-    spec_of: Callable,
-    loss: str = "linear",
-    f_scale: float = 1.0,
-    progress: Progress | None = None,
-) -> list[Run]:
+def multistart(residual: Residual, params0, free: Sequence[str], *, starts: int, seed: int,
+               spec_of: Callable, loss: str = "linear", f_scale: float = 1.0,
+               progress: Progress | None = None) -> list[Run]:
     """Local fits from the initial values and the best distinct Sobol points.
 
     Parameters
@@ -340,17 +307,7 @@ def multistart(
     # the screening costs about as much as one local fit
     share = 1.0 / (len(points) + 1) if screened else 0.0
     step(progress, share, f"{len(points)} local fit(s)")
-    return local_fits(
-        residual,
-        params,
-        cost_of,
-        points,
-        span(progress, share, 1.0),
-        loss=loss,
-        f_scale=f_scale,
-        x_scale="jac",
-        ftol=tol,
-        xtol=tol,
-        gtol=tol,
-        max_nfev=_STAGE1_NFEV * (len(free) + 1),
-    )
+    return local_fits(residual, params, cost_of, points, span(progress, share, 1.0),
+                      loss=loss, f_scale=f_scale,
+                      x_scale="jac", ftol=tol, xtol=tol, gtol=tol,
+                      max_nfev=_STAGE1_NFEV * (len(free) + 1))

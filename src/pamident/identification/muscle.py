@@ -140,20 +140,11 @@ class FitSettings:
             Gives the JSON units of the parameters.
         """
         conv = lambda d: {k: model.spec(k).to_json(v) for k, v in d.items()}  # noqa: E731
-        return {
-            "model": self.model,
-            "error": self.error,
-            "loss": self.loss,
-            "f_scale": self.f_scale,
-            "starts": self.starts,
-            "seed": self.seed,
-            "fix": conv(self.fix),
-            "priors": conv(self.priors),
-            "prior_order": list(self.prior_order),
-            "rcond": self.rcond,
-            "max_rel_stderr": self.max_rel_stderr,
-            "hysteresis": self.hysteresis,
-        }
+        return {"model": self.model, "error": self.error, "loss": self.loss,
+                "f_scale": self.f_scale, "starts": self.starts, "seed": self.seed,
+                "fix": conv(self.fix), "priors": conv(self.priors),
+                "prior_order": list(self.prior_order), "rcond": self.rcond,
+                "max_rel_stderr": self.max_rel_stderr, "hysteresis": self.hysteresis}
 
     @classmethod
     def from_dict(cls, data: Mapping, model: MuscleModel) -> FitSettings:
@@ -170,20 +161,10 @@ class FitSettings:
         if hysteresis and not isinstance(model, HystereticModel):
             model = HystereticModel(model)
         conv = lambda d: {k: model.spec(k).from_json(v) for k, v in d.items()}  # noqa: E731
-        return cls(
-            str(data["model"]),
-            str(data["error"]),
-            str(data["loss"]),
-            float(data["f_scale"]),
-            int(data["starts"]),
-            int(data["seed"]),
-            conv(data["fix"]),
-            conv(data["priors"]),
-            tuple(data["prior_order"]),
-            float(data["rcond"]),
-            float(data["max_rel_stderr"]),
-            hysteresis,
-        )
+        return cls(str(data["model"]), str(data["error"]), str(data["loss"]),
+                   float(data["f_scale"]), int(data["starts"]), int(data["seed"]),
+                   conv(data["fix"]), conv(data["priors"]), tuple(data["prior_order"]),
+                   float(data["rcond"]), float(data["max_rel_stderr"]), hysteresis)
 
 
 @dataclass
@@ -274,9 +255,8 @@ class MuscleFit(FitResult):
     minimizer: object = None
     notes: list = field(default_factory=list)
     adequacy: Adequacy | None = None
-    protocol: dict = field(
-        default_factory=lambda: {"name": "isobaric", "curves": 0, "binning": None}
-    )
+    protocol: dict = field(default_factory=lambda: {"name": "isobaric", "curves": 0,
+                                                    "binning": None})
     band: dict | None = None
     comparison: list | None = None
     alternatives: dict | None = field(default=None, repr=False, compare=False)
@@ -351,13 +331,9 @@ class MuscleFit(FitResult):
             "per_pressure": self.per_pressure,
             "per_curve": [c.to_dict() for c in self.per_curve],
             "correlations": self.correlations,
-            "hysteresis": None
-            if chi is None
-            else {
-                **chi,
-                "term": "tension x (1 + s*chi), s = +1 loading, -1 unloading",
-                **(self.band or {}),
-            },
+            "hysteresis": None if chi is None else {
+                **chi, "term": "tension x (1 + s*chi), s = +1 loading, -1 unloading",
+                **(self.band or {})},
             "adequacy": None if self.adequacy is None else self.adequacy.to_dict(),
             "comparison": self.comparison,
             "settings": self.settings.to_dict(self.settings.fit_model()),
@@ -372,33 +348,25 @@ class MuscleFit(FitResult):
         if chi is not None:
             payload = {**payload, "params": {**payload["params"], HYSTERESIS.name: chi}}
         adequacy = payload.get("adequacy")
-        fit = cls(
-            muscle=muscle,
-            **cls._shared_fields(payload, fit_model.specs),
-            correlations=dict(payload.get("correlations", {})),
-            per_curve=[CurveError.from_dict(c) for c in payload.get("per_curve", [])],
-            per_pressure=list(payload["per_pressure"]),
-            identifiability=Identifiability.from_dict(payload["identifiability"], fit_model.spec),
-            data=None,
-            settings=settings,
-            fitted_force=None,
-            source=payload.get("source"),
-            adequacy=None if adequacy is None else Adequacy.from_dict(adequacy),
-            protocol=dict(
-                payload.get("protocol") or {"name": "isobaric", "curves": 0, "binning": None}
-            ),
-            band=None
-            if chi is None
-            else {k: chi[k] for k in ("max_half_width_N", "at_tension_N") if k in chi},
-            comparison=payload.get("comparison"),
-        )
+        fit = cls(muscle=muscle, **cls._shared_fields(payload, fit_model.specs),
+                  correlations=dict(payload.get("correlations", {})),
+                  per_curve=[CurveError.from_dict(c) for c in payload.get("per_curve", [])],
+                  per_pressure=list(payload["per_pressure"]),
+                  identifiability=Identifiability.from_dict(payload["identifiability"],
+                                                            fit_model.spec),
+                  data=None, settings=settings, fitted_force=None, source=payload.get("source"),
+                  adequacy=None if adequacy is None else Adequacy.from_dict(adequacy),
+                  protocol=dict(payload.get("protocol") or {"name": "isobaric", "curves": 0,
+                                                            "binning": None}),
+                  band=None if chi is None else {k: chi[k] for k in ("max_half_width_N",
+                                                                     "at_tension_N") if k in chi},
+                  comparison=payload.get("comparison"))
         fit._provenance = provenance
         return fit
 
     def _problem(self, data) -> MuscleProblem:
-        return MuscleProblem(
-            data, self.settings.fit_model(), self.muscle.geometry, self.settings.error
-        )
+        return MuscleProblem(data, self.settings.fit_model(), self.muscle.geometry,
+                             self.settings.error)
 
     def _measured_force(self):
         return np.asarray(self.require_data().force, dtype=float)
@@ -419,94 +387,68 @@ class MuscleFit(FitResult):
         n_single = len(self.per_curve) - n_pair
         where = self.source if self.source else "in memory"
         binning = self.protocol.get("binning")
-        binned = (
-            f" (a sweep of {binning['samples']} samples binned in {binning['width']:g} "
-            f"{binning['unit']} bins)"
-            if binning
-            else ""
-        )
+        binned = (f" (a sweep of {binning['samples']} samples binned in {binning['width']:g} "
+                  f"{binning['unit']} bins)" if binning else "")
         if self.protocol.get("name") == "isometric":
-            return (
-                f"{where}: isometric tests, {n_pair} pair and {n_single} single-muscle "
-                f"curve(s) at held lengths, {self.statistics['ndata']} points{binned}"
-            )
-        return (
-            f"{where}: {n_pair} pair curve(s), {n_single} single-muscle isobar(s), "
-            f"{self.statistics['ndata']} points{binned}"
-        )
+            return (f"{where}: isometric tests, {n_pair} pair and {n_single} single-muscle "
+                    f"curve(s) at held lengths, {self.statistics['ndata']} points{binned}")
+        return (f"{where}: {n_pair} pair curve(s), {n_single} single-muscle isobar(s), "
+                f"{self.statistics['ndata']} points{binned}")
 
     def _settings_text(self):
         s = self.settings
-        return (
-            f"error {s.error}, loss {s.loss}"
-            + (f" (f_scale {s.f_scale:.3g})" if s.loss != "linear" else "")
-            + f", {s.starts} start(s), seed {s.seed}"
-        )
+        return (f"error {s.error}, loss {s.loss}"
+                + (f" (f_scale {s.f_scale:.3g})" if s.loss != "linear" else "")
+                + f", {s.starts} start(s), seed {s.seed}")
 
     def _error_lines(self):
-        lines = [
-            f"max relative error {100 * self.max_relative_error:.2f} % of the curve's "
-            f"force range; rms error {self.rms_error_N:.3g} N"
-        ]
+        lines = [f"max relative error {100 * self.max_relative_error:.2f} % of the curve's "
+                 f"force range; rms error {self.rms_error_N:.3g} N"]
         if self.protocol.get("name") == "isometric":
             lines.append(f"  {'curve':>8} {'z [mm]':>8} {'max rel. err [%]':>17} {'rms [N]':>9}")
             for c in self.per_curve:
                 what = "pair" if c.muscle == 0 else f"muscle {c.muscle}"
-                lines.append(
-                    f"  {what:>8} {c.displacement_mm:>8.4g} "
-                    f"{100 * c.max_relative_error:>17.2f} {c.rms_error_N:>9.3g}"
-                )
+                lines.append(f"  {what:>8} {c.displacement_mm:>8.4g} "
+                             f"{100 * c.max_relative_error:>17.2f} {c.rms_error_N:>9.3g}")
         else:
             lines.append(f"  {'p [bar]':>8} {'max rel. err [%]':>17} {'rms [N]':>9}")
             for row in self.per_pressure:
-                lines.append(
-                    f"  {row['pressure_bar']:>8.3g} "
-                    f"{100 * row['max_relative_error']:>17.2f} {row['rms_error_N']:>9.3g}"
-                )
+                lines.append(f"  {row['pressure_bar']:>8.3g} "
+                             f"{100 * row['max_relative_error']:>17.2f} {row['rms_error_N']:>9.3g}")
         if self.band is not None:
             chi = self.values[HYSTERESIS.name]
-            lines.append(
-                f"hysteresis: tension x (1 ± {chi:.3g}) on loading/unloading, a band of "
-                f"± {self.band['max_half_width_N']:.3g} N at the largest tension "
-                f"({self.band['at_tension_N']:.4g} N)"
-            )
+            lines.append(f"hysteresis: tension x (1 ± {chi:.3g}) on loading/unloading, a band of "
+                         f"± {self.band['max_half_width_N']:.3g} N at the largest tension "
+                         f"({self.band['at_tension_N']:.4g} N)")
         return lines
 
     def _warning_lines(self):
         if not self.lack_of_fit:
             return []
         better = self.adequacy.better_model if self.adequacy is not None else None
-        return [
-            f"WARNING: the {self.model.name} model does not describe these data (lack of "
-            "fit, see below)"
-            + (f"; the {better} model does — use --model {better}" if better else "")
-        ]
+        return [f"WARNING: the {self.model.name} model does not describe these data (lack of "
+                "fit, see below)" + (f"; the {better} model does — use --model {better}"
+                                     if better else "")]
 
     def _verdict_lines(self):
         lines = [] if self.adequacy is None else ["", self.adequacy.sentence]
         if self.comparison:
-            lines += [
-                "",
-                "model choice by BIC (lowest first):",
-                f"  {'model':<21} {'BIC':>10} {'AIC':>10} {'rms [N]':>8} "
-                f"{'max rel. [%]':>12}  lack of fit",
-            ]
+            lines += ["", "model choice by BIC (lowest first):",
+                      f"  {'model':<21} {'BIC':>10} {'AIC':>10} {'rms [N]':>8} "
+                      f"{'max rel. [%]':>12}  lack of fit"]
             for row in self.comparison:
                 mark = "*" if row.get("chosen") else " "
-                lines.append(
-                    f"{mark} {row['model']:<21} {row['bic']:>10.1f} {row['aic']:>10.1f} "
-                    f"{row['rms_error_N']:>8.3g} {100 * row['max_relative_error']:>12.2f}"
-                    f"  {'yes' if row.get('lack_of_fit') else 'no'}"
-                )
+                lines.append(f"{mark} {row['model']:<21} {row['bic']:>10.1f} {row['aic']:>10.1f} "
+                             f"{row['rms_error_N']:>8.3g} {100 * row['max_relative_error']:>12.2f}"
+                             f"  {'yes' if row.get('lack_of_fit') else 'no'}")
         return lines
 
 
 # --------------------------------------------------------------------------------------
 # Stages of the fit
 # --------------------------------------------------------------------------------------
-def _result(
-    problem: MuscleProblem, values, stderr, vary, correl, ident, result, s: FitSettings, **extra
-) -> MuscleFit:
+def _result(problem: MuscleProblem, values, stderr, vary, correl, ident, result,
+            s: FitSettings, **extra) -> MuscleFit:
     """The fit record: the muscle (without the band), its errors, the verdict (stage 4)."""
     base, data = problem.base, problem.data
     fitted = problem.predict(values)
@@ -514,35 +456,17 @@ def _result(
     d = fitted - problem.force
     return MuscleFit(
         muscle=Muscle(base, {k: values[k] for k in base.param_names}, problem.geometry),
-        values=values,
-        stderr=stderr,
-        vary=vary,
-        correlations=correl,
-        per_curve=per_curve,
-        per_pressure=problem.per_pressure(fitted),
+        values=values, stderr=stderr, vary=vary,
+        correlations=correl, per_curve=per_curve, per_pressure=problem.per_pressure(fitted),
         max_relative_error=float(max(c.max_relative_error for c in per_curve)),
-        rms_error_N=float(np.sqrt(np.mean(d**2))),
-        max_error_N=float(np.max(np.abs(d))),
-        statistics=_statistics(result),
-        identifiability=ident,
-        data=data,
-        settings=s,
-        fitted_force=fitted,
-        source=getattr(data, "source", None),
-        result=result,
+        rms_error_N=float(np.sqrt(np.mean(d**2))), max_error_N=float(np.max(np.abs(d))),
+        statistics=_statistics(result), identifiability=ident, data=data, settings=s,
+        fitted_force=fitted, source=getattr(data, "source", None), result=result,
         adequacy=assess(problem, fitted, int(result.nvarys), base.name),
-        protocol={
-            "name": problem.protocol,
-            "curves": len(problem.curves),
-            "binning": getattr(data, "binning", None),
-        },
-        band=(
-            band_newtons(values["hysteresis"], problem.total_tension(values))
-            if s.hysteresis
-            else None
-        ),
-        **extra,
-    )
+        protocol={"name": problem.protocol, "curves": len(problem.curves),
+                  "binning": getattr(data, "binning", None)},
+        band=(band_newtons(values["hysteresis"], problem.total_tension(values))
+              if s.hysteresis else None), **extra)
 
 
 def _fit_model(model, hysteresis: bool, data) -> MuscleModel:
@@ -550,27 +474,13 @@ def _fit_model(model, hysteresis: bool, data) -> MuscleModel:
     base = get_model(model)
     base = base.base if isinstance(base, HystereticModel) else base
     if hysteresis and not np.any(np.asarray(getattr(data, "branch", [""])) != ""):
-        raise UsageError(
-            "the hysteresis term needs loading and unloading branches; these "
-            "data have no branch column"
-        )
+        raise UsageError("the hysteresis term needs loading and unloading branches; these "
+                         "data have no branch column")
     return HystereticModel(base) if hysteresis else base
 
 
-def _settings(
-    model,
-    fix,
-    priors,
-    error,
-    loss,
-    f_scale,
-    starts,
-    seed,
-    prior_order,
-    rcond,
-    max_rel_stderr,
-    hysteresis=False,
-) -> FitSettings:
+def _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
+              max_rel_stderr, hysteresis=False) -> FitSettings:
     """The checked settings (``f_scale`` may still be None: estimated in stage 1)."""
     error = _check_choice("error", error, ERRORS)
     loss = _check_choice("loss", loss, LOSSES)
@@ -580,49 +490,27 @@ def _settings(
     for k in fix:
         model.spec(k)
     prior_values = model.check_params({k: float(v) for k, v in (priors or {}).items()})
-    order = (
-        tuple(prior_order)
-        if prior_order is not None
-        else PRIOR_ORDER.get(model.name, model.param_names)
-    )
+    order = tuple(prior_order) if prior_order is not None else PRIOR_ORDER.get(
+        model.name, model.param_names)
     for k in order:
         model.spec(k)
     order = order + tuple(k for k in model.param_names if k not in order)
-    return FitSettings(
-        model=model.name,
-        error=error,
-        loss=loss,
-        f_scale=f_scale,
-        starts=int(starts),
-        seed=seed,
-        fix=fix,
-        priors=prior_values,
-        prior_order=order,
-        rcond=rcond,
-        max_rel_stderr=max_rel_stderr,
-        hysteresis=bool(hysteresis),
-    )
+    return FitSettings(model=model.name, error=error, loss=loss, f_scale=f_scale,
+                       starts=int(starts), seed=seed, fix=fix, priors=prior_values,
+                       prior_order=order, rcond=rcond, max_rel_stderr=max_rel_stderr,
+                       hysteresis=bool(hysteresis))
 
 
-def fit_muscle(
-    data,
-    *,
-    model: str | MuscleModel = "exponential",
-    fix: Mapping[str, float] | None = None,
-    priors: Mapping[str, float] | None = None,
-    params=None,
-    error: str = "relative",
-    loss: str = "linear",
-    f_scale: float | None = None,
-    starts: int = 4,
-    seed: int = 0,
-    geometry: MuscleGeometry | None = None,
-    prior_order: Sequence[str] | None = None,
-    rcond: float = 1e-6,
-    max_rel_stderr: float = 2.0,
-    hysteresis: bool = False,
-    progress: Progress | None = None,
-) -> MuscleFit:
+def fit_muscle(data, *, model: str | MuscleModel = "exponential",
+               fix: Mapping[str, float] | None = None,
+               priors: Mapping[str, float] | None = None,
+               params=None,
+               error: str = "relative", loss: str = "linear", f_scale: float | None = None,
+               starts: int = 4, seed: int = 0,
+               geometry: MuscleGeometry | None = None,
+               prior_order: Sequence[str] | None = None,
+               rcond: float = 1e-6, max_rel_stderr: float = 2.0,
+               hysteresis: bool = False, progress: Progress | None = None) -> MuscleFit:
     """Fit a muscle model to force data, all curves at once, and say what is determined.
 
     Parameters
@@ -696,41 +584,19 @@ def fit_muscle(
     40
     """
     model = _fit_model(model, hysteresis, data)
-    s = _settings(
-        model,
-        fix,
-        priors,
-        error,
-        loss,
-        f_scale,
-        starts,
-        seed,
-        prior_order,
-        rcond,
-        max_rel_stderr,
-        hysteresis,
-    )
+    s = _settings(model, fix, priors, error, loss, f_scale, starts, seed, prior_order, rcond,
+                  max_rel_stderr, hysteresis)
     geometry = geometry or getattr(data, "geometry", None) or MuscleGeometry()
     problem, params0, free = _problem(data, model, geometry, params, s)
-    runs = multistart(
-        problem.residual,
-        params0,
-        free,
-        starts=s.starts,
-        seed=s.seed,
-        spec_of=model.spec,
-        progress=span(progress, 0, 0.9),
-    )  # 1: global stage
+    runs = multistart(problem.residual, params0, free, starts=s.starts, seed=s.seed,
+                      spec_of=model.spec, progress=span(progress, 0, 0.9))  # 1: global stage
     if not runs:
-        raise RunError(
-            "the fit did not produce a finite result from any start; "
-            "check the data units and the model bounds"
-        )
+        raise RunError("the fit did not produce a finite result from any start; "
+                       "check the data units and the model bounds")
     sigma, f_scale = _scatter(problem, runs, len(free), s)
-    step(progress, 0.9, "identifiability and final fit")  # 2: analysis
-    analysis = most_degenerate(
-        problem.residual, runs, free, sigma, s.rcond, s.max_rel_stderr, s.priors
-    )
+    step(progress, 0.9, "identifiability and final fit")              # 2: analysis
+    analysis = most_degenerate(problem.residual, runs, free, sigma, s.rcond,
+                               s.max_rel_stderr, s.priors)
     params1 = analysis[0]
     if s.loss != "linear":
         params1 = local_fit(problem.residual, params1, **_lsq(s.loss, float(f_scale)))[1].params
@@ -738,38 +604,17 @@ def fit_muscle(
     confounded, to_fix = _resolve(analysis[2], free, model, sigma, s)
     minimizer, result, increase, worse = _final_fit(problem, params1, to_fix, free, sigma, s)
 
-    values = values_of(result.params)  # 3: what is known
-    vary = {k: bool(result.params[k].vary and not result.params[k].expr) for k in model.param_names}
+    values = values_of(result.params)                                    # 3: what is known
+    vary = {k: bool(result.params[k].vary and not result.params[k].expr)
+            for k in model.param_names}
     stderr, correl = _uncertainty(result, model, analysis[2], free, confounded, to_fix, values)
     fixed_by_user = {k: float(p.value) for k, p in params0.items() if not p.vary and not p.expr}
-    ident = _identifiability(
-        problem,
-        model,
-        geometry,
-        analysis,
-        free,
-        confounded,
-        to_fix,
-        vary,
-        values,
-        increase,
-        result,
-        fixed_by_user,
-        s.rcond,
-    )
-    fit = _result(
-        problem,
-        values,
-        stderr,
-        vary,
-        correl,
-        ident,
-        result,
-        s,
-        minimizer=minimizer,
-        starts=_start_records(runs, free),
-        notes=_notes(data, result, model, free, to_fix, increase, worse, vary, confounded),
-    )
+    ident = _identifiability(problem, model, geometry, analysis, free, confounded, to_fix, vary,
+                             values, increase, result, fixed_by_user, s.rcond)
+    fit = _result(problem, values, stderr, vary, correl, ident, result, s,
+                  minimizer=minimizer, starts=_start_records(runs, free),
+                  notes=_notes(data, result, model, free, to_fix, increase, worse, vary,
+                               confounded))
     fit._provenance = FitResult._provenance_of(fit.source, s.to_dict(model), s.seed)
     step(progress, 1.0, "done")
     return fit
@@ -787,14 +632,8 @@ def _problem(data, model, geometry, params, s: FitSettings):
 
 def _start_records(runs, free) -> list[dict]:
     """``start``, ``cost`` and ``end`` values of every local fit of the global stage."""
-    return [
-        {
-            "start": r.start,
-            "cost": r.cost,
-            "end": {k: float(r.result.params[k].value) for k in free},
-        }
-        for r in runs
-    ]
+    return [{"start": r.start, "cost": r.cost,
+             "end": {k: float(r.result.params[k].value) for k in free}} for r in runs]
 
 
 def compare_models(data, models: Sequence[str] | None = None, **kwargs):
@@ -836,20 +675,12 @@ def compare_models(data, models: Sequence[str] | None = None, **kwargs):
     for name in names:
         fit = fit_muscle(data, model=name, **kwargs)
         fits[name] = fit
-        rows.append(
-            {
-                "model": name,
-                "n_params": len(fit.model.specs),
-                "n_varied": fit.statistics["nvarys"],
-                "identified": fit.identifiability.identified,
-                "aic": fit.aic,
-                "bic": fit.bic,
-                "chisqr": fit.chisqr,
-                "max_relative_error": fit.max_relative_error,
-                "rms_error_N": fit.rms_error_N,
-                "lack_of_fit": fit.lack_of_fit,
-            }
-        )
+        rows.append({"model": name, "n_params": len(fit.model.specs),
+                     "n_varied": fit.statistics["nvarys"],
+                     "identified": fit.identifiability.identified,
+                     "aic": fit.aic, "bic": fit.bic, "chisqr": fit.chisqr,
+                     "max_relative_error": fit.max_relative_error,
+                     "rms_error_N": fit.rms_error_N, "lack_of_fit": fit.lack_of_fit})
     table = pd.DataFrame(rows).set_index("model").sort_values("aic")
     table.attrs["fits"] = fits
     return table

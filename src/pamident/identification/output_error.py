@@ -47,17 +47,8 @@ from pamident.errors import RunError
 from pamident.identification.shooting import Record, Segment, SegmentSimulator  # noqa: F401
 from pamident.params import ParamSpec
 
-__all__ = [
-    "DynamicParam",
-    "dynamic_params",
-    "seat_with",
-    "quiet_controller",
-    "OutputErrorFit",
-    "jacobian",
-    "refine",
-    "robust_scale",
-    "loss_weights",
-]
+__all__ = ["DynamicParam", "dynamic_params", "seat_with", "quiet_controller", "OutputErrorFit",
+           "jacobian", "refine", "robust_scale", "loss_weights"]
 
 
 # --------------------------------------------------------------------------------------
@@ -114,36 +105,12 @@ def dynamic_params(seat, internal_rate: float) -> dict[str, DynamicParam]:
     from pamident.seat.shaker import IDENTIFIED
     from pamident.seat.valves import ValveParams
 
-    typical = {
-        "kc": 5e3,
-        "zb": 0.02,
-        "kb": 1e5,
-        "kb3": 1e9,
-        "cb": 500.0,
-        "fd0": 20.0,
-        "v0": 0.01,
-        "c": 50.0,
-    }
-    steps = {
-        "kc": 2e-3,
-        "zb": 1e-3,
-        "kb": 3e-3,
-        "kb3": 1e-2,
-        "cb": 1e-2,
-        "fd0": 3e-3,
-        "v0": 3e-2,
-        "c": 1e-2,
-    }
-    bounds = {
-        "kc": (0.0, 1e6),
-        "zb": (1e-4, 0.2),
-        "kb": (0.0, 1e8),
-        "kb3": (0.0, 1e14),
-        "cb": (0.0, 1e5),
-        "fd0": (0.0, 1e4),
-        "v0": (1e-5, 1.0),
-        "c": (0.0, 1e5),
-    }
+    typical = {"kc": 5e3, "zb": 0.02, "kb": 1e5, "kb3": 1e9, "cb": 500.0, "fd0": 20.0,
+               "v0": 0.01, "c": 50.0}
+    steps = {"kc": 2e-3, "zb": 1e-3, "kb": 3e-3, "kb3": 1e-2, "cb": 1e-2, "fd0": 3e-3,
+             "v0": 3e-2, "c": 1e-2}
+    bounds = {"kc": (0.0, 1e6), "zb": (1e-4, 0.2), "kb": (0.0, 1e8), "kb3": (0.0, 1e14),
+              "cb": (0.0, 1e5), "fd0": (0.0, 1e4), "v0": (1e-5, 1.0), "c": (0.0, 1e5)}
     key_of = {v: k for k, v in IDENTIFIED.items()}
     out = {}
     for spec in PassiveParams.specs():
@@ -151,55 +118,29 @@ def dynamic_params(seat, internal_rate: float) -> dict[str, DynamicParam]:
             continue
         lo, hi = bounds[spec.name]
         key = key_of[f"passive.{spec.name}"]
-        out[key] = DynamicParam(
-            key,
-            f"passive.{spec.name}",
-            _spec_like(spec, key, lo, hi),
-            0.0,
-            typical[spec.name],
-            steps[spec.name],
-        )
+        out[key] = DynamicParam(key, f"passive.{spec.name}", _spec_like(spec, key, lo, hi), 0.0,
+                                typical[spec.name], steps[spec.name])
     key = key_of["valve.tau"]
-    out[key] = DynamicParam(
-        key, "valve.tau", _spec_like(ValveParams.spec("tau"), key, 0.0, 1.0), 0.0, 0.03
-    )
+    out[key] = DynamicParam(key, "valve.tau", _spec_like(ValveParams.spec("tau"), key, 0.0, 1.0),
+                            0.0, 0.03)
     key = key_of["valve.dead_time"]
-    out[key] = DynamicParam(
-        key,
-        "valve.dead_time",
-        _spec_like(ValveParams.spec("dead_time"), key, 0.0, 0.2),
-        1.0 / internal_rate,
-        0.005,
-    )
+    out[key] = DynamicParam(key, "valve.dead_time",
+                            _spec_like(ValveParams.spec("dead_time"), key, 0.0, 0.2),
+                            1.0 / internal_rate, 0.005)
     prof = seat.controller
     if prof.mode == "sampled":
         key = key_of["controller.latency"]
         out[key] = DynamicParam(
-            key,
-            "controller.latency",
-            ParamSpec(
-                key,
-                "TL",
-                prof.latency * prof.period,
-                0.0,
-                32 * prof.period,
-                "s",
-                description="loop latency: controller samples × loop period",
-            ),
-            prof.period,
-            prof.period,
-        )
+            key, "controller.latency",
+            ParamSpec(key, "TL", prof.latency * prof.period, 0.0, 32 * prof.period, "s",
+                      description="loop latency: controller samples × loop period"),
+            prof.period, prof.period)
     if "mu_m" in seat.muscle.params:
         mu = seat.muscle.model.spec("mu_m")
         key = key_of["muscle.mu_m"]
-        out[key] = DynamicParam(
-            key,
-            "muscle.mu_m",
-            _spec_like(mu, key, max(mu.min, 1e-3), min(mu.max, 1e3)),
-            0.0,
-            float(seat.muscle.params["mu_m"]),
-            3e-3,
-        )
+        out[key] = DynamicParam(key, "muscle.mu_m",
+                                _spec_like(mu, key, max(mu.min, 1e-3), min(mu.max, 1e3)), 0.0,
+                                float(seat.muscle.params["mu_m"]), 3e-3)
     return out
 
 
@@ -219,18 +160,14 @@ def quiet_controller(seat):
     from pamident.seat.controller import get_profile
 
     # the name stays the profile's: the timing is the same, and results name it
-    return seat.with_(
-        controller=get_profile(
-            seat.controller, input_noise=0.0, jitter=0.0, name=seat.controller.name
-        )
-    )
+    return seat.with_(controller=get_profile(seat.controller, input_noise=0.0, jitter=0.0,
+                                             name=seat.controller.name))
 
 
 def _spec_like(spec: ParamSpec, key: str, lo: float, hi: float) -> ParamSpec:
     """The spec of a Seat parameter under its JSON key, SI in JSON, with fit bounds."""
-    return ParamSpec(
-        key, spec.symbol, spec.default, lo, hi, spec.unit, description=spec.description
-    )
+    return ParamSpec(key, spec.symbol, spec.default, lo, hi, spec.unit,
+                     description=spec.description)
 
 
 def seat_with(seat, params: Mapping[str, DynamicParam], values: Mapping[str, float]):
@@ -302,9 +239,8 @@ class OutputErrorFit:
     trace: list = field(default_factory=list)
 
 
-def _steps(
-    params: Mapping[str, DynamicParam], values: Mapping[str, float], free: Sequence[str], rel: float
-) -> list[float]:
+def _steps(params: Mapping[str, DynamicParam], values: Mapping[str, float],
+           free: Sequence[str], rel: float) -> list[float]:
     out = []
     for k in free:
         p = params[k]
@@ -316,16 +252,9 @@ def _steps(
     return out
 
 
-def jacobian(
-    sim: SegmentSimulator,
-    seat0,
-    params: Mapping[str, DynamicParam],
-    values: Mapping[str, float],
-    free: Sequence[str],
-    base: np.ndarray | None = None,
-    rel: float = 1e-2,
-    segments: Sequence[Segment] | None = None,
-) -> np.ndarray:
+def jacobian(sim: SegmentSimulator, seat0, params: Mapping[str, DynamicParam],
+             values: Mapping[str, float], free: Sequence[str], base: np.ndarray | None = None,
+             rel: float = 1e-2, segments: Sequence[Segment] | None = None) -> np.ndarray:
     """Forward-difference Jacobian of the scaled residual [per SI unit of each quantity].
 
     Quantised quantities (dead time, latency) step by one quantum: the secant over the
@@ -357,27 +286,14 @@ def jacobian(
         seats.append(seat_with(seat0, params, values))
     rs = sim.residuals(seats, segments)
     r0 = base if base is not None else rs.pop()
-    return (
-        np.column_stack([(r - r0) / h for r, h in zip(rs, steps)])
-        if free
-        else np.zeros((r0.size, 0))
-    )
+    return np.column_stack([(r - r0) / h for r, h in zip(rs, steps)]) if free else \
+        np.zeros((r0.size, 0))
 
 
-def refine(
-    sim: SegmentSimulator,
-    seat0,
-    params: Mapping[str, DynamicParam],
-    start: Mapping[str, float],
-    free: Sequence[str],
-    *,
-    loss: str = "soft_l1",
-    f_scale: float = 3.0,
-    tol: float = 1e-5,
-    max_nfev: int | None = None,
-    segments: Sequence[Segment] | None = None,
-    rel: float = 1e-2,
-) -> OutputErrorFit:
+def refine(sim: SegmentSimulator, seat0, params: Mapping[str, DynamicParam],
+           start: Mapping[str, float], free: Sequence[str], *, loss: str = "soft_l1",
+           f_scale: float = 3.0, tol: float = 1e-5, max_nfev: int | None = None,
+           segments: Sequence[Segment] | None = None, rel: float = 1e-2) -> OutputErrorFit:
     """Minimise the simulation error over the free quantities (bounded, robust loss).
 
     Parameters
@@ -442,28 +358,12 @@ def refine(
     if not free:
         given = dict(start)
         r = residual(given)
-        return OutputErrorFit(
-            given,
-            [],
-            r,
-            np.zeros((r.size, 0)),
-            cost(r, loss, f_scale),
-            sim.evaluations - n0,
-            True,
-            "nothing to fit",
-        )
+        return OutputErrorFit(given, [], r, np.zeros((r.size, 0)), cost(r, loss, f_scale),
+                              sim.evaluations - n0, True, "nothing to fit")
     # xtol and gtol tiny: near the optimum the trust region shrinks on the jitter of the
     # simulated outputs, and that must not end the fit while the cost still falls
-    kw = dict(
-        loss=loss,
-        f_scale=f_scale,
-        x_scale="jac",
-        jac=jac,
-        ftol=tol,
-        xtol=1e-10,
-        gtol=1e-10,
-        max_nfev=max_nfev or 40,
-    )
+    kw = dict(loss=loss, f_scale=f_scale, x_scale="jac", jac=jac, ftol=tol, xtol=1e-10, gtol=1e-10,
+              max_nfev=max_nfev or 40)
     try:
         minimizer, res = local_fit(residual, pars, **kw)
     except (ValueError, FloatingPointError, RunError) as exc:
@@ -471,19 +371,9 @@ def refine(
     values = {k: float(res.params[k].value) for k in start}
     r = residual(values)
     J = jacobian(sim, seat0, params, values, free, r, rel=rel, segments=segments)
-    return OutputErrorFit(
-        values,
-        list(free),
-        r,
-        J,
-        cost(r, loss, f_scale),
-        sim.evaluations - n0,
-        bool(res.success),
-        str(res.message),
-        res,
-        minimizer,
-        trace,
-    )
+    return OutputErrorFit(values, list(free), r, J, cost(r, loss, f_scale),
+                          sim.evaluations - n0, bool(res.success), str(res.message), res,
+                          minimizer, trace)
 
 
 def robust_scale(r: np.ndarray) -> float:

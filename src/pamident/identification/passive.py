@@ -69,14 +69,9 @@ from pamident.seat.synthetic import SYNTHETIC_TRUTH
 
 __all__ = ["PassiveFit", "fit_passive"]
 
-_STATUS_OF_VERDICT = {
-    "determined": "fitted",
-    "consistent with zero": "consistent with zero",
-    "poorly determined": "not identified",
-    "not determined": "prior",
-    "fixed": "fixed",
-    "prior": "prior",
-}
+_STATUS_OF_VERDICT = {"determined": "fitted", "consistent with zero": "consistent with zero",
+                      "poorly determined": "not identified", "not determined": "prior",
+                      "fixed": "fixed", "prior": "prior"}
 
 
 @dataclass
@@ -209,11 +204,8 @@ class PassiveFit(FitResult):
     # -- the protocol ---------------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
         """Key figures (see :meth:`~pamident.identification.result.FitResult.summary`) and the bumper decision."""
-        return {
-            **super().summary(),
-            "bumpers_reached": bool(self.bumpers_reached),
-            "delta_aic_bumpers": self.delta_aic_bumpers,
-        }
+        return {**super().summary(), "bumpers_reached": bool(self.bumpers_reached),
+                "delta_aic_bumpers": self.delta_aic_bumpers}
 
     def _payload(self) -> dict:
         """The JSON of ``pamident fit-passive --json`` (SI values)."""
@@ -224,20 +216,11 @@ class PassiveFit(FitResult):
         for k in PARAMS:  # the "a,b" layout of earlier versions
             for other, r in self.correlations.get(k, {}).items():
                 flat[",".join(sorted((k, other)))] = r
-        return {
-            **out,
-            "passive": self.passive.as_dict(),
-            "aic": self.aic,
-            "bic": self.bic,
-            "correlations": flat,
-            "fixed": dict(self.fixed),
-            "prior": self.prior.as_dict(),
-            "velocity_source": self.velocity_source,
-            "success": self.success,
-            "message": self.message,
-            "settings": dict(self.settings),
-            "fitted_model": dict(self.model_values),
-        }
+        return {**out, "passive": self.passive.as_dict(), "aic": self.aic, "bic": self.bic,
+                "correlations": flat, "fixed": dict(self.fixed), "prior": self.prior.as_dict(),
+                "velocity_source": self.velocity_source, "success": self.success,
+                "message": self.message, "settings": dict(self.settings),
+                "fitted_model": dict(self.model_values)}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
@@ -247,22 +230,15 @@ class PassiveFit(FitResult):
             nested.setdefault(a, {})[b] = r
             nested.setdefault(b, {})[a] = r
         ident = payload["identifiability"]
-        fit = cls(
-            **cls._shared_fields(payload, PassiveParams.specs()),
-            status={k: e["verdict"] for k, e in payload["params"].items()},
-            correlations=nested,
-            identifiability=Identifiability.from_dict(ident),
-            bumpers_reached=bool(ident["bumpers_reached"]),
-            delta_aic_bumpers=ident["delta_aic_bumpers"],
-            data=None,
-            fitted_force=None,
-            model_values=dict(payload["fitted_model"]),
-            prior=PassiveParams(**payload["prior"]),
-            fixed=dict(payload["fixed"]),
-            settings=dict(payload["settings"]),
-            source=payload.get("source") or "",
-            velocity_source=payload.get("velocity_source", ""),
-        )
+        fit = cls(**cls._shared_fields(payload, PassiveParams.specs()),
+                  status={k: e["verdict"] for k, e in payload["params"].items()},
+                  correlations=nested, identifiability=Identifiability.from_dict(ident),
+                  bumpers_reached=bool(ident["bumpers_reached"]),
+                  delta_aic_bumpers=ident["delta_aic_bumpers"], data=None, fitted_force=None,
+                  model_values=dict(payload["fitted_model"]),
+                  prior=PassiveParams(**payload["prior"]), fixed=dict(payload["fixed"]),
+                  settings=dict(payload["settings"]), source=payload.get("source") or "",
+                  velocity_source=payload.get("velocity_source", ""))
         fit._provenance = provenance
         return fit
 
@@ -273,11 +249,9 @@ class PassiveFit(FitResult):
         return read_passive_forces(path, smooth_s=self.settings.get("smooth_s", 0.1))
 
     def _predict(self, data):
-        problem = PassiveProblem(
-            data["displacement_mm"].to_numpy(dtype=float),
-            data["velocity_mps"].to_numpy(dtype=float) * 1e3,
-            data["force_N"].to_numpy(dtype=float),
-        )
+        problem = PassiveProblem(data["displacement_mm"].to_numpy(dtype=float),
+                                 data["velocity_mps"].to_numpy(dtype=float) * 1e3,
+                                 data["force_N"].to_numpy(dtype=float))
         return problem.predict(PassiveProblem.eng(self.model_values))
 
     def _fit_units(self):
@@ -287,24 +261,18 @@ class PassiveFit(FitResult):
         return "pamident fit-passive: passive sub-system (springs, end-stop bumpers, friction)"
 
     def _data_text(self):
-        return (
-            f"{self.source or 'in memory'}: one force–displacement loop, "
-            f"{self.statistics['ndata']} points; velocity {self.velocity_source or 'measured'}"
-        )
+        return (f"{self.source or 'in memory'}: one force–displacement loop, "
+                f"{self.statistics['ndata']} points; velocity {self.velocity_source or 'measured'}")
 
     def _settings_text(self):
         fix = ", ".join(f"{k} = {v:g}" for k, v in self.fixed.items())
         given = self.settings.get("mass") is not None or "m1" in (self.settings.get("fix") or {})
-        return (
-            f"load-cell law fitted by least squares; fixed: {fix or 'none'}; "
-            f"m1 = {self.values['m1']:g} kg ({'given' if given else 'prior'})"
-        )
+        return (f"load-cell law fitted by least squares; fixed: {fix or 'none'}; "
+                f"m1 = {self.values['m1']:g} kg ({'given' if given else 'prior'})")
 
     def _error_lines(self):
-        lines = [
-            f"rms error {self.rms_error_N:.3g} N, max error {self.max_error_N:.3g} N "
-            f"({100 * self.max_relative_error:.2f} % of the loop's force range)"
-        ]
+        lines = [f"rms error {self.rms_error_N:.3g} N, max error {self.max_error_N:.3g} N "
+                 f"({100 * self.max_relative_error:.2f} % of the loop's force range)"]
         strong = []
         for a in PARAMS:
             for b, r in self.correlations.get(a, {}).items():
@@ -351,20 +319,16 @@ def _as_frame(data, smooth_s: float):
     return data, source
 
 
-def _bumper_verdict(
-    problem, best, fixed_eng, prior_eng, reached, delta, values_eng, stderr_eng, vary, status
-) -> str:
+def _bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_eng,
+                    stderr_eng, vary, status) -> str:
     """Bumpers not reached: their parameters come from the prior. Returns the note."""
     zmax = float(np.max(np.abs(problem.z)))
     if reached:
         n_contact = int(np.sum(np.abs(problem.z) > values_eng["zb"]))
-        return (
-            f"Bumper contact detected: {n_contact} samples beyond zb, up to "
-            f"{zmax - values_eng['zb']:.3g} mm penetration (ΔAIC {delta:.1f} against a "
-            "model without bumpers)."
-            if delta is not None
-            else "Bumper parameters fixed by the user."
-        )
+        return (f"Bumper contact detected: {n_contact} samples beyond zb, up to "
+                f"{zmax - values_eng['zb']:.3g} mm penetration (ΔAIC {delta:.1f} against a "
+                "model without bumpers)." if delta is not None else
+                "Bumper parameters fixed by the user.")
     for k in BUMPER:
         vary[k] = False
         if k not in fixed_eng:
@@ -381,16 +345,12 @@ def _bumper_verdict(
     elif delta <= AIC_BUMPER:
         why = f"ΔAIC = {delta:.1f} ≤ {AIC_BUMPER:g}"
     else:
-        why = (
-            f"ΔAIC = {delta:.1f}, but no end stop with {MIN_CONTACT} or more samples "
-            "beyond it whose elastic force stands out of the noise"
-        )
-    return (
-        f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
-        f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
-        f"these data and are taken from the prior (zb {zb_text}; the data only say "
-        f"zb ≥ {zmax:.3g} mm). Run the test beyond the free stroke to identify them."
-    )
+        why = (f"ΔAIC = {delta:.1f}, but no end stop with {MIN_CONTACT} or more samples "
+               "beyond it whose elastic force stands out of the noise")
+    return (f"The loop never reaches the bumpers (max |z| = {zmax:.3g} mm; no stiffening "
+            f"beyond the linear spring, {why}): zb, kb, kb3 and cb are not determined by "
+            f"these data and are taken from the prior (zb {zb_text}; the data only say "
+            f"zb ≥ {zmax:.3g} mm). Run the test beyond the free stroke to identify them.")
 
 
 def _precision_verdict(problem, fixed_eng, values_eng, stderr_eng, status, notes) -> None:
@@ -425,42 +385,32 @@ def _precision_verdict(problem, fixed_eng, values_eng, stderr_eng, status, notes
     v0 = values_eng["v0"]
     if "v0" not in fixed_eng and np.quantile(speeds, 0.05) > 3 * v0:
         status["v0"] = "poorly determined"
-        notes.append(
-            f"Friction is saturated at every speed tested (slowest ≈ "
-            f"{np.quantile(speeds, 0.05):.3g} mm/s ≫ v0): v0 has only an upper bound; "
-            "add a slower run to resolve it."
-        )
+        notes.append(f"Friction is saturated at every speed tested (slowest ≈ "
+                     f"{np.quantile(speeds, 0.05):.3g} mm/s ≫ v0): v0 has only an upper bound; "
+                     "add a slower run to resolve it.")
     if "c" not in fixed_eng and vmax < 3 * v0:
-        notes.append(
-            "No speed well above v0 was tested, so viscous friction c cannot be "
-            "told apart from the dry level Fd0."
-        )
+        notes.append("No speed well above v0 was tested, so viscous friction c cannot be "
+                     "told apart from the dry level Fd0.")
 
 
 def _mass_note(data, m1: float, given: bool, smooth_s: float) -> list[str]:
     """m1 cannot be identified; the inertial force the quasi-static model leaves out."""
-    notes = [
-        f"m1 = {m1:g} kg is {'given by the user' if given else 'the prior'}: a "
-        "quasi-static test does not excite inertia, so the body mass cannot be "
-        "identified from it."
-    ]
+    notes = [f"m1 = {m1:g} kg is {'given by the user' if given else 'the prior'}: a "
+             "quasi-static test does not excite inertia, so the body mass cannot be "
+             "identified from it."]
     if "time_s" in data.columns:
         # For information only: an ideal test machine leaves inertia out of the load-cell
         # force, a real one does not, and the reversals are where it would show.
-        acc = derive_velocity(
-            data["time_s"].to_numpy(), data["velocity_mps"].to_numpy(), smooth_s=smooth_s
-        )
+        acc = derive_velocity(data["time_s"].to_numpy(), data["velocity_mps"].to_numpy(),
+                              smooth_s=smooth_s)
         f_inertia = m1 * float(np.sqrt(np.mean(acc**2)))
-        notes.append(
-            f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms; the "
-            "quasi-static model leaves it out (compare it with the rms error)."
-        )
+        notes.append(f"Inertial force m1·z̈ of this record ≈ {f_inertia:.3g} N rms; the "
+                     "quasi-static model leaves it out (compare it with the rms error).")
     return notes
 
 
-def _identifiability(
-    problem, status, values_si, stderr_si, fixed_eng, m1_given, reached, delta, notes
-) -> Identifiability:
+def _identifiability(problem, status, values_si, stderr_si, fixed_eng, m1_given, reached,
+                     delta, notes) -> Identifiability:
     """The passive verdicts in the record (and the sentence) of every fit."""
     analysed = tuple(k for k in PARAMS if k not in fixed_eng)
     confounded = [k for k in analysed if status[k] in ("not determined", "poorly determined")]
@@ -471,25 +421,14 @@ def _identifiability(
     else:
         prior["m1"] = values_si["m1"]
     ident = Identifiability(
-        analysed=analysed,
-        singular_values=[],
-        null_directions=[],
-        determined=[k for k in analysed if k not in confounded],
-        confounded=confounded,
-        resolved_by_prior=prior,
-        carriers=[],
-        fixed_by_user=fixed_by_user,
-        combinations=[],
-        structural=[],
-        cost_increase=None,
+        analysed=analysed, singular_values=[], null_directions=[],
+        determined=[k for k in analysed if k not in confounded], confounded=confounded,
+        resolved_by_prior=prior, carriers=[], fixed_by_user=fixed_by_user, combinations=[],
+        structural=[], cost_increase=None,
         consistent_with_zero=[k for k in analysed if status[k] == "consistent with zero"],
-        extra={
-            "bumpers_reached": reached,
-            "delta_aic_bumpers": delta,
-            "not_determined": [k for k, s in status.items() if s in ("not determined", "prior")],
-            "notes": list(notes),
-        },
-    )
+        extra={"bumpers_reached": reached, "delta_aic_bumpers": delta,
+               "not_determined": [k for k, s in status.items() if s in ("not determined", "prior")],
+               "notes": list(notes)})
     reasons = {k: "bumpers not reached" for k in BUMPER}
     reasons["m1"] = "a quasi-static test does not excite inertia"
     spec = PassiveParams.spec
@@ -497,25 +436,14 @@ def _identifiability(
     vmax = float(np.max(np.abs(problem.v)))
     ident.sentence = verdict_sentence(
         f"From these data (one force–displacement loop, {problem.n} points, |z| up to "
-        f"{zmax:.3g} mm, |ż| up to {vmax:.3g} mm/s",
-        ident,
-        spec,
-        subject="passive sub-system",
-        reasons=reasons,
-        undefined=[k for k in confounded if stderr_si[k] is None],
-        advice="" if reached else "A test beyond the free stroke would identify the bumpers.",
-    )
+        f"{zmax:.3g} mm, |ż| up to {vmax:.3g} mm/s", ident, spec, subject="passive sub-system",
+        reasons=reasons, undefined=[k for k in confounded if stderr_si[k] is None],
+        advice="" if reached else "A test beyond the free stroke would identify the bumpers.")
     return ident
 
 
-def fit_passive(
-    data,
-    *,
-    fix: Mapping[str, float] | None = None,
-    mass: float | None = None,
-    prior: PassiveParams | None = None,
-    smooth_s: float = 0.1,
-) -> PassiveFit:
+def fit_passive(data, *, fix: Mapping[str, float] | None = None, mass: float | None = None,
+                prior: PassiveParams | None = None, smooth_s: float = 0.1) -> PassiveFit:
     """Identify springs, bumpers and friction from a slow force–displacement loop.
 
     Parameters
@@ -568,85 +496,52 @@ def fit_passive(
     data, source = _as_frame(data, smooth_s)
     fixed_eng, fix_mass = _parse_fix(fix, prior)
     m1_given = mass is not None or fix_mass is not None
-    m1 = positive_number(
-        mass if mass is not None else fix_mass if fix_mass is not None else prior.m1, "mass [kg]"
-    )
-    problem = PassiveProblem(
-        data["displacement_mm"].to_numpy(dtype=float),
-        data["velocity_mps"].to_numpy(dtype=float) * 1e3,
-        data["force_N"].to_numpy(dtype=float),
-    )
+    m1 = positive_number(mass if mass is not None else fix_mass if fix_mass is not None
+                         else prior.m1, "mass [kg]")
+    problem = PassiveProblem(data["displacement_mm"].to_numpy(dtype=float),
+                             data["velocity_mps"].to_numpy(dtype=float) * 1e3,
+                             data["force_N"].to_numpy(dtype=float))
     if not np.any(problem.v != 0):
-        raise DataError(
-            f"{source or 'passive data'}: the body never moves (velocity is zero "
-            "everywhere); friction cannot be identified"
-        )
+        raise DataError(f"{source or 'passive data'}: the body never moves (velocity is zero "
+                        "everywhere); friction cannot be identified")
     prior_eng = PassiveProblem.eng(prior.as_dict())
-    best, reached, delta = choose_bumper_model(problem, fixed_eng, prior_eng)  # stages 1, 2
+    best, reached, delta = choose_bumper_model(problem, fixed_eng, prior_eng)       # stages 1, 2
 
-    values_eng, stderr_eng = dict(best.values), dict(best.stderr)  # stage 3
+    values_eng, stderr_eng = dict(best.values), dict(best.stderr)            # stage 3
     vary = {k: k not in fixed_eng for k in PARAMS}
     status: dict[str, str] = {}
-    notes = [
-        _bumper_verdict(
-            problem,
-            best,
-            fixed_eng,
-            prior_eng,
-            reached,
-            delta,
-            values_eng,
-            stderr_eng,
-            vary,
-            status,
-        )
-    ]
+    notes = [_bumper_verdict(problem, best, fixed_eng, prior_eng, reached, delta, values_eng,
+                             stderr_eng, vary, status)]
     _precision_verdict(problem, fixed_eng, values_eng, stderr_eng, status, notes)
     values_si = PassiveProblem.si(values_eng)
     # Fixed values exactly as given (not through the mm/N fitting units and back).
     values_si.update({k: float(v) for k, v in (fix or {}).items() if k in PARAMS})
     values_si["m1"] = m1
-    stderr_si = {
-        k: (None if stderr_eng.get(k) is None else stderr_eng[k] * PassiveProblem.to_si[k])
-        for k in PARAMS
-    }
+    stderr_si = {k: (None if stderr_eng.get(k) is None else stderr_eng[k] * PassiveProblem.to_si[k])
+                 for k in PARAMS}
     stderr_si["m1"], status["m1"], vary["m1"] = None, "prior", False
     notes += _mass_note(data, m1, m1_given, smooth_s)
-    ident = _identifiability(
-        problem, status, values_si, stderr_si, fixed_eng, m1_given, reached, delta, notes
-    )
+    ident = _identifiability(problem, status, values_si, stderr_si, fixed_eng, m1_given,
+                             reached, delta, notes)
     fitted = problem.predict(best.values)
     y = problem.force
-    settings = {
-        "fix": {k: float(v) for k, v in (fix or {}).items()},
-        "mass": mass,
-        "smooth_s": float(smooth_s),
-    }
+    settings = {"fix": {k: float(v) for k, v in (fix or {}).items()}, "mass": mass,
+                "smooth_s": float(smooth_s)}
     n = problem.n
     fit = PassiveFit(
         values={k: values_si[k] for k in PassiveParams.names()},
         stderr={k: stderr_si[k] for k in PassiveParams.names()},
         vary={k: vary[k] for k in PassiveParams.names()},
-        status={k: status[k] for k in PassiveParams.names()},
-        notes=notes,
-        correlations=best.correl,
-        rms_error_N=float(np.sqrt(np.mean((fitted - y) ** 2))),
+        status={k: status[k] for k in PassiveParams.names()}, notes=notes,
+        correlations=best.correl, rms_error_N=float(np.sqrt(np.mean((fitted - y) ** 2))),
         max_error_N=float(np.max(np.abs(fitted - y))),
         max_relative_error=float(np.max(np.abs(fitted - y)) / max(np.ptp(y), 1e-300)),
-        statistics=best.statistics(n),
-        identifiability=ident,
-        bumpers_reached=reached,
-        delta_aic_bumpers=None if delta is None else float(delta),
-        data=data,
-        fitted_force=fitted,
-        model_values=PassiveProblem.si(best.values),
-        prior=prior,
-        fixed={k: values_si[k] for k in fixed_eng},
-        settings=settings,
-        source=str(source),
-        velocity_source=data.attrs.get("velocity_source", ""),
-        result=best.result,
-        minimizer=best.minimizer,
-    )
-    fit._provenance = FitResult._provenance_of(source, {**settings, "prior": prior.to_dict()}, None)
+        statistics=best.statistics(n), identifiability=ident, bumpers_reached=reached,
+        delta_aic_bumpers=None if delta is None else float(delta), data=data,
+        fitted_force=fitted, model_values=PassiveProblem.si(best.values), prior=prior,
+        fixed={k: values_si[k] for k in fixed_eng}, settings=settings, source=str(source),
+        velocity_source=data.attrs.get("velocity_source", ""), result=best.result,
+        minimizer=best.minimizer)
+    fit._provenance = FitResult._provenance_of(source, {**settings, "prior": prior.to_dict()},
+                                               None)
     return fit

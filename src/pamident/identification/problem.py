@@ -43,16 +43,8 @@ from pamident.muscle.models import MuscleGeometry, MuscleModel
 from pamident.seat.passive import PassiveParams, load_cell_force
 from pamident.units import BAR
 
-__all__ = [
-    "ERRORS",
-    "LOSSES",
-    "PRESSURE_BAND_BAR",
-    "cost",
-    "CurveError",
-    "MuscleProblem",
-    "PassiveProblem",
-    "design_matrix",
-]
+__all__ = ["ERRORS", "LOSSES", "PRESSURE_BAND_BAR", "cost", "CurveError", "MuscleProblem",
+           "PassiveProblem", "design_matrix"]
 
 #: Residual normalisations of the muscle fit.
 ERRORS = ("relative", "absolute")
@@ -131,16 +123,14 @@ class CurveError:
     def to_dict(self) -> dict:
         """The curve's entry of the JSON ``per_curve`` list."""
         iso = self.protocol == "isometric"
-        return {
-            "muscle": "pair" if self.muscle == 0 else self.muscle,
-            "protocol": self.protocol,
-            "pressure_bar": None if iso else self.pressure_bar,
-            "displacement_mm": self.displacement_mm if iso else None,
-            "n": self.n,
-            "force_range_N": self.force_range_N,
-            "max_relative_error": self.max_relative_error,
-            "rms_error_N": self.rms_error_N,
-        }
+        return {"muscle": "pair" if self.muscle == 0 else self.muscle,
+                "protocol": self.protocol,
+                "pressure_bar": None if iso else self.pressure_bar,
+                "displacement_mm": self.displacement_mm if iso else None,
+                "n": self.n,
+                "force_range_N": self.force_range_N,
+                "max_relative_error": self.max_relative_error,
+                "rms_error_N": self.rms_error_N}
 
     @classmethod
     def from_dict(cls, data: Mapping) -> CurveError:
@@ -152,16 +142,11 @@ class CurveError:
             A ``per_curve`` entry.
         """
         z = data.get("displacement_mm")
-        return cls(
-            0 if data["muscle"] == "pair" else int(data["muscle"]),
-            as_float(data.get("pressure_bar")),
-            int(data["n"]),
-            float(data["force_range_N"]),
-            as_float(data["max_relative_error"]),
-            as_float(data["rms_error_N"]),
-            str(data.get("protocol", "isobaric")),
-            None if z is None else float(z),
-        )
+        return cls(0 if data["muscle"] == "pair" else int(data["muscle"]),
+                   as_float(data.get("pressure_bar")), int(data["n"]),
+                   float(data["force_range_N"]), as_float(data["max_relative_error"]),
+                   as_float(data["rms_error_N"]), str(data.get("protocol", "isobaric")),
+                   None if z is None else float(z))
 
 
 class MuscleProblem:
@@ -200,11 +185,8 @@ class MuscleProblem:
         self.n = self.force.size
         self.p_abs = pressure + geometry.p0
         branch = getattr(data, "branch", None)
-        self.branch = (
-            np.asarray(branch, dtype=object)
-            if branch is not None
-            else np.full(self.n, "", dtype=object)
-        )
+        self.branch = (np.asarray(branch, dtype=object) if branch is not None
+                       else np.full(self.n, "", dtype=object))
         self.sign = branch_signs(self.branch)
         # Muscle 1 pulls forward and is at lm0 − z, muscle 2 at lm0 + z
         # (docs/identification.md: the orientation of the printed Eq. 4 is corrected).
@@ -223,11 +205,8 @@ class MuscleProblem:
         # F = max(gauge·g − e, 0) per row — the same numbers, a fraction of the work.
         self._gauge_both = np.maximum(self._p_both - geometry.p0, 0.0)
         self._by_length = None
-        if (
-            self.base.pressure_affine
-            and type(self.base).force is MuscleModel.force
-            and self._l_both.size
-        ):
+        if (self.base.pressure_affine and type(self.base).force is MuscleModel.force
+                and self._l_both.size):
             lengths, inverse = np.unique(self._l_both, return_inverse=True)
             if lengths.size <= self._l_both.size // 2:
                 self._by_length = (lengths, inverse.ravel())
@@ -258,7 +237,7 @@ class MuscleProblem:
             All model parameters [SI].
         """
         both = self._both(values)
-        return both[: self.i1.size], both[self.i1.size :]
+        return both[:self.i1.size], both[self.i1.size:]
 
     def predict(self, values: Mapping[str, float]) -> np.ndarray:
         """Model force of every row [N] (pair: load-cell convention F2 − F1).
@@ -269,9 +248,7 @@ class MuscleProblem:
             All model parameters [SI].
         """
         both = self._both(values)
-        out: np.ndarray = np.bincount(
-            self._rows_both, weights=self._sign_both * both, minlength=self.n
-        )
+        out: np.ndarray = np.bincount(self._rows_both, weights=self._sign_both * both, minlength=self.n)
         if self.hysteretic:
             # the band of each muscle rubs the same way: loading raises both tensions' reading
             total = np.bincount(self._rows_both, weights=both, minlength=self.n)
@@ -285,10 +262,8 @@ class MuscleProblem:
             return self.base.force(self._p_both, self._l_both, self.geometry, **v)
         lengths, inverse = self._by_length
         if self.base.pressure_linear:
-            return (
-                self._gauge_both
-                * np.asarray(self.base.gain(lengths, self.geometry, **v), dtype=float)[inverse]
-            )
+            return self._gauge_both * np.asarray(self.base.gain(lengths, self.geometry, **v),
+                                                dtype=float)[inverse]
         g, e = self.base.affine(lengths, self.geometry, **v)
         out = self._gauge_both * np.asarray(g, dtype=float)[inverse]
         out -= np.asarray(e, dtype=float)[inverse]
@@ -319,9 +294,8 @@ class MuscleProblem:
         rel = float(np.max(np.abs(d)) / rng) if idx.size else float("nan")
         rms = float(np.sqrt(np.mean(d**2))) if idx.size else float("nan")
         if self.protocol == "isometric":
-            return CurveError(
-                m, float("nan"), int(idx.size), rng, rel, rms, "isometric", held * 1e3
-            )
+            return CurveError(m, float("nan"), int(idx.size), rng, rel, rms, "isometric",
+                              held * 1e3)
         return CurveError(m, held / BAR, int(idx.size), rng, rel, rms)
 
     def curve_errors(self, fitted: np.ndarray) -> list[CurveError]:
@@ -357,13 +331,8 @@ class MuscleProblem:
         for k in np.unique(key):
             sel = key == k
             d = fitted[sel] - self.force[sel]
-            out.append(
-                {
-                    "pressure_bar": float(k),
-                    "max_relative_error": float(np.max(rel_row[sel])),
-                    "rms_error_N": float(np.sqrt(np.mean(d**2))),
-                }
-            )
+            out.append({"pressure_bar": float(k), "max_relative_error": float(np.max(rel_row[sel])),
+                        "rms_error_N": float(np.sqrt(np.mean(d**2)))})
         return out
 
     def rich(self, values: Mapping[str, float]) -> MuscleProblem:
@@ -387,12 +356,10 @@ class MuscleProblem:
         if self.hysteretic:
             P, M, Z = (np.concatenate([a, a]) for a in (P, M, Z))
             B = np.repeat(np.array(["loading", "unloading"], dtype=object), B.size)
-        blank = MuscleProblem(
-            _Design(P, Z, np.zeros_like(P), M, B), self.model, self.geometry, "absolute"
-        )
-        return MuscleProblem(
-            _Design(P, Z, blank.predict(values), M, B), self.model, self.geometry, "relative"
-        )
+        blank = MuscleProblem(_Design(P, Z, np.zeros_like(P), M, B), self.model, self.geometry,
+                              "absolute")
+        return MuscleProblem(_Design(P, Z, blank.predict(values), M, B), self.model,
+                             self.geometry, "relative")
 
     def describe(self) -> str:
         """The data in words: how many pair curves and single-muscle curves, at which
@@ -401,20 +368,13 @@ class MuscleProblem:
         n_single = len(self.curves) - n_pair
         if self.protocol == "isometric":
             p = self.pressure / BAR
-            return (
-                f"{n_pair} pair and {n_single} single-muscle isometric curve(s), "
-                f"pressure swept {p.min():.3g}–{p.max():.3g} bar, {self.n} points"
-            )
+            return (f"{n_pair} pair and {n_single} single-muscle isometric curve(s), "
+                    f"pressure swept {p.min():.3g}–{p.max():.3g} bar, {self.n} points")
         pressures = sorted({round(c[1] / BAR, 6) for c in self.curves})
-        p_txt = (
-            f"{pressures[0]:.3g} bar"
-            if len(pressures) == 1
-            else f"{pressures[0]:.3g}–{pressures[-1]:.3g} bar"
-        )
-        return (
-            f"{n_pair} equal-pressure pair curve(s) and {n_single} single-muscle isobar(s) "
-            f"at {p_txt}, {self.n} points"
-        )
+        p_txt = (f"{pressures[0]:.3g} bar" if len(pressures) == 1
+                 else f"{pressures[0]:.3g}–{pressures[-1]:.3g} bar")
+        return (f"{n_pair} equal-pressure pair curve(s) and {n_single} single-muscle isobar(s) "
+                f"at {p_txt}, {self.n} points")
 
 
 class _Design:
@@ -465,8 +425,7 @@ class PassiveProblem:
 
     #: Fitting units → SI, per parameter of the load-cell law.
     to_si: ClassVar[dict[str, float]] = {
-        s.name: 1000.0 ** -_metre_power(s.unit) for s in PassiveParams.specs() if s.name != "m1"
-    }
+        s.name: 1000.0 ** -_metre_power(s.unit) for s in PassiveParams.specs() if s.name != "m1"}
 
     def __init__(self, z_mm, v_mmps, force_N):
         self.z = np.asarray(z_mm, dtype=float)
@@ -550,6 +509,5 @@ def design_matrix(z_mm, v_mmps, zb_mm: float, v0_mmps: float) -> np.ndarray:
     pen = np.maximum(np.abs(z) - zb_mm, 0.0)
     contact = pen > 0
     s = np.sign(z)
-    return np.column_stack(
-        [z, s * pen, s * pen**3, np.where(contact, v, 0.0), np.tanh(v / v0_mmps), v]
-    )
+    return np.column_stack([z, s * pen, s * pen**3, np.where(contact, v, 0.0),
+                            np.tanh(v / v0_mmps), v])

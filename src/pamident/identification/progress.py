@@ -27,7 +27,8 @@ __all__ = ["Progress", "span", "step"]
 Progress = Callable[[float, str], None]
 
 
-def span(progress: Progress | None, start: float, stop: float, prefix: str = "") -> Progress | None:
+def span(progress: Progress | None, start: float, stop: float,
+         prefix: str = "") -> Progress | None:
     """The callback of a part of the work that runs from ``start`` to ``stop`` of the whole.
 
     Parameters

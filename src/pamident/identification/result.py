@@ -97,15 +97,10 @@ class FittedParam:
     def to_dict(self) -> dict[str, Any]:
         """The JSON entry: value and stderr in JSON units, vary, unit, status, symbol."""
         s = self.spec
-        return {
-            "value": s.to_json(self.value),
-            "stderr": None if self.stderr is None else s.to_json(self.stderr),
-            "vary": bool(self.vary),
-            "unit": s.json_unit,
-            "status": self.status,
-            "symbol": s.symbol,
-            "description": s.description,
-        }
+        return {"value": s.to_json(self.value),
+                "stderr": None if self.stderr is None else s.to_json(self.stderr),
+                "vary": bool(self.vary), "unit": s.json_unit, "status": self.status,
+                "symbol": s.symbol, "description": s.description}
 
 
 class FitResult(Result):
@@ -168,17 +163,10 @@ class FitResult(Result):
     @property
     def params(self) -> dict[str, FittedParam]:
         """The parameter table: value, stderr [SI], vary and status per parameter."""
-        return {
-            s.name: FittedParam(
-                s.name,
-                float(self.values[s.name]),
-                self.stderr.get(s.name),
-                bool(self.vary.get(s.name, False)),
-                parameter_status(s.name, self.identifiability),
-                s,
-            )
-            for s in self.specs()
-        }
+        return {s.name: FittedParam(s.name, float(self.values[s.name]), self.stderr.get(s.name),
+                                    bool(self.vary.get(s.name, False)),
+                                    parameter_status(s.name, self.identifiability), s)
+                for s in self.specs()}
 
     @property
     def chisqr(self) -> float:
@@ -239,10 +227,8 @@ class FitResult(Result):
             return self.data
         inputs = self.provenance.inputs
         if not inputs:
-            raise DataError(
-                f"this {self.kind.replace('_', ' ')} was read back without its "
-                "data, which came from no file: plot it where it was fitted"
-            )
+            raise DataError(f"this {self.kind.replace('_', ' ')} was read back without its "
+                            "data, which came from no file: plot it where it was fitted")
         source = inputs[0]
         if not Path(source.path).is_file():
             raise DataError(f"{source.path}: the data of this fit are no longer there")
@@ -273,9 +259,8 @@ class FitResult(Result):
             fitted value in the middle as probability 0.
         """
         stderr = {k: self.stderr.get(k) for k, v in self.vary.items() if v}
-        return conf_interval(
-            self.minimizer, self.result, self.values, stderr, sigmas, to_si=self._fit_units()
-        )
+        return conf_interval(self.minimizer, self.result, self.values, stderr, sigmas,
+                             to_si=self._fit_units())
 
     def _fit_units(self) -> dict[str, float] | None:
         """Factors from the minimizer's units to SI (None: the minimizer works in SI)."""
@@ -290,16 +275,11 @@ class FitResult(Result):
         """
         st = self.statistics
         out: dict[str, Any] = {
-            "n_points": int(st["ndata"]),
-            "n_varied": int(st["nvarys"]),
-            "rms_error_N": self.rms_error_N,
-            "max_error_N": self.max_error_N,
+            "n_points": int(st["ndata"]), "n_varied": int(st["nvarys"]),
+            "rms_error_N": self.rms_error_N, "max_error_N": self.max_error_N,
             "max_relative_error": self.max_relative_error,
-            "chisqr": st["chisqr"],
-            "redchi": st["redchi"],
-            "aic": st["aic"],
-            "bic": st["bic"],
-            "success": bool(st["success"]),
+            "chisqr": st["chisqr"], "redchi": st["redchi"], "aic": st["aic"],
+            "bic": st["bic"], "success": bool(st["success"]),
             "identified": self.identifiability.identified,
             "n_not_identified": len(self.identifiability.confounded),
         }
@@ -313,22 +293,15 @@ class FitResult(Result):
     def report(self) -> str:
         """A printable table in engineering units (βm in °, νm in mm, kc in kN/m) and the
         verdict, in the layout shared by every fit."""
-        lines = [
-            self._title(),
-            *self._warning_lines(),
-            f"data: {self._data_text()}",
-            self._settings_text(),
-            "",
-        ]
+        lines = [self._title(), *self._warning_lines(), f"data: {self._data_text()}",
+                 self._settings_text(), ""]
         lines += self._table()
         lines.append("")
         lines += self._error_lines()
         st = self.statistics
-        lines.append(
-            f"chi-square {_fmt(st['chisqr'], 4)}, reduced {_fmt(st['redchi'], 4)}, "
-            f"AIC {st['aic']:.1f}, BIC {st['bic']:.1f} "
-            f"({st['ndata']} points, {st['nvarys']} varied)"
-        )
+        lines.append(f"chi-square {_fmt(st['chisqr'], 4)}, reduced {_fmt(st['redchi'], 4)}, "
+                     f"AIC {st['aic']:.1f}, BIC {st['bic']:.1f} "
+                     f"({st['ndata']} points, {st['nvarys']} varied)")
         lines.append("")
         lines.append(self.identifiability.sentence)
         lines += self._verdict_lines()
@@ -342,16 +315,12 @@ class FitResult(Result):
         for p in self.params.values():
             scale, unit = shown[p.name]
             se = "—" if p.stderr is None else _fmt(p.stderr * scale, 3)
-            lines.append(
-                f"  {p.spec.symbol:<10} {_fmt(p.value * scale, 6):>12} {se:>12}  "
-                f"{unit:<{uw}} {p.status}"
-            )
+            lines.append(f"  {p.spec.symbol:<10} {_fmt(p.value * scale, 6):>12} {se:>12}  "
+                         f"{unit:<{uw}} {p.status}")
         for c in self.identifiability.combinations:
             se = "—" if c["stderr"] is None else _fmt(c["stderr_display"], 3)
-            lines.append(
-                f"  {c['symbol']:<10} {_fmt(c['value_display'], 6):>12} {se:>12}  "
-                f"{c['unit']:<{uw}} determined combination {c['formula']}"
-            )
+            lines.append(f"  {c['symbol']:<10} {_fmt(c['value_display'], 6):>12} {se:>12}  "
+                         f"{c['unit']:<{uw}} determined combination {c['formula']}")
         return lines
 
     def _title(self) -> str:
@@ -397,10 +366,8 @@ class FitResult(Result):
         by_name = {s.name: s for s in specs}
         return {
             "values": {k: by_name[k].from_json(e["value"]) for k, e in params.items()},
-            "stderr": {
-                k: None if e["stderr"] is None else by_name[k].from_json(e["stderr"])
-                for k, e in params.items()
-            },
+            "stderr": {k: None if e["stderr"] is None else by_name[k].from_json(e["stderr"])
+                       for k, e in params.items()},
             "vary": {k: bool(e["vary"]) for k, e in params.items()},
             "rms_error_N": as_float(payload["rms_error_N"]),
             "max_error_N": as_float(payload.get("max_error_N")),
@@ -415,3 +382,4 @@ class FitResult(Result):
         path = Path(str(source)) if source else None
         inputs = [path] if path is not None and path.is_file() else []
         return Provenance.of(inputs, parameters, seed)
+

@@ -34,9 +34,8 @@ from pamident.identification import output_error as oe
 __all__ = ["estimate_uncertainty", "systematic_shifts", "score_test"]
 
 
-def systematic_shifts(
-    prep, stage: dict, *, loss: str, f_scale: float, draws: int = 2, seed: int = 0
-) -> dict[str, np.ndarray]:
+def systematic_shifts(prep, stage: dict, *, loss: str, f_scale: float, draws: int = 2,
+                      seed: int = 0) -> dict[str, np.ndarray]:
     """One-step shifts of the estimate under the simulation's and the input's own errors.
 
     With H = Jᵀ·W·J at the estimate, a change δr of the residual moves the minimum by
@@ -82,31 +81,15 @@ def systematic_shifts(
     rec = sim.record
     if sigma > 0 and draws > 0:
         rng = np.random.default_rng([seed, 11])
-        steps = [
-            shift(
-                sim.variant(
-                    record=dataclasses.replace(
-                        rec, platform_acc=rec.platform_acc + rng.normal(0.0, sigma, rec.n)
-                    )
-                )
-            )
-            for _ in range(int(draws))
-        ]
+        steps = [shift(sim.variant(record=dataclasses.replace(
+            rec, platform_acc=rec.platform_acc + rng.normal(0.0, sigma, rec.n))))
+            for _ in range(int(draws))]
         out["input_noise"] = np.sqrt(np.mean(np.square(steps), axis=0))
     return out
 
 
-def estimate_uncertainty(
-    prep,
-    stage: dict,
-    *,
-    loss: str,
-    f_scale: float,
-    bootstrap: int = 0,
-    seed: int = 0,
-    hac_lags="block",
-    checks: bool = True,
-) -> dict:
+def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
+                bootstrap: int = 0, seed: int = 0, hac_lags="block", checks: bool = True) -> dict:
     """Stage 4: covariance from the final Jacobian (autocorrelation-consistent); bootstrap.
 
     Parameters
@@ -138,14 +121,8 @@ def estimate_uncertainty(
 
     fit, sim = stage["fit"], stage["sim"]
     free = fit.free
-    out: dict[str, Any] = {
-        "stderr": {},
-        "correlations": {},
-        "cov": None,
-        "lags": 0,
-        "budget": {},
-        "bootstrap": None,
-    }
+    out: dict[str, Any] = {"stderr": {}, "correlations": {}, "cov": None, "lags": 0,
+                           "budget": {}, "bootstrap": None}
     if not free:
         return out
     w = oe.loss_weights(fit.residual, loss, f_scale)
@@ -154,13 +131,9 @@ def estimate_uncertainty(
     if cov is not None and checks:
         shifts = systematic_shifts(prep, stage, loss=loss, f_scale=f_scale, seed=seed)
         stat = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        out["budget"] = {
-            k: {
-                "statistical": float(stat[i]),
-                **{name: float(abs(d[i])) for name, d in shifts.items()},
-            }
-            for i, k in enumerate(free)
-        }
+        out["budget"] = {k: {"statistical": float(stat[i]),
+                             **{name: float(abs(d[i])) for name, d in shifts.items()}}
+                         for i, k in enumerate(free)}
         for d in shifts.values():
             cov = cov + np.outer(d, d)
     if cov is not None and np.all(np.isfinite(np.diag(cov))) and np.all(np.diag(cov) > 0):
@@ -168,10 +141,8 @@ def estimate_uncertainty(
         out["cov"] = cov
         out["stderr"] = {k: float(s) for k, s in zip(free, se)}
         corr = cov / np.outer(se, se)
-        out["correlations"] = {
-            a: {b: float(corr[i, j]) for j, b in enumerate(free) if j != i}
-            for i, a in enumerate(free)
-        }
+        out["correlations"] = {a: {b: float(corr[i, j]) for j, b in enumerate(free) if j != i}
+                               for i, a in enumerate(free)}
     if bootstrap:
         rng = np.random.default_rng(seed)
         segs = sim.segments
@@ -179,34 +150,25 @@ def estimate_uncertainty(
         for _ in range(int(bootstrap)):
             pick = [segs[i] for i in rng.integers(0, len(segs), len(segs))]
             try:
-                rep = oe.refine(
-                    sim,
-                    prep.seat,
-                    prep.params,
-                    fit.values,
-                    free,
-                    loss=loss,
-                    f_scale=f_scale,
-                    tol=1e-4,
-                    max_nfev=8 * (len(free) + 1),
-                    segments=pick,
-                )
+                rep = oe.refine(sim, prep.seat, prep.params, fit.values, free, loss=loss,
+                                f_scale=f_scale, tol=1e-4, max_nfev=8 * (len(free) + 1),
+                                segments=pick)
             except RunError:
                 continue
             reps.append([rep.values[k] for k in free])
         if len(reps) >= 2:
             arr = np.array(reps)
-            out["bootstrap"] = {
-                "replicates": len(reps),
-                "requested": int(bootstrap),
-                "seed": int(seed),
-                "stderr": {k: float(s) for k, s in zip(free, arr.std(axis=0, ddof=1))},
-                "values": {k: arr[:, i].tolist() for i, k in enumerate(free)},
-            }
+            out["bootstrap"] = {"replicates": len(reps), "requested": int(bootstrap),
+                                "seed": int(seed),
+                                "stderr": {k: float(s) for k, s in zip(free, arr.std(axis=0, ddof=1))},
+                                "values": {k: arr[:, i].tolist() for i, k in enumerate(free)}}
     return out
 
 
-def score_test(prep, stage: dict, keys: Sequence[str], *, loss: str, f_scale: float) -> dict:
+
+
+def score_test(prep, stage: dict, keys: Sequence[str], *, loss: str,
+               f_scale: float) -> dict:
     """Whether quantities held at zero are needed: a one-step estimate and its
     autocorrelation-consistent standard error at the restricted fit.
 
@@ -244,10 +206,6 @@ def score_test(prep, stage: dict, keys: Sequence[str], *, loss: str, f_scale: fl
     p = fit.jac.shape[1]
     for i, k in enumerate(keys):
         est = float(fit.values[k] + step[p + i])
-        se = (
-            float(math.sqrt(cov[p + i, p + i]))
-            if cov is not None and cov[p + i, p + i] > 0
-            else None
-        )
+        se = float(math.sqrt(cov[p + i, p + i])) if cov is not None and cov[p + i, p + i] > 0 else None
         out[k] = {"estimate": est, "stderr": se, "needed": bool(se is not None and est > 2.0 * se)}
     return out

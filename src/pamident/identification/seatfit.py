@@ -29,14 +29,8 @@ from pamident.identification.identifiability import Identifiability, analyse, ve
 from pamident.identification.result import FitResult
 from pamident.params import ParamSpec
 
-__all__ = [
-    "SeatIdentification",
-    "judge",
-    "nrmse_table",
-    "adequacy_verdict",
-    "build_result",
-    "CHANNEL_NAMES",
-]
+__all__ = ["SeatIdentification", "judge", "nrmse_table", "adequacy_verdict", "build_result",
+           "CHANNEL_NAMES"]
 
 #: Channel → its name in ``nrmse`` (and the units of its series).
 CHANNEL_NAMES = {"body_acc": "body_acc", "z": "displacement", "p1": "p1", "p2": "p2"}
@@ -114,42 +108,28 @@ def adequacy_verdict(table: Mapping, what: str) -> dict:
         ``lack_of_fit`` (some channel's NRMSE is above twice its noise floor), ``worst``
         (that channel), ``ratio`` (its NRMSE over its floor) and ``sentence``.
     """
-    ratios = {
-        c: v / max(table["noise_floor"].get(c, 0.0), 1e-12) for c, v in table["nrmse"].items()
-    }
+    ratios = {c: v / max(table["noise_floor"].get(c, 0.0), 1e-12) for c, v in table["nrmse"].items()}
     worst = max(ratios, key=lambda c: ratios[c])
     n, floor = table["nrmse"][worst], table["noise_floor"][worst]
     listing = ", ".join(f"{c} {100 * v:.3g} %" for c, v in table["nrmse"].items())
     if ratios[worst] <= _WITHIN_NOISE:
-        sentence = (
-            f"The identified seat reproduces {what} to within its noise (NRMSE {listing}; "
-            f"the sensor noise alone gives {100 * floor:.2g} % on {worst})."
-        )
+        sentence = (f"The identified seat reproduces {what} to within its noise (NRMSE {listing}; "
+                    f"the sensor noise alone gives {100 * floor:.2g} % on {worst}).")
     elif n <= 0.1:
-        sentence = (
-            f"The identified seat describes {what} well (NRMSE {listing}), but above its "
-            f"noise ({100 * floor:.2g} % on {worst}): some dynamics are not in the model."
-        )
+        sentence = (f"The identified seat describes {what} well (NRMSE {listing}), but above its "
+                    f"noise ({100 * floor:.2g} % on {worst}): some dynamics are not in the model.")
     elif n <= 0.3:
-        sentence = (
-            f"The identified seat describes {what} only approximately (NRMSE {listing}, "
-            f"noise alone {100 * floor:.2g} % on {worst}): the model misses part of the "
-            "dynamics (another friction or bumper law, a flexible mount, the wrong "
-            "controller or mass?); treat its parameters as an effective fit."
-        )
+        sentence = (f"The identified seat describes {what} only approximately (NRMSE {listing}, "
+                    f"noise alone {100 * floor:.2g} % on {worst}): the model misses part of the "
+                    "dynamics (another friction or bumper law, a flexible mount, the wrong "
+                    "controller or mass?); treat its parameters as an effective fit.")
     else:
-        sentence = (
-            f"The identified seat does not describe {what} (NRMSE {listing}): check the "
-            "load mass, the controller, the channel units, that the channels are aligned "
-            "in time and that z is body minus platform; its parameters should not be "
-            "used."
-        )
-    return {
-        "lack_of_fit": bool(ratios[worst] > _WITHIN_NOISE),
-        "worst": worst,
-        "ratio": float(ratios[worst]),
-        "sentence": sentence,
-    }
+        sentence = (f"The identified seat does not describe {what} (NRMSE {listing}): check the "
+                    "load mass, the controller, the channel units, that the channels are aligned "
+                    "in time and that z is body minus platform; its parameters should not be "
+                    "used.")
+    return {"lack_of_fit": bool(ratios[worst] > _WITHIN_NOISE), "worst": worst,
+            "ratio": float(ratios[worst]), "sentence": sentence}
 
 
 # --------------------------------------------------------------------------------------
@@ -161,27 +141,20 @@ def _dissipated(values: Mapping[str, float], speed: float = 0.1) -> float:
 
 def _derived(values: Mapping[str, float], free, cov) -> dict:
     """Dissipated force at 0.1 m/s and the springs' frequency, with delta-method errors."""
-
     def stderr(func):
         if cov is None:
             return None
         grad = []
         for k in free:
             h = 1e-6 * max(abs(values[k]), 1e-9)
-            grad.append(
-                (func({**values, k: values[k] + h}) - func({**values, k: values[k] - h})) / (2 * h)
-            )
+            grad.append((func({**values, k: values[k] + h}) - func({**values, k: values[k] - h}))
+                        / (2 * h))
         var = float(np.asarray(grad) @ cov @ np.asarray(grad))
         return math.sqrt(var) if var >= 0 and math.isfinite(var) else None
 
-    return {
-        "dissipated_force_0p1mps_N": {
-            "value": _dissipated(values),
-            "stderr": stderr(_dissipated),
-            "unit": "N",
-            "formula": "Fd0·tanh(0.1 m/s / v0) + c·0.1 m/s",
-        }
-    }
+    return {"dissipated_force_0p1mps_N": {"value": _dissipated(values), "stderr": stderr(_dissipated),
+                                          "unit": "N",
+                                          "formula": "Fd0·tanh(0.1 m/s / v0) + c·0.1 m/s"}}
 
 
 def judge(prep, ee_stage: dict, oe_stage: dict, unc: dict, *, max_rel_stderr: float = 0.5):
@@ -207,7 +180,8 @@ def judge(prep, ee_stage: dict, oe_stage: dict, unc: dict, *, max_rel_stderr: fl
     fit = oe_stage["fit"]
     values = fit.values
     free = fit.free
-    stderr = {**{k: v for k, v in ee_stage["stderr"].items() if v is not None}, **unc["stderr"]}
+    stderr = {**{k: v for k, v in ee_stage["stderr"].items() if v is not None},
+              **unc["stderr"]}
     statuses: dict[str, str] = {}
     reasons: dict[str, str] = {}
     # flat directions of the scaled sensitivity (structural for these data)
@@ -230,11 +204,8 @@ def judge(prep, ee_stage: dict, oe_stage: dict, unc: dict, *, max_rel_stderr: fl
         elif k in unc.get("tested", {}) and k not in free:
             t = unc["tested"][k]
             stderr[k] = t["stderr"]
-            statuses[k] = (
-                "consistent with zero"
-                if t["stderr"] is not None and t["estimate"] - 2.0 * t["stderr"] <= 0.0
-                else "not identified"
-            )
+            statuses[k] = ("consistent with zero" if t["stderr"] is not None
+                           and t["estimate"] - 2.0 * t["stderr"] <= 0.0 else "not identified")
         elif k in free or k in ee_stage["stderr"]:
             se = stderr.get(k)
             v = values[k]
@@ -249,81 +220,48 @@ def judge(prep, ee_stage: dict, oe_stage: dict, unc: dict, *, max_rel_stderr: fl
         else:
             statuses[k] = "prior"
             reasons[k] = "not fitted"
-    analysed = tuple(
-        k
-        for k in prep.params
-        if statuses[k] not in ("fixed",)
-        and (k in free or k in ee_stage["stderr"] or k in unc.get("tested", {}))
-    )
+    analysed = tuple(k for k in prep.params if statuses[k] not in ("fixed",) and
+                     (k in free or k in ee_stage["stderr"] or k in unc.get("tested", {})))
     confounded = [k for k in analysed if statuses[k] == "not identified"]
     derived = _derived(values, free, unc["cov"] if set(("fd0", "v0", "c")) <= set(values) else None)
     combos = []
     if {"fd0", "v0", "c"} & set(confounded):
         d = derived["dissipated_force_0p1mps_N"]
-        combos.append(
-            {
-                "name": "dissipated_force_0p1mps",
-                "symbol": "Fd(0.1)",
-                "formula": d["formula"],
-                "value": d["value"],
-                "stderr": d["stderr"],
-                "unit": "N",
-                "unit_si": "N",
-                "value_display": d["value"],
-                "stderr_display": d["stderr"],
-                "params": ["fd0", "v0", "c"],
-            }
-        )
+        combos.append({"name": "dissipated_force_0p1mps", "symbol": "Fd(0.1)",
+                       "formula": d["formula"], "value": d["value"], "stderr": d["stderr"],
+                       "unit": "N", "unit_si": "N", "value_display": d["value"],
+                       "stderr_display": d["stderr"], "params": ["fd0", "v0", "c"]})
     ident = Identifiability(
-        analysed=analysed,
-        singular_values=rel_sv,
-        null_directions=null,
+        analysed=analysed, singular_values=rel_sv, null_directions=null,
         determined=[k for k in analysed if statuses[k] in ("fitted", "consistent with zero")],
         confounded=confounded,
         resolved_by_prior={k: values[k] for k in prep.params if statuses[k] == "prior"},
         carriers=[k for k in prep.params if statuses[k] == "fitted given priors"],
-        fixed_by_user={
-            **{k: values[k] for k in prep.params if statuses[k] == "fixed"},
-            **({"m1": float(prep.seat.passive.m1)} if prep.mass_source == "argument" else {}),
-        },
-        combinations=combos,
-        structural=[],
-        cost_increase=None,
+        fixed_by_user={**{k: values[k] for k in prep.params if statuses[k] == "fixed"},
+                       **({"m1": float(prep.seat.passive.m1)}
+                          if prep.mass_source == "argument" else {})},
+        combinations=combos, structural=[], cost_increase=None,
         consistent_with_zero=[k for k in analysed if statuses[k] == "consistent with zero"],
-        extra={
-            "bumpers_reached": bool(ee_stage["bumpers_reached"]),
-            "delta_aic_bumpers": ee_stage["delta_aic_bumpers"],
-            "max_abs_z_mm": 1e3 * ee_stage["max_abs_z"],
-            "notes": [],
-            "known": {k: dict(v) for k, v in prep.known.items()},
-        },
-    )
+        extra={"bumpers_reached": bool(ee_stage["bumpers_reached"]),
+               "delta_aic_bumpers": ee_stage["delta_aic_bumpers"],
+               "max_abs_z_mm": 1e3 * ee_stage["max_abs_z"], "notes": [],
+               "known": {k: dict(v) for k, v in prep.known.items()}})
     ident.extra["notes"] = _notes(prep, ee_stage, statuses)
     spec = _spec_of(prep)
     rec = prep.record
-    intro = (
-        f"From this shaker test ({rec.duration:.3g} s at {rec.fs:g} Hz, "
-        f"{prep.seat.controller.name} controller, |z| up to {1e3 * ee_stage['max_abs_z']:.3g} mm"
-        + _known_text(prep)
-    )
+    intro = (f"From this shaker test ({rec.duration:.3g} s at {rec.fs:g} Hz, "
+             f"{prep.seat.controller.name} controller, |z| up to {1e3 * ee_stage['max_abs_z']:.3g} mm"
+             + _known_text(prep))
     ident.sentence = verdict_sentence(
-        intro,
-        ident,
-        spec,
-        subject="seat",
-        reasons=reasons,
+        intro, ident, spec, subject="seat", reasons=reasons,
         undefined=[k for k in confounded if stderr.get(k) is None],
-        advice=" ".join(ident.extra["notes"]),
-    )
+        advice=" ".join(ident.extra["notes"]))
     return statuses, ident
 
 
 #: Where a known value came from, in words (``argument`` is "fixed by the user").
-_SOURCE_WORDS = {
-    "header": "from the file's header",
-    "seat": "of the given seat",
-    "default": "of the default seat",
-}
+_SOURCE_WORDS = {"header": "from the file's header", "seat": "of the given seat",
+                 "default": "of the default seat"}
 
 
 def _known_text(prep) -> str:
@@ -343,17 +281,13 @@ def _notes(prep, ee_stage, statuses) -> list[str]:
     notes = list(prep.notes) + list(ee_stage.get("notes", []))
     zmax = 1e3 * ee_stage["max_abs_z"]
     if not ee_stage["bumpers_reached"]:
-        notes.append(
-            f"The record never reaches the bumpers (max |z| = {zmax:.3g} mm): zb, kb, "
-            "kb3 and cb are not determined by it and keep their prior values (the data "
-            f"only say zb ≥ {zmax:.3g} mm); excite harder to identify them."
-        )
+        notes.append(f"The record never reaches the bumpers (max |z| = {zmax:.3g} mm): zb, kb, "
+                     "kb3 and cb are not determined by it and keep their prior values (the data "
+                     f"only say zb ≥ {zmax:.3g} mm); excite harder to identify them.")
     if statuses.get("v0") == "not identified":
-        notes.append(
-            "The friction velocity scale v0 is not determined: the velocity passes "
-            "through the friction's transition too quickly; the dissipated force at "
-            "0.1 m/s is."
-        )
+        notes.append("The friction velocity scale v0 is not determined: the velocity passes "
+                     "through the friction's transition too quickly; the dissipated force at "
+                     "0.1 m/s is.")
     return notes
 
 
@@ -489,9 +423,8 @@ class SeatIdentification(FitResult):
             from pamident.seat.passive import PassiveParams
 
             m1 = PassiveParams.spec("m1")
-            return ParamSpec(
-                "m1", m1.symbol, m1.default, m1.min, m1.max, m1.unit, description=m1.description
-            )
+            return ParamSpec("m1", m1.symbol, m1.default, m1.min, m1.max, m1.unit,
+                             description=m1.description)
         return super().spec(name)
 
     @property
@@ -538,24 +471,13 @@ class SeatIdentification(FitResult):
         from pamident.identification.shooting import SegmentSimulator
 
         s = self.settings
-        prep = prepare(
-            path,
-            mass=s["mass_kg"],
-            controller=s["controller"],
-            seat=self.seat,
-            internal_rate=s["internal_rate_Hz"],
-        )
-        sim = SegmentSimulator(
-            prep.record,
-            self.seat,
-            channels=prep.channels(),
-            scales={c: 1.0 for c in prep.channels()},
-            segment_s=s["segment_s"],
-            washout_s=s["washout_s"],
-            internal_rate=s["internal_rate_Hz"],
-            upsample=2,
-            prefilter=s["prefilter_Hz"] / prep.record.fs,
-        )
+        prep = prepare(path, mass=s["mass_kg"], controller=s["controller"], seat=self.seat,
+                       internal_rate=s["internal_rate_Hz"])
+        sim = SegmentSimulator(prep.record, self.seat, channels=prep.channels(),
+                               scales={c: 1.0 for c in prep.channels()},
+                               segment_s=s["segment_s"], washout_s=s["washout_s"],
+                               internal_rate=s["internal_rate_Hz"], upsample=2,
+                               prefilter=s["prefilter_Hz"] / prep.record.fs)
         return validation(prep, self.seat, sim)["series"]
 
     def _predict(self, data):
@@ -566,64 +488,41 @@ class SeatIdentification(FitResult):
 
     def _data_text(self):
         st = self.settings
-        return (
-            f"{self.source or 'in memory'}: {self.statistics['ndata']} residuals, "
-            f"{st['controller']} controller, m1 = {st['mass_kg']:g} kg ({st['mass_source']})"
-            + (
-                ""
-                if "mounting_contraction" not in st
-                else f", ε0 = {st['mounting_contraction']:g} ({st['mounting_source']})"
-            )
-        )
+        return (f"{self.source or 'in memory'}: {self.statistics['ndata']} residuals, "
+                f"{st['controller']} controller, m1 = {st['mass_kg']:g} kg ({st['mass_source']})"
+                + ("" if "mounting_contraction" not in st else
+                   f", ε0 = {st['mounting_contraction']:g} ({st['mounting_source']})"))
 
     def _settings_text(self):
         st = self.settings
-        start = (
-            "each started at the estimated state"
-            if st.get("shooting") == "state"
-            else f"after a {st['washout_s']:g} s washout"
-        )
-        return (
-            f"equation error, then output error on {st['segment_s']:g} s segments {start} "
-            f"at {st['internal_rate_Hz']:g} Hz, loss "
-            f"{st['loss']}, outputs compared below {st['prefilter_Hz']:.3g} Hz; "
-            f"{self.elapsed_s:.1f} s"
-        )
+        start = ("each started at the estimated state" if st.get("shooting") == "state"
+                 else f"after a {st['washout_s']:g} s washout")
+        return (f"equation error, then output error on {st['segment_s']:g} s segments {start} "
+                f"at {st['internal_rate_Hz']:g} Hz, loss "
+                f"{st['loss']}, outputs compared below {st['prefilter_Hz']:.3g} Hz; "
+                f"{self.elapsed_s:.1f} s")
 
     def _error_lines(self):
-        lines = [
-            "NRMSE of the simulation (after the washout): "
-            + ", ".join(
-                f"{c} {100 * v:.3g} % (noise alone {100 * self.noise_floor.get(c, 0):.2g} %)"
-                for c, v in self.nrmse.items()
-            ),
-            f"inertial force m1·a1: rms error {self.rms_error_N:.3g} N, max {self.max_error_N:.3g} N",
-            self.adequacy["sentence"],
-        ]
+        lines = ["NRMSE of the simulation (after the washout): "
+                 + ", ".join(f"{c} {100 * v:.3g} % (noise alone {100 * self.noise_floor.get(c, 0):.2g} %)"
+                             for c, v in self.nrmse.items()),
+                 f"inertial force m1·a1: rms error {self.rms_error_N:.3g} N, max {self.max_error_N:.3g} N",
+                 self.adequacy["sentence"]]
         d = self.derived["dissipated_force_0p1mps_N"]
         se = "" if d["stderr"] is None else f" ± {d['stderr']:.2g}"
         lines.append(f"dissipated force at 0.1 m/s (friction + viscous): {d['value']:.4g}{se} N")
         if self.validation:
             v = self.validation
-            lines.append(
-                f"validation on {v['source']}: NRMSE "
-                + ", ".join(f"{c} {100 * x:.3g} %" for c, x in v["nrmse"].items())
-            )
+            lines.append(f"validation on {v['source']}: NRMSE "
+                         + ", ".join(f"{c} {100 * x:.3g} %" for c, x in v["nrmse"].items()))
             lines.append(v["adequacy"]["sentence"])
         if self.bootstrap:
             b = self.bootstrap
-            lines.append(
-                f"bootstrap over segments ({b['replicates']} replicates): stderr "
-                + ", ".join(f"{k} {x:.3g}" for k, x in b["stderr"].items())
-            )
-        strong = sorted(
-            {
-                ",".join(sorted((a, b))) + f" {r:+.2f}"
-                for a, row in self.correlations.items()
-                for b, r in row.items()
-                if abs(r) > 0.9
-            }
-        )
+            lines.append(f"bootstrap over segments ({b['replicates']} replicates): stderr "
+                         + ", ".join(f"{k} {x:.3g}" for k, x in b["stderr"].items()))
+        strong = sorted({",".join(sorted((a, b))) + f" {r:+.2f}"
+                         for a, row in self.correlations.items() for b, r in row.items()
+                         if abs(r) > 0.9})
         if strong:
             lines.append("strong correlations: " + ", ".join(strong))
         return lines
@@ -647,66 +546,38 @@ class SeatIdentification(FitResult):
         out = self._shared_payload()
         for k, entry in out["params"].items():
             entry["seat_parameter"] = _seat_name(k)
-        return {
-            **out,
-            "nrmse": dict(self.nrmse),
-            "fit_percent": dict(self.fit_percent),
-            "noise_floor": dict(self.noise_floor),
-            "adequacy": dict(self.adequacy),
-            "derived": self.derived,
-            "correlations": self.correlations,
-            "seat": self.seat.to_dict(),
-            "validation": self.validation,
-            "equation_error": self.equation_error,
-            "bootstrap": self.bootstrap,
-            "uncertainty_budget": self.uncertainty_budget,
-            "settings": dict(self.settings),
-            "stages": list(self.stages),
-            "noise": dict(self.noise),
-            "elapsed_s": self.elapsed_s,
-            "specs": {
-                s.name: {
-                    "symbol": s.symbol,
-                    "unit": s.unit,
-                    "min": s.min,
-                    "max": s.max,
-                    "description": s.description,
-                }
-                for s in self.specs_
-            },
-        }
+        return {**out, "nrmse": dict(self.nrmse), "fit_percent": dict(self.fit_percent),
+                "noise_floor": dict(self.noise_floor), "adequacy": dict(self.adequacy),
+                "derived": self.derived, "correlations": self.correlations,
+                "seat": self.seat.to_dict(), "validation": self.validation,
+                "equation_error": self.equation_error, "bootstrap": self.bootstrap,
+                "uncertainty_budget": self.uncertainty_budget,
+                "settings": dict(self.settings), "stages": list(self.stages),
+                "noise": dict(self.noise), "elapsed_s": self.elapsed_s,
+                "specs": {s.name: {"symbol": s.symbol, "unit": s.unit, "min": s.min,
+                                   "max": s.max, "description": s.description}
+                          for s in self.specs_}}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
         from pamident.seat.seat import Seat
 
-        specs = tuple(
-            ParamSpec(
-                k, e["symbol"], 0.0, e["min"], e["max"], e["unit"], description=e["description"]
-            )
-            for k, e in payload["specs"].items()
-        )
-        fit = cls(
-            **cls._shared_fields(payload, specs),
-            identifiability=Identifiability.from_dict(payload["identifiability"]),
-            nrmse=dict(payload["nrmse"]),
-            fit_percent=dict(payload["fit_percent"]),
-            noise_floor=dict(payload["noise_floor"]),
-            adequacy=dict(payload["adequacy"]),
-            derived=dict(payload["derived"]),
-            correlations=dict(payload["correlations"]),
-            seat=Seat.from_dict(payload["seat"]),
-            validation=payload.get("validation"),
-            equation_error=dict(payload.get("equation_error") or {}),
-            bootstrap=payload.get("bootstrap"),
-            uncertainty_budget=dict(payload.get("uncertainty_budget") or {}),
-            settings=dict(payload["settings"]),
-            stages=list(payload.get("stages", [])),
-            noise=dict(payload.get("noise", {})),
-            source=payload.get("source") or "",
-            elapsed_s=float(payload.get("elapsed_s", 0.0)),
-            specs_=specs,
-        )
+        specs = tuple(ParamSpec(k, e["symbol"], 0.0, e["min"], e["max"], e["unit"],
+                                description=e["description"])
+                      for k, e in payload["specs"].items())
+        fit = cls(**cls._shared_fields(payload, specs),
+                  identifiability=Identifiability.from_dict(payload["identifiability"]),
+                  nrmse=dict(payload["nrmse"]), fit_percent=dict(payload["fit_percent"]),
+                  noise_floor=dict(payload["noise_floor"]), adequacy=dict(payload["adequacy"]),
+                  derived=dict(payload["derived"]), correlations=dict(payload["correlations"]),
+                  seat=Seat.from_dict(payload["seat"]), validation=payload.get("validation"),
+                  equation_error=dict(payload.get("equation_error") or {}),
+                  bootstrap=payload.get("bootstrap"),
+                  uncertainty_budget=dict(payload.get("uncertainty_budget") or {}),
+                  settings=dict(payload["settings"]),
+                  stages=list(payload.get("stages", [])), noise=dict(payload.get("noise", {})),
+                  source=payload.get("source") or "", elapsed_s=float(payload.get("elapsed_s", 0.0)),
+                  specs_=specs)
         fit._provenance = provenance
         return fit
 
@@ -718,19 +589,12 @@ def _seat_name(key: str) -> str:
 
 
 def _lag_dict(fit) -> dict:
-    return {
-        "tau_s": fit.tau,
-        "delay_s": fit.delay,
-        "tau_stderr_s": fit.tau_stderr,
-        "delay_stderr_s": fit.delay_stderr,
-        "rms": fit.rms,
-        "gain": fit.gain,
-    }
+    return {"tau_s": fit.tau, "delay_s": fit.delay, "tau_stderr_s": fit.tau_stderr,
+            "delay_stderr_s": fit.delay_stderr, "rms": fit.rms, "gain": fit.gain}
 
 
-def build_result(
-    prep, ee_stage, oe_stage, unc, statuses, ident, seat, checks, settings, elapsed
-) -> SeatIdentification:
+def build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat, checks, settings,
+                 elapsed) -> SeatIdentification:
     """Assemble the result of :func:`~pamident.identification.dynamic.identify_seat`.
 
     Parameters
@@ -756,21 +620,11 @@ def build_result(
 
     fit = oe_stage["fit"]
     keys = list(prep.params)
-    stderr = {
-        **{k: v for k, v in ee_stage["stderr"].items()},
-        **unc["stderr"],
-        **{k: t["stderr"] for k, t in unc.get("tested", {}).items() if k not in fit.free},
-    }
-    se = {
-        k: (
-            stderr.get(k)
-            if statuses[k]
-            in ("fitted", "consistent with zero", "fitted given priors", "not identified")
-            and k not in ident.confounded
-            else None
-        )
-        for k in keys
-    }
+    stderr = {**{k: v for k, v in ee_stage["stderr"].items()}, **unc["stderr"],
+              **{k: t["stderr"] for k, t in unc.get("tested", {}).items() if k not in fit.free}}
+    se = {k: (stderr.get(k) if statuses[k] in ("fitted", "consistent with zero",
+                                               "fitted given priors", "not identified")
+              and k not in ident.confounded else None) for k in keys}
     own = checks[0]
     s = own.pop("series")
     m1 = float(seat.passive.m1)
@@ -778,68 +632,39 @@ def build_result(
     err = m1 * (s["body_acc_sim"][i0:] - s["body_acc"][i0:])
     n, p = fit.residual.size, len(fit.free)
     chisqr = float(fit.residual @ fit.residual)
-    stats = {
-        "chisqr": chisqr,
-        "redchi": chisqr / max(n - p, 1),
-        "aic": float(n * math.log(max(chisqr / n, 1e-300)) + 2 * p),
-        "bic": float(n * math.log(max(chisqr / n, 1e-300)) + math.log(n) * p),
-        "ndata": int(n),
-        "nvarys": int(p),
-        "nfev": int(sum(x["simulations"] for x in oe_stage["stages"])),
-        "success": bool(fit.success),
-        "message": str(fit.message),
-        "cost": float(cost(fit.residual, settings["loss"], settings["f_scale"])),
-    }
+    stats = {"chisqr": chisqr, "redchi": chisqr / max(n - p, 1),
+             "aic": float(n * math.log(max(chisqr / n, 1e-300)) + 2 * p),
+             "bic": float(n * math.log(max(chisqr / n, 1e-300)) + math.log(n) * p),
+             "ndata": int(n), "nvarys": int(p), "nfev": int(sum(x["simulations"] for x in oe_stage["stages"])),
+             "success": bool(fit.success), "message": str(fit.message),
+             "cost": float(cost(fit.residual, settings["loss"], settings["f_scale"]))}
     validation = None
     vseries = None
     if len(checks) > 1:
         v = dict(checks[1])
         vseries = v.pop("series")
         validation = v
-    ee_out = {
-        "values": dict(ee_stage["values"]),
-        "rms_N": ee_stage["rms_N"],
-        "bumpers_reached": ee_stage["bumpers_reached"],
-        "delta_aic_bumpers": ee_stage["delta_aic_bumpers"],
-        "lag_fits": {k: _lag_dict(f) for k, f in ee_stage["lag_fits"].items()},
-        "elapsed_s": ee_stage["elapsed_s"],
-    }
+    ee_out = {"values": dict(ee_stage["values"]), "rms_N": ee_stage["rms_N"],
+              "bumpers_reached": ee_stage["bumpers_reached"],
+              "delta_aic_bumpers": ee_stage["delta_aic_bumpers"],
+              "lag_fits": {k: _lag_dict(f) for k, f in ee_stage["lag_fits"].items()},
+              "elapsed_s": ee_stage["elapsed_s"]}
     result = SeatIdentification(
-        values={k: float(fit.values[k]) for k in keys},
-        stderr=se,
-        vary={k: k in fit.free for k in keys},
-        identifiability=ident,
-        statistics=stats,
-        rms_error_N=float(np.sqrt(np.mean(err**2))),
-        max_error_N=float(np.max(np.abs(err))),
-        max_relative_error=float(
-            np.max(np.abs(err)) / max(np.ptp(m1 * s["body_acc"][i0:]), 1e-300)
-        ),
-        nrmse=own["nrmse"],
-        fit_percent=own["fit_percent"],
-        noise_floor=own["noise_floor"],
+        values={k: float(fit.values[k]) for k in keys}, stderr=se,
+        vary={k: k in fit.free for k in keys}, identifiability=ident, statistics=stats,
+        rms_error_N=float(np.sqrt(np.mean(err**2))), max_error_N=float(np.max(np.abs(err))),
+        max_relative_error=float(np.max(np.abs(err)) / max(np.ptp(m1 * s["body_acc"][i0:]), 1e-300)),
+        nrmse=own["nrmse"], fit_percent=own["fit_percent"], noise_floor=own["noise_floor"],
         adequacy=own["adequacy"],
         derived=_derived(fit.values, fit.free, unc["cov"]),
         correlations={a: {b: r for b, r in row.items()} for a, row in unc["correlations"].items()},
-        seat=seat,
-        validation=validation,
-        equation_error=ee_out,
-        bootstrap=unc["bootstrap"],
-        uncertainty_budget=dict(unc.get("budget", {})),
-        settings=settings,
+        seat=seat, validation=validation, equation_error=ee_out, bootstrap=unc["bootstrap"],
+        uncertainty_budget=dict(unc.get("budget", {})), settings=settings,
         stages=[{k: v for k, v in st.items()} for st in oe_stage["stages"]],
-        noise=dict(prep.noise),
-        notes=list(ident.extra.get("notes", [])),
-        source=prep.source,
-        elapsed_s=float(elapsed),
-        specs_=tuple(prep.params[k].spec for k in keys),
-        data=s,
-        fitted_force=m1 * s["body_acc_sim"],
-        validation_series=vseries,
-        result=fit.result,
-        minimizer=fit.minimizer,
-    )
-    result._provenance = FitResult._provenance_of(
-        prep.source if prep.source != "in memory" else None, settings, settings.get("seed")
-    )
+        noise=dict(prep.noise), notes=list(ident.extra.get("notes", [])),
+        source=prep.source, elapsed_s=float(elapsed),
+        specs_=tuple(prep.params[k].spec for k in keys), data=s, fitted_force=m1 * s["body_acc_sim"],
+        validation_series=vseries, result=fit.result, minimizer=fit.minimizer)
+    result._provenance = FitResult._provenance_of(prep.source if prep.source != "in memory" else None,
+                                                  settings, settings.get("seed"))
     return result

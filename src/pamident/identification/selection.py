@@ -38,12 +38,11 @@ def _fit_all(data, names, kwargs, progress=None) -> tuple[dict, list[str]]:
 
     fits, notes = {}, []
     for i, name in enumerate(names):
-        part = span(
-            progress, i / len(names), (i + 1) / len(names), f"model {i + 1} of {len(names)}, {name}"
-        )
+        part = span(progress, i / len(names), (i + 1) / len(names),
+                    f"model {i + 1} of {len(names)}, {name}")
         try:
             fits[name] = fit_muscle(data, model=name, progress=part, **kwargs)
-        except (DataError, RunError) as exc:  # e.g. more parameters than points
+        except (DataError, RunError) as exc:   # e.g. more parameters than points
             notes.append(f"model {name} could not be fitted: {exc}")
     return fits, notes
 
@@ -66,30 +65,15 @@ def comparison_rows(fits, chosen: str | None, criterion: str = "bic") -> list[di
         ``model``, ``aic``, ``bic``, ``rms_error_N``, ``max_relative_error``,
         ``n_varied``, ``lack_of_fit``, ``chosen``.
     """
-    rows = [
-        {
-            "model": name,
-            "aic": fit.aic,
-            "bic": fit.bic,
-            "rms_error_N": fit.rms_error_N,
-            "max_relative_error": fit.max_relative_error,
-            "n_varied": int(fit.statistics["nvarys"]),
-            "lack_of_fit": fit.lack_of_fit,
-            "chosen": name == chosen,
-        }
-        for name, fit in fits.items()
-    ]
+    rows = [{"model": name, "aic": fit.aic, "bic": fit.bic, "rms_error_N": fit.rms_error_N,
+             "max_relative_error": fit.max_relative_error,
+             "n_varied": int(fit.statistics["nvarys"]), "lack_of_fit": fit.lack_of_fit,
+             "chosen": name == chosen} for name, fit in fits.items()]
     return sorted(rows, key=lambda r: r[criterion])
 
 
-def select_model(
-    data,
-    models: Sequence[str] | None = None,
-    *,
-    criterion: str = "bic",
-    progress: Progress | None = None,
-    **kwargs,
-):
+def select_model(data, models: Sequence[str] | None = None, *, criterion: str = "bic",
+                 progress: Progress | None = None, **kwargs):
     """Fit every model and keep the best by an information criterion.
 
     Parameters
@@ -144,15 +128,15 @@ def select_model(
     fit = fits[best]
     fit.comparison = comparison_rows(fits, best, criterion)
     fit.alternatives = fits
-    fit.notes = [*fit.notes, *notes, f"model chosen by {criterion.upper()} among {', '.join(fits)}"]
+    fit.notes = [*fit.notes, *notes,
+                 f"model chosen by {criterion.upper()} among {', '.join(fits)}"]
     if fit.lack_of_fit:
         fit.adequacy = fit.adequacy.naming(None)
     return fit
 
 
-def name_better_model(
-    fit, data, models: Sequence[str] | None = None, *, progress: Progress | None = None, **kwargs
-):
+def name_better_model(fit, data, models: Sequence[str] | None = None, *,
+                      progress: Progress | None = None, **kwargs):
     """Name, in a lack-of-fit verdict, the model that describes the data better.
 
     The other models are fitted with the fit's own settings; the best by BIC among those
@@ -183,14 +167,8 @@ def name_better_model(
         return fit
     names = [n for n in (models if models is not None else ALL_MODELS) if n != fit.model.name]
     s = fit.settings
-    options = {
-        "error": s.error,
-        "loss": s.loss,
-        "starts": s.starts,
-        "seed": s.seed,
-        "hysteresis": s.hysteresis,
-        **kwargs,
-    }
+    options = {"error": s.error, "loss": s.loss, "starts": s.starts, "seed": s.seed,
+               "hysteresis": s.hysteresis, **kwargs}
     others, _ = _fit_all(data, names, options, progress)
     candidates = [n for n, f in others.items() if not f.lack_of_fit and f.bic < fit.bic]
     better = min(candidates, key=lambda n: others[n].bic) if candidates else None

@@ -34,7 +34,6 @@ __all__ = ["Record", "Segment", "SegmentSimulator", "CHANNELS"]
 #: column (:data:`pamident.seat.kernel.OUTPUTS`).
 CHANNELS = {"body_acc": "acc", "z": "z", "p1": "p1", "p2": "p2"}
 
-
 # --------------------------------------------------------------------------------------
 # The recording and its segments
 # --------------------------------------------------------------------------------------
@@ -115,38 +114,25 @@ class Segment:
     sim_stop: int
 
 
-def _segments(
-    n: int,
-    fs: float,
-    segment_s: float,
-    washout_s: float,
-    tail_s: float,
-    settle_s: float | None = None,
-):
+def _segments(n: int, fs: float, segment_s: float, washout_s: float, tail_s: float,
+              settle_s: float | None = None):
     """Segments of the record: after a washout from rest, or (``settle_s`` given) started
     at a measured state, the first ``settle_s`` of each not counted (filter transients)."""
     length = max(int(round(segment_s * fs)), 1)
     tail = int(round(tail_s * fs))
     w = int(round((washout_s if settle_s is None else settle_s) * fs))
     if n - w < max(length // 2, int(2 * fs)):
-        raise DataError(
-            f"the record ({n / fs:.3g} s) is too short for a {w / fs:g} s "
-            "washout and a segment of data; record longer or lower washout_s"
-        )
+        raise DataError(f"the record ({n / fs:.3g} s) is too short for a {w / fs:g} s "
+                        "washout and a segment of data; record longer or lower washout_s")
     if settle_s is None:
         count = max(1, int(round((n - w) / length)))
         edges = np.linspace(w, n, count + 1).round().astype(int)
-        return [
-            Segment(int(a), int(b), max(0, int(a) - w), min(n, int(b) + tail))
-            for a, b in itertools.pairwise(edges)
-        ]
+        return [Segment(int(a), int(b), max(0, int(a) - w), min(n, int(b) + tail))
+                for a, b in itertools.pairwise(edges)]
     count = max(1, int(round(n / length)))
     edges = np.linspace(0, n, count + 1).round().astype(int)
-    return [
-        Segment(int(a) + w, int(b), int(a), min(n, int(b) + tail))
-        for a, b in itertools.pairwise(edges)
-        if int(b) - int(a) > 2 * w
-    ]
+    return [Segment(int(a) + w, int(b), int(a), min(n, int(b) + tail))
+            for a, b in itertools.pairwise(edges) if int(b) - int(a) > 2 * w]
 
 
 def _fir_taps(fc: float, fs: float) -> int:
@@ -210,24 +196,11 @@ class SegmentSimulator:
         two periods of the prefilter's cut-off).
     """
 
-    def __init__(
-        self,
-        record: Record,
-        seat,
-        *,
-        channels: Sequence[str],
-        scales: Mapping[str, float],
-        segment_s: float = 10.0,
-        washout_s: float = 2.0,
-        internal_rate: float = 2000.0,
-        upsample: int = 2,
-        prefilter: float = 0.3,
-        offsets: bool = True,
-        segments: Sequence[Segment] | None = None,
-        initial_state=None,
-        lead_s: float = 0.1,
-        settle_s: float | None = None,
-    ):
+    def __init__(self, record: Record, seat, *, channels: Sequence[str], scales: Mapping[str, float],
+                 segment_s: float = 10.0, washout_s: float = 2.0, internal_rate: float = 2000.0,
+                 upsample: int = 2, prefilter: float = 0.3, offsets: bool = True,
+                 segments: Sequence[Segment] | None = None, initial_state=None,
+                 lead_s: float = 0.1, settle_s: float | None = None):
         from scipy.signal import resample_poly
 
         self.record = record
@@ -251,20 +224,14 @@ class SegmentSimulator:
             settle_s = None
         self.settle_s = settle_s
         self.lead_s = float(lead_s)
-        self.segments = (
-            list(segments)
-            if segments is not None
-            else _segments(record.n, record.fs, segment_s, washout_s, tail_s, settle_s)
-        )
+        self.segments = list(segments) if segments is not None else _segments(
+            record.n, record.fs, segment_s, washout_s, tail_s, settle_s)
         fc = self.prefilter * record.fs
         self._h_rec = _lowpass_fir(fc, record.fs)
         self._h_sim = _lowpass_fir(fc, self.fs_sim)
         self._filt = lambda x: np.convolve(x, self._h_rec, mode="same")
-        self._down = (
-            (lambda x: resample_poly(x, 1, self.upsample, window=("kaiser", 8.0)))
-            if self.upsample > 1
-            else (lambda x: x)
-        )
+        self._down = ((lambda x: resample_poly(x, 1, self.upsample, window=("kaiser", 8.0)))
+                      if self.upsample > 1 else (lambda x: x))
         acc = record.platform_acc
         vel = record.platform_vel
         if self.upsample > 1:
@@ -277,9 +244,8 @@ class SegmentSimulator:
         self._schedules: dict = {}
         self.evaluations = 0
 
-    def variant(
-        self, *, record: Record | None = None, internal_rate: float | None = None
-    ) -> SegmentSimulator:
+    def variant(self, *, record: Record | None = None, internal_rate: float | None = None
+                ) -> SegmentSimulator:
         """The same simulator (segments, scales, filters, start states) on another record
         of the same length or at another internal rate: the checks of the uncertainty.
 
@@ -291,22 +257,13 @@ class SegmentSimulator:
             Another internal integration rate [Hz].
         """
         rec = self.record if record is None else record
-        return SegmentSimulator(
-            rec,
-            None,
-            channels=self.channels,
-            scales=self.scales,
-            segment_s=self.segment_s,
-            washout_s=self.washout_s,
-            internal_rate=internal_rate or self.rate_int,
-            upsample=self.upsample,
-            prefilter=self.prefilter,
-            offsets=self.offsets,
-            segments=self.segments,
-            initial_state=self.initial_state,
-            lead_s=self.lead_s,
-            settle_s=self.settle_s,
-        )
+        return SegmentSimulator(rec, None, channels=self.channels, scales=self.scales,
+                                segment_s=self.segment_s, washout_s=self.washout_s,
+                                internal_rate=internal_rate or self.rate_int,
+                                upsample=self.upsample, prefilter=self.prefilter,
+                                offsets=self.offsets, segments=self.segments,
+                                initial_state=self.initial_state, lead_s=self.lead_s,
+                                settle_s=self.settle_s)
 
     def lowpass(self, x) -> np.ndarray:
         """The common zero-phase low-pass of measured and simulated outputs.
@@ -322,16 +279,11 @@ class SegmentSimulator:
     def _table(self, seat):
         from pamident.seat.plant import gain_table
 
-        key = (
-            seat.muscle.model.name,
-            tuple(sorted(seat.muscle.params.items())),
-            seat.muscle.geometry,
-            seat.mounting,
-        )
+        key = (seat.muscle.model.name, tuple(sorted(seat.muscle.params.items())),
+               seat.muscle.geometry, seat.mounting)
         if key not in self._tables:
-            z, g1, g2, _ = gain_table(
-                seat.muscle, max(self.zmax, seat.passive.zb) + 0.01, mounting=seat.mounting
-            )
+            z, g1, g2, _ = gain_table(seat.muscle, max(self.zmax, seat.passive.zb) + 0.01,
+                                      mounting=seat.mounting)
             self._tables = {key: (z[0], (z.size - 1) / (z[-1] - z[0]), g1, g2)}
         return self._tables[key]
 
@@ -341,19 +293,13 @@ class SegmentSimulator:
         from pamident.seat.plant import _schedule
 
         prof = seat.controller
-        key = (
-            prof.mode,
-            prof.rate,
-            prof.latency,
-            round(seat.valve.dead_time * self.rate_int),
-            n_steps,
-        )
+        key = (prof.mode, prof.rate, prof.latency, round(seat.valve.dead_time * self.rate_int),
+               n_steps)
         if key not in self._schedules:
             if len(self._schedules) > 64:
                 self._schedules.clear()
-            self._schedules[key] = _schedule(
-                prof, n_steps, self.rate_int, seat.valve, np.random.default_rng(0)
-            )
+            self._schedules[key] = _schedule(prof, n_steps, self.rate_int, seat.valve,
+                                             np.random.default_rng(0))
         return self._schedules[key]
 
     def _lead_in(self, seat, a: int):
@@ -367,13 +313,10 @@ class SegmentSimulator:
         from pamident.seat.valves import valve_target
 
         u = self.upsample
-        assert self.initial_state is not None  # set when the record is prepared
+        assert self.initial_state is not None   # set when the record is prepared
         z0, v0 = float(self.initial_state[0][a]), float(self.initial_state[1][a])
-        hold = float(
-            valve_target(
-                initial_command(seat.controller, seat.valve, seat.muscle.geometry.p0), seat.valve
-            )
-        )
+        hold = float(valve_target(initial_command(seat.controller, seat.valve,
+                                                  seat.muscle.geometry.p0), seat.valve))
         m1 = seat.passive.m1
 
         def force(z, v):
@@ -383,9 +326,8 @@ class SegmentSimulator:
         L = max(int(round(T * self.fs_sim)), 4)
         T = L / self.fs_sim
         a0 = float(force(z0, v0)) / m1 - float(self._acc[a * u])
-        M = np.array(
-            [[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4], [6 * T, 12 * T**2, 20 * T**3]]
-        )
+        M = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4],
+                      [6 * T, 12 * T**2, 20 * T**3]])
         c3, c4, c5 = np.linalg.solve(M, [z0, v0, a0])
         t = np.arange(L) / self.fs_sim
         zt = c3 * t**3 + c4 * t**4 + c5 * t**5
@@ -404,8 +346,8 @@ class SegmentSimulator:
         from pamident.seat.valves import valve_target
 
         u = self.upsample
-        acc = self._acc[a * u : (b - 1) * u + 1]
-        vel = self._vel[a * u : (b - 1) * u + 1]
+        acc = self._acc[a * u:(b - 1) * u + 1]
+        vel = self._vel[a * u:(b - 1) * u + 1]
         skip = 0
         if lead:
             lacc, lvel = self._lead_in(seat, a)
@@ -414,23 +356,11 @@ class SegmentSimulator:
         lo, inv, g1, g2 = self._table(seat)
         samp, appl, applv, nz, nv = self._schedule(seat, n_steps)
         u_init = initial_command(seat.controller, seat.valve, seat.muscle.geometry.p0)
-        ph = kernel_params(
-            seat, 1.0 / self.rate_int, lo, inv, float(valve_target(u_init, seat.valve)), u_init
-        )
-        out, _ = run_kernel(
-            "numba" if numba_available() else "numpy",
-            np.ascontiguousarray(acc),
-            np.ascontiguousarray(vel),
-            self.r,
-            g1,
-            g2,
-            ph,
-            samp,
-            appl,
-            applv,
-            nz,
-            nv,
-        )
+        ph = kernel_params(seat, 1.0 / self.rate_int, lo, inv,
+                           float(valve_target(u_init, seat.valve)), u_init)
+        out, _ = run_kernel("numba" if numba_available() else "numpy",
+                            np.ascontiguousarray(acc), np.ascontiguousarray(vel), self.r,
+                            g1, g2, ph, samp, appl, applv, nz, nv)
         self.evaluations += 1
         return out[skip:]
 
@@ -449,13 +379,13 @@ class SegmentSimulator:
         cols = {c: OUTPUTS.index(CHANNELS[c]) for c in self.channels}
         out: dict[str, list] = {c: [] for c in self.channels}
         lead = self.initial_state is not None
-        for seg in self.segments if segments is None else segments:
+        for seg in (self.segments if segments is None else segments):
             sim = self._run(seat, seg.sim_start, seg.sim_stop, lead)
             i0, i1 = seg.start - seg.sim_start, seg.stop - seg.sim_start
             for c, j in cols.items():
                 # the prefilter at the simulation rate is the anti-alias filter too: its
                 # cut-off lies far below the recording's Nyquist frequency
-                y = np.convolve(sim[:, j], self._h_sim, mode="same")[:: self.upsample]
+                y = np.convolve(sim[:, j], self._h_sim, mode="same")[::self.upsample]
                 out[c].append(y[i0:i1])
         if not all(np.all(np.isfinite(np.concatenate(v))) for v in out.values()):
             raise RunError("the simulation diverged (non-finite state) at these parameters")
@@ -475,10 +405,8 @@ class SegmentSimulator:
         sim = self.outputs(seat, segs)
         parts = {}
         for c in self.channels:
-            r = [
-                (s - self.measured[c][g.start : g.stop]) / self.scales[c]
-                for s, g in zip(sim[c], segs)
-            ]
+            r = [(s - self.measured[c][g.start:g.stop]) / self.scales[c]
+                 for s, g in zip(sim[c], segs)]
             if self.offsets:
                 mean = float(np.mean(np.concatenate(r)))
                 r = [x - mean for x in r]
@@ -556,10 +484,10 @@ class SegmentSimulator:
             extra = rng.normal(0.0, input_noise, self.record.n)
             if self.upsample > 1:
                 extra = resample_poly(extra, self.upsample, 1, window=("kaiser", 8.0))
-            self._acc = np.ascontiguousarray(self._acc + extra[: self._acc.size])
+            self._acc = np.ascontiguousarray(self._acc + extra[:self._acc.size])
         try:
             sim = self._run(seat, 0, self.record.n)
         finally:
             self._acc, self._vel = saved
         names = {"body_acc": "acc", "z": "z", "p1": "p1", "p2": "p2", "u1": "u1", "u2": "u2"}
-        return {k: self._down(sim[:, OUTPUTS.index(v)])[: self.record.n] for k, v in names.items()}
+        return {k: self._down(sim[:, OUTPUTS.index(v)])[:self.record.n] for k, v in names.items()}

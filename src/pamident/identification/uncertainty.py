@@ -38,14 +38,8 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-__all__ = [
-    "curve_covariance",
-    "hac_covariance",
-    "parameter_stderr",
-    "correlations",
-    "delta_stderr",
-    "conf_interval",
-]
+__all__ = ["curve_covariance", "hac_covariance", "parameter_stderr", "correlations",
+           "delta_stderr", "conf_interval"]
 
 
 def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None:
@@ -83,11 +77,8 @@ def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None
     omega = np.empty(n)
     for idx in groups:
         rc = r[idx]
-        s_c = (
-            (1.4826 * np.median(np.abs(rc - np.median(rc))) if robust else np.sqrt(np.mean(rc**2)))
-            if idx.size
-            else 0.0
-        )
+        s_c = (1.4826 * np.median(np.abs(rc - np.median(rc))) if robust
+               else np.sqrt(np.mean(rc**2))) if idx.size else 0.0
         omega[idx] = s_c**2 * n / max(n - p, 1)
     try:
         b_inv = np.linalg.inv(jac.T @ jac)
@@ -102,18 +93,11 @@ def curve_covariance(result, groups: Sequence[np.ndarray], robust: bool) -> None
     for i, k in enumerate(names):
         par = result.params[k]
         par.stderr = float(se[i])
-        par.correl = {
-            j: float(covar[i, m] / (se[i] * se[m])) for m, j in enumerate(names) if m != i
-        }
+        par.correl = {j: float(covar[i, m] / (se[i] * se[m])) for m, j in enumerate(names) if m != i}
 
 
-def hac_covariance(
-    jac: np.ndarray,
-    residual: np.ndarray,
-    blocks: Sequence[np.ndarray],
-    weights: np.ndarray | None = None,
-    lags: int | str | None = None,
-):
+def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.ndarray],
+                   weights: np.ndarray | None = None, lags: int | str | None = None):
     """Autocorrelation-consistent covariance of a least-squares (or M-) estimate.
 
     cov = B⁻¹·S·B⁻¹·n/(n − p) with B = Σ w·JᵀJ and S = Σ over blocks and lags |l| ≤ L of
@@ -161,7 +145,7 @@ def hac_covariance(
     except np.linalg.LinAlgError:
         return None, 0
     score = J * (w * r)[:, None]
-    series: list[np.ndarray] = [score[idx].sum(axis=0) for idx in blocks]  # (T, p) per block
+    series: list[np.ndarray] = [score[idx].sum(axis=0) for idx in blocks]            # (T, p) per block
     if lags == "block":
         S = sum(np.outer(g.sum(axis=0), g.sum(axis=0)) for g in series)
         cov = b_inv @ S @ b_inv * len(series) / max(len(series) - 1, 1)
@@ -189,9 +173,8 @@ def hac_covariance(
     return cov, n_lags
 
 
-def parameter_stderr(
-    params, names: Sequence[str], undefined: Sequence[str] = ()
-) -> dict[str, float | None]:
+def parameter_stderr(params, names: Sequence[str], undefined: Sequence[str] = ()
+                     ) -> dict[str, float | None]:
     """Standard error of each parameter, ``None`` where it is not defined.
 
     Parameters
@@ -213,14 +196,8 @@ def parameter_stderr(
     for k in names:
         par = params[k]
         se = par.stderr
-        ok = (
-            par.vary
-            and not par.expr
-            and k not in undefined
-            and se is not None
-            and np.isfinite(se)
-            and se > 0
-        )
+        ok = (par.vary and not par.expr and k not in undefined and se is not None
+              and np.isfinite(se) and se > 0)
         out[k] = float(se) if ok else None
     return out
 
@@ -235,14 +212,12 @@ def correlations(params, names: Sequence[str]) -> dict[str, dict[str, float]]:
     names : sequence of str
         Parameters with a defined standard error.
     """
-    return {
-        k: {j: float(c) for j, c in (params[k].correl or {}).items() if j in names} for k in names
-    }
+    return {k: {j: float(c) for j, c in (params[k].correl or {}).items() if j in names}
+            for k in names}
 
 
-def delta_stderr(
-    func: Callable[[Mapping[str, float]], float], values: Mapping[str, float], result
-) -> float | None:
+def delta_stderr(func: Callable[[Mapping[str, float]], float], values: Mapping[str, float],
+                 result) -> float | None:
     """Standard error of ``func(values)`` from the final covariance (delta method).
 
     Parameters
@@ -268,14 +243,9 @@ def delta_stderr(
     return math.sqrt(var) if var >= 0 and np.isfinite(var) else None
 
 
-def conf_interval(
-    minimizer,
-    result,
-    values: Mapping[str, float],
-    stderr: Mapping[str, float | None],
-    sigmas: Sequence[float] = (1, 2),
-    to_si: Mapping[str, float] | None = None,
-) -> dict:
+def conf_interval(minimizer, result, values: Mapping[str, float],
+                  stderr: Mapping[str, float | None], sigmas: Sequence[float] = (1, 2),
+                  to_si: Mapping[str, float] | None = None) -> dict:
     """Profile-likelihood confidence intervals of the determined parameters, guarded.
 
     Parameters
@@ -316,14 +286,9 @@ def conf_interval(
                 warnings.simplefilter("ignore")
                 ci = lmfit.conf_interval(minimizer, result, p_names=names, sigmas=list(sigmas))
             scale = to_si or {}
-            return {
-                "method": "profile",
-                "reason": "",
-                "intervals": {
-                    k: [(float(pr), float(v) * scale.get(k, 1.0)) for pr, v in rows]
-                    for k, rows in ci.items()
-                },
-            }
+            return {"method": "profile", "reason": "",
+                    "intervals": {k: [(float(pr), float(v) * scale.get(k, 1.0)) for pr, v in rows]
+                                  for k, rows in ci.items()}}
         except Exception as exc:  # lmfit raises many kinds here
             reason = f"{type(exc).__name__}: {exc}".splitlines()[0]
     out = {}

@@ -32,46 +32,15 @@ from pamident.errors import DataError, DataWarning, UsageError
 from pamident.io.timeseries import COLUMNS
 from pamident.units import UNITS, Unit, parse_unit, unit_factor
 
-__all__ = [
-    "COLUMN_UNITS",
-    "ChannelInfo",
-    "ChannelMap",
-    "column_unit",
-    "column_stem",
-    "split_unit_suffix",
-    "apply_channel_map",
-    "propose_mapping",
-    "warn_conversions",
-]
+__all__ = ["COLUMN_UNITS", "ChannelInfo", "ChannelMap", "column_unit", "column_stem",
+           "split_unit_suffix", "apply_channel_map", "propose_mapping", "warn_conversions"]
 
 # Unit suffixes of pamident's column names (the name says the unit: time_s, force_N).
-_SUFFIX_UNITS = {
-    "s": "s",
-    "ms": "ms",
-    "mps2": "m/s2",
-    "mmps2": "mm/s2",
-    "g": "g",
-    "mps": "m/s",
-    "mmps": "mm/s",
-    "mm": "mm",
-    "m": "m",
-    "um": "um",
-    "bar": "bar",
-    "kPa": "kPa",
-    "kpa": "kPa",
-    "MPa": "MPa",
-    "Pa": "Pa",
-    "psi": "psi",
-    "mbar": "mbar",
-    "N": "N",
-    "kN": "kN",
-    "daN": "daN",
-    "V": "V",
-    "mV": "mV",
-    "W": "W",
-    "kW": "kW",
-    "Hz": "Hz",
-}
+_SUFFIX_UNITS = {"s": "s", "ms": "ms", "mps2": "m/s2", "mmps2": "mm/s2", "g": "g",
+                 "mps": "m/s", "mmps": "mm/s", "mm": "mm", "m": "m", "um": "um",
+                 "bar": "bar", "kPa": "kPa", "kpa": "kPa", "MPa": "MPa", "Pa": "Pa",
+                 "psi": "psi", "mbar": "mbar", "N": "N", "kN": "kN", "daN": "daN",
+                 "V": "V", "mV": "mV", "W": "W", "kW": "kW", "Hz": "Hz"}
 
 
 def _column_units() -> dict[str, str | None]:
@@ -159,13 +128,8 @@ class ChannelInfo:
 
     def to_dict(self) -> dict:
         """JSON-ready dict (``name``, ``unit``, ``fs_Hz``, ``samples``, ``group``)."""
-        return {
-            "name": self.name,
-            "unit": self.unit,
-            "fs_Hz": self.fs_Hz,
-            "samples": int(self.samples),
-            "group": self.group,
-        }
+        return {"name": self.name, "unit": self.unit, "fs_Hz": self.fs_Hz,
+                "samples": int(self.samples), "group": self.group}
 
 
 @dataclass(frozen=True)
@@ -202,7 +166,6 @@ class ChannelMap:
         units : iterable of str
             ``--unit`` items.
         """
-
         def pairs(items, what):
             out = {}
             for item in items or ():
@@ -224,19 +187,16 @@ class ChannelMap:
             if col not in known:
                 close = difflib.get_close_matches(col, known, n=3)
                 hint = f" (did you mean {', '.join(close)}?)" if close else ""
-                raise UsageError(
-                    f"map: {col!r} is not a pamident column{hint}; columns are "
-                    f"{', '.join(sorted(known))}"
-                )
-        dup = [ch for ch in set(self.columns.values()) if list(self.columns.values()).count(ch) > 1]
+                raise UsageError(f"map: {col!r} is not a pamident column{hint}; columns are "
+                                 f"{', '.join(sorted(known))}")
+        dup = [ch for ch in set(self.columns.values())
+               if list(self.columns.values()).count(ch) > 1]
         if dup:
             raise UsageError(f"map: channel {dup[0]!r} is mapped onto more than one column")
         for name, unit in self.units.items():
             if parse_unit(unit) is None:
-                raise UsageError(
-                    f"unit for {name}: {unit!r} is not a unit pamident knows "
-                    f"({', '.join(sorted(UNITS))})"
-                )
+                raise UsageError(f"unit for {name}: {unit!r} is not a unit pamident knows "
+                                 f"({', '.join(sorted(UNITS))})")
 
     def __bool__(self) -> bool:
         return bool(self.columns or self.units)
@@ -290,9 +250,8 @@ def apply_channel_map(frame, cmap: ChannelMap | None = None, source: str = "tabl
             close = difflib.get_close_matches(channel, names, n=3, cutoff=0.5)
             hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
             listed = ", ".join(map(repr, names[:12])) + (" ..." if len(names) > 12 else "")
-            raise DataError(
-                f"{source}: no channel {channel!r} to map onto {col}{hint} (channels: {listed})"
-            )
+            raise DataError(f"{source}: no channel {channel!r} to map onto {col}{hint} "
+                            f"(channels: {listed})")
         rename[channel] = col
     # Channels named "<column stem>_<unit>" (force_kN, time_ms) become that column.
     taken = set(rename.values()) | (set(names) - set(rename))
@@ -300,27 +259,17 @@ def apply_channel_map(frame, cmap: ChannelMap | None = None, source: str = "tabl
         if name in rename or name in COLUMN_UNITS:
             continue
         stem, suffix = split_unit_suffix(name)
-        column = next(
-            (
-                c
-                for c in COLUMN_UNITS
-                if column_stem(c) == stem
-                and (cu := column_unit(c)) is not None
-                and suffix is not None
-                and cu.quantity == suffix.quantity
-            ),
-            None,
-        )
+        column = next((c for c in COLUMN_UNITS if column_stem(c) == stem
+                       and (cu := column_unit(c)) is not None and suffix is not None
+                       and cu.quantity == suffix.quantity), None)
         if column is not None and suffix is not None and column not in taken:
             rename[name] = column
             taken.add(column)
             file_units.setdefault(name, suffix.symbol)
     clash = [c for c in set(rename.values()) if c in names and c not in rename]
     if clash:
-        raise DataError(
-            f"{source}: the file already has a channel {clash[0]!r}; map it away "
-            f"or map another channel onto a different column"
-        )
+        raise DataError(f"{source}: the file already has a channel {clash[0]!r}; map it away "
+                        f"or map another channel onto a different column")
     out = frame.rename(columns=rename) if rename else frame
     sources = {new: old for old, new in rename.items()}
     conversions, declared = [], []
@@ -340,41 +289,28 @@ def apply_channel_map(frame, cmap: ChannelMap | None = None, source: str = "tabl
             continue
         unit = parse_unit(given)
         if unit is None:
-            raise DataError(
-                f"{source}: {_who(col, channel)} has unit {given!r}, which pamident "
-                f"does not know; pass --unit {column_stem(col)}={target.symbol} "
-                f"(or the unit it is in)"
-            )
+            raise DataError(f"{source}: {_who(col, channel)} has unit {given!r}, which pamident "
+                            f"does not know; pass --unit {column_stem(col)}={target.symbol} "
+                            f"(or the unit it is in)")
         if unit.quantity != target.quantity:
-            raise DataError(
-                f"{source}: {_who(col, channel)} is in {given} ({unit.quantity}), "
-                f"not {target.quantity}; {col} needs {target.symbol}"
-                + (
-                    " — convert with the sensor's sensitivity first"
-                    if unit.quantity == "voltage"
-                    else ""
-                )
-            )
+            raise DataError(f"{source}: {_who(col, channel)} is in {given} ({unit.quantity}), "
+                            f"not {target.quantity}; {col} needs {target.symbol}"
+                            + (" — convert with the sensor's sensitivity first"
+                               if unit.quantity == "voltage" else ""))
         factor = unit_factor(unit, target)
         if factor != 1.0:
             values = np.asarray(out[col], dtype=float) * factor
             if not np.all(np.isfinite(values[np.isfinite(np.asarray(out[col], dtype=float))])):
-                raise DataError(
-                    f"{source}: {col} overflows when converted from {unit.symbol} "
-                    f"to {target.symbol}"
-                )
+                raise DataError(f"{source}: {col} overflows when converted from {unit.symbol} "
+                                f"to {target.symbol}")
             out[col] = values
-            conversions.append(
-                f"{col}: {unit.symbol} → {target.symbol} × {factor:g} (unit from {origin})"
-            )
+            conversions.append(f"{col}: {unit.symbol} → {target.symbol} × {factor:g} "
+                               f"(unit from {origin})")
     if out is frame:
         out = frame.copy(deep=False)
     out.attrs.update(frame.attrs)
-    out.attrs["units"] = {
-        sources.get(str(c), str(c)): file_units.get(sources.get(str(c), str(c)))
-        for c in out.columns
-        if file_units.get(sources.get(str(c), str(c)))
-    }
+    out.attrs["units"] = {sources.get(str(c), str(c)): file_units.get(sources.get(str(c), str(c)))
+                          for c in out.columns if file_units.get(sources.get(str(c), str(c)))}
     out.attrs["conversions"] = conversions
     out.attrs["declared"] = declared
     out.attrs["sources"] = sources
@@ -437,17 +373,9 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
         if ch.name in COLUMN_UNITS:
             take(ch.name, ch, ch.unit)
             continue
-        target = next(
-            (
-                c
-                for c in COLUMN_UNITS
-                if column_stem(c) == stem
-                and suffix is not None
-                and (cu := column_unit(c)) is not None
-                and cu.quantity == suffix.quantity
-            ),
-            None,
-        )
+        target = next((c for c in COLUMN_UNITS if column_stem(c) == stem and suffix is not None
+                       and (cu := column_unit(c)) is not None
+                       and cu.quantity == suffix.quantity), None)
         if target is not None and suffix is not None and take(target, ch, suffix.symbol):
             continue
         rest.append(ch)
@@ -479,28 +407,20 @@ def propose_mapping(channels, have_time: bool = False) -> dict:
         leftover.append(ch)
     for ch in accelerations:
         w = _words(ch.name)
-        side = (
-            "platform_acc_mps2"
-            if any(k in w for k in _PLATFORM_WORDS)
-            else "body_acc_mps2"
-            if any(k in w for k in _BODY_WORDS)
-            else None
-        )
+        side = ("platform_acc_mps2" if any(k in w for k in _PLATFORM_WORDS) else
+                "body_acc_mps2" if any(k in w for k in _BODY_WORDS) else None)
         if side is None or not take(side, ch, ch.unit):
             leftover.append(ch)
     if len(accelerations) == 2 and not ({"platform_acc_mps2", "body_acc_mps2"} & taken):
         a, b = accelerations
-        out["notes"].append(
-            f"two accelerations, {a.name!r} and {b.name!r}: say which is the "
-            "platform and which the seat with --map platform_acc_mps2=... "
-            "--map body_acc_mps2=..."
-        )
+        out["notes"].append(f"two accelerations, {a.name!r} and {b.name!r}: say which is the "
+                            "platform and which the seat with --map platform_acc_mps2=... "
+                            "--map body_acc_mps2=...")
     out["unassigned"] = [ch.name for ch in leftover]
     for ch in channels:
         if ch.name in out["map"].values() and parse_unit(ch.unit) is None and ch.unit:
-            out["notes"].append(
-                f"{ch.name!r} has unit {ch.unit!r}, unknown to pamident: declare it with --unit"
-            )
+            out["notes"].append(f"{ch.name!r} has unit {ch.unit!r}, unknown to pamident: "
+                                "declare it with --unit")
     return out
 
 

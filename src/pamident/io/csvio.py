@@ -23,14 +23,8 @@ from pathlib import Path
 from pamident.errors import DataError
 from pamident.io import outputs
 
-__all__ = [
-    "parse_header",
-    "read_commented_csv",
-    "row_location",
-    "coerce_numeric",
-    "format_header",
-    "write_commented_csv",
-]
+__all__ = ["parse_header", "read_commented_csv", "row_location", "coerce_numeric",
+           "format_header", "write_commented_csv"]
 
 #: Bytes of a file inspected to tell text from binary.
 _SNIFF_BYTES = 8192
@@ -104,9 +98,8 @@ def parse_header(lines: Iterable[str]) -> dict[str, str]:
     return meta
 
 
-def read_commented_csv(
-    path: str | os.PathLike, numeric: Iterable[str] = (), *, usecols: Iterable[str] | None = None
-):
+def read_commented_csv(path: str | os.PathLike, numeric: Iterable[str] = (), *,
+                       usecols: Iterable[str] | None = None):
     """Read a CSV file with an optional ``# key: value`` header.
 
     Parameters
@@ -247,12 +240,9 @@ def format_header(meta: Mapping[str, object]) -> str:
     return "".join(out)
 
 
-def write_commented_csv(
-    path: str | os.PathLike,
-    frame,
-    meta: Mapping[str, object] | Iterable[tuple[str, object]] = (),
-    float_format: str = "%.6g",
-) -> Path:
+def write_commented_csv(path: str | os.PathLike, frame,
+                        meta: Mapping[str, object] | Iterable[tuple[str, object]] = (),
+                        float_format: str = "%.6g") -> Path:
     """Write ``frame`` with a ``# key: value`` header to ``path`` atomically.
 
     Parameters

@@ -102,11 +102,7 @@ def _blocks(lines, sep, decimal):
     prev = 0
     for e in ends:
         start = e
-        while (
-            start > prev
-            and lines[start - 1].strip()
-            and not _is_data(lines[start - 1], sep, decimal)
-        ):
+        while start > prev and lines[start - 1].strip() and not _is_data(lines[start - 1], sep, decimal):
             start -= 1
         if blocks:  # the previous block's data end where this header starts
             blocks[-1][2] = start
@@ -145,13 +141,12 @@ def read_lvm(path, *, group=None, wanted=()):
     if not text.strip():
         raise DataError(f"{path}: the file is empty")
     lines = text.splitlines()
-    if not any(line.startswith(END_OF_HEADER) for line in lines[:400]) and not any(
-        line.startswith(END_OF_HEADER) for line in lines
-    ):
+    if not any(line.startswith(END_OF_HEADER) for line in lines[:400]) and \
+            not any(line.startswith(END_OF_HEADER) for line in lines):
         raise DataError(f"{path}: no {END_OF_HEADER} line; not a LabVIEW Measurement (.lvm) file")
     head_end = next(i for i, line in enumerate(lines) if line.startswith(END_OF_HEADER))
     tag = next((ln for ln in lines[:head_end] if ln.startswith("Separator")), "Separator\tTab")
-    sep = "," if tag[len("Separator") : len("Separator") + 1] == "," else "\t"
+    sep = "," if tag[len("Separator"):len("Separator") + 1] == "," else "\t"
     header = {k: " ".join(c for c in v if c) for k, v in _tags(lines[:head_end], sep).items()}
     decimal = header.get("Decimal_Separator", ".").strip() or "."
     if sep == "," and decimal == ",":
@@ -189,10 +184,8 @@ def _segment(path, lines, body, tags, sep, decimal, number):
         return None
     bad = next((i for i in rows if not _is_data(lines[i], sep, decimal)), None)
     if bad is not None:
-        raise DataError(
-            f"{path}: line {bad + 1} of the LabVIEW data is neither a data row "
-            f"nor a header: {lines[bad][:60]!r}"
-        )
+        raise DataError(f"{path}: line {bad + 1} of the LabVIEW data is neither a data row "
+                        f"nor a header: {lines[bad][:60]!r}")
     names = [c.strip() for c in lines[first].split(sep)] if names_given else []
     while names and names[-1] == "":
         names.pop()
@@ -200,47 +193,28 @@ def _segment(path, lines, body, tags, sep, decimal, number):
     if not names:
         width = lines[rows[0]].count(sep) + 1
         # no headings row: LabVIEW's own default names, after the x column
-        names = ["X_Value"] + [
-            "Untitled" if j == 0 else f"Untitled {j}" for j in range(max(n_channels, width - 1))
-        ]
+        names = ["X_Value"] + ["Untitled" if j == 0 else f"Untitled {j}"
+                               for j in range(max(n_channels, width - 1))]
     width = len(names)
     block = "\n".join(lines[i] for i in rows)
     try:
-        frame = pd.read_csv(
-            io.StringIO(block),
-            sep=sep,
-            header=None,
-            names=range(width + 2),
-            decimal=decimal,
-            quoting=3,
-            skip_blank_lines=True,
-            engine="c",
-            low_memory=False,
-        )
+        frame = pd.read_csv(io.StringIO(block), sep=sep, header=None, names=range(width + 2),
+                            decimal=decimal, quoting=3, skip_blank_lines=True, engine="c",
+                            low_memory=False)
     except (pd.errors.ParserError, ValueError) as exc:
         first_err = str(exc).splitlines()[0]
-        raise DataError(
-            f"{path}: LabVIEW segment {number} has a row with more values than "
-            f"its {width} column headings ({first_err})"
-        ) from None
+        raise DataError(f"{path}: LabVIEW segment {number} has a row with more values than "
+                        f"its {width} column headings ({first_err})") from None
     extra = frame.iloc[:, width:]
     if extra.notna().any().any():
         i = int(np.argmax(extra.notna().any(axis=1).to_numpy()))
-        raise DataError(
-            f"{path}: line {rows[i] + 1} has more values than the {width} column "
-            "headings of its segment"
-        )
+        raise DataError(f"{path}: line {rows[i] + 1} has more values than the {width} column "
+                        "headings of its segment")
     frame = frame.iloc[:, :width]
     frame.columns = range(width)
     first_line = rows[0] + 1 if rows[-1] - rows[0] == len(rows) - 1 else None
-    return {
-        "number": number,
-        "names": names,
-        "frame": frame,
-        "tags": tags,
-        "first_line": first_line,
-        "rows": len(rows),
-    }
+    return {"number": number, "names": names, "frame": frame, "tags": tags,
+            "first_line": first_line, "rows": len(rows)}
 
 
 def _choose(path, segments, group, wanted):
@@ -251,10 +225,8 @@ def _choose(path, segments, group, wanted):
         try:
             k = int(text)
         except ValueError:
-            raise DataError(
-                f"{path}: group {group!r} of an LVM file must be a segment "
-                f"number; the file holds {labels}"
-            ) from None
+            raise DataError(f"{path}: group {group!r} of an LVM file must be a segment "
+                            f"number; the file holds {labels}") from None
         if not 1 <= k <= len(segments):
             raise DataError(f"{path}: no segment {k}; the file holds {labels}")
         return [segments[k - 1]]
@@ -265,10 +237,8 @@ def _choose(path, segments, group, wanted):
         holding = [s for s in segments if all(w in s["names"] for w in wanted)]
         if holding:
             return [s for s in holding if s["names"] == holding[0]["names"]]
-    raise DataError(
-        f"{path}: the segments have different channels ({labels}); choose one "
-        "with group=N (--group N)"
-    )
+    raise DataError(f"{path}: the segments have different channels ({labels}); choose one "
+                    "with group=N (--group N)")
 
 
 def _describe(seg) -> str:
@@ -291,11 +261,8 @@ def _assemble(path, meta, segments, n_segments):
     multi = names.count("X_Value") > 1
     x_at = [j for j, n in enumerate(names) if n == "X_Value"]
     channel_at = [j for j, n in enumerate(names) if n not in ("X_Value", "Comment")]
-    frame = (
-        pd.concat([s["frame"] for s in segments], ignore_index=True)
-        if len(segments) > 1
-        else segments[0]["frame"]
-    )
+    frame = pd.concat([s["frame"] for s in segments], ignore_index=True) \
+        if len(segments) > 1 else segments[0]["frame"]
     starts = np.cumsum([0] + [s["rows"] for s in segments])[:-1]
     tags = segments[0]["tags"]
     units, channels, empty, notes, rates = {}, [], [], [], []
@@ -313,26 +280,14 @@ def _assemble(path, meta, segments, n_segments):
             fs = None
         n_rows = int(col.notna().sum())
         said = _per_channel(tags, "Samples", m, multi)
-        total = (
-            sum(
-                int(float(_per_channel(s["tags"], "Samples", m, multi) or 0) or 0) for s in segments
-            )
-            if said
-            else None
-        )
+        total = sum(int(float(_per_channel(s["tags"], "Samples", m, multi) or 0) or 0)
+                    for s in segments) if said else None
         if total is not None and total != n_rows:
             notes.append(f"{name}: header says {total} samples, the file holds {n_rows}")
         units[name] = unit or None
         rates.append((name, fs))
-        channels.append(
-            ChannelInfo(
-                name,
-                unit or None,
-                fs,
-                n_rows,
-                f"segment {segments[0]['number']}" if n_segments > 1 else None,
-            )
-        )
+        channels.append(ChannelInfo(name, unit or None, fs, n_rows,
+                                    f"segment {segments[0]['number']}" if n_segments > 1 else None))
     # x axis: one column (One), one per channel (Multi) or none (No: from X0 and Delta_X)
     x_dim = _per_channel(tags, "X_Dimension", 0, multi) or "Time"
     time_name = "time_s" if x_dim.lower() == "time" else "X_Value"
@@ -341,11 +296,7 @@ def _assemble(path, meta, segments, n_segments):
     xs = [frame[j] for j in x_at]
     have_x = bool(xs) and xs[0].notna().any()
     fs_known = [fs for _, fs in rates if fs]
-    fs = (
-        fs_known[0]
-        if fs_known and all(abs(f - fs_known[0]) <= 1e-9 * f for f in fs_known)
-        else None
-    )
+    fs = fs_known[0] if fs_known and all(abs(f - fs_known[0]) <= 1e-9 * f for f in fs_known) else None
     if multi and have_x:
         ref = pd.to_numeric(xs[0], errors="coerce")
         for m, x in enumerate(xs[1:], start=1):
@@ -353,11 +304,9 @@ def _assemble(path, meta, segments, n_segments):
             both = ref.notna() & xv.notna()
             if not np.allclose(ref[both], xv[both], rtol=1e-9, atol=0):
                 name = names[x_at[m] + 1] if x_at[m] + 1 < len(names) else f"channel {m + 1}"
-                raise DataError(
-                    f"{path}: the LabVIEW channels have different X_Value axes "
-                    f"({name} differs from {names[x_at[0] + 1]}); export them with "
-                    "one x column or read the channels separately"
-                )
+                raise DataError(f"{path}: the LabVIEW channels have different X_Value axes "
+                                f"({name} differs from {names[x_at[0] + 1]}); export them with "
+                                "one x column or read the channels separately")
     if have_x:
         out.insert(0, time_name, pd.to_numeric(xs[0], errors="coerce").to_numpy(dtype=float))
     elif fs is not None:
@@ -368,7 +317,7 @@ def _assemble(path, meta, segments, n_segments):
                 x0v = float(x0.replace(",", "."))
             except ValueError:
                 x0v = 0.0
-            t[start : start + s["rows"]] = x0v + np.arange(s["rows"]) / fs
+            t[start:start + s["rows"]] = x0v + np.arange(s["rows"]) / fs
         out.insert(0, time_name, t)
     if "Comment" in names:
         comment = frame[names.index("Comment")]
@@ -379,23 +328,19 @@ def _assemble(path, meta, segments, n_segments):
     if notes:
         meta["lvm.samples"] = "; ".join(notes)
     if n_segments > 1:
-        meta["lvm.segments"] = f"{n_segments} segments" + (
-            f"; read segment {segments[0]['number']}"
-            if len(segments) == 1
-            else f"; {len(segments)} joined"
-        )
+        meta["lvm.segments"] = (f"{n_segments} segments"
+                                + (f"; read segment {segments[0]['number']}" if len(segments) == 1
+                                   else f"; {len(segments)} joined"))
     dups = sorted(c for c, n in Counter(out.columns).items() if n > 1)
     if dups:
         raise DataError(f"{path}: duplicated column(s) {', '.join(dups)}; keep one of each")
-    out.attrs.update(
-        {
-            "units": {k: v for k, v in units.items() if v},
-            "channels": channels,
-            "fs_Hz": fs,
-            "first_line": segments[0]["first_line"] if len(segments) == 1 else None,
-            "segments": [int(s) for s in starts] if len(segments) > 1 else None,
-        }
-    )
+    out.attrs.update({
+        "units": {k: v for k, v in units.items() if v},
+        "channels": channels,
+        "fs_Hz": fs,
+        "first_line": segments[0]["first_line"] if len(segments) == 1 else None,
+        "segments": [int(s) for s in starts] if len(segments) > 1 else None,
+    })
     return meta, out
 
 

@@ -45,39 +45,17 @@ from pamident.units import unit_factor
 __all__ = ["read_mat", "RATE_NAMES", "STEP_NAMES", "TIME_NAMES"]
 
 #: Scalar names (lower case, underscores dropped) holding a sampling rate [Hz].
-RATE_NAMES = (
-    "fs",
-    "fsamp",
-    "samplerate",
-    "samplingrate",
-    "samplingfrequency",
-    "srate",
-    "rate",
-    "sr",
-    "fsample",
-    "samplefreq",
-    "fshz",
-)
+RATE_NAMES = ("fs", "fsamp", "samplerate", "samplingrate", "samplingfrequency", "srate",
+              "rate", "sr", "fsample", "samplefreq", "fshz")
 #: Scalar names (lower case, underscores dropped) holding a sampling interval [s].
-STEP_NAMES = (
-    "dt",
-    "ts",
-    "deltat",
-    "deltax",
-    "sampletime",
-    "samplinginterval",
-    "sampleinterval",
-    "tsample",
-    "dts",
-)
+STEP_NAMES = ("dt", "ts", "deltat", "deltax", "sampletime", "samplinginterval",
+              "sampleinterval", "tsample", "dts")
 #: Vector names (lower case) taken as the time axis.
 TIME_NAMES = ("t", "time", "tt", "timevec", "timevector", "time_s", "t_s")
 
 #: MATLAB classes stored as MCOS objects (opaque to SciPy and pamident).
-_OBJECT_HINT = (
-    "save its columns as plain variables, e.g. s = table2struct(T, "
-    "'ToScalar', true); save(FILE, '-struct', 's'), or writetable(T, 'x.csv')"
-)
+_OBJECT_HINT = ("save its columns as plain variables, e.g. s = table2struct(T, "
+                "'ToScalar', true); save(FILE, '-struct', 's'), or writetable(T, 'x.csv')")
 
 
 @dataclass
@@ -100,9 +78,8 @@ class _Table:
 # -- reading the file into a tree ------------------------------------------------------
 def _is_v73(path: Path) -> bool:
     head = path.read_bytes()[:128] if path.stat().st_size < 1 << 20 else open(path, "rb").read(128)
-    return (
-        len(head) == 128 and head[124:126] in (b"\x00\x02", b"\x02\x00") and head[:6] == b"MATLAB"
-    )
+    return len(head) == 128 and head[124:126] in (b"\x00\x02", b"\x02\x00") and \
+        head[:6] == b"MATLAB"
 
 
 def _load_v5(path: Path) -> dict:
@@ -114,9 +91,8 @@ def _load_v5(path: Path) -> dict:
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # duplicate 'None' names of MCOS objects
-            raw = scipy.io.loadmat(
-                path, squeeze_me=False, struct_as_record=False, chars_as_strings=True
-            )
+            raw = scipy.io.loadmat(path, squeeze_me=False, struct_as_record=False,
+                                   chars_as_strings=True)
     except NotImplementedError:  # pragma: no cover - v7.3 is detected before
         raise DataError(f"{path}: a MATLAB v7.3 file SciPy cannot read") from None
     except Exception as exc:  # scipy raises ValueError/TypeError/OSError on foreign bytes
@@ -168,18 +144,14 @@ def _load_v73(path: Path) -> dict:
     try:
         import h5py
     except ImportError:  # pragma: no cover - h5py is in the pinned environment
-        raise RunError(
-            f"{path}: is a MATLAB v7.3 (HDF5) file; reading it needs h5py "
-            "(pip install h5py), or re-save it with save(FILE, VARS..., '-v7')"
-        ) from None
+        raise RunError(f"{path}: is a MATLAB v7.3 (HDF5) file; reading it needs h5py "
+                       "(pip install h5py), or re-save it with save(FILE, VARS..., '-v7')") from None
     try:
         f = h5py.File(path, "r")
     except Exception as exc:
-        raise DataError(
-            f"{path}: a MATLAB v7.3 file whose HDF5 part cannot be read "
-            f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}); "
-            "re-save it in MATLAB with save(FILE, VARS..., '-v7')"
-        ) from None
+        raise DataError(f"{path}: a MATLAB v7.3 file whose HDF5 part cannot be read "
+                        f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}); "
+                        "re-save it in MATLAB with save(FILE, VARS..., '-v7')") from None
 
     def cls_of(obj):
         c = obj.attrs.get("MATLAB_class", b"")
@@ -193,19 +165,11 @@ def _load_v73(path: Path) -> dict:
             if cls not in ("struct", ""):
                 return _Opaque(cls)
             return {k: node(obj[k], depth + 1) for k in obj if not k.startswith("#")}
-        if "MATLAB_object_decode" in obj.attrs or cls in (
-            "table",
-            "timetable",
-            "string",
-            "datetime",
-            "categorical",
-            "duration",
-            "containers.Map",
-        ):
+        if "MATLAB_object_decode" in obj.attrs or cls in ("table", "timetable", "string",
+                                                           "datetime", "categorical",
+                                                           "duration", "containers.Map"):
             return _Opaque(cls or "object")
-        if "MATLAB_empty" in obj.attrs and int(
-            np.asarray(obj.attrs["MATLAB_empty"]).reshape(-1)[0]
-        ):
+        if "MATLAB_empty" in obj.attrs and int(np.asarray(obj.attrs["MATLAB_empty"]).reshape(-1)[0]):
             return np.zeros((0, 0))
         data = obj[()]
         if obj.dtype.kind == "O" or cls == "cell":  # object references
@@ -234,10 +198,8 @@ def _load_v73(path: Path) -> dict:
     except DataError:
         raise
     except Exception as exc:
-        raise DataError(
-            f"{path}: a MATLAB v7.3 file with data pamident cannot decode "
-            f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
-        ) from None
+        raise DataError(f"{path}: a MATLAB v7.3 file with data pamident cannot decode "
+                        f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
 
 
 # -- the tree as candidate tables --------------------------------------------------------
@@ -325,14 +287,8 @@ def _candidates(tree: dict):
             top_cols[name] = _vector(v)
         elif _matrix(v) is not None:
             m = _matrix(v)
-            tables.append(
-                _Table(
-                    name,
-                    f"{m.shape[0]}x{m.shape[1]} array {name}",
-                    {f"{name}_{j + 1}": m[:, j] for j in range(m.shape[1])},
-                    {},
-                )
-            )
+            tables.append(_Table(name, f"{m.shape[0]}x{m.shape[1]} array {name}",
+                                 {f"{name}_{j + 1}": m[:, j] for j in range(m.shape[1])}, {}))
         elif _scalar(v) is not None or isinstance(v, str):
             top_scalars[name] = v if isinstance(v, str) else _scalar(v)
         else:
@@ -356,28 +312,22 @@ def _pick(path, tables, variable, wanted, opaque):
             if t.name == var:
                 return t
         for t in tables:  # a field of a struct: variable="rec.sensors"
-            sub = {
-                p[len(var) - len(t.name) :].lstrip("."): c
-                for p, c in t.columns.items()
-                if t.name and (f"{t.name}.{p}").startswith(var + ".")
-            }
+            sub = {p[len(var) - len(t.name):].lstrip("."): c for p, c in t.columns.items()
+                   if t.name and (f"{t.name}.{p}").startswith(var + ".")}
             if sub:
                 return _Table(var, f"struct {var}", sub, t.scalars)
         also = f"; unreadable: {', '.join(opaque)}" if opaque else ""
-        raise DataError(
-            f"{path}: no table {var!r} in the MATLAB file (tables: {names or 'none'}{also})"
-        )
+        raise DataError(f"{path}: no table {var!r} in the MATLAB file (tables: "
+                        f"{names or 'none'}{also})")
     if len(tables) == 1:
         return tables[0]
-    scores = [
-        sum(w in _leaf_names(t.columns).values() or w in t.columns for w in wanted) for t in tables
-    ]
+    scores = [sum(w in _leaf_names(t.columns).values() or w in t.columns for w in wanted)
+              for t in tables]
     best = max(scores) if scores else 0
     if best > 0 and scores.count(best) == 1:
         return tables[scores.index(best)]
-    raise DataError(
-        f"{path}: holds several tables ({names}); choose one with variable=NAME (--variable NAME)"
-    )
+    raise DataError(f"{path}: holds several tables ({names}); choose one with "
+                    "variable=NAME (--variable NAME)")
 
 
 def _rate(scalars: dict):
@@ -390,11 +340,7 @@ def _rate(scalars: dict):
         key = stem.lower().replace("_", "")
         full = leaf.lower().replace("_", "")
         if key in RATE_NAMES or full in RATE_NAMES:
-            factor = (
-                unit_factor(unit, "Hz")
-                if unit is not None and unit.quantity == "frequency"
-                else 1.0
-            )
+            factor = unit_factor(unit, "Hz") if unit is not None and unit.quantity == "frequency" else 1.0
             return value * factor, name
         if key in STEP_NAMES or full in STEP_NAMES:
             factor = unit_factor(unit, "s") if unit is not None and unit.quantity == "time" else 1.0
@@ -431,22 +377,16 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
     tables, scalars, meta, opaque = _candidates(tree)
     meta = {**{k: _text(v) for k, v in scalars.items()}, **meta}
     if opaque:
-        meta["unreadable"] = (
-            f"{', '.join(opaque)}: MATLAB class objects (MCOS opaque "
-            f"data) pamident cannot decode; {_OBJECT_HINT}"
-        )
+        meta["unreadable"] = (f"{', '.join(opaque)}: MATLAB class objects (MCOS opaque "
+                              f"data) pamident cannot decode; {_OBJECT_HINT}")
     if not tables:
         readable = ", ".join(k for k in tree if k not in {o.split(" (")[0] for o in opaque})
         if opaque:
-            raise DataError(
-                f"{path}: {', '.join(opaque)} cannot be read (MATLAB class objects, "
-                f"MCOS opaque data); readable variables: {readable or 'none'}; "
-                f"{_OBJECT_HINT}"
-            )
-        raise DataError(
-            f"{path}: holds no table (no vectors, 2-D arrays or structs of "
-            f"vectors; variables: {readable or 'none'})"
-        )
+            raise DataError(f"{path}: {', '.join(opaque)} cannot be read (MATLAB class objects, "
+                            f"MCOS opaque data); readable variables: {readable or 'none'}; "
+                            f"{_OBJECT_HINT}")
+        raise DataError(f"{path}: holds no table (no vectors, 2-D arrays or structs of "
+                        f"vectors; variables: {readable or 'none'})")
     table = _pick(path, tables, variable, list(wanted), opaque)
     cols = dict(table.columns)
     if columns is not None:
@@ -454,9 +394,8 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
     named = _leaf_names(cols) if table.name else {p: p for p in cols}
     frame, others = _one_length(cols, named, list(wanted))
     meta.update(others)
-    meta.update(
-        {f"{table.name}.{k}" if table.name else k: _text(v) for k, v in table.scalars.items()}
-    )
+    meta.update({f"{table.name}.{k}" if table.name else k: _text(v)
+                 for k, v in table.scalars.items()})
     for t in tables:
         if t is not table and t.name:
             meta.setdefault(t.name, f"{t.what} (not read)")
@@ -466,19 +405,9 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
         stem, unit = split_unit_suffix(name)
         if unit is not None:
             units[name] = unit.symbol
-    time_col = next(
-        (
-            c
-            for c in frame.columns
-            if str(c).lower() in TIME_NAMES
-            or (
-                split_unit_suffix(str(c))[0].lower() in ("t", "time")
-                and units.get(c)
-                and units[c] in ("s", "ms", "us", "min")
-            )
-        ),
-        None,
-    )
+    time_col = next((c for c in frame.columns if str(c).lower() in TIME_NAMES
+                     or (split_unit_suffix(str(c))[0].lower() in ("t", "time")
+                     and units.get(c) and units[c] in ("s", "ms", "us", "min"))), None)
     if "time_s" not in frame.columns:
         if time_col is not None and str(time_col).lower() in TIME_NAMES:
             frame = frame.rename(columns={time_col: "time_s"})
@@ -486,13 +415,9 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
                 units["time_s"] = units.pop(time_col)
         elif time_col is None and fs is not None and len(frame):
             frame.insert(0, "time_s", np.arange(len(frame)) / fs)
-            meta["time_s"] = (
-                f"from {rate_name} = {scalars.get(rate_name, table.scalars.get(rate_name))}"
-            )
-    channels = [
-        ChannelInfo(str(c), units.get(c), fs, int(len(frame)), table.name or None)
-        for c in frame.columns
-    ]
+            meta["time_s"] = f"from {rate_name} = {scalars.get(rate_name, table.scalars.get(rate_name))}"
+    channels = [ChannelInfo(str(c), units.get(c), fs, int(len(frame)), table.name or None)
+                for c in frame.columns]
     frame.attrs.update({"units": units, "channels": channels, "fs_Hz": fs})
     return meta, frame
 
@@ -500,9 +425,8 @@ def read_mat(path, *, variable=None, columns=None, wanted=()):
 def _name_columns(path, table, cols, names):
     """Rename the columns of a 2-D array by position."""
     if len(names) != len(cols):
-        raise DataError(
-            f"{path}: columns= names {len(names)} columns but {table.what} has {len(cols)}"
-        )
+        raise DataError(f"{path}: columns= names {len(names)} columns but {table.what} "
+                        f"has {len(cols)}")
     return {str(new): v for new, v in zip(names, cols.values()) if new}
 
 
@@ -518,11 +442,8 @@ def _one_length(cols, named, wanted):
         counts[n] = counts.get(n, 0) + 1
     n = max(counts, key=lambda k: (counts[k], k))
     frame = pd.DataFrame({named[p]: _plain(v) for p, v in cols.items() if len(v) == n})
-    others = {
-        named[p]: f"vector of {len(v)} values (not a column: the table has {n} rows)"
-        for p, v in cols.items()
-        if len(v) != n
-    }
+    others = {named[p]: f"vector of {len(v)} values (not a column: the table has {n} rows)"
+              for p, v in cols.items() if len(v) != n}
     return frame, others
 
 
@@ -538,3 +459,4 @@ def _text(value) -> str:
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
         return f"{value:g}" if abs(value) < 1e6 else str(int(value))
     return " ".join(str(value).split())
+

@@ -26,19 +26,8 @@ import numpy as np
 
 from pamident.errors import RunError, UsageError
 
-__all__ = [
-    "STDOUT",
-    "is_stdout",
-    "atomic_path",
-    "atomic_paths",
-    "ensure_folder",
-    "write_text",
-    "write_bytes",
-    "to_json_text",
-    "json_ready",
-    "write_json",
-    "save_figure",
-]
+__all__ = ["STDOUT", "is_stdout", "atomic_path", "atomic_paths", "ensure_folder", "write_text",
+           "write_bytes", "to_json_text", "json_ready", "write_json", "save_figure"]
 
 #: The path that means "standard output".
 STDOUT = "-"
@@ -130,8 +119,7 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp_name = tempfile.mkstemp(
-            prefix=f".{path.name}.",
-            suffix=suffix if suffix is not None else path.suffix,
+            prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix,
             dir=path.parent,
         )
     except OSError as exc:
@@ -148,9 +136,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
         try:
             os.replace(tmp_path, path)
         except OSError as exc:
-            raise RunError(
-                f"{path}: could not move the result into place ({exc.strerror or exc})"
-            ) from None
+            raise RunError(f"{path}: could not move the result into place "
+                           f"({exc.strerror or exc})") from None
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
@@ -196,9 +183,8 @@ def ensure_folder(path: str | os.PathLike) -> Path:
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        raise UsageError(
-            f"{path}: cannot write there ({exc.strerror or exc}); give another folder"
-        ) from None
+        raise UsageError(f"{path}: cannot write there ({exc.strerror or exc}); give another "
+                         "folder") from None
     return path
 
 
@@ -246,7 +232,7 @@ def _plain(obj: Any):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         if len(obj) > _NUMERIC_RUN and _finite_floats(obj):
-            return list(obj)  # already plain: no pass over every element
+            return list(obj)              # already plain: no pass over every element
         return [_plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
         if obj.dtype.kind == "f" and np.isfinite(obj).all():
@@ -304,7 +290,8 @@ def _numeric_runs(obj, runs: list, mark: str):
     if isinstance(obj, dict):
         return {k: _numeric_runs(v, runs, mark) for k, v in obj.items()}
     if isinstance(obj, list):
-        if len(obj) > _NUMERIC_RUN and all(type(v) in (float, int) or v is None for v in obj):
+        if len(obj) > _NUMERIC_RUN and all(
+                type(v) in (float, int) or v is None for v in obj):
             runs.append(obj)
             return mark % (len(runs) - 1)
         return [_numeric_runs(v, runs, mark) for v in obj]
@@ -331,11 +318,8 @@ def to_json_text(obj: Any, indent: int = 2) -> str:
     skeleton = _numeric_runs(_plain(obj), runs, token + "-%d")
     text = json.dumps(skeleton, indent=indent, allow_nan=False)
     if runs:
-        text = re.sub(
-            f'"{token}-([0-9]+)"',
-            lambda m: json.dumps(runs[int(m.group(1))], allow_nan=False),
-            text,
-        )
+        text = re.sub(f'"{token}-([0-9]+)"',
+                      lambda m: json.dumps(runs[int(m.group(1))], allow_nan=False), text)
     return text + "\n"
 
 

@@ -46,21 +46,9 @@ import numpy as np
 from pamident.errors import DataError
 from pamident.units import unit_factor
 
-__all__ = [
-    "Range",
-    "RANGES",
-    "OVERFLOW",
-    "check_column",
-    "check_table",
-    "check_rate",
-    "check_force_test",
-    "check_passive_table",
-    "known_units",
-    "MAX_FORCE_RATIO",
-    "MIN_FORCE_RATIO",
-    "MAX_TEST_DURATION_S",
-    "MIN_PASSIVE_RATE",
-]
+__all__ = ["Range", "RANGES", "OVERFLOW", "check_column", "check_table", "check_rate",
+           "check_force_test", "check_passive_table", "known_units", "MAX_FORCE_RATIO",
+           "MIN_FORCE_RATIO", "MAX_TEST_DURATION_S", "MIN_PASSIVE_RATE"]
 
 #: Magnitude beyond which values overflow squared residuals and spectra.
 OVERFLOW = 1e150
@@ -114,9 +102,8 @@ RANGES = {
     "platform_vel_mps": _VEL,
     "body_vel_mps": _VEL,
     "velocity_mps": _VEL,
-    "displacement_mm": Range(
-        "displacements", "mm", peak_max=500.0, peak_min=0.05, slips=("um", "m")
-    ),
+    "displacement_mm": Range("displacements", "mm", peak_max=500.0, peak_min=0.05,
+                             slips=("um", "m")),
     "platform_disp_mm": Range("platform displacements", "mm", peak_max=1000.0, slips=("um",)),
     "p1_bar": _PRESSURE,
     "p2_bar": _PRESSURE,
@@ -138,19 +125,15 @@ def _stem(column: str) -> str:
 def _overflow(values: np.ndarray, column: str, source: str) -> None:
     finite = values[np.isfinite(values)]
     if finite.size and float(np.max(np.abs(finite))) > OVERFLOW:
-        raise DataError(
-            f"{source}: {column} has values up to {np.max(np.abs(finite)):.3g}, "
-            "which overflow the computation; check the units or the scale"
-        )
+        raise DataError(f"{source}: {column} has values up to {np.max(np.abs(finite)):.3g}, "
+                        "which overflow the computation; check the units or the scale")
 
 
 def _inside(rng: Range, rms: float, peak: float, factor: float) -> bool:
     r, p = rms * factor, peak * factor
-    return (
-        (rng.rms_max is None or r <= rng.rms_max)
-        and (rng.peak_max is None or p <= rng.peak_max)
-        and (rng.peak_min is None or p >= rng.peak_min)
-    )
+    return ((rng.rms_max is None or r <= rng.rms_max) and
+            (rng.peak_max is None or p <= rng.peak_max) and
+            (rng.peak_min is None or p >= rng.peak_min))
 
 
 #: How a unit is named in a sentence.
@@ -160,10 +143,8 @@ _SAY = {"m": "metres", "um": "µm", "mm/s2": "mm/s²", "cm/s2": "cm/s²", "m/s2"
 def _slip_message(source, column, rng, stat, value, fits) -> str:
     unit = fits[0]
     names = " or ".join(_SAY.get(u, u) for u in fits)
-    return (
-        f"{source}: {rng.what} in {column} look like {names}, not {_SAY.get(rng.unit, rng.unit)}: {stat} "
-        f"{value:.3g}; pass --unit {_stem(column)}={unit} or convert the column"
-    )
+    return (f"{source}: {rng.what} in {column} look like {names}, not {_SAY.get(rng.unit, rng.unit)}: {stat} "
+            f"{value:.3g}; pass --unit {_stem(column)}={unit} or convert the column")
 
 
 def check_column(values, column: str, source: str = "table", *, declared: bool = False) -> None:
@@ -193,15 +174,13 @@ def check_column(values, column: str, source: str = "table", *, declared: bool =
         return
     peak = max(float(np.max(finite)), -float(np.min(finite)))
     if peak > OVERFLOW:
-        raise DataError(
-            f"{source}: {column} has values up to {peak:.3g}, which overflow the "
-            "computation; check the units or the scale"
-        )
+        raise DataError(f"{source}: {column} has values up to {peak:.3g}, which overflow the "
+                        "computation; check the units or the scale")
     rng = RANGES.get(column)
     if declared or rng is None:
         return
     # the rms is never above the peak: computed only when the peak could exceed its bound
-    rms = float(np.std(finite)) if rng.rms_max is not None and peak > rng.rms_max else 0.0
+    rms = (float(np.std(finite)) if rng.rms_max is not None and peak > rng.rms_max else 0.0)
     if rng.peak_min is not None and (peak == 0.0 or float(np.ptp(finite)) == 0.0):
         return  # a constant column says nothing about its unit
     if _inside(rng, rms, peak, 1.0):
@@ -213,18 +192,11 @@ def check_column(values, column: str, source: str = "table", *, declared: bool =
         stat, value = "rms", rms
     if fits:
         raise DataError(_slip_message(source, column, rng, stat, value, fits))
-    bound = (
-        f"at least {rng.peak_min:g}"
-        if too_small
-        else f"at most {rng.rms_max:g} rms"
-        if stat == "rms"
-        else f"at most {rng.peak_max:g}"
-    )
-    raise DataError(
-        f"{source}: {rng.what} in {column} reach {stat} {value:.3g} {rng.unit}, "
-        f"outside what a seat or muscle test gives ({bound} {rng.unit}); check "
-        f"the units (--unit {_stem(column)}=...)"
-    )
+    bound = (f"at least {rng.peak_min:g}" if too_small else
+             f"at most {rng.rms_max:g} rms" if stat == "rms" else f"at most {rng.peak_max:g}")
+    raise DataError(f"{source}: {rng.what} in {column} reach {stat} {value:.3g} {rng.unit}, "
+                    f"outside what a seat or muscle test gives ({bound} {rng.unit}); check "
+                    f"the units (--unit {_stem(column)}=...)")
 
 
 def check_table(frame, source: str = "table") -> None:
@@ -265,15 +237,8 @@ def known_units(frame) -> set:
     return known
 
 
-def check_rate(
-    fs_Hz: float,
-    duration_s: float,
-    source: str = "time series",
-    *,
-    min_rate: float = 10.0,
-    declared: bool = False,
-    what: str = "seat vibration",
-) -> None:
+def check_rate(fs_Hz: float, duration_s: float, source: str = "time series", *,
+               min_rate: float = 10.0, declared: bool = False, what: str = "seat vibration") -> None:
     """Refuse a time axis that is almost surely in milliseconds.
 
     Parameters
@@ -297,32 +262,18 @@ def check_rate(
         return
     if declared:
         if slow:
-            raise DataError(
-                f"{source}: sampling rate {fs_Hz:.3g} Hz is too low for {what} "
-                f"(at least {min_rate:g} Hz)"
-            )
+            raise DataError(f"{source}: sampling rate {fs_Hz:.3g} Hz is too low for {what} "
+                            f"(at least {min_rate:g} Hz)")
         return
-    stat = (
-        f"sampling rate {fs_Hz:.3g} Hz"
-        if slow
-        else f"{duration_s:.4g} s long ({duration_s / 3600:.3g} h)"
-    )
-    raise DataError(
-        f"{source}: time_s looks like ms: {stat} is implausible for {what} "
-        f"(at least {min_rate:g} Hz, at most {MAX_TEST_DURATION_S / 3600:g} h); "
-        "pass --unit time=ms, or divide it by 1000"
-    )
+    stat = (f"sampling rate {fs_Hz:.3g} Hz" if slow else
+            f"{duration_s:.4g} s long ({duration_s / 3600:.3g} h)")
+    raise DataError(f"{source}: time_s looks like ms: {stat} is implausible for {what} "
+                    f"(at least {min_rate:g} Hz, at most {MAX_TEST_DURATION_S / 3600:g} h); "
+                    "pass --unit time=ms, or divide it by 1000")
 
 
-def check_force_test(
-    pressure_bar,
-    force_N,
-    d_m: float,
-    source: str = "force table",
-    *,
-    declared=(),
-    default_diameter: bool = False,
-) -> None:
+def check_force_test(pressure_bar, force_N, d_m: float, source: str = "force table", *,
+                     declared=(), default_diameter: bool = False) -> None:
     """Refuse a muscle force test whose forces do not fit its pressures and diameter.
 
     A muscle of diameter d at gauge pressure p pulls at most about 40·p·πd²/4 (Chou & Hannaford, the module's
@@ -355,40 +306,27 @@ def check_force_test(
     p_max, f_max = float(np.max(p[ok])), float(np.max(np.abs(f[ok])))
     if p_max <= 0 or f_max == 0 or p_max > 12.0:
         return  # no pressure, no force, or pressures in Pa/kPa: the force table names those
-    piston = p_max * 1e5 * math.pi * d_m**2 / 4.0
+    piston = p_max * 1e5 * math.pi * d_m ** 2 / 4.0
     ratio = f_max / piston
     declared = set(declared)
-    dia = f"{d_m * 1e3:g} mm muscle" + (
-        " (the default: no d_m_mm in the header)" if default_diameter else ""
-    )
-    if (
-        ratio < MIN_FORCE_RATIO
-        and "force_N" not in declared
-        and MIN_FORCE_RATIO <= ratio * 1e3 <= MAX_FORCE_RATIO
-    ):
-        raise DataError(
-            f"{source}: forces look like kN: max {f_max:.3g}, far below what a "
-            f"{dia} at {p_max:.3g} bar pulls (piston force p·πd²/4 = "
-            f"{piston:.3g} N); pass --unit force=kN or convert"
-        )
+    dia = f"{d_m * 1e3:g} mm muscle" + (" (the default: no d_m_mm in the header)"
+                                        if default_diameter else "")
+    if ratio < MIN_FORCE_RATIO and "force_N" not in declared and \
+            MIN_FORCE_RATIO <= ratio * 1e3 <= MAX_FORCE_RATIO:
+        raise DataError(f"{source}: forces look like kN: max {f_max:.3g}, far below what a "
+                        f"{dia} at {p_max:.3g} bar pulls (piston force p·πd²/4 = "
+                        f"{piston:.3g} N); pass --unit force=kN or convert")
     if ratio > MAX_FORCE_RATIO:
-        if (
-            "pressure_bar" not in declared
-            and MIN_FORCE_RATIO <= ratio / 10 <= MAX_FORCE_RATIO
-            and p_max <= 1.2
-        ):
-            raise DataError(
-                f"{source}: pressures look like MPa: max {p_max:.3g} with forces "
-                f"up to {f_max:.3g} N; pass --unit pressure=MPa or convert"
-            )
+        if "pressure_bar" not in declared and MIN_FORCE_RATIO <= ratio / 10 <= MAX_FORCE_RATIO \
+                and p_max <= 1.2:
+            raise DataError(f"{source}: pressures look like MPa: max {p_max:.3g} with forces "
+                            f"up to {f_max:.3g} N; pass --unit pressure=MPa or convert")
         if "force_N" in declared and "pressure_bar" in declared and not default_diameter:
             return
-        raise DataError(
-            f"{source}: forces up to {f_max:.3g} N are more than a {dia} at "
-            f"{p_max:.3g} bar can pull (about {MAX_FORCE_RATIO * piston:.3g} N at "
-            "most); check the diameter (header d_m_mm) and the units of force_N "
-            "and pressure_bar"
-        )
+        raise DataError(f"{source}: forces up to {f_max:.3g} N are more than a {dia} at "
+                        f"{p_max:.3g} bar can pull (about {MAX_FORCE_RATIO * piston:.3g} N at "
+                        "most); check the diameter (header d_m_mm) and the units of force_N "
+                        "and pressure_bar")
 
 
 def check_passive_table(frame, source: str = "passive data") -> None:
@@ -418,11 +356,6 @@ def check_passive_table(frame, source: str = "passive data") -> None:
         dt = np.diff(t)
         dt = dt[dt > 0]
         if dt.size:
-            check_rate(
-                1.0 / float(np.median(dt)),
-                float(t.max() - t.min()),
-                source,
-                min_rate=MIN_PASSIVE_RATE,
-                declared="time_s" in known,
-                what="a passive test",
-            )
+            check_rate(1.0 / float(np.median(dt)), float(t.max() - t.min()), source,
+                       min_rate=MIN_PASSIVE_RATE, declared="time_s" in known,
+                       what="a passive test")

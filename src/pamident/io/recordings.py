@@ -51,15 +51,8 @@ from pamident.io.channels import (
 from pamident.io.csvio import coerce_numeric, row_location  # re-exported: callers name file lines
 from pamident.io.lvm import END_OF_HEADER as LVM_END_OF_HEADER
 
-__all__ = [
-    "FORMATS",
-    "LVM_END_OF_HEADER",
-    "supported_suffixes",
-    "load_table",
-    "describe",
-    "coerce_numeric",
-    "row_location",
-]
+__all__ = ["FORMATS", "LVM_END_OF_HEADER", "supported_suffixes", "load_table", "describe",
+           "coerce_numeric", "row_location"]
 
 #: Suffix → format name understood by :func:`load_table`.
 FORMATS = {".csv": "csv", ".txt": "csv", ".mat": "mat", ".tdms": "tdms", ".lvm": "lvm"}
@@ -73,10 +66,8 @@ def supported_suffixes() -> str:
 def _format(path: Path) -> str:
     fmt = FORMATS.get(path.suffix.lower())
     if fmt is None:
-        raise DataError(
-            f"{path}: unknown file type {path.suffix or '(no suffix)'!r}; "
-            f"pamident reads {supported_suffixes()}"
-        )
+        raise DataError(f"{path}: unknown file type {path.suffix or '(no suffix)'!r}; "
+                        f"pamident reads {supported_suffixes()}")
     try:
         with open(path, "rb"):
             pass
@@ -99,7 +90,8 @@ def _channel_map(map, units) -> ChannelMap:
     return ChannelMap(dict(map or {}), dict(units or {}))
 
 
-def _read(path: Path, fmt: str, wanted: list[str], usecols, *, group, variable, columns, resample):
+def _read(path: Path, fmt: str, wanted: list[str], usecols, *, group, variable, columns,
+          resample):
     """(meta, frame) in the file's own channel names, from the format's reader."""
     if fmt == "csv":
         return csvio.read_commented_csv(path, usecols=usecols)
@@ -118,10 +110,8 @@ def _read(path: Path, fmt: str, wanted: list[str], usecols, *, group, variable, 
     except PamidentError:
         raise
     except MemoryError:
-        raise DataError(
-            f"{path}: the {fmt.upper()} file claims more data than fits in "
-            "memory; it is damaged or truncated"
-        ) from None
+        raise DataError(f"{path}: the {fmt.upper()} file claims more data than fits in "
+                        "memory; it is damaged or truncated") from None
     except Exception as exc:  # a reader met bytes it did not expect: say so in one line
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataError(f"{path}: not a readable {fmt.upper()} file ({first})") from None
@@ -149,18 +139,12 @@ def _csv_usecols(path: Path, usecols, cmap: ChannelMap):
     return names
 
 
-def load_table(
-    path: str | os.PathLike,
-    numeric: Iterable[str] = (),
-    *,
-    group: str | int | None = None,
-    variable: str | None = None,
-    columns: Iterable[str] | None = None,
-    map: Mapping[str, str] | ChannelMap | None = None,
-    units: Mapping[str, str] | None = None,
-    usecols: Iterable[str] | None = None,
-    resample: bool = False,
-):
+def load_table(path: str | os.PathLike, numeric: Iterable[str] = (), *,
+               group: str | int | None = None, variable: str | None = None,
+               columns: Iterable[str] | None = None,
+               map: Mapping[str, str] | ChannelMap | None = None,
+               units: Mapping[str, str] | None = None,
+               usecols: Iterable[str] | None = None, resample: bool = False):
     """Load a table from a CSV, MATLAB, TDMS or LVM file (chosen by the suffix).
 
     Parameters
@@ -224,23 +208,15 @@ def load_table(
     cmap = _channel_map(map, units)
     fmt = _format(path)
     wanted = list(dict.fromkeys([*cmap.wanted_channels(), *numeric]))
-    meta, frame = _read(
-        path,
-        fmt,
-        wanted,
-        _csv_usecols(path, usecols, cmap) if fmt == "csv" else None,
-        group=group,
-        variable=variable,
-        columns=list(columns) if columns is not None else None,
-        resample=resample,
-    )
+    meta, frame = _read(path, fmt, wanted, _csv_usecols(path, usecols, cmap) if fmt == "csv"
+                        else None, group=group, variable=variable,
+                        columns=list(columns) if columns is not None else None,
+                        resample=resample)
     if frame.empty or len(frame.columns) == 0:
         raise DataError(f"{path}: holds no table (no columns of equal length found)")
     if not frame.attrs.get("channels"):
-        frame.attrs["channels"] = [
-            ChannelInfo(str(c), frame.attrs.get("units", {}).get(str(c)), None, int(len(frame)))
-            for c in frame.columns
-        ]
+        frame.attrs["channels"] = [ChannelInfo(str(c), frame.attrs.get("units", {}).get(str(c)),
+                                               None, int(len(frame))) for c in frame.columns]
     frame = apply_channel_map(frame, cmap, str(path))
     warn_conversions(frame, str(path))
     coerce_numeric(frame, numeric, path)
@@ -248,15 +224,10 @@ def load_table(
     return meta, frame
 
 
-def describe(
-    path: str | os.PathLike,
-    *,
-    group: str | int | None = None,
-    variable: str | None = None,
-    columns: Iterable[str] | None = None,
-    map: Mapping[str, str] | ChannelMap | None = None,
-    units: Mapping[str, str] | None = None,
-) -> dict:
+def describe(path: str | os.PathLike, *, group: str | int | None = None,
+             variable: str | None = None, columns: Iterable[str] | None = None,
+             map: Mapping[str, str] | ChannelMap | None = None,
+             units: Mapping[str, str] | None = None) -> dict:
     """What a recording holds, and how its channels could become pamident's columns.
 
     Parameters
@@ -282,23 +253,14 @@ def describe(
     path = Path(path)
     cmap = _channel_map(map, units)
     fmt = _format(path)
-    meta, frame = _read(
-        path,
-        fmt,
-        cmap.wanted_channels(),
-        None,
-        group=group,
-        variable=variable,
-        columns=list(columns) if columns is not None else None,
-        resample=False,
-    )
+    meta, frame = _read(path, fmt, cmap.wanted_channels(), None, group=group,
+                        variable=variable, columns=list(columns) if columns is not None
+                        else None, resample=False)
     infos = list(frame.attrs.get("channels") or [])
     file_units = frame.attrs.get("units", {})
     if not infos:
-        infos = [
-            ChannelInfo(str(c), file_units.get(str(c)), None, int(len(frame)))
-            for c in frame.columns
-        ]
+        infos = [ChannelInfo(str(c), file_units.get(str(c)), None, int(len(frame)))
+                 for c in frame.columns]
     fs = frame.attrs.get("fs_Hz")
     time_col = "time_s" if "time_s" in frame.columns else None
     if fs is None and time_col is not None:
@@ -317,14 +279,9 @@ def describe(
     proposal["units"].update({k: v for k, v in cmap.units.items()})
     if time_col is not None and fmt != "csv":
         proposal["map"].setdefault("time_s", "time_s")
-    out = {
-        "format": fmt,
-        "fs_Hz": float(fs) if fs else None,
-        "samples": int(len(frame)),
-        "channels": [i.to_dict() for i in infos],
-        "proposal": proposal,
-        "meta": {str(k): str(v) for k, v in meta.items()},
-    }
+    out = {"format": fmt, "fs_Hz": float(fs) if fs else None, "samples": int(len(frame)),
+           "channels": [i.to_dict() for i in infos], "proposal": proposal,
+           "meta": {str(k): str(v) for k, v in meta.items()}}
     if frame.attrs.get("groups") and len(frame.attrs["groups"]) > 1:
         out["groups"] = list(frame.attrs["groups"])
     return out

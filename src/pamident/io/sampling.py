@@ -74,15 +74,9 @@ class Clock:
 
     def to_dict(self) -> dict:
         """JSON-ready dict of the fields."""
-        return {
-            "fs_Hz": self.fs_Hz,
-            "start_s": self.start_s,
-            "samples": self.samples,
-            "jitter_rms_s": self.jitter_rms_s,
-            "jitter_max_s": self.jitter_max_s,
-            "resolution_s": self.resolution_s,
-            "exact": self.exact,
-        }
+        return {"fs_Hz": self.fs_Hz, "start_s": self.start_s, "samples": self.samples,
+                "jitter_rms_s": self.jitter_rms_s, "jitter_max_s": self.jitter_max_s,
+                "resolution_s": self.resolution_s, "exact": self.exact}
 
 
 def _digits(values: np.ndarray) -> tuple[int, int]:
@@ -213,10 +207,8 @@ def clock(time_s, source: str = "time series", resolution=None) -> Clock:
         raise DataError(f"{source}: time_s must increase; it does not at sample {i + 1}")
     span = max(abs(t[0]), abs(t[-1]))
     if span > MAX_TIME_S:
-        raise DataError(
-            f"{source}: time_s reaches {span:.3g}, not seconds of a record "
-            "(clock ticks or an epoch time?); give time in seconds from the start"
-        )
+        raise DataError(f"{source}: time_s reaches {span:.3g}, not seconds of a record "
+                        "(clock ticks or an epoch time?); give time in seconds from the start")
     k = np.arange(n, dtype=float)
     step = (t[-1] - t[0]) / (n - 1)
     ulp = 8.0 * float(np.spacing(max(abs(t[0]), abs(t[-1]))))
@@ -247,8 +239,7 @@ def clock(time_s, source: str = "time series", resolution=None) -> Clock:
         f"{source}: time_s is not uniformly sampled: the step at sample {j + 1} "
         f"(t = {t[j]:.6g} s) is {dt[j]:.4g} s where the clock ticks every {step:.4g} s{many} "
         f"(the stamps depart from a uniform clock by up to {dev:.3g} s, the column resolves "
-        f"{np.max(q):.3g} s); resample it to a constant rate first"
-    )
+        f"{np.max(q):.3g} s); resample it to a constant rate first")
 
 
 def _wls_slope(t, k, tol) -> float:
@@ -291,12 +282,12 @@ def _line_fits(t, k, tol) -> bool:
     """Whether some line a + b·k passes within ``tol`` of every stamp (a 2-variable LP)."""
     from scipy.optimize import linprog
 
-    a_ub = np.concatenate(
-        [np.column_stack([np.ones_like(k), k]), -np.column_stack([np.ones_like(k), k])]
-    )
+    a_ub = np.concatenate([np.column_stack([np.ones_like(k), k]),
+                           -np.column_stack([np.ones_like(k), k])])
     tol = np.broadcast_to(tol, t.shape)
     b_ub = np.concatenate([t + tol, -(t - tol)])
-    res = linprog(np.zeros(2), A_ub=a_ub, b_ub=b_ub, bounds=[(None, None)] * 2, method="highs")
+    res = linprog(np.zeros(2), A_ub=a_ub, b_ub=b_ub, bounds=[(None, None)] * 2,
+                  method="highs")
     return bool(res.status == 0)
 
 
@@ -312,15 +303,8 @@ def _on_the_line(start, step, resid, n, ulp) -> Clock:
         if cand > 0 and abs(1.0 / cand - step) * (n - 1) <= ulp:
             fs, exact = cand, True
             break
-    return Clock(
-        fs,
-        float(start),
-        n,
-        float(np.sqrt(np.dot(resid, resid) / n)),
-        max(float(np.max(resid)), -float(np.min(resid))),
-        ulp,
-        exact,
-    )
+    return Clock(fs, float(start), n, float(np.sqrt(np.dot(resid, resid) / n)),
+                 max(float(np.max(resid)), -float(np.min(resid))), ulp, exact)
 
 
 def _fitted(t, k, step, start, q, n, tol, exact=None) -> Clock:
@@ -331,12 +315,5 @@ def _fitted(t, k, step, start, q, n, tol, exact=None) -> Clock:
     else:
         fs, exact = 1.0 / step, bool(exact)
     r = t - (start + k / fs)
-    return Clock(
-        fs,
-        float(start),
-        n,
-        float(np.sqrt(np.dot(r, r) / n)),
-        float(max(np.max(r), -np.min(r))),
-        float(np.max(q)),
-        exact,
-    )
+    return Clock(fs, float(start), n, float(np.sqrt(np.dot(r, r) / n)),
+                 float(max(np.max(r), -np.min(r))), float(np.max(q)), exact)

@@ -59,19 +59,16 @@ def _open(path: Path):
     try:
         from nptdms import TdmsFile
     except ImportError:  # pragma: no cover - npTDMS is in the pinned environment
-        raise RunError(
-            f"{path}: reading .tdms files needs the npTDMS package (pip install npTDMS)"
-        ) from None
+        raise RunError(f"{path}: reading .tdms files needs the npTDMS package "
+                       "(pip install npTDMS)") from None
     log = logging.getLogger("nptdms")
     level = log.level
     log.setLevel(logging.ERROR)  # its warnings on damaged files would print around our one line
     try:
         return TdmsFile.read(path)
     except MemoryError:
-        raise DataError(
-            f"{path}: the TDMS file claims more data than fits in memory; "
-            "it is damaged or truncated"
-        ) from None
+        raise DataError(f"{path}: the TDMS file claims more data than fits in memory; "
+                        "it is damaged or truncated") from None
     except Exception as exc:  # npTDMS raises ValueError/KeyError/struct.error/EOFError on bad bytes
         raise DataError(f"{path}: not a readable TDMS file ({_first_line(exc)})") from None
     finally:
@@ -99,10 +96,8 @@ def _values(path, ch) -> np.ndarray:
     try:
         data = np.asarray(ch[:])
     except Exception as exc:  # DAQmx scaling or a truncated segment
-        raise DataError(
-            f"{path}: channel {ch.name!r} of group {ch.group_name!r} cannot be "
-            f"read ({_first_line(exc)})"
-        ) from None
+        raise DataError(f"{path}: channel {ch.name!r} of group {ch.group_name!r} cannot be "
+                        f"read ({_first_line(exc)})") from None
     if data.dtype.kind == "M":  # TDMS time stamps → seconds after the first
         ns = data.astype("datetime64[ns]").astype(np.int64)
         return (ns - ns[0]) * 1e-9 if ns.size else ns.astype(float)
@@ -114,11 +109,8 @@ def _values(path, ch) -> np.ndarray:
 def _is_time_channel(ch) -> bool:
     unit = str(ch.properties.get("unit_string", "")).strip().lower()
     name = ch.name.strip().lower()
-    return (
-        name in TIME_CHANNEL_NAMES
-        or (unit in ("s", "sec", "seconds") and "time" in name)
+    return name in TIME_CHANNEL_NAMES or (unit in ("s", "sec", "seconds") and "time" in name) \
         or str(getattr(ch, "dtype", "")).startswith("datetime64")
-    )
 
 
 def read_tdms(path, *, group=None, wanted=(), resample: bool = False):
@@ -164,9 +156,8 @@ def read_tdms(path, *, group=None, wanted=(), resample: bool = False):
     meta.update({str(k): _text(v) for k, v in grp.properties.items()})
     meta["tdms_group"] = grp.name
     if len(groups) > 1:
-        meta["tdms_groups"] = ", ".join(
-            f"{g.name} ({len(by_group[g.name])} channels)" for g in groups
-        )
+        meta["tdms_groups"] = ", ".join(f"{g.name} ({len(by_group[g.name])} channels)"
+                                        for g in groups)
     infos, series, units = [], {}, {}
     time_channel = None
     for name, ch in chans.items():
@@ -189,9 +180,8 @@ def read_tdms(path, *, group=None, wanted=(), resample: bool = False):
     meta.update(notes)
     if time_channel in units and "time_s" in frame.columns and time_channel not in frame.columns:
         units["time_s"] = units.pop(time_channel)
-    frame.attrs.update(
-        {"units": units, "channels": infos, "fs_Hz": fs, "groups": [g.name for g in groups]}
-    )
+    frame.attrs.update({"units": units, "channels": infos, "fs_Hz": fs,
+                        "groups": [g.name for g in groups]})
     return meta, frame
 
 
@@ -226,8 +216,7 @@ def _common_clock(path, series, wanted, time_channel, resample):
     # per channel ((rate, start) or None, length)
     key: dict[str, tuple[Any, int]] = {
         n: ((round(1.0 / tm[0], 9), round(tm[1], 12)) if tm else None, v.size)
-        for n, (v, tm) in series.items()
-    }
+        for n, (v, tm) in series.items()}
     need = [w for w in wanted if w in series]
     # The reference clock: that of the needed channels, else the most common one.
     pool = need or list(series)
@@ -239,11 +228,9 @@ def _common_clock(path, series, wanted, time_channel, resample):
     ref = max(counts, key=lambda k: (counts[k], k[1]))
     if need and len({key[n] for n in need}) > 1 and not resample:
         described = "; ".join(f"{n}: {_rate_text(key[n])}" for n in need)
-        raise DataError(
-            f"{path}: the channels asked for have different rates or lengths "
-            f"({described}); read them separately, or resample on request "
-            "(resample=True)"
-        )
+        raise DataError(f"{path}: the channels asked for have different rates or lengths "
+                        f"({described}); read them separately, or resample on request "
+                        "(resample=True)")
     if resample:
         timed = {n: key[n] for n in series if key[n][0] is not None}
         if need and all(key[n][0] is not None for n in need):
@@ -264,21 +251,17 @@ def _common_clock(path, series, wanted, time_channel, resample):
         elif resample and timing is not None and t_ref is not None and values.dtype.kind == "f":
             t = timing[1] + np.arange(values.size) * timing[0]
             cols[name] = np.interp(t_ref, t, values, left=np.nan, right=np.nan)
-            notes[f"{name}.resampled"] = (
-                f"from {_rate_text(key[name])} onto {_rate_text(ref)} (linear interpolation)"
-            )
+            notes[f"{name}.resampled"] = (f"from {_rate_text(key[name])} onto "
+                                          f"{_rate_text(ref)} (linear interpolation)")
         else:
-            notes[f"{name}.note"] = (
-                f"{_rate_text(key[name])}; not a column: the table is {_rate_text(ref)}"
-            )
+            notes[f"{name}.note"] = (f"{_rate_text(key[name])}; not a column: the table "
+                                     f"is {_rate_text(ref)}")
     frame = pd.DataFrame(cols)
     fs_out = None
     if clock is not None and "time_s" not in frame.columns:
         fs_out = clock[0]
         frame.insert(0, "time_s", t_ref)
-    elif (
-        time_channel is not None and time_channel in frame.columns and "time_s" not in frame.columns
-    ):
+    elif time_channel is not None and time_channel in frame.columns and "time_s" not in frame.columns:
         frame = frame.rename(columns={time_channel: "time_s"})
     return frame, notes, fs_out
 

@@ -21,16 +21,8 @@ import numpy as np
 from pamident.errors import DataError
 from pamident.io import csvio
 
-__all__ = [
-    "COLUMNS",
-    "MIN_RATE",
-    "TIMESERIES_FLOAT_FORMAT",
-    "sampling_rate",
-    "validate_timeseries",
-    "read_timeseries",
-    "write_timeseries",
-    "csv_text",
-]
+__all__ = ["COLUMNS", "MIN_RATE", "TIMESERIES_FLOAT_FORMAT", "sampling_rate",
+           "validate_timeseries", "read_timeseries", "write_timeseries", "csv_text"]
 
 #: Format of every value of a written time series: 8 significant digits
 #: (docs/formats.md#time-series).
@@ -57,7 +49,6 @@ COLUMNS = {
 #: Lowest sampling rate accepted [Hz]: seat vibration of interest reaches 20 Hz (ISO 7096) and
 #: the ISO 2631 weightings 80 Hz; a lower rate is almost always a time axis in milliseconds.
 MIN_RATE = 10.0
-
 
 def sampling_rate(time_s, source: str = "time series") -> float:
     """Sampling rate [Hz] of a uniformly sampled, increasing time axis [s].
@@ -101,16 +92,13 @@ def _restart_message(frame, source: str):
     t = frame["time_s"].to_numpy(dtype=float)
     for k, row in enumerate(starts[1:], start=2):
         if 0 < row < t.size and t[row] <= t[row - 1]:
-            return (
-                f"{source}: the file holds {len(starts)} segments and time_s starts again "
-                f"in segment {k} (data row {row + 1}); read one segment (group={k})"
-            )
+            return (f"{source}: the file holds {len(starts)} segments and time_s starts again "
+                    f"in segment {k} (data row {row + 1}); read one segment (group={k})")
     return None
 
 
-def validate_timeseries(
-    frame, source: str = "time series", require: Iterable[str] = ("time_s",)
-) -> float:
+def validate_timeseries(frame, source: str = "time series",
+                        require: Iterable[str] = ("time_s",)) -> float:
     """Check a loaded time-series table; return its sampling rate [Hz].
 
     Parameters
@@ -156,25 +144,16 @@ def validate_timeseries(
     clk = clock(t, source)
     frame.attrs["clock"] = clk.to_dict()
     declared = "time_s" in plausibility.known_units(frame)
-    plausibility.check_rate(
-        clk.fs_Hz, float(t[-1] - t[0]), source, min_rate=MIN_RATE, declared=declared
-    )
+    plausibility.check_rate(clk.fs_Hz, float(t[-1] - t[0]), source, min_rate=MIN_RATE,
+                            declared=declared)
     plausibility.check_table(frame, source)
     return clk.fs_Hz
 
 
-def read_timeseries(
-    path: str | os.PathLike,
-    require: Iterable[str] = ("time_s",),
-    *,
-    usecols: Iterable[str] | None = None,
-    map=None,
-    units: Mapping[str, str] | None = None,
-    group=None,
-    variable=None,
-    columns=None,
-    resample: bool = False,
-):
+def read_timeseries(path: str | os.PathLike, require: Iterable[str] = ("time_s",), *,
+                    usecols: Iterable[str] | None = None, map=None,
+                    units: Mapping[str, str] | None = None, group=None, variable=None,
+                    columns=None, resample: bool = False):
     """Read a §5.1 time series from CSV, MATLAB .mat, NI .tdms or LabVIEW .lvm.
 
     Parameters
@@ -220,24 +199,15 @@ def read_timeseries(
     path = Path(path)
     require = list(require)
     keep = None if usecols is None else list(dict.fromkeys(["time_s", *require, *usecols]))
-    meta, frame = load_table(
-        path,
-        numeric=list(COLUMNS),
-        map=map,
-        units=units,
-        group=group,
-        variable=variable,
-        columns=columns,
-        usecols=keep,
-        resample=resample,
-    )
+    meta, frame = load_table(path, numeric=list(COLUMNS), map=map, units=units, group=group,
+                             variable=variable, columns=columns, usecols=keep,
+                             resample=resample)
     frame.attrs["fs"] = validate_timeseries(frame, str(path), require)
     return meta, frame
 
 
-def write_timeseries(
-    path: str | os.PathLike, frame, meta: Mapping[str, object] | Iterable[tuple[str, object]] = ()
-) -> Path:
+def write_timeseries(path: str | os.PathLike, frame,
+                     meta: Mapping[str, object] | Iterable[tuple[str, object]] = ()) -> Path:
     """Write a §5.1 time series atomically (8 significant digits, header first).
 
     Parameters
@@ -288,18 +258,14 @@ def csv_text(frame, float_format: str = TIMESERIES_FLOAT_FORMAT) -> str:
 
     names = [str(c) for c in frame.columns]
     values = frame.to_numpy()
-    plain = (
-        values.dtype.kind == "f"
-        and values.ndim == 2
-        and len(names) > 0
-        and not any(ch in name for name in names for ch in ',"\n\r')
-        and bool(np.all(np.isfinite(values)))
-    )
-    if not plain:  # NaN (written empty), integers, strings, quoted names: pandas' rules
+    plain = (values.dtype.kind == "f" and values.ndim == 2 and len(names) > 0
+             and not any(ch in name for name in names for ch in ',"\n\r')
+             and bool(np.all(np.isfinite(values))))
+    if not plain:   # NaN (written empty), integers, strings, quoted names: pandas' rules
         return frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
     row = ",".join([float_format] * len(names)) + "\n"
     parts = [",".join(names) + "\n"]
     for start in range(0, len(values), _ROWS_PER_BLOCK):
-        block = values[start : start + _ROWS_PER_BLOCK]
+        block = values[start:start + _ROWS_PER_BLOCK]
         parts.append((row * len(block)) % tuple(block.ravel().tolist()))
     return "".join(parts)

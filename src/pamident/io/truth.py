@@ -31,9 +31,8 @@ def truth_path_for(path: str | os.PathLike) -> Path:
     return path.with_name(path.stem + ".truth.json")
 
 
-def write_with_truth(
-    path: str | os.PathLike, frame, truth: Mapping, meta: Mapping, float_format: str = "%.6g"
-) -> tuple[Path, Path]:
+def write_with_truth(path: str | os.PathLike, frame, truth: Mapping, meta: Mapping,
+                     float_format: str = "%.6g") -> tuple[Path, Path]:
     """Write a synthetic table and its ground truth, both or neither, byte-for-byte reproducible.
 
     Parameters

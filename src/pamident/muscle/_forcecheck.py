@@ -49,8 +49,7 @@ class Context:
         if self.file:
             return column
         return {"pressure_bar": "pressure", "displacement_mm": "z", "force_N": "force"}.get(
-            column, column
-        )
+            column, column)
 
 
 class Checked(NamedTuple):
@@ -117,10 +116,8 @@ def parse_muscle(ctx: Context, raw, n: int) -> np.ndarray:
     for i, v in enumerate(raw.tolist()):
         code = _muscle_code(v)
         if code is None:
-            raise DataError(
-                f"{ctx.source}: column muscle has {v!r} at {ctx.where(i)}; "
-                "use pair, 1 or 2 (empty means pair)"
-            )
+            raise DataError(f"{ctx.source}: column muscle has {v!r} at {ctx.where(i)}; "
+                            "use pair, 1 or 2 (empty means pair)")
         out[i] = code
     return out
 
@@ -168,10 +165,8 @@ def parse_branch(ctx: Context, raw, n: int, branches) -> np.ndarray:
             continue
         text = str(v).strip().lower()
         if text not in ("", *branches):
-            raise DataError(
-                f"{ctx.source}: column branch has {v!r} at {ctx.where(i)}; "
-                "use loading, unloading or leave it empty"
-            )
+            raise DataError(f"{ctx.source}: column branch has {v!r} at {ctx.where(i)}; "
+                            "use loading, unloading or leave it empty")
         out[i] = text
     return out
 
@@ -196,12 +191,10 @@ def _drop_missing(ctx, cols, extra, max_nan_fraction, note):
             f"values in {', '.join(names)} (first at {first}); more than "
             f"{max_nan_fraction:.0%} — fix the file rather than drop them"
         )
-    note(
-        f"dropped {n_bad} of {n} rows with missing values in {', '.join(names)} (first at {first})"
-    )
-    return tuple(c[finite] for c in cols), {
-        k: (None if v is None else v[finite]) for k, v in extra.items()
-    }
+    note(f"dropped {n_bad} of {n} rows with missing values in {', '.join(names)} "
+         f"(first at {first})")
+    return tuple(c[finite] for c in cols), {k: (None if v is None else v[finite])
+                                            for k, v in extra.items()}
 
 
 def _check_pressure(ctx, p_bar, at, geometry, fd, note) -> None:
@@ -211,30 +204,22 @@ def _check_pressure(ctx, p_bar, at, geometry, fd, note) -> None:
     if p_max > fd.PA_THRESHOLD_BAR:
         i = int(np.argmax(p_bar))
         if not ctx.file:
-            raise DataError(
-                f"{ctx.source}: gauge pressure up to {p_max * fd.BAR:g} Pa "
-                f"({p_max:g} bar, at {at(i)}) is no muscle test pressure; check units"
-            )
+            raise DataError(f"{ctx.source}: gauge pressure up to {p_max * fd.BAR:g} Pa "
+                            f"({p_max:g} bar, at {at(i)}) is no muscle test pressure; check units")
         unit, factor = ("Pa", "1e5") if p_max > 100 * fd.PA_THRESHOLD_BAR else ("kPa", "100")
-        raise DataError(
-            f"{ctx.source}: {pname} values up to {p_max:g} (at {at(i)}) look like "
-            f"{unit}, not bar; divide the column by {factor}"
-        )
+        raise DataError(f"{ctx.source}: {pname} values up to {p_max:g} (at {at(i)}) look like "
+                        f"{unit}, not bar; divide the column by {factor}")
     p_min = float(np.min(p_bar))
     if p_min < -fd.NEGATIVE_PRESSURE_TOL_BAR:
         i = int(np.argmin(p_bar))
-        raise DataError(
-            f"{ctx.source}: negative gauge pressure {p_min:g} bar in {pname} at "
-            f"{at(i)}; pressures are gauge (0 = atmospheric) — a vacuum cannot "
-            "drive a muscle, check the sign or the zero of the sensor"
-        )
+        raise DataError(f"{ctx.source}: negative gauge pressure {p_min:g} bar in {pname} at "
+                        f"{at(i)}; pressures are gauge (0 = atmospheric) — a vacuum cannot "
+                        "drive a muscle, check the sign or the zero of the sensor")
     if p_max <= fd.LEVEL_TOLERANCE_BAR:
-        raise DataError(
-            f"{ctx.source}: every gauge pressure in {pname} is within "
-            f"{fd.LEVEL_TOLERANCE_BAR * 1e3:g} mbar of 0 (largest {p_max:g} bar); a "
-            "muscle at atmospheric pressure pulls no force, so there is nothing to "
-            "fit — check that the column holds gauge pressure in bar"
-        )
+        raise DataError(f"{ctx.source}: every gauge pressure in {pname} is within "
+                        f"{fd.LEVEL_TOLERANCE_BAR * 1e3:g} mbar of 0 (largest {p_max:g} bar); a "
+                        "muscle at atmospheric pressure pulls no force, so there is nothing to "
+                        "fit — check that the column holds gauge pressure in bar")
     rated = geometry.p_max_gauge / fd.BAR
     if p_max > rated + fd.LEVEL_TOLERANCE_BAR:
         note(f"pressures up to {p_max:g} bar exceed the muscle's rated {rated:g} bar gauge")
@@ -245,10 +230,8 @@ def _check_displacement(ctx, z_mm, at, geometry, fd) -> None:
     zname = ctx.name("displacement_mm")
     z_abs = np.abs(z_mm)
     if ctx.file and z_abs.max() < 0.1 and np.ptp(z_mm) > 0:
-        raise DataError(
-            f"{ctx.source}: all {zname} values are within ±0.1 (largest "
-            f"|z| = {z_abs.max():g}); they look like metres — multiply by 1000"
-        )
+        raise DataError(f"{ctx.source}: all {zname} values are within ±0.1 (largest "
+                        f"|z| = {z_abs.max():g}); they look like metres — multiply by 1000")
     z_limit = fd.MAX_STROKE_FRACTION * geometry.l_m0 * 1e3
     if z_abs.max() >= z_limit:
         i = int(np.argmax(z_abs))
@@ -266,16 +249,12 @@ def _check_force(ctx, force, at, fd) -> None:
     f_abs = np.abs(force)
     if f_abs.max() > fd.MAX_FORCE_N:
         i = int(np.argmax(f_abs))
-        raise DataError(
-            f"{ctx.source}: |{fname}| = {f_abs[i]:g} N at {at(i)} is beyond any "
-            f"pneumatic muscle (over {fd.MAX_FORCE_N:g} N); check the units of "
-            f"{fname} (newtons)"
-        )
+        raise DataError(f"{ctx.source}: |{fname}| = {f_abs[i]:g} N at {at(i)} is beyond any "
+                        f"pneumatic muscle (over {fd.MAX_FORCE_N:g} N); check the units of "
+                        f"{fname} (newtons)")
     if np.ptp(force) == 0:
-        raise DataError(
-            f"{ctx.source}: {fname} is {force[0]:g} N in every row; the load cell "
-            "recorded no force change, so there is nothing to fit"
-        )
+        raise DataError(f"{ctx.source}: {fname} is {force[0]:g} N in every row; the load cell "
+                        "recorded no force change, so there is nothing to fit")
 
 
 def _choose_protocol(ctx, p_bar, z_mm, muscle, requested, fd, note) -> str:
@@ -283,20 +262,14 @@ def _choose_protocol(ctx, p_bar, z_mm, muscle, requested, fd, note) -> str:
     if requested is not None:
         text = str(requested).strip().lower()
         if text not in _protocol.PROTOCOLS:
-            raise DataError(
-                f"{ctx.source}: protocol {requested!r} is not one of "
-                f"{', '.join(_protocol.PROTOCOLS)}"
-            )
+            raise DataError(f"{ctx.source}: protocol {requested!r} is not one of "
+                            f"{', '.join(_protocol.PROTOCOLS)}")
         return text
-    found, reason = _protocol.recognise(
-        p_bar, z_mm, muscle, fd.LEVEL_TOLERANCE_BAR, fd.LEVEL_SPREAD_WARN_BAR
-    )
+    found, reason = _protocol.recognise(p_bar, z_mm, muscle, fd.LEVEL_TOLERANCE_BAR,
+                                        fd.LEVEL_SPREAD_WARN_BAR)
     if found != "isobaric":
-        note(
-            f"protocol {found} recognised from the data ({reason}); say so with a "
-            f"'# protocol: {found}' header line",
-            warn=False,
-        )
+        note(f"protocol {found} recognised from the data ({reason}); say so with a "
+             f"'# protocol: {found}' header line", warn=False)
     return found
 
 
@@ -314,26 +287,14 @@ def _is_sweep(p_bar, z_mm, protocol, fd) -> bool:
 def _bin(ctx, cols, muscle, branch, extra, protocol, bin_width, fd, note):
     """Bin a continuous sweep into points; the rows then are the bins."""
     p_bar, z_mm, force = cols
-    bins = _protocol.bin_sweep(
-        p_bar,
-        z_mm,
-        force,
-        muscle,
-        protocol,
-        time=extra.get("time"),
-        phase=extra.get("phase"),
-        branch=branch,
-        width=bin_width,
-        level_tol_bar=fd.LEVEL_TOLERANCE_BAR,
-    )
+    bins = _protocol.bin_sweep(p_bar, z_mm, force, muscle, protocol, time=extra.get("time"),
+                               phase=extra.get("phase"), branch=branch, width=bin_width,
+                               level_tol_bar=fd.LEVEL_TOLERANCE_BAR)
     info = bins.info
-    note(
-        f"continuous sweep: {info['samples']} samples binned into {info['points']} points "
-        f"({info['width']:g} {info['unit']} bins of {info['swept']} per curve, branch and "
-        f"cycle; branches from the {info['branch_from']}); change the width with "
-        "bin_width= or --bin-width",
-        warn=False,
-    )
+    note(f"continuous sweep: {info['samples']} samples binned into {info['points']} points "
+         f"({info['width']:g} {info['unit']} bins of {info['swept']} per curve, branch and "
+         f"cycle; branches from the {info['branch_from']}); change the width with "
+         "bin_width= or --bin-width", warn=False)
     return (bins.p_bar, bins.z_mm, bins.force), bins.muscle, bins.branch, bins.first, info
 
 
@@ -355,11 +316,8 @@ def _check_tensions(ctx, force, muscle, at, fd, note) -> None:
             )
         slightly = sel & (force < 0)
         if slightly.any():
-            note(
-                f"{int(slightly.sum())} muscle {m} tension(s) slightly below zero "
-                f"(≥ {-tol:.3g} N, load-cell offset) kept as measured",
-                warn=False,
-            )
+            note(f"{int(slightly.sum())} muscle {m} tension(s) slightly below zero "
+                 f"(≥ {-tol:.3g} N, load-cell offset) kept as measured", warn=False)
 
 
 def _held_notes(p_bar, z_mm, protocol, fd, note) -> None:
@@ -369,50 +327,38 @@ def _held_notes(p_bar, z_mm, protocol, fd, note) -> None:
         for k, centre in enumerate(centres):
             spread = float(np.ptp(z_mm[index == k]))
             if spread > _protocol.LENGTH_SPREAD_MM:
-                note(
-                    f"the length of the {centre:.4g} mm curve spreads over {spread:.3g} mm; "
-                    "it was not held"
-                )
+                note(f"the length of the {centre:.4g} mm curve spreads over {spread:.3g} mm; "
+                     "it was not held")
         if len(centres) < 2:
-            note(
-                f"only one length ({centres[0]:.4g} mm): the length dependence of the "
-                "model cannot be checked"
-            )
+            note(f"only one length ({centres[0]:.4g} mm): the length dependence of the "
+                 "model cannot be checked")
         return
     levels, index = _protocol.clusters(p_bar, fd.LEVEL_TOLERANCE_BAR)
     for k, level in enumerate(levels):
         spread = float(np.ptp(p_bar[index == k]))
         if spread > fd.LEVEL_SPREAD_WARN_BAR:
-            note(
-                f"the pressure of the {level:.3g} bar level spreads over {spread:.3g} bar; "
-                "it was not held constant (levels are split at gaps over "
-                f"{fd.LEVEL_TOLERANCE_BAR * 1e3:g} mbar)"
-            )
+            note(f"the pressure of the {level:.3g} bar level spreads over {spread:.3g} bar; "
+                 "it was not held constant (levels are split at gaps over "
+                 f"{fd.LEVEL_TOLERANCE_BAR * 1e3:g} mbar)")
     if len(levels) < 2:
-        note(
-            f"only one pressure level ({levels[0]:.3g} bar): the pressure dependence of the "
-            "model cannot be checked"
-        )
+        note(f"only one pressure level ({levels[0]:.3g} bar): the pressure dependence of the "
+             "model cannot be checked")
 
 
 def _check_curves(ctx, p_bar, z_mm, muscle, protocol, at, fd) -> None:
     """Every curve has the rows and distinct points a fit needs."""
     iso = protocol == "isometric"
-    for m, held, mask in _protocol.group_curves(
-        p_bar, z_mm, muscle, protocol, fd.LEVEL_TOLERANCE_BAR
-    ):
+    for m, held, mask in _protocol.group_curves(p_bar, z_mm, muscle, protocol,
+                                                fd.LEVEL_TOLERANCE_BAR):
         count = int(mask.sum())
-        swept = np.round(p_bar[mask] / fd.LEVEL_TOLERANCE_BAR) if iso else z_mm[mask]
+        swept = (np.round(p_bar[mask] / fd.LEVEL_TOLERANCE_BAR) if iso else z_mm[mask])
         distinct = np.unique(swept).size
         if count >= fd.MIN_ROWS_PER_CURVE and distinct >= 3:
             continue
         what = "pair" if m == 0 else f"muscle {m}"
         i = int(np.argmax(mask))
-        name, points = (
-            (f"{held:.4g} mm", "pressure level(s)")
-            if iso
-            else (f"{held:.3g} bar", "displacement(s)")
-        )
+        name, points = ((f"{held:.4g} mm", "pressure level(s)") if iso
+                        else (f"{held:.3g} bar", "displacement(s)"))
         column = ctx.name("displacement_mm" if iso else "pressure_bar")
         raise DataError(
             f"{ctx.source}: the {name} curve ({what}, from {at(i)}) has only {count} row(s) "
@@ -426,7 +372,7 @@ def _check_pair_sign(ctx, p_bar, z_mm, force, muscle, protocol, fd, note) -> Non
     pair = muscle == 0
     if not pair.any():
         return
-    if protocol == "isometric":  # compare the held lengths at each (coarse) pressure
+    if protocol == "isometric":   # compare the held lengths at each (coarse) pressure
         index = np.round(p_bar / 0.5).astype(int)
         levels = np.unique(index) * 0.5
         index = np.searchsorted(np.unique(index), index)
@@ -446,29 +392,13 @@ def _check_pair_sign(ctx, p_bar, z_mm, force, muscle, protocol, fd, note) -> Non
             "(docs/formats.md#pam-forces-csv) — negate the pair forces"
         )
     if falling:
-        note(
-            "pair force falls with z at "
-            + ", ".join(f"{lv:.3g}" for lv in falling)
-            + " bar, unlike the other levels"
-        )
+        note("pair force falls with z at " + ", ".join(f"{lv:.3g}" for lv in falling)
+             + " bar, unlike the other levels")
 
 
-def assemble(
-    ctx: Context,
-    p_bar,
-    z_mm,
-    force,
-    muscle_raw,
-    branch_raw,
-    geometry,
-    max_nan_fraction,
-    notes=None,
-    *,
-    time=None,
-    phase=None,
-    protocol=None,
-    bin_width=None,
-) -> Checked:
+def assemble(ctx: Context, p_bar, z_mm, force, muscle_raw, branch_raw, geometry,
+             max_nan_fraction, notes=None, *, time=None, phase=None, protocol=None,
+             bin_width=None) -> Checked:
     """Validate engineering-unit columns (see the module docstring).
 
     Parameters
@@ -507,13 +437,9 @@ def assemble(
         raise DataError(f"{ctx.source}: no data rows")
     muscle = parse_muscle(ctx, muscle_raw, n)
     branch = parse_branch(ctx, branch_raw, n, fd.BRANCHES)
-    extra = {
-        "muscle": muscle,
-        "branch": branch,
-        "rows": np.arange(n),
-        "time": None if time is None else as_1d(time, "time"),
-        "phase": None if phase is None else np.asarray(phase, dtype=object).reshape(-1),
-    }
+    extra = {"muscle": muscle, "branch": branch, "rows": np.arange(n),
+             "time": None if time is None else as_1d(time, "time"),
+             "phase": None if phase is None else np.asarray(phase, dtype=object).reshape(-1)}
     cols, extra = _drop_missing(ctx, cols, extra, max_nan_fraction, note)
     muscle, branch, rows = extra["muscle"], extra["branch"], extra["rows"]
 
@@ -525,12 +451,9 @@ def assemble(
     _check_force(ctx, cols[2], at, fd)
     chosen = _choose_protocol(ctx, cols[0], cols[1], muscle, protocol, fd, note)
     binning = None
-    if (extra["time"] is not None or bin_width is not None) and _is_sweep(
-        cols[0], cols[1], chosen, fd
-    ):
-        cols, muscle, branch, first, binning = _bin(
-            ctx, cols, muscle, branch, extra, chosen, bin_width, fd, note
-        )
+    if (extra["time"] is not None or bin_width is not None) and _is_sweep(cols[0], cols[1], chosen, fd):
+        cols, muscle, branch, first, binning = _bin(ctx, cols, muscle, branch, extra, chosen,
+                                                    bin_width, fd, note)
         rows = rows[first]
     _check_tensions(ctx, cols[2], muscle, at, fd, note)
     _held_notes(cols[0], cols[1], chosen, fd, note)

@@ -65,26 +65,12 @@ from pamident.muscle.models import MuscleGeometry
 from pamident.muscle.protocol import PROTOCOLS, Curve, clusters, group_curves
 from pamident.units import BAR
 
-__all__ = [
-    "REQUIRED_COLUMNS",
-    "OPTIONAL_COLUMNS",
-    "LEVEL_TOLERANCE_BAR",
-    "LEVEL_SPREAD_WARN_BAR",
-    "MIN_ROWS_PER_CURVE",
-    "PA_THRESHOLD_BAR",
-    "NEGATIVE_PRESSURE_TOL_BAR",
-    "MAX_FORCE_N",
-    "NEGATIVE_TENSION_TOL",
-    "MAX_STROKE_FRACTION",
-    "MUSCLE_NAMES",
-    "BRANCHES",
-    "KNOWN_HEADER_KEYS",
-    "pressure_levels",
-    "ForceData",
-    "read_pam_forces",
-    "geometry_from_meta",
-    "geometry_to_meta",
-]
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "LEVEL_TOLERANCE_BAR",
+           "LEVEL_SPREAD_WARN_BAR", "MIN_ROWS_PER_CURVE", "PA_THRESHOLD_BAR",
+           "NEGATIVE_PRESSURE_TOL_BAR", "MAX_FORCE_N", "NEGATIVE_TENSION_TOL",
+           "MAX_STROKE_FRACTION", "MUSCLE_NAMES", "BRANCHES", "KNOWN_HEADER_KEYS",
+           "pressure_levels", "ForceData", "read_pam_forces", "geometry_from_meta",
+           "geometry_to_meta"]
 
 #: Columns a pam_forces table must have.
 REQUIRED_COLUMNS = ("pressure_bar", "displacement_mm", "force_N")
@@ -222,12 +208,9 @@ class ForceData:
             boolean array selecting the curve's rows (both branches, every repeat).
         """
         scale = 1e-3 if self.isometric else BAR
-        return [
-            Curve(m, held * scale, mask)
-            for m, held, mask in group_curves(
-                self.pressure / BAR, self.z * 1e3, self.muscle, self.protocol, LEVEL_TOLERANCE_BAR
-            )
-        ]
+        return [Curve(m, held * scale, mask) for m, held, mask in
+                group_curves(self.pressure / BAR, self.z * 1e3, self.muscle, self.protocol,
+                             LEVEL_TOLERANCE_BAR)]
 
     def subset(self, mask) -> ForceData:
         """The rows selected by ``mask`` (boolean array or indices), not re-validated.
@@ -238,14 +221,9 @@ class ForceData:
             Boolean array or row indices.
         """
         mask = np.asarray(mask)
-        return replace(
-            self,
-            pressure=self.pressure[mask],
-            z=self.z[mask],
-            force=self.force[mask],
-            muscle=self.muscle[mask],
-            branch=self.branch[mask],
-        )
+        return replace(self, pressure=self.pressure[mask], z=self.z[mask],
+                       force=self.force[mask], muscle=self.muscle[mask],
+                       branch=self.branch[mask])
 
     @property
     def has_single_muscle(self) -> bool:
@@ -264,23 +242,9 @@ class ForceData:
 
     # -- construction ------------------------------------------------------------------
     @classmethod
-    def from_arrays(
-        cls,
-        pressure,
-        z,
-        force,
-        muscle=None,
-        branch=None,
-        geometry=None,
-        meta=None,
-        source="arrays",
-        *,
-        max_nan_fraction=0.05,
-        protocol=None,
-        time=None,
-        phase=None,
-        bin_width=None,
-    ) -> ForceData:
+    def from_arrays(cls, pressure, z, force, muscle=None, branch=None, geometry=None,
+                    meta=None, source="arrays", *, max_nan_fraction=0.05, protocol=None,
+                    time=None, phase=None, bin_width=None) -> ForceData:
         """Build from SI arrays, validated like :func:`read_pam_forces`.
 
         Parameters
@@ -314,76 +278,37 @@ class ForceData:
         zz = _forcecheck.as_1d(z, "z")
         f = _forcecheck.as_1d(force, "force")
         if not (p.size == zz.size == f.size):
-            raise DataError(
-                f"{source}: pressure, z and force have different lengths "
-                f"({p.size}, {zz.size}, {f.size})"
-            )
+            raise DataError(f"{source}: pressure, z and force have different lengths "
+                            f"({p.size}, {zz.size}, {f.size})")
         finite_p = p[np.isfinite(p)]
         if finite_p.size and 0 < np.max(np.abs(finite_p)) <= 20.0:
-            raise DataError(
-                f"{source}: pressures up to {np.max(finite_p):g} look like bar; "
-                "from_arrays takes Pa (multiply by 1e5)"
-            )
+            raise DataError(f"{source}: pressures up to {np.max(finite_p):g} look like bar; "
+                            "from_arrays takes Pa (multiply by 1e5)")
         finite_z = zz[np.isfinite(zz)]
         if finite_z.size and np.max(np.abs(finite_z)) > 1.0:
-            raise DataError(
-                f"{source}: displacements up to {np.max(np.abs(finite_z)):g} look "
-                "like mm; from_arrays takes metres (divide by 1000)"
-            )
+            raise DataError(f"{source}: displacements up to {np.max(np.abs(finite_z)):g} look "
+                            "like mm; from_arrays takes metres (divide by 1000)")
         ctx = _forcecheck.Context(source=str(source), where=lambda i: f"row {i + 1}", file=False)
         meta = dict(meta or {})
-        return cls._build(
-            ctx,
-            (p / BAR, zz * 1e3, f),
-            muscle,
-            branch,
-            geometry,
-            meta,
-            max_nan_fraction,
-            [],
-            time=time,
-            phase=phase,
-            bin_width=bin_width,
-            protocol=protocol if protocol is not None else meta.get("protocol"),
-        )
+        return cls._build(ctx, (p / BAR, zz * 1e3, f), muscle, branch, geometry, meta,
+                          max_nan_fraction, [], time=time, phase=phase, bin_width=bin_width,
+                          protocol=protocol if protocol is not None else meta.get("protocol"))
 
     @classmethod
-    def _build(
-        cls, ctx, cols, muscle, branch, geometry, meta, max_nan_fraction, notes, **kw
-    ) -> ForceData:
+    def _build(cls, ctx, cols, muscle, branch, geometry, meta, max_nan_fraction, notes,
+               **kw) -> ForceData:
         geometry = geometry if geometry is not None else MuscleGeometry()
         p_bar, z_mm, force = cols
-        c = _forcecheck.assemble(
-            ctx, p_bar, z_mm, force, muscle, branch, geometry, max_nan_fraction, notes, **kw
-        )
-        return cls(
-            pressure=c.p_bar * BAR,
-            z=c.z_mm / 1e3,
-            force=c.force,
-            muscle=c.muscle,
-            branch=c.branch,
-            geometry=geometry,
-            meta=meta,
-            source=ctx.source,
-            notes=tuple(c.notes),
-            protocol=c.protocol,
-            binning=c.binning,
-        )
+        c = _forcecheck.assemble(ctx, p_bar, z_mm, force, muscle, branch, geometry,
+                                 max_nan_fraction, notes, **kw)
+        return cls(pressure=c.p_bar * BAR, z=c.z_mm / 1e3, force=c.force, muscle=c.muscle,
+                   branch=c.branch, geometry=geometry, meta=meta, source=ctx.source,
+                   notes=tuple(c.notes), protocol=c.protocol, binning=c.binning)
 
     @classmethod
-    def from_frame(
-        cls,
-        frame,
-        meta=None,
-        *,
-        geometry=None,
-        source="frame",
-        max_nan_fraction=0.05,
-        protocol=None,
-        bin_width=None,
-        d_m=None,
-        l_m0=None,
-    ) -> ForceData:
+    def from_frame(cls, frame, meta=None, *, geometry=None, source="frame",
+                   max_nan_fraction=0.05, protocol=None, bin_width=None, d_m=None,
+                   l_m0=None) -> ForceData:
         """Build from a table with the §5.1 columns (engineering units), validated.
 
         This is what :func:`read_pam_forces` does after loading the file; ``frame``
@@ -423,9 +348,8 @@ class ForceData:
             )
         frame = frame.copy()
         coerce_numeric(frame, (*REQUIRED_COLUMNS, "time_s"), source)
-        ctx = _forcecheck.Context(
-            source=str(source), where=lambda i: row_location(frame, i), file=True
-        )
+        ctx = _forcecheck.Context(source=str(source), where=lambda i: row_location(frame, i),
+                                  file=True)
         notes = _header_notes(meta, frame, source)
         geometry = _geometry_of(meta, geometry, d_m, l_m0, source, notes)
 
@@ -433,20 +357,11 @@ class ForceData:
             return frame[name].to_numpy() if name in frame.columns else None
 
         time = column("time_s")
-        return cls._build(
-            ctx,
-            tuple(frame[c].to_numpy(dtype=float) for c in REQUIRED_COLUMNS),
-            column("muscle"),
-            column("branch"),
-            geometry,
-            meta,
-            max_nan_fraction,
-            notes,
-            time=None if time is None else time.astype(float),
-            phase=column("phase"),
-            bin_width=bin_width,
-            protocol=protocol if protocol is not None else meta.get("protocol"),
-        )
+        return cls._build(ctx, tuple(frame[c].to_numpy(dtype=float) for c in REQUIRED_COLUMNS),
+                          column("muscle"), column("branch"), geometry, meta, max_nan_fraction,
+                          notes, time=None if time is None else time.astype(float),
+                          phase=column("phase"), bin_width=bin_width,
+                          protocol=protocol if protocol is not None else meta.get("protocol"))
 
     def to_frame(self):
         """The rows as a §5.1 table: pressure_bar, displacement_mm, force_N, muscle[, branch]."""
@@ -473,20 +388,16 @@ class ForceData:
 
     # -- reporting ---------------------------------------------------------------------
     def _curve_entry(self, m: int, held: float, mask) -> dict:
-        entry = {
-            "muscle": MUSCLE_NAMES[m],
-            "protocol": self.protocol,
-            "pressure_bar": None if self.isometric else held / BAR,
-            "displacement_mm_held": held * 1e3 if self.isometric else None,
-            "rows": int(mask.sum()),
-            "branches": sorted(set(self.branch[mask].tolist()) - {""}),
-            "displacement_mm": [float(self.z[mask].min() * 1e3), float(self.z[mask].max() * 1e3)],
-            "pressure_range_bar": [
-                float(self.pressure[mask].min() / BAR),
-                float(self.pressure[mask].max() / BAR),
-            ],
-            "force_N": [float(self.force[mask].min()), float(self.force[mask].max())],
-        }
+        entry = {"muscle": MUSCLE_NAMES[m], "protocol": self.protocol,
+                 "pressure_bar": None if self.isometric else held / BAR,
+                 "displacement_mm_held": held * 1e3 if self.isometric else None,
+                 "rows": int(mask.sum()),
+                 "branches": sorted(set(self.branch[mask].tolist()) - {""}),
+                 "displacement_mm": [float(self.z[mask].min() * 1e3),
+                                     float(self.z[mask].max() * 1e3)],
+                 "pressure_range_bar": [float(self.pressure[mask].min() / BAR),
+                                        float(self.pressure[mask].max() / BAR)],
+                 "force_N": [float(self.force[mask].min()), float(self.force[mask].max())]}
         return entry
 
     def to_dict(self) -> dict:
@@ -506,43 +417,30 @@ class ForceData:
 
     def report(self) -> str:
         """Human summary: rows, curves per muscle, ranges, geometry, notes."""
-        lines = [
-            f"pam_forces {self.source}: {len(self)} rows, {self.protocol} tests"
-            + (
-                f" (a sweep of {self.binning['samples']} samples binned into "
-                f"{self.binning['width']:g} {self.binning['unit']} bins)"
-                if self.binning
-                else ""
-            )
-        ]
+        lines = [f"pam_forces {self.source}: {len(self)} rows, {self.protocol} tests"
+                 + (f" (a sweep of {self.binning['samples']} samples binned into "
+                    f"{self.binning['width']:g} {self.binning['unit']} bins)"
+                    if self.binning else "")]
         for m in sorted(set(self.muscle.tolist())):
             sel = self.muscle == m
             branches = sorted(set(self.branch[sel].tolist()) - {""})
             if self.isometric:
                 held = clusters(self.z[sel] * 1e3, 0.5)[0]
                 what = "pair, pressure swept" if m == 0 else f"muscle {m} isometric"
-                count = (
-                    f"{len(held)} length(s) z = {', '.join(f'{v:.4g}' for v in held)} mm; "
-                    f"pressure {self.pressure[sel].min() / BAR:.3g} to "
-                    f"{self.pressure[sel].max() / BAR:.3g} bar"
-                )
+                count = (f"{len(held)} length(s) z = {', '.join(f'{v:.4g}' for v in held)} mm; "
+                         f"pressure {self.pressure[sel].min() / BAR:.3g} to "
+                         f"{self.pressure[sel].max() / BAR:.3g} bar")
             else:
                 levels = pressure_levels(self.pressure[sel], LEVEL_TOLERANCE_BAR * BAR)[0] / BAR
                 what = "pair tests" if m == 0 else f"muscle {m} isobars"
-                count = (
-                    f"{len(levels)} level(s) {', '.join(f'{v:.3g}' for v in levels)} bar; "
-                    f"z {self.z[sel].min() * 1e3:.4g} to {self.z[sel].max() * 1e3:.4g} mm"
-                )
-            lines.append(
-                f"  {what}: {int(sel.sum())} rows at {count}; "
-                f"force {self.force[sel].min():.4g} to {self.force[sel].max():.4g} N"
-                + (f"; branches {', '.join(branches)}" if branches else "")
-            )
+                count = (f"{len(levels)} level(s) {', '.join(f'{v:.3g}' for v in levels)} bar; "
+                         f"z {self.z[sel].min() * 1e3:.4g} to {self.z[sel].max() * 1e3:.4g} mm")
+            lines.append(f"  {what}: {int(sel.sum())} rows at {count}; "
+                         f"force {self.force[sel].min():.4g} to {self.force[sel].max():.4g} N"
+                         + (f"; branches {', '.join(branches)}" if branches else ""))
         g = self.geometry
-        lines.append(
-            f"  geometry: d_m = {g.d_m * 1e3:g} mm, l_m0 = {g.l_m0 * 1e3:g} mm, "
-            f"p0 = {g.p0 / BAR:g} bar, rated {g.p_max_gauge / BAR:g} bar gauge"
-        )
+        lines.append(f"  geometry: d_m = {g.d_m * 1e3:g} mm, l_m0 = {g.l_m0 * 1e3:g} mm, "
+                     f"p0 = {g.p0 / BAR:g} bar, rated {g.p_max_gauge / BAR:g} bar gauge")
         for note in self.notes:
             lines.append(f"  note: {note}")
         return "\n".join(lines)
@@ -570,21 +468,11 @@ class ForceData:
         return force_data_plot(self, ax=ax, **style)
 
 
-def read_pam_forces(
-    path: str | os.PathLike,
-    *,
-    geometry: MuscleGeometry | None = None,
-    max_nan_fraction: float = 0.05,
-    map=None,
-    units=None,
-    group=None,
-    variable=None,
-    columns=None,
-    protocol: str | None = None,
-    bin_width: float | None = None,
-    d_m: float | None = None,
-    l_m0: float | None = None,
-) -> ForceData:
+def read_pam_forces(path: str | os.PathLike, *, geometry: MuscleGeometry | None = None,
+                    max_nan_fraction: float = 0.05, map=None, units=None, group=None,
+                    variable=None, columns=None, protocol: str | None = None,
+                    bin_width: float | None = None, d_m: float | None = None,
+                    l_m0: float | None = None) -> ForceData:
     """Read and validate a pam_forces table (CSV, MAT, TDMS or LVM; docs/formats.md#pam-forces-csv).
 
     Parameters
@@ -636,30 +524,14 @@ def read_pam_forces(
 
     if not (0.0 <= max_nan_fraction <= 1.0):
         raise UsageError(f"max_nan_fraction must be within [0, 1], got {max_nan_fraction!r}")
-    if bin_width is not None and not (
-        isinstance(bin_width, (int, float)) and bin_width > 0 and math.isfinite(bin_width)
-    ):
+    if bin_width is not None and not (isinstance(bin_width, (int, float)) and bin_width > 0
+                                      and math.isfinite(bin_width)):
         raise UsageError(f"bin_width must be a positive number, got {bin_width!r}")
-    meta, frame = load_table(
-        path,
-        numeric=REQUIRED_COLUMNS,
-        map=map,
-        units=units,
-        group=group,
-        variable=variable,
-        columns=columns,
-    )
-    data = ForceData.from_frame(
-        frame,
-        meta,
-        geometry=geometry,
-        source=str(path),
-        max_nan_fraction=max_nan_fraction,
-        protocol=protocol,
-        bin_width=bin_width,
-        d_m=d_m,
-        l_m0=l_m0,
-    )
+    meta, frame = load_table(path, numeric=REQUIRED_COLUMNS, map=map, units=units, group=group,
+                             variable=variable, columns=columns)
+    data = ForceData.from_frame(frame, meta, geometry=geometry, source=str(path),
+                                max_nan_fraction=max_nan_fraction, protocol=protocol,
+                                bin_width=bin_width, d_m=d_m, l_m0=l_m0)
     _check_units(data, frame, meta, geometry is None and d_m is None)
     return data
 
@@ -672,13 +544,9 @@ def _check_units(data: ForceData, frame, meta, default_diameter: bool) -> None:
     from pamident.io import plausibility
 
     plausibility.check_force_test(
-        data.pressure / BAR,
-        data.force,
-        data.geometry.d_m,
-        data.source,
+        data.pressure / BAR, data.force, data.geometry.d_m, data.source,
         declared=plausibility.known_units(frame),
-        default_diameter=default_diameter and not _given(meta, "d_m"),
-    )
+        default_diameter=default_diameter and not _given(meta, "d_m"))
 
 
 # -- the header ----------------------------------------------------------------------------
@@ -696,23 +564,9 @@ _GEOMETRY_KEYS = {
 }
 #: Header keys a pam_forces file may carry: the geometry (both spellings), the protocol
 #: and provenance. Any other key is reported (a note and a warning), never silently used.
-KNOWN_HEADER_KEYS = (
-    *_GEOMETRY_KEYS,
-    "protocol",
-    "source",
-    "command",
-    "truth",
-    "noise",
-    "hysteresis",
-    "columns",
-    "description",
-    "note",
-    "notes",
-    "date",
-    "repeats",
-    "rig",
-    "muscle_type",
-)
+KNOWN_HEADER_KEYS = (*_GEOMETRY_KEYS, "protocol", "source", "command", "truth", "noise",
+                     "hysteresis", "columns", "description", "note", "notes", "date",
+                     "repeats", "rig", "muscle_type")
 
 
 def _given(meta: Mapping, field_name: str) -> bool:
@@ -723,15 +577,13 @@ def _given(meta: Mapping, field_name: str) -> bool:
 def _header_notes(meta: Mapping, frame, source: str) -> list[str]:
     """Notes (and warnings) for ``# key: value`` keys the reader does not know."""
     if getattr(frame, "attrs", {}).get("format", "csv") != "csv":
-        return []  # TDMS, LVM and MAT properties are the instrument's, not a header
+        return []   # TDMS, LVM and MAT properties are the instrument's, not a header
     unknown = [k for k in meta if k not in KNOWN_HEADER_KEYS]
     if not unknown:
         return []
-    text = (
-        f"header key(s) {', '.join(unknown)} not known to pamident and not used "
-        f"(geometry: d_m_mm, l_m0_mm, p0_bar, p_max_bar or d_m, l_m0 in metres; "
-        f"protocol: {' or '.join(PROTOCOLS)})"
-    )
+    text = (f"header key(s) {', '.join(unknown)} not known to pamident and not used "
+            f"(geometry: d_m_mm, l_m0_mm, p0_bar, p_max_bar or d_m, l_m0 in metres; "
+            f"protocol: {' or '.join(PROTOCOLS)})")
     warnings.warn(f"{source}: {text}", DataWarning, stacklevel=4)
     return [text]
 
@@ -746,10 +598,8 @@ def _geometry_of(meta, geometry, d_m, l_m0, source, notes) -> MuscleGeometry:
     given = {k: v for k, v in (("d_m", d_m), ("l_m0", l_m0)) if v is not None}
     for name, value in given.items():
         if _given(meta, name) and not math.isclose(getattr(geometry, name), value, rel_tol=1e-9):
-            notes.append(
-                f"{name} = {value * 1e3:g} mm given by the caller overrides the "
-                f"header's {getattr(geometry, name) * 1e3:g} mm"
-            )
+            notes.append(f"{name} = {value * 1e3:g} mm given by the caller overrides the "
+                         f"header's {getattr(geometry, name) * 1e3:g} mm")
     if given:
         try:
             geometry = geometry.replace(**given)
@@ -757,10 +607,8 @@ def _geometry_of(meta, geometry, d_m, l_m0, source, notes) -> MuscleGeometry:
             raise UsageError(f"bad muscle geometry: {exc}") from None
     missing = [f"{k}_mm" for k in ("d_m", "l_m0") if not _given(meta, k) and k not in given]
     if missing:
-        notes.append(
-            f"no {'/'.join(missing)} in the header: geometry assumed d_m = "
-            f"{geometry.d_m * 1e3:g} mm, l_m0 = {geometry.l_m0 * 1e3:g} mm"
-        )
+        notes.append(f"no {'/'.join(missing)} in the header: geometry assumed d_m = "
+                     f"{geometry.d_m * 1e3:g} mm, l_m0 = {geometry.l_m0 * 1e3:g} mm")
     return geometry
 
 
@@ -808,10 +656,8 @@ def geometry_from_meta(meta: Mapping, source: str = "header") -> MuscleGeometry:
         except ValueError:
             raise DataError(f"{source}: header {key}: {text!r} is not a number") from None
         if name in kw and not math.isclose(kw[name], value, rel_tol=1e-6):
-            raise DataError(
-                f"{source}: header gives {name} twice with different values "
-                f"({seen[name]}: {meta[seen[name]]}, {key}: {text}); keep one"
-            )
+            raise DataError(f"{source}: header gives {name} twice with different values "
+                            f"({seen[name]}: {meta[seen[name]]}, {key}: {text}); keep one")
         kw[name], seen[name] = value, key
     try:
         return MuscleGeometry(**kw)
@@ -831,7 +677,5 @@ def geometry_to_meta(geometry: MuscleGeometry) -> dict[str, float]:
     dict
         ``d_m_mm``, ``l_m0_mm``, ``p0_bar``, ``p_max_bar``.
     """
-    return {
-        key: float(f"{getattr(geometry, name) / scale:.12g}")
-        for key, (name, scale) in list(_GEOMETRY_KEYS.items())[:4]
-    }
+    return {key: float(f"{getattr(geometry, name) / scale:.12g}")
+            for key, (name, scale) in list(_GEOMETRY_KEYS.items())[:4]}

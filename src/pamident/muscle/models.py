@@ -61,22 +61,9 @@ from pamident.errors import DataError, UsageError
 from pamident.params import ParamSet, ParamSpec, param
 from pamident.units import BAR, P_ATM
 
-__all__ = [
-    "MuscleGeometry",
-    "ParamSpec",
-    "InversePressure",
-    "MuscleModel",
-    "ExponentialModel",
-    "WeibullModel",
-    "TonduLopezModel",
-    "ChouHannafordModel",
-    "MODELS",
-    "ALL_MODELS",
-    "DEFAULT_MODEL",
-    "get_model",
-    "MuscleParams",
-    "Muscle",
-]
+__all__ = ["MuscleGeometry", "ParamSpec", "InversePressure", "MuscleModel",
+           "ExponentialModel", "WeibullModel", "TonduLopezModel", "ChouHannafordModel",
+           "MODELS", "ALL_MODELS", "DEFAULT_MODEL", "get_model", "MuscleParams", "Muscle"]
 
 #: Largest argument handed to exp() (keeps force finite even times 1e7 Pa; e^500 ≈ 1e217).
 _EXP_CAP = 500.0
@@ -109,37 +96,15 @@ class MuscleGeometry(ParamSet):
     family = "geometry"
     what = "muscle geometry"
 
-    d_m: float = param(
-        0.010, "m", symbol="dm", min=0.0, strict=True, description="muscle (inner) diameter"
-    )
-    l_m0: float = param(
-        0.250,
-        "m",
-        symbol="lm0",
-        min=0.0,
-        strict=True,
-        description="muscle length with the suspension centred",
-    )
-    p0: float = param(
-        P_ATM,
-        "Pa",
-        symbol="p0",
-        min=0.0,
-        strict=True,
-        json_unit="bar",
-        json_scale=1.0 / BAR,
-        description="atmospheric pressure",
-    )
-    p_max_gauge: float = param(
-        8.0 * BAR,
-        "Pa",
-        symbol="pmax",
-        min=0.0,
-        strict=True,
-        json_unit="bar",
-        json_scale=1.0 / BAR,
-        description="maximum operating gauge pressure",
-    )
+    d_m: float = param(0.010, "m", symbol="dm", min=0.0, strict=True,
+                       description="muscle (inner) diameter")
+    l_m0: float = param(0.250, "m", symbol="lm0", min=0.0, strict=True,
+                        description="muscle length with the suspension centred")
+    p0: float = param(P_ATM, "Pa", symbol="p0", min=0.0, strict=True, json_unit="bar",
+                      json_scale=1.0 / BAR, description="atmospheric pressure")
+    p_max_gauge: float = param(8.0 * BAR, "Pa", symbol="pmax", min=0.0, strict=True,
+                               json_unit="bar", json_scale=1.0 / BAR,
+                               description="maximum operating gauge pressure")
 
     @property
     def area(self) -> float:
@@ -336,9 +301,8 @@ class MuscleModel:
         """
         raise NotImplementedError
 
-    def inverse_pressure(
-        self, force, length, geometry: MuscleGeometry, **params
-    ) -> InversePressure:
+    def inverse_pressure(self, force, length, geometry: MuscleGeometry,
+                         **params) -> InversePressure:
         """Absolute pressure that makes the muscle pull with ``force`` at ``length``.
 
         For the affine models p = p0 + (F + e(l))/g(l), exact; where the elastic term
@@ -383,9 +347,8 @@ class MuscleModel:
                 need = need + e
             infeasible = want & ~(g > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
-                p = np.where(
-                    want & (g > 0), geometry.p0 + need / np.where(g > 0, g, 1.0), geometry.p0
-                )
+                p = np.where(want & (g > 0), geometry.p0 + need / np.where(g > 0, g, 1.0),
+                             geometry.p0)
         else:
             p, infeasible = self._bisect_pressure(force, length, geometry, params)
         p = np.where(infeasible, geometry.p_max, p)
@@ -421,32 +384,14 @@ class ExponentialModel(MuscleModel):
     name = "exponential"
     description = "Maciejewski et al. 2024, Eq. 4-5 (reconstructed): exponential length factor"
     specs = (
-        ParamSpec(
-            "beta_m",
-            "βm",
-            _deg(23.0),
-            _deg(5.0),
-            _deg(54.0),
-            "rad",
-            "deg",
-            180.0 / math.pi,
-            "braid angle from the muscle axis at rest",
-        ),
-        ParamSpec("mu_m", "μm", 3.8, 0.05, 200.0, "1", "1", 1.0, "force scaling (dimensionless)"),
-        ParamSpec(
-            "eta_m", "ηm", 0.75, 0.30, 0.99, "1", "1", 1.0, "length at maximum contraction / lm0"
-        ),
-        ParamSpec(
-            "nu_m",
-            "νm",
-            0.040,
-            0.001,
-            1.0,
-            "m",
-            "m",
-            1.0,
-            "length constant of the exponential stretch factor",
-        ),
+        ParamSpec("beta_m", "βm", _deg(23.0), _deg(5.0), _deg(54.0), "rad", "deg",
+                  180.0 / math.pi, "braid angle from the muscle axis at rest"),
+        ParamSpec("mu_m", "μm", 3.8, 0.05, 200.0, "1", "1", 1.0,
+                  "force scaling (dimensionless)"),
+        ParamSpec("eta_m", "ηm", 0.75, 0.30, 0.99, "1", "1", 1.0,
+                  "length at maximum contraction / lm0"),
+        ParamSpec("nu_m", "νm", 0.040, 0.001, 1.0, "m", "m", 1.0,
+                  "length constant of the exponential stretch factor"),
     )
 
     @staticmethod
@@ -472,12 +417,8 @@ class ExponentialModel(MuscleModel):
 
         G = (π/4)·dm²·(2/tan²βm − 1)/μm · exp((1 − ηm)·lm0/νm).
         """
-        return (
-            geometry.area
-            * ExponentialModel.braid_term(beta_m)
-            / mu_m
-            * math.exp(min((1.0 - eta_m) * geometry.l_m0 / nu_m, _EXP_CAP))
-        )
+        return (geometry.area * ExponentialModel.braid_term(beta_m) / mu_m
+                * math.exp(min((1.0 - eta_m) * geometry.l_m0 / nu_m, _EXP_CAP)))
 
 
 class WeibullModel(MuscleModel):
@@ -491,22 +432,14 @@ class WeibullModel(MuscleModel):
     name = "weibull"
     description = "Weibull-type reading of Eq. 4: 1 - exp(-(l/(eta*l0))^nu) length factor"
     specs = (
-        ParamSpec(
-            "beta_m",
-            "βm",
-            _deg(23.0),
-            _deg(1.0),
-            _deg(35.0),
-            "rad",
-            "deg",
-            180.0 / math.pi,
-            "braid angle (factor 1 − 2·tan²βm > 0 needs βm < 35.3°)",
-        ),
-        ParamSpec("mu_m", "μm", 0.04, 1e-4, 100.0, "1", "1", 1.0, "force scaling (dimensionless)"),
-        ParamSpec("eta_m", "ηm", 1.0, 0.2, 5.0, "1", "1", 1.0, "scale length / lm0"),
-        ParamSpec(
-            "nu_m", "νm", 4.0, 0.2, 50.0, "1", "1", 1.0, "Weibull shape exponent (dimensionless)"
-        ),
+        ParamSpec("beta_m", "βm", _deg(23.0), _deg(1.0), _deg(35.0), "rad", "deg",
+                  180.0 / math.pi, "braid angle (factor 1 − 2·tan²βm > 0 needs βm < 35.3°)"),
+        ParamSpec("mu_m", "μm", 0.04, 1e-4, 100.0, "1", "1", 1.0,
+                  "force scaling (dimensionless)"),
+        ParamSpec("eta_m", "ηm", 1.0, 0.2, 5.0, "1", "1", 1.0,
+                  "scale length / lm0"),
+        ParamSpec("nu_m", "νm", 4.0, 0.2, 50.0, "1", "1", 1.0,
+                  "Weibull shape exponent (dimensionless)"),
     )
 
     # a model takes exactly its own parameters (the base's **params)
@@ -531,20 +464,10 @@ class TonduLopezModel(MuscleModel):
     name = "tondu_lopez"
     description = "Tondu & Lopez 2000: ideal McKibben cylinder with end-effect factor k"
     specs: ClassVar[tuple[ParamSpec, ...]] = (
-        ParamSpec(
-            "alpha_0",
-            "α0",
-            _deg(23.0),
-            _deg(5.0),
-            _deg(54.0),
-            "rad",
-            "deg",
-            180.0 / math.pi,
-            "initial braid angle",
-        ),
-        ParamSpec(
-            "k", "k", 1.4, 0.5, 10.0, "1", "1", 1.0, "end-effect correction of the contraction"
-        ),
+        ParamSpec("alpha_0", "α0", _deg(23.0), _deg(5.0), _deg(54.0), "rad", "deg",
+                  180.0 / math.pi, "initial braid angle"),
+        ParamSpec("k", "k", 1.4, 0.5, 10.0, "1", "1", 1.0,
+                  "end-effect correction of the contraction"),
     )
 
     def _k(self, params) -> float:
@@ -559,9 +482,7 @@ class TonduLopezModel(MuscleModel):
         r = 1.0 - k * eps
         g = geometry.area * (a * r**2 - b)
         # cut at min_length itself so gain and the infeasibility flag agree to the last bit
-        return np.where(
-            np.asarray(length, dtype=float) > self.min_length(geometry, **params), g, 0.0
-        )
+        return np.where(np.asarray(length, dtype=float) > self.min_length(geometry, **params), g, 0.0)
 
     def min_length(self, geometry, **params):
         alpha_0 = params["alpha_0"]
@@ -675,12 +596,8 @@ class Muscle:
         # given by name or as the object, the model is held as the object (__post_init__)
         model: MuscleModel
 
-        def __init__(
-            self,
-            model: MuscleModel | str = ...,
-            params: Mapping[str, float] = ...,
-            geometry: MuscleGeometry = ...,
-        ) -> None: ...
+        def __init__(self, model: MuscleModel | str = ..., params: Mapping[str, float] = ...,
+                     geometry: MuscleGeometry = ...) -> None: ...
     else:
         model: MuscleModel | str = DEFAULT_MODEL
     params: Mapping[str, float] = field(default_factory=dict)
@@ -751,10 +668,8 @@ class Muscle:
         """``model``, ``params`` (``value`` and ``unit``, JSON units) and ``constants``."""
         return {
             "model": self.model.name,
-            "params": {
-                k: {"value": v, "unit": self.model.spec(k).json_unit}
-                for k, v in self.params_json().items()
-            },
+            "params": {k: {"value": v, "unit": self.model.spec(k).json_unit}
+                       for k, v in self.params_json().items()},
             "constants": self.constants_json(),
         }
 
@@ -770,9 +685,8 @@ class Muscle:
                 values[name] = model.spec(name).from_json(float(value))
             constants = data.get("constants", {})
             known = set(MuscleGeometry.names())
-            geometry = MuscleGeometry.from_dict(
-                {k: float(v) for k, v in constants.items() if k in known}
-            )
+            geometry = MuscleGeometry.from_dict({k: float(v) for k, v in constants.items()
+                                                 if k in known})
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise DataError(f"not a muscle description (fit JSON): missing or bad {exc}") from None
         return cls(model, values, geometry)

@@ -37,20 +37,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = [
-    "PROTOCOLS",
-    "LENGTH_TOLERANCE_MM",
-    "LENGTH_SPREAD_MM",
-    "DEFAULT_BIN_WIDTH",
-    "PHASE_WORDS",
-    "Curve",
-    "clusters",
-    "recognise",
-    "group_curves",
-    "sweep_branch",
-    "bin_sweep",
-    "SweepBins",
-]
+__all__ = ["PROTOCOLS", "LENGTH_TOLERANCE_MM", "LENGTH_SPREAD_MM", "DEFAULT_BIN_WIDTH",
+           "PHASE_WORDS", "Curve", "clusters", "recognise", "group_curves", "sweep_branch",
+           "bin_sweep", "SweepBins"]
 
 #: The protocols, by name (header key ``protocol``).
 PROTOCOLS = ("isobaric", "isometric")
@@ -64,40 +53,11 @@ DEFAULT_BIN_WIDTH = {"isometric": 0.1, "isobaric": 0.5}
 #: Words of a ``phase`` column for each branch ("loading" raises the measured force:
 #: inflating at a held length, stretching at a held pressure).
 PHASE_WORDS = {
-    "loading": (
-        "loading",
-        "load",
-        "inflate",
-        "inflating",
-        "inflation",
-        "fill",
-        "up",
-        "rise",
-        "rising",
-        "increasing",
-        "stretch",
-        "stretching",
-        "+",
-        "+1",
-        "1",
-    ),
-    "unloading": (
-        "unloading",
-        "unload",
-        "vent",
-        "venting",
-        "deflate",
-        "deflating",
-        "exhaust",
-        "down",
-        "fall",
-        "falling",
-        "decreasing",
-        "release",
-        "releasing",
-        "-",
-        "-1",
-    ),
+    "loading": ("loading", "load", "inflate", "inflating", "inflation", "fill", "up", "rise",
+                "rising", "increasing", "stretch", "stretching", "+", "+1", "1"),
+    "unloading": ("unloading", "unload", "vent", "venting", "deflate", "deflating",
+                  "exhaust", "down", "fall", "falling", "decreasing", "release",
+                  "releasing", "-", "-1"),
 }
 
 
@@ -182,9 +142,8 @@ def _distinct_per_group(p_index, z_index, muscle, by_length: bool) -> int:
     return int(fewest) if fewest < math.inf else 0
 
 
-def recognise(
-    p_bar, z_mm, muscle, level_tol_bar: float, level_spread_bar: float
-) -> tuple[str, str]:
+def recognise(p_bar, z_mm, muscle, level_tol_bar: float, level_spread_bar: float
+              ) -> tuple[str, str]:
     """The protocol of force tests from their data, and why.
 
     Parameters
@@ -233,16 +192,13 @@ def recognise(
     if not (pressure_held and length_held):
         return "isobaric", "neither the pressure nor the length was held; read as isobaric"
     if _changes(z_index, m) < _changes(p_index, m):
-        return "isometric", (
-            "the rows step the pressure at each of a few held lengths "
-            "(the length changes less often than the pressure)"
-        )
+        return "isometric", ("the rows step the pressure at each of a few held lengths "
+                             "(the length changes less often than the pressure)")
     return "isobaric", "each curve at one pressure level"
 
 
-def group_curves(
-    p_bar, z_mm, muscle, protocol: str, level_tol_bar: float
-) -> list[tuple[int, float, np.ndarray]]:
+def group_curves(p_bar, z_mm, muscle, protocol: str, level_tol_bar: float
+                 ) -> list[tuple[int, float, np.ndarray]]:
     """The curves of a protocol: ``(muscle, held value, mask)``, pair first, held ascending.
 
     Parameters
@@ -314,7 +270,7 @@ def sweep_branch(time, swept, rising_loads, window_s: float = 0.1) -> np.ndarray
         return np.full(x.size, "", dtype=object)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     k = int(max(3, round(window_s / dt))) if dt > 0 else 3
-    k = min(k | 1, x.size - (1 - x.size % 2))  # odd, at most the samples
+    k = min(k | 1, x.size - (1 - x.size % 2))          # odd, at most the samples
     kernel = np.ones(k) / k
     padded = np.concatenate([np.full(k // 2, x[0]), x, np.full(k // 2, x[-1])])
     smooth = np.convolve(padded, kernel, mode="valid")
@@ -355,19 +311,9 @@ class SweepBins(NamedTuple):
     info: dict
 
 
-def bin_sweep(
-    p_bar,
-    z_mm,
-    force,
-    muscle,
-    protocol: str,
-    *,
-    time=None,
-    phase=None,
-    branch=None,
-    width: float | None = None,
-    level_tol_bar: float = 0.05,
-) -> SweepBins:
+def bin_sweep(p_bar, z_mm, force, muscle, protocol: str, *, time=None, phase=None,
+              branch=None, width: float | None = None, level_tol_bar: float = 0.05
+              ) -> SweepBins:
     """Average a continuous sweep in bins of the swept variable, per curve, branch and cycle.
 
     Parameters
@@ -427,52 +373,30 @@ def bin_sweep(
         idx = np.flatnonzero(mask)
         idx = idx[np.argsort(t[idx], kind="stable")]
         if br is None:
-            rising_loads = iso or code != 1  # stretching muscle 1 means z falling
+            rising_loads = iso or code != 1     # stretching muscle 1 means z falling
             b = sweep_branch(t[idx], swept[idx], rising_loads)
         else:
             b = br[idx]
         # a new cycle starts where the loading branch begins again
         restart = np.r_[False, (b[1:] == "loading") & (b[:-1] != "loading")]
         first_loading = np.argmax(b == "loading") if np.any(b == "loading") else 0
-        restart[: first_loading + 1] = False
+        restart[:first_loading + 1] = False
         cycle = np.cumsum(restart)
         most_cycles = max(most_cycles, int(cycle.max()) + 1 if cycle.size else 0)
         key_bin = np.floor(swept[idx] / width + 0.5).astype(np.int64)
         keys = np.rec.fromarrays([cycle, np.asarray(b, dtype=str), key_bin])
-        _, first_pos, inverse, counts = np.unique(
-            keys, return_index=True, return_inverse=True, return_counts=True
-        )
+        _, first_pos, inverse, counts = np.unique(keys, return_index=True,
+                                                  return_inverse=True, return_counts=True)
         for k in range(counts.size):
             sel = idx[inverse.ravel() == k]
-            rows.append(
-                (
-                    float(p[sel].mean()),
-                    float(z[sel].mean()),
-                    float(f[sel].mean()),
-                    code,
-                    str(b[first_pos[k]]),
-                    int(sel.min()),
-                    int(counts[k]),
-                )
-            )
+            rows.append((float(p[sel].mean()), float(z[sel].mean()), float(f[sel].mean()),
+                         code, str(b[first_pos[k]]), int(sel.min()), int(counts[k])))
     rows.sort(key=lambda r: r[5])
     cols: list = list(zip(*rows)) if rows else [[] for _ in range(7)]
-    info = {
-        "swept": "pressure_bar" if iso else "displacement_mm",
-        "width": width,
-        "unit": unit,
-        "samples": int(n),
-        "points": len(rows),
-        "branch_from": source,
-        "cycles": most_cycles,
-    }
-    return SweepBins(
-        np.array(cols[0], dtype=float),
-        np.array(cols[1], dtype=float),
-        np.array(cols[2], dtype=float),
-        np.array(cols[3], dtype=int),
-        np.array(cols[4], dtype=object),
-        np.array(cols[5], dtype=int),
-        np.array(cols[6], dtype=int),
-        info,
-    )
+    info = {"swept": "pressure_bar" if iso else "displacement_mm", "width": width,
+            "unit": unit, "samples": int(n), "points": len(rows), "branch_from": source,
+            "cycles": most_cycles}
+    return SweepBins(np.array(cols[0], dtype=float), np.array(cols[1], dtype=float),
+                     np.array(cols[2], dtype=float), np.array(cols[3], dtype=int),
+                     np.array(cols[4], dtype=object), np.array(cols[5], dtype=int),
+                     np.array(cols[6], dtype=int), info)

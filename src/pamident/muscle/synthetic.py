@@ -58,24 +58,11 @@ from pamident.io.truth import truth_path_for, write_with_truth
 from pamident.muscle.models import ExponentialModel, Muscle
 from pamident.units import BAR
 
-__all__ = [
-    "GENERATOR_VERSION",
-    "DEFAULT_SEED",
-    "PAIR_PRESSURES_BAR",
-    "SINGLE_PRESSURES_BAR",
-    "SINGLE_STROKE_MM",
-    "PRESSURE_RESOLUTION_BAR",
-    "generate_pam_forces",
-    "pam_forces_meta",
-    "truth_path_for",
-    "write_with_truth",
-    "ISOMETRIC_SEED",
-    "ISOMETRIC_CONTRACTIONS",
-    "ISOMETRIC_PRESSURES_BAR",
-    "realistic_muscle",
-    "generate_isometric_forces",
-    "pam_isometric_meta",
-]
+__all__ = ["GENERATOR_VERSION", "DEFAULT_SEED", "PAIR_PRESSURES_BAR",
+           "SINGLE_PRESSURES_BAR", "SINGLE_STROKE_MM", "PRESSURE_RESOLUTION_BAR",
+           "generate_pam_forces", "pam_forces_meta", "truth_path_for", "write_with_truth",
+           "ISOMETRIC_SEED", "ISOMETRIC_CONTRACTIONS", "ISOMETRIC_PRESSURES_BAR",
+           "realistic_muscle", "generate_isometric_forces", "pam_isometric_meta"]
 
 #: Version of the generator's algorithm; bump it when the same arguments give other data.
 GENERATOR_VERSION = "1"
@@ -119,20 +106,14 @@ def _levels(values, what: str, rated_bar: float) -> list[float]:
     return levels
 
 
-def generate_pam_forces(
-    muscle: Muscle | None = None,
-    *,
-    pressures_bar: Sequence[float] = PAIR_PRESSURES_BAR,
-    stroke_mm: float = 18.0,
-    step_mm: float = 1.0,
-    single_muscle: bool = True,
-    single_pressures_bar: Sequence[float] = SINGLE_PRESSURES_BAR,
-    single_stroke_mm: tuple[float, float] = SINGLE_STROKE_MM,
-    hysteresis: float = 0.01,
-    noise_rel: float = 0.01,
-    pressure_wander_bar: float = 0.002,
-    seed: int = DEFAULT_SEED,
-):
+def generate_pam_forces(muscle: Muscle | None = None, *,
+                        pressures_bar: Sequence[float] = PAIR_PRESSURES_BAR,
+                        stroke_mm: float = 18.0, step_mm: float = 1.0,
+                        single_muscle: bool = True,
+                        single_pressures_bar: Sequence[float] = SINGLE_PRESSURES_BAR,
+                        single_stroke_mm: tuple[float, float] = SINGLE_STROKE_MM,
+                        hysteresis: float = 0.01, noise_rel: float = 0.01,
+                        pressure_wander_bar: float = 0.002, seed: int = DEFAULT_SEED):
     """Synthetic pair tests and single-muscle isobars of a known muscle (see module doc).
 
     Parameters
@@ -175,72 +156,34 @@ def generate_pam_forces(
         constants, the test plan, hysteresis, noise and pressure wander (with the
         per-curve values in N), seed, generator version and the equivalent call.
     """
-    muscle = _checked(
-        muscle,
-        Muscle(),
-        seed,
-        hysteresis=hysteresis,
-        noise_rel=noise_rel,
-        pressure_wander_bar=pressure_wander_bar,
-    )
-    plan = _pam_forces_plan(
-        muscle,
-        pressures_bar,
-        stroke_mm,
-        step_mm,
-        single_muscle,
-        single_pressures_bar,
-        single_stroke_mm,
-    )
+    muscle = _checked(muscle, Muscle(), seed, hysteresis=hysteresis, noise_rel=noise_rel,
+                      pressure_wander_bar=pressure_wander_bar)
+    plan = _pam_forces_plan(muscle, pressures_bar, stroke_mm, step_mm, single_muscle,
+                            single_pressures_bar, single_stroke_mm)
     rng = np.random.default_rng(seed)
     p_bar = _recorded_pressure(plan["set_bar"], pressure_wander_bar, rng)
     p_pa, z, m_code = p_bar * BAR, plan["z_mm"] / 1e3, plan["muscle"]
-    clean = np.where(
-        m_code == 0,
-        muscle.pair_force(p_pa, z),
-        np.where(m_code == 1, muscle.single_force(1, p_pa, z), muscle.single_force(2, p_pa, z)),
-    )
+    clean = np.where(m_code == 0, muscle.pair_force(p_pa, z),
+                     np.where(m_code == 1, muscle.single_force(1, p_pa, z),
+                              muscle.single_force(2, p_pa, z)))
     g = muscle.geometry
     rest_tension = muscle.force(p_pa + g.p0, g.l_m0)
     band = hysteresis * rest_tension * np.where(m_code == 0, 2.0, 1.0)
     true_force = clean + plan["sign"] * band
     measured, curve_rows = _relative_noise(plan, true_force, band, noise_rel, rng)
-    frame = _validated_frame(
-        p_pa,
-        z,
-        measured,
-        m_code,
-        plan["sign"],
-        g,
-        f"lower noise_rel ({noise_rel:g})",
-        "pamident.muscle.synthetic.generate_pam_forces",
-    )
-    given = {
-        "pressures_bar": tuple(plan["pair_levels"]),
-        "stroke_mm": float(stroke_mm),
-        "step_mm": float(step_mm),
-        "single_muscle": bool(single_muscle),
-        "single_pressures_bar": tuple(float(v) for v in single_pressures_bar),
-        "single_stroke_mm": tuple(float(v) for v in single_stroke_mm),
-        "hysteresis": float(hysteresis),
-        "noise_rel": float(noise_rel),
-        "pressure_wander_bar": float(pressure_wander_bar),
-    }
-    truth = _pam_forces_truth(
-        muscle,
-        plan,
-        given,
-        seed,
-        curve_rows,
-        frame,
-        stroke_mm=stroke_mm,
-        step_mm=step_mm,
-        single_muscle=single_muscle,
-        single_stroke_mm=single_stroke_mm,
-        hysteresis=hysteresis,
-        noise_rel=noise_rel,
-        pressure_wander_bar=pressure_wander_bar,
-    )
+    frame = _validated_frame(p_pa, z, measured, m_code, plan["sign"], g,
+                             f"lower noise_rel ({noise_rel:g})",
+                             "pamident.muscle.synthetic.generate_pam_forces")
+    given = {"pressures_bar": tuple(plan["pair_levels"]), "stroke_mm": float(stroke_mm),
+             "step_mm": float(step_mm), "single_muscle": bool(single_muscle),
+             "single_pressures_bar": tuple(float(v) for v in single_pressures_bar),
+             "single_stroke_mm": tuple(float(v) for v in single_stroke_mm),
+             "hysteresis": float(hysteresis), "noise_rel": float(noise_rel),
+             "pressure_wander_bar": float(pressure_wander_bar)}
+    truth = _pam_forces_truth(muscle, plan, given, seed, curve_rows, frame,
+                              stroke_mm=stroke_mm, step_mm=step_mm, single_muscle=single_muscle,
+                              single_stroke_mm=single_stroke_mm, hysteresis=hysteresis,
+                              noise_rel=noise_rel, pressure_wander_bar=pressure_wander_bar)
     return frame, truth
 
 
@@ -257,9 +200,8 @@ def _checked(muscle, default: Muscle, seed, **amounts) -> Muscle:
     return muscle
 
 
-def _pam_forces_plan(
-    muscle, pressures_bar, stroke_mm, step_mm, single_muscle, single_pressures_bar, single_stroke_mm
-) -> dict:
+def _pam_forces_plan(muscle, pressures_bar, stroke_mm, step_mm, single_muscle,
+                     single_pressures_bar, single_stroke_mm) -> dict:
     """The test plan, row by row: muscle, set level, z and branch sign.
 
     Loading raises the measured force: z up for the pair and muscle 2, z down (stretch)
@@ -272,10 +214,8 @@ def _pam_forces_plan(
     pair_levels = _levels(pressures_bar, "pressures_bar", rated)
     z_pair = _grid(-float(stroke_mm), float(stroke_mm), float(step_mm), "stroke_mm")
     if l0_mm - stroke_mm <= lmin_mm:
-        raise UsageError(
-            f"stroke_mm = {stroke_mm:g} shortens a muscle to or below its maximum "
-            f"contraction ({lmin_mm:g} mm)"
-        )
+        raise UsageError(f"stroke_mm = {stroke_mm:g} shortens a muscle to or below its maximum "
+                         f"contraction ({lmin_mm:g} mm)")
     if single_muscle:
         single_levels = _levels(single_pressures_bar, "single_pressures_bar", rated)
         lo, hi = (float(v) for v in single_stroke_mm)
@@ -304,22 +244,16 @@ def _pam_forces_plan(
             z_load = -dl if m == 1 else dl
             add(m, level, z_load, +1)
             add(m, level, z_load[::-1], -1)
-    return {
-        "muscle": np.concatenate(plan_m),
-        "set_bar": np.concatenate(plan_p),
-        "z_mm": np.round(np.concatenate(plan_z), 9),
-        "sign": np.concatenate(plan_s),
-        "pair_levels": pair_levels,
-        "single_levels": single_levels,
-        "curves": ((0, pair_levels), (1, single_levels), (2, single_levels)),
-    }
+    return {"muscle": np.concatenate(plan_m), "set_bar": np.concatenate(plan_p),
+            "z_mm": np.round(np.concatenate(plan_z), 9), "sign": np.concatenate(plan_s),
+            "pair_levels": pair_levels, "single_levels": single_levels,
+            "curves": ((0, pair_levels), (1, single_levels), (2, single_levels))}
 
 
 def _recorded_pressure(set_bar, wander_bar: float, rng) -> np.ndarray:
     """Set level plus Gaussian wander, rounded to the sensor resolution [bar]."""
-    p_bar = (
-        set_bar + rng.normal(0.0, wander_bar, set_bar.size) if wander_bar > 0 else set_bar.copy()
-    )
+    p_bar = set_bar + rng.normal(0.0, wander_bar, set_bar.size) if wander_bar > 0 \
+        else set_bar.copy()
     return np.round(p_bar / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
 
 
@@ -333,19 +267,18 @@ def _relative_noise(plan, true_force, band, noise_rel: float, rng):
             sel = (m_code == m) & (set_bar == level)
             s = noise_rel * float(np.max(np.abs(true_force[sel])))
             sigma[sel] = s
-            curve_rows.append(
-                {
-                    "muscle": "pair" if m == 0 else str(m),
-                    "pressure_bar": level,
-                    "rows": int(sel.sum()),
-                    "noise_std_N": _round(s),
-                    "hysteresis_half_width_N": _round(float(np.median(band[sel]))),
-                }
-            )
+            curve_rows.append({
+                "muscle": "pair" if m == 0 else str(m),
+                "pressure_bar": level,
+                "rows": int(sel.sum()),
+                "noise_std_N": _round(s),
+                "hysteresis_half_width_N": _round(float(np.median(band[sel]))),
+            })
     return true_force + rng.normal(0.0, 1.0, m_code.size) * sigma, curve_rows
 
 
-def _validated_frame(p_pa, z, force, m_code, sign, geometry, advice: str, source: str, **kw):
+def _validated_frame(p_pa, z, force, m_code, sign, geometry, advice: str, source: str,
+                     **kw):
     """The rows through the reader's checks (errors become the caller's UsageError)."""
     from pamident.muscle.forcedata import ForceData
 
@@ -355,20 +288,13 @@ def _validated_frame(p_pa, z, force, m_code, sign, geometry, advice: str, source
         warnings.simplefilter("ignore", DataWarning)
         try:
             data = ForceData.from_arrays(
-                p_pa,
-                z,
-                force,
-                muscle=m_code,
-                branch=np.where(sign > 0, "loading", "unloading"),
-                geometry=geometry,
-                source=source,
-                **kw,
-            )
+                p_pa, z, force, muscle=m_code,
+                branch=np.where(sign > 0, "loading", "unloading"), geometry=geometry,
+                source=source, **kw)
         except DataError as exc:
             # e.g. noise so large that tensions near maximum contraction go negative
-            raise UsageError(
-                f"this plan gives a table the reader refuses ({exc}); {advice} or change the plan"
-            ) from None
+            raise UsageError(f"this plan gives a table the reader refuses ({exc}); {advice} "
+                             "or change the plan") from None
     return data.to_frame()
 
 
@@ -383,54 +309,28 @@ def _call(function: str, given: Mapping, defaults: Mapping, muscle, default_musc
 def _muscle_truth(muscle: Muscle) -> dict:
     """Model, params and constants in JSON units, rounded for a stable text."""
     description = muscle.to_dict()
-    return {
-        "model": description["model"],
-        "params": {
-            k: {"value": _round(v["value"]), "unit": v["unit"]}
-            for k, v in description["params"].items()
-        },
-        "constants": {k: _round(v) for k, v in description["constants"].items()},
-    }
+    return {"model": description["model"],
+            "params": {k: {"value": _round(v["value"]), "unit": v["unit"]}
+                       for k, v in description["params"].items()},
+            "constants": {k: _round(v) for k, v in description["constants"].items()}}
 
 
-def _pam_forces_truth(
-    muscle,
-    plan,
-    given,
-    seed,
-    curve_rows,
-    frame,
-    *,
-    stroke_mm,
-    step_mm,
-    single_muscle,
-    single_stroke_mm,
-    hysteresis,
-    noise_rel,
-    pressure_wander_bar,
-) -> dict:
+def _pam_forces_truth(muscle, plan, given, seed, curve_rows, frame, *, stroke_mm, step_mm,
+                      single_muscle, single_stroke_mm, hysteresis, noise_rel,
+                      pressure_wander_bar) -> dict:
     """The truth document of :func:`generate_pam_forces`."""
     from pamident.muscle.forcedata import geometry_to_meta
 
-    defaults = {
-        "pressures_bar": PAIR_PRESSURES_BAR,
-        "stroke_mm": 18.0,
-        "step_mm": 1.0,
-        "single_muscle": True,
-        "single_pressures_bar": SINGLE_PRESSURES_BAR,
-        "single_stroke_mm": SINGLE_STROKE_MM,
-        "hysteresis": 0.01,
-        "noise_rel": 0.01,
-        "pressure_wander_bar": 0.002,
-    }
+    defaults = {"pressures_bar": PAIR_PRESSURES_BAR, "stroke_mm": 18.0, "step_mm": 1.0,
+                "single_muscle": True, "single_pressures_bar": SINGLE_PRESSURES_BAR,
+                "single_stroke_mm": SINGLE_STROKE_MM, "hysteresis": 0.01, "noise_rel": 0.01,
+                "pressure_wander_bar": 0.002}
     function = "pamident.muscle.synthetic.generate_pam_forces"
     return {
-        "description": (
-            "Synthetic pneumatic-muscle force tests "
-            "(docs/formats.md#pam-forces-csv): equal-pressure pair tests and single-muscle isobars of a known muscle, with "
-            "friction-like hysteresis, pressure wander and load-cell noise. "
-            "Not a measurement."
-        ),
+        "description": ("Synthetic pneumatic-muscle force tests "
+                        "(docs/formats.md#pam-forces-csv): equal-pressure pair tests and single-muscle isobars of a known muscle, with "
+                        "friction-like hysteresis, pressure wander and load-cell noise. "
+                        "Not a measurement."),
         "generator": function,
         "generator_version": GENERATOR_VERSION,
         "seed": int(seed),
@@ -439,37 +339,24 @@ def _pam_forces_truth(
         "header": geometry_to_meta(muscle.geometry),
         "derived": _derived(muscle),
         "tests": {
-            "pair": {
-                "pressures_bar": plan["pair_levels"],
-                "stroke_mm": float(stroke_mm),
-                "step_mm": float(step_mm),
-                "force": "load-cell force F2(p, lm0 + z) - F1(p, lm0 - z) [N]",
-            },
-            "single": (
-                {
-                    "muscles": [1, 2],
-                    "pressures_bar": plan["single_levels"],
-                    "length_change_mm": [float(v) for v in single_stroke_mm],
-                    "step_mm": float(step_mm),
-                    "force": "tension of the muscle [N]; muscle 1 at lm0 - z, muscle 2 at lm0 + z",
-                }
-                if single_muscle
-                else None
-            ),
-            "branches": {
-                "loading": "measured force being increased: z rising for the pair "
-                "and muscle 2, z falling (stretch) for muscle 1",
-                "unloading": "the return stroke",
-            },
+            "pair": {"pressures_bar": plan["pair_levels"], "stroke_mm": float(stroke_mm),
+                     "step_mm": float(step_mm),
+                     "force": "load-cell force F2(p, lm0 + z) - F1(p, lm0 - z) [N]"},
+            "single": ({"muscles": [1, 2], "pressures_bar": plan["single_levels"],
+                        "length_change_mm": [float(v) for v in single_stroke_mm],
+                        "step_mm": float(step_mm),
+                        "force": "tension of the muscle [N]; muscle 1 at lm0 - z, muscle 2 at lm0 + z"}
+                       if single_muscle else None),
+            "branches": {"loading": "measured force being increased: z rising for the pair "
+                                    "and muscle 2, z falling (stretch) for muscle 1",
+                         "unloading": "the return stroke"},
         },
         "hysteresis": {
             "kind": "friction band proportional to pressure",
             "fraction_of_rest_tension": float(hysteresis),
-            "definition": (
-                "each muscle's tension is offset by +h on loading and -h on "
-                "unloading, h = fraction_of_rest_tension * F(p, lm0); pair rows "
-                "carry +-2h (both muscles rub)"
-            ),
+            "definition": ("each muscle's tension is offset by +h on loading and -h on "
+                           "unloading, h = fraction_of_rest_tension * F(p, lm0); pair rows "
+                           "carry +-2h (both muscles rub)"),
         },
         "noise": {
             "kind": "additive gaussian",
@@ -480,7 +367,7 @@ def _pam_forces_truth(
             "std_bar": float(pressure_wander_bar),
             "resolution_bar": PRESSURE_RESOLUTION_BAR,
             "definition": "recorded gauge pressure = set level + gaussian wander, rounded to "
-            "the resolution; forces are computed at the recorded pressure",
+                          "the resolution; forces are computed at the recorded pressure",
         },
         "curves": curve_rows,
         "rows": int(len(frame)),
@@ -499,18 +386,14 @@ def _derived(muscle: Muscle) -> dict:
     if isinstance(muscle.model, ExponentialModel):
         G = ExponentialModel.lumped_gain(muscle.geometry, **muscle.params)
         out["lumped_gain_N_per_bar"] = _round(G * BAR)
-        out["pair_force"] = (
-            "-2*G*(p - p0)*sinh(z/nu_m) for F1 - F2; the load cell reads the negative"
-        )
+        out["pair_force"] = "-2*G*(p - p0)*sinh(z/nu_m) for F1 - F2; the load cell reads the negative"
     return out
 
 
 def _meta_start(truth: Mapping, truth_name: str) -> dict:
     """``source``, ``command``, ``truth`` and the ``header`` keys of a synthetic file."""
-    meta = {
-        "source": f"synthetic: {truth['generator']} v{truth['generator_version']}, "
-        f"seed {truth['seed']}; not a measurement"
-    }
+    meta = {"source": f"synthetic: {truth['generator']} v{truth['generator_version']}, "
+                      f"seed {truth['seed']}; not a measurement"}
     if truth.get("command"):
         meta["command"] = truth["command"]
     meta["truth"] = truth_name
@@ -535,17 +418,12 @@ def pam_forces_meta(truth: Mapping, truth_name: str = "pam_forces.truth.json") -
         ``p0_bar``, ``p_max_bar``, and the noise/hysteresis in words.
     """
     meta = _meta_start(truth, truth_name)
-    meta["noise"] = (
-        f"gaussian, sigma = {truth['noise']['noise_rel']:g} x peak |force| of each curve"
-    )
-    meta["hysteresis"] = (
-        f"+-{truth['hysteresis']['fraction_of_rest_tension']:g} x rest "
-        "tension per muscle (+ loading, - unloading)"
-    )
-    meta["columns"] = (
-        "pressure_bar gauge [bar]; displacement_mm z [mm]; force_N load-cell "
-        "force (pair) or tension (muscle 1, 2) [N]; muscle pair/1/2; branch"
-    )
+    meta["noise"] = (f"gaussian, sigma = {truth['noise']['noise_rel']:g} x peak |force| "
+                     "of each curve")
+    meta["hysteresis"] = (f"+-{truth['hysteresis']['fraction_of_rest_tension']:g} x rest "
+                          "tension per muscle (+ loading, - unloading)")
+    meta["columns"] = ("pressure_bar gauge [bar]; displacement_mm z [mm]; force_N load-cell "
+                       "force (pair) or tension (muscle 1, 2) [N]; muscle pair/1/2; branch")
     return meta
 
 
@@ -578,16 +456,9 @@ def realistic_muscle() -> Muscle:
     >>> round(float(m.single_force(1, 6 * BAR, 0.0)))
     430
     """
-    return Muscle(
-        "tondu_lopez_elastic",
-        {
-            "alpha_0": math.radians(23.0),
-            "k": 1.2,
-            "p_e0": 5.85 * BAR,
-            "p_e1": 21.6 * BAR,
-            "eps_e": 0.055,
-        },
-    )
+    return Muscle("tondu_lopez_elastic", {"alpha_0": math.radians(23.0), "k": 1.2,
+                                          "p_e0": 5.85 * BAR, "p_e1": 21.6 * BAR,
+                                          "eps_e": 0.055})
 
 
 def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dict:
@@ -596,10 +467,8 @@ def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dic
     levels = sorted(_levels_allowing_zero(pressures_bar, g.p_max_gauge / BAR))
     eps = [float(e) for e in np.atleast_1d(np.asarray(contractions, dtype=float))]
     if not eps or any(not (-0.1 <= e < 1.0 - muscle.min_length / g.l_m0) for e in eps):
-        raise UsageError(
-            "contractions must lie between -0.1 and the muscle's maximum "
-            f"contraction {1.0 - muscle.min_length / g.l_m0:.3g}"
-        )
+        raise UsageError("contractions must lie between -0.1 and the muscle's maximum "
+                         f"contraction {1.0 - muscle.min_length / g.l_m0:.3g}")
     if int(cycles) < 1 or set(muscles) - {1, 2} or not muscles:
         raise UsageError("cycles must be ≥ 1 and muscles a selection of 1 and 2")
     up = np.array(levels)
@@ -608,7 +477,7 @@ def _isometric_plan(muscle, contractions, pressures_bar, cycles, muscles) -> dic
     rows: dict[str, list] = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "cycle": []}
     for m in muscles:
         for e in eps:
-            z = (1 if m == 1 else -1) * e * g.l_m0 * 1e3  # muscle 1 at lm0 - z
+            z = (1 if m == 1 else -1) * e * g.l_m0 * 1e3    # muscle 1 at lm0 - z
             for c in range(int(cycles)):
                 rows["muscle"].append(np.full(cycle.size, m))
                 rows["set_bar"].append(cycle)
@@ -637,9 +506,8 @@ def _sweep_samples(plan: dict, fs: float, rate_bar_s: float):
     lo = min(plan["levels"])
     period = 2 * (top - lo) / rate_bar_s
     t_cycle = np.arange(0.0, period, 1.0 / fs)
-    p_cycle = np.where(
-        t_cycle <= period / 2, lo + rate_bar_s * t_cycle, top - rate_bar_s * (t_cycle - period / 2)
-    )
+    p_cycle = np.where(t_cycle <= period / 2, lo + rate_bar_s * t_cycle,
+                       top - rate_bar_s * (t_cycle - period / 2))
     s_cycle = np.where(t_cycle <= period / 2, 1.0, -1.0)
     keys = np.unique(np.stack([plan["muscle"], plan["z_mm"], plan["cycle"]]), axis=1).T
     out: dict[str, list] = {"muscle": [], "set_bar": [], "z_mm": [], "sign": [], "time": []}
@@ -655,21 +523,14 @@ def _sweep_samples(plan: dict, fs: float, rate_bar_s: float):
     return {k: np.concatenate(v) for k, v in out.items()}
 
 
-def generate_isometric_forces(
-    muscle: Muscle | None = None,
-    *,
-    contractions: Sequence[float] = ISOMETRIC_CONTRACTIONS,
-    pressures_bar: Sequence[float] = ISOMETRIC_PRESSURES_BAR,
-    cycles: int = 3,
-    muscles: Sequence[int] = (1, 2),
-    hysteresis: float = 0.03,
-    noise_N: float = 1.5,
-    pressure_wander_bar: float = 0.002,
-    sweep: bool = False,
-    fs: float = 200.0,
-    rate_bar_s: float = 0.5,
-    seed: int = ISOMETRIC_SEED,
-):
+def generate_isometric_forces(muscle: Muscle | None = None, *,
+                              contractions: Sequence[float] = ISOMETRIC_CONTRACTIONS,
+                              pressures_bar: Sequence[float] = ISOMETRIC_PRESSURES_BAR,
+                              cycles: int = 3, muscles: Sequence[int] = (1, 2),
+                              hysteresis: float = 0.03, noise_N: float = 1.5,
+                              pressure_wander_bar: float = 0.002, sweep: bool = False,
+                              fs: float = 200.0, rate_bar_s: float = 0.5,
+                              seed: int = ISOMETRIC_SEED):
     """Isometric tests of a realistic muscle (threshold, hysteresis, repeats) with ground truth.
 
     Each muscle is held at each contraction while the pressure is stepped up through
@@ -725,50 +586,28 @@ def generate_isometric_forces(
     >>> len(frame), truth["model"], truth["header"]["protocol"]
     (252, 'tondu_lopez_elastic', 'isometric')
     """
-    muscle = _checked(
-        muscle,
-        realistic_muscle(),
-        seed,
-        hysteresis=hysteresis,
-        noise_N=noise_N,
-        pressure_wander_bar=pressure_wander_bar,
-    )
+    muscle = _checked(muscle, realistic_muscle(), seed, hysteresis=hysteresis,
+                      noise_N=noise_N, pressure_wander_bar=pressure_wander_bar)
     plan = _isometric_plan(muscle, contractions, pressures_bar, cycles, tuple(muscles))
     rows = _sweep_samples(plan, fs, rate_bar_s) if sweep else plan
     rng = np.random.default_rng(seed)
     g = muscle.geometry
-    p_true = (
-        rows["set_bar"] if sweep else _recorded_pressure(rows["set_bar"], pressure_wander_bar, rng)
-    )
+    p_true = rows["set_bar"] if sweep else _recorded_pressure(rows["set_bar"],
+                                                              pressure_wander_bar, rng)
     m_code, z = rows["muscle"], rows["z_mm"] / 1e3
-    tension = np.where(
-        m_code == 1,
-        muscle.single_force(1, p_true * BAR, z),
-        muscle.single_force(2, p_true * BAR, z),
-    )
+    tension = np.where(m_code == 1, muscle.single_force(1, p_true * BAR, z),
+                       muscle.single_force(2, p_true * BAR, z))
     force = tension * (1.0 + hysteresis * rows["sign"]) + rng.normal(0.0, noise_N, m_code.size)
     p_rec = p_true
-    if sweep:  # the sensor's noise on the recorded pressure, not on the muscle
-        p_rec = (
-            np.round(
-                (p_true + rng.normal(0.0, pressure_wander_bar, p_true.size))
-                / PRESSURE_RESOLUTION_BAR
-            )
-            * PRESSURE_RESOLUTION_BAR
-        )
+    if sweep:   # the sensor's noise on the recorded pressure, not on the muscle
+        p_rec = np.round((p_true + rng.normal(0.0, pressure_wander_bar, p_true.size))
+                         / PRESSURE_RESOLUTION_BAR) * PRESSURE_RESOLUTION_BAR
     frame = _isometric_frame(rows, p_rec, force, g, sweep)
-    given = {
-        "contractions": tuple(plan["contractions"]),
-        "pressures_bar": tuple(plan["levels"]),
-        "cycles": int(cycles),
-        "muscles": tuple(int(m) for m in muscles),
-        "hysteresis": float(hysteresis),
-        "noise_N": float(noise_N),
-        "pressure_wander_bar": float(pressure_wander_bar),
-        "sweep": bool(sweep),
-        "fs": float(fs),
-        "rate_bar_s": float(rate_bar_s),
-    }
+    given = {"contractions": tuple(plan["contractions"]), "pressures_bar": tuple(plan["levels"]),
+             "cycles": int(cycles), "muscles": tuple(int(m) for m in muscles),
+             "hysteresis": float(hysteresis), "noise_N": float(noise_N),
+             "pressure_wander_bar": float(pressure_wander_bar), "sweep": bool(sweep),
+             "fs": float(fs), "rate_bar_s": float(rate_bar_s)}
     return frame, _isometric_truth(muscle, plan, given, seed, frame)
 
 
@@ -779,49 +618,23 @@ def _isometric_frame(rows, p_bar, force, geometry, sweep: bool):
     source = "pamident.muscle.synthetic.generate_isometric_forces"
     z = rows["z_mm"] / 1e3
     if not sweep:
-        return _validated_frame(
-            p_bar * BAR,
-            z,
-            force,
-            rows["muscle"],
-            rows["sign"],
-            geometry,
-            "lower noise_N",
-            source,
-            protocol="isometric",
-        )
+        return _validated_frame(p_bar * BAR, z, force, rows["muscle"], rows["sign"], geometry,
+                                "lower noise_N", source, protocol="isometric")
     phase = np.where(rows["sign"] > 0, "inflate", "vent").astype(object)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DataWarning)
         try:
             from pamident.muscle.forcedata import ForceData
 
-            ForceData.from_arrays(
-                p_bar * BAR,
-                z,
-                force,
-                muscle=rows["muscle"],
-                geometry=geometry,
-                source=source,
-                protocol="isometric",
-                time=rows["time"],
-                phase=phase,
-            )
+            ForceData.from_arrays(p_bar * BAR, z, force, muscle=rows["muscle"],
+                                  geometry=geometry, source=source, protocol="isometric",
+                                  time=rows["time"], phase=phase)
         except DataError as exc:
-            raise UsageError(
-                f"this plan gives a table the reader refuses ({exc}); lower "
-                "noise_N or change the plan"
-            ) from None
-    return pd.DataFrame(
-        {
-            "time_s": np.round(rows["time"], 6),
-            "pressure_bar": p_bar,
-            "displacement_mm": rows["z_mm"],
-            "force_N": force,
-            "muscle": [str(int(m)) for m in rows["muscle"]],
-            "phase": phase,
-        }
-    )
+            raise UsageError(f"this plan gives a table the reader refuses ({exc}); lower "
+                             "noise_N or change the plan") from None
+    return pd.DataFrame({"time_s": np.round(rows["time"], 6), "pressure_bar": p_bar,
+                         "displacement_mm": rows["z_mm"], "force_N": force,
+                         "muscle": [str(int(m)) for m in rows["muscle"]], "phase": phase})
 
 
 def _isometric_truth(muscle, plan, given, seed, frame) -> dict:
@@ -829,28 +642,17 @@ def _isometric_truth(muscle, plan, given, seed, frame) -> dict:
     from pamident.muscle.forcedata import geometry_to_meta
 
     g = muscle.geometry
-    defaults = {
-        "contractions": ISOMETRIC_CONTRACTIONS,
-        "pressures_bar": ISOMETRIC_PRESSURES_BAR,
-        "cycles": 3,
-        "muscles": (1, 2),
-        "hysteresis": 0.03,
-        "noise_N": 1.5,
-        "pressure_wander_bar": 0.002,
-        "sweep": False,
-        "fs": 200.0,
-        "rate_bar_s": 0.5,
-    }
+    defaults = {"contractions": ISOMETRIC_CONTRACTIONS, "pressures_bar": ISOMETRIC_PRESSURES_BAR,
+                "cycles": 3, "muscles": (1, 2), "hysteresis": 0.03, "noise_N": 1.5,
+                "pressure_wander_bar": 0.002, "sweep": False, "fs": 200.0, "rate_bar_s": 0.5}
     function = "pamident.muscle.synthetic.generate_isometric_forces"
     lengths = [g.l_m0 * (1 - e) for e in plan["contractions"]]
     return {
-        "description": (
-            "Synthetic isometric tests of a pneumatic muscle with a threshold "
-            "pressure (docs/formats.md#isometric-tests): each muscle held at each "
-            "contraction while the pressure is stepped up and vented, repeated, "
-            "with hysteresis, pressure wander and load-cell noise. Not a "
-            "measurement."
-        ),
+        "description": ("Synthetic isometric tests of a pneumatic muscle with a threshold "
+                        "pressure (docs/formats.md#isometric-tests): each muscle held at each "
+                        "contraction while the pressure is stepped up and vented, repeated, "
+                        "with hysteresis, pressure wander and load-cell noise. Not a "
+                        "measurement."),
         "generator": function,
         "generator_version": GENERATOR_VERSION,
         "seed": int(seed),
@@ -859,9 +661,8 @@ def _isometric_truth(muscle, plan, given, seed, frame) -> dict:
         "header": {**geometry_to_meta(g), "protocol": "isometric"},
         "derived": {
             "contraction": [_round(e) for e in plan["contractions"]],
-            "threshold_pressure_bar": [
-                _round(float(muscle.threshold_pressure(x)) / BAR) for x in lengths
-            ],
+            "threshold_pressure_bar": [_round(float(muscle.threshold_pressure(x)) / BAR)
+                                       for x in lengths],
             "force_at_6_bar_N": [_round(float(muscle.force(g.p0 + 6 * BAR, x))) for x in lengths],
             "min_length_mm": _round(muscle.min_length * 1e3),
         },
@@ -869,40 +670,28 @@ def _isometric_truth(muscle, plan, given, seed, frame) -> dict:
             "protocol": "isometric",
             "muscles": list(given["muscles"]),
             "contractions": [_round(e) for e in plan["contractions"]],
-            "displacement_mm": {
-                str(m): [
-                    _round((1 if m == 1 else -1) * e * g.l_m0 * 1e3) for e in plan["contractions"]
-                ]
-                for m in given["muscles"]
-            },
+            "displacement_mm": {str(m): [_round((1 if m == 1 else -1) * e * g.l_m0 * 1e3)
+                                         for e in plan["contractions"]]
+                                for m in given["muscles"]},
             "pressures_bar": list(plan["levels"]),
             "cycles": given["cycles"],
-            "sweep": (
-                {"fs_Hz": given["fs"], "rate_bar_per_s": given["rate_bar_s"]}
-                if given["sweep"]
-                else None
-            ),
-            "branches": {
-                "loading": "inflating (pressure rising)",
-                "unloading": "venting (pressure falling)",
-            },
+            "sweep": ({"fs_Hz": given["fs"], "rate_bar_per_s": given["rate_bar_s"]}
+                      if given["sweep"] else None),
+            "branches": {"loading": "inflating (pressure rising)",
+                         "unloading": "venting (pressure falling)"},
         },
         "hysteresis": {
             "kind": "fraction of tension",
             "fraction": float(given["hysteresis"]),
-            "definition": (
-                "the tension is F * (1 + fraction) while inflating and "
-                "F * (1 - fraction) while venting, F the model's tension"
-            ),
+            "definition": ("the tension is F * (1 + fraction) while inflating and "
+                           "F * (1 - fraction) while venting, F the model's tension"),
         },
         "noise": {"kind": "additive gaussian", "std_N": float(given["noise_N"])},
         "pressure_wander": {
             "std_bar": float(given["pressure_wander_bar"]),
             "resolution_bar": PRESSURE_RESOLUTION_BAR,
-            "definition": (
-                "recorded gauge pressure = step + gaussian wander (a sweep: the "
-                "sensor's noise), rounded to the resolution"
-            ),
+            "definition": ("recorded gauge pressure = step + gaussian wander (a sweep: the "
+                           "sensor's noise), rounded to the resolution"),
         },
         "rows": int(len(frame)),
         "columns": list(frame.columns),
@@ -928,14 +717,11 @@ def pam_isometric_meta(truth: Mapping, truth_name: str = "pam_isometric.truth.js
     meta = _meta_start(truth, truth_name)
     meta["repeats"] = f"{truth['tests']['cycles']} inflate-vent cycles per held length"
     meta["noise"] = f"gaussian, sigma = {truth['noise']['std_N']:g} N"
-    meta["hysteresis"] = (
-        f"tension x (1 +- {truth['hysteresis']['fraction']:g}) (+ inflating, - venting)"
-    )
+    meta["hysteresis"] = (f"tension x (1 +- {truth['hysteresis']['fraction']:g}) "
+                          "(+ inflating, - venting)")
     sweep = truth["tests"].get("sweep")
-    meta["columns"] = (
-        ("time_s [s]; " if sweep else "")
-        + "pressure_bar gauge [bar]; displacement_mm z [mm] (muscle 1 at "
-        "lm0 - z, muscle 2 at lm0 + z); force_N tension [N]; muscle 1/2; "
-        + ("phase inflate/vent" if sweep else "branch loading = inflating")
-    )
+    meta["columns"] = (("time_s [s]; " if sweep else "")
+                       + "pressure_bar gauge [bar]; displacement_mm z [mm] (muscle 1 at "
+                       "lm0 - z, muscle 2 at lm0 + z); force_N tension [N]; muscle 1/2; "
+                       + ("phase inflate/vent" if sweep else "branch loading = inflating"))
     return meta

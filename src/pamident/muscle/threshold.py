@@ -88,44 +88,18 @@ class TonduLopezElasticModel(TonduLopezModel):
     """
 
     name = "tondu_lopez_elastic"
-    description = (
-        "Tondu & Lopez 2000 gain with a saturating elastic (bladder) term: "
-        "threshold pressure rising with contraction"
-    )
+    description = ("Tondu & Lopez 2000 gain with a saturating elastic (bladder) term: "
+                   "threshold pressure rising with contraction")
     pressure_linear = False
-    specs = (
-        *TonduLopezModel.specs,
-        ParamSpec(
-            "p_e0",
-            "pe0",
-            5.0 * BAR,
-            0.0,
-            50.0 * BAR,
-            **_BAR_SPEC,
-            description="bladder's elastic resistance at rest length, over the nominal "
-            "cross-section",
-        ),
-        ParamSpec(
-            "p_e1",
-            "pe1",
-            20.0 * BAR,
-            0.0,
-            300.0 * BAR,
-            **_BAR_SPEC,
-            description="growth of the elastic resistance with contraction (its "
-            "saturated increase)",
-        ),
-        ParamSpec(
-            "eps_e",
-            "εe",
-            0.05,
-            0.002,
-            1.0,
-            "1",
-            "1",
-            1.0,
-            "contraction scale over which the elastic resistance saturates",
-        ),
+    specs = (*TonduLopezModel.specs,
+        ParamSpec("p_e0", "pe0", 5.0 * BAR, 0.0, 50.0 * BAR, **_BAR_SPEC,
+                  description="bladder's elastic resistance at rest length, over the nominal "
+                              "cross-section"),
+        ParamSpec("p_e1", "pe1", 20.0 * BAR, 0.0, 300.0 * BAR, **_BAR_SPEC,
+                  description="growth of the elastic resistance with contraction (its "
+                              "saturated increase)"),
+        ParamSpec("eps_e", "εe", 0.05, 0.002, 1.0, "1", "1", 1.0,
+                  "contraction scale over which the elastic resistance saturates"),
     )
 
     def elastic(self, length, geometry, **params):
@@ -160,77 +134,24 @@ class SarosiModel(MuscleModel):
     """
 
     name = "sarosi"
-    description = (
-        "Sarosi et al. 2015: empirical (a p + b) exp(c k) + d p k + e p + f "
-        "force function of Festo fluidic muscles"
-    )
+    description = ("Sarosi et al. 2015: empirical (a p + b) exp(c k) + d p k + e p + f "
+                   "force function of Festo fluidic muscles")
     pressure_linear = False
     # Published DMSP-10 coefficients (p in bar, κ in %) a = -9.2194, b = 203.70,
     # c = -0.34221, d = -3.2256, e = 109.20, f = -208.37, divided by (π/4)·(10 mm)².
     specs = (
-        ParamSpec(
-            "alpha",
-            "α",
-            1.1739,
-            0.0,
-            100.0,
-            "1",
-            "1",
-            1.0,
-            "gain lost at rest length, decaying with contraction (-a/area)",
-        ),
-        ParamSpec(
-            "beta",
-            "β",
-            25.936 * BAR,
-            0.0,
-            500.0 * BAR,
-            **_BAR_SPEC,
-            description="elastic pull at rest length, decaying with contraction (b/area)",
-        ),
-        ParamSpec(
-            "gamma",
-            "γ",
-            34.221,
-            0.1,
-            1000.0,
-            "1",
-            "1",
-            1.0,
-            "decay rate of the exponential terms per unit contraction (-100 c)",
-        ),
-        ParamSpec(
-            "delta",
-            "δ'",
-            0.898,
-            0.0,
-            2000.0,
-            "1",
-            "1",
-            1.0,
-            "gain lost per unit contraction beyond the exponential's (-100 d/area - αγ)",
-        ),
-        ParamSpec(
-            "eta",
-            "η'",
-            12.730,
-            0.0,
-            200.0,
-            "1",
-            "1",
-            1.0,
-            strict=True,
-            description="gain at rest length over the cross-section (e/area - α)",
-        ),
-        ParamSpec(
-            "phi",
-            "φ",
-            26.531 * BAR,
-            0.0,
-            500.0 * BAR,
-            **_BAR_SPEC,
-            description="constant elastic resistance (-f/area)",
-        ),
+        ParamSpec("alpha", "α", 1.1739, 0.0, 100.0, "1", "1", 1.0,
+                  "gain lost at rest length, decaying with contraction (-a/area)"),
+        ParamSpec("beta", "β", 25.936 * BAR, 0.0, 500.0 * BAR, **_BAR_SPEC,
+                  description="elastic pull at rest length, decaying with contraction (b/area)"),
+        ParamSpec("gamma", "γ", 34.221, 0.1, 1000.0, "1", "1", 1.0,
+                  "decay rate of the exponential terms per unit contraction (-100 c)"),
+        ParamSpec("delta", "δ'", 0.898, 0.0, 2000.0, "1", "1", 1.0,
+                  "gain lost per unit contraction beyond the exponential's (-100 d/area - αγ)"),
+        ParamSpec("eta", "η'", 12.730, 0.0, 200.0, "1", "1", 1.0, strict=True,
+                  description="gain at rest length over the cross-section (e/area - α)"),
+        ParamSpec("phi", "φ", 26.531 * BAR, 0.0, 500.0 * BAR, **_BAR_SPEC,
+                  description="constant elastic resistance (-f/area)"),
     )
 
     @staticmethod
@@ -251,10 +172,8 @@ class SarosiModel(MuscleModel):
         eps = _contraction(length, geometry)
         decay = self._decay(eps, gamma)
         g = eta + alpha * (1.0 - decay - gamma * eps) - delta * eps
-        return (
-            geometry.area * np.maximum(g, 0.0),
-            geometry.area * np.maximum(phi - beta * decay, 0.0),
-        )
+        return (geometry.area * np.maximum(g, 0.0),
+                geometry.area * np.maximum(phi - beta * decay, 0.0))
 
     def min_length(self, geometry, **params):
         """Length at which the gain vanishes on shortening [m] (0 if it never does).
@@ -267,7 +186,6 @@ class SarosiModel(MuscleModel):
         **params : float
             Model parameters [SI].
         """
-
         def pulls(eps: float) -> bool:
             return bool(self.gain(geometry.l_m0 * (1.0 - eps), geometry, **params) > 0)
 

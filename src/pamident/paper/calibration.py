@@ -57,30 +57,11 @@ import numpy as np
 
 from pamident.errors import UsageError
 
-__all__ = [
-    "RECORD_PATH",
-    "PARAMETERS",
-    "STROKE_LIMIT",
-    "MAX_CONTRACTION",
-    "BOUND_RATIO",
-    "CONSTRAINTS",
-    "CONSTRAINT_WEIGHT",
-    "ideal_mckibben_gain",
-    "physical_mount_range",
-    "defaults",
-    "seat_and_levels",
-    "evidence_at",
-    "loss_terms",
-    "term_cost",
-    "loss",
-    "CalibrationResult",
-    "calibrate",
-    "round_sig",
-    "sensitivity",
-    "write_record",
-    "read_record",
-    "main",
-]
+__all__ = ["RECORD_PATH", "PARAMETERS", "STROKE_LIMIT", "MAX_CONTRACTION", "BOUND_RATIO",
+           "CONSTRAINTS", "CONSTRAINT_WEIGHT", "ideal_mckibben_gain", "physical_mount_range",
+           "defaults", "seat_and_levels", "evidence_at", "loss_terms", "term_cost", "loss",
+           "CalibrationResult", "calibrate", "round_sig", "sensitivity", "write_record",
+           "read_record", "main"]
 
 #: Where the calibration record is stored (package data).
 RECORD_PATH = Path(__file__).with_name("calibration.json")
@@ -117,7 +98,6 @@ _CLASSES = ("EM3", "EM5", "EM6")
 # the physical window of the mounting
 # ---------------------------------------------------------------------------------------
 
-
 def ideal_mckibben_gain(length, geometry, braid_angle: float) -> np.ndarray:
     """Pressure gain of the ideal McKibben cylinder [N/Pa]: the physical upper bound.
 
@@ -149,12 +129,9 @@ def ideal_mckibben_gain(length, geometry, braid_angle: float) -> np.ndarray:
     return np.maximum(geometry.area * (3.0 * ratio**2 - 1.0) / math.sin(braid_angle) ** 2, 0.0)
 
 
-def physical_mount_range(
-    muscle=None,
-    stroke: float = STROKE_LIMIT,
-    max_contraction: float = MAX_CONTRACTION,
-    bound_ratio: float = BOUND_RATIO,
-) -> tuple[float, float]:
+def physical_mount_range(muscle=None, stroke: float = STROKE_LIMIT,
+                         max_contraction: float = MAX_CONTRACTION,
+                         bound_ratio: float = BOUND_RATIO) -> tuple[float, float]:
     """Range of mounting pre-contractions ε0 that keep both muscles physical over the stroke.
 
     Lower limit: over |z| ≤ ``stroke`` the force law stays at or below ``bound_ratio`` times
@@ -204,7 +181,6 @@ def physical_mount_range(
 # the calibrated values on the seat
 # ---------------------------------------------------------------------------------------
 
-
 def defaults() -> dict[str, float]:
     """The calibrated values as the library's defaults hold them, by record name.
 
@@ -217,11 +193,8 @@ def defaults() -> dict[str, float]:
     from pamident.seat.passive import PassiveParams
     from pamident.signals.iso7096 import HORIZONTAL_LEVELS
 
-    return {
-        "mount_contraction": Mounting().contraction,
-        "bumper_kb3": PassiveParams().kb3,
-        **{f"level_{c}": float(HORIZONTAL_LEVELS[c]) for c in _CLASSES},
-    }
+    return {"mount_contraction": Mounting().contraction, "bumper_kb3": PassiveParams().kb3,
+            **{f"level_{c}": float(HORIZONTAL_LEVELS[c]) for c in _CLASSES}}
 
 
 def seat_and_levels(values: Mapping[str, float]):
@@ -268,10 +241,9 @@ def evidence_at(values: Mapping[str, float], duration: float = 120.0, seed: int 
 # the loss
 # ---------------------------------------------------------------------------------------
 
-
 def _range(x, lo, hi, scale):
     if not math.isfinite(x):
-        return math.nan  # reported as a far violation by loss_terms
+        return math.nan          # reported as a far violation by loss_terms
     if lo is not None and x < lo:
         return (lo - x) / scale
     if hi is not None and x > hi:
@@ -285,64 +257,28 @@ def _controller_terms(ev, c, add) -> None:
 
     s3 = ev.summary("EM3", c)
     zb_mm = ev.seat.passive.zb * 1e3
-    add(
-        "em3_travel",
-        f"{c} max|z| [mm]",
-        s3["max_abs_z_mm"],
-        (s3["max_abs_z_mm"] - get_claim("em3_travel").tol["target"]) / 1.0,
-    )
-    add(
-        "em3_contacts",
-        f"{c} contacts",
-        s3["endstop_contacts"],
-        _range(
-            s3["endstop_contacts"] * 120.0 / ev.duration,
-            get_claim("em3_contacts").tol["lo"],
-            None,
-            2.0,
-        ),
-    )
+    add("em3_travel", f"{c} max|z| [mm]", s3["max_abs_z_mm"],
+        (s3["max_abs_z_mm"] - get_claim("em3_travel").tol["target"]) / 1.0)
+    add("em3_contacts", f"{c} contacts", s3["endstop_contacts"],
+        _range(s3["endstop_contacts"] * 120.0 / ev.duration,
+               get_claim("em3_contacts").tol["lo"], None, 2.0))
     tp = ev.tp_stats("EM3", c)["median"]
     add("em3_tp", f"{c} Tp median", tp, (tp - get_claim("em3_tp").tol["target"]) / 0.1)
     per10 = 10.0 / ev.duration
     for cls in ("EM5", "EM6"):
         s, k = ev.summary(cls, c), cls.lower()
-        add(
-            f"{k}_impacts",
-            f"{c} max|z| vs zb [mm]",
-            s["max_abs_z_mm"],
-            _range(s["max_abs_z_mm"], zb_mm + 0.2, None, 1.0),
-        )
-        add(
-            f"{k}_impacts",
-            f"{c} contacts per 10 s",
-            s["endstop_contacts"] * per10,
-            _range(
-                s["endstop_contacts"] * per10,
-                None,
-                get_claim(f"{k}_impacts").tol["per_10s_max"],
-                0.5,
-            ),
-        )
+        add(f"{k}_impacts", f"{c} max|z| vs zb [mm]", s["max_abs_z_mm"],
+            _range(s["max_abs_z_mm"], zb_mm + 0.2, None, 1.0))
+        add(f"{k}_impacts", f"{c} contacts per 10 s", s["endstop_contacts"] * per10,
+            _range(s["endstop_contacts"] * per10, None,
+                   get_claim(f"{k}_impacts").tol["per_10s_max"], 0.5))
         t, st = get_claim(f"{k}_tp_shape").tol, ev.tp_stats(cls, c)
-        add(
-            f"{k}_tp_shape",
-            f"{c} Tp below 1 Hz",
-            st["below_1Hz"],
-            _range(st["below_1Hz"], t["start_lo"], t["start_hi"], 0.1),
-        )
-        add(
-            f"{k}_tp_shape",
-            f"{c} Tp top third",
-            st["top_third"],
-            _range(st["top_third"], None, t["end_hi"], 0.1),
-        )
-        add(
-            f"{k}_seat",
-            f"{c} SEAT",
-            s["seat"],
-            _range(s["seat"], None, get_claim(f"{k}_seat").tol["hi"], 0.05),
-        )
+        add(f"{k}_tp_shape", f"{c} Tp below 1 Hz", st["below_1Hz"],
+            _range(st["below_1Hz"], t["start_lo"], t["start_hi"], 0.1))
+        add(f"{k}_tp_shape", f"{c} Tp top third", st["top_third"],
+            _range(st["top_third"], None, t["end_hi"], 0.1))
+        add(f"{k}_seat", f"{c} SEAT", s["seat"],
+            _range(s["seat"], None, get_claim(f"{k}_seat").tol["hi"], 0.05))
     for cls in _CLASSES:
         s = ev.summary(cls, c)
         for ref in ("passive", "vented"):
@@ -350,38 +286,21 @@ def _controller_terms(ev, c, add) -> None:
             add(f"active_vs_{ref}", f"{cls} {c} SEAT ratio", r, _range(r, None, 0.98, 0.05))
     for cls in ("EM3", "EM5"):
         f, t = ev.body_psd_peak(cls, c), get_claim(f"resonance_{cls.lower()}").tol
-        add(
-            f"resonance_{cls.lower()}",
-            f"{c} body PSD peak [Hz]",
-            f,
-            _range(f, t["lo"], t["hi"], 0.2),
-        )
+        add(f"resonance_{cls.lower()}", f"{c} body PSD peak [Hz]", f,
+            _range(f, t["lo"], t["hi"], 0.2))
     p = [ev.summary(cls, c)["peak_air_power_W"] for cls in _CLASSES]
     for cls, power in zip(_CLASSES, p):
         t = get_claim(f"air_power_{cls.lower()}").tol
-        add(
-            f"air_power_{cls.lower()}",
-            f"{c} peak air power [W]",
-            power,
-            math.log(max(power, 1e-3) / t["target"]) / math.log(t["factor"]),
-        )
-    add(
-        "air_power_ranking",
-        f"{c} EM5/EM3",
-        p[1] / p[0],
-        _range(math.log(p[1] / p[0]), None, -0.05, 0.05),
-    )
-    add(
-        "air_power_ranking",
-        f"{c} EM6/EM5",
-        p[2] / p[1],
-        _range(math.log(max(p[2], 1e-3) / p[1]), None, -0.05, 0.05),
-    )
+        add(f"air_power_{cls.lower()}", f"{c} peak air power [W]", power,
+            math.log(max(power, 1e-3) / t["target"]) / math.log(t["factor"]))
+    add("air_power_ranking", f"{c} EM5/EM3", p[1] / p[0],
+        _range(math.log(p[1] / p[0]), None, -0.05, 0.05))
+    add("air_power_ranking", f"{c} EM6/EM5", p[2] / p[1],
+        _range(math.log(max(p[2], 1e-3) / p[1]), None, -0.05, 0.05))
 
 
-def loss_terms(
-    evidence, controllers: Sequence[str] | None = None
-) -> list[tuple[str, str, float, float]]:
+def loss_terms(evidence, controllers: Sequence[str] | None = None
+               ) -> list[tuple[str, str, float, float]]:
     """Normalised violations of the calibrated statements on one evidence (module notes).
 
     Parameters
@@ -406,21 +325,13 @@ def loss_terms(
         v = float(v) if math.isfinite(float(v)) else 10.0
         out.append((cid, what, float(value), v))
 
-    for c in ACTIVE if controllers is None else controllers:
+    for c in (ACTIVE if controllers is None else controllers):
         _controller_terms(evidence, c, add)
     rms = {cls: evidence.platform_rms(cls) for cls in _CLASSES}
-    add(
-        "input_ranking",
-        "rms EM5/EM3",
-        rms["EM5"] / rms["EM3"],
-        _range(math.log(rms["EM5"] / rms["EM3"]), None, -0.05, 0.05),
-    )
-    add(
-        "input_ranking",
-        "rms EM6/EM5",
-        rms["EM6"] / rms["EM5"],
-        _range(math.log(rms["EM6"] / rms["EM5"]), None, -0.05, 0.05),
-    )
+    add("input_ranking", "rms EM5/EM3", rms["EM5"] / rms["EM3"],
+        _range(math.log(rms["EM5"] / rms["EM3"]), None, -0.05, 0.05))
+    add("input_ranking", "rms EM6/EM5", rms["EM6"] / rms["EM5"],
+        _range(math.log(rms["EM6"] / rms["EM5"]), None, -0.05, 0.05))
     return out
 
 
@@ -463,21 +374,14 @@ def loss(evidence, controllers: Sequence[str] | None = None) -> float:
 # the optimiser
 # ---------------------------------------------------------------------------------------
 
-
 def _to_x(values):
-    return np.array(
-        [
-            math.log(values[name]) if tr == "log" else values[name]
-            for name, _, _, _, tr, _ in PARAMETERS
-        ]
-    )
+    return np.array([math.log(values[name]) if tr == "log" else values[name]
+                     for name, _, _, _, tr, _ in PARAMETERS])
 
 
 def _from_x(x):
-    return {
-        name: (float(math.exp(xi)) if tr == "log" else float(xi))
-        for (name, _, _, _, tr, _), xi in zip(PARAMETERS, x)
-    }
+    return {name: (float(math.exp(xi)) if tr == "log" else float(xi))
+            for (name, _, _, _, tr, _), xi in zip(PARAMETERS, x)}
 
 
 @dataclass
@@ -518,27 +422,18 @@ class CalibrationResult:
 
     def to_dict(self) -> dict:
         """JSON-ready record."""
-        return {
-            "values": self.values,
-            "loss": self.loss,
-            "start": self.start,
-            "bounds": {k: list(v) for k, v in self.bounds.items()},
-            "settings": self.settings,
-            "elapsed_s": self.elapsed,
-            "message": self.message,
-            "terms": [
-                {"claim": c, "what": w, "value": v, "violation": x} for c, w, v, x in self.terms
-            ],
-            "history": self.history,
-        }
+        return {"values": self.values, "loss": self.loss, "start": self.start,
+                "bounds": {k: list(v) for k, v in self.bounds.items()},
+                "settings": self.settings, "elapsed_s": self.elapsed, "message": self.message,
+                "terms": [{"claim": c, "what": w, "value": v, "violation": x}
+                          for c, w, v, x in self.terms],
+                "history": self.history}
 
 
 def _bounds() -> dict:
     lo_eps, hi_eps = physical_mount_range()
-    return {
-        name: ((lo_eps, hi_eps) if name == "mount_contraction" else (lo, hi))
-        for name, _, lo, hi, _, _ in PARAMETERS
-    }
+    return {name: ((lo_eps, hi_eps) if name == "mount_contraction" else (lo, hi))
+            for name, _, lo, hi, _, _ in PARAMETERS}
 
 
 def _simplex(x0, xb, step):
@@ -551,22 +446,12 @@ def _simplex(x0, xb, step):
     return np.array(simplex)
 
 
-def calibrate(
-    start: Mapping[str, float] | None = None,
-    *,
-    duration: float = 120.0,
-    seed: int = 1,
-    seeds: Sequence[int] | None = None,
-    n_screen: int = 32,
-    screen_duration: float = 60.0,
-    screen_seed: int = 0,
-    maxfev: int = 120,
-    xatol: float = 1e-3,
-    fatol: float = 1e-3,
-    step: float = 0.1,
-    local_controllers: Sequence[str] | None = None,
-    progress=None,
-) -> CalibrationResult:
+def calibrate(start: Mapping[str, float] | None = None, *, duration: float = 120.0,
+              seed: int = 1, seeds: Sequence[int] | None = None, n_screen: int = 32,
+              screen_duration: float = 60.0, screen_seed: int = 0, maxfev: int = 120,
+              xatol: float = 1e-3, fatol: float = 1e-3, step: float = 0.1,
+              local_controllers: Sequence[str] | None = None,
+              progress=None) -> CalibrationResult:
     """Fit the open seat parameters to the ledger's quantitative statements.
 
     Two stages, as the muscle identification does: a seeded quasi-random screen of the
@@ -616,21 +501,16 @@ def calibrate(
     from pamident.paper.evidence import ACTIVE
 
     bounds = _bounds()
-    xb = np.array(
-        [
-            ((math.log(lo), math.log(hi)) if tr == "log" else (lo, hi))
-            for (_, _, _, _, tr, _), (lo, hi) in zip(PARAMETERS, bounds.values())
-        ]
-    )
+    xb = np.array([((math.log(lo), math.log(hi)) if tr == "log" else (lo, hi))
+                   for (_, _, _, _, tr, _), (lo, hi) in zip(PARAMETERS, bounds.values())])
     history: list[dict] = []
     t0 = time.perf_counter()
     local_seeds = tuple(seeds) if seeds is not None else (seed,)
 
     def score(x, stage, dur, controllers, run_seeds):
         values = _from_x(x)
-        value = float(
-            np.mean([loss(evidence_at(values, dur, sd), controllers) for sd in run_seeds])
-        )
+        value = float(np.mean([loss(evidence_at(values, dur, sd), controllers)
+                               for sd in run_seeds]))
         history.append({"stage": stage, **values, "loss": value})
         if progress is not None:
             progress(stage, len(history), values, value)
@@ -649,57 +529,30 @@ def calibrate(
     else:
         x0 = xb.mean(axis=1)
     local_ctrl = tuple(local_controllers) if local_controllers is not None else ACTIVE
-    res = minimize(
-        lambda x: score(x, "local", duration, local_ctrl, local_seeds),
-        x0,
-        method="Nelder-Mead",
-        bounds=[tuple(b) for b in xb],
-        options={
-            "initial_simplex": _simplex(x0, xb, step),
-            "maxfev": maxfev,
-            "xatol": xatol,
-            "fatol": fatol,
-        },
-    )
+    res = minimize(lambda x: score(x, "local", duration, local_ctrl, local_seeds), x0,
+                   method="Nelder-Mead", bounds=[tuple(b) for b in xb],
+                   options={"initial_simplex": _simplex(x0, xb, step), "maxfev": maxfev,
+                            "xatol": xatol, "fatol": fatol})
     best = min((h for h in history if h["stage"] == "local"), key=lambda h: h["loss"])
     values = {k: best[k] for k, *_ in PARAMETERS}
     return CalibrationResult(
-        values=values,
-        loss=best["loss"],
-        start=_from_x(x0),
-        bounds=bounds,
-        settings={
-            "duration_s": duration,
-            "seed": seed,
-            "local_seeds": list(local_seeds),
-            "local_controllers": list(local_ctrl),
-            "screen": {
-                "points": n_screen,
-                "sampler": "scipy.stats.qmc.Sobol (scrambled)",
-                "seed": screen_seed,
-                "duration_s": screen_duration,
-                "controllers": ["atmega328p"],
-            },
-            "optimizer": "scipy.optimize.minimize",
-            "method": "Nelder-Mead",
-            "maxfev": maxfev,
-            "xatol": xatol,
-            "fatol": fatol,
-            "initial_simplex_step": step,
-            "loss": "sum of ln(1 + v^2) per controller (mean over controllers); "
-            "10 v^2 for " + ", ".join(CONSTRAINTS),
-            "profiles": ["atmega328p", "crio9074", "passive", "vented"],
-            "classes": list(_CLASSES),
-            "stroke_limit_m": STROKE_LIMIT,
-            "max_contraction": MAX_CONTRACTION,
-            "bound_ratio": BOUND_RATIO,
-            "transforms": {n: tr for n, _, _, _, tr, _ in PARAMETERS},
-        },
-        history=history,
-        terms=loss_terms(evidence_at(values, duration, local_seeds[0])),
-        elapsed=time.perf_counter() - t0,
-        message=str(res.message),
-    )
+        values=values, loss=best["loss"], start=_from_x(x0), bounds=bounds,
+        settings={"duration_s": duration, "seed": seed, "local_seeds": list(local_seeds),
+                  "local_controllers": list(local_ctrl), "screen": {
+                      "points": n_screen, "sampler": "scipy.stats.qmc.Sobol (scrambled)",
+                      "seed": screen_seed, "duration_s": screen_duration,
+                      "controllers": ["atmega328p"]},
+                  "optimizer": "scipy.optimize.minimize", "method": "Nelder-Mead",
+                  "maxfev": maxfev, "xatol": xatol, "fatol": fatol,
+                  "initial_simplex_step": step,
+                  "loss": "sum of ln(1 + v^2) per controller (mean over controllers); "
+                          "10 v^2 for " + ", ".join(CONSTRAINTS),
+                  "profiles": ["atmega328p", "crio9074", "passive", "vented"],
+                  "classes": list(_CLASSES), "stroke_limit_m": STROKE_LIMIT,
+                  "max_contraction": MAX_CONTRACTION, "bound_ratio": BOUND_RATIO,
+                  "transforms": {n: tr for n, _, _, _, tr, _ in PARAMETERS}},
+        history=history, terms=loss_terms(evidence_at(values, duration, local_seeds[0])),
+        elapsed=time.perf_counter() - t0, message=str(res.message))
 
 
 def round_sig(x: float, digits: int = 3) -> float:
@@ -717,15 +570,9 @@ def round_sig(x: float, digits: int = 3) -> float:
     return float(f"{x:.{digits}g}")
 
 
-def sensitivity(
-    values: Mapping[str, float],
-    *,
-    duration: float = 120.0,
-    seed: int = 1,
-    rel_step: float = 0.05,
-    threshold: float = 0.2,
-    controllers: Sequence[str] = ("atmega328p",),
-) -> tuple[Any, dict]:
+def sensitivity(values: Mapping[str, float], *, duration: float = 120.0, seed: int = 1,
+                rel_step: float = 0.05, threshold: float = 0.2,
+                controllers: Sequence[str] = ("atmega328p",)) -> tuple[Any, dict]:
     """Which statements each calibrated value serves: elasticities of the measured quantities.
 
     Each parameter is raised by ``rel_step`` of its value (one evidence per parameter); the
@@ -758,25 +605,20 @@ def sensitivity(
     import pandas as pd
 
     def measured(vals):
-        return {
-            (c, w): v for c, w, v, _ in loss_terms(evidence_at(vals, duration, seed), controllers)
-        }
+        return {(c, w): v for c, w, v, _ in loss_terms(evidence_at(vals, duration, seed),
+                                                       controllers)}
 
     base = measured(values)
     cols = {}
     for name, *_ in PARAMETERS:
         moved = {**dict(values), name: values[name] * (1.0 + rel_step)}
         new = measured(moved)
-        cols[name] = {
-            k: (math.log(abs(new[k]) + 1e-12) - math.log(abs(v) + 1e-12)) / math.log1p(rel_step)
-            for k, v in base.items()
-        }
+        cols[name] = {k: (math.log(abs(new[k]) + 1e-12) - math.log(abs(v) + 1e-12))
+                      / math.log1p(rel_step) for k, v in base.items()}
     table = pd.DataFrame(cols)
     table.index = pd.MultiIndex.from_tuples(table.index, names=["claim", "what"])
-    served = {
-        name: sorted({c for (c, _), e in table[name].items() if abs(e) >= threshold})
-        for name in table.columns
-    }
+    served = {name: sorted({c for (c, _), e in table[name].items() if abs(e) >= threshold})
+              for name in table.columns}
     return table, served
 
 
@@ -784,17 +626,9 @@ def sensitivity(
 # the record
 # ---------------------------------------------------------------------------------------
 
-
-def write_record(
-    result: CalibrationResult,
-    adopted: Mapping[str, float],
-    ledger,
-    path: str | Path = RECORD_PATH,
-    *,
-    previous: Mapping | None = None,
-    served: Mapping | None = None,
-    sensitivity=None,
-) -> Path:
+def write_record(result: CalibrationResult, adopted: Mapping[str, float], ledger,
+                 path: str | Path = RECORD_PATH, *, previous: Mapping | None = None,
+                 served: Mapping | None = None, sensitivity=None) -> Path:
     """Store a calibration, the values adopted from it and the ledger at those values.
 
     Parameters
@@ -820,21 +654,15 @@ def write_record(
     """
     from pamident.io.outputs import write_json
 
-    doc = {
-        "what": "calibration of the seat parameters the paper leaves open "
-        "(pamident.paper.calibration.calibrate)",
-        "optimum": result.to_dict(),
-        "adopted": dict(adopted),
-        "statements_served": dict(served or {}),
-        "ledger_at_adopted": _ledger_doc(ledger),
-    }
+    doc = {"what": "calibration of the seat parameters the paper leaves open "
+                   "(pamident.paper.calibration.calibrate)",
+           "optimum": result.to_dict(), "adopted": dict(adopted),
+           "statements_served": dict(served or {}),
+           "ledger_at_adopted": _ledger_doc(ledger)}
     if sensitivity is not None:
-        doc["sensitivity"] = {
-            "elasticity d ln(value)/d ln(parameter)": [
-                {"claim": c, "what": w, **{k: float(v) for k, v in row.items()}}
-                for (c, w), row in sensitivity.iterrows()
-            ]
-        }
+        doc["sensitivity"] = {"elasticity d ln(value)/d ln(parameter)": [
+            {"claim": c, "what": w, **{k: float(v) for k, v in row.items()}}
+            for (c, w), row in sensitivity.iterrows()]}
     if previous is not None:
         doc["previous"] = {k: previous[k] for k in ("optimum", "adopted") if k in previous}
     return write_json(Path(path), doc)
@@ -862,38 +690,21 @@ def _parser():
 
     ap = argparse.ArgumentParser(
         prog="python -m pamident.paper.calibration",
-        description="calibrate the seat parameters the paper leaves open and write the record",
-    )
+        description="calibrate the seat parameters the paper leaves open and write the record")
     ap.add_argument("--maxfev", type=int, default=120, help="local-stage evaluations (120)")
     ap.add_argument("--screen", type=int, default=32, help="Sobol screen points (32)")
     ap.add_argument("--duration", type=float, default=120.0, help="record length [s] (120)")
     ap.add_argument("--seed", type=int, default=1, help="excitation and noise seed (1)")
-    ap.add_argument(
-        "--seeds",
-        type=int,
-        nargs="+",
-        default=None,
-        help="seeds whose losses the local stage averages (default: --seed only)",
-    )
-    ap.add_argument(
-        "--local-controllers",
-        nargs="+",
-        default=None,
-        help="controllers the local stage scores (default both)",
-    )
-    ap.add_argument(
-        "--start-from",
-        default=None,
-        metavar="RECORD",
-        help="start the local stage at the adopted values of this record (no screen)",
-    )
+    ap.add_argument("--seeds", type=int, nargs="+", default=None,
+                    help="seeds whose losses the local stage averages (default: --seed only)")
+    ap.add_argument("--local-controllers", nargs="+", default=None,
+                    help="controllers the local stage scores (default both)")
+    ap.add_argument("--start-from", default=None, metavar="RECORD",
+                    help="start the local stage at the adopted values of this record (no screen)")
     ap.add_argument("--record", default=str(RECORD_PATH), help="the record to write")
-    ap.add_argument(
-        "--refresh-ledger",
-        action="store_true",
-        help="only re-evaluate the ledger at the record's adopted values (which "
-        "must be the library's defaults) and rewrite that part",
-    )
+    ap.add_argument("--refresh-ledger", action="store_true",
+                    help="only re-evaluate the ledger at the record's adopted values (which "
+                         "must be the library's defaults) and rewrite that part")
     return ap
 
 
@@ -905,10 +716,8 @@ def _refresh_ledger(path, duration: float, seed: int) -> int:
     doc = read_record(path)
     now = defaults()
     if any(abs(now[k] - v) > 1e-12 * max(abs(v), 1.0) for k, v in doc["adopted"].items()):
-        print(
-            f"the record's adopted values {doc['adopted']} are not the library's defaults "
-            f"{now}; copy them into the defaults first"
-        )
+        print(f"the record's adopted values {doc['adopted']} are not the library's defaults "
+              f"{now}; copy them into the defaults first")
         return 1
     ledger = evaluate(Evidence(duration=duration, seed=seed))
     print(ledger)
@@ -947,21 +756,12 @@ def main(argv=None) -> int:
 
     def progress(stage, k, values, value):
         vals = ", ".join(f"{n}={v:.4g}" for n, v in values.items())
-        print(
-            f"[{stage:6s} {k:4d} {time.perf_counter() - t0:6.0f} s] loss {value:8.4f}  {vals}",
-            flush=True,
-        )
+        print(f"[{stage:6s} {k:4d} {time.perf_counter() - t0:6.0f} s] loss {value:8.4f}  {vals}",
+              flush=True)
 
-    result = calibrate(
-        start,
-        duration=args.duration,
-        seed=args.seed,
-        seeds=args.seeds,
-        maxfev=args.maxfev,
-        n_screen=args.screen,
-        local_controllers=args.local_controllers,
-        progress=progress,
-    )
+    result = calibrate(start, duration=args.duration, seed=args.seed, seeds=args.seeds,
+                       maxfev=args.maxfev, n_screen=args.screen,
+                       local_controllers=args.local_controllers, progress=progress)
     adopted = {k: round_sig(v, 3) for k, v in result.values.items()}
     print("optimum:", json.dumps(result.values), "loss", result.loss, result.message)
     print("adopted:", json.dumps(adopted))
@@ -969,9 +769,8 @@ def main(argv=None) -> int:
     print(ledger)
     table, served = sensitivity(adopted, duration=args.duration, seed=args.seed)
     print("statements served:", json.dumps(served))
-    write_record(
-        result, adopted, ledger, args.record, previous=previous, served=served, sensitivity=table
-    )
+    write_record(result, adopted, ledger, args.record, previous=previous, served=served,
+                 sensitivity=table)
     print("wrote", args.record)
     return 0
 

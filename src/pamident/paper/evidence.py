@@ -52,11 +52,8 @@ def _effective(seat, changes: Mapping[str, Any]) -> dict:
     so that a gain study's baseline shares the run of the unchanged seat."""
     out = {}
     for name, value in changes.items():
-        same = (
-            isinstance(value, (int, float))
-            and not isinstance(value, bool)
-            and seat.get(name) == value
-        )
+        same = (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and seat.get(name) == value)
         if not same:
             out[name] = value
     return out
@@ -93,16 +90,8 @@ class Evidence:
     True
     """
 
-    def __init__(
-        self,
-        seat=None,
-        *,
-        duration: float = 120.0,
-        seed: int = 1,
-        fs: float = 1000.0,
-        levels: Mapping[str, float] | None = None,
-        fit=None,
-    ):
+    def __init__(self, seat=None, *, duration: float = 120.0, seed: int = 1,
+                 fs: float = 1000.0, levels: Mapping[str, float] | None = None, fit=None):
         from pamident.seat.seat import Seat
 
         if seat is not None and not isinstance(seat, Seat):
@@ -142,9 +131,8 @@ class Evidence:
         from pamident.signals.excitation import synthesize
 
         if cls not in self._exc:
-            self._exc[cls] = synthesize(
-                cls, self.duration, self.fs, seed=self.seed, scale=self.level(cls)
-            )
+            self._exc[cls] = synthesize(cls, self.duration, self.fs, seed=self.seed,
+                                        scale=self.level(cls))
         return self._exc[cls]
 
     # -- runs ----------------------------------------------------------------------------
@@ -203,9 +191,8 @@ class Evidence:
         key = (cls, controller)
         if key not in self._spectra:
             res = self.run(cls, controller)
-            self._spectra[key] = transmissibility(
-                res.platform_acc, res.body_acc, res.fs, band=PAPER_BANDS.get(cls)
-            )
+            self._spectra[key] = transmissibility(res.platform_acc, res.body_acc, res.fs,
+                                                  band=PAPER_BANDS.get(cls))
         return self._spectra[key]
 
     def results(self, profiles=PROFILES[:4]) -> dict:
@@ -236,13 +223,11 @@ class Evidence:
         band = tr.mask
         low = band & (f <= 1.0)
         top = band & (f >= hi - (hi - lo) / 3.0)
-        return {
-            "median": float(np.median(tp[band])),
-            "p10": float(np.percentile(tp[band], 10)),
-            "p90": float(np.percentile(tp[band], 90)),
-            "below_1Hz": float(np.median(tp[low])) if low.any() else math.nan,
-            "top_third": float(np.median(tp[top])) if top.any() else math.nan,
-        }
+        return {"median": float(np.median(tp[band])),
+                "p10": float(np.percentile(tp[band], 10)),
+                "p90": float(np.percentile(tp[band], 90)),
+                "below_1Hz": float(np.median(tp[low])) if low.any() else math.nan,
+                "top_third": float(np.median(tp[top])) if top.any() else math.nan}
 
     def body_psd_peak(self, cls: str, controller: str) -> float:
         """Frequency of the largest body-acceleration PSD bin in the class's band [Hz].
@@ -290,24 +275,15 @@ class Evidence:
         for cls in CLASSES:
             for p in profiles:
                 s, tp = self.summary(cls, p), self.tp_stats(cls, p)
-                rows.append(
-                    {
-                        "class": cls,
-                        "profile": p,
-                        "level": self.level(cls),
-                        "platform_rms_mps2": s["platform_rms_mps2"],
-                        "max_abs_z_mm": s["max_abs_z_mm"],
-                        "contacts": s["endstop_contacts"],
-                        "contacts_per_10s": s["endstop_contacts"] / self.duration * 10.0,
-                        "tp_median": tp["median"],
-                        "tp_below_1Hz": tp["below_1Hz"],
-                        "tp_top_third": tp["top_third"],
-                        "seat": s["seat"],
-                        "body_psd_peak_Hz": self.body_psd_peak(cls, p),
-                        "peak_air_power_W": s["peak_air_power_W"],
-                        "peak_air_exergy_W": s["peak_air_exergy_W"],
-                    }
-                )
+                rows.append({"class": cls, "profile": p, "level": self.level(cls),
+                             "platform_rms_mps2": s["platform_rms_mps2"],
+                             "max_abs_z_mm": s["max_abs_z_mm"], "contacts": s["endstop_contacts"],
+                             "contacts_per_10s": s["endstop_contacts"] / self.duration * 10.0,
+                             "tp_median": tp["median"], "tp_below_1Hz": tp["below_1Hz"],
+                             "tp_top_third": tp["top_third"], "seat": s["seat"],
+                             "body_psd_peak_Hz": self.body_psd_peak(cls, p),
+                             "peak_air_power_W": s["peak_air_power_W"],
+                             "peak_air_exergy_W": s["peak_air_exergy_W"]})
         return pd.DataFrame(rows).set_index(["class", "profile"])
 
     @property
@@ -325,10 +301,5 @@ class Evidence:
 
     def describe(self) -> dict:
         """The settings of the evidence, JSON-ready: record, seed, rate, levels and the seat."""
-        return {
-            "duration_s": self.duration,
-            "seed": self.seed,
-            "fs_Hz": self.fs,
-            "levels": {c: self.level(c) for c in CLASSES},
-            "seat": self.seat.to_dict(),
-        }
+        return {"duration_s": self.duration, "seed": self.seed, "fs_Hz": self.fs,
+                "levels": {c: self.level(c) for c in CLASSES}, "seat": self.seat.to_dict()}

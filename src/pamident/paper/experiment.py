@@ -27,14 +27,8 @@ from pathlib import Path
 
 from pamident.report.cache import cached
 
-__all__ = [
-    "PAPER_CLASSES",
-    "PAPER_CONTROLLERS",
-    "PAPER_TABLE1",
-    "PAPER_COST_PLN",
-    "fitted_muscle",
-    "paper_simulations",
-]
+__all__ = ["PAPER_CLASSES", "PAPER_CONTROLLERS", "PAPER_TABLE1", "PAPER_COST_PLN",
+           "fitted_muscle", "paper_simulations"]
 
 #: The paper's excitation classes (Fig. 13-15).
 PAPER_CLASSES = ("EM3", "EM5", "EM6")
@@ -52,15 +46,11 @@ PAPER_TABLE1 = {
     "processor": ("8-bit AVR", "400 MHz Freescale MPC5200"),
     "memory": ("2 KB SRAM, 32 KB flash, 1 KB EEPROM", "128 MB RAM, 256 MB flash"),
     "operating system": ("none (direct programming)", "NI Linux Real-Time"),
-    "I/O": (
-        "23 digital I/O lines, 6 10-bit ADC channels",
-        "I/O modules such as NI 9421, 9481, 9264, 9208, 9205",
-    ),
+    "I/O": ("23 digital I/O lines, 6 10-bit ADC channels",
+            "I/O modules such as NI 9421, 9481, 9264, 9208, 9205"),
     "communication": ("UART, I2C, SPI", "Ethernet, RS232, USB"),
-    "applications": (
-        "DIY projects, education, simple embedded systems",
-        "complex real-time control and monitoring, industry, research",
-    ),
+    "applications": ("DIY projects, education, simple embedded systems",
+                     "complex real-time control and monitoring, industry, research"),
     "programming": ("C/C++", "primarily LabVIEW, also other languages like C/C++"),
     "cost": ("approx. 300 PLN (all components, also additional)", "4000 PLN (current price)"),
 }
@@ -73,12 +63,12 @@ def _fit_muscle_file(path, model: str, seed: int, channels=None):
     from pamident.identification.muscle import fit_muscle
     from pamident.muscle.forcedata import read_pam_forces
 
-    return fit_muscle(read_pam_forces(path, **dict(channels or {})), model=model, seed=seed).muscle
+    return fit_muscle(read_pam_forces(path, **dict(channels or {})), model=model,
+                      seed=seed).muscle
 
 
-def fitted_muscle(
-    path: str | os.PathLike, *, model: str = "exponential", seed: int = 0, channels=None
-):
+def fitted_muscle(path: str | os.PathLike, *, model: str = "exponential", seed: int = 0,
+                  channels=None):
     """The muscle identified from a force-data file, fitted once per report build.
 
     Notebooks 03 and later need the muscle that notebook 02 identifies; under the runner
@@ -106,20 +96,11 @@ def fitted_muscle(
     return cached(_fit_muscle_file, Path(path), model, int(seed))
 
 
-def paper_simulations(
-    muscle=None,
-    passive=None,
-    *,
-    seat=None,
-    classes: Sequence[str] = PAPER_CLASSES,
-    controllers: Sequence[str] = PAPER_CONTROLLERS,
-    duration: float = 180.0,
-    fs: float = 1000.0,
-    seed: int = 0,
-    gains=None,
-    levels=None,
-    skip=(),
-) -> dict:
+def paper_simulations(muscle=None, passive=None, *, seat=None,
+                      classes: Sequence[str] = PAPER_CLASSES,
+                      controllers: Sequence[str] = PAPER_CONTROLLERS, duration: float = 180.0,
+                      fs: float = 1000.0, seed: int = 0, gains=None, levels=None,
+                      skip=()) -> dict:
     """The paper's experiment: every excitation class driving the seat under every controller.
 
     The same excitation record (seed ``seed + k`` for the k-th class, at the class's
@@ -167,20 +148,14 @@ def paper_simulations(
     from pamident.signals.iso7096 import horizontal_level
 
     seat = seat if seat is not None else Seat()
-    parts = {
-        k: v
-        for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains))
-        if v is not None
-    }
+    parts = {k: v for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains))
+             if v is not None}
     if parts:
         seat = seat.with_(**parts)
     out: dict = {}
     for k, name in enumerate(classes):
         scale = float((levels or {}).get(name, horizontal_level(name)))
         exc = synthesize(name, duration=duration, fs=fs, seed=seed + k, scale=scale)
-        out[name] = {
-            ctrl: simulate(exc, seat.with_(controller=ctrl), seed=seed)
-            for ctrl in controllers
-            if (name, ctrl) not in set(skip)
-        }
+        out[name] = {ctrl: simulate(exc, seat.with_(controller=ctrl), seed=seed)
+                     for ctrl in controllers if (name, ctrl) not in set(skip)}
     return out

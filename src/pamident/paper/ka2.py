@@ -59,17 +59,8 @@ def set_level_stiffness(seat=None, set_level: float | None = None) -> float:
     return -(pull(h) - pull(-h)) / (2 * h)
 
 
-def linear_seat(
-    f,
-    *,
-    m1: float = 70.0,
-    k: float,
-    ka1: float = 600.0,
-    ka2: float = 900.0,
-    tau: float = 0.030,
-    delay: float = 1.5e-3,
-    c: float = 0.0,
-):
+def linear_seat(f, *, m1: float = 70.0, k: float, ka1: float = 600.0, ka2: float = 900.0,
+                tau: float = 0.030, delay: float = 1.5e-3, c: float = 0.0):
     """Frequency responses of the linearised active seat to platform motion.
 
     m1·z̈ = −k·z − c·ż − m1·ẍs + Fa,  Fa = −L(s)·(ka1·(ż + ẋs) + ka2·z),
@@ -112,19 +103,10 @@ def linear_seat(
     return hz, 1.0 + hz, fb.imag / w, fb.real
 
 
-def linear_travel(
-    cls: str,
-    ka2_values: Sequence[float],
-    *,
-    level: float | None = None,
-    k: float | None = None,
-    tau: float = 0.030,
-    delay: float = 1.5e-3,
-    ka1: float = 600.0,
-    m1: float = 70.0,
-    df: float = 0.005,
-    friction: float | None = None,
-) -> Any:
+def linear_travel(cls: str, ka2_values: Sequence[float], *, level: float | None = None,
+                  k: float | None = None, tau: float = 0.030, delay: float = 1.5e-3,
+                  ka1: float = 600.0, m1: float = 70.0, df: float = 0.005,
+                  friction: float | None = None) -> Any:
     """rms travel of the linearised seat under a class, for several ka2 [mm].
 
     The dry friction of the mechanism is replaced by its statistical linearisation: for a
@@ -174,14 +156,15 @@ def linear_travel(
     fd0 = PassiveParams().fd0 if friction is None else float(friction)
     f = np.arange(lo, hi + df / 2, df)
     # PSD at the synthesis level: the synthesiser's own gain for this class and band
-    gain2 = synthesize(c.name, 60.0, seed=0, scale=level).params["psd_gain"] * level**2
+    gain2 = synthesize(c.name, 60.0, seed=0, scale=level).params["psd_gain"] * level ** 2
     gx = c.psd(f) * gain2 / (2 * np.pi * f) ** 4
     w2 = (2 * np.pi * f) ** 2
     rows = []
     for ka2 in ka2_values:
         c_fr = 0.0
-        for _ in range(50):  # fixed point of the statistical linearisation of friction
-            hz, _, _, _ = linear_seat(f, m1=m1, k=k, ka1=ka1, ka2=ka2, tau=tau, delay=delay, c=c_fr)
+        for _ in range(50):    # fixed point of the statistical linearisation of friction
+            hz, _, _, _ = linear_seat(f, m1=m1, k=k, ka1=ka1, ka2=ka2, tau=tau, delay=delay,
+                                      c=c_fr)
             sigma_v = math.sqrt(float(np.sum(np.abs(hz) ** 2 * gx * w2) * df))
             new = fd0 * math.sqrt(2.0 / math.pi) / sigma_v if fd0 > 0 and sigma_v > 0 else 0.0
             if abs(new - c_fr) <= 1e-6 * max(new, 1.0):
@@ -189,27 +172,15 @@ def linear_travel(
             c_fr = 0.5 * (c_fr + new)
         dens = np.abs(hz) ** 2 * gx
         _, _, c2, _ = linear_seat([2.0], m1=m1, k=k, ka1=ka1, ka2=ka2, tau=tau, delay=delay)
-        rows.append(
-            {
-                "ka2_N_per_m": ka2,
-                "z_rms_mm": 1e3 * math.sqrt(float(np.sum(dens) * df)),
-                "c_friction": c_fr,
-                "f_peak_Hz": float(f[int(np.argmax(dens))]),
-                "c_eff_2Hz": float(c2[0]),
-                "f_n_Hz": math.sqrt((k + ka2) / m1) / (2 * math.pi),
-            }
-        )
+        rows.append({"ka2_N_per_m": ka2, "z_rms_mm": 1e3 * math.sqrt(float(np.sum(dens) * df)),
+                     "c_friction": c_fr, "f_peak_Hz": float(f[int(np.argmax(dens))]),
+                     "c_eff_2Hz": float(c2[0]),
+                     "f_n_Hz": math.sqrt((k + ka2) / m1) / (2 * math.pi)})
     return pd.DataFrame(rows).set_index("ka2_N_per_m")
 
 
-def ka2_sweep(
-    evidence,
-    ka2_values: Sequence[float],
-    *,
-    classes: Sequence[str] = ("EM3", "EM5"),
-    controller: str = "atmega328p",
-    taus: Sequence[float] = (0.030, 0.0),
-) -> Any:
+def ka2_sweep(evidence, ka2_values: Sequence[float], *, classes: Sequence[str] = ("EM3", "EM5"),
+              controller: str = "atmega328p", taus: Sequence[float] = (0.030, 0.0)) -> Any:
     """Travel of the simulated seat against ka2, with the valve lag and without it.
 
     Parameters
@@ -238,20 +209,9 @@ def ka2_sweep(
         for tau in taus:
             for ka2 in ka2_values:
                 kw = {"ka2": float(ka2), "tau": float(tau)}
-                res, s = (
-                    evidence.run(cls, controller, **kw),
-                    evidence.summary(cls, controller, **kw),
-                )
-                rows.append(
-                    {
-                        "class": cls,
-                        "tau_s": tau,
-                        "ka2_N_per_m": float(ka2),
-                        "z_rms_mm": 1e3 * float(np.sqrt(np.mean(res.z**2))),
-                        "max_abs_z_mm": s["max_abs_z_mm"],
-                        "contacts": s["endstop_contacts"],
-                        "seat": s["seat"],
-                        "peak_air_power_W": s["peak_air_power_W"],
-                    }
-                )
+                res, s = evidence.run(cls, controller, **kw), evidence.summary(cls, controller, **kw)
+                rows.append({"class": cls, "tau_s": tau, "ka2_N_per_m": float(ka2),
+                             "z_rms_mm": 1e3 * float(np.sqrt(np.mean(res.z ** 2))),
+                             "max_abs_z_mm": s["max_abs_z_mm"], "contacts": s["endstop_contacts"],
+                             "seat": s["seat"], "peak_air_power_W": s["peak_air_power_W"]})
     return pd.DataFrame(rows).set_index(["class", "tau_s", "ka2_N_per_m"])

@@ -25,32 +25,11 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.paper.evidence import ACTIVE, CLASSES, NOISE_BAND_HZ, PASSIVE
 
-__all__ = [
-    "VERDICTS",
-    "Measurement",
-    "summary_band",
-    "tp_median",
-    "tp_shape",
-    "impacts",
-    "resonance",
-    "air_power",
-    "active_vs",
-    "gain_effect",
-    "lower_amplitudes",
-    "em6_peaks",
-    "input_power_ranking",
-    "air_power_ranking",
-    "passive_uses_no_air",
-    "controllers_comparable",
-    "crio_faster",
-    "crio_resilient",
-    "atmega_less_noisy",
-    "fit_error",
-    "set_level",
-    "ka2_travel",
-    "cost",
-    "tp_outside",
-]
+__all__ = ["VERDICTS", "Measurement", "summary_band", "tp_median", "tp_shape", "impacts",
+           "resonance", "air_power", "active_vs", "gain_effect", "lower_amplitudes",
+           "em6_peaks", "input_power_ranking", "air_power_ranking", "passive_uses_no_air",
+           "controllers_comparable", "crio_faster", "crio_resilient", "atmega_less_noisy",
+           "fit_error", "set_level", "ka2_travel", "cost", "tp_outside"]
 
 #: The possible verdicts.
 VERDICTS = ("reproduced", "partly", "not")
@@ -83,7 +62,6 @@ class Measurement:
 
 
 # -- formatting and verdict helpers ---------------------------------------------------------
-
 
 def _fmt(x, digits: int = 3) -> str:
     if isinstance(x, (int, np.integer)):
@@ -120,7 +98,6 @@ def _band_text(lo, hi, unit="") -> str:
 
 # -- measures several claims share ------------------------------------------------------------
 
-
 def summary_band(key: str, cls: str, unit: str, *, why_not: str = "") -> Callable:
     """A measure: a summary quantity of both controllers inside ``[tol["lo"], tol["hi"]]``.
 
@@ -144,12 +121,10 @@ def summary_band(key: str, cls: str, unit: str, *, why_not: str = "") -> Callabl
         reason = ""
         if verdict != "reproduced":
             bad = [c for c in ACTIVE if not ok[c]]
-            reason = f"{', '.join(_short(c) for c in bad)} outside {_band_text(lo, hi, unit)}" + (
-                f"; {why_not}" if why_not else ""
-            )
-        return Measurement(
-            {f"{c}_{key}": v for c, v in vals.items()}, _per_controller(vals, unit), verdict, reason
-        )
+            reason = (f"{', '.join(_short(c) for c in bad)} outside {_band_text(lo, hi, unit)}"
+                      + (f"; {why_not}" if why_not else ""))
+        return Measurement({f"{c}_{key}": v for c, v in vals.items()},
+                           _per_controller(vals, unit), verdict, reason)
 
     return measure
 
@@ -168,22 +143,12 @@ def tp_median(cls: str) -> Callable:
         stats = {c: ev.tp_stats(cls, c) for c in ACTIVE}
         ok = {c: _in(s["median"], lo, hi) for c, s in stats.items()}
         verdict = _all_or_some(ok)
-        reason = (
-            ""
-            if verdict == "reproduced"
-            else f"median outside {lo:g}–{hi:g} for "
-            + ", ".join(_short(c) for c in ACTIVE if not ok[c])
-        )
-        vals = {
-            f"{c}_tp_{k}": v
-            for c, s in stats.items()
-            for k, v in s.items()
-            if k in ("median", "p10", "p90")
-        }
-        text = "; ".join(
-            f"{_short(c)} median {_fmt(s['median'])} (10–90 % {_fmt(s['p10'])}–{_fmt(s['p90'])})"
-            for c, s in stats.items()
-        )
+        reason = "" if verdict == "reproduced" else \
+            f"median outside {lo:g}–{hi:g} for " + ", ".join(_short(c) for c in ACTIVE if not ok[c])
+        vals = {f"{c}_tp_{k}": v for c, s in stats.items() for k, v in s.items()
+                if k in ("median", "p10", "p90")}
+        text = "; ".join(f"{_short(c)} median {_fmt(s['median'])} (10–90 % {_fmt(s['p10'])}–"
+                         f"{_fmt(s['p90'])})" for c, s in stats.items())
         return Measurement(vals, text, verdict, reason)
 
     return measure
@@ -205,25 +170,17 @@ def tp_shape(cls: str) -> Callable:
             s = ev.tp_stats(cls, c)
             vals[f"{c}_tp_below_1Hz"] = s["below_1Hz"]
             vals[f"{c}_tp_top_third"] = s["top_third"]
-            parts[c] = (
-                _in(s["below_1Hz"], t["start_lo"], t["start_hi"]),
-                _in(s["top_third"], None, t["end_hi"]),
-            )
+            parts[c] = (_in(s["below_1Hz"], t["start_lo"], t["start_hi"]),
+                        _in(s["top_third"], None, t["end_hi"]))
         n_ok = sum(a + b for a, b in parts.values())
         verdict = "reproduced" if n_ok == 2 * len(ACTIVE) else ("partly" if n_ok else "not")
         reason = ""
         if verdict != "reproduced":
-            bad = [
-                f"{_short(c)} {'start' if not a else ''}{' and ' if not a and not b else ''}"
-                f"{'end' if not b else ''}"
-                for c, (a, b) in parts.items()
-                if not (a and b)
-            ]
+            bad = [f"{_short(c)} {'start' if not a else ''}{' and ' if not a and not b else ''}"
+                   f"{'end' if not b else ''}" for c, (a, b) in parts.items() if not (a and b)]
             reason = f"outside the rule: {'; '.join(bad)}"
-        text = "; ".join(
-            f"{_short(c)} {_fmt(vals[f'{c}_tp_below_1Hz'])} → {_fmt(vals[f'{c}_tp_top_third'])}"
-            for c in ACTIVE
-        )
+        text = "; ".join(f"{_short(c)} {_fmt(vals[f'{c}_tp_below_1Hz'])} → "
+                         f"{_fmt(vals[f'{c}_tp_top_third'])}" for c in ACTIVE)
         return Measurement(vals, text, verdict, reason)
 
     return measure
@@ -251,19 +208,15 @@ def impacts(cls: str, why_not: str) -> Callable:
             verdict, reason = "reproduced", ""
         elif all(within.values()):
             verdict = "partly"
-            who = (
-                "no impact at all"
-                if not any(occur.values())
-                else "no impact with " + ", ".join(_short(c) for c in ACTIVE if not occur[c])
-            )
+            who = ("no impact at all" if not any(occur.values())
+                   else "no impact with " + ", ".join(_short(c) for c in ACTIVE if not occur[c]))
             reason = f"at most {cap:g} per 10 s holds, but {who} in {ev.duration:g} s; {why_not}"
         else:
             verdict = "partly" if any(within.values()) else "not"
             reason = f"more than {cap:g} contacts per 10 s ({_per_controller(rate, '/10 s')})"
         text = _per_controller(vals) + f" contacts in {ev.duration:g} s"
-        return Measurement(
-            {f"{c}_endstop_contacts": v for c, v in vals.items()}, text, verdict, reason
-        )
+        return Measurement({f"{c}_endstop_contacts": v for c, v in vals.items()}, text,
+                           verdict, reason)
 
     return measure
 
@@ -284,15 +237,10 @@ def resonance(cls: str) -> Callable:
         verdict = _all_or_some(ok)
         reason = ""
         if verdict != "reproduced":
-            reason = f"body PSD peak outside {lo:g}–{hi:g} Hz for " + ", ".join(
-                _short(c) for c in ACTIVE if not ok[c]
-            )
-        return Measurement(
-            {f"{c}_body_psd_peak_Hz": v for c, v in vals.items()},
-            _per_controller(vals, "Hz"),
-            verdict,
-            reason,
-        )
+            reason = f"body PSD peak outside {lo:g}–{hi:g} Hz for " + \
+                ", ".join(_short(c) for c in ACTIVE if not ok[c])
+        return Measurement({f"{c}_body_psd_peak_Hz": v for c, v in vals.items()},
+                           _per_controller(vals, "Hz"), verdict, reason)
 
     return measure
 
@@ -318,12 +266,12 @@ def air_power(cls: str, why_not: str = "") -> Callable:
         ratio = {c: v / paper_w for c, v in vals.items()}
         reason = ""
         if verdict != "reproduced":
-            reason = f"flow power / paper = {_per_controller(ratio)}, outside ×{k:g}" + (
-                f"; {why_not}" if why_not else ""
-            )
+            reason = (f"flow power / paper = {_per_controller(ratio)}, outside ×{k:g}"
+                      + (f"; {why_not}" if why_not else ""))
         values = {f"{c}_peak_air_power_W": v for c, v in vals.items()}
         values.update({f"{c}_peak_air_exergy_W": v for c, v in exergy.items()})
-        text = _per_controller(vals, "W") + " flow (exergy " + _per_controller(exergy, "W") + ")"
+        text = (_per_controller(vals, "W") + " flow (exergy "
+                + _per_controller(exergy, "W") + ")")
         return Measurement(values, text, verdict, reason)
 
     return measure
@@ -353,18 +301,15 @@ def active_vs(reference: str) -> Callable:
         reason = ""
         if verdict != "reproduced":
             bad = sorted({cls for (cls, c), v in ok.items() if not v})
-            reason = f"SEAT not below {ratio_max:g}× the {reference} seat's for {', '.join(bad)}"
+            reason = (f"SEAT not below {ratio_max:g}× the {reference} seat's for "
+                      f"{', '.join(bad)}")
             if reference == "vented" and bad == ["EM6"]:
-                reason += (
-                    ": above resonance the vented seat (springs only, ≈ 1.3 Hz) "
-                    "isolates better than a seat stiffened by pressurised muscles "
-                    "whose control force lags 30 ms behind"
-                )
+                reason += (": above resonance the vented seat (springs only, ≈ 1.3 Hz) "
+                           "isolates better than a seat stiffened by pressurised muscles "
+                           "whose control force lags 30 ms behind")
         text = "; ".join(
             f"{cls} {_fmt(vals[f'{cls}_atmega328p_seat'])}/{_fmt(vals[f'{cls}_crio9074_seat'])}"
-            f" vs {_fmt(vals[f'{cls}_{reference}_seat'])}"
-            for cls in CLASSES
-        )
+            f" vs {_fmt(vals[f'{cls}_{reference}_seat'])}" for cls in CLASSES)
         return Measurement(vals, "SEAT Atmega/cRIO vs " + reference + ": " + text, verdict, reason)
 
     return measure
@@ -398,20 +343,15 @@ def gain_effect(key: str, gain: str, value_from: float, value_to: float, classes
         reason = ""
         if verdict != "reproduced":
             reason = claim.tol.get("why_not", "") or f"{key} does not fall with {gain}"
-        text = "; ".join(
-            f"{cls} {_fmt(vals[f'{cls}_{key}_{gain}_{value_from:g}'])} → "
-            f"{_fmt(vals[f'{cls}_{key}_{gain}_{value_to:g}'])}"
-            for cls in classes
-        )
-        return Measurement(
-            vals, f"{key}, {gain} {value_from:g} → {value_to:g}: {text}", verdict, reason
-        )
+        text = "; ".join(f"{cls} {_fmt(vals[f'{cls}_{key}_{gain}_{value_from:g}'])} → "
+                         f"{_fmt(vals[f'{cls}_{key}_{gain}_{value_to:g}'])}" for cls in classes)
+        return Measurement(vals, f"{key}, {gain} {value_from:g} → {value_to:g}: {text}",
+                           verdict, reason)
 
     return measure
 
 
 # -- measures of single claims ---------------------------------------------------------------
-
 
 def lower_amplitudes(ev, claim) -> Measurement:
     """Max |z| of EM5 and EM6 below EM3's (the larger of the two controllers).
@@ -426,17 +366,10 @@ def lower_amplitudes(ev, claim) -> Measurement:
     vals = {cls: max(ev.summary(cls, c)["max_abs_z_mm"] for c in ACTIVE) for cls in CLASSES}
     ok = {cls: vals[cls] < vals["EM3"] for cls in ("EM5", "EM6")}
     verdict = _all_or_some(ok)
-    reason = (
-        ""
-        if verdict == "reproduced"
-        else "max |z| not below EM3's for " + ", ".join(c for c in ok if not ok[c])
-    )
-    return Measurement(
-        {f"{c}_max_abs_z_mm": v for c, v in vals.items()},
-        ", ".join(f"{c} {_fmt(v)} mm" for c, v in vals.items()),
-        verdict,
-        reason,
-    )
+    reason = "" if verdict == "reproduced" else \
+        "max |z| not below EM3's for " + ", ".join(c for c in ok if not ok[c])
+    return Measurement({f"{c}_max_abs_z_mm": v for c, v in vals.items()},
+                       ", ".join(f"{c} {_fmt(v)} mm" for c, v in vals.items()), verdict, reason)
 
 
 def em6_peaks(ev, claim) -> Measurement:
@@ -465,21 +398,12 @@ def em6_peaks(ev, claim) -> Measurement:
     verdict = _all_or_some(ok)
     if verdict != "reproduced" and any(v > 0 for v in vals.values()):
         verdict = "partly"
-    reason = (
-        ""
-        if verdict == "reproduced"
-        else (
-            f"fewer than {n_min} peaks of ≥ {claim.tol['prominence_dB']:g} dB prominence: the "
-            "simulated friction (a smooth tanh of 20 N) and bumpers, untouched by EM6's small "
-            "strokes, add little harmonic content"
-        )
-    )
-    return Measurement(
-        {f"{c}_peaks_4_10Hz": v for c, v in vals.items()},
-        _per_controller(vals) + " peaks",
-        verdict,
-        reason,
-    )
+    reason = "" if verdict == "reproduced" else (
+        f"fewer than {n_min} peaks of ≥ {claim.tol['prominence_dB']:g} dB prominence: the "
+        "simulated friction (a smooth tanh of 20 N) and bumpers, untouched by EM6's small "
+        "strokes, add little harmonic content")
+    return Measurement({f"{c}_peaks_4_10Hz": v for c, v in vals.items()},
+                       _per_controller(vals) + " peaks", verdict, reason)
 
 
 def _centroid(ev, cls: str) -> float:
@@ -531,12 +455,8 @@ def air_power_ranking(ev, claim) -> Measurement:
     reason = "" if verdict == "reproduced" else "flow power not ranked EM3 > EM5 > EM6"
     values = {f"{cls}_{c}_peak_air_power_W": v for (cls, c), v in vals.items()}
     values.update({f"{c}_EM6_over_EM3": v for c, v in share.items()})
-    text = "; ".join(
-        f"{_short(c)} "
-        + " > ".join(_fmt(vals[(cls, c)]) for cls in CLASSES)
-        + f" W (EM6/EM3 {_fmt(share[c], 2)})"
-        for c in ACTIVE
-    )
+    text = "; ".join(f"{_short(c)} " + " > ".join(_fmt(vals[(cls, c)]) for cls in CLASSES)
+                     + f" W (EM6/EM3 {_fmt(share[c], 2)})" for c in ACTIVE)
     return Measurement(values, text, verdict, reason)
 
 
@@ -553,12 +473,10 @@ def passive_uses_no_air(ev, claim) -> Measurement:
     act = {c: ev.summary("EM5", c)["peak_air_power_W"] for c in ACTIVE}
     pas = {c: ev.summary("EM5", c)["peak_air_power_W"] for c in PASSIVE}
     ok = all(v > 0 for v in act.values()) and all(v == 0 for v in pas.values())
-    return Measurement(
-        {f"{c}_peak_air_power_W": v for c, v in {**act, **pas}.items()},
-        "EM5: " + _per_controller({**act, **pas}, "W"),
-        "reproduced" if ok else "not",
-        "" if ok else "a passive reference draws air, or an active seat none",
-    )
+    return Measurement({f"{c}_peak_air_power_W": v for c, v in {**act, **pas}.items()},
+                       "EM5: " + _per_controller({**act, **pas}, "W"),
+                       "reproduced" if ok else "not",
+                       "" if ok else "a passive reference draws air, or an active seat none")
 
 
 def controllers_comparable(ev, claim) -> Measurement:
@@ -577,22 +495,14 @@ def controllers_comparable(ev, claim) -> Measurement:
         gap_aw[cls] = abs(a / c - 1.0)
         ta, tc = (ev.tp_stats(cls, k)["median"] for k in ACTIVE)
         gap_tp[cls] = abs(ta / tc - 1.0)
-    ok = {
-        cls: gap_aw[cls] <= claim.tol["aw_rel"] and gap_tp[cls] <= claim.tol["tp_rel"]
-        for cls in CLASSES
-    }
+    ok = {cls: gap_aw[cls] <= claim.tol["aw_rel"] and gap_tp[cls] <= claim.tol["tp_rel"]
+          for cls in CLASSES}
     verdict = _all_or_some(ok)
-    reason = (
-        ""
-        if verdict == "reproduced"
-        else "controllers differ by more than the tolerance for "
-        + ", ".join(c for c in ok if not ok[c])
-    )
+    reason = "" if verdict == "reproduced" else \
+        "controllers differ by more than the tolerance for " + ", ".join(c for c in ok if not ok[c])
     values = {f"{c}_body_aw_gap": v for c, v in gap_aw.items()}
     values.update({f"{c}_tp_median_gap": v for c, v in gap_tp.items()})
-    text = ", ".join(
-        f"{c} Δaw {100 * gap_aw[c]:.2g} %, ΔTp {100 * gap_tp[c]:.2g} %" for c in CLASSES
-    )
+    text = ", ".join(f"{c} Δaw {100 * gap_aw[c]:.2g} %, ΔTp {100 * gap_tp[c]:.2g} %" for c in CLASSES)
     return Measurement(values, text, verdict, reason)
 
 
@@ -610,12 +520,10 @@ def crio_faster(ev, claim) -> Measurement:
 
     d = {c: PROFILES[c].mean_delay * 1e3 for c in ACTIVE}
     ok = d["crio9074"] < d["atmega328p"]
-    return Measurement(
-        {f"{c}_mean_delay_ms": v for c, v in d.items()},
-        _per_controller(d, "ms") + " mean delay (assumed profiles)",
-        "reproduced" if ok else "not",
-        "" if ok else "the cRIO profile is not faster",
-    )
+    return Measurement({f"{c}_mean_delay_ms": v for c, v in d.items()},
+                       _per_controller(d, "ms") + " mean delay (assumed profiles)",
+                       "reproduced" if ok else "not",
+                       "" if ok else "the cRIO profile is not faster")
 
 
 def crio_resilient(ev, claim) -> Measurement:
@@ -635,17 +543,12 @@ def crio_resilient(ev, claim) -> Measurement:
         vals.update({f"{cls}_{c}_rms_dev_from_ideal_mps2": v for c, v in dev.items()})
         ok[cls] = dev["crio9074"] < dev["atmega328p"]
     verdict = _all_or_some(ok)
-    reason = (
-        ""
-        if verdict == "reproduced"
-        else "the cRIO's body response is not closer to the ideal controller's for "
-        + ", ".join(c for c in ok if not ok[c])
-    )
-    text = "; ".join(
-        f"{cls} {_fmt(vals[f'{cls}_crio9074_rms_dev_from_ideal_mps2'], 2)} vs "
-        f"{_fmt(vals[f'{cls}_atmega328p_rms_dev_from_ideal_mps2'], 2)} m/s²"
-        for cls in CLASSES
-    )
+    reason = "" if verdict == "reproduced" else \
+        "the cRIO's body response is not closer to the ideal controller's for " + \
+        ", ".join(c for c in ok if not ok[c])
+    text = "; ".join(f"{cls} {_fmt(vals[f'{cls}_crio9074_rms_dev_from_ideal_mps2'], 2)} vs "
+                     f"{_fmt(vals[f'{cls}_atmega328p_rms_dev_from_ideal_mps2'], 2)} m/s²"
+                     for cls in CLASSES)
     return Measurement(vals, "rms deviation from ideal, cRIO vs Atmega: " + text, verdict, reason)
 
 
@@ -653,9 +556,8 @@ def _u_noise(res) -> float:
     from pamident.signals.spectral import welch_psd
 
     spectra = [welch_psd(u, res.fs, resolution=1.0) for u in (res.u1, res.u2)]
-    return float(
-        np.sqrt(sum(np.sum(s.psd[s.f > NOISE_BAND_HZ]) * s.resolution for s in spectra) / 2)
-    )
+    return float(np.sqrt(sum(np.sum(s.psd[s.f > NOISE_BAND_HZ]) * s.resolution
+                             for s in spectra) / 2))
 
 
 def atmega_less_noisy(ev, claim) -> Measurement:
@@ -674,22 +576,12 @@ def atmega_less_noisy(ev, claim) -> Measurement:
         vals.update({f"{cls}_{c}_u_noise_mV": v for c, v in n.items()})
         ok[cls] = n["atmega328p"] < n["crio9074"]
     verdict = _all_or_some(ok)
-    reason = (
-        ""
-        if verdict == "reproduced"
-        else "Atmega valve voltages not quieter for " + ", ".join(c for c in ok if not ok[c])
-    )
-    text = "; ".join(
-        f"{cls} {_fmt(vals[f'{cls}_atmega328p_u_noise_mV'], 2)} vs "
-        f"{_fmt(vals[f'{cls}_crio9074_u_noise_mV'], 2)} mV"
-        for cls in CLASSES
-    )
-    return Measurement(
-        vals,
-        f"u above {NOISE_BAND_HZ:g} Hz, Atmega vs cRIO: " + text,
-        verdict,
-        reason + ("; the noise levels are assumed, not measured" if reason else ""),
-    )
+    reason = "" if verdict == "reproduced" else "Atmega valve voltages not quieter for " + \
+        ", ".join(c for c in ok if not ok[c])
+    text = "; ".join(f"{cls} {_fmt(vals[f'{cls}_atmega328p_u_noise_mV'], 2)} vs "
+                     f"{_fmt(vals[f'{cls}_crio9074_u_noise_mV'], 2)} mV" for cls in CLASSES)
+    return Measurement(vals, f"u above {NOISE_BAND_HZ:g} Hz, Atmega vs cRIO: " + text, verdict,
+                       reason + ("; the noise levels are assumed, not measured" if reason else ""))
 
 
 def fit_error(ev, claim) -> Measurement:
@@ -704,12 +596,9 @@ def fit_error(ev, claim) -> Measurement:
     """
     err = float(ev.fit.max_relative_error)
     ok = err < claim.tol["max"]
-    return Measurement(
-        {"max_relative_error": err},
-        f"{100 * err:.2g} % (synthetic data)",
-        "reproduced" if ok else "not",
-        "" if ok else f"fit error {100 * err:.3g} % ≥ {100 * claim.tol['max']:g} %",
-    )
+    return Measurement({"max_relative_error": err}, f"{100 * err:.2g} % (synthetic data)",
+                       "reproduced" if ok else "not",
+                       "" if ok else f"fit error {100 * err:.3g} % ≥ {100 * claim.tol['max']:g} %")
 
 
 def set_level(ev, claim) -> Measurement:
@@ -735,13 +624,11 @@ def set_level(ev, claim) -> Measurement:
     level = float(p1[18])
     mean_z = max(abs(float(np.mean(ev.run(cls, "atmega328p").z))) for cls in CLASSES) * 1e3
     ok = spread == 0.0 and abs(float(p1[18] - p2[18])) == 0.0 and mean_z <= claim.tol["mean_z_mm"]
-    return Measurement(
-        {"set_level_bar": level / 1e5, "spread_bar": spread / 1e5, "max_mean_z_mm": mean_z},
-        f"{level / 1e5:.4g} bar gauge in both muscles at F = 0 for every z; "
-        f"mean z within {mean_z:.2g} mm",
-        "reproduced" if ok else "not",
-        "" if ok else "set level not constant or the seat off centre",
-    )
+    return Measurement({"set_level_bar": level / 1e5, "spread_bar": spread / 1e5,
+                        "max_mean_z_mm": mean_z},
+                       f"{level / 1e5:.4g} bar gauge in both muscles at F = 0 for every z; "
+                       f"mean z within {mean_z:.2g} mm", "reproduced" if ok else "not",
+                       "" if ok else "set level not constant or the seat off centre")
 
 
 def ka2_travel(ev, claim) -> Measurement:
@@ -757,10 +644,8 @@ def ka2_travel(ev, claim) -> Measurement:
     lo, hi = claim.tol["ka2_from"], claim.tol["ka2_to"]
     vals, ok = {}, {}
     for cls in claim.tol["classes"]:
-        z = {
-            k: 1e3 * float(np.sqrt(np.mean(ev.run(cls, "atmega328p", ka2=k).z ** 2)))
-            for k in (lo, hi)
-        }
+        z = {k: 1e3 * float(np.sqrt(np.mean(ev.run(cls, "atmega328p", ka2=k).z ** 2)))
+             for k in (lo, hi)}
         n = {k: ev.summary(cls, "atmega328p", ka2=k)["endstop_contacts"] for k in (lo, hi)}
         vals.update({f"{cls}_z_rms_mm_ka2_{k:g}": z[k] for k in (lo, hi)})
         vals.update({f"{cls}_contacts_ka2_{k:g}": n[k] for k in (lo, hi)})
@@ -772,8 +657,7 @@ def ka2_travel(ev, claim) -> Measurement:
         f"{cls} z rms {_fmt(vals[f'{cls}_z_rms_mm_ka2_{lo:g}'])} → "
         f"{_fmt(vals[f'{cls}_z_rms_mm_ka2_{hi:g}'])} mm, "
         f"contacts {vals[f'{cls}_contacts_ka2_{lo:g}']} → {vals[f'{cls}_contacts_ka2_{hi:g}']}"
-        for cls in claim.tol["classes"]
-    )
+        for cls in claim.tol["classes"])
     return Measurement(vals, f"ka2 {lo:g} → {hi:g} N/m: {text}", verdict, reason)
 
 
@@ -791,13 +675,10 @@ def cost(ev, claim) -> Measurement:
 
     ratio = PAPER_COST_PLN["crio9074"] / PAPER_COST_PLN["atmega328p"]
     ok = ratio > claim.tol["ratio_min"]
-    return Measurement(
-        {"cost_ratio": ratio},
-        f"{PAPER_COST_PLN['crio9074']:g} / {PAPER_COST_PLN['atmega328p']:g} PLN "
-        f"= {ratio:.3g} (Table 1, not simulated)",
-        "reproduced" if ok else "not",
-        "" if ok else "Table 1's prices give less than tenfold",
-    )
+    return Measurement({"cost_ratio": ratio},
+                       f"{PAPER_COST_PLN['crio9074']:g} / {PAPER_COST_PLN['atmega328p']:g} PLN "
+                       f"= {ratio:.3g} (Table 1, not simulated)", "reproduced" if ok else "not",
+                       "" if ok else "Table 1's prices give less than tenfold")
 
 
 def tp_outside(ev, claim) -> Measurement:
@@ -818,9 +699,7 @@ def tp_outside(ev, claim) -> Measurement:
         vals[cls] = float(np.nanmedian(tr.tp[out]))
     ok = {c: v >= claim.tol["min"] for c, v in vals.items()}
     verdict = _all_or_some(ok)
-    return Measurement(
-        {f"{c}_tp_median_above_band": v for c, v in vals.items()},
-        ", ".join(f"{c} {_fmt(v)}" for c, v in vals.items()) + " (median Tp above the band)",
-        verdict,
-        "" if verdict == "reproduced" else "Tp stays moderate outside the band",
-    )
+    return Measurement({f"{c}_tp_median_above_band": v for c, v in vals.items()},
+                       ", ".join(f"{c} {_fmt(v)}" for c, v in vals.items())
+                       + " (median Tp above the band)",
+                       verdict, "" if verdict == "reproduced" else "Tp stays moderate outside the band")

@@ -10,10 +10,8 @@ from pamident.plotting.style import CLASS_COLORS, PamPlot, new_figure, styled
 
 __all__ = ["pareto_plot", "band_plot", "sensitivity_plot"]
 
-_MARKS = {
-    "tuned": {"marker": "*", "s": 140, "edgecolor": "k", "zorder": 5},
-    "paper 600/900": {"marker": "D", "s": 55, "facecolor": "none", "zorder": 5},
-}
+_MARKS = {"tuned": {"marker": "*", "s": 140, "edgecolor": "k", "zorder": 5},
+          "paper 600/900": {"marker": "D", "s": 55, "facecolor": "none", "zorder": 5}}
 
 
 def _class_color(name: str, index: int) -> str:
@@ -54,20 +52,13 @@ def pareto_plot(data, *, ax=None, marks=None, **style) -> PamPlot:
             color = _class_color(name, i)
             front = pareto_front(rows)
             for axis, x in zip(axes, ("max_abs_z_mm", "peak_air_power_W")):
-                groups["points"].append(
-                    axis.scatter(
-                        rows[x],
-                        rows["seat"],
-                        color=color,
-                        label=name if axis is axes[0] else None,
-                        **style,
-                    )
-                )
+                groups["points"].append(axis.scatter(rows[x], rows["seat"], color=color,
+                                                     label=name if axis is axes[0] else None,
+                                                     **style))
                 on = rows[front].sort_values(x)
                 # the 2-D front of this panel (the 3-objective front projected may zig-zag)
-                best: np.ndarray | list = (
-                    np.minimum.accumulate(on["seat"].to_numpy()) if len(on) else []
-                )
+                best: np.ndarray | list = (np.minimum.accumulate(on["seat"].to_numpy())
+                                           if len(on) else [])
                 keep = on[on["seat"].to_numpy() <= best] if len(on) else on
                 groups["front"] += axis.plot(keep[x], keep["seat"], "-", color=color, lw=1.4)
         for label, rows in (marks or {}).items():
@@ -77,13 +68,9 @@ def pareto_plot(data, *, ax=None, marks=None, **style) -> PamPlot:
                 color = _class_color(row["excitation"], i)
                 for axis, x in zip(axes, ("max_abs_z_mm", "peak_air_power_W")):
                     face = kw.get("facecolor", color)
-                    art = axis.scatter(
-                        [row[x]],
-                        [row["seat"]],
-                        color=color,
-                        label=label if (axis is axes[0] and j == 0) else None,
-                        **{**kw, "facecolor": face},
-                    )
+                    art = axis.scatter([row[x]], [row["seat"]], color=color,
+                                       label=label if (axis is axes[0] and j == 0) else None,
+                                       **{**kw, "facecolor": face})
                     groups.setdefault(label, []).append(art)
         axes[0].set_xlabel("max |z| [mm]")
         axes[1].set_xlabel("peak air power (1 s mean) [W]")
@@ -127,17 +114,10 @@ def band_plot(bands, *, ax=None, **style) -> PamPlot:
             x = np.arange(len(classes)) + (j - (len(labels) - 1) / 2) * width
             for axis, metric in zip(axes, ("seat", "max_abs_z_mm")):
                 mid = sub[f"{metric}_q50"].to_numpy()
-                err = np.vstack(
-                    [mid - sub[f"{metric}_q05"].to_numpy(), sub[f"{metric}_q95"].to_numpy() - mid]
-                )
-                art = axis.errorbar(
-                    x,
-                    mid,
-                    yerr=err,
-                    color=f"C{j}",
-                    label=label if axis is axes[0] else None,
-                    **style,
-                )
+                err = np.vstack([mid - sub[f"{metric}_q05"].to_numpy(),
+                                 sub[f"{metric}_q95"].to_numpy() - mid])
+                art = axis.errorbar(x, mid, yerr=err, color=f"C{j}",
+                                    label=label if axis is axes[0] else None, **style)
                 groups.setdefault(label, []).append(art)
         for axis, ylabel in zip(axes, ("SEAT [-]", "max |z| [mm]")):
             axis.set_xticks(np.arange(len(classes)), classes)
@@ -147,9 +127,8 @@ def band_plot(bands, *, ax=None, **style) -> PamPlot:
     return PamPlot(fig, tuple(axes), groups, legend)
 
 
-def sensitivity_plot(
-    table, *, x: str | None = None, ax=None, xlabel: str | None = None, **style
-) -> PamPlot:
+def sensitivity_plot(table, *, x: str | None = None, ax=None, xlabel: str | None = None,
+                     **style) -> PamPlot:
     """Tuned ka1, ka2 and their SEAT against a seat parameter, per class.
 
     Parameters
@@ -186,26 +165,16 @@ def sensitivity_plot(
             rows = table[table["excitation"] == name].sort_values(x)
             for axis, col in zip(axes, ("ka1", "ka2", "seat")):
                 groups.setdefault(name, []).extend(
-                    axis.plot(rows[x], rows[col], color=_class_color(name, i), label=name, **style)
-                )
-        for axis, (_col, ylabel) in zip(
-            axes,
-            (
-                ("ka1", "tuned ka1 [N·s/m]"),
-                ("ka2", "tuned ka2 [N/m]"),
-                ("seat", "SEAT at the tuned gains [-]"),
-            ),
-        ):
+                    axis.plot(rows[x], rows[col], color=_class_color(name, i), label=name,
+                              **style))
+        for axis, (_col, ylabel) in zip(axes, (("ka1", "tuned ka1 [N·s/m]"),
+                                              ("ka2", "tuned ka2 [N/m]"),
+                                              ("seat", "SEAT at the tuned gains [-]"))):
             axis.set_xlabel(xlabel or x)
             axis.set_ylabel(ylabel)
         for axis, paper in ((axes[0], 600.0), (axes[1], 900.0)):
             axis.axhline(paper, color="k", ls=":", lw=0.8)
-            axis.annotate(
-                f"paper {paper:g}",
-                (0.01, paper),
-                xycoords=("axes fraction", "data"),
-                va="bottom",
-                fontsize=7,
-            )
+            axis.annotate(f"paper {paper:g}", (0.01, paper), xycoords=("axes fraction", "data"),
+                          va="bottom", fontsize=7)
         legend = axes[2].legend(loc="best")
     return PamPlot(fig, tuple(axes), groups, legend)

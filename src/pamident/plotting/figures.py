@@ -73,22 +73,10 @@ from pamident.plotting.timeplot import (
     histories_plot,
 )
 
-__all__ = [
-    "PAPER_TABLE1",
-    "fig2_passive",
-    "fig3_active",
-    "model_errors",
-    "fig4_pressure_maps",
-    "fig13_excitations",
-    "fig14_time_histories",
-    "spectra_of",
-    "fig15_spectra",
-    "model_vs_measurement",
-    "gain_map",
-    "what_if",
-    "calibration_physics",
-    "table1_controllers",
-]
+__all__ = ["PAPER_TABLE1", "fig2_passive", "fig3_active", "model_errors", "fig4_pressure_maps",
+           "fig13_excitations", "fig14_time_histories", "spectra_of", "fig15_spectra",
+           "model_vs_measurement",
+           "gain_map", "what_if", "calibration_physics", "table1_controllers"]
 
 
 def _check_results(results) -> list[tuple[str, dict]]:
@@ -119,7 +107,6 @@ def _fs(result) -> float:
 # Fig. 2, 3, 4
 # ---------------------------------------------------------------------------------------
 
-
 def fig2_passive(fit):
     """Paper Fig. 2: the passive sub-system's force loop, measured and fitted.
 
@@ -135,18 +122,13 @@ def fig2_passive(fit):
         residuals, and the friction part against velocity.
     """
     if not hasattr(fit, "plot") or not hasattr(fit, "passive"):
-        raise UsageError(
-            "fig2_passive needs a PassiveFit (pamident.identification.passive.fit_passive)"
-        )
+        raise UsageError("fig2_passive needs a PassiveFit (pamident.identification.passive.fit_passive)")
     with styled():
         fig = _figure_of(fit.plot())
         p = fit.passive
-        fig.suptitle(
-            f"Passive sub-system (paper Fig. 2): kc = {p.kc / 1e3:.3g} kN/m, "
-            f"bumpers beyond ±{p.zb * 1e3:.3g} mm, friction {p.fd0:.3g} N; "
-            f"rms error {fit.rms_error:.3g} N",
-            fontsize=10,
-        )
+        fig.suptitle(f"Passive sub-system (paper Fig. 2): kc = {p.kc / 1e3:.3g} kN/m, "
+                     f"bumpers beyond ±{p.zb * 1e3:.3g} mm, friction {p.fd0:.3g} N; "
+                     f"rms error {fit.rms_error:.3g} N", fontsize=10)
     return fig
 
 
@@ -170,9 +152,7 @@ def fig3_active(fit, *, limit: float = 0.10):
     import matplotlib.pyplot as plt
 
     if not hasattr(fit, "per_pressure") or not hasattr(fit, "plot"):
-        raise UsageError(
-            "fig3_active needs a MuscleFit (pamident.identification.muscle.fit_muscle)"
-        )
+        raise UsageError("fig3_active needs a MuscleFit (pamident.identification.muscle.fit_muscle)")
     rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
     with styled():
         n_groups = 2 if np.any(np.asarray(fit.data.muscle) != 0) else 1
@@ -186,9 +166,8 @@ def fig3_active(fit, *, limit: float = 0.10):
         rms = np.array([r["rms_error_N"] for r in rows])
         width = 0.7 * (np.min(np.diff(p)) if p.size > 1 else 1.0)
         ax_e.bar(p, rel, width=width, color="#1f5fa8")
-        ax_e.axhline(
-            100 * limit, color="#c62828", ls="--", lw=1.0, label=f"paper: < {100 * limit:g} %"
-        )
+        ax_e.axhline(100 * limit, color="#c62828", ls="--", lw=1.0,
+                     label=f"paper: < {100 * limit:g} %")
         ax_e.set_ylabel("max relative error [%]")
         ax_e.set_title("error per pressure")
         ax_e.legend(loc="upper right")
@@ -197,7 +176,7 @@ def fig3_active(fit, *, limit: float = 0.10):
         ax_r.bar(p, rms, width=width, color="#6a8caf")
         ax_r.set_ylabel("rms error [N]")
         ax_r.set_xlabel("gauge pressure [bar]")
-        if p.size <= 10:  # isometric tests have a band every 0.5 bar: leave the default ticks
+        if p.size <= 10:   # isometric tests have a band every 0.5 bar: leave the default ticks
             ax_r.set_xticks(p)
     return fig
 
@@ -223,17 +202,10 @@ def model_errors(fits, *, limit: float = 0.10):
         fig, (ax,) = new_figure(figsize=(7.0, 3.2))
         for k, (name, fit) in enumerate(fits.items()):
             rows = sorted(fit.per_pressure, key=lambda r: r["pressure_bar"])
-            ax.plot(
-                [r["pressure_bar"] for r in rows],
-                [100 * r["max_relative_error"] for r in rows],
-                "o-",
-                ms=4,
-                color=f"C{k}",
-                label=f"{name} (max {100 * fit.max_relative_error:.2g} %)",
-            )
-        ax.axhline(
-            100 * limit, color="#c62828", ls="--", lw=1.0, label=f"paper: < {100 * limit:g} %"
-        )
+            ax.plot([r["pressure_bar"] for r in rows],
+                    [100 * r["max_relative_error"] for r in rows], "o-", ms=4,
+                    color=f"C{k}", label=f"{name} (max {100 * fit.max_relative_error:.2g} %)")
+        ax.axhline(100 * limit, color="#c62828", ls="--", lw=1.0, label=f"paper: < {100 * limit:g} %")
         ax.set_yscale("log")
         ax.set_xlabel("gauge pressure [bar]")
         ax.set_ylabel("max relative error [%]")
@@ -276,14 +248,8 @@ def fig4_pressure_maps(pmap, *, gauge: bool = False):
 # Fig. 13
 # ---------------------------------------------------------------------------------------
 
-
-def fig13_excitations(
-    excitations,
-    *,
-    resolution: float = 0.2,
-    overlap: float = 0.75,
-    window: tuple[float, float] | None = None,
-):
+def fig13_excitations(excitations, *, resolution: float = 0.2, overlap: float = 0.75,
+                      window: tuple[float, float] | None = None):
     """Paper Fig. 13: platform acceleration records and their PSDs against the target.
 
     Parameters
@@ -310,24 +276,14 @@ def fig13_excitations(
     if not items:
         raise UsageError("fig13_excitations needs at least one Excitation")
     with styled():
-        fig, axes = new_figure(
-            len(items),
-            2,
-            figsize=(10.0, 2.6 * len(items)),
-            gridspec_kw={"width_ratios": [1.6, 1.0]},
-        )
+        fig, axes = new_figure(len(items), 2, figsize=(10.0, 2.6 * len(items)),
+                               gridspec_kw={"width_ratios": [1.6, 1.0]})
         for row, exc in enumerate(items):
             ax_t, ax_f = axes[2 * row], axes[2 * row + 1]
             color = CLASS_COLORS.get(exc.name, f"C{row}")
             excitation_history_plot(exc, ax=ax_t, window=window, color=color)
-            psd = excitation_psd_plot(
-                exc,
-                ax=ax_f,
-                resolution=resolution,
-                overlap=overlap,
-                f_max=1.3 * exc.band[1],
-                color=color,
-            )
+            psd = excitation_psd_plot(exc, ax=ax_f, resolution=resolution, overlap=overlap,
+                                      f_max=1.3 * exc.band[1], color=color)
             if row:
                 psd.legend.remove()
             if row < len(items) - 1:
@@ -340,13 +296,8 @@ def fig13_excitations(
 # Fig. 14, 15
 # ---------------------------------------------------------------------------------------
 
-
-def fig14_time_histories(
-    results,
-    *,
-    controllers: Sequence[str] = ("atmega328p", "crio9074"),
-    window: tuple[float, float] = (20.0, 30.0),
-):
+def fig14_time_histories(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074"),
+                         window: tuple[float, float] = (20.0, 30.0)):
     """Paper Fig. 14: body acceleration and suspension travel, controller vs controller.
 
     Parameters
@@ -370,14 +321,14 @@ def fig14_time_histories(
     """
     rows = _check_results(results)
     with styled():
-        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.5 * len(rows) + 0.4), sharex=True)
+        fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.5 * len(rows) + 0.4),
+                               sharex=True)
         handles = None
         for r, (cls, per) in enumerate(rows):
-            pair = axes[2 * r : 2 * r + 2]
+            pair = axes[2 * r:2 * r + 2]
             try:
-                drawn = histories_plot(
-                    per, ax=pair, controllers=controllers, window=window, title=cls, legend="none"
-                )
+                drawn = histories_plot(per, ax=pair, controllers=controllers, window=window,
+                                       title=cls, legend="none")
             except UsageError as exc:
                 raise UsageError(f"results[{cls!r}]: {exc}") from None
             if handles is None:
@@ -388,7 +339,8 @@ def fig14_time_histories(
         axes[0].set_xlim(*_window_limits(rows, window))
         # one legend below the panels: inside an axis it would hide the traces
         assert handles is not None  # _check_results refuses results without a class
-        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), frameon=False)
+        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles),
+                   frameon=False)
     return fig
 
 
@@ -440,24 +392,14 @@ def spectra_of(results, *, resolution: float | None = None, band=None) -> dict:
             b = band.get(cls) if isinstance(band, Mapping) else band
             if b is None:  # the band the excitation was synthesised in, if recorded
                 b = getattr(res, "band", None) or (getattr(res, "source", None) or {}).get("band")
-            out[cls][name] = transmissibility(
-                _series(res, "platform_acc"),
-                _series(res, "body_acc"),
-                _fs(res),
-                resolution=resolution,
-                band=b,
-            )
+            out[cls][name] = transmissibility(_series(res, "platform_acc"), _series(res, "body_acc"),
+                                              _fs(res), resolution=resolution, band=b)
     return out
 
 
-def fig15_spectra(
-    results,
-    *,
-    controllers: Sequence[str] = ("atmega328p", "crio9074", "passive", "vented"),
-    resolution: float | None = None,
-    band=None,
-    confidence: bool = False,
-):
+def fig15_spectra(results, *, controllers: Sequence[str] = ("atmega328p", "crio9074", "passive",
+                                                           "vented"),
+                  resolution: float | None = None, band=None, confidence: bool = False):
     """Paper Fig. 15: PSD of the body acceleration and transmissibility Tp per class.
 
     Parameters
@@ -491,42 +433,24 @@ def fig15_spectra(
             ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
             drawn = [n for n in controllers if n in per]
             if not drawn:
-                raise UsageError(
-                    f"results[{cls!r}] has none of the controllers {list(controllers)}"
-                )
+                raise UsageError(f"results[{cls!r}] has none of the controllers {list(controllers)}")
             ref = per[drawn[0]]
-            spectrum_plot(
-                ref.psd_platform,
-                ax=ax_p,
-                label="platform (input)",
-                color="0.75",
-                confidence=False,
-                lw=1.6,
-            )
+            spectrum_plot(ref.psd_platform, ax=ax_p, label="platform (input)", color="0.75",
+                          confidence=False, lw=1.6)
             curves = []
             for k, name in enumerate(draw_order(drawn)):
                 tr, st = per[name], controller_style(name, k)
-                curves.append(
-                    (
-                        tr,
-                        dict(
-                            color=st["color"],
-                            ls=st["ls"],
-                            lw=st["lw"],
-                            label=source_label(st["label"], tr),
-                            zorder=2 + k,
-                        ),
-                    )
-                )
-            _spectra_row(ax_p, ax_t, curves, ref, last=r == len(spectra) - 1, confidence=confidence)
+                curves.append((tr, dict(color=st["color"], ls=st["ls"], lw=st["lw"],
+                                        label=source_label(st["label"], tr), zorder=2 + k)))
+            _spectra_row(ax_p, ax_t, curves, ref, last=r == len(spectra) - 1,
+                         confidence=confidence)
             rec = [n for n in drawn if getattr(per[n], "recorded", False)]
             tag = f" · RECORDED: {', '.join(rec)}" if rec else ""
             ax_p.set_title(f"{cls}: PSD of the isolated body's acceleration{tag}", loc="left")
             ax_t.set_title(f"{cls}: transmissibility Tp = √(G_body/G_platform)", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(
-            handles, labels, loc="outside lower center", ncols=min(len(labels), 5), frameon=False
-        )
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
+                   frameon=False)
     return fig
 
 
@@ -547,47 +471,26 @@ def model_vs_measurement(pairs):
         recording's excited band; the recording in its controller's colour, solid, marked
         RECORDED, the model black and dashed; the titles give the Tp peaks of both.
     """
-    rows = [
-        (cls, name, rec, mod)
-        for cls, per in _check_results(pairs)
-        for name, (rec, mod) in per.items()
-    ]
+    rows = [(cls, name, rec, mod) for cls, per in _check_results(pairs)
+            for name, (rec, mod) in per.items()]
     with styled():
         fig, axes = new_figure(len(rows), 2, figsize=(10.0, 2.6 * len(rows) + 0.6))
         for r, (cls, name, rec, mod) in enumerate(rows):
             ax_p, ax_t = axes[2 * r], axes[2 * r + 1]
             st = controller_style(name, r)
-            spectrum_plot(
-                rec.psd_platform,
-                ax=ax_p,
-                label="platform (recorded)",
-                color="0.75",
-                confidence=False,
-                lw=1.6,
-            )
-            _spectra_row(
-                ax_p,
-                ax_t,
-                [
-                    (
-                        rec,
-                        dict(color=st["color"], ls="-", lw=1.8, label=f"{st['label']} — RECORDED"),
-                    ),
-                    (mod, dict(color="k", ls="--", lw=1.2, label="model of the identified seat")),
-                ],
-                rec,
-                last=r == len(rows) - 1,
-            )
+            spectrum_plot(rec.psd_platform, ax=ax_p, label="platform (recorded)", color="0.75",
+                          confidence=False, lw=1.6)
+            _spectra_row(ax_p, ax_t, [
+                (rec, dict(color=st["color"], ls="-", lw=1.8, label=f"{st['label']} — RECORDED")),
+                (mod, dict(color="k", ls="--", lw=1.2, label="model of the identified seat"))],
+                rec, last=r == len(rows) - 1)
             (f_r, p_r), (f_m, p_m) = rec.peak(), mod.peak()
             ax_p.set_title(f"{cls} · {name}: body PSD, recorded vs model", loc="left")
-            ax_t.set_title(
-                f"Tp peak {p_r:.3g} at {f_r:.3g} Hz recorded, {p_m:.3g} at {f_m:.3g} Hz model",
-                loc="left",
-            )
+            ax_t.set_title(f"Tp peak {p_r:.3g} at {f_r:.3g} Hz recorded, {p_m:.3g} at "
+                           f"{f_m:.3g} Hz model", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(
-            handles, labels, loc="outside lower center", ncols=min(len(labels), 4), frameon=False
-        )
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4),
+                   frameon=False)
     return fig
 
 
@@ -622,15 +525,10 @@ def _psd_ylim(ax, spectra, f_top) -> None:
 # beyond the paper
 # ---------------------------------------------------------------------------------------
 
-
-def gain_map(
-    table,
-    *,
-    x: str = "ka1",
-    y: str = "ka2",
-    metrics: Sequence[tuple[str, str]] = (("seat", "SEAT [-]"), ("max_abs_z_mm", "max |z| [mm]")),
-    mark: tuple[float, float] | None = (600.0, 900.0),
-):
+def gain_map(table, *, x: str = "ka1", y: str = "ka2",
+             metrics: Sequence[tuple[str, str]] = (("seat", "SEAT [-]"),
+                                                     ("max_abs_z_mm", "max |z| [mm]")),
+             mark: tuple[float, float] | None = (600.0, 900.0)):
     """Filled-contour maps of simulation metrics over a grid of two control gains.
 
     Parameters
@@ -651,9 +549,7 @@ def gain_map(
         with the gains, so a geometric grid reads well); the grid points are dotted, the
         best point of the first metric (its minimum) is ringed.
     """
-    missing = [
-        c for c in (x, y, *(m for m, _ in metrics)) if c not in getattr(table, "columns", ())
-    ]
+    missing = [c for c in (x, y, *(m for m, _ in metrics)) if c not in getattr(table, "columns", ())]
     if missing:
         raise UsageError(f"gain_map: table lacks column(s) {missing}")
     xs = np.unique(table[x].to_numpy(float))
@@ -672,15 +568,8 @@ def gain_map(
             gx, gy = np.meshgrid(ix_axis, iy_axis)
             ax.plot(gx.ravel(), gy.ravel(), ".", color="w", ms=3, alpha=0.7)
             if mark is not None:
-                ax.plot(
-                    np.interp(mark[0], xs, ix_axis),
-                    np.interp(mark[1], ys, iy_axis),
-                    "*",
-                    color="#c62828",
-                    ms=12,
-                    mec="w",
-                    label="paper's gains",
-                )
+                ax.plot(np.interp(mark[0], xs, ix_axis), np.interp(mark[1], ys, iy_axis), "*",
+                        color="#c62828", ms=12, mec="w", label="paper's gains")
             ax.set_xticks(ix_axis, [f"{v:g}" for v in xs], rotation=45 if xs.size > 6 else 0)
             ax.set_yticks(iy_axis, [f"{v:g}" for v in ys])
             ax.set_xlabel(f"{x} [N·s/m]" if x == "ka1" else x)
@@ -690,17 +579,8 @@ def gain_map(
         first = grid[metrics[0][0]].to_numpy(float).reshape(ys.size, xs.size)
         iy, ix = np.unravel_index(int(np.nanargmin(first)), first.shape)
         for ax in axes:
-            ax.plot(
-                ix,
-                iy,
-                "o",
-                mfc="none",
-                mec="#ff9800",
-                ms=13,
-                mew=2,
-                clip_on=False,
-                label=f"lowest {metrics[0][1]}",
-            )
+            ax.plot(ix, iy, "o", mfc="none", mec="#ff9800", ms=13, mew=2, clip_on=False,
+                    label=f"lowest {metrics[0][1]}")
         axes[0].legend(loc="upper right", fontsize=7)
     return fig
 
@@ -747,15 +627,8 @@ def what_if(table, *, metric: str = "seat", label: str = "SEAT [-]", baseline: f
     return fig
 
 
-def calibration_physics(
-    muscle,
-    mounting,
-    passive,
-    reference=None,
-    *,
-    penetration: float | None = None,
-    stroke: float = 0.022,
-):
+def calibration_physics(muscle, mounting, passive, reference=None, *,
+                        penetration: float | None = None, stroke: float = 0.022):
     """The two seat laws the calibration sets: the muscles' mounting and the end-stop buffers.
 
     Parameters
@@ -792,7 +665,6 @@ def calibration_physics(
 # ---------------------------------------------------------------------------------------
 # Table 1
 # ---------------------------------------------------------------------------------------
-
 
 def table1_controllers(atmega=None, crio=None):
     """Paper Table 1 next to the two controller profiles the simulator actually uses.
@@ -836,44 +708,19 @@ def table1_controllers(atmega=None, crio=None):
     sim = [
         ("input chain", chain(a), chain(c), "simulator (Atmega: paper §3.1; cRIO: assumed)"),
         ("output chain", out(a), out(c), "simulator (Atmega: paper §3.1; cRIO: assumed)"),
-        (
-            "displacement step seen",
-            f"{a.z_resolution * 1e3:.3g} mm",
-            f"{c.z_resolution * 1e3:.3g} mm",
-            "simulator (derived)",
-        ),
-        (
-            "velocity step seen",
-            f"{a.vel_resolution * 1e3:.3g} mm/s",
-            f"{c.vel_resolution * 1e3:.3g} mm/s",
-            "simulator (derived)",
-        ),
-        (
-            "valve voltage step",
-            f"{a.dac_lsb * 1e3:.3g} mV",
-            f"{c.dac_lsb * 1e3:.3g} mV",
-            "simulator (derived)",
-        ),
+        ("displacement step seen", f"{a.z_resolution * 1e3:.3g} mm", f"{c.z_resolution * 1e3:.3g} mm",
+         "simulator (derived)"),
+        ("velocity step seen", f"{a.vel_resolution * 1e3:.3g} mm/s",
+         f"{c.vel_resolution * 1e3:.3g} mm/s", "simulator (derived)"),
+        ("valve voltage step", f"{a.dac_lsb * 1e3:.3g} mV", f"{c.dac_lsb * 1e3:.3g} mV",
+         "simulator (derived)"),
         ("loop rate", f"{a.rate:g} Hz", f"{c.rate:g} Hz", "simulator (assumed)"),
         ("latency", f"{a.latency} sample", f"{c.latency} sample", "simulator (assumed)"),
-        (
-            "mean input-to-output delay",
-            f"{a.mean_delay * 1e3:.3g} ms",
-            f"{c.mean_delay * 1e3:.3g} ms",
-            "simulator (derived)",
-        ),
-        (
-            "loop jitter",
-            f"{a.jitter * 1e6:g} µs rms",
-            f"{c.jitter * 1e6:g} µs rms",
-            "simulator (assumed)",
-        ),
-        (
-            "input noise",
-            f"{a.input_noise * 1e3:g} mV rms",
-            f"{c.input_noise * 1e3:g} mV rms",
-            "simulator (assumed)",
-        ),
+        ("mean input-to-output delay", f"{a.mean_delay * 1e3:.3g} ms", f"{c.mean_delay * 1e3:.3g} ms",
+         "simulator (derived)"),
+        ("loop jitter", f"{a.jitter * 1e6:g} µs rms", f"{c.jitter * 1e6:g} µs rms", "simulator (assumed)"),
+        ("input noise", f"{a.input_noise * 1e3:g} mV rms", f"{c.input_noise * 1e3:g} mV rms",
+         "simulator (assumed)"),
     ]
     rows.extend(sim)
     frame = pd.DataFrame(rows, columns=["parameter", "Atmega328p", "CompactRIO-9074", "source"])

@@ -46,19 +46,17 @@ def _held_colours(data) -> tuple[dict, Callable]:
     if getattr(data, "protocol", "isobaric") == "isometric":
         l0 = data.geometry.l_m0
 
-        def key(m, h):  # muscle 1 at lm0 − z, muscle 2 at lm0 + z: the same contraction
+        def key(m, h):   # muscle 1 at lm0 − z, muscle 2 at lm0 + z: the same contraction
             return round({0: h * 1e3, 1: 100 * h / l0, 2: -100 * h / l0}[m], 6) + 0.0
 
         def label(m, h):
             return f"z = {h * 1e3:.4g} mm" if m == 0 else f"{key(m, h):.3g} % contraction"
     else:
-
         def key(m, h):
             return round(h / BAR, 6)
 
         def label(m, h):
             return f"{h / BAR:.3g} bar"
-
     values = sorted({key(m, h) for m, h in curves})
     colours = _pressure_colours(values)
     return {(m, h): colours[key(m, h)] for m, h in curves}, label
@@ -102,21 +100,15 @@ def force_data_plot(data, *, ax=None, ms: float = 3.0, **style) -> PamPlot:
                 for br, marker in (("loading", "^"), ("unloading", "v"), ("", "o")):
                     sel = mask & (data.branch == br)
                     if sel.any():
-                        measured += a.plot(
-                            x_all[sel],
-                            data.force[sel],
-                            marker,
-                            ms=ms,
-                            color=colour[mm, held],
-                            **style,
-                            label=label(mm, held) if br in ("loading", "") else None,
-                        )
+                        measured += a.plot(x_all[sel], data.force[sel], marker, ms=ms,
+                                           color=colour[mm, held], **style,
+                                           label=label(mm, held) if br in ("loading", "")
+                                           else None)
             a.set_xlabel("gauge pressure [bar]" if iso else "displacement z [mm]")
             a.set_ylabel("load-cell force [N]" if m == 0 else f"muscle {m} tension [N]")
             kind = "isometric" if iso else ("pair, equal pressure" if m == 0 else "isobars")
-            a.set_title(
-                f"pair, {kind}" if m == 0 and iso else kind if m == 0 else f"muscle {m} {kind}"
-            )
+            a.set_title(f"pair, {kind}" if m == 0 and iso else
+                        kind if m == 0 else f"muscle {m} {kind}")
             a.legend(fontsize="small", ncol=2)
     return PamPlot(fig, tuple(dict.fromkeys(axes)), lines={"measured": measured})
 
@@ -154,27 +146,21 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
     single = "isometric curves" if iso else "isobars"
     groups = []
     if np.any(muscle == 0):
-        groups.append(
-            ("pair, pressure swept (load cell)" if iso else "equal-pressure pair (load cell)", [0])
-        )
+        groups.append(("pair, pressure swept (load cell)" if iso
+                       else "equal-pressure pair (load cell)", [0]))
     if np.any(muscle != 0):
         # name the markers of the muscles present only
-        marks = ", ".join(f"{m} muscle {k}" for k, m in ((1, "▽"), (2, "△")) if np.any(muscle == k))
+        marks = ", ".join(f"{m} muscle {k}" for k, m in ((1, "▽"), (2, "△"))
+                          if np.any(muscle == k))
         groups.append((f"single-muscle {single} ({marks})", [1, 2]))
     style = {"lw": 1.0, **style}
     with styled():
         if ax is None and fig is not None:
-            axes = fig.subplots(
-                2, len(groups), sharex="col", squeeze=False, gridspec_kw={"height_ratios": [3, 1]}
-            )
+            axes = fig.subplots(2, len(groups), sharex="col", squeeze=False,
+                                gridspec_kw={"height_ratios": [3, 1]})
         elif ax is None:
-            fig, flat = new_figure(
-                2,
-                len(groups),
-                figsize=(5.5 * len(groups), 6.5),
-                sharex="col",
-                gridspec_kw={"height_ratios": [3, 1]},
-            )
+            fig, flat = new_figure(2, len(groups), figsize=(5.5 * len(groups), 6.5),
+                                   sharex="col", gridspec_kw={"height_ratios": [3, 1]})
             axes = np.array(flat, dtype=object).reshape(2, len(groups))
         else:
             fig, flat = new_figure(2, len(groups), ax=ax)
@@ -188,48 +174,27 @@ def muscle_fit_plot(fit, *, ax=None, fig=None, ms: float = 2.5, **style) -> PamP
                 if m not in which:
                     continue
                 c = colour[m, held]
-                lines["measured"] += a.plot(
-                    x_all[idx], force[idx], markers[m], ms=ms, color=c, alpha=0.6, label=None
-                )
-                lines["fitted"] += a.plot(
-                    *_model_line(fit, m, held, x_all[idx], iso),
-                    "-",
-                    color=c,
-                    label=label(m, held) if m in (0, 1) else None,
-                    **style,
-                )
-                lines["residuals"] += ar.plot(
-                    x_all[idx],
-                    force[idx] - fit.fitted_force[idx],
-                    markers[m],
-                    ms=0.8 * ms,
-                    color=c,
-                    alpha=0.6,
-                )
+                lines["measured"] += a.plot(x_all[idx], force[idx], markers[m], ms=ms,
+                                            color=c, alpha=0.6, label=None)
+                lines["fitted"] += a.plot(*_model_line(fit, m, held, x_all[idx], iso), "-",
+                                          color=c, label=label(m, held) if m in (0, 1) else None,
+                                          **style)
+                lines["residuals"] += ar.plot(x_all[idx], force[idx] - fit.fitted_force[idx],
+                                              markers[m], ms=0.8 * ms, color=c, alpha=0.6)
             a.set_title(title)
             a.set_ylabel("force [N]")
             ar.axhline(0.0, color="k", lw=0.6)
             ar.set_ylabel("measured − fit [N]")
             ar.set_xlabel("gauge pressure [bar]" if iso else "displacement z [mm]")
-        legend = axes[0, 0].legend(
-            fontsize="small", ncols=2, title="held length" if iso else "gauge pressure"
-        )
+        legend = axes[0, 0].legend(fontsize="small", ncols=2,
+                                   title="held length" if iso else "gauge pressure")
         if fit.band is not None:
-            axes[0, 0].text(
-                0.98,
-                0.02,
-                f"hysteresis band ± {fit.band['max_half_width_N']:.3g} N (lines: its middle)",
-                transform=axes[0, 0].transAxes,
-                ha="right",
-                va="bottom",
-                fontsize="small",
-                color="0.35",
-            )
+            axes[0, 0].text(0.98, 0.02, f"hysteresis band ± {fit.band['max_half_width_N']:.3g} N "
+                            "(lines: its middle)", transform=axes[0, 0].transAxes,
+                            ha="right", va="bottom", fontsize="small", color="0.35")
         if ax is None:
-            fig.suptitle(
-                f"Muscle model '{fit.model.name}': max relative error "
-                f"{100 * fit.max_relative_error:.2f} %"
-            )
+            fig.suptitle(f"Muscle model '{fit.model.name}': max relative error "
+                         f"{100 * fit.max_relative_error:.2f} %")
     return PamPlot(fig.figure, tuple(axes.ravel()), lines=lines, legend=legend)
 
 
@@ -240,11 +205,13 @@ def _model_line(fit, m: int, held: float, x_data, iso: bool):
         p_gauge, z = x * BAR, np.full_like(x, held)
     else:
         p_gauge, z = np.full_like(x, held), x * 1e-3
-    model = fit.muscle.pair_force(p_gauge, z) if m == 0 else fit.muscle.single_force(m, p_gauge, z)
+    model = (fit.muscle.pair_force(p_gauge, z) if m == 0
+             else fit.muscle.single_force(m, p_gauge, z))
     return x, model
 
 
-def passive_fit_plot(fit, *, ax=None, s: float = 4.0, cmap: str = "viridis", **style) -> PamPlot:
+def passive_fit_plot(fit, *, ax=None, s: float = 4.0, cmap: str = "viridis",
+                     **style) -> PamPlot:
     """Measured loop and fitted model, residuals and the friction curve (paper Fig. 2).
 
     Parameters
@@ -308,18 +275,11 @@ def passive_fit_plot(fit, *, ax=None, s: float = 4.0, cmap: str = "viridis", **s
         elastic = load_cell_force(z * 1e-3, np.zeros_like(z), p.replace(fd0=0.0, c=0.0, cb=0.0))
         ax2.scatter(vel * 1e3, y - elastic, c=speed, s=0.75 * s, cmap=cmap, alpha=0.5)
         v_grid = np.linspace(-1.05, 1.05, 401) * float(np.max(np.abs(vel)))
-        friction = ax2.plot(
-            v_grid * 1e3,
-            friction_force(v_grid, p),
-            label="fitted friction (free stroke)",
-            **{**style, "lw": 1.0},
-        )
+        friction = ax2.plot(v_grid * 1e3, friction_force(v_grid, p),
+                            label="fitted friction (free stroke)", **{**style, "lw": 1.0})
         ax2.legend(loc="upper left", fontsize="small")
         ax2.set_xlabel("velocity ż [mm/s]")
         ax2.set_ylabel("friction + damping [N]")
-    return PamPlot(
-        fig,
-        (ax0, ax1, ax2, bar.ax),
-        lines={"measured": [sc], "fitted": fitted, "friction": friction},
-        legend=legend,
-    )
+    return PamPlot(fig, (ax0, ax1, ax2, bar.ax),
+                   lines={"measured": [sc], "fitted": fitted, "friction": friction},
+                   legend=legend)

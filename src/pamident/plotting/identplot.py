@@ -63,9 +63,8 @@ def identification_plot(fit, *, ax=None, window: float = 4.0, **style) -> PamPlo
         fig, axes = new_figure(2, 2, ax=ax, figsize=(10.0, 6.5))
         a_acc, a_z, a_tp, a_err = axes
         measured = a_acc.plot(t[span], s["body_acc"][span], label="measured", **_MEASURED)
-        simulated = a_acc.plot(
-            t[span], s["body_acc_sim"][span], label="identified seat", **sim_style
-        )
+        simulated = a_acc.plot(t[span], s["body_acc_sim"][span], label="identified seat",
+                               **sim_style)
         a_acc.set_xlabel("time [s]")
         a_acc.set_ylabel("body acceleration [m/s²]")
         legend = a_acc.legend(loc="upper right")
@@ -88,14 +87,8 @@ def identification_plot(fit, *, ax=None, window: float = 4.0, **style) -> PamPlo
             colour = "0.2" if i == 0 else "tab:blue"
             f, m = meas.f[meas.mask], meas.tp[meas.mask]
             tp_lines += a_tp.semilogy(f, m, color=colour, lw=1.2, label=f"{name}: measured")
-            tp_lines += a_tp.semilogy(
-                sim.f[sim.mask],
-                sim.tp[sim.mask],
-                color=colour,
-                lw=1.2,
-                ls="--",
-                label=f"{name}: identified seat",
-            )
+            tp_lines += a_tp.semilogy(sim.f[sim.mask], sim.tp[sim.mask], color=colour, lw=1.2,
+                                      ls="--", label=f"{name}: identified seat")
         a_tp.axhline(1.0, color="0.6", lw=0.8)
         a_tp.set_xlabel("frequency [Hz]")
         a_tp.set_ylabel("Tp [-]")
@@ -103,9 +96,6 @@ def identification_plot(fit, *, ax=None, window: float = 4.0, **style) -> PamPlo
         error = a_err.plot(t, s["body_acc_sim"] - s["body_acc"], color="tab:red", lw=0.5)
         a_err.set_xlabel("time [s]")
         a_err.set_ylabel("simulated − measured\nbody acceleration [m/s²]")
-    return PamPlot(
-        fig,
-        tuple(axes),
-        legend=legend,
-        lines={"measured": measured, "simulated": simulated, "tp": tp_lines, "error": error},
-    )
+    return PamPlot(fig, tuple(axes), legend=legend,
+                   lines={"measured": measured, "simulated": simulated, "tp": tp_lines,
+                          "error": error})

@@ -14,9 +14,8 @@ from pamident.units import BAR
 __all__ = ["pressure_map_plot"]
 
 
-def pressure_map_plot(
-    pmap, *, ax=None, gauge: bool = False, cmap: str = "viridis", levels: int = 16, **style
-) -> PamPlot:
+def pressure_map_plot(pmap, *, ax=None, gauge: bool = False, cmap: str = "viridis",
+                      levels: int = 16, **style) -> PamPlot:
     """Filled contours of pm1 and pm2 over (z, F), saturated cells hatched (paper Fig. 4).
 
     Parameters
@@ -56,21 +55,10 @@ def pressure_map_plot(
             contours.append(a.contourf(zmm, pmap.force, p, levels=ticks, cmap=cmap, **style))
             sat = getattr(pmap, f"saturated{k}") | getattr(pmap, f"infeasible{k}")
             if sat.any():
-                saturated.append(
-                    a.contourf(
-                        zmm,
-                        pmap.force,
-                        sat.astype(float),
-                        levels=[0.5, 1.5],
-                        colors="none",
-                        hatches=["///"],
-                    )
-                )
-                saturated.append(
-                    a.contour(
-                        zmm, pmap.force, sat.astype(float), levels=[0.5], colors="w", linewidths=0.8
-                    )
-                )
+                saturated.append(a.contourf(zmm, pmap.force, sat.astype(float),
+                                            levels=[0.5, 1.5], colors="none", hatches=["///"]))
+                saturated.append(a.contour(zmm, pmap.force, sat.astype(float), levels=[0.5],
+                                           colors="w", linewidths=0.8))
             a.set_title(f"p_m{k}: muscle {k} at l_m0 {'−' if k == 1 else '+'} z")
             a.set_xlabel("displacement z [mm]")
             a.grid(False)  # the contours carry the information; a grid only hides them
@@ -79,10 +67,7 @@ def pressure_map_plot(
         bar = fig.colorbar(contours[-1], ax=list(axes), label=f"pressure [bar, {what}]")
         if ax is None:
             sl = pmap.set_level
-            fig.suptitle(
-                f"Inverse muscle model; hatched: saturated (> "
-                f"{pmap.valve.p_max_gauge / BAR:g} bar) or fully contracted; set level "
-                f"{sl['delivered_gauge_bar']:.3f} bar gauge at F = 0",
-                fontsize="medium",
-            )
+            fig.suptitle(f"Inverse muscle model; hatched: saturated (> "
+                         f"{pmap.valve.p_max_gauge / BAR:g} bar) or fully contracted; set level "
+                         f"{sl['delivered_gauge_bar']:.3f} bar gauge at F = 0", fontsize="medium")
     return PamPlot(fig, (*axes, bar.ax), lines={"contours": contours, "saturated": saturated})

@@ -24,14 +24,8 @@ import numpy as np
 from pamident.errors import UsageError
 from pamident.plotting.style import PamPlot, new_figure, styled
 
-__all__ = [
-    "VERDICT_COLORS",
-    "claims_plot",
-    "calibration_history_plot",
-    "ka2_plot",
-    "mounting_plot",
-    "buffer_plot",
-]
+__all__ = ["VERDICT_COLORS", "claims_plot", "calibration_history_plot", "ka2_plot",
+           "mounting_plot", "buffer_plot"]
 
 #: Colour of each verdict of the claims ledger.
 VERDICT_COLORS = {"reproduced": "#1b7f3b", "partly": "#e08214", "not": "#b00020"}
@@ -78,41 +72,21 @@ def claims_plot(table, *, ax=None, width: int = 78, **style) -> PamPlot:
         for k, (cid, row) in enumerate(table.iterrows()):
             y = n - 1 - k
             color = VERDICT_COLORS.get(str(row["verdict"]), "0.5")
-            badges.append(
-                ax.add_patch(mpatches.Rectangle((0.0, y - 0.4), 0.11, 0.8, color=color, lw=0))
-            )
-            ax.text(
-                0.055,
-                y,
-                str(row["verdict"]),
-                ha="center",
-                va="center",
-                color="w",
-                fontweight="bold",
-                **text,
-            )
-            ax.text(
-                0.12,
-                y,
-                f"{cid}",
-                ha="left",
-                va="center",
-                fontweight="bold",
-                **{**text, "fontsize": text["fontsize"] + 0.5},
-            )
+            badges.append(ax.add_patch(mpatches.Rectangle((0.0, y - 0.4), 0.11, 0.8,
+                                                          color=color, lw=0)))
+            ax.text(0.055, y, str(row["verdict"]), ha="center", va="center", color="w",
+                    fontweight="bold", **text)
+            ax.text(0.12, y, f"{cid}", ha="left", va="center", fontweight="bold",
+                    **{**text, "fontsize": text["fontsize"] + 0.5})
             ax.text(0.34, y, f"paper: {_clip(row['paper'], 34)}", ha="left", va="center", **text)
-            ax.text(
-                0.56, y, _clip(row["pamident"], width), ha="left", va="center", color="0.25", **text
-            )
+            ax.text(0.56, y, _clip(row["pamident"], width), ha="left", va="center",
+                    color="0.25", **text)
         ax.set_xlim(0, 1.0)
         ax.set_ylim(-0.6, n - 0.4)
         ax.axis("off")
         counts = table["verdict"].value_counts()
-        ax.set_title(
-            "The paper's claims on the simulated seat: "
-            + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_COLORS),
-            loc="left",
-        )
+        ax.set_title("The paper's claims on the simulated seat: "
+                     + ", ".join(f"{counts.get(v, 0)} {v}" for v in VERDICT_COLORS), loc="left")
     return PamPlot(fig, (ax,), lines={"badges": badges})
 
 
@@ -150,23 +124,15 @@ def calibration_history_plot(history, *, ax=None, **style) -> PamPlot:
         for name in stages:
             sel = np.flatnonzero(stage == name)
             color = "0.6" if name == "screen" else next(colors, "0.3")
-            lines[name] = ax.semilogy(
-                k[sel], loss[sel], "o", color=color, label=names.get(name, name), **marker
-            )
+            lines[name] = ax.semilogy(k[sel], loss[sel], "o", color=color,
+                                      label=names.get(name, name), **marker)
             if name != "screen":
-                lines[name] += ax.semilogy(
-                    k[sel], np.minimum.accumulate(loss[sel]), color=color, lw=1.0
-                )
+                lines[name] += ax.semilogy(k[sel], np.minimum.accumulate(loss[sel]),
+                                           color=color, lw=1.0)
         last = np.flatnonzero(stage == stages[-1])
         best = last[np.argmin(loss[last])]
-        lines["best"] = ax.plot(
-            k[best],
-            loss[best],
-            "*",
-            ms=12,
-            color=_BEFORE,
-            label=f"adopted optimum (loss {loss[best]:.3g})",
-        )
+        lines["best"] = ax.plot(k[best], loss[best], "*", ms=12, color=_BEFORE,
+                                label=f"adopted optimum (loss {loss[best]:.3g})")
         ax.set_xlabel("evaluation")
         ax.set_ylabel("loss [-]")
         ax.set_title("Calibration: loss of every evaluated seat (line: best so far)", loc="left")
@@ -210,37 +176,24 @@ def ka2_plot(linear, *, ax=None, simulated=None, mark: float | None = 900.0, **s
                     continue
                 color = _BEFORE if tau > 0 else _THIRD
                 name = f"valve lag {1e3 * tau:g} ms" if tau > 0 else "instantaneous valve"
-                lines[cls] += a.plot(
-                    table.index, table["z_rms_mm"], color=color, label=f"linearised, {name}", **kw
-                )
+                lines[cls] += a.plot(table.index, table["z_rms_mm"], color=color,
+                                     label=f"linearised, {name}", **kw)
                 if simulated is not None:
                     try:
                         sim = simulated.xs((cls, tau), level=("class", "tau_s"))
                     except KeyError:
                         continue
-                    lines[cls] += a.plot(
-                        sim.index,
-                        sim["z_rms_mm"],
-                        "o",
-                        color=color,
-                        ms=5,
-                        label=f"simulated, {name}",
-                    )
+                    lines[cls] += a.plot(sim.index, sim["z_rms_mm"], "o", color=color, ms=5,
+                                         label=f"simulated, {name}")
             if mark is not None:
-                lines[cls].append(
-                    a.axvline(
-                        mark, color="0.5", ls=":", lw=0.8, label=f"paper's ka2 = {mark:g} N/m"
-                    )
-                )
+                lines[cls].append(a.axvline(mark, color="0.5", ls=":", lw=0.8,
+                                            label=f"paper's ka2 = {mark:g} N/m"))
             a.set_xlabel("ka2 [N/m]")
             a.set_ylabel("rms travel z [mm]")
             a.set_title(f"{cls}: travel against the displacement gain", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
-        legend = (
-            fig.legend(handles, labels, loc="outside lower center", ncols=3, frameon=False)
-            if ax is None
-            else axes[0].legend(fontsize=7)
-        )
+        legend = (fig.legend(handles, labels, loc="outside lower center", ncols=3, frameon=False)
+                  if ax is None else axes[0].legend(fontsize=7))
     return PamPlot(fig, tuple(axes), lines=lines, legend=legend)
 
 
@@ -280,21 +233,13 @@ def mounting_plot(muscle, *, ax=None, mounting=None, stroke: float = 0.022, **st
     with styled():
         fig, (ax,) = new_figure(ax=ax, figsize=(5.5, 3.6))
         for key, m, color, name in (
-            ("rest", Mounting(contraction=0.0), _BEFORE, "at rest length (ε0 = 0)"),
-            ("mounted", mounting, _AFTER, f"pre-contracted, ε0 = {mounting.contraction:.3g}"),
-        ):
+                ("rest", Mounting(contraction=0.0), _BEFORE, "at rest length (ε0 = 0)"),
+                ("mounted", mounting, _AFTER, f"pre-contracted, ε0 = {mounting.contraction:.3g}")):
             _, l2 = m.lengths(muscle, z)
-            lines[key] = ax.plot(
-                1e3 * z, muscle.force(geom.p_max, l2), color=color, label=f"model, {name}", **kw
-            )
-            lines[key] += ax.plot(
-                1e3 * z,
-                geom.p_max_gauge * ideal_mckibben_gain(l2, geom, beta),
-                color=color,
-                ls="--",
-                lw=1.0,
-                label="ideal McKibben bound",
-            )
+            lines[key] = ax.plot(1e3 * z, muscle.force(geom.p_max, l2), color=color,
+                                 label=f"model, {name}", **kw)
+            lines[key] += ax.plot(1e3 * z, geom.p_max_gauge * ideal_mckibben_gain(l2, geom, beta),
+                                  color=color, ls="--", lw=1.0, label="ideal McKibben bound")
         ax.set_xlabel("z [mm] (muscle 2 at lc + z)")
         ax.set_ylabel(f"tension at {geom.p_max_gauge / 1e5:g} bar [N]")
         ax.set_title("Mounting: the stretched muscle against the physical bound", loc="left")
@@ -302,9 +247,8 @@ def mounting_plot(muscle, *, ax=None, mounting=None, stroke: float = 0.022, **st
     return PamPlot(fig, (ax,), lines=lines, legend=legend)
 
 
-def buffer_plot(
-    passive, *, ax=None, reference=None, penetration: float | None = None, **style
-) -> PamPlot:
+def buffer_plot(passive, *, ax=None, reference=None, penetration: float | None = None,
+                **style) -> PamPlot:
     """End-stop buffer force against penetration beyond the free stroke.
 
     Parameters
@@ -335,23 +279,12 @@ def buffer_plot(
             if p is None:
                 continue
             name = "progressive" if p.kb3 > 0 else "linear"
-            lines[key] += ax.plot(
-                1e3 * pen,
-                1e-3 * (p.kb * pen + p.kb3 * pen**3),
-                color=color,
-                label=f"{name}: kb {p.kb:.3g} N/m, kb3 {p.kb3:.3g} N/m³",
-                **kw,
-            )
+            lines[key] += ax.plot(1e3 * pen, 1e-3 * (p.kb * pen + p.kb3 * pen**3), color=color,
+                                  label=f"{name}: kb {p.kb:.3g} N/m, kb3 {p.kb3:.3g} N/m³", **kw)
         if penetration is not None and penetration > 0:
-            lines["penetration"].append(
-                ax.axvline(
-                    1e3 * penetration,
-                    color="0.4",
-                    ls=":",
-                    lw=1.0,
-                    label=f"deepest penetration, {1e3 * penetration:.2g} mm",
-                )
-            )
+            lines["penetration"].append(ax.axvline(
+                1e3 * penetration, color="0.4", ls=":", lw=1.0,
+                label=f"deepest penetration, {1e3 * penetration:.2g} mm"))
         ax.set_xlabel("penetration |z| − zb [mm]")
         ax.set_ylabel("buffer force [kN]")
         ax.set_title("End-stop buffers: force beyond the free stroke", loc="left")

@@ -40,15 +40,12 @@ def timing_plot(result, *, ax=None, **style) -> PamPlot:
         bars = axis.barh(names, seconds, color=[_STATUS_COLORS[s] for s in status], **style)
         for bar, run in zip(bars, runs[::-1]):
             note = f" {len(run.figures)} fig." if run.ok else f" failed at cell {run.failure.cell}"
-            axis.annotate(
-                note, (bar.get_width(), bar.get_y() + bar.get_height() / 2), va="center", fontsize=8
-            )
+            axis.annotate(note, (bar.get_width(), bar.get_y() + bar.get_height() / 2),
+                          va="center", fontsize=8)
         axis.set_xlabel("wall time [s]")
         axis.set_xlim(0, 1.25 * max([*seconds, 0.001]))
         axis.grid(axis="y", visible=False)
-        axis.set_title(
-            f"{len(runs)} notebooks in {result.elapsed:.1f} s "
-            f"({result.jobs} at a time, cache {'on' if result.cache else 'off'})"
-        )
+        axis.set_title(f"{len(runs)} notebooks in {result.elapsed:.1f} s "
+                       f"({result.jobs} at a time, cache {'on' if result.cache else 'off'})")
     groups = {s: [b for b, st in zip(bars, status) if st == s] for s in _STATUS_COLORS}
     return PamPlot(fig, (axis,), groups, None)

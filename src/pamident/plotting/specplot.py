@@ -31,14 +31,8 @@ import numpy as np
 
 from pamident.plotting.style import PamPlot, new_figure, styled
 
-__all__ = [
-    "spectrum_plot",
-    "tp_plot",
-    "transmissibility_plot",
-    "analysis_plot",
-    "shade_band",
-    "limit_to_band",
-]
+__all__ = ["spectrum_plot", "tp_plot", "transmissibility_plot", "analysis_plot", "shade_band",
+           "limit_to_band"]
 
 #: Colour of the excited-band shading, of the platform (input) PSD, and of |H1|
 #: (dashed, over Tp).
@@ -87,10 +81,8 @@ def limit_to_band(ax, f, mask) -> None:
     for a in [ax, *ax.get_shared_x_axes().get_siblings(ax)]:
         if a.get_yscale() != "log":
             continue
-        ys = [
-            np.asarray(line.get_ydata(), float)[np.asarray(line.get_xdata(), float) <= hi]
-            for line in a.get_lines()
-        ]
+        ys = [np.asarray(line.get_ydata(), float)[np.asarray(line.get_xdata(), float) <= hi]
+              for line in a.get_lines()]
         y_all = np.concatenate([y[np.isfinite(y) & (y > 0)] for y in ys] or [np.array([])])
         if y_all.size:
             a.set_ylim(np.percentile(y_all, 0.5) / 3, y_all.max() * 3)
@@ -105,9 +97,8 @@ def _six_decades(ax, spectra) -> None:
         ax.set_ylim(max(lo, top * 1e-6), top * 3)
 
 
-def spectrum_plot(
-    spectrum, *, ax=None, label: str | None = None, color=None, confidence: bool = True, **style
-) -> PamPlot:
+def spectrum_plot(spectrum, *, ax=None, label: str | None = None, color=None,
+                  confidence: bool = True, **style) -> PamPlot:
     """A PSD on a log axis with its confidence band.
 
     Parameters
@@ -133,34 +124,19 @@ def spectrum_plot(
     style.setdefault("lw", 1.2)
     with styled():
         fig, (ax,) = new_figure(ax=ax, figsize=(6.0, 3.5))
-        (line,) = ax.semilogy(spectrum.f, spectrum.psd, label=label, color=color, **style)
+        line, = ax.semilogy(spectrum.f, spectrum.psd, label=label, color=color, **style)
         band = []
         if confidence:
-            band.append(
-                ax.fill_between(
-                    spectrum.f,
-                    spectrum.lower,
-                    spectrum.upper,
-                    color=line.get_color(),
-                    alpha=0.2,
-                    lw=0,
-                    label=f"{spectrum.confidence:.0%} band" if label else None,
-                )
-            )
+            band.append(ax.fill_between(
+                spectrum.f, spectrum.lower, spectrum.upper, color=line.get_color(), alpha=0.2,
+                lw=0, label=f"{spectrum.confidence:.0%} band" if label else None))
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(_PSD_LABEL)
     return PamPlot(fig, (ax,), lines={"psd": [line], "band": band})
 
 
-def tp_plot(
-    transmissibility,
-    *,
-    ax=None,
-    label: str | None = "Tp = √(G_body/G_platform)",
-    color=None,
-    excited_only: bool = False,
-    **style,
-) -> PamPlot:
+def tp_plot(transmissibility, *, ax=None, label: str | None = "Tp = √(G_body/G_platform)",
+            color=None, excited_only: bool = False, **style) -> PamPlot:
     """The transmissibility Tp = sqrt(G_body/G_platform) on a log axis.
 
     Parameters
@@ -187,15 +163,14 @@ def tp_plot(
     tp = np.where(tr.mask, tr.tp, np.nan) if excited_only else tr.tp
     with styled():
         fig, (ax,) = new_figure(ax=ax, figsize=(6.0, 3.5))
-        (line,) = ax.semilogy(tr.f, tp, label=label, color=color, **style)
+        line, = ax.semilogy(tr.f, tp, label=label, color=color, **style)
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel("Tp [-]")
     return PamPlot(fig, (ax,), lines={"tp": [line]})
 
 
-def transmissibility_plot(
-    transmissibility, *, ax=None, color=None, excited_only: bool = True, **style
-) -> PamPlot:
+def transmissibility_plot(transmissibility, *, ax=None, color=None, excited_only: bool = True,
+                          **style) -> PamPlot:
     """Tp and |H1| (log), the H1 phase and the coherence against frequency.
 
     Parameters
@@ -225,18 +200,16 @@ def transmissibility_plot(
         return np.where(tr.mask, y, np.nan) if excited_only else y
 
     with styled():
-        fig, axes = new_figure(
-            3, 1, ax=ax, figsize=(6.0, 7.0), sharex=True, gridspec_kw={"height_ratios": [2, 1, 1]}
-        )
+        fig, axes = new_figure(3, 1, ax=ax, figsize=(6.0, 7.0), sharex=True,
+                               gridspec_kw={"height_ratios": [2, 1, 1]})
         ax_m, ax_p, ax_c = axes
         tp = tp_plot(tr, ax=ax_m, color=color, excited_only=excited_only, **style).lines["tp"]
         h1 = ax_m.semilogy(tr.f, shown(tr.h1_mag), "--", color=H1_COLOR, label="|H1|", lw=1.0)
         ax_m.axhline(1.0, color="0.5", lw=0.8)
         ax_m.set_ylabel("transmissibility [-]")
         ax_m.set_xlabel("")
-        legend = ax_m.legend(
-            title="shaded: excited band" if excited_only else None, title_fontsize=7
-        )
+        legend = ax_m.legend(title="shaded: excited band" if excited_only else None,
+                             title_fontsize=7)
         phase = ax_p.plot(tr.f, shown(tr.h1_phase_deg), lw=1.0, color=tp[0].get_color())
         ax_p.set_ylabel("H1 phase [°]")
         ax_p.set_yticks([-180, -90, 0, 90, 180])
@@ -247,12 +220,8 @@ def transmissibility_plot(
         for a in axes:
             shade_band(a, tr.band)
         limit_to_band(ax_m, tr.f, tr.mask)
-    return PamPlot(
-        fig,
-        tuple(axes),
-        legend=legend,
-        lines={"tp": tp, "h1": h1, "phase": phase, "coherence": coherence},
-    )
+    return PamPlot(fig, tuple(axes), legend=legend,
+                   lines={"tp": tp, "h1": h1, "phase": phase, "coherence": coherence})
 
 
 def analysis_plot(analysis, *, ax=None, **style) -> PamPlot:
@@ -290,18 +259,9 @@ def analysis_plot(analysis, *, ax=None, **style) -> PamPlot:
         _six_decades(ax_psd, (tr.psd_platform, tr.psd_body))
         if ax is None:
             m = analysis.metrics
-            fig.suptitle(
-                f"{m['weighting']}: a_w platform {m['platform']['aw_mps2']:.3g}, body "
-                f"{m['body']['aw_mps2']:.3g} m/s²; SEAT {analysis.seat_time:.3g}",
-                fontsize=10,
-            )
-    return PamPlot(
-        fig,
-        tuple(axes),
-        legend=legend,
-        lines={
-            "psd_platform": plat.lines["psd"] + plat.lines["band"],
-            "psd_body": body.lines["psd"] + body.lines["band"],
-            **trp.lines,
-        },
-    )
+            fig.suptitle(f"{m['weighting']}: a_w platform {m['platform']['aw_mps2']:.3g}, body "
+                         f"{m['body']['aw_mps2']:.3g} m/s²; SEAT {analysis.seat_time:.3g}",
+                         fontsize=10)
+    return PamPlot(fig, tuple(axes), legend=legend,
+                   lines={"psd_platform": plat.lines["psd"] + plat.lines["band"],
+                          "psd_body": body.lines["psd"] + body.lines["band"], **trp.lines})

@@ -18,18 +18,8 @@ import contextlib
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = [
-    "STYLE",
-    "CONTROLLERS",
-    "DRAW_ORDER",
-    "CLASS_COLORS",
-    "controller_style",
-    "source_label",
-    "draw_order",
-    "styled",
-    "PamPlot",
-    "new_figure",
-]
+__all__ = ["STYLE", "CONTROLLERS", "DRAW_ORDER", "CLASS_COLORS", "controller_style",
+           "source_label", "draw_order", "styled", "PamPlot", "new_figure"]
 
 #: Matplotlib settings shared by every figure of the report.
 STYLE = {
@@ -50,14 +40,11 @@ STYLE = {
 #: Colour, label, line style and width per controller profile (paper Fig. 14: blue =
 #: custom microcontroller, red = CompactRIO).
 CONTROLLERS = {
-    "atmega328p": {"color": "#0d3b7a", "label": "Atmega328p (custom board)", "ls": "--", "lw": 1.0},
+    "atmega328p": {"color": "#0d3b7a", "label": "Atmega328p (custom board)", "ls": "--",
+                   "lw": 1.0},
     "crio9074": {"color": "#e57373", "label": "CompactRIO-9074", "ls": "-", "lw": 2.2},
-    "passive": {
-        "color": "#555555",
-        "label": "passive (muscles at set level)",
-        "ls": "-",
-        "lw": 1.1,
-    },
+    "passive": {"color": "#555555", "label": "passive (muscles at set level)", "ls": "-",
+                "lw": 1.1},
     "ideal": {"color": "#2e7d32", "label": "ideal controller", "ls": "-.", "lw": 1.0},
     "vented": {"color": "#8e24aa", "label": "passive (muscles vented)", "ls": ":", "lw": 1.4},
 }
@@ -66,7 +53,6 @@ DRAW_ORDER = ("passive", "vented", "crio9074", "atmega328p", "ideal")
 
 #: Colour per excitation class.
 CLASS_COLORS = {"EM3": "#6a3d9a", "EM5": "#e08214", "EM6": "#1b7837"}
-
 
 def controller_style(name: str, index: int = 0) -> dict:
     """Colour, label, line style and width of a controller (a cycle colour for unknown names).

@@ -92,7 +92,6 @@ def _feed(h, obj: Any) -> None:
         return
     try:
         import numpy as np
-
         if isinstance(obj, np.ndarray):
             h.update(f"nd{obj.dtype}{obj.shape}".encode())
             h.update(np.ascontiguousarray(obj).tobytes())
@@ -196,10 +195,8 @@ def _encode(value: Any, arrays: dict) -> Any:
         return {"__result__": _encode(value.to_dict(), arrays)}
     if _value_type(type(value)) is not None:
         cls = type(value)
-        return {
-            "__value__": f"{cls.__module__}.{cls.__qualname__}",
-            "data": _encode(value.to_dict(), arrays),
-        }
+        return {"__value__": f"{cls.__module__}.{cls.__qualname__}",
+                "data": _encode(value.to_dict(), arrays)}
     if isinstance(value, np.ndarray):
         if value.dtype == object:
             raise _Uncacheable("an array of Python objects")
@@ -257,12 +254,9 @@ def _write_entry(path: Path, key: str, value: Any) -> None:
         buf = io.BytesIO()
         np.savez(buf, **arrays)
         npz = buf.getvalue()
-    header = {
-        "pamident_cache": _ENTRY_VERSION,
-        "key": key,
-        "arrays_sha256": hashlib.sha256(npz).hexdigest() if npz is not None else None,
-        "value": doc,
-    }
+    header = {"pamident_cache": _ENTRY_VERSION, "key": key,
+              "arrays_sha256": hashlib.sha256(npz).hexdigest() if npz is not None else None,
+              "value": doc}
     text = json.dumps(header, allow_nan=True)
     if npz is not None:
         write_bytes(path.with_suffix(".npz"), npz)
@@ -274,11 +268,8 @@ def _read_entry(path: Path, key: str) -> Any:
     import numpy as np
 
     header = json.loads(path.read_text(encoding="utf-8"))
-    if not (
-        isinstance(header, dict)
-        and header.get("pamident_cache") == _ENTRY_VERSION
-        and header.get("key") == key
-    ):
+    if not (isinstance(header, dict) and header.get("pamident_cache") == _ENTRY_VERSION
+            and header.get("key") == key):
         raise ValueError("not an entry of this cache (version or key differs)")
     arrays: Any = {}
     digest = header.get("arrays_sha256")
@@ -323,11 +314,8 @@ def cached(func: Callable, /, *args, **kwargs):
                 os.utime(path)  # mark as used by this build (see prune_cache)
                 return result
             except Exception as exc:  # corrupt or foreign: recomputed, never trusted
-                warnings.warn(
-                    f"cache entry {path.name} is damaged or not pamident's "
-                    f"({type(exc).__name__}: {exc}); recomputing it",
-                    stacklevel=2,
-                )
+                warnings.warn(f"cache entry {path.name} is damaged or not pamident's "
+                              f"({type(exc).__name__}: {exc}); recomputing it", stacklevel=2)
                 path.unlink(missing_ok=True)
                 path.with_suffix(".npz").unlink(missing_ok=True)
         result = func(*args, **kwargs)

@@ -23,11 +23,8 @@ __all__ = ["OTHER_SEAT", "DAQ_CHANNELS", "write_example_recordings"]
 #: The seat the example recordings come from [SI], as ``Seat.with_`` takes it.
 OTHER_SEAT = {"kc": 6500.0, "fd0": 30.0, "zb": 0.016, "kb3": 0.0, "mu_m": 4.2}
 #: The channel names a TDMS run is written with (DAQ names), pamident column → channel.
-DAQ_CHANNELS = {
-    "platform_acc_mps2": "Dev1/ai0",
-    "body_acc_mps2": "Dev1/ai1",
-    "displacement_mm": "Dev1/ai2",
-}
+DAQ_CHANNELS = {"platform_acc_mps2": "Dev1/ai0", "body_acc_mps2": "Dev1/ai1",
+                "displacement_mm": "Dev1/ai2"}
 _WRITERS = ("csv", "tdms", "mat")
 
 
@@ -52,26 +49,17 @@ def _write_run(path: Path, frame, fmt: str) -> dict:
     objects = [RootObject(properties={"name": path.stem}), GroupObject("Seat")]
     for col, channel in DAQ_CHANNELS.items():
         props = {"wf_increment": 1.0 / fs, "wf_start_offset": 0.0}
-        objects.append(
-            ChannelObject(
-                "Seat", channel, scale.get(col, 1.0) * frame[col].to_numpy(), properties=props
-            )
-        )
+        objects.append(ChannelObject("Seat", channel, scale.get(col, 1.0) * frame[col].to_numpy(),
+                                     properties=props))
     with TdmsWriter(path) as writer:
         writer.write_segment(objects)
     return {"map": dict(DAQ_CHANNELS), "units": {DAQ_CHANNELS[c]: u for c, u in units.items()}}
 
 
-def write_example_recordings(
-    folder: str | os.PathLike,
-    *,
-    runs: Mapping[str, str] | None = None,
-    duration: float = 180.0,
-    fs: float = 1000.0,
-    seed: int = 7,
-    forces: bool = True,
-    short: Sequence[str] = (),
-) -> Path:
+def write_example_recordings(folder: str | os.PathLike, *,
+                             runs: Mapping[str, str] | None = None,
+                             duration: float = 180.0, fs: float = 1000.0, seed: int = 7,
+                             forces: bool = True, short: Sequence[str] = ()) -> Path:
     """Write a recordings folder of synthetic runs of :data:`OTHER_SEAT`.
 
     Parameters
@@ -110,18 +98,9 @@ def write_example_recordings(
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    runs = (
-        dict(runs)
-        if runs is not None
-        else {
-            "EM3_passive": "tdms",
-            "EM5_atmega328p": "csv",
-            "EM6_atmega328p": "mat",
-            "EM3_atmega328p": "csv",
-            "EM5_passive": "tdms",
-            "EM6_passive": "csv",
-        }
-    )
+    runs = dict(runs) if runs is not None else {
+        "EM3_passive": "tdms", "EM5_atmega328p": "csv", "EM6_atmega328p": "mat",
+        "EM3_atmega328p": "csv", "EM5_passive": "tdms", "EM6_passive": "csv"}
     bad = [f for f in runs.values() if f not in _WRITERS]
     if bad:
         raise UsageError(f"example run format {bad[0]!r}: use {', '.join(_WRITERS)}")
@@ -131,9 +110,8 @@ def write_example_recordings(
     for k, (name, fmt) in enumerate([*runs.items(), *((s, "csv") for s in short)]):
         cls, ctrl = name.split("_", 1)
         length = duration if k < len(runs) else 5.0
-        exc = synthesize(
-            cls, duration=length, fs=fs, seed=seed + classes.index(cls), scale=horizontal_level(cls)
-        )
+        exc = synthesize(cls, duration=length, fs=fs, seed=seed + classes.index(cls),
+                         scale=horizontal_level(cls))
         run = simulate(exc, seat.with_(controller=ctrl), seed=seed)
         cols = ["time_s", "platform_acc_mps2", "body_acc_mps2", "displacement_mm"]
         frame = run.to_frame()[cols]
@@ -148,24 +126,12 @@ def write_example_recordings(
         from pamident.muscle.forcedata import geometry_to_meta
 
         pam, pam_truth = generate_pam_forces(seat.muscle, seed=seed)
-        write_with_truth(
-            folder / "pam_forces.csv", pam, pam_truth, geometry_to_meta(seat.muscle.geometry)
-        )
+        write_with_truth(folder / "pam_forces.csv", pam, pam_truth,
+                         geometry_to_meta(seat.muscle.geometry))
         loop, loop_truth = synthesize_passive_loop(seat.passive, seed=seed)
-        write_with_truth(
-            folder / "passive_forces.csv",
-            loop,
-            loop_truth,
-            {"source": "pamident synthetic example"},
-        )
-    write_json(
-        folder / "truth.json",
-        {
-            "seat": seat.to_dict(),
-            "seed": int(seed),
-            "duration_s": float(duration),
-            "fs_Hz": float(fs),
-            "note": "synthetic: pamident simulated every file",
-        },
-    )
+        write_with_truth(folder / "passive_forces.csv", loop, loop_truth,
+                         {"source": "pamident synthetic example"})
+    write_json(folder / "truth.json", {"seat": seat.to_dict(), "seed": int(seed),
+                                       "duration_s": float(duration), "fs_Hz": float(fs),
+                                       "note": "synthetic: pamident simulated every file"})
     return folder

@@ -29,14 +29,8 @@ from pamident.report.published import format_value
 if TYPE_CHECKING:  # pragma: no cover
     from pamident.report.runner import ReportResult
 
-__all__ = [
-    "THUMB_SIZE",
-    "CLAIMS_ITEM",
-    "CLAIMS_COLUMNS",
-    "render_page",
-    "thumbnail",
-    "render_index",
-]
+__all__ = ["THUMB_SIZE", "CLAIMS_ITEM", "CLAIMS_COLUMNS", "render_page", "thumbnail",
+           "render_index"]
 
 #: Largest thumbnail size in the index [px] (width, height).
 THUMB_SIZE = (480, 360)
@@ -88,13 +82,9 @@ def _exporter():
     import jinja2
     from nbconvert import HTMLExporter
 
-    return HTMLExporter(
-        template_name="lab",
-        template_file="pamident_page.html.j2",
-        extra_loaders=[jinja2.DictLoader({"pamident_page.html.j2": _PAGE_TEMPLATE})],
-        exclude_input_prompt=True,
-        exclude_output_prompt=True,
-    )
+    return HTMLExporter(template_name="lab", template_file="pamident_page.html.j2",
+                        extra_loaders=[jinja2.DictLoader({"pamident_page.html.j2": _PAGE_TEMPLATE})],
+                        exclude_input_prompt=True, exclude_output_prompt=True)
 
 
 def render_page(nb, *, source: str, when: str, elapsed: float, failure: str = "") -> str:
@@ -114,14 +104,8 @@ def render_page(nb, *, source: str, when: str, elapsed: float, failure: str = ""
     failure : str
         The failure line (empty when every cell ran).
     """
-    resources = {
-        "pamident": {
-            "source": source,
-            "when": when,
-            "elapsed": f"{elapsed:.1f} s",
-            "failure": failure,
-        }
-    }
+    resources = {"pamident": {"source": source, "when": when, "elapsed": f"{elapsed:.1f} s",
+                              "failure": failure}}
     body, _ = _exporter().from_notebook_node(nb, resources=resources)
     return body
 
@@ -208,12 +192,10 @@ def _claims_html(run, item: Mapping, out) -> str:
     href = run.page.relative_to(out).as_posix() if run.page else "#"
     tally = ", ".join(f"{n} {html.escape(k)}" for k, n in counts.items())
     head = "".join(f"<th>{html.escape(c)}</th>" for c in ["claim", *want])
-    return (
-        f"<h2>The paper's claims</h2><p class='note'>{tally} — every statement of the "
-        f"paper about its results, measured on the simulated seat "
-        f"(<a href='{html.escape(href)}'>{html.escape(run.title)}</a>).</p>"
-        f"<table class='claims'><tr>{head}</tr>{''.join(rows)}</table>"
-    )
+    return (f"<h2>The paper's claims</h2><p class='note'>{tally} — every statement of the "
+            f"paper about its results, measured on the simulated seat "
+            f"(<a href='{html.escape(href)}'>{html.escape(run.title)}</a>).</p>"
+            f"<table class='claims'><tr>{head}</tr>{''.join(rows)}</table>")
 
 
 def _cell_html(value: Any, fmt: str | None = None) -> str:
@@ -230,19 +212,15 @@ def _item_html(item: Mapping) -> str:
     kind = item.get("kind")
     value: Any = item.get("value")
     if kind == "table":
-        head = "".join(
-            f"<th>{html.escape(str(c))}</th>"
-            for c in [value.get("index_name") or "", *value["columns"]]
-        )
+        head = "".join(f"<th>{html.escape(str(c))}</th>" for c in
+                       [value.get("index_name") or "", *value["columns"]])
         rows = "".join(
             "<tr>" + _cell_html(idx) + "".join(_cell_html(v, fmt) for v in row) + "</tr>"
-            for idx, row in zip(value["index"], value["data"])
-        )
+            for idx, row in zip(value["index"], value["data"]))
         return f"<h4>{label}</h4>{note}<table><tr>{head}</tr>{rows}</table>"
     if kind == "mapping":
-        rows = "".join(
-            f"<tr><td>{html.escape(str(k))}</td>{_cell_html(v, fmt)}</tr>" for k, v in value.items()
-        )
+        rows = "".join(f"<tr><td>{html.escape(str(k))}</td>{_cell_html(v, fmt)}</tr>"
+                       for k, v in value.items())
         return f"<h4>{label}</h4>{note}<table>{rows}</table>"
     if kind == "list":
         text = ", ".join(html.escape(format_value(v, fmt)) for v in value)
@@ -261,35 +239,19 @@ def _recordings_html(result: ReportResult) -> str:
     rows = []
     for f in result.recordings:
         kind = "recorded" if f.get("usable") else "unusable"
-        rows.append(
-            f"<tr><td><code>{html.escape(f['file'])}</code></td>"
-            f"<td class='txt'>{html.escape(f['role'])}</td><td class='txt'>{_badge(kind)}</td>"
-            f"<td class='txt'><code>{html.escape(f['sha256'][:12])}…</code></td>"
-            f"<td class='txt'>{html.escape(f.get('check') or '')}</td></tr>"
-        )
+        rows.append(f"<tr><td><code>{html.escape(f['file'])}</code></td>"
+                    f"<td class='txt'>{html.escape(f['role'])}</td><td class='txt'>{_badge(kind)}</td>"
+                    f"<td class='txt'><code>{html.escape(f['sha256'][:12])}…</code></td>"
+                    f"<td class='txt'>{html.escape(f.get('check') or '')}</td></tr>")
     ignored = "".join(f"<li>{html.escape(line)}</li>" for line in result.ignored)
     bad = result.unusable_lines()
-    banner = (
-        (
-            "<div class='banner'><b>Unusable recordings</b> (their figures are simulated):<br>"
-            + "<br>".join(html.escape(b) for b in bad)
-            + "</div>"
-        )
-        if bad
-        else ""
-    )
-    return (
-        f"<h2>Recordings</h2><p class='note'>From <code>{html.escape(str(result.recordings_folder))}"
-        f"</code>; roles without a usable file are simulated.</p>{banner}"
-        "<table><tr><th>file</th><th>role</th><th>status</th><th>sha256</th><th>check</th></tr>"
-        + "".join(rows)
-        + "</table>"
-        + (
-            f"<p class='note'>Files without a role:</p><ul class='note'>{ignored}</ul>"
-            if ignored
-            else ""
-        )
-    )
+    banner = ("<div class='banner'><b>Unusable recordings</b> (their figures are simulated):<br>"
+              + "<br>".join(html.escape(b) for b in bad) + "</div>") if bad else ""
+    return (f"<h2>Recordings</h2><p class='note'>From <code>{html.escape(str(result.recordings_folder))}"
+            f"</code>; roles without a usable file are simulated.</p>{banner}"
+            "<table><tr><th>file</th><th>role</th><th>status</th><th>sha256</th><th>check</th></tr>"
+            + "".join(rows) + "</table>"
+            + (f"<p class='note'>Files without a role:</p><ul class='note'>{ignored}</ul>" if ignored else ""))
 
 
 def _key_numbers_html(rows) -> str:
@@ -297,22 +259,15 @@ def _key_numbers_html(rows) -> str:
     body = []
     for k in rows:
         src = k["source"]
-        badge = (
-            _badge("simulated")
-            if src == "simulated"
-            else f"{_badge('recorded')} <code>{html.escape(src)}</code>"
-        )
-        body.append(
-            f"<tr><td>{html.escape(k['class'])}</td><td class='txt'>{html.escape(k['controller'])}</td>"
-            f"<td class='txt'>{html.escape(k['quantity'])}</td>{_cell_html(k['value'])}"
-            f"<td class='txt'>{html.escape(k['unit'])}</td><td class='txt'>{badge}</td></tr>"
-        )
-    return (
-        "<h2>Key numbers</h2><p class='note'>Per class and controller; a recorded number "
-        "is what <code>pamident analyze FILE</code> gives for that file.</p>"
-        "<table><tr><th>class</th><th>controller</th><th>quantity</th><th>value</th>"
-        "<th>unit</th><th>source</th></tr>" + "".join(body) + "</table>"
-    )
+        badge = _badge("simulated") if src == "simulated" else \
+            f"{_badge('recorded')} <code>{html.escape(src)}</code>"
+        body.append(f"<tr><td>{html.escape(k['class'])}</td><td class='txt'>{html.escape(k['controller'])}</td>"
+                    f"<td class='txt'>{html.escape(k['quantity'])}</td>{_cell_html(k['value'])}"
+                    f"<td class='txt'>{html.escape(k['unit'])}</td><td class='txt'>{badge}</td></tr>")
+    return ("<h2>Key numbers</h2><p class='note'>Per class and controller; a recorded number "
+            "is what <code>pamident analyze FILE</code> gives for that file.</p>"
+            "<table><tr><th>class</th><th>controller</th><th>quantity</th><th>value</th>"
+            "<th>unit</th><th>source</th></tr>" + "".join(body) + "</table>")
 
 
 def render_index(result: ReportResult) -> str:
@@ -326,78 +281,49 @@ def render_index(result: ReportResult) -> str:
     from pamident import __version__
 
     out = result.out_dir
-    parts = [
-        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-        f"<meta name='viewport' content='width=device-width, initial-scale=1'>"
-        f"<title>pamident report</title><style>{_INDEX_CSS}</style></head><body><main>",
-        "<h1>pamident — reproduction report</h1>",
-        "<p class='sub'>I. Maciejewski et al., <i>Controller of Pneumatic Muscles Implemented in "
-        "Active Seat Suspension</i>, Appl. Sci. 14(14) 6385, 2024 "
-        "(<a href='https://doi.org/10.3390/app14146385'>doi:10.3390/app14146385</a>). "
-        + (
-            "Series marked RECORDED come from the researcher's recordings; everything else is "
-            "simulated; "
-            if result.recordings_folder
-            else "All data shipped with pamident are synthetic; "
-        )
-        + "every number below was computed by "
-        f"the notebooks in this build ({time.strftime('%Y-%m-%d %H:%M')}, pamident {__version__}, "
-        f"{result.elapsed:.0f} s).</p>",
-    ]
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+             f"<meta name='viewport' content='width=device-width, initial-scale=1'>"
+             f"<title>pamident report</title><style>{_INDEX_CSS}</style></head><body><main>",
+             "<h1>pamident — reproduction report</h1>",
+             "<p class='sub'>I. Maciejewski et al., <i>Controller of Pneumatic Muscles Implemented in "
+             "Active Seat Suspension</i>, Appl. Sci. 14(14) 6385, 2024 "
+             "(<a href='https://doi.org/10.3390/app14146385'>doi:10.3390/app14146385</a>). "
+             + ("Series marked RECORDED come from the researcher's recordings; everything else is "
+                "simulated; " if result.recordings_folder else
+                "All data shipped with pamident are synthetic; ")
+             + "every number below was computed by "
+             f"the notebooks in this build ({time.strftime('%Y-%m-%d %H:%M')}, pamident {__version__}, "
+             f"{result.elapsed:.0f} s).</p>"]
     if not result.ok:
         lines = "<br>".join(html.escape(s) for s in result.failure_lines())
         parts.append(f"<div class='banner'><b>Build failed.</b><br>{lines}</div>")
-    glance = [
-        (r, it)
-        for r in result.runs
-        for it in r.published
-        if it.get("headline") and it.get("kind") in ("scalar", "list")
-    ]
+    glance = [(r, it) for r in result.runs for it in r.published
+              if it.get("headline") and it.get("kind") in ("scalar", "list")]
     if glance:
-        parts.append(
-            "<h2>At a glance</h2><table><tr><th>quantity</th><th>value</th>"
-            "<th>compare with</th><th>from</th></tr>"
-        )
+        parts.append("<h2>At a glance</h2><table><tr><th>quantity</th><th>value</th>"
+                     "<th>compare with</th><th>from</th></tr>")
         for r, it in glance:
             href = r.page.relative_to(out).as_posix() if r.page else "#"
-            value = format_value(it["value"], it.get("fmt")) + (
-                f" {it['unit']}" if it.get("unit") else ""
-            )
-            parts.append(
-                f"<tr><td>{html.escape(str(it.get('label') or it['name']))}</td>"
-                f"<td>{html.escape(value)}</td><td class='txt'>{html.escape(it.get('note') or '')}</td>"
-                f"<td class='txt'><a href='{html.escape(href)}'>{html.escape(r.name[:2])}</a></td></tr>"
-            )
+            value = format_value(it["value"], it.get("fmt")) + (f" {it['unit']}" if it.get("unit") else "")
+            parts.append(f"<tr><td>{html.escape(str(it.get('label') or it['name']))}</td>"
+                         f"<td>{html.escape(value)}</td><td class='txt'>{html.escape(it.get('note') or '')}</td>"
+                         f"<td class='txt'><a href='{html.escape(href)}'>{html.escape(r.name[:2])}</a></td></tr>")
         parts.append("</table>")
     if result.recordings_folder:
         parts.append(_recordings_html(result))
     if result.key_numbers:
         parts.append(_key_numbers_html(result.key_numbers))
-    parts.extend(
-        _claims_html(r, it, out)
-        for r in result.runs
-        for it in r.published
-        if it.get("name") == CLAIMS_ITEM and it.get("kind") == "table"
-    )
-    parts.append(
-        "<h2>Notebooks</h2><table><tr><th>notebook</th><th>status</th><th>time [s]</th>"
-        "<th>figures</th></tr>"
-    )
+    parts.extend(_claims_html(r, it, out) for r in result.runs for it in r.published
+                 if it.get("name") == CLAIMS_ITEM and it.get("kind") == "table")
+    parts.append("<h2>Notebooks</h2><table><tr><th>notebook</th><th>status</th><th>time [s]</th>"
+                 "<th>figures</th></tr>")
     for r in result.runs:
-        link = (
-            f"<a href='{html.escape(r.page.relative_to(out).as_posix())}'>{html.escape(r.title)}</a>"
-            if r.page
-            else html.escape(r.title)
-        )
-        status = (
-            "<span class='ok'>ok</span>"
-            if r.failure is None
-            else f"<span class='failed'>failed at cell {r.failure.cell}</span>"
-        )
-        parts.append(
-            f"<tr><td>{link}<div class='note'>{html.escape(r.source.name)}</div></td>"
-            f"<td class='txt'>{status}</td><td>{r.elapsed:.1f}</td><td>{len(r.figures)}</td></tr>"
-        )
+        link = (f"<a href='{html.escape(r.page.relative_to(out).as_posix())}'>{html.escape(r.title)}</a>"
+                if r.page else html.escape(r.title))
+        status = ("<span class='ok'>ok</span>" if r.failure is None else
+                  f"<span class='failed'>failed at cell {r.failure.cell}</span>")
+        parts.append(f"<tr><td>{link}<div class='note'>{html.escape(r.source.name)}</div></td>"
+                     f"<td class='txt'>{status}</td><td>{r.elapsed:.1f}</td><td>{len(r.figures)}</td></tr>")
     parts.append("</table>")
     parts.append("<h2>Figures and key numbers</h2>")
     for r in result.runs:
@@ -413,18 +339,12 @@ def render_index(result: ReportResult) -> str:
                     f"<figure><a href='{html.escape(target)}'><img loading='lazy' "
                     f"alt='{html.escape(f.caption)}' src='{html.escape(f.thumb.relative_to(out).as_posix())}'>"
                     f"</a><figcaption>{f.number}. {html.escape(f.caption)} · "
-                    f"<a href='{html.escape(f.png.relative_to(out).as_posix())}'>PNG</a></figcaption></figure>"
-                )
+                    f"<a href='{html.escape(f.png.relative_to(out).as_posix())}'>PNG</a></figcaption></figure>")
             parts.append("</div>")
-        scalars = [
-            it
-            for it in r.published
-            if it.get("kind") in ("scalar", "list") and it.get("name") != KEY_NUMBERS_ITEM
-        ]
+        scalars = [it for it in r.published if it.get("kind") in ("scalar", "list")
+                   and it.get("name") != KEY_NUMBERS_ITEM]
         if scalars:
-            parts.append(
-                "<dl class='values'>" + "".join(_item_html(it) for it in scalars) + "</dl>"
-            )
+            parts.append("<dl class='values'>" + "".join(_item_html(it) for it in scalars) + "</dl>")
         parts.extend(_item_html(it) for it in r.published if it.get("kind") in ("table", "mapping"))
     parts.append("</main></body></html>\n")
     return "\n".join(parts)

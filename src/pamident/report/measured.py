@@ -37,36 +37,17 @@ import numpy as np
 
 from pamident.errors import DataError, PamidentError, UsageError
 
-__all__ = [
-    "KEY_NUMBERS_ITEM",
-    "KEY_QUANTITIES",
-    "RECORD_COLUMNS",
-    "BADGE_COLORS",
-    "RecordedRun",
-    "check_run",
-    "read_record",
-    "check_file",
-    "identified_seat",
-    "Experiment",
-    "recorded_experiment",
-    "key_numbers",
-    "sources_html",
-    "data_sources_html",
-    "show_html",
-]
+__all__ = ["KEY_NUMBERS_ITEM", "KEY_QUANTITIES", "RECORD_COLUMNS", "BADGE_COLORS", "RecordedRun",
+           "check_run", "read_record", "check_file", "identified_seat", "Experiment",
+           "recorded_experiment", "key_numbers", "sources_html", "data_sources_html",
+           "show_html"]
 
 #: Name of the published list the runner collects into ``report.json["key_numbers"]``.
 KEY_NUMBERS_ITEM = "key_numbers"
 #: The index's key numbers per class and controller: (quantity, unit).
-KEY_QUANTITIES = (
-    ("platform_aw_mps2", "m/s²"),
-    ("body_aw_mps2", "m/s²"),
-    ("seat", "1"),
-    ("tp_peak", "1"),
-    ("tp_peak_frequency_Hz", "Hz"),
-    ("max_abs_z_mm", "mm"),
-    ("endstop_contacts", "1"),
-)
+KEY_QUANTITIES = (("platform_aw_mps2", "m/s²"), ("body_aw_mps2", "m/s²"), ("seat", "1"),
+                  ("tp_peak", "1"), ("tp_peak_frequency_Hz", "Hz"), ("max_abs_z_mm", "mm"),
+                  ("endstop_contacts", "1"))
 #: Columns a run must hold.
 RECORD_COLUMNS = ("platform_acc_mps2", "body_acc_mps2")
 #: The shortest class band fraction a Welch bin may span at the lower band edge: the
@@ -75,10 +56,8 @@ _EDGE_BINS = 2.0
 #: Sampling rate needed per Hz of the class band's upper edge (Nyquist with margin).
 _RATE_PER_HZ = 2.5
 
-_BADGE = (
-    "<span style='display:inline-block;padding:1px 7px;border-radius:4px;"
-    "font:600 12px system-ui,sans-serif;color:#fff;background:{bg}'>{text}</span>"
-)
+_BADGE = ("<span style='display:inline-block;padding:1px 7px;border-radius:4px;"
+          "font:600 12px system-ui,sans-serif;color:#fff;background:{bg}'>{text}</span>")
 #: Badge colours: recorded green, simulated grey, unusable red.
 BADGE_COLORS = {"recorded": "#1b7f3b", "simulated": "#6c757d", "unusable": "#b00020"}
 
@@ -116,16 +95,12 @@ def check_run(fs: float, duration: float, cls: str, source: str = "record") -> N
     res = default_resolution(duration)
     if res > need:
         shortest = FINE_RESOLUTION_HZ * LONG_RECORD_S / need
-        raise DataError(
-            f"{source}: {duration:.3g} s is too short for {cls}: its Welch resolution "
-            f"{res:.3g} Hz does not resolve the band's lower edge {lo:g} Hz (needs "
-            f"≤ {need:g} Hz, a record of at least {shortest:.0f} s)"
-        )
+        raise DataError(f"{source}: {duration:.3g} s is too short for {cls}: its Welch resolution "
+                        f"{res:.3g} Hz does not resolve the band's lower edge {lo:g} Hz (needs "
+                        f"≤ {need:g} Hz, a record of at least {shortest:.0f} s)")
     if fs < _RATE_PER_HZ * hi:
-        raise DataError(
-            f"{source}: sampled at {fs:.4g} Hz, too slow for the {cls} band up to "
-            f"{hi:g} Hz (needs at least {_RATE_PER_HZ * hi:g} Hz)"
-        )
+        raise DataError(f"{source}: sampled at {fs:.4g} Hz, too slow for the {cls} band up to "
+                        f"{hi:g} Hz (needs at least {_RATE_PER_HZ * hi:g} Hz)")
 
 
 def _expected_band(cls: str, f, mask_fraction: float | None) -> tuple[float, float]:
@@ -239,12 +214,8 @@ class RecordedRun:
         """What the run is: the file, its sha256 and the class band."""
         from pamident.signals.iso7096 import get_class
 
-        return {
-            "kind": "recording",
-            "file": self.path.name,
-            "sha256": self.sha256,
-            "band": get_class(self.cls).default_band(),
-        }
+        return {"kind": "recording", "file": self.path.name, "sha256": self.sha256,
+                "band": get_class(self.cls).default_band()}
 
     @property
     def has_travel(self) -> bool:
@@ -262,28 +233,13 @@ class RecordedRun:
         """
         a = self.analysis.summary()
         z = self.z
-        out = {
-            k: a[k]
-            for k in (
-                "platform_aw_mps2",
-                "body_aw_mps2",
-                "seat",
-                "seat_psd",
-                "tp_peak",
-                "tp_peak_frequency_Hz",
-                "duration_s",
-                "fs_Hz",
-            )
-        }
+        out = {k: a[k] for k in ("platform_aw_mps2", "body_aw_mps2", "seat", "seat_psd",
+                                 "tp_peak", "tp_peak_frequency_Hz", "duration_s", "fs_Hz")}
         out["controller"] = self.controller
         out["max_abs_z_mm"] = float(np.max(np.abs(z))) * 1e3 if self.has_travel else math.nan
         out["endstop_contacts"] = _contact_entries(z, self.zb) if self.has_travel else math.nan
-        for key in (
-            "peak_air_power_W",
-            "peak_air_exergy_W",
-            "mean_air_power_W",
-            "max_pressure_bar",
-        ):
+        for key in ("peak_air_power_W", "peak_air_exergy_W", "mean_air_power_W",
+                    "max_pressure_bar"):
             out[key] = math.nan
         return out
 
@@ -294,9 +250,7 @@ def _spec(spec) -> tuple[Path, dict]:
         return Path(spec), {}
     if isinstance(spec, Mapping) and "path" in spec:
         return Path(spec["path"]), {k: v for k, v in spec.items() if k != "path"}
-    raise UsageError(
-        f"a record is a path or {{'path': ..., 'map': ..., 'units': ...}}, got {spec!r}"
-    )
+    raise UsageError(f"a record is a path or {{'path': ..., 'map': ..., 'units': ...}}, got {spec!r}")
 
 
 def read_record(spec, cls: str, controller: str, *, zb: float | None = None) -> RecordedRun:
@@ -342,11 +296,9 @@ def read_record(spec, cls: str, controller: str, *, zb: float | None = None) -> 
     tr = analysis.transmissibility
     b_lo, b_hi = tr.band
     e_lo, e_hi = _expected_band(cls, tr.f, tr.mask_fraction)
-    line = (
-        f"{path.name}: {duration:.4g} s at {fs:.6g} Hz, Welch resolution "
-        f"{analysis.params['resolution_Hz']:.3g} Hz, excited {b_lo:.3g}–{b_hi:.3g} Hz "
-        f"(an {cls} input excites {e_lo:.3g}–{e_hi:.3g} Hz of its band {lo:g}–{hi:g} Hz)"
-    )
+    line = (f"{path.name}: {duration:.4g} s at {fs:.6g} Hz, Welch resolution "
+            f"{analysis.params['resolution_Hz']:.3g} Hz, excited {b_lo:.3g}–{b_hi:.3g} Hz "
+            f"(an {cls} input excites {e_lo:.3g}–{e_hi:.3g} Hz of its band {lo:g}–{hi:g} Hz)")
     if b_hi < 0.75 * e_hi or b_lo > 1.33 * e_lo + tr.psd_platform.resolution:
         line += "; the record does not excite the class's band: Tp is drawn where it does"
     if "displacement_mm" not in frame.columns:
@@ -402,16 +354,9 @@ def _fit_passive_file(path, channels: Mapping, mass: float | None):
     return fit_passive(read_passive_forces(path, **dict(channels)), mass=mass).passive
 
 
-def identified_seat(
-    data,
-    *,
-    model: str = "exponential",
-    seed: int = 0,
-    channels: Mapping | None = None,
-    passive_data=None,
-    passive_channels: Mapping | None = None,
-    mass: float | None = None,
-):
+def identified_seat(data, *, model: str = "exponential", seed: int = 0,
+                    channels: Mapping | None = None, passive_data=None,
+                    passive_channels: Mapping | None = None, mass: float | None = None):
     """The seat identified from force tests: its muscle from ``data``, its passive parts from
     ``passive_data`` (the shipped seat's without it).
 
@@ -444,12 +389,8 @@ def identified_seat(
 
     seat = Seat().with_(muscle=fitted_muscle(data, model=model, seed=seed, channels=channels))
     if passive_data is not None:
-        passive = cached(
-            _fit_passive_file,
-            Path(passive_data),
-            dict(passive_channels or {}),
-            None if mass is None else float(mass),
-        )
+        passive = cached(_fit_passive_file, Path(passive_data), dict(passive_channels or {}),
+                         None if mass is None else float(mass))
         seat = seat.with_(passive=passive)
     return seat
 
@@ -487,12 +428,8 @@ class Experiment:
 
     def recorded(self) -> list[tuple[str, str, RecordedRun]]:
         """(class, controller, run) of every recording drawn."""
-        return [
-            (c, n, r)
-            for c, per in self.results.items()
-            for n, r in per.items()
-            if getattr(r, "recorded", False)
-        ]
+        return [(c, n, r) for c, per in self.results.items() for n, r in per.items()
+                if getattr(r, "recorded", False)]
 
     def source(self, cls: str, controller: str) -> str:
         """The recorded file's name, or ``simulated``."""
@@ -520,13 +457,8 @@ class Experiment:
                     simulated.append(f"{cls} · {name}")
         if simulated:
             simulated[-1] += self._simulated_note()
-        return sources_html(
-            figure,
-            recorded=recorded,
-            simulated=simulated,
-            unusable=self.unusable,
-            checks=self.checks,
-        )
+        return sources_html(figure, recorded=recorded, simulated=simulated,
+                            unusable=self.unusable, checks=self.checks)
 
     def model_sources_html(self, figure: str) -> str:
         """The badge line of the model-beside-measurement figure.
@@ -537,14 +469,8 @@ class Experiment:
             The figure's name.
         """
         recorded = [(f"{c} · {n}", r.path.name, r.sha256) for c, n, r in self.recorded()]
-        model = (
-            [
-                "the model: the seat driven by each recorded platform acceleration"
-                + self._simulated_note()
-            ]
-            if recorded
-            else []
-        )
+        model = ["the model: the seat driven by each recorded platform acceleration"
+                 + self._simulated_note()] if recorded else []
         return sources_html(figure, recorded=recorded, simulated=model, unusable=self.unusable)
 
     def model_spectra(self) -> dict:
@@ -556,13 +482,9 @@ class Experiment:
         for cls, name, run in self.recorded():
             tr = run.transmissibility
             sim = self.model[cls][name]
-            model = transmissibility(
-                sim.platform_acc,
-                sim.body_acc,
-                sim.fs,
-                resolution=run.analysis.params["resolution_requested_Hz"],
-                band=tr.band,
-            )
+            model = transmissibility(sim.platform_acc, sim.body_acc, sim.fs,
+                                     resolution=run.analysis.params["resolution_requested_Hz"],
+                                     band=tr.band)
             out.setdefault(cls, {})[name] = (tr, model)
         return out
 
@@ -587,42 +509,19 @@ class Experiment:
                 r, m = float(rec.get(q, math.nan)), float(sim.get(q, math.nan))
                 if math.isnan(r):
                     continue
-                rows.append(
-                    {
-                        "class": cls,
-                        "controller": name,
-                        "quantity": f"{q} [{unit}]",
-                        "recorded": r,
-                        "model": m,
-                        "difference": m - r,
-                        "difference [%]": 100 * (m - r) / r if r else math.nan,
-                    }
-                )
-        frame = pd.DataFrame(
-            rows,
-            columns=[
-                "class",
-                "controller",
-                "quantity",
-                "recorded",
-                "model",
-                "difference",
-                "difference [%]",
-            ],
-        )
+                rows.append({"class": cls, "controller": name, "quantity": f"{q} [{unit}]",
+                             "recorded": r, "model": m, "difference": m - r,
+                             "difference [%]": 100 * (m - r) / r if r else math.nan})
+        frame = pd.DataFrame(rows, columns=["class", "controller", "quantity", "recorded",
+                                            "model", "difference", "difference [%]"])
         return frame.set_index(["class", "controller", "quantity"])
 
 
-def recorded_experiment(
-    seat,
-    records: Mapping | None = None,
-    *,
-    classes: Sequence[str] = ("EM3", "EM5", "EM6"),
-    controllers: Sequence[str] = ("atmega328p", "crio9074"),
-    duration: float = 180.0,
-    seed: int = 0,
-    seat_from: Sequence = (),
-) -> Experiment:
+def recorded_experiment(seat, records: Mapping | None = None, *,
+                        classes: Sequence[str] = ("EM3", "EM5", "EM6"),
+                        controllers: Sequence[str] = ("atmega328p", "crio9074"),
+                        duration: float = 180.0, seed: int = 0,
+                        seat_from: Sequence = ()) -> Experiment:
     """Simulate the paper's experiment, put the recordings in place, and model each one.
 
     Parameters
@@ -663,26 +562,18 @@ def recorded_experiment(
                 msg = str(exc).replace(str(path), path.name)
                 exp.unusable.append(f"{msg} — simulated instead")
     # the recorded roles are not simulated; the others keep their excitations and seeds
-    exp.results = paper_simulations(
-        seat=seat,
-        classes=list(classes),
-        controllers=list(controllers),
-        duration=duration,
-        seed=seed,
-        skip={(r.cls, r.controller) for r in runs},
-    )
+    exp.results = paper_simulations(seat=seat, classes=list(classes),
+                                    controllers=list(controllers), duration=duration,
+                                    seed=seed, skip={(r.cls, r.controller) for r in runs})
     for run in runs:
         exp.checks.append(run.check)
         exp.results.setdefault(run.cls, {})[run.controller] = run
         exp.model.setdefault(run.cls, {})[run.controller] = simulate(
-            run.frame, seat.with_(controller=run.controller), seed=seed
-        )
+            run.frame, seat.with_(controller=run.controller), seed=seed)
     # controllers in the order asked for, whether recorded or simulated
     order = {c: i for i, c in enumerate(controllers)}
-    exp.results = {
-        c: dict(sorted(per.items(), key=lambda kv: order.get(kv[0], len(order))))
-        for c, per in exp.results.items()
-    }
+    exp.results = {c: dict(sorted(per.items(), key=lambda kv: order.get(kv[0], len(order))))
+                   for c, per in exp.results.items()}
     return exp
 
 
@@ -716,27 +607,15 @@ def key_numbers(results: Mapping, spectra: Mapping | None = None) -> list[dict]:
                 v = s.get(q)
                 if v is None or (isinstance(v, float) and math.isnan(v)):
                     continue
-                out.append(
-                    {
-                        "quantity": q,
-                        "class": cls,
-                        "controller": name,
-                        "value": int(v) if q == "endstop_contacts" else float(v),
-                        "unit": unit,
-                        "source": run.path.name if recorded else "simulated",
-                    }
-                )
+                out.append({"quantity": q, "class": cls, "controller": name,
+                            "value": int(v) if q == "endstop_contacts" else float(v),
+                            "unit": unit, "source": run.path.name if recorded else "simulated"})
     return out
 
 
-def sources_html(
-    figure: str,
-    *,
-    recorded: Sequence[tuple[str, str, str]] = (),
-    simulated: Sequence[str] = (),
-    unusable: Sequence[str] = (),
-    checks: Sequence[str] = (),
-) -> str:
+def sources_html(figure: str, *, recorded: Sequence[tuple[str, str, str]] = (),
+                 simulated: Sequence[str] = (), unusable: Sequence[str] = (),
+                 checks: Sequence[str] = ()) -> str:
     """One badge line per figure: RECORDED (file, sha256), SIMULATED, UNUSABLE.
 
     Parameters
@@ -752,29 +631,22 @@ def sources_html(
     checks : sequence of str
         One line per recording used: what the checks found (shown small).
     """
-    parts = [
-        f"<div class='pam-sources' style='font:13px/1.7 system-ui,sans-serif;"
-        f"margin:4px 0'><b>{html.escape(figure)}</b>"
-    ]
+    parts = [f"<div class='pam-sources' style='font:13px/1.7 system-ui,sans-serif;"
+             f"margin:4px 0'><b>{html.escape(figure)}</b>"]
     for what, name, sha in recorded:
-        parts.append(
-            f"<br>{_badge('recorded')} {html.escape(what)}: <code>{html.escape(name)}"
-            f"</code> <span style='color:#666'>sha256 {html.escape(sha[:12])}…</span>"
-        )
+        parts.append(f"<br>{_badge('recorded')} {html.escape(what)}: <code>{html.escape(name)}"
+                     f"</code> <span style='color:#666'>sha256 {html.escape(sha[:12])}…</span>")
     if simulated:
         parts.append(f"<br>{_badge('simulated')} {html.escape(', '.join(simulated))}")
     for line in unusable:
         parts.append(f"<br>{_badge('unusable')} {html.escape(line)}")
     for line in checks:
-        parts.append(
-            f"<br><span style='color:#666;font-size:12px'>check: {html.escape(line)}</span>"
-        )
+        parts.append(f"<br><span style='color:#666;font-size:12px'>check: {html.escape(line)}</span>")
     return "".join(parts) + "</div>"
 
 
-def data_sources_html(
-    figure: str, what: str, path, *, recorded: bool, derived: Sequence[str] = ()
-) -> str:
+def data_sources_html(figure: str, what: str, path, *, recorded: bool,
+                      derived: Sequence[str] = ()) -> str:
     """The badge line of a figure drawn from one data file (a force test) and what the
     model computes from it.
 
@@ -795,9 +667,8 @@ def data_sources_html(
 
     path = Path(path)
     if recorded:
-        return sources_html(
-            figure, recorded=[(what, path.name, sha256_of(path))], simulated=list(derived)
-        )
+        return sources_html(figure, recorded=[(what, path.name, sha256_of(path))],
+                            simulated=list(derived))
     return sources_html(figure, simulated=[f"{what} ({path.name}, synthetic)", *derived])
 
 

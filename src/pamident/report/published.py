@@ -72,10 +72,8 @@ def _encode(value: Any) -> tuple[str, Any]:
         return "scalar", plain
     if isinstance(plain, list):
         return "list", plain
-    raise UsageError(
-        f"publish: cannot publish a {type(value).__name__}; "
-        "give a number, text, a mapping or a pandas DataFrame"
-    )
+    raise UsageError(f"publish: cannot publish a {type(value).__name__}; "
+                     "give a number, text, a mapping or a pandas DataFrame")
 
 
 def format_value(value: Any, fmt: str | None = None) -> str:
@@ -101,17 +99,9 @@ def format_value(value: Any, fmt: str | None = None) -> str:
     return str(value)
 
 
-def publish(
-    name: str,
-    value: Any,
-    *,
-    label: str | None = None,
-    unit: str | None = None,
-    fmt: str | None = None,
-    note: str | None = None,
-    headline: bool = False,
-    display: bool = True,
-):
+def publish(name: str, value: Any, *, label: str | None = None, unit: str | None = None,
+            fmt: str | None = None, note: str | None = None, headline: bool = False,
+            display: bool = True):
     """Show a key result in the notebook and hand it to the report index.
 
     Parameters
@@ -150,16 +140,8 @@ def publish(
     if target:
         path = Path(target)
         doc = read_published(path) if path.exists() else {"items": []}
-        item = {
-            "name": name,
-            "label": label,
-            "kind": kind,
-            "value": payload,
-            "unit": unit,
-            "fmt": fmt,
-            "note": note,
-            "headline": bool(headline),
-        }
+        item = {"name": name, "label": label, "kind": kind, "value": payload,
+                "unit": unit, "fmt": fmt, "note": note, "headline": bool(headline)}
         items = [it for it in doc.get("items", []) if it.get("name") != name]
         # keep publication order, but a re-published value stays where it first appeared
         old = [i for i, it in enumerate(doc.get("items", [])) if it.get("name") == name]
@@ -231,3 +213,4 @@ def published_frame(item: Mapping):
     frame = pd.DataFrame(v["data"], columns=v["columns"], index=v["index"])
     frame.index.name = v.get("index_name")
     return frame
+

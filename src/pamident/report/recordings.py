@@ -43,19 +43,9 @@ from typing import Any
 
 from pamident.errors import PamidentError, UsageError
 
-__all__ = [
-    "FORCE_ROLES",
-    "MAP_FILE",
-    "READER_OPTIONS",
-    "PARAMETER_ROLES",
-    "RecordingFile",
-    "RecordingSet",
-    "read_map_file",
-    "scan_recordings",
-    "parameters_cell",
-    "declared_parameters",
-    "inject_parameters",
-]
+__all__ = ["FORCE_ROLES", "MAP_FILE", "READER_OPTIONS", "PARAMETER_ROLES", "RecordingFile",
+           "RecordingSet", "read_map_file", "scan_recordings", "parameters_cell",
+           "declared_parameters", "inject_parameters"]
 
 #: The two force-test roles (file stems).
 FORCE_ROLES = ("pam_forces", "passive_forces")
@@ -69,12 +59,9 @@ READER_OPTIONS = ("map", "units", "group", "variable", "columns")
 #: for ROLE one of :data:`FORCE_ROLES`; ``records`` every run as ``{class: {controller:
 #: {"path": ..., reader options}}}``; ``classes`` and ``controllers`` the notebook's own
 #: list extended by the recorded ones.
-PARAMETER_ROLES = (
-    *(f"{r}{s}" for r in FORCE_ROLES for s in ("", ".channels", ".recorded", ".truth")),
-    "records",
-    "classes",
-    "controllers",
-)
+PARAMETER_ROLES = (*(f"{r}{s}" for r in FORCE_ROLES
+                      for s in ("", ".channels", ".recorded", ".truth")),
+                   "records", "classes", "controllers")
 
 _RUN_NAME = re.compile(r"^(EM[0-9])_([A-Za-z0-9]+)$", re.IGNORECASE)
 
@@ -119,15 +106,9 @@ class RecordingFile:
     def to_dict(self) -> dict:
         """JSON-ready: ``file``, ``role``, ``class``, ``controller``, ``sha256``,
         ``usable``, ``check``."""
-        return {
-            "file": self.path.name,
-            "role": self.role,
-            "class": self.cls,
-            "controller": self.controller,
-            "sha256": self.sha256,
-            "usable": bool(self.usable),
-            "check": self.check,
-        }
+        return {"file": self.path.name, "role": self.role, "class": self.cls,
+                "controller": self.controller, "sha256": self.sha256,
+                "usable": bool(self.usable), "check": self.check}
 
 
 @dataclass
@@ -170,12 +151,8 @@ class RecordingSet:
             f = self.role(base)
             if f is None:
                 return _KEEP
-            return {
-                "": str(f.path.resolve()),
-                "channels": dict(f.options),
-                "recorded": True,
-                "truth": None,
-            }[part]
+            return {"": str(f.path.resolve()), "channels": dict(f.options), "recorded": True,
+                    "truth": None}[part]
         if role == "records":
             out: dict = {}
             for f in self.runs():
@@ -227,11 +204,8 @@ def _literal_assignments(source: str) -> dict:
     except SyntaxError:
         return out
     for node in tree.body:
-        if (
-            isinstance(node, ast.Assign)
-            and len(node.targets) == 1
-            and isinstance(node.targets[0], ast.Name)
-        ):
+        if isinstance(node, ast.Assign) and len(node.targets) == 1 \
+                and isinstance(node.targets[0], ast.Name):
             try:
                 out[node.targets[0].id] = ast.literal_eval(node.value)
             except ValueError:
@@ -247,14 +221,8 @@ def parameters_cell(nb):
     nb : nbformat.NotebookNode
         The notebook.
     """
-    return next(
-        (
-            c
-            for c in nb.cells
-            if c.cell_type == "code" and "parameters" in c.metadata.get("tags", [])
-        ),
-        None,
-    )
+    return next((c for c in nb.cells if c.cell_type == "code"
+                 and "parameters" in c.metadata.get("tags", [])), None)
 
 
 def declared_parameters(nb) -> dict:
@@ -298,9 +266,8 @@ def inject_parameters(nb, values: Mapping[str, Any]) -> bool:
             if ast.literal_eval(text) != value:
                 raise ValueError
         except (ValueError, SyntaxError):
-            raise UsageError(
-                f"parameter {name}: {type(value).__name__} is not a Python literal"
-            ) from None
+            raise UsageError(f"parameter {name}: {type(value).__name__} is not a Python "
+                             "literal") from None
         lines.append(f"{name} = " + text.replace("\n", "\n" + " " * (len(name) + 3)))
     new = nbformat.v4.new_code_cell("\n".join(lines))
     new.metadata["tags"] = ["injected-parameters"]
@@ -338,7 +305,7 @@ def read_map_file(path: str | os.PathLike) -> dict[str, dict]:
     except json.JSONDecodeError as exc:
         raise UsageError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
     if not isinstance(doc, dict):
-        raise UsageError(f'{path}: must be an object {{file stem: {{"map": ..., "units": ...}}}}')
+        raise UsageError(f"{path}: must be an object {{file stem: {{\"map\": ..., \"units\": ...}}}}")
     out = {}
     for key, entry in doc.items():
         where = f"{path.name}[{key!r}]"
@@ -346,18 +313,14 @@ def read_map_file(path: str | os.PathLike) -> dict[str, dict]:
             raise UsageError(f"{where}: must be an object with {', '.join(READER_OPTIONS)}")
         unknown = sorted(set(entry) - set(READER_OPTIONS))
         if unknown:
-            raise UsageError(
-                f"{where}: unknown key {unknown[0]!r}; keys are {', '.join(READER_OPTIONS)}"
-            )
+            raise UsageError(f"{where}: unknown key {unknown[0]!r}; keys are "
+                             f"{', '.join(READER_OPTIONS)}")
         for part in ("map", "units"):
-            if part in entry and not (
-                isinstance(entry[part], dict)
-                and all(isinstance(v, str) for v in entry[part].values())
-            ):
+            if part in entry and not (isinstance(entry[part], dict)
+                                      and all(isinstance(v, str) for v in entry[part].values())):
                 raise UsageError(f"{where}: {part} must map names to text")
-        if "columns" in entry and not (
-            isinstance(entry["columns"], list) and all(isinstance(c, str) for c in entry["columns"])
-        ):
+        if "columns" in entry and not (isinstance(entry["columns"], list)
+                                       and all(isinstance(c, str) for c in entry["columns"])):
             raise UsageError(f"{where}: columns must be a list of names")
         try:
             ChannelMap(entry.get("map", {}), entry.get("units", {}))
@@ -380,10 +343,8 @@ def _role_of(path: Path) -> tuple[str, str | None, str | None] | str:
         return stem.lower(), None, None
     m = _RUN_NAME.match(stem)
     if not m:
-        return (
-            f"{path.name}: no role (name it pam_forces.*, passive_forces.* or "
-            "CLASS_CONTROLLER.*, e.g. EM5_atmega328p.csv)"
-        )
+        return (f"{path.name}: no role (name it pam_forces.*, passive_forces.* or "
+                "CLASS_CONTROLLER.*, e.g. EM5_atmega328p.csv)")
     cls, ctrl = m.group(1).upper(), m.group(2).lower()
     if cls not in CLASSES:
         return f"{path.name}: {cls} is not an ISO 7096 class ({', '.join(CLASSES)})"
@@ -440,24 +401,16 @@ def scan_recordings(folder: str | os.PathLike, *, check: bool = True) -> Recordi
         name, cls, ctrl = role
         twin = next((f for f in files if f.role == name), None)
         if twin is not None:
-            raise UsageError(
-                f"{folder}: two files for {name}: {twin.path.name} and {path.name} (keep one)"
-            )
-        files.append(
-            RecordingFile(path, name, sha256_of(path), _options_for(maps, path, name), cls, ctrl)
-        )
-    known = (
-        {"*"}
-        | {f.role for f in files}
-        | {f.path.stem for f in files}
-        | {f.path.name for f in files}
-    )
+            raise UsageError(f"{folder}: two files for {name}: {twin.path.name} and {path.name} "
+                             "(keep one)")
+        files.append(RecordingFile(path, name, sha256_of(path), _options_for(maps, path, name),
+                                   cls, ctrl))
+    known = {"*"} | {f.role for f in files} | {f.path.stem for f in files} | \
+            {f.path.name for f in files}
     stray = [k for k in maps if k not in known]
     if stray:
-        raise UsageError(
-            f"{folder / MAP_FILE}: {stray[0]!r} names no recording of the folder "
-            f"(recordings: {', '.join(f.path.name for f in files) or 'none'})"
-        )
+        raise UsageError(f"{folder / MAP_FILE}: {stray[0]!r} names no recording of the folder "
+                         f"(recordings: {', '.join(f.path.name for f in files) or 'none'})")
     if check:
         for f in files:
             try:

@@ -60,16 +60,8 @@ from pamident.report.measured import KEY_NUMBERS_ITEM
 from pamident.report.published import PUBLISH_ENV, read_published
 from pamident.results import Provenance, Result
 
-__all__ = [
-    "DEFAULT_TIMEOUT",
-    "CellFailure",
-    "FigureRef",
-    "NotebookRun",
-    "ReportResult",
-    "ConsoleProgress",
-    "find_notebooks",
-    "build_report",
-]
+__all__ = ["DEFAULT_TIMEOUT", "CellFailure", "FigureRef", "NotebookRun", "ReportResult",
+           "ConsoleProgress", "find_notebooks", "build_report"]
 
 #: Default per-cell time limit of the runner [s].
 DEFAULT_TIMEOUT = 600.0
@@ -78,7 +70,6 @@ DEFAULT_TIMEOUT = 600.0
 # ---------------------------------------------------------------------------------------
 # what a build produced
 # ---------------------------------------------------------------------------------------
-
 
 @dataclass
 class CellFailure:
@@ -182,19 +173,11 @@ class NotebookRun:
     def to_dict(self) -> dict:
         """JSON-ready summary (paths as strings, pages and figures relative to the report)."""
         return {
-            "source": str(self.source),
-            "name": self.name,
-            "title": self.title,
-            "n_cells": self.n_cells,
-            "elapsed_s": float(self.elapsed),
-            "ok": self.ok,
-            "failure": None
-            if self.failure is None
-            else {
-                "cell": self.failure.cell,
-                "ename": self.failure.ename,
-                "evalue": self.failure.evalue,
-            },
+            "source": str(self.source), "name": self.name, "title": self.title,
+            "n_cells": self.n_cells, "elapsed_s": float(self.elapsed), "ok": self.ok,
+            "failure": None if self.failure is None else {
+                "cell": self.failure.cell, "ename": self.failure.ename,
+                "evalue": self.failure.evalue},
             "page": None if self.page is None else self.page.name,
             "figures": [f"figures/{f.png.name}" for f in self.figures],
             "figure_captions": [f.caption for f in self.figures],
@@ -216,16 +199,10 @@ class NotebookRun:
         failure = data.get("failure")
         page = out_dir / data["page"] if data.get("page") else None
         captions = list(data.get("figure_captions") or [""] * len(data.get("figures", ())))
-        run = cls(
-            Path(data["source"]),
-            str(data["name"]),
-            str(data["title"]),
-            n_cells=int(data.get("n_cells", 0)),
-            elapsed=float(data.get("elapsed_s", 0.0)),
-            failure=None if failure is None else CellFailure(**failure),
-            page=page,
-            published=list(data.get("published", [])),
-        )
+        run = cls(Path(data["source"]), str(data["name"]), str(data["title"]),
+                  n_cells=int(data.get("n_cells", 0)), elapsed=float(data.get("elapsed_s", 0.0)),
+                  failure=None if failure is None else CellFailure(**failure), page=page,
+                  published=list(data.get("published", [])))
         for k, caption in enumerate(captions if page is not None else [], start=1):
             png, thumb = _figure_files(out_dir, run.name, k)
             assert page is not None  # figures are written with their notebook's page
@@ -315,45 +292,32 @@ class ReportResult(Result):
     def summary(self) -> dict[str, Any]:
         """Counts and time of the build: notebooks ok and failed, figures, values, seconds."""
         n_ok = sum(r.ok for r in self.runs)
-        return {
-            "ok": self.ok,
-            "notebooks": len(self.runs),
-            "notebooks_ok": n_ok,
-            "notebooks_failed": len(self.runs) - n_ok,
-            "figures": sum(len(r.figures) for r in self.runs),
-            "published_values": sum(len(r.published) for r in self.runs),
-            "elapsed_s": float(self.elapsed),
-            "jobs": self.jobs,
-            "cache": self.cache,
-            "recordings": len(self.recordings),
-            "recordings_unusable": len(self.unusable_lines()),
-        }
+        return {"ok": self.ok, "notebooks": len(self.runs), "notebooks_ok": n_ok,
+                "notebooks_failed": len(self.runs) - n_ok,
+                "figures": sum(len(r.figures) for r in self.runs),
+                "published_values": sum(len(r.published) for r in self.runs),
+                "elapsed_s": float(self.elapsed), "jobs": self.jobs, "cache": self.cache,
+                "recordings": len(self.recordings),
+                "recordings_unusable": len(self.unusable_lines())}
 
     def report(self) -> str:
         """Table of the build: one line per notebook (status, time, figures, values)."""
         width = max([len(r.name) for r in self.runs] + [8])
-        statuses = [
-            "ok" if r.failure is None else f"FAILED at cell {r.failure.cell}" for r in self.runs
-        ]
+        statuses = ["ok" if r.failure is None else f"FAILED at cell {r.failure.cell}"
+                    for r in self.runs]
         sw = max(len(s) for s in [*statuses, "status"])
         lines = [f"{'notebook':<{width}}  {'status':<{sw}}  time [s]  figures  values"]
         for r, status in zip(self.runs, statuses):
-            lines.append(
-                f"{r.name:<{width}}  {status:<{sw}}  {r.elapsed:8.1f}  {len(r.figures):7d}"
-                f"  {len(r.published):6d}"
-            )
+            lines.append(f"{r.name:<{width}}  {status:<{sw}}  {r.elapsed:8.1f}  {len(r.figures):7d}"
+                         f"  {len(r.published):6d}")
         n_fig = sum(len(r.figures) for r in self.runs)
         if self.recordings_folder:
             n_used = len(self.recordings) - len(self.unusable_lines())
-            lines.append(
-                f"recordings {self.recordings_folder}: {n_used} used, "
-                f"{len(self.unusable_lines())} unusable"
-            )
+            lines.append(f"recordings {self.recordings_folder}: {n_used} used, "
+                         f"{len(self.unusable_lines())} unusable")
             lines.extend(f"  unusable: {line}" for line in self.unusable_lines())
-        lines.append(
-            f"{len(self.runs)} notebooks, {n_fig} figures in {self.elapsed:.1f} s "
-            f"({self.jobs} at a time, cache {'on' if self.cache else 'off'}) → {self.index}"
-        )
+        lines.append(f"{len(self.runs)} notebooks, {n_fig} figures in {self.elapsed:.1f} s "
+                     f"({self.jobs} at a time, cache {'on' if self.cache else 'off'}) → {self.index}")
         return "\n".join(lines)
 
     def plot(self, ax=None, **style):
@@ -372,37 +336,23 @@ class ReportResult(Result):
 
     def _payload(self) -> dict[str, Any]:
         # the keys report.json has always had first; out_dir lets the runs be read back
-        return {
-            "ok": self.ok,
-            "elapsed_s": float(self.elapsed),
-            "jobs": self.jobs,
-            "cache": self.cache,
-            "notebooks": [r.to_dict() for r in self.runs],
-            "out_dir": str(self.out_dir),
-            "key_numbers": self.key_numbers,
-            "recordings_folder": self.recordings_folder,
-            "recordings": self.recordings,
-            "unusable_recordings": [
-                f["file"] for f in self.recordings if not f.get("usable", True)
-            ],
-            "ignored_files": list(self.ignored),
-        }
+        return {"ok": self.ok, "elapsed_s": float(self.elapsed), "jobs": self.jobs,
+                "cache": self.cache, "notebooks": [r.to_dict() for r in self.runs],
+                "out_dir": str(self.out_dir), "key_numbers": self.key_numbers,
+                "recordings_folder": self.recordings_folder, "recordings": self.recordings,
+                "unusable_recordings": [f["file"] for f in self.recordings
+                                        if not f.get("usable", True)],
+                "ignored_files": list(self.ignored)}
 
     @classmethod
     def _from_payload(cls, payload: Mapping[str, Any], provenance: Provenance) -> ReportResult:
         out_dir = Path(payload["out_dir"])
         runs = [NotebookRun.from_dict(n, out_dir) for n in payload["notebooks"]]
-        return cls(
-            out_dir,
-            runs,
-            float(payload["elapsed_s"]),
-            int(payload["jobs"]),
-            bool(payload["cache"]),
-            _provenance=provenance,
-            recordings=list(payload.get("recordings", [])),
-            recordings_folder=payload.get("recordings_folder"),
-            ignored=list(payload.get("ignored_files", [])),
-        )
+        return cls(out_dir, runs, float(payload["elapsed_s"]), int(payload["jobs"]),
+                   bool(payload["cache"]), _provenance=provenance,
+                   recordings=list(payload.get("recordings", [])),
+                   recordings_folder=payload.get("recordings_folder"),
+                   ignored=list(payload.get("ignored_files", [])))
 
 
 class ConsoleProgress:
@@ -439,7 +389,8 @@ class ConsoleProgress:
     def done(self, run: NotebookRun) -> None:
         """Notebook finished (or failed)."""
         self.state.pop(run.name, None)
-        status = "done" if run.failure is None else "FAILED: " + run.failure.line(run.source.name)
+        status = ("done" if run.failure is None
+                  else "FAILED: " + run.failure.line(run.source.name))
         self._emit(f"{run.name} {status} in {run.elapsed:.1f} s", final=True)
         if self.tty and self.state:
             self._emit(" | ".join(self.state.values()))
@@ -508,9 +459,7 @@ def _title(nb, fallback: str) -> str:
 
 
 def _last_line(text: str) -> str:
-    lines = [
-        ln.strip() for ln in re.sub(r"\x1b\[[0-9;]*m", "", text or "").splitlines() if ln.strip()
-    ]
+    lines = [ln.strip() for ln in re.sub(r"\x1b\[[0-9;]*m", "", text or "").splitlines() if ln.strip()]
     return lines[-1] if lines else ""
 
 
@@ -525,17 +474,10 @@ def _inject(nb, parameters: Mapping[str, Any], recordings) -> None:
     inject_parameters(nb, values)
 
 
-async def _execute(
-    path: Path,
-    out_dir: Path,
-    *,
-    timeout: float,
-    env: dict,
-    progress: ConsoleProgress | None,
-    kernel_manager_class,
-    parameters: Mapping[str, Any] | None = None,
-    recordings=None,
-) -> tuple[NotebookRun, Any]:
+async def _execute(path: Path, out_dir: Path, *, timeout: float, env: dict,
+                   progress: ConsoleProgress | None, kernel_manager_class,
+                   parameters: Mapping[str, Any] | None = None,
+                   recordings=None) -> tuple[NotebookRun, Any]:
     import nbformat
     from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
@@ -545,9 +487,7 @@ async def _execute(
     try:
         nb = nbformat.read(path, as_version=4)
     except Exception as exc:
-        run = NotebookRun(
-            path, name, name, failure=CellFailure(0, "NotebookReadError", _last_line(str(exc)))
-        )
+        run = NotebookRun(path, name, name, failure=CellFailure(0, "NotebookReadError", _last_line(str(exc))))
         return run, None
     _inject(nb, parameters or {}, recordings)
     run = NotebookRun(path, name, _title(nb, name), n_cells=len(nb.cells))
@@ -559,12 +499,8 @@ async def _execute(
             progress.cell(name, cell_index + 1, len(nb.cells))
 
     client = NotebookClient(
-        nb,
-        timeout=timeout,
-        kernel_name="python3",
-        kernel_manager_class=kernel_manager_class,
-        resources={"metadata": {"path": str(path.parent)}},
-        on_cell_start=on_cell_start,
+        nb, timeout=timeout, kernel_name="python3", kernel_manager_class=kernel_manager_class,
+        resources={"metadata": {"path": str(path.parent)}}, on_cell_start=on_cell_start,
         record_timing=False,
         # the kernel's own log (e.g. ipykernel 7's "running over TCP without encryption" on a
         # local socket) is noise in a build log; cell errors arrive as messages regardless
@@ -573,25 +509,18 @@ async def _execute(
     try:
         await client.async_execute(env=env)
     except CellExecutionError as exc:
-        run.failure = CellFailure(
-            current["index"] + 1, exc.ename, _last_line(exc.evalue) or _last_line(str(exc))
-        )
+        run.failure = CellFailure(current["index"] + 1, exc.ename, _last_line(exc.evalue) or _last_line(str(exc)))
     except CellTimeoutError:
-        run.failure = CellFailure(
-            current["index"] + 1,
-            "CellTimeoutError",
-            f"cell ran longer than {timeout:g} s (raise --timeout)",
-        )
+        run.failure = CellFailure(current["index"] + 1, "CellTimeoutError",
+                                  f"cell ran longer than {timeout:g} s (raise --timeout)")
     except DeadKernelError as exc:
-        run.failure = CellFailure(
-            current["index"] + 1,
-            "DeadKernelError",
-            _last_line(str(exc)) or "kernel died (out of memory?)",
-        )
+        run.failure = CellFailure(current["index"] + 1, "DeadKernelError",
+                                  _last_line(str(exc)) or "kernel died (out of memory?)")
     except Exception as exc:  # kernel failed to start, zmq trouble, ...
         run.failure = CellFailure(current["index"] + 1, type(exc).__name__, _last_line(str(exc)))
     run.elapsed = time.perf_counter() - t0
     return run, nb
+
 
 
 def _write_outputs(run: NotebookRun, nb, out_dir: Path, published_path: Path) -> None:
@@ -604,9 +533,7 @@ def _write_outputs(run: NotebookRun, nb, out_dir: Path, published_path: Path) ->
         heading = run.title
         for cell in nb.cells:
             if cell.cell_type == "markdown":
-                heads = [
-                    ln.lstrip("#").strip() for ln in cell.source.splitlines() if ln.startswith("#")
-                ]
+                heads = [ln.lstrip("#").strip() for ln in cell.source.splitlines() if ln.startswith("#")]
                 if heads:
                     heading = heads[-1]
                 continue
@@ -622,16 +549,9 @@ def _write_outputs(run: NotebookRun, nb, out_dir: Path, published_path: Path) ->
                 wanted.update({target.name})
                 output.setdefault("metadata", {})["pamident"] = {"anchor": f"fig-{k}"}
                 run.figures.append(FigureRef(k, target, thumb, page, f"fig-{k}", heading))
-        write_text(
-            page,
-            html.render_page(
-                nb,
-                source=f"notebooks/{run.source.name}",
-                when=time.strftime("%Y-%m-%d %H:%M"),
-                elapsed=run.elapsed,
-                failure=run.failure.line(run.source.name) if run.failure else "",
-            ),
-        )
+        write_text(page, html.render_page(
+            nb, source=f"notebooks/{run.source.name}", when=time.strftime("%Y-%m-%d %H:%M"),
+            elapsed=run.elapsed, failure=run.failure.line(run.source.name) if run.failure else ""))
         run.page = page
     # figures a previous build wrote for this notebook and this one did not
     fig_dir = _figure_files(out_dir, run.name, 1)[0].parent
@@ -643,17 +563,10 @@ def _write_outputs(run: NotebookRun, nb, out_dir: Path, published_path: Path) ->
         run.published = read_published(published_path).get("items", [])
 
 
-async def _run_all(
-    paths: Sequence[Path],
-    out_dir: Path,
-    *,
-    jobs: int,
-    timeout: float,
-    cache_dir: Path | None,
-    progress: ConsoleProgress | None,
-    parameters: Mapping[str, Any] | None = None,
-    recordings=None,
-) -> list[NotebookRun]:
+async def _run_all(paths: Sequence[Path], out_dir: Path, *, jobs: int, timeout: float,
+                   cache_dir: Path | None, progress: ConsoleProgress | None,
+                   parameters: Mapping[str, Any] | None = None,
+                   recordings=None) -> list[NotebookRun]:
     kmc = _kernel_manager_class()
     gate = asyncio.Semaphore(jobs)
     pub_dir = out_dir / "published"
@@ -672,20 +585,12 @@ async def _run_all(
             # (tests and CI export MPLBACKEND=Agg, under which plt.show() displays nothing)
             env["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"
             env.setdefault("PYDEVD_DISABLE_FILE_VALIDATION", "1")  # quiets a debugpy warning
-            run, nb = await _execute(
-                path,
-                out_dir,
-                timeout=timeout,
-                env=env,
-                progress=progress,
-                kernel_manager_class=kmc,
-                parameters=parameters,
-                recordings=recordings,
-            )
+            run, nb = await _execute(path, out_dir, timeout=timeout, env=env, progress=progress,
+                                     kernel_manager_class=kmc, parameters=parameters,
+                                     recordings=recordings)
             # HTML export is CPU work in this process: keep the event loop responsive
             await asyncio.get_running_loop().run_in_executor(
-                None, _write_outputs, run, nb, out_dir, published_path
-            )
+                None, _write_outputs, run, nb, out_dir, published_path)
             if progress is not None:
                 progress.done(run)
             return run
@@ -693,17 +598,12 @@ async def _run_all(
     return list(await asyncio.gather(*(one(p) for p in paths)))
 
 
-def build_report(
-    notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "notebooks",
-    out_dir: str | os.PathLike = "reports",
-    *,
-    jobs: int | None = None,
-    timeout: float = DEFAULT_TIMEOUT,
-    cache: bool = True,
-    progress: ConsoleProgress | None = None,
-    recordings: str | os.PathLike | None = None,
-    parameters: Mapping[str, Any] | None = None,
-) -> ReportResult:
+def build_report(notebooks: str | os.PathLike | Sequence[str | os.PathLike] = "notebooks",
+                 out_dir: str | os.PathLike = "reports", *, jobs: int | None = None,
+                 timeout: float = DEFAULT_TIMEOUT, cache: bool = True,
+                 progress: ConsoleProgress | None = None,
+                 recordings: str | os.PathLike | None = None,
+                 parameters: Mapping[str, Any] | None = None) -> ReportResult:
     """Execute the notebooks and write the report (see the module docstring).
 
     Parameters
@@ -759,43 +659,21 @@ def build_report(
     ensure_folder(out_dir)  # a read-only or blocked --out is one line, before any work
     # the notebooks as they were when the build started (nbclient never writes them back)
     inputs = list(paths) + ([f.path for f in recset.files] if recset is not None else [])
-    provenance = Provenance.of(
-        inputs,
-        {
-            "out_dir": str(out_dir),
-            "jobs": jobs,
-            "timeout_s": float(timeout),
-            "cache": bool(cache),
-            "recordings": None if recset is None else str(recordings),
-            "parameters": dict(parameters or {}),
-        },
-    )
+    provenance = Provenance.of(inputs, {"out_dir": str(out_dir), "jobs": jobs,
+                                        "timeout_s": float(timeout), "cache": bool(cache),
+                                        "recordings": None if recset is None else str(recordings),
+                                        "parameters": dict(parameters or {})})
     cache_dir = out_dir / ".cache" if cache else None
-    runs = asyncio.run(
-        _run_all(
-            paths,
-            out_dir,
-            jobs=jobs,
-            timeout=timeout,
-            cache_dir=cache_dir,
-            progress=progress,
-            parameters=parameters,
-            recordings=recset,
-        )
-    )
+    runs = asyncio.run(_run_all(paths, out_dir, jobs=jobs, timeout=timeout,
+                                cache_dir=cache_dir, progress=progress,
+                                parameters=parameters, recordings=recset))
     if cache_dir is not None and all(r.ok for r in runs):
         prune_cache(cache_dir, started)
-    result = ReportResult(
-        out_dir,
-        runs,
-        time.perf_counter() - t0,
-        jobs,
-        cache,
-        _provenance=provenance,
-        recordings=[] if recset is None else recset.to_dict(),
-        recordings_folder=None if recset is None else str(recordings),
-        ignored=[] if recset is None else list(recset.ignored),
-    )
+    result = ReportResult(out_dir, runs, time.perf_counter() - t0, jobs, cache,
+                          _provenance=provenance,
+                          recordings=[] if recset is None else recset.to_dict(),
+                          recordings_folder=None if recset is None else str(recordings),
+                          ignored=[] if recset is None else list(recset.ignored))
     write_text(result.index, html.render_index(result))
     write_json(out_dir / "report.json", result.to_dict())
     return result

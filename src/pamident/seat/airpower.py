@@ -65,28 +65,11 @@ from pamident.errors import DataError, UsageError, positive_number
 from pamident.muscle.models import Muscle, MuscleGeometry
 from pamident.units import BAR, P_ATM
 
-__all__ = [
-    "R_AIR",
-    "DEFAULT_BRAID_ANGLE",
-    "MIN_BRAID_ANGLE",
-    "MIN_VOLUME_FRACTION",
-    "VOLUME_STEP",
-    "DEFAULT_SUPPLY",
-    "braid_angle_of",
-    "rest_volume",
-    "muscle_volume",
-    "braid_constants",
-    "ideal_braid_volume",
-    "mass_flow",
-    "air_power",
-    "exergy_factor",
-    "air_exergy",
-    "air_energy",
-    "moving_average",
-    "peak_moving_average",
-    "time_step",
-    "UNIFORM_STEP_TOLERANCE",
-]
+__all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "MIN_VOLUME_FRACTION",
+           "VOLUME_STEP", "DEFAULT_SUPPLY", "braid_angle_of", "rest_volume", "muscle_volume",
+           "braid_constants", "ideal_braid_volume", "mass_flow", "air_power", "exergy_factor",
+           "air_exergy", "air_energy", "moving_average", "peak_moving_average", "time_step",
+           "UNIFORM_STEP_TOLERANCE"]
 
 #: Specific gas constant of dry air [J/(kg·K)].
 R_AIR = 287.05
@@ -118,15 +101,11 @@ def braid_angle_of(muscle: Muscle) -> float:
 
 def _muscle(muscle) -> Muscle:
     if not isinstance(muscle, Muscle):
-        raise UsageError(
-            "the volume by virtual work needs the muscle's force law: pass a Muscle "
-            f"(got {type(muscle).__name__})"
-        )
+        raise UsageError("the volume by virtual work needs the muscle's force law: pass a Muscle "
+                         f"(got {type(muscle).__name__})")
     if not getattr(muscle.model, "pressure_linear", False):
-        raise UsageError(
-            f"muscle model {muscle.model.name!r} is not linear in pressure: "
-            "dV/dl = −F/(p − p0) needs F = (p − p0)·g(l)"
-        )
+        raise UsageError(f"muscle model {muscle.model.name!r} is not linear in pressure: "
+                         "dV/dl = −F/(p − p0) needs F = (p − p0)·g(l)")
     return muscle
 
 
@@ -178,9 +157,9 @@ def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.nda
     grid = geom.l_m0 + VOLUME_STEP * np.arange(k_lo, k_hi + 1)
     g = np.asarray(muscle.gain(grid), dtype=float)
     seg = 0.5 * (g[1:] + g[:-1]) * np.diff(grid)
-    i0 = -k_lo  # grid[i0] == lm0
+    i0 = -k_lo                                      # grid[i0] == lm0
     cum = np.zeros(grid.size)
-    cum[i0 + 1 :] = np.cumsum(seg[i0:])
+    cum[i0 + 1:] = np.cumsum(seg[i0:])
     cum[:i0] = -np.cumsum(seg[:i0][::-1])[::-1]
     v0 = rest_volume(geom)
     vol = np.maximum(v0 - _interp_uniform(length, geom.l_m0, k_lo, cum), MIN_VOLUME_FRACTION * v0)
@@ -235,9 +214,8 @@ def braid_constants(geometry: MuscleGeometry | Muscle, braid_angle: float | None
     return b, n
 
 
-def ideal_braid_volume(
-    length, geometry: MuscleGeometry | Muscle, *, braid_angle: float | None = None
-) -> np.ndarray:
+def ideal_braid_volume(length, geometry: MuscleGeometry | Muscle, *,
+                       braid_angle: float | None = None) -> np.ndarray:
     """Volume of the ideal McKibben braid [m³], V(l) = l·(b² − l²)/(4π·n²) (for comparison).
 
     The braid is calibrated through (lm0, dm, βm) by :func:`braid_constants`, so
@@ -281,16 +259,8 @@ def _histories(time, p_gauge, length):
     return t, p, l
 
 
-def mass_flow(
-    time,
-    p_gauge,
-    length,
-    muscle: Muscle,
-    *,
-    temperature: float = 293.15,
-    polytropic_index: float = 1.0,
-    dead_volume: float = 0.0,
-) -> np.ndarray:
+def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
+              polytropic_index: float = 1.0, dead_volume: float = 0.0) -> np.ndarray:
     """Mass flow into each muscle [kg/s] (positive charging, negative exhausting).
 
     Parameters
@@ -377,17 +347,9 @@ def _summed(power, per_muscle):
     return power.reshape(power.shape[0], -1).sum(axis=1)
 
 
-def air_power(
-    time,
-    p_gauge,
-    length,
-    muscle: Muscle,
-    *,
-    temperature: float = 293.15,
-    polytropic_index: float = 1.0,
-    dead_volume: float = 0.0,
-    per_muscle: bool = False,
-) -> np.ndarray:
+def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
+              polytropic_index: float = 1.0, dead_volume: float = 0.0,
+              per_muscle: bool = False) -> np.ndarray:
     """Flow power of the air charged into the muscles [W]: P = Σ_i max(ṁ_i, 0)·R·T.
 
     For isothermal charging this is Σ_i max(d(p_i·V_i)/dt, 0): the absolute pressure times
@@ -417,15 +379,8 @@ def air_power(
     ndarray
         Power [W], shape (n,) (or like ``p_gauge`` with ``per_muscle``).
     """
-    mdot = mass_flow(
-        time,
-        p_gauge,
-        length,
-        muscle,
-        temperature=temperature,
-        polytropic_index=polytropic_index,
-        dead_volume=dead_volume,
-    )
+    mdot = mass_flow(time, p_gauge, length, muscle, temperature=temperature,
+                     polytropic_index=polytropic_index, dead_volume=dead_volume)
     return _summed(np.maximum(mdot, 0.0) * R_AIR * temperature, per_muscle)
 
 
@@ -440,24 +395,15 @@ def exergy_factor(supply_pressure: float = DEFAULT_SUPPLY, p0: float = P_ATM) ->
         Atmospheric pressure [Pa].
     """
     if not (math.isfinite(supply_pressure) and supply_pressure > p0):
-        raise UsageError(
-            f"supply_pressure must be an absolute pressure above {p0:g} Pa, got {supply_pressure!r}"
-        )
+        raise UsageError(f"supply_pressure must be an absolute pressure above {p0:g} Pa, "
+                         f"got {supply_pressure!r}")
     return math.log(supply_pressure / p0)
 
 
-def air_exergy(
-    time,
-    p_gauge,
-    length,
-    muscle: Muscle,
-    *,
-    supply_pressure: float = DEFAULT_SUPPLY,
-    temperature: float = 293.15,
-    polytropic_index: float = 1.0,
-    dead_volume: float = 0.0,
-    per_muscle: bool = False,
-) -> np.ndarray:
+def air_exergy(time, p_gauge, length, muscle: Muscle, *,
+               supply_pressure: float = DEFAULT_SUPPLY, temperature: float = 293.15,
+               polytropic_index: float = 1.0, dead_volume: float = 0.0,
+               per_muscle: bool = False) -> np.ndarray:
     """Isothermal exergy of the air charged into the muscles [W]: :func:`air_power`·ln(p_s/p0).
 
     Parameters
@@ -487,16 +433,9 @@ def air_exergy(
         Exergy flow [W].
     """
     factor = exergy_factor(supply_pressure, _muscle(muscle).geometry.p0)
-    return factor * air_power(
-        time,
-        p_gauge,
-        length,
-        muscle,
-        temperature=temperature,
-        polytropic_index=polytropic_index,
-        dead_volume=dead_volume,
-        per_muscle=per_muscle,
-    )
+    return factor * air_power(time, p_gauge, length, muscle, temperature=temperature,
+                              polytropic_index=polytropic_index, dead_volume=dead_volume,
+                              per_muscle=per_muscle)
 
 
 def air_energy(time, power) -> np.ndarray:
@@ -543,9 +482,8 @@ def moving_average(time, power, window: float = 1.0):
     if not np.all(np.isfinite(np.asarray(power, dtype=float))):
         raise DataError("power has non-finite values")
     if t[-1] - t[0] < window * (1 - 1e-9):
-        raise DataError(
-            f"the record ({t[-1] - t[0]:.3g} s) is shorter than the averaging window ({window:g} s)"
-        )
+        raise DataError(f"the record ({t[-1] - t[0]:.3g} s) is shorter than the averaging "
+                        f"window ({window:g} s)")
     energy = air_energy(t, power)
     ends = t >= t[0] + window * (1 - 1e-12)
     start_energy = np.interp(t[ends] - window, t, energy)

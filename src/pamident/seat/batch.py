@@ -37,15 +37,8 @@ from pamident.seat.plant import (
 from pamident.seat.seat import Seat
 from pamident.seat.valves import valve_target
 
-__all__ = [
-    "simulate_batch",
-    "PreparedRun",
-    "prepare_run",
-    "schedule_key",
-    "run_group",
-    "run_notes",
-    "BATCH_SIZE",
-]
+__all__ = ["simulate_batch", "PreparedRun", "prepare_run", "schedule_key", "run_group",
+           "run_notes", "BATCH_SIZE"]
 
 #: Seats stepped together in one kernel call by default: enough for their steps to
 #: overlap in the processor, few enough that the outputs (≈ 5 MB per seat and minute at
@@ -87,9 +80,8 @@ class PreparedRun:
     notes: tuple = ()
 
 
-def prepare_run(
-    platform, internal_rate: float = 10_000.0, seed: int = 0, engine: str = "auto"
-) -> PreparedRun:
+def prepare_run(platform, internal_rate: float = 10_000.0, seed: int = 0,
+                engine: str = "auto") -> PreparedRun:
     """Check the settings of a simulation and resolve the platform motion and the step.
 
     Parameters
@@ -115,11 +107,8 @@ def prepare_run(
         engine = "numba" if numba_available() else "numpy"
     if engine == "numba" and not numba_available():
         raise UsageError("engine 'numba' requested but numba is not installed; use engine='numpy'")
-    if not (
-        isinstance(internal_rate, (int, float))
-        and math.isfinite(internal_rate)
-        and internal_rate > 0
-    ):
+    if not (isinstance(internal_rate, (int, float)) and math.isfinite(internal_rate)
+            and internal_rate > 0):
         raise UsageError(f"internal_rate must be a positive number, got {internal_rate!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise UsageError(f"seed must be an integer ≥ 0, got {seed!r}")
@@ -134,15 +123,13 @@ def prepare_run(
         # one entry per internal step), so refuse before memory runs out, not after
         raise UsageError(
             f"{n_steps:.3g} internal steps ({motion.time[-1]:g} s at {rate_int:g} Hz) exceed "
-            f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate"
-        )
+            f"the limit of {MAX_STEPS:.0e}; shorten the record or lower internal_rate")
     notes: tuple[str, ...] = ()
     if motion.duration < AIR_POWER_WINDOW * (1 - 1e-9):
-        notes = (
-            f"the record ({motion.duration:.3g} s) is shorter than the "
-            f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power",
-        )
-    return PreparedRun(motion, engine, r, rate_int, n_steps, int(seed), float(internal_rate), notes)
+        notes = (f"the record ({motion.duration:.3g} s) is shorter than the "
+                 f"{AIR_POWER_WINDOW:g} s air-power window: no peak air power",)
+    return PreparedRun(motion, engine, r, rate_int, n_steps, int(seed), float(internal_rate),
+                       notes)
 
 
 def schedule_key(seat: Seat, rate_int: float) -> tuple:
@@ -161,14 +148,9 @@ def schedule_key(seat: Seat, rate_int: float) -> tuple:
     """
     p = seat.controller
     sampled = p.mode == "sampled"
-    return (
-        p.mode,
-        p.rate if sampled else None,
-        p.jitter if sampled else None,
-        p.latency if sampled else None,
-        p.input_noise if sampled else None,
-        int(round(seat.valve.dead_time * rate_int)) if p.mode != "hold" else None,
-    )
+    return (p.mode, p.rate if sampled else None, p.jitter if sampled else None,
+            p.latency if sampled else None, p.input_noise if sampled else None,
+            int(round(seat.valve.dead_time * rate_int)) if p.mode != "hold" else None)
 
 
 def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
@@ -200,15 +182,12 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
     seats = list(seats)
     keys = {schedule_key(seat, run.rate_int) for seat in seats}
     if len(keys) != 1:
-        raise UsageError(
-            "the seats of one kernel call must share the controller schedule "
-            "(mode, rate, jitter, latency, input noise, valve dead time)"
-        )
+        raise UsageError("the seats of one kernel call must share the controller schedule "
+                         "(mode, rate, jitter, latency, input noise, valve dead time)")
     first = seats[0]
     rng = np.random.default_rng(run.seed)
-    samp, appl, applv, noise_z, noise_v = _schedule(
-        first.controller, run.n_steps, run.rate_int, first.valve, rng
-    )
+    samp, appl, applv, noise_z, noise_v = _schedule(first.controller, run.n_steps, run.rate_int,
+                                                    first.valve, rng)
     tables: dict[tuple, tuple] = {}
     parts_g1, parts_g2, goff, glast, params, infos = [], [], [], [], [], []
     parts_e1, parts_e2, eon = [], [], []
@@ -216,7 +195,8 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
     for seat in seats:
         key = (id(seat.muscle), seat.passive.zb, seat.mounting.contraction)
         if key not in tables:
-            zgrid, g1, g2, info = gain_table(seat.muscle, seat.passive.zb, mounting=seat.mounting)
+            zgrid, g1, g2, info = gain_table(seat.muscle, seat.passive.zb,
+                                             mounting=seat.mounting)
             e1, e2 = elastic_table(seat.muscle, zgrid, mounting=seat.mounting)
             tables[key] = (zgrid, used, info, e1.size > 0)
             parts_g1.append(g1)
@@ -231,37 +211,15 @@ def run_group(run: PreparedRun, seats) -> tuple[np.ndarray, np.ndarray, list]:
         eon.append(int(elastic))
         infos.append(info)
         u_init = initial_command(seat.controller, seat.valve, seat.muscle.geometry.p0)
-        params.append(
-            kernel_params(
-                seat,
-                1.0 / run.rate_int,
-                zgrid[0],
-                (zgrid.size - 1) / (zgrid[-1] - zgrid[0]),
-                float(valve_target(u_init, seat.valve)),
-                u_init,
-            )
-        )
+        params.append(kernel_params(seat, 1.0 / run.rate_int, zgrid[0],
+                                    (zgrid.size - 1) / (zgrid[-1] - zgrid[0]),
+                                    float(valve_target(u_init, seat.valve)), u_init))
     acc = np.ascontiguousarray(run.motion.acceleration, dtype=float)
     vel = np.ascontiguousarray(run.motion.velocity, dtype=float)
-    out, outside = run_kernel_batch(
-        run.engine,
-        acc,
-        vel,
-        run.r,
-        np.concatenate(parts_g1),
-        np.concatenate(parts_g2),
-        goff,
-        glast,
-        params,
-        samp,
-        appl,
-        applv,
-        noise_z,
-        noise_v,
-        np.concatenate(parts_e1),
-        np.concatenate(parts_e2),
-        eon,
-    )
+    out, outside = run_kernel_batch(run.engine, acc, vel, run.r, np.concatenate(parts_g1),
+                                    np.concatenate(parts_g2), goff, glast, params, samp, appl,
+                                    applv, noise_z, noise_v, np.concatenate(parts_e1),
+                                    np.concatenate(parts_e2), eon)
     if not np.all(np.isfinite(out)):
         raise RunError("the simulation diverged (non-finite state); check the parameters")
     return out, outside, infos
@@ -281,24 +239,15 @@ def run_notes(run: PreparedRun, outside: int, table_info: dict) -> list[str]:
     """
     notes = list(run.notes)
     if outside:
-        notes.append(
-            f"the suspension left the tabulated stroke |z| ≤ "
-            f"{table_info['z_max_m'] * 1e3:.0f} mm in {int(outside)} internal steps; "
-            "muscle gains were held at the grid ends"
-        )
+        notes.append(f"the suspension left the tabulated stroke |z| ≤ "
+                     f"{table_info['z_max_m'] * 1e3:.0f} mm in {int(outside)} internal steps; "
+                     "muscle gains were held at the grid ends")
     return notes
 
 
-def simulate_batch(
-    platform,
-    seats,
-    *,
-    internal_rate: float = 10_000.0,
-    seed: int = 0,
-    engine: str = "auto",
-    series: bool = False,
-    batch_size: int = BATCH_SIZE,
-) -> list[SimulationResult]:
+def simulate_batch(platform, seats, *, internal_rate: float = 10_000.0, seed: int = 0,
+                   engine: str = "auto", series: bool = False, batch_size: int = BATCH_SIZE
+                   ) -> list[SimulationResult]:
     """Simulate many seats on one platform motion, in batches of the compiled kernel.
 
     Parameters
@@ -350,7 +299,7 @@ def simulate_batch(
     results: list = [None] * len(seats)
     for members in groups.values():
         for start in range(0, len(members), batch_size):
-            chunk = members[start : start + batch_size]
+            chunk = members[start:start + batch_size]
             for index, result in zip(chunk, _run_chunk(run, [seats[i] for i in chunk], series)):
                 results[index] = result
     return results
@@ -365,27 +314,18 @@ def _run_chunk(run: PreparedRun, seats: list, series: bool) -> list[SimulationRe
     motion = run.motion
     time = motion.time - motion.time[0]
     summaries, air, air_notes = run_summaries(
-        time,
-        motion.fs,
-        motion.acceleration,
-        out[:, col["acc"]],
-        out[:, col["z"]],
-        out[:, col["p1"]],
-        out[:, col["p2"]],
-        seats,
-        run.rate_int,
-    )
+        time, motion.fs, motion.acceleration, out[:, col["acc"]], out[:, col["z"]],
+        out[:, col["p1"]], out[:, col["p2"]], seats, run.rate_int)
     results = []
     for k, seat in enumerate(seats):
         notes = run_notes(run, int(outside[k]), tables[k]) + air_notes[k]
-        for note in notes[len(run.notes) :]:
+        for note in notes[len(run.notes):]:
             if note.startswith("the suspension left"):
                 warnings.warn(note, DataWarning, stacklevel=3)
         if series:
             # a copy, so that a kept result does not hold the whole batch's outputs
-            result = result_of(
-                run, seat, out[k].copy() if len(seats) > 1 else out[k], tables[k], notes
-            )
+            result = result_of(run, seat, out[k].copy() if len(seats) > 1 else out[k],
+                               tables[k], notes)
             result.__dict__["air_power"] = air[k]
         else:
             result = _summary_only(run, seat, tables[k], notes)
@@ -394,30 +334,14 @@ def _run_chunk(run: PreparedRun, seats: list, series: bool) -> list[SimulationRe
     return results
 
 
-def _summary_only(run: PreparedRun, seat: Seat, table_info: dict, notes: list) -> SimulationResult:
+def _summary_only(run: PreparedRun, seat: Seat, table_info: dict, notes: list
+                  ) -> SimulationResult:
     empty = np.zeros(0)
     return SimulationResult(
-        time=empty,
-        platform_acc=empty,
-        platform_vel=empty,
-        body_acc=empty,
-        body_vel=empty,
-        z=empty,
-        p1=empty,
-        p2=empty,
-        u1=empty,
-        u2=empty,
-        force_demand=empty,
-        force_achieved=empty,
-        z_measured=empty,
-        vel_measured=empty,
-        fs=run.motion.fs,
-        seat=seat,
-        internal_rate=run.rate_int,
-        requested_internal_rate=run.requested_internal_rate,
-        seed=run.seed,
-        engine=run.engine,
-        source=dict(run.motion.source),
-        gain_table=table_info,
-        notes=notes,
-    )
+        time=empty, platform_acc=empty, platform_vel=empty, body_acc=empty, body_vel=empty,
+        z=empty, p1=empty, p2=empty, u1=empty, u2=empty, force_demand=empty,
+        force_achieved=empty, z_measured=empty, vel_measured=empty, fs=run.motion.fs,
+        seat=seat, internal_rate=run.rate_int,
+        requested_internal_rate=run.requested_internal_rate, seed=run.seed,
+        engine=run.engine, source=dict(run.motion.source), gain_table=table_info,
+        notes=notes)

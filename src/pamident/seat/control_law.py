@@ -31,14 +31,8 @@ import numpy as np
 
 from pamident.params import ParamSet, param
 
-__all__ = [
-    "ControlGains",
-    "desired_force",
-    "ForceSplit",
-    "split_force",
-    "PressureCommand",
-    "command_pressures",
-]
+__all__ = ["ControlGains", "desired_force", "ForceSplit", "split_force", "PressureCommand",
+           "command_pressures"]
 
 
 @dataclass(frozen=True)
@@ -63,20 +57,10 @@ class ControlGains(ParamSet):
     family = "gains"
     what = "control gain"
 
-    ka1: float = param(
-        600.0,
-        "N*s/m",
-        symbol="ka1",
-        min=0.0,
-        description="gain on the absolute body velocity (sky-hook damping)",
-    )
-    ka2: float = param(
-        900.0,
-        "N/m",
-        symbol="ka2",
-        min=0.0,
-        description="gain on the suspension displacement (added stiffness)",
-    )
+    ka1: float = param(600.0, "N*s/m", symbol="ka1", min=0.0,
+                       description="gain on the absolute body velocity (sky-hook damping)")
+    ka2: float = param(900.0, "N/m", symbol="ka2", min=0.0,
+                       description="gain on the suspension displacement (added stiffness)")
 
 
 def desired_force(body_velocity, z, gains: ControlGains | None = None) -> np.ndarray:
@@ -97,9 +81,7 @@ def desired_force(body_velocity, z, gains: ControlGains | None = None) -> np.nda
         Desired net force on the body [N], positive forward (arrays broadcast).
     """
     gains = gains or ControlGains()
-    return -gains.ka1 * np.asarray(body_velocity, dtype=float) - gains.ka2 * np.asarray(
-        z, dtype=float
-    )
+    return -gains.ka1 * np.asarray(body_velocity, dtype=float) - gains.ka2 * np.asarray(z, dtype=float)
 
 
 class ForceSplit(NamedTuple):
@@ -183,9 +165,6 @@ def command_pressures(fax1, fax2, z, muscle=None, mounting=None) -> PressureComm
     l1, l2 = (mounting or Mounting()).lengths(muscle, z)
     inv1 = muscle.inverse_pressure(fax1, l1)
     inv2 = muscle.inverse_pressure(fax2, l2)
-    return PressureCommand(
-        inv1.pressure,
-        inv2.pressure,
-        np.stack([inv1.saturated, inv2.saturated], axis=-1),
-        np.stack([inv1.infeasible, inv2.infeasible], axis=-1),
-    )
+    return PressureCommand(inv1.pressure, inv2.pressure,
+                           np.stack([inv1.saturated, inv2.saturated], axis=-1),
+                           np.stack([inv1.infeasible, inv2.infeasible], axis=-1))

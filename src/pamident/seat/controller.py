@@ -58,17 +58,8 @@ from pamident.firmware.timing import atmega328p_rate_latency
 from pamident.params import ParamSet, param
 from pamident.units import P_ATM
 
-__all__ = [
-    "MODES",
-    "ControllerProfile",
-    "PROFILES",
-    "get_profile",
-    "sensor_voltage",
-    "adc_read",
-    "reading_to_value",
-    "measure",
-    "dac_output",
-]
+__all__ = ["MODES", "ControllerProfile", "PROFILES", "get_profile", "sensor_voltage",
+           "adc_read", "reading_to_value", "measure", "dac_output"]
 
 # Measured, not assumed: the firmware's loop rate and latency (docs/firmware.md).
 _ATMEGA_RATE_HZ, _ATMEGA_LATENCY = atmega328p_rate_latency()
@@ -129,22 +120,16 @@ class ControllerProfile(ParamSet):
     derived_keys = ("mean_delay_s", "z_resolution_m", "vel_resolution_mps", "dac_lsb_V")
 
     name: str = param("custom", description="profile name")
-    mode: str = param(
-        "sampled",
-        choices=MODES,
-        description="sampled (digital chain), continuous (true state) or hold",
-    )
+    mode: str = param("sampled", choices=MODES,
+                      description="sampled (digital chain), continuous (true state) or hold")
     rate: float = param(1000.0, "Hz", symbol="fc", min=0.0, description="control loop rate")
-    latency: int = param(
-        1, "samples", min=0, max=32, description="computation latency in loop samples"
-    )
+    latency: int = param(1, "samples", min=0, max=32,
+                         description="computation latency in loop samples")
     jitter: float = param(0.0, "s", min=0.0, description="timing jitter of the loop instants (rms)")
-    z_range: tuple[float, float] = param(
-        (-0.05, 0.05), "m", description="displacement mapped onto the sensor span"
-    )
-    vel_range: tuple[float, float] = param(
-        (-1.0, 1.0), "m/s", description="body velocity mapped onto the sensor span"
-    )
+    z_range: tuple[float, float] = param((-0.05, 0.05), "m",
+                                         description="displacement mapped onto the sensor span")
+    vel_range: tuple[float, float] = param((-1.0, 1.0), "m/s",
+                                           description="body velocity mapped onto the sensor span")
     sensor_span: tuple[float, float] = param((0.0, 10.0), "V", description="sensor output span")
     divider: float = param(1.0, "1", min=0.0, description="ratio of the divider before the ADC")
     adc_bits: int = param(16, "bit", min=0, max=32, description="ADC resolution (0: none)")
@@ -152,12 +137,10 @@ class ControllerProfile(ParamSet):
     dac_bits: int = param(16, "bit", min=0, max=32, description="DAC resolution (0: none)")
     dac_range: float = param(10.0, "V", min=0.0, description="DAC full-scale output")
     amp_gain: float = param(1.0, "1", min=0.0, description="gain of the amplifier after the DAC")
-    input_noise: float = param(
-        0.0, "V", min=0.0, description="electrical noise on each sensor line (rms)"
-    )
-    hold_pressure: float = param(
-        P_ATM, "Pa", min=0.0, description="absolute pressure commanded in hold mode"
-    )
+    input_noise: float = param(0.0, "V", min=0.0,
+                               description="electrical noise on each sensor line (rms)")
+    hold_pressure: float = param(P_ATM, "Pa", min=0.0,
+                                 description="absolute pressure commanded in hold mode")
     description: str = param("", description="one line shown in reports")
 
     def __post_init__(self):
@@ -165,13 +148,11 @@ class ControllerProfile(ParamSet):
         if self.mode == "sampled":
             for name in ("rate", "divider", "adc_ref", "dac_range", "amp_gain"):
                 if not getattr(self, name) > 0:
-                    raise UsageError(
-                        f"controller {name} must be a positive number, got {getattr(self, name)!r}"
-                    )
+                    raise UsageError(f"controller {name} must be a positive number, got "
+                                     f"{getattr(self, name)!r}")
             if self.jitter >= 0.5 / self.rate:
-                raise UsageError(
-                    f"controller jitter {self.jitter:g} s must be below half a loop period"
-                )
+                raise UsageError(f"controller jitter {self.jitter:g} s must be below half a "
+                                 "loop period")
 
     # -- derived quantities ------------------------------------------------------------
     @property
@@ -212,12 +193,8 @@ class ControllerProfile(ParamSet):
     def to_dict(self) -> dict:
         """All fields as a plain dict (JSON-ready), plus the derived resolutions."""
         d = super().to_dict()
-        d.update(
-            mean_delay_s=self.mean_delay,
-            z_resolution_m=self.z_resolution,
-            vel_resolution_mps=self.vel_resolution,
-            dac_lsb_V=self.dac_lsb,
-        )
+        d.update(mean_delay_s=self.mean_delay, z_resolution_m=self.z_resolution,
+                 vel_resolution_mps=self.vel_resolution, dac_lsb_V=self.dac_lsb)
         return d
 
     def __str__(self) -> str:
@@ -225,13 +202,11 @@ class ControllerProfile(ParamSet):
             return f"{self.name}: no control, valves held at {self.hold_pressure / 1e5:.4g} bar (commanded)"
         if self.mode == "continuous":
             return f"{self.name}: continuous, noise-free controller at the internal rate"
-        return (
-            f"{self.name}: {self.rate:g} Hz, latency {self.latency}, jitter "
-            f"{self.jitter * 1e6:g} µs, ADC {self.adc_bits} bit "
-            f"(z step {self.z_resolution * 1e3:.3g} mm, v step {self.vel_resolution * 1e3:.3g} mm/s), "
-            f"DAC {self.dac_bits} bit (u step {self.dac_lsb * 1e3:.3g} mV), "
-            f"noise {self.input_noise * 1e3:g} mV rms"
-        )
+        return (f"{self.name}: {self.rate:g} Hz, latency {self.latency}, jitter "
+                f"{self.jitter * 1e6:g} µs, ADC {self.adc_bits} bit "
+                f"(z step {self.z_resolution * 1e3:.3g} mm, v step {self.vel_resolution * 1e3:.3g} mm/s), "
+                f"DAC {self.dac_bits} bit (u step {self.dac_lsb * 1e3:.3g} mV), "
+                f"noise {self.input_noise * 1e3:g} mV rms")
 
 
 def _span(span) -> float:
@@ -241,57 +216,24 @@ def _span(span) -> float:
 #: The shipped profiles (see the module docstring for the assumptions behind them).
 PROFILES: dict[str, ControllerProfile] = {
     "atmega328p": ControllerProfile(
-        name="atmega328p",
-        mode="sampled",
-        rate=_ATMEGA_RATE_HZ,
-        latency=_ATMEGA_LATENCY,
-        jitter=20e-6,
-        divider=0.5,
-        adc_bits=10,
-        adc_ref=5.0,
-        dac_bits=12,
-        dac_range=5.0,
-        amp_gain=2.0,
+        name="atmega328p", mode="sampled", rate=_ATMEGA_RATE_HZ, latency=_ATMEGA_LATENCY, jitter=20e-6,
+        divider=0.5, adc_bits=10, adc_ref=5.0, dac_bits=12, dac_range=5.0, amp_gain=2.0,
         input_noise=0.002,
-        description="custom Atmega328p board: 10-bit ADC behind a 1:2 divider, 12-bit I2C DACs ×2, ~1 kHz",
-    ),
+        description="custom Atmega328p board: 10-bit ADC behind a 1:2 divider, 12-bit I2C DACs ×2, ~1 kHz"),
     "crio9074": ControllerProfile(
-        name="crio9074",
-        mode="sampled",
-        rate=2000.0,
-        latency=1,
-        jitter=1e-6,
-        divider=1.0,
-        adc_bits=16,
-        adc_ref=10.0,
-        dac_bits=16,
-        dac_range=10.0,
-        amp_gain=1.0,
+        name="crio9074", mode="sampled", rate=2000.0, latency=1, jitter=1e-6,
+        divider=1.0, adc_bits=16, adc_ref=10.0, dac_bits=16, dac_range=10.0, amp_gain=1.0,
         input_noise=0.010,
-        description="NI CompactRIO-9074: 16-bit 0-10 V input and output modules, 2 kHz loop",
-    ),
+        description="NI CompactRIO-9074: 16-bit 0-10 V input and output modules, 2 kHz loop"),
     "ideal": ControllerProfile(
-        name="ideal",
-        mode="continuous",
-        latency=0,
-        adc_bits=0,
-        dac_bits=0,
-        description="continuous, noise-free controller evaluated at the internal rate",
-    ),
+        name="ideal", mode="continuous", latency=0, adc_bits=0, dac_bits=0,
+        description="continuous, noise-free controller evaluated at the internal rate"),
     "passive": ControllerProfile(
-        name="passive",
-        mode="hold",
-        latency=0,
-        hold_pressure=P_ATM,
-        description="no control: both muscles held at the set level (u = p0/km)",
-    ),
+        name="passive", mode="hold", latency=0, hold_pressure=P_ATM,
+        description="no control: both muscles held at the set level (u = p0/km)"),
     "vented": ControllerProfile(
-        name="vented",
-        mode="hold",
-        latency=0,
-        hold_pressure=0.0,
-        description="no control: both muscles vented to atmosphere",
-    ),
+        name="vented", mode="hold", latency=0, hold_pressure=0.0,
+        description="no control: both muscles vented to atmosphere"),
 }
 
 
@@ -322,23 +264,19 @@ def get_profile(profile: str | ControllerProfile = "atmega328p", **overrides) ->
         try:
             base = PROFILES[str(profile)]
         except KeyError:
-            raise UsageError(
-                f"unknown controller {profile!r}; choose one of {', '.join(PROFILES)}"
-            ) from None
+            raise UsageError(f"unknown controller {profile!r}; choose one of "
+                             f"{', '.join(PROFILES)}") from None
     known = set(ControllerProfile.names())
     bad = sorted(set(overrides) - known)
     if bad:
-        raise UsageError(
-            f"controller profiles have no field(s) {', '.join(bad)}; "
-            f"they have {', '.join(sorted(known))}"
-        )
+        raise UsageError(f"controller profiles have no field(s) {', '.join(bad)}; "
+                         f"they have {', '.join(sorted(known))}")
     if overrides and "name" not in overrides:
         overrides["name"] = f"{base.name}*"
     return replace(base, **overrides) if overrides else base
 
 
 # -- the measurement and output chain, as functions of arrays ---------------------------
-
 
 def sensor_voltage(value, value_range, profile: ControllerProfile) -> np.ndarray:
     """Output of a sensor mapping ``value_range`` linearly onto the profile's span [V].

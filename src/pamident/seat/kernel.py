@@ -37,50 +37,16 @@ from typing import Any
 from pamident.seat.control_law import ControlGains
 from pamident.seat.passive import PassiveParams, passive_force_scalar, register_numba
 
-__all__ = [
-    "KernelParams",
-    "DERIVED_FIELDS",
-    "kernel_params",
-    "pack_params",
-    "numba_available",
-    "run_kernel",
-    "run_kernel_batch",
-    "pending_slots",
-    "OUTPUTS",
-    "MODE_CODES",
-]
+__all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params",
+           "numba_available", "run_kernel", "run_kernel_batch", "pending_slots", "OUTPUTS",
+           "MODE_CODES"]
 
 #: Quantities the kernel needs beyond the passive and gain specs, derived by
 #: :func:`kernel_params` from the valve, the controller, the muscle and the step.
 DERIVED_FIELDS = (
-    "dt",
-    "inv_m1",
-    "alag",
-    "pvmax",
-    "km",
-    "umax",
-    "p0",
-    "pmaxabs",
-    "mode",
-    "zlo",
-    "zspan",
-    "vlo",
-    "vspan",
-    "s0",
-    "sspan",
-    "s1",
-    "div",
-    "alsb",
-    "amax",
-    "dlsb",
-    "dmax",
-    "amp",
-    "p1i",
-    "p2i",
-    "u1i",
-    "u2i",
-    "tlo",
-    "tinvh",
+    "dt", "inv_m1", "alag", "pvmax", "km", "umax", "p0", "pmaxabs", "mode",
+    "zlo", "zspan", "vlo", "vspan", "s0", "sspan", "s1", "div", "alsb", "amax",
+    "dlsb", "dmax", "amp", "p1i", "p2i", "u1i", "u2i", "tlo", "tinvh",
 )
 
 #: The kernel's parameter record: every passive and gain parameter by its spec name,
@@ -132,18 +98,8 @@ def _gains_table(z, g1, g2, off, last, zlo, inv_h):
 
 def _passive_at(z, zdot, P, b):
     """Passive force [N] of the seat whose parameters start at ``P[b]``."""
-    return _PF(
-        z,
-        zdot,
-        P[b + _F.kc],
-        P[b + _F.zb],
-        P[b + _F.kb],
-        P[b + _F.kb3],
-        P[b + _F.cb],
-        P[b + _F.fd0],
-        P[b + _F.v0],
-        P[b + _F.c],
-    )
+    return _PF(z, zdot, P[b + _F.kc], P[b + _F.zb], P[b + _F.kb], P[b + _F.kb3],
+               P[b + _F.cb], P[b + _F.fd0], P[b + _F.v0], P[b + _F.c])
 
 
 # The kernel calls these through module globals; the numba engine rebinds them to compiled
@@ -153,31 +109,8 @@ _GAINS = _gains_table
 _PASSIVE = _passive_at
 
 
-def _kernel(
-    acc,
-    vel,
-    r,
-    g1,
-    g2,
-    goff,
-    glast,
-    P,
-    samp,
-    appl,
-    applv,
-    noise_z,
-    noise_v,
-    pend_u1,
-    pend_u2,
-    pend_f,
-    slots,
-    S,
-    out,
-    outside,
-    e1,
-    e2,
-    eon,
-):
+def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noise_v,
+            pend_u1, pend_u2, pend_f, slots, S, out, outside, e1, e2, eon):
     """Fixed-step closed-loop simulation of K seats; see the module docstring.
 
     ``e1``, ``e2`` tabulate the muscles' elastic terms in the layout of ``g1``, ``g2``
@@ -216,16 +149,13 @@ def _kernel(
         outside[k] = 0
         ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
         if eon[k]:
-            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
-            S[q + _S_AR] = (
-                _PASSIVE(0.0, 0.0, P, b)
-                + max(S[q + _S_P1] * ga - ea, 0.0)
-                - max(S[q + _S_P2] * gb - eb, 0.0)
-            ) * P[b + _F.inv_m1] - acc[0]
+            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                  P[b + _F.tinvh])
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + max(S[q + _S_P1] * ga - ea, 0.0)
+                             - max(S[q + _S_P2] * gb - eb, 0.0)) * P[b + _F.inv_m1] - acc[0])
         else:
-            S[q + _S_AR] = (_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb) * P[
-                b + _F.inv_m1
-            ] - acc[0]
+            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
+                            * P[b + _F.inv_m1] - acc[0])
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -281,9 +211,8 @@ def _kernel(
                     fstar = -P[b + _F.ka1] * vm - P[b + _F.ka2] * zm
                     fa1 = max(fstar, 0.0)
                     fa2 = max(-fstar, 0.0)
-                    ca, cb2, flag = _GAINS(
-                        zm, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh]
-                    )
+                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], P[b + _F.tlo],
+                                           P[b + _F.tinvh])
                     p0 = P[b + _F.p0]
                     pmaxabs = P[b + _F.pmaxabs]
                     km = P[b + _F.km]
@@ -291,9 +220,8 @@ def _kernel(
                     q1 = p0
                     q2 = p0
                     if eon[k]:
-                        cea, ceb, flag = _GAINS(
-                            zm, e1, e2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh]
-                        )
+                        cea, ceb, flag = _GAINS(zm, e1, e2, goff[k], glast[k],
+                                                P[b + _F.tlo], P[b + _F.tinvh])
                         fa1 = fa1 + cea if fa1 > 0.0 else 0.0
                         fa2 = fa2 + ceb if fa2 > 0.0 else 0.0
                     if fa1 > 0.0:
@@ -346,14 +274,14 @@ def _kernel(
                 zd = S[q + _S_ZD]
                 p1 = S[q + _S_P1]
                 p2 = S[q + _S_P2]
-                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
+                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo],
+                                      P[b + _F.tinvh])
                 fm = p1 * ga - p2 * gb
                 if eon[k]:
-                    ea, eb, flag = _GAINS(
-                        z, e1, e2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh]
-                    )
+                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                          P[b + _F.tinvh])
                     fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
-                o = k * _NOUT * n_in + i  # seat k's column c at o + c·n_in
+                o = k * _NOUT * n_in + i   # seat k's column c at o + c·n_in
                 out[o + _O_Z * n_in] = z
                 out[o + _O_ZD * n_in] = zd
                 out[o + _O_ACC * n_in] = (_PASSIVE(z, zd, P, b) + fm) * P[b + _F.inv_m1]
@@ -389,10 +317,10 @@ def _kernel(
             ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
             outside[k] += flag
             if eon[k]:
-                ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
-                acc_rel = (
-                    _PASSIVE(z, vpred, P, b) + max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
-                ) * P[b + _F.inv_m1] - ap
+                ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
+                                      P[b + _F.tinvh])
+                acc_rel = ((_PASSIVE(z, vpred, P, b) + max(p1 * ga - ea, 0.0)
+                            - max(p2 * gb - eb, 0.0)) * P[b + _F.inv_m1] - ap)
             else:
                 acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
             S[q + _S_Z] = z
@@ -448,9 +376,8 @@ def _drop_stale_cache(kernel, *helpers) -> None:
         stamp = Path(caches[0]._cache_path) / "pamident_kernel.stamp"
     except AttributeError:  # a numba without this cache layout: nothing to guard
         return
-    digest = hashlib.sha256(
-        Path(passive.__file__).read_bytes() + Path(__file__).read_bytes()
-    ).hexdigest()
+    digest = hashlib.sha256(Path(passive.__file__).read_bytes()
+                            + Path(__file__).read_bytes()).hexdigest()
     try:
         if stamp.exists() and stamp.read_text() == digest:
             return
@@ -468,9 +395,8 @@ def _python_kernel():
     return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
 
 
-def kernel_params(
-    seat, dt: float, grid_lo: float, grid_inv_step: float, p_init: float, u_init: float
-) -> KernelParams:
+def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init: float,
+                  u_init: float) -> KernelParams:
     """The kernel's parameter record for ``seat`` at internal step ``dt``.
 
     Parameters
@@ -490,35 +416,18 @@ def kernel_params(
     """
     profile, valve, geom = seat.controller, seat.valve, seat.muscle.geometry
     derived = dict(
-        dt=dt,
-        inv_m1=1.0 / seat.passive.m1,
-        alag=valve.lag_factor(dt),
-        pvmax=valve.p_max_gauge,
-        km=valve.km,
-        umax=valve.u_max,
-        p0=geom.p0,
-        pmaxabs=geom.p_max,
-        mode=float(MODE_CODES[profile.mode]),
-        zlo=profile.z_range[0],
-        zspan=profile.z_range[1] - profile.z_range[0],
-        vlo=profile.vel_range[0],
-        vspan=profile.vel_range[1] - profile.vel_range[0],
-        s0=profile.sensor_span[0],
-        sspan=profile.sensor_span[1] - profile.sensor_span[0],
-        s1=profile.sensor_span[1],
-        div=profile.divider,
+        dt=dt, inv_m1=1.0 / seat.passive.m1, alag=valve.lag_factor(dt),
+        pvmax=valve.p_max_gauge, km=valve.km,
+        umax=valve.u_max, p0=geom.p0, pmaxabs=geom.p_max, mode=float(MODE_CODES[profile.mode]),
+        zlo=profile.z_range[0], zspan=profile.z_range[1] - profile.z_range[0],
+        vlo=profile.vel_range[0], vspan=profile.vel_range[1] - profile.vel_range[0],
+        s0=profile.sensor_span[0], sspan=profile.sensor_span[1] - profile.sensor_span[0],
+        s1=profile.sensor_span[1], div=profile.divider,
         alsb=profile.adc_ref / 2**profile.adc_bits if profile.adc_bits else 0.0,
         amax=float(2**profile.adc_bits - 1),
         dlsb=profile.dac_range / 2**profile.dac_bits if profile.dac_bits else 0.0,
-        dmax=float(2**profile.dac_bits - 1),
-        amp=profile.amp_gain,
-        p1i=p_init,
-        p2i=p_init,
-        u1i=u_init,
-        u2i=u_init,
-        tlo=grid_lo,
-        tinvh=grid_inv_step,
-    )
+        dmax=float(2**profile.dac_bits - 1), amp=profile.amp_gain,
+        p1i=p_init, p2i=p_init, u1i=u_init, u2i=u_init, tlo=grid_lo, tinvh=grid_inv_step)
     values = {**seat.passive.values(), **seat.gains.values(), **derived}
     return KernelParams(**{k: float(values[k]) for k in _FIELDS})
 
@@ -542,9 +451,8 @@ def pack_params(records):
         raise ValueError("pack_params needs at least one parameter record")
     for name in ("dt", "mode"):
         if np.any(table[:, getattr(_F, name)] != table[0, getattr(_F, name)]):
-            raise ValueError(
-                "the seats of one kernel call must share the internal step and the controller mode"
-            )
+            raise ValueError("the seats of one kernel call must share the internal step "
+                             "and the controller mode")
     return np.ascontiguousarray(table.ravel())
 
 
@@ -571,25 +479,8 @@ def pending_slots(samp, applv) -> int:
     return 1 << (need - 1).bit_length()
 
 
-def run_kernel_batch(
-    engine: str,
-    acc,
-    vel,
-    r: int,
-    g1,
-    g2,
-    goff,
-    glast,
-    params,
-    samp,
-    appl,
-    applv,
-    noise_z,
-    noise_v,
-    e1=None,
-    e2=None,
-    eon=None,
-):
+def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params, samp,
+                     appl, applv, noise_z, noise_v, e1=None, e2=None, eon=None):
     """Run the kernel for K seats that share one platform motion and one schedule.
 
     Parameters
@@ -639,106 +530,30 @@ def run_kernel_batch(
         outside = np.zeros(n_sets, np.int64)
         pend = np.zeros((3, n_sets * slots))
         state = np.zeros(n_sets * _NS)
-        _numba_kernel()(
-            acc,
-            vel,
-            r,
-            g1,
-            g2,
-            goff,
-            glast,
-            flat,
-            samp,
-            appl,
-            applv,
-            noise_z,
-            noise_v,
-            pend[0],
-            pend[1],
-            pend[2],
-            slots,
-            state,
-            out,
-            outside,
-            e1,
-            e2,
-            eon,
-        )
+        _numba_kernel()(acc, vel, r, g1, g2, goff, glast, flat, samp, appl, applv, noise_z,
+                        noise_v, pend[0], pend[1], pend[2], slots, state, out, outside,
+                        e1, e2, eon)
         return out.reshape(n_sets, _NOUT, n_in), outside
     # plain lists and Python floats: the interpreter is several times faster on them
     # than on numpy scalars
-    lists = [
-        np.asarray(a).tolist()
-        for a in (acc, vel, g1, g2, goff, glast, samp, appl, applv, noise_z, noise_v, e1, e2, eon)
-    ]
-    (
-        acc_l,
-        vel_l,
-        g1_l,
-        g2_l,
-        goff_l,
-        glast_l,
-        samp_l,
-        appl_l,
-        applv_l,
-        nz_l,
-        nv_l,
-        e1_l,
-        e2_l,
-        eon_l,
-    ) = lists
+    lists = [np.asarray(a).tolist() for a in (acc, vel, g1, g2, goff, glast, samp, appl,
+                                               applv, noise_z, noise_v, e1, e2, eon)]
+    (acc_l, vel_l, g1_l, g2_l, goff_l, glast_l, samp_l, appl_l, applv_l, nz_l, nv_l,
+     e1_l, e2_l, eon_l) = lists
     flat_l = flat.tolist()
     out_l = [0.0] * (n_sets * n_in * _NOUT)
     pend_l = [[0.0] * (n_sets * slots) for _ in range(3)]
     state_l = [0.0] * (n_sets * _NS)
     outside_l = [0] * n_sets
-    _python_kernel()(
-        acc_l,
-        vel_l,
-        r,
-        g1_l,
-        g2_l,
-        goff_l,
-        glast_l,
-        flat_l,
-        samp_l,
-        appl_l,
-        applv_l,
-        nz_l,
-        nv_l,
-        pend_l[0],
-        pend_l[1],
-        pend_l[2],
-        slots,
-        state_l,
-        out_l,
-        outside_l,
-        e1_l,
-        e2_l,
-        eon_l,
-    )
-    return (
-        np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
-        np.asarray(outside_l, dtype=np.int64),
-    )
+    _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
+                     applv_l, nz_l, nv_l, pend_l[0], pend_l[1], pend_l[2], slots, state_l, out_l,
+                     outside_l, e1_l, e2_l, eon_l)
+    return (np.asarray(out_l, dtype=float).reshape(n_sets, _NOUT, n_in),
+            np.asarray(outside_l, dtype=np.int64))
 
 
-def run_kernel(
-    engine: str,
-    acc,
-    vel,
-    r: int,
-    g1,
-    g2,
-    ph: KernelParams,
-    samp,
-    appl,
-    applv,
-    noise_z,
-    noise_v,
-    e1=None,
-    e2=None,
-):
+def run_kernel(engine: str, acc, vel, r: int, g1, g2, ph: KernelParams, samp, appl, applv,
+               noise_z, noise_v, e1=None, e2=None):
     """Run the kernel for one seat; returns the outputs (n_in × len(OUTPUTS)) and the
     number of internal steps spent beyond the tabulated stroke.
 
@@ -764,23 +579,7 @@ def run_kernel(
         (:func:`pamident.seat.plant.elastic_table`); none (or empty) for e = 0.
     """
     elastic = e1 is not None and len(e1) > 0
-    out, outside = run_kernel_batch(
-        engine,
-        acc,
-        vel,
-        r,
-        g1,
-        g2,
-        [0],
-        [len(g1) - 1],
-        [ph],
-        samp,
-        appl,
-        applv,
-        noise_z,
-        noise_v,
-        e1,
-        e2,
-        [1 if elastic else 0],
-    )
+    out, outside = run_kernel_batch(engine, acc, vel, r, g1, g2, [0], [len(g1) - 1], [ph],
+                                    samp, appl, applv, noise_z, noise_v, e1, e2,
+                                    [1 if elastic else 0])
     return out[0].T, int(outside[0])

@@ -95,7 +95,8 @@ def air_power_rows(time, p1, p2, z, muscle, mounting=None):
     lengths = np.empty((n, 2 * n_runs))
     pressures[:, 0::2], pressures[:, 1::2] = p1.T, p2.T
     lengths[:, 0::2], lengths[:, 1::2] = np.asarray(l1).T, np.asarray(l2).T
-    power = air_power(np.asarray(time, dtype=float), pressures, lengths, muscle, per_muscle=True)
+    power = air_power(np.asarray(time, dtype=float), pressures, lengths, muscle,
+                      per_muscle=True)
     return np.ascontiguousarray((power[:, 0::2] + power[:, 1::2]).T)
 
 
@@ -122,30 +123,15 @@ def _weighted(platform_acc, body_acc, fs):
     try:
         from pamident.signals.comfort import weighted_rms, weighted_rms_rows
     except ImportError:
-        return (
-            "none (plain rms: pamident.signals.comfort unavailable)",
-            _rms(platform_acc),
-            [_rms(row) for row in body_acc],
-        )
-    return (
-        "Wd",
-        weighted_rms(platform_acc, fs, "Wd"),
-        [float(a) for a in weighted_rms_rows(body_acc, fs, "Wd")],
-    )
+        return ("none (plain rms: pamident.signals.comfort unavailable)",
+                _rms(platform_acc), [_rms(row) for row in body_acc])
+    return ("Wd", weighted_rms(platform_acc, fs, "Wd"),
+            [float(a) for a in weighted_rms_rows(body_acc, fs, "Wd")])
 
 
-def run_summaries(
-    time,
-    fs: float,
-    platform_acc,
-    body_acc,
-    z,
-    p1,
-    p2,
-    seats: Sequence,
-    internal_rate: float,
-    air_power=None,
-) -> tuple[list[dict[str, Any]], list[np.ndarray], list[list[str]]]:
+def run_summaries(time, fs: float, platform_acc, body_acc, z, p1, p2, seats: Sequence,
+                  internal_rate: float,
+                  air_power=None) -> tuple[list[dict[str, Any]], list[np.ndarray], list[list[str]]]:
     """Key figures of K runs driven by one platform motion.
 
     Parameters
@@ -198,28 +184,26 @@ def run_summaries(
         entries = contact_entries(zz[k], seat.passive.zb)
         # the exergy is the flow power times a constant: the same window peaks for both
         peak = _peak_air_power(time, air[k], duration)
-        out.append(
-            {
-                "controller": seat.controller.name,
-                "duration_s": duration,
-                "fs_Hz": fs,
-                "internal_rate_Hz": internal_rate,
-                "weighting": weighting,
-                "platform_aw_mps2": aw_p,
-                "body_aw_mps2": aw_b[k],
-                "seat": aw_b[k] / aw_p if aw_p > 0 else float("nan"),
-                "platform_rms_mps2": rms_p,
-                "body_rms_mps2": _rms(body[k]),
-                "max_abs_z_mm": float(np.max(np.abs(zz[k]))) * 1e3,
-                "endstop_contacts": entries,
-                "time_in_contact_s": float(np.count_nonzero(contact)) / fs,
-                "peak_air_power_W": peak,
-                "peak_air_exergy_W": peak * _exergy_factor(seat),
-                "air_power_window_s": AIR_POWER_WINDOW,
-                "mean_air_power_W": float(np.mean(air[k])),
-                "max_pressure_bar": float(max(pp1[k].max(), pp2[k].max())) / BAR,
-            }
-        )
+        out.append({
+            "controller": seat.controller.name,
+            "duration_s": duration,
+            "fs_Hz": fs,
+            "internal_rate_Hz": internal_rate,
+            "weighting": weighting,
+            "platform_aw_mps2": aw_p,
+            "body_aw_mps2": aw_b[k],
+            "seat": aw_b[k] / aw_p if aw_p > 0 else float("nan"),
+            "platform_rms_mps2": rms_p,
+            "body_rms_mps2": _rms(body[k]),
+            "max_abs_z_mm": float(np.max(np.abs(zz[k]))) * 1e3,
+            "endstop_contacts": entries,
+            "time_in_contact_s": float(np.count_nonzero(contact)) / fs,
+            "peak_air_power_W": peak,
+            "peak_air_exergy_W": peak * _exergy_factor(seat),
+            "air_power_window_s": AIR_POWER_WINDOW,
+            "mean_air_power_W": float(np.mean(air[k])),
+            "max_pressure_bar": float(max(pp1[k].max(), pp2[k].max())) / BAR,
+        })
     return out, air, notes
 
 

@@ -51,9 +51,8 @@ class PlatformMotion:
         return float(self.time[-1] - self.time[0])
 
 
-def band_limited_noise(
-    duration: float = 60.0, fs: float = 1000.0, band=(0.5, 20.0), rms: float = 1.0, seed: int = 0
-) -> PlatformMotion:
+def band_limited_noise(duration: float = 60.0, fs: float = 1000.0, band=(0.5, 20.0),
+                       rms: float = 1.0, seed: int = 0) -> PlatformMotion:
     """A seeded, flat-spectrum, band-limited random platform motion (for tests and demos).
 
     Parameters
@@ -79,10 +78,8 @@ def band_limited_noise(
     n = int(round(duration * fs)) + 1
     lo, hi = (float(b) for b in band)
     if not (n >= 4 and 0 < lo < hi <= fs / 2 and rms >= 0):
-        raise UsageError(
-            f"band_limited_noise needs duration·fs ≥ 3, 0 < lo < hi ≤ fs/2 and "
-            f"rms ≥ 0; got duration={duration}, fs={fs}, band={band}, rms={rms}"
-        )
+        raise UsageError(f"band_limited_noise needs duration·fs ≥ 3, 0 < lo < hi ≤ fs/2 and "
+                         f"rms ≥ 0; got duration={duration}, fs={fs}, band={band}, rms={rms}")
     f = np.fft.rfftfreq(n, 1.0 / fs)
     inside = (f >= lo) & (f <= hi)
     rng = np.random.default_rng(seed)
@@ -93,13 +90,9 @@ def band_limited_noise(
     a_spec = np.fft.rfft(acc)
     v_spec = np.zeros_like(a_spec)
     v_spec[inside] = a_spec[inside] / (2j * np.pi * f[inside])
-    return PlatformMotion(
-        np.arange(n) / fs,
-        acc,
-        np.fft.irfft(v_spec, n),
-        float(fs),
-        {"kind": "band_limited_noise", "band_Hz": [lo, hi], "rms_mps2": rms, "seed": seed},
-    )
+    return PlatformMotion(np.arange(n) / fs, acc, np.fft.irfft(v_spec, n), float(fs),
+                          {"kind": "band_limited_noise", "band_Hz": [lo, hi], "rms_mps2": rms,
+                           "seed": seed})
 
 
 def platform_motion(platform) -> PlatformMotion:
@@ -128,15 +121,10 @@ def platform_motion(platform) -> PlatformMotion:
             raise DataError("the time series needs time_s and platform_acc_mps2 columns")
         t = platform["time_s"].to_numpy(dtype=float)
         acc = platform["platform_acc_mps2"].to_numpy(dtype=float)
-        vel = (
-            platform["platform_vel_mps"].to_numpy(dtype=float)
-            if "platform_vel_mps" in platform.columns
-            else None
-        )
-        source = {
-            "kind": "time series",
-            **{k: str(v) for k, v in platform.attrs.items() if k in ("path", "source")},
-        }
+        vel = (platform["platform_vel_mps"].to_numpy(dtype=float)
+               if "platform_vel_mps" in platform.columns else None)
+        source = {"kind": "time series", **{k: str(v) for k, v in platform.attrs.items()
+                                            if k in ("path", "source")}}
     elif all(hasattr(platform, a) for a in ("time", "acceleration")):
         t = np.asarray(platform.time, dtype=float)
         acc = np.asarray(platform.acceleration, dtype=float)
@@ -147,17 +135,13 @@ def platform_motion(platform) -> PlatformMotion:
             if hasattr(platform, key):
                 source[key] = getattr(platform, key)
     else:
-        raise UsageError(
-            "platform must be an Excitation, a PlatformMotion or a time-series "
-            f"DataFrame, got {type(platform).__name__}"
-        )
+        raise UsageError("platform must be an Excitation, a PlatformMotion or a time-series "
+                         f"DataFrame, got {type(platform).__name__}")
     t = np.asarray(t, dtype=float)
     acc = np.asarray(acc, dtype=float)
     if t.ndim != 1 or t.size < 2 or acc.shape != t.shape:
-        raise DataError(
-            f"platform time and acceleration must be 1-D of equal length ≥ 2, "
-            f"got {t.shape} and {acc.shape}"
-        )
+        raise DataError(f"platform time and acceleration must be 1-D of equal length ≥ 2, "
+                        f"got {t.shape} and {acc.shape}")
     if not (np.all(np.isfinite(acc)) and np.all(np.isfinite(t))):
         raise DataError("platform acceleration has non-finite values; fill or drop them first")
     fs = sampling_rate(t, "platform motion")

@@ -66,14 +66,9 @@ class Mounting(ParamSet):
     what = "mounting parameter"
 
     contraction: float = param(
-        CALIBRATED_CONTRACTION,
-        "1",
-        symbol="ε0",
-        min=0.0,
-        max=0.5,
+        CALIBRATED_CONTRACTION, "1", symbol="ε0", min=0.0, max=0.5,
         description="pre-contraction of each muscle with the seat centred, lc = lm0·(1 − ε0); "
-        "inferred from the paper's text (docs/model/calibration.md)",
-    )
+                    "inferred from the paper's text (docs/model/calibration.md)")
 
     def centre_length(self, muscle) -> float:
         """Length of each muscle with the seat centred, lm0·(1 − ε0) [m].

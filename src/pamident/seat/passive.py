@@ -34,19 +34,9 @@ import numpy as np
 
 from pamident.params import ParamSet, param
 
-__all__ = [
-    "CALIBRATED_KB3",
-    "PassiveParams",
-    "passive_force_scalar",
-    "spring_force",
-    "bumper_force",
-    "friction_force",
-    "passive_force",
-    "load_cell_force",
-    "tanh_rational",
-    "TANH_CLIP",
-    "TANH_MAX_ERROR",
-]
+__all__ = ["CALIBRATED_KB3", "PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
+           "friction_force", "passive_force", "load_cell_force", "tanh_rational",
+           "TANH_CLIP", "TANH_MAX_ERROR"]
 
 #: |x| beyond which :func:`tanh_rational` is held at its value at ±TANH_CLIP (1 − 2.4e-11).
 TANH_CLIP = 12.5
@@ -57,22 +47,11 @@ TANH_MAX_ERROR = 2.5e-11
 # error (Lawson's iteratively reweighted least squares in a Chebyshev basis of x², then
 # converted to powers of x²; checked on a dense grid against tanh in tests/test_batch.py).
 _TP0, _TP1, _TP2, _TP3, _TP4, _TP5, _TP6 = (
-    0.9999999999784018,
-    0.1446786536093185,
-    0.0049369390193040605,
-    5.7429863895844416e-05,
-    2.3796963866413687e-07,
-    2.890013409066007e-10,
-    4.50061487158196e-14,
-)
+    0.9999999999784018, 0.1446786536093185, 0.0049369390193040605, 5.7429863895844416e-05,
+    2.3796963866413687e-07, 2.890013409066007e-10, 4.50061487158196e-14)
 _TQ1, _TQ2, _TQ3, _TQ4, _TQ5, _TQ6 = (
-    0.4780119868455812,
-    0.03094093476974151,
-    0.0006043970793657322,
-    4.229511805506428e-06,
-    9.917178507902789e-09,
-    5.260443503446412e-12,
-)
+    0.4780119868455812, 0.03094093476974151, 0.0006043970793657322, 4.229511805506428e-06,
+    9.917178507902789e-09, 5.260443503446412e-12)
 
 
 def _tanh_rational_core(x):
@@ -184,54 +163,24 @@ class PassiveParams(ParamSet):
     family = "passive"
     what = "passive parameter"
 
-    m1: float = param(
-        70.0,
-        "kg",
-        symbol="m1",
-        min=0.0,
-        strict=True,
-        description="mass of the isolated body (seat and load)",
-    )
-    kc: float = param(
-        5000.0,
-        "N/m",
-        symbol="kc",
-        min=0.0,
-        description="combined stiffness of the preloaded tension springs",
-    )
-    zb: float = param(
-        0.018,
-        "m",
-        symbol="zb",
-        min=0.0,
-        strict=True,
-        description="free stroke: bumper contact begins at |z| = zb",
-    )
+    m1: float = param(70.0, "kg", symbol="m1", min=0.0, strict=True,
+                      description="mass of the isolated body (seat and load)")
+    kc: float = param(5000.0, "N/m", symbol="kc", min=0.0,
+                      description="combined stiffness of the preloaded tension springs")
+    zb: float = param(0.018, "m", symbol="zb", min=0.0, strict=True,
+                      description="free stroke: bumper contact begins at |z| = zb")
     kb: float = param(1.0e5, "N/m", symbol="kb", min=0.0, description="linear bumper stiffness")
     # inferred from the paper's text (docs/model/calibration.md): the calibration's optimum,
     # on the upper bound of its search, a plausible rubber buffer (6.8 kN at 4 mm)
-    kb3: float = param(
-        CALIBRATED_KB3,
-        "N/m^3",
-        symbol="kb3",
-        min=0.0,
-        description="cubic bumper stiffness; inferred from the paper's text "
-        "(docs/model/calibration.md)",
-    )
-    cb: float = param(
-        500.0, "N*s/m", symbol="cb", min=0.0, description="bumper damping while in contact"
-    )
-    fd0: float = param(
-        20.0, "N", symbol="Fd0", min=0.0, description="dry friction level of the mechanism"
-    )
-    v0: float = param(
-        0.010,
-        "m/s",
-        symbol="v0",
-        min=0.0,
-        strict=True,
-        description="velocity scale of the tanh friction smoothing",
-    )
+    kb3: float = param(CALIBRATED_KB3, "N/m^3", symbol="kb3", min=0.0,
+                       description="cubic bumper stiffness; inferred from the paper's text "
+                                   "(docs/model/calibration.md)")
+    cb: float = param(500.0, "N*s/m", symbol="cb", min=0.0,
+                      description="bumper damping while in contact")
+    fd0: float = param(20.0, "N", symbol="Fd0", min=0.0,
+                       description="dry friction level of the mechanism")
+    v0: float = param(0.010, "m/s", symbol="v0", min=0.0, strict=True,
+                      description="velocity scale of the tanh friction smoothing")
     c: float = param(0.0, "N*s/m", symbol="c", min=0.0, description="viscous friction")
 
     def force_args(self) -> tuple[float, ...]:
@@ -291,9 +240,9 @@ def bumper_force(z, zdot, params: PassiveParams) -> np.ndarray:
     zdot = np.asarray(zdot, dtype=float)
     pen = np.maximum(np.abs(z) - params.zb, 0.0)
     contact = pen > 0
-    return np.where(
-        contact, -np.sign(z) * (params.kb * pen + params.kb3 * pen**3) - params.cb * zdot, 0.0
-    )
+    return np.where(contact,
+                    -np.sign(z) * (params.kb * pen + params.kb3 * pen**3) - params.cb * zdot,
+                    0.0)
 
 
 def friction_force(zdot, params: PassiveParams) -> np.ndarray:
@@ -326,7 +275,8 @@ def passive_force(z, zdot, params: PassiveParams) -> np.ndarray:
     params : PassiveParams
         Parameters of the passive sub-system.
     """
-    return spring_force(z, params) + bumper_force(z, zdot, params) - friction_force(zdot, params)
+    return (spring_force(z, params) + bumper_force(z, zdot, params)
+            - friction_force(zdot, params))
 
 
 def load_cell_force(z, zdot, params: PassiveParams) -> np.ndarray:

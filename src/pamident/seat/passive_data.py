@@ -37,13 +37,8 @@ import numpy as np
 from pamident.errors import DataError
 from pamident.io.plausibility import check_passive_table
 
-__all__ = [
-    "REQUIRED_COLUMNS",
-    "OPTIONAL_COLUMNS",
-    "derive_velocity",
-    "check_passive_frame",
-    "read_passive_forces",
-]
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "derive_velocity", "check_passive_frame",
+           "read_passive_forces"]
 
 #: Columns a passive force file must have (with ``velocity_mps`` or ``time_s``).
 REQUIRED_COLUMNS = ("displacement_mm", "force_N")
@@ -129,9 +124,8 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
 
     missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
     if missing or not ({"velocity_mps", "time_s"} & set(frame.columns)):
-        need = list(missing) + (
-            [] if {"velocity_mps", "time_s"} & set(frame.columns) else ["velocity_mps or time_s"]
-        )
+        need = list(missing) + ([] if {"velocity_mps", "time_s"} & set(frame.columns)
+                                else ["velocity_mps or time_s"])
         have = ", ".join(map(str, list(frame.columns)[:8])) or "none"
         raise DataError(f"{source}: missing column(s) {', '.join(need)} (has: {have})")
     out = frame.copy()
@@ -142,26 +136,20 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
         bad = ~np.isfinite(values)
         if bad.any():
             where = row_location(frame, int(np.argmax(bad)))
-            raise DataError(
-                f"{source}: column {col} has {int(bad.sum())} missing/non-finite "
-                f"value(s), first at {where}; fill or drop them first"
-            )
+            raise DataError(f"{source}: column {col} has {int(bad.sum())} missing/non-finite "
+                            f"value(s), first at {where}; fill or drop them first")
         out[col] = values
     if len(out) < 20:
         raise DataError(f"{source}: only {len(out)} rows; a passive loop needs at least 20")
     z_mm = out["displacement_mm"].to_numpy()
     span = float(np.ptp(z_mm))
     if span < 0.5:
-        raise DataError(
-            f"{source}: displacement_mm spans only {span:.3g}; the values look like "
-            "metres — convert them to mm"
-        )
+        raise DataError(f"{source}: displacement_mm spans only {span:.3g}; the values look like "
+                        "metres — convert them to mm")
     f_span = float(np.ptp(out["force_N"].to_numpy()))
     if f_span < 0.5:
-        raise DataError(
-            f"{source}: force_N spans only {f_span:.3g}; the values look like kN — "
-            "convert them to N"
-        )
+        raise DataError(f"{source}: force_N spans only {f_span:.3g}; the values look like kN — "
+                        "convert them to N")
     derived = None
     if "time_s" in out.columns:
         derived = derive_velocity(out["time_s"].to_numpy(), z_mm * 1e-3, smooth_s=smooth_s)
@@ -170,21 +158,16 @@ def check_passive_frame(frame, source: str = "passive data", *, smooth_s: float 
         if derived is not None:
             scale = np.dot(v, derived) / max(np.dot(derived, derived), 1e-300)
             if 300 < scale < 3000:
-                raise DataError(
-                    f"{source}: velocity_mps is ~1000× the derivative of "
-                    "displacement_mm; the values look like mm/s — convert to m/s"
-                )
+                raise DataError(f"{source}: velocity_mps is ~1000× the derivative of "
+                                "displacement_mm; the values look like mm/s — convert to m/s")
         elif np.max(np.abs(v)) > 5.0:
-            raise DataError(
-                f"{source}: velocity_mps reaches {np.max(np.abs(v)):.3g} m/s, "
-                "implausible for a slow test; are the values in mm/s?"
-            )
+            raise DataError(f"{source}: velocity_mps reaches {np.max(np.abs(v)):.3g} m/s, "
+                            "implausible for a slow test; are the values in mm/s?")
         out.attrs["velocity_source"] = "measured (velocity_mps column)"
     else:
         out["velocity_mps"] = derived
-        out.attrs["velocity_source"] = (
-            f"derived from time_s and displacement_mm (Savitzky-Golay, {smooth_s:g} s window)"
-        )
+        out.attrs["velocity_source"] = (f"derived from time_s and displacement_mm "
+                                        f"(Savitzky-Golay, {smooth_s:g} s window)")
     return out
 
 

@@ -82,22 +82,10 @@ from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams, pressure_to_voltage
 from pamident.units import BAR
 
-__all__ = [
-    "simulate",
-    "SimulationResult",
-    "gain_table",
-    "elastic_table",
-    "initial_command",
-    "MAX_STEPS",
-    "GAIN_TABLE_STEP",
-    "GAIN_TABLE_MARGIN",
-    "AIR_POWER_WINDOW",
-    "ENGINES",
-    "numba_available",
-    "PlatformMotion",
-    "band_limited_noise",
-    "platform_motion",
-]
+__all__ = ["simulate", "SimulationResult", "gain_table", "elastic_table", "initial_command",
+           "MAX_STEPS",
+           "GAIN_TABLE_STEP", "GAIN_TABLE_MARGIN", "AIR_POWER_WINDOW", "ENGINES",
+           "numba_available", "PlatformMotion", "band_limited_noise", "platform_motion"]
 
 #: Grid step of the tabulated muscle gains [m].
 GAIN_TABLE_STEP = 2.5e-5
@@ -107,14 +95,8 @@ ENGINES = ("auto", "numba", "numpy")
 
 # -- the simulator -----------------------------------------------------------------------
 
-
-def gain_table(
-    muscle: Muscle,
-    zb: float,
-    step: float = GAIN_TABLE_STEP,
-    margin: float = GAIN_TABLE_MARGIN,
-    mounting: Mounting | None = None,
-):
+def gain_table(muscle: Muscle, zb: float, step: float = GAIN_TABLE_STEP,
+               margin: float = GAIN_TABLE_MARGIN, mounting: Mounting | None = None):
     """Tabulate both muscles' pressure gains on a uniform grid of z.
 
     The one table serves the forward model and the controller's inverse, so both see the
@@ -145,10 +127,8 @@ def gain_table(
         absolute [N/Pa] and relative to g(lm0).
     """
     if not getattr(muscle.model, "pressure_affine", False):
-        raise UsageError(
-            f"muscle model {muscle.model.name!r} is not affine in pressure; "
-            "the simulator needs F = max((p − p0)·g(l) − e(l), 0)"
-        )
+        raise UsageError(f"muscle model {muscle.model.name!r} is not affine in pressure; "
+                         "the simulator needs F = max((p − p0)·g(l) − e(l), 0)")
     half = zb + margin
     n = int(math.ceil(2 * half / step)) + 1
     z = np.linspace(-half, half, n)
@@ -158,27 +138,17 @@ def gain_table(
     g2 = np.asarray(muscle.gain(l2), dtype=float)
     zmid = 0.5 * (z[1:] + z[:-1])
     m1, m2 = mounting.lengths(muscle, zmid)
-    err = max(
-        float(np.max(np.abs(0.5 * (g1[1:] + g1[:-1]) - muscle.gain(m1)))),
-        float(np.max(np.abs(0.5 * (g2[1:] + g2[:-1]) - muscle.gain(m2)))),
-    )
+    err = max(float(np.max(np.abs(0.5 * (g1[1:] + g1[:-1]) - muscle.gain(m1)))),
+              float(np.max(np.abs(0.5 * (g2[1:] + g2[:-1]) - muscle.gain(m2)))))
     g_nom = float(muscle.gain(muscle.geometry.l_m0))
-    info = {
-        "z_min_m": -half,
-        "z_max_m": half,
-        "step_m": float(z[1] - z[0]),
-        "points": n,
-        "mount_contraction": mounting.contraction,
-        "interpolation": "linear",
-        "max_abs_error_N_per_Pa": err,
-        "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan"),
-    }
+    info = {"z_min_m": -half, "z_max_m": half, "step_m": float(z[1] - z[0]), "points": n,
+            "mount_contraction": mounting.contraction, "interpolation": "linear", "max_abs_error_N_per_Pa": err,
+            "max_error_rel_to_g_lm0": err / g_nom if g_nom > 0 else float("nan")}
     return z, g1, g2, info
 
 
-def elastic_table(
-    muscle: Muscle, z, mounting: Mounting | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def elastic_table(muscle: Muscle, z, mounting: Mounting | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Tabulate both muscles' elastic terms on the grid of :func:`gain_table`.
 
     Parameters
@@ -200,10 +170,8 @@ def elastic_table(
     if muscle.model.pressure_linear:
         return np.zeros(0), np.zeros(0)
     l1, l2 = (Mounting() if mounting is None else mounting).lengths(muscle, z)
-    return (
-        np.ascontiguousarray(muscle.elastic(l1), dtype=float),
-        np.ascontiguousarray(muscle.elastic(l2), dtype=float),
-    )
+    return (np.ascontiguousarray(muscle.elastic(l1), dtype=float),
+            np.ascontiguousarray(muscle.elastic(l2), dtype=float))
 
 
 #: Most internal steps one simulation may take (≈ 1.4 h of seat motion at 10 kHz); a few
@@ -211,13 +179,8 @@ def elastic_table(
 MAX_STEPS = 50_000_000
 
 
-def _schedule(
-    profile: ControllerProfile,
-    n_steps: int,
-    rate_int: float,
-    valve: ValveParams,
-    rng: np.random.Generator,
-):
+def _schedule(profile: ControllerProfile, n_steps: int, rate_int: float, valve: ValveParams,
+              rng: np.random.Generator):
     """Controller sample instants, output application instants and sensor noise."""
     n_dead = int(round(valve.dead_time * rate_int))
     if profile.mode == "hold":
@@ -228,10 +191,8 @@ def _schedule(
         latency = 0
     else:
         if profile.rate > rate_int:
-            raise UsageError(
-                f"controller rate {profile.rate:g} Hz exceeds the internal rate "
-                f"{rate_int:g} Hz; raise internal_rate"
-            )
+            raise UsageError(f"controller rate {profile.rate:g} Hz exceeds the internal rate "
+                             f"{rate_int:g} Hz; raise internal_rate")
         period = 1.0 / profile.rate
         k = np.arange(int(math.floor(n_steps / rate_int * profile.rate)) + 1)
         t = k * period
@@ -248,7 +209,7 @@ def _schedule(
     never = n_steps + 1 + n_dead + 1
     appl = np.full(samp.size, never, np.int64)
     if latency < samp.size:
-        appl[: samp.size - latency] = samp[latency:]
+        appl[:samp.size - latency] = samp[latency:]
     applv = np.where(appl < never, appl + n_dead, never)
     if profile.mode == "sampled" and profile.input_noise > 0:
         noise = rng.standard_normal((2, samp.size))
@@ -283,19 +244,12 @@ def initial_command(profile: ControllerProfile, valve: ValveParams, p0: float) -
     return float(dac_output(pressure_to_voltage(p0, valve), profile, valve.u_max))
 
 
-def simulate(
-    platform,
-    seat: Seat | None = None,
-    *,
-    internal_rate: float = 10_000.0,
-    seed: int = 0,
-    engine: str = "auto",
-    muscle: Muscle | None = None,
-    passive: PassiveParams | None = None,
-    controller: str | ControllerProfile | None = None,
-    gains: ControlGains | None = None,
-    valve: ValveParams | None = None,
-) -> SimulationResult:
+def simulate(platform, seat: Seat | None = None, *, internal_rate: float = 10_000.0,
+             seed: int = 0, engine: str = "auto", muscle: Muscle | None = None,
+             passive: PassiveParams | None = None,
+             controller: str | ControllerProfile | None = None,
+             gains: ControlGains | None = None, valve: ValveParams | None = None
+             ) -> SimulationResult:
     """Simulate the seat suspension driven by a platform motion, in closed loop.
 
     Parameters
@@ -339,17 +293,9 @@ def simulate(
     seat = seat if seat is not None else Seat()
     if not isinstance(seat, Seat):
         raise UsageError(f"seat must be a Seat, got {type(seat).__name__}")
-    overrides = {
-        k: v
-        for k, v in (
-            ("muscle", muscle),
-            ("passive", passive),
-            ("gains", gains),
-            ("valve", valve),
-            ("controller", controller),
-        )
-        if v is not None
-    }
+    overrides = {k: v for k, v in (("muscle", muscle), ("passive", passive), ("gains", gains),
+                                   ("valve", valve), ("controller", controller))
+                 if v is not None}
     if overrides:
         seat = seat.with_(**overrides)
     from pamident.seat.batch import prepare_run, run_group, run_notes
@@ -357,12 +303,13 @@ def simulate(
     run = prepare_run(platform, internal_rate, seed, engine)
     (out,), (outside,), (table_info,) = run_group(run, [seat])
     notes = run_notes(run, outside, table_info)
-    for note in notes[len(run.notes) :]:
+    for note in notes[len(run.notes):]:
         warnings.warn(note, DataWarning, stacklevel=2)
     return result_of(run, seat, out, table_info, notes)
 
 
-def result_of(run, seat: Seat, out: np.ndarray, table_info: dict, notes: list) -> SimulationResult:
+def result_of(run, seat: Seat, out: np.ndarray, table_info: dict,
+              notes: list) -> SimulationResult:
     """The :class:`SimulationResult` of one seat's kernel outputs.
 
     Parameters
@@ -381,34 +328,16 @@ def result_of(run, seat: Seat, out: np.ndarray, table_info: dict, notes: list) -
     motion = run.motion
     col = dict(zip(OUTPUTS, out))
     return SimulationResult(
-        time=motion.time - motion.time[0],
-        platform_acc=motion.acceleration,
-        platform_vel=motion.velocity,
-        body_acc=col["acc"],
-        body_vel=col["zd"] + motion.velocity,
-        z=col["z"],
-        p1=col["p1"],
-        p2=col["p2"],
-        u1=col["u1"],
-        u2=col["u2"],
-        force_demand=col["fd"],
-        force_achieved=col["fa"],
-        z_measured=col["zm"],
-        vel_measured=col["vm"],
-        fs=motion.fs,
-        seat=seat,
-        internal_rate=run.rate_int,
-        requested_internal_rate=run.requested_internal_rate,
-        seed=run.seed,
-        engine=run.engine,
-        source=dict(motion.source),
-        gain_table=table_info,
-        notes=notes,
-    )
+        time=motion.time - motion.time[0], platform_acc=motion.acceleration,
+        platform_vel=motion.velocity, body_acc=col["acc"], body_vel=col["zd"] + motion.velocity,
+        z=col["z"], p1=col["p1"], p2=col["p2"], u1=col["u1"], u2=col["u2"],
+        force_demand=col["fd"], force_achieved=col["fa"], z_measured=col["zm"],
+        vel_measured=col["vm"], fs=motion.fs, seat=seat, internal_rate=run.rate_int,
+        requested_internal_rate=run.requested_internal_rate, seed=run.seed,
+        engine=run.engine, source=dict(motion.source), gain_table=table_info, notes=notes)
 
 
 # -- the result --------------------------------------------------------------------------
-
 
 @dataclass
 class SimulationResult(Result):
@@ -527,9 +456,8 @@ class SimulationResult(Result):
         if not self.profile.uses_air:
             return np.zeros(self.time.size)
         try:
-            (power,) = air_power_rows(
-                self.time, self.p1, self.p2, self.z, self.muscle, self.seat.mounting
-            )
+            (power,) = air_power_rows(self.time, self.p1, self.p2, self.z, self.muscle,
+                                      self.seat.mounting)
         except PamidentError as exc:
             self.notes.append(f"air power not computed: {exc}")
             return np.full(self.time.size, np.nan)
@@ -585,17 +513,8 @@ class SimulationResult(Result):
         else:
             given = None
         (summary,), (air,), (notes,) = run_summaries(
-            self.time,
-            self.fs,
-            self.platform_acc,
-            self.body_acc,
-            self.z,
-            self.p1,
-            self.p2,
-            [self.seat],
-            self.internal_rate,
-            air_power=given,
-        )
+            self.time, self.fs, self.platform_acc, self.body_acc, self.z, self.p1, self.p2,
+            [self.seat], self.internal_rate, air_power=given)
         self.__dict__.setdefault("air_power", air)
         self.notes.extend(n for n in notes if n not in self.notes)
         return summary
@@ -623,11 +542,8 @@ class SimulationResult(Result):
         return Provenance(files, self.parameters(), self.seed)
 
     def _payload(self) -> dict[str, Any]:
-        return {
-            "summary": self.summary(),
-            "parameters": self.parameters(),
-            "notes": list(self.notes),
-        }
+        return {"summary": self.summary(), "parameters": self.parameters(),
+                "notes": list(self.notes)}
 
     @classmethod
     def _from_payload(cls, payload, provenance):
@@ -640,30 +556,15 @@ class SimulationResult(Result):
         params = dict(payload["parameters"])
         empty = np.zeros(0)
         result = cls(
-            time=empty,
-            platform_acc=empty,
-            platform_vel=empty,
-            body_acc=empty,
-            body_vel=empty,
-            z=empty,
-            p1=empty,
-            p2=empty,
-            u1=empty,
-            u2=empty,
-            force_demand=empty,
-            force_achieved=empty,
-            z_measured=empty,
-            vel_measured=empty,
-            fs=float(params["fs_Hz"]),
-            seat=Seat.from_dict(params),
+            time=empty, platform_acc=empty, platform_vel=empty, body_acc=empty,
+            body_vel=empty, z=empty, p1=empty, p2=empty, u1=empty, u2=empty,
+            force_demand=empty, force_achieved=empty, z_measured=empty, vel_measured=empty,
+            fs=float(params["fs_Hz"]), seat=Seat.from_dict(params),
             internal_rate=float(params["internal_rate_Hz"]),
             requested_internal_rate=float(params["requested_internal_rate_Hz"]),
-            seed=int(params["seed"]),
-            engine=str(params["engine"]),
-            source=dict(params.get("platform", {})),
-            gain_table=dict(params["gain_table"]),
-            notes=list(payload.get("notes", [])),
-        )
+            seed=int(params["seed"]), engine=str(params["engine"]),
+            source=dict(params.get("platform", {})), gain_table=dict(params["gain_table"]),
+            notes=list(payload.get("notes", [])))
         result._summary = dict(payload["summary"])
         return result
 
@@ -674,23 +575,14 @@ class SimulationResult(Result):
 
     def _require_series(self, what: str) -> None:
         if not self.has_series:
-            raise DataError(
-                f"this simulation was read from its JSON summary and holds no "
-                f"time series, so it has no {what}; simulate again with "
-                "pamident.simulate(platform, result.seat, seed=result.seed)"
-            )
+            raise DataError(f"this simulation was read from its JSON summary and holds no "
+                            f"time series, so it has no {what}; simulate again with "
+                            "pamident.simulate(platform, result.seat, seed=result.seed)")
 
     def report(self) -> str:
         """The run in a few lines: controller, platform, comfort, travel, air."""
-        return _report_lines(
-            self.summary(),
-            self.profile,
-            self.source,
-            self.fs,
-            self.internal_rate,
-            self.engine,
-            self.notes,
-        )
+        return _report_lines(self.summary(), self.profile, self.source, self.fs,
+                             self.internal_rate, self.engine, self.notes)
 
     def to_frame(self, measured: bool = False):
         """The §5.1 time series as a DataFrame (engineering units in the column names).
@@ -729,10 +621,8 @@ class SimulationResult(Result):
         """Metadata lines of the CSV header: source and all parameters (compact JSON)."""
         from pamident import __version__
 
-        meta = {
-            "source": f"pamident {__version__} simulate (synthetic)",
-            "platform": json.dumps(_plain(self.source), separators=(",", ":")),
-        }
+        meta = {"source": f"pamident {__version__} simulate (synthetic)",
+                "platform": json.dumps(_plain(self.source), separators=(",", ":"))}
         for key, value in self.parameters().items():
             if key != "platform":
                 meta[key] = json.dumps(_plain(value), separators=(",", ":"))
@@ -772,15 +662,8 @@ class SimulationResult(Result):
         return simulation_plot(self, ax=ax, t_range=t_range, **style)
 
 
-def _report_lines(
-    s: dict,
-    profile: ControllerProfile,
-    source: dict,
-    fs: float,
-    internal_rate: float,
-    engine: str,
-    notes,
-) -> str:
+def _report_lines(s: dict, profile: ControllerProfile, source: dict, fs: float,
+                  internal_rate: float, engine: str, notes) -> str:
     unit = "aw" if s["weighting"] == "Wd" else "rms"
     lines = [
         f"simulation: {profile}",

@@ -171,11 +171,8 @@ class PressureMap(Result):
         """The co-contraction set level at F = 0: model pressure, command, delivered pressure."""
         p = float(command_pressures(0.0, 0.0, 0.0, self.muscle, self.mounting).p1)
         u = float(pressure_to_voltage(p, self.valve))
-        return {
-            "pressure_abs_bar": p / BAR,
-            "command_V": u,
-            "delivered_gauge_bar": float(valve_target(u, self.valve)) / BAR,
-        }
+        return {"pressure_abs_bar": p / BAR, "command_V": u,
+                "delivered_gauge_bar": float(valve_target(u, self.valve)) / BAR}
 
     def _figures(self) -> dict:
         """Grid, model, valve, set level and the saturated/infeasible shares, in the layout
@@ -191,14 +188,10 @@ class PressureMap(Result):
             "mounting": self.mounting.to_dict(),
             "valve": self.valve.to_dict(),
             "set_level": self.set_level,
-            "saturated_fraction": [
-                float(self.saturated1.sum()) / n,
-                float(self.saturated2.sum()) / n,
-            ],
-            "infeasible_fraction": [
-                float(self.infeasible1.sum()) / n,
-                float(self.infeasible2.sum()) / n,
-            ],
+            "saturated_fraction": [float(self.saturated1.sum()) / n,
+                                   float(self.saturated2.sum()) / n],
+            "infeasible_fraction": [float(self.infeasible1.sum()) / n,
+                                    float(self.infeasible2.sum()) / n],
             "max_pressure_abs_bar": [float(self.p1.max()) / BAR, float(self.p2.max()) / BAR],
         }
 
@@ -207,20 +200,14 @@ class PressureMap(Result):
         (flat: ``_1``/``_2`` suffixes name the muscle)."""
         s = self._figures()
         sl = s["set_level"]
-        out = {
-            "model": s["model"],
-            "force_min_N": s["force_N"][0],
-            "force_max_N": s["force_N"][1],
-            "n_force": s["force_N"][2],
-            "z_min_mm": s["z_mm"][0],
-            "z_max_mm": s["z_mm"][1],
-            "n_z": s["z_mm"][2],
-            "valve_km_bar_per_V": self.valve.km / BAR,
-            "valve_max_gauge_bar": self.valve.p_max_gauge / BAR,
-            "set_level_pressure_abs_bar": sl["pressure_abs_bar"],
-            "set_level_command_V": sl["command_V"],
-            "set_level_delivered_gauge_bar": sl["delivered_gauge_bar"],
-        }
+        out = {"model": s["model"], "force_min_N": s["force_N"][0],
+               "force_max_N": s["force_N"][1], "n_force": s["force_N"][2],
+               "z_min_mm": s["z_mm"][0], "z_max_mm": s["z_mm"][1], "n_z": s["z_mm"][2],
+               "valve_km_bar_per_V": self.valve.km / BAR,
+               "valve_max_gauge_bar": self.valve.p_max_gauge / BAR,
+               "set_level_pressure_abs_bar": sl["pressure_abs_bar"],
+               "set_level_command_V": sl["command_V"],
+               "set_level_delivered_gauge_bar": sl["delivered_gauge_bar"]}
         for key in ("saturated_fraction", "infeasible_fraction", "max_pressure_abs_bar"):
             stem, unit = (key[:-4], "_bar") if key.endswith("_bar") else (key, "")
             for k, value in enumerate(s[key], start=1):
@@ -231,59 +218,38 @@ class PressureMap(Result):
         """Grid, set level and saturated/infeasible shares, in words."""
         s = self._figures()
         sl = s["set_level"]
-        return "\n".join(
-            [
-                f"Pressure map ({s['model']} muscle model): F {s['force_N'][0]:g}–"
-                f"{s['force_N'][1]:g} N × {s['force_N'][2]}, z {s['z_mm'][0]:g}–{s['z_mm'][1]:g} mm"
-                f" × {s['z_mm'][2]}",
-                f"  set level at F = 0: {sl['pressure_abs_bar']:.4g} bar absolute → "
-                f"u = {sl['command_V']:.4g} V → {sl['delivered_gauge_bar']:.4g} bar gauge",
-                f"  saturated cells: muscle 1 {100 * s['saturated_fraction'][0]:.1f} %, "
-                f"muscle 2 {100 * s['saturated_fraction'][1]:.1f} %; infeasible: "
-                f"{100 * s['infeasible_fraction'][0]:.1f} % / "
-                f"{100 * s['infeasible_fraction'][1]:.1f} %",
-            ]
-        )
+        return "\n".join([
+            f"Pressure map ({s['model']} muscle model): F {s['force_N'][0]:g}–"
+            f"{s['force_N'][1]:g} N × {s['force_N'][2]}, z {s['z_mm'][0]:g}–{s['z_mm'][1]:g} mm"
+            f" × {s['z_mm'][2]}",
+            f"  set level at F = 0: {sl['pressure_abs_bar']:.4g} bar absolute → "
+            f"u = {sl['command_V']:.4g} V → {sl['delivered_gauge_bar']:.4g} bar gauge",
+            f"  saturated cells: muscle 1 {100 * s['saturated_fraction'][0]:.1f} %, "
+            f"muscle 2 {100 * s['saturated_fraction'][1]:.1f} %; infeasible: "
+            f"{100 * s['infeasible_fraction'][0]:.1f} % / "
+            f"{100 * s['infeasible_fraction'][1]:.1f} %",
+        ])
 
     def _payload(self) -> dict:
         """:meth:`_figures`, the grids and the muscle in SI: the recipe of the map (it is
         computed again on reading, see :meth:`_from_payload`)."""
         g = self.muscle.geometry
-        return {
-            **self._figures(),
-            "force_grid_N": self.force,
-            "z_grid_m": self.z,
-            "muscle_si": {
-                "model": self.muscle.model.name,
-                "params": dict(self.muscle.params),
-                "geometry": {
-                    "d_m": g.d_m,
-                    "l_m0": g.l_m0,
-                    "p0": g.p0,
-                    "p_max_gauge": g.p_max_gauge,
-                },
-            },
-        }
+        return {**self._figures(), "force_grid_N": self.force, "z_grid_m": self.z,
+                "muscle_si": {"model": self.muscle.model.name, "params": dict(self.muscle.params),
+                              "geometry": {"d_m": g.d_m, "l_m0": g.l_m0, "p0": g.p0,
+                                           "p_max_gauge": g.p_max_gauge}}}
 
     @classmethod
     def _from_payload(cls, payload, provenance) -> PressureMap:
         """Compute the map again from its grids, muscle and valve (SI, hence exact)."""
         with reading(cls.kind):
             m = payload["muscle_si"]
-            muscle = Muscle(
-                m["model"],
-                {k: float(v) for k, v in m["params"].items()},
-                MuscleGeometry(**{k: float(v) for k, v in m["geometry"].items()}),
-            )
+            muscle = Muscle(m["model"], {k: float(v) for k, v in m["params"].items()},
+                            MuscleGeometry(**{k: float(v) for k, v in m["geometry"].items()}))
             valve = ValveParams(**{k: float(v) for k, v in payload["valve"].items()})
             mounting = Mounting.from_dict(payload.get("mounting", {"contraction": 0.0}))
-            pmap = pressure_map(
-                muscle,
-                force=payload["force_grid_N"],
-                z=payload["z_grid_m"],
-                valve=valve,
-                mounting=mounting,
-            )
+            pmap = pressure_map(muscle, force=payload["force_grid_N"], z=payload["z_grid_m"],
+                                valve=valve, mounting=mounting)
         return with_provenance(pmap, provenance)
 
     # -- output -------------------------------------------------------------------------
@@ -300,22 +266,20 @@ class PressureMap(Result):
         import pandas as pd
 
         F, Z = np.meshgrid(self.force, self.z, indexing="ij")
-        return pd.DataFrame(
-            {
-                "force_N": F.ravel(),
-                "displacement_mm": Z.ravel() * 1e3,
-                "p1_abs_bar": self.p1.ravel() / BAR,
-                "p2_abs_bar": self.p2.ravel() / BAR,
-                "u1_V": self.u1.ravel(),
-                "u2_V": self.u2.ravel(),
-                "p1_delivered_bar": self.delivered1.ravel() / BAR,
-                "p2_delivered_bar": self.delivered2.ravel() / BAR,
-                "saturated1": self.saturated1.ravel(),
-                "saturated2": self.saturated2.ravel(),
-                "infeasible1": self.infeasible1.ravel(),
-                "infeasible2": self.infeasible2.ravel(),
-            }
-        )
+        return pd.DataFrame({
+            "force_N": F.ravel(),
+            "displacement_mm": Z.ravel() * 1e3,
+            "p1_abs_bar": self.p1.ravel() / BAR,
+            "p2_abs_bar": self.p2.ravel() / BAR,
+            "u1_V": self.u1.ravel(),
+            "u2_V": self.u2.ravel(),
+            "p1_delivered_bar": self.delivered1.ravel() / BAR,
+            "p2_delivered_bar": self.delivered2.ravel() / BAR,
+            "saturated1": self.saturated1.ravel(),
+            "saturated2": self.saturated2.ravel(),
+            "infeasible1": self.infeasible1.ravel(),
+            "infeasible2": self.infeasible2.ravel(),
+        })
 
     def _meta(self) -> dict:
         s = self._figures()
@@ -326,7 +290,7 @@ class PressureMap(Result):
             "constants": ", ".join(f"{k}={v:.6g}" for k, v in s["constants"].items()),
             "valve_km_bar_per_V": self.valve.km / BAR,
             "orientation": f"muscle 1 at lc - z, muscle 2 at lc + z, lc = lm0*(1 - "
-            f"{self.mounting.contraction:g}) (docs/model/muscle.md#orientation)",
+                           f"{self.mounting.contraction:g}) (docs/model/muscle.md#orientation)",
             "set_level": f"{s['set_level']['delivered_gauge_bar']:.5g} bar gauge at F = 0",
         }
 
@@ -363,19 +327,15 @@ class PressureMap(Result):
         """
         profile = get_profile(profile)
         if profile.mode != "sampled" or not profile.dac_bits or profile.dac_bits > 16:
-            raise UsageError(
-                f"controller {profile.name!r} has no DAC of 1-16 bits to build a lookup table for"
-            )
+            raise UsageError(f"controller {profile.name!r} has no DAC of 1-16 bits to build a "
+                             "lookup table for")
         lsb = profile.dac_lsb
-        codes = [
-            np.rint(dac_output(u, profile, self.valve.u_max) / lsb).astype(np.uint16)
-            for u in (self.u1, self.u2)
-        ]
+        codes = [np.rint(dac_output(u, profile, self.valve.u_max) / lsb).astype(np.uint16)
+                 for u in (self.u1, self.u2)]
         return codes[0], codes[1], lsb
 
-    def to_c_header(
-        self, path, profile: ControllerProfile | str = "atmega328p", prefix: str = "pam_map"
-    ) -> Path:
+    def to_c_header(self, path, profile: ControllerProfile | str = "atmega328p",
+                    prefix: str = "pam_map") -> Path:
         """Write the valve commands as a C lookup table of DAC codes (atomically).
 
         The header holds the grid axes (uniform: minimum and step), the scaling of the
@@ -412,11 +372,10 @@ class PressureMap(Result):
         params = ", ".join(f"{k} = {v:.6g}" for k, v in self.muscle.params_json().items())
 
         def table(name, codes):
-            rows = ",\n".join("    {" + ", ".join(str(int(c)) for c in row) + "}" for row in codes)
-            return (
-                f"static const uint16_t {prefix}_{name}[{P}_N_FORCE][{P}_N_Z] "
-                f"{P}_STORAGE = {{\n{rows}\n}};\n"
-            )
+            rows = ",\n".join("    {" + ", ".join(str(int(c)) for c in row) + "}"
+                              for row in codes)
+            return (f"static const uint16_t {prefix}_{name}[{P}_N_FORCE][{P}_N_Z] "
+                    f"{P}_STORAGE = {{\n{rows}\n}};\n")
 
         text = f"""\
 /* Pressure map of the two pneumatic muscles (paper Fig. 4) as valve DAC codes.
@@ -537,21 +496,13 @@ static inline uint16_t {prefix}_lookup(const uint16_t table[{P}_N_FORCE][{P}_N_Z
                 return save_figure(path, handle.figure)
             finally:
                 handle.close()
-        raise UsageError(
-            f"{path}: unknown output format {suffix or '(no suffix)'!r}; "
-            f"use one of {', '.join(SUFFIXES)}"
-        )
+        raise UsageError(f"{path}: unknown output format {suffix or '(no suffix)'!r}; "
+                         f"use one of {', '.join(SUFFIXES)}")
 
 
-def pressure_map(
-    muscle: Muscle | None = None,
-    *,
-    force=None,
-    z=None,
-    valve: ValveParams | None = None,
-    inputs=(),
-    mounting: Mounting | None = None,
-) -> PressureMap:
+def pressure_map(muscle: Muscle | None = None, *, force=None, z=None,
+                 valve: ValveParams | None = None, inputs=(),
+                 mounting: Mounting | None = None) -> PressureMap:
     """Pressures pm1(F, z), pm2(F, z) of the inverse muscle model over a grid (paper Fig. 4).
 
     Parameters
@@ -605,35 +556,14 @@ def pressure_map(
     u1, u2 = pressure_to_voltage(p1, valve), pressure_to_voltage(p2, valve)
     d1, d2 = valve_target(u1, valve), valve_target(u2, valve)
     # The valve saturates where the command asks for more than it delivers.
-    sat1 = (
-        cmd1.saturated[..., 0] | (valve.km * u1 > valve.p_max_gauge) | (p1 / valve.km > valve.u_max)
-    )
-    sat2 = (
-        cmd2.saturated[..., 1] | (valve.km * u2 > valve.p_max_gauge) | (p2 / valve.km > valve.u_max)
-    )
-    pmap = PressureMap(
-        force=force,
-        z=z,
-        muscle=muscle,
-        valve=valve,
-        p1=p1,
-        p2=p2,
-        u1=u1,
-        u2=u2,
-        delivered1=d1,
-        delivered2=d2,
-        saturated1=sat1,
-        saturated2=sat2,
-        infeasible1=cmd1.infeasible[..., 0],
-        infeasible2=cmd2.infeasible[..., 1],
-        mounting=mounting,
-    )
-    settings = {
-        "model": muscle.model.name,
-        "muscle_params": muscle.params_json(),
-        "mounting": mounting.to_dict(),
-        "force_N": [float(force[0]), float(force[-1]), int(force.size)],
-        "z_m": [float(z[0]), float(z[-1]), int(z.size)],
-        "valve": valve.to_dict(),
-    }
+    sat1 = cmd1.saturated[..., 0] | (valve.km * u1 > valve.p_max_gauge) | (p1 / valve.km > valve.u_max)
+    sat2 = cmd2.saturated[..., 1] | (valve.km * u2 > valve.p_max_gauge) | (p2 / valve.km > valve.u_max)
+    pmap = PressureMap(force=force, z=z, muscle=muscle, valve=valve, p1=p1, p2=p2, u1=u1,
+                       u2=u2, delivered1=d1, delivered2=d2, saturated1=sat1, saturated2=sat2,
+                       infeasible1=cmd1.infeasible[..., 0], infeasible2=cmd2.infeasible[..., 1],
+                       mounting=mounting)
+    settings = {"model": muscle.model.name, "muscle_params": muscle.params_json(),
+                "mounting": mounting.to_dict(),
+                "force_N": [float(force[0]), float(force[-1]), int(force.size)],
+                "z_m": [float(z[0]), float(z[-1]), int(z.size)], "valve": valve.to_dict()}
     return with_provenance(pmap, Provenance.of(inputs, settings))

@@ -102,33 +102,22 @@ class Seat:
         controller: ControllerProfile = field(default_factory=get_profile)
         _valve_derived: bool = field(init=False)
 
-        def __init__(
-            self,
-            muscle: Muscle = ...,
-            passive: PassiveParams = ...,
-            gains: ControlGains = ...,
-            valve: ValveParams | None = None,
-            controller: ControllerProfile | str = ...,
-            mounting: Mounting = ...,
-        ) -> None: ...
+        def __init__(self, muscle: Muscle = ..., passive: PassiveParams = ...,
+                     gains: ControlGains = ..., valve: ValveParams | None = None,
+                     controller: ControllerProfile | str = ...,
+                     mounting: Mounting = ...) -> None: ...
     else:
         valve: ValveParams | None = None
         controller: ControllerProfile | str = "atmega328p"
     mounting: Mounting = field(default_factory=Mounting)
 
     def __post_init__(self):
-        checks = (
-            ("muscle", Muscle),
-            ("passive", PassiveParams),
-            ("gains", ControlGains),
-            ("mounting", Mounting),
-        )
+        checks = (("muscle", Muscle), ("passive", PassiveParams), ("gains", ControlGains),
+                  ("mounting", Mounting))
         for name, cls in checks:
             if not isinstance(getattr(self, name), cls):
-                raise UsageError(
-                    f"seat {name} must be a {cls.__name__}, got "
-                    f"{type(getattr(self, name)).__name__}"
-                )
+                raise UsageError(f"seat {name} must be a {cls.__name__}, got "
+                                 f"{type(getattr(self, name)).__name__}")
         derived = self.valve is None
         if derived:
             object.__setattr__(self, "valve", default_valve(self.muscle))
@@ -173,9 +162,8 @@ class Seat:
             return matches[0]
         if matches:
             raise UsageError(f"parameter {name!r} is ambiguous: say {' or '.join(matches)}")
-        raise UsageError(
-            f"the seat has no parameter {name!r}; parameters are {', '.join(_short_names(specs))}"
-        )
+        raise UsageError(f"the seat has no parameter {name!r}; parameters are "
+                         f"{', '.join(_short_names(specs))}")
 
     def get(self, name: str) -> Any:
         """A parameter's value [SI] by dotted or short name.
@@ -216,13 +204,10 @@ class Seat:
             families["muscle"] = self._muscle_with(grouped.pop("muscle"))
         for family, values in grouped.items():
             current = getattr(self, family)
-            families[family] = (
-                get_profile(current, **values)
-                if family == "controller"
-                else current.replace(**values)
-            )
+            families[family] = (get_profile(current, **values) if family == "controller"
+                                else current.replace(**values))
         if self._valve_derived and "valve" not in families:
-            families["valve"] = None  # keep the valve derived from the (new) muscle
+            families["valve"] = None      # keep the valve derived from the (new) muscle
         return dataclasses.replace(self, **families)
 
     def with_text(self, assignments: Mapping[str, str]) -> Seat:
@@ -266,14 +251,9 @@ class Seat:
     # -- serialisation ------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form: each family in its JSON units (the muscle as in the fit JSON)."""
-        return {
-            "muscle": self.muscle.to_dict(),
-            "passive": self.passive.to_dict(),
-            "gains": self.gains.to_dict(),
-            "valve": self.valve.to_dict(),
-            "controller": self.controller.to_dict(),
-            "mounting": self.mounting.to_dict(),
-        }
+        return {"muscle": self.muscle.to_dict(), "passive": self.passive.to_dict(),
+                "gains": self.gains.to_dict(), "valve": self.valve.to_dict(),
+                "controller": self.controller.to_dict(), "mounting": self.mounting.to_dict()}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Seat:
@@ -285,20 +265,14 @@ class Seat:
             What :meth:`to_dict` wrote (or the ``parameters`` of a simulate JSON).
         """
         if not isinstance(data, Mapping):
-            raise DataError(
-                "a seat must be a JSON object with muscle, passive, gains, "
-                "valve, controller and mounting"
-            )
+            raise DataError("a seat must be a JSON object with muscle, passive, gains, "
+                            "valve, controller and mounting")
         kw: dict[str, Any] = {}
         if "muscle" in data:
             kw["muscle"] = Muscle.from_dict(data["muscle"])
-        for name, cls_ in (
-            ("passive", PassiveParams),
-            ("gains", ControlGains),
-            ("valve", ValveParams),
-            ("controller", ControllerProfile),
-            ("mounting", Mounting),
-        ):
+        for name, cls_ in (("passive", PassiveParams), ("gains", ControlGains),
+                           ("valve", ValveParams), ("controller", ControllerProfile),
+                           ("mounting", Mounting)):
             if name in data:
                 kw[name] = cls_.from_dict(data[name])
         return cls(**kw)
@@ -306,21 +280,19 @@ class Seat:
     def describe(self) -> str:
         """One line per family, for reports."""
         p, g, v = self.passive, self.gains, self.valve
-        return "\n".join(
-            [
-                f"muscle: {self.muscle.model.name}, "
-                + ", ".join(f"{k} = {s:.4g}" for k, s in self.muscle.params_json().items()),
-                f"passive: m1 {p.m1:g} kg, kc {p.kc:g} N/m, zb {p.zb * 1e3:g} mm, "
-                f"kb {p.kb:g} N/m, kb3 {p.kb3:g} N/m³, cb {p.cb:g} N·s/m, "
-                f"Fd0 {p.fd0:g} N, v0 {p.v0 * 1e3:g} mm/s, c {p.c:g} N·s/m",
-                f"gains: ka1 {g.ka1:g} N·s/m, ka2 {g.ka2:g} N/m",
-                f"valve: km {v.km / 1e5:g} bar/V, tau {v.tau * 1e3:g} ms, dead time "
-                f"{v.dead_time * 1e3:g} ms, up to {v.p_max_gauge / 1e5:g} bar",
-                f"controller: {self.controller}",
-                f"mounting: muscles pre-contracted by {self.mounting.contraction:g} with the seat "
-                f"centred (lc = {self.mounting.centre_length(self.muscle) * 1e3:.4g} mm)",
-            ]
-        )
+        return "\n".join([
+            f"muscle: {self.muscle.model.name}, "
+            + ", ".join(f"{k} = {s:.4g}" for k, s in self.muscle.params_json().items()),
+            f"passive: m1 {p.m1:g} kg, kc {p.kc:g} N/m, zb {p.zb * 1e3:g} mm, "
+            f"kb {p.kb:g} N/m, kb3 {p.kb3:g} N/m³, cb {p.cb:g} N·s/m, "
+            f"Fd0 {p.fd0:g} N, v0 {p.v0 * 1e3:g} mm/s, c {p.c:g} N·s/m",
+            f"gains: ka1 {g.ka1:g} N·s/m, ka2 {g.ka2:g} N/m",
+            f"valve: km {v.km / 1e5:g} bar/V, tau {v.tau * 1e3:g} ms, dead time "
+            f"{v.dead_time * 1e3:g} ms, up to {v.p_max_gauge / 1e5:g} bar",
+            f"controller: {self.controller}",
+            f"mounting: muscles pre-contracted by {self.mounting.contraction:g} with the seat "
+            f"centred (lc = {self.mounting.centre_length(self.muscle) * 1e3:.4g} mm)",
+        ])
 
 
 def _short_names(specs: Mapping[str, ParamSpec]) -> list[str]:

@@ -41,44 +41,24 @@ from pamident.seat.seat import Seat
 from pamident.seat.valves import ValveParams
 from pamident.units import BAR, P_ATM
 
-__all__ = [
-    "TRUTH_PASSIVE",
-    "TRUTH_VALVE",
-    "TRUTH_GAINS",
-    "TRUTH_MUSCLE",
-    "TRUTH_MOUNTING",
-    "SHIPPED",
-    "IDENTIFIED",
-    "truth_seat",
-    "identified_values",
-    "synthesize_shaker_test",
-    "write_shaker_dataset",
-    "dissipated_force",
-]
+__all__ = ["TRUTH_PASSIVE", "TRUTH_VALVE", "TRUTH_GAINS", "TRUTH_MUSCLE", "TRUTH_MOUNTING", "SHIPPED",
+           "IDENTIFIED", "truth_seat", "identified_values", "synthesize_shaker_test", "write_shaker_dataset",
+           "dissipated_force"]
 
 #: Passive parts of the seat behind the shipped shaker tests [SI] (explicit on purpose:
 #: not the library defaults).
-TRUTH_PASSIVE = {
-    "m1": 70.0,
-    "kc": 5500.0,
-    "zb": 0.017,
-    "kb": 1.2e5,
-    "kb3": 0.0,
-    "cb": 600.0,
-    "fd0": 18.0,
-    "v0": 0.008,
-    "c": 30.0,
-}
+TRUTH_PASSIVE = {"m1": 70.0, "kc": 5500.0, "zb": 0.017, "kb": 1.2e5, "kb3": 0.0, "cb": 600.0,
+                 "fd0": 18.0, "v0": 0.008, "c": 30.0}
 #: Valves of the seat behind the shipped active tests [SI].
-TRUTH_VALVE = {"km": 1.0e5, "u_max": 10.0, "p_max_gauge": 8.0e5, "tau": 0.025, "dead_time": 0.004}
+TRUTH_VALVE = {"km": 1.0e5, "u_max": 10.0, "p_max_gauge": 8.0e5, "tau": 0.025,
+               "dead_time": 0.004}
 #: Control gains of the seat behind the shipped active tests [SI] (the paper's).
 TRUTH_GAINS = {"ka1": 600.0, "ka2": 900.0}
 #: Muscle of the seat behind the shipped active tests (model, parameters [SI], geometry [SI]).
-TRUTH_MUSCLE: dict[str, Any] = {
-    "model": "exponential",
-    "params": {"beta_m": math.radians(23.0), "mu_m": 3.8, "eta_m": 0.75, "nu_m": 0.040},
-    "geometry": {"d_m": 0.010, "l_m0": 0.250, "p0": P_ATM, "p_max_gauge": 8.0 * BAR},
-}
+TRUTH_MUSCLE: dict[str, Any] = {"model": "exponential",
+                "params": {"beta_m": math.radians(23.0), "mu_m": 3.8, "eta_m": 0.75,
+                           "nu_m": 0.040},
+                "geometry": {"d_m": 0.010, "l_m0": 0.250, "p0": P_ATM, "p_max_gauge": 8.0 * BAR}}
 
 #: Mounting of the muscles on the seat behind the shipped tests [SI]: pre-contracted by
 #: ε0 = 0.133 with the seat centred, as the calibrated reference seat
@@ -89,45 +69,27 @@ TRUTH_MOUNTING = {"contraction": 0.133}
 #: What a shaker test identifies: JSON key of ``pamident identify`` → the Seat parameter
 #: (passive parts by their spec names; the others ``<family>_<name>[_<unit>]``, SI; the loop
 #: latency in seconds, latency × loop period).
-IDENTIFIED = {
-    **{k: f"passive.{k}" for k in PassiveParams.names() if k != "m1"},
-    "valve_tau_s": "valve.tau",
-    "valve_dead_time_s": "valve.dead_time",
-    "controller_latency_s": "controller.latency",
-    "muscle_mu_m": "muscle.mu_m",
-}
+IDENTIFIED = {**{k: f"passive.{k}" for k in PassiveParams.names() if k != "m1"},
+              "valve_tau_s": "valve.tau", "valve_dead_time_s": "valve.dead_time",
+              "controller_latency_s": "controller.latency", "muscle_mu_m": "muscle.mu_m"}
 
 #: The shipped shaker tests: file stem → arguments of :func:`write_shaker_dataset`.
 SHIPPED = {
     "shaker_em5_vented": {"excitation": "EM5", "controller": "vented", "scale": 0.45, "seed": 51},
     "shaker_em3_vented": {"excitation": "EM3", "controller": "vented", "scale": 0.35, "seed": 31},
-    "shaker_em5_active": {
-        "excitation": "EM5",
-        "controller": "atmega328p",
-        "scale": 0.9,
-        "seed": 52,
-    },
+    "shaker_em5_active": {"excitation": "EM5", "controller": "atmega328p", "scale": 0.9,
+                          "seed": 52},
 }
 
 #: Default recording: 60 s at 200 Hz, simulated at 2 kHz input and 10 kHz internal rate.
-_DEFAULTS = {
-    "duration": 60.0,
-    "fs": 200.0,
-    "sim_fs": 2000.0,
-    "internal_rate": 10_000.0,
-    "noise": 0.01,
-}
+_DEFAULTS = {"duration": 60.0, "fs": 200.0, "sim_fs": 2000.0, "internal_rate": 10_000.0,
+             "noise": 0.01}
 
 
-def truth_seat(
-    controller: str = "vented",
-    *,
-    passive: Mapping[str, float] | None = None,
-    valve: Mapping[str, float] | None = None,
-    gains: Mapping[str, float] | None = None,
-    muscle: Mapping | None = None,
-    mounting: Mapping[str, float] | None = None,
-) -> Seat:
+def truth_seat(controller: str = "vented", *, passive: Mapping[str, float] | None = None,
+               valve: Mapping[str, float] | None = None,
+               gains: Mapping[str, float] | None = None, muscle: Mapping | None = None,
+               mounting: Mapping[str, float] | None = None) -> Seat:
     """The seat behind the shipped shaker tests, every number given explicitly.
 
     Parameters
@@ -150,18 +112,14 @@ def truth_seat(
     >>> seat.mounting.contraction
     0.133
     """
-    m = {
-        "params": {**TRUTH_MUSCLE["params"], **dict((muscle or {}).get("params", {}))},
-        "geometry": {**TRUTH_MUSCLE["geometry"], **dict((muscle or {}).get("geometry", {}))},
-    }
-    return Seat(
-        muscle=Muscle(TRUTH_MUSCLE["model"], m["params"], MuscleGeometry(**m["geometry"])),
-        passive=PassiveParams(**{**TRUTH_PASSIVE, **dict(passive or {})}),
-        gains=ControlGains(**{**TRUTH_GAINS, **dict(gains or {})}),
-        valve=ValveParams(**{**TRUTH_VALVE, **dict(valve or {})}),
-        controller=controller,
-        mounting=Mounting(**{**TRUTH_MOUNTING, **dict(mounting or {})}),
-    )
+    m = {"params": {**TRUTH_MUSCLE["params"], **dict((muscle or {}).get("params", {}))},
+         "geometry": {**TRUTH_MUSCLE["geometry"], **dict((muscle or {}).get("geometry", {}))}}
+    return Seat(muscle=Muscle(TRUTH_MUSCLE["model"], m["params"], MuscleGeometry(**m["geometry"])),
+                passive=PassiveParams(**{**TRUTH_PASSIVE, **dict(passive or {})}),
+                gains=ControlGains(**{**TRUTH_GAINS, **dict(gains or {})}),
+                valve=ValveParams(**{**TRUTH_VALVE, **dict(valve or {})}),
+                controller=controller,
+                mounting=Mounting(**{**TRUTH_MOUNTING, **dict(mounting or {})}))
 
 
 def dissipated_force(seat_or_passive, speed: float = 0.1) -> float:
@@ -215,19 +173,12 @@ def _anti_alias(x: np.ndarray, q: int) -> np.ndarray:
     return resample_poly(x, 1, q, window=("kaiser", 8.0), padtype="line")
 
 
-def synthesize_shaker_test(
-    seat: Seat | None = None,
-    *,
-    excitation: str = "EM5",
-    scale: float = 0.45,
-    duration: float = _DEFAULTS["duration"],
-    fs: float = _DEFAULTS["fs"],
-    sim_fs: float = _DEFAULTS["sim_fs"],
-    internal_rate: float = _DEFAULTS["internal_rate"],
-    noise: float = _DEFAULTS["noise"],
-    seed: int = 1,
-    active_channels: bool | None = None,
-):
+def synthesize_shaker_test(seat: Seat | None = None, *, excitation: str = "EM5",
+                           scale: float = 0.45, duration: float = _DEFAULTS["duration"],
+                           fs: float = _DEFAULTS["fs"], sim_fs: float = _DEFAULTS["sim_fs"],
+                           internal_rate: float = _DEFAULTS["internal_rate"],
+                           noise: float = _DEFAULTS["noise"], seed: int = 1,
+                           active_channels: bool | None = None):
     """A seeded synthetic shaker test of a seat and its ground truth.
 
     Parameters
@@ -284,11 +235,8 @@ def synthesize_shaker_test(
     exc = synthesize(excitation, duration, sim_fs, scale=scale, seed=seed)
     run = simulate(exc, seat, internal_rate=internal_rate, seed=seed)
     active = seat.controller.uses_air if active_channels is None else bool(active_channels)
-    channels = {
-        "platform_acc_mps2": run.platform_acc,
-        "body_acc_mps2": run.body_acc,
-        "displacement_mm": run.z * 1e3,
-    }
+    channels = {"platform_acc_mps2": run.platform_acc, "body_acc_mps2": run.body_acc,
+                "displacement_mm": run.z * 1e3}
     if active:
         channels.update(p1_bar=run.p1 / BAR, p2_bar=run.p2 / BAR, u1_V=run.u1, u2_V=run.u2)
     rng = np.random.default_rng([seed, 7])
@@ -304,26 +252,13 @@ def synthesize_shaker_test(
     frame = pd.DataFrame({"time_s": np.arange(n) / fs, **recorded})
     summary = run.summary()
     truth = {
-        "description": (
-            "synthetic shaker test: pamident's own simulator driven by an ISO 7096 "
-            "excitation, with sensor noise and anti-alias decimation; not a measurement"
-        ),
+        "description": ("synthetic shaker test: pamident's own simulator driven by an ISO 7096 "
+                        "excitation, with sensor noise and anti-alias decimation; not a measurement"),
         "seat": seat.to_dict(),
         "params": identified_values(seat),
-        "units": {
-            "kc": "N/m",
-            "zb": "m",
-            "kb": "N/m",
-            "kb3": "N/m^3",
-            "cb": "N*s/m",
-            "fd0": "N",
-            "v0": "m/s",
-            "c": "N*s/m",
-            "valve_tau_s": "s",
-            "valve_dead_time_s": "s",
-            "controller_latency_s": "s",
-            "muscle_mu_m": "1",
-        },
+        "units": {"kc": "N/m", "zb": "m", "kb": "N/m", "kb3": "N/m^3", "cb": "N*s/m", "fd0": "N",
+                  "v0": "m/s", "c": "N*s/m", "valve_tau_s": "s", "valve_dead_time_s": "s",
+                  "controller_latency_s": "s", "muscle_mu_m": "1"},
         "m1_kg": float(seat.passive.m1),
         "mounting_contraction": float(seat.mounting.contraction),
         "controller": seat.controller.name,
@@ -335,24 +270,14 @@ def synthesize_shaker_test(
             "body_rms_mps2": summary["body_rms_mps2"],
             "platform_rms_mps2": summary["platform_rms_mps2"],
         },
-        "excitation": {
-            "class": exc.name,
-            "scale": float(scale),
-            "duration_s": float(duration),
-            "sim_fs_Hz": float(sim_fs),
-            "band_Hz": [float(b) for b in exc.band],
-        },
-        "sampling": {
-            "fs_Hz": float(fs),
-            "internal_rate_Hz": float(run.internal_rate),
-            "decimation": q,
-            "anti_alias": "linear-phase Kaiser FIR (scipy.signal.resample_poly, beta 8)",
-        },
-        "noise": {
-            "fraction_of_std": float(noise),
-            "std": {k: float(v) for k, v in sigma.items()},
-            "kind": "white, added at sim_fs before the anti-alias filter",
-        },
+        "excitation": {"class": exc.name, "scale": float(scale), "duration_s": float(duration),
+                       "sim_fs_Hz": float(sim_fs), "band_Hz": [float(b) for b in exc.band]},
+        "sampling": {"fs_Hz": float(fs), "internal_rate_Hz": float(run.internal_rate),
+                     "decimation": q,
+                     "anti_alias": "linear-phase Kaiser FIR (scipy.signal.resample_poly, beta 8)"},
+        "noise": {"fraction_of_std": float(noise),
+                  "std": {k: float(v) for k, v in sigma.items()},
+                  "kind": "white, added at sim_fs before the anti-alias filter"},
         "seed": int(seed),
         "rows": int(n),
         "columns": list(frame.columns),
@@ -367,16 +292,9 @@ def synthesize_shaker_test(
     return frame, truth
 
 
-def write_shaker_dataset(
-    path: str | os.PathLike,
-    *,
-    excitation: str = "EM5",
-    controller: str = "vented",
-    scale: float = 0.45,
-    seed: int = 51,
-    seat: Seat | None = None,
-    **kw,
-):
+def write_shaker_dataset(path: str | os.PathLike, *, excitation: str = "EM5",
+                         controller: str = "vented", scale: float = 0.45, seed: int = 51,
+                         seat: Seat | None = None, **kw):
     """Write a synthetic shaker test and its ground truth (byte for byte reproducible).
 
     Parameters
@@ -403,12 +321,11 @@ def write_shaker_dataset(
     from pamident.io.truth import truth_path_for
 
     seat = truth_seat(controller) if seat is None else seat
-    frame, truth = synthesize_shaker_test(seat, excitation=excitation, scale=scale, seed=seed, **kw)
+    frame, truth = synthesize_shaker_test(seat, excitation=excitation, scale=scale, seed=seed,
+                                          **kw)
     extra = "".join(f" --{k.replace('_', '-')} {v:g}" for k, v in sorted(kw.items()))
-    truth["command"] = (
-        f"pamident synth shaker --excitation {excitation} --controller "
-        f"{truth['controller']} --scale {scale:g} --seed {seed}{extra}"
-    )
+    truth["command"] = (f"pamident synth shaker --excitation {excitation} --controller "
+                        f"{truth['controller']} --scale {scale:g} --seed {seed}{extra}")
     meta = dict(frame.attrs["meta"])
     meta["truth"] = truth_path_for(path).name
     meta["generator"] = truth["command"]

@@ -21,15 +21,8 @@ from typing import Any
 
 from pamident.errors import DataError
 
-__all__ = [
-    "REQUIRED",
-    "ACTIVE",
-    "ShakerTest",
-    "read_shaker_test",
-    "header_mass",
-    "header_controller",
-    "header_mounting",
-]
+__all__ = ["REQUIRED", "ACTIVE", "ShakerTest", "read_shaker_test", "header_mass",
+           "header_controller", "header_mounting"]
 
 #: Columns every shaker test must have.
 REQUIRED = ("platform_acc_mps2", "body_acc_mps2", "displacement_mm")
@@ -118,15 +111,11 @@ def header_mounting(meta, source: str = "shaker test") -> float | None:
     try:
         value = float(str(text).strip())
     except ValueError:
-        raise DataError(
-            f"{source}: header mounting_contraction {text!r} is not a number "
-            "(the muscles' pre-contraction with the seat centred, e.g. 0.133)"
-        ) from None
+        raise DataError(f"{source}: header mounting_contraction {text!r} is not a number "
+                        "(the muscles' pre-contraction with the seat centred, e.g. 0.133)") from None
     if not (math.isfinite(value) and spec.min <= value <= spec.max):
-        raise DataError(
-            f"{source}: header mounting_contraction must lie in "
-            f"[{spec.min:g}, {spec.max:g}], got {text!r}"
-        )
+        raise DataError(f"{source}: header mounting_contraction must lie in "
+                        f"[{spec.min:g}, {spec.max:g}], got {text!r}")
     return value
 
 
@@ -147,16 +136,13 @@ def header_controller(meta, source: str = "shaker test") -> str | None:
         return None
     name = str(name).strip()
     if name not in PROFILES:
-        raise DataError(
-            f"{source}: header controller {name!r} is not a profile; known: "
-            f"{', '.join(PROFILES)} (or give --controller)"
-        )
+        raise DataError(f"{source}: header controller {name!r} is not a profile; known: "
+                        f"{', '.join(PROFILES)} (or give --controller)")
     return name
 
 
-def read_shaker_test(
-    path: str | os.PathLike, *, map=None, units=None, group=None, variable=None
-) -> ShakerTest:
+def read_shaker_test(path: str | os.PathLike, *, map=None, units=None, group=None,
+                     variable=None) -> ShakerTest:
     """Read a shaker test and check its channels.
 
     Parameters
@@ -181,15 +167,9 @@ def read_shaker_test(
     """
     from pamident.io.timeseries import read_timeseries
 
-    meta, frame = read_timeseries(
-        path,
-        require=REQUIRED,
-        usecols=[*REQUIRED, "platform_vel_mps", *ACTIVE],
-        map=map,
-        units=units,
-        group=group,
-        variable=variable,
-    )
+    meta, frame = read_timeseries(path, require=REQUIRED,
+                                  usecols=[*REQUIRED, "platform_vel_mps", *ACTIVE],
+                                  map=map, units=units, group=group, variable=variable)
     test = ShakerTest(frame, dict(meta), str(path))
     test.mass, test.controller, test.mounting  # noqa: B018 - check the header keys now, not later
     return test

@@ -32,17 +32,11 @@ __all__ = ["SYNTHETIC_TRUTH", "synthesize_passive_loop", "write_passive_dataset"
 SYNTHETIC_TRUTH = PassiveParams(kb3=0.0)
 
 
-def synthesize_passive_loop(
-    params: PassiveParams | None = None,
-    *,
-    seed: int = 1,
-    amplitude: float = 0.025,
-    speeds=(0.002, 0.006, 0.020, 0.060),
-    cycles: int = 1,
-    fs: float = 50.0,
-    noise: float = 0.01,
-    displacement_noise: float = 2e-6,
-):
+def synthesize_passive_loop(params: PassiveParams | None = None, *, seed: int = 1,
+                            amplitude: float = 0.025,
+                            speeds=(0.002, 0.006, 0.020, 0.060), cycles: int = 1,
+                            fs: float = 50.0, noise: float = 0.01,
+                            displacement_noise: float = 2e-6):
     """A seeded synthetic slow-cycle force–displacement test of the passive sub-system.
 
     Protocol (the data behind paper Fig. 2): the body is driven from z = 0 through
@@ -122,15 +116,13 @@ def synthesize_passive_loop(
     force_meas = force + rng.normal(0.0, sigma_f, t.size) if sigma_f > 0 else force
     z_meas = z + rng.normal(0.0, displacement_noise, t.size) if displacement_noise > 0 else z
     branch = np.where(z * v >= 0, "loading", "unloading")
-    frame = pd.DataFrame(
-        {
-            "time_s": t,
-            "displacement_mm": z_meas * 1e3,
-            "velocity_mps": v,
-            "force_N": force_meas,
-            "branch": branch,
-        }
-    )
+    frame = pd.DataFrame({
+        "time_s": t,
+        "displacement_mm": z_meas * 1e3,
+        "velocity_mps": v,
+        "force_N": force_meas,
+        "branch": branch,
+    })
     truth = {
         "params": params.as_dict(),
         "units": {spec.name: spec.unit for spec in PassiveParams.specs()},
@@ -152,12 +144,8 @@ def synthesize_passive_loop(
     return frame, truth
 
 
-def write_passive_dataset(
-    path: str | os.PathLike = "data/passive_forces.csv",
-    *,
-    seed: int = 1,
-    params: PassiveParams | None = None,
-):
+def write_passive_dataset(path: str | os.PathLike = "data/passive_forces.csv", *,
+                          seed: int = 1, params: PassiveParams | None = None):
     """Write the shipped synthetic passive test and its ground truth.
 
     Parameters

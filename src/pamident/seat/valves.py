@@ -62,40 +62,16 @@ class ValveParams(ParamSet):
     family = "valve"
     what = "valve parameter"
 
-    km: float = param(
-        1.0e5,
-        "Pa/V",
-        symbol="km",
-        min=0.0,
-        strict=True,
-        description="static gain of the valve (Eq. 6)",
-    )
-    u_max: float = param(
-        10.0,
-        "V",
-        symbol="umax",
-        min=0.0,
-        strict=True,
-        description="largest control voltage the valve accepts",
-    )
-    p_max_gauge: float = param(
-        8.0e5,
-        "Pa",
-        symbol="pmax",
-        min=0.0,
-        strict=True,
-        description="largest gauge pressure delivered",
-    )
-    tau: float = param(
-        0.030,
-        "s",
-        symbol="τv",
-        min=0.0,
-        description="time constant of the first-order pressure lag",
-    )
-    dead_time: float = param(
-        0.0, "s", symbol="Td", min=0.0, description="transport delay between command and pressure"
-    )
+    km: float = param(1.0e5, "Pa/V", symbol="km", min=0.0, strict=True,
+                      description="static gain of the valve (Eq. 6)")
+    u_max: float = param(10.0, "V", symbol="umax", min=0.0, strict=True,
+                         description="largest control voltage the valve accepts")
+    p_max_gauge: float = param(8.0e5, "Pa", symbol="pmax", min=0.0, strict=True,
+                               description="largest gauge pressure delivered")
+    tau: float = param(0.030, "s", symbol="τv", min=0.0,
+                       description="time constant of the first-order pressure lag")
+    dead_time: float = param(0.0, "s", symbol="Td", min=0.0,
+                             description="transport delay between command and pressure")
 
     def lag_factor(self, step: float) -> float:
         """exp(−step/τ): the exact one-step decay of the pressure lag (0 when τ = 0).
@@ -106,6 +82,7 @@ class ValveParams(ParamSet):
             Length of the step over which the command is held [s].
         """
         return math.exp(-step / self.tau) if self.tau > 0 else 0.0
+
 
 
 def pressure_to_voltage(pressure, valve: ValveParams | None = None) -> np.ndarray:
@@ -146,9 +123,8 @@ def valve_target(voltage, valve: ValveParams | None = None) -> np.ndarray:
     return np.clip(valve.km * np.asarray(voltage, dtype=float), 0.0, valve.p_max_gauge)
 
 
-def valve_response(
-    voltage, fs: float, valve: ValveParams | None = None, p_initial: float | None = None
-) -> np.ndarray:
+def valve_response(voltage, fs: float, valve: ValveParams | None = None,
+                   p_initial: float | None = None) -> np.ndarray:
     """Gauge pressure behind the valve for a sampled, zero-order-held voltage command.
 
     Parameters
@@ -177,9 +153,7 @@ def valve_response(
         raise UsageError("voltage must be a non-empty 1-D array")
     delay = int(round(valve.dead_time * fs))
     if delay:
-        target = np.concatenate([np.full(min(delay, target.size), target[0]), target])[
-            : target.size
-        ]
+        target = np.concatenate([np.full(min(delay, target.size), target[0]), target])[:target.size]
     a = valve.lag_factor(1.0 / fs)
     p_start = target[0] if p_initial is None else float(p_initial)
     # p[n+1] = a·p[n] + (1 − a)·p*[n]: a one-pole filter of the held target, delayed by one

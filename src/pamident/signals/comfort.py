@@ -46,25 +46,10 @@ import numpy as np
 
 from pamident.errors import DataError, DataWarning, UsageError, positive_number
 
-__all__ = [
-    "WeightingParams",
-    "WEIGHTINGS",
-    "K_FACTORS",
-    "get_weighting",
-    "k_factor",
-    "weighting_response",
-    "weighting_sos",
-    "weight",
-    "weighted_rms",
-    "vdv",
-    "mtvv",
-    "crest_factor",
-    "comfort_metrics",
-    "seat",
-    "seat_from_weighted_rms",
-    "seat_from_psd",
-    "weighted_rms_rows",
-]
+__all__ = ["WeightingParams", "WEIGHTINGS", "K_FACTORS", "get_weighting", "k_factor",
+           "weighting_response", "weighting_sos", "weight", "weighted_rms", "vdv", "mtvv",
+           "crest_factor", "comfort_metrics", "seat", "seat_from_weighted_rms",
+           "seat_from_psd", "weighted_rms_rows"]
 
 _BUTTERWORTH_Q = 1.0 / math.sqrt(2.0)
 
@@ -133,9 +118,8 @@ class WeightingParams:
 #: The principal ISO 2631-1 weightings used here (docs/model/analysis.md#comfort-metrics).
 WEIGHTINGS = {
     "Wd": WeightingParams("Wd", f3=2.0, f4=2.0, q4=0.63, axis="x, y (horizontal)"),
-    "Wk": WeightingParams(
-        "Wk", f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91, axis="z (vertical)"
-    ),
+    "Wk": WeightingParams("Wk", f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91,
+                          axis="z (vertical)"),
 }
 
 #: Multiplying factors k of ISO 2631-1 for a seated person (§7.2.3 health, §8.2.2 comfort
@@ -195,9 +179,8 @@ def _analog_sections(w: WeightingParams):
     sections.append(([0.0, zero, w4 * w4], [1.0, w4 / w.q4, w4 * w4], w.f4))
     if not (math.isinf(w.f5) and math.isinf(w.f6)):
         w5, w6 = 2 * math.pi * w.f5, 2 * math.pi * w.f6
-        sections.append(
-            ([1.0, w5 / w.q5, w5 * w5], [1.0, w6 / w.q6, w6 * w6], math.sqrt(w.f5 * w.f6))
-        )
+        sections.append(([1.0, w5 / w.q5, w5 * w5], [1.0, w6 / w.q6, w6 * w6],
+                         math.sqrt(w.f5 * w.f6)))
     return sections
 
 
@@ -284,10 +267,8 @@ def _check_signal(acc, name="acceleration", rows: bool = False) -> np.ndarray:
     bad = ~np.isfinite(x)
     if bad.any():
         first = np.unravel_index(int(np.argmax(bad)), x.shape)[-1]
-        raise DataError(
-            f"{name} has {int(bad.sum())} non-finite value(s), first at sample "
-            f"{int(first)}; fill or drop them first"
-        )
+        raise DataError(f"{name} has {int(bad.sum())} non-finite value(s), first at sample "
+                        f"{int(first)}; fill or drop them first")
     return x
 
 
@@ -423,9 +404,8 @@ def _mtvv(aw: np.ndarray, fs: float, window: float) -> float:
     if not window > 0 or n < 1:
         raise UsageError(f"MTVV window must be positive and at least one sample, got {window} s")
     if n > aw.size:
-        raise DataError(
-            f"record of {aw.size / fs:.3g} s is shorter than the MTVV window of {window:g} s"
-        )
+        raise DataError(f"record of {aw.size / fs:.3g} s is shorter than the MTVV window of "
+                        f"{window:g} s")
     c = np.concatenate([[0.0], np.cumsum(aw * aw)])
     running = (c[n:] - c[:-n]) / n
     # cumulative-sum differences can dip a hair below zero on silent stretches
@@ -475,9 +455,8 @@ def crest_factor(acc, fs: float, weighting="Wd") -> float:
     return _crest(weight(acc, fs, weighting))
 
 
-def comfort_metrics(
-    acc, fs: float, weighting="Wd", *, k: float = 1.0, mtvv_window: float = 1.0
-) -> dict:
+def comfort_metrics(acc, fs: float, weighting="Wd", *, k: float = 1.0,
+                    mtvv_window: float = 1.0) -> dict:
     """All ISO 2631-1 metrics of one acceleration record (the signal is weighted once).
 
     Parameters
@@ -515,12 +494,8 @@ def comfort_metrics(
     aw = weight(acc, fs, w)
     if mtvv_window > 0 and int(round(mtvv_window * fs)) > aw.size:
         # one metric undefined is no reason to refuse the others
-        warnings.warn(
-            f"record of {aw.size / fs:.3g} s is shorter than the {mtvv_window:g} s "
-            f"MTVV window: MTVV not computed",
-            DataWarning,
-            stacklevel=1,
-        )
+        warnings.warn(f"record of {aw.size / fs:.3g} s is shorter than the {mtvv_window:g} s "
+                      f"MTVV window: MTVV not computed", DataWarning, stacklevel=1)
         mtvv_value = math.nan
     else:
         mtvv_value = k * _mtvv(aw, fs, mtvv_window)
@@ -548,9 +523,8 @@ def seat(platform_acc, body_acc, fs: float, weighting="Wd") -> float:
     weighting : str or WeightingParams
         ``"Wd"`` or ``"Wk"``.
     """
-    return seat_from_weighted_rms(
-        weighted_rms(platform_acc, fs, weighting), weighted_rms(body_acc, fs, weighting)
-    )
+    return seat_from_weighted_rms(weighted_rms(platform_acc, fs, weighting),
+                                  weighted_rms(body_acc, fs, weighting))
 
 
 def seat_from_weighted_rms(aw_platform: float, aw_body: float) -> float:

@@ -75,24 +75,15 @@ from pamident.signals.iso7096 import (  # noqa: F401
     resolve_band,
 )
 
-__all__ = [
-    "Excitation",
-    "METHODS",
-    "LEVELS",
-    "MAX_SAMPLES",
-    "CHECK_RESOLUTION",
-    "CHECK_OVERLAP",
-    "target_psd",
-    "measuring_band_rms",
-    "synthesize",
-    "integrate_acceleration",
-]
+__all__ = ["Excitation", "METHODS", "LEVELS", "MAX_SAMPLES", "CHECK_RESOLUTION",
+           "CHECK_OVERLAP", "target_psd", "measuring_band_rms", "synthesize",
+           "integrate_acceleration"]
 
 
 #: Largest record :func:`synthesize` makes [samples]: its spectra and the three signals take
 #: about 100 bytes a sample, so this bound keeps a mistyped fs or duration from exhausting
 #: memory (2**26 samples is 18 h at 1 kHz).
-MAX_SAMPLES = 2**26
+MAX_SAMPLES = 2 ** 26
 
 #: Resolution [Hz] and overlap of the Welch estimate used by :meth:`Excitation.psd_check`.
 CHECK_RESOLUTION = 0.2
@@ -182,10 +173,9 @@ def measuring_band_rms(acc, fs: float, band) -> float:
     lo, hi = band
     spec = np.fft.rfft(acc)
     f = np.fft.rfftfreq(acc.size, 1.0 / fs)
-    gain2 = butterworth_gain2(f, _MEASURING_ORDER, lo, "high") * butterworth_gain2(
-        f, _MEASURING_ORDER, hi, "low"
-    )
-    power = _rfft_weights(acc.size) * (spec.real**2 + spec.imag**2) * gain2
+    gain2 = (butterworth_gain2(f, _MEASURING_ORDER, lo, "high")
+             * butterworth_gain2(f, _MEASURING_ORDER, hi, "low"))
+    power = _rfft_weights(acc.size) * (spec.real ** 2 + spec.imag ** 2) * gain2
     return float(np.sqrt(power.sum()) / acc.size)
 
 
@@ -238,17 +228,9 @@ def integrate_acceleration(acc, fs: float, f_lo: float) -> tuple[np.ndarray, np.
     return np.fft.irfft(vel, n), np.fft.irfft(disp, n)
 
 
-def synthesize(
-    name,
-    duration: float = 180.0,
-    fs: float = 1000.0,
-    *,
-    band=None,
-    scale: float = 1.0,
-    seed: int = 0,
-    method: str = "random_phase",
-    level: str = "rms",
-) -> Excitation:
+def synthesize(name, duration: float = 180.0, fs: float = 1000.0, *, band=None,
+               scale: float = 1.0, seed: int = 0, method: str = "random_phase",
+               level: str = "rms") -> Excitation:
     """Synthesise a platform acceleration record of an ISO 7096 class.
 
     Parameters
@@ -298,18 +280,15 @@ def synthesize(
     >>> round(em5.summary()["rms_mps2"], 2)       # the ISO 7096 rms target
     1.94
     """
-    cls, duration, fs, scale, seed, (lo, hi) = _checked(
-        name, duration, fs, band, scale, seed, method, level
-    )
+    cls, duration, fs, scale, seed, (lo, hi) = _checked(name, duration, fs, band, scale, seed,
+                                                        method, level)
     n = int(round(duration * fs))
     df = fs / n if n else math.inf
     f = np.fft.rfftfreq(n, 1.0 / fs) if n >= 2 else np.zeros(0)
     inband = (f >= lo) & (f <= hi)
     if not inband.any():
-        raise UsageError(
-            f"a {duration:g} s record (resolution {df:.3g} Hz) has no frequency "
-            f"bin in the band {lo:g}–{hi:g} Hz; make it longer"
-        )
+        raise UsageError(f"a {duration:g} s record (resolution {df:.3g} Hz) has no frequency "
+                         f"bin in the band {lo:g}–{hi:g} Hz; make it longer")
 
     g = cls.psd(f[inband])
     base_ms = float(np.sum(g * cls.measuring_gain2(f[inband])) * df)
@@ -320,18 +299,14 @@ def synthesize(
         raise UsageError(
             f"band {lo:g}–{hi:g} Hz lies outside {cls.name}'s measuring band {m_lo:g}–{m_hi:g} "
             f"Hz: scaling it to the rms target would multiply the PSD by "
-            f"{cls.rms_target**2 / base_ms if base_ms > 0 else math.inf:.3g}; choose a band "
-            f"that overlaps it or use level 'psd'"
-        )
+            f"{cls.rms_target ** 2 / base_ms if base_ms > 0 else math.inf:.3g}; choose a band "
+            f"that overlaps it or use level 'psd'")
     gain2 = _level_gain2(cls, level, math.sqrt(base_ms))
     # stated exactly rather than through the gain, so that it is the tabulated number
     target_rms = scale * (cls.rms_target if level == "rms" else math.sqrt(base_ms))
     amp = np.sqrt(g * (gain2 * scale * scale * n * fs / 2.0))
-    if not (
-        math.isfinite(target_rms)
-        and np.all(np.isfinite(amp))
-        and float(np.max(amp)) * math.sqrt(amp.size) < 1e300
-    ):
+    if not (math.isfinite(target_rms) and np.all(np.isfinite(amp))
+            and float(np.max(amp)) * math.sqrt(amp.size) < 1e300):
         raise UsageError(f"scale {scale:g} makes the amplitudes overflow; use a smaller one")
 
     rng = np.random.default_rng(seed)
@@ -361,28 +336,14 @@ def synthesize(
         "generator": "numpy.random.default_rng",
     }
     record = Excitation(
-        name=cls.name,
-        time=np.arange(n) / fs,
-        acceleration=np.fft.irfft(spec, n),
-        velocity=np.fft.irfft(vel_spec, n),
-        displacement=np.fft.irfft(disp_spec, n),
-        fs=fs,
-        band=(lo, hi),
-        scale=scale,
-        seed=seed,
-        method=method,
-        target_rms=target_rms,
-        params=params,
+        name=cls.name, time=np.arange(n) / fs, acceleration=np.fft.irfft(spec, n),
+        velocity=np.fft.irfft(vel_spec, n), displacement=np.fft.irfft(disp_spec, n),
+        fs=fs, band=(lo, hi), scale=scale, seed=seed, method=method,
+        target_rms=target_rms, params=params,
     )
-    settings = {
-        "class": cls.name,
-        "duration_s": duration,
-        "fs_Hz": fs,
-        "band_Hz": None if band is None else [lo, hi],
-        "scale": scale,
-        "method": method,
-        "level": level,
-    }
+    settings = {"class": cls.name, "duration_s": duration, "fs_Hz": fs,
+                "band_Hz": None if band is None else [lo, hi], "scale": scale,
+                "method": method, "level": level}
     return with_provenance(record, Provenance(parameters=settings, seed=seed))
 
 
@@ -404,11 +365,9 @@ def _checked(name, duration, fs, band, scale, seed, method, level):
         raise UsageError(f"seed must be ≥ 0, got {seed}")
     band = resolve_band(cls, band, fs)
     if duration * fs > MAX_SAMPLES:
-        raise UsageError(
-            f"{duration:g} s at {fs:g} Hz would be {duration * fs:.3g} samples, "
-            f"more than the {MAX_SAMPLES:.3g} pamident synthesises; shorten the "
-            f"record or lower the sampling rate"
-        )
+        raise UsageError(f"{duration:g} s at {fs:g} Hz would be {duration * fs:.3g} samples, "
+                         f"more than the {MAX_SAMPLES:.3g} pamident synthesises; shorten the "
+                         f"record or lower the sampling rate")
     return cls, duration, fs, scale, seed, band
 
 
@@ -417,14 +376,8 @@ def _welch(x, fs: float, resolution: float, overlap: float):
     from scipy.signal import welch
 
     nperseg = min(x.size, max(2, int(round(fs / resolution))))
-    return welch(
-        x,
-        fs=fs,
-        window="hann",
-        nperseg=nperseg,
-        noverlap=int(round(overlap * nperseg)),
-        detrend="constant",
-    )
+    return welch(x, fs=fs, window="hann", nperseg=nperseg,
+                 noverlap=int(round(overlap * nperseg)), detrend="constant")
 
 
 @dataclass(frozen=True, eq=False)
@@ -505,12 +458,11 @@ class Excitation(Result):
         """
         f = np.asarray(f, dtype=float)
         lo, hi = self.band
-        gain2 = self.params["psd_gain"] * self.scale**2
+        gain2 = self.params["psd_gain"] * self.scale ** 2
         return np.where((f >= lo) & (f <= hi), gain2 * self.excitation_class.psd(f), 0.0)
 
-    def psd_check(
-        self, resolution: float = CHECK_RESOLUTION, overlap: float = CHECK_OVERLAP
-    ) -> dict:
+    def psd_check(self, resolution: float = CHECK_RESOLUTION,
+                  overlap: float = CHECK_OVERLAP) -> dict:
         """Compare the Welch PSD of the record with the target ± 0.1·max(target).
 
         Parameters
@@ -541,15 +493,9 @@ class Excitation(Result):
         target = self.target(f[sel])
         g_max = float(np.max(self.target(np.linspace(lo, hi, 4001))))
         dev = float(np.max(np.abs(p[sel] - target)) / g_max) if sel.any() else math.nan
-        return {
-            "frequency_Hz": f[sel],
-            "psd": p[sel],
-            "target": target,
-            "max_deviation": dev,
-            "inside": bool(dev <= PSD_TOLERANCE),
-            "resolution_Hz": float(f[1] - f[0]),
-            "overlap": overlap,
-        }
+        return {"frequency_Hz": f[sel], "psd": p[sel], "target": target,
+                "max_deviation": dev, "inside": bool(dev <= PSD_TOLERANCE),
+                "resolution_Hz": float(f[1] - f[0]), "overlap": overlap}
 
     def _figures(self) -> dict:
         """The scalar results in the layout of the JSON (bands as ``[lo, hi]`` lists)."""
@@ -571,9 +517,9 @@ class Excitation(Result):
             "target_rms_mps2": self.target_rms,
             "rms_mps2": self.rms,
             "peak_acc_mps2": float(np.max(np.abs(self.acceleration))),
-            "rms_velocity_mps": float(np.sqrt(np.mean(self.velocity**2))),
+            "rms_velocity_mps": float(np.sqrt(np.mean(self.velocity ** 2))),
             "peak_velocity_mps": float(np.max(np.abs(self.velocity))),
-            "rms_displacement_mm": 1e3 * float(np.sqrt(np.mean(self.displacement**2))),
+            "rms_displacement_mm": 1e3 * float(np.sqrt(np.mean(self.displacement ** 2))),
             "peak_displacement_mm": 1e3 * self.peak_displacement,
             "psd_max_deviation": check["max_deviation"],
             "psd_inside_tolerance": check["inside"],
@@ -587,7 +533,7 @@ class Excitation(Result):
         out = {}
         for key, value in self._figures().items():
             if isinstance(value, list):
-                stem = key[: -len("_Hz")]
+                stem = key[:-len("_Hz")]
                 out[f"{stem}_lo_Hz"], out[f"{stem}_hi_Hz"] = value
             else:
                 out[key] = value
@@ -597,22 +543,20 @@ class Excitation(Result):
         """Class, synthesis, rms against the target, stroke and the PSD check, in words."""
         s = self.summary()
         verdict = "inside" if s["psd_inside_tolerance"] else "OUTSIDE"
-        return "\n".join(
-            [
-                f"excitation {s['class']} ({s['machines']}), {s['method']}, seed {s['seed']}",
-                f"  {s['duration_s']:g} s at {s['fs_Hz']:g} Hz, band {s['band_lo_Hz']:g}–"
-                f"{s['band_hi_Hz']:g} Hz, scale {s['scale']:g}, level {s['level']} "
-                f"(PSD gain {s['psd_gain']:.4f})",
-                f"  rms through {s['measuring_band_lo_Hz']:g}–{s['measuring_band_hi_Hz']:g} Hz: "
-                f"{s['rms_mps2']:.4f} m/s² (target {s['target_rms_mps2']:.4f} m/s²), peak "
-                f"{s['peak_acc_mps2']:.3f} m/s²",
-                f"  platform displacement: {s['rms_displacement_mm']:.2f} mm rms, "
-                f"peak {s['peak_displacement_mm']:.2f} mm; velocity peak "
-                f"{s['peak_velocity_mps']:.3f} m/s",
-                f"  Welch PSD at {s['psd_check_resolution_Hz']:g} Hz: max |G − target| = "
-                f"{s['psd_max_deviation']:.3f}·Gmax, {verdict} the ±{PSD_TOLERANCE:g}·Gmax band",
-            ]
-        )
+        return "\n".join([
+            f"excitation {s['class']} ({s['machines']}), {s['method']}, seed {s['seed']}",
+            f"  {s['duration_s']:g} s at {s['fs_Hz']:g} Hz, band {s['band_lo_Hz']:g}–"
+            f"{s['band_hi_Hz']:g} Hz, scale {s['scale']:g}, level {s['level']} "
+            f"(PSD gain {s['psd_gain']:.4f})",
+            f"  rms through {s['measuring_band_lo_Hz']:g}–{s['measuring_band_hi_Hz']:g} Hz: "
+            f"{s['rms_mps2']:.4f} m/s² (target {s['target_rms_mps2']:.4f} m/s²), peak "
+            f"{s['peak_acc_mps2']:.3f} m/s²",
+            f"  platform displacement: {s['rms_displacement_mm']:.2f} mm rms, "
+            f"peak {s['peak_displacement_mm']:.2f} mm; velocity peak "
+            f"{s['peak_velocity_mps']:.3f} m/s",
+            f"  Welch PSD at {s['psd_check_resolution_Hz']:g} Hz: max |G − target| = "
+            f"{s['psd_max_deviation']:.3f}·Gmax, {verdict} the ±{PSD_TOLERANCE:g}·Gmax band",
+        ])
 
     def _payload(self) -> dict:
         """The scalar results and ``params``: the recipe, not the samples (see
@@ -627,24 +571,15 @@ class Excitation(Result):
             p = payload["params"]
             row = ExcitationClass(**p["class"])
             try:
-                record = synthesize(
-                    row,
-                    p["duration_s"],
-                    p["fs_Hz"],
-                    band=p["band_Hz"],
-                    scale=p["scale"],
-                    seed=p["seed"],
-                    method=p["method"],
-                    level=p["level"],
-                )
+                record = synthesize(row, p["duration_s"], p["fs_Hz"], band=p["band_Hz"],
+                                    scale=p["scale"], seed=p["seed"], method=p["method"],
+                                    level=p["level"])
             except UsageError as exc:
                 raise DataError(f"excitation result with bad parameters: {exc}") from None
             stored = float(payload["rms_mps2"])
         if not math.isclose(record.rms, stored, rel_tol=1e-9):
-            raise DataError(
-                f"excitation result: its parameters give an rms of "
-                f"{record.rms:.6g} m/s², the file says {stored:.6g} m/s²"
-            )
+            raise DataError(f"excitation result: its parameters give an rms of "
+                            f"{record.rms:.6g} m/s², the file says {stored:.6g} m/s²")
         return with_provenance(record, provenance)
 
     def to_frame(self):
@@ -657,14 +592,12 @@ class Excitation(Result):
         """
         import pandas as pd
 
-        return pd.DataFrame(
-            {
-                "time_s": self.time,
-                "platform_acc_mps2": self.acceleration,
-                "platform_vel_mps": self.velocity,
-                "platform_disp_mm": 1e3 * self.displacement,
-            }
-        )
+        return pd.DataFrame({
+            "time_s": self.time,
+            "platform_acc_mps2": self.acceleration,
+            "platform_vel_mps": self.velocity,
+            "platform_disp_mm": 1e3 * self.displacement,
+        })
 
     def header(self) -> dict:
         """``# key: value`` metadata written above the CSV table."""

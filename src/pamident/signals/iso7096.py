@@ -43,21 +43,10 @@ import numpy as np
 
 from pamident.errors import UsageError
 
-__all__ = [
-    "ExcitationClass",
-    "CLASSES",
-    "PAPER_BANDS",
-    "HORIZONTAL_LEVELS",
-    "HORIZONTAL_LEVEL_SOURCE",
-    "DEFAULT_BAND_LO",
-    "DEFAULT_BAND_FRACTION",
-    "PSD_TOLERANCE",
-    "butterworth_q",
-    "butterworth_gain2",
-    "get_class",
-    "resolve_band",
-    "horizontal_level",
-]
+__all__ = ["ExcitationClass", "CLASSES", "PAPER_BANDS", "HORIZONTAL_LEVELS",
+           "HORIZONTAL_LEVEL_SOURCE", "DEFAULT_BAND_LO", "DEFAULT_BAND_FRACTION",
+           "PSD_TOLERANCE", "butterworth_q", "butterworth_gain2", "get_class", "resolve_band",
+           "horizontal_level"]
 
 #: Q of the second-order sections of the analog Butterworth filters, as HVLab [2] lists
 #: them (rounded to 3–4 digits; other orders are computed exactly).
@@ -101,10 +90,8 @@ def butterworth_q(order: int) -> tuple[float, ...]:
         raise UsageError(f"Butterworth order must be at least 1, got {order}")
     if order in _BUTTERWORTH_Q:
         return _BUTTERWORTH_Q[order]
-    return tuple(
-        1.0 / (2.0 * math.sin((2 * k - 1) * math.pi / (2 * order)))
-        for k in range(1, order // 2 + 1)
-    )
+    return tuple(1.0 / (2.0 * math.sin((2 * k - 1) * math.pi / (2 * order)))
+                 for k in range(1, order // 2 + 1))
 
 
 def butterworth_gain2(f, order: int, fc: float, kind: str) -> np.ndarray:
@@ -196,11 +183,8 @@ class ExcitationClass:
             Frequency [Hz] (≥ 0).
         """
         f = np.asarray(f, dtype=float)
-        return (
-            self.g0
-            * butterworth_gain2(f, self.hp_order, self.hp_fc, "high")
-            * butterworth_gain2(f, self.lp_order, self.lp_fc, "low")
-        )
+        return (self.g0 * butterworth_gain2(f, self.hp_order, self.hp_fc, "high")
+                * butterworth_gain2(f, self.lp_order, self.lp_fc, "low"))
 
     def measuring_band(self) -> tuple[float, float]:
         """Band [Hz] of the 8-pole band-pass through which the rms target is measured.
@@ -214,9 +198,8 @@ class ExcitationClass:
     def measuring_gain2(self, f) -> np.ndarray:
         """Squared magnitude of the measuring band-pass at ``f`` [Hz] [-]."""
         lo, hi = self.measuring_band()
-        return butterworth_gain2(f, _MEASURING_ORDER, lo, "high") * butterworth_gain2(
-            f, _MEASURING_ORDER, hi, "low"
-        )
+        return (butterworth_gain2(f, _MEASURING_ORDER, lo, "high")
+                * butterworth_gain2(f, _MEASURING_ORDER, hi, "low"))
 
     def peak(self) -> tuple[float, float]:
         """Frequency [Hz] and value [(m/s²)²/Hz] of the maximum of G."""
@@ -227,12 +210,9 @@ class ExcitationClass:
         grid = np.geomspace(0.1, 200.0, 2001)
         i = int(np.argmax(self.psd(grid)))
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        res = minimize_scalar(
-            lambda lf: -float(self.psd(math.exp(lf))),
-            bounds=(math.log(lo), math.log(hi)),
-            method="bounded",
-            options={"xatol": 1e-10},
-        )
+        res = minimize_scalar(lambda lf: -float(self.psd(math.exp(lf))),
+                              bounds=(math.log(lo), math.log(hi)), method="bounded",
+                              options={"xatol": 1e-10})
         f_peak = math.exp(res.x)
         return f_peak, float(self.psd(f_peak))
 
@@ -269,18 +249,13 @@ class ExcitationClass:
         from scipy.integrate import quad
 
         lo, hi = (0.0, 20.0 * self.measuring_band()[1]) if band is None else band
-        breaks = sorted(p for p in (self.hp_fc, self.lp_fc, *self.measuring_band()) if lo < p < hi)
+        breaks = sorted(p for p in (self.hp_fc, self.lp_fc, *self.measuring_band())
+                        if lo < p < hi)
         edges = [lo, *breaks, hi]
         total = 0.0
         for a, b in itertools.pairwise(edges):
-            value, _ = quad(
-                lambda f: float(self.psd(f) * self.measuring_gain2(f)),
-                a,
-                b,
-                limit=200,
-                epsabs=0.0,
-                epsrel=1e-10,
-            )
+            value, _ = quad(lambda f: float(self.psd(f) * self.measuring_gain2(f)), a, b,
+                            limit=200, epsabs=0.0, epsrel=1e-10)
             total += value
         return math.sqrt(total)
 
@@ -294,20 +269,17 @@ def _row(name, machines, hp, lp, g0, rms, confirmed):
 
 
 #: The nine ISO 7096 input spectral classes (values as in HVLab [2]).
-CLASSES: dict[str, ExcitationClass] = {
-    c.name: c
-    for c in (
-        _row("EM1", "articulated dumpers", (4, 1.5), (4, 2.5), 2.82, 1.71, False),
-        _row("EM2", "scrapers", (4, 1.5), (4, 3.0), 2.72, 2.05, False),
-        _row("EM3", "wheel loaders > 4500 kg", (4, 1.5), (4, 3.0), 1.93, 1.73, True),
-        _row("EM4", "graders", (4, 1.5), (4, 3.0), 0.60, 0.96, False),
-        _row("EM5", "wheel dozers", (4, 1.5), (1, 3.5), 1.11, 1.94, True),
-        _row("EM6", "crawler dozers / loaders", (2, 6.5), (2, 9.0), 0.79, 1.65, True),
-        _row("EM7", "compact loaders", (8, 3.0), (8, 3.5), 9.25, 2.36, False),
-        _row("EM8", "compact dumpers", (4, 3.0), (2, 3.0), 1.45, 1.05, False),
-        _row("EM9", "skid-steer loaders", (4, 3.5), (2, 4.0), 2.10, 1.63, False),
-    )
-}
+CLASSES: dict[str, ExcitationClass] = {c.name: c for c in (
+    _row("EM1", "articulated dumpers", (4, 1.5), (4, 2.5), 2.82, 1.71, False),
+    _row("EM2", "scrapers", (4, 1.5), (4, 3.0), 2.72, 2.05, False),
+    _row("EM3", "wheel loaders > 4500 kg", (4, 1.5), (4, 3.0), 1.93, 1.73, True),
+    _row("EM4", "graders", (4, 1.5), (4, 3.0), 0.60, 0.96, False),
+    _row("EM5", "wheel dozers", (4, 1.5), (1, 3.5), 1.11, 1.94, True),
+    _row("EM6", "crawler dozers / loaders", (2, 6.5), (2, 9.0), 0.79, 1.65, True),
+    _row("EM7", "compact loaders", (8, 3.0), (8, 3.5), 9.25, 2.36, False),
+    _row("EM8", "compact dumpers", (4, 3.0), (2, 3.0), 1.45, 1.05, False),
+    _row("EM9", "skid-steer loaders", (4, 3.5), (2, 4.0), 2.10, 1.63, False),
+)}
 
 #: Bands [Hz] to which the paper limits its three signals (§4, Fig. 13 and 15).
 PAPER_BANDS = {"EM3": (0.5, 5.0), "EM5": (0.5, 12.5), "EM6": (0.5, 20.0)}
@@ -319,9 +291,7 @@ PAPER_BANDS = {"EM3": (0.5, 5.0), "EM5": (0.5, 12.5), "EM6": (0.5, 20.0)}
 #: not use are applied at their ISO level (factor 1).
 HORIZONTAL_LEVELS = {"EM3": 0.624, "EM5": 0.53, "EM6": 0.582}
 #: Where :data:`HORIZONTAL_LEVELS` come from, as recorded in the JSON of ``pamident simulate``.
-HORIZONTAL_LEVEL_SOURCE = (
-    "horizontal level inferred from the paper's text (docs/model/calibration.md)"
-)
+HORIZONTAL_LEVEL_SOURCE = "horizontal level inferred from the paper's text (docs/model/calibration.md)"
 
 
 def horizontal_level(name) -> float:
@@ -363,7 +333,8 @@ def get_class(name) -> ExcitationClass:
         return name
     key = str(name).strip().upper()
     if key not in CLASSES:
-        raise UsageError(f"unknown excitation class {name!r}; choose one of {', '.join(CLASSES)}")
+        raise UsageError(f"unknown excitation class {name!r}; choose one of "
+                         f"{', '.join(CLASSES)}")
     return CLASSES[key]
 
 
@@ -395,14 +366,12 @@ def resolve_band(name, band=None, fs: float | None = None) -> tuple[float, float
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise UsageError(f"band edges must be finite, got {lo:g}–{hi:g} Hz")
         if lo <= 0:
-            raise UsageError(
-                f"band lower edge must be > 0 Hz (the stroke is unbounded otherwise), got {lo:g} Hz"
-            )
+            raise UsageError(f"band lower edge must be > 0 Hz (the stroke is unbounded "
+                             f"otherwise), got {lo:g} Hz")
         if lo >= hi:
-            raise UsageError(f"band lower edge {lo:g} Hz must be below its upper edge {hi:g} Hz")
+            raise UsageError(f"band lower edge {lo:g} Hz must be below its upper edge "
+                             f"{hi:g} Hz")
     if fs is not None and hi >= fs / 2:
-        raise UsageError(
-            f"band upper edge {hi:g} Hz must be below fs/2 = {fs / 2:g} Hz; "
-            f"raise the sampling rate or lower the band"
-        )
+        raise UsageError(f"band upper edge {hi:g} Hz must be below fs/2 = {fs / 2:g} Hz; "
+                         f"raise the sampling rate or lower the band")
     return (lo, hi)

@@ -63,16 +63,8 @@ from pamident.signals.welch import (  # noqa: F401
     welch_dof,
 )
 
-__all__ = [
-    "MASK_FRACTION",
-    "Spectrum",
-    "Transmissibility",
-    "Analysis",
-    "welch_psd",
-    "cross_spectrum",
-    "transmissibility",
-    "analyze",
-]
+__all__ = ["MASK_FRACTION", "Spectrum", "Transmissibility", "Analysis", "welch_psd",
+           "cross_spectrum", "transmissibility", "analyze"]
 
 #: Default excited band: where G_platform exceeds this fraction of its maximum (−20 dB).
 MASK_FRACTION = 0.01
@@ -144,74 +136,43 @@ class Spectrum(Result):
 
     def params(self) -> dict:
         """The settings that produced the estimate."""
-        return {
-            "fs_Hz": self.fs,
-            "resolution_Hz": self.resolution,
-            "nperseg": self.nperseg,
-            "noverlap": self.noverlap,
-            "n_segments": self.n_segments,
-            "window": str(self.window),
-            "overlap": self.overlap,
-            "detrend": str(self.detrend),
-            "confidence": self.confidence,
-            "dof": self.dof,
-        }
+        return {"fs_Hz": self.fs, "resolution_Hz": self.resolution, "nperseg": self.nperseg,
+                "noverlap": self.noverlap, "n_segments": self.n_segments,
+                "window": str(self.window), "overlap": self.overlap,
+                "detrend": str(self.detrend), "confidence": self.confidence, "dof": self.dof}
 
     def summary(self) -> dict:
         """Settings, variance and rms [(unit)², unit] and the frequency of the largest PSD."""
         above_dc = self.psd[1:] if self.psd.size > 1 else self.psd
         i = int(np.argmax(above_dc)) + (1 if self.psd.size > 1 else 0)
         variance = self.variance()
-        return {
-            **self.params(),
-            "variance": variance,
-            "rms": math.sqrt(max(variance, 0.0)),
-            "peak_frequency_Hz": float(self.f[i]),
-        }
+        return {**self.params(), "variance": variance, "rms": math.sqrt(max(variance, 0.0)),
+                "peak_frequency_Hz": float(self.f[i])}
 
     def report(self) -> str:
         """One line: resolution, window, overlap, segments, dof, band level, variance."""
-        return (
-            f"Welch PSD: resolution {self.resolution:.4g} Hz (nperseg {self.nperseg}), "
-            f"{self.window} window, {self.overlap:.0%} overlap, {self.n_segments} segments, "
-            f"{self.dof:.1f} dof, {self.confidence:.0%} band; variance {self.variance():.4g}"
-        )
+        return (f"Welch PSD: resolution {self.resolution:.4g} Hz (nperseg {self.nperseg}), "
+                f"{self.window} window, {self.overlap:.0%} overlap, {self.n_segments} segments, "
+                f"{self.dof:.1f} dof, {self.confidence:.0%} band; variance {self.variance():.4g}")
 
     def _payload(self) -> dict:
-        return {
-            "frequency_Hz": self.f,
-            "psd": self.psd,
-            "lower": self.lower,
-            "upper": self.upper,
-            **self.params(),
-        }
+        return {"frequency_Hz": self.f, "psd": self.psd, "lower": self.lower,
+                "upper": self.upper, **self.params()}
 
     @classmethod
     def _from_settings(cls, f, psd, lower, upper, settings) -> Spectrum:
         """Rebuild from the curves and the :meth:`params` dict."""
-        return cls(
-            as_array(f),
-            as_array(psd),
-            as_array(lower),
-            as_array(upper),
-            as_float(settings["dof"]),
-            as_float(settings["resolution_Hz"]),
-            int(settings["nperseg"]),
-            settings["window"],
-            as_float(settings["overlap"]),
-            as_float(settings["confidence"]),
-            int(settings["n_segments"]),
-            as_float(settings["fs_Hz"]),
-            settings["detrend"],
-            int(settings["noverlap"]),
-        )
+        return cls(as_array(f), as_array(psd), as_array(lower), as_array(upper),
+                   as_float(settings["dof"]), as_float(settings["resolution_Hz"]),
+                   int(settings["nperseg"]), settings["window"], as_float(settings["overlap"]),
+                   as_float(settings["confidence"]), int(settings["n_segments"]),
+                   as_float(settings["fs_Hz"]), settings["detrend"], int(settings["noverlap"]))
 
     @classmethod
     def _from_payload(cls, payload, provenance) -> Spectrum:
         with reading(cls.kind):
-            spec = cls._from_settings(
-                payload["frequency_Hz"], payload["psd"], payload["lower"], payload["upper"], payload
-            )
+            spec = cls._from_settings(payload["frequency_Hz"], payload["psd"], payload["lower"],
+                                      payload["upper"], payload)
         return with_provenance(spec, provenance)
 
     def plot(self, ax=None, label: str | None = None, color=None, **style):
@@ -240,48 +201,21 @@ class Spectrum(Result):
 
 def _settings(fs, resolution, window, overlap, detrend, confidence, **more) -> dict:
     """The requested settings of an estimate, for its provenance."""
-    return {
-        "fs_Hz": fs,
-        "resolution_requested_Hz": resolution,
-        "window": window if isinstance(window, (str, tuple)) else "custom",
-        "overlap": overlap,
-        "detrend": str(detrend),
-        "confidence": confidence,
-        **more,
-    }
+    return {"fs_Hz": fs, "resolution_requested_Hz": resolution,
+            "window": window if isinstance(window, (str, tuple)) else "custom",
+            "overlap": overlap, "detrend": str(detrend), "confidence": confidence, **more}
 
 
 def _spectrum(setup: _Setup, psd: np.ndarray) -> Spectrum:
     dof, per_bin = _bin_dof(setup)
     lower, upper = chi2_band(psd, per_bin, setup.confidence)
-    return Spectrum(
-        setup.freqs,
-        psd,
-        lower,
-        upper,
-        dof,
-        setup.resolution,
-        setup.nperseg,
-        setup.window,
-        setup.overlap,
-        setup.confidence,
-        setup.n_segments,
-        setup.fs,
-        setup.detrend if setup.detrend is not None else "none",
-        setup.noverlap,
-    )
+    return Spectrum(setup.freqs, psd, lower, upper, dof, setup.resolution, setup.nperseg,
+                    setup.window, setup.overlap, setup.confidence, setup.n_segments, setup.fs,
+                    setup.detrend if setup.detrend is not None else "none", setup.noverlap)
 
 
-def welch_psd(
-    x,
-    fs: float,
-    *,
-    resolution: float | None = None,
-    window="hann",
-    overlap: float = 0.5,
-    detrend="constant",
-    confidence: float = 0.95,
-) -> Spectrum:
+def welch_psd(x, fs: float, *, resolution: float | None = None, window="hann",
+              overlap: float = 0.5, detrend="constant", confidence: float = 0.95) -> Spectrum:
     """Welch PSD of ``x`` with the resolution given in Hz and an overlap-corrected band.
 
     Parameters
@@ -322,16 +256,8 @@ def welch_psd(
     return with_provenance(_spectrum(setup, pxx), Provenance(parameters=settings))
 
 
-def cross_spectrum(
-    x,
-    y,
-    fs: float,
-    *,
-    resolution: float | None = None,
-    window="hann",
-    overlap: float = 0.5,
-    detrend="constant",
-):
+def cross_spectrum(x, y, fs: float, *, resolution: float | None = None, window="hann",
+                   overlap: float = 0.5, detrend="constant"):
     """Welch cross spectral density P_xy = E[conj(X)·Y] (SciPy's ``csd`` convention).
 
     Parameters
@@ -365,9 +291,8 @@ def cross_spectrum(
 def _pair(x, y, names=("x", "y")):
     x, y = _signal(x, names[0]), _signal(y, names[1])
     if x.size != y.size:
-        raise DataError(
-            f"{names[0]} and {names[1]} differ in length ({x.size} vs {y.size} samples)"
-        )
+        raise DataError(f"{names[0]} and {names[1]} differ in length ({x.size} vs {y.size} "
+                        f"samples)")
     return x, y
 
 
@@ -463,28 +388,17 @@ class Transmissibility(Result):
         """Excited band [Hz], Tp peak and its frequency, mean coherence, Welch settings."""
         f_pk, tp_pk = self.peak()
         sp = self.psd_platform
-        return {
-            "band_lo_Hz": float(self.band[0]),
-            "band_hi_Hz": float(self.band[1]),
-            "mask_fraction": self.mask_fraction,
-            "tp_peak": tp_pk,
-            "tp_peak_frequency_Hz": f_pk,
-            "mean_coherence": self.mean_coherence(),
-            "fs_Hz": sp.fs,
-            "resolution_Hz": sp.resolution,
-            "n_segments": sp.n_segments,
-            "dof": sp.dof,
-            "confidence": sp.confidence,
-        }
+        return {"band_lo_Hz": float(self.band[0]), "band_hi_Hz": float(self.band[1]),
+                "mask_fraction": self.mask_fraction, "tp_peak": tp_pk,
+                "tp_peak_frequency_Hz": f_pk, "mean_coherence": self.mean_coherence(),
+                "fs_Hz": sp.fs, "resolution_Hz": sp.resolution, "n_segments": sp.n_segments,
+                "dof": sp.dof, "confidence": sp.confidence}
 
     def _report_lines(self) -> list[str]:
         sp = self.psd_platform
         f_pk, tp_pk = self.peak()
-        band = (
-            "given"
-            if self.mask_fraction is None
-            else f"platform PSD ≥ {self.mask_fraction:.0%} of its maximum"
-        )
+        band = ("given" if self.mask_fraction is None
+                else f"platform PSD ≥ {self.mask_fraction:.0%} of its maximum")
         return [
             f"Welch: {sp.window} window, {sp.overlap:.0%} overlap, resolution "
             f"{sp.resolution:.4g} Hz (nperseg {sp.nperseg}, {sp.n_segments} segments, "
@@ -502,33 +416,15 @@ class Transmissibility(Result):
         pp, pb = self.psd_platform, self.psd_body
         return {
             "frequency_Hz": self.f,
-            "psd_platform": pp.psd,
-            "psd_platform_lower": pp.lower,
-            "psd_platform_upper": pp.upper,
-            "psd_body": pb.psd,
-            "psd_body_lower": pb.lower,
-            "psd_body_upper": pb.upper,
-            "transmissibility": self.tp,
-            "h1_mag": self.h1_mag,
-            "h1_phase_deg": self.h1_phase_deg,
-            "h2_mag": np.abs(self.h2),
-            "coherence": self.coherence,
-            "excited": self.mask,
-            "band_Hz": list(self.band),
-            "mask_fraction": self.mask_fraction,
-            "resolution_Hz": pp.resolution,
-            "confidence": pp.confidence,
-            "dof": pp.dof,
-            **(
-                {"csd_real": self.csd.real, "csd_imag": self.csd.imag}
-                if self.csd is not None
-                else {
-                    "h1_real": self.h1.real,
-                    "h1_imag": self.h1.imag,
-                    "h2_real": self.h2.real,
-                    "h2_imag": self.h2.imag,
-                }
-            ),
+            "psd_platform": pp.psd, "psd_platform_lower": pp.lower, "psd_platform_upper": pp.upper,
+            "psd_body": pb.psd, "psd_body_lower": pb.lower, "psd_body_upper": pb.upper,
+            "transmissibility": self.tp, "h1_mag": self.h1_mag, "h1_phase_deg": self.h1_phase_deg,
+            "h2_mag": np.abs(self.h2), "coherence": self.coherence, "excited": self.mask,
+            "band_Hz": list(self.band), "mask_fraction": self.mask_fraction,
+            "resolution_Hz": pp.resolution, "confidence": pp.confidence, "dof": pp.dof,
+            **({"csd_real": self.csd.real, "csd_imag": self.csd.imag} if self.csd is not None
+               else {"h1_real": self.h1.real, "h1_imag": self.h1.imag,
+                     "h2_real": self.h2.real, "h2_imag": self.h2.imag}),
             "spectrum": pp.params(),
         }
 
@@ -536,35 +432,22 @@ class Transmissibility(Result):
     def _from_payload(cls, payload, provenance) -> Transmissibility:
         with reading(cls.kind):
             f, settings = payload["frequency_Hz"], payload["spectrum"]
-            spectra = [
-                Spectrum._from_settings(
-                    f, payload[k], payload[f"{k}_lower"], payload[f"{k}_upper"], settings
-                )
-                for k in ("psd_platform", "psd_body")
-            ]
+            spectra = [Spectrum._from_settings(f, payload[k], payload[f"{k}_lower"],
+                                               payload[f"{k}_upper"], settings)
+                       for k in ("psd_platform", "psd_body")]
             fraction = payload["mask_fraction"]
             if "csd_real" in payload:
-                curves = _estimates(
-                    spectra[0].psd,
-                    spectra[1].psd,
-                    as_complex(payload["csd_real"], payload["csd_imag"]),
-                )
+                curves = _estimates(spectra[0].psd, spectra[1].psd,
+                                    as_complex(payload["csd_real"], payload["csd_imag"]))
             else:
-                curves = {
-                    "tp": as_array(payload["transmissibility"]),
-                    "h1": as_complex(payload["h1_real"], payload["h1_imag"]),
-                    "h2": as_complex(payload["h2_real"], payload["h2_imag"]),
-                    "coherence": as_array(payload["coherence"]),
-                }
-            tr = cls(
-                f=as_array(f),
-                **curves,
-                psd_platform=spectra[0],
-                psd_body=spectra[1],
-                band=tuple(as_float(v) for v in payload["band_Hz"]),
-                mask=as_array(payload["excited"], bool),
-                mask_fraction=None if fraction is None else float(fraction),
-            )
+                curves = {"tp": as_array(payload["transmissibility"]),
+                          "h1": as_complex(payload["h1_real"], payload["h1_imag"]),
+                          "h2": as_complex(payload["h2_real"], payload["h2_imag"]),
+                          "coherence": as_array(payload["coherence"])}
+            tr = cls(f=as_array(f), **curves, psd_platform=spectra[0], psd_body=spectra[1],
+                     band=tuple(as_float(v) for v in payload["band_Hz"]),
+                     mask=as_array(payload["excited"], bool),
+                     mask_fraction=None if fraction is None else float(fraction))
         return with_provenance(tr, provenance)
 
     def plot(self, ax=None, *, axes=None, **style):
@@ -591,13 +474,9 @@ class Transmissibility(Result):
 
 def _estimates(pxx, pyy, pxy) -> dict:
     """Tp, H1, H2 and coherence from the averaged auto and cross spectra (and P_xy itself)."""
-    return {
-        "tp": np.sqrt(_ratio(pyy, pxx)),
-        "h1": _ratio(pxy, pxx),
-        "h2": _ratio(pyy, np.conj(pxy)),
-        "coherence": _ratio(np.abs(pxy) ** 2, pxx * pyy),
-        "csd": pxy,
-    }
+    return {"tp": np.sqrt(_ratio(pyy, pxx)), "h1": _ratio(pxy, pxx),
+            "h2": _ratio(pyy, np.conj(pxy)), "coherence": _ratio(np.abs(pxy) ** 2, pxx * pyy),
+            "csd": pxy}
 
 
 def _mask(f, pxx, band, fraction):
@@ -605,10 +484,8 @@ def _mask(f, pxx, band, fraction):
         lo, hi = _check_band(band)
         mask = (f >= lo) & (f <= hi)
         if not mask.any():
-            raise UsageError(
-                f"band {lo:g}–{hi:g} Hz holds no frequency of the spectrum "
-                f"(0–{f[-1]:g} Hz in steps of {f[1] - f[0]:.3g} Hz)"
-            )
+            raise UsageError(f"band {lo:g}–{hi:g} Hz holds no frequency of the spectrum "
+                             f"(0–{f[-1]:g} Hz in steps of {f[1] - f[0]:.3g} Hz)")
         return mask, (lo, hi), None
     fraction = float(fraction)
     if not 0 < fraction < 1:
@@ -632,19 +509,10 @@ def _check_band(band) -> tuple[float, float]:
     return lo, hi
 
 
-def transmissibility(
-    platform,
-    body,
-    fs: float,
-    *,
-    resolution: float | None = None,
-    band=None,
-    window="hann",
-    overlap: float = 0.5,
-    detrend="constant",
-    confidence: float = 0.95,
-    mask_fraction: float = MASK_FRACTION,
-) -> Transmissibility:
+def transmissibility(platform, body, fs: float, *, resolution: float | None = None,
+                     band=None, window="hann", overlap: float = 0.5, detrend="constant",
+                     confidence: float = 0.95,
+                     mask_fraction: float = MASK_FRACTION) -> Transmissibility:
     """Tp, H1, H2 and coherence from platform (input) and body (output) accelerations.
 
     Parameters
@@ -688,29 +556,14 @@ def transmissibility(
     f = setup.freqs
     mask, band_used, fraction = _mask(f, pxx, band, mask_fraction)
     settings = _settings(setup.fs, resolution, window, overlap, detrend, confidence)
-    spectra = [
-        with_provenance(_spectrum(setup, p), Provenance(parameters=settings)) for p in (pxx, pyy)
-    ]
-    tr = Transmissibility(
-        f=f,
-        **_estimates(pxx, pyy, pxy),
-        psd_platform=spectra[0],
-        psd_body=spectra[1],
-        band=band_used,
-        mask=mask,
-        mask_fraction=fraction,
-    )
+    spectra = [with_provenance(_spectrum(setup, p), Provenance(parameters=settings))
+               for p in (pxx, pyy)]
+    tr = Transmissibility(f=f, **_estimates(pxx, pyy, pxy), psd_platform=spectra[0],
+                          psd_body=spectra[1], band=band_used, mask=mask,
+                          mask_fraction=fraction)
     band_requested = None if band is None else list(_check_band(band))
-    return with_provenance(
-        tr,
-        Provenance(
-            parameters={
-                **settings,
-                "band_requested_Hz": band_requested,
-                "mask_fraction": float(mask_fraction),
-            }
-        ),
-    )
+    return with_provenance(tr, Provenance(parameters={
+        **settings, "band_requested_Hz": band_requested, "mask_fraction": float(mask_fraction)}))
 
 
 @dataclass
@@ -753,51 +606,28 @@ class Analysis(Result):
     body_acc: np.ndarray | None = field(default=None, repr=False)
 
     #: Units of the quantities of the JSON document.
-    UNITS: ClassVar[dict[str, str]] = {
-        "frequency_Hz": "Hz",
-        "psd": "(m/s^2)^2/Hz",
-        "transmissibility": "-",
-        "h1_phase_deg": "deg",
-        "aw_mps2": "m/s^2",
-        "vdv": "m/s^1.75",
-        "mtvv": "m/s^2",
-        "crest_factor": "-",
-        "seat": "-",
-    }
+    UNITS: ClassVar[dict[str, str]] = {"frequency_Hz": "Hz", "psd": "(m/s^2)^2/Hz", "transmissibility": "-",
+             "h1_phase_deg": "deg", "aw_mps2": "m/s^2", "vdv": "m/s^1.75",
+             "mtvv": "m/s^2", "crest_factor": "-", "seat": "-"}
 
     def summary(self) -> dict:
         """Record, Welch settings, band, Tp peak, and the ISO 2631-1 metrics of both sides."""
         p, m = self.params, self.metrics
-        out = {
-            "fs_Hz": p["fs_Hz"],
-            "n_samples": p["n_samples"],
-            "duration_s": p["duration_s"],
-            "weighting": m["weighting"],
-            "k": m["platform"]["k"],
-            **self.transmissibility.summary(),
-        }
+        out = {"fs_Hz": p["fs_Hz"], "n_samples": p["n_samples"], "duration_s": p["duration_s"],
+               "weighting": m["weighting"], "k": m["platform"]["k"],
+               **self.transmissibility.summary()}
         for side in ("platform", "body"):
             s = m[side]
-            out.update(
-                {
-                    f"{side}_aw_mps2": s["aw_mps2"],
-                    f"{side}_vdv_mps1_75": s["vdv"],
-                    f"{side}_mtvv_mps2": s["mtvv"],
-                    f"{side}_crest_factor": s["crest_factor"],
-                }
-            )
+            out.update({f"{side}_aw_mps2": s["aw_mps2"], f"{side}_vdv_mps1_75": s["vdv"],
+                        f"{side}_mtvv_mps2": s["mtvv"], f"{side}_crest_factor": s["crest_factor"]})
         out.update({"seat": self.seat_time, "seat_psd": self.seat_psd})
         return out
 
     def report(self) -> str:
         """Record, Welch settings, excited band, Tp peak, ISO 2631-1 table and SEAT."""
         p, m = self.params, self.metrics
-        rows = [
-            ("a_w [m/s²]", "aw_mps2", "{:.4g}"),
-            ("VDV [m/s^1.75]", "vdv", "{:.4g}"),
-            ("MTVV [m/s²]", "mtvv", "{:.4g}"),
-            ("crest factor [-]", "crest_factor", "{:.3g}"),
-        ]
+        rows = [("a_w [m/s²]", "aw_mps2", "{:.4g}"), ("VDV [m/s^1.75]", "vdv", "{:.4g}"),
+                ("MTVV [m/s²]", "mtvv", "{:.4g}"), ("crest factor [-]", "crest_factor", "{:.3g}")]
         lines = [
             f"record: {p['n_samples']} samples, {p['duration_s']:.4g} s at {p['fs_Hz']:.6g} Hz",
             *self.transmissibility._report_lines(),
@@ -805,28 +635,23 @@ class Analysis(Result):
             f"  {'':18s}{'platform':>12s}{'body':>12s}",
         ]
         for label, key, fmt in rows:
-            lines.append(
-                f"  {label:18s}{fmt.format(m['platform'][key]):>12s}"
-                f"{fmt.format(m['body'][key]):>12s}"
-            )
+            lines.append(f"  {label:18s}{fmt.format(m['platform'][key]):>12s}"
+                         f"{fmt.format(m['body'][key]):>12s}")
         lines.append(f"SEAT: {self.seat_time:.4g} (time domain), {self.seat_psd:.4g} (from PSDs)")
         return "\n".join(lines)
 
     def _payload(self) -> dict:
         """The ``analyze --json`` document: curves, bands, metrics, settings and units."""
-        return {
-            **self.transmissibility._payload(),
-            "metrics": self.metrics,
-            "params": self.params,
-            "units": dict(self.UNITS),
-        }
+        return {**self.transmissibility._payload(), "metrics": self.metrics,
+                "params": self.params, "units": dict(self.UNITS)}
 
     @classmethod
     def _from_payload(cls, payload, provenance) -> Analysis:
         tr = Transmissibility._from_payload(payload, Provenance())
         with reading(cls.kind):
             metrics = nan_for_none(payload["metrics"])
-            result = cls(tr, metrics, metrics["seat"], metrics["seat_psd"], dict(payload["params"]))
+            result = cls(tr, metrics, metrics["seat"], metrics["seat_psd"],
+                         dict(payload["params"]))
         return with_provenance(result, provenance)
 
     def plot(self, ax=None, **style):
@@ -849,23 +674,10 @@ class Analysis(Result):
         return analysis_plot(self, ax=ax, **style)
 
 
-def analyze(
-    time_or_frame,
-    platform=None,
-    body=None,
-    *,
-    fs: float | None = None,
-    resolution: float | None = None,
-    weighting="Wd",
-    band=None,
-    window="hann",
-    overlap: float = 0.5,
-    detrend="constant",
-    confidence: float = 0.95,
-    mask_fraction: float = MASK_FRACTION,
-    k: float = 1.0,
-    inputs=(),
-) -> Analysis:
+def analyze(time_or_frame, platform=None, body=None, *, fs: float | None = None,
+            resolution: float | None = None, weighting="Wd", band=None, window="hann",
+            overlap: float = 0.5, detrend="constant", confidence: float = 0.95,
+            mask_fraction: float = MASK_FRACTION, k: float = 1.0, inputs=()) -> Analysis:
     """Spectral and comfort analysis of a platform/body acceleration record.
 
     Parameters
@@ -936,50 +748,25 @@ def analyze(
     fs = positive_number(fs, "sampling rate")
     x, y = _pair(platform, body, ("platform acceleration", "body acceleration"))
     w = comfort.get_weighting(weighting)
-    tr = transmissibility(
-        x,
-        y,
-        fs,
-        resolution=resolution,
-        band=band,
-        window=window,
-        overlap=overlap,
-        detrend=detrend,
-        confidence=confidence,
-        mask_fraction=mask_fraction,
-    )
+    tr = transmissibility(x, y, fs, resolution=resolution, band=band, window=window,
+                          overlap=overlap, detrend=detrend, confidence=confidence,
+                          mask_fraction=mask_fraction)
     m_platform = comfort.comfort_metrics(x, fs, w, k=k)
     m_body = comfort.comfort_metrics(y, fs, w, k=k)
     seat_time = comfort.seat_from_weighted_rms(m_platform["aw_mps2"], m_body["aw_mps2"])
     seat_psd = comfort.seat_from_psd(tr.f, tr.psd_platform.psd, tr.psd_body.psd, w)
     sp = tr.psd_platform
     params = {
-        "fs_Hz": fs,
-        "n_samples": int(x.size),
-        "duration_s": x.size / fs,
-        "resolution_requested_Hz": resolution,
-        "resolution_Hz": sp.resolution,
-        "nperseg": sp.nperseg,
-        "noverlap": sp.noverlap,
-        "n_segments": sp.n_segments,
-        "dof": sp.dof,
-        "window": str(sp.window),
-        "overlap": sp.overlap,
-        "detrend": str(sp.detrend),
-        "confidence": sp.confidence,
-        "weighting": w.name,
+        "fs_Hz": fs, "n_samples": int(x.size), "duration_s": x.size / fs,
+        "resolution_requested_Hz": resolution, "resolution_Hz": sp.resolution,
+        "nperseg": sp.nperseg, "noverlap": sp.noverlap, "n_segments": sp.n_segments,
+        "dof": sp.dof, "window": str(sp.window), "overlap": sp.overlap,
+        "detrend": str(sp.detrend), "confidence": sp.confidence, "weighting": w.name,
         "band_requested_Hz": None if band is None else list(_check_band(band)),
-        "mask_fraction": tr.mask_fraction,
-        "k": float(k),
+        "mask_fraction": tr.mask_fraction, "k": float(k),
     }
-    metrics = {
-        "weighting": w.name,
-        "platform": m_platform,
-        "body": m_body,
-        "seat": seat_time,
-        "seat_psd": seat_psd,
-    }
-    provenance = Provenance.of(
-        inputs, {**tr.provenance.parameters, "weighting": w.name, "k": float(k)}
-    )
+    metrics = {"weighting": w.name, "platform": m_platform, "body": m_body,
+               "seat": seat_time, "seat_psd": seat_psd}
+    provenance = Provenance.of(inputs, {**tr.provenance.parameters, "weighting": w.name,
+                                        "k": float(k)})
     return with_provenance(Analysis(tr, metrics, seat_time, seat_psd, params, x, y), provenance)

@@ -29,14 +29,8 @@ import numpy as np
 from pamident.errors import DataError, UsageError, positive_number
 from pamident.signals import comfort
 
-__all__ = [
-    "LONG_RECORD_S",
-    "FINE_RESOLUTION_HZ",
-    "default_resolution",
-    "segment_length",
-    "welch_dof",
-    "chi2_band",
-]
+__all__ = ["LONG_RECORD_S", "FINE_RESOLUTION_HZ", "default_resolution", "segment_length",
+           "welch_dof", "chi2_band"]
 
 #: Records at least this long [s] get the finest default resolution.
 LONG_RECORD_S = 180.0
@@ -82,19 +76,16 @@ def segment_length(fs: float, resolution: float) -> int:
     resolution = positive_number(resolution, "resolution [Hz]")
     nperseg = int(round(fs / resolution))
     if nperseg < 4:
-        raise UsageError(
-            f"resolution {resolution:g} Hz is too coarse for fs = {fs:g} Hz "
-            f"(segments of {nperseg} samples); use at most {fs / 4:g} Hz"
-        )
+        raise UsageError(f"resolution {resolution:g} Hz is too coarse for fs = {fs:g} Hz "
+                         f"(segments of {nperseg} samples); use at most {fs / 4:g} Hz")
     return nperseg
 
 
 def _window(window, nperseg: int) -> np.ndarray:
     from scipy.signal import get_window
 
-    if isinstance(window, np.ndarray) or (
-        isinstance(window, (list, tuple)) and all(isinstance(v, (int, float)) for v in window)
-    ):
+    if isinstance(window, np.ndarray) or (isinstance(window, (list, tuple)) and \
+            all(isinstance(v, (int, float)) for v in window)):
         w = np.asarray(window, dtype=float)
         if w.shape != (nperseg,):
             raise UsageError(f"window array has {w.size} values, the segment {nperseg}")
@@ -136,7 +127,7 @@ def welch_dof(n_segments: int, nperseg: int, noverlap: int, window="hann") -> fl
         lag = m * step
         if lag >= nperseg:
             break
-        rho = float(np.dot(w[: nperseg - lag], w[lag:]))
+        rho = float(np.dot(w[:nperseg - lag], w[lag:]))
         total += (1.0 - m / n_segments) * rho * rho
     return 2.0 * n_segments / (1.0 + 2.0 * total)
 
@@ -210,25 +201,21 @@ class _Setup:
 def _setup(n_samples, fs, resolution, window, overlap, detrend, confidence) -> _Setup:
     fs = positive_number(fs, "sampling rate")
     if n_samples < 4:
-        raise DataError(
-            f"record of {n_samples} samples is too short for a spectrum (needs at "
-            f"least 4, and 32 for the default resolution)"
-        )
+        raise DataError(f"record of {n_samples} samples is too short for a spectrum (needs at "
+                        f"least 4, and 32 for the default resolution)")
     if resolution is None:
         resolution = default_resolution(n_samples / fs)
         if round(fs / resolution) < 4:  # the default's 17 segments of ≥ 4 samples: n ≥ 32
             raise DataError(
                 f"record of {n_samples} samples is too short for a spectrum at the default "
                 f"resolution (17 averaged segments need at least 32 samples); record longer, "
-                f"or give a resolution between {fs / n_samples:.3g} and {fs / 4:g} Hz"
-            )
+                f"or give a resolution between {fs / n_samples:.3g} and {fs / 4:g} Hz")
     nperseg = segment_length(fs, resolution)
     if nperseg > n_samples:
         raise DataError(
             f"record of {n_samples / fs:.4g} s is too short for a resolution of "
             f"{float(resolution):g} Hz (needs at least {nperseg / fs:.4g} s); "
-            f"use a resolution of at least {fs / n_samples:.3g} Hz"
-        )
+            f"use a resolution of at least {fs / n_samples:.3g} Hz")
     try:
         overlap = float(overlap)
     except (TypeError, ValueError):
@@ -242,17 +229,8 @@ def _setup(n_samples, fs, resolution, window, overlap, detrend, confidence) -> _
     if not 0 < confidence < 1:
         raise UsageError(f"confidence level must lie between 0 and 1, got {confidence}")
     win = _window(window, nperseg)
-    return _Setup(
-        fs,
-        nperseg,
-        noverlap,
-        window if isinstance(window, (str, tuple)) else "custom",
-        win,
-        overlap,
-        detrend,
-        confidence,
-        int(n_samples),
-    )
+    return _Setup(fs, nperseg, noverlap, window if isinstance(window, (str, tuple)) else "custom",
+                  win, overlap, detrend, confidence, int(n_samples))
 
 
 def _signal(x, name: str) -> np.ndarray:
@@ -263,9 +241,8 @@ def _segment_ffts(setup: _Setup, x: np.ndarray, start: int, stop: int) -> np.nda
     """FFTs of segments ``start:stop`` of ``x``, detrended and windowed."""
     from numpy.lib.stride_tricks import sliding_window_view
 
-    seg = sliding_window_view(x, setup.nperseg)[
-        start * setup.step : (stop - 1) * setup.step + 1 : setup.step
-    ]
+    seg = sliding_window_view(x, setup.nperseg)[start * setup.step:(stop - 1) * setup.step + 1:
+                                                 setup.step]
     if setup.detrend == "constant":
         seg = seg - seg.mean(axis=1, keepdims=True)
     elif setup.detrend == "linear":
@@ -287,12 +264,12 @@ def _averaged(setup: _Setup, x: np.ndarray, y: np.ndarray | None = None):
     for start in range(0, k, _BATCH):
         stop = min(start + _BATCH, k)
         fx = _segment_ffts(setup, x, start, stop)
-        sxx += np.sum(fx.real**2 + fx.imag**2, axis=0)
+        sxx += np.sum(fx.real ** 2 + fx.imag ** 2, axis=0)
         if y is not None:
             fy = _segment_ffts(setup, y, start, stop)
-            syy += np.sum(fy.real**2 + fy.imag**2, axis=0)
+            syy += np.sum(fy.real ** 2 + fy.imag ** 2, axis=0)
             sxy += np.sum(np.conj(fx) * fy, axis=0)
-    scale = np.full(nf, 2.0 / (setup.fs * float(np.sum(setup.win**2)) * k))
+    scale = np.full(nf, 2.0 / (setup.fs * float(np.sum(setup.win ** 2)) * k))
     scale[0] /= 2
     if setup.nperseg % 2 == 0:
         scale[-1] /= 2
