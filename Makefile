@@ -24,10 +24,9 @@ demo: $(STAMP)
 test: lint
 	$(PY) -m pytest -q
 
-# lint rules, formatting and types, configured in pyproject.toml
+# lint rules and types, configured in pyproject.toml (why not `ruff format`: docs/architecture.md#checks)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
-	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
 
 report: $(STAMP)
