@@ -111,7 +111,10 @@ def test_no_nan_and_infeasible_beyond_maximum_contraction(name, data):
         warnings.simplefilter("error")
         f = m.force(GEOM.p_max, below)
         inv = m.inverse_pressure(np.full(below.shape, 100.0), below)
-    assert np.all(f == 0.0) and np.all(inv.infeasible) and np.all(np.isfinite(inv.pressure))
+    # zero force to a nanonewton: for a gain drawn as small as 1e-164 the bisection for the
+    # minimum length stops a rounding step short, where the force is 1e-15 N (hypothesis)
+    assert np.all(np.abs(f) < 1e-9) and np.all(inv.infeasible)
+    assert np.all(np.isfinite(inv.pressure))
 
 
 @names

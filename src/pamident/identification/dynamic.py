@@ -669,8 +669,55 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
     >>> abs(fit.values["kc"] / truth["params"]["kc"] - 1) < 0.02
     True
     """
-    from pamident.identification.problem import LOSSES
     from pamident.identification.seatfit import build_result
+
+    _check_options(loss, segment_s, internal_rate, f_scale, tol, washout_s, coarse_rate,
+                   shooting)
+    t0 = time.perf_counter()
+    prep = prepare(data, mass=mass, controller=controller, seat=seat, free=free, fix=fix,
+                   internal_rate=internal_rate)                                   # 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ee_stage = equation_error(prep)                                           # 2
+        free_now, tested = _free_given_data(prep, ee_stage)
+        start = _start_values(prep, ee_stage, tested)
+        mode = shooting if shooting != "auto" else ("washout" if prep.active else "state")
+        segment_s = segment_s if segment_s is not None else (2.0 if mode == "state" else 10.0)
+        state = ee_stage["state"] if mode == "state" else None
+        common: dict[str, Any] = dict(segment_s=segment_s, state=state, washout_s=washout_s,
+                                      internal_rate=internal_rate, prefilter_hz=prefilter_hz,
+                                      loss=loss, f_scale=f_scale, tol=tol)
+        oe_stage = output_error(prep, start, free_now, coarse_rate=coarse_rate, **common)  # 3
+        tests = seat_uncertainty.score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
+        needed = [k for k, t in tests.items() if t["needed"]]
+        if needed:                                                                # 3b
+            again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
+            first = oe_stage["stages"]
+            oe_stage = output_error(prep, again, free_now + needed, **common)
+            oe_stage["stages"] = first + oe_stage["stages"]
+        unc = seat_uncertainty.estimate_uncertainty(prep, oe_stage, loss=loss,       # 4
+                                                    f_scale=f_scale, bootstrap=bootstrap, seed=seed)
+        unc["tested"] = tests
+    statuses, ident = verdict(prep, ee_stage, oe_stage, unc, max_rel_stderr=max_rel_stderr)  # 5
+    seat_id = oe.seat_with(prep.seat, prep.params, oe_stage["fit"].values)
+    checks = [validation(prep, seat_id, oe_stage["sim"])]                         # 6
+    if validate is not None:
+        checks.append(validation(prep, seat_id, oe_stage["sim"], validate))
+    settings = {**_known_settings(prep), "segment_s": float(segment_s),
+                "washout_s": float(washout_s), "internal_rate_Hz": float(internal_rate),
+                "coarse_rate_Hz": float(coarse_rate),
+                "prefilter_Hz": oe_stage["prefilter_Hz"], "loss": loss, "f_scale": float(f_scale),
+                "tol": float(tol), "bootstrap": int(bootstrap), "shooting": mode, "seed": int(seed),
+                "max_rel_stderr": float(max_rel_stderr),
+                "validate": None if validate is None else str(checks[-1]["source"])}
+    return build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat_id, checks,
+                        settings, time.perf_counter() - t0)
+
+
+def _check_options(loss, segment_s, internal_rate, f_scale, tol, washout_s, coarse_rate,
+                   shooting) -> None:
+    """One line for an option of :func:`identify_seat` out of its range."""
+    from pamident.identification.problem import LOSSES
 
     if loss not in LOSSES:
         raise UsageError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}")
@@ -682,60 +729,28 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
         raise UsageError("washout_s and coarse_rate must be ≥ 0")
     if shooting not in ("auto", "state", "washout"):
         raise UsageError(f"shooting must be auto, state or washout, got {shooting!r}")
-    t0 = time.perf_counter()
-    prep = prepare(data, mass=mass, controller=controller, seat=seat, free=free, fix=fix,
-                   internal_rate=internal_rate)                                   # 1
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        ee_stage = equation_error(prep)                                           # 2
-        start = {k: prep.fixed.get(k, ee_stage["values"].get(k, _prior(prep, k)))
-                 for k in prep.params}
-        if not ee_stage["bumpers_reached"]:
-            # the law without bumpers says nothing about them: they keep the prior's values
-            start.update({k: prep.fixed.get(k, _prior(prep, k)) for k in ee.BUMPER})
-        free_now, tested = _free_given_data(prep, ee_stage)
-        start.update({k: 0.0 for k in tested})
-        mode = shooting if shooting != "auto" else ("washout" if prep.active else "state")
-        if segment_s is None:
-            segment_s = 2.0 if mode == "state" else 10.0
-        oe_stage = output_error(prep, start, free_now, segment_s=segment_s,         # 3
-                                state=ee_stage["state"] if mode == "state" else None,
-                                washout_s=washout_s, internal_rate=internal_rate,
-                                coarse_rate=coarse_rate, prefilter_hz=prefilter_hz,
-                                loss=loss, f_scale=f_scale, tol=tol)
-        tests = seat_uncertainty.score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
-        needed = [k for k, t in tests.items() if t["needed"]]
-        if needed:                                                                # 3b
-            again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
-            first = oe_stage["stages"]
-            oe_stage = output_error(prep, again, free_now + needed, segment_s=segment_s,
-                                    state=ee_stage["state"] if mode == "state" else None,
-                                    washout_s=washout_s, internal_rate=internal_rate,
-                                    prefilter_hz=prefilter_hz, loss=loss, f_scale=f_scale,
-                                    tol=tol)
-            oe_stage["stages"] = first + oe_stage["stages"]
-        unc = seat_uncertainty.estimate_uncertainty(prep, oe_stage, loss=loss, f_scale=f_scale,            # 4
-                          bootstrap=bootstrap, seed=seed)
-        unc["tested"] = tests
-    statuses, ident = verdict(prep, ee_stage, oe_stage, unc, max_rel_stderr=max_rel_stderr)  # 5
-    seat_id = oe.seat_with(prep.seat, prep.params, oe_stage["fit"].values)
-    checks = [validation(prep, seat_id, oe_stage["sim"])]                         # 6
-    if validate is not None:
-        checks.append(validation(prep, seat_id, oe_stage["sim"], validate))
-    settings = {"mass_kg": float(prep.seat.passive.m1), "mass_source": prep.mass_source,
-                "mounting_contraction": float(prep.seat.mounting.contraction),
-                "mounting_source": prep.known["mounting.contraction"]["source"],
-                "known": {k: dict(v) for k, v in prep.known.items()},
-                "controller": prep.seat.controller.name, "free": list(prep.free),
-                "fix": dict(prep.fixed), "segment_s": float(segment_s),
-                "washout_s": float(washout_s), "internal_rate_Hz": float(internal_rate),
-                "coarse_rate_Hz": float(coarse_rate), "prefilter_Hz": oe_stage["prefilter_Hz"],
-                "loss": loss, "f_scale": float(f_scale), "tol": float(tol),
-                "bootstrap": int(bootstrap), "shooting": mode,
-                "seed": int(seed), "max_rel_stderr": float(max_rel_stderr),
-                "validate": None if validate is None else str(checks[-1]["source"])}
-    return build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat_id, checks,
-                        settings, time.perf_counter() - t0)
+
+
+def _start_values(prep: Prepared, ee_stage: dict, tested) -> dict:
+    """Start of the output-error stage: the equation-error values, the prior where the
+    data say nothing (bumpers not reached), zero for what a score test decides."""
+    start = {k: prep.fixed.get(k, ee_stage["values"].get(k, _prior(prep, k)))
+             for k in prep.params}
+    if not ee_stage["bumpers_reached"]:
+        # the law without bumpers says nothing about them: they keep the prior's values
+        start.update({k: prep.fixed.get(k, _prior(prep, k)) for k in ee.BUMPER})
+    start.update({k: 0.0 for k in tested})
+    return start
+
+
+def _known_settings(prep: Prepared) -> dict:
+    """The settings an identification takes as known: mass, mounting, controller, fixes."""
+    return {"mass_kg": float(prep.seat.passive.m1), "mass_source": prep.mass_source,
+            "mounting_contraction": float(prep.seat.mounting.contraction),
+            "mounting_source": prep.known["mounting.contraction"]["source"],
+            "known": {k: dict(v) for k, v in prep.known.items()},
+            "controller": prep.seat.controller.name, "free": list(prep.free),
+            "fix": dict(prep.fixed)}
 
 
 def _prior(prep: Prepared, key: str) -> float:
