@@ -88,3 +88,23 @@ def test_atomic_paths_all_or_nothing(tmp_path):
         t1.write_text("1")
         t2.write_text("2")
     assert good.read_text() == "1" and (tmp_path / "b.txt").read_text() == "2"
+
+
+def test_json_text_puts_long_numeric_lists_on_one_line_and_round_trips():
+    import json as _json
+
+    from pamident.io.outputs import json_ready, to_json_text
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=500)
+    doc = {"a": {"x": x, "y": [1.0, float("nan"), 2.0] * 10, "short": [1, 2, 3]},
+           "rows": [list(range(20)), [True] * 20], "name": "pamident-run-0"}
+    text = to_json_text(doc)
+    back = _json.loads(text)
+    assert back == json_ready(doc)
+    assert back["a"]["x"] == x.tolist() and back["a"]["y"][1] is None
+    assert back["rows"][1] == [True] * 20 and back["name"] == "pamident-run-0"
+    lines = text.splitlines()
+    assert any(line.strip().startswith('"x": [') and line.endswith("],") for line in lines)
+    assert '"short": [\n' in text          # short lists stay indented
+    assert len(lines) < 60
