@@ -36,7 +36,7 @@ extensions = [
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "_citations.md", "_pending_warnings.txt", "Thumbs.db",
+exclude_patterns = ["_build", "_pending_warnings.txt", "Thumbs.db",
                     ".DS_Store"]
 templates_path = []
 

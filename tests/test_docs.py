@@ -2,8 +2,8 @@
 
 * every ``docs/<page>.md#<anchor>`` cited anywhere in the repository names a page that
   exists and a section of it;
-* docs/_citations.sed, the map from the old ``DESIGN §…``/``FIELD-NOTES`` citations to
-  docs pages, leaves no such citation behind when applied;
+* no file cites a document the repository does not ship (the old design notes): every
+  citation points to a page of docs/;
 * the tables the code relies on (ISO 7096 classes, ISO 2631-1 weightings, the default
   seat, valve and muscle, the controller profiles) say on their
   pages what the code holds;
@@ -16,10 +16,7 @@ examples of the pages run as doctests (``--doctest-glob=*.md`` in pyproject.toml
 from __future__ import annotations
 
 import json
-import os
 import re
-import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -80,24 +77,16 @@ def test_every_docs_citation_names_a_page_and_section():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.skipif(shutil.which("sed") is None, reason="needs sed")
-def test_citation_map_leaves_no_outside_citation():
-    script = DOCS / "_citations.sed"
-    left, bad = [], []
+def test_no_file_cites_a_document_the_repository_does_not_ship():
+    left = []
     for f in _text_files():
-        if f.parts[-2:] == ("tests", "test_docs.py") or DOCS in f.parents:
-            continue
+        if f.parts[-2:] == ("tests", "test_docs.py"):
+            continue                       # the pattern below names them
         text = f.read_text(encoding="utf-8", errors="replace")
-        if not OUTSIDE.search(text):
-            continue
-        out = subprocess.run(["sed", "-E", "-f", str(script), str(f)], capture_output=True,
-                             text=True, check=True, env={**os.environ, "LC_ALL": "C.UTF-8"}).stdout
         rel = str(f.relative_to(ROOT))
-        left += [f"{rel}:{i}: {line.strip()}" for i, line in enumerate(out.splitlines(), 1)
+        left += [f"{rel}:{i}: {line.strip()}" for i, line in enumerate(text.splitlines(), 1)
                  if OUTSIDE.search(line)]
-        bad += _bad_refs(out, rel)
-    assert not left, "citations the map does not replace:\n" + "\n".join(left)
-    assert not bad, "\n".join(bad)
+    assert not left, "cite the page of docs/ instead:\n" + "\n".join(left)
 
 
 def _table(page: str, first_cell: str) -> list[list[str]]:

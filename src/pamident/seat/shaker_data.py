@@ -70,6 +70,14 @@ class ShakerTest:
         return header_controller(self.meta, self.source)
 
 
+def _header_number(text, key: str, source: str, what: str) -> float:
+    """A header value as a float, or one line saying it is not a number."""
+    try:
+        return float(str(text).strip())
+    except ValueError:
+        raise DataError(f"{source}: header {key} {text!r} is not a number {what}") from None
+
+
 def header_mass(meta, source: str = "shaker test") -> float | None:
     """The load mass m1 of a header (``m1_kg``) [kg], or None.
 
@@ -83,10 +91,7 @@ def header_mass(meta, source: str = "shaker test") -> float | None:
     text = (meta or {}).get("m1_kg")
     if text is None:
         return None
-    try:
-        value = float(str(text).strip())
-    except ValueError:
-        raise DataError(f"{source}: header m1_kg {text!r} is not a number [kg]") from None
+    value = _header_number(text, "m1_kg", source, "[kg]")
     if not (math.isfinite(value) and value > 0):
         raise DataError(f"{source}: header m1_kg must be a positive mass [kg], got {text!r}")
     return value
@@ -108,11 +113,8 @@ def header_mounting(meta, source: str = "shaker test") -> float | None:
     if text is None:
         return None
     spec = Mounting.spec("contraction")
-    try:
-        value = float(str(text).strip())
-    except ValueError:
-        raise DataError(f"{source}: header mounting_contraction {text!r} is not a number "
-                        "(the muscles' pre-contraction with the seat centred, e.g. 0.133)") from None
+    value = _header_number(text, "mounting_contraction", source,
+                           "(the muscles' pre-contraction with the seat centred, e.g. 0.133)")
     if not (math.isfinite(value) and spec.min <= value <= spec.max):
         raise DataError(f"{source}: header mounting_contraction must lie in "
                         f"[{spec.min:g}, {spec.max:g}], got {text!r}")
