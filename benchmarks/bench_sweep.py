@@ -1,6 +1,8 @@
 """Speed of the design sweeps and of the batched kernel, against a baseline in the same run.
 
-One run measures (CPU-time minima for the kernels, wall-time medians for the sweep):
+One run measures (thread CPU-time minima for the kernels and the sosfilt they are set
+against — process CPU time also counts idle library threads —, wall-time medians for the
+sweep, with the workers' CPU time beside it):
 
 * the batched kernel per run-step for K = 1, 4, 16 seats sharing a schedule (atmega328p,
   60 s of EM5 at the 10 kHz internal rate), against ``scipy.signal.sosfilt`` of ONE
@@ -19,6 +21,7 @@ The machine is shared: read the ratios, and the load printed with them. Nothing 
 from __future__ import annotations
 
 import os
+import resource
 import statistics
 import sys
 import time
@@ -31,9 +34,9 @@ from _timing import median_time  # benchmarks/_timing.py
 def _cpu_min(func, repeat: int) -> float:
     best = float("inf")
     for _ in range(repeat):
-        t0 = time.process_time()
+        t0 = time.thread_time()
         func()
-        best = min(best, time.process_time() - t0)
+        best = min(best, time.thread_time() - t0)
     return best
 
 
@@ -109,16 +112,23 @@ def main(argv=None) -> int:
     spec = SweepSpec((grid_axis("ka1", 0.0, 4800.0, side), grid_axis("ka2", 0.0, 3600.0, side)),
                      ("EM3", "EM5", "EM6"), duration, 0, Seat())
     loads = [os.getloadavg()[0]]
-    times = []
+    times, cpu = [], []
     for _ in range(1 if not quick else 2):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         run_sweep(spec, workers=2)
         times.append(time.perf_counter() - t0)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu.append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
         loads.append(os.getloadavg()[0])
     t = statistics.median(times)
     scale = (400 * 60.0) / (side * side * duration)
+    # the workers' CPU time does not grow with other users of the machine: half of it is
+    # what two free cores would take
+    c = statistics.median(cpu)
     print(f"\nsweep {side * side} pairs x 3 classes x {duration:g} s, 2 workers: {t:.1f} s "
           f"(median of {len(times)}; scaled to 400 x 3 x 60 s: {t * scale:.1f} s; target 20 s); "
+          f"workers' CPU {c:.1f} s (scaled {c * scale:.1f} s, / 2 cores = {c * scale / 2:.1f} s); "
           f"load average {', '.join(f'{l:.1f}' for l in loads)}")
     return 0
 

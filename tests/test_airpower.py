@@ -219,3 +219,56 @@ def test_volume_interpolation_equals_np_interp_on_the_anchored_grid():
     np.testing.assert_allclose(muscle_volume(l, M), np.interp(l, grid, v_grid), rtol=1e-12)
     alone = np.array([muscle_volume(x, M) for x in l[:50]])
     np.testing.assert_array_equal(muscle_volume(l[:50], M), alone)
+
+
+def test_compiled_loops_give_the_numpy_expressions_to_the_last_bit(monkeypatch):
+    """The compiled volume and flow (seat/_airloops.py) against the numpy expressions they
+    replace, on rows and columns, one and two muscles, with a dead volume and n = 1.4;
+    time along axis 0 or -1 gives the same flow."""
+    from pamident.seat import _airloops
+
+    if _airloops.compiled() is None:
+        pytest.skip("numba is not installed: only the numpy expressions run")
+    rng = np.random.default_rng(11)
+    t = np.arange(3001) / 500.0
+    p = 2e5 + 1e5 * np.sin(2 * np.pi * 0.9 * t)[:, None] + 2e3 * rng.standard_normal((t.size, 3))
+    z = 0.012 * np.sin(2 * np.pi * 0.5 * t)[:, None] + 1e-4 * rng.standard_normal((t.size, 3))
+    l = 0.22 + z
+    cases = [dict(), dict(dead_volume=2e-6, polytropic_index=1.4)]
+    compiled = [(muscle_volume(l, M, dead_volume=c.get("dead_volume", 0.0)),
+                 mass_flow(t, p, l, M, **c), mass_flow(t, p.T, l.T, M, axis=-1, **c),
+                 mass_flow(t, p[:, 0], l[:, 0], M, **c)) for c in cases]
+    two = mass_flow(t[:2], p[:2], l[:2], M)       # one-sided differences at both ends
+    monkeypatch.setitem(_airloops._COMPILED, "loops", None)
+    for c, (vol, cols, rows, one) in zip(cases, compiled):
+        np.testing.assert_array_equal(vol, muscle_volume(l, M, dead_volume=c.get("dead_volume", 0.0)))
+        np.testing.assert_array_equal(cols, mass_flow(t, p, l, M, **c))
+        np.testing.assert_array_equal(rows, mass_flow(t, p.T, l.T, M, axis=-1, **c))
+        np.testing.assert_array_equal(rows, cols.T)
+        np.testing.assert_array_equal(one, cols[:, 0])
+    np.testing.assert_array_equal(two, mass_flow(t[:2], p[:2], l[:2], M))
+
+
+def test_pair_power_is_the_sum_of_the_two_muscles_to_the_last_bit(monkeypatch):
+    """The seat's pair (compiled, one pass per run) against air_power of the two muscles at
+    lc ∓ z summed, for K runs and for one; without numba the same numbers."""
+    from pamident.seat import _airloops
+    from pamident.seat.airpower import pair_air_power
+
+    rng = np.random.default_rng(4)
+    t = np.arange(4001) / 1000.0
+    z = 0.015 * np.sin(2 * np.pi * rng.uniform(0.5, 3, (3, 1)) * t) + 1e-4 * rng.standard_normal((3, t.size))
+    p1 = 3e5 + 2e5 * np.sin(2 * np.pi * 1.1 * t + rng.uniform(0, 6, (3, 1)))
+    p2 = 3e5 - 2e5 * np.sin(2 * np.pi * 0.8 * t + rng.uniform(0, 6, (3, 1)))
+    lc = 0.19
+    both = air_power(t, np.concatenate([p1, p2]), np.concatenate([lc - z, lc + z]), M,
+                     per_muscle=True, axis=-1)
+    expected = both[:3] + both[3:]
+    fast = pair_air_power(t, p1, p2, z, M, lc)
+    np.testing.assert_array_equal(fast, expected)
+    np.testing.assert_array_equal(pair_air_power(t, p1[1], p2[1], z[1], M, lc), expected[1])
+    assert np.all(fast >= 0) and fast.max() > 1.0
+    monkeypatch.setitem(_airloops._COMPILED, "loops", None)
+    np.testing.assert_array_equal(pair_air_power(t, p1, p2, z, M, lc), expected)
+    with pytest.raises(DataError, match="non-finite"):
+        pair_air_power(t, np.where(t > 1, np.nan, p1), p2, z, M, lc)

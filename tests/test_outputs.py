@@ -108,3 +108,35 @@ def test_json_text_puts_long_numeric_lists_on_one_line_and_round_trips():
     assert any(line.strip().startswith('"x": [') and line.endswith("],") for line in lines)
     assert '"short": [\n' in text          # short lists stay indented
     assert len(lines) < 60
+
+
+@pytest.mark.parametrize("with_orjson", [True, False])
+def test_json_text_of_arrays_is_the_same_document_with_or_without_orjson(with_orjson, monkeypatch):
+    """Float, int and bool arrays and long float lists go on one line unscanned; the
+    parsed document is the same whichever encoder wrote the lists, and reading it back
+    gives every float bit for bit (NaN → null, booleans stay booleans)."""
+    import builtins
+    import json as _json
+
+    from pamident.io.outputs import json_ready, to_json_text
+
+    if not with_orjson:
+        real_import = builtins.__import__
+
+        def no_orjson(name, *args, **kwargs):
+            if name == "orjson":
+                raise ImportError("no orjson")
+            return real_import(name, *args, **kwargs)
+
+        monkeypatch.setattr(builtins, "__import__", no_orjson)
+    elif pytest.importorskip("orjson") is None:
+        return
+    rng = np.random.default_rng(5)
+    f = rng.normal(scale=1e-5, size=2000) * 10.0 ** rng.integers(-30, 30, size=2000)
+    doc = {"f": f, "i": np.arange(40, dtype=np.int64), "b": rng.normal(size=40) > 0,
+           "nan": np.array([1.0, np.nan, np.inf] * 8), "listed": f[:100].tolist()}
+    back = _json.loads(to_json_text(doc))
+    assert back == json_ready(doc)
+    np.testing.assert_array_equal(np.array(back["f"]), f)
+    assert back["b"] == doc["b"].tolist() and all(type(v) is bool for v in back["b"])
+    assert back["nan"][1:3] == [None, None] and back["i"] == list(range(40))

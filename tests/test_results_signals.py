@@ -177,3 +177,25 @@ def test_command_outputs_are_read_back_by_load(run_cli, tmp_path):
     assert run_cli("map", "-o", tmp_path / "m.csv", "--n-force", "5", "--n-z", "3",
                    "--json", js)[0] == 0
     assert isinstance(load(js), PressureMap) and load(js).summary()["n_z"] == 3
+
+
+def test_prefetched_digest_is_the_file_digest_and_a_changed_file_is_hashed_again(tmp_path):
+    """prefetch_sha256 hashes beside the reading; sha256_of takes that digest only for the
+    unchanged file, and pipes (read once) and missing files are left alone."""
+    import hashlib
+    import os
+
+    from pamident.results import _PREFETCHED, prefetch_sha256
+
+    f = tmp_path / "rec.csv"
+    f.write_bytes(b"time_s,x\n" + b"0.0,1.0\n" * 50_000)
+    prefetch_sha256([f, None, tmp_path / "missing.csv"])
+    assert sha256_of(f) == hashlib.sha256(f.read_bytes()).hexdigest()
+    prefetch_sha256([f])
+    f.write_bytes(b"time_s,x\n0.0,2.0\n")                  # changed after the prefetch
+    os.utime(f, ns=(1, 1))
+    assert sha256_of(f) == hashlib.sha256(f.read_bytes()).hexdigest()
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    prefetch_sha256([fifo])                                 # would block or eat the stream
+    assert not any(key[0] == os.path.realpath(fifo) for key in _PREFETCHED)

@@ -27,11 +27,14 @@ Subclasses set :attr:`Result.kind` and implement ``summary``, ``report``, ``_pay
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import html
 import json
 import math
 import os
+import stat
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,6 +43,7 @@ from typing import Any, ClassVar
 from pamident.errors import DataError
 
 __all__ = ["Result", "Provenance", "InputFile", "load", "load_dict", "result_class", "sha256_of",
+           "prefetch_sha256",
            "format_summary", "summary_html"]
 
 #: kind → class, filled by :class:`Result` subclasses as they are defined.
@@ -49,16 +53,70 @@ _REGISTRY: dict[str, type[Result]] = {}
 def sha256_of(path: str | os.PathLike) -> str:
     """Hex sha256 of a file's bytes.
 
+    Takes the digest :func:`prefetch_sha256` computed for the same unchanged file, if any.
+
     Parameters
     ----------
     path : path-like
         The file.
     """
+    key = _file_key(path)
+    pending = _PREFETCHED.pop(key, None) if key is not None else None
+    if pending is not None:
+        pending[0].join()
+        if pending[1] and _file_key(path) == key:
+            return pending[1][0]
+    return _digest(path)
+
+
+def _digest(path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
+
+
+def _file_key(path):
+    """(real path, size, mtime) of a regular file, else None (a pipe is read once only)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    if not stat.S_ISREG(st.st_mode):
+        return None
+    return os.path.realpath(path), st.st_size, st.st_mtime_ns
+
+
+#: file key → (thread, [digest]) of the hashes started by prefetch_sha256
+_PREFETCHED: dict[tuple, tuple[threading.Thread, list[str]]] = {}
+
+
+def prefetch_sha256(paths) -> None:
+    """Start hashing the regular files among ``paths`` on background threads.
+
+    A command calls it before it reads its inputs: hashlib releases the GIL, so the
+    provenance's digest (:func:`sha256_of`) is computed on the other core while the
+    file is parsed, instead of after it. A file that changes in between is hashed again.
+
+    Parameters
+    ----------
+    paths : iterable of path-like or None
+        Input files (``None``, missing files, pipes and devices are skipped).
+    """
+    for path in paths:
+        key = _file_key(path) if path is not None else None
+        if key is None or key in _PREFETCHED:
+            continue
+        box: list[str] = []
+
+        def work(path=path, box=box):
+            with contextlib.suppress(OSError):
+                box.append(_digest(path))
+
+        thread = threading.Thread(target=work, name="pamident-sha256", daemon=True)
+        _PREFETCHED[key] = (thread, box)
+        thread.start()
 
 
 @dataclass(frozen=True)

@@ -142,7 +142,8 @@ def emit(args, text: str, *, document: Any = None, figure: Callable[[], Any] | N
 
 
 def check_outputs(inputs, outputs) -> None:
-    """Refuse outputs that would overwrite an input, each other, or land in a read-only folder.
+    """Refuse outputs that would overwrite an input, each other, or land in a read-only folder;
+    then start hashing the inputs for the provenance (:func:`pamident.results.prefetch_sha256`).
 
     Parameters
     ----------
@@ -152,8 +153,10 @@ def check_outputs(inputs, outputs) -> None:
         Files the command will write (``None`` entries are skipped).
     """
     from pamident.io.outputs import is_stdout
+    from pamident.results import prefetch_sha256
 
-    ins = {Path(p).resolve() for p in inputs if p is not None}
+    inputs = [p for p in inputs if p is not None]
+    ins = {Path(p).resolve() for p in inputs}
     seen: dict[Path, str] = {}
     for out in outputs:
         if out is None or is_stdout(out):
@@ -168,6 +171,8 @@ def check_outputs(inputs, outputs) -> None:
         special = key.exists() and not key.is_file() and not key.is_dir()  # FIFO, device
         if not special and parent.exists() and not os.access(parent, os.W_OK):
             raise UsageError(f"{out}: folder {parent} is not writable")
+    # the inputs' digests for the provenance, hashed beside the reading (results.py)
+    prefetch_sha256(inputs)
 
 
 def check_plot_suffix(path) -> None:

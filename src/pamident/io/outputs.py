@@ -231,12 +231,15 @@ def _plain(obj: Any):
     if isinstance(obj, dict):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
+        if type(obj) is _Numbers:
+            return obj
         if len(obj) > _NUMERIC_RUN and _finite_floats(obj):
-            return list(obj)              # already plain: no pass over every element
+            return _Numbers(obj)          # already plain: no pass over every element
         return [_plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        if obj.dtype.kind == "f" and np.isfinite(obj).all():
-            return obj.tolist()
+        if obj.dtype.kind in "biu" or (obj.dtype.kind == "f" and np.isfinite(obj).all()):
+            # tolist() gives Python bools, ints and finite floats: JSON-ready as they are
+            return _Numbers(obj.tolist()) if obj.ndim == 1 else obj.tolist()
         return _plain(obj.tolist())
     if isinstance(obj, np.generic):
         return _plain(obj.item())
@@ -273,6 +276,14 @@ def json_ready(obj: Any) -> Any:
     return _plain(obj)
 
 
+class _Numbers(list):
+    """A list known to hold only JSON-ready numbers (finite Python floats, ints or bools,
+    from an array or a checked list): :func:`to_json_text` writes it on one line without
+    looking at its elements."""
+
+    __slots__ = ()
+
+
 def _finite_floats(values) -> bool:
     """Whether a list holds only finite Python floats (then it is JSON-ready as it is)."""
     if not all(type(v) is float for v in values):
@@ -290,8 +301,8 @@ def _numeric_runs(obj, runs: list, mark: str):
     if isinstance(obj, dict):
         return {k: _numeric_runs(v, runs, mark) for k, v in obj.items()}
     if isinstance(obj, list):
-        if len(obj) > _NUMERIC_RUN and all(
-                type(v) in (float, int) or v is None for v in obj):
+        if (type(obj) is _Numbers and len(obj) > _NUMERIC_RUN) or (len(obj) > _NUMERIC_RUN and all(
+                type(v) in (float, int) or v is None for v in obj)):
             runs.append(obj)
             return mark % (len(runs) - 1)
         return [_numeric_runs(v, runs, mark) for v in obj]
@@ -318,9 +329,24 @@ def to_json_text(obj: Any, indent: int = 2) -> str:
     skeleton = _numeric_runs(_plain(obj), runs, token + "-%d")
     text = json.dumps(skeleton, indent=indent, allow_nan=False)
     if runs:
-        text = re.sub(f'"{token}-([0-9]+)"',
-                      lambda m: json.dumps(runs[int(m.group(1))], allow_nan=False), text)
+        flat = _flat_encoder()
+        text = re.sub(f'"{token}-([0-9]+)"', lambda m: flat(runs[int(m.group(1))]), text)
     return text + "\n"
+
+
+def _flat_encoder():
+    """The encoder of one-line lists of numbers: orjson where installed, else json.
+
+    A long record's spectra are ≈ 150 000 floats, and the standard library formats a
+    float in ≈ 0.5 µs, orjson in ≈ 25 ns: the same shortest round-trip digits (parsed
+    back they are the same floats; `1e-5` may read `0.00001`), and the lists hold no NaN
+    (``_plain`` made them None), so it needs no NaN policy (docs/cli.md#json-text).
+    """
+    try:
+        import orjson
+    except ImportError:
+        return lambda values: json.dumps(values, allow_nan=False)
+    return lambda values: orjson.dumps(values).decode()
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:

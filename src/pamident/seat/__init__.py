@@ -19,6 +19,7 @@ _EXPORTS = {
     "ideal_braid_volume": "airpower",
     "mass_flow": "airpower",
     "air_power": "airpower",
+    "pair_air_power": "airpower",
     "exergy_factor": "airpower",
     "air_exergy": "airpower",
     "air_energy": "airpower",

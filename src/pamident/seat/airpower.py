@@ -63,11 +63,13 @@ import numpy as np
 
 from pamident.errors import DataError, UsageError, positive_number
 from pamident.muscle.models import Muscle, MuscleGeometry
+from pamident.seat._airloops import compiled
 from pamident.units import BAR, P_ATM
 
 __all__ = ["R_AIR", "DEFAULT_BRAID_ANGLE", "MIN_BRAID_ANGLE", "MIN_VOLUME_FRACTION",
            "VOLUME_STEP", "DEFAULT_SUPPLY", "braid_angle_of", "rest_volume", "muscle_volume",
-           "braid_constants", "ideal_braid_volume", "mass_flow", "air_power", "exergy_factor",
+           "braid_constants", "ideal_braid_volume", "mass_flow", "air_power", "pair_air_power",
+           "exergy_factor",
            "air_exergy", "air_energy", "moving_average", "peak_moving_average", "time_step",
            "UNIFORM_STEP_TOLERANCE"]
 
@@ -148,12 +150,31 @@ def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.nda
         raise DataError(f"muscle length must be > 0, got {float(np.min(length)):.4g} m")
     if not (math.isfinite(dead_volume) and dead_volume >= 0):
         raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
+    k_lo, cum = _volume_table(float(np.min(length)), float(np.max(length)), muscle)
     geom = muscle.geometry
-    # The grid is anchored at lm0 (lm0 + k·step) and the integral accumulated outward from
-    # lm0, so a length's volume does not depend on the other lengths of the call: runs
-    # computed together or one by one give the same numbers to the last digit.
-    k_lo = min(int(math.floor((float(np.min(length)) - geom.l_m0) / VOLUME_STEP)), -1)
-    k_hi = max(int(math.ceil((float(np.max(length)) - geom.l_m0) / VOLUME_STEP)), 1)
+    v0 = rest_volume(geom)
+    loops = compiled()
+    if loops is not None:
+        # one compiled pass, the same arithmetic as the numpy expression below (_airloops)
+        flat = np.ascontiguousarray(length).reshape(-1)
+        vol = np.empty(flat.size)
+        loops.volume(flat, geom.l_m0, 1.0 / VOLUME_STEP, k_lo, cum, v0,
+                     MIN_VOLUME_FRACTION * v0, float(dead_volume), vol)
+        return vol.reshape(length.shape)
+    vol = np.maximum(v0 - _interp_uniform(length, geom.l_m0, k_lo, cum), MIN_VOLUME_FRACTION * v0)
+    return vol + dead_volume
+
+
+def _volume_table(l_min: float, l_max: float, muscle: Muscle):
+    """The integral ∫_lm0^l g tabulated on [l_min, l_max]: (k_lo, values at lm0 + (k_lo + i)·step).
+
+    The grid is anchored at lm0 (lm0 + k·step) and the integral accumulated outward from
+    lm0, so a length's volume does not depend on the other lengths of the call: runs
+    computed together or one by one give the same numbers to the last digit.
+    """
+    geom = muscle.geometry
+    k_lo = min(int(math.floor((l_min - geom.l_m0) / VOLUME_STEP)), -1)
+    k_hi = max(int(math.ceil((l_max - geom.l_m0) / VOLUME_STEP)), 1)
     grid = geom.l_m0 + VOLUME_STEP * np.arange(k_lo, k_hi + 1)
     g = np.asarray(muscle.gain(grid), dtype=float)
     seg = 0.5 * (g[1:] + g[:-1]) * np.diff(grid)
@@ -161,9 +182,7 @@ def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.nda
     cum = np.zeros(grid.size)
     cum[i0 + 1:] = np.cumsum(seg[i0:])
     cum[:i0] = -np.cumsum(seg[:i0][::-1])[::-1]
-    v0 = rest_volume(geom)
-    vol = np.maximum(v0 - _interp_uniform(length, geom.l_m0, k_lo, cum), MIN_VOLUME_FRACTION * v0)
-    return vol + dead_volume
+    return k_lo, cum
 
 
 def _interp_uniform(x, anchor, k_lo, values):
@@ -240,34 +259,43 @@ def ideal_braid_volume(length, geometry: MuscleGeometry | Muscle, *,
     return length * (b * b - length * length) / (4.0 * math.pi * n * n)
 
 
-def _histories(time, p_gauge, length):
+def _time_axis(time):
     t = np.asarray(time, dtype=float)
     if t.ndim != 1 or t.size < 2:
         raise DataError("time must be a 1-D array of at least 2 samples")
     if not np.all(np.diff(t) > 0):
         raise DataError("time must increase strictly")
+    return t
+
+
+def _histories(time, p_gauge, length, axis=0):
+    t = _time_axis(time)
     p = np.asarray(p_gauge, dtype=float)
     l = np.asarray(length, dtype=float)
     try:
         p, l = np.broadcast_arrays(p, l)
     except ValueError:
         raise DataError(f"pressure {p.shape} and length {l.shape} histories do not match") from None
-    if p.shape[0] != t.size:
-        raise DataError(f"histories have {p.shape[0]} samples, time has {t.size}")
+    if p.ndim == 0 or p.ndim > 2 or axis not in (0, -1, p.ndim - 1):
+        raise UsageError(f"histories must be 1-D or 2-D with time along axis 0 or -1, got "
+                         f"shape {p.shape} and axis {axis!r}")
+    if p.shape[axis] != t.size:
+        raise DataError(f"histories have {p.shape[axis]} samples, time has {t.size}")
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(t))):
         raise DataError("pressure or time has non-finite values")
     return t, p, l
 
 
 def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
-              polytropic_index: float = 1.0, dead_volume: float = 0.0) -> np.ndarray:
+              polytropic_index: float = 1.0, dead_volume: float = 0.0,
+              axis: int = 0) -> np.ndarray:
     """Mass flow into each muscle [kg/s] (positive charging, negative exhausting).
 
     Parameters
     ----------
     time : array_like, shape (n,)
         Time [s], increasing.
-    p_gauge : array_like, shape (n,) or (n, k)
+    p_gauge : array_like, shape (n,), (n, k) or (k, n)
         Gauge pressure in the muscle(s) [Pa].
     length : array_like, shape like ``p_gauge``
         Muscle length(s) [m].
@@ -279,27 +307,122 @@ def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
         n of ṁ = (V·ṗ/n + p·V̇)/(R·T): 1 isothermal (default), 1.4 adiabatic.
     dead_volume : float
         Extra pressurised volume per muscle [m³].
+    axis : {0, -1}
+        The axis of ``p_gauge`` along which time runs: 0 for columns (n, k), -1 for rows
+        (k, n), as a batch of runs holds them.
 
     Returns
     -------
     ndarray, shape like ``p_gauge``
         ṁ [kg/s].
     """
-    temperature = positive_number(temperature, "temperature [K]")
-    if not (1.0 <= polytropic_index <= 1.67):
-        raise UsageError(f"polytropic_index must be in [1, 1.67], got {polytropic_index!r}")
+    temperature = _flow_options(temperature, polytropic_index)
     muscle = _muscle(muscle)
-    t, p, l = _histories(time, p_gauge, length)
+    t, p, l = _histories(time, p_gauge, length, axis)
     p_abs = p + muscle.geometry.p0
     vol = muscle_volume(l, muscle, dead_volume=dead_volume)
     # Differentiate the change from the first sample: a constant history then gives an
     # exactly zero flow (the non-uniform-step weights of np.gradient do not sum to 0 exactly).
     # On a uniform axis the scalar step: the same central differences without the
-    # per-sample weights (docs/design.md).
+    # per-sample weights, in one compiled pass where numba is there (docs/design.md#speed).
     step = time_step(t)
-    dp = np.gradient(p_abs - p_abs[:1], step, axis=0)
-    dv = np.gradient(vol - vol[:1], step, axis=0)
+    loops = compiled()
+    if loops is not None and isinstance(step, float):
+        rows = _as_rows(p_abs, axis)
+        flow = np.empty_like(rows)
+        loops.mass_flow(rows, _as_rows(vol, axis), step, float(polytropic_index),
+                 R_AIR * temperature, flow)
+        return flow.reshape(p_abs.shape) if p_abs.ndim == 1 or axis != 0 else flow.T
+    first = p_abs[:1] if axis == 0 else p_abs[..., :1]
+    dp = np.gradient(p_abs - first, step, axis=axis)
+    dv = np.gradient(vol - (vol[:1] if axis == 0 else vol[..., :1]), step, axis=axis)
     return (vol * dp / polytropic_index + p_abs * dv) / (R_AIR * temperature)
+
+
+def _flow_options(temperature, polytropic_index) -> float:
+    """The checked temperature [K] (and polytropic index) of a flow computation."""
+    temperature = positive_number(temperature, "temperature [K]")
+    if not (1.0 <= polytropic_index <= 1.67):
+        raise UsageError(f"polytropic_index must be in [1, 1.67], got {polytropic_index!r}")
+    return temperature
+
+
+def pair_air_power(time, p1, p2, z, muscle: Muscle, centre_length: float, *,
+                   temperature: float = 293.15, polytropic_index: float = 1.0,
+                   dead_volume: float = 0.0) -> np.ndarray:
+    """Flow power of the seat's pair of muscles [W], for one run or K runs at once.
+
+    Muscle 1 at length lc − z and muscle 2 at lc + z: the sum of the two columns of
+    :func:`air_power` with ``per_muscle=True``, to the last bit. On a uniform time axis
+    with numba installed it is one compiled pass per run, with no temporaries
+    (``docs/design.md#speed``).
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Time [s], increasing.
+    p1, p2 : array_like, shape (n,) or (K, n)
+        Gauge pressures of muscle 1 and 2 [Pa].
+    z : array_like, shape like ``p1``
+        Suspension displacement [m].
+    muscle : Muscle
+        Force law and geometry of both muscles.
+    centre_length : float
+        Length lc of each muscle with the seat centred [m]
+        (:meth:`pamident.seat.mounting.Mounting.centre_length`).
+    temperature : float
+        Air temperature T [K].
+    polytropic_index : float
+        Index of the charging process (1 isothermal, 1.4 adiabatic).
+    dead_volume : float
+        Extra pressurised volume per muscle [m³].
+
+    Returns
+    -------
+    ndarray, shape like ``p1``
+        Power [W].
+    """
+    temperature = _flow_options(temperature, polytropic_index)
+    muscle = _muscle(muscle)
+    rows = [np.atleast_2d(np.asarray(x, dtype=float)) for x in (p1, p2, z)]
+    shape = np.shape(p1)
+    if not rows[0].shape == rows[1].shape == rows[2].shape:
+        raise DataError(f"pressure {rows[0].shape}, {rows[1].shape} and displacement "
+                        f"{rows[2].shape} histories do not match")
+    t = _time_axis(time)
+    if rows[0].ndim > 2 or rows[0].shape[-1] != t.size:
+        raise DataError(f"histories have shape {rows[0].shape}, time has {t.size} samples")
+    if not (np.all(np.isfinite(rows[0])) and np.all(np.isfinite(rows[1]))
+            and np.all(np.isfinite(t))):
+        raise DataError("pressure or time has non-finite values")
+    zz = rows[2]
+    reach = float(np.max(np.abs(zz))) if np.all(np.isfinite(zz)) else math.nan
+    step = time_step(t)
+    loops = compiled()
+    if loops is None or not isinstance(step, float) or not (reach < centre_length):
+        l1, l2 = centre_length - zz, centre_length + zz
+        power = air_power(t, np.concatenate(rows[:2]), np.concatenate([l1, l2]), muscle,
+                          temperature=temperature, polytropic_index=polytropic_index,
+                          dead_volume=dead_volume, per_muscle=True, axis=-1)
+        return (power[:len(zz)] + power[len(zz):]).reshape(shape)
+    if not (math.isfinite(dead_volume) and dead_volume >= 0):
+        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
+    k_lo, cum = _volume_table(centre_length - reach, centre_length + reach, muscle)
+    geom = muscle.geometry
+    v0 = rest_volume(geom)
+    out = np.empty(zz.shape)
+    loops.pair_power(np.ascontiguousarray(zz), np.ascontiguousarray(rows[0]),
+                     np.ascontiguousarray(rows[1]), float(centre_length), geom.p0, geom.l_m0,
+                     1.0 / VOLUME_STEP, k_lo, cum, v0, MIN_VOLUME_FRACTION * v0,
+                     float(dead_volume), step, float(polytropic_index), R_AIR, temperature, out)
+    return out.reshape(shape)
+
+
+def _as_rows(x, axis):
+    """``x`` as C-contiguous rows (k, n), time along the rows."""
+    if x.ndim == 1:
+        return np.ascontiguousarray(x).reshape(1, -1)
+    return np.ascontiguousarray(x.T if axis == 0 else x)
 
 
 #: Largest spread of the sampling intervals, relative to their mean, for which
@@ -341,15 +464,15 @@ def time_step(time):
     return t
 
 
-def _summed(power, per_muscle):
+def _summed(power, per_muscle, axis=0):
     if per_muscle or power.ndim == 1:
         return power
-    return power.reshape(power.shape[0], -1).sum(axis=1)
+    return power.sum(axis=1 if axis == 0 else 0)
 
 
 def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293.15,
               polytropic_index: float = 1.0, dead_volume: float = 0.0,
-              per_muscle: bool = False) -> np.ndarray:
+              per_muscle: bool = False, axis: int = 0) -> np.ndarray:
     """Flow power of the air charged into the muscles [W]: P = Σ_i max(ṁ_i, 0)·R·T.
 
     For isothermal charging this is Σ_i max(d(p_i·V_i)/dt, 0): the absolute pressure times
@@ -359,7 +482,7 @@ def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
     ----------
     time : array_like, shape (n,)
         Time [s], increasing.
-    p_gauge : array_like, shape (n,) or (n, k)
+    p_gauge : array_like, shape (n,), (n, k) or (k, n)
         Gauge pressure in each muscle [Pa] (k = 2 for the seat's pair).
     length : array_like, shape like ``p_gauge``
         Length of each muscle [m] (l1 = lm0·(1 − ε0) − z, l2 = lm0·(1 − ε0) + z on the seat).
@@ -373,6 +496,8 @@ def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
         Extra pressurised volume per muscle [m³].
     per_muscle : bool
         Return one column per muscle instead of the sum.
+    axis : {0, -1}
+        The axis of ``p_gauge`` along which time runs (:func:`mass_flow`).
 
     Returns
     -------
@@ -380,8 +505,8 @@ def air_power(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
         Power [W], shape (n,) (or like ``p_gauge`` with ``per_muscle``).
     """
     mdot = mass_flow(time, p_gauge, length, muscle, temperature=temperature,
-                     polytropic_index=polytropic_index, dead_volume=dead_volume)
-    return _summed(np.maximum(mdot, 0.0) * R_AIR * temperature, per_muscle)
+                     polytropic_index=polytropic_index, dead_volume=dead_volume, axis=axis)
+    return _summed(np.maximum(mdot, 0.0) * R_AIR * temperature, per_muscle, axis)
 
 
 def exergy_factor(supply_pressure: float = DEFAULT_SUPPLY, p0: float = P_ATM) -> float:

@@ -349,7 +349,8 @@ def _numba_kernel():
         import numba
 
         register_numba()
-        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy")
+        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy",
+                                     fastmath={"contract"})
         _PF = numba.njit(**opts)(passive_force_scalar)
         _GAINS = numba.njit(**opts)(_gains_table)
         _PASSIVE = numba.njit(**opts)(_passive_at)

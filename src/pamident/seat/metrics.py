@@ -62,9 +62,9 @@ def _rows(x) -> np.ndarray:
 def air_power_rows(time, p1, p2, z, muscle, mounting=None):
     """Flow power drawn by both muscles of K runs of one muscle [W], shape (K, n).
 
-    One call of :func:`pamident.seat.airpower.air_power` for all runs (the muscles of
-    every run side by side), each run's two muscles then summed as that function sums
-    them for a single run.
+    One call of :func:`pamident.seat.airpower.pair_air_power` for all runs: each run's
+    two muscles summed as :func:`pamident.seat.airpower.air_power` sums them for a single
+    run.
 
     Parameters
     ----------
@@ -85,19 +85,11 @@ def air_power_rows(time, p1, p2, z, muscle, mounting=None):
     PamidentError
         When the air-power model rejects the histories.
     """
-    from pamident.seat.airpower import air_power
+    from pamident.seat.airpower import pair_air_power
     from pamident.seat.mounting import Mounting
 
-    p1, p2, z = _rows(p1), _rows(p2), _rows(z)
-    n_runs, n = z.shape
-    l1, l2 = (Mounting() if mounting is None else mounting).lengths(muscle, z)
-    pressures = np.empty((n, 2 * n_runs))
-    lengths = np.empty((n, 2 * n_runs))
-    pressures[:, 0::2], pressures[:, 1::2] = p1.T, p2.T
-    lengths[:, 0::2], lengths[:, 1::2] = np.asarray(l1).T, np.asarray(l2).T
-    power = air_power(np.asarray(time, dtype=float), pressures, lengths, muscle,
-                      per_muscle=True)
-    return np.ascontiguousarray((power[:, 0::2] + power[:, 1::2]).T)
+    centre = (Mounting() if mounting is None else mounting).centre_length(muscle)
+    return pair_air_power(time, _rows(p1), _rows(p2), _rows(z), muscle, centre)
 
 
 def _peak_air_power(time, power, duration: float) -> float:
@@ -223,8 +215,10 @@ def _air(time, p1, p2, z, seats, given):
             muscles[key] = (seat.muscle, seat.mounting)
     for key, index in groups.items():
         muscle, mounting = muscles[key]
+        # one muscle for all runs: the rows as they are, no copies
+        sel = slice(None) if index == list(range(n_runs)) else index
         try:
-            rows = air_power_rows(time, p1[index], p2[index], z[index], muscle, mounting)
+            rows = air_power_rows(time, p1[sel], p2[sel], z[sel], muscle, mounting)
         except PamidentError as exc:
             for k in index:
                 notes[k].append(f"air power not computed: {exc}")
