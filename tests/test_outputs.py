@@ -132,11 +132,14 @@ def test_json_text_of_arrays_is_the_same_document_with_or_without_orjson(with_or
     elif pytest.importorskip("orjson") is None:
         return
     rng = np.random.default_rng(5)
-    f = rng.normal(scale=1e-5, size=2000) * 10.0 ** rng.integers(-30, 30, size=2000)
+    f = rng.normal(scale=1e-5, size=3000) * 10.0 ** rng.integers(-30, 30, size=3000)
     doc = {"f": f, "i": np.arange(40, dtype=np.int64), "b": rng.normal(size=40) > 0,
            "nan": np.array([1.0, np.nan, np.inf] * 8), "listed": f[:100].tolist()}
-    back = _json.loads(to_json_text(doc))
+    text = to_json_text(doc)
+    back = _json.loads(text)
     assert back == json_ready(doc)
     np.testing.assert_array_equal(np.array(back["f"]), f)
+    # a short list is the standard library's text with either encoder
+    assert _json.dumps(f[:100].tolist()) in text
     assert back["b"] == doc["b"].tolist() and all(type(v) is bool for v in back["b"])
     assert back["nan"][1:3] == [None, None] and back["i"] == list(range(40))

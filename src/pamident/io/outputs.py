@@ -335,18 +335,31 @@ def to_json_text(obj: Any, indent: int = 2) -> str:
 
 
 def _flat_encoder():
-    """The encoder of one-line lists of numbers: orjson where installed, else json.
+    """The encoder of one-line lists of numbers: orjson for long ones where installed.
 
     A long record's spectra are ≈ 150 000 floats, and the standard library formats a
-    float in ≈ 0.5 µs, orjson in ≈ 25 ns: the same shortest round-trip digits (parsed
-    back they are the same floats; `1e-5` may read `0.00001`), and the lists hold no NaN
-    (``_plain`` made them None), so it needs no NaN policy (docs/cli.md#json-text).
+    float in ≈ 0.5 µs, orjson in ≈ 25 ns, both with the shortest round-trip digits (parsed
+    back they are the same floats; orjson may write ``1e-05`` as ``0.00001``). Lists under
+    :data:`_FAST_RUN` numbers keep the standard library's text, so small documents (the
+    truth files of the shipped data) are the same bytes with or without orjson. The lists
+    hold no NaN (``_plain`` made them None), so orjson needs no NaN policy
+    (docs/cli.md#json-text).
     """
     try:
         import orjson
     except ImportError:
-        return lambda values: json.dumps(values, allow_nan=False)
-    return lambda values: orjson.dumps(values).decode()
+        orjson = None
+
+    def encode(values):
+        if orjson is None or len(values) < _FAST_RUN:
+            return json.dumps(values, allow_nan=False)
+        return orjson.dumps(values).replace(b",", b", ").decode()
+
+    return encode
+
+
+#: Length from which a one-line list of numbers is encoded by orjson (when installed).
+_FAST_RUN = 1024
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:

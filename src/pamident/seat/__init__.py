@@ -70,6 +70,7 @@ _EXPORTS = {
     "CALIBRATED_KB3": "passive",
     "PassiveParams": "passive",
     "passive_force_scalar": "passive",
+    "passive_force_inv": "passive",
     "spring_force": "passive",
     "bumper_force": "passive",
     "friction_force": "passive",

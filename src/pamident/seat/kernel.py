@@ -23,7 +23,7 @@ index is kept by hand.
 
 One kernel source serves both engines: ``numba`` compiles it with
 ``numba.njit(cache=True, nogil=True)`` (the passive law is the same
-:func:`pamident.seat.passive.passive_force_scalar`, compiled inside), ``numpy`` runs the
+:func:`pamident.seat.passive.passive_force_inv`, compiled inside), ``numpy`` runs the
 very same code in the interpreter on plain lists.
 """
 
@@ -35,7 +35,7 @@ from collections import namedtuple
 from typing import Any
 
 from pamident.seat.control_law import ControlGains
-from pamident.seat.passive import PassiveParams, passive_force_scalar, register_numba
+from pamident.seat.passive import PassiveParams, passive_force_inv, register_numba
 
 __all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params",
            "numba_available", "run_kernel", "run_kernel_batch", "pending_slots", "OUTPUTS",
@@ -46,7 +46,7 @@ __all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params",
 DERIVED_FIELDS = (
     "dt", "inv_m1", "alag", "pvmax", "km", "umax", "p0", "pmaxabs", "mode",
     "zlo", "zspan", "vlo", "vspan", "s0", "sspan", "s1", "div", "alsb", "amax",
-    "dlsb", "dmax", "amp", "p1i", "p2i", "u1i", "u2i", "tlo", "tinvh",
+    "dlsb", "dmax", "amp", "p1i", "p2i", "u1i", "u2i", "tlo", "tinvh", "inv_v0",
 )
 
 #: The kernel's parameter record: every passive and gain parameter by its spec name,
@@ -99,12 +99,12 @@ def _gains_table(z, g1, g2, off, last, zlo, inv_h):
 def _passive_at(z, zdot, P, b):
     """Passive force [N] of the seat whose parameters start at ``P[b]``."""
     return _PF(z, zdot, P[b + _F.kc], P[b + _F.zb], P[b + _F.kb], P[b + _F.kb3],
-               P[b + _F.cb], P[b + _F.fd0], P[b + _F.v0], P[b + _F.c])
+               P[b + _F.cb], P[b + _F.fd0], P[b + _F.inv_v0], P[b + _F.c])
 
 
 # The kernel calls these through module globals; the numba engine rebinds them to compiled
 # versions before compiling the kernel, the Python engine binds the plain functions.
-_PF = passive_force_scalar
+_PF = passive_force_inv
 _GAINS = _gains_table
 _PASSIVE = _passive_at
 
@@ -349,9 +349,10 @@ def _numba_kernel():
         import numba
 
         register_numba()
-        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy",
-                                     fastmath={"contract"})
-        _PF = numba.njit(**opts)(passive_force_scalar)
+        # no fast-math, not even fused multiply-adds (≈ 8 % faster): the firmware
+        # co-simulation's interpreted loop reproduces this kernel bit for bit
+        opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy")
+        _PF = numba.njit(**opts)(passive_force_inv)
         _GAINS = numba.njit(**opts)(_gains_table)
         _PASSIVE = numba.njit(**opts)(_passive_at)
         kernel = numba.njit(**opts)(_kernel)
@@ -390,7 +391,7 @@ def _drop_stale_cache(kernel, *helpers) -> None:
 
 
 def _python_kernel():
-    python = dict(_PF=passive_force_scalar, _GAINS=_gains_table)
+    python = dict(_PF=passive_force_inv, _GAINS=_gains_table)
     passive_at = types.FunctionType(_passive_at.__code__, dict(globals(), **python))
     scope = dict(globals(), **python, _PASSIVE=passive_at)
     return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
@@ -428,7 +429,8 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
         amax=float(2**profile.adc_bits - 1),
         dlsb=profile.dac_range / 2**profile.dac_bits if profile.dac_bits else 0.0,
         dmax=float(2**profile.dac_bits - 1), amp=profile.amp_gain,
-        p1i=p_init, p2i=p_init, u1i=u_init, u2i=u_init, tlo=grid_lo, tinvh=grid_inv_step)
+        p1i=p_init, p2i=p_init, u1i=u_init, u2i=u_init, tlo=grid_lo, tinvh=grid_inv_step,
+        inv_v0=1.0 / seat.passive.v0)
     values = {**seat.passive.values(), **seat.gains.values(), **derived}
     return KernelParams(**{k: float(values[k]) for k in _FIELDS})
 

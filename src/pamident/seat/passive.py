@@ -34,7 +34,8 @@ import numpy as np
 
 from pamident.params import ParamSet, param
 
-__all__ = ["CALIBRATED_KB3", "PassiveParams", "passive_force_scalar", "spring_force", "bumper_force",
+__all__ = ["CALIBRATED_KB3", "PassiveParams", "passive_force_scalar", "passive_force_inv",
+           "spring_force", "bumper_force",
            "friction_force", "passive_force", "load_cell_force", "tanh_rational",
            "TANH_CLIP", "TANH_MAX_ERROR"]
 
@@ -106,7 +107,7 @@ def register_numba() -> None:
         from numba.extending import register_jitable
     except ImportError:
         return
-    for func in (_tanh_rational_core, _tanh_rational_scalar):
+    for func in (_tanh_rational_core, _tanh_rational_scalar, passive_force_inv):
         if func not in _REGISTERED:
             register_jitable(inline="always")(func)
             _REGISTERED.append(func)
@@ -202,10 +203,31 @@ def passive_force_scalar(z, zdot, kc, zb, kb, kb3, cb, fd0, v0, c):
     kc, zb, kb, kb3, cb, fd0, v0, c : float
         The fields of :class:`PassiveParams` in that order (``PassiveParams.force_args()``).
     """
-    # 1/v0 and the contact force are computed whatever the state, the force then
-    # selected: no division waits for zdot and no branch, so that compiled, the steps of
-    # many runs overlap (pamident.seat.kernel)
-    f = -kc * z - (fd0 * _tanh_rational_scalar(zdot * (1.0 / v0)) + c * zdot)
+    return passive_force_inv(z, zdot, kc, zb, kb, kb3, cb, fd0, 1.0 / v0, c)
+
+
+def passive_force_inv(z, zdot, kc, zb, kb, kb3, cb, fd0, inv_v0, c):
+    """:func:`passive_force_scalar` with the friction's velocity scale given as 1/v0 [s/m].
+
+    The simulator's kernel keeps 1/v0 among a seat's parameters, so that no step waits
+    for a division the parameters already decide; the force is the same to the last bit.
+
+    Parameters
+    ----------
+    z : float
+        Suspension displacement [m].
+    zdot : float
+        Suspension velocity [m/s].
+    kc, zb, kb, kb3, cb, fd0 : float
+        The fields of :class:`PassiveParams` of those names.
+    inv_v0 : float
+        1/v0, the inverse velocity scale of the friction smoothing [s/m].
+    c : float
+        Viscous damping [N·s/m].
+    """
+    # the contact force is computed whatever the state, the force then selected: no
+    # branch, so that compiled, the steps of many runs overlap (pamident.seat.kernel)
+    f = -kc * z - (fd0 * _tanh_rational_scalar(zdot * inv_v0) + c * zdot)
     pen = abs(z) - zb
     contact = f - (math.copysign(kb * pen + kb3 * pen * pen * pen, z) + cb * zdot)
     return contact if pen > 0.0 else f
