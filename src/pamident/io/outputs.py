@@ -346,14 +346,14 @@ def _flat_encoder():
     (docs/cli.md#json-text).
     """
     try:
-        import orjson
+        from orjson import dumps as fast
     except ImportError:
-        orjson = None
+        fast = None
 
     def encode(values):
-        if orjson is None or len(values) < _FAST_RUN:
+        if fast is None or len(values) < _FAST_RUN:
             return json.dumps(values, allow_nan=False)
-        return orjson.dumps(values).replace(b",", b", ").decode()
+        return fast(values).replace(b",", b", ").decode()
 
     return encode
 
