@@ -18,7 +18,7 @@ import os
 import re
 import tempfile
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -345,6 +345,7 @@ def _flat_encoder():
     hold no NaN (``_plain`` made them None), so orjson needs no NaN policy
     (docs/cli.md#json-text).
     """
+    fast: Callable[[Any], bytes] | None
     try:
         from orjson import dumps as fast
     except ImportError:
