@@ -51,11 +51,13 @@ def _run(path: Path, data: Path, out: Path, hysteresis: bool):
     from pamident.report.published import PUBLISH_ENV
     from pamident.report.runner import _kernel_manager_class
 
+    from pamident.report.recordings import inject_parameters
+
     nb = nbformat.read(path, as_version=4)
-    params = next(c for c in nb.cells if "parameters" in c.metadata.get("tags", []))
-    params.source = (f"DATA = {str(data)!r}\nTRUTH = None\nMODEL = 'auto'\n"
-                     f"HYSTERESIS = {hysteresis}\nPAPER_MODEL = 'exponential'\nSTARTS = 1\n"
-                     "SEED = 0\n")
+    # as the report injects a recording's values: after the notebook's own parameters cell
+    inject_parameters(nb, {"DATA": str(data), "TRUTH": None, "MODEL": "auto",
+                           "HYSTERESIS": hysteresis, "PAPER_MODEL": "exponential", "STARTS": 1,
+                           "SEED": 0})
     published = out / f"{data.stem}.published.json"
     # figures reach the notebook as in the report build (not with the test session's Agg)
     env = {**os.environ, PUBLISH_ENV: str(published),

@@ -185,7 +185,10 @@ def test_parameters_follow_the_roles_each_notebook_declares(folder):
     assert Path(p1["DATA"]).name == "passive_forces.csv" and p1["TRUTH"] is None
     assert p1["DATA_RECORDED"] is True
     nb2 = nbformat.read(NOTEBOOKS / "02_muscle_identification.ipynb", as_version=4)
-    assert Path(rs.parameters(nb2)["DATA"]).name == "pam_forces.csv"
+    p2 = rs.parameters(nb2)
+    assert Path(p2["DATA"]).name == "pam_forces.csv"
+    # the force tests' channel map reaches notebook 02, which labels its figure recorded
+    assert p2["DATA_RECORDED"] is True and p2["DATA_CHANNELS"] == rs.role("pam_forces").options
     nb5 = nbformat.read(NOTEBOOKS / "05_time_histories.ipynb", as_version=4)
     p5 = rs.parameters(nb5)
     assert set(p5["RECORDS"]) == {"EM3", "EM5", "EM6"}
