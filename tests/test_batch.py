@@ -108,3 +108,25 @@ def test_weighted_rms_rows_equal_one_record_at_a_time():
     x = np.random.default_rng(0).standard_normal((4, 3001))
     for fs in (1000.0, 200.0):
         np.testing.assert_array_equal(weighted_rms_rows(x, fs), [weighted_rms(r, fs) for r in x])
+
+
+def test_padded_tables_hold_the_end_values_exactly_and_interpolate_inside():
+    """pad_tables repeats each seat's last entry once; the lookup then needs no select:
+    beyond either end it returns the end entry bit for bit (flagged), inside it is linear
+    interpolation; seats sharing a table share its padded copy."""
+    from pamident.seat.kernel import _gains_table, pad_tables
+
+    a = np.linspace(1.0, 2.0, 11) ** 2
+    b = np.linspace(3.0, 1.0, 7) ** 3
+    g1 = np.concatenate([a, b])
+    goff, (p1, p2) = pad_tables([0, 11, 0], [10, 6, 10], g1, 2 * g1)
+    assert list(goff) == [0, 12, 0] and p1.size == 11 + 1 + 7 + 1
+    assert p1[11] == a[-1] and p1[19] == b[-1] and np.all(p2 == 2 * p1)
+    for off, n, table in ((goff[0], 10, a), (goff[1], 6, b)):
+        for z in (-5.0, -1e-9, 0.0, n, n + 1e-9, n + 3.0):
+            ga, gb, flag = _gains_table(z, p1, p2, int(off), n, 0.0, 1.0)
+            end = table[0] if z <= 0 else table[-1]
+            assert (ga, gb) == (end, 2 * end) and flag == (z <= 0 or z >= n)
+        z = np.linspace(0.01, n - 0.01, 37)
+        got = np.array([_gains_table(x, p1, p2, int(off), n, 0.0, 1.0)[0] for x in z])
+        np.testing.assert_allclose(got, np.interp(z, np.arange(n + 1), table), rtol=1e-14)

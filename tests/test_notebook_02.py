@@ -49,9 +49,8 @@ def _run(path: Path, data: Path, out: Path, hysteresis: bool):
     from nbclient import NotebookClient
 
     from pamident.report.published import PUBLISH_ENV
-    from pamident.report.runner import _kernel_manager_class
-
     from pamident.report.recordings import inject_parameters
+    from pamident.report.runner import _kernel_manager_class
 
     nb = nbformat.read(path, as_version=4)
     # as the report injects a recording's values: after the notebook's own parameters cell

@@ -51,6 +51,7 @@ _EXPORTS = {
     "DERIVED_FIELDS": "kernel",
     "kernel_params": "kernel",
     "pack_params": "kernel",
+    "pad_tables": "kernel",
     "numba_available": "kernel",
     "run_kernel": "kernel",
     "run_kernel_batch": "kernel",

@@ -16,15 +16,20 @@ and converter resolutions, the muscle — may differ. The kernel's parameters ar
 the seat's families — the passive parts and the control gains field by field, in their
 declaration order — followed by the quantities the kernel derives from the valves, the
 controller profile and the muscle (:data:`DERIVED_FIELDS`); :func:`kernel_params` fills
-one from a :class:`pamident.seat.seat.Seat`, :func:`pack_params` lays K of them out seat after
-seat in the one flat array the kernel reads, at offsets generated from the same layout
-(one array rather than one per field: fewer registers for the loop over the seats). No
-index is kept by hand.
+one from a :class:`pamident.seat.seat.Seat`, :func:`pack_params` lays K of them out in the
+one flat array the kernel reads, field after field, each field's K values contiguous, at
+offsets generated from the same layout. No index is kept by hand.
+
+Each step gathers every seat's muscle gains from its table (data-dependent reads, one
+seat after another), then does the step's arithmetic for all seats in one branch-free
+loop over contiguous rows, which the compiler runs in SIMD lanes: several seats per
+instruction (``docs/design.md#the-batched-kernel``). The arithmetic of each seat is the
+one it has alone, so K seats give each seat's single run to the last digit.
 
 One kernel source serves both engines: ``numba`` compiles it with
 ``numba.njit(cache=True, nogil=True)`` (the passive law is the same
-:func:`pamident.seat.passive.passive_force_inv`, compiled inside), ``numpy`` runs the
-very same code in the interpreter on plain lists.
+:func:`pamident.seat.passive.passive_force_inv`, inlined), ``numpy`` runs the very same
+code in the interpreter on plain lists.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from typing import Any
 from pamident.seat.control_law import ControlGains
 from pamident.seat.passive import PassiveParams, passive_force_inv, register_numba
 
-__all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params",
+__all__ = ["KernelParams", "DERIVED_FIELDS", "kernel_params", "pack_params", "pad_tables",
            "numba_available", "run_kernel", "run_kernel_batch", "pending_slots", "OUTPUTS",
            "MODE_CODES"]
 
@@ -66,47 +71,82 @@ OUTPUTS = ("z", "zd", "acc", "p1", "p2", "u1", "u2", "fd", "fa", "zm", "vm")
 (_O_Z, _O_ZD, _O_ACC, _O_P1, _O_P2, _O_U1, _O_U2, _O_FD, _O_FA, _O_ZM, _O_VM) = range(11)
 _NOUT = len(OUTPUTS)
 
-# The kernel reads the parameters of seat k from P[k·_NP + _F.<field>]: one flat array,
-# seat after seat, the field offsets generated from KernelParams (no index kept by hand).
+# The kernel reads parameter <field> of seat k from P[_F.<field>·K + k]: one flat array,
+# field after field, each field's row contiguous over the K seats, the rows generated from
+# KernelParams (no index kept by hand). Contiguous rows and plain 1-D indexing (no array
+# views, which would cost reference counting) let the compiled loop of the step's
+# arithmetic run the seats in SIMD lanes (docs/design.md#the-batched-kernel).
 _F: Any = KernelParams(*range(len(_FIELDS)))
 _NP = len(_FIELDS)
-# Its state, seat after seat, S[k·_NS + _S_*].
-(_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM) = range(12)
-_NS = 12
+# Its state, S[_S_*·K + k], a row per quantity; the last four rows hold the muscle gains
+# and elastic terms at the step's new position, gathered before the step's arithmetic.
+(_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM,
+ _S_GA, _S_GB, _S_EA, _S_EB) = range(16)
+_NS = 16
 
 
 def _gains_table(z, g1, g2, off, last, zlo, inv_h):
     """Interpolated gains (g(lm0 − z), g(lm0 + z)) [N/Pa] and a beyond-the-grid flag.
 
-    The table of a seat is ``g1[off:off + last + 1]`` (the tables of a batch are
-    concatenated). Beyond the grid the end values are held. No branch: the index is
-    clipped and the end value selected, so that compiled, the steps of several runs
-    overlap.
+    The table of a seat is ``g1[off:off + last + 1]``, followed by a copy of its last
+    entry (the tables of a batch are concatenated, :func:`pad_tables`). Beyond the grid
+    the end values are held: the clipped position then falls on an end entry with a zero
+    fraction, and the padding makes the interpolation return that entry exactly. No
+    branch and no select, so that compiled, it is inlined into the loops over the seats.
     """
     x = (z - zlo) * inv_h
     xc = min(max(x, 0.0), float(last))
-    i = min(int(xc), last - 1)
+    i = int(xc)
     f = xc - i
     a = g1[off + i]
     b = g2[off + i]
     ga = a + f * (g1[off + i + 1] - a)
     gb = b + f * (g2[off + i + 1] - b)
-    high = x >= last
-    flag = 1 if (x <= 0.0) | high else 0
-    return (g1[off + last] if high else ga), (g2[off + last] if high else gb), flag
+    return ga, gb, int((x <= 0.0) | (x >= last))
 
 
-def _passive_at(z, zdot, P, b):
-    """Passive force [N] of the seat whose parameters start at ``P[b]``."""
-    return _PF(z, zdot, P[b + _F.kc], P[b + _F.zb], P[b + _F.kb], P[b + _F.kb3],
-               P[b + _F.cb], P[b + _F.fd0], P[b + _F.inv_v0], P[b + _F.c])
+def pad_tables(goff, glast, *tables):
+    """The concatenated tables of a batch with each seat's last entry repeated once after it.
+
+    Parameters
+    ----------
+    goff, glast : sequence of int
+        Per seat: index of its table's first entry, and its length minus one.
+    *tables : ndarray
+        Tables in that layout (gains, elastic terms; empty ones are passed through).
+
+    Returns
+    -------
+    goff : ndarray of int64
+        The seats' offsets in the padded tables.
+    tables : list of ndarray
+        The padded tables (:func:`_gains_table` reads one entry past a table's end).
+    """
+    import numpy as np
+
+    segments = sorted({(int(o), int(n)) for o, n in zip(goff, glast)})
+    where, start = {}, 0
+    for o, n in segments:
+        where[o, n] = start
+        start += n + 2
+    out = []
+    for t in tables:
+        t = np.asarray(t, dtype=float)
+        if t.size == 0:
+            out.append(t)
+            continue
+        padded = np.empty(start)
+        for (o, n), at in where.items():
+            padded[at:at + n + 1] = t[o:o + n + 1]
+            padded[at + n + 1] = t[o + n]
+        out.append(padded)
+    return np.array([where[int(o), int(n)] for o, n in zip(goff, glast)], np.int64), out
 
 
 # The kernel calls these through module globals; the numba engine rebinds them to compiled
 # versions before compiling the kernel, the Python engine binds the plain functions.
 _PF = passive_force_inv
 _GAINS = _gains_table
-_PASSIVE = _passive_at
 
 
 def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noise_v,
@@ -117,45 +157,44 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
     for the seats with ``eon[k]`` = 1 (the others have e = 0 and skip them): a muscle
     pulls max(p·g − e, 0) and the controller's inverse asks p = p0 + (F + e)/g.
 
-    ``P`` holds the parameters and ``S`` the state, seat after seat (``_F``, ``_S_*``),
-    ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
+    ``P`` holds the parameters and ``S`` the state, flat, a row of K per quantity
+    (``_F``, ``_S_*``), ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
     to the valves (``slots`` a power of two), ``out`` (flat, K × 11 × n_in) the outputs
     and ``outside`` (K) the steps spent beyond the gain grid.
     """
-    n_sets = len(goff)
+    K = len(goff)  # seats
     n_in = len(acc)
     n_samp = len(samp)
     n_steps = (n_in - 1) * r
     inv_r = 1.0 / r
-    dt = P[_F.dt]
+    dt = P[_F.dt * K]
     half = 0.5 * dt
-    mode = int(P[_F.mode])
+    mode = int(P[_F.mode * K])
     mask = slots - 1
 
-    for k in range(n_sets):
-        b = k * _NP
-        q = k * _NS
-        S[q + _S_Z] = 0.0
-        S[q + _S_ZD] = 0.0
-        S[q + _S_P1] = P[b + _F.p1i]
-        S[q + _S_P2] = P[b + _F.p2i]
-        S[q + _S_U1] = P[b + _F.u1i]
-        S[q + _S_U2] = P[b + _F.u2i]
-        S[q + _S_FD] = 0.0
-        S[q + _S_T1] = min(max(P[b + _F.km] * S[q + _S_U1], 0.0), P[b + _F.pvmax])
-        S[q + _S_T2] = min(max(P[b + _F.km] * S[q + _S_U2], 0.0), P[b + _F.pvmax])
-        S[q + _S_ZM] = 0.0
-        S[q + _S_VM] = vel[0]
+    for k in range(K):
+        S[_S_Z * K + k] = 0.0
+        S[_S_ZD * K + k] = 0.0
+        S[_S_P1 * K + k] = P[_F.p1i * K + k]
+        S[_S_P2 * K + k] = P[_F.p2i * K + k]
+        S[_S_U1 * K + k] = P[_F.u1i * K + k]
+        S[_S_U2 * K + k] = P[_F.u2i * K + k]
+        S[_S_FD * K + k] = 0.0
+        S[_S_T1 * K + k] = min(max(P[_F.km * K + k] * S[_S_U1 * K + k], 0.0), P[_F.pvmax * K + k])
+        S[_S_T2 * K + k] = min(max(P[_F.km * K + k] * S[_S_U2 * K + k], 0.0), P[_F.pvmax * K + k])
+        S[_S_ZM * K + k] = 0.0
+        S[_S_VM * K + k] = vel[0]
         outside[k] = 0
-        ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
+        ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[_F.tlo * K + k], P[_F.tinvh * K + k])
+        f0 = _PF(0.0, 0.0, P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k],
+                 P[_F.kb3 * K + k], P[_F.cb * K + k], P[_F.fd0 * K + k],
+                 P[_F.inv_v0 * K + k], P[_F.c * K + k])
         if eon[k]:
-            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[b + _F.tlo],
-                                  P[b + _F.tinvh])
-            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + max(S[q + _S_P1] * ga - ea, 0.0)
-                             - max(S[q + _S_P2] * gb - eb, 0.0)) * P[b + _F.inv_m1] - acc[0])
+            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[_F.tlo * K + k], P[_F.tinvh * K + k])
+            S[_S_AR * K + k] = ((f0 + max(S[_S_P1 * K + k] * ga - ea, 0.0) - max(S[_S_P2 * K + k] * gb - eb, 0.0))
+                       * P[_F.inv_m1 * K + k] - acc[0])
         else:
-            S[q + _S_AR] = ((_PASSIVE(0.0, 0.0, P, b) + S[q + _S_P1] * ga - S[q + _S_P2] * gb)
-                            * P[b + _F.inv_m1] - acc[0])
+            S[_S_AR * K + k] = (f0 + S[_S_P1 * K + k] * ga - S[_S_P2 * K + k] * gb) * P[_F.inv_m1 * K + k] - acc[0]
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -176,27 +215,25 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 else:
                     vp = vel[i] + (vel[i + 1] - vel[i]) * (j * inv_r)
                 slot = ks & mask
-                for k in range(n_sets):
-                    b = k * _NP
-                    q = k * _NS
-                    z = S[q + _S_Z]
-                    vbody = S[q + _S_ZD] + vp
+                for k in range(K):
+                    z = S[_S_Z * K + k]
+                    vbody = S[_S_ZD * K + k] + vp
                     if mode == 0:
-                        s0 = P[b + _F.s0]
-                        s1 = P[b + _F.s1]
-                        zlo = P[b + _F.zlo]
-                        vlo = P[b + _F.vlo]
-                        zspan = P[b + _F.zspan]
-                        vspan = P[b + _F.vspan]
-                        sspan = P[b + _F.sspan]
+                        s0 = P[_F.s0 * K + k]
+                        s1 = P[_F.s1 * K + k]
+                        zlo = P[_F.zlo * K + k]
+                        vlo = P[_F.vlo * K + k]
+                        zspan = P[_F.zspan * K + k]
+                        vspan = P[_F.vspan * K + k]
+                        sspan = P[_F.sspan * K + k]
                         sz = s0 + (z - zlo) * sspan / zspan + noise_z[ks]
                         sv = s0 + (vbody - vlo) * sspan / vspan + noise_v[ks]
                         sz = min(max(sz, s0), s1)
                         sv = min(max(sv, s0), s1)
-                        alsb = P[b + _F.alsb]
+                        alsb = P[_F.alsb * K + k]
                         if alsb > 0.0:
-                            div = P[b + _F.div]
-                            amax = P[b + _F.amax]
+                            div = P[_F.div * K + k]
+                            amax = P[_F.amax * K + k]
                             cz = min(max(math.floor(sz * div / alsb), 0.0), amax)
                             cvv = min(max(math.floor(sv * div / alsb), 0.0), amax)
                             sz = cz * alsb / div
@@ -206,22 +243,22 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                     else:
                         zm = z
                         vm = vbody
-                    S[q + _S_ZM] = zm
-                    S[q + _S_VM] = vm
-                    fstar = -P[b + _F.ka1] * vm - P[b + _F.ka2] * zm
+                    S[_S_ZM * K + k] = zm
+                    S[_S_VM * K + k] = vm
+                    fstar = -P[_F.ka1 * K + k] * vm - P[_F.ka2 * K + k] * zm
                     fa1 = max(fstar, 0.0)
                     fa2 = max(-fstar, 0.0)
-                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], P[b + _F.tlo],
-                                           P[b + _F.tinvh])
-                    p0 = P[b + _F.p0]
-                    pmaxabs = P[b + _F.pmaxabs]
-                    km = P[b + _F.km]
-                    umax = P[b + _F.umax]
+                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], P[_F.tlo * K + k],
+                                           P[_F.tinvh * K + k])
+                    p0 = P[_F.p0 * K + k]
+                    pmaxabs = P[_F.pmaxabs * K + k]
+                    km = P[_F.km * K + k]
+                    umax = P[_F.umax * K + k]
                     q1 = p0
                     q2 = p0
                     if eon[k]:
                         cea, ceb, flag = _GAINS(zm, e1, e2, goff[k], glast[k],
-                                                P[b + _F.tlo], P[b + _F.tinvh])
+                                                P[_F.tlo * K + k], P[_F.tinvh * K + k])
                         fa1 = fa1 + cea if fa1 > 0.0 else 0.0
                         fa2 = fa2 + ceb if fa2 > 0.0 else 0.0
                     if fa1 > 0.0:
@@ -232,10 +269,10 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                     q2 = min(max(q2, p0), pmaxabs)
                     w1 = min(max(q1 / km, 0.0), umax)
                     w2 = min(max(q2 / km, 0.0), umax)
-                    dlsb = P[b + _F.dlsb]
+                    dlsb = P[_F.dlsb * K + k]
                     if mode == 0 and dlsb > 0.0:
-                        amp = P[b + _F.amp]
-                        dmax = P[b + _F.dmax]
+                        amp = P[_F.amp * K + k]
+                        dmax = P[_F.dmax * K + k]
                         w1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
                         w2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
                     pend_u1[k * slots + slot] = w1
@@ -246,53 +283,51 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
             # -- outputs computed earlier reach the valve inputs, then the valves ------
             while n == next_a:
                 slot = ka & mask
-                for k in range(n_sets):
-                    q = k * _NS
-                    S[q + _S_U1] = pend_u1[k * slots + slot]
-                    S[q + _S_U2] = pend_u2[k * slots + slot]
-                    S[q + _S_FD] = pend_f[k * slots + slot]
+                for k in range(K):
+                    S[_S_U1 * K + k] = pend_u1[k * slots + slot]
+                    S[_S_U2 * K + k] = pend_u2[k * slots + slot]
+                    S[_S_FD * K + k] = pend_f[k * slots + slot]
                 ka += 1
                 next_a = appl[ka] if ka < n_samp else never
             while n == next_v:
                 slot = kv & mask
-                for k in range(n_sets):
-                    b = k * _NP
-                    q = k * _NS
-                    km = P[b + _F.km]
-                    pvmax = P[b + _F.pvmax]
-                    S[q + _S_T1] = min(max(km * pend_u1[k * slots + slot], 0.0), pvmax)
-                    S[q + _S_T2] = min(max(km * pend_u2[k * slots + slot], 0.0), pvmax)
+                for k in range(K):
+                    km = P[_F.km * K + k]
+                    pvmax = P[_F.pvmax * K + k]
+                    S[_S_T1 * K + k] = min(max(km * pend_u1[k * slots + slot], 0.0), pvmax)
+                    S[_S_T2 * K + k] = min(max(km * pend_u2[k * slots + slot], 0.0), pvmax)
                 kv += 1
                 next_v = applv[kv] if kv < n_samp else never
             next_ev = min(next_s, min(next_a, next_v))
         # -- record at the input instants -------------------------------------------------
         if j == 0:
-            for k in range(n_sets):
-                b = k * _NP
-                q = k * _NS
-                z = S[q + _S_Z]
-                zd = S[q + _S_ZD]
-                p1 = S[q + _S_P1]
-                p2 = S[q + _S_P2]
-                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo],
-                                      P[b + _F.tinvh])
+            for k in range(K):
+                z = S[_S_Z * K + k]
+                zd = S[_S_ZD * K + k]
+                p1 = S[_S_P1 * K + k]
+                p2 = S[_S_P2 * K + k]
+                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[_F.tlo * K + k],
+                                      P[_F.tinvh * K + k])
                 fm = p1 * ga - p2 * gb
                 if eon[k]:
-                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
-                                          P[b + _F.tinvh])
+                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[_F.tlo * K + k],
+                                          P[_F.tinvh * K + k])
                     fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
                 o = k * _NOUT * n_in + i   # seat k's column c at o + c·n_in
                 out[o + _O_Z * n_in] = z
                 out[o + _O_ZD * n_in] = zd
-                out[o + _O_ACC * n_in] = (_PASSIVE(z, zd, P, b) + fm) * P[b + _F.inv_m1]
+                fp = _PF(z, zd, P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k],
+                         P[_F.kb3 * K + k], P[_F.cb * K + k], P[_F.fd0 * K + k],
+                         P[_F.inv_v0 * K + k], P[_F.c * K + k])
+                out[o + _O_ACC * n_in] = (fp + fm) * P[_F.inv_m1 * K + k]
                 out[o + _O_P1 * n_in] = p1
                 out[o + _O_P2 * n_in] = p2
-                out[o + _O_U1 * n_in] = S[q + _S_U1]
-                out[o + _O_U2 * n_in] = S[q + _S_U2]
-                out[o + _O_FD * n_in] = S[q + _S_FD]
+                out[o + _O_U1 * n_in] = S[_S_U1 * K + k]
+                out[o + _O_U2 * n_in] = S[_S_U2 * K + k]
+                out[o + _O_FD * n_in] = S[_S_FD * K + k]
                 out[o + _O_FA * n_in] = fm
-                out[o + _O_ZM * n_in] = S[q + _S_ZM]
-                out[o + _O_VM * n_in] = S[q + _S_VM]
+                out[o + _O_ZM * n_in] = S[_S_ZM * K + k]
+                out[o + _O_VM * n_in] = S[_S_VM * K + k]
         if n == n_steps:
             break
         # -- one step t_n → t_n+1 ---------------------------------------------------------
@@ -303,31 +338,42 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
             ap = acc[i]
         else:
             ap = acc[i] + (acc[i + 1] - acc[i]) * (j * inv_r)
-        for k in range(n_sets):
-            b = k * _NP
-            q = k * _NS
-            t1 = S[q + _S_T1]
-            t2 = S[q + _S_T2]
-            p1 = t1 + (S[q + _S_P1] - t1) * P[b + _F.alag]
-            p2 = t2 + (S[q + _S_P2] - t2) * P[b + _F.alag]
-            acc_rel = S[q + _S_AR]
-            vh = S[q + _S_ZD] + half * acc_rel
-            z = S[q + _S_Z] + dt * vh
-            vpred = vh + half * acc_rel
-            ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[b + _F.tlo], P[b + _F.tinvh])
+        # gather: each seat's gains (and elastic terms) at its new position, from its
+        # table (data-dependent reads, one seat after another) ...
+        for k in range(K):
+            z = S[_S_Z * K + k] + dt * (S[_S_ZD * K + k] + half * S[_S_AR * K + k])
+            tlo, tinvh = P[_F.tlo * K + k], P[_F.tinvh * K + k]
+            ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], tlo, tinvh)
             outside[k] += flag
+            S[_S_GA * K + k] = ga
+            S[_S_GB * K + k] = gb
             if eon[k]:
-                ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[b + _F.tlo],
-                                      P[b + _F.tinvh])
-                acc_rel = ((_PASSIVE(z, vpred, P, b) + max(p1 * ga - ea, 0.0)
-                            - max(p2 * gb - eb, 0.0)) * P[b + _F.inv_m1] - ap)
-            else:
-                acc_rel = (_PASSIVE(z, vpred, P, b) + p1 * ga - p2 * gb) * P[b + _F.inv_m1] - ap
-            S[q + _S_Z] = z
-            S[q + _S_ZD] = vh + half * acc_rel
-            S[q + _S_AR] = acc_rel
-            S[q + _S_P1] = p1
-            S[q + _S_P2] = p2
+                ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], tlo, tinvh)
+                S[_S_EA * K + k] = ea
+                S[_S_EB * K + k] = eb
+        # ... then the step's arithmetic, branch-free over contiguous rows: SIMD lanes
+        for k in range(K):
+            t1 = S[_S_T1 * K + k]
+            t2 = S[_S_T2 * K + k]
+            p1 = t1 + (S[_S_P1 * K + k] - t1) * P[_F.alag * K + k]
+            p2 = t2 + (S[_S_P2 * K + k] - t2) * P[_F.alag * K + k]
+            acc_rel = S[_S_AR * K + k]
+            vh = S[_S_ZD * K + k] + half * acc_rel
+            z = S[_S_Z * K + k] + dt * vh
+            vpred = vh + half * acc_rel
+            fa1 = p1 * S[_S_GA * K + k]
+            fa2 = p2 * S[_S_GB * K + k]
+            fa1 = max(fa1 - S[_S_EA * K + k], 0.0) if eon[k] else fa1
+            fa2 = max(fa2 - S[_S_EB * K + k], 0.0) if eon[k] else fa2
+            fp = _PF(z, vpred, P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k],
+                     P[_F.kb3 * K + k], P[_F.cb * K + k], P[_F.fd0 * K + k],
+                     P[_F.inv_v0 * K + k], P[_F.c * K + k])
+            acc_rel = (fp + fa1 - fa2) * P[_F.inv_m1 * K + k] - ap
+            S[_S_Z * K + k] = z
+            S[_S_ZD * K + k] = vh + half * acc_rel
+            S[_S_AR * K + k] = acc_rel
+            S[_S_P1 * K + k] = p1
+            S[_S_P2 * K + k] = p2
     return 0
 
 
@@ -344,7 +390,7 @@ def numba_available() -> bool:
 
 
 def _numba_kernel():
-    global _NUMBA_KERNEL, _PF, _GAINS, _PASSIVE
+    global _NUMBA_KERNEL, _PF, _GAINS
     if _NUMBA_KERNEL is None:
         import numba
 
@@ -352,11 +398,17 @@ def _numba_kernel():
         # no fast-math, not even fused multiply-adds (≈ 8 % faster): the firmware
         # co-simulation's interpreted loop reproduces this kernel bit for bit
         opts: dict[str, Any] = dict(cache=True, nogil=True, error_model="numpy")
-        _PF = numba.njit(**opts)(passive_force_inv)
-        _GAINS = numba.njit(**opts)(_gains_table)
-        _PASSIVE = numba.njit(**opts)(_passive_at)
+        # the scalar helpers inlined where they are called (the passive law registered by
+        # register_numba), the step's arithmetic compiled on its own: within the whole
+        # kernel the vectoriser gives up on its loop over the seats
+        # the scalar helpers inlined where they are called (the passive law registered by
+        # register_numba): no call inside the loops over the seats
+        from numba.extending import register_jitable
+
+        register_jitable(inline="always")(_gains_table)
+        _PF, _GAINS = passive_force_inv, _gains_table
         kernel = numba.njit(**opts)(_kernel)
-        _drop_stale_cache(kernel, _PASSIVE, _GAINS)
+        _drop_stale_cache(kernel)
         _NUMBA_KERNEL = kernel
     return _NUMBA_KERNEL
 
@@ -392,8 +444,7 @@ def _drop_stale_cache(kernel, *helpers) -> None:
 
 def _python_kernel():
     python = dict(_PF=passive_force_inv, _GAINS=_gains_table)
-    passive_at = types.FunctionType(_passive_at.__code__, dict(globals(), **python))
-    scope = dict(globals(), **python, _PASSIVE=passive_at)
+    scope = dict(globals(), **python)
     return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
 
 
@@ -436,7 +487,7 @@ def kernel_params(seat, dt: float, grid_lo: float, grid_inv_step: float, p_init:
 
 
 def pack_params(records):
-    """K parameter records as the flat array the kernel reads (seat after seat).
+    """K parameter records as the flat array the kernel reads, field after field.
 
     Parameters
     ----------
@@ -445,7 +496,8 @@ def pack_params(records):
 
     Returns
     -------
-    ndarray, shape (K · len(KernelParams._fields),)
+    ndarray, shape (len(KernelParams._fields) · K,)
+        Field f of seat k at ``f·K + k``: a row per field, contiguous over the seats.
     """
     import numpy as np
 
@@ -456,7 +508,7 @@ def pack_params(records):
         if np.any(table[:, getattr(_F, name)] != table[0, getattr(_F, name)]):
             raise ValueError("the seats of one kernel call must share the internal step "
                              "and the controller mode")
-    return np.ascontiguousarray(table.ravel())
+    return np.ascontiguousarray(table.T).ravel()
 
 
 def pending_slots(samp, applv) -> int:
@@ -523,16 +575,16 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     flat = pack_params(params)
     n_sets, n_in = len(params), len(acc)
     slots = pending_slots(samp, applv)
-    goff = np.ascontiguousarray(goff, dtype=np.int64)
     glast = np.ascontiguousarray(glast, dtype=np.int64)
     eon = np.zeros(n_sets, np.int64) if eon is None else np.ascontiguousarray(eon, np.int64)
     e1 = np.zeros(0) if e1 is None or not eon.any() else np.ascontiguousarray(e1, dtype=float)
     e2 = np.zeros(0) if e2 is None or not eon.any() else np.ascontiguousarray(e2, dtype=float)
+    goff, (g1, g2, e1, e2) = pad_tables(goff, glast, g1, g2, e1, e2)
     if engine == "numba":
         out = np.zeros(n_sets * n_in * _NOUT)
         outside = np.zeros(n_sets, np.int64)
         pend = np.zeros((3, n_sets * slots))
-        state = np.zeros(n_sets * _NS)
+        state = np.zeros(_NS * n_sets)
         _numba_kernel()(acc, vel, r, g1, g2, goff, glast, flat, samp, appl, applv, noise_z,
                         noise_v, pend[0], pend[1], pend[2], slots, state, out, outside,
                         e1, e2, eon)
@@ -546,7 +598,7 @@ def run_kernel_batch(engine: str, acc, vel, r: int, g1, g2, goff, glast, params,
     flat_l = flat.tolist()
     out_l = [0.0] * (n_sets * n_in * _NOUT)
     pend_l = [[0.0] * (n_sets * slots) for _ in range(3)]
-    state_l = [0.0] * (n_sets * _NS)
+    state_l = [0.0] * (_NS * n_sets)
     outside_l = [0] * n_sets
     _python_kernel()(acc_l, vel_l, r, g1_l, g2_l, goff_l, glast_l, flat_l, samp_l, appl_l,
                      applv_l, nz_l, nv_l, pend_l[0], pend_l[1], pend_l[2], slots, state_l, out_l,

@@ -225,12 +225,12 @@ def passive_force_inv(z, zdot, kc, zb, kb, kb3, cb, fd0, inv_v0, c):
     c : float
         Viscous damping [N·s/m].
     """
-    # the contact force is computed whatever the state, the force then selected: no
-    # branch, so that compiled, the steps of many runs overlap (pamident.seat.kernel)
+    # the contact force is computed whatever the state and counted only in contact (times
+    # 1 or 0: exact, and no branch or select, so that compiled, the loop over many seats
+    # runs in SIMD lanes; pamident.seat.kernel)
     f = -kc * z - (fd0 * _tanh_rational_scalar(zdot * inv_v0) + c * zdot)
     pen = abs(z) - zb
-    contact = f - (math.copysign(kb * pen + kb3 * pen * pen * pen, z) + cb * zdot)
-    return contact if pen > 0.0 else f
+    return f - (pen > 0.0) * (math.copysign(kb * pen + kb3 * pen * pen * pen, z) + cb * zdot)
 
 
 def spring_force(z, params: PassiveParams) -> np.ndarray:
