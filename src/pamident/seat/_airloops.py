@@ -76,12 +76,11 @@ def flow_at(m, n, p, v, pa0, va0, step, n_index, rt):
     rt : float
         R·T [J/kg].
     """
-    if m == 0:
-        hi, lo, span = 1, 0, step
-    elif m == n - 1:
-        hi, lo, span = m, m - 1, step
-    else:
-        hi, lo, span = m + 1, m - 1, 2.0 * step
+    # neighbours clipped to the record: one step at the ends, two inside (no branch, so
+    # that the helper inlines cleanly into the loops)
+    hi = min(m + 1, n - 1)
+    lo = max(m - 1, 0)
+    span = (hi - lo) * step
     dp = ((p[hi] - pa0) - (p[lo] - pa0)) / span
     dv = ((v[hi] - va0) - (v[lo] - va0)) / span
     return (v[m] * dp / n_index + p[m] * dv) / rt
