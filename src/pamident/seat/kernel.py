@@ -78,11 +78,12 @@ _NOUT = len(OUTPUTS)
 # arithmetic run the seats in SIMD lanes (docs/design.md#the-batched-kernel).
 _F: Any = KernelParams(*range(len(_FIELDS)))
 _NP = len(_FIELDS)
-# Its state, S[_S_*·K + k], a row per quantity; the last four rows hold the muscle gains
-# and elastic terms at the step's new position, gathered before the step's arithmetic.
+# Its state, S[_S_*·K + k], a row per quantity; _S_GA … _S_EB hold the muscle gains and
+# elastic terms at the current position (gathered before each step's arithmetic, read
+# again by the recording), _S_CA … _S_CEB those at the controller's measured position.
 (_S_Z, _S_ZD, _S_AR, _S_P1, _S_P2, _S_T1, _S_T2, _S_U1, _S_U2, _S_FD, _S_ZM, _S_VM,
- _S_GA, _S_GB, _S_EA, _S_EB) = range(16)
-_NS = 16
+ _S_GA, _S_GB, _S_EA, _S_EB, _S_CA, _S_CB, _S_CEA, _S_CEB) = range(20)
+_NS = 20
 
 
 def _gains_table(z, g1, g2, off, last, zlo, inv_h):
@@ -143,6 +144,11 @@ def pad_tables(goff, glast, *tables):
     return np.array([where[int(o), int(n)] for o, n in zip(goff, glast)], np.int64), out
 
 
+def _nonzero(x):
+    """``x``, or 1 where it is 0: a divisor for a branch computed but not selected."""
+    return x + (x == 0.0)
+
+
 # The kernel calls these through module globals; the numba engine rebinds them to compiled
 # versions before compiling the kernel, the Python engine binds the plain functions.
 _PF = passive_force_inv
@@ -158,7 +164,7 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
     pulls max(p·g − e, 0) and the controller's inverse asks p = p0 + (F + e)/g.
 
     ``P`` holds the parameters and ``S`` the state, flat, a row of K per quantity
-    (``_F``, ``_S_*``), ``pend_*`` (flat, K × ``slots``) ring buffers of the controller outputs on their way
+    (``_F``, ``_S_*``), ``pend_*`` (flat, ``slots`` × K) ring buffers of the controller outputs on their way
     to the valves (``slots`` a power of two), ``out`` (flat, K × 11 × n_in) the outputs
     and ``outside`` (K) the steps spent beyond the gain grid.
     """
@@ -185,16 +191,23 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
         S[_S_ZM * K + k] = 0.0
         S[_S_VM * K + k] = vel[0]
         outside[k] = 0
-        ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], P[_F.tlo * K + k], P[_F.tinvh * K + k])
+        tlo, tinvh = P[_F.tlo * K + k], P[_F.tinvh * K + k]
+        ga, gb, flag = _GAINS(0.0, g1, g2, goff[k], glast[k], tlo, tinvh)
+        S[_S_GA * K + k] = ga
+        S[_S_GB * K + k] = gb
         f0 = _PF(0.0, 0.0, P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k],
                  P[_F.kb3 * K + k], P[_F.cb * K + k], P[_F.fd0 * K + k],
                  P[_F.inv_v0 * K + k], P[_F.c * K + k])
+        p1 = S[_S_P1 * K + k]
+        p2 = S[_S_P2 * K + k]
         if eon[k]:
-            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], P[_F.tlo * K + k], P[_F.tinvh * K + k])
-            S[_S_AR * K + k] = ((f0 + max(S[_S_P1 * K + k] * ga - ea, 0.0) - max(S[_S_P2 * K + k] * gb - eb, 0.0))
-                       * P[_F.inv_m1 * K + k] - acc[0])
+            ea, eb, flag = _GAINS(0.0, e1, e2, goff[k], glast[k], tlo, tinvh)
+            S[_S_EA * K + k] = ea
+            S[_S_EB * K + k] = eb
+            S[_S_AR * K + k] = (f0 + max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)) \
+                * P[_F.inv_m1 * K + k] - acc[0]
         else:
-            S[_S_AR * K + k] = (f0 + S[_S_P1 * K + k] * ga - S[_S_P2 * K + k] * gb) * P[_F.inv_m1 * K + k] - acc[0]
+            S[_S_AR * K + k] = (f0 + p1 * ga - p2 * gb) * P[_F.inv_m1 * K + k] - acc[0]
 
     i = 0  # input interval
     j = 0  # sub-step within it
@@ -215,78 +228,88 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 else:
                     vp = vel[i] + (vel[i + 1] - vel[i]) * (j * inv_r)
                 slot = ks & mask
+                nz = noise_z[ks]
+                nv = noise_v[ks]
+                # measurement and force demand (Eq. 2–3), branch-free: SIMD lanes ...
                 for k in range(K):
                     z = S[_S_Z * K + k]
                     vbody = S[_S_ZD * K + k] + vp
-                    if mode == 0:
-                        s0 = P[_F.s0 * K + k]
-                        s1 = P[_F.s1 * K + k]
-                        zlo = P[_F.zlo * K + k]
-                        vlo = P[_F.vlo * K + k]
-                        zspan = P[_F.zspan * K + k]
-                        vspan = P[_F.vspan * K + k]
-                        sspan = P[_F.sspan * K + k]
-                        sz = s0 + (z - zlo) * sspan / zspan + noise_z[ks]
-                        sv = s0 + (vbody - vlo) * sspan / vspan + noise_v[ks]
-                        sz = min(max(sz, s0), s1)
-                        sv = min(max(sv, s0), s1)
-                        alsb = P[_F.alsb * K + k]
-                        if alsb > 0.0:
-                            div = P[_F.div * K + k]
-                            amax = P[_F.amax * K + k]
-                            cz = min(max(math.floor(sz * div / alsb), 0.0), amax)
-                            cvv = min(max(math.floor(sv * div / alsb), 0.0), amax)
-                            sz = cz * alsb / div
-                            sv = cvv * alsb / div
-                        zm = zlo + (sz - s0) * zspan / sspan
-                        vm = vlo + (sv - s0) * vspan / sspan
-                    else:
-                        zm = z
-                        vm = vbody
+                    # (every branch is computed, then one selected; a divisor that is zero
+                    # where its branch is not taken is replaced by 1, which the
+                    # interpreter needs and the selected value does not see)
+                    s0 = P[_F.s0 * K + k]
+                    zlo = P[_F.zlo * K + k]
+                    vlo = P[_F.vlo * K + k]
+                    zspan = _nonzero(P[_F.zspan * K + k])
+                    vspan = _nonzero(P[_F.vspan * K + k])
+                    sspan = _nonzero(P[_F.sspan * K + k])
+                    sz = s0 + (z - zlo) * sspan / zspan + nz
+                    sv = s0 + (vbody - vlo) * sspan / vspan + nv
+                    sz = min(max(sz, s0), P[_F.s1 * K + k])
+                    sv = min(max(sv, s0), P[_F.s1 * K + k])
+                    alsb = P[_F.alsb * K + k]
+                    lsb = _nonzero(alsb)
+                    div = _nonzero(P[_F.div * K + k])
+                    amax = P[_F.amax * K + k]
+                    cz = min(max(math.floor(sz * div / lsb), 0.0), amax)
+                    cvv = min(max(math.floor(sv * div / lsb), 0.0), amax)
+                    sz = cz * alsb / div if alsb > 0.0 else sz
+                    sv = cvv * alsb / div if alsb > 0.0 else sv
+                    zm = zlo + (sz - s0) * zspan / sspan if mode == 0 else z
+                    vm = vlo + (sv - s0) * vspan / sspan if mode == 0 else vbody
                     S[_S_ZM * K + k] = zm
                     S[_S_VM * K + k] = vm
-                    fstar = -P[_F.ka1 * K + k] * vm - P[_F.ka2 * K + k] * zm
+                    pend_f[slot * K + k] = -P[_F.ka1 * K + k] * vm - P[_F.ka2 * K + k] * zm
+                # ... the muscles' gains at the measured position, from the tables ...
+                for k in range(K):
+                    zm = S[_S_ZM * K + k]
+                    tlo, tinvh = P[_F.tlo * K + k], P[_F.tinvh * K + k]
+                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], tlo, tinvh)
+                    S[_S_CA * K + k] = ca
+                    S[_S_CB * K + k] = cb2
+                    if eon[k]:
+                        cea, ceb, flag = _GAINS(zm, e1, e2, goff[k], glast[k], tlo, tinvh)
+                        S[_S_CEA * K + k] = cea
+                        S[_S_CEB * K + k] = ceb
+                # ... and the inverse model (Eq. 5), the valve map (Eq. 6), the DAC: lanes
+                for k in range(K):
+                    fstar = pend_f[slot * K + k]
                     fa1 = max(fstar, 0.0)
                     fa2 = max(-fstar, 0.0)
-                    ca, cb2, flag = _GAINS(zm, g1, g2, goff[k], glast[k], P[_F.tlo * K + k],
-                                           P[_F.tinvh * K + k])
+                    ca = S[_S_CA * K + k]
+                    cb2 = S[_S_CB * K + k]
                     p0 = P[_F.p0 * K + k]
                     pmaxabs = P[_F.pmaxabs * K + k]
                     km = P[_F.km * K + k]
                     umax = P[_F.umax * K + k]
-                    q1 = p0
-                    q2 = p0
-                    if eon[k]:
-                        cea, ceb, flag = _GAINS(zm, e1, e2, goff[k], glast[k],
-                                                P[_F.tlo * K + k], P[_F.tinvh * K + k])
-                        fa1 = fa1 + cea if fa1 > 0.0 else 0.0
-                        fa2 = fa2 + ceb if fa2 > 0.0 else 0.0
-                    if fa1 > 0.0:
-                        q1 = p0 + fa1 / ca if ca > 0.0 else pmaxabs
-                    if fa2 > 0.0:
-                        q2 = p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs
+                    fe1 = fa1 + S[_S_CEA * K + k] if fa1 > 0.0 else 0.0
+                    fe2 = fa2 + S[_S_CEB * K + k] if fa2 > 0.0 else 0.0
+                    fa1 = fe1 if eon[k] else fa1
+                    fa2 = fe2 if eon[k] else fa2
+                    q1 = (p0 + fa1 / ca if ca > 0.0 else pmaxabs) if fa1 > 0.0 else p0
+                    q2 = (p0 + fa2 / cb2 if cb2 > 0.0 else pmaxabs) if fa2 > 0.0 else p0
                     q1 = min(max(q1, p0), pmaxabs)
                     q2 = min(max(q2, p0), pmaxabs)
                     w1 = min(max(q1 / km, 0.0), umax)
                     w2 = min(max(q2 / km, 0.0), umax)
                     dlsb = P[_F.dlsb * K + k]
-                    if mode == 0 and dlsb > 0.0:
-                        amp = P[_F.amp * K + k]
-                        dmax = P[_F.dmax * K + k]
-                        w1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                        w2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
-                    pend_u1[k * slots + slot] = w1
-                    pend_u2[k * slots + slot] = w2
-                    pend_f[k * slots + slot] = fstar
+                    quantised = mode == 0 and dlsb > 0.0
+                    dlsb = _nonzero(dlsb)
+                    amp = _nonzero(P[_F.amp * K + k])
+                    dmax = P[_F.dmax * K + k]
+                    d1 = min(max(math.floor(w1 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
+                    d2 = min(max(math.floor(w2 / amp / dlsb + 0.5), 0.0), dmax) * dlsb * amp
+                    pend_u1[slot * K + k] = d1 if quantised else w1
+                    pend_u2[slot * K + k] = d2 if quantised else w2
                 ks += 1
                 next_s = samp[ks] if ks < n_samp else never
             # -- outputs computed earlier reach the valve inputs, then the valves ------
             while n == next_a:
                 slot = ka & mask
                 for k in range(K):
-                    S[_S_U1 * K + k] = pend_u1[k * slots + slot]
-                    S[_S_U2 * K + k] = pend_u2[k * slots + slot]
-                    S[_S_FD * K + k] = pend_f[k * slots + slot]
+                    S[_S_U1 * K + k] = pend_u1[slot * K + k]
+                    S[_S_U2 * K + k] = pend_u2[slot * K + k]
+                    S[_S_FD * K + k] = pend_f[slot * K + k]
                 ka += 1
                 next_a = appl[ka] if ka < n_samp else never
             while n == next_v:
@@ -294,8 +317,8 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 for k in range(K):
                     km = P[_F.km * K + k]
                     pvmax = P[_F.pvmax * K + k]
-                    S[_S_T1 * K + k] = min(max(km * pend_u1[k * slots + slot], 0.0), pvmax)
-                    S[_S_T2 * K + k] = min(max(km * pend_u2[k * slots + slot], 0.0), pvmax)
+                    S[_S_T1 * K + k] = min(max(km * pend_u1[slot * K + k], 0.0), pvmax)
+                    S[_S_T2 * K + k] = min(max(km * pend_u2[slot * K + k], 0.0), pvmax)
                 kv += 1
                 next_v = applv[kv] if kv < n_samp else never
             next_ev = min(next_s, min(next_a, next_v))
@@ -306,13 +329,13 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 zd = S[_S_ZD * K + k]
                 p1 = S[_S_P1 * K + k]
                 p2 = S[_S_P2 * K + k]
-                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], P[_F.tlo * K + k],
-                                      P[_F.tinvh * K + k])
+                # the gains at z, gathered by the step that reached it (or at the start)
+                ga = S[_S_GA * K + k]
+                gb = S[_S_GB * K + k]
                 fm = p1 * ga - p2 * gb
                 if eon[k]:
-                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], P[_F.tlo * K + k],
-                                          P[_F.tinvh * K + k])
-                    fm = max(p1 * ga - ea, 0.0) - max(p2 * gb - eb, 0.0)
+                    fm = (max(p1 * ga - S[_S_EA * K + k], 0.0)
+                          - max(p2 * gb - S[_S_EB * K + k], 0.0))
                 o = k * _NOUT * n_in + i   # seat k's column c at o + c·n_in
                 out[o + _O_Z * n_in] = z
                 out[o + _O_ZD * n_in] = zd
@@ -406,6 +429,7 @@ def _numba_kernel():
         from numba.extending import register_jitable
 
         register_jitable(inline="always")(_gains_table)
+        register_jitable(inline="always")(_nonzero)
         _PF, _GAINS = passive_force_inv, _gains_table
         kernel = numba.njit(**opts)(_kernel)
         _drop_stale_cache(kernel)
