@@ -436,7 +436,8 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
                  state=None, segment_s: float = 10.0, washout_s: float = 2.0,
                  internal_rate: float = 10_000.0, coarse_rate: float = 2_000.0,
                  prefilter_hz: float | None = None, loss: str = "soft_l1",
-                 f_scale: float = 3.0, tol: float = 1e-3) -> dict:
+                 f_scale: float = 3.0, tol: float = 1e-3, starts: int = 1,
+                 seed: int = 0) -> dict:
     """Stage 3: the simulation error minimised (optionally at a coarse internal rate first).
 
     Parameters
@@ -466,13 +467,21 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
         Where the loss starts to down-weight, in units of each channel's residual scale.
     tol : float
         Relative tolerance of the final refinement (``ftol``, ``xtol``, ``gtol``).
+    starts : int
+        Starts of the final refinement
+        (:func:`~pamident.identification.oe_multistart.refine_multistart`; 1: the given one).
+    seed : int
+        Seed of the perturbed starts.
 
     Returns
     -------
     dict
         ``fit`` (:class:`~pamident.identification.output_error.OutputErrorFit`), ``sim``
-        (the final simulator), ``scales``, ``prefilter_Hz``, ``start_rms``, ``stages``.
+        (the final simulator), ``scales``, ``prefilter_Hz``, ``start_rms``, ``stages``
+        (the last with ``multistart``, the record of the starts).
     """
+    from pamident.identification.oe_multistart import refine_multistart
+
     rec, seat = prep.record, prep.seat
     channels = prep.channels()
     pre = _prefilter(prep, prefilter_hz)
@@ -496,12 +505,14 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
             start_rms[c] = float(np.sqrt(np.mean(r**2))) * base[c]
             sim.scales[c] = base[c] * max(oe.robust_scale(r), 1.0)
         t0 = time.perf_counter()
-        fit = oe.refine(sim, seat, prep.params, values, free, loss=loss, f_scale=f_scale, tol=tol,
-                        rel=rel)
+        fit, ms = refine_multistart(sim, seat, prep.params, values, free, loss=loss,
+                                    f_scale=f_scale, tol=tol, rel=rel,
+                                    starts=starts if rate == internal_rate else 1, seed=seed)
         values = dict(fit.values)
         stages.append({"internal_rate_Hz": sim.rate_int, "upsample": upsample,
                        "simulations": fit.nfev, "elapsed_s": time.perf_counter() - t0,
                        "cost": fit.cost, "message": fit.message, "start_rms": start_rms,
+                       "multistart": {k: v for k, v in ms.items() if k != "start"},
                        "trace": [(int(n), float(c)) for n, c in fit.trace]})
     assert sim is not None                      # at least one stage ran
     return {"fit": fit, "sim": sim, "scales": dict(sim.scales), "prefilter_Hz": pre * rec.fs,
@@ -599,7 +610,8 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
                   internal_rate: float = 10_000.0, coarse_rate: float = 0.0,
                   prefilter_hz: float | None = None, loss: str = "soft_l1",
                   f_scale: float = 3.0, tol: float = 1e-3, bootstrap: int = 0, seed: int = 0,
-                  max_rel_stderr: float = MAX_REL_STDERR, shooting: str = "auto"):
+                  max_rel_stderr: float = MAX_REL_STDERR, shooting: str = "auto",
+                  starts: int = 1):
     """Identify the seat from a shaker test (grey-box, output error).
 
     Parameters
@@ -648,9 +660,11 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
     bootstrap : int
         Replicates of a bootstrap over segments (0: none).
     seed : int
-        Seed of the bootstrap.
+        Seed of the bootstrap and of the perturbed starts.
     max_rel_stderr : float
         Largest relative standard error of an identified quantity.
+    starts : int
+        Starts of the output-error refinement, the best kept (1: the equation-error one).
     shooting : {"auto", "state", "washout"}
         How each segment starts: at the state the equation-error stage estimated (a shaped
         lead-in brings the simulation there), or from rest before a washout; ``auto``:
@@ -687,14 +701,10 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
         common: dict[str, Any] = dict(segment_s=segment_s, state=state, washout_s=washout_s,
                                       internal_rate=internal_rate, prefilter_hz=prefilter_hz,
                                       loss=loss, f_scale=f_scale, tol=tol)
-        oe_stage = output_error(prep, start, free_now, coarse_rate=coarse_rate, **common)  # 3
+        oe_stage = output_error(prep, start, free_now, coarse_rate=coarse_rate,      # 3
+                                starts=starts, seed=seed, **common)
         tests = seat_uncertainty.score_test(prep, oe_stage, tested, loss=loss, f_scale=f_scale)
-        needed = [k for k, t in tests.items() if t["needed"]]
-        if needed:                                                                # 3b
-            again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
-            first = oe_stage["stages"]
-            oe_stage = output_error(prep, again, free_now + needed, **common)
-            oe_stage["stages"] = first + oe_stage["stages"]
+        oe_stage = _refit_if_needed(prep, oe_stage, tests, free_now, common)      # 3b
         unc = seat_uncertainty.estimate_uncertainty(prep, oe_stage, loss=loss,       # 4
                                                     f_scale=f_scale, bootstrap=bootstrap, seed=seed)
         unc["tested"] = tests
@@ -708,10 +718,22 @@ def identify_seat(data, *, mass: float | None = None, controller: str | None = N
                 "coarse_rate_Hz": float(coarse_rate),
                 "prefilter_Hz": oe_stage["prefilter_Hz"], "loss": loss, "f_scale": float(f_scale),
                 "tol": float(tol), "bootstrap": int(bootstrap), "shooting": mode, "seed": int(seed),
+                "starts": int(starts),
                 "max_rel_stderr": float(max_rel_stderr),
                 "validate": None if validate is None else str(checks[-1]["source"])}
     return build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat_id, checks,
                         settings, time.perf_counter() - t0)
+
+
+def _refit_if_needed(prep: Prepared, oe_stage: dict, tests: dict, free: list, common: dict):
+    """Stage 3 again, from its estimate, with the quantities a score test found needed."""
+    needed = [k for k, t in tests.items() if t["needed"]]
+    if not needed:
+        return oe_stage
+    again = {**oe_stage["fit"].values, **{k: tests[k]["estimate"] for k in needed}}
+    out = output_error(prep, again, free + needed, **common)
+    out["stages"] = oe_stage["stages"] + out["stages"]
+    return out
 
 
 def _check_options(loss, segment_s, internal_rate, f_scale, tol, washout_s, coarse_rate,

@@ -31,7 +31,8 @@ import numpy as np
 from pamident.errors import RunError
 from pamident.identification import output_error as oe
 
-__all__ = ["estimate_uncertainty", "systematic_shifts", "score_test"]
+__all__ = ["estimate_uncertainty", "systematic_shifts", "optimum_resolution",
+           "score_test"]
 
 
 def systematic_shifts(prep, stage: dict, *, loss: str, f_scale: float, draws: int = 2,
@@ -88,8 +89,50 @@ def systematic_shifts(prep, stage: dict, *, loss: str, f_scale: float, draws: in
     return out
 
 
+def optimum_resolution(prep, stage: dict, *, loss: str, f_scale: float,
+                       seed: int = 0) -> dict | None:
+    """How closely an optimiser can locate the minimum of a jagged cost: 2ε·H⁻¹.
+
+    The cost jumps by ε (rms, :func:`~pamident.identification.oe_multistart.cost_jitter`)
+    when contact instants cross the simulator's internal steps; near the minimum its smooth
+    part is ½·ΔᵀHΔ with H = Jᵀ·W·J, so every point where the smooth rise is below ε is as
+    good as the minimum to the optimiser. The covariance 2ε·H⁻¹ has that region as its
+    one-standard-error ellipsoid.
+
+    Parameters
+    ----------
+    prep : Prepared
+        Stage 1.
+    stage : dict
+        Stage 3 (``fit`` and ``sim``).
+    loss, f_scale : str, float
+        The loss of the fit.
+    seed : int
+        Seed of the moves that measure ε.
+
+    Returns
+    -------
+    dict or None
+        ``jitter`` (ε [cost units]) and ``cov`` (2ε·H⁻¹ [SI], free quantities in the order
+        of ``stage["fit"].free``); None when H is singular.
+    """
+    from pamident.identification.oe_multistart import cost_jitter
+
+    fit, sim = stage["fit"], stage["sim"]
+    eps = cost_jitter(sim, prep.seat, prep.params, fit.values, fit.free, loss=loss,
+                      f_scale=f_scale, seed=seed)
+    w = oe.loss_weights(fit.residual, loss, f_scale)
+    try:
+        Hinv = np.linalg.inv((fit.jac * w[:, None]).T @ fit.jac)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(Hinv)):
+        return None
+    return {"jitter": float(eps), "cov": 2.0 * eps * Hinv}
+
+
 def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
-                bootstrap: int = 0, seed: int = 0, hac_lags="block", checks: bool = True) -> dict:
+                bootstrap: int = 0, seed: int = 0, hac_lags="jackknife", checks: bool = True) -> dict:
     """Stage 4: covariance from the final Jacobian (autocorrelation-consistent); bootstrap.
 
     Parameters
@@ -104,17 +147,21 @@ def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
         Replicates of a bootstrap over segments (0: none); each refits from the estimate.
     seed : int
         Seed of the resampling.
-    hac_lags : int, "block" or None
+    hac_lags : int, "block", "jackknife" or None
         Bandwidth of :func:`~pamident.identification.uncertainty.hac_covariance`
-        (``"block"``: segments independent, everything within one correlated).
+        (``"block"``: segments independent, everything within one correlated;
+        ``"jackknife"``: the same, each segment's score as the shift of the estimate when it
+        is left out, which stays honest with few segments per parameter).
     checks : bool
-        Add the systematic shifts of :func:`systematic_shifts` to the covariance.
+        Add the systematic shifts of :func:`systematic_shifts` and the resolution of
+        :func:`optimum_resolution` to the covariance.
 
     Returns
     -------
     dict
         ``stderr`` and ``correlations`` of the free quantities (total), ``cov``, ``lags``,
-        ``budget`` (per quantity ``statistical``, ``numerical``, ``input_noise`` [SI]),
+        ``budget`` (per quantity ``statistical``, ``numerical``, ``input_noise``,
+        ``optimum`` [SI]: :func:`optimum_resolution`), ``jitter`` (its ε),
         ``bootstrap`` (None, or ``replicates``, ``stderr``, ``values``).
     """
     from pamident.identification.uncertainty import hac_covariance
@@ -136,6 +183,12 @@ def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
                          for i, k in enumerate(free)}
         for d in shifts.values():
             cov = cov + np.outer(d, d)
+        res = optimum_resolution(prep, stage, loss=loss, f_scale=f_scale, seed=seed)
+        if res is not None:
+            out["jitter"] = res["jitter"]
+            for i, k in enumerate(free):
+                out["budget"][k]["optimum"] = float(np.sqrt(max(res["cov"][i, i], 0.0)))
+            cov = cov + res["cov"]
     if cov is not None and np.all(np.isfinite(np.diag(cov))) and np.all(np.diag(cov) > 0):
         se = np.sqrt(np.diag(cov))
         out["cov"] = cov

@@ -637,7 +637,8 @@ def build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat, checks, s
              "bic": float(n * math.log(max(chisqr / n, 1e-300)) + math.log(n) * p),
              "ndata": int(n), "nvarys": int(p), "nfev": int(sum(x["simulations"] for x in oe_stage["stages"])),
              "success": bool(fit.success), "message": str(fit.message),
-             "cost": float(cost(fit.residual, settings["loss"], settings["f_scale"]))}
+             "cost": float(cost(fit.residual, settings["loss"], settings["f_scale"])),
+             "cost_jitter": float(unc.get("jitter", 0.0))}
     validation = None
     vseries = None
     if len(checks) > 1:

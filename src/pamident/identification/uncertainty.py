@@ -8,7 +8,7 @@
     The covariance of a fit to time series whose residuals are correlated in time (the
     simulation error of a shaker test): a sandwich whose middle sums the score products
     over lags within each block of the record (Newey–West [3]_), with the weights of a
-    robust loss.
+    robust loss; or the delete-one-block jackknife of the cluster sandwich (CR3 [4]_).
 :func:`parameter_stderr`, :func:`correlations`
     Standard errors and correlations of the parameters the data determine (``None`` where
     they are not defined).
@@ -28,6 +28,8 @@ References
    test for heteroskedasticity", Econometrica 48(4), 817–838, 1980 (the sandwich).
 .. [3] W. K. Newey, K. D. West, "A simple, positive semi-definite, heteroskedasticity and
    autocorrelation consistent covariance matrix", Econometrica 55(3), 703–708, 1987.
+.. [4] A. C. Cameron, D. L. Miller, "A practitioner's guide to cluster-robust inference",
+   J. Human Resources 50(2), 317–372, 2015 (few clusters: the jackknife CR3).
 """
 
 from __future__ import annotations
@@ -117,10 +119,14 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
         segment of the record, one row per compared channel); lags do not cross blocks.
     weights : ndarray, optional
         ρ'(r²) of a robust loss per residual (default 1: least squares).
-    lags : int or "block", optional
+    lags : int, "block" or "jackknife", optional
         Bandwidth L (default: from the residuals' autocorrelation, see Notes); ``"block"``
         counts every lag within a block with weight one (the cluster-robust sandwich:
-        blocks taken as independent, anything within a block as correlated).
+        blocks taken as independent, anything within a block as correlated);
+        ``"jackknife"`` is the delete-one-block jackknife of that sandwich (CR3 [4]_: each
+        block's score through (B − B_g)⁻¹ instead of B⁻¹: with few blocks for the
+        parameters the plain sandwich is too small, since the fit has already absorbed part
+        of each block's error).
 
     Returns
     -------
@@ -146,6 +152,8 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
         return None, 0
     score = J * (w * r)[:, None]
     series: list[np.ndarray] = [score[idx].sum(axis=0) for idx in blocks]            # (T, p) per block
+    if lags == "jackknife":
+        return _cluster_jackknife(J, w, B, b_inv, blocks, series)
     if lags == "block":
         S = sum(np.outer(g.sum(axis=0), g.sum(axis=0)) for g in series)
         cov = b_inv @ S @ b_inv * len(series) / max(len(series) - 1, 1)
@@ -171,6 +179,25 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
             S += (1.0 - k / (n_lags + 1.0)) * (c + c.T)
     cov = b_inv @ S @ b_inv * n / max(n - p, 1)
     return cov, n_lags
+
+
+def _cluster_jackknife(J, w, B, b_inv, blocks, series):
+    """(G − 1)/G · Σ_g d_g·d_gᵀ, d_g = (B − B_g)⁻¹·s_g: the one-step shift of the estimate
+    when block g is left out (B⁻¹·s_g where the rest alone is singular)."""
+    G = len(series)
+    S = np.zeros_like(B)
+    for idx, g in zip(blocks, series):
+        rows = np.asarray(idx).ravel()
+        Bg = (J[rows] * w[rows, None]).T @ J[rows]
+        s = g.sum(axis=0)
+        try:
+            d = np.linalg.solve(B - Bg, s)
+        except np.linalg.LinAlgError:
+            d = b_inv @ s
+        if not np.all(np.isfinite(d)):
+            d = b_inv @ s
+        S += np.outer(d, d)
+    return S * (G - 1) / max(G, 1), max(x.shape[0] for x in series)
 
 
 def parameter_stderr(params, names: Sequence[str], undefined: Sequence[str] = ()
