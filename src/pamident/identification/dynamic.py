@@ -496,6 +496,7 @@ def output_error(prep: Prepared, start: Mapping[str, float], free: Sequence[str]
     for rate, upsample, rel, tol in plan:
         sim = oe.SegmentSimulator(rec, seat, scales=base, internal_rate=rate, upsample=upsample,
                                   **kw)
+
         # residual scale of each channel: its robust scatter at the start, so that both
         # outputs weigh alike and the loss's margin is in units of the typical error
         parts = sim.residual_parts(oe.seat_with(seat, prep.params, values))

@@ -30,7 +30,8 @@ import numpy as np
 from pamident.errors import RunError
 from pamident.identification import output_error as oe
 
-__all__ = ["SPREAD", "STARTS", "SCREEN_NFEV", "HOLD_FIRST", "perturbed_starts", "refine_multistart",
+__all__ = ["SPREAD", "STARTS", "SCREEN_NFEV", "HOLD_FIRST",
+           "HELD_OFFSETS", "central_jacobian", "polish", "perturbed_starts", "refine_multistart",
            "cost_jitter"]
 
 #: Relative spread (standard deviation of the logarithm) of the perturbed starts per
@@ -49,6 +50,9 @@ SCREEN_NFEV = 10
 #: 1.3 % high with kb 8 or 15 % high on the shipped EM5 test), where the bumper stiffness
 #: makes up for the smaller penetration.
 HOLD_FIRST = ("zb",)
+#: Relative offsets of the held quantities where the second refinement starts (the best
+#: end kept): the minima the bumper onset falls into lie a few tenths of a percent apart.
+HELD_OFFSETS = (0.0, -0.005, 0.005)
 
 
 def perturbed_starts(start: Mapping[str, float], free: Sequence[str],
@@ -167,21 +171,37 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
         record.update(starts=int(starts), screen_costs=costs, chosen=best, start=dict(begin))
     if held and first:
         begin = dict(oe.refine(sim, seat0, params, begin, first, tol=tol, **kw).values)
-        record["held_first_cost"] = float(cost(sim.residual(oe.seat_with(seat0, params, begin)),
-                                               loss, f_scale))
-    fit = oe.refine(sim, seat0, params, begin, free, tol=tol, **kw)
+    # the start-state responses, at a seat much nearer the optimum than the start
+    sim.fit_initial_states(oe.seat_with(seat0, params, begin))
+    if not held:
+        fit = oe.refine(sim, seat0, params, begin, free, tol=tol, **kw)
+        fit.nfev = sim.evaluations - n0
+        return fit, record
+    fits = []
+    for o in HELD_OFFSETS:
+        b = {**begin, **{k: float(np.clip(begin[k] * (1.0 + o), params[k].spec.min,
+                                          params[k].spec.max)) for k in held}}
+        try:
+            fits.append(oe.refine(sim, seat0, params, b, free, tol=tol, **kw))
+        except RunError:
+            continue
+    if not fits:
+        raise RunError("output-error refinement failed from every start of the held quantities")
+    record["held_costs"] = [float(f.cost) for f in fits]
+    fit = min(fits, key=lambda f: f.cost)
+    fit, record["polish_steps"] = polish(sim, seat0, params, fit, loss=loss, f_scale=f_scale,
+                                         rel=rel)
     fit.nfev = sim.evaluations - n0
     return fit, record
 
 
-def cost_jitter(sim, seat0, params: Mapping[str, oe.DynamicParam], values: Mapping[str, float],
-                free: Sequence[str], *, loss: str = "soft_l1", f_scale: float = 3.0,
-                draws: int = 6, size: float = 1e-4, seed: int = 0) -> float:
-    """The rms jump of the cost when the free quantities move far below their errors.
+def central_jacobian(sim, seat0, params: Mapping[str, oe.DynamicParam],
+                     values: Mapping[str, float], free: Sequence[str],
+                     rel: float = 1e-2) -> np.ndarray:
+    """Central-difference Jacobian of the scaled residual [per SI unit of each quantity].
 
-    Each draw moves every continuous free quantity by a seeded relative ``size`` (its
-    typical magnitude at zero): the smooth part of the cost changes by a negligible amount,
-    what changes is where contacts begin within the internal steps.
+    Two simulations per column: the first-order error of a forward difference cancels,
+    and the jumps of the cost (:func:`cost_jitter`) enter each column over twice the step.
 
     Parameters
     ----------
@@ -192,41 +212,165 @@ def cost_jitter(sim, seat0, params: Mapping[str, oe.DynamicParam], values: Mappi
     params : mapping
         :func:`~pamident.identification.output_error.dynamic_params`.
     values : mapping
-        The estimate [SI].
+        Where [SI, every identified quantity].
     free : sequence of str
-        Quantities moved.
+        Columns.
+    rel : float
+        Scale of the steps (1e-2: each quantity's own ``DynamicParam.step``).
+    """
+    steps = oe._steps(params, values, free, rel)
+    seats, spans = [], []
+    for k, h in zip(free, steps):
+        p = params[k].spec
+        lo, hi = max(values[k] - abs(h), p.min), min(values[k] + abs(h), p.max)
+        seats += [oe.seat_with(seat0, params, {**values, k: hi}),
+                  oe.seat_with(seat0, params, {**values, k: lo})]
+        spans.append(hi - lo)
+    rs = sim.residuals(seats)
+    return np.column_stack([(rs[2 * i] - rs[2 * i + 1]) / d for i, d in enumerate(spans)])
+
+
+def polish(sim, seat0, params: Mapping[str, oe.DynamicParam], fit: oe.OutputErrorFit, *,
+           loss: str = "soft_l1", f_scale: float = 3.0, rel: float = 1e-2,
+           iterations: int = 6) -> tuple[oe.OutputErrorFit, int]:
+    """Gauss–Newton steps with a central-difference Jacobian and a search on the cost.
+
+    A trust-region fit on a jagged cost stops where a noisy Jacobian's model no longer
+    predicts the change; the cost along the line to a better point still falls. Each step
+    here takes the Levenberg–Marquardt direction (damping 10⁻³ and 10⁻¹ of the diagonal)
+    from :func:`central_jacobian` and tries the fractions 1, ½, ¼ of it, keeping the lowest
+    cost; it stops when none is lower.
+
+    Parameters
+    ----------
+    sim : SegmentSimulator
+        The simulator of the record.
+    seat0 : Seat
+        The prior seat.
+    params : mapping
+        :func:`~pamident.identification.output_error.dynamic_params`.
+    fit : OutputErrorFit
+        The refinement to polish.
+    loss : str
+        Robust loss.
+    f_scale : float
+        Margin of the loss [residual-scale units].
+    rel : float
+        Scale of the finite-difference steps.
+    iterations : int
+        Most steps.
+
+    Returns
+    -------
+    fit : OutputErrorFit
+        At the polished point, with its residual, central-difference Jacobian and cost.
+    steps : int
+        Steps that lowered the cost.
+    """
+    from pamident.identification.problem import cost
+
+    free = list(fit.free)
+    if not free:
+        return fit, 0
+    values, r = dict(fit.values), fit.residual
+    c0 = cost(r, loss, f_scale)
+    J = central_jacobian(sim, seat0, params, values, free, rel)
+    taken = 0
+    for _ in range(int(iterations)):
+        w = oe.loss_weights(r, loss, f_scale)
+        H = (J * w[:, None]).T @ J
+        g = J.T @ (w * r)
+        best = None
+        for lam in (1e-3, 1e-1):
+            try:
+                d = -np.linalg.solve(H + lam * np.diag(np.diag(H)), g)
+            except np.linalg.LinAlgError:
+                continue
+            for t in (1.0, 0.5, 0.25):
+                v = {**values, **{k: float(np.clip(values[k] + t * d[i], params[k].spec.min,
+                                                   params[k].spec.max))
+                                  for i, k in enumerate(free)}}
+                try:
+                    rv = sim.residual(oe.seat_with(seat0, params, v))
+                except RunError:
+                    continue
+                cv = cost(rv, loss, f_scale)
+                if cv < c0 and (best is None or cv < best[0]):
+                    best = (cv, v, rv)
+        if best is None:
+            break
+        c0, values, r = best
+        taken += 1
+        J = central_jacobian(sim, seat0, params, values, free, rel)
+    out = oe.OutputErrorFit(values, free, r, J, float(c0), fit.nfev, fit.success,
+                            f"{fit.message}; {taken} polishing steps", fit.result,
+                            fit.minimizer, fit.trace)
+    return out, taken
+
+
+def cost_jitter(sim, seat0, params: Mapping[str, oe.DynamicParam], fit: oe.OutputErrorFit, *,
+                loss: str = "soft_l1", f_scale: float = 3.0, draws: int = 4,
+                seed: int = 0) -> float:
+    """The rms jump of the cost at the estimate, at the scale of its statistical resolution.
+
+    Each draw moves the continuous free quantities by ±Δ, Δ ~ N(0, H⁻¹) with H = Jᵀ·W·J
+    (one statistical standard error of the plain least-squares covariance, in every
+    direction at once), and takes j = ½·(c(θ+Δ) + c(θ−Δ)) − c(θ) − ½·ΔᵀHΔ: the gradient
+    cancels in the pair, the quadratic model is subtracted, what is left is where contacts
+    and friction reversals fall within the internal steps.
+
+    Parameters
+    ----------
+    sim : SegmentSimulator
+        The simulator of the record.
+    seat0 : Seat
+        The prior seat.
+    params : mapping
+        :func:`~pamident.identification.output_error.dynamic_params`.
+    fit : OutputErrorFit
+        The estimate (values, residual, Jacobian).
     loss : str
         Robust loss.
     f_scale : float
         Margin of the loss [residual-scale units].
     draws : int
-        Number of moves.
-    size : float
-        Relative size of a move [-].
+        Number of ± pairs.
     seed : int
         Seed of the moves.
 
     Returns
     -------
     float
-        rms of cost(moved) − cost(estimate) [cost units, 0.5·Σρ of the scaled residuals].
+        rms of j [cost units, 0.5·Σρ of the scaled residuals]; 0 when nothing can move.
     """
     from pamident.identification.problem import cost
 
-    keys = [k for k in free if params[k].quantum == 0]
-    if not keys or draws <= 0:
+    free = list(fit.free)
+    cols = [i for i, k in enumerate(free) if params[k].quantum == 0]
+    if not cols or draws <= 0:
+        return 0.0
+    w = oe.loss_weights(fit.residual, loss, f_scale)
+    J = fit.jac[:, cols]
+    H = (J * w[:, None]).T @ J
+    try:
+        L = np.linalg.cholesky(np.linalg.inv(H))
+    except np.linalg.LinAlgError:
         return 0.0
     rng = np.random.default_rng([int(seed), 15])
-    c0 = cost(sim.residual(oe.seat_with(seat0, params, values)), loss, f_scale)
+    c0 = cost(fit.residual, loss, f_scale)
+
+    def at(delta) -> float:
+        v = dict(fit.values)
+        for i, d in zip(cols, delta):
+            k = free[i]
+            v[k] = float(np.clip(v[k] + d, params[k].spec.min, params[k].spec.max))
+        return cost(sim.residual(oe.seat_with(seat0, params, v)), loss, f_scale)
+
     jumps = []
     for _ in range(int(draws)):
-        v = dict(values)
-        for k in keys:
-            scale = abs(values[k]) if values[k] != 0 else params[k].typical
-            v[k] = float(np.clip(values[k] + size * scale * rng.normal(),
-                                 params[k].spec.min, params[k].spec.max))
+        delta = L @ rng.normal(size=len(cols))
         try:
-            jumps.append(cost(sim.residual(oe.seat_with(seat0, params, v)), loss, f_scale) - c0)
+            jumps.append(0.5 * (at(delta) + at(-delta)) - c0 - 0.5 * delta @ H @ delta)
         except RunError:
             continue
     return float(np.sqrt(np.mean(np.square(jumps)))) if jumps else 0.0

@@ -107,8 +107,8 @@ def dynamic_params(seat, internal_rate: float) -> dict[str, DynamicParam]:
 
     typical = {"kc": 5e3, "zb": 0.02, "kb": 1e5, "kb3": 1e9, "cb": 500.0, "fd0": 20.0,
                "v0": 0.01, "c": 50.0}
-    steps = {"kc": 2e-3, "zb": 1e-3, "kb": 3e-3, "kb3": 1e-2, "cb": 1e-2, "fd0": 3e-3,
-             "v0": 3e-2, "c": 1e-2}
+    steps = {"kc": 1e-2, "zb": 1e-3, "kb": 3e-2, "kb3": 1e-2, "cb": 3e-2, "fd0": 3e-2,
+             "v0": 3e-2, "c": 5e-2}
     bounds = {"kc": (0.0, 1e6), "zb": (1e-4, 0.2), "kb": (0.0, 1e8), "kb3": (0.0, 1e14),
               "cb": (0.0, 1e5), "fd0": (0.0, 1e4), "v0": (1e-5, 1.0), "c": (0.0, 1e5)}
     key_of = {v: k for k, v in IDENTIFIED.items()}

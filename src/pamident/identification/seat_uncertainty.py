@@ -31,7 +31,7 @@ import numpy as np
 from pamident.errors import RunError
 from pamident.identification import output_error as oe
 
-__all__ = ["estimate_uncertainty", "systematic_shifts", "optimum_resolution",
+__all__ = ["estimate_uncertainty", "systematic_shifts", "optimum_resolution", "secant_curvature",
            "score_test"]
 
 
@@ -119,8 +119,7 @@ def optimum_resolution(prep, stage: dict, *, loss: str, f_scale: float,
     from pamident.identification.oe_multistart import cost_jitter
 
     fit, sim = stage["fit"], stage["sim"]
-    eps = cost_jitter(sim, prep.seat, prep.params, fit.values, fit.free, loss=loss,
-                      f_scale=f_scale, seed=seed)
+    eps = cost_jitter(sim, prep.seat, prep.params, fit, loss=loss, f_scale=f_scale, seed=seed)
     w = oe.loss_weights(fit.residual, loss, f_scale)
     try:
         Hinv = np.linalg.inv((fit.jac * w[:, None]).T @ fit.jac)
@@ -129,6 +128,87 @@ def optimum_resolution(prep, stage: dict, *, loss: str, f_scale: float,
     if not np.all(np.isfinite(Hinv)):
         return None
     return {"jitter": float(eps), "cov": 2.0 * eps * Hinv}
+
+
+def secant_curvature(prep, stage: dict, jitter: float, *, loss: str, f_scale: float,
+                     directions: int = 3) -> dict | None:
+    """The curvature of the cost along its flattest directions, measured over a range
+    where the smooth rise stands above the jumps; the covariance transformed to it.
+
+    A Jacobian taken by differences of a jagged cost carries noise, and its JᵀWJ is then
+    too large exactly where the cost is flat (the noise adds to every direction), so the
+    covariance is too small there: on the shipped synthetic tests, in the direction where a
+    lower friction level and a larger viscous damping trade off. Along each of the
+    ``directions`` eigenvectors of the scaled H = JᵀWJ with the smallest eigenvalues, the
+    cost is evaluated at ±m, where the quadratic model rises by R = max(20·ε, 20)
+    (ε = ``jitter``): q = (c(+m) + c(−m) − 2·c(θ))/(2R) is the measured over the modelled
+    curvature. Where q < 1 the eigenvalue is scaled by max(q, 0.02) (a direction along
+    which the cost does not rise at all counts as 50 times flatter than modelled), and the
+    covariance is transformed by T = H'⁻¹·H.
+
+    Parameters
+    ----------
+    prep : Prepared
+        Stage 1.
+    stage : dict
+        Stage 3 (``fit`` and ``sim``).
+    jitter : float
+        ε, the rms jump of the cost [cost units].
+    loss, f_scale : str, float
+        The loss of the fit.
+    directions : int
+        Flattest directions measured.
+
+    Returns
+    -------
+    dict or None
+        ``transform`` (T), ``ratios`` (q per measured direction), ``rise`` (R); None when H
+        is singular or nothing can be measured.
+    """
+    from pamident.identification.problem import cost
+
+    fit, sim = stage["fit"], stage["sim"]
+    free = list(fit.free)
+    if not free or any(prep.params[k].quantum > 0 for k in free):
+        return None
+    w = oe.loss_weights(fit.residual, loss, f_scale)
+    H = (fit.jac * w[:, None]).T @ fit.jac
+    d = np.sqrt(np.maximum(np.diag(H), 1e-300))
+    lam, U = np.linalg.eigh(H / np.outer(d, d))
+    if not np.all(np.isfinite(lam)) or lam[0] <= 0:
+        return None
+    rise = max(20.0 * float(jitter), 20.0)
+    c0 = cost(fit.residual, loss, f_scale)
+    ratios = []
+    new = lam.copy()
+    for i in range(min(int(directions), len(free))):
+        step = (U[:, i] / d) * np.sqrt(2.0 * rise / lam[i])
+        costs = []
+        for sign in (1.0, -1.0):
+            v = dict(fit.values)
+            for j, k in enumerate(free):
+                spec = prep.params[k].spec
+                v[k] = float(np.clip(v[k] + sign * step[j], spec.min, spec.max))
+            try:
+                costs.append(cost(sim.residual(oe.seat_with(prep.seat, prep.params, v)),
+                                  loss, f_scale))
+            except RunError:
+                costs.append(float("nan"))
+        if not all(np.isfinite(costs)):
+            continue
+        q = (costs[0] + costs[1] - 2.0 * c0) / (2.0 * rise)
+        ratios.append(float(q))
+        if q < 1.0:
+            new[i] = lam[i] * max(q, 0.02)
+    if not ratios:
+        return None
+    Hs_new = (U * new) @ U.T
+    H_new = Hs_new * np.outer(d, d)
+    try:
+        T = np.linalg.solve(H_new, H)
+    except np.linalg.LinAlgError:
+        return None
+    return {"transform": T, "ratios": ratios, "rise": rise}
 
 
 def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
@@ -161,7 +241,8 @@ def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
     dict
         ``stderr`` and ``correlations`` of the free quantities (total), ``cov``, ``lags``,
         ``budget`` (per quantity ``statistical``, ``numerical``, ``input_noise``,
-        ``optimum`` [SI]: :func:`optimum_resolution`), ``jitter`` (its ε),
+        ``optimum`` [SI]: :func:`optimum_resolution`, ``curvature``: the widening of
+        :func:`secant_curvature`), ``jitter`` (ε), ``curvature`` (``ratios``, ``rise``),
         ``bootstrap`` (None, or ``replicates``, ``stderr``, ``values``).
     """
     from pamident.identification.uncertainty import hac_covariance
@@ -189,6 +270,18 @@ def estimate_uncertainty(prep, stage: dict, *, loss: str, f_scale: float,
             for i, k in enumerate(free):
                 out["budget"][k]["optimum"] = float(np.sqrt(max(res["cov"][i, i], 0.0)))
             cov = cov + res["cov"]
+        curv = secant_curvature(prep, stage, out.get("jitter", 0.0), loss=loss,
+                                f_scale=f_scale)
+        if curv is not None:
+            T = curv["transform"]
+            wide = T @ cov @ T.T
+            before = np.diag(cov).copy()
+            grow = np.maximum(np.diag(wide), before)
+            scale = np.sqrt(grow / np.maximum(np.diag(wide), 1e-300))
+            cov = wide * np.outer(scale, scale)
+            out["curvature"] = {"ratios": curv["ratios"], "rise": curv["rise"]}
+            for i, k in enumerate(free):
+                out["budget"][k]["curvature"] = float(np.sqrt(max(grow[i] - before[i], 0.0)))
     if cov is not None and np.all(np.isfinite(np.diag(cov))) and np.all(np.diag(cov) > 0):
         se = np.sqrt(np.diag(cov))
         out["cov"] = cov

@@ -243,6 +243,8 @@ class SegmentSimulator:
         self._tables: dict = {}
         self._schedules: dict = {}
         self.evaluations = 0
+        self._state_shift = (0.0, 0.0)
+        self._basis: dict | None = None
 
     def variant(self, *, record: Record | None = None, internal_rate: float | None = None
                 ) -> SegmentSimulator:
@@ -257,13 +259,73 @@ class SegmentSimulator:
             Another internal integration rate [Hz].
         """
         rec = self.record if record is None else record
-        return SegmentSimulator(rec, None, channels=self.channels, scales=self.scales,
-                                segment_s=self.segment_s, washout_s=self.washout_s,
-                                internal_rate=internal_rate or self.rate_int,
-                                upsample=self.upsample, prefilter=self.prefilter,
-                                offsets=self.offsets, segments=self.segments,
-                                initial_state=self.initial_state, lead_s=self.lead_s,
-                                settle_s=self.settle_s)
+        out = SegmentSimulator(rec, None, channels=self.channels, scales=self.scales,
+                               segment_s=self.segment_s, washout_s=self.washout_s,
+                               internal_rate=internal_rate or self.rate_int,
+                               upsample=self.upsample, prefilter=self.prefilter,
+                               offsets=self.offsets, segments=self.segments,
+                               initial_state=self.initial_state, lead_s=self.lead_s,
+                               settle_s=self.settle_s)
+        out._basis = self._basis
+        return out
+
+    def fit_initial_states(self, seat, steps: tuple[float, float] | None = None) -> None:
+        """Project the errors of the estimated segment start states out of the residuals.
+
+        The state each segment starts at comes from a smoother of noisy measurements; with a
+        lightly damped seat its error rings through the whole segment and, left in the
+        residual, biases the friction and bumper estimates. Here the response of every
+        segment's outputs to a shift of its start displacement and velocity is taken by
+        two simulations (all segments at once, at ``seat``), and from then on each
+        segment's residual is made orthogonal to those two directions: the start state is
+        fitted, linearised, as ``idnlgrey``'s estimated initial states are, without adding
+        parameters to the fit. Without estimated start states (washout) nothing is done.
+
+        Parameters
+        ----------
+        seat : Seat
+            The seat at which the responses are taken (the start of the refinement).
+        steps : tuple of float, optional
+            Shifts of displacement [m] and velocity [m/s] (default 1 % of the standard
+            deviation of the estimated state).
+        """
+        if self.initial_state is None:
+            return
+        if steps is None:
+            steps = tuple(max(1e-2 * float(np.std(x)), 1e-9) for x in self.initial_state)
+        self._basis = None
+        base = self.outputs(seat)
+        cols = []
+        for i, h in enumerate(steps):
+            shift = [0.0, 0.0]
+            shift[i] = float(h)
+            self._state_shift = (shift[0], shift[1])
+            try:
+                moved = self.outputs(seat)
+            finally:
+                self._state_shift = (0.0, 0.0)
+            cols.append({c: [(m - b) / h for m, b in zip(moved[c], base[c])]
+                         for c in self.channels})
+        self._basis = {g: {c: np.column_stack([cols[0][c][j], cols[1][c][j]])
+                           for c in self.channels}
+                       for j, g in enumerate(self.segments)}
+
+    def _project_states(self, parts: dict, segs) -> None:
+        """Each segment's scaled residuals less their fit on the start-state responses."""
+        assert self._basis is not None
+        for j, g in enumerate(segs):
+            basis = self._basis.get(g)
+            if basis is None:
+                continue
+            S = np.vstack([basis[c] / self.scales[c] for c in self.channels])
+            r = np.concatenate([parts[c][j] for c in self.channels])
+            coef, *_ = np.linalg.lstsq(S, r, rcond=1e-10)
+            fitted = S @ coef
+            start = 0
+            for c in self.channels:
+                n = parts[c][j].size
+                parts[c][j] = parts[c][j] - fitted[start:start + n]
+                start += n
 
     def lowpass(self, x) -> np.ndarray:
         """The common zero-phase low-pass of measured and simulated outputs.
@@ -314,7 +376,8 @@ class SegmentSimulator:
 
         u = self.upsample
         assert self.initial_state is not None   # set when the record is prepared
-        z0, v0 = float(self.initial_state[0][a]), float(self.initial_state[1][a])
+        z0 = float(self.initial_state[0][a]) + self._state_shift[0]
+        v0 = float(self.initial_state[1][a]) + self._state_shift[1]
         hold = float(valve_target(initial_command(seat.controller, seat.valve,
                                                   seat.muscle.geometry.p0), seat.valve))
         m1 = seat.passive.m1
@@ -392,7 +455,8 @@ class SegmentSimulator:
         return out
 
     def residual_parts(self, seat, segments: Sequence[Segment] | None = None):
-        """Scaled residuals (simulated − measured) per channel and segment.
+        """Scaled residuals (simulated − measured) per channel and segment (sensor offsets
+        and, after :meth:`fit_initial_states`, the start-state errors projected out).
 
         Parameters
         ----------
@@ -411,6 +475,8 @@ class SegmentSimulator:
                 mean = float(np.mean(np.concatenate(r)))
                 r = [x - mean for x in r]
             parts[c] = r
+        if self._basis is not None:
+            self._project_states(parts, segs)
         return parts
 
     def residual(self, seat, segments: Sequence[Segment] | None = None) -> np.ndarray:
