@@ -308,3 +308,71 @@ def test_bootstrap_over_segments_from_the_command_line(tmp_path, run_cli):
     assert np.ptp(boot["values"]["kc"]) > 0
     kc = doc["params"]["kc"]["value"]
     assert all(abs(v / kc - 1) < 0.1 for v in boot["values"]["kc"])
+
+
+# -- coverage: the truth within ~3 standard errors, at an optimum as good as the truth's ---
+
+#: Seeds of the coverage test (30 s synthetic EM5 tests of the vented seat, 1 % noise).
+COVERAGE_SEEDS = (1, 2, 3, 4)
+#: Identified quantities checked (kb3 is held at zero by its score test on these records).
+COVERED = ("kc", "zb", "kb", "cb", "fd0", "v0", "c")
+
+
+def _refined_from_truth(fit, truth):
+    """The output-error refinement (and polish) started at the truth, on the final objective
+    of ``fit`` (same simulator, scales and start-state responses): its cost."""
+    from pamident.identification import output_error as oe
+    from pamident.identification.oe_multistart import polish
+
+    prep, sim, s = fit.prepared, fit.simulator, fit.settings
+    free = [k for k, v in fit.vary.items() if v]
+    start = {**fit.values, **{k: truth["params"][k] for k in free}}
+    f = oe.refine(sim, prep.seat, prep.params, start, free, loss=s["loss"],
+                  f_scale=s["f_scale"], tol=s["tol"])
+    return polish(sim, prep.seat, prep.params, f, loss=s["loss"], f_scale=s["f_scale"])[0].cost
+
+
+@pytest.fixture(scope="module")
+def coverage():
+    runs = []
+    for seed in COVERAGE_SEEDS:
+        frame, truth = synthesize_shaker_test(truth_seat("vented"), duration=30.0, seed=seed)
+        fit = identify_seat(frame, mass=70.0)
+        runs.append((seed, fit, truth, _refined_from_truth(fit, truth)))
+    return runs
+
+
+def test_the_truth_lies_within_three_standard_errors(coverage):
+    # the z-scores |estimate − truth|/stderr of every identified quantity on every seed:
+    # too small a standard error, or an estimate stuck away from the best optimum, fails
+    z = {(seed, k): abs(fit.values[k] - truth["params"][k]) / fit.stderr[k]
+         for seed, fit, truth, _ in coverage for k in COVERED}
+    within = [v < 3.0 for v in z.values()]
+    assert sum(within) >= 0.9 * len(within), sorted(z.items(), key=lambda kv: -kv[1])[:6]
+    assert max(z.values()) < 5.0, max(z.items(), key=lambda kv: kv[1])
+    # and the standard errors are not inflated to get there: a few percent at most
+    for _, fit, truth, _ in coverage:
+        for k in ("kc", "zb", "kb", "cb", "fd0"):
+            assert fit.stderr[k] < 0.05 * truth["params"][k], (k, fit.stderr[k])
+
+
+def test_the_optimum_is_as_good_as_the_one_found_from_the_truth(coverage):
+    # the same objective refined from the truth ends no lower than the identification,
+    # within 2 % or three rms jumps of the jagged cost (a single refinement from the
+    # equation-error start ended 20 % above it on the shipped EM5 test)
+    for seed, fit, truth, from_truth in coverage:
+        jitter = fit.statistics["cost_jitter"]
+        allowed = max(1.02 * from_truth, from_truth + 3.0 * jitter)
+        assert fit.statistics["cost"] <= allowed, (seed, fit.statistics["cost"], from_truth, jitter)
+
+
+def test_the_uncertainty_budget_names_its_parts(coverage):
+    _, fit, _, _ = coverage[0]
+    for k in COVERED:
+        parts = fit.uncertainty_budget[k]
+        assert set(parts) == {"statistical", "numerical", "input_noise", "optimum",
+                              "curvature"}, parts
+        assert math.sqrt(sum(x * x for x in parts.values())) == pytest.approx(fit.stderr[k],
+                                                                              rel=1e-6)
+    assert fit.statistics["cost_jitter"] > 0
+    assert fit.stages[-1]["multistart"]["held_first"] == ["zb"]

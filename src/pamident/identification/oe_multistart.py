@@ -152,8 +152,8 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
     record: dict = {"starts": 1, "seed": int(seed), "screen_costs": [], "chosen": 0,
                     "held_first": held, "start": dict(start)}
     begin = dict(start)
+    half = sim.segments[::2] if len(sim.segments) >= 4 else None
     if int(starts) > 1 and free and len(sim.segments) >= 2:
-        half = sim.segments[::2]
         ends, costs = [], []
         for s in perturbed_starts(start, first, params, starts, seed):
             try:
@@ -170,27 +170,33 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
         begin = dict(ends[best])
         record.update(starts=int(starts), screen_costs=costs, chosen=best, start=dict(begin))
     if held and first:
-        begin = dict(oe.refine(sim, seat0, params, begin, first, tol=tol, **kw).values)
+        # only a start for the second refinement: a looser tolerance is enough
+        begin = dict(oe.refine(sim, seat0, params, begin, first, tol=max(tol, 1e-2),
+                               **kw).values)
     # the start-state responses, at a seat much nearer the optimum than the start
     sim.fit_initial_states(oe.seat_with(seat0, params, begin))
     if not held:
         fit = oe.refine(sim, seat0, params, begin, free, tol=tol, **kw)
         fit.nfev = sim.evaluations - n0
         return fit, record
-    fits = []
+    screens = []
     for o in HELD_OFFSETS:
         b = {**begin, **{k: float(np.clip(begin[k] * (1.0 + o), params[k].spec.min,
                                           params[k].spec.max)) for k in held}}
         try:
-            fits.append(oe.refine(sim, seat0, params, b, free, tol=tol, **kw))
+            f = oe.refine(sim, seat0, params, b, free, tol=tol, max_nfev=screen_nfev,
+                          segments=half, **kw)
+            screens.append((cost(sim.residual(oe.seat_with(seat0, params, f.values)), loss,
+                                 f_scale), f))
         except RunError:
             continue
-    if not fits:
+    if not screens:
         raise RunError("output-error refinement failed from every start of the held quantities")
-    record["held_costs"] = [float(f.cost) for f in fits]
-    fit = min(fits, key=lambda f: f.cost)
+    record["held_costs"] = [float(c) for c, _ in screens]
+    best = min(screens, key=lambda x: x[0])[1]
+    fit = oe.refine(sim, seat0, params, best.values, free, tol=tol, **kw)
     fit, record["polish_steps"] = polish(sim, seat0, params, fit, loss=loss, f_scale=f_scale,
-                                         rel=rel)
+                                         rel=rel, iterations=4)
     fit.nfev = sim.evaluations - n0
     return fit, record
 

@@ -371,6 +371,12 @@ class SeatIdentification(FitResult):
         The series of the validation record.
     result, minimizer : object
         The final lmfit fit and its minimizer (None when read back).
+    prepared : Prepared or None
+        Stage 1 of the identification (None when read back).
+    simulator : SegmentSimulator or None
+        The final output-error simulator with its scales and start-state responses: the
+        objective the estimate minimises, to evaluate other parameter values on (None when
+        read back).
     """
 
     kind = "seat_identification"
@@ -406,6 +412,8 @@ class SeatIdentification(FitResult):
     validation_series: dict | None = field(default=None, repr=False)
     result: object = field(default=None, repr=False)
     minimizer: object = field(default=None, repr=False)
+    prepared: object = field(default=None, repr=False)
+    simulator: object = field(default=None, repr=False)
 
     def specs(self):
         """Specs of the identified quantities (SI, by JSON key)."""
@@ -665,7 +673,8 @@ def build_result(prep, ee_stage, oe_stage, unc, statuses, ident, seat, checks, s
         noise=dict(prep.noise), notes=list(ident.extra.get("notes", [])),
         source=prep.source, elapsed_s=float(elapsed),
         specs_=tuple(prep.params[k].spec for k in keys), data=s, fitted_force=m1 * s["body_acc_sim"],
-        validation_series=vseries, result=fit.result, minimizer=fit.minimizer)
+        validation_series=vseries, result=fit.result, minimizer=fit.minimizer, prepared=prep,
+        simulator=oe_stage["sim"])
     result._provenance = FitResult._provenance_of(prep.source if prep.source != "in memory" else None,
                                                   settings, settings.get("seed"))
     return result
