@@ -360,7 +360,7 @@ def test_the_optimum_is_as_good_as_the_one_found_from_the_truth(coverage):
     # the same objective refined from the truth ends no lower than the identification,
     # within 2 % or three rms jumps of the jagged cost (a single refinement from the
     # equation-error start ended 20 % above it on the shipped EM5 test)
-    for seed, fit, truth, from_truth in coverage:
+    for seed, fit, _, from_truth in coverage:
         jitter = fit.statistics["cost_jitter"]
         allowed = max(1.02 * from_truth, from_truth + 3.0 * jitter)
         assert fit.statistics["cost"] <= allowed, (seed, fit.statistics["cost"], from_truth, jitter)

@@ -55,7 +55,11 @@ def register(subparsers) -> None:
                    help="a second shaker test to simulate the identified seat against")
     p.add_argument("--bootstrap", type=int_at_least(0), default=0, metavar="N",
                    help="also a bootstrap over record segments with N replicates (slow)")
-    p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the bootstrap")
+    p.add_argument("--seed", type=int_at_least(0), default=0,
+                   help="seed of the bootstrap and of the perturbed starts")
+    p.add_argument("--starts", type=int_at_least(1), default=1, metavar="N",
+                   help="starts of the output-error refinement, the best kept (default 1: "
+                        "the equation-error one; each further start costs a screening)")
     p.add_argument("--segment", type=positive_float, metavar="S",
                    help="length of the simulated segments [s] (default 2, or 10 after a washout)")
     p.add_argument("--internal-rate", type=positive_float, default=10_000.0, metavar="HZ",
@@ -80,6 +84,6 @@ def run(args) -> int:
     check_plot_suffix(args.plot)
     result = identify_seat(args.file, mass=args.mass, controller=args.controller, free=free,
                            fix=fix, validate=args.validate, bootstrap=args.bootstrap,
-                           seed=args.seed, segment_s=args.segment,
+                           seed=args.seed, starts=args.starts, segment_s=args.segment,
                            internal_rate=args.internal_rate)
     return emit(args, result.report(), document=result, figure=result.plot)

@@ -1,29 +1,37 @@
-"""Several starts of the output-error refinement, the best cost kept; the cost's jitter.
+"""The output-error refinement made robust on a jagged cost: continuation, starts, polish.
 
 The simulation error of a seat with bumpers and friction is not a smooth function of the
-parameters: a contact begins at an internal step of the simulator, and the damping force
-cb·ż switches on there, so when a parameter moves the contact instants jump from step to
-step and the cost jumps with them (at 10 kHz by about 1 % of its value, much more than
-the rise of its smooth trend over one standard error). A forward-difference Jacobian of
-such a cost is noisy (its columns change by 20–60 % with the step), the trust region
-shrinks on the jumps, and a single refinement stops wherever the jumps hide the trend —
-on the shipped EM5 test at a cost 20 % above the minimum near the truth
-(``docs/identification.md#dynamic-identification``). Two remedies live here:
+parameters: a contact begins at an internal step of the simulator and the damping force
+cb·ż switches on there, friction reverses within a step, so as a parameter moves these
+instants jump from step to step and the cost jumps with them (:func:`cost_jitter`). A
+forward-difference Jacobian of such a cost is noisy (on the shipped EM5 test its columns
+changed by 20–60 % with the step), the trust region shrinks on the jumps, and a single
+refinement from the equation-error start stopped 20 % above the cost reached from the
+truth, with kb 8 % and c 9 % off (``docs/identification.md#dynamic-identification``).
+:func:`refine_multistart` is the output-error stage that replaces it:
 
-* :func:`refine_multistart`: the refinement from several starts — the equation-error
-  start and seeded log-normal perturbations of it (:data:`SPREAD`) — each screened by a
-  short refinement on every other segment, ranked by the cost of the whole record, and the
-  best refined to convergence;
-* :func:`cost_jitter`: the size of the jumps at the optimum (the rms change of the cost
-  when the parameters move far below their standard errors), from which
-  :func:`~pamident.identification.seat_uncertainty.estimate_uncertainty` widens the
-  covariance by the region where the smooth cost rises by that much: an optimiser on this
-  cost cannot locate the minimum more closely.
+1. optionally several starts — the equation-error start and seeded log-normal
+   perturbations of it (:data:`SPREAD`) — screened by short refinements on every other
+   segment, the best kept;
+2. a refinement with the bumper onset held (:data:`HOLD_FIRST`): zb decides which samples
+   are in contact, and refined together with the rest from an imprecise start it walked
+   into a neighbouring minimum (zb 0.7 or 1.3 % high, kb 8 or 15 % high);
+3. the start states of the segments fitted at that seat
+   (:meth:`~pamident.identification.shooting.SegmentSimulator.fit_initial_states`);
+4. all quantities freed from three starts of the held ones (:data:`HELD_OFFSETS`),
+   screened, the best refined to convergence;
+5. :func:`polish`: Gauss–Newton steps with a central-difference Jacobian and a search on
+   the cost itself, which keeps descending where the trust region stopped.
+
+:func:`cost_jitter` measures the jumps at the estimate; the uncertainty stage uses it
+(:func:`~pamident.identification.seat_uncertainty.optimum_resolution`,
+:func:`~pamident.identification.seat_uncertainty.secant_curvature`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -97,12 +105,17 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
                       tol: float = 1e-3, rel: float = 1e-2,
                       screen_nfev: int = SCREEN_NFEV,
                       continuation: bool = True) -> tuple[oe.OutputErrorFit, dict]:
-    """The output-error refinement from several starts; the best refined to convergence.
+    """The output-error stage: starts, continuation in the bumper onset, polish.
 
-    Each start (:func:`perturbed_starts`) is refined for ``screen_nfev`` evaluations on
-    every other segment (half the simulations), the end points are ranked by the cost over
-    all segments, and the best is refined with ``tol``. With ``starts`` = 1 this is
-    :func:`~pamident.identification.output_error.refine` from ``start``.
+    With ``starts`` > 1 each start (:func:`perturbed_starts`) is refined for
+    ``screen_nfev`` evaluations on every other segment and the best end point (by the cost
+    over all segments) goes on. Then (``continuation``) the quantities of
+    :data:`HOLD_FIRST` are held while the rest are refined (tolerance 1e-2), the
+    segments' start states are fitted at that seat
+    (:meth:`~pamident.identification.shooting.SegmentSimulator.fit_initial_states`),
+    all quantities are screened from the held ones moved by :data:`HELD_OFFSETS`, the best
+    refined with ``tol`` and polished (:func:`polish`). The simulator keeps the start-state
+    responses: its cost is the objective of the result.
 
     Parameters
     ----------
@@ -139,13 +152,15 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
     fit : OutputErrorFit
         The final refinement (its ``nfev`` counts the screens too).
     record : dict
-        ``starts``, ``seed``, ``screen_costs`` (cost over all segments after each screen,
-        the unperturbed start first), ``chosen`` (index of the start refined), ``start``
-        (its values [SI]).
+        ``starts``, ``seed``, ``screen_costs`` (cost over all segments after each screen
+        of the starts, the unperturbed one first; empty with one start), ``chosen`` (index
+        of the start kept), ``start`` (its values [SI]), ``held_first`` (the quantities
+        held), ``held_costs`` (cost after each screen from :data:`HELD_OFFSETS`),
+        ``polish_steps`` (steps of :func:`polish` that lowered the cost).
     """
     from pamident.identification.problem import cost
 
-    kw = dict(loss=loss, f_scale=f_scale, rel=rel)
+    kw: dict[str, Any] = dict(loss=loss, f_scale=f_scale, rel=rel)
     n0 = sim.evaluations
     held = [k for k in HOLD_FIRST if k in free] if continuation else []
     first = [k for k in free if k not in held]
@@ -166,21 +181,17 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
             costs.append(float(c) if np.isfinite(c) else float("inf"))
         if not ends:
             raise RunError("output-error refinement failed from every start")
-        best = int(np.argmin(costs))
-        begin = dict(ends[best])
-        record.update(starts=int(starts), screen_costs=costs, chosen=best, start=dict(begin))
+        chosen = int(np.argmin(costs))
+        begin = dict(ends[chosen])
+        record.update(starts=int(starts), screen_costs=costs, chosen=chosen, start=dict(begin))
     if held and first:
         # only a start for the second refinement: a looser tolerance is enough
         begin = dict(oe.refine(sim, seat0, params, begin, first, tol=max(tol, 1e-2),
                                **kw).values)
     # the start-state responses, at a seat much nearer the optimum than the start
     sim.fit_initial_states(oe.seat_with(seat0, params, begin))
-    if not held:
-        fit = oe.refine(sim, seat0, params, begin, free, tol=tol, **kw)
-        fit.nfev = sim.evaluations - n0
-        return fit, record
     screens = []
-    for o in HELD_OFFSETS:
+    for o in (HELD_OFFSETS if held else (0.0,)):
         b = {**begin, **{k: float(np.clip(begin[k] * (1.0 + o), params[k].spec.min,
                                           params[k].spec.max)) for k in held}}
         try:
@@ -192,9 +203,9 @@ def refine_multistart(sim, seat0, params: Mapping[str, oe.DynamicParam],
             continue
     if not screens:
         raise RunError("output-error refinement failed from every start of the held quantities")
-    record["held_costs"] = [float(c) for c, _ in screens]
-    best = min(screens, key=lambda x: x[0])[1]
-    fit = oe.refine(sim, seat0, params, best.values, free, tol=tol, **kw)
+    record["held_costs"] = [float(c) for c, _ in screens] if held else []
+    fit = min(screens, key=lambda x: x[0])[1]
+    fit = oe.refine(sim, seat0, params, fit.values, free, tol=tol, **kw)
     fit, record["polish_steps"] = polish(sim, seat0, params, fit, loss=loss, f_scale=f_scale,
                                          rel=rel, iterations=4)
     fit.nfev = sim.evaluations - n0

@@ -292,7 +292,8 @@ class SegmentSimulator:
         if self.initial_state is None:
             return
         if steps is None:
-            steps = tuple(max(1e-2 * float(np.std(x)), 1e-9) for x in self.initial_state)
+            steps = (max(1e-2 * float(np.std(self.initial_state[0])), 1e-9),
+                     max(1e-2 * float(np.std(self.initial_state[1])), 1e-9))
         self._basis = None
         base = self.outputs(seat)
         cols = []
