@@ -13,12 +13,20 @@ identify/simulate says how many whole-record simulations the identification cost
 Jacobian's columns, the optimiser's steps, the uncertainty checks and the validation);
 equation/identify what the robust start costs of the whole.
 
-Run: ``.venv/bin/python benchmarks/bench_identify.py [--repeat N] [--duration S]``.
+The machine is shared: a BLAS (OpenBLAS) that starts a thread per core competes with the
+other processes, and on two busy cores it made the equation-error stage 25 times slower
+(7–11 s instead of 0.3 s on the 100 s record). ``--blas-threads 1`` sets
+``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` and ``MKL_NUM_THREADS`` before numpy is
+imported; the line ``blas threads`` says what ran.
+
+Run: ``.venv/bin/python benchmarks/bench_identify.py [--repeat N] [--duration S]
+[--blas-threads N]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import warnings
 
 from _timing import median_time  # benchmarks/_timing.py
@@ -29,7 +37,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="runs per measurement (median)")
     parser.add_argument("--duration", type=float, default=100.0, help="record length [s]")
+    parser.add_argument("--blas-threads", type=int, default=None,
+                        help="threads of the BLAS (default: its own choice)")
     args = parser.parse_args(argv)
+    if args.blas_threads is not None:
+        for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ[name] = str(args.blas_threads)
 
     from pamident.identification.dynamic import equation_error, identify_seat, prepare
     from pamident.seat.plant import simulate
@@ -57,6 +70,8 @@ def main(argv=None) -> int:
     fit = results[-1]
     print(f"record: {args.duration:g} s at 200 Hz, {frame.shape[0]} samples; "
           f"{fit.statistics['nfev']} kernel runs (segments × evaluations) in the fit")
+    print(f"blas threads: {os.environ.get('OPENBLAS_NUM_THREADS', 'default')}; "
+          f"load average {os.getloadavg()[0]:.2f}")
     print(f"identify  median {t_id:8.2f} s   (target ≤ 30 s)")
     print(f"simulate  median {t_sim:8.3f} s   identify/simulate = {t_id / t_sim:6.1f}")
     print(f"equation  median {t_ee:8.2f} s   equation/identify = {t_ee / t_id:6.3f}")
