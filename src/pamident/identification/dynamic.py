@@ -18,13 +18,16 @@ It is a pipeline of stages (``docs/identification.md#dynamic-identification``):
    with an active seat, the valve lag and dead time from the recorded voltages and
    pressures and the loop latency from the recorded voltages.
 3. **Output error** (:func:`~pamident.identification.dynamic.output_error`, :mod:`pamident.identification.output_error`):
-   the seat simulated by the compiled kernel on segments of the record, each after a
-   washout, fitted with a robust loss, first at a coarse internal rate, then at the full one.
+   the seat simulated by the compiled kernel on segments of the record, each from the
+   estimated state or after a washout, fitted with a robust loss (optionally first at a
+   coarse internal rate): the bumper onset held first, the segments' start states fitted,
+   a polish on the jagged cost (:mod:`pamident.identification.oe_multistart`).
 4. **Uncertainty** (:func:`~pamident.identification.seat_uncertainty.estimate_uncertainty`):
    standard errors and correlations from the final Jacobian with an
-   autocorrelation-consistent covariance
-   (:func:`~pamident.identification.uncertainty.hac_covariance`), widened by the shifts the
-   simulator's resolution and the input's noise cause; on request a bootstrap over segments.
+   autocorrelation-consistent covariance (the delete-one-segment jackknife of
+   :func:`~pamident.identification.uncertainty.hac_covariance`), widened by the shifts the
+   simulator's resolution and the input's noise cause and by the resolution and measured
+   flatness of the jagged cost; on request a bootstrap over segments.
 5. **Verdict** (:func:`verdict`): per parameter the status words of every fit — not
    reached bumpers are ``prior``, flat or too uncertain directions ``not identified``,
    values within two standard errors of zero ``consistent with zero`` — in the record and
