@@ -376,3 +376,34 @@ def test_the_uncertainty_budget_names_its_parts(coverage):
                                                                               rel=1e-6)
     assert fit.statistics["cost_jitter"] > 0
     assert fit.stages[-1]["multistart"]["held_first"] == ["zb"]
+
+
+def test_fitted_start_states_absorb_an_error_of_the_estimated_state():
+    from pamident.identification import dynamic as dyn
+    from pamident.identification import output_error as oe
+
+    frame, _ = synthesize_shaker_test(truth_seat("vented"), duration=12.0, seed=2)
+    prep = dyn.prepare(frame, mass=70.0, internal_rate=4000.0)
+    zs, vs = dyn.equation_error(prep)["state"]
+    sim = oe.SegmentSimulator(prep.record, prep.seat, channels=prep.channels(),
+                              scales={c: prep.noise[c] for c in prep.channels()},
+                              segment_s=2.0, internal_rate=4000.0, prefilter=0.2,
+                              initial_state=(zs, vs))
+    plain = sim.residual(prep.seat)
+    sim.fit_initial_states(prep.seat)
+    fitted = sim.residual(prep.seat)
+    # each segment's residual is orthogonal to its start-state responses
+    parts = sim.residual_parts(prep.seat)
+    for j, g in enumerate(sim.segments):
+        S = np.vstack([sim._basis[g][c] / sim.scales[c] for c in sim.channels])
+        r = np.concatenate([parts[c][j] for c in sim.channels])
+        assert np.abs(S.T @ r).max() < 1e-8 * np.linalg.norm(S) * np.linalg.norm(r)
+    # every segment's start state off by 0.1 mm or 2 mm/s: it moves the plain residual,
+    # and hardly the fitted one
+    for dz, dv in ((1e-4, 0.0), (0.0, 2e-3)):
+        moved = sim.variant(initial_state=(zs + dz, vs + dv))
+        shifted = moved.residual(prep.seat)
+        moved._basis = None
+        shifted_plain = moved.residual(prep.seat)
+        assert np.linalg.norm(shifted_plain - plain) > 0.05 * np.linalg.norm(plain)
+        assert np.linalg.norm(shifted - fitted) < 0.3 * np.linalg.norm(shifted_plain - plain)

@@ -246,8 +246,8 @@ class SegmentSimulator:
         self._state_shift = (0.0, 0.0)
         self._basis: dict | None = None
 
-    def variant(self, *, record: Record | None = None, internal_rate: float | None = None
-                ) -> SegmentSimulator:
+    def variant(self, *, record: Record | None = None, internal_rate: float | None = None,
+                initial_state=None) -> SegmentSimulator:
         """The same simulator (segments, scales, filters, start states) on another record
         of the same length or at another internal rate: the checks of the uncertainty.
 
@@ -257,6 +257,9 @@ class SegmentSimulator:
             Another record of the same test (the input with extra noise ...).
         internal_rate : float, optional
             Another internal integration rate [Hz].
+        initial_state : tuple of ndarray, optional
+            Other estimated start states [m, m/s] (the start-state responses of
+            :meth:`fit_initial_states` are kept).
         """
         rec = self.record if record is None else record
         out = SegmentSimulator(rec, None, channels=self.channels, scales=self.scales,
@@ -264,7 +267,8 @@ class SegmentSimulator:
                                internal_rate=internal_rate or self.rate_int,
                                upsample=self.upsample, prefilter=self.prefilter,
                                offsets=self.offsets, segments=self.segments,
-                               initial_state=self.initial_state, lead_s=self.lead_s,
+                               initial_state=(self.initial_state if initial_state is None
+                                              else initial_state), lead_s=self.lead_s,
                                settle_s=self.settle_s)
         out._basis = self._basis
         return out
