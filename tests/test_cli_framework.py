@@ -46,3 +46,26 @@ def test_output_into_a_closed_pipe_is_no_traceback():
                           cwd=Path(__file__).resolve().parents[1])
     assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
     assert proc.returncode == 1
+
+
+def test_commands_run_one_blas_thread_unless_told_otherwise():
+    """main() sets the BLAS/OpenMP pools to one thread before numpy is loaded, and leaves
+    a user's setting alone (docs/cli.md#threads)."""
+    import os
+
+    from pamident.cli import BLAS_THREAD_VARIABLES
+
+    code = ("import contextlib, io, json, os; from pamident.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    main(['check', 'data/pam_forces.csv'])\n"
+            "print(json.dumps({k: os.environ.get(k) for k in "
+            f"{BLAS_THREAD_VARIABLES!r}}}))")
+    root = Path(__file__).resolve().parents[1]
+    env = {k: v for k, v in os.environ.items() if k not in BLAS_THREAD_VARIABLES}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, env=env, check=True)
+    assert out.stdout.strip().endswith('"1"}') and '"OPENBLAS_NUM_THREADS": "1"' in out.stdout
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, env=env, check=True)
+    assert '"OPENBLAS_NUM_THREADS": "2"' in out.stdout

@@ -20,6 +20,10 @@ import warnings
 
 from pamident.errors import PamidentError
 
+#: Environment variables of the BLAS and OpenMP thread pools, set to 1 by :func:`main`
+#: where the user has not set them (docs/cli.md#threads).
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
 #: Sub-command name → module under pamident.cli (module names cannot contain "-").
 COMMANDS = {
     "fit": "fit",
@@ -73,6 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``pamident`` console script; returns the exit code."""
     # A command line never shows windows: render figures off-screen unless told otherwise.
     os.environ.setdefault("MPLBACKEND", "Agg")
+    # One BLAS thread unless told otherwise (docs/cli.md#threads): the linear algebra is
+    # small and the parallel work runs in processes, against which a BLAS pool only spins.
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
     from .console import configure_streams
 
     configure_streams()  # no UnicodeEncodeError on a console that cannot show "m/s²"
