@@ -112,8 +112,11 @@ def test_no_nan_and_infeasible_beyond_maximum_contraction(name, data):
         f = m.force(GEOM.p_max, below)
         inv = m.inverse_pressure(np.full(below.shape, 100.0), below)
     # zero force to a nanonewton: for a gain drawn as small as 1e-164 the bisection for the
-    # minimum length stops a rounding step short, where the force is 1e-15 N (hypothesis)
-    assert np.all(np.abs(f) < 1e-9) and np.all(inv.infeasible)
+    # minimum length stops a rounding step short, where the force is 1e-15 N (hypothesis);
+    # there the muscle still pulls that femtonewton, so the demand is saturated rather than
+    # infeasible — either way it is refused at the rated pressure
+    assert np.all(np.abs(f) < 1e-9)
+    assert np.all(inv.infeasible | (inv.saturated & (inv.pressure == GEOM.p_max)))
     assert np.all(np.isfinite(inv.pressure))
 
 

@@ -144,6 +144,36 @@ def pad_tables(goff, glast, *tables):
     return np.array([where[int(o), int(n)] for o, n in zip(goff, glast)], np.int64), out
 
 
+def _seat_step(z, zd, acc_rel, p1, p2, t1, t2, alag, inv_m1, passive, ga, gb, ea, eb,
+               elastic, dt, half, ap):
+    """One step t_n → t_n+1 of one seat: its new (z, ż, acceleration, p1, p2).
+
+    The valve lag, the position, the predicted velocity and the new acceleration, from the
+    seat's state, its valve targets ``t1``, ``t2`` [Pa], its gains ``ga``, ``gb`` (and
+    elastic terms ``ea``, ``eb``, blended in by ``elastic`` = 1 or 0, exactly) at the new
+    position, and ``passive`` (the arguments of
+    :func:`pamident.seat.passive.passive_force_inv` after z and ż). Scalars in, scalars out,
+    branch-free: inlined into a loop over contiguous rows, the seats run in SIMD lanes.
+    """
+    p1 = t1 + (p1 - t1) * alag
+    p2 = t2 + (p2 - t2) * alag
+    vh = zd + half * acc_rel
+    z = z + dt * vh
+    vpred = vh + half * acc_rel
+    fa1 = p1 * ga
+    fa2 = p2 * gb
+    fa1 = elastic * max(fa1 - ea, 0.0) + (1.0 - elastic) * fa1
+    fa2 = elastic * max(fa2 - eb, 0.0) + (1.0 - elastic) * fa2
+    kc, zb, kb, kb3, cb, fd0, inv_v0, c = passive
+    acc_rel = (_PF(z, vpred, kc, zb, kb, kb3, cb, fd0, inv_v0, c) + fa1 - fa2) * inv_m1 - ap
+    return z, vh + half * acc_rel, acc_rel, p1, p2
+
+
+#: Fewer seats than this step in one loop, their gains straight into the step; more fill
+#: SIMD lanes (gather loop, then the arithmetic).
+_FEW_SEATS = 16
+
+
 def _nonzero(x):
     """``x``, or 1 where it is 0: a divisor for a branch computed but not selected."""
     return x + (x == 0.0)
@@ -153,6 +183,7 @@ def _nonzero(x):
 # versions before compiling the kernel, the Python engine binds the plain functions.
 _PF = passive_force_inv
 _GAINS = _gains_table
+_STEP = _seat_step
 
 
 def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noise_v,
@@ -361,8 +392,33 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
             ap = acc[i]
         else:
             ap = acc[i] + (acc[i + 1] - acc[i]) * (j * inv_r)
-        # gather: each seat's gains (and elastic terms) at its new position, from its
-        # table (data-dependent reads, one seat after another) ...
+        if K < _FEW_SEATS:
+            # few seats: one loop, each seat's gains straight into its step (no lanes to
+            # fill, and the gains need not wait in memory)
+            for k in range(K):
+                z = S[_S_Z * K + k] + dt * (S[_S_ZD * K + k] + half * S[_S_AR * K + k])
+                tlo, tinvh = P[_F.tlo * K + k], P[_F.tinvh * K + k]
+                ga, gb, flag = _GAINS(z, g1, g2, goff[k], glast[k], tlo, tinvh)
+                outside[k] += flag
+                ea, eb = 0.0, 0.0
+                if eon[k]:
+                    ea, eb, flag = _GAINS(z, e1, e2, goff[k], glast[k], tlo, tinvh)
+                S[_S_GA * K + k] = ga   # for the recording
+                S[_S_GB * K + k] = gb
+                S[_S_EA * K + k] = ea
+                S[_S_EB * K + k] = eb
+                (S[_S_Z * K + k], S[_S_ZD * K + k], S[_S_AR * K + k], S[_S_P1 * K + k],
+                 S[_S_P2 * K + k]) = _STEP(
+                    S[_S_Z * K + k], S[_S_ZD * K + k], S[_S_AR * K + k], S[_S_P1 * K + k],
+                    S[_S_P2 * K + k], S[_S_T1 * K + k], S[_S_T2 * K + k],
+                    P[_F.alag * K + k], P[_F.inv_m1 * K + k],
+                    (P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k], P[_F.kb3 * K + k],
+                     P[_F.cb * K + k], P[_F.fd0 * K + k], P[_F.inv_v0 * K + k],
+                     P[_F.c * K + k]),
+                    ga, gb, ea, eb, float(eon[k]), dt, half, ap)
+            continue
+        # many seats: gather each seat's gains (and elastic terms) at its new position from
+        # its table (data-dependent reads, one seat after another) ...
         for k in range(K):
             z = S[_S_Z * K + k] + dt * (S[_S_ZD * K + k] + half * S[_S_AR * K + k])
             tlo, tinvh = P[_F.tlo * K + k], P[_F.tinvh * K + k]
@@ -376,27 +432,15 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
                 S[_S_EB * K + k] = eb
         # ... then the step's arithmetic, branch-free over contiguous rows: SIMD lanes
         for k in range(K):
-            t1 = S[_S_T1 * K + k]
-            t2 = S[_S_T2 * K + k]
-            p1 = t1 + (S[_S_P1 * K + k] - t1) * P[_F.alag * K + k]
-            p2 = t2 + (S[_S_P2 * K + k] - t2) * P[_F.alag * K + k]
-            acc_rel = S[_S_AR * K + k]
-            vh = S[_S_ZD * K + k] + half * acc_rel
-            z = S[_S_Z * K + k] + dt * vh
-            vpred = vh + half * acc_rel
-            fa1 = p1 * S[_S_GA * K + k]
-            fa2 = p2 * S[_S_GB * K + k]
-            fa1 = max(fa1 - S[_S_EA * K + k], 0.0) if eon[k] else fa1
-            fa2 = max(fa2 - S[_S_EB * K + k], 0.0) if eon[k] else fa2
-            fp = _PF(z, vpred, P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k],
-                     P[_F.kb3 * K + k], P[_F.cb * K + k], P[_F.fd0 * K + k],
-                     P[_F.inv_v0 * K + k], P[_F.c * K + k])
-            acc_rel = (fp + fa1 - fa2) * P[_F.inv_m1 * K + k] - ap
-            S[_S_Z * K + k] = z
-            S[_S_ZD * K + k] = vh + half * acc_rel
-            S[_S_AR * K + k] = acc_rel
-            S[_S_P1 * K + k] = p1
-            S[_S_P2 * K + k] = p2
+            (S[_S_Z * K + k], S[_S_ZD * K + k], S[_S_AR * K + k], S[_S_P1 * K + k],
+             S[_S_P2 * K + k]) = _STEP(
+                S[_S_Z * K + k], S[_S_ZD * K + k], S[_S_AR * K + k], S[_S_P1 * K + k],
+                S[_S_P2 * K + k], S[_S_T1 * K + k], S[_S_T2 * K + k],
+                P[_F.alag * K + k], P[_F.inv_m1 * K + k],
+                (P[_F.kc * K + k], P[_F.zb * K + k], P[_F.kb * K + k], P[_F.kb3 * K + k],
+                 P[_F.cb * K + k], P[_F.fd0 * K + k], P[_F.inv_v0 * K + k], P[_F.c * K + k]),
+                S[_S_GA * K + k], S[_S_GB * K + k], S[_S_EA * K + k], S[_S_EB * K + k],
+                float(eon[k]), dt, half, ap)
     return 0
 
 
@@ -413,7 +457,7 @@ def numba_available() -> bool:
 
 
 def _numba_kernel():
-    global _NUMBA_KERNEL, _PF, _GAINS
+    global _NUMBA_KERNEL, _PF, _GAINS, _STEP
     if _NUMBA_KERNEL is None:
         import numba
 
@@ -430,7 +474,8 @@ def _numba_kernel():
 
         register_jitable(inline="always")(_gains_table)
         register_jitable(inline="always")(_nonzero)
-        _PF, _GAINS = passive_force_inv, _gains_table
+        register_jitable(inline="always")(_seat_step)
+        _PF, _GAINS, _STEP = passive_force_inv, _gains_table, _seat_step
         kernel = numba.njit(**opts)(_kernel)
         _drop_stale_cache(kernel)
         _NUMBA_KERNEL = kernel
@@ -468,7 +513,8 @@ def _drop_stale_cache(kernel, *helpers) -> None:
 
 def _python_kernel():
     python = dict(_PF=passive_force_inv, _GAINS=_gains_table)
-    scope = dict(globals(), **python)
+    step = types.FunctionType(_seat_step.__code__, dict(globals(), **python))
+    scope = dict(globals(), **python, _STEP=step)
     return types.FunctionType(_kernel.__code__, scope, "_kernel_python")
 
 
