@@ -123,8 +123,8 @@ def hac_covariance(jac: np.ndarray, residual: np.ndarray, blocks: Sequence[np.nd
         Bandwidth L (default: from the residuals' autocorrelation, see Notes); ``"block"``
         counts every lag within a block with weight one (the cluster-robust sandwich:
         blocks taken as independent, anything within a block as correlated);
-        ``"jackknife"`` is the delete-one-block jackknife of that sandwich (CR3 [4]_: each
-        block's score through (B − B_g)⁻¹ instead of B⁻¹: with few blocks for the
+        ``"jackknife"`` is the delete-one-block jackknife of that sandwich (CR3, the
+        module's reference [4]: each block's score through (B − B_g)⁻¹ instead of B⁻¹: with few blocks for the
         parameters the plain sandwich is too small, since the fit has already absorbed part
         of each block's error).
 

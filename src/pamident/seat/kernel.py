@@ -121,7 +121,7 @@ def pad_tables(goff, glast, *tables):
     goff : ndarray of int64
         The seats' offsets in the padded tables.
     tables : list of ndarray
-        The padded tables (:func:`_gains_table` reads one entry past a table's end).
+        The padded tables (the kernel's gain lookup reads one entry past a table's end).
     """
     import numpy as np
 
