@@ -179,8 +179,8 @@ def _nonzero(x):
     return x + (x == 0.0)
 
 
-# The kernel calls these through module globals; the numba engine rebinds them to compiled
-# versions before compiling the kernel, the Python engine binds the plain functions.
+# The kernel calls these through module globals: the numba engine registers them to be
+# inlined where they are called, the Python engine binds the plain functions.
 _PF = passive_force_inv
 _GAINS = _gains_table
 _STEP = _seat_step
@@ -195,9 +195,9 @@ def _kernel(acc, vel, r, g1, g2, goff, glast, P, samp, appl, applv, noise_z, noi
     pulls max(p·g − e, 0) and the controller's inverse asks p = p0 + (F + e)/g.
 
     ``P`` holds the parameters and ``S`` the state, flat, a row of K per quantity
-    (``_F``, ``_S_*``), ``pend_*`` (flat, ``slots`` × K) ring buffers of the controller outputs on their way
-    to the valves (``slots`` a power of two), ``out`` (flat, K × 11 × n_in) the outputs
-    and ``outside`` (K) the steps spent beyond the gain grid.
+    (``_F``, ``_S_*``), ``pend_*`` (flat, ``slots`` × K) ring buffers of the controller
+    outputs on their way to the valves (``slots`` a power of two), ``out`` (flat,
+    K × 11 × n_in) the outputs and ``outside`` (K) the steps spent beyond the gain grid.
     """
     K = len(goff)  # seats
     n_in = len(acc)
