@@ -204,3 +204,28 @@ def test_v73_broken_hdf5_is_refused_with_the_fix(tmp_path):
     path.write_bytes(header.ljust(512, b"\x00") + b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
     with pytest.raises(DataError, match=r"v7\.3.*-v7"):
         load_table(path)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_a_reader_that_crashes_gives_one_line_and_this_process_survives(tmp_path, monkeypatch):
+    """SciPy's v5 reader runs in a forked child: a segmentation fault there (seen on a
+    fuzzed file) is a one-line DataError here, and a reader's own error keeps its text."""
+    import os
+    import signal
+
+    def crash(path, **kwargs):
+        os.kill(os.getpid(), signal.SIGSEGV)
+
+    def refuse(path, **kwargs):
+        raise ValueError("Unknown mat file type, version 9, 9")
+
+    path = tmp_path / "rec.mat"
+    scipy.io.savemat(path, {"data": np.ones((10, 3)), "fs": 100.0})
+    monkeypatch.setattr(scipy.io, "loadmat", crash)
+    with pytest.raises(DataError, match=r"rec.mat: not a readable MATLAB .mat file "
+                                        r"\(the MAT reader crashed on it \(signal 11\)\)") as err:
+        load_table(path)
+    assert "\n" not in str(err.value)
+    monkeypatch.setattr(scipy.io, "loadmat", refuse)
+    with pytest.raises(DataError, match="Unknown mat file type"):
+        load_table(path)

@@ -82,6 +82,48 @@ def _is_v73(path: Path) -> bool:
         head[:6] == b"MATLAB"
 
 
+def _isolated(load, path, **kwargs):
+    """``load(path, **kwargs)`` in a forked child process, its result passed back pickled.
+
+    SciPy's MAT v5 reader is compiled code, and some malformed files crash it — the whole
+    process, with a segmentation fault (found by tests/test_readers_fuzz.py). In a child,
+    a crash becomes one line saying the file is unreadable; a result costs one copy of
+    the arrays through a pipe. Where there is no fork (Windows) the reader runs here.
+    """
+    import os
+    import pickle
+
+    if not hasattr(os, "fork"):
+        return load(path, **kwargs)
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child (coverage does not follow it)
+        try:
+            os.close(read_end)
+            try:
+                outcome: tuple = ("ok", load(path, **kwargs))
+            except Exception as exc:
+                outcome = ("raised", exc.__class__.__name__, str(exc))
+            with os.fdopen(write_end, "wb") as pipe:
+                pipe.write(pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
+        finally:
+            os._exit(0)
+    os.close(write_end)
+    with os.fdopen(read_end, "rb") as pipe:
+        payload = pipe.read()
+    _, status = os.waitpid(pid, 0)
+    if not payload:
+        how = (f"signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+               else f"exit status {os.WEXITSTATUS(status)}")
+        raise ValueError(f"the MAT reader crashed on it ({how})")
+    outcome = pickle.loads(payload)
+    if outcome[0] == "ok":
+        return outcome[1]
+    if outcome[1] == "NotImplementedError":
+        raise NotImplementedError(outcome[2])
+    raise ValueError(outcome[2] or outcome[1])
+
+
 def _load_v5(path: Path) -> dict:
     import scipy.io
     from scipy.io.matlab import MatlabFunction, MatlabObject, MatlabOpaque, mat_struct
@@ -91,8 +133,8 @@ def _load_v5(path: Path) -> dict:
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # duplicate 'None' names of MCOS objects
-            raw = scipy.io.loadmat(path, squeeze_me=False, struct_as_record=False,
-                                   chars_as_strings=True)
+            raw = _isolated(scipy.io.loadmat, path, squeeze_me=False,
+                            struct_as_record=False, chars_as_strings=True)
     except NotImplementedError:  # pragma: no cover - v7.3 is detected before
         raise DataError(f"{path}: a MATLAB v7.3 file SciPy cannot read") from None
     except Exception as exc:  # scipy raises ValueError/TypeError/OSError on foreign bytes
