@@ -148,30 +148,29 @@ def muscle_volume(length, muscle: Muscle, *, dead_volume: float = 0.0) -> np.nda
         raise DataError("muscle length has non-finite values")
     if np.any(length <= 0):
         raise DataError(f"muscle length must be > 0, got {float(np.min(length)):.4g} m")
-    if not (math.isfinite(dead_volume) and dead_volume >= 0):
-        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
-    k_lo, cum = _volume_table(float(np.min(length)), float(np.max(length)), muscle)
-    geom = muscle.geometry
-    v0 = rest_volume(geom)
+    args = _volume_args(float(np.min(length)), float(np.max(length)), muscle, dead_volume)
     loops = compiled()
     if loops is not None:
         # one compiled pass, the same arithmetic as the numpy expression below (_airloops)
         flat = np.ascontiguousarray(length).reshape(-1)
         vol = np.empty(flat.size)
-        loops.volume(flat, geom.l_m0, 1.0 / VOLUME_STEP, k_lo, cum, v0,
-                     MIN_VOLUME_FRACTION * v0, float(dead_volume), vol)
+        loops.volume(flat, *args, vol)
         return vol.reshape(length.shape)
-    vol = np.maximum(v0 - _interp_uniform(length, geom.l_m0, k_lo, cum), MIN_VOLUME_FRACTION * v0)
-    return vol + dead_volume
+    anchor, _, k_lo, cum, v0, v_min, dead = args
+    return np.maximum(v0 - _interp_uniform(length, anchor, k_lo, cum), v_min) + dead
 
 
-def _volume_table(l_min: float, l_max: float, muscle: Muscle):
-    """The integral ∫_lm0^l g tabulated on [l_min, l_max]: (k_lo, values at lm0 + (k_lo + i)·step).
+def _volume_args(l_min: float, l_max: float, muscle: Muscle, dead_volume: float) -> tuple:
+    """The table and constants of the volume on [l_min, l_max], as ``_airloops.volume_at``
+    takes them: (anchor lm0, 1/step, k_lo, ∫_lm0^l g at lm0 + (k_lo + i)·step, rest volume,
+    its floor, dead volume).
 
     The grid is anchored at lm0 (lm0 + k·step) and the integral accumulated outward from
     lm0, so a length's volume does not depend on the other lengths of the call: runs
     computed together or one by one give the same numbers to the last digit.
     """
+    if not (math.isfinite(dead_volume) and dead_volume >= 0):
+        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
     geom = muscle.geometry
     k_lo = min(int(math.floor((l_min - geom.l_m0) / VOLUME_STEP)), -1)
     k_hi = max(int(math.ceil((l_max - geom.l_m0) / VOLUME_STEP)), 1)
@@ -182,7 +181,9 @@ def _volume_table(l_min: float, l_max: float, muscle: Muscle):
     cum = np.zeros(grid.size)
     cum[i0 + 1:] = np.cumsum(seg[i0:])
     cum[:i0] = -np.cumsum(seg[:i0][::-1])[::-1]
-    return k_lo, cum
+    v0 = rest_volume(geom)
+    return (geom.l_m0, 1.0 / VOLUME_STEP, k_lo, cum, v0, MIN_VOLUME_FRACTION * v0,
+            float(dead_volume))
 
 
 def _interp_uniform(x, anchor, k_lo, values):
@@ -331,7 +332,7 @@ def mass_flow(time, p_gauge, length, muscle: Muscle, *, temperature: float = 293
         rows = _as_rows(p_abs, axis)
         flow = np.empty_like(rows)
         loops.mass_flow(rows, _as_rows(vol, axis), step, float(polytropic_index),
-                 R_AIR * temperature, flow)
+                        R_AIR * temperature, flow)
         return flow.reshape(p_abs.shape) if p_abs.ndim == 1 or axis != 0 else flow.T
     first = p_abs[:1] if axis == 0 else p_abs[..., :1]
     dp = np.gradient(p_abs - first, step, axis=axis)
@@ -405,16 +406,11 @@ def pair_air_power(time, p1, p2, z, muscle: Muscle, centre_length: float, *,
                           temperature=temperature, polytropic_index=polytropic_index,
                           dead_volume=dead_volume, per_muscle=True, axis=-1)
         return (power[:len(zz)] + power[len(zz):]).reshape(shape)
-    if not (math.isfinite(dead_volume) and dead_volume >= 0):
-        raise UsageError(f"dead_volume must be ≥ 0 [m³], got {dead_volume!r}")
-    k_lo, cum = _volume_table(centre_length - reach, centre_length + reach, muscle)
-    geom = muscle.geometry
-    v0 = rest_volume(geom)
+    args = _volume_args(centre_length - reach, centre_length + reach, muscle, dead_volume)
     out = np.empty(zz.shape)
     loops.pair_power(np.ascontiguousarray(zz), np.ascontiguousarray(rows[0]),
-                     np.ascontiguousarray(rows[1]), float(centre_length), geom.p0, geom.l_m0,
-                     1.0 / VOLUME_STEP, k_lo, cum, v0, MIN_VOLUME_FRACTION * v0,
-                     float(dead_volume), step, float(polytropic_index), R_AIR, temperature, out)
+                     np.ascontiguousarray(rows[1]), float(centre_length), muscle.geometry.p0,
+                     *args, step, float(polytropic_index), R_AIR, temperature, out)
     return out.reshape(shape)
 
 
